@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(updraft VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(UPDRAFT_BUILD_TESTS "Build the test suite" ON)
+option(UPDRAFT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(UPDRAFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(UPDRAFT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+add_subdirectory(core)
+add_subdirectory(problems)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solvers/CMakeLists.txt)
+  add_subdirectory(solvers)
+endif()
+add_subdirectory(apps)
+
+if(UPDRAFT_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(benchmarks)
+endif()
+
+if(UPDRAFT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+# Installation and the exported package config.
+include(CMakePackageConfigHelpers)
+install(EXPORT updraftTargets NAMESPACE updraft:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/updraft)
+configure_package_config_file(cmake/updraftConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/updraftConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/updraft)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/updraftConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/updraftConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/updraftConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/updraft)

@@ -1,0 +1,6 @@
+file(GLOB UPDRAFT_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+foreach(src ${UPDRAFT_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE updraft_problems updraft_core benchmark::benchmark)
+endforeach()

@@ -1,0 +1,129 @@
+#pragma once
+// The point-mass glider of ../shared/spec/MODELS.md section 2 and the closed-cycle soaring problem
+// of section 4, as models for AutoDiffOcp.
+//
+// State x = [x, y, h, V, gamma, psi]: inertial position (m, h up), airspeed V (m/s), air-relative
+// flight-path angle gamma (rad, positive climbing), air-relative heading psi (rad, from +x toward +y).
+// Control u = [phi, CL]: bank angle (rad, positive turns toward increasing psi), lift coefficient.
+
+#include <cmath>
+#include <memory>
+
+#include "updraft/core/autodiff_ocp.hpp"
+#include "updraft/problems/wind.hpp"
+
+namespace updraft {
+
+enum GliderState : int { kX = 0, kY = 1, kH = 2, kV = 3, kGamma = 4, kPsi = 5 };
+enum GliderControl : int { kPhi = 0, kCL = 1 };
+
+struct GliderParameters {
+  double mass_kg = 1.55;
+  double wing_area_m2 = 0.3406;
+  double cd0 = 0.010;
+  double lift_to_drag_max = 38.0;
+  double air_density_kgpm3 = 1.225;
+  double gravity_mps2 = 9.81;
+
+  // Induced-drag factor k = 1 / (4 CD0 (L/D)max^2).
+  double induced_drag_factor() const {
+    return 1.0 / (4.0 * cd0 * lift_to_drag_max * lift_to_drag_max);
+  }
+  // Throws std::invalid_argument naming the first non-positive or non-finite field.
+  void validate() const;
+};
+
+// xdot = f(t, x, u) of MODELS.md section 2, for any scalar type T.
+template <class T>
+void glider_dynamics(const GliderParameters& g, const WindField& wind, const T& t,
+                     const Eigen::Matrix<T, 6, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
+                     Eigen::Matrix<T, 6, 1>& xdot) {
+  using std::cos;
+  using std::sin;
+  const T& V = x(kV);
+  const T cg = cos(x(kGamma)), sg = sin(x(kGamma));
+  const T cp = cos(x(kPsi)), sp = sin(x(kPsi));
+  const T cphi = cos(u(kPhi)), sphi = sin(u(kPhi));
+  const Eigen::Matrix<T, 3, 1> r = x.template head<3>();
+  const WindSample<T> w = wind.evaluate<T>(r, t);
+
+  Eigen::Matrix<T, 3, 1> e;
+  e << cg * cp, cg * sp, sg;
+  const Eigen::Matrix<T, 3, 1> rdot = V * e + w.velocity;
+  const Eigen::Matrix<T, 3, 1> wdot = w.jacobian * rdot + w.time_derivative;
+
+  const double k = g.induced_drag_factor();
+  const T qs = (0.5 * g.air_density_kgpm3 * g.wing_area_m2) * V * V;
+  const T lift_over_m = qs * u(kCL) / g.mass_kg;
+  const T drag_over_m = qs * (g.cd0 + k * u(kCL) * u(kCL)) / g.mass_kg;
+
+  xdot.template head<3>() = rdot;
+  xdot(kV) = -drag_over_m - g.gravity_mps2 * sg - wdot.dot(e);
+  xdot(kGamma) = (lift_over_m * cphi - g.gravity_mps2 * cg + wdot(0) * sg * cp +
+                  wdot(1) * sg * sp - wdot(2) * cg) /
+                 V;
+  xdot(kPsi) = (lift_over_m * sphi + wdot(0) * sp - wdot(1) * cp) / (V * cg);
+}
+
+// Specific air-relative energy E = g h + V^2 / 2 (J/kg) and its rate by the identity of MODELS.md
+// section 2, Edot = -D V / m + g Wz - V (Wdot . e); for tests and diagnostics.
+struct GliderEnergy {
+  double energy;
+  double rate_by_identity;
+};
+GliderEnergy glider_energy(const GliderParameters& g, const WindField& wind, double t,
+                           const Eigen::Matrix<double, 6, 1>& x,
+                           const Eigen::Matrix<double, 2, 1>& u);
+
+enum class CycleObjective { kAltitudeGain, kClimbRate };
+
+// The closed-cycle problem of MODELS.md section 4: minimize -(h(tf) - h(0)) (or its rate) subject to
+// periodicity b = [x(tf) - x(0), y(tf) - y(0), V(tf) - V(0), gamma(tf) - gamma(0),
+// psi(tf) - psi(0) - heading_change] = 0. Control periodicity is structural (periodic Hermite
+// parameterization); the airspeed path bound is a state bound in OcpInfo.
+struct ClosedCycleModel {
+  static constexpr int kNx = 6;
+  static constexpr int kNu = 2;
+  static constexpr int kNp = 0;
+  static constexpr int kNb = 5;
+  static constexpr int kNc = 0;
+
+  GliderParameters glider;
+  WindField wind;
+  double heading_change_rad = 0.0;
+  CycleObjective objective = CycleObjective::kAltitudeGain;
+
+  template <class T>
+  void dynamics(const T& t, const Vec<T, 6>& x, const Vec<T, 2>& u, const Vec<T, 0>& /*p*/,
+                Vec<T, 6>& xdot) const {
+    glider_dynamics<T>(glider, wind, t, x, u, xdot);
+  }
+
+  template <class T>
+  T boundary_cost(const BoundaryPoint<T, ClosedCycleModel>& z) const {
+    const T gain = z.xf(kH) - z.x0(kH);
+    if (objective == CycleObjective::kClimbRate) return -gain / z.tf;
+    return -gain;
+  }
+
+  template <class T>
+  void boundary_constraints(const BoundaryPoint<T, ClosedCycleModel>& z, Vec<T, 5>& b) const {
+    b(0) = z.xf(kX) - z.x0(kX);
+    b(1) = z.xf(kY) - z.x0(kY);
+    b(2) = z.xf(kV) - z.x0(kV);
+    b(3) = z.xf(kGamma) - z.x0(kGamma);
+    b(4) = z.xf(kPsi) - z.x0(kPsi) - heading_change_rad;
+  }
+
+  template <class T>
+  void path_constraints(const T&, const Vec<T, 6>&, const Vec<T, 2>&, const Vec<T, 0>&,
+                        Vec<T, 0>&) const {}
+};
+
+using ClosedCycleOcp = AutoDiffOcp<ClosedCycleModel>;
+
+// State and control names in the order of GliderState / GliderControl.
+const std::vector<std::string>& glider_state_names();
+const std::vector<std::string>& glider_control_names();
+
+}  // namespace updraft

@@ -1,0 +1,17 @@
+include(GoogleTest)
+# One test program per module; every *_test.cpp in the module's folder belongs to it.
+foreach(module core problems solvers apps)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(sources)
+    add_executable(${module}_tests ${sources})
+    target_link_libraries(${module}_tests PRIVATE updraft_problems updraft_core GTest::gtest_main)
+    if(TARGET updraft_solvers)
+      target_link_libraries(${module}_tests PRIVATE updraft_solvers)
+    endif()
+    target_include_directories(${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(${module}_tests PRIVATE
+      UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      UPDRAFT_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()
