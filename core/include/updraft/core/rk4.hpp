@@ -1,0 +1,95 @@
+#pragma once
+// Fixed-step classical Runge-Kutta (RK4) with exact first and second derivatives.
+//
+// Step k of N on [0, tf] has h = tf / N and start time t_k = k h. Its variables are
+//     w = [x (nx), u_a, u_b, u_c (nu each), p (np), tf]          (size m = nx + 3 nu + np + 1)
+// where u_a, u_b, u_c are the controls at the step's start, midpoint and end (RK4 evaluates the
+// dynamics at those three times). The step maps w to
+//     x_next = x + h (k1 + 2 k2 + 2 k3 + k4) / 6
+//     q      = h (L1 + 2 L2 + 2 L3 + L4) / 6          RK4 quadrature of the running cost L
+// step_jacobian() returns d[x_next; q]/dw, built from the stage Jacobians of f and L by the chain rule;
+// step_hessian() returns the Hessian of  lambda' x_next + lambda_q q  with respect to w, accumulated
+// over the stages with a reverse sweep (second-order adjoint), using only weighted Hessians of f and L.
+
+#include <vector>
+
+#include "updraft/core/ocp.hpp"
+
+namespace updraft {
+
+// Offsets into the step variables w.
+struct StepLayout {
+  int x = 0, ua = 0, ub = 0, uc = 0, p = 0, tf = 0, size = 0;
+  StepLayout() = default;
+  explicit StepLayout(const OcpDimensions& d)
+      : x(0),
+        ua(d.nx),
+        ub(d.nx + d.nu),
+        uc(d.nx + 2 * d.nu),
+        p(d.nx + 3 * d.nu),
+        tf(d.nx + 3 * d.nu + d.np),
+        size(d.nx + 3 * d.nu + d.np + 1) {}
+};
+
+// Value and Jacobian of one step. jacobian is (nx + 1) x m: rows x_next then q.
+struct Rk4StepJacobian {
+  Vector x_next;
+  double quadrature = 0.0;
+  Matrix jacobian;
+};
+
+// Scratch space for one step's derivatives (reused across steps; no allocation once sized).
+struct Rk4Scratch {
+  Matrix z;      // nz x 4: stage points [t, X, u, p]
+  Matrix kval;   // nx x 4: stage slopes
+  Vector lval;   // 4: running cost at the stages
+  Matrix gl;     // nz x 4: running-cost gradients
+  Matrix jf[4];  // nx x nz: dynamics Jacobians
+  Matrix jz[4];  // nz x m: total derivative of the stage point with respect to w
+  Matrix jk[4];  // nx x m: total derivative of the stage slope
+  Matrix jl;     // 4 x m: total derivative of the stage running cost
+  Matrix hf, hl, tmp;
+  Vector xs, mu, nu, g;
+  int nz = -1, m = -1;
+  void resize(const OcpDimensions& d);
+};
+
+class Rk4Integrator {
+ public:
+  static constexpr double kNodes[4] = {0.0, 0.5, 0.5, 1.0};    // c_s
+  static constexpr double kWeights[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};  // b_s
+
+  Rk4Integrator() = default;
+  Rk4Integrator(const Ocp* ocp, int steps);
+
+  int steps() const { return steps_; }
+  const StepLayout& layout() const { return layout_; }
+
+  // x_next (and the quadrature when quadrature != nullptr).
+  void step(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+            const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
+            VectorRef x_next, double* quadrature, Rk4Scratch& s) const;
+
+  void step_jacobian(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+                     const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
+                     Rk4StepJacobian& out, Rk4Scratch& s) const;
+
+  // Hessian (m x m) of lambda' x_next + lambda_q q with respect to w.
+  void step_hessian(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+                    const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
+                    const ConstVectorRef& lambda, double lambda_q, MatrixRef hessian,
+                    Rk4Scratch& s) const;
+
+ private:
+  // Forward pass with stage Jacobians kept in s.
+  void forward_stages(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+                      const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
+                      bool second_order, Rk4Scratch& s) const;
+
+  const Ocp* ocp_ = nullptr;
+  int steps_ = 0;
+  OcpDimensions dims_;
+  StepLayout layout_;
+};
+
+}  // namespace updraft

@@ -1,0 +1,196 @@
+#include "updraft/core/rk4.hpp"
+
+#include <stdexcept>
+
+namespace updraft {
+
+namespace {
+constexpr double kStageShift[4] = {0.0, 0.5, 0.5, 1.0};  // X_s = x + a_s h k_{s-1}
+}
+
+void Rk4Scratch::resize(const OcpDimensions& d) {
+  const StepLayout w(d);
+  if (nz == d.nz() && m == w.size) return;
+  nz = d.nz();
+  m = w.size;
+  z.resize(nz, 4);
+  kval.resize(d.nx, 4);
+  lval.resize(4);
+  gl.setZero(nz, 4);
+  for (int s = 0; s < 4; ++s) {
+    jf[s].resize(d.nx, nz);
+    jz[s].setZero(nz, m);
+    jk[s].resize(d.nx, m);
+  }
+  jl.setZero(4, m);
+  hf.resize(nz, nz);
+  hl.resize(nz, nz);
+  tmp.resize(nz, m);
+  xs.resize(d.nx);
+  mu.resize(d.nx);
+  nu.resize(d.nx);
+  g.resize(m);
+}
+
+Rk4Integrator::Rk4Integrator(const Ocp* ocp, int steps)
+    : ocp_(ocp), steps_(steps), dims_(ocp->dimensions()), layout_(dims_) {
+  if (steps <= 0) throw std::invalid_argument("Rk4Integrator: steps must be > 0");
+}
+
+void Rk4Integrator::step(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+                         const ConstVectorRef& ub, const ConstVectorRef& uc,
+                         const ConstVectorRef& p, VectorRef x_next, double* quadrature,
+                         Rk4Scratch& s) const {
+  s.resize(dims_);
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  const double h = tf / steps_;
+  const double t0 = k * h;
+  const bool running = quadrature != nullptr && ocp_->has_running_cost();
+  x_next = x;
+  double q = 0.0;
+  for (int st = 0; st < 4; ++st) {
+    const double t = t0 + kNodes[st] * h;
+    if (st == 0)
+      s.xs = x;
+    else
+      s.xs = x + (kStageShift[st] * h) * s.kval.col(st - 1);
+    const ConstVectorRef& u = st == 0 ? ua : (st == 3 ? uc : ub);
+    auto kcol = s.kval.col(st);
+    ocp_->dynamics(t, s.xs, u, p, kcol);
+    x_next += (kWeights[st] * h) * s.kval.col(st);
+    if (running) {
+      auto z = s.z.col(st);
+      z(0) = t;
+      z.segment(1, nx) = s.xs;
+      z.segment(1 + nx, nu) = u;
+      z.segment(1 + nx + nu, np) = p;
+      q += kWeights[st] * h * ocp_->running_cost(z);
+    }
+  }
+  if (quadrature != nullptr) *quadrature = q;
+}
+
+void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
+                                   const ConstVectorRef& ua, const ConstVectorRef& ub,
+                                   const ConstVectorRef& uc, const ConstVectorRef& p,
+                                   bool second_order, Rk4Scratch& s) const {
+  s.resize(dims_);
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  const double h = tf / steps_;
+  const double dh = 1.0 / steps_;  // dh / dtf
+  const double t0 = k * h;
+  const bool running = ocp_->has_running_cost();
+  const int u_offset[4] = {layout_.ua, layout_.ub, layout_.ub, layout_.uc};
+  for (int st = 0; st < 4; ++st) {
+    const double t = t0 + kNodes[st] * h;
+    auto z = s.z.col(st);
+    const ConstVectorRef& u = st == 0 ? ua : (st == 3 ? uc : ub);
+    z(0) = t;
+    if (st == 0)
+      z.segment(1, nx) = x;
+    else
+      z.segment(1, nx) = x + (kStageShift[st] * h) * s.kval.col(st - 1);
+    z.segment(1 + nx, nu) = u;
+    z.segment(1 + nx + nu, np) = p;
+
+    // Total derivative of z_s with respect to w.
+    Matrix& jz = s.jz[st];
+    jz.setZero();
+    jz(0, layout_.tf) = (k + kNodes[st]) * dh;
+    jz.block(1, layout_.x, nx, nx).setIdentity();
+    if (st > 0) {
+      const double a = kStageShift[st];
+      jz.middleRows(1, nx).noalias() += (a * h) * s.jk[st - 1];
+      jz.block(1, layout_.tf, nx, 1) += (a * dh) * s.kval.col(st - 1);
+    }
+    jz.block(1 + nx, u_offset[st], nu, nu).setIdentity();
+    jz.block(1 + nx + nu, layout_.p, np, np).setIdentity();
+
+    auto kcol = s.kval.col(st);
+    ocp_->dynamics_jacobian(t, z.segment(1, nx), u, p, kcol, s.jf[st]);
+    s.jk[st].noalias() = s.jf[st] * jz;
+    if (running) {
+      auto gcol = s.gl.col(st);
+      s.lval(st) = ocp_->running_cost_gradient(z, gcol);
+      s.jl.row(st).noalias() = s.gl.col(st).transpose() * jz;
+    } else {
+      s.lval(st) = 0.0;
+    }
+  }
+  (void)second_order;
+}
+
+void Rk4Integrator::step_jacobian(int k, double tf, const ConstVectorRef& x,
+                                  const ConstVectorRef& ua, const ConstVectorRef& ub,
+                                  const ConstVectorRef& uc, const ConstVectorRef& p,
+                                  Rk4StepJacobian& out, Rk4Scratch& s) const {
+  forward_stages(k, tf, x, ua, ub, uc, p, false, s);
+  const int nx = dims_.nx;
+  const double h = tf / steps_;
+  const double dh = 1.0 / steps_;
+  out.x_next.resize(nx);
+  out.jacobian.setZero(nx + 1, layout_.size);
+  out.x_next = x;
+  out.quadrature = 0.0;
+  out.jacobian.block(0, layout_.x, nx, nx).setIdentity();
+  for (int st = 0; st < 4; ++st) {
+    const double b = kWeights[st];
+    out.x_next += (b * h) * s.kval.col(st);
+    out.jacobian.topRows(nx).noalias() += (b * h) * s.jk[st];
+    out.jacobian.block(0, layout_.tf, nx, 1) += (b * dh) * s.kval.col(st);
+    out.quadrature += b * h * s.lval(st);
+    out.jacobian.row(nx) += (b * h) * s.jl.row(st);
+    out.jacobian(nx, layout_.tf) += b * dh * s.lval(st);
+  }
+}
+
+void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
+                                 const ConstVectorRef& ua, const ConstVectorRef& ub,
+                                 const ConstVectorRef& uc, const ConstVectorRef& p,
+                                 const ConstVectorRef& lambda, double lambda_q,
+                                 MatrixRef hessian, Rk4Scratch& s) const {
+  forward_stages(k, tf, x, ua, ub, uc, p, true, s);
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  const double h = tf / steps_;
+  const double dh = 1.0 / steps_;
+  const int itf = layout_.tf;
+  const bool running = ocp_->has_running_cost() && lambda_q != 0.0;
+  hessian.setZero();
+
+  // Cross terms of the products h * k_s in x_next and h * L_s in q.
+  s.g.setZero();
+  for (int st = 0; st < 4; ++st) {
+    s.g.noalias() += kWeights[st] * (s.jk[st].transpose() * lambda);
+    if (running) s.g += (kWeights[st] * lambda_q) * s.jl.row(st).transpose();
+  }
+  hessian.col(itf) += dh * s.g;
+  hessian.row(itf) += dh * s.g.transpose();
+
+  // Reverse sweep over the stages: mu = adjoint of k_s, nu = adjoint of X_s.
+  s.mu = (h * kWeights[3]) * lambda;
+  for (int st = 3; st >= 0; --st) {
+    const double omega = lambda_q * h * kWeights[st];  // adjoint of L_s
+    const auto z = s.z.col(st);
+    const ConstVectorRef& u = st == 0 ? ua : (st == 3 ? uc : ub);
+    ocp_->dynamics_hessian(z(0), z.segment(1, nx), u, p, s.mu, s.hf);
+    if (running) {
+      ocp_->running_cost_hessian(z, s.hl);
+      s.hf += omega * s.hl;
+    }
+    s.tmp.noalias() = s.hf * s.jz[st];
+    hessian.noalias() += s.jz[st].transpose() * s.tmp;
+    if (st == 0) break;
+    // Adjoint of X_s, then of k_{s-1} (which enters X_s = x + a_s h k_{s-1} and x_next).
+    s.nu.noalias() = s.jf[st].middleCols(1, nx).transpose() * s.mu;
+    if (running) s.nu += omega * s.gl.col(st).segment(1, nx);
+    const double a = kStageShift[st];
+    s.g.noalias() = s.jk[st - 1].transpose() * s.nu;
+    hessian.col(itf) += (a * dh) * s.g;
+    hessian.row(itf) += (a * dh) * s.g.transpose();
+    s.mu = (h * kWeights[st - 1]) * lambda + (a * h) * s.nu;
+  }
+  (void)nu;
+  (void)np;
+}
+
+}  // namespace updraft
