@@ -1,0 +1,125 @@
+#pragma once
+// Multiple shooting: every node state is an unknown and RK4 continuity is a constraint.
+//
+//   z = [X_0, ..., X_N (nx each), theta, p, tf]                       (tf is bounded to a point
+//                                                                      when the final time is fixed)
+//   minimize    J(z) = Phi(zb) + sum_k q_k                            (q_k: RK4 quadrature of L)
+//   subject to  d_k = F_k(X_k, U_k(theta, tf), p, tf) - X_{k+1} = 0   k = 0..N-1   (defects)
+//               bl <= b(zb) <= bu                                     zb = [X_0, X_N, u(0), u(tf), p, tf]
+//               cl <= c(t_k, X_k, u(t_k), p) <= cu                    k = 0..N      (path)
+//               bounds: X_0 in the initial box and the path box, X_k (k >= 1) in the path box,
+//                       theta by the parameterization, p and tf by the OCP.
+// Constraint order: defects (step by step), boundary, path (node by node).
+//
+// Derivatives are exact: a sparse constraint Jacobian (triplets with a fixed structure) and the
+// Hessian of the Lagrangian sigma J + lambda' g (lower triangle, triplets; entries with the same
+// (row, col) are to be summed, as Ipopt and Eigen's setFromTriplets do).
+//
+// Thread safety: immutable; evaluate concurrently with one Workspace per thread.
+
+#include <memory>
+#include <vector>
+
+#include "updraft/core/rk4.hpp"
+#include "updraft/core/transcription.hpp"
+
+namespace updraft {
+
+class SingleShooting;
+
+class MultipleShooting {
+ public:
+  // The map from a block's local unknowns d (a subset of z) to the input of one OCP function
+  // (the RK4 step variables, zb or a stage point): input = Jin(theta, tf) d, exact up to the
+  // bilinear control terms (a + b tf) theta.
+  struct Block {
+    struct Fixed {
+      int row, col;
+      double coef;
+    };
+    struct Control {
+      int row, col;  // input row, local column of the theta entry
+      int theta;     // index in theta
+      double a, b;
+    };
+    std::vector<int> cols;  // global indices of the local unknowns d
+    int num_inputs = 0;
+    int tf_col = 0;  // local column of tf
+    std::vector<Fixed> fixed;
+    std::vector<Control> control;
+  };
+
+  struct Workspace {
+    Vector x0, theta, p;
+    double tf = 0.0;
+    Rk4Scratch scratch;
+    Rk4StepJacobian step;
+    Vector ua, ub, uc, w, zb, zs, gin, out, lambda_x;
+    Matrix jin, hin, hloc, jloc, jb;
+  };
+
+  MultipleShooting(std::shared_ptr<const Ocp> ocp, ControlParameterization controls, int steps);
+
+  const Ocp& ocp() const { return *ocp_; }
+  const ControlParameterization& controls() const { return controls_; }
+  int steps() const { return steps_; }
+
+  int num_variables() const { return num_variables_; }
+  int num_constraints() const { return num_constraints_; }
+  const Bounds& variable_bounds() const { return variable_bounds_; }
+  const Bounds& constraint_bounds() const { return constraint_bounds_; }
+  const std::vector<std::string>& variable_names() const { return variable_names_; }
+
+  int state_index(int node) const { return node * nx_; }
+  int theta_offset() const { return theta_offset_; }
+  int p_offset() const { return p_offset_; }
+  int tf_index() const { return tf_index_; }
+  int boundary_row() const { return steps_ * nx_; }
+  int path_row(int node) const { return steps_ * nx_ + nb_ + node * nc_; }
+
+  Workspace make_workspace() const;
+
+  // z from a single-shooting vector: the nodes of its simulated trajectory.
+  Vector from_single_shooting(const SingleShooting& ss, const ConstVectorRef& v) const;
+  // The trajectory held by z (states at the nodes, controls in force there).
+  Trajectory trajectory(const ConstVectorRef& z) const;
+
+  double objective(const ConstVectorRef& z, Workspace& ws) const;
+  double objective_gradient(const ConstVectorRef& z, VectorRef gradient, Workspace& ws) const;
+  void constraints(const ConstVectorRef& z, VectorRef g, Workspace& ws) const;
+
+  // Structure of the constraint Jacobian (fixed; duplicates never occur) and its values.
+  const std::vector<int>& jacobian_rows() const { return jac_rows_; }
+  const std::vector<int>& jacobian_cols() const { return jac_cols_; }
+  void jacobian_values(const ConstVectorRef& z, VectorRef values, Workspace& ws) const;
+
+  // Lower-triangle structure of the Hessian of the Lagrangian (duplicates are summed) and values.
+  const std::vector<int>& hessian_rows() const { return hess_rows_; }
+  const std::vector<int>& hessian_cols() const { return hess_cols_; }
+  void hessian_values(const ConstVectorRef& z, double sigma, const ConstVectorRef& lambda,
+                      VectorRef values, Workspace& ws) const;
+
+ private:
+  void unpack(const ConstVectorRef& z, Workspace& ws) const;
+  void stage_controls(int k, Workspace& ws) const;
+  void fill_jin(const Block& block, const Workspace& ws, Matrix& jin) const;
+  void add_block_hessian(const Block& block, const Matrix& hin, const Vector& gin,
+                         Workspace& ws, VectorRef values, int& cursor) const;
+  void add_block_structure(const Block& block);
+
+  std::shared_ptr<const Ocp> ocp_;
+  ControlParameterization controls_;
+  int steps_;
+  int nx_, nu_, np_, nb_, nc_, nth_;
+  int theta_offset_, p_offset_, tf_index_;
+  int num_variables_, num_constraints_;
+  Bounds variable_bounds_, constraint_bounds_;
+  std::vector<std::string> variable_names_;
+  Rk4Integrator rk4_;
+  std::vector<Block> step_blocks_;
+  Block boundary_block_;
+  std::vector<Block> path_blocks_;
+  std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
+};
+
+}  // namespace updraft

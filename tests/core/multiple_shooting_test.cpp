@@ -1,0 +1,119 @@
+// The multiple-shooting transcription: constraint values against single shooting, the sparse
+// Jacobian and the Hessian of the Lagrangian against central differences.
+
+#include <gtest/gtest.h>
+
+#include "core/derivative_check.hpp"
+#include "core/test_models.hpp"
+#include "updraft/core/multiple_shooting.hpp"
+#include "updraft/core/single_shooting.hpp"
+
+namespace updraft::testing {
+namespace {
+
+struct Fixture {
+  std::shared_ptr<const AutoDiffOcp<CoupledModel>> ocp = make_coupled();
+  ControlParameterization controls{
+      {{ControlKind::kCubicHermite, 4, true}, {ControlKind::kPiecewiseConstant, 3, false}},
+      ocp->info().control_bounds,
+      ocp->info().control_rate_bounds};
+  int steps = 7;
+  MultipleShooting ms{ocp, controls, steps};
+
+  Vector point() const {
+    Vector z(ms.num_variables());
+    for (int i = 0; i < z.size(); ++i) z(i) = 0.4 * std::sin(0.9 * i + 0.3);
+    z(ms.tf_index()) = 1.4;
+    return z;
+  }
+};
+
+Matrix dense(int rows, int cols, const std::vector<int>& r, const std::vector<int>& c,
+             const Vector& v, bool symmetric_lower) {
+  Matrix m = Matrix::Zero(rows, cols);
+  for (size_t i = 0; i < r.size(); ++i) {
+    m(r[i], c[i]) += v(i);
+    if (symmetric_lower && r[i] != c[i]) m(c[i], r[i]) += v(i);
+  }
+  return m;
+}
+
+TEST(MultipleShooting, DefectsVanishOnASimulatedTrajectory) {
+  Fixture f;
+  SingleShooting ss(f.ocp, f.controls, f.steps);
+  Vector v(ss.num_variables());
+  for (int i = 0; i < v.size(); ++i) v(i) = 0.3 * std::cos(1.3 * i);
+  v(ss.layout().tf_index()) = 1.2;
+  const Vector z = f.ms.from_single_shooting(ss, v);
+  auto ws = f.ms.make_workspace();
+  Vector g(f.ms.num_constraints());
+  f.ms.constraints(z, g, ws);
+  EXPECT_LT(g.head(f.steps * 3).cwiseAbs().maxCoeff(), 1e-13);
+  auto ss_ws = ss.make_workspace();
+  const double j_single = ss.objective(v, ss_ws);
+  EXPECT_NEAR(f.ms.objective(z, ws), j_single, 1e-12);
+  EXPECT_LT((g.segment(f.ms.boundary_row(), 2) - ss_ws.b).norm(), 1e-12);
+}
+
+TEST(MultipleShooting, JacobianMatchesCentralDifferences) {
+  Fixture f;
+  const Vector z = f.point();
+  auto ws = f.ms.make_workspace();
+  Vector values(f.ms.jacobian_rows().size());
+  f.ms.jacobian_values(z, values, ws);
+  const Matrix jac = dense(f.ms.num_constraints(), f.ms.num_variables(), f.ms.jacobian_rows(),
+                           f.ms.jacobian_cols(), values, false);
+  auto g = [&](const Vector& zz) {
+    auto w2 = f.ms.make_workspace();
+    Vector out(f.ms.num_constraints());
+    f.ms.constraints(zz, out, w2);
+    return out;
+  };
+  const Matrix fd = central_jacobian(g, z);
+  expect_matrix_near(jac, fd, 1e-6, 1e-8, "dg/dz");
+  // The structure covers every non-zero.
+  Matrix pattern = Matrix::Zero(jac.rows(), jac.cols());
+  for (size_t i = 0; i < f.ms.jacobian_rows().size(); ++i)
+    pattern(f.ms.jacobian_rows()[i], f.ms.jacobian_cols()[i]) = 1.0;
+  EXPECT_EQ(((pattern.array() == 0.0) && (fd.array().abs() > 1e-9)).count(), 0);
+
+  Vector grad(z.size());
+  f.ms.objective_gradient(z, grad, ws);
+  auto j = [&](const Vector& zz) {
+    auto w2 = f.ms.make_workspace();
+    return Vector::Constant(1, f.ms.objective(zz, w2));
+  };
+  expect_matrix_near(grad.transpose(), central_jacobian(j, z), 1e-6, 1e-8, "dJ/dz");
+}
+
+TEST(MultipleShooting, LagrangianHessianMatchesCentralDifferences) {
+  Fixture f;
+  const Vector z = f.point();
+  const double sigma = 0.8;
+  Vector lambda(f.ms.num_constraints());
+  for (int i = 0; i < lambda.size(); ++i) lambda(i) = std::cos(0.7 * i + 0.2);
+  auto ws = f.ms.make_workspace();
+  Vector values(f.ms.hessian_rows().size());
+  f.ms.hessian_values(z, sigma, lambda, values, ws);
+  const Matrix hess = dense(f.ms.num_variables(), f.ms.num_variables(), f.ms.hessian_rows(),
+                            f.ms.hessian_cols(), values, true);
+  // Gradient of the Lagrangian from the exact first derivatives, then differenced.
+  auto lagrangian_gradient = [&](const Vector& zz) {
+    auto w2 = f.ms.make_workspace();
+    Vector g(zz.size());
+    f.ms.objective_gradient(zz, g, w2);
+    Vector jv(f.ms.jacobian_rows().size());
+    f.ms.jacobian_values(zz, jv, w2);
+    Vector out = sigma * g;
+    for (size_t i = 0; i < jv.size(); ++i)
+      out(f.ms.jacobian_cols()[i]) += lambda(f.ms.jacobian_rows()[i]) * jv(i);
+    return out;
+  };
+  expect_matrix_near(hess, central_jacobian(lagrangian_gradient, z), 1e-6, 1e-7,
+                     "Hessian of the Lagrangian");
+  for (size_t i = 0; i < f.ms.hessian_rows().size(); ++i)
+    ASSERT_GE(f.ms.hessian_rows()[i], f.ms.hessian_cols()[i]) << "lower triangle only";
+}
+
+}  // namespace
+}  // namespace updraft::testing
