@@ -1,0 +1,136 @@
+// The point-mass glider: exact derivatives, the energy identity of MODELS.md section 2, a steady
+// glide, and the closed-cycle transcription's adjoint gradient.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/derivative_check.hpp"
+#include "problems/glider_fixtures.hpp"
+
+namespace updraft::testing {
+namespace {
+
+// Random states spread over the thermal and the gradient layer, away from the thermal centre.
+std::vector<Vector> sample_stage_points(int count, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(-60, 60), uh(30, 80), uv(4, 20), ug(-0.6, 0.6),
+      up(-3, 3), uphi(-1.5, 1.5), ucl(-0.2, 1.2);
+  std::vector<Vector> points;
+  while (static_cast<int>(points.size()) < count) {
+    Vector z(9);
+    z << 0.0, ux(rng), ux(rng), uh(rng), uv(rng), ug(rng), up(rng), uphi(rng), ucl(rng);
+    if (std::hypot(z(1), z(2)) < 2.0) continue;
+    points.push_back(z);
+  }
+  return points;
+}
+
+class GliderDerivatives : public ::testing::TestWithParam<bool> {};
+
+TEST_P(GliderDerivatives, JacobianAndHessianMatchCentralDifferences) {
+  const bool s2 = GetParam();
+  for (double smoothing : {0.0, 0.1}) {
+    auto ocp = make_cycle_ocp(s2, smoothing);
+    const Vector none(0);
+    auto f = [&](const Vector& z) {
+      Vector out(6);
+      ocp->dynamics(z(0), z.segment(1, 6), z.segment(7, 2), none, out);
+      return out;
+    };
+    const Vector mu = (Vector(6) << 0.3, -0.7, 1.1, 0.5, -0.9, 0.2).finished();
+    auto g = [&](const Vector& z) {
+      Vector xd(6);
+      Matrix j(6, 9);
+      ocp->dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), none, xd, j);
+      return Vector(j.transpose() * mu);
+    };
+    for (const Vector& z : sample_stage_points(25, s2 ? 7 : 3)) {
+      // The exact model's kinks (gradient clamps at 40 and 70 m) are avoided by the samples only
+      // statistically; skip points within 0.01 m of them.
+      if (s2 && (std::abs(z(3) - 40.0) < 0.01 || std::abs(z(3) - 70.0) < 0.01)) continue;
+      Vector xd(6);
+      Matrix jac(6, 9);
+      ocp->dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), none, xd, jac);
+      EXPECT_LT((xd - f(z)).norm(), 1e-12);
+      expect_matrix_near(jac, central_jacobian(f, z), 1e-6, 1e-8, "glider df/dz");
+      Matrix hess(9, 9);
+      ocp->dynamics_hessian(z(0), z.segment(1, 6), z.segment(7, 2), none, mu, hess);
+      expect_matrix_near(hess, central_jacobian(g, z), 1e-6, 1e-7, "glider d2(mu'f)/dz2");
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, GliderDerivatives, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "S2" : "S1"; });
+
+TEST(Glider, EnergyIdentityHoldsExactly) {
+  for (bool s2 : {false, true}) {
+    auto ocp = make_cycle_ocp(s2);
+    const auto& model = ocp->model();
+    for (const Vector& z : sample_stage_points(50, 11)) {
+      const Eigen::Matrix<double, 6, 1> x = z.segment(1, 6);
+      const Eigen::Matrix<double, 2, 1> u = z.segment(7, 2);
+      Vector xd(6);
+      ocp->dynamics(0.0, x, u, Vector(0), xd);
+      const double edot = model.glider.gravity_mps2 * xd(kH) + x(kV) * xd(kV);
+      const GliderEnergy e = glider_energy(model.glider, model.wind, 0.0, x, u);
+      EXPECT_NEAR(edot, e.rate_by_identity, 1e-10 * std::max(1.0, std::abs(edot)));
+    }
+  }
+}
+
+TEST(Glider, SteadyGlideInStillAirIsAnEquilibrium) {
+  // Wings level, CL = 0.6: L = m g cos(gamma), D = -m g sin(gamma) gives tan(gamma) = -CD/CL and
+  // V^2 = 2 m g cos(gamma) / (rho S CL).
+  ClosedCycleModel m;
+  auto ocp = std::make_shared<ClosedCycleOcp>(m, closed_cycle_info());
+  const GliderParameters& g = m.glider;
+  const double cl = 0.6, cd = g.cd0 + g.induced_drag_factor() * cl * cl;
+  const double gamma = std::atan(-cd / cl);
+  const double v = std::sqrt(2 * g.mass_kg * g.gravity_mps2 * std::cos(gamma) /
+                             (g.air_density_kgpm3 * g.wing_area_m2 * cl));
+  Vector x(6), u(2), xd(6);
+  x << 0, 0, 50, v, gamma, 0.3;
+  u << 0.0, cl;
+  ocp->dynamics(0.0, x, u, Vector(0), xd);
+  EXPECT_NEAR(xd(kV), 0.0, 1e-12);
+  EXPECT_NEAR(xd(kGamma), 0.0, 1e-12);
+  EXPECT_NEAR(xd(kPsi), 0.0, 1e-12);
+  EXPECT_NEAR(xd(kH), v * std::sin(gamma), 1e-12);
+  // Glide ratio at this CL, and (L/D)max = 38 at CL = sqrt(CD0 / k).
+  const double cl_best = std::sqrt(g.cd0 / g.induced_drag_factor());
+  EXPECT_NEAR(cl_best / (2 * g.cd0), 38.0, 1e-9);
+  EXPECT_NEAR(g.induced_drag_factor(), 0.0173130, 1e-7);
+}
+
+TEST(ClosedCycle, AdjointGradientMatchesDifferencesOnS1AndS2) {
+  for (bool s2 : {false, true}) {
+    auto ocp = make_cycle_ocp(s2, 0.1);
+    SingleShooting ss(ocp, cycle_controls(s2), 200);
+    EXPECT_EQ(ss.num_variables(), s2 ? 55 : 36);
+    const Vector v = cycle_guess(ss, s2);
+    auto ws = ss.make_workspace();
+    Vector grad(v.size());
+    ss.objective_gradient(v, grad, ws);
+    auto obj = [&](const Vector& vv) {
+      auto w2 = ss.make_workspace();
+      return Vector::Constant(1, ss.objective(vv, w2));
+    };
+    // The objective is O(50 m): a step of 1e-4 balances truncation (O(h^2)) against round-off.
+    expect_matrix_near(grad.transpose(), central_jacobian(obj, v, 1e-4), 1e-6, 1e-8,
+                       s2 ? "S2 dJ/dv" : "S1 dJ/dv");
+    Vector b(5);
+    Matrix jb(5, v.size());
+    ss.boundary_jacobian(v, b, jb, ws);
+    auto bf = [&](const Vector& vv) {
+      auto w2 = ss.make_workspace();
+      ss.objective(vv, w2);
+      return Vector(w2.b);
+    };
+    expect_matrix_near(jb, central_jacobian(bf, v, 1e-4), 1e-6, 1e-8, s2 ? "S2 db/dv" : "S1 db/dv");
+  }
+}
+
+}  // namespace
+}  // namespace updraft::testing
