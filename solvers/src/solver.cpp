@@ -1,0 +1,282 @@
+#include "updraft/solvers/solver.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "internal.hpp"
+
+namespace updraft {
+
+bool is_usable(SolverStatus status) {
+  switch (status) {
+    case SolverStatus::kConverged:
+    case SolverStatus::kBudgetExhausted:
+    case SolverStatus::kTimeLimitReached:
+    case SolverStatus::kStalled:
+    case SolverStatus::kLineSearchFailed:
+    case SolverStatus::kUserStopped:
+      return true;
+    case SolverStatus::kInvalidOptions:
+    case SolverStatus::kInvalidProblem:
+    case SolverStatus::kEvaluationError:
+      return false;
+  }
+  return false;
+}
+
+const char* to_string(SolverStatus status) {
+  switch (status) {
+    case SolverStatus::kConverged:
+      return "CONVERGED";
+    case SolverStatus::kBudgetExhausted:
+      return "BUDGET_EXHAUSTED";
+    case SolverStatus::kTimeLimitReached:
+      return "TIME_LIMIT_REACHED";
+    case SolverStatus::kStalled:
+      return "STALLED";
+    case SolverStatus::kLineSearchFailed:
+      return "LINE_SEARCH_FAILED";
+    case SolverStatus::kUserStopped:
+      return "USER_STOPPED";
+    case SolverStatus::kInvalidOptions:
+      return "INVALID_OPTIONS";
+    case SolverStatus::kInvalidProblem:
+      return "INVALID_PROBLEM";
+    case SolverStatus::kEvaluationError:
+      return "EVALUATION_ERROR";
+  }
+  return "UNKNOWN";
+}
+
+void CommonOptions::validate() const {
+  internal::require(verbosity >= 0, "CommonOptions.verbosity", ">= 0", verbosity);
+  internal::require(max_wall_time_s > 0.0, "CommonOptions.max_wall_time_s", "> 0", max_wall_time_s);
+}
+
+std::string SolverResult::brief_report() const {
+  std::ostringstream os;
+  os.precision(10);
+  os << solver_name << ": " << to_string(status);
+  if (!message.empty()) os << " (" << message << ")";
+  os << ", objective = " << objective << ", iterations = " << iterations
+     << ", cost evals = " << cost_evals << ", gradient evals = " << grad_evals
+     << ", time = " << wall_time_s << " s";
+  return os.str();
+}
+
+// Forwards to the user's problem and counts the calls (atomics: PSO evaluates concurrently).
+class SolveContext::CountingProblem : public BoxProblem {
+ public:
+  explicit CountingProblem(const BoxProblem& inner) : inner_(inner) {}
+  int num_variables() const override { return inner_.num_variables(); }
+  const Bounds& bounds() const override { return inner_.bounds(); }
+  double value(const ConstVectorRef& v) const override {
+    cost_evals_.fetch_add(1, std::memory_order_relaxed);
+    return inner_.value(v);
+  }
+  double value_and_gradient(const ConstVectorRef& v, VectorRef g) const override {
+    grad_evals_.fetch_add(1, std::memory_order_relaxed);
+    return inner_.value_and_gradient(v, g);
+  }
+  bool has_gradient() const override { return inner_.has_gradient(); }
+  std::string variable_name(int i) const override { return inner_.variable_name(i); }
+
+  long cost_evals() const { return cost_evals_.load(); }
+  long grad_evals() const { return grad_evals_.load(); }
+
+ private:
+  const BoxProblem& inner_;
+  mutable std::atomic<long> cost_evals_{0};
+  mutable std::atomic<long> grad_evals_{0};
+};
+
+SolveContext::SolveContext(const BoxProblem& problem, const CommonOptions& options)
+    : counting_(std::make_unique<CountingProblem>(problem)),
+      options_(options),
+      start_(std::chrono::steady_clock::now()) {}
+
+SolveContext::~SolveContext() = default;
+
+const BoxProblem& SolveContext::problem() const { return *counting_; }
+
+double SolveContext::elapsed_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+long SolveContext::cost_evals() const { return counting_->cost_evals(); }
+long SolveContext::grad_evals() const { return counting_->grad_evals(); }
+
+void SolveContext::log(int level, const std::string& line) const {
+  if (options_.verbosity < level) return;
+  if (options_.log_sink) {
+    options_.log_sink(line);
+  } else {
+    std::cerr << line << '\n';
+  }
+}
+
+bool SolveContext::report(double objective, double projected_gradient_norm,
+                          const std::string& phase) {
+  IterationRecord record;
+  record.iteration = static_cast<int>(history_.size());
+  record.objective = objective;
+  record.projected_gradient_norm = projected_gradient_norm;
+  record.cost_evals = cost_evals();
+  record.grad_evals = grad_evals();
+  record.elapsed_s = elapsed_s();
+  record.phase = phase;
+  history_.push_back(record);
+  if (options_.verbosity >= 2) {
+    std::ostringstream os;
+    os.precision(12);
+    os << "[" << phase << "] record " << record.iteration << " J = " << objective
+       << " |pg| = " << projected_gradient_norm << " evals = " << record.cost_evals << "/"
+       << record.grad_evals << " t = " << record.elapsed_s << " s";
+    log(2, os.str());
+  }
+  if (stopped_) return false;
+  if (options_.callback && !options_.callback(history_.back())) {
+    stopped_ = true;
+    stop_status_ = SolverStatus::kUserStopped;
+    return false;
+  }
+  if (record.elapsed_s > options_.max_wall_time_s) {
+    stopped_ = true;
+    stop_status_ = SolverStatus::kTimeLimitReached;
+    return false;
+  }
+  return true;
+}
+
+std::string SolveContext::stop_message() const {
+  if (!stopped_) return {};
+  return stop_status_ == SolverStatus::kUserStopped ? "stopped by the progress callback"
+                                                    : "wall-time limit reached";
+}
+
+namespace {
+
+// Empty if the problem and guess are acceptable, else the reason.
+std::string check_basic(const BoxProblem& problem, const Vector& guess) {
+  std::ostringstream os;
+  const int n = problem.num_variables();
+  if (n < 1) {
+    os << "num_variables must be >= 1, got " << n;
+    return os.str();
+  }
+  const Bounds& b = problem.bounds();
+  if (b.lower.size() != n || b.upper.size() != n) {
+    os << "bounds have sizes " << b.lower.size() << "/" << b.upper.size() << ", expected " << n;
+    return os.str();
+  }
+  for (int i = 0; i < n; ++i) {
+    if (std::isnan(b.lower[i]) || std::isnan(b.upper[i]) || b.lower[i] > b.upper[i] ||
+        b.lower[i] == std::numeric_limits<double>::infinity() ||
+        b.upper[i] == -std::numeric_limits<double>::infinity()) {
+      os << "inconsistent bounds for " << problem.variable_name(i) << ": [" << b.lower[i] << ", "
+         << b.upper[i] << "]";
+      return os.str();
+    }
+  }
+  if (guess.size() != n) {
+    os << "initial guess has size " << guess.size() << ", expected " << n;
+    return os.str();
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(guess[i])) {
+      os << "initial guess component " << problem.variable_name(i) << " is not finite (" << guess[i]
+         << ")";
+      return os.str();
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+SolverResult Solver::solve(const BoxProblem& problem, const Vector& initial_guess) const {
+  SolverResult result;
+  result.solver_name = name();
+  result.solution = initial_guess;
+  const auto start = std::chrono::steady_clock::now();
+  auto finish = [&](SolverResult r) {
+    r.solver_name = name();
+    r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+  };
+
+  try {
+    common_.validate();
+    validate_options();
+  } catch (const std::invalid_argument& e) {
+    result.status = SolverStatus::kInvalidOptions;
+    result.message = e.what();
+    return finish(std::move(result));
+  }
+
+  std::string problem_error = check_basic(problem, initial_guess);
+  if (problem_error.empty()) problem_error = check_problem(problem);
+  if (!problem_error.empty()) {
+    result.status = SolverStatus::kInvalidProblem;
+    result.message = problem_error;
+    return finish(std::move(result));
+  }
+
+  const Bounds& bounds = problem.bounds();
+  Vector guess = project_onto_bounds(bounds, initial_guess);
+  std::string note;
+  if (guess != initial_guess) note = "initial guess projected onto the bounds";
+  result.solution = guess;
+
+  SolveContext context(problem, common_);
+  try {
+    context.initial_objective_ = context.problem().value(guess);
+  } catch (const std::exception& e) {
+    result.status = SolverStatus::kEvaluationError;
+    result.message = std::string("evaluation failed at the initial guess: ") + e.what();
+    result.cost_evals = context.cost_evals();
+    return finish(std::move(result));
+  } catch (...) {
+    result.status = SolverStatus::kEvaluationError;
+    result.message = "evaluation failed at the initial guess: unknown exception";
+    result.cost_evals = context.cost_evals();
+    return finish(std::move(result));
+  }
+  if (!std::isfinite(context.initial_objective_)) {
+    std::ostringstream os;
+    os << "objective at the initial guess is not finite (" << context.initial_objective_ << ")";
+    result.status = SolverStatus::kInvalidProblem;
+    result.message = os.str();
+    result.objective = context.initial_objective_;
+    result.cost_evals = context.cost_evals();
+    return finish(std::move(result));
+  }
+
+  std::string failure;
+  try {
+    SolverResult r = do_solve(context.problem(), guess, context);
+    result = std::move(r);
+  } catch (const std::exception& e) {
+    failure = e.what();
+  } catch (...) {
+    failure = "unknown exception";
+  }
+  if (!failure.empty()) {
+    result = SolverResult{};
+    result.status = SolverStatus::kEvaluationError;
+    result.message = "evaluation failed: " + failure;
+    result.solution = guess;
+    result.objective = context.initial_objective_;
+  }
+  if (!note.empty()) result.message = result.message.empty() ? note : result.message + "; " + note;
+  result.cost_evals = context.cost_evals();
+  result.grad_evals = context.grad_evals();
+  result.history = std::move(context.history_);
+  result = finish(std::move(result));
+  context.log(1, result.brief_report());
+  return result;
+}
+
+}  // namespace updraft
