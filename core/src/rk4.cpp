@@ -32,6 +32,17 @@ void Rk4Scratch::resize(const OcpDimensions& d) {
   g.resize(m);
 }
 
+void Rk4StepRecord::resize(const OcpDimensions& d) {
+  if (kval.rows() == d.nx && gl.rows() == d.nz()) return;
+  for (auto& j : jf) j.resize(d.nx, d.nz());
+  kval.resize(d.nx, 4);
+  gl.setZero(d.nz(), 4);
+  lval.setZero(4);
+  zeta.resize(d.nz());
+  mu.resize(d.nx);
+  nu.resize(d.nx);
+}
+
 Rk4Integrator::Rk4Integrator(const Ocp* ocp, int steps)
     : ocp_(ocp), steps_(steps), dims_(ocp->dimensions()), layout_(dims_) {
   if (steps <= 0) throw std::invalid_argument("Rk4Integrator: steps must be > 0");
@@ -68,6 +79,75 @@ void Rk4Integrator::step(int k, double tf, const ConstVectorRef& x, const ConstV
     }
   }
   if (quadrature != nullptr) *quadrature = q;
+}
+
+void Rk4Integrator::step_record(int k, double tf, const ConstVectorRef& x,
+                                const ConstVectorRef& ua, const ConstVectorRef& ub,
+                                const ConstVectorRef& uc, const ConstVectorRef& p,
+                                VectorRef x_next, double* quadrature, Rk4StepRecord& rec,
+                                Rk4Scratch& s) const {
+  s.resize(dims_);
+  rec.resize(dims_);
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  const double h = tf / steps_;
+  const double t0 = k * h;
+  const bool running = ocp_->has_running_cost();
+  rec.tf = tf;
+  x_next = x;
+  double q = 0.0;
+  for (int st = 0; st < 4; ++st) {
+    auto z = s.z.col(st);
+    const ConstVectorRef& u = st == 0 ? ua : (st == 3 ? uc : ub);
+    z(0) = t0 + kNodes[st] * h;
+    if (st == 0)
+      z.segment(1, nx) = x;
+    else
+      z.segment(1, nx) = x + (kStageShift[st] * h) * rec.kval.col(st - 1);
+    z.segment(1 + nx, nu) = u;
+    z.segment(1 + nx + nu, np) = p;
+    auto kcol = rec.kval.col(st);
+    ocp_->dynamics_jacobian(z(0), z.segment(1, nx), u, p, kcol, rec.jf[st]);
+    x_next += (kWeights[st] * h) * rec.kval.col(st);
+    if (running) {
+      auto gcol = rec.gl.col(st);
+      rec.lval(st) = ocp_->running_cost_gradient(z, gcol);
+      q += kWeights[st] * h * rec.lval(st);
+    }
+  }
+  if (quadrature != nullptr) *quadrature = q;
+}
+
+void Rk4Integrator::step_adjoint(int k, const Rk4StepRecord& rec, const ConstVectorRef& lambda,
+                                 double lambda_q, VectorRef adjoint,
+                                 Rk4StepRecord& sr) const {
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  const double h = rec.tf / steps_;
+  const double dh = 1.0 / steps_;
+  const bool running = ocp_->has_running_cost() && lambda_q != 0.0;
+  const int u_offset[4] = {layout_.ua, layout_.ub, layout_.ub, layout_.uc};
+  adjoint.setZero();
+  adjoint.segment(layout_.x, nx) = lambda;
+  double gtf = 0.0;
+  for (int st = 0; st < 4; ++st) {
+    gtf += dh * kWeights[st] * lambda.dot(rec.kval.col(st));
+    if (running) gtf += dh * kWeights[st] * lambda_q * rec.lval(st);
+  }
+  Vector& mu = sr.mu;
+  Vector& zeta = sr.zeta;
+  mu = (h * kWeights[3]) * lambda;
+  for (int st = 3; st >= 0; --st) {
+    zeta.noalias() = rec.jf[st].transpose() * mu;
+    if (running) zeta += (lambda_q * h * kWeights[st]) * rec.gl.col(st);
+    gtf += zeta(0) * (k + kNodes[st]) * dh;
+    adjoint.segment(layout_.x, nx) += zeta.segment(1, nx);
+    adjoint.segment(u_offset[st], nu) += zeta.segment(1 + nx, nu);
+    adjoint.segment(layout_.p, np) += zeta.segment(1 + nx + nu, np);
+    if (st == 0) break;
+    const double a = kStageShift[st];
+    gtf += a * dh * zeta.segment(1, nx).dot(rec.kval.col(st - 1));
+    mu = (h * kWeights[st - 1]) * lambda + (a * h) * zeta.segment(1, nx);
+  }
+  adjoint(layout_.tf) = gtf;
 }
 
 void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
@@ -108,11 +188,11 @@ void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
 
     auto kcol = s.kval.col(st);
     ocp_->dynamics_jacobian(t, z.segment(1, nx), u, p, kcol, s.jf[st]);
-    s.jk[st].noalias() = s.jf[st] * jz;
+    s.jk[st].noalias() = s.jf[st].lazyProduct(jz);
     if (running) {
       auto gcol = s.gl.col(st);
       s.lval(st) = ocp_->running_cost_gradient(z, gcol);
-      s.jl.row(st).noalias() = s.gl.col(st).transpose() * jz;
+      s.jl.row(st).noalias() = s.gl.col(st).transpose().lazyProduct(jz);
     } else {
       s.lval(st) = 0.0;
     }
@@ -177,8 +257,8 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
       ocp_->running_cost_hessian(z, s.hl);
       s.hf += omega * s.hl;
     }
-    s.tmp.noalias() = s.hf * s.jz[st];
-    hessian.noalias() += s.jz[st].transpose() * s.tmp;
+    s.tmp.noalias() = s.hf.lazyProduct(s.jz[st]);
+    hessian.noalias() += s.jz[st].transpose().lazyProduct(s.tmp);
     if (st == 0) break;
     // Adjoint of X_s, then of k_{s-1} (which enters X_s = x + a_s h k_{s-1} and x_next).
     s.nu.noalias() = s.jf[st].middleCols(1, nx).transpose() * s.mu;

@@ -21,11 +21,9 @@ SingleShooting::Workspace SingleShooting::make_workspace() const {
   ws.p.resize(d.np);
   ws.states.resize(d.nx, steps_ + 1);
   ws.quadrature.resize(steps_);
-  ws.steps.resize(steps_);
-  for (auto& s : ws.steps) {
-    s.x_next.resize(d.nx);
-    s.jacobian.resize(d.nx + 1, rk4_.layout().size);
-  }
+  ws.records.resize(steps_);
+  for (auto& r : ws.records) r.resize(d);
+  ws.adjoint_scratch.resize(d);
   ws.scratch.resize(d);
   ws.ua.resize(d.nu);
   ws.ub.resize(d.nu);
@@ -57,10 +55,8 @@ void SingleShooting::forward(const ConstVectorRef& v, bool with_jacobians, Works
     controls_.evaluate(ws.theta, tf, tau_mid, tau_mid, ws.ub);
     controls_.evaluate(ws.theta, tf, (k + 1) / n, tau_mid, ws.uc);
     if (with_jacobians) {
-      auto& sj = ws.steps[k];
-      rk4_.step_jacobian(k, tf, ws.states.col(k), ws.ua, ws.ub, ws.uc, ws.p, sj, ws.scratch);
-      ws.states.col(k + 1) = sj.x_next;
-      ws.quadrature(k) = sj.quadrature;
+      rk4_.step_record(k, tf, ws.states.col(k), ws.ua, ws.ub, ws.uc, ws.p, ws.states.col(k + 1),
+                       &ws.quadrature(k), ws.records[k], ws.scratch);
     } else {
       rk4_.step(k, tf, ws.states.col(k), ws.ua, ws.ub, ws.uc, ws.p, ws.states.col(k + 1),
                 &ws.quadrature(k), ws.scratch);
@@ -132,9 +128,7 @@ void SingleShooting::backward(double objective_weight, Workspace& ws, VectorRef 
   };
 
   for (int k = steps_ - 1; k >= 0; --k) {
-    const Matrix& jac = ws.steps[k].jacobian;
-    ws.row.noalias() = jac.topRows(d.nx).transpose() * ws.lambda;
-    if (objective_weight != 0.0) ws.row += objective_weight * jac.row(d.nx).transpose();
+    rk4_.step_adjoint(k, ws.records[k], ws.lambda, objective_weight, ws.row, ws.adjoint_scratch);
     const double tau_mid = (k + 0.5) / n;
     chain_controls(ws.row.segment(sl.ua, d.nu), k / n, tau_mid);
     chain_controls(ws.row.segment(sl.ub, d.nu), tau_mid, tau_mid);

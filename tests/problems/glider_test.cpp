@@ -134,3 +134,25 @@ TEST(ClosedCycle, AdjointGradientMatchesDifferencesOnS1AndS2) {
 
 }  // namespace
 }  // namespace updraft::testing
+
+namespace updraft::testing {
+namespace {
+
+TEST(Glider, AnalyticJacobianEqualsAutomaticDifferentiation) {
+  for (bool s2 : {false, true})
+    for (double smoothing : {0.0, 0.1}) {
+      auto ocp = make_cycle_ocp(s2, smoothing);
+      const AutoDiffOcp<ClosedCycleModel> ad(ocp->model(), ocp->info());
+      for (const Vector& z : sample_stage_points(40, 5)) {
+        Vector xa(6), xb(6);
+        Matrix ja(6, 9), jb(6, 9);
+        ocp->dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), xa, ja);
+        ad.dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), xb, jb);
+        EXPECT_LT((xa - xb).norm(), 1e-12 * (1.0 + xb.norm()));
+        expect_matrix_near(ja, jb, 1e-11, 1e-13, "analytic vs AD Jacobian");
+      }
+    }
+}
+
+}  // namespace
+}  // namespace updraft::testing

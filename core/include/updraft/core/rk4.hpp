@@ -54,6 +54,19 @@ struct Rk4Scratch {
   void resize(const OcpDimensions& d);
 };
 
+// What a forward step keeps for a later adjoint (vector-Jacobian) sweep: the stage Jacobians of f
+// and gradients of L. Sized on first use; no allocation afterwards.
+struct Rk4StepRecord {
+  Matrix jf[4];  // nx x nz
+  Matrix kval;   // nx x 4
+  Matrix gl;     // nz x 4
+  Vector lval;   // 4
+  Vector zeta;   // nz, scratch
+  Vector mu, nu; // nx, scratch
+  double tf = 0.0;
+  void resize(const OcpDimensions& d);
+};
+
 class Rk4Integrator {
  public:
   static constexpr double kNodes[4] = {0.0, 0.5, 0.5, 1.0};    // c_s
@@ -73,6 +86,15 @@ class Rk4Integrator {
   void step_jacobian(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
                      const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
                      Rk4StepJacobian& out, Rk4Scratch& s) const;
+
+  // One step that records what step_adjoint() needs. Returns x_next and the quadrature.
+  void step_record(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+                   const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
+                   VectorRef x_next, double* quadrature, Rk4StepRecord& rec, Rk4Scratch& s) const;
+  // Reverse sweep through a recorded step: the gradient with respect to w of
+  // lambda' x_next + lambda_q q (writes all m entries of adjoint).
+  void step_adjoint(int k, const Rk4StepRecord& rec, const ConstVectorRef& lambda,
+                    double lambda_q, VectorRef adjoint, Rk4StepRecord& scratch_rec) const;
 
   // Hessian (m x m) of lambda' x_next + lambda_q q with respect to w.
   void step_hessian(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,

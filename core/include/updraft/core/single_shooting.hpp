@@ -27,7 +27,8 @@ class SingleShooting {
     double tf = 0.0;
     Matrix states;                       // nx x (N + 1)
     Vector quadrature;                   // running-cost integral per step
-    std::vector<Rk4StepJacobian> steps;  // per step, filled by gradient evaluations
+    std::vector<Rk4StepRecord> records;  // per step, filled by gradient evaluations
+    Rk4StepRecord adjoint_scratch;
     Rk4Scratch scratch;
     Vector ua, ub, uc;                   // stage controls of the current step
     Vector zb, zb_gradient, b, lambda, row, grad_theta, grad_p;

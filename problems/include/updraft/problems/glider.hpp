@@ -120,7 +120,25 @@ struct ClosedCycleModel {
                         Vec<T, 0>&) const {}
 };
 
-using ClosedCycleOcp = AutoDiffOcp<ClosedCycleModel>;
+// f and its Jacobian with respect to z = [t, x, u] (6 x 9), analytically: the wind and its
+// derivatives up to second order in (r, t) come from one forward-mode pass of the wind model over
+// (x, y, h, t); everything else is differentiated by hand. Equal to the automatic-differentiation
+// Jacobian to rounding (tested) and several times faster.
+void glider_dynamics_jacobian(const GliderParameters& g, const WindField& wind, double t,
+                              const Eigen::Matrix<double, 6, 1>& x,
+                              const Eigen::Matrix<double, 2, 1>& u,
+                              Eigen::Ref<Eigen::Matrix<double, 6, 1>> xdot,
+                              Eigen::Ref<Eigen::Matrix<double, 6, 9>> jacobian);
+
+// The closed-cycle OCP: AutoDiffOcp<ClosedCycleModel> with the analytic first-order dynamics
+// Jacobian (second derivatives stay with automatic differentiation).
+class ClosedCycleOcp : public AutoDiffOcp<ClosedCycleModel> {
+ public:
+  using AutoDiffOcp<ClosedCycleModel>::AutoDiffOcp;
+  void dynamics_jacobian(double t, const ConstVectorRef& x, const ConstVectorRef& u,
+                         const ConstVectorRef& p, VectorRef xdot,
+                         MatrixRef jacobian) const override;
+};
 
 // State and control names in the order of GliderState / GliderControl.
 const std::vector<std::string>& glider_state_names();

@@ -1,0 +1,145 @@
+// Speed of the foundation on S1 (Allen thermal, 200 RK4 steps, 36 unknowns): one dynamics
+// evaluation, its Jacobian and Hessian, one RK4 step with Jacobians, a 200-step simulation, the
+// objective with its adjoint gradient, the same gradient by central differences, and the
+// multiple-shooting Jacobian and Lagrangian Hessian.
+
+#include <benchmark/benchmark.h>
+
+#include "problems/glider_fixtures.hpp"
+#include "updraft/core/multiple_shooting.hpp"
+
+namespace updraft::testing {
+namespace {
+
+struct S1 {
+  std::shared_ptr<const ClosedCycleOcp> ocp = make_cycle_ocp(false);
+  SingleShooting ss{ocp, cycle_controls(false), 200};
+  Vector v = cycle_guess(ss, false);
+};
+
+const S1& s1() {
+  static const S1 instance;
+  return instance;
+}
+
+Vector sample_state() { return (Vector(6) << 5.0, 20.0, 50.0, 9.0, 0.05, 0.3).finished(); }
+
+void BM_Dynamics(benchmark::State& state) {
+  const auto& p = s1();
+  const Vector x = sample_state(), u = Eigen::Vector2d(0.7, 1.0), none(0);
+  Vector xd(6);
+  for (auto _ : state) {
+    p.ocp->dynamics(0.0, x, u, none, xd);
+    benchmark::DoNotOptimize(xd.data());
+  }
+}
+BENCHMARK(BM_Dynamics);
+
+void BM_DynamicsJacobian(benchmark::State& state) {
+  const auto& p = s1();
+  const Vector x = sample_state(), u = Eigen::Vector2d(0.7, 1.0), none(0);
+  Vector xd(6);
+  Matrix j(6, 9);
+  for (auto _ : state) {
+    p.ocp->dynamics_jacobian(0.0, x, u, none, xd, j);
+    benchmark::DoNotOptimize(j.data());
+  }
+}
+BENCHMARK(BM_DynamicsJacobian);
+
+void BM_DynamicsHessian(benchmark::State& state) {
+  const auto& p = s1();
+  const Vector x = sample_state(), u = Eigen::Vector2d(0.7, 1.0), none(0);
+  const Vector mu = Vector::Constant(6, 0.5);
+  Matrix h(9, 9);
+  for (auto _ : state) {
+    p.ocp->dynamics_hessian(0.0, x, u, none, mu, h);
+    benchmark::DoNotOptimize(h.data());
+  }
+}
+BENCHMARK(BM_DynamicsHessian);
+
+void BM_Rk4StepWithJacobians(benchmark::State& state) {
+  const auto& p = s1();
+  Rk4Integrator rk4(p.ocp.get(), 200);
+  Rk4Scratch scratch;
+  Rk4StepJacobian out;
+  const Vector x = sample_state(), u = Eigen::Vector2d(0.7, 1.0), none(0);
+  for (auto _ : state) {
+    rk4.step_jacobian(10, 6.0, x, u, u, u, none, out, scratch);
+    benchmark::DoNotOptimize(out.jacobian.data());
+  }
+}
+BENCHMARK(BM_Rk4StepWithJacobians);
+
+void BM_S1Simulation200Steps(benchmark::State& state) {
+  const auto& p = s1();
+  auto ws = p.ss.make_workspace();
+  for (auto _ : state) benchmark::DoNotOptimize(p.ss.objective(p.v, ws));
+}
+BENCHMARK(BM_S1Simulation200Steps);
+
+void BM_S1ObjectiveAndAdjointGradient(benchmark::State& state) {
+  const auto& p = s1();
+  auto ws = p.ss.make_workspace();
+  Vector g(p.v.size());
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p.ss.objective_gradient(p.v, g, ws));
+    benchmark::DoNotOptimize(g.data());
+  }
+}
+BENCHMARK(BM_S1ObjectiveAndAdjointGradient);
+
+void BM_S1GradientByCentralDifferences(benchmark::State& state) {
+  const auto& p = s1();
+  auto ws = p.ss.make_workspace();
+  Vector g(p.v.size()), v = p.v;
+  for (auto _ : state) {
+    for (int i = 0; i < v.size(); ++i) {
+      const double h = 1e-5 * std::max(1.0, std::abs(v(i)));
+      const double vi = v(i);
+      v(i) = vi + h;
+      const double jp = p.ss.objective(v, ws);
+      v(i) = vi - h;
+      const double jm = p.ss.objective(v, ws);
+      v(i) = vi;
+      g(i) = (jp - jm) / (2 * h);
+    }
+    benchmark::DoNotOptimize(g.data());
+  }
+}
+BENCHMARK(BM_S1GradientByCentralDifferences);
+
+void BM_S1MultipleShootingJacobian(benchmark::State& state) {
+  const auto& p = s1();
+  MultipleShooting ms(p.ocp, cycle_controls(false), 200);
+  const Vector z = ms.from_single_shooting(p.ss, p.v);
+  auto ws = ms.make_workspace();
+  Vector values(ms.jacobian_rows().size());
+  for (auto _ : state) {
+    ms.jacobian_values(z, values, ws);
+    benchmark::DoNotOptimize(values.data());
+  }
+  state.counters["nnz"] = static_cast<double>(values.size());
+}
+BENCHMARK(BM_S1MultipleShootingJacobian);
+
+void BM_S1MultipleShootingLagrangianHessian(benchmark::State& state) {
+  const auto& p = s1();
+  MultipleShooting ms(p.ocp, cycle_controls(false), 200);
+  const Vector z = ms.from_single_shooting(p.ss, p.v);
+  const Vector lambda = Vector::Constant(ms.num_constraints(), 0.1);
+  auto ws = ms.make_workspace();
+  Vector values(ms.hessian_rows().size());
+  for (auto _ : state) {
+    ms.hessian_values(z, 1.0, lambda, values, ws);
+    benchmark::DoNotOptimize(values.data());
+  }
+  state.counters["nnz"] = static_cast<double>(values.size());
+}
+BENCHMARK(BM_S1MultipleShootingLagrangianHessian);
+
+}  // namespace
+}  // namespace updraft::testing
+
+BENCHMARK_MAIN();
