@@ -10,3 +10,12 @@ target_link_libraries(updraft_problems PUBLIC updraft_core PRIVATE tomlplusplus:
 install(TARGETS updraft_problems EXPORT updraftTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The builtin scenarios (problems/scenarios/*.toml), embedded so an installed updraft works anywhere.
+include(${PROJECT_SOURCE_DIR}/cmake/EmbedScenarios.cmake)
+set(UPDRAFT_SCENARIO_FILES S1 S2 M1 M2 M3)
+list(TRANSFORM UPDRAFT_SCENARIO_FILES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/)
+list(TRANSFORM UPDRAFT_SCENARIO_FILES APPEND .toml)
+updraft_embed_scenarios(updraft_problems ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
+                        ${UPDRAFT_SCENARIO_FILES})
+target_include_directories(updraft_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

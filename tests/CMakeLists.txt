@@ -15,3 +15,17 @@ foreach(module core problems solvers apps)
     gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
 endforeach()
+# The conformance suite of the NLP backends lives in solvers_tests.
+if(TARGET solvers_tests AND TARGET updraft_backends)
+  target_link_libraries(solvers_tests PRIVATE updraft_backends)
+endif()
+if(TARGET apps_tests AND TARGET updraft)
+  add_dependencies(apps_tests updraft)
+endif()
+
+# The installed package: a separate project finds and links it.
+add_test(NAME consumer.installed_package
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-test -P
+                 ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(consumer.installed_package PROPERTIES TIMEOUT 600)

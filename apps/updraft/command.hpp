@@ -1,0 +1,38 @@
+#pragma once
+// Subcommands of the `updraft` program. Each subcommand lives in its own cmd_<name>.cpp and
+// registers itself on the CLI11 app through an add_<name>_command() function listed in main.cpp;
+// the registered callback stores the work to run after parsing in `Runner`.
+//
+// Exit codes: 0 success, 1 internal numerical failure, 2 bad input (usage, scenario file, output
+// path). Errors are reported by main() as one line "updraft: error: ..." on stderr.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <stdexcept>
+
+namespace updraft::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitNumerical = 1;
+inline constexpr int kExitUsage = 2;
+
+// Bad input that CLI11 cannot detect (bad output directory, inconsistent options): exit 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The numerics failed (non-finite trajectory, solver breakdown): exit 1.
+class NumericalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The work a parsed subcommand runs; returns the exit code.
+using Runner = std::function<int()>;
+
+void add_scenarios_command(CLI::App& app, Runner& run);
+void add_show_command(CLI::App& app, Runner& run);
+void add_simulate_command(CLI::App& app, Runner& run);
+
+}  // namespace updraft::cli

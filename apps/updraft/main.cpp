@@ -1,0 +1,77 @@
+// updraft: command-line front end of the optimal-control toolkit for autonomous soaring.
+
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "command.hpp"
+#include "updraft/problems/scenario.hpp"
+
+#ifndef UPDRAFT_VERSION
+#define UPDRAFT_VERSION "unknown"
+#endif
+
+namespace {
+
+std::string one_line(std::string s) {
+  for (char& c : s) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+int report(int code, const std::string& message) {
+  std::cerr << "updraft: error: " << one_line(message) << "\n";
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace updraft::cli;
+  CLI::App app{"updraft: optimal soaring trajectories for a small autonomous glider", "updraft"};
+  app.set_version_flag("--version", "updraft " UPDRAFT_VERSION);
+  app.require_subcommand(1);
+  app.fallthrough(false);
+
+  Runner run;
+  add_scenarios_command(app, run);
+  add_show_command(app, run);
+  add_simulate_command(app, run);
+
+  // CLI11 reports an unknown subcommand as "A subcommand is required"; name it instead.
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.empty() || arg[0] == '-') continue;
+    bool known = false;
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      known = known || sub->get_name() == arg;
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      return report(kExitUsage, "unknown subcommand '" + arg + "' (expected one of " + names +
+                                    "; see 'updraft --help')");
+    }
+    break;
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    return report(kExitUsage, std::string(e.what()) + " (see 'updraft --help')");
+  }
+  if (!run) return report(kExitUsage, "no subcommand given (see 'updraft --help')");
+  try {
+    return run();
+  } catch (const updraft::ScenarioError& e) {
+    return report(kExitUsage, e.what());
+  } catch (const UsageError& e) {
+    return report(kExitUsage, e.what());
+  } catch (const NumericalError& e) {
+    return report(kExitNumerical, e.what());
+  } catch (const std::exception& e) {
+    return report(kExitNumerical, std::string("internal error: ") + e.what());
+  }
+}

@@ -1,0 +1,115 @@
+#pragma once
+// Scenario files: the problems of ../shared/spec/MODELS.md sections 4 and 5 (S1, S2, M1, M2, M3)
+// and user-written variants, as TOML, with a strict loader and a builder that turns a scenario into
+// an Ocp plus a control parameterization and an initial guess for SingleShooting.
+//
+// Units: SI everywhere (m, s, kg, m/s, rad). Scenario files may give angles in degrees only in keys
+// whose name says so (`bank_max_deg`, `psi0_deg`, `rates_deg_s`, ...); the loaded Scenario holds
+// radians. The file format (every key, its unit and default) is documented at the top of
+// problems/src/scenario.cpp and by the builtin files in problems/scenarios/.
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "updraft/core/control_parameterization.hpp"
+#include "updraft/core/ocp.hpp"
+#include "updraft/problems/glider.hpp"
+#include "updraft/problems/wind.hpp"
+
+namespace updraft {
+
+// A scenario that cannot be loaded. what() is one line: "<file>: <key path>: <problem>, got
+// <value>" (or "<file>:<line>:<column>: <TOML syntax error>").
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class ScenarioKind { kClosedCycle, kRecedingHorizon };
+
+// "closed_cycle" / "receding_horizon".
+std::string to_string(ScenarioKind kind);
+std::string to_string(CycleObjective objective);
+
+// Closed-cycle problem of MODELS.md section 4.
+struct ClosedCycleSpec {
+  double heading_change_rad = 0.0;  // psi(tf) - psi(0)
+  CycleObjective objective = CycleObjective::kAltitudeGain;
+  int steps = 200;                           // RK4 steps per cycle
+  std::vector<ControlChannelSpec> channels;  // [phi, CL]
+  Bounds initial_state_bounds;               // x(0) box, 6 states (SI, rad)
+  double tf_min_s = 2.0;
+  double tf_max_s = 20.0;
+  // Initial guess: full initial state, cycle time and control parameters theta (laid out as by
+  // ControlParameterization: channel by channel, Hermite node by node [value, rate (1/s)]).
+  Vector guess_x0;
+  double guess_tf_s = 0.0;
+  Vector guess_theta;
+};
+
+// Receding-horizon problem of MODELS.md section 5.
+struct RecedingHorizonSpec {
+  double horizon_s = 10.0;
+  double update_interval_s = 0.05;
+  int steps = 200;  // RK4 steps per horizon; horizon_s == steps * update_interval_s
+  double duration_s = 60.0;
+  Vector start_state;  // 6 states (SI, rad)
+  // Stage cost in energy height (m): potential_weight (h0 - h_i) + kinetic_weight (V0^2 - V_i^2)/2g
+  // + core_distance_weight_per_m2 * (squared horizontal distance to the first thermal's centre)
+  // + 0.5 du' diag(rate_weight) du, du = u_i - u_{i-1} per update (phi in rad, CL),
+  // - barrier_weight * [log(V - V_min) + log(V_max - V)].
+  double potential_weight = 1.0;
+  double kinetic_weight = 1.0;
+  double core_distance_weight_per_m2 = 0.0;
+  Eigen::Vector2d rate_weight = Eigen::Vector2d::Zero();     // [m/rad^2, m]
+  double barrier_weight = 0.0;                               // m
+  Eigen::Vector2d guess_controls = Eigen::Vector2d::Zero();  // constant [phi (rad), CL]
+};
+
+struct Scenario {
+  std::string id;
+  std::string description;
+  std::string source;  // file path, or "builtin:S1"
+  ScenarioKind kind = ScenarioKind::kClosedCycle;
+  GliderParameters glider;
+  WindField wind;
+  double smoothing_m = 0.0;  // applied to every wind component; 0 = exact model
+
+  Bounds control_bounds;       // [phi (rad), CL]
+  Bounds control_rate_bounds;  // [phidot (rad/s), CLdot (1/s)]
+  double airspeed_min_mps = 3.0;
+  double airspeed_max_mps = 30.0;
+
+  ClosedCycleSpec closed_cycle;          // kind == kClosedCycle
+  RecedingHorizonSpec receding_horizon;  // kind == kRecedingHorizon
+};
+
+// "S1", "S2", "M1", "M2", "M3".
+std::vector<std::string> builtin_scenario_ids();
+// The TOML text of a builtin scenario (embedded at build time); throws ScenarioError if unknown.
+const std::string& builtin_scenario_text(const std::string& id);
+
+// An id of builtin_scenario_ids() (case-sensitive) loads the builtin; anything else is a file path.
+Scenario load_scenario(const std::string& id_or_path);
+// Parses and validates; source_name is used in error messages and stored as Scenario::source.
+Scenario parse_scenario(const std::string& toml_text, const std::string& source_name);
+
+// Multi-line human-readable description of every resolved parameter (SI), including derived ones.
+std::string describe(const Scenario& scenario);
+
+// A scenario as an Ocp and the pieces SingleShooting needs.
+struct ScenarioProblem {
+  std::shared_ptr<const Ocp> ocp;
+  ControlParameterization controls;
+  int steps = 0;
+  Vector guess;  // decision vector for SingleShooting(ocp, controls, steps)
+};
+
+// Closed cycle: ClosedCycleOcp with the scenario's bounds and guess. Receding horizon (until the
+// real receding-horizon problem lands): the same model over one horizon, tf fixed = horizon_s, x0
+// fixed at the start state, piecewise-constant controls with `steps` segments, heading change 0.
+ScenarioProblem build_problem(const Scenario& scenario);
+
+}  // namespace updraft

@@ -1,0 +1,399 @@
+// The `updraft` program, run as a subprocess: listing, show, simulate outputs (re-integrated here),
+// and the exit code / one-line message contract for bad input.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "updraft/core/single_shooting.hpp"
+#include "updraft/problems/scenario.hpp"
+
+namespace updraft {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBinary = UPDRAFT_BINARY_DIR "/apps/updraft";
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() /
+            ("updraft_cli_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path path_;
+};
+
+struct RunResult {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs updraft with the arguments (each shell-quoted) inside `cwd`.
+RunResult run(const std::vector<std::string>& args, const fs::path& cwd) {
+  std::string cmd("cd ");
+  cmd.append(shell_quote(cwd.string())).append(" && ").append(shell_quote(kBinary));
+  for (const std::string& a : args) cmd.append(1, ' ').append(shell_quote(a));
+  const fs::path out = cwd / ".stdout", err = cwd / ".stderr";
+  cmd.append(" >").append(shell_quote(out.string()));
+  cmd.append(" 2>").append(shell_quote(err.string()));
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_text(out);
+  r.err = read_text(err);
+  fs::remove(out);
+  fs::remove(err);
+  return r;
+}
+
+// Exit code 2 and exactly one line "updraft: error: ..." on stderr containing `fragment`.
+void expect_usage_error(const RunResult& r, const std::string& fragment) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+}
+
+bool empty_dir(const fs::path& p) { return fs::is_directory(p) && fs::is_empty(p); }
+
+struct Csv {
+  std::string header;
+  std::vector<std::vector<double>> rows;
+};
+
+Csv read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  Csv csv;
+  std::getline(in, csv.header);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
+    csv.rows.push_back(row);
+  }
+  return csv;
+}
+
+TEST(Cli, BinaryExists) { ASSERT_TRUE(fs::exists(kBinary)) << kBinary; }
+
+TEST(Cli, VersionAndHelpExitZero) {
+  TempDir dir;
+  const RunResult v = run({"--version"}, dir.path());
+  EXPECT_EQ(v.code, 0);
+  EXPECT_EQ(v.out.rfind("updraft ", 0), 0u) << v.out;
+  const RunResult h = run({"--help"}, dir.path());
+  EXPECT_EQ(h.code, 0);
+  EXPECT_NE(h.out.find("simulate"), std::string::npos);
+  EXPECT_EQ(run({"simulate", "--help"}, dir.path()).code, 0);
+}
+
+TEST(Cli, ScenariosListsEveryBuiltin) {
+  TempDir dir;
+  const RunResult r = run({"scenarios"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  std::vector<std::string> ids;
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string id, kind;
+    words >> id >> kind;
+    ids.push_back(id);
+    EXPECT_TRUE(kind == "closed_cycle" || kind == "receding_horizon") << line;
+    EXPECT_EQ(to_string(load_scenario(id).kind), kind);
+  }
+  EXPECT_EQ(ids, builtin_scenario_ids());
+}
+
+TEST(Cli, ShowSaysWhereTheScenarioCameFrom) {
+  TempDir dir;
+  const RunResult r = run({"show", "S1"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("source: builtin:S1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("problems/scenarios/S1.toml"), std::string::npos);
+  EXPECT_NE(r.out.find("0.01731301939"), std::string::npos);  // derived k
+  const fs::path file = fs::path(UPDRAFT_SOURCE_DIR) / "problems/scenarios/M2.toml";
+  const RunResult f = run({"show", file.string()}, dir.path());
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_NE(f.out.find("source: " + file.string()), std::string::npos);
+}
+
+// Re-integrates every step of the CSV with RK4 using the CSV's own controls: row k at the start,
+// (row k + row k+1) / 2 at the midpoint, row k+1 at the end.
+//
+// Tolerance. The program's RK4 uses the exact control u(t_k + h/2) at the two midpoint stages. For
+// a C1 piecewise cubic whose u'' is bounded by U2 on the step, |u(t + h/2) - (u(t) + u(t+h))/2|
+// <= h^2/8 U2 =: delta (Peano kernel of the midpoint-minus-trapezoid functional). A control error
+// delta in stages 2 and 3 changes k2 by F_u delta, k3 by F_u delta + (h/2) F_x dk2 and k4 by
+// h F_x dk3 to first order (F = df/d[x, u] at the midpoint), hence the step by
+// (h/6)(2 dk2 + 2 dk3 + dk4), about (2h/3) |F_u| delta; we bound this in absolute values, allow
+// 1.5x for the linearization, plus rounding of a few ulps of the state: 1e-11 (1 + |x|). U2 is
+// computed exactly from the guess's Hermite nodes: u'' is linear on each segment with endpoint
+// values (6 (u1 - u0) / d - 4 m0 - 2 m1) / d and
+// (-6 (u1 - u0) / d + 2 m0 + 4 m1) / d, d = tf / segments.
+void reintegrate(const std::string& id, const fs::path& out_dir, double* max_delta_used) {
+  const Scenario s = load_scenario(id);
+  const ScenarioProblem p = build_problem(s);
+  const SingleShooting ss(p.ocp, p.controls, p.steps);
+  Vector x0(6), theta(p.controls.num_parameters()), par(0);
+  double tf = 0.0;
+  ss.layout().unpack(p.guess, x0, theta, par, tf);
+
+  // Bound on |u''| per control channel.
+  double u2[2] = {0.0, 0.0};
+  for (int c = 0; c < 2; ++c) {
+    const ControlChannelSpec& ch = p.controls.channels()[c];
+    if (ch.kind != ControlKind::kCubicHermite) continue;
+    const int n = ch.segments, off = p.controls.offset(c);
+    const double d = tf / n;
+    for (int j = 0; j < n; ++j) {
+      const int j1 = ch.periodic ? (j + 1) % n : j + 1;
+      const double a0 = theta(off + 2 * j), m0 = theta(off + 2 * j + 1);
+      const double a1 = theta(off + 2 * j1), m1 = theta(off + 2 * j1 + 1);
+      u2[c] = std::max({u2[c], std::abs((6 * (a1 - a0) / d - 4 * m0 - 2 * m1) / d),
+                        std::abs((-6 * (a1 - a0) / d + 2 * m0 + 4 * m1) / d)});
+    }
+  }
+
+  const Csv csv = read_csv(out_dir / "trajectory.csv");
+  ASSERT_EQ(csv.header, "t,x,y,h,V,gamma,psi,phi,CL,Wx,Wy,Wz");
+  ASSERT_EQ(csv.rows.size(), static_cast<std::size_t>(p.steps + 1));
+  EXPECT_EQ(csv.rows.front()[0], 0.0);
+  EXPECT_NEAR(csv.rows.back()[0], tf, 1e-12 * tf);
+
+  const Ocp& ocp = *p.ocp;
+  auto f = [&](const Vector& x, const Vector& u) {
+    Vector xd(6);
+    ocp.dynamics(0.0, x, u, par, xd);
+    return xd;
+  };
+  double worst_ratio = 0.0;
+  *max_delta_used = 0.0;
+  for (std::size_t k = 0; k + 1 < csv.rows.size(); ++k) {
+    const std::vector<double>& a = csv.rows[k];
+    const std::vector<double>& b = csv.rows[k + 1];
+    ASSERT_EQ(a.size(), 12u);
+    const double h = b[0] - a[0];
+    Vector x(6), xn(6), ua(2), ub(2);
+    for (int i = 0; i < 6; ++i) x(i) = a[1 + i], xn(i) = b[1 + i];
+    ua << a[7], a[8];
+    ub << b[7], b[8];
+    const Vector um = 0.5 * (ua + ub);
+    const Vector k1 = f(x, ua);
+    const Vector k2 = f(x + 0.5 * h * k1, um);
+    const Vector k3 = f(x + 0.5 * h * k2, um);
+    const Vector k4 = f(x + h * k3, ub);
+    const Vector pred = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+
+    // |df/du| at the midpoint state.
+    Vector z = make_stage_point(a[0] + 0.5 * h, x + 0.5 * h * k1, um, par);
+    Vector xd(6);
+    Matrix jac(6, ocp.dimensions().nz());
+    ocp.dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), par, xd, jac);
+    const double delta[2] = {h * h / 8.0 * u2[0], h * h / 8.0 * u2[1]};
+    *max_delta_used = std::max({*max_delta_used, delta[0], delta[1]});
+    // Linearized propagation of the midpoint control error through the stages, in absolute
+    // values: e2 = |F_u| delta, e3 = |F_u| delta + (h/2) |F_x| e2, e4 = h |F_x| e3 (the end-point
+    // control is exact), step error (h/6)(2 e2 + 2 e3 + e4).
+    const Matrix fx = jac.block(0, 1, 6, 6).cwiseAbs();
+    const Matrix fu = jac.block(0, 7, 6, 2).cwiseAbs();
+    const Vector du = Eigen::Vector2d(delta[0], delta[1]);
+    const Vector e2 = fu * du;
+    const Vector e3 = fu * du + 0.5 * h * fx * e2;
+    const Vector e4 = h * fx * e3;
+    const Vector control_term = 1.5 * (h / 6.0) * (2.0 * e2 + 2.0 * e3 + e4);
+    for (int i = 0; i < 6; ++i) {
+      const double tol = control_term(i) + 1e-11 * (1.0 + std::abs(xn(i)));
+      const double err = std::abs(pred(i) - xn(i));
+      worst_ratio = std::max(worst_ratio, err / tol);
+      ASSERT_LE(err, tol) << id << " step " << k << " state " << i;
+    }
+    // The wind columns are the scenario's wind at the row.
+    const WindSample<double> w = s.wind.evaluate<double>(Eigen::Vector3d(a[1], a[2], a[3]), a[0]);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(w.velocity(i), a[9 + i]);
+  }
+  ::testing::Test::RecordProperty(id + "_worst_error_over_tolerance", std::to_string(worst_ratio));
+}
+
+TEST(Cli, SimulateS1WritesReintegrableTrajectoryAndSummary) {
+  TempDir dir;
+  const RunResult r = run({"simulate", "S1", "--out", "tmp"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  EXPECT_NE(r.out.find("altitude gain"), std::string::npos);
+  const fs::path out = dir.path() / "tmp";
+  // Only the two files: no temporaries left behind.
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"summary.json", "trajectory.csv"}));
+
+  double delta = -1.0;
+  reintegrate("S1", out, &delta);
+  EXPECT_EQ(delta, 0.0);  // S1's guess has a constant bank: midpoint = average exactly
+
+  const Csv csv = read_csv(out / "trajectory.csv");
+  const nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(j["scenario"], "S1");
+  EXPECT_EQ(j["kind"], "closed_cycle");
+  EXPECT_EQ(j["steps"], 200);
+  EXPECT_DOUBLE_EQ(j["tf_s"].get<double>(), csv.rows.back()[0]);
+  const double gain = csv.rows.back()[3] - csv.rows.front()[3];
+  EXPECT_NEAR(j["altitude_gain_m"].get<double>(), gain, 1e-12 * (1.0 + std::abs(gain)));
+  const auto& res = j["closure_residuals"];
+  EXPECT_NEAR(res["x_m"].get<double>(), csv.rows.back()[1] - csv.rows.front()[1], 1e-12);
+  EXPECT_NEAR(res["psi_rad"].get<double>(),
+              csv.rows.back()[6] - csv.rows.front()[6] - 2.0 * std::numbers::pi, 1e-12);
+  double vmin = 1e300, vmax = -1e300, bank = 0.0;
+  for (const auto& row : csv.rows) {
+    vmin = std::min(vmin, row[4]);
+    vmax = std::max(vmax, row[4]);
+    bank = std::max(bank, std::abs(row[7]));
+  }
+  EXPECT_EQ(j["min_airspeed_mps"].get<double>(), vmin);
+  EXPECT_EQ(j["max_airspeed_mps"].get<double>(), vmax);
+  EXPECT_EQ(j["max_bank_rad"].get<double>(), bank);
+  EXPECT_EQ(j["final_state"]["h_m"].get<double>(), csv.rows.back()[3]);
+  EXPECT_EQ(j["files"], nlohmann::json({"trajectory.csv", "summary.json"}));
+}
+
+TEST(Cli, SimulateS2ReintegratesWithinTheHermiteMidpointBound) {
+  TempDir dir;
+  const RunResult r = run({"simulate", "S2", "--out", "s2"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  double delta = -1.0;
+  reintegrate("S2", dir.path() / "s2", &delta);
+  EXPECT_GT(delta, 0.0);  // the sine bank has u'' != 0: the bound is exercised
+}
+
+TEST(Cli, SimulateDefaultsToOutId) {
+  TempDir dir;
+  const RunResult r = run({"simulate", "M1"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "out/M1/trajectory.csv"));
+  EXPECT_TRUE(fs::exists(dir.path() / "out/M1/summary.json"));
+  EXPECT_EQ(read_csv(dir.path() / "out/M1/trajectory.csv").rows.size(), 201u);
+}
+
+TEST(Cli, UnknownSubcommand) {
+  TempDir dir;
+  expect_usage_error(run({"frobnicate"}, dir.path()), "frobnicate");
+}
+
+TEST(Cli, UnknownFlag) {
+  TempDir dir;
+  expect_usage_error(run({"simulate", "S1", "--frobnicate", "--out", "o"}, dir.path()),
+                     "--frobnicate");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+  expect_usage_error(run({"--frobnicate"}, dir.path()), "");
+}
+
+TEST(Cli, MissingArgument) {
+  TempDir dir;
+  expect_usage_error(run({"show"}, dir.path()), "scenario");
+  expect_usage_error(run({"simulate", "S1", "--out"}, dir.path()), "--out");
+  expect_usage_error(run({}, dir.path()), "subcommand");
+}
+
+TEST(Cli, MissingFile) {
+  TempDir dir;
+  expect_usage_error(run({"simulate", "no_such.toml", "--out", "o"}, dir.path()),
+                     "no_such.toml: cannot open scenario file");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+}
+
+TEST(Cli, BadScenarioFileLeavesOutputDirectoryUntouched) {
+  TempDir dir;
+  const fs::path bad =
+      fs::path(UPDRAFT_SOURCE_DIR) / "tests/problems/data/bad_scenarios/negative_outer_radius.toml";
+  expect_usage_error(run({"show", bad.string()}, dir.path()),
+                     "wind.components[0].outer_radius_m: must be > 0, got -3");
+  // A fresh --out is not created, an existing one stays empty.
+  expect_usage_error(run({"simulate", bad.string(), "--out", "fresh/nested"}, dir.path()),
+                     "outer_radius_m");
+  EXPECT_FALSE(fs::exists(dir.path() / "fresh"));
+  fs::create_directory(dir.path() / "existing");
+  expect_usage_error(run({"simulate", bad.string(), "--out", "existing"}, dir.path()),
+                     "outer_radius_m");
+  EXPECT_TRUE(empty_dir(dir.path() / "existing"));
+}
+
+TEST(Cli, OutInsideARegularFile) {
+  TempDir dir;
+  std::ofstream(dir.path() / "plain.txt") << "not a directory\n";
+  expect_usage_error(run({"simulate", "S1", "--out", "plain.txt/sub"}, dir.path()),
+                     "plain.txt/sub");
+  expect_usage_error(run({"simulate", "S1", "--out", "plain.txt"}, dir.path()), "not a directory");
+  EXPECT_EQ(read_text(dir.path() / "plain.txt"), "not a directory\n");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    names.push_back(e.path().filename().string());
+  }
+  EXPECT_EQ(names, std::vector<std::string>{"plain.txt"});
+}
+
+TEST(Cli, UnwritableOutLeavesNoTemporaries) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root ignores directory permissions";
+  TempDir dir;
+  const fs::path ro = dir.path() / "readonly";
+  fs::create_directory(ro);
+  fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+  expect_usage_error(run({"simulate", "S1", "--out", "readonly"}, dir.path()), "cannot write");
+  fs::permissions(ro, fs::perms::owner_all);
+  EXPECT_TRUE(empty_dir(ro));
+}
+
+// A failure after the temporaries are written (the final name is taken by a directory, so the
+// rename fails even for root): the temporaries are removed and nothing else appears.
+TEST(Cli, FailedRenameLeavesNoTemporaries) {
+  TempDir dir;
+  const fs::path out = dir.path() / "o";
+  fs::create_directories(out / "trajectory.csv");
+  expect_usage_error(run({"simulate", "S1", "--out", "o"}, dir.path()), "cannot write");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"trajectory.csv"});
+  EXPECT_TRUE(empty_dir(out / "trajectory.csv"));
+}
+
+}  // namespace
+}  // namespace updraft
