@@ -537,7 +537,12 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open scenario file");
+  if (!in) {
+    std::string ids;
+    for (const auto& id : builtin_scenario_ids()) ids += (ids.empty() ? "" : ", ") + id;
+    throw ScenarioError(path + ": cannot open scenario file (not a file, nor a built-in id: " + ids +
+                        ")");
+  }
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw ScenarioError(path + ": cannot read scenario file");

@@ -73,7 +73,8 @@ TEST(Scenario, IdsAreCaseSensitive) {
     load_scenario("s1");
     FAIL() << "s1 must be treated as a (missing) file";
   } catch (const ScenarioError& e) {
-    EXPECT_EQ(std::string(e.what()), "s1: cannot open scenario file");
+    EXPECT_EQ(std::string(e.what()),
+              "s1: cannot open scenario file (not a file, nor a built-in id: S1, S2, M1, M2, M3)");
   }
 }
 
