@@ -6,7 +6,7 @@ set_target_properties(updraft_solvers PROPERTIES EXPORT_NAME solvers OUTPUT_NAME
 target_include_directories(updraft_solvers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(updraft_solvers PUBLIC updraft_core Threads::Threads)
+target_link_libraries(updraft_solvers PUBLIC updraft_core updraft_problems Threads::Threads)
 target_compile_features(updraft_solvers PUBLIC cxx_std_20)
 install(TARGETS updraft_solvers EXPORT updraftTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

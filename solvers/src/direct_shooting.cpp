@@ -14,6 +14,9 @@ using internal::require;
 
 void DsOptions::validate() const {
   require(max_iterations >= 0, "DsOptions.max_iterations", ">= 0", max_iterations);
+  require(direction == DsDirection::kConjugateGradient || direction == DsDirection::kLbfgs,
+          "DsOptions.direction", "kConjugateGradient or kLbfgs", static_cast<int>(direction));
+  require(lbfgs_memory >= 1, "DsOptions.lbfgs_memory", ">= 1", lbfgs_memory);
   require(active_set_tolerance >= 0.0, "DsOptions.active_set_tolerance", ">= 0",
           active_set_tolerance);
   require(sigma1 > 0.0 && sigma1 <= 1.0, "DsOptions.sigma1", "in (0, 1]", sigma1);
@@ -134,6 +137,10 @@ DsDescentResult DirectShootingSolver::descend(const BoxProblem& problem, const V
   if (!context.report(J, pg, phase))
     return finish(context.stop_status(), context.stop_message(), pg);
 
+  const bool lbfgs = o.direction == DsDirection::kLbfgs;
+  std::vector<Vector> mem_s, mem_y;  // L-BFGS pairs, oldest first
+  std::vector<double> mem_rho;
+  Vector q(n), alpha_two(lbfgs ? o.lbfgs_memory : 0);
   bool have_prev = false;
   int since_restart = 0;
   double alpha_prev = o.initial_step;
@@ -167,7 +174,49 @@ DsDescentResult DirectShootingSolver::descend(const BoxProblem& problem, const V
 
     // Step 2: direction. Steepest descent -D g everywhere, CG (eqs 87-89) on I if allowed.
     d = -dscale.cwiseProduct(g);
-    if (!restart) {
+    bool quasi_newton = false;
+    if (lbfgs) {
+      if (!have_prev) {
+        mem_s.clear();
+        mem_y.clear();
+        mem_rho.clear();
+      }
+      restart = mem_s.empty();
+      if (!restart) {
+        // Two-loop recursion on the inactive set.
+        for (int i = 0; i < n; ++i) q[i] = active[i] == kInactive ? g[i] : 0.0;
+        const int m = static_cast<int>(mem_s.size());
+        for (int j = m - 1; j >= 0; --j) {
+          alpha_two[j] = mem_rho[j] * mem_s[j].dot(q);
+          q -= alpha_two[j] * mem_y[j];
+        }
+        const Vector& sl = mem_s.back();
+        const Vector& yl = mem_y.back();
+        const double gamma = sl.dot(yl) / yl.dot(dscale.cwiseProduct(yl));
+        q = gamma * dscale.cwiseProduct(q);
+        for (int j = 0; j < m; ++j) {
+          const double beta = mem_rho[j] * mem_y[j].dot(q);
+          q += (alpha_two[j] - beta) * mem_s[j];
+        }
+        double dg = 0.0, dd = 0.0, gg = 0.0;
+        for (int i = 0; i < n; ++i) {
+          if (active[i] != kInactive) continue;
+          dg -= q[i] * g[i];
+          dd += q[i] * q[i];
+          gg += g[i] * g[i];
+        }
+        if (std::isfinite(dg) && -dg >= o.sigma1 * std::sqrt(dd * gg) && dd > 0.0) {
+          for (int i = 0; i < n; ++i)
+            if (active[i] == kInactive) d[i] = -q[i];
+          quasi_newton = true;
+        } else {
+          restart = true;
+          mem_s.clear();
+          mem_y.clear();
+          mem_rho.clear();
+        }
+      }
+    } else if (!restart) {
       double num = 0.0, den = 0.0;
       for (int i = 0; i < n; ++i) {
         if (active[i] != kInactive) continue;
@@ -204,7 +253,9 @@ DsDescentResult DirectShootingSolver::descend(const BoxProblem& problem, const V
       double gd_inactive = 0.0;
       for (int i = 0; i < n; ++i)
         if (active[i] == kInactive) gd_inactive += g[i] * d[i];
-      double a = restart ? o.initial_step : std::min(o.max_step, alpha_prev / o.backtrack_beta);
+      double a = restart ? o.initial_step
+                         : (quasi_newton ? std::min(o.max_step, 1.0)
+                                         : std::min(o.max_step, alpha_prev / o.backtrack_beta));
       for (int m = 0; m < o.max_backtracks; ++m, a *= o.backtrack_beta) {
         trial = (v + a * d).cwiseMax(lb).cwiseMin(ub);
         if (trial == v) break;  // the arc no longer moves
@@ -252,6 +303,28 @@ DsDescentResult DirectShootingSolver::descend(const BoxProblem& problem, const V
             alpha = a_c;
           }
         }
+      }
+    }
+
+    if (lbfgs) {
+      if (restart && quasi_newton) {  // the L-BFGS direction failed; steepest descent was used
+        mem_s.clear();
+        mem_y.clear();
+        mem_rho.clear();
+      }
+      Vector sk = trial - v, yk = g_trial - g;
+      for (int i = 0; i < n; ++i)
+        if (active[i] != kInactive) sk[i] = yk[i] = 0.0;
+      const double sy = sk.dot(yk);
+      if (sy > 1e-10 * sk.norm() * yk.norm() && sy > 0.0) {
+        if (static_cast<int>(mem_s.size()) == o.lbfgs_memory) {
+          mem_s.erase(mem_s.begin());
+          mem_y.erase(mem_y.begin());
+          mem_rho.erase(mem_rho.begin());
+        }
+        mem_s.push_back(std::move(sk));
+        mem_y.push_back(std::move(yk));
+        mem_rho.push_back(1.0 / sy);
       }
     }
 

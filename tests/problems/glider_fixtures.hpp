@@ -83,4 +83,32 @@ inline Vector cycle_guess(const SingleShooting& ss, bool s2) {
   return ss.layout().pack(x0, theta, Vector(), 6.0);
 }
 
+// The guesses measured best for the solvers (docs/best_cycles.md): S1 a level circle of constant
+// 20 deg bank from y0 = 0 (V0 = 9 m/s, psi0 = 0, CL 1.0, tf = 2 pi V0 / (g tan 20 deg) = 15.83 s,
+// so the heading change is 2 pi); S2 a figure eight, bank 45 deg sin(2 pi t / tf) with
+// tf = 12 s, y0 = 40 m, V0 = 10 m/s, CL 1.0 (heading change 0).
+inline Vector soaring_guess(const SingleShooting& ss, bool s2) {
+  const int nb = 15;
+  Vector theta = Vector::Zero(ss.controls().num_parameters());
+  Vector x0(6);
+  double tf;
+  if (s2) {
+    tf = 12.0;
+    x0 << 0.0, 40.0, 50.0, 10.0, 0.0, 0.0;
+    for (int j = 0; j < nb; ++j) {
+      const double a = 2 * std::numbers::pi * j / nb;
+      theta(2 * j) = deg(45) * std::sin(a);
+      theta(2 * j + 1) = deg(45) * 2 * std::numbers::pi / tf * std::cos(a);
+    }
+    for (int j = 0; j < 10; ++j) theta(2 * nb + 2 * j) = 1.0;
+  } else {
+    const double v0 = 9.0;
+    tf = 2 * std::numbers::pi * v0 / (9.81 * std::tan(deg(20)));
+    x0 << 0.0, 0.0, 50.0, v0, 0.0, 0.0;
+    for (int j = 0; j < nb; ++j) theta(2 * j) = deg(20);
+    theta(2 * nb) = 1.0;
+  }
+  return ss.layout().pack(x0, theta, Vector(), tf);
+}
+
 }  // namespace updraft::testing

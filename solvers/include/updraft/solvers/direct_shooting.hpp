@@ -48,9 +48,23 @@ namespace updraft {
 
 enum class DsScaling { kBoundWidth, kIdentity, kCustom };
 
+// Direction on the inactive set: the paper's Polak-Ribiere+ conjugate gradient (default), or a
+// limited-memory BFGS direction (two-loop recursion over the last `lbfgs_memory` pairs
+// s = v_{k+1} - v_k, y = g_{k+1} - g_k restricted to the inactive set, initial matrix
+// (s'y / y'Dy) D; pairs with s'y <= 1e-10 |s| |y| are skipped; the memory is kept across
+// active-set changes (clearing it there was measured to stall on the closed-cycle problems) and
+// cleared only when its direction fails, so the direction is a quasi-Newton step of the reduced
+// problem in the spirit of Kelley's projected BFGS). The L-BFGS direction is kept iff -<d, g>_I >= sigma1 |d|_I |g|_I
+// (else steepest descent), and its line search starts at a = 1. Opt-in: the closed-cycle solves
+// (closed_cycle_solve.hpp) use it because CG needs thousands of iterations on their penalty
+// functions.
+enum class DsDirection { kConjugateGradient, kLbfgs };
+
 struct DsOptions {
   int max_iterations = 1000;  // N_cg: maximum number of line searches, >= 0
   DsScaling scaling = DsScaling::kBoundWidth;
+  DsDirection direction = DsDirection::kConjugateGradient;
+  int lbfgs_memory = 8;                // pairs kept by kLbfgs, >= 1
   Vector custom_scaling;               // D for kCustom: size n, positive and finite
   double active_set_tolerance = 1e-8;  // epsilon of the active set, relative to s_i, >= 0
   double sigma1 = 1e-4;                // eq 89 descent safeguard, in (0, 1]

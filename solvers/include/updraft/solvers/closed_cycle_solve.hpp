@@ -1,0 +1,118 @@
+#pragma once
+// Solving the closed-cycle soaring problems of MODELS.md section 4 (S1, S2 and variants) with the
+// box-constrained solvers (PSO, DS, hybrid), with penalty continuation, wind smoothing and an exact
+// final check.
+//
+// Pipeline (every stage is one Solver::solve on a ShootingBoxProblem; counts, history and time are
+// accumulated over the stages):
+//  0. Guess: the caller's default guess, or (guess = kRandom) a point drawn uniformly within the
+//     shooting bounds by a xoshiro256** generator seeded with `seed` (deterministic). A draw whose
+//     penalty cost is not finite (the glider stalls to V <= 0) is redrawn, at most 100 times.
+//  1. Stage 1 ("s1"): the chosen solver on the penalty form of the OCP with the wind smoothed over
+//     smoothing_m metres (MODELS.md "Kinks"), penalty scale penalty_scales[0].
+//     The penalty (PenaltyOcp) is, with scale rho and the feasibility tolerances tol_i of
+//     CycleTolerances (0.5 m, 0.5 m, 0.1 m/s, 0.01 rad, 0.01 rad):
+//        J = -(h(tf) - h(0)) + rho sum_i (b_i / tol_i)^2
+//            + rho airspeed_weight integral viol(V, [V_lo + margin, V_hi - margin])^2 dt
+//     i.e. a closure residual at its tolerance costs rho metres of altitude. The airspeed box is
+//     tightened by airspeed_margin_mps so that the (always slightly violating) exterior penalty
+//     keeps the true bound.
+//  2. Stages 2..k: penalty continuation, rho = penalty_scales[1..]: DS from the previous solution
+//     (pso: a PSO search in a small region around it, since PSO alone has no gradient).
+//  3. Exact stage ("exact"): if smoothing_m > 0, the last penalty scale on the exact model, DS
+//     (pso: PSO) from the previous solution for exact_polish_iterations.
+//  4. Restoration (gradient methods only, restore_feasibility): Gauss-Newton projection onto the
+//     closure constraints b(v) = 0 on the exact model, minimum-norm in bound-width-scaled
+//     variables, variables at their bounds held fixed; accepted only if it lowers the largest
+//     closure ratio without breaking the airspeed bound.
+//  5. analyze_cycle on the exact model.
+// The solution is always a shooting decision vector of SingleShooting(ocp, controls, steps).
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "updraft/problems/closed_cycle.hpp"
+#include "updraft/solvers/direct_shooting.hpp"
+#include "updraft/solvers/hybrid.hpp"
+#include "updraft/solvers/pso.hpp"
+#include "updraft/solvers/solver.hpp"
+
+namespace updraft {
+
+enum class CycleGuessKind { kDefault, kRandom };
+// "default" / "random"; parse throws std::invalid_argument.
+CycleGuessKind parse_cycle_guess_kind(const std::string& name);
+std::string to_string(CycleGuessKind kind);
+
+struct ClosedCycleSolveOptions {
+  std::string solver = "hybrid";  // "pso", "ds" or "hybrid"
+  std::uint64_t seed = 1;         // PSO / hybrid seed and random-guess seed
+  CycleGuessKind guess = CycleGuessKind::kDefault;
+  int num_threads = 1;  // PSO evaluation threads (0 = hardware); results do not depend on it
+
+  // Penalty continuation: scale rho per stage (m per tolerance^2), increasing, each > 0.
+  std::vector<double> penalty_scales = {1.0, 10.0, 100.0};
+  double airspeed_weight = 100.0;     // per (m/s)^2 per s, times rho; >= 0
+  double airspeed_margin_mps = 0.05;  // tightening of the V box inside the penalty; >= 0
+  double smoothing_m = 0.1;           // wind smoothing during stages 1..k (0 = exact); >= 0
+  CycleTolerances tolerances;
+
+  // Solver settings of stage 1 (their seeds and thread counts are overridden by seed and
+  // num_threads). Budgets: pso.max_iterations, ds.max_iterations, the hybrid's block sizes.
+  PsoOptions pso;
+  DsOptions ds;
+  HybridOptions hybrid;
+  int continuation_iterations = 150;  // DS iterations (PSO moves for "pso") per later stage, >= 0
+  int exact_polish_iterations = 100;  // DS iterations (PSO moves) of the exact stage, >= 0
+  double continuation_region = 0.02;  // PSO region fraction of the later stages ("pso"), (0, 1]
+  bool restore_feasibility = true;
+  int restoration_iterations = 8;  // Gauss-Newton steps, >= 0
+  double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
+
+  ClosedCycleSolveOptions();
+  // Throws std::invalid_argument naming the field and value, e.g.
+  // "ClosedCycleSolveOptions.solver must be pso, ds or hybrid, got 'x'"; nested options are
+  // validated with their own messages ("PsoOptions.c1 must be ...").
+  void validate() const;
+};
+
+struct CycleSolveStage {
+  std::string name;      // "s1", "s2", ..., "exact", "restore"
+  double penalty_scale;  // rho
+  double smoothing_m;
+  SolverStatus status;
+  double objective;  // penalized cost at the end of the stage
+  long cost_evals = 0;
+  long grad_evals = 0;
+  double wall_time_s = 0.0;
+};
+
+struct ClosedCycleSolveResult {
+  // Aggregate over the stages: status of the last solver stage (kInvalidOptions / kInvalidProblem
+  // / kEvaluationError if any stage failed: then solution is the best usable point so far or the
+  // guess), solution (shooting vector), objective (penalized cost of the last stage), iterations,
+  // cost_evals, grad_evals, wall_time_s (whole pipeline incl. analysis), history (all stages, with
+  // running indices, counts and times; phases prefixed by the stage, e.g. "s1:hybrid/pso"),
+  // solver_name.
+  SolverResult solve;
+  Vector guess;         // the starting shooting vector
+  CycleAnalysis cycle;  // of solve.solution on the exact model
+  std::vector<CycleSolveStage> stages;
+};
+
+// Uniform within `bounds` (all finite), from xoshiro256** seeded with `seed`.
+Vector random_point_in_box(const Bounds& bounds, std::uint64_t seed);
+
+// Solves the closed cycle `ocp` (its wind may be smoothed or not; the final analysis uses the exact
+// model) with `controls` and `steps` RK4 steps. `default_guess` is a shooting vector (used when
+// options.guess == kDefault). Never throws for bad options or evaluation errors: they become
+// statuses (solve.message says why).
+ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                          const ControlParameterization& controls, int steps,
+                                          const Vector& default_guess,
+                                          const ClosedCycleSolveOptions& options);
+
+}  // namespace updraft

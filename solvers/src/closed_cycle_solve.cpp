@@ -1,0 +1,307 @@
+#include "updraft/solvers/closed_cycle_solve.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "internal.hpp"
+#include "updraft/solvers/shooting_problem.hpp"
+
+namespace updraft {
+
+using internal::require;
+
+CycleGuessKind parse_cycle_guess_kind(const std::string& name) {
+  if (name == "default") return CycleGuessKind::kDefault;
+  if (name == "random") return CycleGuessKind::kRandom;
+  throw std::invalid_argument("unknown guess '" + name + "' (expected default, random)");
+}
+
+std::string to_string(CycleGuessKind kind) {
+  return kind == CycleGuessKind::kRandom ? "random" : "default";
+}
+
+ClosedCycleSolveOptions::ClosedCycleSolveOptions() {
+  // Tuned budgets (docs/best_cycles.md, "Tuning"): the paper's swarm parameters with a shorter
+  // final polish, since the continuation stages polish anyway.
+  pso.max_iterations = 200;
+  ds.direction = DsDirection::kLbfgs;
+  ds.lbfgs_memory = 20;
+  ds.max_iterations = 400;
+  hybrid.ds.direction = DsDirection::kLbfgs;
+  hybrid.ds.lbfgs_memory = 20;
+  hybrid.polish_max_iterations = 100;
+}
+
+void ClosedCycleSolveOptions::validate() const {
+  require(solver == "pso" || solver == "ds" || solver == "hybrid",
+          "ClosedCycleSolveOptions.solver", "pso, ds or hybrid", "'" + solver + "'");
+  require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom,
+          "ClosedCycleSolveOptions.guess", "default or random", static_cast<int>(guess));
+  require(num_threads >= 0, "ClosedCycleSolveOptions.num_threads", ">= 0", num_threads);
+  require(!penalty_scales.empty(), "ClosedCycleSolveOptions.penalty_scales", "non-empty",
+          "an empty list");
+  for (std::size_t i = 0; i < penalty_scales.size(); ++i) {
+    const std::string field = "ClosedCycleSolveOptions.penalty_scales[" + std::to_string(i) + "]";
+    require(std::isfinite(penalty_scales[i]) && penalty_scales[i] > 0.0, field.c_str(),
+            "finite and > 0", penalty_scales[i]);
+    if (i > 0) {
+      require(penalty_scales[i] >= penalty_scales[i - 1], field.c_str(),
+              ">= the previous scale", penalty_scales[i]);
+    }
+  }
+  require(std::isfinite(airspeed_weight) && airspeed_weight >= 0.0,
+          "ClosedCycleSolveOptions.airspeed_weight", "finite and >= 0", airspeed_weight);
+  require(std::isfinite(airspeed_margin_mps) && airspeed_margin_mps >= 0.0,
+          "ClosedCycleSolveOptions.airspeed_margin_mps", "finite and >= 0", airspeed_margin_mps);
+  require(std::isfinite(smoothing_m) && smoothing_m >= 0.0, "ClosedCycleSolveOptions.smoothing_m",
+          "finite and >= 0", smoothing_m);
+  require(continuation_iterations >= 0, "ClosedCycleSolveOptions.continuation_iterations", ">= 0",
+          continuation_iterations);
+  require(exact_polish_iterations >= 0, "ClosedCycleSolveOptions.exact_polish_iterations", ">= 0",
+          exact_polish_iterations);
+  require(continuation_region > 0.0 && continuation_region <= 1.0,
+          "ClosedCycleSolveOptions.continuation_region", "in (0, 1]", continuation_region);
+  require(restoration_iterations >= 0, "ClosedCycleSolveOptions.restoration_iterations", ">= 0",
+          restoration_iterations);
+  require(max_wall_time_s > 0.0, "ClosedCycleSolveOptions.max_wall_time_s", "> 0",
+          max_wall_time_s);
+  tolerances.validate();
+  pso.validate();
+  ds.validate();
+  hybrid.validate();
+}
+
+Vector random_point_in_box(const Bounds& bounds, std::uint64_t seed) {
+  internal::Random rng(seed);
+  Vector v(bounds.size());
+  for (int i = 0; i < v.size(); ++i) {
+    v[i] = bounds.lower[i] + rng.uniform() * (bounds.upper[i] - bounds.lower[i]);
+  }
+  return v;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The OCP used inside the penalty: V box tightened by the margin.
+std::shared_ptr<const ClosedCycleOcp> penalty_base(const ClosedCycleOcp& ocp, double smoothing_m,
+                                                   double margin) {
+  OcpInfo info = ocp.info();
+  info.state_bounds.lower(kV) += margin;
+  info.state_bounds.upper(kV) -= margin;
+  return std::make_shared<ClosedCycleOcp>(with_wind_smoothing(ocp.model(), smoothing_m), info);
+}
+
+PenaltyWeights penalty_weights(const ClosedCycleSolveOptions& o, double rho) {
+  PenaltyWeights w;
+  w.boundary.resize(5);
+  for (int i = 0; i < 5; ++i) w.boundary[i] = rho / (o.tolerances.of(i) * o.tolerances.of(i));
+  w.state = Vector::Zero(6);
+  w.state[kV] = rho * o.airspeed_weight;
+  w.path = Vector::Zero(0);
+  return w;
+}
+
+std::unique_ptr<Solver> make_stage_solver(const ClosedCycleSolveOptions& o, bool first,
+                                          int iterations, std::uint64_t seed) {
+  if (o.solver == "hybrid" && first) {
+    HybridOptions h = o.hybrid;
+    h.pso.seed = seed;
+    h.pso.num_threads = o.num_threads;
+    return std::make_unique<HybridSolver>(h);
+  }
+  if (o.solver == "pso") {
+    PsoOptions p = o.pso;
+    p.seed = seed;
+    p.num_threads = o.num_threads;
+    if (!first) {
+      p.max_iterations = iterations;
+      p.init_region_fraction = o.continuation_region;
+    }
+    return std::make_unique<PsoSolver>(p);
+  }
+  DsOptions d = o.ds;
+  if (!first) d.max_iterations = iterations;
+  return std::make_unique<DirectShootingSolver>(d);
+}
+
+// Gauss-Newton projection onto b(v) = 0 (see the header). Returns the restored point.
+Vector restore_closure(const SingleShooting& exact, const ConstVectorRef& v0, int iterations) {
+  const Bounds& b = exact.variable_bounds();
+  const int n = exact.num_variables();
+  SingleShooting::Workspace ws = exact.make_workspace();
+  Vector v = v0, res(5);
+  Matrix jac(5, n);
+  Vector d2(n);
+  for (int i = 0; i < n; ++i) {
+    const double w = b.upper[i] - b.lower[i];
+    d2[i] = (std::isfinite(w) && w > 0.0) ? w * w : 1.0;
+  }
+  for (int it = 0; it < iterations; ++it) {
+    exact.boundary_jacobian(v, res, jac, ws);
+    if (!res.allFinite() || !jac.allFinite()) break;
+    Vector d = d2;
+    for (int i = 0; i < n; ++i) {
+      const double w = b.upper[i] - b.lower[i];
+      if (v[i] <= b.lower[i] + 1e-12 * w || v[i] >= b.upper[i] - 1e-12 * w) d[i] = 0.0;
+    }
+    const Matrix jd = jac * d.asDiagonal();
+    Matrix normal = jd * jac.transpose();
+    normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
+    const Vector lambda = normal.ldlt().solve(res);
+    const Vector step = -(jd.transpose() * lambda);
+    v = (v + step).cwiseMax(b.lower).cwiseMin(b.upper);
+  }
+  return v;
+}
+
+}  // namespace
+
+ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                          const ControlParameterization& controls, int steps,
+                                          const Vector& default_guess,
+                                          const ClosedCycleSolveOptions& options) {
+  const auto start = Clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  ClosedCycleSolveResult out;
+  SolverResult& agg = out.solve;
+  agg.solver_name = options.solver;
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    agg.status = SolverStatus::kInvalidOptions;
+    agg.message = e.what();
+    agg.solution = default_guess;
+    out.guess = default_guess;
+    return out;
+  }
+  if (!ocp) {
+    agg.status = SolverStatus::kInvalidProblem;
+    agg.message = "solve_closed_cycle: null OCP";
+    return out;
+  }
+
+  try {
+    const ClosedCycleSolveOptions& o = options;
+    const double first_scale = o.penalty_scales.front();
+    std::uint64_t seed_state = o.seed;
+    const std::uint64_t guess_seed = internal::splitmix64(seed_state);
+
+    // Stage problems are built lazily per (smoothing, scale).
+    auto make_problem = [&](double smoothing, double rho) {
+      return std::make_unique<ShootingBoxProblem>(
+          penalty_base(*ocp, smoothing, o.airspeed_margin_mps), penalty_weights(o, rho), controls,
+          steps);
+    };
+
+    // 0. Guess.
+    std::unique_ptr<ShootingBoxProblem> problem = make_problem(o.smoothing_m, first_scale);
+    if (o.guess == CycleGuessKind::kDefault) {
+      out.guess = default_guess;
+    } else {
+      std::uint64_t draw_state = guess_seed;
+      for (int k = 0; k < 100; ++k) {
+        out.guess = random_point_in_box(problem->bounds(), internal::splitmix64(draw_state));
+        if (std::isfinite(problem->value(out.guess))) break;
+      }
+    }
+
+    Vector current = out.guess;
+    int record = 0;
+    bool failed = false;
+    auto run_stage = [&](const std::string& name, Solver& solver, const BoxProblem& p,
+                         double rho, double smoothing) {
+      CommonOptions common;
+      common.max_wall_time_s = std::max(1e-3, o.max_wall_time_s - elapsed());
+      solver.set_common_options(common);
+      const double t0 = elapsed();
+      SolverResult r = solver.solve(p, current);
+      CycleSolveStage st{name, rho, smoothing, r.status, r.objective, r.cost_evals, r.grad_evals,
+                         r.wall_time_s};
+      out.stages.push_back(st);
+      for (IterationRecord rec : r.history) {
+        rec.iteration = record++;
+        rec.cost_evals += agg.cost_evals;
+        rec.grad_evals += agg.grad_evals;
+        rec.elapsed_s += t0;
+        rec.phase = name + ":" + rec.phase;
+        agg.history.push_back(std::move(rec));
+      }
+      agg.cost_evals += r.cost_evals;
+      agg.grad_evals += r.grad_evals;
+      agg.iterations += r.iterations;
+      if (!is_usable(r.status)) {
+        failed = true;
+        agg.status = r.status;
+        agg.message = name + ": " + r.message;
+        return;
+      }
+      agg.status = r.status;
+      agg.message = name + ": " + r.message;
+      agg.objective = r.objective;
+      current = r.solution;
+    };
+
+    // 1..k: the chosen solver, then penalty continuation.
+    for (std::size_t s = 0; s < o.penalty_scales.size() && !failed; ++s) {
+      const double rho = o.penalty_scales[s];
+      if (s > 0) problem = make_problem(o.smoothing_m, rho);
+      auto solver = make_stage_solver(o, s == 0, o.continuation_iterations,
+                                      internal::splitmix64(seed_state));
+      if (s > 0 && o.continuation_iterations == 0) continue;
+      run_stage("s" + std::to_string(s + 1), *solver, *problem, rho, o.smoothing_m);
+      if (elapsed() >= o.max_wall_time_s) break;
+    }
+    // Exact stage.
+    if (!failed && o.smoothing_m > 0.0 && o.exact_polish_iterations > 0 &&
+        elapsed() < o.max_wall_time_s) {
+      const double rho = o.penalty_scales.back();
+      problem = make_problem(0.0, rho);
+      auto solver =
+          make_stage_solver(o, false, o.exact_polish_iterations, internal::splitmix64(seed_state));
+      run_stage("exact", *solver, *problem, rho, 0.0);
+    }
+    if (!failed) {
+      // Restoration on the exact model.
+      CycleAnalysis before = analyze_cycle(*ocp, controls, steps, current, o.tolerances);
+      if (o.restore_feasibility && o.solver != "pso" && o.restoration_iterations > 0) {
+        const auto exact = with_wind_smoothing(*ocp, 0.0);
+        const SingleShooting shooting(exact, controls, steps);
+        const Vector restored = restore_closure(shooting, current, o.restoration_iterations);
+        const CycleAnalysis after = analyze_cycle(*ocp, controls, steps, restored, o.tolerances);
+        const bool airspeed_ok = after.min_airspeed_mps >= after.airspeed_lower_mps &&
+                                 after.max_airspeed_mps <= after.airspeed_upper_mps;
+        const bool airspeed_was_ok = before.min_airspeed_mps >= before.airspeed_lower_mps &&
+                                     before.max_airspeed_mps <= before.airspeed_upper_mps;
+        const bool accept = after.max_closure_ratio < before.max_closure_ratio &&
+                            (airspeed_ok || !airspeed_was_ok) &&
+                            std::isfinite(after.altitude_gain_m);
+        out.stages.push_back({"restore", 0.0, 0.0,
+                              accept ? SolverStatus::kConverged : SolverStatus::kStalled,
+                              -after.altitude_gain_m, 0, 0, 0.0});
+        if (accept) {
+          current = restored;
+          before = after;
+          agg.message += "; closure restored";
+        }
+      }
+      out.cycle = before;
+    } else {
+      out.cycle = analyze_cycle(*ocp, controls, steps, current, o.tolerances);
+    }
+    agg.solution = current;
+  } catch (const std::exception& e) {
+    agg.status = SolverStatus::kEvaluationError;
+    agg.message = e.what();
+    if (agg.solution.size() == 0) agg.solution = out.guess;
+  }
+  agg.wall_time_s = elapsed();
+  return out;
+}
+
+}  // namespace updraft

@@ -1,0 +1,233 @@
+// Tests of the closed-cycle solve pipeline: the ShootingBoxProblem adapter, the exact-model cycle
+// analysis and solve_closed_cycle on S1 (MODELS.md section 4).
+
+#include "updraft/solvers/closed_cycle_solve.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+#include "problems/glider_fixtures.hpp"
+#include "updraft/problems/closed_cycle.hpp"
+#include "updraft/solvers/shooting_problem.hpp"
+
+namespace updraft {
+namespace {
+
+using testing::cycle_controls;
+using testing::cycle_guess;
+using testing::make_cycle_ocp;
+
+constexpr int kSteps = 200;
+
+PenaltyWeights s_weights(double rho) {
+  PenaltyWeights w;
+  w.boundary.resize(5);
+  w.boundary << rho / 0.25, rho / 0.25, rho / 0.01, rho / 1e-4, rho / 1e-4;
+  w.state = Vector::Zero(6);
+  w.state(kV) = 100.0 * rho;
+  w.path = Vector::Zero(0);
+  return w;
+}
+
+// A point with an active airspeed penalty and non-zero closure residuals, inside the bounds.
+Vector perturbed_guess(const SingleShooting& ss, bool s2) {
+  Vector v = cycle_guess(ss, s2);
+  v(1) = 4.5;  // V0 = 4.5 m/s: the airspeed dips below 3 m/s in the climb, so the V penalty acts
+  return v;
+}
+
+class AdapterGradientTest : public ::testing::TestWithParam<std::tuple<bool, VariableScaling>> {};
+
+TEST_P(AdapterGradientTest, EqualsCentralDifferences) {
+  const auto [s2, scaling] = GetParam();
+  auto ocp = make_cycle_ocp(s2, /*smoothing_m=*/0.1);
+  ShootingBoxProblem problem(ocp, s_weights(1.0), cycle_controls(s2), kSteps, scaling);
+  const Vector y = problem.from_shooting(perturbed_guess(problem.shooting(), s2));
+  const int n = problem.num_variables();
+  Vector g(n);
+  const double value = problem.value_and_gradient(y, g);
+  // The gradient pass integrates with the step Jacobians: equal to rounding.
+  EXPECT_NEAR(value, problem.value(y), 1e-12 * std::abs(value));
+  for (int i = 0; i < n; ++i) {
+    const double h = 1e-6 * std::max(1.0, std::abs(y(i)));
+    Vector yp = y, ym = y;
+    yp(i) += h;
+    ym(i) -= h;
+    const double fd = (problem.value(yp) - problem.value(ym)) / (2.0 * h);
+    // Central differences of a C1 penalty (second derivatives jump where the airspeed bound
+    // becomes active) on a cost of ~1e4: truncation ~1e-8 |J| near the jumps, rounding ~1e-10 |J|.
+    EXPECT_NEAR(g(i), fd, 1e-5 * std::abs(fd) + 1e-7 * std::abs(value))
+        << problem.variable_name(i) << " (index " << i << ")";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    S1S2, AdapterGradientTest,
+    ::testing::Combine(::testing::Bool(),
+                       ::testing::Values(VariableScaling::kNone, VariableScaling::kUnitBox)));
+
+TEST(ShootingBoxProblem, ConcurrentEvaluationsAgreeAndReuseWorkspaces) {
+  auto ocp = make_cycle_ocp(false);
+  ShootingBoxProblem problem(ocp, s_weights(1.0), cycle_controls(false), kSteps);
+  const Vector v = cycle_guess(problem.shooting(), false);
+  const double reference = problem.value(v);
+  std::vector<double> values(4, 0.0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      Vector g(problem.num_variables());
+      for (int k = 0; k < 20; ++k) values[t] = k % 2 ? problem.value(v) : problem.value_and_gradient(v, g);
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (double x : values) EXPECT_EQ(x, reference);
+  const int created = problem.workspaces_created();
+  EXPECT_LE(created, 4);
+  for (int k = 0; k < 10; ++k) problem.value(v);
+  EXPECT_EQ(problem.workspaces_created(), created);  // steady state: no new workspaces
+}
+
+TEST(ShootingBoxProblem, UnitBoxScalingMapsTheBounds) {
+  auto ocp = make_cycle_ocp(false);
+  ShootingBoxProblem problem(ocp, s_weights(1.0), cycle_controls(false), kSteps,
+                             VariableScaling::kUnitBox);
+  const Vector v = cycle_guess(problem.shooting(), false);
+  const Vector y = problem.from_shooting(v);
+  EXPECT_TRUE((problem.bounds().lower.array() == 0.0).all());
+  EXPECT_TRUE((problem.bounds().upper.array() == 1.0).all());
+  EXPECT_LT((problem.to_shooting(y) - v).lpNorm<Eigen::Infinity>(), 1e-12);
+  EXPECT_EQ(problem.variable_name(problem.num_variables() - 1), "tf");
+}
+
+TEST(CycleAnalysis, UsesTheExactModelAndTheSectionFourTolerances) {
+  auto smoothed = make_cycle_ocp(false, 2.0);
+  auto exact = make_cycle_ocp(false, 0.0);
+  const SingleShooting ss(exact, cycle_controls(false), kSteps);
+  const Vector v = cycle_guess(ss, false);
+  const CycleAnalysis a = analyze_cycle(*smoothed, cycle_controls(false), kSteps, v);
+  const CycleAnalysis b = analyze_cycle(*exact, cycle_controls(false), kSteps, v);
+  EXPECT_EQ(a.altitude_gain_m, b.altitude_gain_m);  // re-evaluated on the exact model
+  const Trajectory tr = ss.simulate(v);
+  EXPECT_NEAR(b.altitude_gain_m, tr.x(kSteps, kH) - 50.0, 1e-12);
+  EXPECT_NEAR(b.closure[4], tr.x(kSteps, kPsi) - tr.x(0, kPsi) - 2.0 * std::numbers::pi, 1e-12);
+  EXPECT_DOUBLE_EQ(b.tf_s, 6.0);
+  EXPECT_DOUBLE_EQ(b.min_airspeed_mps, tr.x.col(kV).minCoeff());
+  EXPECT_FALSE(b.feasible);  // the guess does not close
+  EXPECT_FALSE(b.violation.empty());
+  EXPECT_DOUBLE_EQ(wind_smoothing(smoothed->model()), 2.0);
+  EXPECT_DOUBLE_EQ(wind_smoothing(with_wind_smoothing(*smoothed, 0.0)->model()), 0.0);
+}
+
+TEST(ClosedCycleSolveOptions, ValidationNamesFieldAndValue) {
+  EXPECT_NO_THROW(ClosedCycleSolveOptions().validate());
+  auto message = [](auto mutate) {
+    ClosedCycleSolveOptions o;
+    mutate(o);
+    try {
+      o.validate();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([](auto& o) { o.solver = "ipopt"; }),
+            "ClosedCycleSolveOptions.solver must be pso, ds or hybrid, got 'ipopt'");
+  EXPECT_EQ(message([](auto& o) { o.penalty_scales = {1.0, -2.0}; }),
+            "ClosedCycleSolveOptions.penalty_scales[1] must be finite and > 0, got -2");
+  EXPECT_EQ(message([](auto& o) { o.penalty_scales = {10.0, 1.0}; }),
+            "ClosedCycleSolveOptions.penalty_scales[1] must be >= the previous scale, got 1");
+  EXPECT_EQ(message([](auto& o) { o.smoothing_m = -0.1; }),
+            "ClosedCycleSolveOptions.smoothing_m must be finite and >= 0, got -0.1");
+  EXPECT_EQ(message([](auto& o) { o.tolerances.position_m = 0.0; }),
+            "CycleTolerances.position_m must be finite and > 0, got 0");
+  EXPECT_EQ(message([](auto& o) { o.hybrid.ds_steps = 0; }),
+            "HybridOptions.ds_steps must be >= 1, got 0");
+  EXPECT_EQ(message([](auto& o) { o.ds.lbfgs_memory = 0; }),
+            "DsOptions.lbfgs_memory must be >= 1, got 0");
+  EXPECT_THROW(parse_cycle_guess_kind("best"), std::invalid_argument);
+
+  // Invalid options become a status, not an exception.
+  ClosedCycleSolveOptions bad;
+  bad.solver = "x";
+  auto ocp = make_cycle_ocp(false);
+  const SingleShooting ss(ocp, cycle_controls(false), kSteps);
+  const auto r = solve_closed_cycle(ocp, cycle_controls(false), kSteps, cycle_guess(ss, false), bad);
+  EXPECT_EQ(r.solve.status, SolverStatus::kInvalidOptions);
+}
+
+TEST(RandomGuess, IsUniformInTheBoxAndSeeded) {
+  Bounds b{Vector::Constant(3, -1.0), Vector::Constant(3, 2.0)};
+  const Vector a = random_point_in_box(b, 7), c = random_point_in_box(b, 7),
+               d = random_point_in_box(b, 8);
+  EXPECT_EQ(a, c);
+  EXPECT_NE(a, d);
+  EXPECT_TRUE((a.array() >= -1.0).all() && (a.array() <= 2.0).all());
+}
+
+// A small-budget hybrid solve of S1 from the default guess. Measured (docs/best_cycles.md):
+// gains of 7.6..10.2 m over seeds 1..5 with these budgets (fixture cycle_guess); the test asserts a feasible cycle
+// above the seed's HS result of 8.6 m for seed 2 (10.18 m measured), with 0.3 m tolerance for
+// platform rounding of a long chaotic-ish optimization path.
+ClosedCycleSolveOptions small_hybrid(int threads) {
+  ClosedCycleSolveOptions o;
+  o.solver = "hybrid";
+  o.seed = 2;
+  o.num_threads = threads;
+  return o;
+}
+
+TEST(SolveClosedCycle, HybridOnS1BeatsTheSeedAndIsFeasible) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  const auto r = solve_closed_cycle(ocp, controls, kSteps, cycle_guess(ss, false), small_hybrid(2));
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
+  EXPECT_GT(r.cycle.altitude_gain_m, 8.6 + 0.3) << r.cycle.summary();
+  EXPECT_LE(std::abs(r.cycle.closure[0]), 0.5);
+  EXPECT_GE(r.cycle.min_airspeed_mps, 3.0);
+  // Bookkeeping: stages, counts and history.
+  ASSERT_GE(r.stages.size(), 4u);
+  EXPECT_EQ(r.stages.front().name, "s1");
+  EXPECT_EQ(r.solve.history.front().phase, "s1:hybrid/pso");
+  long cost = 0, grad = 0;
+  for (const auto& s : r.stages) {
+    cost += s.cost_evals;
+    grad += s.grad_evals;
+  }
+  EXPECT_EQ(cost, r.solve.cost_evals);
+  EXPECT_EQ(grad, r.solve.grad_evals);
+  EXPECT_EQ(r.solve.history.back().cost_evals, r.solve.cost_evals);
+  EXPECT_GT(r.solve.wall_time_s, 0.0);
+  // The analysis is that of the returned solution on the exact model.
+  const CycleAnalysis again = analyze_cycle(*ocp, controls, kSteps, r.solve.solution);
+  EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
+}
+
+TEST(SolveClosedCycle, SameSeedSameResultForAnyThreadCount) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  ClosedCycleSolveOptions o;
+  o.solver = "pso";
+  o.seed = 5;
+  o.pso.max_iterations = 30;
+  o.continuation_iterations = 10;
+  o.exact_polish_iterations = 10;
+  o.guess = CycleGuessKind::kRandom;
+  std::vector<ClosedCycleSolveResult> results;
+  for (int threads : {1, 2}) {
+    o.num_threads = threads;
+    results.push_back(solve_closed_cycle(ocp, controls, kSteps, cycle_guess(ss, false), o));
+    ASSERT_TRUE(is_usable(results.back().solve.status)) << results.back().solve.message;
+  }
+  EXPECT_EQ(results[0].guess, results[1].guess);
+  EXPECT_EQ(results[0].solve.solution, results[1].solve.solution);
+  EXPECT_EQ(results[0].solve.objective, results[1].solve.objective);
+  EXPECT_EQ(results[0].solve.cost_evals, results[1].solve.cost_evals);
+}
+
+}  // namespace
+}  // namespace updraft
