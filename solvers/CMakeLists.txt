@@ -11,3 +11,8 @@ target_compile_features(updraft_solvers PUBLIC cxx_std_20)
 install(TARGETS updraft_solvers EXPORT updraftTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# Backends: one target each, plus the factory that knows them all.
+add_subdirectory(ipopt)
+add_subdirectory(nlopt)
+add_subdirectory(backends)

@@ -21,6 +21,8 @@ bool is_usable(SolverStatus status) {
     case SolverStatus::kInvalidOptions:
     case SolverStatus::kInvalidProblem:
     case SolverStatus::kEvaluationError:
+    case SolverStatus::kInfeasible:
+    case SolverStatus::kBackendError:
       return false;
   }
   return false;
@@ -46,6 +48,10 @@ const char* to_string(SolverStatus status) {
       return "INVALID_PROBLEM";
     case SolverStatus::kEvaluationError:
       return "EVALUATION_ERROR";
+    case SolverStatus::kInfeasible:
+      return "INFEASIBLE";
+    case SolverStatus::kBackendError:
+      return "BACKEND_ERROR";
   }
   return "UNKNOWN";
 }
@@ -63,6 +69,10 @@ std::string SolverResult::brief_report() const {
   os << ", objective = " << objective << ", iterations = " << iterations
      << ", cost evals = " << cost_evals << ", gradient evals = " << grad_evals
      << ", time = " << wall_time_s << " s";
+  if (!backend_status_name.empty()) {
+    os << ", constraint violation = " << constraint_violation << ", backend = " << backend_status_name
+       << " (" << backend_status << ")";
+  }
   return os.str();
 }
 

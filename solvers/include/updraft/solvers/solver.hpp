@@ -38,6 +38,11 @@ enum class SolverStatus {
   kInvalidProblem,   // bad sizes, lower > upper, NaN bounds, non-finite guess or initial value,
                      // missing gradient for a gradient-based solver, ...
   kEvaluationError,  // the problem threw during evaluation; message holds what()
+  kInfeasible,       // constrained solvers (NlpSolver): the backend stopped at a point whose
+                     // constraint violation exceeds the solver's feasibility tolerance (local
+                     // infeasibility, or a budget or stall while still infeasible)
+  kBackendError,     // constrained solvers: the backend failed internally (linear-solver failure,
+                     // diverging iterates, out of memory); backend_status says which
 };
 
 // True for the statuses whose SolverResult::solution is meaningful.
@@ -54,6 +59,8 @@ struct IterationRecord {
   long grad_evals = 0;     // value_and_gradient() calls so far
   double elapsed_s = 0.0;  // wall time since solve() started (s)
   std::string phase;       // "pso", "ds", "hybrid/pso", "hybrid/ds", "hybrid/polish", ...
+  // Constrained solvers: max violation of the constraint bounds at the iterate; NaN otherwise.
+  double constraint_violation = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Called after every record; return false to stop early (status kUserStopped). Runs on the
@@ -88,6 +95,12 @@ struct SolverResult {
   double wall_time_s = 0.0;
   std::vector<IterationRecord> history;
   std::string solver_name;
+  // Constrained solvers (NlpSolver) only; box solvers leave the defaults.
+  int backend_status = 0;            // raw return code of the backend (Ipopt, NLopt)
+  std::string backend_status_name;   // its name, e.g. "Solve_Succeeded", "NLOPT_XTOL_REACHED"
+  double constraint_violation = std::numeric_limits<double>::quiet_NaN();  // at `solution`:
+                                     // max over rows of the distance of g_i to [cl_i, cu_i]
+  Vector constraint_multipliers;     // lambda of the constraints if the backend reports them
 
   // One line: "pso: CONVERGED (swarm collapsed), objective = ..., iterations = ..., ...".
   std::string brief_report() const;

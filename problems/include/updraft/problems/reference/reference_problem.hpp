@@ -1,0 +1,70 @@
+#pragma once
+// The reference catalogue: optimal-control problems with a known optimum, built through the public
+// OCP interface (AutoDiffOcp models), for conformance tests of the NLP backends.
+//
+// Every problem uses piecewise-constant controls with one segment per RK4 step, so the
+// transcriptions (SingleShooting / MultipleShooting with `steps` steps) share one control grid.
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "updraft/core/multiple_shooting.hpp"
+#include "updraft/core/single_shooting.hpp"
+
+namespace updraft::reference {
+
+struct ReferenceProblem {
+  std::string name;
+  std::shared_ptr<const Ocp> ocp;
+  ControlParameterization controls;
+  int steps = 0;
+  // Guess for SingleShooting(ocp, controls, steps): v = [free x0, theta, free p, tf if free].
+  Vector single_shooting_guess;
+  // Node-state guess for multiple shooting, (steps + 1) x nx; empty: simulate the SS guess.
+  Matrix node_state_guess;
+  // The optimum of the objective J (the OCP minimizes; maximizations are negated) and the
+  // relative tolerance within which a solution counts as the optimum on this mesh.
+  double reference_objective = 0.0;
+  double relative_tolerance = 1e-4;
+  std::string reference_kind;  // what the reference is: continuous optimum, exact discrete, ...
+  std::string source;          // published source of the reference value
+
+  double relative_error(double objective) const {
+    return std::abs(objective - reference_objective) / std::max(1.0, std::abs(reference_objective));
+  }
+  bool check(double objective) const { return relative_error(objective) <= relative_tolerance; }
+};
+
+// Piecewise-constant channels with `steps` segments each.
+inline ControlParameterization piecewise_constant_controls(const OcpInfo& info, int steps) {
+  std::vector<ControlChannelSpec> channels(
+      info.control_bounds.size(),
+      ControlChannelSpec{ControlKind::kPiecewiseConstant, steps, false});
+  return ControlParameterization(channels, info.control_bounds, info.control_rate_bounds);
+}
+
+// The multiple-shooting guess z: node states from node_state_guess (or the simulated SS guess),
+// control parameters, p and tf from the single-shooting guess.
+inline Vector multiple_shooting_guess(const MultipleShooting& ms, const ReferenceProblem& p) {
+  SingleShooting ss(p.ocp, p.controls, p.steps);
+  Vector z = ms.from_single_shooting(ss, p.single_shooting_guess);
+  if (p.node_state_guess.size() > 0) {
+    const int nx = p.ocp->dimensions().nx;
+    for (int k = 0; k <= p.steps; ++k)
+      z.segment(ms.state_index(k), nx) = p.node_state_guess.row(k).transpose();
+  }
+  return z;
+}
+
+// Node states interpolated linearly from `start` to `end` (steps + 1 rows).
+inline Matrix linear_node_states(const Vector& start, const Vector& end, int steps) {
+  Matrix x(steps + 1, start.size());
+  for (int k = 0; k <= steps; ++k) {
+    const double s = static_cast<double>(k) / steps;
+    x.row(k) = ((1.0 - s) * start + s * end).transpose();
+  }
+  return x;
+}
+
+}  // namespace updraft::reference

@@ -1,0 +1,26 @@
+#pragma once
+// Solver construction by name, including the Ipopt and NLopt backends (target updraft::backends,
+// which links updraft::ipopt and updraft::nlopt; updraft::solvers itself links neither).
+//
+//   "pso", "ds", "hybrid"      -> updraft::make_solver (box-constrained solvers)
+//   "ipopt"                    -> IpoptSolver with default IpoptOptions
+//   "nlopt:<algorithm>"        -> NloptSolver with NloptOptions::algorithm = <algorithm>, one of
+//                                 nlopt_algorithm_names() (e.g. "nlopt:slsqp", "nlopt:cobyla")
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "updraft/solvers/factory.hpp"
+#include "updraft/solvers/nlp.hpp"
+
+namespace updraft::backends {
+
+// Any solver above. Throws std::invalid_argument("unknown solver 'x' (expected ...)").
+std::unique_ptr<Solver> make_solver(const std::string& name);
+// The constrained solvers only ("ipopt", "nlopt:<algorithm>"); throws std::invalid_argument.
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name);
+// Every accepted name.
+std::vector<std::string> solver_names();
+
+}  // namespace updraft::backends

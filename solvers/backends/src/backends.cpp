@@ -1,0 +1,47 @@
+#include "updraft/solvers/backends.hpp"
+
+#include <stdexcept>
+
+#include "updraft/solvers/ipopt_solver.hpp"
+#include "updraft/solvers/nlopt_solver.hpp"
+
+namespace updraft::backends {
+
+namespace {
+
+std::string expected_list() {
+  std::string s;
+  for (const auto& n : solver_names()) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+}  // namespace
+
+std::vector<std::string> solver_names() {
+  std::vector<std::string> names = {"pso", "ds", "hybrid", "ipopt"};
+  for (const auto& a : nlopt_algorithm_names()) names.push_back("nlopt:" + a);
+  return names;
+}
+
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name) {
+  if (name == "ipopt") return std::make_unique<IpoptSolver>();
+  const std::string prefix = "nlopt:";
+  if (name.rfind(prefix, 0) == 0) {
+    const std::string algorithm = name.substr(prefix.size());
+    for (const auto& a : nlopt_algorithm_names()) {
+      if (a == algorithm) {
+        NloptOptions options;
+        options.algorithm = algorithm;
+        return std::make_unique<NloptSolver>(options);
+      }
+    }
+  }
+  throw std::invalid_argument("unknown solver '" + name + "' (expected " + expected_list() + ")");
+}
+
+std::unique_ptr<Solver> make_solver(const std::string& name) {
+  if (name == "pso" || name == "ds" || name == "hybrid") return updraft::make_solver(name);
+  return make_nlp_solver(name);
+}
+
+}  // namespace updraft::backends

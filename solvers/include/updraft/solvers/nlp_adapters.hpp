@@ -1,0 +1,79 @@
+#pragma once
+// NlpProblem views of the OCP transcriptions. Adapters only forward; the transcription must
+// outlive the adapter. Each adapter keeps one mutable workspace, so it is evaluated from one
+// thread at a time (as NlpSolver does).
+
+#include <string>
+#include <vector>
+
+#include "updraft/core/multiple_shooting.hpp"
+#include "updraft/core/single_shooting.hpp"
+#include "updraft/solvers/nlp.hpp"
+
+namespace updraft {
+
+// Multiple shooting: x = z (node states, control parameters, p, tf), g = [defects, boundary,
+// path] with their bounds, the sparse constraint Jacobian and the exact Hessian of the Lagrangian
+// (lower triangle, duplicates summed) from MultipleShooting. The state path box is a variable
+// bound on every node state.
+class MultipleShootingNlp : public NlpProblem {
+ public:
+  explicit MultipleShootingNlp(const MultipleShooting& ms);
+
+  int num_variables() const override { return ms_.num_variables(); }
+  int num_constraints() const override { return ms_.num_constraints(); }
+  const Bounds& variable_bounds() const override { return ms_.variable_bounds(); }
+  const Bounds& constraint_bounds() const override { return ms_.constraint_bounds(); }
+  double objective(const ConstVectorRef& x) const override;
+  double objective_gradient(const ConstVectorRef& x, VectorRef gradient) const override;
+  void constraints(const ConstVectorRef& x, VectorRef g) const override;
+  const std::vector<int>& jacobian_rows() const override { return ms_.jacobian_rows(); }
+  const std::vector<int>& jacobian_cols() const override { return ms_.jacobian_cols(); }
+  void jacobian_values(const ConstVectorRef& x, VectorRef values) const override;
+  bool has_hessian() const override { return true; }
+  const std::vector<int>& hessian_rows() const override { return ms_.hessian_rows(); }
+  const std::vector<int>& hessian_cols() const override { return ms_.hessian_cols(); }
+  void hessian_values(const ConstVectorRef& x, double sigma, const ConstVectorRef& lambda,
+                      VectorRef values) const override;
+  std::string variable_name(int i) const override { return ms_.variable_names()[i]; }
+
+ private:
+  const MultipleShooting& ms_;
+  mutable MultipleShooting::Workspace ws_;
+};
+
+// Single shooting: x = v (free initial states, control parameters, free p, free tf) with the
+// layout's bounds, g = b(v) (the OCP's boundary function, nb rows) with the boundary bounds, a
+// dense Jacobian (all nb x n entries) from SingleShooting::boundary_jacobian (nb adjoint sweeps)
+// and the objective gradient from one adjoint sweep. No Hessian.
+//
+// Path constraints and the state path box are NOT constraints of single shooting. They are
+// handled by penalty: build the SingleShooting on a PenaltyOcp (updraft/core/penalty.hpp), which
+// integrates their squared violations into the cost (and also turns the boundary function into a
+// penalty, so the NLP then has m = 0). The constructor throws std::invalid_argument if the OCP
+// still has a finite state path bound or a path constraint with a finite bound, since the
+// solution would silently violate them; for exact path constraints use MultipleShootingNlp.
+class SingleShootingNlp : public NlpProblem {
+ public:
+  explicit SingleShootingNlp(const SingleShooting& ss);
+
+  int num_variables() const override { return ss_.num_variables(); }
+  int num_constraints() const override { return ss_.ocp().dimensions().nb; }
+  const Bounds& variable_bounds() const override { return ss_.variable_bounds(); }
+  const Bounds& constraint_bounds() const override { return ss_.ocp().info().boundary_bounds; }
+  double objective(const ConstVectorRef& x) const override;
+  double objective_gradient(const ConstVectorRef& x, VectorRef gradient) const override;
+  void constraints(const ConstVectorRef& x, VectorRef g) const override;
+  const std::vector<int>& jacobian_rows() const override { return jac_rows_; }
+  const std::vector<int>& jacobian_cols() const override { return jac_cols_; }
+  void jacobian_values(const ConstVectorRef& x, VectorRef values) const override;
+  std::string variable_name(int i) const override { return ss_.layout().names()[i]; }
+
+ private:
+  const SingleShooting& ss_;
+  mutable SingleShooting::Workspace ws_;
+  mutable Matrix jac_;
+  std::vector<int> jac_rows_, jac_cols_;  // row-major: entry k = (k / n, k % n)
+};
+
+}  // namespace updraft

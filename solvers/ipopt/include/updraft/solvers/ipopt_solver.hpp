@@ -1,0 +1,81 @@
+#pragma once
+// Ipopt (interior-point filter line search, Waechter & Biegler 2006) as an NlpSolver.
+// Target updraft::ipopt; this header includes no Ipopt header.
+//
+// Status mapping (Ipopt ApplicationReturnStatus -> SolverStatus; the raw code and its name are in
+// SolverResult::backend_status / backend_status_name):
+//   Solve_Succeeded, Solved_To_Acceptable_Level, Feasible_Point_Found -> kConverged
+//   Maximum_Iterations_Exceeded -> kBudgetExhausted; Maximum_CpuTime_Exceeded -> kTimeLimitReached
+//   Search_Direction_Becomes_Too_Small -> kStalled; Restoration_Failed,
+//   Error_In_Step_Computation -> kLineSearchFailed                      (usable if feasible)
+//   User_Requested_Stop -> kUserStopped / kTimeLimitReached (the callback or the wall-time budget)
+//   Infeasible_Problem_Detected -> kInfeasible; Diverging_Iterates, Insufficient_Memory,
+//   Internal_Error -> kBackendError; Invalid_Number_Detected and exceptions thrown by the problem
+//   -> kEvaluationError; Not_Enough_Degrees_Of_Freedom, Invalid_Problem_Definition ->
+//   kInvalidProblem; Invalid_Option -> kInvalidOptions.
+// As for every NlpSolver, a usable status is downgraded to kInfeasible when the constraint
+// violation at the solution exceeds IpoptOptions::constraint_tolerance.
+//
+// THREAD SAFETY: Ipopt with MUMPS is not thread-safe. All IpoptSolver solves in a process are
+// serialized by one process-wide mutex (concurrent calls wait); run parallel Ipopt work in
+// separate processes.
+
+#include <map>
+#include <string>
+
+#include "updraft/solvers/nlp.hpp"
+
+namespace updraft {
+
+// kAuto: exact if the problem has a Hessian, else limited-memory (L-BFGS).
+enum class IpoptHessian { kAuto, kExact, kLimitedMemory };
+
+struct IpoptOptions {
+  double tolerance = 1e-8;             // Ipopt "tol" (scaled NLP error), > 0
+  double constraint_tolerance = 1e-6;  // "constr_viol_tol" and "acceptable_constr_viol_tol"
+                                       // (absolute, unscaled), > 0; also the feasibility tolerance
+  int max_iterations = 3000;           // "max_iter", >= 0
+  IpoptHessian hessian = IpoptHessian::kAuto;  // kExact needs NlpProblem::has_hessian()
+  std::string linear_solver = "mumps";  // "linear_solver": mumps (Debian); ma27/ma57/... if built
+  int print_level = 0;                  // "print_level", 0..12; 0 also sets "sb yes" (no banner)
+  // Always set (overridable by pass-through): "fixed_variable_treatment" = "relax_bounds". With
+  // Ipopt 3.11's default make_parameter, multiple shooting of the S1 glider cycle (fixed x(0),
+  // h(0)) returned Solve_Succeeded at a point whose first defect was 1e-4 (the NlpSolver
+  // feasibility check flagged it kInfeasible); relax_bounds converges to a feasible point.
+  // Pass-through options by Ipopt name, applied last (they override the fields above). Names must
+  // be non-empty; Ipopt rejects unknown names or bad values at solve time -> kInvalidOptions
+  // naming the option.
+  std::map<std::string, std::string> string_options;
+  std::map<std::string, double> numeric_options;
+  std::map<std::string, int> integer_options;
+
+  // Throws std::invalid_argument, e.g. "IpoptOptions.tolerance must be > 0, got -1".
+  void validate() const;
+};
+
+IpoptHessian parse_ipopt_hessian(const std::string& name);  // "auto" | "exact" | "limited-memory"
+
+class IpoptSolver : public NlpSolver {
+ public:
+  explicit IpoptSolver(IpoptOptions options = {}) : options_(std::move(options)) {}
+
+  std::string name() const override { return "ipopt"; }
+  const IpoptOptions& options() const { return options_; }
+  IpoptOptions& mutable_options() { return options_; }
+
+  void validate_options() const override { options_.validate(); }
+  double feasibility_tolerance() const override { return options_.constraint_tolerance; }
+  std::string check_nlp_problem(const NlpProblem& problem) const override;
+
+ protected:
+  SolverResult do_solve_nlp(const NlpProblem& problem, const Vector& guess,
+                            NlpSolveContext& context) const override;
+
+ private:
+  IpoptOptions options_;
+};
+
+// Name of an Ipopt ApplicationReturnStatus code, e.g. 0 -> "Solve_Succeeded".
+const char* ipopt_status_name(int code);
+
+}  // namespace updraft

@@ -1,0 +1,81 @@
+#include "updraft/solvers/nlp_adapters.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace updraft {
+
+MultipleShootingNlp::MultipleShootingNlp(const MultipleShooting& ms)
+    : ms_(ms), ws_(ms.make_workspace()) {}
+
+double MultipleShootingNlp::objective(const ConstVectorRef& x) const {
+  return ms_.objective(x, ws_);
+}
+
+double MultipleShootingNlp::objective_gradient(const ConstVectorRef& x, VectorRef g) const {
+  return ms_.objective_gradient(x, g, ws_);
+}
+
+void MultipleShootingNlp::constraints(const ConstVectorRef& x, VectorRef g) const {
+  ms_.constraints(x, g, ws_);
+}
+
+void MultipleShootingNlp::jacobian_values(const ConstVectorRef& x, VectorRef values) const {
+  ms_.jacobian_values(x, values, ws_);
+}
+
+void MultipleShootingNlp::hessian_values(const ConstVectorRef& x, double sigma,
+                                         const ConstVectorRef& lambda, VectorRef values) const {
+  ms_.hessian_values(x, sigma, lambda, values, ws_);
+}
+
+SingleShootingNlp::SingleShootingNlp(const SingleShooting& ss) : ss_(ss), ws_(ss.make_workspace()) {
+  const OcpInfo& info = ss.ocp().info();
+  for (int i = 0; i < info.state_bounds.size(); ++i) {
+    if (std::isfinite(info.state_bounds.lower(i)) || std::isfinite(info.state_bounds.upper(i))) {
+      throw std::invalid_argument(
+          "SingleShootingNlp: state '" +
+          (i < static_cast<int>(info.state_names.size()) ? info.state_names[i]
+                                                         : std::to_string(i)) +
+          "' has a finite path bound, which single shooting cannot impose; wrap the OCP in a "
+          "PenaltyOcp or use MultipleShootingNlp");
+    }
+  }
+  for (int i = 0; i < info.path_bounds.size(); ++i) {
+    if (std::isfinite(info.path_bounds.lower(i)) || std::isfinite(info.path_bounds.upper(i))) {
+      throw std::invalid_argument(
+          "SingleShootingNlp: path constraint " + std::to_string(i) +
+          " has a finite bound, which single shooting cannot impose; wrap the OCP in a "
+          "PenaltyOcp or use MultipleShootingNlp");
+    }
+  }
+  const int n = ss.num_variables();
+  const int m = ss.ocp().dimensions().nb;
+  jac_.resize(m, n);
+  for (int r = 0; r < m; ++r) {
+    for (int c = 0; c < n; ++c) {
+      jac_rows_.push_back(r);
+      jac_cols_.push_back(c);
+    }
+  }
+}
+
+double SingleShootingNlp::objective(const ConstVectorRef& x) const { return ss_.objective(x, ws_); }
+
+double SingleShootingNlp::objective_gradient(const ConstVectorRef& x, VectorRef g) const {
+  return ss_.objective_gradient(x, g, ws_);
+}
+
+void SingleShootingNlp::constraints(const ConstVectorRef& x, VectorRef g) const {
+  ss_.objective(x, ws_);
+  g = ws_.b;
+}
+
+void SingleShootingNlp::jacobian_values(const ConstVectorRef& x, VectorRef values) const {
+  Vector b(num_constraints());
+  ss_.boundary_jacobian(x, b, jac_, ws_);
+  const int n = num_variables();
+  for (int r = 0; r < jac_.rows(); ++r) values.segment(r * n, n) = jac_.row(r).transpose();
+}
+
+}  // namespace updraft
