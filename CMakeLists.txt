@@ -18,6 +18,7 @@ if(UPDRAFT_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+include(cmake/UpdraftModule.cmake)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)
