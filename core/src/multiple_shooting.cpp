@@ -56,9 +56,11 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
     variable_bounds_.lower.segment(k * nx_, nx_) = lo;
     variable_bounds_.upper.segment(k * nx_, nx_) = hi;
     for (int i = 0; i < nx_; ++i) {
-      const std::string n =
-          i < static_cast<int>(info.state_names.size()) ? info.state_names[i] : "x" + std::to_string(i);
-      variable_names_.push_back(n + "[" + std::to_string(k) + "]");
+      std::string name = i < static_cast<int>(info.state_names.size()) ? info.state_names[i]
+                                                                        : std::string("x");
+      if (i >= static_cast<int>(info.state_names.size())) name.append(std::to_string(i));
+      name.append("[").append(std::to_string(k)).append("]");
+      variable_names_.push_back(std::move(name));
     }
   }
   variable_bounds_.lower.segment(theta_offset_, nth_) = controls_.parameter_bounds().lower;
