@@ -12,3 +12,7 @@ if(TARGET updraft_solvers)
     target_link_libraries(${name} PRIVATE updraft_solvers)
   endforeach()
 endif()
+# The Riccati SQP benchmarks (sqp_bench.cpp) need solvers/sqp.
+if(TARGET sqp_bench AND TARGET updraft_sqp)
+  target_link_libraries(sqp_bench PRIVATE updraft_sqp)
+endif()

@@ -6,3 +6,4 @@ target_link_libraries(updraft_solvers PUBLIC updraft_core updraft_problems Threa
 add_subdirectory(ipopt)
 add_subdirectory(nlopt)
 add_subdirectory(backends)
+add_subdirectory(sqp)

@@ -1,6 +1,6 @@
 include(GoogleTest)
 # One test program per module; every *_test.cpp in the module's folder belongs to it.
-foreach(module core problems solvers apps)
+foreach(module core problems solvers apps sqp)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(${module}_tests ${sources})
@@ -18,6 +18,10 @@ endforeach()
 # The conformance suite of the NLP backends lives in solvers_tests.
 if(TARGET solvers_tests AND TARGET updraft_backends)
   target_link_libraries(solvers_tests PRIVATE updraft_backends)
+endif()
+# The Riccati SQP and receding-horizon controller (solvers/sqp).
+if(TARGET sqp_tests AND TARGET updraft_sqp)
+  target_link_libraries(sqp_tests PRIVATE updraft_sqp)
 endif()
 if(TARGET apps_tests AND TARGET updraft)
   add_dependencies(apps_tests updraft)

@@ -1,0 +1,190 @@
+// Riccati SQP speed (paper 3: 12.5 ms per iteration at N = 200 on a 2006 laptop; target 0.5 ms).
+// Run with --benchmark_repetitions=N --benchmark_report_aggregates_only=true for medians; the
+// ratio of BM_SqpIteration to BM_StageJacobians200 is the cost of one iteration in units of the
+// bare first-order linearization of the horizon.
+
+#include <benchmark/benchmark.h>
+
+#include "updraft/core/stagewise.hpp"
+#include "updraft/problems/receding_horizon.hpp"
+#include "updraft/sqp/mpc.hpp"
+#include "updraft/sqp/riccati_sqp.hpp"
+
+namespace {
+
+using namespace updraft;
+
+// A realistic plan: M1 after 8 s of closed loop (the controller's warm-started plan).
+struct Fixture {
+  std::unique_ptr<SoaringStageProblem> problem;
+  std::vector<Eigen::Vector2d> plan;
+  Fixture() {
+    const Scenario s = load_scenario("M1");
+    problem = make_soaring_problem(s);
+    auto pr = make_soaring_problem(s);
+    sqp::RecedingHorizonController ctrl(std::move(pr), s.receding_horizon.guess_controls,
+                                        sqp::MpcOptions{});
+    GliderState6 x = s.receding_horizon.start_state.head<6>();
+    GliderControl2 u = ctrl.first_control();
+    sqp::MpcUpdateInfo info;
+    for (int k = 0; k < 160; ++k) {
+      const GliderControl2 un = ctrl.update(x, u, info);
+      GliderState6 xn;
+      ctrl.problem().model().step(x, u, xn);
+      x = xn;
+      u = un;
+    }
+    problem->set_initial_state(ctrl.problem().initial_state().head<6>(),
+                               ctrl.problem().initial_state().tail<2>());
+    problem->set_barrier_weight(ctrl.problem().cost_options().barrier_weight);
+    for (const auto& c : ctrl.sqp().controls()) plan.push_back(c);
+  }
+};
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+void BM_StepValue(benchmark::State& st) {
+  auto& f = fixture();
+  GliderState6 x = f.problem->initial_state().head<6>(), xn;
+  for (auto _ : st) {
+    f.problem->model().step(x, f.plan[0], xn);
+    benchmark::DoNotOptimize(xn);
+  }
+}
+BENCHMARK(BM_StepValue);
+
+void BM_StepJacobian(benchmark::State& st) {
+  auto& f = fixture();
+  GliderState6 x = f.problem->initial_state().head<6>(), xn;
+  Eigen::Matrix<double, 6, 6> a;
+  Eigen::Matrix<double, 6, 2> b;
+  for (auto _ : st) {
+    f.problem->model().step_jacobian(x, f.plan[0], xn, a, b);
+    benchmark::DoNotOptimize(a);
+  }
+}
+BENCHMARK(BM_StepJacobian);
+
+void BM_StepHessian(benchmark::State& st) {
+  auto& f = fixture();
+  GliderState6 x = f.problem->initial_state().head<6>(), xn, lambda = GliderState6::Ones();
+  Eigen::Matrix<double, 6, 6> a;
+  Eigen::Matrix<double, 6, 2> b;
+  Eigen::Matrix<double, 8, 8> h;
+  for (auto _ : st) {
+    f.problem->model().step_hessian(x, f.plan[0], lambda, xn, a, b, h);
+    benchmark::DoNotOptimize(h);
+  }
+}
+BENCHMARK(BM_StepHessian);
+
+// The bare cost of the 200 stage Jacobians (A, B) along the plan.
+void BM_StageJacobians200(benchmark::State& st) {
+  auto& f = fixture();
+  sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
+  for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
+  s.rollout();
+  StageProblem<8, 2>::VectorX zn;
+  StageProblem<8, 2>::MatrixXX a;
+  StageProblem<8, 2>::MatrixXU b;
+  for (auto _ : st) {
+    for (int i = 0; i < s.horizon(); ++i)
+      f.problem->dynamics_jacobian(i, s.states()[i], s.controls()[i], zn, a, b);
+    benchmark::DoNotOptimize(a);
+  }
+}
+BENCHMARK(BM_StageJacobians200)->Unit(benchmark::kMicrosecond);
+
+// The existing core path (StagewiseDynamics::linearize, analytic glider Jacobian + RK4 chain).
+void BM_CoreStagewiseLinearize200(benchmark::State& st) {
+  auto& f = fixture();
+  const Scenario s = load_scenario("M1");
+  ClosedCycleModel m;
+  m.glider = s.glider;
+  m.wind = s.wind;
+  OcpInfo info;
+  info.state_bounds = Bounds::unbounded(6);
+  info.initial_state_bounds = Bounds::unbounded(6);
+  info.control_bounds = Bounds::unbounded(2);
+  info.control_rate_bounds = Bounds::unbounded(2);
+  info.parameter_bounds = Bounds::unbounded(0);
+  info.boundary_bounds = Bounds{Vector::Zero(5), Vector::Zero(5)};
+  info.path_bounds = Bounds::unbounded(0);
+  info.tf_lower = info.tf_upper = 10.0;
+  auto ocp = std::make_shared<ClosedCycleOcp>(m, info);
+  StagewiseDynamics sd(ocp, 200, 10.0, Vector());
+  auto ws = sd.make_workspace();
+  StageDerivatives der;
+  sqp::RiccatiSqp<8, 2> q(*f.problem, sqp::SqpOptions{});
+  for (int i = 0; i < q.horizon(); ++i) q.controls()[i] = f.plan[i];
+  q.rollout();
+  std::vector<Vector> xs, us;
+  for (int i = 0; i < 200; ++i) {
+    xs.push_back(q.states()[i].head<6>());
+    us.push_back(q.controls()[i]);
+  }
+  for (auto _ : st) {
+    for (int i = 0; i < 200; ++i) sd.linearize(i, xs[i], us[i], der, ws);
+    benchmark::DoNotOptimize(der.a);
+  }
+}
+BENCHMARK(BM_CoreStagewiseLinearize200)->Unit(benchmark::kMicrosecond);
+
+void BM_Rollout200(benchmark::State& st) {
+  auto& f = fixture();
+  sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
+  for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
+  for (auto _ : st) benchmark::DoNotOptimize(s.rollout());
+}
+BENCHMARK(BM_Rollout200)->Unit(benchmark::kMicrosecond);
+
+// One SQP iteration at N = 200 (Newton step + line search), always from the same plan.
+void BM_SqpIteration(benchmark::State& st) {
+  auto& f = fixture();
+  sqp::SqpOptions o;
+  sqp::RiccatiSqp<8, 2> s(*f.problem, o);
+  for (auto _ : st) {
+    st.PauseTiming();
+    for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
+    s.rollout();
+    st.ResumeTiming();
+    sqp::SqpResult r;
+    benchmark::DoNotOptimize(s.iterate(r));
+  }
+}
+BENCHMARK(BM_SqpIteration)->Unit(benchmark::kMicrosecond);
+
+// The Newton step alone (derivatives + Riccati), and the Riccati sweeps alone.
+void BM_NewtonStep(benchmark::State& st) {
+  auto& f = fixture();
+  sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
+  for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
+  s.rollout();
+  for (auto _ : st) benchmark::DoNotOptimize(s.compute_newton_step());
+}
+BENCHMARK(BM_NewtonStep)->Unit(benchmark::kMicrosecond);
+
+void BM_RiccatiOnly200(benchmark::State& st) {
+  auto& f = fixture();
+  sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
+  for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
+  s.rollout();
+  s.compute_newton_step();
+  std::vector<sqp::LqStage<8, 2>> orig = s.lq_stages(), work = orig;
+  std::vector<sqp::LqStage<8, 2>::VectorU> du(200);
+  std::vector<sqp::LqStage<8, 2>::VectorX> dx(201);
+  sqp::RiccatiRecursion<8, 2> ric(1e-6);
+  for (auto _ : st) {
+    ric.regularized_backward(orig, work, s.lq_terminal(), s.active_set(), s.reduced_gradient(),
+                             0.0, 1e-4, 10.0, 1, nullptr);
+    sqp::RiccatiRecursion<8, 2>::forward(work, du, dx);
+    benchmark::DoNotOptimize(du[0]);
+  }
+}
+BENCHMARK(BM_RiccatiOnly200)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,64 @@
+#pragma once
+// StageProblem<Nx, Nu>: the discrete-time optimal-control problem OP2 of paper 3 (Table 3-2) with
+// compile-time state and control sizes, as consumed by the Riccati SQP (solvers/sqp):
+//
+//   minimize    sum_{i=0}^{N-1} l_i(x_i, u_i) + l_N(x_N)
+//   subject to  x_{i+1} = F_i(x_i, u_i),  x_0 given,  u_lower <= u_i <= u_upper.
+//
+// State inequality constraints are the problem's business (an interior-point boundary function in
+// l_i that returns +inf outside its domain), as are any coupling terms between consecutive
+// controls (the state is then augmented with the previous control, eqs 111-113).
+//
+// Contract: every derivative is exact (tested against numerical differences); dynamics_hessian()
+// returns the second derivatives of lambda' F_i. Implementations are immutable during a solve and
+// may be shared by several solvers (one solver per thread).
+
+#include <Eigen/Core>
+#include <limits>
+
+namespace updraft {
+
+template <int Nx, int Nu>
+class StageProblem {
+ public:
+  static constexpr int kNx = Nx;
+  static constexpr int kNu = Nu;
+  using VectorX = Eigen::Matrix<double, Nx, 1>;
+  using VectorU = Eigen::Matrix<double, Nu, 1>;
+  using MatrixXX = Eigen::Matrix<double, Nx, Nx>;
+  using MatrixXU = Eigen::Matrix<double, Nx, Nu>;
+  using MatrixUX = Eigen::Matrix<double, Nu, Nx>;
+  using MatrixUU = Eigen::Matrix<double, Nu, Nu>;
+
+  virtual ~StageProblem() = default;
+
+  // Number of stages N (controls u_0 .. u_{N-1}, states x_0 .. x_N).
+  virtual int horizon() const = 0;
+  // x_0.
+  virtual const VectorX& initial_state() const = 0;
+  virtual const VectorU& control_lower() const = 0;
+  virtual const VectorU& control_upper() const = 0;
+
+  // x_{i+1} = F_i(x_i, u_i).
+  virtual void dynamics(int i, const VectorX& x, const VectorU& u, VectorX& x_next) const = 0;
+  // F_i, A = dF/dx, B = dF/du.
+  virtual void dynamics_jacobian(int i, const VectorX& x, const VectorU& u, VectorX& x_next,
+                                 MatrixXX& a, MatrixXU& b) const = 0;
+  // F_i, A, B and the second derivatives of lambda' F_i: xx, ux (= d2 / du dx), uu.
+  virtual void dynamics_hessian(int i, const VectorX& x, const VectorU& u,
+                                const VectorX& lambda, VectorX& x_next, MatrixXX& a, MatrixXU& b,
+                                MatrixXX& hxx, MatrixUX& hux, MatrixUU& huu) const = 0;
+
+  // l_i(x, u), i = 0 .. N-1; +inf outside the domain of a boundary function.
+  virtual double stage_cost(int i, const VectorX& x, const VectorU& u) const = 0;
+  // l_i and its gradient and Hessian blocks; returns l_i.
+  virtual double stage_cost_derivatives(int i, const VectorX& x, const VectorU& u, VectorX& lx,
+                                        VectorU& lu, MatrixXX& lxx, MatrixUX& lux,
+                                        MatrixUU& luu) const = 0;
+  // l_N(x); +inf outside the domain.
+  virtual double terminal_cost(const VectorX& x) const = 0;
+  virtual double terminal_cost_derivatives(const VectorX& x, VectorX& lx,
+                                           MatrixXX& lxx) const = 0;
+};
+
+}  // namespace updraft

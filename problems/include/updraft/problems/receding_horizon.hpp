@@ -1,0 +1,168 @@
+#pragma once
+// The receding-horizon soaring problem of ../shared/spec/MODELS.md section 5 (seed paper 3):
+// problem OP1 (Table 3-1) rewritten as OP2 (Table 3-2) by augmenting the glider state with the
+// previous control (eqs 111-113), over one horizon of N piecewise-constant control steps of length
+// dt, each integrated by RK4.
+//
+// Augmented state z = [x, y, h, V, gamma, psi, phi_prev, CL_prev] (8), control u = [phi, CL] (2):
+//     z_{i+1} = [F(x_i, u_i); u_i]                F: `substeps` RK4 steps of dt / substeps
+//     l_i(z_i, u_i) = 0.5 (u_i - C z_i)' D (u_i - C z_i) + [i >= 1] e(z_i)      (eq 113)
+//     l_N(z_N)      = e(z_N)
+//     e(z) = w_p (h0 - h) + w_k (V0^2 - V^2) / (2 g)                           (eq 168, metres)
+//            + w_c ((x - x_c)^2 + (y - y_c)^2)           (light pull toward the thermal core)
+//            + F_B(V)                                     (eq 142, interior-point boundary function)
+//     F_B(V) = c / (V - V_min) + c / (V_max - V)   (kInverse, eq 142), or
+//            = -c [log(V - V_min) + log(V_max - V)]  (kLog); +inf outside (V_min, V_max);
+//            plus the same function of gamma on (-gamma_max, gamma_max) (see SoaringCostOptions).
+// C extracts the previous control, (h0, V0) are the altitude and airspeed of z_0, and the control
+// bounds are simple bounds (section 4: |phi| <= 130 deg, -0.2 <= CL <= 1.2). The rate bounds of
+// section 4 are not hard constraints here: as in the seed, D keeps the rates small.
+//
+// Derivatives are exact: the RK4 step is evaluated with HyperDual<8> (core/hyper_dual.hpp) over
+// (x, u), which gives F, dF/d(x, u) and the Hessian of every output in one pass (tested against the
+// nested-AD Hessians of StagewiseDynamics to 1e-10). Time does not enter: the wind models of
+// section 5 are steady (the scenario's wind is evaluated at t = 0).
+//
+// Units: SI, radians; costs in metres of energy height.
+
+#include <Eigen/Core>
+#include <memory>
+
+#include "updraft/core/stage_problem.hpp"
+#include "updraft/problems/glider.hpp"
+#include "updraft/problems/scenario.hpp"
+#include "updraft/problems/wind.hpp"
+
+namespace updraft {
+
+using GliderState6 = Eigen::Matrix<double, 6, 1>;
+using GliderControl2 = Eigen::Matrix<double, 2, 1>;
+
+// One step of length dt with constant control, `substeps` RK4 sub-steps, for any scalar type.
+template <class T>
+void glider_rk4_step(const GliderParameters& glider, const WindField& wind, double dt,
+                     int substeps, const Eigen::Matrix<T, 6, 1>& x,
+                     const Eigen::Matrix<T, 2, 1>& u, Eigen::Matrix<T, 6, 1>& x_next) {
+  const double h = dt / substeps;
+  const T t0(0.0);
+  Eigen::Matrix<T, 6, 1> xs = x, k1, k2, k3, k4, tmp;
+  for (int s = 0; s < substeps; ++s) {
+    glider_dynamics<T>(glider, wind, t0, xs, u, k1);
+    tmp = xs + (0.5 * h) * k1;
+    glider_dynamics<T>(glider, wind, t0, tmp, u, k2);
+    tmp = xs + (0.5 * h) * k2;
+    glider_dynamics<T>(glider, wind, t0, tmp, u, k3);
+    tmp = xs + h * k3;
+    glider_dynamics<T>(glider, wind, t0, tmp, u, k4);
+    xs += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  x_next = xs;
+}
+
+// The glider over one control step: value, exact Jacobian, exact Hessian of lambda' F.
+// Immutable and thread-safe.
+class GliderStepModel {
+ public:
+  GliderStepModel() = default;
+  // Throws std::invalid_argument naming the bad field (dt <= 0, substeps < 1, bad glider / wind).
+  GliderStepModel(GliderParameters glider, WindField wind, double dt, int substeps = 1);
+
+  const GliderParameters& glider() const { return glider_; }
+  const WindField& wind() const { return wind_; }
+  double dt() const { return dt_; }
+  int substeps() const { return substeps_; }
+
+  void step(const GliderState6& x, const GliderControl2& u, GliderState6& x_next) const;
+  void step_jacobian(const GliderState6& x, const GliderControl2& u, GliderState6& x_next,
+                     Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b) const;
+  // Also the Hessian (8 x 8, variables [x (6), u (2)]) of lambda' F.
+  void step_hessian(const GliderState6& x, const GliderControl2& u, const GliderState6& lambda,
+                    GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
+                    Eigen::Matrix<double, 6, 2>& b, Eigen::Matrix<double, 8, 8>& hessian) const;
+
+ private:
+  GliderParameters glider_;
+  WindField wind_;
+  double dt_ = 0.05;
+  int substeps_ = 1;
+};
+
+enum class BarrierForm { kInverse, kLog };
+
+// Stage-cost weights (from the scenario's [receding_horizon.cost]) and the airspeed bounds.
+struct SoaringCostOptions {
+  double potential_weight = 1.0;             // w_p
+  double kinetic_weight = 1.0;               // w_k
+  double core_distance_weight_per_m2 = 0.0;  // w_c (m / m^2)
+  double core_x_m = 0.0, core_y_m = 0.0;     // thermal core (the first thermal's centre)
+  Eigen::Vector2d rate_weight = Eigen::Vector2d::Zero();  // diag(D): [m/rad^2, m]
+  double barrier_weight = 0.01;              // c of eq 142 (m * m/s for kInverse, m for kLog)
+  BarrierForm barrier_form = BarrierForm::kInverse;
+  double airspeed_min_mps = 2.5;
+  double airspeed_max_mps = 30.0;
+  // A second boundary function of eq 142 on the flight-path angle, |gamma| < gamma_max (same form
+  // and weight c). Not in the seed: the point-mass model is singular at |gamma| = 90 deg
+  // (psidot has V cos(gamma) in the denominator), and without it the controller flies loops in
+  // the M2/M3 wind fields and the plant's trajectory diverges. Our choice: 75 deg.
+  double flight_path_max_rad = 1.3089969389957472;
+  // Throws std::invalid_argument "SoaringCostOptions.<field> must be ..., got <value>".
+  void validate() const;
+};
+
+// OP2 for the glider. Mutable configuration (initial state, barrier weight and bounds) is set by
+// the receding-horizon controller between solves, never during one.
+class SoaringStageProblem : public StageProblem<8, 2> {
+ public:
+  SoaringStageProblem(GliderStepModel model, SoaringCostOptions cost, int horizon,
+                      const Eigen::Vector2d& control_lower, const Eigen::Vector2d& control_upper);
+
+  // z_0 = [x0; u_prev]; also sets the energy reference (h0, V0).
+  void set_initial_state(const GliderState6& x0, const GliderControl2& u_prev);
+  void set_barrier_weight(double c) { cost_.barrier_weight = c; }
+  void set_airspeed_bounds(double lower, double upper) {
+    cost_.airspeed_min_mps = lower;
+    cost_.airspeed_max_mps = upper;
+  }
+  void set_flight_path_bound(double gamma_max) { cost_.flight_path_max_rad = gamma_max; }
+  const SoaringCostOptions& cost_options() const { return cost_; }
+  const GliderStepModel& model() const { return model_; }
+
+  // Energy height e(z) without the barrier (m), for diagnostics.
+  double energy_cost(const VectorX& z) const;
+
+  int horizon() const override { return horizon_; }
+  const VectorX& initial_state() const override { return z0_; }
+  const VectorU& control_lower() const override { return u_lower_; }
+  const VectorU& control_upper() const override { return u_upper_; }
+  void dynamics(int i, const VectorX& x, const VectorU& u, VectorX& x_next) const override;
+  void dynamics_jacobian(int i, const VectorX& x, const VectorU& u, VectorX& x_next, MatrixXX& a,
+                         MatrixXU& b) const override;
+  void dynamics_hessian(int i, const VectorX& x, const VectorU& u, const VectorX& lambda,
+                        VectorX& x_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx, MatrixUX& hux,
+                        MatrixUU& huu) const override;
+  double stage_cost(int i, const VectorX& x, const VectorU& u) const override;
+  double stage_cost_derivatives(int i, const VectorX& x, const VectorU& u, VectorX& lx,
+                                VectorU& lu, MatrixXX& lxx, MatrixUX& lux,
+                                MatrixUU& luu) const override;
+  double terminal_cost(const VectorX& x) const override;
+  double terminal_cost_derivatives(const VectorX& x, VectorX& lx, MatrixXX& lxx) const override;
+
+ private:
+  // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain.
+  double state_cost(const VectorX& z, VectorX* g, MatrixXX* h) const;
+
+  GliderStepModel model_;
+  SoaringCostOptions cost_;
+  int horizon_;
+  VectorU u_lower_, u_upper_;
+  VectorX z0_ = VectorX::Zero();
+  double h0_ = 0.0, v0_ = 0.0;
+};
+
+// The controller's stage problem of a receding-horizon scenario (kind kRecedingHorizon): its glider,
+// wind, dt = update_interval_s, N = steps, cost weights, control bounds and airspeed bounds.
+// Throws ScenarioError if the scenario is not a receding-horizon one.
+SoaringCostOptions soaring_cost_options(const Scenario& scenario);
+std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& scenario);
+
+}  // namespace updraft

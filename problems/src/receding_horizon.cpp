@@ -1,0 +1,320 @@
+#include "updraft/problems/receding_horizon.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <unsupported/Eigen/AutoDiff>
+#include <variant>
+
+#include "updraft/core/hyper_dual.hpp"
+
+namespace updraft {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+[[noreturn]] void fail(const std::string& type, const std::string& field,
+                       const std::string& requirement, double value) {
+  std::ostringstream s;
+  s.precision(10);
+  s << type << "." << field << " must be " << requirement << ", got " << value;
+  throw std::invalid_argument(s.str());
+}
+
+using Dual8 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 8, 1>>;
+using Hyper8 = HyperDual<8>;
+
+}  // namespace
+
+GliderStepModel::GliderStepModel(GliderParameters glider, WindField wind, double dt, int substeps)
+    : glider_(std::move(glider)), wind_(std::move(wind)), dt_(dt), substeps_(substeps) {
+  if (!(dt_ > 0.0) || !std::isfinite(dt_)) fail("GliderStepModel", "dt", "finite and > 0", dt_);
+  if (substeps_ < 1) fail("GliderStepModel", "substeps", ">= 1", substeps_);
+  glider_.validate();
+  wind_.validate();
+}
+
+void GliderStepModel::step(const GliderState6& x, const GliderControl2& u,
+                           GliderState6& x_next) const {
+  glider_rk4_step<double>(glider_, wind_, dt_, substeps_, x, u, x_next);
+}
+
+void GliderStepModel::step_jacobian(const GliderState6& x, const GliderControl2& u,
+                                    GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
+                                    Eigen::Matrix<double, 6, 2>& b) const {
+  Eigen::Matrix<Dual8, 6, 1> xs, xn;
+  Eigen::Matrix<Dual8, 2, 1> us;
+  for (int i = 0; i < 6; ++i) xs(i) = Dual8(x(i), Eigen::Matrix<double, 8, 1>::Unit(i));
+  for (int i = 0; i < 2; ++i) us(i) = Dual8(u(i), Eigen::Matrix<double, 8, 1>::Unit(6 + i));
+  glider_rk4_step<Dual8>(glider_, wind_, dt_, substeps_, xs, us, xn);
+  for (int r = 0; r < 6; ++r) {
+    x_next(r) = xn(r).value();
+    const auto& d = xn(r).derivatives();
+    for (int c = 0; c < 6; ++c) a(r, c) = d(c);
+    for (int c = 0; c < 2; ++c) b(r, c) = d(6 + c);
+  }
+}
+
+void GliderStepModel::step_hessian(const GliderState6& x, const GliderControl2& u,
+                                   const GliderState6& lambda, GliderState6& x_next,
+                                   Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
+                                   Eigen::Matrix<double, 8, 8>& hessian) const {
+  Eigen::Matrix<Hyper8, 6, 1> xs, xn;
+  Eigen::Matrix<Hyper8, 2, 1> us;
+  for (int i = 0; i < 6; ++i) xs(i) = Hyper8::variable(x(i), i);
+  for (int i = 0; i < 2; ++i) us(i) = Hyper8::variable(u(i), 6 + i);
+  glider_rk4_step<Hyper8>(glider_, wind_, dt_, substeps_, xs, us, xn);
+  std::array<double, Hyper8::kPacked> packed{};
+  for (int r = 0; r < 6; ++r) {
+    const Hyper8& y = xn(r);
+    x_next(r) = y.v;
+    for (int c = 0; c < 6; ++c) a(r, c) = y.g[c];
+    for (int c = 0; c < 2; ++c) b(r, c) = y.g[6 + c];
+    const double l = lambda(r);
+    for (int k = 0; k < Hyper8::kPacked; ++k) packed[k] += l * y.h[k];
+  }
+  int k = 0;
+  for (int i = 0; i < 8; ++i) {
+    for (int j = i; j < 8; ++j, ++k) {
+      hessian(i, j) = packed[k];
+      hessian(j, i) = packed[k];
+    }
+  }
+}
+
+void SoaringCostOptions::validate() const {
+  const char* n = "SoaringCostOptions";
+  auto finite = [&](const char* f, double v) {
+    if (!std::isfinite(v)) fail(n, f, "finite", v);
+  };
+  finite("potential_weight", potential_weight);
+  finite("kinetic_weight", kinetic_weight);
+  finite("core_distance_weight_per_m2", core_distance_weight_per_m2);
+  if (core_distance_weight_per_m2 < 0.0)
+    fail(n, "core_distance_weight_per_m2", ">= 0", core_distance_weight_per_m2);
+  finite("core_x_m", core_x_m);
+  finite("core_y_m", core_y_m);
+  for (int i = 0; i < 2; ++i) {
+    finite("rate_weight", rate_weight(i));
+    if (rate_weight(i) < 0.0) fail(n, "rate_weight", ">= 0", rate_weight(i));
+  }
+  finite("barrier_weight", barrier_weight);
+  if (!(barrier_weight > 0.0)) fail(n, "barrier_weight", "> 0", barrier_weight);
+  finite("airspeed_min_mps", airspeed_min_mps);
+  finite("airspeed_max_mps", airspeed_max_mps);
+  if (!(airspeed_min_mps > 0.0)) fail(n, "airspeed_min_mps", "> 0", airspeed_min_mps);
+  if (!(airspeed_max_mps > airspeed_min_mps))
+    fail(n, "airspeed_max_mps", "> airspeed_min_mps", airspeed_max_mps);
+  if (!(flight_path_max_rad > 0.0 && flight_path_max_rad < 1.5707963267948966))
+    fail(n, "flight_path_max_rad", "in (0, pi/2)", flight_path_max_rad);
+}
+
+SoaringStageProblem::SoaringStageProblem(GliderStepModel model, SoaringCostOptions cost,
+                                         int horizon, const Eigen::Vector2d& control_lower,
+                                         const Eigen::Vector2d& control_upper)
+    : model_(std::move(model)),
+      cost_(cost),
+      horizon_(horizon),
+      u_lower_(control_lower),
+      u_upper_(control_upper) {
+  cost_.validate();
+  if (horizon_ < 1) fail("SoaringStageProblem", "horizon", ">= 1", horizon_);
+  for (int i = 0; i < 2; ++i) {
+    if (!(u_lower_(i) < u_upper_(i)))
+      fail("SoaringStageProblem", "control_upper", "> control_lower", u_upper_(i));
+  }
+}
+
+void SoaringStageProblem::set_initial_state(const GliderState6& x0, const GliderControl2& u_prev) {
+  z0_.head<6>() = x0;
+  z0_.tail<2>() = u_prev;
+  h0_ = x0(kH);
+  v0_ = x0(kV);
+}
+
+double SoaringStageProblem::energy_cost(const VectorX& z) const {
+  const double g = model_.glider().gravity_mps2;
+  const double dx = z(kX) - cost_.core_x_m, dy = z(kY) - cost_.core_y_m;
+  return cost_.potential_weight * (h0_ - z(kH)) +
+         cost_.kinetic_weight * (v0_ * v0_ - z(kV) * z(kV)) / (2.0 * g) +
+         cost_.core_distance_weight_per_m2 * (dx * dx + dy * dy);
+}
+
+namespace {
+// Eq 142 on (lo, hi) at v: value and first two derivatives; false outside the domain.
+bool boundary_function(BarrierForm form, double c, double lo_bound, double hi_bound, double v,
+                       double& f, double& d1, double& d2) {
+  const double lo = v - lo_bound, hi = hi_bound - v;
+  if (!(lo > 0.0) || !(hi > 0.0)) return false;
+  if (form == BarrierForm::kInverse) {
+    f = c / lo + c / hi;
+    d1 = -c / (lo * lo) + c / (hi * hi);
+    d2 = 2.0 * c / (lo * lo * lo) + 2.0 * c / (hi * hi * hi);
+  } else {
+    f = -c * (std::log(lo) + std::log(hi));
+    d1 = -c / lo + c / hi;
+    d2 = c / (lo * lo) + c / (hi * hi);
+  }
+  return true;
+}
+}  // namespace
+
+double SoaringStageProblem::state_cost(const VectorX& z, VectorX* grad, MatrixXX* hess) const {
+  const double v = z(kV);
+  const double c = cost_.barrier_weight;
+  double fb, d1, d2, fg, e1, e2;
+  if (!boundary_function(cost_.barrier_form, c, cost_.airspeed_min_mps, cost_.airspeed_max_mps, v,
+                         fb, d1, d2))
+    return kInf;
+  const double gm = cost_.flight_path_max_rad;
+  if (!boundary_function(cost_.barrier_form, c, -gm, gm, z(kGamma), fg, e1, e2)) return kInf;
+  const double g = model_.glider().gravity_mps2;
+  const double wc = cost_.core_distance_weight_per_m2;
+  if (grad) {
+    grad->setZero();
+    (*grad)(kX) = 2.0 * wc * (z(kX) - cost_.core_x_m);
+    (*grad)(kY) = 2.0 * wc * (z(kY) - cost_.core_y_m);
+    (*grad)(kH) = -cost_.potential_weight;
+    (*grad)(kV) = -cost_.kinetic_weight * v / g + d1;
+    (*grad)(kGamma) = e1;
+  }
+  if (hess) {
+    hess->setZero();
+    (*hess)(kX, kX) = 2.0 * wc;
+    (*hess)(kY, kY) = 2.0 * wc;
+    (*hess)(kV, kV) = -cost_.kinetic_weight / g + d2;
+    (*hess)(kGamma, kGamma) = e2;
+  }
+  return energy_cost(z) + fb + fg;
+}
+
+void SoaringStageProblem::dynamics(int, const VectorX& z, const VectorU& u,
+                                   VectorX& z_next) const {
+  GliderState6 xn;
+  model_.step(z.head<6>(), u, xn);
+  z_next.head<6>() = xn;
+  z_next.tail<2>() = u;
+}
+
+void SoaringStageProblem::dynamics_jacobian(int, const VectorX& z, const VectorU& u,
+                                            VectorX& z_next, MatrixXX& a, MatrixXU& b) const {
+  GliderState6 xn;
+  Eigen::Matrix<double, 6, 6> ax;
+  Eigen::Matrix<double, 6, 2> bx;
+  model_.step_jacobian(z.head<6>(), u, xn, ax, bx);
+  z_next.head<6>() = xn;
+  z_next.tail<2>() = u;
+  a.setZero();
+  a.topLeftCorner<6, 6>() = ax;
+  b.topRows<6>() = bx;
+  b.bottomRows<2>().setIdentity();
+}
+
+void SoaringStageProblem::dynamics_hessian(int, const VectorX& z, const VectorU& u,
+                                           const VectorX& lambda, VectorX& z_next, MatrixXX& a,
+                                           MatrixXU& b, MatrixXX& hxx, MatrixUX& hux,
+                                           MatrixUU& huu) const {
+  GliderState6 xn;
+  Eigen::Matrix<double, 6, 6> ax;
+  Eigen::Matrix<double, 6, 2> bx;
+  Eigen::Matrix<double, 8, 8> h;
+  model_.step_hessian(z.head<6>(), u, lambda.head<6>(), xn, ax, bx, h);
+  z_next.head<6>() = xn;
+  z_next.tail<2>() = u;
+  a.setZero();
+  a.topLeftCorner<6, 6>() = ax;
+  b.topRows<6>() = bx;
+  b.bottomRows<2>().setIdentity();
+  hxx.setZero();
+  hxx.topLeftCorner<6, 6>() = h.topLeftCorner<6, 6>();
+  hux.setZero();
+  hux.leftCols<6>() = h.block<2, 6>(6, 0);
+  huu = h.block<2, 2>(6, 6);
+}
+
+double SoaringStageProblem::stage_cost(int i, const VectorX& z, const VectorU& u) const {
+  const VectorU du = u - z.tail<2>();
+  double l = 0.5 * du.dot(cost_.rate_weight.cwiseProduct(du));
+  if (i >= 1) l += state_cost(z, nullptr, nullptr);
+  return l;
+}
+
+double SoaringStageProblem::stage_cost_derivatives(int i, const VectorX& z, const VectorU& u,
+                                                   VectorX& lx, VectorU& lu, MatrixXX& lxx,
+                                                   MatrixUX& lux, MatrixUU& luu) const {
+  const VectorU du = u - z.tail<2>();
+  const Eigen::Vector2d& d = cost_.rate_weight;
+  double l = 0.5 * du.dot(d.cwiseProduct(du));
+  if (i >= 1) {
+    l += state_cost(z, &lx, &lxx);
+  } else {
+    lx.setZero();
+    lxx.setZero();
+  }
+  // 0.5 (u - C z)' D (u - C z): d/du = D du, d/dz = -C' D du; second: D, C'DC, -DC.
+  lu = d.cwiseProduct(du);
+  lx.tail<2>() -= d.cwiseProduct(du);
+  lxx(6, 6) += d(0);
+  lxx(7, 7) += d(1);
+  luu.setZero();
+  luu(0, 0) = d(0);
+  luu(1, 1) = d(1);
+  lux.setZero();
+  lux(0, 6) = -d(0);
+  lux(1, 7) = -d(1);
+  return l;
+}
+
+double SoaringStageProblem::terminal_cost(const VectorX& z) const {
+  return state_cost(z, nullptr, nullptr);
+}
+
+double SoaringStageProblem::terminal_cost_derivatives(const VectorX& z, VectorX& lx,
+                                                      MatrixXX& lxx) const {
+  return state_cost(z, &lx, &lxx);
+}
+
+SoaringCostOptions soaring_cost_options(const Scenario& s) {
+  if (s.kind != ScenarioKind::kRecedingHorizon) {
+    throw ScenarioError(s.source + ": kind: must be receding_horizon, got " + to_string(s.kind));
+  }
+  const RecedingHorizonSpec& rh = s.receding_horizon;
+  SoaringCostOptions c;
+  c.potential_weight = rh.potential_weight;
+  c.kinetic_weight = rh.kinetic_weight;
+  c.core_distance_weight_per_m2 = rh.core_distance_weight_per_m2;
+  c.rate_weight = rh.rate_weight;
+  c.barrier_weight = rh.barrier_weight;
+  c.airspeed_min_mps = s.airspeed_min_mps;
+  c.airspeed_max_mps = s.airspeed_max_mps;
+  // The thermal core: the first thermal component's centre (origin if there is none).
+  for (const WindComponent& w : s.wind.components()) {
+    if (const auto* ct = std::get_if<CosineThermal>(&w)) {
+      c.core_x_m = ct->x_center_m;
+      c.core_y_m = ct->y_center_m;
+      break;
+    }
+    if (const auto* at = std::get_if<AllenThermal>(&w)) {
+      c.core_x_m = at->x_center_m;
+      c.core_y_m = at->y_center_m;
+      break;
+    }
+  }
+  return c;
+}
+
+std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& s) {
+  const SoaringCostOptions cost = soaring_cost_options(s);
+  const RecedingHorizonSpec& rh = s.receding_horizon;
+  GliderStepModel model(s.glider, s.wind, rh.update_interval_s, 1);
+  const Eigen::Vector2d lo = s.control_bounds.lower.head<2>();
+  const Eigen::Vector2d hi = s.control_bounds.upper.head<2>();
+  auto p = std::make_unique<SoaringStageProblem>(std::move(model), cost, rh.steps, lo, hi);
+  p->set_initial_state(rh.start_state.head<6>(), rh.guess_controls);
+  return p;
+}
+
+}  // namespace updraft

@@ -1,0 +1,160 @@
+#pragma once
+// Receding-horizon soaring controller (seed paper 3, "Receding Horizon Implementation") and a
+// closed-loop simulator with a separate plant.
+//
+// Timeline of update k (t_k = k dt, dt = update_interval_s = the stage length):
+//   * the plant state x(t_k) is measured; the control u_k applied over [t_k, t_{k+1}] was fixed by
+//     the previous update (it is the first control of the previous plan);
+//   * the controller predicts x(t_{k+1}) = F(x(t_k), u_k) with ITS model (the initial state
+//     "projected forward in time using the current control input"), shifts its plan by one step
+//     (Figure 3-2: u_i <- u_{i+1}, the last control repeated), sets z_0 = [x(t_{k+1}); u_k] and
+//     runs `sqp.max_iterations` SQP iterations (2) during the interval;
+//   * at t_{k+1} the first control of the new plan is applied.
+// Barrier management (eq 142 and the text after it): the airspeed bounds are the nominal ones
+// unless the shifted plan violates them (plant/model mismatch); then they are shifted to
+// [min V - shift_margin, max V + shift_margin] of the plan, so the iterate is strictly feasible,
+// and the barrier weight c is multiplied by barrier_raise_factor. c is also raised when the plan
+// comes within approach_margin_mps of a bound, and decays back toward its nominal value
+// (factor barrier_decay per update) otherwise; it never exceeds barrier_max_weight.
+//
+// The plant has its own glider parameters and wind (the sensitivity study perturbs them only) and
+// is integrated with RK4 at dt / plant_substeps.
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "updraft/problems/receding_horizon.hpp"
+#include "updraft/problems/scenario.hpp"
+#include "updraft/sqp/riccati_sqp.hpp"
+
+namespace updraft::sqp {
+
+struct MpcOptions {
+  SqpOptions sqp;                      // max_iterations = SQP iterations per update
+  double barrier_raise_factor = 2.0;   // > 1
+  double barrier_max_weight = 1.0;     // cap on c (>= the nominal weight)
+  double barrier_decay = 0.9;          // in (0, 1]: c <- max(c_nominal, decay c) when clear
+  double approach_margin_mps = 0.5;    // raise c when the plan is this close to a bound
+  double shift_margin_mps = 0.2;       // shifted bound = extreme of the plan -/+ this
+  int plant_substeps = 4;              // RK4 sub-steps of the plant per update interval
+  // Added to the scenario's bank guess in the first plan. M1 and M3 are mirror-symmetric about
+  // y = 0 and start on the axis with bank 0, where dJ/dphi = 0 exactly: without a seed the
+  // Newton iterates never turn. The seed does not say how its symmetric start turned.
+  double initial_bank_offset_rad = 0.01;
+  // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
+  void validate() const;
+};
+
+// What one update did.
+struct MpcUpdateInfo {
+  SqpResult sqp;
+  double iteration_time_s[8] = {};  // wall time of each SQP iteration (first sqp.iterations)
+  bool bounds_shifted = false;
+  bool barrier_raised = false;
+  double barrier_weight = 0.0;
+  double airspeed_lower_mps = 0.0;  // bounds in force for this update
+  double plan_min_airspeed_mps = 0.0;
+};
+
+class RecedingHorizonController {
+ public:
+  // The problem's initial state and (h0, V0) are reset by every update. initial_controls fills
+  // the first plan (the seed: bank 0, CL = CL max).
+  RecedingHorizonController(std::unique_ptr<SoaringStageProblem> problem,
+                            const GliderControl2& initial_controls, MpcOptions options);
+
+  // The control to apply at t_0 (the first control of the initial plan).
+  GliderControl2 first_control() const { return sqp_.controls()[0]; }
+  // One update: x_measured = x(t_k), u_applied = control over [t_k, t_{k+1}]. Returns the control
+  // for [t_{k+1}, t_{k+2}]. Does not allocate.
+  GliderControl2 update(const GliderState6& x_measured, const GliderControl2& u_applied,
+                        MpcUpdateInfo& info);
+
+  const SoaringStageProblem& problem() const { return *problem_; }
+  const RiccatiSqp<8, 2>& sqp() const { return sqp_; }
+
+ private:
+  std::unique_ptr<SoaringStageProblem> problem_;
+  MpcOptions options_;
+  RiccatiSqp<8, 2> sqp_;
+  double nominal_weight_, weight_;
+  double nominal_lower_, nominal_upper_, nominal_gamma_;
+  std::vector<StageProblem<8, 2>::VectorX> scratch_states_;
+};
+
+// The plant: the "real world" of the sensitivity study.
+struct PlantModel {
+  GliderParameters glider;
+  WindField wind;
+};
+
+struct ClosedLoopSample {
+  double t = 0.0;
+  GliderState6 x = GliderState6::Zero();
+  GliderControl2 u = GliderControl2::Zero();  // applied over [t, t + dt]
+  Eigen::Vector3d wind = Eigen::Vector3d::Zero();
+};
+
+struct ClosedLoopResult {
+  std::vector<ClosedLoopSample> samples;  // updates + 1 rows: t = 0, dt, ..., duration
+  double dt = 0.0;
+  int plant_substeps = 1;
+  int updates = 0;
+  std::vector<double> iteration_times_s;  // every SQP iteration
+  double wall_time_s = 0.0;               // whole closed loop (controller + plant)
+  double controller_time_s = 0.0;         // controller updates only
+  int bound_shifts = 0;
+  int barrier_raises = 0;
+  int unusable_updates = 0;  // SQP status not usable (the shifted plan was applied instead)
+  int no_descent_iterations = 0;
+  int full_steps = 0;        // updates whose last SQP iteration accepted alpha = 1
+  int iterations = 0;
+  double max_barrier_weight = 0.0;
+
+  double altitude_gain_m() const;
+  double min_airspeed_mps() const;
+  double max_airspeed_mps() const;
+  double max_bank_rate_dps() const;
+  double real_time_factor() const;  // simulated time / wall time
+  // First time the plant is within `radius_m` of (xc, yc); -1 if never.
+  double entry_time_s(double xc, double yc, double radius_m) const;
+  // Mean climb rate (m/s) over [t0, end].
+  double mean_climb_rate(double t0) const;
+  // Distance of the mean horizontal position over [t0, end] from (xc, yc).
+  double center_offset_m(double t0, double xc, double yc) const;
+};
+
+// Runs the controller of `controller_scenario` against `plant` for duration_s (rounded to whole
+// updates). Throws ScenarioError if the scenario is not a receding-horizon one.
+ClosedLoopResult run_closed_loop(const Scenario& controller_scenario, const PlantModel& plant,
+                                 double duration_s, const MpcOptions& options);
+
+// The nominal plant of a scenario (its glider and wind).
+PlantModel nominal_plant(const Scenario& scenario);
+
+}  // namespace updraft::sqp
+
+namespace updraft::sqp {
+
+// Perturbs the plant (the "real world" only; the controller keeps the scenario's model).
+// Keys (SI units):
+//   glider.mass_kg | glider.wing_area_m2 | glider.air_density_kgpm3 | glider.gravity_mps2
+//   glider.cd0                (profile drag; the induced-drag factor k is held fixed)
+//   glider.k                  (induced-drag factor; CD0 held fixed: (L/D)max follows)
+//   glider.lift_to_drag_max   (CD0 held fixed: k follows)
+//   wind.<i>.<field>          (component i of the wind, a field of its type, e.g.
+//                              wind.0.x_center_m, wind.1.w_min_mps)
+//   thermal.<field>           (the first cosine or Allen thermal)
+//   gradient.<field>          (the first wind gradient)
+// Fields: cosine_thermal x_center_m y_center_m radius_m strength_mps surrounding_sink_mps
+// ellipticity decay; allen_thermal x_center_m y_center_m peak_mps outer_radius_m
+// environmental_sink_mps; wind_gradient h_min_m h_max_m w_min_mps w_max_mps shape direction_rad;
+// uniform_wind speed_mps direction_rad. The result is validated. Throws std::invalid_argument with
+// a one-line message naming the key or the value.
+void apply_plant_setting(PlantModel& plant, const std::string& key, double value);
+// "key=value".
+void apply_plant_setting(PlantModel& plant, const std::string& assignment);
+
+}  // namespace updraft::sqp

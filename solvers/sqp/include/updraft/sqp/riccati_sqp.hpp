@@ -1,0 +1,324 @@
+#pragma once
+// RiccatiSqp<Nx, Nu>: the SQP optimal-control algorithm of seed paper 3 (Table 3-4) for a
+// StageProblem (OP2, Table 3-2), with the exact Hessian of the Lagrangian:
+//
+//   Step 1  states from a forward simulation of the current controls (eq 114);
+//   Step 2  one backward sweep: the co-states P_N = dl_N/dx, P_i = dl_i/dx + A_i' P_{i+1}
+//           (eq 130), the Hessian blocks of the Lagrangian Q_i, M_i, R_i (second derivatives of
+//           l_i + P_{i+1}' F_i), the reduced gradient g_i = dl_i/du + B_i' P_{i+1} = dJ/du_i, the
+//           active set of eq 124; then the Riccati recursion (eqs 138-140, riccati.hpp) with the
+//           modified Hessian of eq 123 and the documented PD modification (R_i + mu I);
+//   Step 3  the Newton control step du by the forward sweep (eqs 138, 132);
+//   Step 4  u <- [u + alpha du]_# (eq 121: projection onto the control bounds) with the line
+//           search of eq 141: alpha = beta^m, the first m = 0, 1, ... that reduces the cost.
+//
+// With feasible states the QP1 step is the exact Newton step of the reduced problem
+// min_u J(u) (for an LQ problem it is the solution: tested). State inequalities live in the
+// problem's cost as an interior-point boundary function returning +inf outside its domain, so
+// the line search keeps every accepted iterate strictly feasible.
+//
+// Memory: every per-node workspace is allocated in the constructor; set_initial_state(),
+// iterate() and solve() do not allocate (tested by counting malloc calls).
+// Thread safety: one RiccatiSqp per thread; the problem may be shared if nobody mutates it.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "updraft/core/stage_problem.hpp"
+#include "updraft/sqp/riccati.hpp"
+
+namespace updraft::sqp {
+
+struct SqpOptions {
+  int max_iterations = 2;           // iterations per solve() (the seed: 2 per control update)
+  double line_search_beta = 0.5;    // beta of eq 141, in (0, 1)
+  int max_line_search_steps = 30;   // m = 0 .. max - 1
+  double bound_tolerance = 1e-6;    // epsilon of eq 124 (control units)
+  double min_curvature = 1e-6;      // PD floor for R + B'SB and for active diagonals
+  double gradient_tolerance = 1e-9; // converged when ||projected gradient||_inf <= this
+  // Positive-definite modification (riccati.hpp): R_i + mu I at every node, mu grown from
+  // regularization_min by regularization_factor until every R + mu I + B'SB is PD; each iteration
+  // starts from the previous mu / regularization_factor.
+  double regularization_min = 1e-4;
+  double regularization_factor = 10.0;
+  int max_regularization_sweeps = 20;
+
+  // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
+  void validate() const {
+    auto bad = [](const char* f, const char* req, double v) {
+      std::ostringstream s;
+      s << "SqpOptions." << f << " must be " << req << ", got " << v;
+      throw std::invalid_argument(s.str());
+    };
+    if (max_iterations < 1) bad("max_iterations", ">= 1", max_iterations);
+    if (!(line_search_beta > 0.0 && line_search_beta < 1.0))
+      bad("line_search_beta", "in (0, 1)", line_search_beta);
+    if (max_line_search_steps < 1) bad("max_line_search_steps", ">= 1", max_line_search_steps);
+    if (!(bound_tolerance >= 0.0) || !std::isfinite(bound_tolerance))
+      bad("bound_tolerance", "finite and >= 0", bound_tolerance);
+    if (!(min_curvature > 0.0) || !std::isfinite(min_curvature))
+      bad("min_curvature", "finite and > 0", min_curvature);
+    if (!(gradient_tolerance >= 0.0)) bad("gradient_tolerance", ">= 0", gradient_tolerance);
+    if (!(regularization_min > 0.0) || !std::isfinite(regularization_min))
+      bad("regularization_min", "finite and > 0", regularization_min);
+    if (!(regularization_factor > 1.0) || !std::isfinite(regularization_factor))
+      bad("regularization_factor", "finite and > 1", regularization_factor);
+    if (max_regularization_sweeps < 1)
+      bad("max_regularization_sweeps", ">= 1", max_regularization_sweeps);
+  }
+};
+
+enum class SqpStatus {
+  kConverged,          // projected gradient below tolerance: a stationary point
+  kMaxIterations,      // the iteration budget is spent; the plan is feasible and improved
+  kNoDescent,          // the line search found no cost reduction; the plan is feasible, unchanged
+  kInfeasibleStart,    // the initial controls give +inf cost (outside the barrier's domain)
+  kNumericalFailure,   // non-finite derivatives or step
+};
+
+inline const char* to_string(SqpStatus s) {
+  switch (s) {
+    case SqpStatus::kConverged: return "converged";
+    case SqpStatus::kMaxIterations: return "max_iterations";
+    case SqpStatus::kNoDescent: return "no_descent";
+    case SqpStatus::kInfeasibleStart: return "infeasible_start";
+    case SqpStatus::kNumericalFailure: return "numerical_failure";
+  }
+  return "unknown";
+}
+
+struct SqpResult {
+  SqpStatus status = SqpStatus::kMaxIterations;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double cost = 0.0;
+  double projected_gradient_norm = 0.0;  // ||g||_inf over the free components, last iteration
+  double step_norm = 0.0;                // ||du||_inf of the last Newton step
+  double last_alpha = 0.0;               // accepted alpha of the last iteration (0: none)
+  int cost_evaluations = 0;              // rollouts by the line search
+  double regularization = 0.0;           // mu of the PD modification, last iteration
+  int riccati_sweeps = 0;                // backward sweeps, last iteration
+  int active_bounds = 0;                 // active control components, last iteration
+  // True when the controls are feasible and no worse than at the start: safe to apply.
+  bool usable() const {
+    return status == SqpStatus::kConverged || status == SqpStatus::kMaxIterations ||
+           status == SqpStatus::kNoDescent;
+  }
+};
+
+template <int Nx, int Nu>
+class RiccatiSqp {
+ public:
+  using Problem = StageProblem<Nx, Nu>;
+  using VectorX = Eigen::Matrix<double, Nx, 1>;
+  using VectorU = Eigen::Matrix<double, Nu, 1>;
+  using MatrixXX = Eigen::Matrix<double, Nx, Nx>;
+  using MatrixXU = Eigen::Matrix<double, Nx, Nu>;
+  using MatrixUX = Eigen::Matrix<double, Nu, Nx>;
+  using MatrixUU = Eigen::Matrix<double, Nu, Nu>;
+  using Mask = Eigen::Matrix<bool, Nu, 1>;
+
+  RiccatiSqp(const Problem& problem, SqpOptions options)
+      : problem_(&problem), options_(options), riccati_(options.min_curvature) {
+    options_.validate();
+    n_ = problem.horizon();
+    if (n_ < 1) throw std::invalid_argument("RiccatiSqp: horizon must be >= 1");
+    u_.assign(n_, VectorU::Zero());
+    u_trial_.assign(n_, VectorU::Zero());
+    x_.assign(n_ + 1, VectorX::Zero());
+    x_trial_.assign(n_ + 1, VectorX::Zero());
+    p_.assign(n_ + 1, VectorX::Zero());
+    du_.assign(n_, VectorU::Zero());
+    dx_.assign(n_ + 1, VectorX::Zero());
+    g_.assign(n_, VectorU::Zero());
+    active_.assign(n_, Mask::Constant(false));
+    lq_.assign(n_, LqStage<Nx, Nu>());
+    lq_orig_.assign(n_, LqStage<Nx, Nu>());
+  }
+
+  const SqpOptions& options() const { return options_; }
+  int horizon() const { return n_; }
+  const Problem& problem() const { return *problem_; }
+
+  // The controls (edit freely between solves; they are projected onto the bounds by rollout()).
+  std::vector<VectorU>& controls() { return u_; }
+  const std::vector<VectorU>& controls() const { return u_; }
+  // States of the last rollout (x_0 .. x_N).
+  const std::vector<VectorX>& states() const { return x_; }
+  double cost() const { return cost_; }
+
+  // Shifts the plan one step (Figure 3-2): u_i <- u_{i+1}, the last control repeated.
+  void shift_controls() {
+    for (int i = 0; i + 1 < n_; ++i) u_[i] = u_[i + 1];
+  }
+
+  // Projects the controls onto the bounds, simulates from the problem's initial state and stores
+  // states and cost (+inf if outside the barrier domain). Returns the cost.
+  double rollout() {
+    for (int i = 0; i < n_; ++i) project(u_[i]);
+    cost_ = simulate(u_, x_);
+    return cost_;
+  }
+
+  // Computes the Newton step at the current controls (after rollout()): co-states, Lagrangian
+  // Hessian, active set and Riccati recursion; fills du(), dx(), lq_stages(). Returns false on
+  // non-finite data.
+  bool compute_newton_step() {
+    const Problem& pr = *problem_;
+    VectorX lx, xn;
+    MatrixXX lxx, hxx;
+    VectorU lu;
+    MatrixUX lux, hux;
+    MatrixUU luu, huu;
+    terminal_.qx.setZero();
+    pr.terminal_cost_derivatives(x_[n_], terminal_.qx, terminal_.q);
+    p_[n_] = terminal_.qx;
+    active_count_ = 0;
+    double gnorm = 0.0;
+    const VectorU& lo = pr.control_lower();
+    const VectorU& hi = pr.control_upper();
+    const double eps = options_.bound_tolerance;
+    for (int i = n_ - 1; i >= 0; --i) {
+      LqStage<Nx, Nu>& st = lq_orig_[i];
+      pr.dynamics_hessian(i, x_[i], u_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
+      pr.stage_cost_derivatives(i, x_[i], u_[i], lx, lu, lxx, lux, luu);
+      st.q = lxx + hxx;
+      st.m = lux + hux;
+      st.r = luu + huu;
+      st.qx = lx;
+      st.qu = lu;
+      g_[i] = lu;
+      g_[i].noalias() += st.b.transpose() * p_[i + 1];
+      p_[i] = lx;
+      p_[i].noalias() += st.a.transpose() * p_[i + 1];
+      Mask act = Mask::Constant(false);
+      for (int j = 0; j < Nu; ++j) {
+        const double uj = u_[i](j), gj = g_[i](j);
+        act(j) = (uj >= hi(j) - eps && gj < 0.0) || (uj <= lo(j) + eps && gj > 0.0);
+        if (act(j)) {
+          ++active_count_;
+        } else {
+          gnorm = std::max(gnorm, std::abs(gj));
+        }
+      }
+      active_[i] = act;
+    }
+    const double mu0 = mu_ / options_.regularization_factor;
+    mu_ = riccati_.regularized_backward(lq_orig_, lq_, terminal_, active_, g_, mu0,
+                                        options_.regularization_min,
+                                        options_.regularization_factor,
+                                        options_.max_regularization_sweeps, &sweeps_);
+    if (mu_ < 0.0) {
+      mu_ = 0.0;
+      return false;
+    }
+    RiccatiRecursion<Nx, Nu>::forward(lq_, du_, dx_);
+    gradient_norm_ = gnorm;
+    step_norm_ = 0.0;
+    for (int i = 0; i < n_; ++i) step_norm_ = std::max(step_norm_, du_[i].template lpNorm<Eigen::Infinity>());
+    return std::isfinite(step_norm_) && std::isfinite(gnorm);
+  }
+
+  // One iteration (Table 3-4). Requires a finite cost() (rollout() first).
+  SqpStatus iterate(SqpResult& res) {
+    if (!compute_newton_step()) return SqpStatus::kNumericalFailure;
+    res.projected_gradient_norm = gradient_norm_;
+    res.step_norm = step_norm_;
+    res.regularization = mu_;
+    res.riccati_sweeps = sweeps_;
+    res.active_bounds = active_count_;
+    if (gradient_norm_ <= options_.gradient_tolerance) {
+      res.last_alpha = 0.0;
+      return SqpStatus::kConverged;
+    }
+    double alpha = 1.0;
+    for (int m = 0; m < options_.max_line_search_steps; ++m, alpha *= options_.line_search_beta) {
+      for (int i = 0; i < n_; ++i) {
+        u_trial_[i] = u_[i] + alpha * du_[i];
+        project(u_trial_[i]);
+      }
+      const double c = simulate(u_trial_, x_trial_);
+      ++res.cost_evaluations;
+      if (c < cost_) {
+        u_.swap(u_trial_);
+        x_.swap(x_trial_);
+        cost_ = c;
+        res.last_alpha = alpha;
+        return SqpStatus::kMaxIterations;
+      }
+    }
+    res.last_alpha = 0.0;
+    return SqpStatus::kNoDescent;
+  }
+
+  // rollout() and up to max_iterations iterations.
+  SqpResult solve() { return solve(options_.max_iterations); }
+  SqpResult solve(int iterations) {
+    SqpResult res;
+    res.initial_cost = rollout();
+    res.cost = cost_;
+    if (!std::isfinite(cost_)) {
+      res.status = SqpStatus::kInfeasibleStart;
+      return res;
+    }
+    res.status = SqpStatus::kMaxIterations;
+    for (int k = 0; k < iterations; ++k) {
+      const SqpStatus s = iterate(res);
+      ++res.iterations;
+      res.cost = cost_;
+      if (s != SqpStatus::kMaxIterations) {
+        res.status = s;
+        break;
+      }
+    }
+    return res;
+  }
+
+  // The last Newton step and the QP data it solved (with the eq-123 and PD modifications).
+  const std::vector<VectorU>& du() const { return du_; }
+  const std::vector<VectorX>& dx() const { return dx_; }
+  const std::vector<LqStage<Nx, Nu>>& lq_stages() const { return lq_; }
+  const LqTerminal<Nx, Nu>& lq_terminal() const { return terminal_; }
+  const std::vector<VectorU>& reduced_gradient() const { return g_; }
+  const std::vector<VectorX>& costates() const { return p_; }
+  const std::vector<Mask>& active_set() const { return active_; }
+
+ private:
+  void project(VectorU& u) const {
+    u = u.cwiseMax(problem_->control_lower()).cwiseMin(problem_->control_upper());
+  }
+  double simulate(const std::vector<VectorU>& u, std::vector<VectorX>& x) const {
+    const Problem& pr = *problem_;
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    x[0] = pr.initial_state();
+    double c = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      c += pr.stage_cost(i, x[i], u[i]);
+      if (!std::isfinite(c)) return kInf;
+      pr.dynamics(i, x[i], u[i], x[i + 1]);
+    }
+    c += pr.terminal_cost(x[n_]);
+    return std::isfinite(c) ? c : kInf;
+  }
+
+  const Problem* problem_;
+  SqpOptions options_;
+  RiccatiRecursion<Nx, Nu> riccati_;
+  int n_ = 0;
+  std::vector<VectorU> u_, u_trial_, du_, g_;
+  std::vector<VectorX> x_, x_trial_, p_, dx_;
+  std::vector<Mask> active_;
+  std::vector<LqStage<Nx, Nu>> lq_, lq_orig_;
+  LqTerminal<Nx, Nu> terminal_;
+  double cost_ = std::numeric_limits<double>::infinity();
+  double gradient_norm_ = 0.0, step_norm_ = 0.0;
+  int active_count_ = 0, sweeps_ = 0;
+  double mu_ = 0.0;
+};
+
+}  // namespace updraft::sqp

@@ -1,0 +1,254 @@
+#include "updraft/sqp/mpc.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace updraft::sqp {
+
+namespace {
+
+[[noreturn]] void bad(const char* field, const char* req, double v) {
+  std::ostringstream s;
+  s << "MpcOptions." << field << " must be " << req << ", got " << v;
+  throw std::invalid_argument(s.str());
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+void MpcOptions::validate() const {
+  sqp.validate();
+  if (sqp.max_iterations > 8) bad("sqp.max_iterations", "<= 8 for the controller", sqp.max_iterations);
+  if (!(barrier_raise_factor > 1.0) || !std::isfinite(barrier_raise_factor))
+    bad("barrier_raise_factor", "finite and > 1", barrier_raise_factor);
+  if (!(barrier_max_weight > 0.0) || !std::isfinite(barrier_max_weight))
+    bad("barrier_max_weight", "finite and > 0", barrier_max_weight);
+  if (!(barrier_decay > 0.0 && barrier_decay <= 1.0)) bad("barrier_decay", "in (0, 1]", barrier_decay);
+  if (!(approach_margin_mps >= 0.0) || !std::isfinite(approach_margin_mps))
+    bad("approach_margin_mps", "finite and >= 0", approach_margin_mps);
+  if (!(shift_margin_mps > 0.0) || !std::isfinite(shift_margin_mps))
+    bad("shift_margin_mps", "finite and > 0", shift_margin_mps);
+  if (plant_substeps < 1) bad("plant_substeps", ">= 1", plant_substeps);
+  if (!std::isfinite(initial_bank_offset_rad))
+    bad("initial_bank_offset_rad", "finite", initial_bank_offset_rad);
+}
+
+RecedingHorizonController::RecedingHorizonController(std::unique_ptr<SoaringStageProblem> problem,
+                                                     const GliderControl2& initial_controls,
+                                                     MpcOptions options)
+    : problem_(std::move(problem)),
+      options_(options),
+      sqp_((options.validate(), *problem_), options.sqp) {
+  nominal_weight_ = problem_->cost_options().barrier_weight;
+  if (!(options_.barrier_max_weight >= nominal_weight_))
+    bad("barrier_max_weight", ">= the nominal barrier weight", options_.barrier_max_weight);
+  weight_ = nominal_weight_;
+  nominal_lower_ = problem_->cost_options().airspeed_min_mps;
+  nominal_upper_ = problem_->cost_options().airspeed_max_mps;
+  nominal_gamma_ = problem_->cost_options().flight_path_max_rad;
+  for (auto& u : sqp_.controls()) u = initial_controls;
+  scratch_states_.assign(problem_->horizon() + 1, StageProblem<8, 2>::VectorX::Zero());
+}
+
+GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
+                                                 const GliderControl2& u_applied,
+                                                 MpcUpdateInfo& info) {
+  info = MpcUpdateInfo{};
+  SoaringStageProblem& pr = *problem_;
+  // Predict x(t_{k+1}) with the controller's model and the control being applied.
+  GliderState6 x_pred;
+  pr.model().step(x_measured, u_applied, x_pred);
+  pr.set_initial_state(x_pred, u_applied);
+  sqp_.shift_controls();
+
+  pr.set_airspeed_bounds(nominal_lower_, nominal_upper_);
+  pr.set_barrier_weight(weight_);
+  const double gamma_nominal = nominal_gamma_;
+  pr.set_flight_path_bound(gamma_nominal);
+  double cost = sqp_.rollout();
+  const int n = pr.horizon();
+  double vmin = std::numeric_limits<double>::infinity(), vmax = -vmin, gabs = 0.0;
+  if (std::isfinite(cost)) {
+    const auto& xs = sqp_.states();
+    for (int i = 1; i <= n; ++i) {
+      vmin = std::min(vmin, xs[i](kV));
+      vmax = std::max(vmax, xs[i](kV));
+    }
+  } else {
+    // The shifted plan leaves the barrier's domain: simulate it regardless, shift the bounds to
+    // enclose it and raise the barrier weight.
+    auto& xs = scratch_states_;
+    xs[0] = pr.initial_state();
+    for (int i = 0; i < n; ++i) {
+      pr.dynamics(i, xs[i], sqp_.controls()[i], xs[i + 1]);
+      vmin = std::min(vmin, xs[i + 1](kV));
+      vmax = std::max(vmax, xs[i + 1](kV));
+      gabs = std::max(gabs, std::abs(xs[i + 1](kGamma)));
+    }
+    // Shift the flight-path bound too (beyond 90 deg if the plan loops: the boundary function
+    // then only keeps the iterate's excursion from growing).
+    if (gabs >= gamma_nominal) pr.set_flight_path_bound(gabs + 0.05);
+    const double lower = std::min(nominal_lower_, vmin - options_.shift_margin_mps);
+    const double upper = std::max(nominal_upper_, vmax + options_.shift_margin_mps);
+    pr.set_airspeed_bounds(lower, upper);
+    weight_ = std::min(weight_ * options_.barrier_raise_factor, options_.barrier_max_weight);
+    pr.set_barrier_weight(weight_);
+    info.bounds_shifted = true;
+    info.barrier_raised = true;
+    cost = sqp_.rollout();
+  }
+  if (!info.bounds_shifted) {
+    const double margin = std::min(vmin - nominal_lower_, nominal_upper_ - vmax);
+    if (margin < options_.approach_margin_mps) {
+      weight_ = std::min(weight_ * options_.barrier_raise_factor, options_.barrier_max_weight);
+      info.barrier_raised = true;
+    } else {
+      weight_ = std::max(nominal_weight_, weight_ * options_.barrier_decay);
+    }
+    pr.set_barrier_weight(weight_);
+    cost = sqp_.rollout();
+  }
+  info.barrier_weight = weight_;
+  info.airspeed_lower_mps = pr.cost_options().airspeed_min_mps;
+  info.plan_min_airspeed_mps = vmin;
+
+  SqpResult& res = info.sqp;
+  res.initial_cost = cost;
+  res.cost = cost;
+  if (!std::isfinite(cost)) {
+    res.status = SqpStatus::kInfeasibleStart;
+    return sqp_.controls()[0];
+  }
+  res.status = SqpStatus::kMaxIterations;
+  const int iters = options_.sqp.max_iterations;
+  for (int k = 0; k < iters; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const SqpStatus s = sqp_.iterate(res);
+    info.iteration_time_s[k] = seconds_since(t0);
+    ++res.iterations;
+    res.cost = sqp_.cost();
+    if (s != SqpStatus::kMaxIterations) {
+      res.status = s;
+      break;
+    }
+  }
+  return sqp_.controls()[0];
+}
+
+double ClosedLoopResult::altitude_gain_m() const {
+  if (samples.empty()) return 0.0;
+  return samples.back().x(kH) - samples.front().x(kH);
+}
+double ClosedLoopResult::min_airspeed_mps() const {
+  double v = std::numeric_limits<double>::infinity();
+  for (const auto& s : samples) v = std::min(v, s.x(kV));
+  return v;
+}
+double ClosedLoopResult::max_airspeed_mps() const {
+  double v = -std::numeric_limits<double>::infinity();
+  for (const auto& s : samples) v = std::max(v, s.x(kV));
+  return v;
+}
+double ClosedLoopResult::max_bank_rate_dps() const {
+  double r = 0.0;
+  for (std::size_t i = 1; i + 1 < samples.size(); ++i)
+    r = std::max(r, std::abs(samples[i].u(kPhi) - samples[i - 1].u(kPhi)) / dt);
+  return r * 180.0 / std::numbers::pi;
+}
+double ClosedLoopResult::real_time_factor() const {
+  const double sim = updates * dt;
+  return wall_time_s > 0.0 ? sim / wall_time_s : 0.0;
+}
+double ClosedLoopResult::entry_time_s(double xc, double yc, double radius_m) const {
+  for (const auto& s : samples) {
+    if (std::hypot(s.x(kX) - xc, s.x(kY) - yc) <= radius_m) return s.t;
+  }
+  return -1.0;
+}
+double ClosedLoopResult::mean_climb_rate(double t0) const {
+  for (const auto& s : samples) {
+    if (s.t >= t0 - 1e-9) {
+      const double span = samples.back().t - s.t;
+      return span > 0.0 ? (samples.back().x(kH) - s.x(kH)) / span : 0.0;
+    }
+  }
+  return 0.0;
+}
+double ClosedLoopResult::center_offset_m(double t0, double xc, double yc) const {
+  double sx = 0.0, sy = 0.0;
+  int n = 0;
+  for (const auto& s : samples) {
+    if (s.t >= t0 - 1e-9) {
+      sx += s.x(kX);
+      sy += s.x(kY);
+      ++n;
+    }
+  }
+  if (n == 0) return 0.0;
+  return std::hypot(sx / n - xc, sy / n - yc);
+}
+
+PlantModel nominal_plant(const Scenario& scenario) { return {scenario.glider, scenario.wind}; }
+
+ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, double duration_s,
+                                 const MpcOptions& options) {
+  options.validate();
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::unique_ptr<SoaringStageProblem> problem = make_soaring_problem(sc);
+  const RecedingHorizonSpec& rh = sc.receding_horizon;
+  const double dt = rh.update_interval_s;
+  const GliderStepModel plant_step(plant.glider, plant.wind, dt, options.plant_substeps);
+  GliderControl2 first = rh.guess_controls;
+  first(kPhi) += options.initial_bank_offset_rad;
+  RecedingHorizonController ctrl(std::move(problem), first, options);
+
+  ClosedLoopResult out;
+  out.dt = dt;
+  out.plant_substeps = options.plant_substeps;
+  const int updates = std::max(0, static_cast<int>(std::llround(duration_s / dt)));
+  out.updates = updates;
+  out.samples.reserve(updates + 1);
+  out.iteration_times_s.reserve(static_cast<std::size_t>(updates) * options.sqp.max_iterations);
+
+  GliderState6 x = rh.start_state.head<6>();
+  GliderControl2 u = ctrl.first_control();
+  MpcUpdateInfo info;
+  for (int k = 0; k <= updates; ++k) {
+    ClosedLoopSample s;
+    s.t = k * dt;
+    s.x = x;
+    s.u = u;
+    s.wind = plant.wind.evaluate<double>(x.head<3>(), 0.0).velocity;
+    out.samples.push_back(s);
+    if (k == updates) break;
+    if (!x.allFinite()) break;
+    const auto t0 = std::chrono::steady_clock::now();
+    const GliderControl2 u_next = ctrl.update(x, u, info);
+    out.controller_time_s += seconds_since(t0);
+    for (int i = 0; i < info.sqp.iterations; ++i) out.iteration_times_s.push_back(info.iteration_time_s[i]);
+    out.iterations += info.sqp.iterations;
+    out.bound_shifts += info.bounds_shifted;
+    out.barrier_raises += info.barrier_raised;
+    out.unusable_updates += !info.sqp.usable();
+    out.no_descent_iterations += info.sqp.status == SqpStatus::kNoDescent;
+    out.max_barrier_weight = std::max(out.max_barrier_weight, info.barrier_weight);
+    if (info.sqp.last_alpha == 1.0) ++out.full_steps;
+    // The plant flies [t_k, t_{k+1}] with u.
+    GliderState6 xn;
+    plant_step.step(x, u, xn);
+    x = xn;
+    u = u_next;
+  }
+  out.wall_time_s = seconds_since(wall0);
+  return out;
+}
+
+}  // namespace updraft::sqp

@@ -1,0 +1,242 @@
+// Exact derivatives of the receding-horizon model: HyperDual against nested AD, the glider step's
+// Jacobian and Hessian against the existing exact AD path (StagewiseDynamics) and numerical
+// differences, and the OP2 stage cost against numerical differences.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "updraft/core/autodiff.hpp"
+#include "updraft/core/hyper_dual.hpp"
+#include "updraft/core/stagewise.hpp"
+#include "updraft/problems/receding_horizon.hpp"
+#include "updraft/problems/scenario.hpp"
+
+namespace updraft {
+namespace {
+
+template <class T>
+T test_function(const T& x, const T& y, const T& z) {
+  using std::cos;
+  using std::exp;
+  using std::log;
+  using std::sin;
+  using std::sqrt;
+  return sin(x * y) * exp(z) / (1.0 + x * x) + sqrt(y) * log(z + 2.0) - cos(z) * y / x +
+         3.0 * x - 2.0 / y;
+}
+
+TEST(HyperDual, MatchesNestedAutodiff) {
+  const double v[3] = {0.7, 1.3, -0.4};
+  HyperDual<3> hx = HyperDual<3>::variable(v[0], 0), hy = HyperDual<3>::variable(v[1], 1),
+               hz = HyperDual<3>::variable(v[2], 2);
+  const HyperDual<3> hf = test_function(hx, hy, hz);
+  const Jet2<3> jf = test_function(make_variable2<3>(v[0], 0), make_variable2<3>(v[1], 1),
+                                   make_variable2<3>(v[2], 2));
+  EXPECT_NEAR(hf.v, value_of(jf), 1e-14);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(hf.g[i], jf.derivatives()(i).value(), 1e-13);
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(hf.hessian(i, j), jf.derivatives()(i).derivatives()(j), 1e-12);
+  }
+}
+
+Scenario scenario(const char* id) { return load_scenario(id); }
+
+struct StepFixture {
+  GliderStepModel model;
+  std::shared_ptr<const ClosedCycleOcp> ocp;
+  std::unique_ptr<StagewiseDynamics> sd;
+};
+
+StepFixture make_step_fixture(const Scenario& s) {
+  StepFixture f;
+  f.model = GliderStepModel(s.glider, s.wind, s.receding_horizon.update_interval_s, 1);
+  ClosedCycleModel m;
+  m.glider = s.glider;
+  m.wind = s.wind;
+  OcpInfo info;
+  info.state_bounds = Bounds::unbounded(6);
+  info.initial_state_bounds = Bounds::unbounded(6);
+  info.control_bounds = Bounds::unbounded(2);
+  info.control_rate_bounds = Bounds::unbounded(2);
+  info.parameter_bounds = Bounds::unbounded(0);
+  info.boundary_bounds = Bounds{Vector::Zero(5), Vector::Zero(5)};
+  info.path_bounds = Bounds::unbounded(0);
+  info.tf_lower = info.tf_upper = s.receding_horizon.update_interval_s;
+  f.ocp = std::make_shared<ClosedCycleOcp>(m, info);
+  f.sd = std::make_unique<StagewiseDynamics>(f.ocp, 1, s.receding_horizon.update_interval_s,
+                                             Vector());
+  return f;
+}
+
+std::vector<std::pair<GliderState6, GliderControl2>> sample_points(unsigned seed, int n) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> pos(-45.0, 45.0), alt(-0.5, 60.0), v(3.0, 16.0),
+      ang(-0.6, 0.6), psi(-3.0, 3.0), phi(-1.2, 1.2), cl(-0.1, 1.2);
+  std::vector<std::pair<GliderState6, GliderControl2>> out;
+  for (int k = 0; k < n; ++k) {
+    GliderState6 x;
+    x << pos(rng), pos(rng), alt(rng), v(rng), ang(rng), psi(rng);
+    GliderControl2 u(phi(rng), cl(rng));
+    out.emplace_back(x, u);
+  }
+  return out;
+}
+
+// The HyperDual step Hessian equals the nested-AD Hessian (exact to rounding).
+TEST(GliderStepModel, MatchesExactAutodiffHessians) {
+  for (const char* id : {"M1", "M2", "M3"}) {
+    const Scenario s = scenario(id);
+    StepFixture f = make_step_fixture(s);
+    auto ws = f.sd->make_workspace();
+    StageDerivatives der;
+    StageHessian hes;
+    for (const auto& [x, u] : sample_points(7, 12)) {
+      GliderState6 lambda;
+      lambda << 0.3, -0.7, 1.1, 0.4, -2.0, 0.9;
+      GliderState6 xn, xn1;
+      Eigen::Matrix<double, 6, 6> a, a1;
+      Eigen::Matrix<double, 6, 2> b, b1;
+      Eigen::Matrix<double, 8, 8> h;
+      f.model.step_hessian(x, u, lambda, xn, a, b, h);
+      f.model.step_jacobian(x, u, xn1, a1, b1);
+      f.sd->linearize(0, x, u, der, ws);
+      f.sd->hessian(0, x, u, lambda, 0.0, hes, ws);
+      const double hs = 1.0 + hes.xx.cwiseAbs().maxCoeff() + hes.uu.cwiseAbs().maxCoeff();
+      EXPECT_LT((xn - der.x_next).cwiseAbs().maxCoeff(), 1e-12) << id;
+      EXPECT_LT((xn1 - xn).cwiseAbs().maxCoeff(), 1e-13) << id;
+      EXPECT_LT((a - der.a).cwiseAbs().maxCoeff(), 1e-11) << id;
+      EXPECT_LT((b - der.b).cwiseAbs().maxCoeff(), 1e-11) << id;
+      EXPECT_LT((a1 - a).cwiseAbs().maxCoeff(), 1e-12) << id;
+      EXPECT_LT((b1 - b).cwiseAbs().maxCoeff(), 1e-12) << id;
+      EXPECT_LT((h.topLeftCorner<6, 6>() - hes.xx).cwiseAbs().maxCoeff(), 1e-10 * hs) << id;
+      EXPECT_LT((h.block<2, 6>(6, 0) - hes.ux).cwiseAbs().maxCoeff(), 1e-10 * hs) << id;
+      EXPECT_LT((h.block<2, 2>(6, 6) - hes.uu).cwiseAbs().maxCoeff(), 1e-10 * hs) << id;
+      EXPECT_LT((h - h.transpose()).cwiseAbs().maxCoeff(), 1e-14 * hs);
+    }
+  }
+}
+
+// The augmented OP2 stage: Jacobian and Hessian of lambda' F and the stage cost derivatives
+// against central differences.
+TEST(SoaringStageProblem, DerivativesMatchDifferences) {
+  const Scenario s = scenario("M3");
+  auto pr = make_soaring_problem(s);
+  using P = SoaringStageProblem;
+  for (const auto& [x6, u] : sample_points(11, 6)) {
+    P::VectorX z;
+    z.head<6>() = x6;
+    z.tail<2>() << 0.2, 0.9;
+    P::VectorX lambda;
+    lambda << 0.5, -0.2, 1.0, 0.3, -1.5, 0.6, 0.8, -0.4;
+    P::VectorX zn;
+    P::MatrixXX a, hxx;
+    P::MatrixXU b;
+    P::MatrixUX hux;
+    P::MatrixUU huu;
+    pr->dynamics_hessian(1, z, u, lambda, zn, a, b, hxx, hux, huu);
+    // Gradient of lambda' F by differences of the Jacobian-vector products.
+    const double eps = 1e-6;
+    Eigen::Matrix<double, 10, 10> hnum;
+    auto grad = [&](const P::VectorX& zz, const P::VectorU& uu, Eigen::Matrix<double, 10, 1>& g) {
+      P::VectorX zn2;
+      P::MatrixXX a2;
+      P::MatrixXU b2;
+      pr->dynamics_jacobian(1, zz, uu, zn2, a2, b2);
+      g.head<8>() = a2.transpose() * lambda;
+      g.tail<2>() = b2.transpose() * lambda;
+    };
+    for (int k = 0; k < 10; ++k) {
+      P::VectorX zp = z, zm = z;
+      P::VectorU up = u, um = u;
+      if (k < 8) {
+        zp(k) += eps;
+        zm(k) -= eps;
+      } else {
+        up(k - 8) += eps;
+        um(k - 8) -= eps;
+      }
+      Eigen::Matrix<double, 10, 1> gp, gm;
+      grad(zp, up, gp);
+      grad(zm, um, gm);
+      hnum.col(k) = (gp - gm) / (2 * eps);
+    }
+    const double sc = 1.0 + hnum.cwiseAbs().maxCoeff();
+    EXPECT_LT((hnum.topLeftCorner<8, 8>() - hxx).cwiseAbs().maxCoeff(), 1e-6 * sc);
+    EXPECT_LT((hnum.block<2, 8>(8, 0) - hux).cwiseAbs().maxCoeff(), 1e-6 * sc);
+    EXPECT_LT((hnum.block<2, 2>(8, 8) - huu).cwiseAbs().maxCoeff(), 1e-6 * sc);
+
+    // Stage cost.
+    pr->set_initial_state(x6 + GliderState6::Constant(0.3), GliderControl2(0.1, 1.0));
+    P::VectorX lx;
+    P::VectorU lu;
+    P::MatrixXX lxx;
+    P::MatrixUX lux;
+    P::MatrixUU luu;
+    const double l = pr->stage_cost_derivatives(3, z, u, lx, lu, lxx, lux, luu);
+    EXPECT_NEAR(l, pr->stage_cost(3, z, u), 1e-12);
+    auto cost_grad = [&](const P::VectorX& zz, const P::VectorU& uu,
+                         Eigen::Matrix<double, 10, 1>& g) {
+      P::VectorX gx;
+      P::VectorU gu;
+      P::MatrixXX t1;
+      P::MatrixUX t2;
+      P::MatrixUU t3;
+      pr->stage_cost_derivatives(3, zz, uu, gx, gu, t1, t2, t3);
+      g << gx, gu;
+    };
+    for (int k = 0; k < 10; ++k) {
+      P::VectorX zp = z, zm = z;
+      P::VectorU up = u, um = u;
+      if (k < 8) {
+        zp(k) += eps;
+        zm(k) -= eps;
+      } else {
+        up(k - 8) += eps;
+        um(k - 8) -= eps;
+      }
+      const double d = (pr->stage_cost(3, zp, up) - pr->stage_cost(3, zm, um)) / (2 * eps);
+      const double gk = k < 8 ? lx(k) : lu(k - 8);
+      EXPECT_NEAR(gk, d, 1e-6 * (1.0 + std::abs(d))) << k;
+      Eigen::Matrix<double, 10, 1> gp, gm;
+      cost_grad(zp, up, gp);
+      cost_grad(zm, um, gm);
+      const Eigen::Matrix<double, 10, 1> hc = (gp - gm) / (2 * eps);
+      for (int r = 0; r < 10; ++r) {
+        double he;
+        if (r < 8 && k < 8) he = lxx(r, k);
+        else if (r >= 8 && k < 8) he = lux(r - 8, k);
+        else if (r < 8 && k >= 8) he = lux(k - 8, r);
+        else he = luu(r - 8, k - 8);
+        EXPECT_NEAR(he, hc(r), 1e-6 * (1.0 + std::abs(hc(r)))) << r << "," << k;
+      }
+    }
+    // Outside the barrier's domain the cost is +inf.
+    P::VectorX slow = z;
+    slow(kV) = 2.0;
+    EXPECT_TRUE(std::isinf(pr->stage_cost(3, slow, u)));
+    EXPECT_TRUE(std::isinf(pr->terminal_cost(slow)));
+    EXPECT_TRUE(std::isfinite(pr->stage_cost(0, slow, u)));  // x_0 is given: no barrier on it
+  }
+}
+
+TEST(SoaringCostOptions, ValidateNamesFieldAndValue) {
+  SoaringCostOptions c;
+  c.barrier_weight = -1.0;
+  try {
+    c.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SoaringCostOptions.barrier_weight must be > 0, got -1"),
+              std::string::npos)
+        << e.what();
+  }
+  c = SoaringCostOptions{};
+  c.airspeed_max_mps = 2.0;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace updraft

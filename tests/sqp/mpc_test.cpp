@@ -1,0 +1,164 @@
+// The receding-horizon controller in closed loop (short runs: the whole program stays fast), the
+// plant settings of `updraft mpc --set`, and "no heap allocation inside the iteration loop".
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include "updraft/problems/receding_horizon.hpp"
+#include "updraft/sqp/mpc.hpp"
+
+// Counting allocator: every operator new and malloc of the test program while counting is on.
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* malloc(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  return __libc_malloc(n);
+}
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  void* p = __libc_malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace updraft::sqp {
+namespace {
+
+TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
+  const Scenario s = load_scenario("M1");
+  auto pr = make_soaring_problem(s);
+  RiccatiSqp<8, 2> sqp(*pr, SqpOptions{});
+  for (auto& u : sqp.controls()) u << 0.2, 1.1;
+  g_allocations = 0;
+  g_counting = true;
+  sqp.rollout();
+  SqpResult r;
+  for (int k = 0; k < 3; ++k) sqp.iterate(r);
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+
+  RecedingHorizonController ctrl(make_soaring_problem(s), GliderControl2(0.01, 1.2), MpcOptions{});
+  GliderState6 x = s.receding_horizon.start_state.head<6>();
+  GliderControl2 u = ctrl.first_control();
+  MpcUpdateInfo info;
+  u = ctrl.update(x, u, info);  // warm-up
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 3; ++k) u = ctrl.update(x, u, info);
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+// A few seconds of M1: deterministic, feasible, climbing toward the core, and the recorded plant
+// trajectory re-integrates exactly (the rows of trajectory.csv are these samples at %.17g).
+TEST(ClosedLoop, M1ShortRunIsDeterministicFeasibleAndReintegrates) {
+  const Scenario s = load_scenario("M1");
+  const PlantModel plant = nominal_plant(s);
+  MpcOptions o;
+  const ClosedLoopResult a = run_closed_loop(s, plant, 3.0, o);
+  const ClosedLoopResult b = run_closed_loop(s, plant, 3.0, o);
+  ASSERT_EQ(a.samples.size(), 61u);
+  ASSERT_EQ(b.samples.size(), a.samples.size());
+  for (std::size_t k = 0; k < a.samples.size(); ++k) {
+    EXPECT_EQ(a.samples[k].x, b.samples[k].x);
+    EXPECT_EQ(a.samples[k].u, b.samples[k].u);
+  }
+  EXPECT_EQ(a.updates, 60);
+  EXPECT_EQ(a.iterations, 120);
+  EXPECT_EQ(a.unusable_updates, 0);
+  EXPECT_GT(a.min_airspeed_mps(), s.airspeed_min_mps);
+  EXPECT_LT(a.max_airspeed_mps(), s.airspeed_max_mps);
+  // Heading for the core from x = -50 m: within 3 s it has closed in.
+  const auto& last = a.samples.back().x;
+  EXPECT_LT(std::hypot(last(kX), last(kY)), 35.0);
+  // Controls within their bounds.
+  for (const auto& q : a.samples) {
+    EXPECT_LE(std::abs(q.u(kPhi)), s.control_bounds.upper(0) + 1e-12);
+    EXPECT_LE(q.u(kCL), s.control_bounds.upper(1) + 1e-12);
+    EXPECT_GE(q.u(kCL), s.control_bounds.lower(1) - 1e-12);
+  }
+  // Re-integrate the plant from the written rows.
+  const GliderStepModel step(plant.glider, plant.wind, a.dt, a.plant_substeps);
+  double err = 0.0;
+  for (std::size_t k = 0; k + 1 < a.samples.size(); ++k) {
+    GliderState6 xn;
+    step.step(a.samples[k].x, a.samples[k].u, xn);
+    err = std::max(err, (xn - a.samples[k + 1].x).cwiseAbs().maxCoeff());
+    const Eigen::Vector3d w =
+        plant.wind.evaluate<double>(a.samples[k].x.head<3>(), 0.0).velocity;
+    EXPECT_LT((w - a.samples[k].wind).norm(), 1e-14);
+  }
+  EXPECT_LT(err, 1e-12);
+}
+
+// The plant and the controller's model are separate: perturbing the plant changes the flight,
+// not the controller's model.
+TEST(ClosedLoop, PlantPerturbationOnlyAffectsThePlant) {
+  const Scenario s = load_scenario("M1");
+  PlantModel weak = nominal_plant(s);
+  apply_plant_setting(weak, "thermal.strength_mps=1.0");
+  const ClosedLoopResult a = run_closed_loop(s, nominal_plant(s), 1.5, MpcOptions{});
+  const ClosedLoopResult b = run_closed_loop(s, weak, 1.5, MpcOptions{});
+  // The first control (from the same model and start) is identical; the flights then differ.
+  EXPECT_EQ(a.samples[0].u, b.samples[0].u);
+  EXPECT_GT((a.samples.back().x - b.samples.back().x).norm(), 1e-6);
+}
+
+TEST(PlantSettings, KeysValuesAndErrors) {
+  const Scenario s = load_scenario("M3");
+  PlantModel p = nominal_plant(s);
+  const double k0 = p.glider.induced_drag_factor();
+  apply_plant_setting(p, "glider.cd0=0.05");
+  EXPECT_DOUBLE_EQ(p.glider.cd0, 0.05);
+  EXPECT_NEAR(p.glider.induced_drag_factor(), k0, 1e-15);
+  apply_plant_setting(p, "glider.k", 2.0 * k0);
+  EXPECT_DOUBLE_EQ(p.glider.cd0, 0.05);
+  EXPECT_NEAR(p.glider.induced_drag_factor(), 2.0 * k0, 1e-15);
+  apply_plant_setting(p, "gradient.w_min_mps=-5");
+  EXPECT_EQ(std::get<WindGradient>(p.wind.components()[1]).w_min_mps, -5.0);
+  apply_plant_setting(p, "wind.0.x_center_m=7.5");
+  EXPECT_EQ(std::get<CosineThermal>(p.wind.components()[0]).x_center_m, 7.5);
+  auto message = [&](const std::string& a) {
+    try {
+      apply_plant_setting(p, a);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message("glider.span=3"),
+            "--set glider.span: unknown glider parameter (mass_kg, wing_area_m2, "
+            "air_density_kgpm3, gravity_mps2, cd0, k, lift_to_drag_max)");
+  EXPECT_EQ(message("thermal.radius_m=abc"), "--set thermal.radius_m: value 'abc' is not a number");
+  EXPECT_EQ(message("wind.5.shape=1"), "--set wind.5.shape: no wind component '5' (the plant has 2)");
+  EXPECT_NE(message("thermal.radius_m=-3").find("radius_m must be > 0"), std::string::npos);
+  EXPECT_EQ(message("noequals"), "--set 'noequals': expected key=value");
+  // A failed setting leaves the plant unchanged.
+  EXPECT_EQ(std::get<CosineThermal>(p.wind.components()[0]).radius_m, 30.0);
+}
+
+TEST(MpcOptions, ValidateNamesFieldAndValue) {
+  MpcOptions o;
+  o.barrier_raise_factor = 0.5;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "MpcOptions.barrier_raise_factor must be finite and > 1, got 0.5");
+  }
+}
+
+}  // namespace
+}  // namespace updraft::sqp
