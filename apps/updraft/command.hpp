@@ -34,5 +34,10 @@ using Runner = std::function<int()>;
 void add_scenarios_command(CLI::App& app, Runner& run);
 void add_show_command(CLI::App& app, Runner& run);
 void add_simulate_command(CLI::App& app, Runner& run);
+void add_mpc_command(CLI::App& app, Runner& run);
+void add_sensitivity_command(CLI::App& app, Runner& run);
+void add_solve_command(CLI::App& app, Runner& run);
+void add_bench_command(CLI::App& app, Runner& run);
+void add_plot_command(CLI::App& app, Runner& run);
 
 }  // namespace updraft::cli

@@ -39,6 +39,11 @@ int main(int argc, char** argv) {
   add_scenarios_command(app, run);
   add_show_command(app, run);
   add_simulate_command(app, run);
+  add_mpc_command(app, run);
+  add_sensitivity_command(app, run);
+  add_solve_command(app, run);
+  add_bench_command(app, run);
+  add_plot_command(app, run);
 
   // CLI11 reports an unknown subcommand as "A subcommand is required"; name it instead.
   for (int i = 1; i < argc; ++i) {

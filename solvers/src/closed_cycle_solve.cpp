@@ -34,6 +34,12 @@ ClosedCycleSolveOptions::ClosedCycleSolveOptions() {
   hybrid.ds.direction = DsDirection::kLbfgs;
   hybrid.ds.lbfgs_memory = 20;
   hybrid.polish_max_iterations = 100;
+  // From a default (structured) guess the swarm's first block was measured to lose gain (S1 median
+  // 17.8 -> 19.1 m, S2 26.1 -> 28.3 m without it, docs/closed_cycle_solvers.md): HS starts with DS
+  // blocks of 60 iterations and uses PSO only for the eq 91 restarts. Random guesses get the
+  // swarm first (random_guess_initial_pso_iterations, over random_guess_region_fraction).
+  hybrid.initial_pso_iterations = 0;
+  hybrid.ds_steps = 60;
 }
 
 void ClosedCycleSolveOptions::validate() const {
@@ -65,6 +71,18 @@ void ClosedCycleSolveOptions::validate() const {
           exact_polish_iterations);
   require(continuation_region > 0.0 && continuation_region <= 1.0,
           "ClosedCycleSolveOptions.continuation_region", "in (0, 1]", continuation_region);
+  require(random_guess_region_fraction > 0.0 && random_guess_region_fraction <= 1.0,
+          "ClosedCycleSolveOptions.random_guess_region_fraction", "in (0, 1]",
+          random_guess_region_fraction);
+  require(random_guess_initial_pso_iterations >= 0,
+          "ClosedCycleSolveOptions.random_guess_initial_pso_iterations", ">= 0",
+          random_guess_initial_pso_iterations);
+  require(rescue_attempts >= 0, "ClosedCycleSolveOptions.rescue_attempts", ">= 0",
+          rescue_attempts);
+  require(multiplier_updates >= 0, "ClosedCycleSolveOptions.multiplier_updates", ">= 0",
+          multiplier_updates);
+  require(multiplier_tolerance >= 0.0, "ClosedCycleSolveOptions.multiplier_tolerance", ">= 0",
+          multiplier_tolerance);
   require(restoration_iterations >= 0, "ClosedCycleSolveOptions.restoration_iterations", ">= 0",
           restoration_iterations);
   require(max_wall_time_s > 0.0, "ClosedCycleSolveOptions.max_wall_time_s", "> 0",
@@ -89,11 +107,18 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // The OCP used inside the penalty: V box tightened by the margin.
+// With an augmented-Lagrangian shift s (size nb, or empty), the closure targets become
+// bl = bu = -s, so the penalty rho (b + s)^2 / tol^2 equals the augmented Lagrangian
+// lambda' b + rho |b / tol|^2 with lambda = 2 rho s / tol^2, up to a constant.
 std::shared_ptr<const ClosedCycleOcp> penalty_base(const ClosedCycleOcp& ocp, double smoothing_m,
-                                                   double margin) {
+                                                   double margin, const Vector& shift = Vector()) {
   OcpInfo info = ocp.info();
   info.state_bounds.lower(kV) += margin;
   info.state_bounds.upper(kV) -= margin;
+  if (shift.size() == info.boundary_bounds.size()) {
+    info.boundary_bounds.lower -= shift;
+    info.boundary_bounds.upper -= shift;
+  }
   return std::make_shared<ClosedCycleOcp>(with_wind_smoothing(ocp.model(), smoothing_m), info);
 }
 
@@ -162,6 +187,24 @@ Vector restore_closure(const SingleShooting& exact, const ConstVectorRef& v0, in
 
 }  // namespace
 
+Vector stretch_to_tf_max(const SingleShooting& shooting, const Vector& v) {
+  const Bounds& b = shooting.variable_bounds();
+  const auto& names = shooting.layout().names();
+  Vector out = v;
+  int tf_index = -1;
+  for (int i = 0; i < static_cast<int>(names.size()) && i < v.size(); ++i)
+    if (names[i] == "tf") tf_index = i;
+  if (tf_index < 0 || !std::isfinite(b.upper[tf_index]) || !(v[tf_index] > 0.0)) return out;
+  const double k = b.upper[tf_index] / v[tf_index];
+  out[tf_index] = b.upper[tf_index];
+  for (int i = 0; i < static_cast<int>(names.size()) && i < v.size(); ++i) {
+    if (names[i].find(".rate[") != std::string::npos) {
+      out[i] = std::clamp(v[i] / k, b.lower[i], b.upper[i]);
+    }
+  }
+  return out;
+}
+
 ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> ocp,
                                           const ControlParameterization& controls, int steps,
                                           const Vector& default_guess,
@@ -187,16 +230,29 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
   }
 
   try {
-    const ClosedCycleSolveOptions& o = options;
+    ClosedCycleSolveOptions o = options;
     const double first_scale = o.penalty_scales.front();
     std::uint64_t seed_state = o.seed;
     const std::uint64_t guess_seed = internal::splitmix64(seed_state);
 
     // Stage problems are built lazily per (smoothing, scale).
+    Vector shift;  // augmented-Lagrangian shift of the closure targets (empty: none)
     auto make_problem = [&](double smoothing, double rho) {
       return std::make_unique<ShootingBoxProblem>(
-          penalty_base(*ocp, smoothing, o.airspeed_margin_mps), penalty_weights(o, rho), controls,
-          steps);
+          penalty_base(*ocp, smoothing, o.airspeed_margin_mps, shift), penalty_weights(o, rho),
+          controls, steps);
+    };
+    // Closure residuals b(v) (unshifted) on the model with the given smoothing.
+    auto closure = [&](double smoothing, const Vector& v) {
+      const SingleShooting base(penalty_base(*ocp, smoothing, 0.0), controls, steps);
+      SingleShooting::Workspace ws = base.make_workspace();
+      base.objective(v, ws);
+      return Vector(ws.b);
+    };
+    auto max_ratio = [&](const Vector& b) {
+      double r = 0.0;
+      for (int i = 0; i < b.size(); ++i) r = std::max(r, std::abs(b[i]) / o.tolerances.of(i));
+      return r;
     };
 
     // 0. Guess.
@@ -209,6 +265,18 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
         out.guess = random_point_in_box(problem->bounds(), internal::splitmix64(draw_state));
         if (std::isfinite(problem->value(out.guess))) break;
       }
+    }
+
+    if (o.stretch_guess_to_tf_max) out.guess = stretch_to_tf_max(problem->shooting(), out.guess);
+    if (o.guess == CycleGuessKind::kRandom) {
+      // A uniform draw carries no information about where to search: start the swarm over a
+      // larger region (hybrid: T%, pso: the initial box).
+      o.hybrid.init_region_fraction = std::max(o.hybrid.init_region_fraction,
+                                               o.random_guess_region_fraction);
+      o.pso.init_region_fraction = std::max(o.pso.init_region_fraction,
+                                            o.random_guess_region_fraction);
+      o.hybrid.initial_pso_iterations =
+          std::max(o.hybrid.initial_pso_iterations, o.random_guess_initial_pso_iterations);
     }
 
     Vector current = out.guess;
@@ -257,10 +325,28 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
       run_stage("s" + std::to_string(s + 1), *solver, *problem, rho, o.smoothing_m);
       if (elapsed() >= o.max_wall_time_s) break;
     }
+    // Augmented-Lagrangian (method of multipliers) updates at the last scale: s <- s + b(v),
+    // then DS (pso: PSO) from the current point, until the closure ratio is below
+    // multiplier_tolerance.
+    for (int u = 0; u < o.multiplier_updates && !failed && elapsed() < o.max_wall_time_s; ++u) {
+      const Vector b = closure(o.smoothing_m, current);
+      if (!b.allFinite() || max_ratio(b) <= o.multiplier_tolerance) break;
+      if (shift.size() == 0) shift = Vector::Zero(b.size());
+      shift += b;
+      const double rho = o.penalty_scales.back();
+      problem = make_problem(o.smoothing_m, rho);
+      auto solver = make_stage_solver(o, false, o.continuation_iterations,
+                                      internal::splitmix64(seed_state));
+      run_stage("al" + std::to_string(u + 1), *solver, *problem, rho, o.smoothing_m);
+    }
     // Exact stage.
     if (!failed && o.smoothing_m > 0.0 && o.exact_polish_iterations > 0 &&
         elapsed() < o.max_wall_time_s) {
       const double rho = o.penalty_scales.back();
+      if (shift.size() > 0) {  // one more multiplier update, on the exact model
+        const Vector b = closure(0.0, current);
+        if (b.allFinite()) shift += b;
+      }
       problem = make_problem(0.0, rho);
       auto solver =
           make_stage_solver(o, false, o.exact_polish_iterations, internal::splitmix64(seed_state));
@@ -299,6 +385,46 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     agg.status = SolverStatus::kEvaluationError;
     agg.message = e.what();
     if (agg.solution.size() == 0) agg.solution = out.guess;
+  }
+  // Rescue: an infeasible result (typically the short-cycle trap at tf = tf_lower of S2 from
+  // random guesses) is re-solved once per attempt from its own stretch to tf_upper, as a default
+  // guess (hybrid: T% region around it). The rescued result replaces it if it is feasible, or
+  // closes better while the original is infeasible too.
+  if (is_usable(agg.status) && !out.cycle.feasible && options.rescue_attempts > 0 &&
+      agg.solution.size() > 0 && elapsed() < options.max_wall_time_s) {
+    ClosedCycleSolveOptions r = options;
+    r.rescue_attempts = options.rescue_attempts - 1;
+    r.guess = CycleGuessKind::kDefault;
+    r.stretch_guess_to_tf_max = true;
+    std::uint64_t state = options.seed ^ 0x9e3779b97f4a7c15ULL;
+    r.seed = internal::splitmix64(state);
+    r.max_wall_time_s = std::max(1e-3, options.max_wall_time_s - elapsed());
+    ClosedCycleSolveResult again = solve_closed_cycle(ocp, controls, steps, agg.solution, r);
+    for (CycleSolveStage st : again.stages) {
+      st.name = "rescue:" + st.name;
+      out.stages.push_back(std::move(st));
+    }
+    const bool better = is_usable(again.solve.status) &&
+                        (again.cycle.feasible ||
+                         again.cycle.max_closure_ratio < out.cycle.max_closure_ratio);
+    for (IterationRecord rec : again.solve.history) {
+      rec.iteration = static_cast<int>(agg.history.size());
+      rec.cost_evals += agg.cost_evals;
+      rec.grad_evals += agg.grad_evals;
+      rec.elapsed_s += elapsed() - again.solve.wall_time_s;
+      rec.phase = "rescue:" + rec.phase;
+      agg.history.push_back(std::move(rec));
+    }
+    agg.cost_evals += again.solve.cost_evals;
+    agg.grad_evals += again.solve.grad_evals;
+    agg.iterations += again.solve.iterations;
+    if (better) {
+      agg.status = again.solve.status;
+      agg.message = "rescued: " + again.solve.message;
+      agg.objective = again.solve.objective;
+      agg.solution = again.solve.solution;
+      out.cycle = again.cycle;
+    }
   }
   agg.wall_time_s = elapsed();
   return out;

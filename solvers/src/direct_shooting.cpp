@@ -263,9 +263,13 @@ DsDescentResult DirectShootingSolver::descend(const BoxProblem& problem, const V
         for (int i = 0; i < n; ++i)
           if (active[i] != kInactive) active_term += g[i] * (v[i] - trial[i]);
         const double rhs = o.armijo_eta * (a * gd_inactive - active_term);
-        const double J_trial = problem.value(trial);
+        // First trial of a quasi-Newton step: usually accepted, so evaluate the gradient with the
+        // value (one simulation instead of two); otherwise value first, gradient on acceptance.
+        const bool with_gradient = o.gradient_on_first_trial && quasi_newton && m == 0;
+        const double J_trial =
+            with_gradient ? problem.value_and_gradient(trial, g_trial) : problem.value(trial);
         if (!(std::isfinite(J_trial) && J_trial - J <= rhs)) continue;
-        const double J_check = problem.value_and_gradient(trial, g_trial);
+        const double J_check = with_gradient ? J_trial : problem.value_and_gradient(trial, g_trial);
         if (!std::isfinite(J_check) || !g_trial.allFinite()) continue;
         alpha = a;
         J_new = J_check;
@@ -278,7 +282,7 @@ DsDescentResult DirectShootingSolver::descend(const BoxProblem& problem, const V
                     "no step satisfied the sufficient-decrease rule (eq 90)", pg);
     }
 
-    if (o.cubic_interpolation) {
+    if (o.cubic_interpolation && (!quasi_newton || restart || o.lbfgs_cubic)) {
       // Arc derivatives of J(a) at 0+ and at alpha- (clipped components do not move).
       double dphi0 = 0.0, dphi1 = 0.0;
       for (int i = 0; i < n; ++i) {

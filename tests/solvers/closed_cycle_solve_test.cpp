@@ -146,6 +146,12 @@ TEST(ClosedCycleSolveOptions, ValidationNamesFieldAndValue) {
             "HybridOptions.ds_steps must be >= 1, got 0");
   EXPECT_EQ(message([](auto& o) { o.ds.lbfgs_memory = 0; }),
             "DsOptions.lbfgs_memory must be >= 1, got 0");
+  EXPECT_EQ(message([](auto& o) { o.multiplier_updates = -1; }),
+            "ClosedCycleSolveOptions.multiplier_updates must be >= 0, got -1");
+  EXPECT_EQ(message([](auto& o) { o.rescue_attempts = -1; }),
+            "ClosedCycleSolveOptions.rescue_attempts must be >= 0, got -1");
+  EXPECT_EQ(message([](auto& o) { o.random_guess_region_fraction = 0.0; }),
+            "ClosedCycleSolveOptions.random_guess_region_fraction must be in (0, 1], got 0");
   EXPECT_THROW(parse_cycle_guess_kind("best"), std::invalid_argument);
 
   // Invalid options become a status, not an exception.
@@ -155,6 +161,65 @@ TEST(ClosedCycleSolveOptions, ValidationNamesFieldAndValue) {
   const SingleShooting ss(ocp, cycle_controls(false), kSteps);
   const auto r = solve_closed_cycle(ocp, cycle_controls(false), kSteps, cycle_guess(ss, false), bad);
   EXPECT_EQ(r.solve.status, SolverStatus::kInvalidOptions);
+}
+
+TEST(StretchToTfMax, SetsTfToItsUpperBoundAndScalesTheNodeRates) {
+  auto ocp = make_cycle_ocp(false);
+  const SingleShooting ss(ocp, cycle_controls(false), kSteps);
+  const Vector v = cycle_guess(ss, false);  // tf = 6 s
+  const Vector w = stretch_to_tf_max(ss, v);
+  const auto& names = ss.layout().names();
+  ASSERT_EQ(w.size(), v.size());
+  for (int i = 0; i < v.size(); ++i) {
+    if (names[i] == "tf") {
+      EXPECT_DOUBLE_EQ(w[i], 20.0);
+    } else if (names[i].find(".rate[") != std::string::npos) {
+      EXPECT_NEAR(w[i], v[i] * 6.0 / 20.0, 1e-15) << names[i];
+    } else {
+      EXPECT_EQ(w[i], v[i]) << names[i];
+    }
+  }
+  // Already at tf_upper: unchanged.
+  EXPECT_EQ(stretch_to_tf_max(ss, w), w);
+}
+
+// Method of multipliers vs the plain quadratic penalty at the same scale and budgets (DS, rho = 1,
+// exact model, no restoration). Measured: both feasible, AL 7.173 m (closure ratio 0.10), plain
+// 7.102 m (0.04): with these budgets the multiplier updates neither help nor hurt much, which is
+// what docs/closed_cycle_solvers.md reports. Asserted: the stage bookkeeping, feasibility of both,
+// gains within 0.5 m of each other, and no update once the closure is inside the tolerance.
+TEST(SolveClosedCycle, MultiplierUpdatesRunAsStagesAndStayFeasible) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  ClosedCycleSolveOptions o;
+  o.solver = "ds";
+  o.ds.max_iterations = 150;
+  o.continuation_iterations = 60;
+  o.exact_polish_iterations = 30;
+  o.restore_feasibility = false;
+  o.multiplier_tolerance = 0.0;
+  o.rescue_attempts = 0;
+  o.smoothing_m = 0.0;  // exact model throughout: no exact stage
+  o.penalty_scales = {1.0, 1.0, 1.0};  // plain: two more stages at rho = 1
+  const auto plain = solve_closed_cycle(ocp, controls, kSteps, cycle_guess(ss, false), o);
+  o.penalty_scales = {1.0};
+  o.multiplier_updates = 2;  // AL: two multiplier updates at rho = 1
+  const auto al = solve_closed_cycle(ocp, controls, kSteps, cycle_guess(ss, false), o);
+  ASSERT_TRUE(is_usable(plain.solve.status)) << plain.solve.message;
+  ASSERT_TRUE(is_usable(al.solve.status)) << al.solve.message;
+  ASSERT_EQ(al.stages.size(), 3u);
+  EXPECT_EQ(al.stages[1].name, "al1");
+  EXPECT_EQ(al.stages[2].name, "al2");
+  EXPECT_TRUE(al.cycle.feasible) << al.cycle.summary();
+  EXPECT_TRUE(plain.cycle.feasible) << plain.cycle.summary();
+  EXPECT_NEAR(al.cycle.altitude_gain_m, plain.cycle.altitude_gain_m, 0.5);
+  EXPECT_GT(al.cycle.altitude_gain_m, 6.5);
+  // A closure already inside multiplier_tolerance (ratio <= 1) triggers no update.
+  o.multiplier_tolerance = 1.0;
+  const auto none = solve_closed_cycle(ocp, controls, kSteps, cycle_guess(ss, false), o);
+  ASSERT_EQ(none.stages.size(), 1u);
+  EXPECT_EQ(none.stages[0].name, "s1");
 }
 
 TEST(RandomGuess, IsUniformInTheBoxAndSeeded) {
@@ -170,8 +235,13 @@ TEST(RandomGuess, IsUniformInTheBoxAndSeeded) {
 // gains of 7.6..10.2 m over seeds 1..5 with these budgets (fixture cycle_guess); the test asserts a feasible cycle
 // above the seed's HS result of 8.6 m for seed 2 (10.18 m measured), with 0.3 m tolerance for
 // platform rounding of a long chaotic-ish optimization path.
+// The HS block sizes are the paper's (Table 2-10: 40 initial PSO moves, DS blocks of 20), not the
+// library defaults (no initial swarm, DS blocks of 60, tuned for the soaring guesses: from this
+// 40 deg guess they give 7.92 m, the 8-10 m family, docs/closed_cycle_solvers.md).
 ClosedCycleSolveOptions small_hybrid(int threads) {
   ClosedCycleSolveOptions o;
+  o.hybrid.initial_pso_iterations = 40;
+  o.hybrid.ds_steps = 20;
   o.solver = "hybrid";
   o.seed = 2;
   o.num_threads = threads;

@@ -41,6 +41,28 @@ TEST_P(DsRosenbrockTest, ReachesTheOptimumTightly) {
 
 INSTANTIATE_TEST_SUITE_P(Sizes, DsRosenbrockTest, ::testing::Values(2, 10));
 
+TEST(DirectShooting, GradientOnFirstTrialGivesTheSameIteratesWithFewerValueCalls) {
+  // L-BFGS on Rosenbrock (n = 10): the combined first-trial evaluation must not change the path
+  // (bit-identical solution, objective and iteration count) and must save value() calls.
+  RosenbrockProblem problem(10, -2.0, 2.0);
+  DsOptions options;
+  options.direction = DsDirection::kLbfgs;
+  options.max_iterations = 300;
+  options.gradient_on_first_trial = false;
+  const SolverResult plain = DirectShootingSolver(options).solve(problem, rosenbrock_guess(10));
+  options.gradient_on_first_trial = true;
+  const SolverResult fused = DirectShootingSolver(options).solve(problem, rosenbrock_guess(10));
+  ASSERT_TRUE(is_usable(plain.status)) << plain.brief_report();
+  EXPECT_EQ(plain.solution, fused.solution);
+  EXPECT_EQ(plain.objective, fused.objective);
+  EXPECT_EQ(plain.iterations, fused.iterations);
+  EXPECT_LT((fused.solution - Vector::Ones(10)).lpNorm<Eigen::Infinity>(), 1e-6);
+  // Every accepted unit step saves one value(); at least half the iterations take a = 1.
+  EXPECT_LT(fused.cost_evals, plain.cost_evals - plain.iterations / 2)
+      << plain.cost_evals << " vs " << fused.cost_evals;
+  EXPECT_LE(fused.grad_evals, plain.grad_evals + plain.iterations / 4);
+}
+
 TEST(DirectShooting, WithoutCubicInterpolationStillApproachesTheOptimum) {
   // Pure Armijo backtracking makes CG much slower; only a loose accuracy (1e-4) is asserted.
   RosenbrockProblem problem(2, -2.0, 2.0);

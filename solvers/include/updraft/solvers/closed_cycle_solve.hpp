@@ -19,6 +19,11 @@
 //     keeps the true bound.
 //  2. Stages 2..k: penalty continuation, rho = penalty_scales[1..]: DS from the previous solution
 //     (pso: a PSO search in a small region around it, since PSO alone has no gradient).
+//  2b. Multiplier updates ("al1", "al2", ...; multiplier_updates > 0): the method of multipliers on
+//     the closure residuals at the last scale rho. The targets of b are shifted, b_i -> b_i + s_i,
+//     i.e. the penalty rho ((b_i + s_i) / tol_i)^2 equals, up to a constant, the augmented
+//     Lagrangian lambda' b + rho |b / tol|^2 with lambda_i = 2 rho s_i / tol_i^2; each update sets
+//     s <- s + b(v) and re-solves. The exact stage then uses s + b(v) on the exact model.
 //  3. Exact stage ("exact"): if smoothing_m > 0, the last penalty scale on the exact model, DS
 //     (pso: PSO) from the previous solution for exact_polish_iterations.
 //  4. Restoration (gradient methods only, restore_feasibility): Gauss-Newton projection onto the
@@ -26,6 +31,10 @@
 //     variables, variables at their bounds held fixed; accepted only if it lowers the largest
 //     closure ratio without breaking the airspeed bound.
 //  5. analyze_cycle on the exact model.
+//  6. Rescue (rescue_attempts > 0): an infeasible result is re-solved by this pipeline from
+//     stretch_to_tf_max(result) (stages and history prefixed "rescue:"), kept if better closed.
+// Random guesses (kRandom) also widen the first swarm (random_guess_region_fraction,
+// random_guess_initial_pso_iterations); with stretch_guess_to_tf_max the guess is first stretched.
 // The solution is always a shooting decision vector of SingleShooting(ocp, controls, steps).
 
 #include <cstdint>
@@ -34,6 +43,7 @@
 #include <string>
 #include <vector>
 
+#include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/solvers/direct_shooting.hpp"
 #include "updraft/solvers/hybrid.hpp"
@@ -68,6 +78,22 @@ struct ClosedCycleSolveOptions {
   int continuation_iterations = 150;  // DS iterations (PSO moves for "pso") per later stage, >= 0
   int exact_polish_iterations = 100;  // DS iterations (PSO moves) of the exact stage, >= 0
   double continuation_region = 0.02;  // PSO region fraction of the later stages ("pso"), (0, 1]
+  // Augmented Lagrangian (method of multipliers) after the continuation stages: up to
+  // multiplier_updates outer updates at the last penalty scale (each continuation_iterations DS
+  // iterations / PSO moves); stops early when max_i |b_i| / tol_i <= multiplier_tolerance.
+  // Guess handling. random_guess_region_fraction: with guess = kRandom the first swarm search
+  // (hybrid T%, pso init_region_fraction) covers at least this fraction of the box, since a
+  // uniform draw carries no information; in (0, 1]. stretch_guess_to_tf_max: replace the guess by
+  // the same manoeuvre in normalized time stretched to tf = tf_upper (node rates divided by
+  // tf_upper / tf_guess; see stretch_to_tf_max).
+  double random_guess_region_fraction = 1.0;
+  int random_guess_initial_pso_iterations = 40;  // hybrid's first PSO block for kRandom, >= 0
+  bool stretch_guess_to_tf_max = false;  // opt-in: harmful for guesses built for their own tf
+  // Rescue of infeasible results: re-solve from stretch_to_tf_max(result) as a default guess, at
+  // most this many times (stages prefixed "rescue:"); kept if feasible (or closer to closure).
+  int rescue_attempts = 1;  // >= 0
+  int multiplier_updates = 0;         // >= 0 (0 = plain quadratic penalties)
+  double multiplier_tolerance = 0.05;  // >= 0
   bool restore_feasibility = true;
   int restoration_iterations = 8;  // Gauss-Newton steps, >= 0
   double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
@@ -80,7 +106,7 @@ struct ClosedCycleSolveOptions {
 };
 
 struct CycleSolveStage {
-  std::string name;      // "s1", "s2", ..., "exact", "restore"
+  std::string name;      // "s1", "s2", ..., "al1", ..., "exact", "restore"; "rescue:<name>"
   double penalty_scale;  // rho
   double smoothing_m;
   SolverStatus status;
@@ -105,6 +131,11 @@ struct ClosedCycleSolveResult {
 
 // Uniform within `bounds` (all finite), from xoshiro256** seeded with `seed`.
 Vector random_point_in_box(const Bounds& bounds, std::uint64_t seed);
+
+// The shooting vector v with tf set to its upper bound and every control node rate ("*.rate[j]",
+// in 1/s) divided by tf_upper / tf (clamped to its bounds): the same control shape in normalized
+// time, flown slower. Returns v unchanged if the layout has no finite tf bound.
+Vector stretch_to_tf_max(const SingleShooting& shooting, const Vector& v);
 
 // Solves the closed cycle `ocp` (its wind may be smoothed or not; the final analysis uses the exact
 // model) with `controls` and `steps` RK4 steps. `default_guess` is a shooting vector (used when

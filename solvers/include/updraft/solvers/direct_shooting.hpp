@@ -38,7 +38,9 @@
 // descent in coordinates normalized by the box; kIdentity D = I; kCustom uses `custom_scaling`.
 //
 // Evaluations per iteration: one value_and_gradient at the accepted step, one value() per
-// backtracking trial, plus one value_and_gradient at the cubic minimizer when it is tried.
+// backtracking trial (with gradient_on_first_trial, the first trial of an L-BFGS step is a
+// value_and_gradient that doubles as the accepted step's), plus one value_and_gradient at the
+// cubic minimizer when it is tried.
 
 #include <string>
 
@@ -76,6 +78,13 @@ struct DsOptions {
   double max_step = 1e10;              // cap of the trial step, >= initial_step
   int max_backtracks = 40;             // trials per line search, >= 1
   bool cubic_interpolation = true;     // refine the Armijo step by cubic interpolation
+  // kLbfgs: evaluate value and gradient together at the first trial (a = 1) of a quasi-Newton
+  // step, which is accepted most of the time, saving the separate value() simulation; a rejected
+  // first trial then costs one gradient instead of one value. Same iterates either way.
+  bool gradient_on_first_trial = true;
+  // kLbfgs: also try the cubic refinement after an accepted quasi-Newton step (one more gradient
+  // evaluation when the arc derivative at the step is positive). false skips it for those steps.
+  bool lbfgs_cubic = true;
   double gradient_tolerance = 1e-8;    // on the scaled projected-gradient inf-norm, >= 0
   double function_tolerance = 1e-14;   // relative objective change, >= 0
 

@@ -1,0 +1,209 @@
+#include "bench_summary.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "solve_common.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The seed's paper 2 (shared/seed/000_999c0a64038f3164.txt): Table 2-9 "Method Performance
+// Comparison" (S1, single thermal) and Table 2-12 "Thermal and Wind Gradient Scenario Algorithm
+// Performance" (S2). HS (the hybrid solver) is "hybrid" here; the paper has no PSO-only result.
+constexpr SeedFigure kSeedFigures[] = {
+    {"S1", "hybrid", 27.0, 8.6, false},  // Table 2-9
+    {"S1", "ds", 26.0, 7.5, false},      // Table 2-9
+    {"S2", "hybrid", 57.8, 9.9, false},  // Table 2-12
+    {"S2", "ds", kNaN, kNaN, true},      // Table 2-12: "Failure", "NA"
+};
+
+std::string num(double v, int decimals) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("-");
+}
+
+std::string seed_text(const std::string& scenario, const std::string& solver) {
+  const auto f = seed_figure(scenario, solver);
+  if (!f) return "-";
+  if (f->failed) return "failed";
+  return fmt::format("{} m in {} s", num(f->gain_m, 1), fmt::format("{:g}", f->time_s));
+}
+
+}  // namespace
+
+std::optional<SeedFigure> seed_figure(const std::string& scenario, const std::string& solver) {
+  for (const SeedFigure& f : kSeedFigures) {
+    if (scenario == f.scenario && solver == f.solver) return f;
+  }
+  return std::nullopt;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& runs) {
+  BenchSummary out;
+  for (const std::string& scenario : config.scenarios) {
+    BenchScenarioBest best;
+    best.scenario = scenario;
+    for (const BenchRun& r : runs) {
+      if (r.scenario != scenario || !r.feasible) continue;
+      if (!best.found || r.altitude_gain_m > best.gain_m) {
+        best = {scenario, true, r.altitude_gain_m, r.solver, r.seed};
+      }
+    }
+    out.best.push_back(best);
+    for (const std::string& solver : config.solvers) {
+      BenchStats s;
+      s.scenario = scenario;
+      s.solver = solver;
+      std::vector<double> times, gains, costs, grads;
+      for (const BenchRun& r : runs) {
+        if (r.scenario != scenario || r.solver != solver) continue;
+        ++s.runs;
+        s.usable += r.usable ? 1 : 0;
+        times.push_back(r.wall_time_s);
+        costs.push_back(static_cast<double>(r.cost_evals));
+        grads.push_back(static_cast<double>(r.grad_evals));
+        if (r.feasible) {
+          ++s.feasible;
+          gains.push_back(r.altitude_gain_m);
+        }
+      }
+      s.success_rate = s.runs > 0 ? static_cast<double>(s.feasible) / s.runs : kNaN;
+      s.time_median_s = median(times);
+      s.time_min_s = times.empty() ? kNaN : *std::min_element(times.begin(), times.end());
+      s.time_max_s = times.empty() ? kNaN : *std::max_element(times.begin(), times.end());
+      s.gain_median_m = median(gains);
+      s.gain_best_m = gains.empty() ? kNaN : *std::max_element(gains.begin(), gains.end());
+      s.cost_evals_median = median(costs);
+      s.grad_evals_median = median(grads);
+      s.gap_to_best_pct = best.found && !gains.empty() && best.gain_m != 0.0
+                              ? (best.gain_m - s.gain_best_m) / std::abs(best.gain_m) * 100.0
+                              : kNaN;
+      out.stats.push_back(s);
+    }
+  }
+  return out;
+}
+
+nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<BenchRun>& runs,
+                                  const BenchSummary& summary) {
+  nlohmann::ordered_json j;
+  j["config"] = {{"scenarios", config.scenarios}, {"solvers", config.solvers},
+                 {"seeds", config.seeds},         {"guess", config.guess},
+                 {"budget", config.budget},       {"threads", config.threads}};
+  nlohmann::ordered_json rs = nlohmann::ordered_json::array();
+  for (const BenchRun& r : runs) {
+    rs.push_back({{"scenario", r.scenario},
+                  {"solver", r.solver},
+                  {"seed", r.seed},
+                  {"status", r.status},
+                  {"usable", r.usable},
+                  {"feasible", r.feasible},
+                  {"altitude_gain_m", number_or_null(r.altitude_gain_m)},
+                  {"tf_s", number_or_null(r.tf_s)},
+                  {"max_closure_ratio", number_or_null(r.max_closure_ratio)},
+                  {"wall_time_s", r.wall_time_s},
+                  {"cost_evals", r.cost_evals},
+                  {"grad_evals", r.grad_evals},
+                  {"iterations", r.iterations}});
+  }
+  j["runs"] = std::move(rs);
+  nlohmann::ordered_json ss = nlohmann::ordered_json::array();
+  for (const BenchStats& s : summary.stats) {
+    nlohmann::ordered_json e = {{"scenario", s.scenario},
+                                {"solver", s.solver},
+                                {"runs", s.runs},
+                                {"usable", s.usable},
+                                {"feasible", s.feasible},
+                                {"success_rate", number_or_null(s.success_rate)},
+                                {"time_median_s", number_or_null(s.time_median_s)},
+                                {"time_min_s", number_or_null(s.time_min_s)},
+                                {"time_max_s", number_or_null(s.time_max_s)},
+                                {"gain_median_m", number_or_null(s.gain_median_m)},
+                                {"gain_best_m", number_or_null(s.gain_best_m)},
+                                {"gap_to_best_pct", number_or_null(s.gap_to_best_pct)},
+                                {"cost_evals_median", number_or_null(s.cost_evals_median)},
+                                {"grad_evals_median", number_or_null(s.grad_evals_median)}};
+    const auto f = seed_figure(s.scenario, s.solver);
+    e["seed_paper"] = f ? nlohmann::ordered_json{{"time_s", number_or_null(f->time_s)},
+                                                 {"altitude_gain_m", number_or_null(f->gain_m)},
+                                                 {"failed", f->failed}}
+                        : nlohmann::ordered_json(nullptr);
+    ss.push_back(std::move(e));
+  }
+  j["summary"] = std::move(ss);
+  nlohmann::ordered_json bs = nlohmann::ordered_json::array();
+  for (const BenchScenarioBest& b : summary.best) {
+    bs.push_back(
+        {{"scenario", b.scenario},
+         {"found", b.found},
+         {"altitude_gain_m", b.found ? number_or_null(b.gain_m) : nlohmann::ordered_json(nullptr)},
+         {"solver", b.found ? nlohmann::ordered_json(b.solver) : nullptr},
+         {"seed", b.found ? nlohmann::ordered_json(b.seed) : nullptr}});
+  }
+  j["best_feasible"] = std::move(bs);
+  return j;
+}
+
+std::string bench_csv(const std::vector<BenchRun>& runs) {
+  std::string s =
+      "scenario,solver,seed,status,usable,feasible,altitude_gain_m,tf_s,max_closure_ratio,"
+      "wall_time_s,cost_evals,grad_evals,iterations\n";
+  for (const BenchRun& r : runs) {
+    s += fmt::format("{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{}\n", r.scenario,
+                     r.solver, r.seed, r.status, r.usable ? 1 : 0, r.feasible ? 1 : 0,
+                     r.altitude_gain_m, r.tf_s, r.max_closure_ratio, r.wall_time_s, r.cost_evals,
+                     r.grad_evals, r.iterations);
+  }
+  return s;
+}
+
+std::string bench_markdown(const BenchConfig& config, const BenchSummary& summary) {
+  std::string s = "# updraft bench\n\n";
+  std::string scen, solv;
+  for (const auto& x : config.scenarios) scen += (scen.empty() ? "" : ", ") + x;
+  for (const auto& x : config.solvers) solv += (solv.empty() ? "" : ", ") + x;
+  s += fmt::format(
+      "Scenarios {}; solvers {}; seeds 1..{}; {} guess; {} budget; {} thread(s). Runs are "
+      "sequential in one process. Times are wall-clock seconds of the whole solve pipeline; gains "
+      "(m) are over feasible runs only (exact model, MODELS.md section 4 tolerances); success = "
+      "feasible fraction. Seed paper: Tables 2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), "
+      "on other hardware and with other budgets.\n",
+      scen, solv, config.seeds, config.guess, config.budget, config.threads);
+  for (const BenchScenarioBest& b : summary.best) {
+    s += fmt::format("\n## {}\n\n", b.scenario);
+    if (b.found) {
+      s += fmt::format("Best feasible altitude gain in this run: {} m ({}, seed {}).\n\n",
+                       num(b.gain_m, 3), b.solver, b.seed);
+    } else {
+      s += "No feasible run in this bench.\n\n";
+    }
+    s += "| method | runs | success | time median s | time min..max s | gain median m | "
+         "gain best m | gap to best % | cost evals median | grad evals median | seed paper |\n";
+    s += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+    for (const BenchStats& st : summary.stats) {
+      if (st.scenario != b.scenario) continue;
+      s += fmt::format("| {} | {} | {}/{} ({}%) | {} | {}..{} | {} | {} | {} | {} | {} | {} |\n",
+                       st.solver, st.runs, st.feasible, st.runs, num(100.0 * st.success_rate, 0),
+                       num(st.time_median_s, 2), num(st.time_min_s, 2), num(st.time_max_s, 2),
+                       num(st.gain_median_m, 3), num(st.gain_best_m, 3), num(st.gap_to_best_pct, 1),
+                       num(st.cost_evals_median, 0), num(st.grad_evals_median, 0),
+                       seed_text(st.scenario, st.solver));
+    }
+  }
+  return s;
+}
+
+}  // namespace updraft::cli

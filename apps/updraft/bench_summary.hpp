@@ -1,0 +1,84 @@
+#pragma once
+// `updraft bench` bookkeeping: one record per solve, the per-(scenario, method) statistics, the
+// seed paper's reference figures, and the bench.json / bench.csv / bench.md texts.
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace updraft::cli {
+
+struct BenchRun {
+  std::string scenario;
+  std::string solver;
+  std::uint64_t seed = 0;
+  std::string status;
+  bool usable = false;
+  bool feasible = false;
+  double altitude_gain_m = 0.0;
+  double tf_s = 0.0;
+  double max_closure_ratio = 0.0;
+  double wall_time_s = 0.0;
+  long cost_evals = 0;
+  long grad_evals = 0;
+  int iterations = 0;
+};
+
+// A result reported by the seed's paper 2 for one (scenario, method).
+struct SeedFigure {
+  const char* scenario;
+  const char* solver;  // "hybrid" = the paper's HS
+  double time_s;       // solution time (s); NaN if not reported
+  double gain_m;       // altitude gain (m); NaN if not reported
+  bool failed;         // the paper reports a failure
+};
+
+// The seed's figure for (scenario, solver), if the paper reports one.
+std::optional<SeedFigure> seed_figure(const std::string& scenario, const std::string& solver);
+
+struct BenchStats {
+  std::string scenario;
+  std::string solver;
+  int runs = 0;
+  int usable = 0;
+  int feasible = 0;
+  double success_rate = 0.0;                                       // feasible / runs
+  double time_median_s = 0.0, time_min_s = 0.0, time_max_s = 0.0;  // over all runs
+  double gain_median_m = 0.0, gain_best_m = 0.0;            // over feasible runs; NaN if none
+  double cost_evals_median = 0.0, grad_evals_median = 0.0;  // over all runs
+  double gap_to_best_pct = 0.0;  // (scenario best - method best) / |scenario best| * 100; NaN
+                                 // if the method or the scenario has no feasible run
+};
+
+struct BenchScenarioBest {
+  std::string scenario;
+  bool found = false;  // any feasible run
+  double gain_m = 0.0;
+  std::string solver;
+  std::uint64_t seed = 0;
+};
+
+struct BenchConfig {
+  std::vector<std::string> scenarios;
+  std::vector<std::string> solvers;
+  int seeds = 0;
+  std::string guess;
+  std::string budget;
+  int threads = 1;
+};
+
+struct BenchSummary {
+  std::vector<BenchStats> stats;  // scenario-major, in the configured order
+  std::vector<BenchScenarioBest> best;
+};
+
+double median(std::vector<double> values);  // NaN if empty
+BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& runs);
+
+nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<BenchRun>& runs,
+                                  const BenchSummary& summary);
+std::string bench_csv(const std::vector<BenchRun>& runs);
+std::string bench_markdown(const BenchConfig& config, const BenchSummary& summary);
+
+}  // namespace updraft::cli

@@ -1,0 +1,119 @@
+// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N] [--guess default|random]
+//               [--out DIR] [--threads N] [--budget default|small] [--max-time S]
+// Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
+// DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
+// time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
+// feasible gain of the run). Default DIR = out/bench.
+
+#include <fmt/core.h>
+
+#include <cstdio>
+#include <memory>
+
+#include "bench_summary.hpp"
+#include "command.hpp"
+#include "output.hpp"
+#include "solve_common.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+struct BenchFlags {
+  std::string scenarios = "S1,S2";
+  std::string solvers = "pso,ds,hybrid";
+  int seeds = 10;
+  std::string guess = "default";
+  std::string budget = "default";
+  std::string out = "out/bench";
+  int threads = 1;
+  double max_time_s = std::numeric_limits<double>::infinity();
+};
+
+int bench(const BenchFlags& f) {
+  BenchConfig config;
+  config.scenarios = split_list(f.scenarios, "--scenarios");
+  config.solvers = split_list(f.solvers, "--solvers");
+  for (const std::string& s : config.solvers) check_solver_name(s, "--solvers");
+  if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
+  SolveSettings base;
+  base.guess = parse_guess(f.guess, "--guess");
+  base.budget = parse_budget(f.budget, "--budget");
+  base.threads = f.threads;
+  base.max_time_s = f.max_time_s;
+  check_settings(base);
+  config.seeds = f.seeds;
+  config.guess = to_string(base.guess);
+  config.budget = to_string(base.budget);
+  config.threads = f.threads;
+  // Load every scenario first: a bad name fails before any solve.
+  std::vector<Scenario> scenarios;
+  for (const std::string& id : config.scenarios) {
+    scenarios.push_back(load_scenario(id));
+    if (scenarios.back().kind != ScenarioKind::kClosedCycle) {
+      throw UsageError(fmt::format("--scenarios: '{}' is not a closed-cycle scenario", id));
+    }
+  }
+  check_output_dir(f.out, "--out");
+  OutputTransaction files(f.out);  // the directory is made on commit
+
+  std::vector<BenchRun> runs;
+  const int total = static_cast<int>(scenarios.size() * config.solvers.size()) * f.seeds;
+  int done = 0;
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    const Scenario& scenario = scenarios[i];
+    for (const std::string& solver : config.solvers) {
+      for (int seed = 1; seed <= f.seeds; ++seed) {
+        SolveSettings s = base;
+        s.solver = solver;
+        s.seed = static_cast<std::uint64_t>(seed);
+        const std::string label = fmt::format("[{}/{}] {} {} seed {}", done + 1, total,
+                                              config.scenarios[i], solver, seed);
+        const SolveRun run = run_solve(scenario, s, label);
+        const SolverResult& r = run.result.solve;
+        const CycleAnalysis& c = run.result.cycle;
+        runs.push_back({config.scenarios[i], solver, s.seed, to_string(r.status),
+                        is_usable(r.status), is_usable(r.status) && c.feasible, c.altitude_gain_m,
+                        c.tf_s, c.max_closure_ratio, r.wall_time_s, r.cost_evals, r.grad_evals,
+                        r.iterations});
+        ++done;
+        std::fprintf(stderr, "%s: %s, %s, gain %.3f m, %.2f s\n", label.c_str(),
+                     to_string(r.status), c.feasible ? "feasible" : "infeasible", c.altitude_gain_m,
+                     r.wall_time_s);
+        std::fflush(stderr);
+      }
+    }
+  }
+  const BenchSummary summary = summarize(config, runs);
+  const std::string md = bench_markdown(config, summary);
+  files.add("bench.json", json_text(bench_json(config, runs, summary)));
+  files.add("bench.csv", bench_csv(runs));
+  files.add("bench.md", md);
+  files.commit();
+  fmt::print("{}", md);
+  fmt::print("\nwrote {}/bench.json, {}/bench.csv, {}/bench.md\n", f.out, f.out, f.out);
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Run every solver x scenario x seed and compare with the seed paper");
+  cmd->footer(
+      "Writes DIR/bench.json, DIR/bench.csv and DIR/bench.md. Runs are sequential in one process, "
+      "so their timings are comparable; progress goes to stderr.\n"
+      "--budget small runs every stage for a few iterations only (smoke tests).");
+  auto f = std::make_shared<BenchFlags>();
+  cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
+  cmd->add_option("--solvers", f->solvers, "Comma-separated solvers (default pso,ds,hybrid)");
+  cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
+  cmd->add_option("--guess", f->guess, "Starting point: default (the scenario's) or random");
+  cmd->add_option("--out", f->out, "Output directory (default out/bench)");
+  cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
+  cmd->add_option("--budget", f->budget, "Iteration budget: default or small (smoke tests)");
+  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each solve (s)");
+  cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
+}
+
+}  // namespace updraft::cli

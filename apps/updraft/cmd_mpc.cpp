@@ -1,0 +1,163 @@
+// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--out DIR]: the receding-horizon
+// Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set perturbs the PLANT only
+// (the controller keeps the scenario's model). Writes DIR/trajectory.csv and DIR/summary.json
+// (default DIR = out/<id>-mpc).
+//
+// summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
+// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
+// mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, max_bank_rate_dps,
+// thermal entry time and mean climb after it, cycle centre offset over the last 20 s, barrier
+// statistics, final state, plant settings.
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "command.hpp"
+#include "mpc_output.hpp"
+#include "output.hpp"
+#include "updraft/problems/receding_horizon.hpp"
+
+namespace updraft::cli {
+
+std::string closed_loop_csv(const sqp::ClosedLoopResult& r) {
+  CsvWriter csv({"t", "x", "y", "h", "V", "gamma", "psi", "phi", "CL", "Wx", "Wy", "Wz"});
+  std::vector<double> row(12);
+  for (const auto& s : r.samples) {
+    row[0] = s.t;
+    for (int i = 0; i < 6; ++i) row[1 + i] = s.x(i);
+    row[7] = s.u(kPhi);
+    row[8] = s.u(kCL);
+    for (int i = 0; i < 3; ++i) row[9 + i] = s.wind(i);
+    csv.row(row);
+  }
+  return csv.text();
+}
+
+nlohmann::ordered_json closed_loop_summary(const Scenario& s, const sqp::ClosedLoopResult& r) {
+  std::vector<double> it = r.iteration_times_s;
+  double mean = 0.0, median = 0.0, mx = 0.0;
+  if (!it.empty()) {
+    for (double v : it) mean += v;
+    mean /= it.size();
+    mx = *std::max_element(it.begin(), it.end());
+    std::nth_element(it.begin(), it.begin() + it.size() / 2, it.end());
+    median = it[it.size() / 2];
+  }
+  const SoaringCostOptions c = soaring_cost_options(s);
+  double radius = 30.0;
+  for (const auto& w : s.wind.components())
+    if (const auto* ct = std::get_if<CosineThermal>(&w)) {
+      radius = ct->radius_m;
+      break;
+    }
+  const double entry = r.entry_time_s(c.core_x_m, c.core_y_m, radius);
+  const double tend = r.samples.empty() ? 0.0 : r.samples.back().t;
+  nlohmann::ordered_json j;
+  j["scenario"] = s.id;
+  j["duration_s"] = tend;
+  j["updates"] = r.updates;
+  j["update_interval_s"] = r.dt;
+  j["plant_substeps"] = r.plant_substeps;
+  j["altitude_gain_m"] = r.altitude_gain_m();
+  j["wall_time_s"] = r.wall_time_s;
+  j["controller_time_s"] = r.controller_time_s;
+  j["real_time_factor"] = r.real_time_factor();
+  j["sqp_iterations"] = r.iterations;
+  j["mean_iteration_time_s"] = mean;
+  j["median_iteration_time_s"] = median;
+  j["max_iteration_time_s"] = mx;
+  j["min_airspeed_mps"] = r.min_airspeed_mps();
+  j["max_airspeed_mps"] = r.max_airspeed_mps();
+  j["airspeed_bound_mps"] = s.airspeed_min_mps;
+  j["max_bank_rate_dps"] = r.max_bank_rate_dps();
+  j["thermal_entry_time_s"] = entry;
+  j["mean_climb_after_entry_mps"] = entry >= 0.0 ? r.mean_climb_rate(entry) : 0.0;
+  j["mean_climb_last_20s_mps"] = r.mean_climb_rate(std::max(0.0, tend - 20.0));
+  j["cycle_center_offset_last_20s_m"] =
+      r.center_offset_m(std::max(0.0, tend - 20.0), c.core_x_m, c.core_y_m);
+  j["bound_shifts"] = r.bound_shifts;
+  j["barrier_raises"] = r.barrier_raises;
+  j["max_barrier_weight"] = r.max_barrier_weight;
+  j["unusable_updates"] = r.unusable_updates;
+  j["no_descent_updates"] = r.no_descent_iterations;
+  if (!r.samples.empty()) {
+    const auto& x = r.samples.back().x;
+    j["final_state"] = {{"x_m", x(kX)}, {"y_m", x(kY)}, {"h_m", x(kH)}, {"V_mps", x(kV)},
+                        {"gamma_rad", x(kGamma)}, {"psi_rad", x(kPsi)}};
+  }
+  return j;
+}
+
+namespace {
+
+struct MpcCliOptions {
+  std::string scenario;
+  double duration = -1.0;
+  std::vector<std::string> settings;
+  std::string out;
+  int substeps = 4;
+};
+
+int mpc(const MpcCliOptions& opt) {
+  const Scenario scenario = load_scenario(opt.scenario);
+  if (scenario.kind != ScenarioKind::kRecedingHorizon) {
+    throw UsageError("mpc: scenario " + scenario.id + " is a " + to_string(scenario.kind) +
+                     " problem (expected receding_horizon: M1, M2, M3)");
+  }
+  const double duration = opt.duration < 0.0 ? scenario.receding_horizon.duration_s : opt.duration;
+  if (!std::isfinite(duration) || duration <= 0.0)
+    throw UsageError(fmt::format("--duration must be > 0, got {}", duration));
+  sqp::PlantModel plant = sqp::nominal_plant(scenario);
+  for (const std::string& s : opt.settings) {
+    try {
+      sqp::apply_plant_setting(plant, s);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
+  sqp::MpcOptions mo;
+  mo.plant_substeps = opt.substeps;
+  const std::string out = opt.out.empty() ? "out/" + scenario.id + "-mpc" : opt.out;
+  OutputTransaction files(out);  // validates nothing yet; commit() reports a bad directory
+  const sqp::ClosedLoopResult r = sqp::run_closed_loop(scenario, plant, duration, mo);
+  for (const auto& s : r.samples)
+    if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
+  nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
+  summary["plant_settings"] = opt.settings;
+  summary["files"] = {"trajectory.csv", "summary.json"};
+  files.add("trajectory.csv", closed_loop_csv(r));
+  files.add("summary.json", json_text(summary));
+  files.commit();
+  fmt::print("{}: {} updates of {:.3g} s, altitude gain {:.4g} m, airspeed {:.3g} .. {:.3g} m/s\n",
+             scenario.id, r.updates, r.dt, r.altitude_gain_m(), r.min_airspeed_mps(),
+             r.max_airspeed_mps());
+  fmt::print("  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g}\n",
+             summary["median_iteration_time_s"].get<double>() * 1e3,
+             summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor());
+  fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_mpc_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "mpc", "Fly a receding-horizon scenario with the Riccati-SQP controller in closed loop");
+  auto opt = std::make_shared<MpcCliOptions>();
+  cmd->add_option("scenario", opt->scenario, "Builtin id (M1, M2, M3) or a scenario file")
+      ->required();
+  cmd->add_option("--duration", opt->duration, "Simulated time in s (default: the scenario's)");
+  cmd->add_option("--set", opt->settings,
+                  "Perturb the plant only: key=value (glider.cd0, glider.k, glider.mass_kg, "
+                  "thermal.x_center_m, gradient.w_min_mps, wind.<i>.<field>, ...)")
+      ->take_all();
+  cmd->add_option("--plant-substeps", opt->substeps, "RK4 sub-steps of the plant per update")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)");
+  cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });
+}
+
+}  // namespace updraft::cli

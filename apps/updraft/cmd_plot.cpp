@@ -1,0 +1,88 @@
+// updraft plot DIR [--scenario ID|FILE]: figures of a simulate / solve output directory (see
+// plot.hpp), PNG and SVG, written into DIR.
+
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "command.hpp"
+#include "plot.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct PlotFlags {
+  std::string dir;
+  std::string scenario;
+};
+
+// The scenario recorded in DIR/result.json or DIR/summary.json ("source": "builtin:S1" or a
+// file path), if any and loadable.
+std::optional<Scenario> recorded_scenario(const fs::path& dir) {
+  for (const char* name : {"result.json", "summary.json"}) {
+    std::ifstream in(dir / name);
+    if (!in) continue;
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    const auto j = nlohmann::json::parse(ss.str(), nullptr, /*allow_exceptions=*/false);
+    if (!j.is_object() || !j.contains("source") || !j["source"].is_string()) continue;
+    std::string source = j["source"].get<std::string>();
+    if (source.rfind("builtin:", 0) == 0) source = source.substr(8);
+    try {
+      return load_scenario(source);
+    } catch (const std::exception& e) {
+      std::cerr << "updraft: warning: no wind map: the recorded scenario '" << source
+                << "' cannot be loaded (use --scenario)\n";
+      return std::nullopt;
+    }
+  }
+  return std::nullopt;
+}
+
+int plot(const PlotFlags& f) {
+  const fs::path dir = f.dir;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw UsageError(
+        fmt::format("{}: not a directory (expected the output directory of "
+                    "'updraft simulate' or 'updraft solve')",
+                    f.dir));
+  }
+  std::optional<Scenario> scenario;
+  if (!f.scenario.empty()) {
+    scenario = load_scenario(f.scenario);
+  } else {
+    scenario = recorded_scenario(dir);
+  }
+  const auto figures = render_figures(dir, scenario ? &*scenario : nullptr);
+  for (const auto& p : figures) fmt::print("{}\n", p.string());
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_plot_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "plot", "Render PNG and SVG figures of a simulate or solve output directory (gnuplot)");
+  cmd->footer(
+      "Reads DIR/trajectory.csv (and result.json / summary.json for titles and the scenario) and "
+      "writes DIR/{top_view,altitude_wind,bank_lift}.{png,svg}, plus the data and script "
+      "(path.dat, wind_wz_grid.dat, plot.gp). Needs gnuplot on PATH, or UPDRAFT_GNUPLOT.");
+  auto f = std::make_shared<PlotFlags>();
+  cmd->add_option("dir", f->dir, "Output directory of 'updraft simulate' or 'updraft solve'")
+      ->required();
+  cmd->add_option("--scenario", f->scenario,
+                  "Scenario for the wind map (default: the one recorded in DIR)");
+  cmd->callback([&run, f] { run = [f] { return plot(*f); }; });
+}
+
+}  // namespace updraft::cli

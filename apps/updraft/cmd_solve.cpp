@@ -1,0 +1,108 @@
+// updraft solve ID|FILE --solver pso|ds|hybrid [--seed N] [--guess default|random] [--out DIR]
+//                [--plot] [--threads N] [--budget default|small] [--max-time S]
+// Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle and writes
+// DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
+// DIR/result.json (default DIR = out/<id>-<solver>-seed<N>); --plot renders the figures of
+// `updraft plot` into DIR afterwards.
+
+#include <fmt/core.h>
+
+#include <iostream>
+#include <memory>
+
+#include "command.hpp"
+#include "output.hpp"
+#include "plot.hpp"
+#include "solve_common.hpp"
+#include "trajectory_output.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+struct SolveFlags {
+  std::string scenario;
+  std::string solver;
+  std::string seed = "1";
+  std::string guess = "default";
+  std::string budget = "default";
+  std::string out;
+  bool plot = false;
+  int threads = 1;
+  double max_time_s = std::numeric_limits<double>::infinity();
+};
+
+int solve(const SolveFlags& f) {
+  SolveSettings s;
+  check_solver_name(f.solver, "--solver");
+  s.solver = f.solver;
+  s.seed = parse_seed(f.seed, "--seed");
+  s.guess = parse_guess(f.guess, "--guess");
+  s.budget = parse_budget(f.budget, "--budget");
+  s.threads = f.threads;
+  s.max_time_s = f.max_time_s;
+  check_settings(s);
+  const Scenario scenario = load_scenario(f.scenario);
+  const std::string out =
+      f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;
+  check_output_dir(out, "--out");
+  if (f.plot) find_gnuplot();  // fail before solving, not after
+
+  const SolveRun run =
+      run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
+  nlohmann::ordered_json result = result_json(run, s);
+  result["files"] = {"trajectory.csv", "result.json"};
+  OutputTransaction files(out);
+  files.add("trajectory.csv", trajectory_csv(run.trajectory, run.exact_wind));
+  files.add("result.json", json_text(result));
+  files.commit();
+
+  const SolverResult& r = run.result.solve;
+  const CycleAnalysis& c = run.result.cycle;
+  fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
+             to_string(s.guess), to_string(s.budget), to_string(r.status),
+             c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
+  fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s)\n", c.altitude_gain_m, c.tf_s,
+             c.climb_rate_mps);
+  fmt::print(
+      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
+      "(max ratio {:.3g})\n",
+      c.closure[0], c.closure[1], c.closure[2], c.closure[3], c.closure[4], c.max_closure_ratio);
+  fmt::print("  {} iterations, {} cost evals, {} gradient evals, {:.3f} s\n", r.iterations,
+             r.cost_evals, r.grad_evals, r.wall_time_s);
+  fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
+  if (f.plot) {
+    for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
+  }
+  if (!is_usable(r.status)) {
+    throw NumericalError(fmt::format("the solve failed ({}): {}", to_string(r.status), r.message));
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_solve_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "solve", "Solve a closed-cycle scenario and write its trajectory and result");
+  cmd->footer(
+      "Writes DIR/trajectory.csv (t,x,y,h,V,gamma,psi,phi,CL,Wx,Wy,Wz: the solution re-simulated "
+      "on the exact model) and DIR/result.json. Exit 0 on a usable result (feasible or not: see "
+      "'feasible' in result.json), 1 if the solver failed, 2 on bad input.\n"
+      "--budget small runs every stage for a few iterations only (smoke tests; the cycle is "
+      "poor).");
+  auto f = std::make_shared<SolveFlags>();
+  cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
+      ->required();
+  cmd->add_option("--solver", f->solver, "pso, ds or hybrid")->required();
+  cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
+  cmd->add_option("--guess", f->guess, "Starting point: default (the scenario's) or random");
+  cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)");
+  cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
+  cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
+  cmd->add_option("--budget", f->budget, "Iteration budget: default or small (smoke tests)");
+  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of the whole solve (s)");
+  cmd->callback([&run, f] { run = [f] { return solve(*f); }; });
+}
+
+}  // namespace updraft::cli

@@ -1,0 +1,348 @@
+#include "solve_common.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "command.hpp"
+#include "trajectory_output.hpp"
+#include "updraft/core/single_shooting.hpp"
+#include "updraft/problems/closed_cycle.hpp"
+#include "updraft/solvers/factory.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string s;
+  for (const std::string& i : items) s += (s.empty() ? "" : ", ") + i;
+  return s;
+}
+
+// Sets options.callback if the pipeline has one (ClosedCycleSolveOptions gains it later; until
+// then the progress line shows the elapsed time only).
+template <class Options>
+bool set_progress_callback(Options& options, ProgressCallback callback) {
+  if constexpr (requires { options.callback = callback; }) {
+    options.callback = std::move(callback);
+    return true;
+  } else {
+    return false;
+  }
+}
+
+// Prints a progress line on stderr from a helper thread while a solve runs.
+class ProgressLine {
+ public:
+  explicit ProgressLine(std::string label)
+      : label_(std::move(label)), tty_(::isatty(STDERR_FILENO) == 1) {
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~ProgressLine() { stop(); }
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+
+  void record(const IterationRecord& r) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    last_ = r;
+    have_record_ = true;
+  }
+
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (done_) return;
+      done_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+    if (tty_ && printed_) std::fputc('\n', stderr);
+  }
+
+ private:
+  void loop() {
+    const auto start = std::chrono::steady_clock::now();
+    const auto interval = std::chrono::milliseconds(tty_ ? 500 : 5000);
+    auto next = start + std::chrono::seconds(1);
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!done_) {
+      if (wake_.wait_until(lock, next, [this] { return done_; })) break;
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::string line = fmt::format("{}: {:.1f} s", label_, elapsed);
+      if (have_record_) {
+        line += fmt::format(", {} iteration {}, objective {:.6g}, {} cost evals", last_.phase,
+                            last_.iteration, last_.objective, last_.cost_evals);
+      } else {
+        line += " elapsed, solving";
+      }
+      if (tty_) {
+        std::fprintf(stderr, "\r%s\033[K", line.c_str());
+      } else {
+        std::fprintf(stderr, "%s\n", line.c_str());
+      }
+      std::fflush(stderr);
+      printed_ = true;
+      next += interval;
+    }
+  }
+
+  std::string label_;
+  bool tty_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  IterationRecord last_;
+  bool have_record_ = false;
+  bool done_ = false;
+  bool printed_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
+const std::vector<std::string>& cycle_solver_names() {
+  static const std::vector<std::string> names = {"pso", "ds", "hybrid"};
+  return names;
+}
+
+void check_solver_name(const std::string& name, const std::string& what) {
+  const auto& names = cycle_solver_names();
+  if (std::find(names.begin(), names.end(), name) != names.end()) return;
+  bool factory_knows = false;
+  try {
+    factory_knows = make_solver(name) != nullptr;
+  } catch (const std::exception&) {
+    factory_knows = false;
+  }
+  if (factory_knows) {
+    throw UsageError(fmt::format(
+        "{}: solver '{}' is known to this build but the closed-cycle solve cannot use it yet "
+        "(available: {})",
+        what, name, joined(names)));
+  }
+  const bool backend = name == "ipopt" || name.rfind("nlopt", 0) == 0 || name == "sqp";
+  if (backend) {
+    throw UsageError(fmt::format("{}: solver '{}' is not available in this build (available: {})",
+                                 what, name, joined(names)));
+  }
+  throw UsageError(
+      fmt::format("{}: unknown solver '{}' (expected one of {})", what, name, joined(names)));
+}
+
+std::uint64_t parse_seed(const std::string& text, const std::string& what) {
+  std::uint64_t value = 0;
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  const bool digits = !text.empty() && std::all_of(text.begin(), text.end(),
+                                                   [](char c) { return c >= '0' && c <= '9'; });
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  if (!digits || ec == std::errc::result_out_of_range || ec != std::errc() || ptr != last) {
+    const char* why = !digits ? "a non-negative decimal integer"
+                              : "a non-negative integer below 2^64 = 18446744073709551616";
+    throw UsageError(fmt::format("{} must be {}, got '{}'", what, why, text));
+  }
+  return value;
+}
+
+CycleGuessKind parse_guess(const std::string& text, const std::string& what) {
+  try {
+    return parse_cycle_guess_kind(text);
+  } catch (const std::invalid_argument&) {
+    throw UsageError(fmt::format("{} must be default or random, got '{}'", what, text));
+  }
+}
+
+SolveBudget parse_budget(const std::string& text, const std::string& what) {
+  if (text == "default") return SolveBudget::kDefault;
+  if (text == "small") return SolveBudget::kSmall;
+  throw UsageError(fmt::format("{} must be default or small, got '{}'", what, text));
+}
+
+std::string to_string(SolveBudget budget) {
+  return budget == SolveBudget::kSmall ? "small" : "default";
+}
+
+void check_settings(const SolveSettings& s) {
+  if (s.threads < 0) {
+    throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", s.threads));
+  }
+  if (std::isnan(s.max_time_s) || s.max_time_s <= 0.0 ||
+      (std::isinf(s.max_time_s) && s.max_time_s < 0.0)) {
+    throw UsageError(
+        fmt::format("--max-time must be a number of seconds > 0, got {}", s.max_time_s));
+  }
+}
+
+std::vector<std::string> split_list(const std::string& text, const std::string& what) {
+  std::vector<std::string> items;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t end = text.find(',', begin);
+    std::string item =
+        text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    if (item.empty()) {
+      throw UsageError(fmt::format(
+          "{} must be a comma-separated list without empty items, got '{}'", what, text));
+    }
+    if (std::find(items.begin(), items.end(), item) != items.end()) {
+      throw UsageError(fmt::format("{} lists '{}' twice", what, item));
+    }
+    items.push_back(std::move(item));
+    if (end == std::string::npos) break;
+    begin = end + 1;
+  }
+  return items;
+}
+
+void check_output_dir(const std::string& dir, const std::string& what) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(dir, ec);
+  if (std::filesystem::exists(st) && !std::filesystem::is_directory(st)) {
+    throw UsageError(fmt::format("{}: '{}' exists and is not a directory", what, dir));
+  }
+}
+
+ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
+  ClosedCycleSolveOptions o;
+  o.solver = s.solver;
+  o.seed = s.seed;
+  o.guess = s.guess;
+  o.num_threads = s.threads;
+  o.max_wall_time_s = s.max_time_s;
+  if (s.budget == SolveBudget::kSmall) {
+    // Smoke-test budget: every stage runs, each for a few iterations only.
+    o.pso.num_particles = 10;
+    o.pso.max_iterations = 8;
+    o.ds.max_iterations = 15;
+    o.hybrid.pso.num_particles = 10;
+    o.hybrid.initial_pso_iterations = 4;
+    o.hybrid.subsequent_pso_iterations = 3;
+    o.hybrid.ds_steps = 5;
+    o.hybrid.max_cycles = 2;
+    o.hybrid.polish_max_iterations = 10;
+    o.continuation_iterations = 10;
+    o.exact_polish_iterations = 10;
+    o.restoration_iterations = 3;
+  }
+  return o;
+}
+
+SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
+                   const std::string& label) {
+  if (scenario.kind != ScenarioKind::kClosedCycle) {
+    throw UsageError(fmt::format(
+        "{}: scenario '{}' is a {} problem; solve and bench take closed-cycle scenarios (S1, S2)",
+        scenario.source, scenario.id, to_string(scenario.kind)));
+  }
+  SolveRun run{scenario, build_problem(scenario), {}, {}, {}};
+  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(run.problem.ocp);
+  if (!ocp) throw NumericalError("the closed-cycle scenario did not build a ClosedCycleOcp");
+  ClosedCycleModel exact;
+  exact.wind = scenario.wind;
+  run.exact_wind = with_wind_smoothing(exact, 0.0).wind;
+
+  ClosedCycleSolveOptions options = make_solve_options(settings);
+  ProgressLine progress(label);
+  set_progress_callback(options, [&progress](const IterationRecord& r) {
+    progress.record(r);
+    return true;
+  });
+  run.result =
+      solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess, options);
+  progress.stop();
+  if (run.result.solve.status == SolverStatus::kInvalidOptions) {
+    throw NumericalError("the solver rejected its options: " + run.result.solve.message);
+  }
+  const SingleShooting exact_ss(with_wind_smoothing(*ocp, 0.0), run.problem.controls,
+                                run.problem.steps);
+  run.trajectory = exact_ss.simulate(run.result.solve.solution);
+  check_trajectory_finite(run.trajectory);
+  return run;
+}
+
+nlohmann::ordered_json number_or_null(double value) {
+  return std::isfinite(value) ? nlohmann::ordered_json(value) : nlohmann::ordered_json(nullptr);
+}
+
+nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings) {
+  const SolverResult& r = run.result.solve;
+  const CycleAnalysis& c = run.result.cycle;
+  nlohmann::ordered_json j;
+  j["scenario"] = run.scenario.id;
+  j["source"] = run.scenario.source;
+  j["solver"] = settings.solver;
+  j["seed"] = settings.seed;
+  j["guess"] = to_string(settings.guess);
+  j["budget"] = to_string(settings.budget);
+  j["threads"] = settings.threads;
+  j["status"] = to_string(r.status);
+  j["usable"] = is_usable(r.status);
+  j["feasible"] = c.feasible;
+  j["violation"] = c.violation;
+  j["message"] = r.message;
+  j["altitude_gain_m"] = number_or_null(c.altitude_gain_m);
+  j["tf_s"] = number_or_null(c.tf_s);
+  j["climb_rate_mps"] = number_or_null(c.climb_rate_mps);
+  j["closure"] = {{"x_m", number_or_null(c.closure[0])},
+                  {"y_m", number_or_null(c.closure[1])},
+                  {"V_mps", number_or_null(c.closure[2])},
+                  {"gamma_rad", number_or_null(c.closure[3])},
+                  {"psi_rad", number_or_null(c.closure[4])}};
+  j["max_closure_ratio"] = number_or_null(c.max_closure_ratio);
+  j["min_airspeed_mps"] = number_or_null(c.min_airspeed_mps);
+  j["max_airspeed_mps"] = number_or_null(c.max_airspeed_mps);
+  j["objective"] = number_or_null(r.objective);
+  j["iterations"] = r.iterations;
+  j["cost_evals"] = r.cost_evals;
+  j["grad_evals"] = r.grad_evals;
+  j["wall_time_s"] = r.wall_time_s;
+  j["steps"] = run.problem.steps;
+  nlohmann::ordered_json stages = nlohmann::ordered_json::array();
+  for (const CycleSolveStage& s : run.result.stages) {
+    stages.push_back({{"name", s.name},
+                      {"penalty_scale", number_or_null(s.penalty_scale)},
+                      {"smoothing_m", number_or_null(s.smoothing_m)},
+                      {"status", to_string(s.status)},
+                      {"objective", number_or_null(s.objective)},
+                      {"cost_evals", s.cost_evals},
+                      {"grad_evals", s.grad_evals},
+                      {"wall_time_s", s.wall_time_s}});
+  }
+  j["stages"] = std::move(stages);
+  // History summary: one entry per phase (consecutive records of the same phase).
+  nlohmann::ordered_json phases = nlohmann::ordered_json::array();
+  const auto& h = r.history;
+  for (std::size_t i = 0; i < h.size();) {
+    std::size_t k = i;
+    while (k + 1 < h.size() && h[k + 1].phase == h[i].phase) ++k;
+    phases.push_back({{"phase", h[i].phase},
+                      {"records", k - i + 1},
+                      {"first_objective", number_or_null(h[i].objective)},
+                      {"last_objective", number_or_null(h[k].objective)},
+                      {"cost_evals", h[k].cost_evals},
+                      {"grad_evals", h[k].grad_evals},
+                      {"elapsed_s", h[k].elapsed_s}});
+    i = k + 1;
+  }
+  j["history"] = {{"records", h.size()},
+                  {"first_objective", number_or_null(h.empty() ? NAN : h.front().objective)},
+                  {"last_objective", number_or_null(h.empty() ? NAN : h.back().objective)},
+                  {"phases", std::move(phases)}};
+  const Vector& v = r.solution;
+  j["solution"] = std::vector<double>(v.data(), v.data() + v.size());
+  return j;
+}
+
+}  // namespace updraft::cli

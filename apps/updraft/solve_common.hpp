@@ -1,0 +1,74 @@
+#pragma once
+// Shared by `updraft solve` and `updraft bench`: flag parsing (solver names, seeds, guesses,
+// budgets), one closed-cycle solve of a scenario with a progress line on stderr, the exact-model
+// re-simulation of its solution and the result.json document.
+
+#include <cstdint>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "updraft/core/transcription.hpp"
+#include "updraft/problems/scenario.hpp"
+#include "updraft/solvers/closed_cycle_solve.hpp"
+
+namespace updraft::cli {
+
+// Budgets: "default" (ClosedCycleSolveOptions as tuned) or "small" (a few dozen iterations per
+// stage, for smoke tests; the result is a poor, usually infeasible cycle).
+enum class SolveBudget { kDefault, kSmall };
+
+struct SolveSettings {
+  std::string solver = "hybrid";
+  std::uint64_t seed = 1;
+  CycleGuessKind guess = CycleGuessKind::kDefault;
+  int threads = 1;
+  SolveBudget budget = SolveBudget::kDefault;
+  double max_time_s = std::numeric_limits<double>::infinity();
+};
+
+// The solvers solve_closed_cycle accepts ("pso", "ds", "hybrid").
+const std::vector<std::string>& cycle_solver_names();
+// Throws UsageError: unknown names, and names the factory may know but the closed-cycle pipeline
+// cannot run yet (e.g. "ipopt", "nlopt:slsqp"), with a message saying which. `what` names the flag.
+void check_solver_name(const std::string& name, const std::string& what);
+// A decimal integer in [0, 2^64); throws UsageError naming `what` for anything else (sign, junk,
+// overflow).
+std::uint64_t parse_seed(const std::string& text, const std::string& what);
+CycleGuessKind parse_guess(const std::string& text, const std::string& what);
+SolveBudget parse_budget(const std::string& text, const std::string& what);
+std::string to_string(SolveBudget budget);
+// Checks threads >= 0 and max_time_s > 0 (finite or +inf); throws UsageError.
+void check_settings(const SolveSettings& settings);
+// Splits "a,b,c" (no empty items); throws UsageError naming `what`.
+std::vector<std::string> split_list(const std::string& text, const std::string& what);
+
+// Fails early (UsageError) if `dir` exists and is not a directory, so that a long run does not
+// end in an unwritable output.
+void check_output_dir(const std::string& dir, const std::string& what);
+
+ClosedCycleSolveOptions make_solve_options(const SolveSettings& settings);
+
+struct SolveRun {
+  Scenario scenario;
+  ScenarioProblem problem;
+  ClosedCycleSolveResult result;
+  Trajectory trajectory;  // solution re-simulated on the exact model
+  WindField exact_wind;   // the scenario's wind without smoothing
+};
+
+// Solves a closed-cycle scenario (UsageError for a receding-horizon one). While the solve runs
+// longer than a second, a progress line goes to stderr (every 0.5 s on a terminal, rewritten in
+// place; every 5 s otherwise) prefixed by `label`. Throws NumericalError if the re-simulated
+// solution is not finite.
+SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
+                   const std::string& label);
+
+// result.json: scenario, solver, seed, status, feasible, altitude gain, closure, counts, ...
+nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings);
+
+// A JSON number, or null if not finite.
+nlohmann::ordered_json number_or_null(double value);
+
+}  // namespace updraft::cli

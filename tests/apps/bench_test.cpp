@@ -1,0 +1,109 @@
+// `updraft bench` on a tiny configuration (1 scenario, 1 solver, 2 seeds, small budget): the
+// three files agree with each other and with the statistics recomputed here.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "apps/app_run.hpp"
+
+namespace updraft {
+namespace {
+
+using apptest::read_csv_table;
+using apptest::read_text;
+using apptest::run_updraft;
+using apptest::RunResult;
+using apptest::ScratchDir;
+namespace fs = std::filesystem;
+
+TEST(BenchCommand, TinyRunWritesConsistentFiles) {
+  ScratchDir dir("bench");
+  const RunResult r = run_updraft({"bench", "--scenarios", "S1", "--solvers", "hybrid", "--seeds",
+                                   "2", "--budget", "small", "--out", "b"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const fs::path out = dir.path() / "b";
+  EXPECT_EQ(apptest::entries(out),
+            (std::vector<std::string>{"bench.csv", "bench.json", "bench.md"}));
+  // Progress: one line per run on stderr.
+  EXPECT_NE(r.err.find("[1/2] S1 hybrid seed 1"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("[2/2] S1 hybrid seed 2"), std::string::npos) << r.err;
+
+  const auto j = nlohmann::json::parse(read_text(out / "bench.json"));
+  const auto csv = read_csv_table(out / "bench.csv");
+  ASSERT_EQ(j["runs"].size(), 2u);
+  ASSERT_EQ(csv.rows.size(), 2u);
+  std::vector<double> times, gains, costs;
+  int feasible = 0;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& run = j["runs"][i];
+    EXPECT_EQ(run["scenario"], "S1");
+    EXPECT_EQ(run["solver"], "hybrid");
+    EXPECT_EQ(run["seed"], i + 1);
+    EXPECT_EQ(csv.rows[i][csv.column("seed")], std::to_string(i + 1));
+    EXPECT_DOUBLE_EQ(csv.number(i, "altitude_gain_m"), run["altitude_gain_m"].get<double>());
+    EXPECT_DOUBLE_EQ(csv.number(i, "wall_time_s"), run["wall_time_s"].get<double>());
+    EXPECT_EQ(csv.number(i, "cost_evals"), run["cost_evals"].get<double>());
+    EXPECT_EQ(csv.number(i, "feasible") == 1.0, run["feasible"].get<bool>());
+    EXPECT_GT(run["cost_evals"].get<long>(), 0);
+    times.push_back(run["wall_time_s"].get<double>());
+    costs.push_back(run["cost_evals"].get<double>());
+    if (run["feasible"].get<bool>()) {
+      ++feasible;
+      gains.push_back(run["altitude_gain_m"].get<double>());
+    }
+  }
+  ASSERT_EQ(j["summary"].size(), 1u);
+  const auto& s = j["summary"][0];
+  EXPECT_EQ(s["runs"], 2);
+  EXPECT_EQ(s["feasible"], feasible);
+  EXPECT_DOUBLE_EQ(s["success_rate"].get<double>(), feasible / 2.0);
+  EXPECT_DOUBLE_EQ(s["time_median_s"].get<double>(), 0.5 * (times[0] + times[1]));
+  EXPECT_DOUBLE_EQ(s["time_min_s"].get<double>(), std::min(times[0], times[1]));
+  EXPECT_DOUBLE_EQ(s["time_max_s"].get<double>(), std::max(times[0], times[1]));
+  EXPECT_DOUBLE_EQ(s["cost_evals_median"].get<double>(), 0.5 * (costs[0] + costs[1]));
+  // The seed paper's S1 hybrid (HS) figure: 8.6 m in 27 s (Table 2-9).
+  EXPECT_DOUBLE_EQ(s["seed_paper"]["altitude_gain_m"].get<double>(), 8.6);
+  EXPECT_DOUBLE_EQ(s["seed_paper"]["time_s"].get<double>(), 27.0);
+  const std::string md = read_text(out / "bench.md");
+  EXPECT_NE(md.find("8.6 m in 27 s"), std::string::npos) << md;
+  EXPECT_NE(md.find("| hybrid | 2 | " + std::to_string(feasible) + "/2"), std::string::npos) << md;
+  if (feasible == 0) {  // possible with a small budget: then no best and no gap
+    EXPECT_TRUE(s["gain_best_m"].is_null());
+    EXPECT_TRUE(s["gap_to_best_pct"].is_null());
+    EXPECT_FALSE(j["best_feasible"][0]["found"].get<bool>());
+    EXPECT_NE(md.find("No feasible run"), std::string::npos) << md;
+    return;
+  }
+  const double best = *std::max_element(gains.begin(), gains.end());
+  EXPECT_DOUBLE_EQ(s["gain_best_m"].get<double>(), best);
+  EXPECT_DOUBLE_EQ(j["best_feasible"][0]["altitude_gain_m"].get<double>(), best);
+  EXPECT_DOUBLE_EQ(s["gap_to_best_pct"].get<double>(), 0.0);
+  char best_text[32];
+  std::snprintf(best_text, sizeof best_text, "%.3f m", best);
+  EXPECT_NE(md.find(best_text), std::string::npos) << md;
+}
+
+TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
+  ScratchDir dir("bench");
+  const std::vector<std::vector<std::string>> cases = {
+      {"--seeds", "0"},          {"--solvers", "hybrid,foo"}, {"--solvers", "ipopt"},
+      {"--scenarios", "S1,,S2"}, {"--scenarios", "M1"},       {"--scenarios", "S9"},
+      {"--guess", "bad"},        {"--solvers", "ds,ds"},
+  };
+  for (const auto& extra : cases) {
+    std::vector<std::string> args = {"bench", "--budget", "small", "--out", "b"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult r = run_updraft(args, dir.path());
+    EXPECT_EQ(r.code, 2) << extra.back() << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir.path() / "b"));
+  }
+}
+
+}  // namespace
+}  // namespace updraft

@@ -1,0 +1,171 @@
+// `updraft solve` end to end (small budget): result.json against the written trajectory.csv and an
+// independent re-simulation of the reported solution; exit code 2 and one line for bad flags.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "apps/app_run.hpp"
+#include "updraft/core/single_shooting.hpp"
+#include "updraft/problems/closed_cycle.hpp"
+#include "updraft/problems/scenario.hpp"
+
+namespace updraft {
+namespace {
+
+using apptest::read_csv_table;
+using apptest::read_text;
+using apptest::run_updraft;
+using apptest::RunResult;
+using apptest::ScratchDir;
+namespace fs = std::filesystem;
+
+void expect_usage_error(const RunResult& r, const std::string& fragment) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+}
+
+TEST(SolveCommand, S1HybridSmallBudgetResultMatchesTrajectory) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft(
+      {"solve", "S1", "--solver", "hybrid", "--seed", "1", "--budget", "small", "--out", "res"},
+      dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("altitude gain"), std::string::npos) << r.out;
+  const fs::path out = dir.path() / "res";
+  EXPECT_EQ(apptest::entries(out), (std::vector<std::string>{"result.json", "trajectory.csv"}));
+
+  const auto j = nlohmann::json::parse(read_text(out / "result.json"));
+  for (const char* key : {"scenario", "solver", "seed", "status", "feasible", "altitude_gain_m",
+                          "tf_s", "closure", "objective", "iterations", "cost_evals", "grad_evals",
+                          "wall_time_s", "usable", "message", "history", "stages", "solution"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["scenario"], "S1");
+  EXPECT_EQ(j["solver"], "hybrid");
+  EXPECT_EQ(j["seed"], 1);
+  EXPECT_TRUE(j["usable"].get<bool>());
+  EXPECT_GT(j["cost_evals"].get<long>(), 0);
+  EXPECT_GT(j["grad_evals"].get<long>(), 0);
+  EXPECT_GT(j["iterations"].get<int>(), 0);
+  EXPECT_GT(j["wall_time_s"].get<double>(), 0.0);
+  EXPECT_GT(j["history"]["records"].get<int>(), 0);
+  // (No assertion on the gain itself: a small budget's cycle depends on the pipeline's tuning.)
+  EXPECT_TRUE(j["altitude_gain_m"].is_number());
+
+  // trajectory.csv: h(tf) - h(0) is the reported gain, the last-minus-first states are the
+  // reported closure residuals (psi net of the heading change), t(N) is tf.
+  const auto csv = read_csv_table(out / "trajectory.csv");
+  ASSERT_EQ(csv.header, (std::vector<std::string>{"t", "x", "y", "h", "V", "gamma", "psi", "phi",
+                                                  "CL", "Wx", "Wy", "Wz"}));
+  const Scenario s1 = load_scenario("S1");
+  ASSERT_EQ(csv.rows.size(), static_cast<std::size_t>(s1.closed_cycle.steps + 1));
+  const std::size_t n = csv.rows.size() - 1;
+  auto delta = [&](const char* c) { return csv.number(n, c) - csv.number(0, c); };
+  EXPECT_NEAR(delta("h"), j["altitude_gain_m"].get<double>(), 1e-9);
+  EXPECT_NEAR(csv.number(n, "t"), j["tf_s"].get<double>(), 1e-12);
+  const auto& c = j["closure"];
+  EXPECT_NEAR(delta("x"), c["x_m"].get<double>(), 1e-9);
+  EXPECT_NEAR(delta("y"), c["y_m"].get<double>(), 1e-9);
+  EXPECT_NEAR(delta("V"), c["V_mps"].get<double>(), 1e-9);
+  EXPECT_NEAR(delta("gamma"), c["gamma_rad"].get<double>(), 1e-9);
+  EXPECT_NEAR(delta("psi") - s1.closed_cycle.heading_change_rad, c["psi_rad"].get<double>(), 1e-9);
+  // Feasibility as reported follows from the residuals and the tolerances.
+  const CycleTolerances tol;
+  const bool closed =
+      std::abs(delta("x")) <= tol.position_m && std::abs(delta("y")) <= tol.position_m &&
+      std::abs(delta("V")) <= tol.airspeed_mps && std::abs(delta("gamma")) <= tol.angle_rad &&
+      std::abs(c["psi_rad"].get<double>()) <= tol.angle_rad;
+  double vmin = 1e9, vmax = -1e9;
+  for (std::size_t k = 0; k <= n; ++k) {
+    vmin = std::min(vmin, csv.number(k, "V"));
+    vmax = std::max(vmax, csv.number(k, "V"));
+  }
+  EXPECT_EQ(j["feasible"].get<bool>(),
+            closed && vmin >= s1.airspeed_min_mps && vmax <= s1.airspeed_max_mps);
+
+  // Re-simulate the reported solution on the exact model here: the CSV is that trajectory.
+  const ScenarioProblem p = build_problem(s1);
+  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  ASSERT_TRUE(ocp);
+  const std::vector<double> sol = j["solution"].get<std::vector<double>>();
+  ASSERT_EQ(static_cast<int>(sol.size()), p.guess.size());
+  const Vector v = Eigen::Map<const Vector>(sol.data(), static_cast<Eigen::Index>(sol.size()));
+  const SingleShooting ss(with_wind_smoothing(*ocp, 0.0), p.controls, p.steps);
+  const Trajectory tr = ss.simulate(v);
+  for (std::size_t k = 0; k <= n; k += 20) {
+    EXPECT_NEAR(tr.t(k), csv.number(k, "t"), 1e-9);
+    EXPECT_NEAR(tr.x(k, kH), csv.number(k, "h"), 1e-9) << "row " << k;
+    EXPECT_NEAR(tr.x(k, kV), csv.number(k, "V"), 1e-9) << "row " << k;
+  }
+  const CycleAnalysis a = analyze_cycle(*ocp, p.controls, p.steps, v);
+  EXPECT_NEAR(a.altitude_gain_m, j["altitude_gain_m"].get<double>(), 1e-9);
+  EXPECT_EQ(a.feasible, j["feasible"].get<bool>());
+}
+
+TEST(SolveCommand, SameSeedSameResult) {
+  ScratchDir dir("solve");
+  for (const char* out : {"a", "b"}) {
+    const RunResult r = run_updraft({"solve", "S1", "--solver", "pso", "--seed", "7", "--guess",
+                                     "random", "--budget", "small", "--out", out},
+                                    dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  const auto a = nlohmann::json::parse(read_text(dir.path() / "a" / "result.json"));
+  const auto b = nlohmann::json::parse(read_text(dir.path() / "b" / "result.json"));
+  EXPECT_EQ(a["guess"], "random");
+  EXPECT_EQ(a["solution"], b["solution"]);
+  EXPECT_EQ(a["altitude_gain_m"], b["altitude_gain_m"]);
+  EXPECT_EQ(a["cost_evals"], b["cost_evals"]);
+}
+
+TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
+  ScratchDir dir("solve");
+  const std::vector<std::string> base = {"solve", "S1", "--out", "res"};  // all fail before solving
+  struct Case {
+    std::vector<std::string> extra;
+    std::string fragment;
+  };
+  const std::vector<Case> cases = {
+      {{"--solver", "foo"}, "unknown solver 'foo'"},
+      {{"--solver", "ipopt"}, "'ipopt' is not available"},
+      {{"--solver", "nlopt:slsqp"}, "'nlopt:slsqp' is not available"},
+      {{"--solver", "ds", "--seed", "-1"}, "--seed must be a non-negative"},
+      {{"--solver", "ds", "--seed=-3"}, "--seed must be a non-negative"},
+      {{"--solver", "ds", "--seed", "1.5"}, "got '1.5'"},
+      {{"--solver", "ds", "--seed", "abc"}, "got 'abc'"},
+      {{"--solver", "ds", "--seed", "18446744073709551616"}, "below 2^64"},
+      {{"--solver", "ds", "--guess", "best"}, "--guess must be default or random, got 'best'"},
+      {{"--solver", "ds", "--budget", "huge"}, "--budget must be default or small"},
+      {{"--solver", "ds", "--threads", "-1"}, "--threads must be >= 0"},
+      {{"--solver", "ds", "--max-time", "nan"}, "max-time"},
+      {{"--solver", "ds", "--max-time", "0"}, "--max-time must be"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), c.extra.begin(), c.extra.end());
+    SCOPED_TRACE(c.extra.back());
+    expect_usage_error(run_updraft(args, dir.path()), c.fragment);
+    EXPECT_FALSE(fs::exists(dir.path() / "res"));
+  }
+  expect_usage_error(run_updraft({"solve", "S1", "--out", "res"}, dir.path()), "--solver");
+  expect_usage_error(run_updraft({"solve", "M1", "--solver", "ds", "--out", "res"}, dir.path()),
+                     "closed-cycle");
+  expect_usage_error(
+      run_updraft({"solve", "nosuch.toml", "--solver", "ds", "--out", "res"}, dir.path()),
+      "nosuch.toml");
+  EXPECT_FALSE(fs::exists(dir.path() / "res"));
+  // --out naming a file: refused before solving.
+  std::ofstream(dir.path() / "file") << "x";
+  expect_usage_error(
+      run_updraft({"solve", "S1", "--solver", "ds", "--budget", "small", "--out", "file"},
+                  dir.path()),
+      "not a directory");
+}
+
+}  // namespace
+}  // namespace updraft
