@@ -203,15 +203,15 @@ TEST(Scenario, S1MatchesModels) {
   EXPECT_EQ(s.closed_cycle.channels[kPhi].segments, 15);
   EXPECT_TRUE(s.closed_cycle.channels[kPhi].periodic);
   EXPECT_EQ(s.closed_cycle.channels[kCL].kind, ControlKind::kConstant);
-  // Guess: the steady 45 deg gliding turn at CL = 1.2 documented in S1.toml.
+  // Guess: the steady 20 deg gliding turn at CL = 1.0 documented in S1.toml.
   const ClosedCycleSpec& cc = s.closed_cycle;
   for (int j = 0; j < 15; ++j) {
-    EXPECT_DOUBLE_EQ(cc.guess_theta(2 * j), 45.0 * kDeg);
+    EXPECT_DOUBLE_EQ(cc.guess_theta(2 * j), 20.0 * kDeg);
     EXPECT_EQ(cc.guess_theta(2 * j + 1), 0.0);
   }
-  EXPECT_EQ(cc.guess_theta(30), 1.2);
+  EXPECT_EQ(cc.guess_theta(30), 1.0);
   const GliderParameters& g = s.glider;
-  const double cl = 1.2, phi = 45.0 * kDeg;
+  const double cl = 1.0, phi = 20.0 * kDeg;
   const double dl = (g.cd0 + g.induced_drag_factor() * cl * cl) / cl;
   const double gamma = std::atan(-dl / std::cos(phi));
   const double v = std::sqrt(2.0 * g.mass_kg * g.gravity_mps2 * std::cos(gamma) /
