@@ -12,6 +12,8 @@
 #include <thread>
 #include <vector>
 
+#include "updraft/solvers/solver.hpp"
+
 namespace updraft::internal {
 
 // Throws std::invalid_argument("<field> must be <requirement>, got <value>") unless ok.
@@ -89,5 +91,16 @@ class ParallelFor {
 
 // Resolves num_threads = 0 to the hardware concurrency, capped at max_useful (>= 1).
 int resolve_threads(int num_threads, int max_useful);
+
+// The progress bookkeeping shared by SolveContext and NlpSolveContext: appends `record` to the
+// history, logs `detail` at verbosity 2, then calls the callback and checks the wall-time budget.
+// Returns false (and sets stopped / stop_status) when the solver must stop.
+bool record_progress(const CommonOptions& options, const IterationRecord& record,
+                     const std::string& detail, std::vector<IterationRecord>& history,
+                     bool& stopped, SolverStatus& stop_status);
+// The message matching a stop status ("" when not stopped).
+std::string stop_message(bool stopped, SolverStatus stop_status);
+// Sends a line to the options' log sink (or stderr) if verbosity >= level.
+void write_log(const CommonOptions& options, int level, const std::string& line);
 
 }  // namespace updraft::internal

@@ -1,5 +1,7 @@
 #include "updraft/solvers/nlp.hpp"
 
+#include "internal.hpp"
+
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -105,12 +107,7 @@ double NlpSolveContext::elapsed_s() const {
 }
 
 void NlpSolveContext::log(int level, const std::string& line) const {
-  if (options_.verbosity < level) return;
-  if (options_.log_sink) {
-    options_.log_sink(line);
-  } else {
-    std::cerr << line << '\n';
-  }
+  internal::write_log(options_, level, line);
 }
 
 bool NlpSolveContext::report(double objective, double violation, const std::string& phase) {
@@ -130,33 +127,18 @@ bool NlpSolveContext::report(double objective, double violation, const std::stri
   record.grad_evals = counting_->grad_evals_;
   record.elapsed_s = elapsed_s();
   record.phase = phase;
-  history_.push_back(record);
+  std::string detail;
   if (options_.verbosity >= 2) {
     std::ostringstream os;
     os.precision(12);
-    os << "[" << phase << "] record " << record.iteration << " f = " << objective
-       << " viol = " << violation << " evals = " << record.cost_evals << "/" << record.grad_evals
-       << " t = " << record.elapsed_s << " s";
-    log(2, os.str());
+    os << "f = " << objective << " viol = " << violation;
+    detail = os.str();
   }
-  if (stopped_) return false;
-  if (options_.callback && !options_.callback(history_.back())) {
-    stopped_ = true;
-    stop_status_ = SolverStatus::kUserStopped;
-    return false;
-  }
-  if (record.elapsed_s > options_.max_wall_time_s) {
-    stopped_ = true;
-    stop_status_ = SolverStatus::kTimeLimitReached;
-    return false;
-  }
-  return true;
+  return internal::record_progress(options_, record, detail, history_, stopped_, stop_status_);
 }
 
 std::string NlpSolveContext::stop_message() const {
-  if (!stopped_) return {};
-  return stop_status_ == SolverStatus::kUserStopped ? "stopped by the progress callback"
-                                                    : "wall-time limit reached";
+  return internal::stop_message(stopped_, stop_status_);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -119,12 +119,7 @@ long SolveContext::cost_evals() const { return counting_->cost_evals(); }
 long SolveContext::grad_evals() const { return counting_->grad_evals(); }
 
 void SolveContext::log(int level, const std::string& line) const {
-  if (options_.verbosity < level) return;
-  if (options_.log_sink) {
-    options_.log_sink(line);
-  } else {
-    std::cerr << line << '\n';
-  }
+  internal::write_log(options_, level, line);
 }
 
 bool SolveContext::report(double objective, double projected_gradient_norm,
@@ -137,34 +132,63 @@ bool SolveContext::report(double objective, double projected_gradient_norm,
   record.grad_evals = grad_evals();
   record.elapsed_s = elapsed_s();
   record.phase = phase;
-  history_.push_back(record);
+  std::string detail;
   if (options_.verbosity >= 2) {
     std::ostringstream os;
     os.precision(12);
-    os << "[" << phase << "] record " << record.iteration << " J = " << objective
-       << " |pg| = " << projected_gradient_norm << " evals = " << record.cost_evals << "/"
-       << record.grad_evals << " t = " << record.elapsed_s << " s";
-    log(2, os.str());
+    os << "J = " << objective << " |pg| = " << projected_gradient_norm;
+    detail = os.str();
   }
-  if (stopped_) return false;
-  if (options_.callback && !options_.callback(history_.back())) {
-    stopped_ = true;
-    stop_status_ = SolverStatus::kUserStopped;
+  return internal::record_progress(options_, record, detail, history_, stopped_, stop_status_);
+}
+
+std::string SolveContext::stop_message() const {
+  return internal::stop_message(stopped_, stop_status_);
+}
+
+namespace internal {
+
+bool record_progress(const CommonOptions& options, const IterationRecord& record,
+                     const std::string& detail, std::vector<IterationRecord>& history,
+                     bool& stopped, SolverStatus& stop_status) {
+  history.push_back(record);
+  if (options.verbosity >= 2) {
+    std::ostringstream os;
+    os.precision(12);
+    os << "[" << record.phase << "] record " << record.iteration << " " << detail << " evals = "
+       << record.cost_evals << "/" << record.grad_evals << " t = " << record.elapsed_s << " s";
+    write_log(options, 2, os.str());
+  }
+  if (stopped) return false;
+  if (options.callback && !options.callback(history.back())) {
+    stopped = true;
+    stop_status = SolverStatus::kUserStopped;
     return false;
   }
-  if (record.elapsed_s > options_.max_wall_time_s) {
-    stopped_ = true;
-    stop_status_ = SolverStatus::kTimeLimitReached;
+  if (record.elapsed_s > options.max_wall_time_s) {
+    stopped = true;
+    stop_status = SolverStatus::kTimeLimitReached;
     return false;
   }
   return true;
 }
 
-std::string SolveContext::stop_message() const {
-  if (!stopped_) return {};
-  return stop_status_ == SolverStatus::kUserStopped ? "stopped by the progress callback"
-                                                    : "wall-time limit reached";
+std::string stop_message(bool stopped, SolverStatus stop_status) {
+  if (!stopped) return {};
+  return stop_status == SolverStatus::kUserStopped ? "stopped by the progress callback"
+                                                   : "wall-time limit reached";
 }
+
+void write_log(const CommonOptions& options, int level, const std::string& line) {
+  if (options.verbosity < level) return;
+  if (options.log_sink) {
+    options.log_sink(line);
+  } else {
+    std::cerr << line << '\n';
+  }
+}
+
+}  // namespace internal
 
 namespace {
 
