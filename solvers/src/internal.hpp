@@ -98,6 +98,10 @@ int resolve_threads(int num_threads, int max_useful);
 bool record_progress(const CommonOptions& options, const IterationRecord& record,
                      const std::string& detail, std::vector<IterationRecord>& history,
                      bool& stopped, SolverStatus& stop_status);
+// "" if `b` has `size` entries with lower <= upper, no NaN and no infinite wrong side; else
+// "[inconsistent ]<what> bounds ..." naming the entry by name(i). `what` may be empty.
+std::string check_bounds(const Bounds& b, int size, const std::string& what,
+                         const std::function<std::string(int)>& name);
 // The message matching a stop status ("" when not stopped).
 std::string stop_message(bool stopped, SolverStatus stop_status);
 // Sends a line to the options' log sink (or stderr) if verbosity >= level.

@@ -1,13 +1,13 @@
 #include "updraft/solvers/nlp.hpp"
 
-#include "internal.hpp"
-
 #include <cmath>
 #include <functional>
 #include <iostream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+
+#include "internal.hpp"
 
 namespace updraft {
 
@@ -146,26 +146,6 @@ std::string NlpSolveContext::stop_message() const {
 
 namespace {
 
-std::string check_bounds(const Bounds& b, int size, const char* what,
-                         const std::function<std::string(int)>& name) {
-  std::ostringstream os;
-  if (b.lower.size() != size || b.upper.size() != size) {
-    os << what << " bounds have sizes " << b.lower.size() << "/" << b.upper.size() << ", expected "
-       << size;
-    return os.str();
-  }
-  const double inf = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < size; ++i) {
-    if (std::isnan(b.lower(i)) || std::isnan(b.upper(i)) || b.lower(i) > b.upper(i) ||
-        b.lower(i) == inf || b.upper(i) == -inf) {
-      os << "inconsistent " << what << " bounds for " << name(i) << ": [" << b.lower(i) << ", "
-         << b.upper(i) << "]";
-      return os.str();
-    }
-  }
-  return {};
-}
-
 std::string check_structure(const std::vector<int>& rows, const std::vector<int>& cols,
                             int num_rows, int num_cols, bool lower, const char* what) {
   std::ostringstream os;
@@ -192,11 +172,11 @@ std::string check_nlp(const NlpProblem& p, const Vector& guess) {
     os << "sizes must be n >= 1 and m >= 0, got n = " << n << ", m = " << m;
     return os.str();
   }
-  std::string e =
-      check_bounds(p.variable_bounds(), n, "variable", [&](int i) { return p.variable_name(i); });
+  std::string e = internal::check_bounds(p.variable_bounds(), n, "variable",
+                                         [&](int i) { return p.variable_name(i); });
   if (e.empty())
-    e = check_bounds(p.constraint_bounds(), m, "constraint",
-                     [&](int i) { return p.constraint_name(i); });
+    e = internal::check_bounds(p.constraint_bounds(), m, "constraint",
+                               [&](int i) { return p.constraint_name(i); });
   if (e.empty()) e = check_structure(p.jacobian_rows(), p.jacobian_cols(), m, n, false, "Jacobian");
   if (e.empty() && p.has_hessian())
     e = check_structure(p.hessian_rows(), p.hessian_cols(), n, n, true, "Hessian");

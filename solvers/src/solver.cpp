@@ -1,6 +1,7 @@
 #include "updraft/solvers/solver.hpp"
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -70,8 +71,8 @@ std::string SolverResult::brief_report() const {
      << ", cost evals = " << cost_evals << ", gradient evals = " << grad_evals
      << ", time = " << wall_time_s << " s";
   if (!backend_status_name.empty()) {
-    os << ", constraint violation = " << constraint_violation << ", backend = " << backend_status_name
-       << " (" << backend_status << ")";
+    os << ", constraint violation = " << constraint_violation
+       << ", backend = " << backend_status_name << " (" << backend_status << ")";
   }
   return os.str();
 }
@@ -155,8 +156,9 @@ bool record_progress(const CommonOptions& options, const IterationRecord& record
   if (options.verbosity >= 2) {
     std::ostringstream os;
     os.precision(12);
-    os << "[" << record.phase << "] record " << record.iteration << " " << detail << " evals = "
-       << record.cost_evals << "/" << record.grad_evals << " t = " << record.elapsed_s << " s";
+    os << "[" << record.phase << "] record " << record.iteration << " " << detail
+       << " evals = " << record.cost_evals << "/" << record.grad_evals
+       << " t = " << record.elapsed_s << " s";
     write_log(options, 2, os.str());
   }
   if (stopped) return false;
@@ -171,6 +173,27 @@ bool record_progress(const CommonOptions& options, const IterationRecord& record
     return false;
   }
   return true;
+}
+
+std::string check_bounds(const Bounds& b, int size, const std::string& what,
+                         const std::function<std::string(int)>& name) {
+  const std::string qualifier = what.empty() ? "" : what + " ";
+  std::ostringstream os;
+  if (b.lower.size() != size || b.upper.size() != size) {
+    os << qualifier << "bounds have sizes " << b.lower.size() << "/" << b.upper.size()
+       << ", expected " << size;
+    return os.str();
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < size; ++i) {
+    if (std::isnan(b.lower(i)) || std::isnan(b.upper(i)) || b.lower(i) > b.upper(i) ||
+        b.lower(i) == inf || b.upper(i) == -inf) {
+      os << "inconsistent " << qualifier << "bounds for " << name(i) << ": [" << b.lower(i) << ", "
+         << b.upper(i) << "]";
+      return os.str();
+    }
+  }
+  return {};
 }
 
 std::string stop_message(bool stopped, SolverStatus stop_status) {
@@ -200,20 +223,9 @@ std::string check_basic(const BoxProblem& problem, const Vector& guess) {
     os << "num_variables must be >= 1, got " << n;
     return os.str();
   }
-  const Bounds& b = problem.bounds();
-  if (b.lower.size() != n || b.upper.size() != n) {
-    os << "bounds have sizes " << b.lower.size() << "/" << b.upper.size() << ", expected " << n;
-    return os.str();
-  }
-  for (int i = 0; i < n; ++i) {
-    if (std::isnan(b.lower[i]) || std::isnan(b.upper[i]) || b.lower[i] > b.upper[i] ||
-        b.lower[i] == std::numeric_limits<double>::infinity() ||
-        b.upper[i] == -std::numeric_limits<double>::infinity()) {
-      os << "inconsistent bounds for " << problem.variable_name(i) << ": [" << b.lower[i] << ", "
-         << b.upper[i] << "]";
-      return os.str();
-    }
-  }
+  const std::string bounds_error = internal::check_bounds(
+      problem.bounds(), n, "", [&](int i) { return problem.variable_name(i); });
+  if (!bounds_error.empty()) return bounds_error;
   if (guess.size() != n) {
     os << "initial guess has size " << guess.size() << ", expected " << n;
     return os.str();
