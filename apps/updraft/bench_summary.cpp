@@ -24,6 +24,13 @@ constexpr SeedFigure kSeedFigures[] = {
     {"S2", "ds", kNaN, kNaN, true},      // Table 2-12: "Failure", "NA"
 };
 
+// docs/best_cycles.md: DS polish of the Ipopt multiple-shooting cycle (S1) and of the best
+// structured multi-start (S2), repeated from two starts each; re-checked on the exact model.
+constexpr KnownOptimum kKnownOptima[] = {
+    {"S1", 20.414, "docs/best_cycles.md"},
+    {"S2", 29.393, "docs/best_cycles.md"},
+};
+
 std::string num(double v, int decimals) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("-");
 }
@@ -44,6 +51,13 @@ std::optional<SeedFigure> seed_figure(const std::string& scenario, const std::st
   return std::nullopt;
 }
 
+std::optional<KnownOptimum> known_optimum(const std::string& scenario) {
+  for (const KnownOptimum& k : kKnownOptima) {
+    if (scenario == k.scenario) return k;
+  }
+  return std::nullopt;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return kNaN;
   std::sort(v.begin(), v.end());
@@ -59,10 +73,20 @@ BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& r
     for (const BenchRun& r : runs) {
       if (r.scenario != scenario || !r.feasible) continue;
       if (!best.found || r.altitude_gain_m > best.gain_m) {
-        best = {scenario, true, r.altitude_gain_m, r.solver, r.seed};
+        best = {scenario, true, r.altitude_gain_m, r.solver, r.seed, 0.0, {}};
       }
     }
+    best.best_known_m = kNaN;
+    if (const auto known = known_optimum(scenario)) {
+      best.best_known_m = known->gain_m;
+      best.best_known_source = known->source;
+    }
+    if (best.found && !(best.gain_m <= best.best_known_m)) {
+      best.best_known_m = best.gain_m;
+      best.best_known_source = fmt::format("this run ({}, seed {})", best.solver, best.seed);
+    }
     out.best.push_back(best);
+    const std::size_t first_stat = out.stats.size();
     for (const std::string& solver : config.solvers) {
       BenchStats s;
       s.scenario = scenario;
@@ -88,10 +112,19 @@ BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& r
       s.gain_best_m = gains.empty() ? kNaN : *std::max_element(gains.begin(), gains.end());
       s.cost_evals_median = median(costs);
       s.grad_evals_median = median(grads);
-      s.gap_to_best_pct = best.found && !gains.empty() && best.gain_m != 0.0
-                              ? (best.gain_m - s.gain_best_m) / std::abs(best.gain_m) * 100.0
-                              : kNaN;
+      const double known = best.best_known_m;
+      const bool gap = std::isfinite(known) && known != 0.0 && !gains.empty();
+      s.gap_to_best_pct = gap ? (known - s.gain_best_m) / std::abs(known) * 100.0 : kNaN;
+      s.gap_median_pct = gap ? (known - s.gain_median_m) / std::abs(known) * 100.0 : kNaN;
+      s.time_ratio_to_ipopt = kNaN;
       out.stats.push_back(s);
+    }
+    for (std::size_t i = first_stat; i < out.stats.size(); ++i) {
+      if (out.stats[i].solver != "ipopt") continue;
+      const double ipopt_time = out.stats[i].time_median_s;
+      for (std::size_t k = first_stat; k < out.stats.size(); ++k) {
+        out.stats[k].time_ratio_to_ipopt = out.stats[k].time_median_s / ipopt_time;
+      }
     }
   }
   return out;
@@ -102,7 +135,8 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
   nlohmann::ordered_json j;
   j["config"] = {{"scenarios", config.scenarios}, {"solvers", config.solvers},
                  {"seeds", config.seeds},         {"guess", config.guess},
-                 {"budget", config.budget},       {"threads", config.threads}};
+                 {"budget", config.budget},       {"threads", config.threads},
+                 {"starts", config.starts}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -134,6 +168,8 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                                 {"gain_median_m", number_or_null(s.gain_median_m)},
                                 {"gain_best_m", number_or_null(s.gain_best_m)},
                                 {"gap_to_best_pct", number_or_null(s.gap_to_best_pct)},
+                                {"gap_median_pct", number_or_null(s.gap_median_pct)},
+                                {"time_ratio_to_ipopt", number_or_null(s.time_ratio_to_ipopt)},
                                 {"cost_evals_median", number_or_null(s.cost_evals_median)},
                                 {"grad_evals_median", number_or_null(s.grad_evals_median)}};
     const auto f = seed_figure(s.scenario, s.solver);
@@ -151,7 +187,9 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
          {"found", b.found},
          {"altitude_gain_m", b.found ? number_or_null(b.gain_m) : nlohmann::ordered_json(nullptr)},
          {"solver", b.found ? nlohmann::ordered_json(b.solver) : nullptr},
-         {"seed", b.found ? nlohmann::ordered_json(b.seed) : nullptr}});
+         {"seed", b.found ? nlohmann::ordered_json(b.seed) : nullptr},
+         {"best_known_m", number_or_null(b.best_known_m)},
+         {"best_known_source", b.best_known_source}});
   }
   j["best_feasible"] = std::move(bs);
   return j;
@@ -176,12 +214,14 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
   for (const auto& x : config.scenarios) scen += (scen.empty() ? "" : ", ") + x;
   for (const auto& x : config.solvers) solv += (solv.empty() ? "" : ", ") + x;
   s += fmt::format(
-      "Scenarios {}; solvers {}; seeds 1..{}; {} guess; {} budget; {} thread(s). Runs are "
-      "sequential in one process. Times are wall-clock seconds of the whole solve pipeline; gains "
-      "(m) are over feasible runs only (exact model, MODELS.md section 4 tolerances); success = "
-      "feasible fraction. Seed paper: Tables 2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), "
-      "on other hardware and with other budgets.\n",
-      scen, solv, config.seeds, config.guess, config.budget, config.threads);
+      "Scenarios {}; solvers {}; seeds 1..{}; {} guess; {} budget; {} thread(s); {} start(s) "
+      "per run. Runs are sequential in one process. Times are wall-clock seconds of the whole "
+      "solve pipeline (all starts); gains (m) are over feasible runs only (exact model, "
+      "MODELS.md section 4 tolerances); success = feasible fraction; gaps are to the best known "
+      "optimum; time ratio = median time / Ipopt's median time in this run. Seed paper: Tables "
+      "2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), on other hardware and with other "
+      "budgets.\n",
+      scen, solv, config.seeds, config.guess, config.budget, config.threads, config.starts);
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);
     if (b.found) {
@@ -190,15 +230,23 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
     } else {
       s += "No feasible run in this bench.\n\n";
     }
-    s += "| method | runs | success | time median s | time min..max s | gain median m | "
-         "gain best m | gap to best % | cost evals median | grad evals median | seed paper |\n";
-    s += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+    if (std::isfinite(b.best_known_m)) {
+      s += fmt::format("Best known optimum: {} m ({}).\n\n", num(b.best_known_m, 3),
+                       b.best_known_source);
+    }
+    s += "| method | runs | success | time median s | time min..max s | time / ipopt | "
+         "gain median m | gain best m | gap median % | gap best % | cost evals median | "
+         "grad evals median | seed paper |\n";
+    s += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
     for (const BenchStats& st : summary.stats) {
       if (st.scenario != b.scenario) continue;
-      s += fmt::format("| {} | {} | {}/{} ({}%) | {} | {}..{} | {} | {} | {} | {} | {} | {} |\n",
+      s += fmt::format("| {} | {} | {}/{} ({}%) | {} | {}..{} | {} | {} | {} | {} | {} | {} | {} | "
+                       "{} |\n",
                        st.solver, st.runs, st.feasible, st.runs, num(100.0 * st.success_rate, 0),
                        num(st.time_median_s, 2), num(st.time_min_s, 2), num(st.time_max_s, 2),
-                       num(st.gain_median_m, 3), num(st.gain_best_m, 3), num(st.gap_to_best_pct, 1),
+                       num(st.time_ratio_to_ipopt, 3), num(st.gain_median_m, 3),
+                       num(st.gain_best_m, 3), num(st.gap_median_pct, 2),
+                       num(st.gap_to_best_pct, 2),
                        num(st.cost_evals_median, 0), num(st.grad_evals_median, 0),
                        seed_text(st.scenario, st.solver));
     }

@@ -47,9 +47,20 @@ struct BenchStats {
   double time_median_s = 0.0, time_min_s = 0.0, time_max_s = 0.0;  // over all runs
   double gain_median_m = 0.0, gain_best_m = 0.0;            // over feasible runs; NaN if none
   double cost_evals_median = 0.0, grad_evals_median = 0.0;  // over all runs
-  double gap_to_best_pct = 0.0;  // (scenario best - method best) / |scenario best| * 100; NaN
-                                 // if the method or the scenario has no feasible run
+  double gap_to_best_pct = 0.0;  // (best known - method best) / |best known| * 100; NaN if the
+                                 // method has no feasible run
+  double gap_median_pct = 0.0;   // the same for the method's median feasible gain
+  double time_ratio_to_ipopt = 0.0;  // time_median_s / Ipopt's time_median_s in this run; NaN
+                                     // without an ipopt entry
 };
+
+// The best optimum recorded in docs/best_cycles.md for a builtin scenario (S1, S2), if any.
+struct KnownOptimum {
+  const char* scenario;
+  double gain_m;
+  const char* source;
+};
+std::optional<KnownOptimum> known_optimum(const std::string& scenario);
 
 struct BenchScenarioBest {
   std::string scenario;
@@ -57,6 +68,9 @@ struct BenchScenarioBest {
   double gain_m = 0.0;
   std::string solver;
   std::uint64_t seed = 0;
+  // Best known optimum: max(this run's best, the recorded KnownOptimum); NaN if neither exists.
+  double best_known_m = 0.0;
+  std::string best_known_source;
 };
 
 struct BenchConfig {
@@ -66,6 +80,7 @@ struct BenchConfig {
   std::string guess;
   std::string budget;
   int threads = 1;
+  int starts = 1;
 };
 
 struct BenchSummary {

@@ -3,7 +3,10 @@
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
-// feasible gain of the run). Default DIR = out/bench.
+// feasible gain of the run). With --starts N each run is a multi-start of N starts. Per scenario
+// the report gives the best known optimum (the better of this run's best and the recorded
+// docs/best_cycles.md value), every method's gap to it and, when ipopt is among the solvers, each
+// method's median wall time relative to Ipopt's in the same run. Default DIR = out/bench.
 
 #include <fmt/core.h>
 
@@ -27,6 +30,7 @@ struct BenchFlags {
   std::string budget = "default";
   std::string out = "out/bench";
   int threads = 1;
+  int starts = 1;
   double max_time_s = std::numeric_limits<double>::infinity();
 };
 
@@ -41,11 +45,13 @@ int bench(const BenchFlags& f) {
   base.budget = parse_budget(f.budget, "--budget");
   base.threads = f.threads;
   base.max_time_s = f.max_time_s;
+  base.starts = f.starts;
   check_settings(base);
   config.seeds = f.seeds;
   config.guess = to_string(base.guess);
   config.budget = to_string(base.budget);
   config.threads = f.threads;
+  config.starts = f.starts;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {
@@ -106,13 +112,18 @@ void add_bench_command(CLI::App& app, Runner& run) {
       "--budget small runs every stage for a few iterations only (smoke tests).");
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
-  cmd->add_option("--solvers", f->solvers, "Comma-separated solvers (default pso,ds,hybrid)");
+  cmd->add_option("--solvers", f->solvers,
+                  "Comma-separated solvers: pso, ds, hybrid, ipopt, nlopt:<algorithm> (default "
+                  "pso,ds,hybrid)");
   cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
   cmd->add_option("--guess", f->guess, "Starting point: default (the scenario's) or random");
+  cmd->add_option("--starts", f->starts,
+                  "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "
+                  "the others random), keeping the best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/bench)");
   cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
   cmd->add_option("--budget", f->budget, "Iteration budget: default or small (smoke tests)");
-  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each solve (s)");
+  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
 }
 

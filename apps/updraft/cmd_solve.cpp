@@ -1,6 +1,9 @@
-// updraft solve ID|FILE --solver pso|ds|hybrid [--seed N] [--guess default|random] [--out DIR]
-//                [--plot] [--threads N] [--budget default|small] [--max-time S]
-// Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle and writes
+// updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|nlopt:<alg> [--seed N]
+//                [--guess default|random] [--starts N] [--out DIR] [--plot] [--threads N]
+//                [--budget default|small] [--max-time S]
+// Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
+// or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
+// as a multi-start keeping the best feasible start, and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
 // DIR/result.json (default DIR = out/<id>-<solver>-seed<N>); --plot renders the figures of
 // `updraft plot` into DIR afterwards.
@@ -29,6 +32,7 @@ struct SolveFlags {
   std::string out;
   bool plot = false;
   int threads = 1;
+  int starts = 1;
   double max_time_s = std::numeric_limits<double>::infinity();
 };
 
@@ -41,6 +45,7 @@ int solve(const SolveFlags& f) {
   s.budget = parse_budget(f.budget, "--budget");
   s.threads = f.threads;
   s.max_time_s = f.max_time_s;
+  s.starts = f.starts;
   check_settings(s);
   const Scenario scenario = load_scenario(f.scenario);
   const std::string out =
@@ -62,6 +67,13 @@ int solve(const SolveFlags& f) {
   fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
              to_string(s.guess), to_string(s.budget), to_string(r.status),
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
+  if (s.starts > 1) {
+    int feasible = 0;
+    for (const StartOutcome& o : run.starts) feasible += o.feasible ? 1 : 0;
+    fmt::print("  multi-start: {} starts, {} feasible, kept start {} (seed {}, {} guess)\n",
+               s.starts, feasible, run.best_start + 1, run.starts[run.best_start].seed,
+               run.starts[run.best_start].guess);
+  }
   fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s)\n", c.altitude_gain_m, c.tf_s,
              c.climb_rate_mps);
   fmt::print(
@@ -94,14 +106,20 @@ void add_solve_command(CLI::App& app, Runner& run) {
   auto f = std::make_shared<SolveFlags>();
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();
-  cmd->add_option("--solver", f->solver, "pso, ds or hybrid")->required();
+  cmd->add_option("--solver", f->solver,
+                  "pso, ds, hybrid, ipopt or nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, "
+                  "bobyqa, isres, crs2, direct, mlsl)")
+      ->required();
   cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
   cmd->add_option("--guess", f->guess, "Starting point: default (the scenario's) or random");
+  cmd->add_option("--starts", f->starts,
+                  "Multi-start: N starts with seeds seed..seed+N-1, the first from --guess, the "
+                  "others from random guesses; keeps the best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)");
   cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
   cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
   cmd->add_option("--budget", f->budget, "Iteration budget: default or small (smoke tests)");
-  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of the whole solve (s)");
+  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });
 }
 

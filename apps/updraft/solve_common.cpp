@@ -19,7 +19,8 @@
 #include "trajectory_output.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/closed_cycle.hpp"
-#include "updraft/solvers/factory.hpp"
+#include "updraft/solvers/backends.hpp"
+#include "updraft/solvers/closed_cycle_nlp.hpp"
 
 namespace updraft::cli {
 
@@ -29,18 +30,6 @@ std::string joined(const std::vector<std::string>& items) {
   std::string s;
   for (const std::string& i : items) s += (s.empty() ? "" : ", ") + i;
   return s;
-}
-
-// Sets options.callback if the pipeline has one (ClosedCycleSolveOptions gains it later; until
-// then the progress line shows the elapsed time only).
-template <class Options>
-bool set_progress_callback(Options& options, ProgressCallback callback) {
-  if constexpr (requires { options.callback = callback; }) {
-    options.callback = std::move(callback);
-    return true;
-  } else {
-    return false;
-  }
 }
 
 // Prints a progress line on stderr from a helper thread while a solve runs.
@@ -112,31 +101,11 @@ class ProgressLine {
 
 }  // namespace
 
-const std::vector<std::string>& cycle_solver_names() {
-  static const std::vector<std::string> names = {"pso", "ds", "hybrid"};
-  return names;
-}
+std::vector<std::string> cycle_solver_names() { return backends::solver_names(); }
 
 void check_solver_name(const std::string& name, const std::string& what) {
-  const auto& names = cycle_solver_names();
+  const auto names = cycle_solver_names();
   if (std::find(names.begin(), names.end(), name) != names.end()) return;
-  bool factory_knows = false;
-  try {
-    factory_knows = make_solver(name) != nullptr;
-  } catch (const std::exception&) {
-    factory_knows = false;
-  }
-  if (factory_knows) {
-    throw UsageError(fmt::format(
-        "{}: solver '{}' is known to this build but the closed-cycle solve cannot use it yet "
-        "(available: {})",
-        what, name, joined(names)));
-  }
-  const bool backend = name == "ipopt" || name.rfind("nlopt", 0) == 0 || name == "sqp";
-  if (backend) {
-    throw UsageError(fmt::format("{}: solver '{}' is not available in this build (available: {})",
-                                 what, name, joined(names)));
-  }
   throw UsageError(
       fmt::format("{}: unknown solver '{}' (expected one of {})", what, name, joined(names)));
 }
@@ -175,6 +144,7 @@ std::string to_string(SolveBudget budget) {
 }
 
 void check_settings(const SolveSettings& s) {
+  if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
   if (s.threads < 0) {
     throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", s.threads));
   }
@@ -239,6 +209,49 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
   return o;
 }
 
+namespace {
+
+// Smoke-test budget of the NLP backends (Ipopt iterations, NLopt evaluations).
+constexpr int kSmallNlpIterations = 30;
+
+ClosedCycleSolveResult solve_start(const SolveRun& run,
+                                   const std::shared_ptr<const ClosedCycleOcp>& ocp,
+                                   const SolveSettings& s, ProgressLine& progress) {
+  ProgressCallback callback = [&progress](const IterationRecord& r) {
+    progress.record(r);
+    return true;
+  };
+  if (!backends::is_nlp_solver(s.solver)) {
+    ClosedCycleSolveOptions options = make_solve_options(s);
+    options.callback = std::move(callback);
+    return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
+                              options);
+  }
+  std::unique_ptr<NlpSolver> solver =
+      s.budget == SolveBudget::kSmall ? backends::make_nlp_solver(s.solver, kSmallNlpIterations)
+                                      : backends::make_nlp_solver(s.solver);
+  ClosedCycleNlpOptions options;
+  options.transcription = backends::cycle_transcription_for(s.solver);
+  options.seed = s.seed;
+  options.guess = s.guess;
+  options.max_wall_time_s = s.max_time_s;
+  options.callback = std::move(callback);
+  return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
+                                *solver, options);
+}
+
+// Is b a better start than a? Usable and feasible first, then gain; else closer to closure.
+bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult& a) {
+  const bool bf = is_usable(b.solve.status) && b.cycle.feasible;
+  const bool af = is_usable(a.solve.status) && a.cycle.feasible;
+  if (bf != af) return bf;
+  if (bf) return b.cycle.altitude_gain_m > a.cycle.altitude_gain_m;
+  if (is_usable(b.solve.status) != is_usable(a.solve.status)) return is_usable(b.solve.status);
+  return b.cycle.max_closure_ratio < a.cycle.max_closure_ratio;
+}
+
+}  // namespace
+
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                    const std::string& label) {
   if (scenario.kind != ScenarioKind::kClosedCycle) {
@@ -246,25 +259,49 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
         "{}: scenario '{}' is a {} problem; solve and bench take closed-cycle scenarios (S1, S2)",
         scenario.source, scenario.id, to_string(scenario.kind)));
   }
-  SolveRun run{scenario, build_problem(scenario), {}, {}, {}};
+  SolveRun run{scenario, build_problem(scenario), {}, {}, {}, {}, 0, {}};
   auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(run.problem.ocp);
   if (!ocp) throw NumericalError("the closed-cycle scenario did not build a ClosedCycleOcp");
   ClosedCycleModel exact;
   exact.wind = scenario.wind;
   run.exact_wind = with_wind_smoothing(exact, 0.0).wind;
-
-  ClosedCycleSolveOptions options = make_solve_options(settings);
-  ProgressLine progress(label);
-  set_progress_callback(options, [&progress](const IterationRecord& r) {
-    progress.record(r);
-    return true;
-  });
-  run.result =
-      solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess, options);
-  progress.stop();
-  if (run.result.solve.status == SolverStatus::kInvalidOptions) {
-    throw NumericalError("the solver rejected its options: " + run.result.solve.message);
+  if (backends::is_nlp_solver(settings.solver)) {
+    run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
+
+  long cost_evals = 0, grad_evals = 0;
+  int iterations = 0;
+  double wall_time_s = 0.0;
+  for (int k = 0; k < settings.starts; ++k) {
+    SolveSettings s = settings;
+    s.seed = settings.seed + static_cast<std::uint64_t>(k);
+    if (k > 0) s.guess = CycleGuessKind::kRandom;
+    const std::string start_label =
+        settings.starts > 1 ? fmt::format("{} start {}/{}", label, k + 1, settings.starts) : label;
+    ProgressLine progress(start_label);
+    ClosedCycleSolveResult result = solve_start(run, ocp, s, progress);
+    progress.stop();
+    if (result.solve.status == SolverStatus::kInvalidOptions) {
+      throw NumericalError("the solver rejected its options: " + result.solve.message);
+    }
+    const SolverResult& r = result.solve;
+    run.starts.push_back({s.seed, to_string(s.guess), to_string(r.status),
+                          is_usable(r.status) && result.cycle.feasible,
+                          result.cycle.altitude_gain_m, result.cycle.max_closure_ratio,
+                          r.wall_time_s});
+    cost_evals += r.cost_evals;
+    grad_evals += r.grad_evals;
+    iterations += r.iterations;
+    wall_time_s += r.wall_time_s;
+    if (k == 0 || better_start(result, run.result)) {
+      run.result = std::move(result);
+      run.best_start = k;
+    }
+  }
+  run.result.solve.cost_evals = cost_evals;
+  run.result.solve.grad_evals = grad_evals;
+  run.result.solve.iterations = iterations;
+  run.result.solve.wall_time_s = wall_time_s;
   const SingleShooting exact_ss(with_wind_smoothing(*ocp, 0.0), run.problem.controls,
                                 run.problem.steps);
   run.trajectory = exact_ss.simulate(run.result.solve.solution);
@@ -309,6 +346,20 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["grad_evals"] = r.grad_evals;
   j["wall_time_s"] = r.wall_time_s;
   j["steps"] = run.problem.steps;
+  if (!run.transcription.empty()) j["transcription"] = run.transcription;
+  j["starts"] = settings.starts;
+  j["best_start"] = run.best_start + 1;
+  nlohmann::ordered_json starts = nlohmann::ordered_json::array();
+  for (const StartOutcome& o : run.starts) {
+    starts.push_back({{"seed", o.seed},
+                      {"guess", o.guess},
+                      {"status", o.status},
+                      {"feasible", o.feasible},
+                      {"altitude_gain_m", number_or_null(o.altitude_gain_m)},
+                      {"max_closure_ratio", number_or_null(o.max_closure_ratio)},
+                      {"wall_time_s", o.wall_time_s}});
+  }
+  j["start_outcomes"] = std::move(starts);
   nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (const CycleSolveStage& s : run.result.stages) {
     stages.push_back({{"name", s.name},

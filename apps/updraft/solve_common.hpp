@@ -25,13 +25,17 @@ struct SolveSettings {
   CycleGuessKind guess = CycleGuessKind::kDefault;
   int threads = 1;
   SolveBudget budget = SolveBudget::kDefault;
-  double max_time_s = std::numeric_limits<double>::infinity();
+  double max_time_s = std::numeric_limits<double>::infinity();  // per start
+  // Multi-start: start k = 0..starts-1 uses seed + k; with guess = kDefault start 0 is the
+  // scenario's guess and the others random guesses, with kRandom all are random. The best
+  // feasible start is kept (else the one closest to closure). >= 1.
+  int starts = 1;
 };
 
-// The solvers solve_closed_cycle accepts ("pso", "ds", "hybrid").
-const std::vector<std::string>& cycle_solver_names();
-// Throws UsageError: unknown names, and names the factory may know but the closed-cycle pipeline
-// cannot run yet (e.g. "ipopt", "nlopt:slsqp"), with a message saying which. `what` names the flag.
+// Every solver `solve` and `bench` accept: "pso", "ds", "hybrid" (solve_closed_cycle), "ipopt"
+// and "nlopt:<algorithm>" (solve_closed_cycle_nlp).
+std::vector<std::string> cycle_solver_names();
+// Throws UsageError naming the flag `what` for a name not in cycle_solver_names().
 void check_solver_name(const std::string& name, const std::string& what);
 // A decimal integer in [0, 2^64); throws UsageError naming `what` for anything else (sign, junk,
 // overflow).
@@ -39,7 +43,7 @@ std::uint64_t parse_seed(const std::string& text, const std::string& what);
 CycleGuessKind parse_guess(const std::string& text, const std::string& what);
 SolveBudget parse_budget(const std::string& text, const std::string& what);
 std::string to_string(SolveBudget budget);
-// Checks threads >= 0 and max_time_s > 0 (finite or +inf); throws UsageError.
+// Checks threads >= 0, starts >= 1 and max_time_s > 0 (finite or +inf); throws UsageError.
 void check_settings(const SolveSettings& settings);
 // Splits "a,b,c" (no empty items); throws UsageError naming `what`.
 std::vector<std::string> split_list(const std::string& text, const std::string& what);
@@ -50,15 +54,30 @@ void check_output_dir(const std::string& dir, const std::string& what);
 
 ClosedCycleSolveOptions make_solve_options(const SolveSettings& settings);
 
+// One start of a multi-start.
+struct StartOutcome {
+  std::uint64_t seed = 0;
+  std::string guess;  // "default" or "random"
+  std::string status;
+  bool feasible = false;
+  double altitude_gain_m = 0.0;
+  double max_closure_ratio = 0.0;
+  double wall_time_s = 0.0;
+};
+
 struct SolveRun {
   Scenario scenario;
   ScenarioProblem problem;
-  ClosedCycleSolveResult result;
-  Trajectory trajectory;  // solution re-simulated on the exact model
-  WindField exact_wind;   // the scenario's wind without smoothing
+  ClosedCycleSolveResult result;  // the kept start; counts, iterations and time summed over all
+  Trajectory trajectory;          // solution re-simulated on the exact model
+  WindField exact_wind;           // the scenario's wind without smoothing
+  std::vector<StartOutcome> starts;
+  int best_start = 0;
+  std::string transcription;  // NLP backends: "multiple-shooting" / "single-shooting"; else ""
 };
 
-// Solves a closed-cycle scenario (UsageError for a receding-horizon one). While the solve runs
+// Solves a closed-cycle scenario (UsageError for a receding-horizon one), settings.starts times
+// (multi-start) with the box pipeline or, for "ipopt" / "nlopt:*", the NLP pipeline. While the solve runs
 // longer than a second, a progress line goes to stderr (every 0.5 s on a terminal, rewritten in
 // place; every 5 s otherwise) prefixed by `label`. Throws NumericalError if the re-simulated
 // solution is not finite.

@@ -263,6 +263,16 @@ Vector MultipleShooting::from_single_shooting(const SingleShooting& ss,
   return z;
 }
 
+Vector MultipleShooting::to_single_shooting(const SingleShooting& ss,
+                                            const ConstVectorRef& z) const {
+  if (ss.steps() != steps_ || ss.controls().num_parameters() != nth_)
+    throw std::invalid_argument("MultipleShooting: single shooting grid or controls differ");
+  if (z.size() != num_variables_)
+    throw std::invalid_argument("MultipleShooting: z has the wrong size");
+  return ss.layout().pack(z.segment(0, nx_), z.segment(theta_offset_, nth_),
+                          z.segment(p_offset_, np_), z(tf_index_));
+}
+
 Trajectory MultipleShooting::trajectory(const ConstVectorRef& z) const {
   Workspace ws = make_workspace();
   unpack(z, ws);

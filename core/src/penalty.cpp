@@ -25,8 +25,11 @@ void PenaltyWeights::validate(const OcpDimensions& d) const {
   check(path, d.nc, "path");
 }
 
-PenaltyOcp::PenaltyOcp(std::shared_ptr<const Ocp> base, PenaltyWeights weights)
-    : base_(std::move(base)), weights_(std::move(weights)) {
+PenaltyOcp::PenaltyOcp(std::shared_ptr<const Ocp> base, PenaltyWeights weights,
+                       PenaltyBoundary boundary)
+    : base_(std::move(base)),
+      weights_(std::move(weights)),
+      keep_boundary_(boundary == PenaltyBoundary::kKeepConstraints) {
   if (!base_) throw std::invalid_argument("PenaltyOcp: null base OCP");
   const auto& bd = base_->dimensions();
   weights_.validate(bd);
@@ -35,9 +38,13 @@ PenaltyOcp::PenaltyOcp(std::shared_ptr<const Ocp> base, PenaltyWeights weights)
   dims_.nc = 0;
   info_ = base_->info();
   info_.name = info_.name + " (penalty form)";
-  info_.boundary_names.clear();
+  if (keep_boundary_) {
+    dims_.nb = bd.nb;
+  } else {
+    info_.boundary_names.clear();
+    info_.boundary_bounds = Bounds::unbounded(0);
+  }
   info_.path_names.clear();
-  info_.boundary_bounds = Bounds::unbounded(0);
   info_.path_bounds = Bounds::unbounded(0);
   info_.state_bounds = Bounds::unbounded(bd.nx);
   running_ = base_->has_running_cost() || weights_.state.size() > 0 || bd.nc > 0;
@@ -118,7 +125,7 @@ double PenaltyOcp::boundary_cost(const ConstVectorRef& zb) const {
   const auto& bd = base_->dimensions();
   const auto& bi = base_->info();
   double value = base_->boundary_cost(zb);
-  if (bd.nb > 0) {
+  if (bd.nb > 0 && !keep_boundary_) {
     Vector b(bd.nb);
     base_->boundary_constraints(zb, b);
     for (int i = 0; i < bd.nb; ++i) {
@@ -134,7 +141,7 @@ double PenaltyOcp::boundary_cost_gradient(const ConstVectorRef& zb, VectorRef gr
   const auto& bd = base_->dimensions();
   const auto& bi = base_->info();
   double value = base_->boundary_cost_gradient(zb, gradient);
-  if (bd.nb > 0) {
+  if (bd.nb > 0 && !keep_boundary_) {
     Vector b(bd.nb);
     Matrix jb(bd.nb, bd.nzb());
     base_->boundary_constraints_jacobian(zb, b, jb);
@@ -152,7 +159,7 @@ void PenaltyOcp::boundary_cost_hessian(const ConstVectorRef& zb, MatrixRef hessi
   const auto& bd = base_->dimensions();
   const auto& bi = base_->info();
   base_->boundary_cost_hessian(zb, hessian);
-  if (bd.nb > 0) {
+  if (bd.nb > 0 && !keep_boundary_) {
     Vector b(bd.nb), mu(bd.nb);
     Matrix jb(bd.nb, bd.nzb()), hb(bd.nzb(), bd.nzb());
     base_->boundary_constraints_jacobian(zb, b, jb);
@@ -166,6 +173,23 @@ void PenaltyOcp::boundary_cost_hessian(const ConstVectorRef& zb, MatrixRef hessi
     base_->boundary_constraints_hessian(zb, mu, hb);
     hessian += hb;
   }
+}
+
+void PenaltyOcp::boundary_constraints(const ConstVectorRef& zb, VectorRef b) const {
+  if (keep_boundary_) base_->boundary_constraints(zb, b);
+}
+
+void PenaltyOcp::boundary_constraints_jacobian(const ConstVectorRef& zb, VectorRef b,
+                                               MatrixRef jacobian) const {
+  if (keep_boundary_) base_->boundary_constraints_jacobian(zb, b, jacobian);
+}
+
+void PenaltyOcp::boundary_constraints_hessian(const ConstVectorRef& zb, const ConstVectorRef& mu,
+                                              MatrixRef hessian) const {
+  if (keep_boundary_)
+    base_->boundary_constraints_hessian(zb, mu, hessian);
+  else
+    hessian.setZero();
 }
 
 }  // namespace updraft

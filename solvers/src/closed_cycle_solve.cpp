@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cycle_internal.hpp"
 #include "internal.hpp"
 #include "updraft/solvers/shooting_problem.hpp"
 
@@ -92,6 +93,67 @@ void ClosedCycleSolveOptions::validate() const {
   ds.validate();
   hybrid.validate();
 }
+
+Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
+                        int steps, std::uint64_t seed) {
+  const SingleShooting shooting(with_wind_smoothing(ocp, 0.0), controls, steps);
+  SingleShooting::Workspace ws = shooting.make_workspace();
+  std::uint64_t state = seed;
+  std::uint64_t draw_state = internal::splitmix64(state);
+  Vector v;
+  for (int k = 0; k < 100; ++k) {
+    v = random_point_in_box(shooting.variable_bounds(), internal::splitmix64(draw_state));
+    if (std::isfinite(shooting.objective(v, ws))) break;
+  }
+  return v;
+}
+
+namespace internal {
+
+CommonOptions cycle_stage_options(const ClosedCycleSolveResult& out, const std::string& stage,
+                                  const ProgressCallback& callback, double t0,
+                                  double max_wall_time_s) {
+  CommonOptions common;
+  common.max_wall_time_s = std::max(1e-3, max_wall_time_s - t0);
+  if (callback) {
+    const SolverResult& agg = out.solve;
+    const int first = static_cast<int>(agg.history.size());
+    const long cost0 = agg.cost_evals, grad0 = agg.grad_evals;
+    common.callback = [callback, stage, first, cost0, grad0, t0](const IterationRecord& r) {
+      IterationRecord rec = r;
+      rec.iteration += first;
+      rec.cost_evals += cost0;
+      rec.grad_evals += grad0;
+      rec.elapsed_s += t0;
+      rec.phase = stage + ":" + rec.phase;
+      return callback(rec);
+    };
+  }
+  return common;
+}
+
+void append_cycle_stage(ClosedCycleSolveResult& out, const std::string& stage, double rho,
+                        double smoothing_m, const SolverResult& r, double t0) {
+  SolverResult& agg = out.solve;
+  out.stages.push_back(
+      {stage, rho, smoothing_m, r.status, r.objective, r.cost_evals, r.grad_evals, r.wall_time_s});
+  for (IterationRecord rec : r.history) {
+    rec.iteration = static_cast<int>(agg.history.size());
+    rec.cost_evals += agg.cost_evals;
+    rec.grad_evals += agg.grad_evals;
+    rec.elapsed_s += t0;
+    rec.phase = stage + ":" + rec.phase;
+    agg.history.push_back(std::move(rec));
+  }
+  agg.cost_evals += r.cost_evals;
+  agg.grad_evals += r.grad_evals;
+  agg.iterations += r.iterations;
+  agg.status = r.status;
+  agg.message = stage + ": " + r.message;
+  if (is_usable(r.status)) agg.objective = r.objective;
+}
+
+}  // namespace internal
 
 Vector random_point_in_box(const Bounds& bounds, std::uint64_t seed) {
   internal::Random rng(seed);
@@ -233,7 +295,7 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     ClosedCycleSolveOptions o = options;
     const double first_scale = o.penalty_scales.front();
     std::uint64_t seed_state = o.seed;
-    const std::uint64_t guess_seed = internal::splitmix64(seed_state);
+    internal::splitmix64(seed_state);  // the first draw seeds the random guess
 
     // Stage problems are built lazily per (smoothing, scale).
     Vector shift;  // augmented-Lagrangian shift of the closure targets (empty: none)
@@ -260,11 +322,7 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     if (o.guess == CycleGuessKind::kDefault) {
       out.guess = default_guess;
     } else {
-      std::uint64_t draw_state = guess_seed;
-      for (int k = 0; k < 100; ++k) {
-        out.guess = random_point_in_box(problem->bounds(), internal::splitmix64(draw_state));
-        if (std::isfinite(problem->value(out.guess))) break;
-      }
+      out.guess = draw_cycle_guess(*ocp, controls, steps, o.seed);
     }
 
     if (o.stretch_guess_to_tf_max) out.guess = stretch_to_tf_max(problem->shooting(), out.guess);
@@ -280,39 +338,20 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     }
 
     Vector current = out.guess;
-    int record = 0;
     bool failed = false;
     auto run_stage = [&](const std::string& name, Solver& solver, const BoxProblem& p,
                          double rho, double smoothing) {
-      CommonOptions common;
-      common.max_wall_time_s = std::max(1e-3, o.max_wall_time_s - elapsed());
-      solver.set_common_options(common);
       const double t0 = elapsed();
-      SolverResult r = solver.solve(p, current);
-      CycleSolveStage st{name, rho, smoothing, r.status, r.objective, r.cost_evals, r.grad_evals,
-                         r.wall_time_s};
-      out.stages.push_back(st);
-      for (IterationRecord rec : r.history) {
-        rec.iteration = record++;
-        rec.cost_evals += agg.cost_evals;
-        rec.grad_evals += agg.grad_evals;
-        rec.elapsed_s += t0;
-        rec.phase = name + ":" + rec.phase;
-        agg.history.push_back(std::move(rec));
-      }
-      agg.cost_evals += r.cost_evals;
-      agg.grad_evals += r.grad_evals;
-      agg.iterations += r.iterations;
+      solver.set_common_options(internal::cycle_stage_options(out, name, o.callback, t0,
+                                                              o.max_wall_time_s));
+      const SolverResult r = solver.solve(p, current);
+      internal::append_cycle_stage(out, name, rho, smoothing, r, t0);
       if (!is_usable(r.status)) {
         failed = true;
-        agg.status = r.status;
-        agg.message = name + ": " + r.message;
         return;
       }
-      agg.status = r.status;
-      agg.message = name + ": " + r.message;
-      agg.objective = r.objective;
       current = r.solution;
+      if (r.status == SolverStatus::kUserStopped) failed = true;  // the caller asked to stop
     };
 
     // 1..k: the chosen solver, then penalty continuation.
@@ -390,7 +429,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
   // random guesses) is re-solved once per attempt from its own stretch to tf_upper, as a default
   // guess (hybrid: T% region around it). The rescued result replaces it if it is feasible, or
   // closes better while the original is infeasible too.
-  if (is_usable(agg.status) && !out.cycle.feasible && options.rescue_attempts > 0 &&
+  if (is_usable(agg.status) && agg.status != SolverStatus::kUserStopped && !out.cycle.feasible &&
+      options.rescue_attempts > 0 &&
       agg.solution.size() > 0 && elapsed() < options.max_wall_time_s) {
     ClosedCycleSolveOptions r = options;
     r.rescue_attempts = options.rescue_attempts - 1;

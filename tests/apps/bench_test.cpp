@@ -81,16 +81,38 @@ TEST(BenchCommand, TinyRunWritesConsistentFiles) {
   const double best = *std::max_element(gains.begin(), gains.end());
   EXPECT_DOUBLE_EQ(s["gain_best_m"].get<double>(), best);
   EXPECT_DOUBLE_EQ(j["best_feasible"][0]["altitude_gain_m"].get<double>(), best);
-  EXPECT_DOUBLE_EQ(s["gap_to_best_pct"].get<double>(), 0.0);
+  // The gap is to the best known optimum (docs/best_cycles.md: S1 20.414 m) unless this run beats it.
+  const double known = std::max(20.414, best);
+  EXPECT_DOUBLE_EQ(j["best_feasible"][0]["best_known_m"].get<double>(), known);
+  EXPECT_NEAR(s["gap_to_best_pct"].get<double>(), (known - best) / known * 100.0, 1e-9);
+  EXPECT_TRUE(s["time_ratio_to_ipopt"].is_null());  // no ipopt in this run
   char best_text[32];
   std::snprintf(best_text, sizeof best_text, "%.3f m", best);
   EXPECT_NE(md.find(best_text), std::string::npos) << md;
 }
 
+// Ipopt next to the hybrid in one run: each method's time ratio to Ipopt's median time.
+TEST(BenchCommand, TimeRatioToIpoptInTheSameRun) {
+  ScratchDir dir("bench");
+  const RunResult r = run_updraft({"bench", "--scenarios", "S1", "--solvers", "hybrid,ipopt",
+                                   "--seeds", "1", "--budget", "small", "--out", "b"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  ASSERT_EQ(j["summary"].size(), 2u);
+  const auto& hybrid = j["summary"][0];
+  const auto& ipopt = j["summary"][1];
+  EXPECT_EQ(ipopt["solver"], "ipopt");
+  EXPECT_DOUBLE_EQ(ipopt["time_ratio_to_ipopt"].get<double>(), 1.0);
+  EXPECT_NEAR(hybrid["time_ratio_to_ipopt"].get<double>(),
+              hybrid["time_median_s"].get<double>() / ipopt["time_median_s"].get<double>(), 1e-12);
+}
+
 TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
   ScratchDir dir("bench");
   const std::vector<std::vector<std::string>> cases = {
-      {"--seeds", "0"},          {"--solvers", "hybrid,foo"}, {"--solvers", "ipopt"},
+      {"--seeds", "0"},          {"--solvers", "hybrid,foo"}, {"--solvers", "nlopt:x"},
+      {"--starts", "0"},
       {"--scenarios", "S1,,S2"}, {"--scenarios", "M1"},       {"--scenarios", "S9"},
       {"--guess", "bad"},        {"--solvers", "ds,ds"},
   };

@@ -123,6 +123,74 @@ TEST(SolveCommand, SameSeedSameResult) {
   EXPECT_EQ(a["cost_evals"], b["cost_evals"]);
 }
 
+// The NLP backends through the same command: Ipopt on multiple shooting, NLopt SLSQP on single
+// shooting, each with a small iteration budget; the reported gain and closure are those of the
+// reported solution re-simulated on the exact model.
+TEST(SolveCommand, IpoptAndSlsqpSmallBudgetReportTheirSolution) {
+  ScratchDir dir("solve");
+  const Scenario s1 = load_scenario("S1");
+  const ScenarioProblem p = build_problem(s1);
+  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  ASSERT_TRUE(ocp);
+  for (const auto& [solver, transcription] :
+       std::vector<std::pair<std::string, std::string>>{{"ipopt", "multiple-shooting"},
+                                                        {"nlopt:slsqp", "single-shooting"}}) {
+    SCOPED_TRACE(solver);
+    const RunResult r = run_updraft(
+        {"solve", "S1", "--solver", solver, "--budget", "small", "--out", "res-" + solver},
+        dir.path());
+    ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;  // 1: the backend's budget ran out unclosed
+    const auto j = nlohmann::json::parse(read_text(dir.path() / ("res-" + solver) / "result.json"));
+    EXPECT_EQ(j["solver"], solver);
+    EXPECT_EQ(j["transcription"], transcription);
+    EXPECT_GT(j["cost_evals"].get<long>(), 0);
+    EXPECT_GT(j["iterations"].get<int>(), 0);
+    ASSERT_GE(j["stages"].size(), 1u);
+    EXPECT_EQ(j["stages"][0]["name"], "smooth");
+    const std::vector<double> sol = j["solution"].get<std::vector<double>>();
+    ASSERT_EQ(static_cast<int>(sol.size()), p.guess.size());
+    const Vector v = Eigen::Map<const Vector>(sol.data(), static_cast<Eigen::Index>(sol.size()));
+    const CycleAnalysis a = analyze_cycle(*ocp, p.controls, p.steps, v);
+    EXPECT_NEAR(a.altitude_gain_m, j["altitude_gain_m"].get<double>(), 1e-9);
+    EXPECT_NEAR(a.closure[0], j["closure"]["x_m"].get<double>(), 1e-9);
+    EXPECT_EQ(a.feasible, j["feasible"].get<bool>());
+  }
+}
+
+// --starts 3: three starts (seeds 5, 6, 7; the first from the scenario's guess), each reported;
+// the kept one is the best feasible start (or, if none is feasible, the best closed), and the
+// counts are summed over the starts.
+TEST(SolveCommand, MultiStartKeepsTheBestStart) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft({"solve", "S1", "--solver", "ds", "--seed", "5", "--starts",
+                                   "3", "--budget", "small", "--out", "res"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("multi-start: 3 starts"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  const auto& starts = j["start_outcomes"];
+  ASSERT_EQ(starts.size(), 3u);
+  EXPECT_EQ(starts[0]["guess"], "default");
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(starts[k]["seed"], 5 + k);
+    if (k > 0) EXPECT_EQ(starts[k]["guess"], "random");
+  }
+  const int kept = j["best_start"].get<int>() - 1;
+  ASSERT_GE(kept, 0);
+  ASSERT_LT(kept, 3);
+  EXPECT_EQ(starts[kept]["altitude_gain_m"], j["altitude_gain_m"]);
+  EXPECT_EQ(starts[kept]["feasible"], j["feasible"]);
+  double time_sum = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    time_sum += starts[k]["wall_time_s"].get<double>();
+    if (starts[k]["feasible"].get<bool>()) {
+      EXPECT_TRUE(j["feasible"].get<bool>());
+      EXPECT_LE(starts[k]["altitude_gain_m"].get<double>(), j["altitude_gain_m"].get<double>());
+    }
+  }
+  EXPECT_NEAR(j["wall_time_s"].get<double>(), time_sum, 1e-9);
+}
+
 TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
   ScratchDir dir("solve");
   const std::vector<std::string> base = {"solve", "S1", "--out", "res"};  // all fail before solving
@@ -132,8 +200,8 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
   };
   const std::vector<Case> cases = {
       {{"--solver", "foo"}, "unknown solver 'foo'"},
-      {{"--solver", "ipopt"}, "'ipopt' is not available"},
-      {{"--solver", "nlopt:slsqp"}, "'nlopt:slsqp' is not available"},
+      {{"--solver", "nlopt:nope"}, "unknown solver 'nlopt:nope'"},
+      {{"--solver", "ds", "--starts", "0"}, "--starts must be >= 1, got 0"},
       {{"--solver", "ds", "--seed", "-1"}, "--seed must be a non-negative"},
       {{"--solver", "ds", "--seed=-3"}, "--seed must be a non-negative"},
       {{"--solver", "ds", "--seed", "1.5"}, "got '1.5'"},

@@ -209,6 +209,35 @@ TEST(PenaltyOcp, PenalizedObjectiveGradientMatchesDifferences) {
   }
 }
 
+// kKeepConstraints: the boundary rows stay constraints (same values, Jacobian, bounds), the cost
+// carries only the integrated state/path penalties, whatever the boundary weights.
+TEST(PenaltyOcp, KeepConstraintsLeavesTheBoundaryRowsToTheSolver) {
+  auto base = make_coupled();
+  PenaltyWeights w;
+  w.boundary = (Vector(2) << 10.0, 3.0).finished();
+  w.state = (Vector(3) << 0.0, 2.0, 0.0).finished();
+  w.path = Vector::Constant(1, 5.0);
+  PenaltyWeights no_boundary = w;
+  no_boundary.boundary.setZero();
+  const PenaltyOcp kept(base, w, PenaltyBoundary::kKeepConstraints);
+  const PenaltyOcp penalized_without(base, no_boundary);
+  EXPECT_EQ(kept.dimensions().nb, base->dimensions().nb);
+  EXPECT_EQ(kept.dimensions().nc, 0);
+  EXPECT_EQ(kept.info().boundary_bounds.lower, base->info().boundary_bounds.lower);
+  EXPECT_EQ(kept.info().boundary_names, base->info().boundary_names);
+  const int nzb = base->dimensions().nzb();
+  Vector zb(nzb);
+  for (int i = 0; i < nzb; ++i) zb(i) = 0.7 * std::cos(1.7 * i + 0.2);
+  Vector b_kept(2), b_base(2);
+  Matrix j_kept(2, nzb), j_base(2, nzb);
+  kept.boundary_constraints_jacobian(zb, b_kept, j_kept);
+  base->boundary_constraints_jacobian(zb, b_base, j_base);
+  EXPECT_EQ(b_kept, b_base);
+  EXPECT_EQ(j_kept, j_base);
+  EXPECT_DOUBLE_EQ(kept.boundary_cost(zb), penalized_without.boundary_cost(zb));
+  EXPECT_DOUBLE_EQ(kept.boundary_cost(zb), base->boundary_cost(zb));
+}
+
 TEST(OcpInfo, ValidationNamesTheField) {
   auto info = coupled_info();
   info.control_bounds.lower(1) = 3.0;

@@ -55,6 +55,18 @@ TEST(MultipleShooting, DefectsVanishOnASimulatedTrajectory) {
   EXPECT_LT((g.segment(f.ms.boundary_row(), 2) - ss_ws.b).norm(), 1e-12);
 }
 
+TEST(MultipleShooting, ToSingleShootingInvertsFromSingleShooting) {
+  Fixture f;
+  SingleShooting ss(f.ocp, f.controls, f.steps);
+  Vector v(ss.num_variables());
+  for (int i = 0; i < v.size(); ++i) v(i) = 0.3 * std::cos(1.3 * i);
+  v(ss.layout().tf_index()) = 1.2;
+  const Vector back = f.ms.to_single_shooting(ss, f.ms.from_single_shooting(ss, v));
+  ASSERT_EQ(back.size(), v.size());
+  EXPECT_LT((back - v).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_THROW(f.ms.to_single_shooting(ss, Vector::Zero(3)), std::invalid_argument);
+}
+
 TEST(MultipleShooting, JacobianMatchesCentralDifferences) {
   Fixture f;
   const Vector z = f.point();

@@ -1,5 +1,6 @@
 #include "updraft/solvers/backends.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "updraft/solvers/ipopt_solver.hpp"
@@ -37,6 +38,33 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name) {
     }
   }
   throw std::invalid_argument("unknown solver '" + name + "' (expected " + expected_list() + ")");
+}
+
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations) {
+  if (max_iterations < 1) {
+    throw std::invalid_argument("max_iterations must be >= 1, got " +
+                                std::to_string(max_iterations));
+  }
+  std::unique_ptr<NlpSolver> solver = make_nlp_solver(name);
+  if (auto* ipopt = dynamic_cast<IpoptSolver*>(solver.get())) {
+    ipopt->mutable_options().max_iterations = max_iterations;
+  } else if (auto* nlopt = dynamic_cast<NloptSolver*>(solver.get())) {
+    nlopt->mutable_options().max_evaluations = max_iterations;
+  }
+  return solver;
+}
+
+bool is_nlp_solver(const std::string& name) {
+  if (name == "ipopt") return true;
+  const std::string prefix = "nlopt:";
+  if (name.rfind(prefix, 0) != 0) return false;
+  const auto& names = nlopt_algorithm_names();
+  return std::find(names.begin(), names.end(), name.substr(prefix.size())) != names.end();
+}
+
+CycleTranscription cycle_transcription_for(const std::string& name) {
+  return name == "ipopt" ? CycleTranscription::kMultipleShooting
+                         : CycleTranscription::kSingleShooting;
 }
 
 std::unique_ptr<Solver> make_solver(const std::string& name) {

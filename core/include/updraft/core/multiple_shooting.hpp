@@ -81,6 +81,9 @@ class MultipleShooting {
 
   // z from a single-shooting vector: the nodes of its simulated trajectory.
   Vector from_single_shooting(const SingleShooting& ss, const ConstVectorRef& v) const;
+  // The single-shooting vector of z: its node-0 state (free entries), control parameters, free
+  // parameters and tf. The inverse of from_single_shooting when z has no defects.
+  Vector to_single_shooting(const SingleShooting& ss, const ConstVectorRef& z) const;
   // The trajectory held by z (states at the nodes, controls in force there).
   Trajectory trajectory(const ConstVectorRef& z) const;
 

@@ -23,9 +23,12 @@ struct PenaltyWeights {
   void validate(const OcpDimensions& d) const;
 };
 
+enum class PenaltyBoundary { kPenalize, kKeepConstraints };
+
 class PenaltyOcp : public Ocp {
  public:
-  PenaltyOcp(std::shared_ptr<const Ocp> base, PenaltyWeights weights);
+  PenaltyOcp(std::shared_ptr<const Ocp> base, PenaltyWeights weights,
+             PenaltyBoundary boundary = PenaltyBoundary::kPenalize);
 
   const Ocp& base() const { return *base_; }
   const PenaltyWeights& weights() const { return weights_; }
@@ -57,12 +60,11 @@ class PenaltyOcp : public Ocp {
   double boundary_cost_gradient(const ConstVectorRef& zb, VectorRef gradient) const override;
   void boundary_cost_hessian(const ConstVectorRef& zb, MatrixRef hessian) const override;
 
-  void boundary_constraints(const ConstVectorRef&, VectorRef) const override {}
-  void boundary_constraints_jacobian(const ConstVectorRef&, VectorRef, MatrixRef) const override {}
-  void boundary_constraints_hessian(const ConstVectorRef&, const ConstVectorRef&,
-                                    MatrixRef hessian) const override {
-    hessian.setZero();
-  }
+  void boundary_constraints(const ConstVectorRef& zb, VectorRef b) const override;
+  void boundary_constraints_jacobian(const ConstVectorRef& zb, VectorRef b,
+                                     MatrixRef jacobian) const override;
+  void boundary_constraints_hessian(const ConstVectorRef& zb, const ConstVectorRef& mu,
+                                    MatrixRef hessian) const override;
   void path_constraints(const ConstVectorRef&, VectorRef) const override {}
   void path_constraints_jacobian(const ConstVectorRef&, VectorRef, MatrixRef) const override {}
   void path_constraints_hessian(const ConstVectorRef&, const ConstVectorRef&,
@@ -76,6 +78,7 @@ class PenaltyOcp : public Ocp {
   OcpDimensions dims_;
   OcpInfo info_;
   bool running_ = false;
+  bool keep_boundary_ = false;
 };
 
 // Signed violation of v outside [lo, hi] (negative below, positive above, 0 inside).

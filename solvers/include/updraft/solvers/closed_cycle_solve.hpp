@@ -97,6 +97,10 @@ struct ClosedCycleSolveOptions {
   bool restore_feasibility = true;
   int restoration_iterations = 8;  // Gauss-Newton steps, >= 0
   double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
+  // Progress: every stage's records as they happen, phases prefixed by the stage ("s1:hybrid/ds",
+  // "exact:ds", ...), objective = the stage's penalized cost; returning false stops the pipeline
+  // (status kUserStopped). Empty = none.
+  ProgressCallback callback;
 
   ClosedCycleSolveOptions();
   // Throws std::invalid_argument naming the field and value, e.g.
@@ -131,6 +135,12 @@ struct ClosedCycleSolveResult {
 
 // Uniform within `bounds` (all finite), from xoshiro256** seeded with `seed`.
 Vector random_point_in_box(const Bounds& bounds, std::uint64_t seed);
+
+// The random start of guess = kRandom for `seed` (shared by solve_closed_cycle and
+// solve_closed_cycle_nlp): uniform within the shooting bounds of SingleShooting(ocp, controls,
+// steps), redrawn (at most 100 times) while the simulated cost is not finite.
+Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
+                        int steps, std::uint64_t seed);
 
 // The shooting vector v with tf set to its upper bound and every control node rate ("*.rate[j]",
 // in 1/s) divided by tf_upper / tf (clamped to its bounds): the same control shape in normalized

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "updraft/solvers/closed_cycle_nlp.hpp"
 #include "updraft/solvers/factory.hpp"
 #include "updraft/solvers/nlp.hpp"
 
@@ -20,7 +21,14 @@ namespace updraft::backends {
 std::unique_ptr<Solver> make_solver(const std::string& name);
 // The constrained solvers only ("ipopt", "nlopt:<algorithm>"); throws std::invalid_argument.
 std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name);
+// The same with a budget: Ipopt max_iter, NLopt maxeval = max_iterations (>= 1).
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations);
 // Every accepted name.
 std::vector<std::string> solver_names();
+// Whether `name` is a constrained (NLP) backend: "ipopt" or "nlopt:<algorithm>".
+bool is_nlp_solver(const std::string& name);
+// The closed-cycle transcription suited to a backend: multiple shooting (sparse, exact Hessian)
+// for Ipopt, single shooting (dense, few variables) for NLopt's algorithms.
+CycleTranscription cycle_transcription_for(const std::string& name);
 
 }  // namespace updraft::backends

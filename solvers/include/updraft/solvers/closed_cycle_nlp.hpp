@@ -1,0 +1,70 @@
+#pragma once
+// Solving the closed-cycle soaring problems of MODELS.md section 4 with a constrained NLP backend
+// (Ipopt, NLopt: any NlpSolver), on the same OCP, controls and RK4 grid as solve_closed_cycle, and
+// with the same result type, so that `updraft solve/bench` compare them run for run.
+//
+// Pipeline (each stage one NlpSolver::solve; counts, history and time accumulated):
+//  0. Guess: as solve_closed_cycle (the default guess, or draw_cycle_guess(seed) for kRandom), so
+//     the same seed starts every backend from the same point.
+//  1. "smooth": the NLP on the model with the wind smoothed over smoothing_m metres.
+//  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, warm-started from
+//     stage 1. Its point is kept if it is feasible (analyze_cycle) and gains at least as much, or
+//     if the stage-1 point is infeasible and it closes better; otherwise stage 1's point stays.
+//  3. analyze_cycle on the exact model.
+// A stage the backend reports kInfeasible (violation above its own tolerance, e.g. 1e-8 for
+// NLopt) whose cycle is feasible by MODELS.md section 4 is usable and reported as kStalled.
+// Transcriptions:
+//  kMultipleShooting: MultipleShootingNlp (sparse Jacobian, exact Lagrangian Hessian): periodicity
+//    as equality constraints, the airspeed box as bounds on every node state. For Ipopt.
+//  kSingleShooting: SingleShootingNlp on PenaltyOcp(kKeepConstraints): the periodicity rows stay
+//    constraints (dense 5 x n Jacobian by adjoints), the airspeed box (tightened by
+//    airspeed_margin_mps) an integrated quadratic penalty of weight airspeed_weight. For dense
+//    methods (NLopt SLSQP, COBYLA, ...). A backend that rejects constraints (check_nlp_problem:
+//    LBFGS, BOBYQA, CRS2, ...) gets the fully penalized form of solve_closed_cycle instead
+//    (periodicity residual at its tolerance costs penalty_scale metres).
+// The solution is always a shooting decision vector of SingleShooting(ocp, controls, steps).
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/solvers/nlp.hpp"
+
+namespace updraft {
+
+enum class CycleTranscription { kMultipleShooting, kSingleShooting };
+// "multiple-shooting" / "single-shooting"; parse throws std::invalid_argument.
+CycleTranscription parse_cycle_transcription(const std::string& name);
+std::string to_string(CycleTranscription transcription);
+
+struct ClosedCycleNlpOptions {
+  CycleTranscription transcription = CycleTranscription::kMultipleShooting;
+  std::uint64_t seed = 1;  // random-guess seed (as ClosedCycleSolveOptions::seed)
+  CycleGuessKind guess = CycleGuessKind::kDefault;
+  double smoothing_m = 0.1;   // wind smoothing of stage 1 (0 = exact model only), >= 0
+  bool exact_resolve = true;  // stage 2 on the exact model when smoothing_m > 0
+  // Single shooting only: airspeed penalty weight (per (m/s)^2 per s), >= 0, and the tightening of
+  // the V box inside the penalty (m/s), >= 0; penalty_scale (m per tolerance^2, > 0) for backends
+  // without constraints.
+  double airspeed_weight = 1e4;
+  double airspeed_margin_mps = 0.05;
+  double penalty_scale = 100.0;
+  CycleTolerances tolerances;
+  double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
+  ProgressCallback callback;  // receives every stage's records, phases prefixed by the stage
+
+  // Throws std::invalid_argument naming the field and value.
+  void validate() const;
+};
+
+// Solves the closed cycle `ocp` with `solver` (its own options are used as set; its CommonOptions
+// are replaced per stage by the wall-time budget and callback above). Never throws for bad options
+// or evaluation errors: they become statuses.
+ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                              const ControlParameterization& controls, int steps,
+                                              const Vector& default_guess, NlpSolver& solver,
+                                              const ClosedCycleNlpOptions& options);
+
+}  // namespace updraft

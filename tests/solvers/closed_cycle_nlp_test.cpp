@@ -1,0 +1,121 @@
+// The closed-cycle NLP pipeline (solve_closed_cycle_nlp) with the real NLopt and Ipopt backends on
+// S1 (MODELS.md section 4), and the progress callback of both closed-cycle pipelines.
+
+#include "updraft/solvers/closed_cycle_nlp.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "problems/glider_fixtures.hpp"
+#include "updraft/solvers/ipopt_solver.hpp"
+#include "updraft/solvers/nlopt_solver.hpp"
+
+namespace updraft {
+namespace {
+
+using testing::cycle_controls;
+using testing::make_cycle_ocp;
+using testing::soaring_guess;
+
+constexpr int kSteps = 200;
+
+// SLSQP on single shooting (36 unknowns, 5 periodicity constraints, the airspeed box as an
+// integrated penalty) from the 20 deg soaring circle. Measured: 20.05 m at tf = 20 s from the
+// S1.toml guess, closure ratio 1e-8 (docs/closed_cycle_solvers.md); asserted: a feasible cycle
+// above 19 m, well above the seed's 8.6 m, and a consistent stage record.
+TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  NloptSolver slsqp;
+  ClosedCycleNlpOptions o;
+  o.transcription = CycleTranscription::kSingleShooting;
+  const ClosedCycleSolveResult r =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
+  EXPECT_GT(r.cycle.altitude_gain_m, 19.0) << r.cycle.summary();
+  EXPECT_GE(r.cycle.min_airspeed_mps, 3.0);
+  ASSERT_EQ(r.stages.size(), 2u);
+  EXPECT_EQ(r.stages[0].name, "smooth");
+  EXPECT_EQ(r.stages[1].name, "exact");
+  EXPECT_EQ(r.stages[0].cost_evals + r.stages[1].cost_evals, r.solve.cost_evals);
+  EXPECT_EQ(r.solve.solver_name, "nlopt:slsqp");
+  const CycleAnalysis again = analyze_cycle(*ocp, controls, kSteps, r.solve.solution);
+  EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
+}
+
+// Ipopt on multiple shooting with a 40-iteration budget per stage: the pipeline maps the node
+// vector back to a shooting vector of the right size, analysed on the exact model.
+TEST(SolveClosedCycleNlp, IpoptOnMultipleShootingReturnsAShootingVector) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  IpoptOptions io;
+  io.max_iterations = 40;
+  IpoptSolver ipopt(io);
+  ClosedCycleNlpOptions o;
+  const ClosedCycleSolveResult r =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), ipopt, o);
+  ASSERT_EQ(r.solve.solution.size(), ss.num_variables()) << r.solve.message;
+  EXPECT_GT(r.solve.cost_evals, 0);
+  const CycleAnalysis again = analyze_cycle(*ocp, controls, kSteps, r.solve.solution);
+  EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
+  EXPECT_EQ(again.feasible, r.cycle.feasible);
+}
+
+TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
+  ClosedCycleNlpOptions o;
+  o.smoothing_m = -1.0;
+  try {
+    o.validate();
+    FAIL() << "negative smoothing accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("ClosedCycleNlpOptions.smoothing_m"), std::string::npos)
+        << e.what();
+  }
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  NloptSolver slsqp;
+  const auto r = solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
+  EXPECT_EQ(r.solve.status, SolverStatus::kInvalidOptions);
+}
+
+// The box pipeline's callback sees every stage's records, renumbered and prefixed; returning
+// false stops the whole pipeline with a usable kUserStopped and no further stage.
+TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  ClosedCycleSolveOptions o;
+  o.solver = "ds";
+  o.ds.max_iterations = 30;
+  o.continuation_iterations = 10;
+  std::vector<IterationRecord> seen;
+  o.callback = [&seen](const IterationRecord& r) {
+    seen.push_back(r);
+    return true;
+  };
+  const auto full = solve_closed_cycle(ocp, controls, kSteps, soaring_guess(ss, false), o);
+  ASSERT_TRUE(is_usable(full.solve.status)) << full.solve.message;
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.front().phase.rfind("s1:", 0), 0u) << seen.front().phase;
+  bool saw_s2 = false;
+  for (std::size_t i = 1; i < seen.size(); ++i) {
+    EXPECT_GE(seen[i].cost_evals, seen[i - 1].cost_evals);
+    saw_s2 = saw_s2 || seen[i].phase.rfind("s2:", 0) == 0;
+  }
+  EXPECT_TRUE(saw_s2);
+
+  int calls = 0;
+  o.callback = [&calls](const IterationRecord&) { return ++calls < 5; };
+  const auto stopped = solve_closed_cycle(ocp, controls, kSteps, soaring_guess(ss, false), o);
+  EXPECT_EQ(stopped.solve.status, SolverStatus::kUserStopped) << stopped.solve.message;
+  EXPECT_EQ(calls, 5);
+  EXPECT_EQ(stopped.stages.size(), 1u);
+}
+
+}  // namespace
+}  // namespace updraft
