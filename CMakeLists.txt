@@ -30,6 +30,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(core)
 add_subdirectory(problems)
+add_subdirectory(control)  # 6DOF Taylor-series NMPC (issue 6)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solvers/CMakeLists.txt)
   add_subdirectory(solvers)
 endif()

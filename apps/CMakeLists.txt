@@ -8,6 +8,9 @@ endif()
 if(TARGET updraft AND TARGET updraft_sqp)
   target_link_libraries(updraft PRIVATE updraft_sqp)  # mpc, sensitivity
 endif()
+if(TARGET updraft AND TARGET updraft_control)
+  target_link_libraries(updraft PRIVATE updraft_control)  # static-soar, trade-study
+endif()
 if(TARGET updraft)
   target_compile_definitions(updraft PRIVATE UPDRAFT_VERSION="${PROJECT_VERSION}")
 endif()

@@ -1,6 +1,6 @@
 include(GoogleTest)
 # One test program per module; every *_test.cpp in the module's folder belongs to it.
-foreach(module core problems solvers apps sqp)
+foreach(module core problems solvers apps sqp sixdof)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(${module}_tests ${sources})
@@ -25,6 +25,13 @@ if(TARGET sqp_tests AND TARGET updraft_sqp)
 endif()
 if(TARGET apps_tests AND TARGET updraft)
   add_dependencies(apps_tests updraft)
+endif()
+# The 6DOF glider and Taylor-series NMPC (issue 6); the CLI tests run the updraft binary.
+if(TARGET sixdof_tests)
+  target_link_libraries(sixdof_tests PRIVATE updraft_control)
+  if(TARGET updraft)
+    add_dependencies(sixdof_tests updraft)
+  endif()
 endif()
 
 # The installed package: a separate project finds and links it.

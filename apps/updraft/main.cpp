@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
   add_solve_command(app, run);
   add_bench_command(app, run);
   add_plot_command(app, run);
+  add_static_soar_command(app, run);
+  add_trade_study_command(app, run);
 
   // CLI11 reports an unknown subcommand as "A subcommand is required"; name it instead.
   for (int i = 1; i < argc; ++i) {

@@ -1,0 +1,101 @@
+// updraft trade-study bank|mass [--scenario FILE] [--out DIR]: the trade studies of the seed's
+// paper 1 on the 6DOF glider, in the layout of Table 1-5 (prescribed bank, pitch and tracked radius
+// against the steady climb rate in the first thermal) and Table 1-6 (mass and wing area against
+// the final potential energy after 2 minutes), the seed's numbers beside ours. Writes
+// DIR/trade_<kind>.md and DIR/trade_<kind>.csv (default DIR = out/trade_study), all or nothing.
+
+#include <fmt/core.h>
+
+#include "command.hpp"
+#include "output.hpp"
+#include "updraft/control/static_soar.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+using namespace updraft::control;
+
+struct TradeOptions {
+  std::string kind;
+  std::string scenario;
+  std::string out = "out/trade_study";
+};
+
+int trade_study(const TradeOptions& opt) {
+  const StaticSoarScenario base = load_static_soar_scenario(opt.scenario);
+  std::string md, name = "trade_" + opt.kind;
+  std::string csv_text;
+  try {
+    if (opt.kind == "bank") {
+      const std::vector<BankTradeRow> rows = run_bank_trade(base);
+      CsvWriter csv({"bank_deg", "pitch_deg", "radius_m", "seed_climb_mps", "climb_mps"});
+      md = fmt::format(
+          "# Trade study: bank angle, pitch angle and tracked radius (layout of Table 1-5)\n\n"
+          "Scenario `{}`: first thermal only, 360 s from the mission start; climb rate = "
+          "least-squares slope of h(t) over 240..360 s. Bank = the bank limit of the circle "
+          "guidance, pitch = the prescribed pitch, radius = r_dc (eqs 65-66).\n\n"
+          "| Bank angle (deg) | Pitch angle (deg) | Tracked radius (m) | Rate of climb, seed "
+          "(m/s) | Rate of climb, ours (m/s) |\n|---:|---:|---:|---:|---:|\n",
+          base.source);
+      for (const BankTradeRow& r : rows) {
+        csv.row({r.bank_deg, r.pitch_deg, r.radius_m, r.seed_climb_mps, r.climb_mps});
+        md += fmt::format("| {:g} | {:g} | {:g} | {:.5f} | {:.5f} |\n", r.bank_deg, r.pitch_deg,
+                          r.radius_m, r.seed_climb_mps, r.climb_mps);
+      }
+      csv_text = csv.text();
+    } else {
+      const std::vector<MassTradeRow> rows = run_mass_trade(base);
+      CsvWriter csv({"mass_kg", "wing_area_m2", "seed_final_pe", "seed_implied_altitude_m",
+                     "final_pe_j", "final_altitude_m", "final_specific_energy_m"});
+      const double g = base.glider.gravity_mps2;
+      md = fmt::format(
+          "# Trade study: glider mass and wing area (layout of Table 1-6)\n\n"
+          "Scenario `{}`: first thermal only, 120 s from the mission start (h = {:g} m); final PE "
+          "= m g h(120 s) in J with h from the ground datum. The seed's implied altitude is its "
+          "final PE / (m g). Specific energy = h + V^2 / (2 g) (m). Inertias scale with the mass, "
+          "the chord with the wing area at fixed span; the aerodynamic coefficients are kept.\n\n"
+          "| Glider mass (kg) | Wing area (m^2) | Final PE, seed | Implied altitude, seed (m) | "
+          "Final PE, ours (J) | Final altitude, ours (m) | Final specific energy, ours (m) "
+          "|\n|---:|---:|---:|---:|---:|---:|---:|\n",
+          base.source, base.initial_state(sixdof::kH));
+      for (const MassTradeRow& r : rows) {
+        const double implied = r.seed_final_pe / (r.mass_kg * g);
+        csv.row({r.mass_kg, r.wing_area_m2, r.seed_final_pe, implied, r.final_pe_j,
+                 r.final_altitude_m, r.final_specific_energy_m});
+        md += fmt::format("| {:.7g} | {:.4g} | {:g} | {:.1f} | {:.1f} | {:.2f} | {:.2f} |\n",
+                          r.mass_kg, r.wing_area_m2, r.seed_final_pe, implied, r.final_pe_j,
+                          r.final_altitude_m, r.final_specific_energy_m);
+      }
+      csv_text = csv.text();
+    }
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(base.source + ": " + e.what());
+  } catch (const std::runtime_error& e) {
+    throw NumericalError(e.what());
+  }
+  OutputTransaction files(opt.out);
+  files.add(name + ".md", md);
+  files.add(name + ".csv", csv_text);
+  files.commit();
+  fmt::print("{}", md);
+  fmt::print("\nwrote {}/{}.md, {}/{}.csv\n", opt.out, name, opt.out, name);
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_trade_study_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "trade-study", "6DOF trade studies of paper 1: bank (Table 1-5) or mass (Table 1-6)");
+  auto opt = std::make_shared<TradeOptions>();
+  cmd->add_option("kind", opt->kind, "bank or mass")
+      ->required()
+      ->check(CLI::IsMember({"bank", "mass"}));
+  cmd->add_option("--scenario", opt->scenario,
+                  "Static-soaring scenario file (default: builtin static_soar)");
+  cmd->add_option("--out", opt->out, "Output directory (default out/trade_study)");
+  cmd->callback([&run, opt] { run = [opt] { return trade_study(*opt); }; });
+}
+
+}  // namespace updraft::cli
