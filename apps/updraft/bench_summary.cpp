@@ -240,15 +240,14 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
     s += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
     for (const BenchStats& st : summary.stats) {
       if (st.scenario != b.scenario) continue;
-      s += fmt::format("| {} | {} | {}/{} ({}%) | {} | {}..{} | {} | {} | {} | {} | {} | {} | {} | "
-                       "{} |\n",
-                       st.solver, st.runs, st.feasible, st.runs, num(100.0 * st.success_rate, 0),
-                       num(st.time_median_s, 2), num(st.time_min_s, 2), num(st.time_max_s, 2),
-                       num(st.time_ratio_to_ipopt, 3), num(st.gain_median_m, 3),
-                       num(st.gain_best_m, 3), num(st.gap_median_pct, 2),
-                       num(st.gap_to_best_pct, 2),
-                       num(st.cost_evals_median, 0), num(st.grad_evals_median, 0),
-                       seed_text(st.scenario, st.solver));
+      s += fmt::format(
+          "| {} | {} | {}/{} ({}%) | {} | {}..{} | {} | {} | {} | {} | {} | {} | {} | "
+          "{} |\n",
+          st.solver, st.runs, st.feasible, st.runs, num(100.0 * st.success_rate, 0),
+          num(st.time_median_s, 2), num(st.time_min_s, 2), num(st.time_max_s, 2),
+          num(st.time_ratio_to_ipopt, 3), num(st.gain_median_m, 3), num(st.gain_best_m, 3),
+          num(st.gap_median_pct, 2), num(st.gap_to_best_pct, 2), num(st.cost_evals_median, 0),
+          num(st.grad_evals_median, 0), seed_text(st.scenario, st.solver));
     }
   }
   return s;

@@ -1,5 +1,5 @@
 // updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N] [--guess default|random]
-//               [--out DIR] [--threads N] [--budget default|small] [--max-time S]
+//               [--out DIR] [--threads N] [--budget default|thorough|small] [--max-time S]
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
@@ -122,7 +122,9 @@ void add_bench_command(CLI::App& app, Runner& run) {
                   "the others random), keeping the best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/bench)");
   cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
-  cmd->add_option("--budget", f->budget, "Iteration budget: default or small (smoke tests)");
+  cmd->add_option("--budget", f->budget,
+                  "Iteration budget: default, thorough (DS stages near convergence, ~10x longer) "
+                  "or small (smoke tests)");
   cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
 }

@@ -1,6 +1,6 @@
 // updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|nlopt:<alg> [--seed N]
 //                [--guess default|random] [--starts N] [--out DIR] [--plot] [--threads N]
-//                [--budget default|small] [--max-time S]
+//                [--budget default|thorough|small] [--max-time S]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
 // as a multi-start keeping the best feasible start, and writes
@@ -118,7 +118,9 @@ void add_solve_command(CLI::App& app, Runner& run) {
   cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)");
   cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
   cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
-  cmd->add_option("--budget", f->budget, "Iteration budget: default or small (smoke tests)");
+  cmd->add_option("--budget", f->budget,
+                  "Iteration budget: default, thorough (DS stages near convergence, ~10x longer) "
+                  "or small (smoke tests)");
   cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });
 }

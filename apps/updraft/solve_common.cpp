@@ -135,12 +135,21 @@ CycleGuessKind parse_guess(const std::string& text, const std::string& what) {
 
 SolveBudget parse_budget(const std::string& text, const std::string& what) {
   if (text == "default") return SolveBudget::kDefault;
+  if (text == "thorough") return SolveBudget::kThorough;
   if (text == "small") return SolveBudget::kSmall;
-  throw UsageError(fmt::format("{} must be default or small, got '{}'", what, text));
+  throw UsageError(fmt::format("{} must be default, thorough or small, got '{}'", what, text));
 }
 
 std::string to_string(SolveBudget budget) {
-  return budget == SolveBudget::kSmall ? "small" : "default";
+  switch (budget) {
+    case SolveBudget::kSmall:
+      return "small";
+    case SolveBudget::kThorough:
+      return "thorough";
+    case SolveBudget::kDefault:
+      break;
+  }
+  return "default";
 }
 
 void check_settings(const SolveSettings& s) {
@@ -191,6 +200,11 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
   o.guess = s.guess;
   o.num_threads = s.threads;
   o.max_wall_time_s = s.max_time_s;
+  if (s.budget == SolveBudget::kThorough) {
+    o.continuation_iterations = 2000;
+    o.exact_polish_iterations = 1000;
+    o.hybrid.polish_max_iterations = 3000;
+  }
   if (s.budget == SolveBudget::kSmall) {
     // Smoke-test budget: every stage runs, each for a few iterations only.
     o.pso.num_particles = 10;
@@ -227,9 +241,9 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
     return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
                               options);
   }
-  std::unique_ptr<NlpSolver> solver =
-      s.budget == SolveBudget::kSmall ? backends::make_nlp_solver(s.solver, kSmallNlpIterations)
-                                      : backends::make_nlp_solver(s.solver);
+  std::unique_ptr<NlpSolver> solver = s.budget == SolveBudget::kSmall
+                                          ? backends::make_nlp_solver(s.solver, kSmallNlpIterations)
+                                          : backends::make_nlp_solver(s.solver);
   ClosedCycleNlpOptions options;
   options.transcription = backends::cycle_transcription_for(s.solver);
   options.seed = s.seed;

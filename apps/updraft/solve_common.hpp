@@ -15,9 +15,12 @@
 
 namespace updraft::cli {
 
-// Budgets: "default" (ClosedCycleSolveOptions as tuned) or "small" (a few dozen iterations per
-// stage, for smoke tests; the result is a poor, usually infeasible cycle).
-enum class SolveBudget { kDefault, kSmall };
+// Budgets: "default" (ClosedCycleSolveOptions as tuned for speed: about 2 s), "thorough" (the
+// box solvers' DS stages run close to convergence: continuation 2000, exact polish 1000, hybrid
+// polish 3000 iterations; about 10-15 s; measured S1 HS 20.27 m vs 18.69 m by default,
+// docs/closed_cycle_solvers.md; the NLP backends are unchanged) or "small" (a few dozen
+// iterations per stage, for smoke tests; the result is a poor, usually infeasible cycle).
+enum class SolveBudget { kDefault, kThorough, kSmall };
 
 struct SolveSettings {
   std::string solver = "hybrid";
@@ -77,10 +80,10 @@ struct SolveRun {
 };
 
 // Solves a closed-cycle scenario (UsageError for a receding-horizon one), settings.starts times
-// (multi-start) with the box pipeline or, for "ipopt" / "nlopt:*", the NLP pipeline. While the solve runs
-// longer than a second, a progress line goes to stderr (every 0.5 s on a terminal, rewritten in
-// place; every 5 s otherwise) prefixed by `label`. Throws NumericalError if the re-simulated
-// solution is not finite.
+// (multi-start) with the box pipeline or, for "ipopt" / "nlopt:*", the NLP pipeline. While the
+// solve runs longer than a second, a progress line goes to stderr (every 0.5 s on a terminal,
+// rewritten in place; every 5 s otherwise) prefixed by `label`. Throws NumericalError if the
+// re-simulated solution is not finite.
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                    const std::string& label);
 

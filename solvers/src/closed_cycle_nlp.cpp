@@ -77,8 +77,8 @@ SolverResult solve_stage(const ClosedCycleOcp& ocp, const ControlParameterizatio
   weights.state = Vector::Zero(tightened->dimensions().nx);
   weights.state[kV] = o.airspeed_weight;
   weights.path = Vector::Zero(0);
-  auto constrained = std::make_shared<PenaltyOcp>(tightened, weights,
-                                                  PenaltyBoundary::kKeepConstraints);
+  auto constrained =
+      std::make_shared<PenaltyOcp>(tightened, weights, PenaltyBoundary::kKeepConstraints);
   const SingleShooting constrained_ss(constrained, controls, steps);
   const SingleShootingNlp constrained_nlp(constrained_ss);
   if (solver.check_nlp_problem(constrained_nlp).empty()) {
@@ -150,8 +150,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
     for (const Stage& stage : stages) {
       if (have_cycle && elapsed() >= options.max_wall_time_s) break;
       const double t0 = elapsed();
-      solver.set_common_options(internal::cycle_stage_options(
-          out, stage.name, options.callback, t0, options.max_wall_time_s));
+      solver.set_common_options(internal::cycle_stage_options(out, stage.name, options.callback, t0,
+                                                              options.max_wall_time_s));
       const SolverResult r =
           solve_stage(*ocp, controls, steps, stage.smoothing_m, current, solver, options);
       const SolverStatus previous_status = agg.status;
@@ -166,8 +166,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
         }
         break;
       }
-      const CycleAnalysis cycle = analyze_cycle(*ocp, controls, steps, r.solution,
-                                                options.tolerances);
+      const CycleAnalysis cycle =
+          analyze_cycle(*ocp, controls, steps, r.solution, options.tolerances);
       if (r.status == SolverStatus::kInfeasible && cycle.feasible) {
         // The backend stopped short of its own (much tighter) constraint tolerance, but the cycle
         // closes within MODELS.md section 4: usable, reported as stalled.
@@ -183,8 +183,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
       } else {
         agg.status = previous_status;
         agg.objective = previous_objective;
-        agg.message = previous_message + "; " + stage.name + " kept the " +
-                      stages.front().name + " point (" + r.message + ")";
+        agg.message = previous_message + "; " + stage.name + " kept the " + stages.front().name +
+                      " point (" + r.message + ")";
       }
       if (r.status == SolverStatus::kUserStopped) break;
     }

@@ -44,8 +44,8 @@ ClosedCycleSolveOptions::ClosedCycleSolveOptions() {
 }
 
 void ClosedCycleSolveOptions::validate() const {
-  require(solver == "pso" || solver == "ds" || solver == "hybrid",
-          "ClosedCycleSolveOptions.solver", "pso, ds or hybrid", "'" + solver + "'");
+  require(solver == "pso" || solver == "ds" || solver == "hybrid", "ClosedCycleSolveOptions.solver",
+          "pso, ds or hybrid", "'" + solver + "'");
   require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom,
           "ClosedCycleSolveOptions.guess", "default or random", static_cast<int>(guess));
   require(num_threads >= 0, "ClosedCycleSolveOptions.num_threads", ">= 0", num_threads);
@@ -56,8 +56,8 @@ void ClosedCycleSolveOptions::validate() const {
     require(std::isfinite(penalty_scales[i]) && penalty_scales[i] > 0.0, field.c_str(),
             "finite and > 0", penalty_scales[i]);
     if (i > 0) {
-      require(penalty_scales[i] >= penalty_scales[i - 1], field.c_str(),
-              ">= the previous scale", penalty_scales[i]);
+      require(penalty_scales[i] >= penalty_scales[i - 1], field.c_str(), ">= the previous scale",
+              penalty_scales[i]);
     }
   }
   require(std::isfinite(airspeed_weight) && airspeed_weight >= 0.0,
@@ -78,16 +78,14 @@ void ClosedCycleSolveOptions::validate() const {
   require(random_guess_initial_pso_iterations >= 0,
           "ClosedCycleSolveOptions.random_guess_initial_pso_iterations", ">= 0",
           random_guess_initial_pso_iterations);
-  require(rescue_attempts >= 0, "ClosedCycleSolveOptions.rescue_attempts", ">= 0",
-          rescue_attempts);
+  require(rescue_attempts >= 0, "ClosedCycleSolveOptions.rescue_attempts", ">= 0", rescue_attempts);
   require(multiplier_updates >= 0, "ClosedCycleSolveOptions.multiplier_updates", ">= 0",
           multiplier_updates);
   require(multiplier_tolerance >= 0.0, "ClosedCycleSolveOptions.multiplier_tolerance", ">= 0",
           multiplier_tolerance);
   require(restoration_iterations >= 0, "ClosedCycleSolveOptions.restoration_iterations", ">= 0",
           restoration_iterations);
-  require(max_wall_time_s > 0.0, "ClosedCycleSolveOptions.max_wall_time_s", "> 0",
-          max_wall_time_s);
+  require(max_wall_time_s > 0.0, "ClosedCycleSolveOptions.max_wall_time_s", "> 0", max_wall_time_s);
   tolerances.validate();
   pso.validate();
   ds.validate();
@@ -329,21 +327,21 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     if (o.guess == CycleGuessKind::kRandom) {
       // A uniform draw carries no information about where to search: start the swarm over a
       // larger region (hybrid: T%, pso: the initial box).
-      o.hybrid.init_region_fraction = std::max(o.hybrid.init_region_fraction,
-                                               o.random_guess_region_fraction);
-      o.pso.init_region_fraction = std::max(o.pso.init_region_fraction,
-                                            o.random_guess_region_fraction);
+      o.hybrid.init_region_fraction =
+          std::max(o.hybrid.init_region_fraction, o.random_guess_region_fraction);
+      o.pso.init_region_fraction =
+          std::max(o.pso.init_region_fraction, o.random_guess_region_fraction);
       o.hybrid.initial_pso_iterations =
           std::max(o.hybrid.initial_pso_iterations, o.random_guess_initial_pso_iterations);
     }
 
     Vector current = out.guess;
     bool failed = false;
-    auto run_stage = [&](const std::string& name, Solver& solver, const BoxProblem& p,
-                         double rho, double smoothing) {
+    auto run_stage = [&](const std::string& name, Solver& solver, const BoxProblem& p, double rho,
+                         double smoothing) {
       const double t0 = elapsed();
-      solver.set_common_options(internal::cycle_stage_options(out, name, o.callback, t0,
-                                                              o.max_wall_time_s));
+      solver.set_common_options(
+          internal::cycle_stage_options(out, name, o.callback, t0, o.max_wall_time_s));
       const SolverResult r = solver.solve(p, current);
       internal::append_cycle_stage(out, name, rho, smoothing, r, t0);
       if (!is_usable(r.status)) {
@@ -358,8 +356,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     for (std::size_t s = 0; s < o.penalty_scales.size() && !failed; ++s) {
       const double rho = o.penalty_scales[s];
       if (s > 0) problem = make_problem(o.smoothing_m, rho);
-      auto solver = make_stage_solver(o, s == 0, o.continuation_iterations,
-                                      internal::splitmix64(seed_state));
+      auto solver =
+          make_stage_solver(o, s == 0, o.continuation_iterations, internal::splitmix64(seed_state));
       if (s > 0 && o.continuation_iterations == 0) continue;
       run_stage("s" + std::to_string(s + 1), *solver, *problem, rho, o.smoothing_m);
       if (elapsed() >= o.max_wall_time_s) break;
@@ -374,8 +372,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
       shift += b;
       const double rho = o.penalty_scales.back();
       problem = make_problem(o.smoothing_m, rho);
-      auto solver = make_stage_solver(o, false, o.continuation_iterations,
-                                      internal::splitmix64(seed_state));
+      auto solver =
+          make_stage_solver(o, false, o.continuation_iterations, internal::splitmix64(seed_state));
       run_stage("al" + std::to_string(u + 1), *solver, *problem, rho, o.smoothing_m);
     }
     // Exact stage.
@@ -430,8 +428,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
   // guess (hybrid: T% region around it). The rescued result replaces it if it is feasible, or
   // closes better while the original is infeasible too.
   if (is_usable(agg.status) && agg.status != SolverStatus::kUserStopped && !out.cycle.feasible &&
-      options.rescue_attempts > 0 &&
-      agg.solution.size() > 0 && elapsed() < options.max_wall_time_s) {
+      options.rescue_attempts > 0 && agg.solution.size() > 0 &&
+      elapsed() < options.max_wall_time_s) {
     ClosedCycleSolveOptions r = options;
     r.rescue_attempts = options.rescue_attempts - 1;
     r.guess = CycleGuessKind::kDefault;
@@ -444,9 +442,9 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
       st.name = "rescue:" + st.name;
       out.stages.push_back(std::move(st));
     }
-    const bool better = is_usable(again.solve.status) &&
-                        (again.cycle.feasible ||
-                         again.cycle.max_closure_ratio < out.cycle.max_closure_ratio);
+    const bool better =
+        is_usable(again.solve.status) &&
+        (again.cycle.feasible || again.cycle.max_closure_ratio < out.cycle.max_closure_ratio);
     for (IterationRecord rec : again.solve.history) {
       rec.iteration = static_cast<int>(agg.history.size());
       rec.cost_evals += agg.cost_evals;

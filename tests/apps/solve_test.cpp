@@ -132,9 +132,8 @@ TEST(SolveCommand, IpoptAndSlsqpSmallBudgetReportTheirSolution) {
   const ScenarioProblem p = build_problem(s1);
   auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
   ASSERT_TRUE(ocp);
-  for (const auto& [solver, transcription] :
-       std::vector<std::pair<std::string, std::string>>{{"ipopt", "multiple-shooting"},
-                                                        {"nlopt:slsqp", "single-shooting"}}) {
+  for (const auto& [solver, transcription] : std::vector<std::pair<std::string, std::string>>{
+           {"ipopt", "multiple-shooting"}, {"nlopt:slsqp", "single-shooting"}}) {
     SCOPED_TRACE(solver);
     const RunResult r = run_updraft(
         {"solve", "S1", "--solver", solver, "--budget", "small", "--out", "res-" + solver},
@@ -162,8 +161,8 @@ TEST(SolveCommand, IpoptAndSlsqpSmallBudgetReportTheirSolution) {
 // counts are summed over the starts.
 TEST(SolveCommand, MultiStartKeepsTheBestStart) {
   ScratchDir dir("solve");
-  const RunResult r = run_updraft({"solve", "S1", "--solver", "ds", "--seed", "5", "--starts",
-                                   "3", "--budget", "small", "--out", "res"},
+  const RunResult r = run_updraft({"solve", "S1", "--solver", "ds", "--seed", "5", "--starts", "3",
+                                   "--budget", "small", "--out", "res"},
                                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("multi-start: 3 starts"), std::string::npos) << r.out;
@@ -208,7 +207,7 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "ds", "--seed", "abc"}, "got 'abc'"},
       {{"--solver", "ds", "--seed", "18446744073709551616"}, "below 2^64"},
       {{"--solver", "ds", "--guess", "best"}, "--guess must be default or random, got 'best'"},
-      {{"--solver", "ds", "--budget", "huge"}, "--budget must be default or small"},
+      {{"--solver", "ds", "--budget", "huge"}, "--budget must be default, thorough or small"},
       {{"--solver", "ds", "--threads", "-1"}, "--threads must be >= 0"},
       {{"--solver", "ds", "--max-time", "nan"}, "max-time"},
       {{"--solver", "ds", "--max-time", "0"}, "--max-time must be"},
