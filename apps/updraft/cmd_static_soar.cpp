@@ -5,8 +5,6 @@
 
 #include <fcntl.h>
 #include <fmt/core.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -22,8 +20,6 @@
 #include "output.hpp"
 #include "plot.hpp"
 #include "updraft/control/static_soar.hpp"
-
-extern char** environ;
 
 namespace updraft::cli {
 
@@ -106,31 +102,6 @@ std::string read_binary(const fs::path& p) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-// Runs `program plot.gp` in dir (stdin /dev/null, output into gnuplot.log); the exit status.
-int run_program(const std::string& program, const fs::path& dir) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  const std::string log = (dir / "gnuplot.log").string();
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-  std::vector<std::string> args = {program, "plot.gp"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = ::posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw UsageError(fmt::format("cannot run '{}': {}", program, std::strerror(rc)));
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw NumericalError(fmt::format("waiting for '{}' failed", program));
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 struct Figure {
@@ -280,7 +251,7 @@ std::vector<std::pair<std::string, std::string>> render(const StaticSoarScenario
     out << *text;
     if (!out) throw UsageError(fmt::format("{}: cannot be written", (tmp / name).string()));
   }
-  const int status = run_program(program, tmp);
+  const int status = run_gnuplot(program, tmp, "plot.gp", tmp / "gnuplot.log");
   if (status != 0) {
     throw NumericalError(fmt::format("gnuplot failed (exit {}): {}", status,
                                      read_binary(tmp / "gnuplot.log").substr(0, 200)));

@@ -170,8 +170,37 @@ void write_file(const fs::path& p, const std::string& text) {
   if (!out) throw UsageError(fmt::format("{}: cannot be written", p.string()));
 }
 
-// Runs `program script` with cwd `dir`, stdin /dev/null, stdout+stderr into `log`. Returns the
-// exit status (-1 if killed by a signal).
+std::string first_error_line(const std::string& log) {
+  std::stringstream ss(log);
+  std::string line, best;
+  while (std::getline(ss, line)) {
+    if (line.find_first_not_of(" \t^") == std::string::npos) continue;
+    if (best.empty()) best = line;
+    if (line.find("rror") != std::string::npos || line.find("line ") != std::string::npos) {
+      best = line;
+      break;
+    }
+  }
+  return best.empty() ? "no output" : best;
+}
+
+std::string terminal_lines(const std::string& format, const std::string& figure) {
+  std::string s;
+  if (format == "png") {
+    s += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+         "  set terminal pngcairo size 1000,750 noenhanced font 'Sans,11' background rgb 'white'\n"
+         "} else {\n"
+         "  set terminal png size 1000,750 noenhanced background rgb 'white'\n"
+         "}\n";
+  } else {
+    s += "set terminal svg size 1000,750 noenhanced font 'Sans,12' background rgb 'white'\n";
+  }
+  s += fmt::format("set output {}\n", quoted(figure + "." + format));
+  return s;
+}
+
+}  // namespace
+
 int run_gnuplot(const std::string& program, const fs::path& dir, const std::string& script,
                 const fs::path& log) {
   posix_spawn_file_actions_t actions;
@@ -203,37 +232,6 @@ int run_gnuplot(const std::string& program, const fs::path& dir, const std::stri
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
-
-std::string first_error_line(const std::string& log) {
-  std::stringstream ss(log);
-  std::string line, best;
-  while (std::getline(ss, line)) {
-    if (line.find_first_not_of(" \t^") == std::string::npos) continue;
-    if (best.empty()) best = line;
-    if (line.find("rror") != std::string::npos || line.find("line ") != std::string::npos) {
-      best = line;
-      break;
-    }
-  }
-  return best.empty() ? "no output" : best;
-}
-
-std::string terminal_lines(const std::string& format, const std::string& figure) {
-  std::string s;
-  if (format == "png") {
-    s += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-         "  set terminal pngcairo size 1000,750 noenhanced font 'Sans,11' background rgb 'white'\n"
-         "} else {\n"
-         "  set terminal png size 1000,750 noenhanced background rgb 'white'\n"
-         "}\n";
-  } else {
-    s += "set terminal svg size 1000,750 noenhanced font 'Sans,12' background rgb 'white'\n";
-  }
-  s += fmt::format("set output {}\n", quoted(figure + "." + format));
-  return s;
-}
-
-}  // namespace
 
 std::string find_gnuplot() {
   const char* env = std::getenv("UPDRAFT_GNUPLOT");

@@ -23,6 +23,12 @@ namespace updraft::cli {
 // The gnuplot program to run; throws UsageError (exit 2) naming it if it is not installed.
 std::string find_gnuplot();
 
+// Runs `program script` with working directory `dir`, stdin /dev/null and stdout+stderr into
+// `log`; returns the exit status (-1 if killed by a signal). UsageError if `program` is not
+// installed, NumericalError if it cannot be started or waited for.
+int run_gnuplot(const std::string& program, const std::filesystem::path& dir,
+                const std::string& script, const std::filesystem::path& log);
+
 // Renders the figures of DIR/trajectory.csv (title details from DIR/result.json or
 // DIR/summary.json when present). `scenario` provides the wind for the contour map; null = no
 // wind map. Returns the written figure paths. UsageError for a missing or bad trajectory.csv or a
