@@ -16,3 +16,7 @@ endif()
 if(TARGET sqp_bench AND TARGET updraft_sqp)
   target_link_libraries(sqp_bench PRIVATE updraft_sqp)
 endif()
+# ... and the Ipopt backend for the horizon-solve comparison.
+if(TARGET sqp_bench AND TARGET updraft_ipopt)
+  target_link_libraries(sqp_bench PRIVATE updraft_ipopt)
+endif()

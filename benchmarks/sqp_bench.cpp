@@ -1,12 +1,17 @@
 // Riccati SQP speed (paper 3: 12.5 ms per iteration at N = 200 on a 2006 laptop; target 0.5 ms).
 // Run with --benchmark_repetitions=N --benchmark_report_aggregates_only=true for medians; the
 // ratio of BM_SqpIteration to BM_StageJacobians200 is the cost of one iteration in units of the
-// bare first-order linearization of the horizon.
+// bare first-order linearization of the horizon. BM_HorizonSolveSqp / BM_HorizonSolveIpopt solve
+// the same horizon problem (the M1 plan after 8 s of closed loop) to convergence: the Riccati SQP
+// on the controls, Ipopt (exact Hessian, MUMPS) on its multiple-shooting form (HorizonNlp); the
+// counters report the final cost, iterations and (SQP) the projected gradient.
 
 #include <benchmark/benchmark.h>
 
 #include "updraft/core/stagewise.hpp"
 #include "updraft/problems/receding_horizon.hpp"
+#include "updraft/solvers/ipopt_solver.hpp"
+#include "updraft/sqp/horizon_nlp.hpp"
 #include "updraft/sqp/mpc.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
 
@@ -22,8 +27,11 @@ struct Fixture {
     const Scenario s = load_scenario("M1");
     problem = make_soaring_problem(s);
     auto pr = make_soaring_problem(s);
-    sqp::RecedingHorizonController ctrl(std::move(pr), s.receding_horizon.guess_controls,
-                                        sqp::MpcOptions{});
+    // As run_closed_loop: the first plan's bank seeded off the symmetric saddle (bank 0 on the
+    // thermal's axis, where dJ/dphi = 0 exactly and the plan would never turn).
+    GliderControl2 first = s.receding_horizon.guess_controls;
+    first(kPhi) += sqp::MpcOptions{}.initial_bank_offset_rad;
+    sqp::RecedingHorizonController ctrl(std::move(pr), first, sqp::MpcOptions{});
     GliderState6 x = s.receding_horizon.start_state.head<6>();
     GliderControl2 u = ctrl.first_control();
     sqp::MpcUpdateInfo info;
@@ -66,6 +74,19 @@ void BM_StepJacobian(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_StepJacobian);
+
+void BM_StepHessianHyperDual(benchmark::State& st) {
+  auto& f = fixture();
+  GliderState6 x = f.problem->initial_state().head<6>(), xn, lambda = GliderState6::Ones();
+  Eigen::Matrix<double, 6, 6> a;
+  Eigen::Matrix<double, 6, 2> b;
+  Eigen::Matrix<double, 8, 8> h;
+  for (auto _ : st) {
+    f.problem->model().step_hessian_hyperdual(x, f.plan[0], lambda, xn, a, b, h);
+    benchmark::DoNotOptimize(h);
+  }
+}
+BENCHMARK(BM_StepHessianHyperDual);
 
 void BM_StepHessian(benchmark::State& st) {
   auto& f = fixture();
@@ -184,6 +205,78 @@ void BM_RiccatiOnly200(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_RiccatiOnly200)->Unit(benchmark::kMicrosecond);
+
+// The starting plan of a horizon solve: Arg 0 = warm (the fixture plan: the controller's plan
+// after 8 s), Arg 1 = cold (constant wings-level bank 0, CL = 0.8, from the same initial state;
+// the closed loop's own first plan, CL = CL max, stalls below the airspeed barrier from there).
+// Both converge to the same optimum.
+std::vector<Eigen::Vector2d> start_plan(int which) {
+  auto& f = fixture();
+  if (which == 0) return f.plan;
+  return std::vector<Eigen::Vector2d>(f.plan.size(), Eigen::Vector2d(0.0, 0.8));
+}
+
+// A converged horizon solve by the Riccati SQP (projected gradient <= 1e-6 or no further descent,
+// at most 500 iterations).
+void BM_HorizonSolveSqp(benchmark::State& st) {
+  auto& f = fixture();
+  const std::vector<Eigen::Vector2d> plan = start_plan(static_cast<int>(st.range(0)));
+  sqp::SqpOptions o;
+  o.max_iterations = 500;
+  o.gradient_tolerance = 1e-6;
+  sqp::RiccatiSqp<8, 2> s(*f.problem, o);
+  sqp::SqpResult r;
+  for (auto _ : st) {
+    st.PauseTiming();
+    for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = plan[i];
+    st.ResumeTiming();
+    r = s.solve();
+    benchmark::DoNotOptimize(r);
+  }
+  st.counters["cost"] = r.cost;
+  st.counters["iterations"] = r.iterations;
+  st.counters["grad"] = r.projected_gradient_norm;
+  st.counters["converged"] = r.status == sqp::SqpStatus::kConverged;
+}
+BENCHMARK(BM_HorizonSolveSqp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The same horizon problem by Ipopt (exact Hessian of the Lagrangian from the same stage
+// derivatives, tol 1e-6) on its multiple-shooting form, started at the same plan and its
+// rollout. The airspeed and flight-path limits of the boundary function are simple bounds so
+// Ipopt (bound_relax_factor 0) never evaluates outside the barrier's domain.
+void BM_HorizonSolveIpopt(benchmark::State& st) {
+  auto& f = fixture();
+  const std::vector<Eigen::Vector2d> plan = start_plan(static_cast<int>(st.range(0)));
+  const SoaringCostOptions& c = f.problem->cost_options();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  StageProblem<8, 2>::VectorX lo = StageProblem<8, 2>::VectorX::Constant(-kInf);
+  StageProblem<8, 2>::VectorX hi = StageProblem<8, 2>::VectorX::Constant(kInf);
+  lo(kV) = c.airspeed_min_mps;
+  hi(kV) = c.airspeed_max_mps;
+  lo(kGamma) = -c.flight_path_max_rad;
+  hi(kGamma) = c.flight_path_max_rad;
+  sqp::HorizonNlp<8, 2> nlp(*f.problem, lo, hi);
+  sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
+  for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = plan[i];
+  s.rollout();
+  const Vector w0 = nlp.pack(s.controls(), s.states());
+  IpoptOptions io;
+  io.tolerance = 1e-6;
+  io.hessian = IpoptHessian::kExact;
+  io.numeric_options["bound_relax_factor"] = 0.0;
+  io.string_options["honor_original_bounds"] = "yes";
+  IpoptSolver solver(io);
+  SolverResult r;
+  for (auto _ : st) {
+    r = solver.solve(nlp, w0);
+    benchmark::DoNotOptimize(r);
+  }
+  st.counters["cost"] = r.objective;
+  st.counters["iterations"] = r.iterations;
+  st.counters["usable"] = is_usable(r.status);
+  st.counters["violation"] = r.constraint_violation;
+}
+BENCHMARK(BM_HorizonSolveIpopt)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

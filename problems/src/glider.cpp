@@ -1,8 +1,14 @@
 #include "updraft/problems/glider.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
+#include <variant>
+
+#include "updraft/core/hyper_dual.hpp"
 
 namespace updraft {
 
@@ -150,6 +156,427 @@ void glider_dynamics_jacobian(const GliderParameters& g, const WindField& wind, 
   jac.row(kPsi) = dn_psi / vc;
   jac(kPsi, cV) += -n_psi / (V * vc);
   jac(kPsi, cgam) += n_psi * sg / (vc * cg);
+}
+
+// ---------------------------------------------------------------------------------------------
+// GliderPointDerivatives: the analytic Hessian of mu' f.
+//
+// Notation: y = (V, gamma, psi), e(gamma, psi) the air-relative unit vector, e_g = de/dgamma,
+// e_p = de/dpsi, b = (-sin psi, cos psi, 0) (so e_p = cos(gamma) b), c0 = rho S / (2 m),
+// J(r) = dW/dr (the wind model's analytic Jacobian), rdot = V e + W(r), m = J rdot (= Wdot, steady
+// wind). Then
+//   f_r = rdot,  f_V = -c0 V^2 (CD0 + k CL^2) - g sin(gamma) - m.e,
+//   f_gamma = (c0 V^2 CL cos(phi) - g cos(gamma) - m.e_g) / V,
+//   f_psi = (c0 V^2 CL sin(phi) - m.b) / (V cos(gamma)),
+// and mu' f = A(y, phi, CL) + mu_r.W(r) - a(y).m(r, y) with
+//   A = V mu_r.e - mu_V c0 V^2 (CD0 + k CL^2) - mu_V g sin(gamma)
+//       + mu_gamma (c0 V CL cos(phi) - g cos(gamma) / V) + mu_psi c0 V CL sin(phi) / cos(gamma),
+//   a = mu_V e + (mu_gamma / V) e_g + (mu_psi / (V cos(gamma))) b.
+// A and a are differentiated by hand. For the product a.m:
+//   H(a.m) = sum_k a_k H(m_k) + sum_k m_k H(a_k) + Da' Dm + Dm' Da,
+// where a depends on y only and m_k = sum_j J_kj(r) rdot_j(r, y) is bilinear in (J, rdot), so with
+// s_j = sum_k a_k J_kj (a frozen) and G(l, j) = ds_j/dr_l:
+//   rr: sum_j rdot_j H_rr(s_j) + G dW/dr + (G dW/dr)' + sum_j (J'a)_j H_rr(W_j)
+//   ry: G E + Dm_r' Da_y, E = d rdot / dy = [e, V e_g, V e_p]
+//   yy: sum_j (J'a)_j H_yy(V e_j) + H_yy(a).m + Da_y' J E + (J E)' Da_y.
+// The derivatives of W and J in r come from one HyperDual<3> pass of the wind model: W's own
+// derivatives are used where W enters (rdot) and J's where J enters (m), exactly as nested
+// automatic differentiation of f does.
+
+namespace {
+
+// Every wind component must be steady for the analytic path (t does not enter f). A new
+// component type fails this check until it is classified here (and, if unsteady, the t
+// derivatives are added to GliderPointDerivatives).
+template <class T>
+struct IsSteadyWind : std::false_type {};
+template <>
+struct IsSteadyWind<AllenThermal> : std::true_type {};
+template <>
+struct IsSteadyWind<CosineThermal> : std::true_type {};
+template <>
+struct IsSteadyWind<WindGradient> : std::true_type {};
+template <>
+struct IsSteadyWind<UniformWind> : std::true_type {};
+template <class V>
+struct AllSteady;
+template <class... Ts>
+struct AllSteady<std::variant<Ts...>> : std::bool_constant<(IsSteadyWind<Ts>::value && ...)> {};
+static_assert(AllSteady<WindComponent>::value,
+              "GliderPointDerivatives assumes steady wind components (see glider.cpp)");
+
+// Packed upper-triangle index of a symmetric 3 x 3 (HyperDual<3> layout).
+constexpr int kPack3[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+
+}  // namespace
+
+namespace {
+
+// Wind value and derivatives in r accumulated by the analytic fast paths or the HyperDual pass:
+// w = W, wg = dW/dr, w2[k] = d2 W_k (packed), jw = the model's J, j1 = dJ/dr, j2 = d2 J (packed).
+struct WindDerivatives {
+  Eigen::Vector3d& w;
+  Eigen::Matrix3d& wg;
+  double (&w2)[3][6];
+  Eigen::Matrix3d& jw;
+  double (&j1)[3][3][3];
+  double (&j2)[3][3][6];
+};
+
+// Any component, by one HyperDual<3> pass of its own accumulate().
+template <class C>
+void accumulate_hyperdual(const C& c, const Eigen::Vector3d& x, WindDerivatives& d) {
+  using H3 = HyperDual<3>;
+  const Eigen::Matrix<H3, 3, 1> r(H3::variable(x(0), 0), H3::variable(x(1), 1),
+                                  H3::variable(x(2), 2));
+  WindSample<H3> ws;
+  ws.velocity.setConstant(H3(0.0));
+  ws.jacobian.setConstant(H3(0.0));
+  ws.time_derivative.setConstant(H3(0.0));
+  c.template accumulate<H3>(r, H3(0.0), ws);
+  for (int k = 0; k < 3; ++k) {
+    const H3& wk = ws.velocity(k);
+    d.w(k) += wk.v;
+    for (int l = 0; l < 3; ++l) d.wg(k, l) += wk.g[l];
+    for (int q = 0; q < 6; ++q) d.w2[k][q] += wk.h[q];
+    for (int j = 0; j < 3; ++j) {
+      const H3& jkj = ws.jacobian(k, j);
+      d.jw(k, j) += jkj.v;
+      for (int l = 0; l < 3; ++l) d.j1[k][j][l] += jkj.g[l];
+      for (int q = 0; q < 6; ++q) d.j2[k][j][q] += jkj.h[q];
+    }
+  }
+}
+
+// The exact cosine thermal with exp(f rg^2) decay (smoothing 0), analytically: Wz = p(q) with
+// q = rg^2 quadratic in (x, y), so d_i Wz = p1 q_i, d_ij Wz = p2 q_i q_j + p1 q_ij and
+// d_ijk Wz = p3 q_i q_j q_k + p2 (q_ij q_k + q_ik q_j + q_jk q_i), pn the n-th derivative of p.
+// The branches are those of CosineThermal::accumulate (cos up to q = 2 rT^2, min(cos, 0) up to
+// 4 rT^2, 0 beyond).
+void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, WindDerivatives& d) {
+  const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
+  const double kq = std::numbers::pi / (2.0 * rt2);
+  const double ex = e * (x(0) - c.x_center_m), ey = (x(1) - c.y_center_m) / e;
+  const double q = ex * ex + ey * ey;
+  double g0 = 0.0, g1 = 0.0, g2 = 0.0, g3 = 0.0;
+  if (q < 4.0 * rt2) {
+    const double cq = std::cos(kq * q);
+    if (q < 2.0 * rt2 || -cq > 0.0) {
+      const double sq = std::sin(kq * q);
+      g0 = cq;
+      g1 = -kq * sq;
+      g2 = -kq * kq * cq;
+      g3 = kq * kq * kq * sq;
+    }
+  }
+  const double f = c.decay, dd = std::exp(f * q);
+  const double wt = c.strength_mps;
+  const double p0 = wt * g0 * dd;
+  const double p1 = wt * dd * (g1 + f * g0);
+  const double p2 = wt * dd * (g2 + 2.0 * f * g1 + f * f * g0);
+  const double p3 = wt * dd * (g3 + 3.0 * f * g2 + 3.0 * f * f * g1 + f * f * f * g0);
+  const double qi[2] = {2.0 * e * ex, (2.0 / e) * ey};
+  const double qii[2] = {2.0 * e * e, 2.0 / (e * e)};  // q_xy = 0
+  d.w(2) += p0 + c.surrounding_sink_mps;
+  double d2[2][2], d3[2][2][2];
+  for (int i = 0; i < 2; ++i) {
+    d.wg(2, i) += p1 * qi[i];
+    d.jw(2, i) += p1 * qi[i];
+    for (int j = 0; j < 2; ++j) {
+      d2[i][j] = p2 * qi[i] * qi[j] + (i == j ? p1 * qii[i] : 0.0);
+      for (int k = 0; k < 2; ++k) {
+        double s = p3 * qi[i] * qi[j] * qi[k];
+        if (i == j) s += p2 * qii[i] * qi[k];
+        if (i == k) s += p2 * qii[i] * qi[j];
+        if (j == k) s += p2 * qii[j] * qi[i];
+        d3[i][j][k] = s;
+      }
+    }
+  }
+  for (int i = 0; i < 2; ++i) {
+    for (int j = i; j < 2; ++j) d.w2[2][kPack3[i][j]] += d2[i][j];
+    for (int l = 0; l < 2; ++l) {
+      d.j1[2][i][l] += d2[i][l];
+      for (int m = l; m < 2; ++m) d.j2[2][i][kPack3[l][m]] += d3[i][l][m];
+    }
+  }
+}
+
+// The exact wind gradient (smoothing 0), analytically: W = w(h) (cos chi, sin chi, 0) with w
+// quadratic inside [h_min, h_max] and constant outside (the branches of WindGradient::accumulate).
+void accumulate_gradient(const WindGradient& c, const Eigen::Vector3d& x, WindDerivatives& d) {
+  const double span = c.h_max_m - c.h_min_m, wg = (c.w_max_mps - c.w_min_mps) / span;
+  const double s = x(2) - c.h_min_m, a = c.shape;
+  double sc, ds;
+  if (s <= 0.0) {
+    sc = 0.0;
+    ds = 0.0;
+  } else if (s >= span) {
+    sc = span;
+    ds = 0.0;
+  } else {
+    sc = s;
+    ds = 1.0;
+  }
+  const double speed = wg * (a * sc + ((1.0 - a) / span) * sc * sc) + c.w_min_mps;
+  const double s1 = wg * (a + (2.0 * (1.0 - a) / span) * sc) * ds;
+  const double s2 = wg * (2.0 * (1.0 - a) / span) * ds * ds;
+  const double dir[2] = {std::cos(c.direction_rad), std::sin(c.direction_rad)};
+  for (int k = 0; k < 2; ++k) {
+    d.w(k) += dir[k] * speed;
+    d.wg(k, 2) += dir[k] * s1;
+    d.jw(k, 2) += dir[k] * s1;
+    d.w2[k][5] += dir[k] * s2;
+    d.j1[k][2][2] += dir[k] * s2;
+  }
+}
+
+}  // namespace
+
+void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField& wind,
+                                      const Eigen::Matrix<double, 6, 1>& x,
+                                      const Eigen::Matrix<double, 2, 1>& u) {
+  Vec3 w = Vec3::Zero();
+  wg_.setZero();
+  jw_.setZero();
+  std::fill(&w2_[0][0], &w2_[0][0] + 18, 0.0);
+  std::fill(&j1_[0][0][0], &j1_[0][0][0] + 27, 0.0);
+  std::fill(&j2_[0][0][0], &j2_[0][0][0] + 54, 0.0);
+  WindDerivatives wd{w, wg_, w2_, jw_, j1_, j2_};
+  const Vec3 r = x.head<3>();
+  for (const WindComponent& c : wind.components()) {
+    if (const auto* ct = std::get_if<CosineThermal>(&c)) {
+      if (ct->smoothing_m == 0.0 && ct->decay_form == CosineDecay::kDistanceSquared) {
+        accumulate_cosine(*ct, r, wd);
+        continue;
+      }
+    } else if (const auto* gw = std::get_if<WindGradient>(&c)) {
+      if (gw->smoothing_m == 0.0) {
+        accumulate_gradient(*gw, r, wd);
+        continue;
+      }
+    } else if (const auto* uw = std::get_if<UniformWind>(&c)) {
+      w(0) += uw->speed_mps * std::cos(uw->direction_rad);
+      w(1) += uw->speed_mps * std::sin(uw->direction_rad);
+      continue;
+    }
+    std::visit([&](const auto& m) { accumulate_hyperdual(m, r, wd); }, c);
+  }
+
+  v_ = x(kV);
+  cg_ = std::cos(x(kGamma));
+  sg_ = std::sin(x(kGamma));
+  cp_ = std::cos(x(kPsi));
+  sp_ = std::sin(x(kPsi));
+  cphi_ = std::cos(u(kPhi));
+  sphi_ = std::sin(u(kPhi));
+  cl_ = u(kCL);
+  c0_ = 0.5 * g.air_density_kgpm3 * g.wing_area_m2 / g.mass_kg;
+  k_ = g.induced_drag_factor();
+  cd0_ = g.cd0;
+  gr_ = g.gravity_mps2;
+  const double V = v_;
+  e_ = Vec3(cg_ * cp_, cg_ * sp_, sg_);
+  e_g_ = Vec3(-sg_ * cp_, -sg_ * sp_, cg_);
+  e_p_ = Vec3(-cg_ * sp_, cg_ * cp_, 0.0);
+  b_ = Vec3(-sp_, cp_, 0.0);
+  rdot_ = V * e_ + w;
+  m_.noalias() = jw_ * rdot_;
+  for (int k = 0; k < 3; ++k) {
+    for (int l = 0; l < 3; ++l) {
+      dm_r_(k, l) = j1_[k][0][l] * rdot_(0) + j1_[k][1][l] * rdot_(1) + j1_[k][2][l] * rdot_(2);
+    }
+  }
+  dm_r_.noalias() += jw_ * wg_;
+  je_.noalias() = jw_ * e_;
+  jeg_.noalias() = jw_ * e_g_;
+  jep_.noalias() = jw_ * e_p_;
+
+  const double qsm = c0_ * V * V;
+  const double lift = qsm * cl_, drag = qsm * (cd0_ + k_ * cl_ * cl_);
+  const double n_gamma = lift * cphi_ - gr_ * cg_ - m_.dot(e_g_);
+  const double n_psi = lift * sphi_ - m_.dot(b_);
+  const double vc = V * cg_;
+  xdot_.head<3>() = rdot_;
+  xdot_(kV) = -drag - gr_ * sg_ - m_.dot(e_);
+  xdot_(kGamma) = n_gamma / V;
+  xdot_(kPsi) = n_psi / vc;
+
+  // Columns of z = [t, x, y, h, V, gamma, psi, phi, CL].
+  constexpr int cV = 4, cg = 5, cp = 6, cf = 7, ccl = 8;
+  const double dl_dv = 2.0 * lift / V, dl_dcl = qsm;
+  const double dd_dv = 2.0 * drag / V, dd_dcl = 2.0 * qsm * k_ * cl_;
+  jac_.col(0).setZero();
+  jac_.block<3, 3>(0, 1) = wg_;
+  jac_.block<3, 1>(0, cV) = e_;
+  jac_.block<3, 1>(0, cg) = V * e_g_;
+  jac_.block<3, 1>(0, cp) = V * e_p_;
+  jac_.block<3, 2>(0, cf).setZero();
+  // f_V
+  jac_.block<1, 3>(3, 1) = -(e_.transpose() * dm_r_);
+  jac_(3, cV) = -dd_dv - e_.dot(je_);
+  jac_(3, cg) = -gr_ * cg_ - V * e_.dot(jeg_) - m_.dot(e_g_);
+  jac_(3, cp) = -V * e_.dot(jep_) - m_.dot(e_p_);
+  jac_(3, cf) = 0.0;
+  jac_(3, ccl) = -dd_dcl;
+  // f_gamma = n_gamma / V; d e_g / d gamma = -e, d e_g / d psi = -sin(gamma) b.
+  jac_.block<1, 3>(4, 1) = -(e_g_.transpose() * dm_r_) / V;
+  jac_(4, cV) = (dl_dv * cphi_ - e_g_.dot(je_)) / V - n_gamma / (V * V);
+  jac_(4, cg) = (gr_ * sg_ - V * e_g_.dot(jeg_) + m_.dot(e_)) / V;
+  jac_(4, cp) = (-V * e_g_.dot(jep_) + sg_ * m_.dot(b_)) / V;
+  jac_(4, cf) = -lift * sphi_ / V;
+  jac_(4, ccl) = dl_dcl * cphi_ / V;
+  // f_psi = n_psi / (V cos(gamma)); d b / d psi = (-cos psi, -sin psi, 0).
+  const Vec3 b_p(-cp_, -sp_, 0.0);
+  jac_.block<1, 3>(5, 1) = -(b_.transpose() * dm_r_) / vc;
+  jac_(5, cV) = (dl_dv * sphi_ - b_.dot(je_)) / vc - n_psi / (V * vc);
+  jac_(5, cg) = -V * b_.dot(jeg_) / vc + n_psi * sg_ / (vc * cg_);
+  jac_(5, cp) = (-V * b_.dot(jep_) - m_.dot(b_p)) / vc;
+  jac_(5, cf) = lift * cphi_ / vc;
+  jac_(5, ccl) = dl_dcl * sphi_ / vc;
+}
+
+void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
+  constexpr int cV = 4, cg = 5, cf = 7, ccl = 8;
+  const double V = v_, iv = 1.0 / V, iv2 = iv * iv, iv3 = iv2 * iv;
+  const double sec = 1.0 / cg_, tn = sg_ * sec;
+  const double m4 = mu(3), m5 = mu(4), m6 = mu(5);
+  const Vec3 mur = mu.head<3>();
+  const Vec3 b_p(-cp_, -sp_, 0.0);
+  const Vec3 e_pp(-cg_ * cp_, -cg_ * sp_, 0.0);
+
+  // a(y) and its first derivatives (columns V, gamma, psi); second derivatives contracted with m.
+  const Vec3 a = m4 * e_ + (m5 * iv) * e_g_ + (m6 * iv * sec) * b_;
+  Eigen::Matrix3d da;
+  da.col(0) = -(m5 * iv2) * e_g_ - (m6 * iv2 * sec) * b_;
+  da.col(1) = m4 * e_g_ - (m5 * iv) * e_ + (m6 * iv * sec * tn) * b_;
+  da.col(2) = m4 * e_p_ - (m5 * iv * sg_) * b_ + (m6 * iv * sec) * b_p;
+  const double mb = m_.dot(b_), me = m_.dot(e_), meg = m_.dot(e_g_), mbp = m_.dot(b_p);
+  const double a_vv = 2.0 * iv3 * (m5 * meg + m6 * sec * mb);
+  const double a_vg = iv2 * (m5 * me - m6 * sec * tn * mb);
+  const double a_vp = iv2 * (m5 * sg_ * mb - m6 * sec * mbp);
+  const double a_gg = -m4 * me - m5 * iv * meg + m6 * iv * sec * (tn * tn + sec * sec) * mb;
+  const double a_gp = -m4 * sg_ * mb - m5 * iv * cg_ * mb + m6 * iv * sec * tn * mbp;
+  const double a_pp = m4 * m_.dot(e_pp) - m5 * iv * sg_ * mbp - m6 * iv * sec * mb;
+
+  const Vec3 wa = jw_.transpose() * a;  // (J'a)_j
+  const Vec3 om = mur - wa;             // weights of the kinematic terms V e and W
+
+  // rr block: H(mu_r.W) - [sum_j rdot_j H(s_j) + G W_r + (G W_r)' + sum_j (J'a)_j H(W_j)].
+  Eigen::Matrix3d gmat;  // G(l, j) = sum_k a_k dJ_kj / dr_l
+  double hw[6], hs[6];
+  for (int q = 0; q < 6; ++q) {
+    hw[q] = om(0) * w2_[0][q] + om(1) * w2_[1][q] + om(2) * w2_[2][q];
+    double s = 0.0;
+    for (int j = 0; j < 3; ++j) {
+      s += rdot_(j) * (a(0) * j2_[0][j][q] + a(1) * j2_[1][j][q] + a(2) * j2_[2][j][q]);
+    }
+    hs[q] = s;
+  }
+  for (int l = 0; l < 3; ++l) {
+    for (int j = 0; j < 3; ++j) {
+      gmat(l, j) = a(0) * j1_[0][j][l] + a(1) * j1_[1][j][l] + a(2) * j1_[2][j][l];
+    }
+  }
+  const Eigen::Matrix3d gw = gmat * wg_;
+  hm.setZero();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      hm(1 + i, 1 + j) = hw[kPack3[i][j]] - hs[kPack3[i][j]] - gw(i, j) - gw(j, i);
+    }
+  }
+
+  // ry block: -(G E + Dm_r' Da).
+  Eigen::Matrix3d emat;
+  emat.col(0) = e_;
+  emat.col(1) = V * e_g_;
+  emat.col(2) = V * e_p_;
+  Eigen::Matrix3d ry = gmat * emat;
+  ry.noalias() += dm_r_.transpose() * da;
+  hm.block<3, 3>(1, cV) = -ry;
+  hm.block<3, 3>(cV, 1) = -ry.transpose();
+
+  // yy block.
+  Eigen::Matrix3d jemat;  // Dm_y = J E
+  jemat.col(0) = je_;
+  jemat.col(1) = V * jeg_;
+  jemat.col(2) = V * jep_;
+  Eigen::Matrix3d cross = da.transpose() * jemat;
+  Eigen::Matrix3d yy = -(cross + cross.transpose());
+  // Kinematic terms sum_j om_j H_yy(V e_j).
+  yy(0, 1) += om.dot(e_g_);
+  yy(0, 2) += om.dot(e_p_);
+  yy(1, 1) += -V * om.dot(e_);
+  yy(1, 2) += -V * sg_ * om.dot(b_);
+  yy(2, 2) += V * om.dot(e_pp);
+  // -H_yy(a).m
+  yy(0, 0) -= a_vv;
+  yy(0, 1) -= a_vg;
+  yy(0, 2) -= a_vp;
+  yy(1, 1) -= a_gg;
+  yy(1, 2) -= a_gp;
+  yy(2, 2) -= a_pp;
+  // Only the upper triangle of the symmetric terms above was added; mirror them.
+  yy(1, 0) = yy(0, 1);
+  yy(2, 0) = yy(0, 2);
+  yy(2, 1) = yy(1, 2);
+  hm.block<3, 3>(cV, cV) = yy;
+
+  // Aerodynamic and gravity terms of A (V, gamma, phi, CL), upper triangle then mirrored.
+  auto add = [&hm](int i, int j, double v) {
+    hm(i, j) += v;
+    if (i != j) hm(j, i) += v;
+  };
+  const double c0 = c0_, cl = cl_;
+  // -mu_V c0 V^2 (CD0 + k CL^2) - mu_V g sin(gamma)
+  add(cV, cV, -2.0 * m4 * c0 * (cd0_ + k_ * cl * cl));
+  add(cV, ccl, -4.0 * m4 * c0 * k_ * V * cl);
+  add(ccl, ccl, -2.0 * m4 * c0 * k_ * V * V);
+  add(cg, cg, m4 * gr_ * sg_);
+  // mu_gamma (c0 V CL cos(phi) - g cos(gamma) / V)
+  add(cV, cV, -2.0 * m5 * gr_ * cg_ * iv3);
+  add(cV, ccl, m5 * c0 * cphi_);
+  add(cV, cf, -m5 * c0 * cl * sphi_);
+  add(cV, cg, -m5 * gr_ * sg_ * iv2);
+  add(ccl, cf, -m5 * c0 * V * sphi_);
+  add(cf, cf, -m5 * c0 * V * cl * cphi_);
+  add(cg, cg, m5 * gr_ * cg_ * iv);
+  // mu_psi c0 V CL sin(phi) / cos(gamma)
+  const double kk = m6 * c0;
+  add(cV, ccl, kk * sphi_ * sec);
+  add(cV, cf, kk * cl * cphi_ * sec);
+  add(cV, cg, kk * cl * sphi_ * sec * tn);
+  add(ccl, cf, kk * V * cphi_ * sec);
+  add(ccl, cg, kk * V * sphi_ * sec * tn);
+  add(cf, cf, -kk * V * cl * sphi_ * sec);
+  add(cf, cg, kk * V * cl * cphi_ * sec * tn);
+  add(cg, cg, kk * V * cl * sphi_ * sec * (tn * tn + sec * sec));
+}
+
+void glider_dynamics_hessian(const GliderParameters& g, const WindField& wind, double /*t*/,
+                             const Eigen::Matrix<double, 6, 1>& x,
+                             const Eigen::Matrix<double, 2, 1>& u,
+                             const Eigen::Matrix<double, 6, 1>& mu,
+                             Eigen::Ref<Eigen::Matrix<double, 6, 1>> xdot,
+                             Eigen::Ref<Eigen::Matrix<double, 6, 9>> jacobian,
+                             Eigen::Ref<Eigen::Matrix<double, 9, 9>> hessian) {
+  GliderPointDerivatives d;
+  d.evaluate(g, wind, x, u);
+  xdot = d.xdot();
+  jacobian = d.jacobian();
+  GliderPointDerivatives::Mat99 h;
+  d.hessian(mu, h);
+  hessian = h;
+}
+
+void ClosedCycleOcp::dynamics_hessian(double /*t*/, const ConstVectorRef& x,
+                                      const ConstVectorRef& u, const ConstVectorRef& /*p*/,
+                                      const ConstVectorRef& mu, MatrixRef hessian) const {
+  GliderPointDerivatives d;
+  d.evaluate(model().glider, model().wind, x, u);
+  GliderPointDerivatives::Mat99 h;
+  d.hessian(mu, h);
+  hessian = h;
 }
 
 void ClosedCycleOcp::dynamics_jacobian(double t, const ConstVectorRef& x, const ConstVectorRef& u,

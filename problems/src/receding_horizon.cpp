@@ -42,9 +42,64 @@ void GliderStepModel::step(const GliderState6& x, const GliderControl2& u,
   glider_rk4_step<double>(glider_, wind_, dt_, substeps_, x, u, x_next);
 }
 
+namespace {
+
+using Mat68 = Eigen::Matrix<double, 6, 8>;
+using Mat88 = Eigen::Matrix<double, 8, 8>;
+constexpr int kMaxStages = 4 * GliderStepModel::kMaxAnalyticSubsteps;
+
+// RK4 over `substeps` steps of h with constant u, forward: every stage point's derivatives are
+// kept in pts (and its total derivative with respect to w = [x, u] in dz when dz != nullptr).
+// Returns x_next and d x_next / dw.
+void rk4_forward(const GliderParameters& glider, const WindField& wind, double h, int substeps,
+                 const GliderState6& x, const GliderControl2& u, GliderPointDerivatives* pts,
+                 Mat68* dz, GliderState6& x_next, Mat68& dxn) {
+  constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
+  constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+  GliderState6 xs = x, xst, ksum;
+  dxn.setZero();
+  dxn.leftCols<6>().setIdentity();
+  Mat68 dx_stage, dk, dksum;
+  for (int n = 0; n < substeps; ++n) {
+    xst = xs;
+    dx_stage = dxn;
+    ksum.setZero();
+    dksum.setZero();
+    for (int s = 0; s < 4; ++s) {
+      const int idx = 4 * n + s;
+      if (dz) dz[idx] = dx_stage;
+      GliderPointDerivatives& p = pts[idx];
+      p.evaluate(glider, wind, xst, u);
+      const auto& j = p.jacobian();
+      // lazyProduct: unrolled (Eigen's default would use its GEMM kernel for 6 x 6 x 8).
+      dk.noalias() = j.block<6, 6>(0, 1).lazyProduct(dx_stage);
+      dk.rightCols<2>() += j.block<6, 2>(0, 7);
+      ksum += kB[s] * p.xdot();
+      dksum += kB[s] * dk;
+      if (s < 3) {
+        xst = xs + (h * kC[s + 1]) * p.xdot();
+        dx_stage = dxn + (h * kC[s + 1]) * dk;
+      }
+    }
+    xs += h * ksum;
+    dxn += h * dksum;
+  }
+  x_next = xs;
+}
+
+}  // namespace
+
 void GliderStepModel::step_jacobian(const GliderState6& x, const GliderControl2& u,
                                     GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                                     Eigen::Matrix<double, 6, 2>& b) const {
+  if (substeps_ <= kMaxAnalyticSubsteps) {
+    GliderPointDerivatives pts[kMaxStages];
+    Mat68 dxn;
+    rk4_forward(glider_, wind_, dt_ / substeps_, substeps_, x, u, pts, nullptr, x_next, dxn);
+    a = dxn.leftCols<6>();
+    b = dxn.rightCols<2>();
+    return;
+  }
   Eigen::Matrix<Dual8, 6, 1> xs, xn;
   Eigen::Matrix<Dual8, 2, 1> us;
   for (int i = 0; i < 6; ++i) xs(i) = Dual8(x(i), Eigen::Matrix<double, 8, 1>::Unit(i));
@@ -62,6 +117,74 @@ void GliderStepModel::step_hessian(const GliderState6& x, const GliderControl2& 
                                    const GliderState6& lambda, GliderState6& x_next,
                                    Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
                                    Eigen::Matrix<double, 8, 8>& hessian) const {
+  if (substeps_ > kMaxAnalyticSubsteps) {
+    step_hessian_hyperdual(x, u, lambda, x_next, a, b, hessian);
+    return;
+  }
+  // Forward: stage points, their derivatives and the step Jacobian.
+  const double h = dt_ / substeps_;
+  GliderPointDerivatives pts[kMaxStages];
+  Mat68 dz[kMaxStages];
+  Mat68 dxn;
+  rk4_forward(glider_, wind_, h, substeps_, x, u, pts, dz, x_next, dxn);
+  a = dxn.leftCols<6>();
+  b = dxn.rightCols<2>();
+  // Reverse (second-order adjoint): nu_s = d(lambda' x_next)/dk_s; stage s contributes
+  // dZ_s' [nu_s' d2f(Z_s)] dZ_s with dZ_s = d[X_s; u]/d[x; u].
+  constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
+  constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+  GliderState6 lam = lambda, nu, xi, lam_prev;
+  GliderPointDerivatives::Mat99 hs;
+  Eigen::Matrix<double, 6, 6> t66;
+  Eigen::Matrix<double, 6, 2> t62;
+  Eigen::Matrix2d t22;
+  Mat88 acc = Mat88::Zero();
+  for (int n = substeps_ - 1; n >= 0; --n) {
+    lam_prev = lam;
+    xi.setZero();  // adjoint of the next stage point X_{s+1}
+    for (int s = 3; s >= 0; --s) {
+      const int idx = 4 * n + s;
+      nu = (h * kB[s]) * lam;
+      if (s < 3) nu += (h * kC[s + 1]) * xi;
+      const GliderPointDerivatives& p = pts[idx];
+      p.hessian(nu, hs);
+      if (idx == 0) {
+        acc += hs.bottomRightCorner<8, 8>();  // dZ_0 = I
+      } else {
+        // dZ = [P Q; 0 I] (P = dX/dx, Q = dX/du): with H = [Hxx Hxu; Hux Huu],
+        // dZ' H dZ = [P'Hxx P, P'(Hxx Q + Hxu); ., Q'(Hxx Q + Hxu) + Hux Q + Huu]
+        // (the lower-left block is filled by symmetry at the end).
+        const auto p_mat = dz[idx].leftCols<6>();
+        const auto q_mat = dz[idx].rightCols<2>();
+        const auto hxx = hs.block<6, 6>(1, 1);
+        const auto hxu = hs.block<6, 2>(1, 7);
+        t66.noalias() = hxx.lazyProduct(p_mat);
+        t62.noalias() = hxx.lazyProduct(q_mat);
+        t62 += hxu;
+        acc.topLeftCorner<6, 6>().noalias() += p_mat.transpose().lazyProduct(t66);
+        acc.topRightCorner<6, 2>().noalias() += p_mat.transpose().lazyProduct(t62);
+        t22.noalias() = hxu.transpose().lazyProduct(q_mat);
+        acc.bottomRightCorner<2, 2>().noalias() += q_mat.transpose().lazyProduct(t62);
+        acc.bottomRightCorner<2, 2>() += t22 + hs.block<2, 2>(7, 7);
+      }
+      xi.noalias() = p.jacobian().block<6, 6>(0, 1).transpose() * nu;
+      lam_prev += xi;
+    }
+    lam = lam_prev;
+  }
+  // The x-u cross terms were accumulated in the upper-right block only (stage 0 also added its
+  // own lower-left block, the transpose of its upper-right): mirror the upper-right block, then
+  // symmetrize the diagonal blocks against rounding.
+  hessian = acc;
+  hessian.bottomLeftCorner<2, 6>() = acc.topRightCorner<6, 2>().transpose();
+  hessian = 0.5 * (hessian + hessian.transpose()).eval();
+}
+
+void GliderStepModel::step_hessian_hyperdual(const GliderState6& x, const GliderControl2& u,
+                                             const GliderState6& lambda, GliderState6& x_next,
+                                             Eigen::Matrix<double, 6, 6>& a,
+                                             Eigen::Matrix<double, 6, 2>& b,
+                                             Eigen::Matrix<double, 8, 8>& hessian) const {
   Eigen::Matrix<Hyper8, 6, 1> xs, xn;
   Eigen::Matrix<Hyper8, 2, 1> us;
   for (int i = 0; i < 6; ++i) xs(i) = Hyper8::variable(x(i), i);

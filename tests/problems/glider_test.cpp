@@ -131,7 +131,6 @@ TEST(ClosedCycle, AdjointGradientMatchesDifferencesOnS1AndS2) {
     expect_matrix_near(jb, central_jacobian(bf, v, 1e-4), 1e-6, 1e-8, s2 ? "S2 db/dv" : "S1 db/dv");
   }
 }
-
 }  // namespace
 }  // namespace updraft::testing
 
@@ -152,6 +151,71 @@ TEST(Glider, AnalyticJacobianEqualsAutomaticDifferentiation) {
         expect_matrix_near(ja, jb, 1e-11, 1e-13, "analytic vs AD Jacobian");
       }
     }
+}
+
+// The analytic Hessian of mu' f (GliderPointDerivatives, used by ClosedCycleOcp::dynamics_hessian)
+// equals AutoDiffOcp's nested-AD Hessian to rounding, for every wind model (Allen with and
+// without smoothing, cosine thermals round / oval / distance decay, gradient, uniform wind).
+TEST(Glider, AnalyticHessianEqualsNestedAutomaticDifferentiation) {
+  std::vector<std::pair<std::string, WindField>> winds;
+  for (bool s2 : {false, true})
+    for (double smoothing : {0.0, 0.1})
+      winds.emplace_back(std::string(s2 ? "S2" : "S1") + (smoothing > 0 ? " smooth" : ""),
+                         make_cycle_ocp(s2, smoothing)->model().wind);
+  {
+    WindField w;
+    CosineThermal c;
+    c.x_center_m = 3.0;
+    c.y_center_m = -4.0;
+    w.add(c);
+    WindGradient g;
+    g.h_min_m = -1.0;
+    g.h_max_m = 100.0;
+    g.w_min_mps = 0.0;
+    g.w_max_mps = 12.0;
+    w.add(g);
+    winds.emplace_back("cosine + gradient", w);
+  }
+  {
+    WindField w;
+    CosineThermal c;
+    c.ellipticity = 0.7;
+    c.decay_form = CosineDecay::kDistance;
+    c.decay = -0.005;
+    c.smoothing_m = 0.5;
+    w.add(c);
+    UniformWind uw;
+    uw.speed_mps = 3.0;
+    uw.direction_rad = 0.4;
+    w.add(uw);
+    winds.emplace_back("oval distance-decay + uniform", w);
+  }
+  const Vector mu = (Vector(6) << 0.3, -0.7, 1.1, 0.5, -0.9, 0.2).finished();
+  for (const auto& [name, wind] : winds) {
+    ClosedCycleModel m;
+    m.wind = wind;
+    const ClosedCycleOcp analytic(m, closed_cycle_info());
+    const AutoDiffOcp<ClosedCycleModel> ad(m, closed_cycle_info());
+    for (const Vector& z : sample_stage_points(40, 11)) {
+      Matrix ha(9, 9), hb(9, 9);
+      analytic.dynamics_hessian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), mu, ha);
+      ad.dynamics_hessian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), mu, hb);
+      // 1e-10 relative to the Hessian's scale.
+      const double scale = 1.0 + hb.cwiseAbs().maxCoeff();
+      EXPECT_LT((ha - hb).cwiseAbs().maxCoeff(), 1e-10 * scale) << name;
+      EXPECT_LT((ha - ha.transpose()).cwiseAbs().maxCoeff(), 1e-14 * scale) << name;
+      // The Jacobian of the same point equals the AD Jacobian.
+      GliderPointDerivatives d;
+      d.evaluate(m.glider, m.wind, z.segment(1, 6), z.segment(7, 2));
+      Vector xb(6);
+      Matrix jb(6, 9);
+      ad.dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), xb, jb);
+      EXPECT_LT((d.xdot() - xb).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + xb.norm())) << name;
+      EXPECT_LT((Matrix(d.jacobian()) - jb).cwiseAbs().maxCoeff(),
+                1e-11 * (1.0 + jb.cwiseAbs().maxCoeff()))
+          << name;
+    }
+  }
 }
 
 }  // namespace

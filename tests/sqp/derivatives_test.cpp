@@ -222,6 +222,75 @@ TEST(SoaringStageProblem, DerivativesMatchDifferences) {
   }
 }
 
+// The analytic step derivatives (RK4 chain rule and second-order adjoint on the analytic glider
+// Hessian) equal the HyperDual<8> pass over the whole step, for 1 to 5 substeps (5 exercises the
+// HyperDual fallback against itself, 1..4 the analytic path), to 1e-10 relative.
+TEST(GliderStepModel, AnalyticStepHessianEqualsHyperDual) {
+  for (const char* id : {"M1", "M2", "M3"}) {
+    const Scenario s = scenario(id);
+    for (int substeps : {1, 2, 4, 5}) {
+      const GliderStepModel model(s.glider, s.wind, s.receding_horizon.update_interval_s,
+                                  substeps);
+      for (const auto& [x, u] : sample_points(19, 15)) {
+        GliderState6 lambda;
+        lambda << 0.3, -0.7, 1.1, 0.4, -2.0, 0.9;
+        GliderState6 xa, xb, xc;
+        Eigen::Matrix<double, 6, 6> aa, ab, ac;
+        Eigen::Matrix<double, 6, 2> ba, bb, bc;
+        Eigen::Matrix<double, 8, 8> ha, hb;
+        model.step_hessian(x, u, lambda, xa, aa, ba, ha);
+        model.step_hessian_hyperdual(x, u, lambda, xb, ab, bb, hb);
+        model.step_jacobian(x, u, xc, ac, bc);
+        const double js = 1.0 + ab.cwiseAbs().maxCoeff() + bb.cwiseAbs().maxCoeff();
+        const double hs = 1.0 + hb.cwiseAbs().maxCoeff();
+        EXPECT_LT((xa - xb).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + xb.norm())) << id;
+        EXPECT_LT((xc - xb).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + xb.norm())) << id;
+        EXPECT_LT((aa - ab).cwiseAbs().maxCoeff(), 1e-12 * js) << id << " " << substeps;
+        EXPECT_LT((ba - bb).cwiseAbs().maxCoeff(), 1e-12 * js) << id << " " << substeps;
+        EXPECT_LT((ac - ab).cwiseAbs().maxCoeff(), 1e-12 * js) << id << " " << substeps;
+        EXPECT_LT((bc - bb).cwiseAbs().maxCoeff(), 1e-12 * js) << id << " " << substeps;
+        EXPECT_LT((ha - hb).cwiseAbs().maxCoeff(), 1e-10 * hs) << id << " " << substeps;
+        EXPECT_EQ((ha - ha.transpose()).cwiseAbs().maxCoeff(), 0.0);
+      }
+    }
+  }
+}
+
+// The analytic step Hessian against central differences of the analytic Jacobian (1e-6).
+TEST(GliderStepModel, AnalyticStepHessianMatchesDifferences) {
+  const Scenario s = scenario("M3");
+  const GliderStepModel model(s.glider, s.wind, s.receding_horizon.update_interval_s, 1);
+  GliderState6 lambda;
+  lambda << -0.4, 0.8, 1.3, -0.6, 1.7, 0.2;
+  for (const auto& [x, u] : sample_points(23, 8)) {
+    GliderState6 xn;
+    Eigen::Matrix<double, 6, 6> a;
+    Eigen::Matrix<double, 6, 2> b;
+    Eigen::Matrix<double, 8, 8> h, hnum;
+    model.step_hessian(x, u, lambda, xn, a, b, h);
+    const double eps = 1e-6;
+    for (int k = 0; k < 8; ++k) {
+      GliderState6 xp = x, xm = x;
+      GliderControl2 up = u, um = u;
+      if (k < 6) {
+        xp(k) += eps;
+        xm(k) -= eps;
+      } else {
+        up(k - 6) += eps;
+        um(k - 6) -= eps;
+      }
+      Eigen::Matrix<double, 6, 6> ap, am;
+      Eigen::Matrix<double, 6, 2> bp, bm;
+      GliderState6 t;
+      model.step_jacobian(xp, up, t, ap, bp);
+      model.step_jacobian(xm, um, t, am, bm);
+      hnum.col(k).head<6>() = (ap - am).transpose() * lambda / (2 * eps);
+      hnum.col(k).tail<2>() = (bp - bm).transpose() * lambda / (2 * eps);
+    }
+    EXPECT_LT((h - hnum).cwiseAbs().maxCoeff(), 1e-6 * (1.0 + hnum.cwiseAbs().maxCoeff()));
+  }
+}
+
 TEST(SoaringCostOptions, ValidateNamesFieldAndValue) {
   SoaringCostOptions c;
   c.barrier_weight = -1.0;

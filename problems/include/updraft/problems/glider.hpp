@@ -130,14 +130,75 @@ void glider_dynamics_jacobian(const GliderParameters& g, const WindField& wind, 
                               Eigen::Ref<Eigen::Matrix<double, 6, 1>> xdot,
                               Eigen::Ref<Eigen::Matrix<double, 6, 9>> jacobian);
 
-// The closed-cycle OCP: AutoDiffOcp<ClosedCycleModel> with the analytic first-order dynamics
-// Jacobian (second derivatives stay with automatic differentiation).
+// The glider dynamics at one point with exact first AND second derivatives, analytically.
+//
+// evaluate() computes f, its Jacobian with respect to z = [t, x, y, h, V, gamma, psi, phi, CL]
+// (6 x 9) and caches what hessian() needs; hessian(mu) then returns the Hessian of mu' f with
+// respect to z (9 x 9, symmetric) for any weights mu, so a caller that learns mu only later (the
+// RK4 second-order adjoint) pays for the point once. The wind W, dW/dr and their derivatives in r
+// up to second order (i.e. W up to third order) come from one HyperDual<3> pass of the wind model
+// (exact, the models' own analytic Jacobians differentiated forward); everything else is
+// differentiated by hand (the derivation is in glider.cpp). The exact (unsmoothed) cosine thermal
+// with exp(f rg^2) decay, the exact wind gradient and uniform wind have hand-derived fast paths
+// (tested equal to the HyperDual pass); other components use the HyperDual pass.
+//
+// Precondition: a steady wind field. Every component of wind.hpp is steady (dW/dt = 0, a
+// compile-time check in glider.cpp fails when a new component type is added), so f does not
+// depend on t and the t row / column of the Jacobian and Hessian are exactly zero. V != 0 and
+// cos(gamma) != 0 (the model's own singularities). Units: SI, radians. No allocation.
+class GliderPointDerivatives {
+ public:
+  using Vec3 = Eigen::Vector3d;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat69 = Eigen::Matrix<double, 6, 9>;
+  using Mat99 = Eigen::Matrix<double, 9, 9>;
+
+  void evaluate(const GliderParameters& g, const WindField& wind,
+                const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matrix<double, 2, 1>& u);
+  const Vec6& xdot() const { return xdot_; }
+  const Mat69& jacobian() const { return jac_; }
+  // Hessian of mu' f with respect to z (requires evaluate() first).
+  void hessian(const Vec6& mu, Mat99& h) const;
+
+ private:
+  // Point and intermediates (see glider.cpp).
+  double v_ = 0, cg_ = 0, sg_ = 0, cp_ = 0, sp_ = 0, cphi_ = 0, sphi_ = 0, cl_ = 0;
+  double c0_ = 0, k_ = 0, cd0_ = 0, gr_ = 0;
+  Vec3 e_, e_g_, e_p_, b_, rdot_, m_, je_, jeg_, jep_;
+  // The wind model's analytic Jacobian J = dW/dr (in m = Wdot = J rdot) and, from the HyperDual
+  // pass, the derivatives of W itself (in rdot): wg_ = dW/dr, w2_[k] = d2 W_k / dr2 (packed
+  // upper triangle, 6), and of J: j1_[k][j][l] = d J_kj / dr_l, j2_[k][j] = d2 J_kj / dr2
+  // (packed). Left uninitialized until evaluate() (no zeroing cost in the RK4 loops).
+  Eigen::Matrix3d jw_, wg_;
+  double w2_[3][6];
+  double j1_[3][3][3];
+  double j2_[3][3][6];
+  Eigen::Matrix3d dm_r_;  // dm/dr
+  Vec6 xdot_;
+  Mat69 jac_;
+};
+
+// f, its Jacobian and the Hessian of mu' f with respect to z = [t, x, u] in one call (t unused:
+// steady wind). Equal to the nested-AD Hessian of AutoDiffOcp to rounding (tested).
+void glider_dynamics_hessian(const GliderParameters& g, const WindField& wind, double t,
+                             const Eigen::Matrix<double, 6, 1>& x,
+                             const Eigen::Matrix<double, 2, 1>& u,
+                             const Eigen::Matrix<double, 6, 1>& mu,
+                             Eigen::Ref<Eigen::Matrix<double, 6, 1>> xdot,
+                             Eigen::Ref<Eigen::Matrix<double, 6, 9>> jacobian,
+                             Eigen::Ref<Eigen::Matrix<double, 9, 9>> hessian);
+
+// The closed-cycle OCP: AutoDiffOcp<ClosedCycleModel> with the analytic dynamics Jacobian and
+// Hessian (GliderPointDerivatives; the boundary terms stay with automatic differentiation).
 class ClosedCycleOcp : public AutoDiffOcp<ClosedCycleModel> {
  public:
   using AutoDiffOcp<ClosedCycleModel>::AutoDiffOcp;
   void dynamics_jacobian(double t, const ConstVectorRef& x, const ConstVectorRef& u,
                          const ConstVectorRef& p, VectorRef xdot,
                          MatrixRef jacobian) const override;
+  void dynamics_hessian(double t, const ConstVectorRef& x, const ConstVectorRef& u,
+                        const ConstVectorRef& p, const ConstVectorRef& mu,
+                        MatrixRef hessian) const override;
 };
 
 // State and control names in the order of GliderState / GliderControl.

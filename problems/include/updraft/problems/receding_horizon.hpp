@@ -18,10 +18,13 @@
 // bounds are simple bounds (section 4: |phi| <= 130 deg, -0.2 <= CL <= 1.2). The rate bounds of
 // section 4 are not hard constraints here: as in the seed, D keeps the rates small.
 //
-// Derivatives are exact: the RK4 step is evaluated with HyperDual<8> (core/hyper_dual.hpp) over
-// (x, u), which gives F, dF/d(x, u) and the Hessian of every output in one pass (tested against the
-// nested-AD Hessians of StagewiseDynamics to 1e-10). Time does not enter: the wind models of
-// section 5 are steady (the scenario's wind is evaluated at t = 0).
+// Derivatives are exact and analytic: the RK4 step's Jacobian by the chain rule through the four
+// stages and the Hessian of lambda' F by the RK4 second-order adjoint (a reverse sweep for the
+// stage weights nu_s, then sum_s dZ_s' H_s(nu_s) dZ_s), both on GliderPointDerivatives (the
+// analytic glider Jacobian and Hessian, glider.hpp), fixed-size and allocation-free. Tested
+// against the HyperDual<8> pass over the whole step (step_hessian_hyperdual, the previous
+// implementation) and the nested-AD Hessians of StagewiseDynamics to 1e-10. Time does not enter:
+// the wind models of section 5 are steady (the scenario's wind is evaluated at t = 0).
 //
 // Units: SI, radians; costs in metres of energy height.
 
@@ -75,10 +78,17 @@ class GliderStepModel {
   void step(const GliderState6& x, const GliderControl2& u, GliderState6& x_next) const;
   void step_jacobian(const GliderState6& x, const GliderControl2& u, GliderState6& x_next,
                      Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b) const;
-  // Also the Hessian (8 x 8, variables [x (6), u (2)]) of lambda' F.
+  // Also the Hessian (8 x 8, variables [x (6), u (2)]) of lambda' F. Analytic for substeps <=
+  // kMaxAnalyticSubsteps, else the HyperDual path below.
   void step_hessian(const GliderState6& x, const GliderControl2& u, const GliderState6& lambda,
                     GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                     Eigen::Matrix<double, 6, 2>& b, Eigen::Matrix<double, 8, 8>& hessian) const;
+  // The same by one HyperDual<8> pass over the whole step (reference for tests; ~30x slower).
+  void step_hessian_hyperdual(const GliderState6& x, const GliderControl2& u,
+                              const GliderState6& lambda, GliderState6& x_next,
+                              Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
+                              Eigen::Matrix<double, 8, 8>& hessian) const;
+  static constexpr int kMaxAnalyticSubsteps = 4;
 
  private:
   GliderParameters glider_;

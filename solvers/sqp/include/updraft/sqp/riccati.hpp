@@ -107,7 +107,9 @@ class RiccatiRecursion {
         st.qu(j) = reduced_gradient(j);
       }
     }
-    sa_.noalias() = s_mat_ * st.a;
+    // lazyProduct: coefficient-based, unrolled products for the small fixed sizes (Eigen's
+    // default sends 8 x 8 x 8 products to its blocked GEMM kernel, several times slower here).
+    sa_.noalias() = s_mat_.lazyProduct(st.a);
     sb_.noalias() = s_mat_ * st.b;
     quu_ = st.r;
     quu_.noalias() += st.b.transpose() * sb_;
@@ -115,7 +117,7 @@ class RiccatiRecursion {
     qux_ = st.m;
     qux_.noalias() += st.b.transpose() * sa_;
     qxx_ = st.q;
-    qxx_.noalias() += st.a.transpose() * sa_;
+    qxx_.noalias() += st.a.transpose().lazyProduct(sa_);
     qu_ = st.qu;
     qu_.noalias() += st.b.transpose() * s_vec_;
     qx_ = st.qx;
