@@ -204,6 +204,8 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
     o.continuation_iterations = 2000;
     o.exact_polish_iterations = 1000;
     o.hybrid.polish_max_iterations = 3000;
+    o.ds.lbfgs_memory = 40;
+    o.hybrid.ds.lbfgs_memory = 40;
   }
   if (s.budget == SolveBudget::kSmall) {
     // Smoke-test budget: every stage runs, each for a few iterations only.
