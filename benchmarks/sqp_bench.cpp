@@ -75,30 +75,28 @@ void BM_StepJacobian(benchmark::State& st) {
 }
 BENCHMARK(BM_StepJacobian);
 
-void BM_StepHessianHyperDual(benchmark::State& st) {
+// One RK4 step Hessian: the analytic second-order adjoint, or the hyper-dual reference.
+void step_hessian_loop(benchmark::State& st, bool hyper_dual) {
   auto& f = fixture();
   GliderState6 x = f.problem->initial_state().head<6>(), xn, lambda = GliderState6::Ones();
   Eigen::Matrix<double, 6, 6> a;
   Eigen::Matrix<double, 6, 2> b;
   Eigen::Matrix<double, 8, 8> h;
+  const auto& model = f.problem->model();
   for (auto _ : st) {
-    f.problem->model().step_hessian_hyperdual(x, f.plan[0], lambda, xn, a, b, h);
+    if (hyper_dual) {
+      model.step_hessian_hyperdual(x, f.plan[0], lambda, xn, a, b, h);
+    } else {
+      model.step_hessian(x, f.plan[0], lambda, xn, a, b, h);
+    }
     benchmark::DoNotOptimize(h);
   }
 }
+
+void BM_StepHessianHyperDual(benchmark::State& st) { step_hessian_loop(st, true); }
 BENCHMARK(BM_StepHessianHyperDual);
 
-void BM_StepHessian(benchmark::State& st) {
-  auto& f = fixture();
-  GliderState6 x = f.problem->initial_state().head<6>(), xn, lambda = GliderState6::Ones();
-  Eigen::Matrix<double, 6, 6> a;
-  Eigen::Matrix<double, 6, 2> b;
-  Eigen::Matrix<double, 8, 8> h;
-  for (auto _ : st) {
-    f.problem->model().step_hessian(x, f.plan[0], lambda, xn, a, b, h);
-    benchmark::DoNotOptimize(h);
-  }
-}
+void BM_StepHessian(benchmark::State& st) { step_hessian_loop(st, false); }
 BENCHMARK(BM_StepHessian);
 
 // The bare cost of the 200 stage Jacobians (A, B) along the plan.
@@ -198,8 +196,8 @@ void BM_RiccatiOnly200(benchmark::State& st) {
   std::vector<sqp::LqStage<8, 2>::VectorX> dx(201);
   sqp::RiccatiRecursion<8, 2> ric(1e-6);
   for (auto _ : st) {
-    ric.regularized_backward(orig, work, s.lq_terminal(), s.active_set(), s.reduced_gradient(),
-                             0.0, 1e-4, 10.0, 1, nullptr);
+    ric.regularized_backward(orig, work, s.lq_terminal(), s.active_set(), s.reduced_gradient(), 0.0,
+                             1e-4, 10.0, 1, nullptr);
     sqp::RiccatiRecursion<8, 2>::forward(work, du, dx);
     benchmark::DoNotOptimize(du[0]);
   }
