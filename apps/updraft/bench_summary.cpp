@@ -24,11 +24,11 @@ constexpr SeedFigure kSeedFigures[] = {
     {"S2", "ds", kNaN, kNaN, true},      // Table 2-12: "Failure", "NA"
 };
 
-// docs/best_cycles.md: DS polish of the Ipopt multiple-shooting cycle (S1) and of the best
-// structured multi-start (S2), repeated from two starts each; re-checked on the exact model.
+// docs/best_cycles.md: S1, DS polish of the Ipopt multiple-shooting cycle (repeated from two
+// starts); S2, Ipopt polish of the best of 16 structured SLSQP starts. Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
     {"S1", 20.414, "docs/best_cycles.md"},
-    {"S2", 29.393, "docs/best_cycles.md"},
+    {"S2", 31.120, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {

@@ -119,7 +119,7 @@ void add_solve_command(CLI::App& app, Runner& run) {
   cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
   cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
   cmd->add_option("--budget", f->budget,
-                  "Iteration budget: default, thorough (DS stages near convergence, ~10x longer) "
+                  "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer) "
                   "or small (smoke tests)");
   cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });

@@ -201,9 +201,9 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
   o.num_threads = s.threads;
   o.max_wall_time_s = s.max_time_s;
   if (s.budget == SolveBudget::kThorough) {
-    o.continuation_iterations = 2000;
-    o.exact_polish_iterations = 1000;
-    o.hybrid.polish_max_iterations = 3000;
+    o.continuation_iterations = 4000;
+    o.exact_polish_iterations = 2000;
+    o.hybrid.polish_max_iterations = 6000;
     o.ds.lbfgs_memory = 40;
     o.hybrid.ds.lbfgs_memory = 40;
   }

@@ -16,10 +16,11 @@
 namespace updraft::cli {
 
 // Budgets: "default" (ClosedCycleSolveOptions as tuned for speed: about 2 s), "thorough" (the
-// box solvers' DS stages run close to convergence: continuation 2000, exact polish 1000, hybrid
-// polish 3000 iterations, L-BFGS memory 40; about 10 s; measured S1 HS 20.39 m vs 18.69 m by
-// default, docs/closed_cycle_solvers.md; the NLP backends are unchanged) or "small" (a few dozen
-// iterations per stage, for smoke tests; the result is a poor, usually infeasible cycle).
+// box solvers' DS stages run close to convergence: continuation 4000, exact polish 2000, hybrid
+// polish 6000 iterations, L-BFGS memory 40; 20-50 s; measured HS S1 20.412 m vs 18.69 m by
+// default, S2 30.83 m vs 28.44 m, docs/closed_cycle_solvers.md; the NLP backends are unchanged)
+// or "small" (a few dozen iterations per stage, for smoke tests; the result is a poor, usually
+// infeasible cycle).
 enum class SolveBudget { kDefault, kThorough, kSmall };
 
 struct SolveSettings {
