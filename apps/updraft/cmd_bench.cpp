@@ -26,12 +26,8 @@ struct BenchFlags {
   std::string scenarios = "S1,S2";
   std::string solvers = "pso,ds,hybrid";
   int seeds = 10;
-  std::string guess = "default";
-  std::string budget = "default";
   std::string out = "out/bench";
-  int threads = 1;
-  int starts = 1;
-  double max_time_s = std::numeric_limits<double>::infinity();
+  SharedSolveFlags shared;
 };
 
 int bench(const BenchFlags& f) {
@@ -40,18 +36,12 @@ int bench(const BenchFlags& f) {
   config.solvers = split_list(f.solvers, "--solvers");
   for (const std::string& s : config.solvers) check_solver_name(s, "--solvers");
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
-  SolveSettings base;
-  base.guess = parse_guess(f.guess, "--guess");
-  base.budget = parse_budget(f.budget, "--budget");
-  base.threads = f.threads;
-  base.max_time_s = f.max_time_s;
-  base.starts = f.starts;
-  check_settings(base);
+  const SolveSettings base = f.shared.settings();
   config.seeds = f.seeds;
   config.guess = to_string(base.guess);
   config.budget = to_string(base.budget);
-  config.threads = f.threads;
-  config.starts = f.starts;
+  config.threads = base.threads;
+  config.starts = base.starts;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {
@@ -116,16 +106,10 @@ void add_bench_command(CLI::App& app, Runner& run) {
                   "Comma-separated solvers: pso, ds, hybrid, ipopt, nlopt:<algorithm> (default "
                   "pso,ds,hybrid)");
   cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
-  cmd->add_option("--guess", f->guess, "Starting point: default (the scenario's) or random");
-  cmd->add_option("--starts", f->starts,
-                  "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "
-                  "the others random), keeping the best feasible (default 1)");
+  f->shared.add_to(*cmd,
+                   "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "
+                   "the others random), keeping the best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/bench)");
-  cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
-  cmd->add_option("--budget", f->budget,
-                  "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer) "
-                  "or small (smoke tests)");
-  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
 }
 

@@ -27,26 +27,17 @@ struct SolveFlags {
   std::string scenario;
   std::string solver;
   std::string seed = "1";
-  std::string guess = "default";
-  std::string budget = "default";
   std::string out;
   bool plot = false;
-  int threads = 1;
-  int starts = 1;
-  double max_time_s = std::numeric_limits<double>::infinity();
+  SharedSolveFlags shared;
 };
 
 int solve(const SolveFlags& f) {
-  SolveSettings s;
   check_solver_name(f.solver, "--solver");
+  const std::uint64_t seed = parse_seed(f.seed, "--seed");
+  SolveSettings s = f.shared.settings();
   s.solver = f.solver;
-  s.seed = parse_seed(f.seed, "--seed");
-  s.guess = parse_guess(f.guess, "--guess");
-  s.budget = parse_budget(f.budget, "--budget");
-  s.threads = f.threads;
-  s.max_time_s = f.max_time_s;
-  s.starts = f.starts;
-  check_settings(s);
+  s.seed = seed;
   const Scenario scenario = load_scenario(f.scenario);
   const std::string out =
       f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;
@@ -111,17 +102,11 @@ void add_solve_command(CLI::App& app, Runner& run) {
                   "bobyqa, isres, crs2, direct, mlsl)")
       ->required();
   cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
-  cmd->add_option("--guess", f->guess, "Starting point: default (the scenario's) or random");
-  cmd->add_option("--starts", f->starts,
-                  "Multi-start: N starts with seeds seed..seed+N-1, the first from --guess, the "
-                  "others from random guesses; keeps the best feasible (default 1)");
+  f->shared.add_to(*cmd,
+                   "Multi-start: N starts with seeds seed..seed+N-1, the first from --guess, the "
+                   "others from random guesses; keeps the best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)");
   cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
-  cmd->add_option("--threads", f->threads, "PSO evaluation threads (0 = all cores; default 1)");
-  cmd->add_option("--budget", f->budget,
-                  "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer) "
-                  "or small (smoke tests)");
-  cmd->add_option("--max-time", f->max_time_s, "Wall-time limit of each start (s)");
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });
 }
 

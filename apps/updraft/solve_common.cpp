@@ -164,6 +164,27 @@ void check_settings(const SolveSettings& s) {
   }
 }
 
+void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
+  cmd.add_option("--guess", guess, "Starting point: default (the scenario's) or random");
+  cmd.add_option("--starts", starts, starts_help);
+  cmd.add_option("--threads", threads, "PSO evaluation threads (0 = all cores; default 1)");
+  cmd.add_option("--budget", budget,
+                 "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer) "
+                 "or small (smoke tests)");
+  cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
+}
+
+SolveSettings SharedSolveFlags::settings() const {
+  SolveSettings s;
+  s.guess = parse_guess(guess, "--guess");
+  s.budget = parse_budget(budget, "--budget");
+  s.threads = threads;
+  s.starts = starts;
+  s.max_time_s = max_time_s;
+  check_settings(s);
+  return s;
+}
+
 std::vector<std::string> split_list(const std::string& text, const std::string& what) {
   std::vector<std::string> items;
   std::size_t begin = 0;

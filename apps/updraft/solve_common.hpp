@@ -3,6 +3,7 @@
 // budgets), one closed-cycle solve of a scenario with a progress line on stderr, the exact-model
 // re-simulation of its solution and the result.json document.
 
+#include <CLI/CLI.hpp>
 #include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -34,6 +35,22 @@ struct SolveSettings {
   // scenario's guess and the others random guesses, with kRandom all are random. The best
   // feasible start is kept (else the one closest to closure). >= 1.
   int starts = 1;
+};
+
+// The flags `solve` and `bench` share, as typed: --guess, --budget, --threads, --starts,
+// --max-time.
+struct SharedSolveFlags {
+  std::string guess = "default";
+  std::string budget = "default";
+  int threads = 1;
+  int starts = 1;
+  double max_time_s = std::numeric_limits<double>::infinity();
+
+  // Registers the five options on `cmd`; `starts_help` describes --starts for that command.
+  void add_to(CLI::App& cmd, const std::string& starts_help);
+  // A SolveSettings with these fields parsed and checked (UsageError naming the flag); solver and
+  // seed keep their defaults.
+  SolveSettings settings() const;
 };
 
 // Every solver `solve` and `bench` accept: "pso", "ds", "hybrid" (solve_closed_cycle), "ipopt"

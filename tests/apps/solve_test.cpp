@@ -172,7 +172,9 @@ TEST(SolveCommand, MultiStartKeepsTheBestStart) {
   EXPECT_EQ(starts[0]["guess"], "default");
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(starts[k]["seed"], 5 + k);
-    if (k > 0) EXPECT_EQ(starts[k]["guess"], "random");
+    if (k > 0) {
+      EXPECT_EQ(starts[k]["guess"], "random");
+    }
   }
   const int kept = j["best_start"].get<int>() - 1;
   ASSERT_GE(kept, 0);
