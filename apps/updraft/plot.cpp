@@ -199,6 +199,29 @@ std::string terminal_lines(const std::string& format, const std::string& figure)
   return s;
 }
 
+// One column of path.dat plotted against time in one panel.
+struct TimePanel {
+  const char* ylabel;
+  int column;
+  const char* color;
+};
+
+// A figure of two stacked panels sharing the time axis (upper without an x label).
+std::string two_panels_against_time(const std::string& format, const std::string& figure,
+                                    const std::string& title, const TimePanel& upper,
+                                    const TimePanel& lower) {
+  std::string gp = terminal_lines(format, figure);
+  gp += fmt::format("set multiplot layout 2,1 title {}\n", quoted(title));
+  gp += fmt::format(
+      "set key off\nset ylabel '{}'\nunset xlabel\n"
+      "plot 'path.dat' using 1:{} with lines lw 2 lc rgb '{}'\n"
+      "set xlabel 'time t (s)'\nset ylabel '{}'\n"
+      "plot 'path.dat' using 1:{} with lines lw 2 lc rgb '{}'\n"
+      "unset multiplot\nset output\nreset\nset grid\nset autoscale xfix\n",
+      upper.ylabel, upper.column, upper.color, lower.ylabel, lower.column, lower.color);
+  return gp;
+}
+
 }  // namespace
 
 int run_gnuplot(const std::string& program, const fs::path& dir, const std::string& script,
@@ -349,25 +372,12 @@ std::vector<fs::path> render_figures(const fs::path& dir, const Scenario* scenar
         "set output\nunset title\nset size noratio\nset autoscale\nreset\nset grid\n"
         "set autoscale xfix\n";
 
-    // (2) Altitude and vertical wind against time.
-    gp += terminal_lines(format, "altitude_wind");
-    gp += fmt::format("set multiplot layout 2,1 title {}\n", quoted(title));
+    // (2) Altitude and vertical wind against time; (3) bank angle and lift coefficient.
+    gp += two_panels_against_time(format, "altitude_wind", title, {"altitude h (m)", 4, "#1f78b4"},
+                                  {"vertical wind Wz (m/s)", 5, "#e31a1c"});
     gp +=
-        "set key off\nset ylabel 'altitude h (m)'\nunset xlabel\n"
-        "plot 'path.dat' using 1:4 with lines lw 2 lc rgb '#1f78b4'\n"
-        "set xlabel 'time t (s)'\nset ylabel 'vertical wind Wz (m/s)'\n"
-        "plot 'path.dat' using 1:5 with lines lw 2 lc rgb '#e31a1c'\n"
-        "unset multiplot\nset output\nreset\nset grid\nset autoscale xfix\n";
-
-    // (3) Bank angle and lift coefficient against time.
-    gp += terminal_lines(format, "bank_lift");
-    gp += fmt::format("set multiplot layout 2,1 title {}\n", quoted(title));
-    gp +=
-        "set key off\nset ylabel 'bank angle phi (deg)'\nunset xlabel\n"
-        "plot 'path.dat' using 1:6 with lines lw 2 lc rgb '#33a02c'\n"
-        "set xlabel 'time t (s)'\nset ylabel 'lift coefficient CL'\n"
-        "plot 'path.dat' using 1:7 with lines lw 2 lc rgb '#6a3d9a'\n"
-        "unset multiplot\nset output\nreset\nset grid\nset autoscale xfix\n";
+        two_panels_against_time(format, "bank_lift", title, {"bank angle phi (deg)", 6, "#33a02c"},
+                                {"lift coefficient CL", 7, "#6a3d9a"});
   }
 
   TempDirectory tmp(dir);
