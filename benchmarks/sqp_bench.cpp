@@ -171,6 +171,8 @@ void BM_SqpIteration(benchmark::State& st) {
     st.ResumeTiming();
     sqp::SqpResult r;
     benchmark::DoNotOptimize(s.iterate(r));
+    st.counters["sweeps"] = r.riccati_sweeps;
+    st.counters["rollouts"] = r.cost_evaluations;
   }
 }
 BENCHMARK(BM_SqpIteration)->Unit(benchmark::kMicrosecond);

@@ -11,6 +11,9 @@ function(updraft_add_library target)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_features(${target} PUBLIC cxx_std_20)
+  if(UPDRAFT_NATIVE_ARCH AND UPDRAFT_HAS_MARCH_NATIVE)
+    target_compile_options(${target} PUBLIC -march=native)
+  endif()
   install(TARGETS ${target} EXPORT updraftTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -260,9 +260,8 @@ void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, WindDer
   const double q = ex * ex + ey * ey;
   double g0 = 0.0, g1 = 0.0, g2 = 0.0, g3 = 0.0;
   if (q < 4.0 * rt2) {
-    const double cq = std::cos(kq * q);
+    const double cq = std::cos(kq * q), sq = std::sin(kq * q);  // one sincos
     if (q < 2.0 * rt2 || -cq > 0.0) {
-      const double sq = std::sin(kq * q);
       g0 = cq;
       g1 = -kq * sq;
       g2 = -kq * kq * cq;
@@ -336,6 +335,13 @@ void accumulate_gradient(const WindGradient& c, const Eigen::Vector3d& x, WindDe
 void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField& wind,
                                       const Eigen::Matrix<double, 6, 1>& x,
                                       const Eigen::Matrix<double, 2, 1>& u) {
+  evaluate(g, wind, x, u, std::cos(u(kPhi)), std::sin(u(kPhi)));
+}
+
+void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField& wind,
+                                      const Eigen::Matrix<double, 6, 1>& x,
+                                      const Eigen::Matrix<double, 2, 1>& u, double cos_bank,
+                                      double sin_bank) {
   Vec3 w = Vec3::Zero();
   wg_.setZero();
   jw_.setZero();
@@ -368,8 +374,8 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   sg_ = std::sin(x(kGamma));
   cp_ = std::cos(x(kPsi));
   sp_ = std::sin(x(kPsi));
-  cphi_ = std::cos(u(kPhi));
-  sphi_ = std::sin(u(kPhi));
+  cphi_ = cos_bank;
+  sphi_ = sin_bank;
   cl_ = u(kCL);
   c0_ = 0.5 * g.air_density_kgpm3 * g.wing_area_m2 / g.mass_kg;
   k_ = g.induced_drag_factor();

@@ -56,6 +56,7 @@ void rk4_forward(const GliderParameters& glider, const WindField& wind, double h
                  Mat68* dz, GliderState6& x_next, Mat68& dxn) {
   constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
   constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+  const double cos_bank = std::cos(u(kPhi)), sin_bank = std::sin(u(kPhi));
   GliderState6 xs = x, xst, ksum;
   dxn.setZero();
   dxn.leftCols<6>().setIdentity();
@@ -69,7 +70,7 @@ void rk4_forward(const GliderParameters& glider, const WindField& wind, double h
       const int idx = 4 * n + s;
       if (dz) dz[idx] = dx_stage;
       GliderPointDerivatives& p = pts[idx];
-      p.evaluate(glider, wind, xst, u);
+      p.evaluate(glider, wind, xst, u, cos_bank, sin_bank);
       const auto& j = p.jacobian();
       // lazyProduct: unrolled (Eigen's default would use its GEMM kernel for 6 x 6 x 8).
       dk.noalias() = j.block<6, 6>(0, 1).lazyProduct(dx_stage);
@@ -135,9 +136,10 @@ void GliderStepModel::step_hessian(const GliderState6& x, const GliderControl2& 
   constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
   GliderState6 lam = lambda, nu, xi, lam_prev;
   GliderPointDerivatives::Mat99 hs;
-  Eigen::Matrix<double, 6, 6> t66;
-  Eigen::Matrix<double, 6, 2> t62;
-  Eigen::Matrix2d t22;
+  // dZ = [P Q; 0 I] (P = dX/dx, Q = dX/du) as a full 8 x 8 (dZ_0 = I), and dZ' H dZ by two
+  // column-major 8 x 8 products (one vector register per column with AVX-512; the block form
+  // with transposed left factors reduced every coefficient horizontally and was slower).
+  Mat88 dzf = Mat88::Identity(), dzt, t88, h88;
   Mat88 acc = Mat88::Zero();
   for (int n = substeps_ - 1; n >= 0; --n) {
     lam_prev = lam;
@@ -148,36 +150,21 @@ void GliderStepModel::step_hessian(const GliderState6& x, const GliderControl2& 
       if (s < 3) nu += (h * kC[s + 1]) * xi;
       const GliderPointDerivatives& p = pts[idx];
       p.hessian(nu, hs);
+      h88 = hs.bottomRightCorner<8, 8>();
       if (idx == 0) {
-        acc += hs.bottomRightCorner<8, 8>();  // dZ_0 = I
+        acc += h88;
       } else {
-        // dZ = [P Q; 0 I] (P = dX/dx, Q = dX/du): with H = [Hxx Hxu; Hux Huu],
-        // dZ' H dZ = [P'Hxx P, P'(Hxx Q + Hxu); ., Q'(Hxx Q + Hxu) + Hux Q + Huu]
-        // (the lower-left block is filled by symmetry at the end).
-        const auto p_mat = dz[idx].leftCols<6>();
-        const auto q_mat = dz[idx].rightCols<2>();
-        const auto hxx = hs.block<6, 6>(1, 1);
-        const auto hxu = hs.block<6, 2>(1, 7);
-        t66.noalias() = hxx.lazyProduct(p_mat);
-        t62.noalias() = hxx.lazyProduct(q_mat);
-        t62 += hxu;
-        acc.topLeftCorner<6, 6>().noalias() += p_mat.transpose().lazyProduct(t66);
-        acc.topRightCorner<6, 2>().noalias() += p_mat.transpose().lazyProduct(t62);
-        t22.noalias() = hxu.transpose().lazyProduct(q_mat);
-        acc.bottomRightCorner<2, 2>().noalias() += q_mat.transpose().lazyProduct(t62);
-        acc.bottomRightCorner<2, 2>() += t22 + hs.block<2, 2>(7, 7);
+        dzf.topRows<6>() = dz[idx];
+        dzt = dzf.transpose();
+        t88.noalias() = h88.lazyProduct(dzf);
+        acc.noalias() += dzt.lazyProduct(t88);
       }
       xi.noalias() = p.jacobian().block<6, 6>(0, 1).transpose() * nu;
       lam_prev += xi;
     }
     lam = lam_prev;
   }
-  // The x-u cross terms were accumulated in the upper-right block only (stage 0 also added its
-  // own lower-left block, the transpose of its upper-right): mirror the upper-right block, then
-  // symmetrize the diagonal blocks against rounding.
-  hessian = acc;
-  hessian.bottomLeftCorner<2, 6>() = acc.topRightCorner<6, 2>().transpose();
-  hessian = 0.5 * (hessian + hessian.transpose()).eval();
+  hessian = 0.5 * (acc + acc.transpose());
 }
 
 void GliderStepModel::step_hessian_hyperdual(const GliderState6& x, const GliderControl2& u,

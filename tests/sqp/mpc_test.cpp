@@ -61,6 +61,25 @@ TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
+// evaluate_cost() after a change of the barrier weight equals a fresh rollout (same states), to
+// the last bit, and falls back to a rollout when the stored states are incomplete.
+TEST(RiccatiSqp, EvaluateCostMatchesRolloutAfterBarrierWeightChange) {
+  const Scenario s = load_scenario("M1");
+  auto pr = make_soaring_problem(s);
+  RiccatiSqp<8, 2> sqp(*pr, SqpOptions{});
+  for (auto& u : sqp.controls()) u << 0.2, 1.1;
+  const double c0 = sqp.rollout();
+  ASSERT_TRUE(std::isfinite(c0));
+  pr->set_barrier_weight(0.5);
+  const double reevaluated = sqp.evaluate_cost();
+  EXPECT_NE(reevaluated, c0);
+  EXPECT_EQ(reevaluated, sqp.rollout());
+  // A plan below the airspeed barrier: +inf either way.
+  for (auto& u : sqp.controls()) u << 0.0, -0.2;
+  EXPECT_FALSE(std::isfinite(sqp.rollout()));
+  EXPECT_FALSE(std::isfinite(sqp.evaluate_cost()));
+}
+
 // A few seconds of M1: deterministic, feasible, climbing toward the core, and the recorded plant
 // trajectory re-integrates exactly (the rows of trajectory.csv are these samples at %.17g).
 TEST(ClosedLoop, M1ShortRunIsDeterministicFeasibleAndReintegrates) {

@@ -114,7 +114,7 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
       weight_ = std::max(nominal_weight_, weight_ * options_.barrier_decay);
     }
     pr.set_barrier_weight(weight_);
-    cost = sqp_.rollout();
+    cost = sqp_.evaluate_cost();  // same states, new barrier weight
   }
   info.barrier_weight = weight_;
   info.airspeed_lower_mps = pr.cost_options().airspeed_min_mps;

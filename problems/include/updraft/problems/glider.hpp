@@ -33,17 +33,17 @@ struct GliderParameters {
   void validate() const;
 };
 
-// xdot = f(t, x, u) of MODELS.md section 2, for any scalar type T.
+// xdot = f(t, x, u) of MODELS.md section 2 with the bank angle's cosine and sine given (callers
+// that hold u fixed over several evaluations, as RK4 does, compute them once).
 template <class T>
 void glider_dynamics(const GliderParameters& g, const WindField& wind, const T& t,
                      const Eigen::Matrix<T, 6, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
-                     Eigen::Matrix<T, 6, 1>& xdot) {
+                     const T& cphi, const T& sphi, Eigen::Matrix<T, 6, 1>& xdot) {
   using std::cos;
   using std::sin;
   const T& V = x(kV);
   const T cg = cos(x(kGamma)), sg = sin(x(kGamma));
   const T cp = cos(x(kPsi)), sp = sin(x(kPsi));
-  const T cphi = cos(u(kPhi)), sphi = sin(u(kPhi));
   const Eigen::Matrix<T, 3, 1> r = x.template head<3>();
   const WindSample<T> w = wind.evaluate<T>(r, t);
 
@@ -63,6 +63,16 @@ void glider_dynamics(const GliderParameters& g, const WindField& wind, const T& 
                   wdot(1) * sg * sp - wdot(2) * cg) /
                  V;
   xdot(kPsi) = (lift_over_m * sphi + wdot(0) * sp - wdot(1) * cp) / (V * cg);
+}
+
+// xdot = f(t, x, u) of MODELS.md section 2, for any scalar type T.
+template <class T>
+void glider_dynamics(const GliderParameters& g, const WindField& wind, const T& t,
+                     const Eigen::Matrix<T, 6, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
+                     Eigen::Matrix<T, 6, 1>& xdot) {
+  using std::cos;
+  using std::sin;
+  glider_dynamics<T>(g, wind, t, x, u, T(cos(u(kPhi))), T(sin(u(kPhi))), xdot);
 }
 
 // Specific air-relative energy E = g h + V^2 / 2 (J/kg) and its rate by the identity of MODELS.md
@@ -155,6 +165,10 @@ class GliderPointDerivatives {
 
   void evaluate(const GliderParameters& g, const WindField& wind,
                 const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matrix<double, 2, 1>& u);
+  // The same with cos(phi) and sin(phi) given (RK4 holds u over its four stage points).
+  void evaluate(const GliderParameters& g, const WindField& wind,
+                const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matrix<double, 2, 1>& u,
+                double cos_bank, double sin_bank);
   const Vec6& xdot() const { return xdot_; }
   const Mat69& jacobian() const { return jac_; }
   // Hessian of mu' f with respect to z (requires evaluate() first).

@@ -46,17 +46,20 @@ template <class T>
 void glider_rk4_step(const GliderParameters& glider, const WindField& wind, double dt,
                      int substeps, const Eigen::Matrix<T, 6, 1>& x,
                      const Eigen::Matrix<T, 2, 1>& u, Eigen::Matrix<T, 6, 1>& x_next) {
+  using std::cos;
+  using std::sin;
   const double h = dt / substeps;
   const T t0(0.0);
+  const T cphi = cos(u(kPhi)), sphi = sin(u(kPhi));
   Eigen::Matrix<T, 6, 1> xs = x, k1, k2, k3, k4, tmp;
   for (int s = 0; s < substeps; ++s) {
-    glider_dynamics<T>(glider, wind, t0, xs, u, k1);
+    glider_dynamics<T>(glider, wind, t0, xs, u, cphi, sphi, k1);
     tmp = xs + (0.5 * h) * k1;
-    glider_dynamics<T>(glider, wind, t0, tmp, u, k2);
+    glider_dynamics<T>(glider, wind, t0, tmp, u, cphi, sphi, k2);
     tmp = xs + (0.5 * h) * k2;
-    glider_dynamics<T>(glider, wind, t0, tmp, u, k3);
+    glider_dynamics<T>(glider, wind, t0, tmp, u, cphi, sphi, k3);
     tmp = xs + h * k3;
-    glider_dynamics<T>(glider, wind, t0, tmp, u, k4);
+    glider_dynamics<T>(glider, wind, t0, tmp, u, cphi, sphi, k4);
     xs += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   }
   x_next = xs;

@@ -109,19 +109,23 @@ class RiccatiRecursion {
     }
     // lazyProduct: coefficient-based, unrolled products for the small fixed sizes (Eigen's
     // default sends 8 x 8 x 8 products to its blocked GEMM kernel, several times slower here).
+    // A' and B' are materialized so that every product runs down contiguous columns (a lazy
+    // product with a transposed left factor reduces each coefficient horizontally instead).
+    at_ = st.a.transpose();
+    bt_ = st.b.transpose();
     sa_.noalias() = s_mat_.lazyProduct(st.a);
-    sb_.noalias() = s_mat_ * st.b;
+    sb_.noalias() = s_mat_.lazyProduct(st.b);
     quu_ = st.r;
-    quu_.noalias() += st.b.transpose() * sb_;
+    quu_.noalias() += bt_.lazyProduct(sb_);
     quu_ = 0.5 * (quu_ + quu_.transpose()).eval();
     qux_ = st.m;
-    qux_.noalias() += st.b.transpose() * sa_;
+    qux_.noalias() += bt_.lazyProduct(sa_);
     qxx_ = st.q;
-    qxx_.noalias() += st.a.transpose().lazyProduct(sa_);
+    qxx_.noalias() += at_.lazyProduct(sa_);
     qu_ = st.qu;
-    qu_.noalias() += st.b.transpose() * s_vec_;
+    qu_.noalias() += bt_.lazyProduct(s_vec_);
     qx_ = st.qx;
-    qx_.noalias() += st.a.transpose() * s_vec_;
+    qx_.noalias() += at_.lazyProduct(s_vec_);
 
     if (mu > 0.0) {
       quu_.diagonal().array() += mu;
@@ -132,11 +136,12 @@ class RiccatiRecursion {
     llt_.compute(quu_);
     st.gain_k = -llt_.solve(qux_);
     st.gain_ff = -llt_.solve(qu_);
+    quxt_ = qux_.transpose();
     s_mat_ = qxx_;
-    s_mat_.noalias() += qux_.transpose() * st.gain_k;
+    s_mat_.noalias() += quxt_.lazyProduct(st.gain_k);
     s_mat_ = 0.5 * (s_mat_ + s_mat_.transpose()).eval();
     s_vec_ = qx_;
-    s_vec_.noalias() += qux_.transpose() * st.gain_ff;
+    s_vec_.noalias() += quxt_.lazyProduct(st.gain_ff);
     return true;
   }
 
@@ -221,6 +226,9 @@ class RiccatiRecursion {
  private:
   double min_curvature_;
   MatrixXX s_mat_ = MatrixXX::Zero(), qxx_ = MatrixXX::Zero(), sa_ = MatrixXX::Zero();
+  MatrixXX at_ = MatrixXX::Zero();
+  MatrixUX bt_ = MatrixUX::Zero();
+  MatrixXU quxt_ = MatrixXU::Zero();
   VectorX s_vec_ = VectorX::Zero(), qx_ = VectorX::Zero();
   MatrixXU sb_ = MatrixXU::Zero();
   MatrixUU quu_ = MatrixUU::Zero();

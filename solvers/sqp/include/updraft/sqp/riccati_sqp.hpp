@@ -165,6 +165,20 @@ class RiccatiSqp {
     return cost_;
   }
 
+  // Re-evaluates cost() on the stored controls and states, without simulating: for a change of
+  // the problem's cost parameters that leaves its dynamics unchanged (the controller's barrier
+  // weight). The states are complete only after a rollout() with a finite cost; otherwise this
+  // simulates (rollout()).
+  double evaluate_cost() {
+    if (!std::isfinite(cost_)) return rollout();
+    const Problem& pr = *problem_;
+    double c = 0.0;
+    for (int i = 0; i < n_ && std::isfinite(c); ++i) c += pr.stage_cost(i, x_[i], u_[i]);
+    if (std::isfinite(c)) c += pr.terminal_cost(x_[n_]);
+    cost_ = std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
+    return cost_;
+  }
+
   // Computes the Newton step at the current controls (after rollout()): co-states, Lagrangian
   // Hessian, active set and Riccati recursion; fills du(), dx(), lq_stages(). Returns false on
   // non-finite data.
