@@ -28,7 +28,7 @@ constexpr SeedFigure kSeedFigures[] = {
 // starts); S2, Ipopt polish of the best of 16 structured SLSQP starts. Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
     {"S1", 20.414, "docs/best_cycles.md"},
-    {"S2", 31.120, "docs/best_cycles.md"},
+    {"S2", 31.211, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {

@@ -1,5 +1,6 @@
-// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N] [--guess default|random]
-//               [--out DIR] [--threads N] [--budget default|thorough|small] [--max-time S]
+// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N]
+//               [--guess default|random|FILE] [--out DIR] [--threads N]
+//               [--budget default|thorough|small] [--max-time S]
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
@@ -38,7 +39,7 @@ int bench(const BenchFlags& f) {
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
   const SolveSettings base = f.shared.settings();
   config.seeds = f.seeds;
-  config.guess = to_string(base.guess);
+  config.guess = guess_label(base);
   config.budget = to_string(base.budget);
   config.threads = base.threads;
   config.starts = base.starts;
@@ -49,6 +50,8 @@ int bench(const BenchFlags& f) {
     if (scenarios.back().kind != ScenarioKind::kClosedCycle) {
       throw UsageError(fmt::format("--scenarios: '{}' is not a closed-cycle scenario", id));
     }
+    // A guess file must fit every scenario: checked here, before any solve.
+    if (!base.guess_file.empty()) read_guess_file(base.guess_file, build_problem(scenarios.back()));
   }
   check_output_dir(f.out, "--out");
   OutputTransaction files(f.out);  // the directory is made on commit

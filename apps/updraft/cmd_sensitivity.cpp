@@ -8,7 +8,11 @@
 // (the seed gives no direction; +x, across the glider's approach), magnitude / radius ratios scale
 // strength_mps / radius_m, the gradient's shape A is set, its w_min / w_max shifted by the
 // seed's delta; CD0 and k are scaled with the other held fixed; normalized g scales gravity_mps2;
-// D_pc / D~_pc = r is realized by mass_kg * r (D_pc = rho S V* t_ph / (2 m)).
+// the D_pc column is realized by mass_kg / r (D_pc = rho S V* t_ph / (2 m)), reading r as plant
+// over model, D~_pc / D_pc. The seed's header prints D_pc / D~_pc, the only column of Tables 3-9 ..
+// 3-12 with the real-world (~) value in the denominator, while its numbers mirror the normalized-g
+// column (r = 1.5 gains 81 m, as g ratio 0.75 does: more aerodynamic force per unit weight); read
+// literally (mass_kg * r) every one of our four cases moves the other way.
 
 #include <fmt/core.h>
 
@@ -68,7 +72,7 @@ std::vector<Case> sensitivity_cases(const Scenario& s) {
   const double dp[] = {1.5, 1.25, 0.8125, 0.75};
   const double dp_seed[] = {81.0874, 79.1965, 60.2248, 57.9424};
   for (int i = 0; i < 4; ++i) c.push_back({"3-12", "normalized g ratio", gr[i], "glider.gravity_mps2", s.glider.gravity_mps2 * gr[i], g_seed[i]});
-  for (int i = 0; i < 4; ++i) c.push_back({"3-12", "Dpc / Dpc~ ratio", dp[i], "glider.mass_kg", s.glider.mass_kg * dp[i], dp_seed[i]});
+  for (int i = 0; i < 4; ++i) c.push_back({"3-12", "Dpc~ / Dpc ratio (plant / model)", dp[i], "glider.mass_kg", s.glider.mass_kg / dp[i], dp_seed[i]});
   return c;
 }
 

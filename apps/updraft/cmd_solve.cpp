@@ -1,9 +1,11 @@
 // updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|nlopt:<alg> [--seed N]
-//                [--guess default|random] [--starts N] [--out DIR] [--plot] [--threads N]
+//                [--guess default|random|FILE] [--starts N] [--out DIR] [--plot] [--threads N]
 //                [--budget default|thorough|small] [--max-time S]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
-// as a multi-start keeping the best feasible start, and writes
+// as a multi-start keeping the best feasible start (--guess FILE: the first start from the
+// "solution" of an earlier result.json of the same scenario, e.g. to polish it with another
+// solver), and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
 // DIR/result.json (default DIR = out/<id>-<solver>-seed<N>); --plot renders the figures of
 // `updraft plot` into DIR afterwards.
@@ -56,7 +58,7 @@ int solve(const SolveFlags& f) {
   const SolverResult& r = run.result.solve;
   const CycleAnalysis& c = run.result.cycle;
   fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
-             to_string(s.guess), to_string(s.budget), to_string(r.status),
+             guess_label(s), to_string(s.budget), to_string(r.status),
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
   if (s.starts > 1) {
     int feasible = 0;

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -133,6 +134,68 @@ CycleGuessKind parse_guess(const std::string& text, const std::string& what) {
   }
 }
 
+std::string guess_label(const SolveSettings& settings) {
+  return settings.guess_file.empty() ? to_string(settings.guess) : settings.guess_file;
+}
+
+Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) {
+  auto fail = [&path](const std::string& why) {
+    return UsageError(fmt::format("--guess {}: {}", path, why));
+  };
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw fail(std::filesystem::exists(path, ec) ? "not a regular file"
+                                                 : "no such file (expected default, random or "
+                                                   "the result.json of an earlier solve)");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw fail("cannot be read");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    std::string why = e.what();
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    // out_of_range: a number too large for a double (e.g. 1e999), i.e. not finite.
+    const bool overflow = dynamic_cast<const nlohmann::json::out_of_range*>(&e) != nullptr;
+    throw fail((overflow ? "has a number that is not finite (" : "not a JSON result file (") + why +
+               ")");
+  }
+  if (!j.is_object() || !j.contains("solution")) {
+    throw fail("has no \"solution\" (expected the result.json of an earlier solve)");
+  }
+  const nlohmann::json& sol = j["solution"];
+  if (!sol.is_array()) throw fail("\"solution\" is not an array of numbers");
+  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
+  const int n = ss.num_variables();
+  if (static_cast<int>(sol.size()) != n) {
+    throw fail(fmt::format(
+        "\"solution\" has {} numbers, this scenario has {} decision variables (is it a result of "
+        "another scenario?)",
+        sol.size(), n));
+  }
+  const Bounds& b = ss.variable_bounds();
+  const std::vector<std::string>& names = ss.layout().names();
+  Vector v(n);
+  for (int i = 0; i < n; ++i) {
+    const std::string name = i < static_cast<int>(names.size()) ? " (" + names[i] + ")" : "";
+    if (!sol[i].is_number() || !std::isfinite(sol[i].get<double>())) {
+      throw fail(
+          fmt::format("\"solution\"[{}]{} is {}, not a finite number", i, name, sol[i].dump()));
+    }
+    v[i] = sol[i].get<double>();
+    const double lo = b.lower[i], hi = b.upper[i];
+    const double slack = std::isfinite(hi - lo) ? std::max(1e-6, 1e-6 * (hi - lo))
+                                                : 1e-6 * std::max(1.0, std::abs(v[i]));
+    if (v[i] < lo - slack || v[i] > hi + slack) {
+      throw fail(fmt::format("\"solution\"[{}]{} = {} is outside its bounds [{}, {}]", i, name,
+                             v[i], lo, hi));
+    }
+    v[i] = std::clamp(v[i], lo, hi);
+  }
+  return v;
+}
+
 SolveBudget parse_budget(const std::string& text, const std::string& what) {
   if (text == "default") return SolveBudget::kDefault;
   if (text == "thorough") return SolveBudget::kThorough;
@@ -165,7 +228,9 @@ void check_settings(const SolveSettings& s) {
 }
 
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
-  cmd.add_option("--guess", guess, "Starting point: default (the scenario's) or random");
+  cmd.add_option("--guess", guess,
+                 "Starting point: default (the scenario's), random, or FILE: the result.json of an "
+                 "earlier solve of this scenario (its \"solution\" vector)");
   cmd.add_option("--starts", starts, starts_help);
   cmd.add_option("--threads", threads, "PSO evaluation threads (0 = all cores; default 1)");
   cmd.add_option("--budget", budget,
@@ -176,7 +241,13 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
 
 SolveSettings SharedSolveFlags::settings() const {
   SolveSettings s;
-  s.guess = parse_guess(guess, "--guess");
+  if (guess == "default" || guess == "random") {
+    s.guess = parse_guess(guess, "--guess");
+  } else if (guess.empty()) {
+    throw UsageError("--guess must be default, random or a result.json file, got ''");
+  } else {
+    s.guess_file = guess;  // read and checked against the problem by run_solve
+  }
   s.budget = parse_budget(budget, "--budget");
   s.threads = threads;
   s.starts = starts;
@@ -287,6 +358,23 @@ bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult&
   return b.cycle.max_closure_ratio < a.cycle.max_closure_ratio;
 }
 
+// A warm start never ends below its guess file: if the guess is a feasible cycle on the exact model
+// with a higher gain than the (usable) result, the result becomes the guess.
+void keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
+                          ClosedCycleSolveResult& result) {
+  if (!is_usable(result.solve.status)) return;
+  const CycleAnalysis g = analyze_cycle(ocp, run.problem.controls, run.problem.steps,
+                                        run.problem.guess);  // on the exact model
+  if (!g.feasible) return;
+  if (result.cycle.feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return;
+  result.solve.solution = run.problem.guess;
+  result.solve.objective = ocp.model().objective == CycleObjective::kClimbRate
+                               ? -g.climb_rate_mps
+                               : -g.altitude_gain_m;
+  result.cycle = g;
+  result.solve.message += " (kept the --guess cycle: better than the solve's result)";
+}
+
 }  // namespace
 
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
@@ -305,6 +393,9 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   if (backends::is_nlp_solver(settings.solver)) {
     run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
+  if (!settings.guess_file.empty()) {
+    run.problem.guess = read_guess_file(settings.guess_file, run.problem);
+  }
 
   long cost_evals = 0, grad_evals = 0;
   int iterations = 0;
@@ -312,7 +403,10 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   for (int k = 0; k < settings.starts; ++k) {
     SolveSettings s = settings;
     s.seed = settings.seed + static_cast<std::uint64_t>(k);
-    if (k > 0) s.guess = CycleGuessKind::kRandom;
+    if (k > 0) {
+      s.guess = CycleGuessKind::kRandom;
+      s.guess_file.clear();
+    }
     const std::string start_label =
         settings.starts > 1 ? fmt::format("{} start {}/{}", label, k + 1, settings.starts) : label;
     ProgressLine progress(start_label);
@@ -321,11 +415,11 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     if (result.solve.status == SolverStatus::kInvalidOptions) {
       throw NumericalError("the solver rejected its options: " + result.solve.message);
     }
+    if (k == 0 && !s.guess_file.empty()) keep_guess_if_better(run, *ocp, result);
     const SolverResult& r = result.solve;
-    run.starts.push_back({s.seed, to_string(s.guess), to_string(r.status),
-                          is_usable(r.status) && result.cycle.feasible,
-                          result.cycle.altitude_gain_m, result.cycle.max_closure_ratio,
-                          r.wall_time_s});
+    run.starts.push_back(
+        {s.seed, guess_label(s), to_string(r.status), is_usable(r.status) && result.cycle.feasible,
+         result.cycle.altitude_gain_m, result.cycle.max_closure_ratio, r.wall_time_s});
     cost_evals += r.cost_evals;
     grad_evals += r.grad_evals;
     iterations += r.iterations;
@@ -358,7 +452,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["source"] = run.scenario.source;
   j["solver"] = settings.solver;
   j["seed"] = settings.seed;
-  j["guess"] = to_string(settings.guess);
+  j["guess"] = guess_label(settings);
   j["budget"] = to_string(settings.budget);
   j["threads"] = settings.threads;
   j["status"] = to_string(r.status);

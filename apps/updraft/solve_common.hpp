@@ -28,17 +28,23 @@ struct SolveSettings {
   std::string solver = "hybrid";
   std::uint64_t seed = 1;
   CycleGuessKind guess = CycleGuessKind::kDefault;
+  // Non-empty: the first start's guess is the "solution" of this result.json (of an earlier
+  // `updraft solve`) instead of the scenario's guess; guess is then kDefault. That start keeps the
+  // guess itself if it is a feasible cycle better than the solve's (usable) result, so a warm start
+  // never ends below its guess.
+  std::string guess_file;
   int threads = 1;
   SolveBudget budget = SolveBudget::kDefault;
   double max_time_s = std::numeric_limits<double>::infinity();  // per start
   // Multi-start: start k = 0..starts-1 uses seed + k; with guess = kDefault start 0 is the
-  // scenario's guess and the others random guesses, with kRandom all are random. The best
+  // scenario's guess (or guess_file's solution) and the others random guesses, with kRandom all
+  // are random. The best
   // feasible start is kept (else the one closest to closure). >= 1.
   int starts = 1;
 };
 
-// The flags `solve` and `bench` share, as typed: --guess, --budget, --threads, --starts,
-// --max-time.
+// The flags `solve` and `bench` share, as typed: --guess (default, random or the path of a
+// result.json), --budget, --threads, --starts, --max-time.
 struct SharedSolveFlags {
   std::string guess = "default";
   std::string budget = "default";
@@ -62,6 +68,14 @@ void check_solver_name(const std::string& name, const std::string& what);
 // overflow).
 std::uint64_t parse_seed(const std::string& text, const std::string& what);
 CycleGuessKind parse_guess(const std::string& text, const std::string& what);
+// "default", "random" or the guess file's path, as recorded in result.json's "guess".
+std::string guess_label(const SolveSettings& settings);
+// The "solution" array of the result.json at `path` (written by `updraft solve`) as a starting
+// point for `problem`: exactly the problem's number of decision variables, all finite, each within
+// its bound (values outside by at most 1e-6 of the bound width, at least 1e-6, are clipped onto
+// it). Only the size is compared, not the scenario id, so a result of a variant of the scenario
+// (same controls) is accepted. Throws UsageError naming the file and what is wrong.
+Vector read_guess_file(const std::string& path, const ScenarioProblem& problem);
 SolveBudget parse_budget(const std::string& text, const std::string& what);
 std::string to_string(SolveBudget budget);
 // Checks threads >= 0, starts >= 1 and max_time_s > 0 (finite or +inf); throws UsageError.
@@ -78,7 +92,7 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& settings);
 // One start of a multi-start.
 struct StartOutcome {
   std::uint64_t seed = 0;
-  std::string guess;  // "default" or "random"
+  std::string guess;  // "default", "random" or the guess file
   std::string status;
   bool feasible = false;
   double altitude_gain_m = 0.0;

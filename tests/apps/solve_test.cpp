@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "apps/app_run.hpp"
@@ -192,6 +193,86 @@ TEST(SolveCommand, MultiStartKeepsTheBestStart) {
   EXPECT_NEAR(j["wall_time_s"].get<double>(), time_sum, 1e-9);
 }
 
+// --guess FILE: a warm start from the result.json of an earlier solve of the same scenario keeps
+// its cycle (feasible, no lower gain) and records the file as the guess; with --starts the other
+// starts are random.
+TEST(SolveCommand, GuessFileWarmStartKeepsTheCycle) {
+  ScratchDir dir("solve");
+  const RunResult first =
+      run_updraft({"solve", "S2", "--solver", "nlopt:slsqp", "--out", "first"}, dir.path());
+  ASSERT_EQ(first.code, 0) << first.err;
+  const auto a = nlohmann::json::parse(read_text(dir.path() / "first" / "result.json"));
+  ASSERT_TRUE(a["feasible"].get<bool>()) << a["violation"];
+  const std::string guess = (dir.path() / "first" / "result.json").string();
+  for (const char* solver : {"nlopt:slsqp", "ipopt"}) {
+    SCOPED_TRACE(solver);
+    const std::string out = std::string("warm-") + (solver[0] == 'i' ? "ipopt" : "slsqp");
+    const RunResult r = run_updraft(
+        {"solve", "S2", "--solver", solver, "--guess", guess, "--budget", "small", "--out", out},
+        dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(guess + " guess"), std::string::npos) << r.out;
+    const auto b = nlohmann::json::parse(read_text(dir.path() / out / "result.json"));
+    EXPECT_EQ(b["scenario"], "S2");
+    EXPECT_EQ(b["guess"], guess);
+    EXPECT_TRUE(b["feasible"].get<bool>()) << b["violation"];
+    EXPECT_GE(b["altitude_gain_m"].get<double>(), a["altitude_gain_m"].get<double>() - 1e-6);
+  }
+  const RunResult multi = run_updraft({"solve", "S2", "--solver", "ds", "--guess", guess,
+                                       "--starts", "2", "--budget", "small", "--out", "multi"},
+                                      dir.path());
+  ASSERT_EQ(multi.code, 0) << multi.err;
+  const auto m = nlohmann::json::parse(read_text(dir.path() / "multi" / "result.json"));
+  ASSERT_EQ(m["start_outcomes"].size(), 2u);
+  EXPECT_EQ(m["start_outcomes"][0]["guess"], guess);
+  EXPECT_EQ(m["start_outcomes"][1]["guess"], "random");
+}
+
+// A bad guess file: one line naming the file and what is wrong, exit 2, nothing written.
+TEST(SolveCommand, BadGuessFileExitsTwoNamingTheFile) {
+  ScratchDir dir("solve");
+  const ScenarioProblem p = build_problem(load_scenario("S2"));
+  auto numbers = [](const Vector& v) {
+    std::string s;
+    for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + nlohmann::json(v[i]).dump();
+    return s;
+  };
+  Vector too_fast = p.guess;
+  too_fast[1] = 100.0;  // V0 above its 30 m/s bound
+  std::string with_null = numbers(p.guess);
+  with_null.replace(0, with_null.find(','), "null");
+  struct Case {
+    std::string name;
+    std::string text;  // file contents; empty: no file
+    std::string fragment;
+  };
+  const std::vector<Case> cases = {
+      {"missing.json", "", "no such file"},
+      {"short.json", R"({"scenario": "S2", "solution": [1.0, 2.0, 3.0]})",
+       "\"solution\" has 3 numbers, this scenario has " + std::to_string(p.guess.size())},
+      {"s1.json", "{\"solution\": [" + numbers(build_problem(load_scenario("S1")).guess) + "]}",
+       "decision variables"},
+      {"null.json", "{\"solution\": [" + with_null + "]}", "is null, not a finite number"},
+      {"inf.json",
+       "{\"solution\": [1e999" + numbers(p.guess).substr(numbers(p.guess).find(',')) + "]}",
+       "not finite"},
+      {"string.json", "{\"solution\": \"31.12\"}", "not an array"},
+      {"nosolution.json", R"({"scenario": "S2"})", "has no \"solution\""},
+      {"bounds.json", "{\"solution\": [" + numbers(too_fast) + "]}", "outside its bounds"},
+      {"trajectory.csv", "t,x,y,h\n0,0,0,50\n", "not a JSON result file"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    if (!c.text.empty()) std::ofstream(dir.path() / c.name) << c.text;
+    const RunResult r = run_updraft(
+        {"solve", "S2", "--solver", "ds", "--budget", "small", "--guess", c.name, "--out", "res"},
+        dir.path());
+    expect_usage_error(r, "--guess " + c.name + ": ");
+    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir.path() / "res"));
+  }
+}
+
 TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
   ScratchDir dir("solve");
   const std::vector<std::string> base = {"solve", "S1", "--out", "res"};  // all fail before solving
@@ -208,7 +289,8 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "ds", "--seed", "1.5"}, "got '1.5'"},
       {{"--solver", "ds", "--seed", "abc"}, "got 'abc'"},
       {{"--solver", "ds", "--seed", "18446744073709551616"}, "below 2^64"},
-      {{"--solver", "ds", "--guess", "best"}, "--guess must be default or random, got 'best'"},
+      {{"--solver", "ds", "--guess", "best"}, "--guess best: no such file"},
+      {{"--solver", "ds", "--guess", ""}, "--guess must be default, random or a result.json"},
       {{"--solver", "ds", "--budget", "huge"}, "--budget must be default, thorough or small"},
       {{"--solver", "ds", "--threads", "-1"}, "--threads must be >= 0"},
       {{"--solver", "ds", "--max-time", "nan"}, "max-time"},
