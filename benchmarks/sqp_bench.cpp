@@ -159,10 +159,12 @@ void BM_Rollout200(benchmark::State& st) {
 }
 BENCHMARK(BM_Rollout200)->Unit(benchmark::kMicrosecond);
 
-// One SQP iteration at N = 200 (Newton step + line search), always from the same plan.
+// One SQP iteration at N = 200 (Newton step + line search), always from the same plan; Arg =
+// SqpOptions::threads (2: the stage derivatives' forward sweeps in a worker thread).
 void BM_SqpIteration(benchmark::State& st) {
   auto& f = fixture();
   sqp::SqpOptions o;
+  o.threads = static_cast<int>(st.range(0));
   sqp::RiccatiSqp<8, 2> s(*f.problem, o);
   for (auto _ : st) {
     st.PauseTiming();
@@ -175,17 +177,19 @@ void BM_SqpIteration(benchmark::State& st) {
     st.counters["rollouts"] = r.cost_evaluations;
   }
 }
-BENCHMARK(BM_SqpIteration)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SqpIteration)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // The Newton step alone (derivatives + Riccati), and the Riccati sweeps alone.
 void BM_NewtonStep(benchmark::State& st) {
   auto& f = fixture();
-  sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
+  sqp::SqpOptions o;
+  o.threads = static_cast<int>(st.range(0));
+  sqp::RiccatiSqp<8, 2> s(*f.problem, o);
   for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
   s.rollout();
   for (auto _ : st) benchmark::DoNotOptimize(s.compute_newton_step());
 }
-BENCHMARK(BM_NewtonStep)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_NewtonStep)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_RiccatiOnly200(benchmark::State& st) {
   auto& f = fixture();

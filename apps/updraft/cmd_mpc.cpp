@@ -1,7 +1,7 @@
-// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--out DIR]: the receding-horizon
-// Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set perturbs the PLANT only
-// (the controller keeps the scenario's model). Writes DIR/trajectory.csv and DIR/summary.json
-// (default DIR = out/<id>-mpc).
+// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--out DIR]: the
+// receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
+// perturbs the PLANT only (the controller keeps the scenario's model). Writes DIR/trajectory.csv
+// and DIR/summary.json (default DIR = out/<id>-mpc).
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
 // wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
@@ -99,6 +99,7 @@ struct MpcCliOptions {
   std::vector<std::string> settings;
   std::string out;
   int substeps = 4;
+  int threads = 1;
 };
 
 int mpc(const MpcCliOptions& opt) {
@@ -120,12 +121,14 @@ int mpc(const MpcCliOptions& opt) {
   }
   sqp::MpcOptions mo;
   mo.plant_substeps = opt.substeps;
+  mo.sqp.threads = opt.threads;
   const std::string out = opt.out.empty() ? "out/" + scenario.id + "-mpc" : opt.out;
   OutputTransaction files(out);  // validates nothing yet; commit() reports a bad directory
   const sqp::ClosedLoopResult r = sqp::run_closed_loop(scenario, plant, duration, mo);
   for (const auto& s : r.samples)
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
+  summary["threads"] = opt.threads;
   summary["plant_settings"] = opt.settings;
   summary["files"] = {"trajectory.csv", "summary.json"};
   files.add("trajectory.csv", closed_loop_csv(r));
@@ -156,6 +159,10 @@ void add_mpc_command(CLI::App& app, Runner& run) {
       ->take_all();
   cmd->add_option("--plant-substeps", opt->substeps, "RK4 sub-steps of the plant per update")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--threads", opt->threads,
+                  "SQP threads: 1, or 2 (a worker computes the stage derivatives' forward sweeps "
+                  "ahead of the backward sweep; same result)")
+      ->check(CLI::Range(1, 2));
   cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)");
   cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });
 }

@@ -122,14 +122,28 @@ void GliderStepModel::step_hessian(const GliderState6& x, const GliderControl2& 
     step_hessian_hyperdual(x, u, lambda, x_next, a, b, hessian);
     return;
   }
-  // Forward: stage points, their derivatives and the step Jacobian.
+  Forward f;
+  step_forward(x, u, f);
+  step_hessian_from(f, lambda, x_next, a, b, hessian);
+}
+
+void GliderStepModel::step_forward(const GliderState6& x, const GliderControl2& u,
+                                   Forward& f) const {
+  if (substeps_ > kMaxAnalyticSubsteps) {
+    throw std::logic_error("GliderStepModel::step_forward: substeps > kMaxAnalyticSubsteps");
+  }
+  rk4_forward(glider_, wind_, dt_ / substeps_, substeps_, x, u, f.points, f.point_sensitivity,
+              f.x_next, f.step_jacobian);
+}
+
+void GliderStepModel::step_hessian_from(const Forward& f, const GliderState6& lambda,
+                                        GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
+                                        Eigen::Matrix<double, 6, 2>& b,
+                                        Eigen::Matrix<double, 8, 8>& hessian) const {
   const double h = dt_ / substeps_;
-  GliderPointDerivatives pts[kMaxStages];
-  Mat68 dz[kMaxStages];
-  Mat68 dxn;
-  rk4_forward(glider_, wind_, h, substeps_, x, u, pts, dz, x_next, dxn);
-  a = dxn.leftCols<6>();
-  b = dxn.rightCols<2>();
+  x_next = f.x_next;
+  a = f.step_jacobian.leftCols<6>();
+  b = f.step_jacobian.rightCols<2>();
   // Reverse (second-order adjoint): nu_s = d(lambda' x_next)/dk_s; stage s contributes
   // dZ_s' [nu_s' d2f(Z_s)] dZ_s with dZ_s = d[X_s; u]/d[x; u].
   constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
@@ -148,13 +162,13 @@ void GliderStepModel::step_hessian(const GliderState6& x, const GliderControl2& 
       const int idx = 4 * n + s;
       nu = (h * kB[s]) * lam;
       if (s < 3) nu += (h * kC[s + 1]) * xi;
-      const GliderPointDerivatives& p = pts[idx];
+      const GliderPointDerivatives& p = f.points[idx];
       p.hessian(nu, hs);
       h88 = hs.bottomRightCorner<8, 8>();
       if (idx == 0) {
         acc += h88;
       } else {
-        dzf.topRows<6>() = dz[idx];
+        dzf.topRows<6>() = f.point_sensitivity[idx];
         dzt = dzf.transpose();
         t88.noalias() = h88.lazyProduct(dzf);
         acc.noalias() += dzt.lazyProduct(t88);
@@ -332,6 +346,14 @@ void SoaringStageProblem::dynamics_hessian(int, const VectorX& z, const VectorU&
   Eigen::Matrix<double, 6, 2> bx;
   Eigen::Matrix<double, 8, 8> h;
   model_.step_hessian(z.head<6>(), u, lambda.head<6>(), xn, ax, bx, h);
+  augment(xn, ax, bx, h, u, z_next, a, b, hxx, hux, huu);
+}
+
+void SoaringStageProblem::augment(const GliderState6& xn, const Eigen::Matrix<double, 6, 6>& ax,
+                                  const Eigen::Matrix<double, 6, 2>& bx,
+                                  const Eigen::Matrix<double, 8, 8>& h, const VectorU& u,
+                                  VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
+                                  MatrixUX& hux, MatrixUU& huu) {
   z_next.head<6>() = xn;
   z_next.tail<2>() = u;
   a.setZero();
@@ -343,6 +365,38 @@ void SoaringStageProblem::dynamics_hessian(int, const VectorX& z, const VectorU&
   hux.setZero();
   hux.leftCols<6>() = h.block<2, 6>(6, 0);
   huu = h.block<2, 2>(6, 6);
+}
+
+namespace {
+struct SoaringStageWorkspace : StageWorkspace {
+  GliderStepModel::Forward forward;
+  GliderControl2 u = GliderControl2::Zero();
+};
+}  // namespace
+
+std::unique_ptr<StageWorkspace> SoaringStageProblem::make_stage_workspace() const {
+  if (model_.substeps() > GliderStepModel::kMaxAnalyticSubsteps) return nullptr;
+  return std::make_unique<SoaringStageWorkspace>();
+}
+
+void SoaringStageProblem::dynamics_forward(int, const VectorX& z, const VectorU& u,
+                                           StageWorkspace& w) const {
+  auto& ws = static_cast<SoaringStageWorkspace&>(w);
+  model_.step_forward(z.head<6>(), u, ws.forward);
+  ws.u = u;
+}
+
+void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w,
+                                                const VectorX& lambda, VectorX& z_next,
+                                                MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
+                                                MatrixUX& hux, MatrixUU& huu) const {
+  const auto& ws = static_cast<const SoaringStageWorkspace&>(w);
+  GliderState6 xn;
+  Eigen::Matrix<double, 6, 6> ax;
+  Eigen::Matrix<double, 6, 2> bx;
+  Eigen::Matrix<double, 8, 8> h;
+  model_.step_hessian_from(ws.forward, lambda.head<6>(), xn, ax, bx, h);
+  augment(xn, ax, bx, h, ws.u, z_next, a, b, hxx, hux, huu);
 }
 
 double SoaringStageProblem::stage_cost(int i, const VectorX& z, const VectorU& u) const {

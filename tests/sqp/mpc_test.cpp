@@ -61,6 +61,42 @@ TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
+// threads = 2 (forward sweeps in a worker) gives the single-threaded iterates to the last bit and
+// allocates nothing inside the iterations either.
+TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
+  const Scenario s = load_scenario("M1");
+  auto pr = make_soaring_problem(s);
+  SqpOptions one, two;
+  two.threads = 2;
+  RiccatiSqp<8, 2> a(*pr, one), b(*pr, two);
+  EXPECT_FALSE(a.parallel());
+  ASSERT_TRUE(b.parallel());
+  for (int i = 0; i < a.horizon(); ++i) {
+    a.controls()[i] << 0.3 * std::sin(0.05 * i), 1.0;
+    b.controls()[i] = a.controls()[i];
+  }
+  a.rollout();
+  b.rollout();
+  SqpResult ra, rb;
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 5; ++k) {
+    a.iterate(ra);
+    b.iterate(rb);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(a.cost(), b.cost());
+  for (int i = 0; i < a.horizon(); ++i) {
+    EXPECT_EQ(a.controls()[i], b.controls()[i]) << "stage " << i;
+    EXPECT_EQ(a.du()[i], b.du()[i]) << "stage " << i;
+  }
+  EXPECT_EQ(ra.regularization, rb.regularization);
+  SqpOptions bad;
+  bad.threads = 3;
+  EXPECT_THROW((RiccatiSqp<8, 2>(*pr, bad)), std::invalid_argument);
+}
+
 // evaluate_cost() after a change of the barrier weight equals a fresh rollout (same states), to
 // the last bit, and falls back to a rollout when the stored states are incomplete.
 TEST(RiccatiSqp, EvaluateCostMatchesRolloutAfterBarrierWeightChange) {

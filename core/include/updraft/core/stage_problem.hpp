@@ -15,8 +15,16 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <memory>
 
 namespace updraft {
+
+// Per-stage scratch of a problem's two-phase second derivatives (see StageProblem); each
+// problem derives its own.
+class StageWorkspace {
+ public:
+  virtual ~StageWorkspace() = default;
+};
 
 template <int Nx, int Nu>
 class StageProblem {
@@ -48,6 +56,22 @@ class StageProblem {
   virtual void dynamics_hessian(int i, const VectorX& x, const VectorU& u,
                                 const VectorX& lambda, VectorX& x_next, MatrixXX& a, MatrixXU& b,
                                 MatrixXX& hxx, MatrixUX& hux, MatrixUU& huu) const = 0;
+
+  // Optional two-phase dynamics_hessian(), for solvers that compute the lambda-free part (for an
+  // RK4 step: the forward sweep over its stage points) of every stage ahead of the backward
+  // co-state sweep, e.g. in another thread:
+  //   dynamics_forward(i, x, u, w); dynamics_hessian_from(i, w, lambda, ...)
+  // gives what dynamics_hessian(i, x, u, lambda, ...) gives, to the last bit. A problem that
+  // supports it returns a workspace (one per stage, owned by the solver, made before solving)
+  // from make_stage_workspace(); the default returns nullptr and the two calls are never made.
+  // dynamics_forward() writes only into w, so calls for different stages may run concurrently.
+  virtual std::unique_ptr<StageWorkspace> make_stage_workspace() const { return nullptr; }
+  virtual void dynamics_forward(int /*i*/, const VectorX& /*x*/, const VectorU& /*u*/,
+                                StageWorkspace& /*w*/) const {}
+  virtual void dynamics_hessian_from(int /*i*/, const StageWorkspace& /*w*/,
+                                     const VectorX& /*lambda*/, VectorX& /*x_next*/,
+                                     MatrixXX& /*a*/, MatrixXU& /*b*/, MatrixXX& /*hxx*/,
+                                     MatrixUX& /*hux*/, MatrixUU& /*huu*/) const {}
 
   // l_i(x, u), i = 0 .. N-1; +inf outside the domain of a boundary function.
   virtual double stage_cost(int i, const VectorX& x, const VectorU& u) const = 0;

@@ -86,12 +86,27 @@ class GliderStepModel {
   void step_hessian(const GliderState6& x, const GliderControl2& u, const GliderState6& lambda,
                     GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                     Eigen::Matrix<double, 6, 2>& b, Eigen::Matrix<double, 8, 8>& hessian) const;
+  // step_hessian in two phases: the lambda-free forward sweep (the RK4 stage points with their
+  // derivatives and sensitivities) and the second-order adjoint that needs lambda.
+  // step_hessian(x, u, lambda, ...) == step_forward(x, u, f); step_hessian_from(f, lambda, ...)
+  // to the last bit. Analytic path only: requires substeps <= kMaxAnalyticSubsteps.
+  struct Forward;
+  void step_forward(const GliderState6& x, const GliderControl2& u, Forward& f) const;
+  void step_hessian_from(const Forward& f, const GliderState6& lambda, GliderState6& x_next,
+                         Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
+                         Eigen::Matrix<double, 8, 8>& hessian) const;
   // The same by one HyperDual<8> pass over the whole step (reference for tests; ~30x slower).
   void step_hessian_hyperdual(const GliderState6& x, const GliderControl2& u,
                               const GliderState6& lambda, GliderState6& x_next,
                               Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
                               Eigen::Matrix<double, 8, 8>& hessian) const;
   static constexpr int kMaxAnalyticSubsteps = 4;
+  struct Forward {
+    GliderPointDerivatives points[4 * kMaxAnalyticSubsteps];
+    Eigen::Matrix<double, 6, 8> point_sensitivity[4 * kMaxAnalyticSubsteps];  // dX_s / d[x, u]
+    GliderState6 x_next;
+    Eigen::Matrix<double, 6, 8> step_jacobian;  // [A B]
+  };
 
  private:
   GliderParameters glider_;
@@ -153,6 +168,14 @@ class SoaringStageProblem : public StageProblem<8, 2> {
   void dynamics_hessian(int i, const VectorX& x, const VectorU& u, const VectorX& lambda,
                         VectorX& x_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx, MatrixUX& hux,
                         MatrixUU& huu) const override;
+  // Two-phase Hessian (GliderStepModel::step_forward / step_hessian_from); a workspace only when
+  // the step model's analytic path applies (substeps <= kMaxAnalyticSubsteps), else nullptr.
+  std::unique_ptr<StageWorkspace> make_stage_workspace() const override;
+  void dynamics_forward(int i, const VectorX& x, const VectorU& u,
+                        StageWorkspace& w) const override;
+  void dynamics_hessian_from(int i, const StageWorkspace& w, const VectorX& lambda,
+                             VectorX& x_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
+                             MatrixUX& hux, MatrixUU& huu) const override;
   double stage_cost(int i, const VectorX& x, const VectorU& u) const override;
   double stage_cost_derivatives(int i, const VectorX& x, const VectorU& u, VectorX& lx,
                                 VectorU& lu, MatrixXX& lxx, MatrixUX& lux,
@@ -161,6 +184,12 @@ class SoaringStageProblem : public StageProblem<8, 2> {
   double terminal_cost_derivatives(const VectorX& x, VectorX& lx, MatrixXX& lxx) const override;
 
  private:
+  // The augmented-state blocks of z = [x; u_prev] from the step's value, Jacobian and Hessian.
+  static void augment(const GliderState6& xn, const Eigen::Matrix<double, 6, 6>& ax,
+                      const Eigen::Matrix<double, 6, 2>& bx, const Eigen::Matrix<double, 8, 8>& h,
+                      const VectorU& u, VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
+                      MatrixUX& hux, MatrixUU& huu);
+
   // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain.
   double state_cost(const VectorX& z, VectorX* g, MatrixXX* h) const;
 

@@ -17,16 +17,23 @@
 // problem's cost as an interior-point boundary function returning +inf outside its domain, so
 // the line search keeps every accepted iterate strictly feasible.
 //
-// Memory: every per-node workspace is allocated in the constructor; set_initial_state(),
-// iterate() and solve() do not allocate (tested by counting malloc calls).
-// Thread safety: one RiccatiSqp per thread; the problem may be shared if nobody mutates it.
+// Memory: every per-node workspace (and the worker thread of SqpOptions::threads = 2) is made in
+// the constructor; set_initial_state(), iterate() and solve() do not allocate (tested by counting
+// malloc calls).
+// Thread safety: one RiccatiSqp per thread; the problem may be shared if nobody mutates it. Not
+// copyable or movable (its worker refers to it).
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "updraft/core/stage_problem.hpp"
@@ -47,6 +54,11 @@ struct SqpOptions {
   double regularization_min = 1e-4;
   double regularization_factor = 10.0;
   int max_regularization_sweeps = 20;
+  // 1 or 2. With 2, and a problem offering the two-phase Hessian (StageProblem::
+  // make_stage_workspace), one worker thread runs the lambda-free part of the stage second
+  // derivatives (dynamics_forward) ahead of the backward sweep while this thread finishes each
+  // stage; the result is the same to the last bit. Otherwise (or with 1) everything runs here.
+  int threads = 1;
 
   // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
   void validate() const {
@@ -70,6 +82,7 @@ struct SqpOptions {
       bad("regularization_factor", "finite and > 1", regularization_factor);
     if (max_regularization_sweeps < 1)
       bad("max_regularization_sweeps", ">= 1", max_regularization_sweeps);
+    if (threads != 1 && threads != 2) bad("threads", "1 or 2", threads);
   }
 };
 
@@ -139,7 +152,37 @@ class RiccatiSqp {
     active_.assign(n_, Mask::Constant(false));
     lq_.assign(n_, LqStage<Nx, Nu>());
     lq_orig_.assign(n_, LqStage<Nx, Nu>());
+    if (options_.threads == 2) {
+      workspaces_.reserve(n_);
+      for (int i = 0; i < n_; ++i) {
+        std::unique_ptr<StageWorkspace> w = problem.make_stage_workspace();
+        if (!w) break;
+        workspaces_.push_back(std::move(w));
+      }
+      if (static_cast<int>(workspaces_.size()) == n_) {
+        num_blocks_ = (n_ + kBlock - 1) / kBlock;
+        block_gradient_norm_.assign(num_blocks_, 0.0);
+        block_active_count_.assign(num_blocks_, 0);
+        claim_.store(static_cast<std::uint64_t>(num_blocks_), std::memory_order_release);  // none
+        worker_ = std::thread([this] { worker_loop(); });
+      } else {
+        workspaces_.clear();
+      }
+    }
   }
+  ~RiccatiSqp() {
+    if (worker_.joinable()) {
+      stop_.store(true, std::memory_order_release);
+      claim_.fetch_add(std::uint64_t{1} << 32, std::memory_order_acq_rel);  // wake the worker
+      claim_.notify_one();
+      worker_.join();
+    }
+  }
+  RiccatiSqp(const RiccatiSqp&) = delete;
+  RiccatiSqp& operator=(const RiccatiSqp&) = delete;
+
+  // True when the two-phase Hessian runs in a worker thread (threads = 2 and the problem has it).
+  bool parallel() const { return worker_.joinable(); }
 
   const SqpOptions& options() const { return options_; }
   int horizon() const { return n_; }
@@ -184,43 +227,21 @@ class RiccatiSqp {
   // non-finite data.
   bool compute_newton_step() {
     const Problem& pr = *problem_;
-    VectorX lx, xn;
-    MatrixXX lxx, hxx;
-    VectorU lu;
-    MatrixUX lux, hux;
-    MatrixUU luu, huu;
     terminal_.qx.setZero();
     pr.terminal_cost_derivatives(x_[n_], terminal_.qx, terminal_.q);
     p_[n_] = terminal_.qx;
     active_count_ = 0;
     double gnorm = 0.0;
-    const VectorU& lo = pr.control_lower();
-    const VectorU& hi = pr.control_upper();
-    const double eps = options_.bound_tolerance;
-    for (int i = n_ - 1; i >= 0; --i) {
-      LqStage<Nx, Nu>& st = lq_orig_[i];
-      pr.dynamics_hessian(i, x_[i], u_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
-      pr.stage_cost_derivatives(i, x_[i], u_[i], lx, lu, lxx, lux, luu);
-      st.q = lxx + hxx;
-      st.m = lux + hux;
-      st.r = luu + huu;
-      st.qx = lx;
-      st.qu = lu;
-      g_[i] = lu;
-      g_[i].noalias() += st.b.transpose() * p_[i + 1];
-      p_[i] = lx;
-      p_[i].noalias() += st.a.transpose() * p_[i + 1];
-      Mask act = Mask::Constant(false);
-      for (int j = 0; j < Nu; ++j) {
-        const double uj = u_[i](j), gj = g_[i](j);
-        act(j) = (uj >= hi(j) - eps && gj < 0.0) || (uj <= lo(j) + eps && gj > 0.0);
-        if (act(j)) {
-          ++active_count_;
-        } else {
-          gnorm = std::max(gnorm, std::abs(gj));
-        }
+    if (parallel()) {
+      run_blocks_in_parallel();
+      for (int k = 0; k < num_blocks_; ++k) {
+        gnorm = std::max(gnorm, block_gradient_norm_[k]);
+        active_count_ += block_active_count_[k];
       }
-      active_[i] = act;
+    } else {
+      for (int i = n_ - 1; i >= 0; --i) {
+        backward_stage(i, /*two_phase=*/false, gnorm, active_count_);
+      }
     }
     const double mu0 = mu_ / options_.regularization_factor;
     mu_ = riccati_.regularized_backward(lq_orig_, lq_, terminal_, active_, g_, mu0,
@@ -320,6 +341,131 @@ class RiccatiSqp {
     return std::isfinite(c) ? c : kInf;
   }
 
+  // Stage i of the backward sweep: the Lagrangian's Hessian blocks and the co-state with
+  // lambda = p_{i+1}, the reduced gradient, the active set of eq 124; folds the free
+  // components' |g| into gnorm and counts the active ones. With two_phase, the lambda-free part
+  // (dynamics_forward) of stage i has been run into its workspace.
+  void backward_stage(int i, bool two_phase, double& gnorm, int& active_count) {
+    const Problem& pr = *problem_;
+    VectorX lx, xn;
+    MatrixXX lxx, hxx;
+    VectorU lu;
+    MatrixUX lux, hux;
+    MatrixUU luu, huu;
+    LqStage<Nx, Nu>& st = lq_orig_[i];
+    if (two_phase) {
+      pr.dynamics_hessian_from(i, *workspaces_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
+    } else {
+      pr.dynamics_hessian(i, x_[i], u_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
+    }
+    pr.stage_cost_derivatives(i, x_[i], u_[i], lx, lu, lxx, lux, luu);
+    st.q = lxx + hxx;
+    st.m = lux + hux;
+    st.r = luu + huu;
+    st.qx = lx;
+    st.qu = lu;
+    g_[i] = lu;
+    g_[i].noalias() += st.b.transpose() * p_[i + 1];
+    p_[i] = lx;
+    p_[i].noalias() += st.a.transpose() * p_[i + 1];
+    const VectorU& lo = pr.control_lower();
+    const VectorU& hi = pr.control_upper();
+    const double eps = options_.bound_tolerance;
+    Mask act = Mask::Constant(false);
+    for (int j = 0; j < Nu; ++j) {
+      const double uj = u_[i](j), gj = g_[i](j);
+      act(j) = (uj >= hi(j) - eps && gj < 0.0) || (uj <= lo(j) + eps && gj > 0.0);
+      if (act(j)) {
+        ++active_count;
+      } else {
+        gnorm = std::max(gnorm, std::abs(gj));
+      }
+    }
+    active_[i] = act;
+  }
+
+  // The backward sweep on two threads. The stages form blocks of kBlock from the end (block k:
+  // stages n-1-k*kBlock down to ...). A thread claims the next block, runs the lambda-free part
+  // of its stages, waits until the blocks before it are swept (p at the block's end is then
+  // known), sweeps it and claims again. So each block's forward data stay in the cache of the
+  // thread that sweeps it, and while one thread sweeps block k the other prepares block k + 1.
+  // If the worker is late the main thread simply takes every block. claim_ packs
+  // (generation << 32 | next block), swept_ (generation << 32 | blocks swept); x_, u_ are only
+  // read meanwhile, and every stage is computed exactly as in the single-threaded sweep.
+  static constexpr int kBlock = 10;
+  static constexpr std::uint64_t kLowMask = 0xffffffffu;
+  static void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  // Claims and runs blocks of the generation in v's high bits until none is left.
+  void run_blocks(std::uint64_t v) {
+    const std::uint64_t gen = v >> 32;
+    while (static_cast<int>(v & kLowMask) < num_blocks_ && (v >> 32) == gen) {
+      if (!claim_.compare_exchange_weak(v, v + 1, std::memory_order_acq_rel,
+                                        std::memory_order_acquire)) {
+        continue;
+      }
+      const int k = static_cast<int>(v & kLowMask);
+      const int hi = n_ - 1 - k * kBlock, lo = std::max(0, hi - kBlock + 1);
+      for (int i = hi; i >= lo; --i) problem_->dynamics_forward(i, x_[i], u_[i], *workspaces_[i]);
+      const std::uint64_t ready = (gen << 32) | static_cast<std::uint64_t>(k);
+      for (int spins = 0; swept_.load(std::memory_order_acquire) != ready; ++spins) {
+        if (spins < 4096) {
+          cpu_relax();
+        } else {
+          std::this_thread::yield();
+        }
+      }
+      double gnorm = 0.0;
+      int active = 0;
+      for (int i = hi; i >= lo; --i) backward_stage(i, /*two_phase=*/true, gnorm, active);
+      block_gradient_norm_[k] = gnorm;
+      block_active_count_[k] = active;
+      swept_.store(ready + 1, std::memory_order_release);
+      v = claim_.load(std::memory_order_acquire);
+    }
+  }
+  void run_blocks_in_parallel() {
+    ++generation_;
+    const std::uint64_t start = static_cast<std::uint64_t>(generation_) << 32;
+    swept_.store(start, std::memory_order_release);
+    claim_.store(start, std::memory_order_release);
+    claim_.notify_one();
+    run_blocks(start);
+    const std::uint64_t all = start | static_cast<std::uint64_t>(num_blocks_);
+    for (int spins = 0; swept_.load(std::memory_order_acquire) != all; ++spins) {
+      if (spins < 4096) {
+        cpu_relax();
+      } else {
+        std::this_thread::yield();
+      }
+    }
+  }
+  // Between Newton steps the worker spins for up to kWorkerSpin (a rollout and a Riccati sweep
+  // take less), so that it is running when the next step's blocks appear, then sleeps.
+  static constexpr std::chrono::microseconds kWorkerSpin{1000};
+  void worker_loop() {
+    std::uint64_t v = claim_.load(std::memory_order_acquire);
+    while (!stop_.load(std::memory_order_acquire)) {
+      if (static_cast<int>(v & kLowMask) < num_blocks_) {
+        run_blocks(v);
+        v = claim_.load(std::memory_order_acquire);
+        continue;
+      }
+      const auto spin_end = std::chrono::steady_clock::now() + kWorkerSpin;
+      bool changed = false;
+      for (int k = 1; !changed; ++k) {
+        cpu_relax();
+        changed = claim_.load(std::memory_order_acquire) != v;
+        if (k % 256 == 0 && std::chrono::steady_clock::now() > spin_end) break;
+      }
+      if (!changed) claim_.wait(v, std::memory_order_acquire);  // the next generation or stop
+      v = claim_.load(std::memory_order_acquire);
+    }
+  }
+
   const Problem* problem_;
   SqpOptions options_;
   RiccatiRecursion<Nx, Nu> riccati_;
@@ -333,6 +479,14 @@ class RiccatiSqp {
   double gradient_norm_ = 0.0, step_norm_ = 0.0;
   int active_count_ = 0, sweeps_ = 0;
   double mu_ = 0.0;
+  std::vector<std::unique_ptr<StageWorkspace>> workspaces_;
+  int num_blocks_ = 0;
+  std::vector<double> block_gradient_norm_;
+  std::vector<int> block_active_count_;
+  std::uint32_t generation_ = 0;
+  std::atomic<std::uint64_t> claim_{0}, swept_{0};
+  std::atomic<bool> stop_{false};
+  std::thread worker_;  // last: started after every other member exists
 };
 
 }  // namespace updraft::sqp
