@@ -46,7 +46,6 @@ namespace {
 
 using Mat68 = Eigen::Matrix<double, 6, 8>;
 using Mat88 = Eigen::Matrix<double, 8, 8>;
-constexpr int kMaxStages = 4 * GliderStepModel::kMaxAnalyticSubsteps;
 
 // RK4 over `substeps` steps of h with constant u, forward: every stage point's derivatives are
 // kept in pts (and its total derivative with respect to w = [x, u] in dz when dz != nullptr).
@@ -94,7 +93,7 @@ void GliderStepModel::step_jacobian(const GliderState6& x, const GliderControl2&
                                     GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                                     Eigen::Matrix<double, 6, 2>& b) const {
   if (substeps_ <= kMaxAnalyticSubsteps) {
-    GliderPointDerivatives pts[kMaxStages];
+    GliderPointDerivatives pts[GliderStepModel::kMaxStagePoints];
     Mat68 dxn;
     rk4_forward(glider_, wind_, dt_ / substeps_, substeps_, x, u, pts, nullptr, x_next, dxn);
     a = dxn.leftCols<6>();

@@ -101,9 +101,10 @@ class GliderStepModel {
                               Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
                               Eigen::Matrix<double, 8, 8>& hessian) const;
   static constexpr int kMaxAnalyticSubsteps = 4;
+  static constexpr int kMaxStagePoints = 4 * kMaxAnalyticSubsteps;  // RK4: four per substep
   struct Forward {
-    GliderPointDerivatives points[4 * kMaxAnalyticSubsteps];
-    Eigen::Matrix<double, 6, 8> point_sensitivity[4 * kMaxAnalyticSubsteps];  // dX_s / d[x, u]
+    GliderPointDerivatives points[kMaxStagePoints];
+    Eigen::Matrix<double, 6, 8> point_sensitivity[kMaxStagePoints];  // dX_s / d[x, u]
     GliderState6 x_next;
     Eigen::Matrix<double, 6, 8> step_jacobian;  // [A B]
   };

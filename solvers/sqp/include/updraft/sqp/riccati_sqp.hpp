@@ -399,6 +399,16 @@ class RiccatiSqp {
     __builtin_ia32_pause();
 #endif
   }
+  // Until swept_ == value: spins briefly (the other thread is finishing a block), then yields.
+  void wait_until_swept(std::uint64_t value) const {
+    for (int spins = 0; swept_.load(std::memory_order_acquire) != value; ++spins) {
+      if (spins < 4096) {
+        cpu_relax();
+      } else {
+        std::this_thread::yield();
+      }
+    }
+  }
   // Claims and runs blocks of the generation in v's high bits until none is left.
   void run_blocks(std::uint64_t v) {
     const std::uint64_t gen = v >> 32;
@@ -411,13 +421,7 @@ class RiccatiSqp {
       const int hi = n_ - 1 - k * kBlock, lo = std::max(0, hi - kBlock + 1);
       for (int i = hi; i >= lo; --i) problem_->dynamics_forward(i, x_[i], u_[i], *workspaces_[i]);
       const std::uint64_t ready = (gen << 32) | static_cast<std::uint64_t>(k);
-      for (int spins = 0; swept_.load(std::memory_order_acquire) != ready; ++spins) {
-        if (spins < 4096) {
-          cpu_relax();
-        } else {
-          std::this_thread::yield();
-        }
-      }
+      wait_until_swept(ready);
       double gnorm = 0.0;
       int active = 0;
       for (int i = hi; i >= lo; --i) backward_stage(i, /*two_phase=*/true, gnorm, active);
@@ -434,14 +438,7 @@ class RiccatiSqp {
     claim_.store(start, std::memory_order_release);
     claim_.notify_one();
     run_blocks(start);
-    const std::uint64_t all = start | static_cast<std::uint64_t>(num_blocks_);
-    for (int spins = 0; swept_.load(std::memory_order_acquire) != all; ++spins) {
-      if (spins < 4096) {
-        cpu_relax();
-      } else {
-        std::this_thread::yield();
-      }
-    }
+    wait_until_swept(start | static_cast<std::uint64_t>(num_blocks_));
   }
   // Between Newton steps the worker spins for up to kWorkerSpin (a rollout and a Riccati sweep
   // take less), so that it is running when the next step's blocks appear, then sleeps.
