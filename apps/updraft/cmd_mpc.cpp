@@ -83,6 +83,8 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const sqp::ClosedL
   j["max_barrier_weight"] = r.max_barrier_weight;
   j["unusable_updates"] = r.unusable_updates;
   j["no_descent_updates"] = r.no_descent_iterations;
+  j["line_search_rollouts"] = r.line_search_rollouts;
+  j["model_wind_smoothing_m"] = s.receding_horizon.model_wind_smoothing_m;
   if (!r.samples.empty()) {
     const auto& x = r.samples.back().x;
     j["final_state"] = {{"x_m", x(kX)}, {"y_m", x(kY)}, {"h_m", x(kH)}, {"V_mps", x(kV)},

@@ -248,11 +248,26 @@ void accumulate_hyperdual(const C& c, const Eigen::Vector3d& x, WindDerivatives&
   }
 }
 
-// The exact cosine thermal with exp(f rg^2) decay (smoothing 0), analytically: Wz = p(q) with
-// q = rg^2 quadratic in (x, y), so d_i Wz = p1 q_i, d_ij Wz = p2 q_i q_j + p1 q_ij and
+// smooth_positive_part(a, w) of autodiff.hpp and its first three derivatives in a (w > 0):
+// h = (w/16)(s+1)^3 (3-s), h1 = (s+1)^2 (2-s)/4, h2 = 3 (1-s^2)/(4w), h3 = -3s/(2w^2), s = a/w.
+struct BlendDerivatives {
+  double h0, h1, h2, h3;
+};
+BlendDerivatives smooth_positive_part_derivatives(double a, double w) {
+  if (a >= w) return {a, 1.0, 0.0, 0.0};
+  if (a <= -w) return {0.0, 0.0, 0.0, 0.0};
+  const double s = a / w, sp1 = s + 1.0;
+  return {(w / 16.0) * sp1 * sp1 * sp1 * (3.0 - s), 0.25 * sp1 * sp1 * (2.0 - s),
+          0.75 * (1.0 - s * s) / w, -1.5 * s / (w * w)};
+}
+
+// The cosine thermal with exp(f rg^2) decay, analytically: Wz = p(q) with q = rg^2 quadratic in
+// (x, y), so d_i Wz = p1 q_i, d_ij Wz = p2 q_i q_j + p1 q_ij and
 // d_ijk Wz = p3 q_i q_j q_k + p2 (q_ij q_k + q_ik q_j + q_jk q_i), pn the n-th derivative of p.
 // The branches are those of CosineThermal::accumulate (cos up to q = 2 rT^2, min(cos, 0) up to
-// 4 rT^2, 0 beyond).
+// 4 rT^2, 0 beyond); with smoothing, min(cos, 0) = -h(-cos) with h the blend above, whose chain
+// rule gives g1 = h1 c1, g2 = h1 c2 - h2 c1^2, g3 = h1 c3 - 3 h2 c1 c2 + h3 c1^3 (cn the
+// derivatives of cos(kq q) in q).
 void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, WindDerivatives& d) {
   const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
   const double kq = std::numbers::pi / (2.0 * rt2);
@@ -261,11 +276,19 @@ void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, WindDer
   double g0 = 0.0, g1 = 0.0, g2 = 0.0, g3 = 0.0;
   if (q < 4.0 * rt2) {
     const double cq = std::cos(kq * q), sq = std::sin(kq * q);  // one sincos
-    if (q < 2.0 * rt2 || -cq > 0.0) {
+    const double c1 = -kq * sq, c2 = -kq * kq * cq, c3 = kq * kq * kq * sq;
+    if (q < 2.0 * rt2 || (c.smoothing_m == 0.0 && -cq > 0.0)) {
       g0 = cq;
-      g1 = -kq * sq;
-      g2 = -kq * kq * cq;
-      g3 = kq * kq * kq * sq;
+      g1 = c1;
+      g2 = c2;
+      g3 = c3;
+    } else if (c.smoothing_m > 0.0) {
+      const double band = c.smoothing_m * std::numbers::pi * std::sqrt(3.0) / c.radius_m;
+      const BlendDerivatives h = smooth_positive_part_derivatives(-cq, band);
+      g0 = -h.h0;
+      g1 = h.h1 * c1;
+      g2 = h.h1 * c2 - h.h2 * c1 * c1;
+      g3 = h.h1 * c3 - 3.0 * h.h2 * c1 * c2 + h.h3 * c1 * c1 * c1;
     }
   }
   const double f = c.decay, dd = std::exp(f * q);
@@ -301,25 +324,32 @@ void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, WindDer
   }
 }
 
-// The exact wind gradient (smoothing 0), analytically: W = w(h) (cos chi, sin chi, 0) with w
-// quadratic inside [h_min, h_max] and constant outside (the branches of WindGradient::accumulate).
+// The wind gradient, analytically: W = w(h) (cos chi, sin chi, 0) with w = P(sc) + w_min, P the
+// quadratic profile and sc = h - h_min clamped to [0, span] (the branches of
+// WindGradient::accumulate), or with smoothing sc = h(s) - h(s - span), h the blend above. Then
+// w1 = P1 sc1, w2 = P1 sc2 + P2 sc1^2, w3 = P1 sc3 + 3 P2 sc1 sc2 (P3 = 0).
 void accumulate_gradient(const WindGradient& c, const Eigen::Vector3d& x, WindDerivatives& d) {
   const double span = c.h_max_m - c.h_min_m, wg = (c.w_max_mps - c.w_min_mps) / span;
   const double s = x(2) - c.h_min_m, a = c.shape;
-  double sc, ds;
-  if (s <= 0.0) {
-    sc = 0.0;
-    ds = 0.0;
+  double sc = 0.0, ds1 = 0.0, ds2 = 0.0, ds3 = 0.0;
+  if (c.smoothing_m > 0.0) {
+    const BlendDerivatives lo = smooth_positive_part_derivatives(s, c.smoothing_m);
+    const BlendDerivatives hi = smooth_positive_part_derivatives(s - span, c.smoothing_m);
+    sc = lo.h0 - hi.h0;
+    ds1 = lo.h1 - hi.h1;
+    ds2 = lo.h2 - hi.h2;
+    ds3 = lo.h3 - hi.h3;
   } else if (s >= span) {
     sc = span;
-    ds = 0.0;
-  } else {
+  } else if (s > 0.0) {
     sc = s;
-    ds = 1.0;
+    ds1 = 1.0;
   }
+  const double p1 = wg * (a + (2.0 * (1.0 - a) / span) * sc), p2 = wg * (2.0 * (1.0 - a) / span);
   const double speed = wg * (a * sc + ((1.0 - a) / span) * sc * sc) + c.w_min_mps;
-  const double s1 = wg * (a + (2.0 * (1.0 - a) / span) * sc) * ds;
-  const double s2 = wg * (2.0 * (1.0 - a) / span) * ds * ds;
+  const double s1 = p1 * ds1;
+  const double s2 = p1 * ds2 + p2 * ds1 * ds1;
+  const double s3 = p1 * ds3 + 3.0 * p2 * ds1 * ds2;
   const double dir[2] = {std::cos(c.direction_rad), std::sin(c.direction_rad)};
   for (int k = 0; k < 2; ++k) {
     d.w(k) += dir[k] * speed;
@@ -327,6 +357,7 @@ void accumulate_gradient(const WindGradient& c, const Eigen::Vector3d& x, WindDe
     d.jw(k, 2) += dir[k] * s1;
     d.w2[k][5] += dir[k] * s2;
     d.j1[k][2][2] += dir[k] * s2;
+    d.j2[k][2][5] += dir[k] * s3;
   }
 }
 
@@ -352,15 +383,13 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   const Vec3 r = x.head<3>();
   for (const WindComponent& c : wind.components()) {
     if (const auto* ct = std::get_if<CosineThermal>(&c)) {
-      if (ct->smoothing_m == 0.0 && ct->decay_form == CosineDecay::kDistanceSquared) {
+      if (ct->decay_form == CosineDecay::kDistanceSquared) {
         accumulate_cosine(*ct, r, wd);
         continue;
       }
     } else if (const auto* gw = std::get_if<WindGradient>(&c)) {
-      if (gw->smoothing_m == 0.0) {
-        accumulate_gradient(*gw, r, wd);
-        continue;
-      }
+      accumulate_gradient(*gw, r, wd);
+      continue;
     } else if (const auto* uw = std::get_if<UniformWind>(&c)) {
       w(0) += uw->speed_mps * std::cos(uw->direction_rad);
       w(1) += uw->speed_mps * std::sin(uw->direction_rad);

@@ -472,7 +472,10 @@ SoaringCostOptions soaring_cost_options(const Scenario& s) {
 std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& s) {
   const SoaringCostOptions cost = soaring_cost_options(s);
   const RecedingHorizonSpec& rh = s.receding_horizon;
-  GliderStepModel model(s.glider, s.wind, rh.update_interval_s, 1);
+  const WindField wind = rh.model_wind_smoothing_m > 0.0
+                             ? with_smoothing(s.wind, rh.model_wind_smoothing_m)
+                             : s.wind;
+  GliderStepModel model(s.glider, wind, rh.update_interval_s, 1);
   const Eigen::Vector2d lo = s.control_bounds.lower.head<2>();
   const Eigen::Vector2d hi = s.control_bounds.upper.head<2>();
   auto p = std::make_unique<SoaringStageProblem>(std::move(model), cost, rh.steps, lo, hi);

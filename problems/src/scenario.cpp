@@ -46,7 +46,8 @@
 //                                    required; piecewise constant: per segment; constant: one)
 //       phi keys carry _rad/_deg (rates _rad_s/_deg_s); CL keys are plain, rates are rates_per_s.
 //   [receding_horizon]             kind = receding_horizon only
-//     horizon_s 10, update_interval_s 0.05, steps 200 (= horizon / update interval), duration_s 60
+//     horizon_s 10, update_interval_s 0.05, steps 200 (= horizon / update interval), duration_s 60,
+//     model_wind_smoothing_m 0 (>= 0; the controller's model only, must fit every wind component)
 //     [receding_horizon.start]      opt: x_m -50, y_m 0, h_m 0, V_mps 10, gamma_{rad,deg} 0,
 //                                   psi_{rad,deg} 0
 //     [receding_horizon.cost]       opt: potential_weight 1, kinetic_weight 1,
@@ -480,6 +481,24 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
                   rh.update_interval_s);
   }
   rh.duration_s = positive_or(t, "duration_s", 60.0);
+  rh.model_wind_smoothing_m = t.number_or("model_wind_smoothing_m", 0.0);
+  require_non_negative(t, "model_wind_smoothing_m", rh.model_wind_smoothing_m);
+  if (rh.model_wind_smoothing_m > 0.0) {
+    try {
+      with_smoothing(s.wind, rh.model_wind_smoothing_m).validate();
+    } catch (const std::invalid_argument& e) {
+      // "wind component i (type): smoothing_m must be < w, got v" -> "must be < w for wind ..."
+      const std::string what = e.what();
+      const std::size_t colon = what.find(": "), must = what.find(" must be ");
+      const std::size_t got = what.rfind(", got ");
+      std::string problem = "must fit every wind component (" + what + ")";
+      if (colon != std::string::npos && must != std::string::npos && got != std::string::npos &&
+          got > must) {
+        problem = what.substr(must + 1, got - must - 1) + " for " + what.substr(0, colon);
+      }
+      t.fail_number("model_wind_smoothing_m", problem, rh.model_wind_smoothing_m);
+    }
+  }
 
   rh.start_state.resize(6);
   rh.start_state << -50.0, 0.0, 0.0, 10.0, 0.0, 0.0;
@@ -816,6 +835,10 @@ std::string describe(const Scenario& s) {
        << " s, RK4 steps " << rh.steps << " (piecewise-constant controls), duration "
        << num(rh.duration_s) << " s ("
        << static_cast<long>(std::lround(rh.duration_s / rh.update_interval_s)) << " updates)\n";
+    os << "  controller model wind smoothing "
+       << (rh.model_wind_smoothing_m > 0.0 ? num(rh.model_wind_smoothing_m) + " m"
+                                           : std::string("0 (the scenario's wind)"))
+       << "\n";
     os << "  start state:";
     for (int i = 0; i < 6; ++i) os << " " << xn[i] << " " << num(rh.start_state(i));
     os << "\n  stage cost: potential weight " << num(rh.potential_weight) << ", kinetic weight "

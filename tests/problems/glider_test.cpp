@@ -218,5 +218,59 @@ TEST(Glider, AnalyticHessianEqualsNestedAutomaticDifferentiation) {
   }
 }
 
+// The smoothed cosine thermal (blend at the cut-off rg^2 = 3 rT^2) and the smoothed wind gradient
+// (blends at h_min and h_max) take GliderPointDerivatives' hand-derived paths: at points inside
+// the blends their f, Jacobian and Hessian equal nested AD through the templated wind models.
+TEST(Glider, SmoothedWindFastPathsEqualNestedAutomaticDifferentiation) {
+  WindField w;
+  CosineThermal c;
+  c.x_center_m = 3.0;
+  c.y_center_m = -4.0;
+  c.smoothing_m = 2.0;  // band of about 2 m in rg around rT sqrt(3) = 51.96 m
+  w.add(c);
+  WindGradient g;
+  g.h_min_m = -1.0;
+  g.h_max_m = 100.0;
+  g.w_min_mps = 0.0;
+  g.w_max_mps = 12.0;
+  g.shape = 0.6;  // a curved profile, so the blend's second derivative meets P''
+  g.smoothing_m = 2.0;
+  w.add(g);
+  ClosedCycleModel m;
+  m.wind = w;
+  const ClosedCycleOcp analytic(m, closed_cycle_info());
+  const AutoDiffOcp<ClosedCycleModel> ad(m, closed_cycle_info());
+  const Vector mu = (Vector(6) << 0.3, -0.7, 1.1, 0.5, -0.9, 0.2).finished();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uang(-3.1, 3.1), urg(-2.5, 2.5), uh(-2.5, 2.5);
+  int in_thermal_blend = 0, in_gradient_blend = 0;
+  for (int k = 0; k < 40; ++k) {
+    const double rg = std::sqrt(3.0) * c.radius_m + urg(rng), ang = uang(rng);
+    const double dh = uh(rng), h = (k % 2 == 0 ? g.h_min_m : g.h_max_m) + dh;
+    in_thermal_blend += std::abs(rg - std::sqrt(3.0) * c.radius_m) < 1.5;
+    in_gradient_blend += std::abs(dh) < g.smoothing_m;
+    Vector z(9);
+    z << 0.0, c.x_center_m + rg * std::cos(ang), c.y_center_m + rg * std::sin(ang), h,
+        8.0 + 0.2 * k, 0.3 * std::sin(k), 0.1 * k, 0.5 * std::cos(k), 0.8;
+    Matrix ha(9, 9), hb(9, 9);
+    analytic.dynamics_hessian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), mu, ha);
+    ad.dynamics_hessian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), mu, hb);
+    const double scale = 1.0 + hb.cwiseAbs().maxCoeff();
+    EXPECT_LT((ha - hb).cwiseAbs().maxCoeff(), 1e-10 * scale) << "point " << k;
+    GliderPointDerivatives d;
+    d.evaluate(m.glider, m.wind, z.segment(1, 6), z.segment(7, 2));
+    Vector xb(6);
+    Matrix jb(6, 9);
+    ad.dynamics_jacobian(z(0), z.segment(1, 6), z.segment(7, 2), Vector(0), xb, jb);
+    EXPECT_LT((d.xdot() - xb).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + xb.norm())) << "point " << k;
+    EXPECT_LT((Matrix(d.jacobian()) - jb).cwiseAbs().maxCoeff(),
+              1e-11 * (1.0 + jb.cwiseAbs().maxCoeff()))
+        << "point " << k;
+  }
+  // The samples really exercise the blends.
+  EXPECT_GE(in_thermal_blend, 15);
+  EXPECT_GE(in_gradient_blend, 25);
+}
+
 }  // namespace
 }  // namespace updraft::testing

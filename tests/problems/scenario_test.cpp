@@ -262,6 +262,7 @@ void expect_receding_horizon_section_5(const Scenario& s) {
   EXPECT_EQ(rh.guess_controls(kCL), 1.2);
   EXPECT_GT(rh.core_distance_weight_per_m2, 0.0);
   EXPECT_GT(rh.rate_weight.minCoeff(), 0.0);
+  EXPECT_EQ(rh.model_wind_smoothing_m, 0.5);
   // Placeholder problem: one horizon, fixed start, piecewise-constant controls on every step.
   const ScenarioProblem p = build_problem(s);
   EXPECT_EQ(p.steps, 200);

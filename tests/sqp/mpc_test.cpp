@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <new>
+#include <variant>
 
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/sqp/mpc.hpp"
@@ -169,6 +170,34 @@ TEST(ClosedLoop, PlantPerturbationOnlyAffectsThePlant) {
   // The first control (from the same model and start) is identical; the flights then differ.
   EXPECT_EQ(a.samples[0].u, b.samples[0].u);
   EXPECT_GT((a.samples.back().x - b.samples.back().x).norm(), 1e-6);
+}
+
+// receding_horizon.model_wind_smoothing_m smooths the controller's model only; the plant flies the
+// scenario's exact wind. On M3 the exact model's kinks (the thermal's cut-off ring at 52 m, the
+// gradient's clamp at h = -1 m, both crossed by the first plans) stall the line search: the
+// Newton direction is a descent direction of the model the derivatives see, but not of the cost
+// across the kink. With the blend the same first 2 s need far fewer trial rollouts.
+TEST(ClosedLoop, ModelWindSmoothingReachesTheModelNotThePlant) {
+  const Scenario s = load_scenario("M3");
+  ASSERT_EQ(s.receding_horizon.model_wind_smoothing_m, 0.5);
+  const auto model = make_soaring_problem(s);
+  const auto& thermal = std::get<CosineThermal>(model->model().wind().components()[0]);
+  const auto& gradient = std::get<WindGradient>(model->model().wind().components()[1]);
+  EXPECT_EQ(thermal.smoothing_m, 0.5);
+  EXPECT_EQ(gradient.smoothing_m, 0.5);
+  const PlantModel plant = nominal_plant(s);
+  EXPECT_EQ(std::get<CosineThermal>(plant.wind.components()[0]).smoothing_m, 0.0);
+  EXPECT_EQ(std::get<WindGradient>(plant.wind.components()[1]).smoothing_m, 0.0);
+
+  Scenario exact = s;
+  exact.receding_horizon.model_wind_smoothing_m = 0.0;
+  const ClosedLoopResult a = run_closed_loop(s, plant, 2.0, MpcOptions{});
+  const ClosedLoopResult b = run_closed_loop(exact, plant, 2.0, MpcOptions{});
+  EXPECT_EQ(a.no_descent_iterations, 0);
+  EXPECT_GT(b.no_descent_iterations, 0);
+  EXPECT_LT(2 * a.line_search_rollouts, b.line_search_rollouts);
+  EXPECT_EQ(a.unusable_updates, 0);
+  EXPECT_GT(a.min_airspeed_mps(), s.airspeed_min_mps);
 }
 
 TEST(PlantSettings, KeysValuesAndErrors) {

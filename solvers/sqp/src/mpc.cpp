@@ -241,6 +241,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
     out.no_descent_iterations += info.sqp.status == SqpStatus::kNoDescent;
     out.max_barrier_weight = std::max(out.max_barrier_weight, info.barrier_weight);
     if (info.sqp.last_alpha == 1.0) ++out.full_steps;
+    out.line_search_rollouts += info.sqp.cost_evaluations;
     // The plant flies [t_k, t_{k+1}] with u.
     GliderState6 xn;
     plant_step.step(x, u, xn);

@@ -148,8 +148,8 @@ void glider_dynamics_jacobian(const GliderParameters& g, const WindField& wind, 
 // RK4 second-order adjoint) pays for the point once. The wind W, dW/dr and their derivatives in r
 // up to second order (i.e. W up to third order) come from one HyperDual<3> pass of the wind model
 // (exact, the models' own analytic Jacobians differentiated forward); everything else is
-// differentiated by hand (the derivation is in glider.cpp). The exact (unsmoothed) cosine thermal
-// with exp(f rg^2) decay, the exact wind gradient and uniform wind have hand-derived fast paths
+// differentiated by hand (the derivation is in glider.cpp). The cosine thermal with exp(f rg^2)
+// decay, the wind gradient (both exact or smoothed) and uniform wind have hand-derived fast paths
 // (tested equal to the HyperDual pass); other components use the HyperDual pass.
 //
 // Precondition: a steady wind field. Every component of wind.hpp is steady (dW/dt = 0, a

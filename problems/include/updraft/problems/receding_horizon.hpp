@@ -203,7 +203,8 @@ class SoaringStageProblem : public StageProblem<8, 2> {
 };
 
 // The controller's stage problem of a receding-horizon scenario (kind kRecedingHorizon): its glider,
-// wind, dt = update_interval_s, N = steps, cost weights, control bounds and airspeed bounds.
+// wind (smoothed by receding_horizon.model_wind_smoothing_m when > 0), dt = update_interval_s,
+// N = steps, cost weights, control bounds and airspeed bounds.
 // Throws ScenarioError if the scenario is not a receding-horizon one.
 SoaringCostOptions soaring_cost_options(const Scenario& scenario);
 std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& scenario);

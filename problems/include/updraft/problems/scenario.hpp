@@ -66,6 +66,11 @@ struct RecedingHorizonSpec {
   Eigen::Vector2d rate_weight = Eigen::Vector2d::Zero();     // [m/rad^2, m]
   double barrier_weight = 0.0;                               // m
   Eigen::Vector2d guess_controls = Eigen::Vector2d::Zero();  // constant [phi (rad), CL]
+  // Wind smoothing (m) of the controller's internal model only (MODELS.md section 3's blends of
+  // the thermal cut-off and the gradient clamps; the plant always flies the scenario's wind). The
+  // exact model's kinks stall the SQP line search (no descent along a Newton direction). 0 = the
+  // model's wind is the scenario's.
+  double model_wind_smoothing_m = 0.0;
 };
 
 struct Scenario {

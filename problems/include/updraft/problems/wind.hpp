@@ -293,6 +293,21 @@ class WindField {
   std::vector<WindComponent> components_;
 };
 
+// A copy of `wind` with every component's smoothing_m set to smoothing_m (m; the blends of the
+// header comment, 0 = the exact model). Call validate() on the result: a blend must fit its
+// component (e.g. a cosine thermal needs smoothing_m < radius_m / (pi sqrt(3))).
+inline WindField with_smoothing(const WindField& wind, double smoothing_m) {
+  std::vector<WindComponent> components = wind.components();
+  for (WindComponent& c : components) {
+    std::visit(
+        [&](auto& m) {
+          if constexpr (requires { m.smoothing_m; }) m.smoothing_m = smoothing_m;
+        },
+        c);
+  }
+  return WindField(std::move(components));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Implementation.
 

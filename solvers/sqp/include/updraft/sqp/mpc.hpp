@@ -110,6 +110,7 @@ struct ClosedLoopResult {
   int unusable_updates = 0;  // SQP status not usable (the shifted plan was applied instead)
   int no_descent_iterations = 0;
   int full_steps = 0;        // updates whose last SQP iteration accepted alpha = 1
+  int line_search_rollouts = 0;  // trial simulations of the SQP line searches (eq 141)
   int iterations = 0;
   double max_barrier_weight = 0.0;
 
