@@ -268,14 +268,23 @@ BlendDerivatives smooth_positive_part_derivatives(double a, double w) {
 // 4 rT^2, 0 beyond); with smoothing, min(cos, 0) = -h(-cos) with h the blend above, whose chain
 // rule gives g1 = h1 c1, g2 = h1 c2 - h2 c1^2, g3 = h1 c3 - 3 h2 c1 c2 + h3 c1^3 (cn the
 // derivatives of cos(kq q) in q).
-void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, WindDerivatives& d) {
+// The phase kq rg^2 of a cosine thermal at x (the argument of its cosine).
+double cosine_phase(const CosineThermal& c, const Eigen::Vector3d& x) {
+  const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
+  const double kq = std::numbers::pi / (2.0 * rt2);
+  const double ex = e * (x(0) - c.x_center_m), ey = (x(1) - c.y_center_m) / e;
+  return kq * (ex * ex + ey * ey);
+}
+
+// With cq, sq = cos and sin of cosine_phase(c, x).
+void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, double cq, double sq,
+                       WindDerivatives& d) {
   const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
   const double kq = std::numbers::pi / (2.0 * rt2);
   const double ex = e * (x(0) - c.x_center_m), ey = (x(1) - c.y_center_m) / e;
   const double q = ex * ex + ey * ey;
   double g0 = 0.0, g1 = 0.0, g2 = 0.0, g3 = 0.0;
   if (q < 4.0 * rt2) {
-    const double cq = std::cos(kq * q), sq = std::sin(kq * q);  // one sincos
     const double c1 = -kq * sq, c2 = -kq * kq * cq, c3 = kq * kq * kq * sq;
     if (q < 2.0 * rt2 || (c.smoothing_m == 0.0 && -cq > 0.0)) {
       g0 = cq;
@@ -381,10 +390,28 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   std::fill(&j2_[0][0][0], &j2_[0][0][0] + 54, 0.0);
   WindDerivatives wd{w, wg_, w2_, jw_, j1_, j2_};
   const Vec3 r = x.head<3>();
+  // One sincos4 for the flight-path angle, the heading and the first two cosine thermals' phases.
+  const CosineThermal* fast[2] = {nullptr, nullptr};
+  double angle[4] = {x(kGamma), x(kPsi), 0.0, 0.0};
+  for (int n = 0; const WindComponent& c : wind.components()) {
+    const auto* ct = std::get_if<CosineThermal>(&c);
+    if (n < 2 && ct && ct->decay_form == CosineDecay::kDistanceSquared) {
+      angle[2 + n] = cosine_phase(*ct, r);
+      fast[n++] = ct;
+    }
+  }
+  double sines[4], cosines[4];
+  sincos4(angle, sines, cosines);
   for (const WindComponent& c : wind.components()) {
     if (const auto* ct = std::get_if<CosineThermal>(&c)) {
+      if (ct == fast[0] || ct == fast[1]) {
+        const int n = ct == fast[0] ? 2 : 3;
+        accumulate_cosine(*ct, r, cosines[n], sines[n], wd);
+        continue;
+      }
       if (ct->decay_form == CosineDecay::kDistanceSquared) {
-        accumulate_cosine(*ct, r, wd);
+        const double phase = cosine_phase(*ct, r);
+        accumulate_cosine(*ct, r, std::cos(phase), std::sin(phase), wd);
         continue;
       }
     } else if (const auto* gw = std::get_if<WindGradient>(&c)) {
@@ -399,10 +426,10 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   }
 
   v_ = x(kV);
-  cg_ = std::cos(x(kGamma));
-  sg_ = std::sin(x(kGamma));
-  cp_ = std::cos(x(kPsi));
-  sp_ = std::sin(x(kPsi));
+  cg_ = cosines[0];
+  sg_ = sines[0];
+  cp_ = cosines[1];
+  sp_ = sines[1];
   cphi_ = cos_bank;
   sphi_ = sin_bank;
   cl_ = u(kCL);

@@ -8,8 +8,10 @@
 
 #include <cmath>
 #include <memory>
+#include <type_traits>
 
 #include "updraft/core/autodiff_ocp.hpp"
+#include "updraft/core/fast_math.hpp"
 #include "updraft/problems/wind.hpp"
 
 namespace updraft {
@@ -42,8 +44,16 @@ void glider_dynamics(const GliderParameters& g, const WindField& wind, const T& 
   using std::cos;
   using std::sin;
   const T& V = x(kV);
-  const T cg = cos(x(kGamma)), sg = sin(x(kGamma));
-  const T cp = cos(x(kPsi)), sp = sin(x(kPsi));
+  T cg, sg, cp, sp;
+  if constexpr (std::is_same_v<T, double>) {
+    const double angle[4] = {x(kGamma), x(kPsi), 0.0, 0.0};
+    double s[4], c[4];
+    sincos4(angle, s, c);
+    cg = c[0], sg = s[0], cp = c[1], sp = s[1];
+  } else {
+    cg = cos(x(kGamma)), sg = sin(x(kGamma));
+    cp = cos(x(kPsi)), sp = sin(x(kPsi));
+  }
   const Eigen::Matrix<T, 3, 1> r = x.template head<3>();
   const WindSample<T> w = wind.evaluate<T>(r, t);
 
