@@ -1,6 +1,7 @@
 #include "updraft/problems/glider.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -337,7 +338,8 @@ void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, double 
 // quadratic profile and sc = h - h_min clamped to [0, span] (the branches of
 // WindGradient::accumulate), or with smoothing sc = h(s) - h(s - span), h the blend above. Then
 // w1 = P1 sc1, w2 = P1 sc2 + P2 sc1^2, w3 = P1 sc3 + 3 P2 sc1 sc2 (P3 = 0).
-void accumulate_gradient(const WindGradient& c, const Eigen::Vector3d& x, WindDerivatives& d) {
+void accumulate_gradient(const WindGradient& c, const std::array<double, 2>& dir,
+                         const Eigen::Vector3d& x, WindDerivatives& d) {
   const double span = c.h_max_m - c.h_min_m, wg = (c.w_max_mps - c.w_min_mps) / span;
   const double s = x(2) - c.h_min_m, a = c.shape;
   double sc = 0.0, ds1 = 0.0, ds2 = 0.0, ds3 = 0.0;
@@ -359,7 +361,6 @@ void accumulate_gradient(const WindGradient& c, const Eigen::Vector3d& x, WindDe
   const double s1 = p1 * ds1;
   const double s2 = p1 * ds2 + p2 * ds1 * ds1;
   const double s3 = p1 * ds3 + 3.0 * p2 * ds1 * ds2;
-  const double dir[2] = {std::cos(c.direction_rad), std::sin(c.direction_rad)};
   for (int k = 0; k < 2; ++k) {
     d.w(k) += dir[k] * speed;
     d.wg(k, 2) += dir[k] * s1;
@@ -402,7 +403,8 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   }
   double sines[4], cosines[4];
   sincos4(angle, sines, cosines);
-  for (const WindComponent& c : wind.components()) {
+  for (std::size_t i = 0; i < wind.components().size(); ++i) {
+    const WindComponent& c = wind.components()[i];
     if (const auto* ct = std::get_if<CosineThermal>(&c)) {
       if (ct == fast[0] || ct == fast[1]) {
         const int n = ct == fast[0] ? 2 : 3;
@@ -415,11 +417,11 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
         continue;
       }
     } else if (const auto* gw = std::get_if<WindGradient>(&c)) {
-      accumulate_gradient(*gw, r, wd);
+      accumulate_gradient(*gw, wind.direction(i), r, wd);
       continue;
     } else if (const auto* uw = std::get_if<UniformWind>(&c)) {
-      w(0) += uw->speed_mps * std::cos(uw->direction_rad);
-      w(1) += uw->speed_mps * std::sin(uw->direction_rad);
+      w(0) += uw->speed_mps * wind.direction(i)[0];
+      w(1) += uw->speed_mps * wind.direction(i)[1];
       continue;
     }
     std::visit([&](const auto& m) { accumulate_hyperdual(m, r, wd); }, c);

@@ -222,6 +222,17 @@ TEST(WindFieldTest, SumOfComponents) {
   expect_matrix_near(w.jacobian, sum, 0.0, 1e-15, "sum of Jacobians");
   const WindField copy = f;  // copyable
   EXPECT_EQ(eval(copy, p).velocity, w.velocity);
+  // The field computes each direction's cosine and sine once, when the component is added, and
+  // evaluates exactly as the components do on their own (both constructors).
+  EXPECT_EQ(f.direction(0)[0], 1.0);
+  EXPECT_EQ(f.direction(0)[1], 0.0);
+  EXPECT_EQ(f.direction(1)[0], std::cos(kPi));
+  EXPECT_EQ(f.direction(2)[1], std::sin(0.5 * kPi));
+  const WindField built(f.components());
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(built.direction(i), f.direction(i));
+  Vec3 own = Vec3::Zero();
+  for (const WindComponent& c : f.components()) own += eval(c, p).velocity;
+  EXPECT_EQ(eval(built, p).velocity, own);
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -41,6 +41,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iomanip>
 #include <numbers>
@@ -230,7 +231,13 @@ struct WindGradient {
   double smoothing_m = 0.0;                 // 0 = exact model; must be <= (h_max - h_min) / 2
 
   template <class T>
-  void accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& t, WindSample<T>& out) const;
+  void accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& t, WindSample<T>& out) const {
+    accumulate_toward(r, t, std::cos(direction_rad), std::sin(direction_rad), out);
+  }
+  // The same with cos(chi) and sin(chi) given (WindField computes them once).
+  template <class T>
+  void accumulate_toward(const Eigen::Matrix<T, 3, 1>& r, const T& t, double cos_chi,
+                         double sin_chi, WindSample<T>& out) const;
   void validate() const;
 };
 
@@ -241,7 +248,13 @@ struct UniformWind {
   double direction_rad = 0.0;
 
   template <class T>
-  void accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& t, WindSample<T>& out) const;
+  void accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& t, WindSample<T>& out) const {
+    accumulate_toward(r, t, std::cos(direction_rad), std::sin(direction_rad), out);
+  }
+  // The same with cos(chi) and sin(chi) given (WindField computes them once).
+  template <class T>
+  void accumulate_toward(const Eigen::Matrix<T, 3, 1>& r, const T& t, double cos_chi,
+                         double sin_chi, WindSample<T>& out) const;
   void validate() const;
 };
 
@@ -251,10 +264,18 @@ using WindComponent = std::variant<AllenThermal, CosineThermal, WindGradient, Un
 class WindField {
  public:
   WindField() = default;
-  explicit WindField(std::vector<WindComponent> components) : components_(std::move(components)) {}
-  void add(WindComponent c) { components_.push_back(std::move(c)); }
+  explicit WindField(std::vector<WindComponent> components) : components_(std::move(components)) {
+    for (const WindComponent& c : components_) directions_.push_back(direction_of(c));
+  }
+  void add(WindComponent c) {
+    directions_.push_back(direction_of(c));
+    components_.push_back(std::move(c));
+  }
   const std::vector<WindComponent>& components() const { return components_; }
   bool empty() const { return components_.empty(); }
+  // cos and sin of component i's direction_rad ({1, 0} for a component without a direction),
+  // computed once when the component was added.
+  const std::array<double, 2>& direction(std::size_t i) const { return directions_[i]; }
 
   // The sum of all components at position r (m) and time t (s); zero wind if empty.
   template <class T>
@@ -264,8 +285,16 @@ class WindField {
     out.velocity.setConstant(zero);
     out.jacobian.setConstant(zero);
     out.time_derivative.setConstant(zero);
-    for (const WindComponent& c : components_) {
-      std::visit([&](const auto& m) { m.template accumulate<T>(r, t, out); }, c);
+    for (std::size_t i = 0; i < components_.size(); ++i) {
+      std::visit(
+          [&](const auto& m) {
+            if constexpr (requires { m.direction_rad; }) {
+              m.template accumulate_toward<T>(r, t, directions_[i][0], directions_[i][1], out);
+            } else {
+              m.template accumulate<T>(r, t, out);
+            }
+          },
+          components_[i]);
     }
     return out;
   }
@@ -290,7 +319,19 @@ class WindField {
   }
 
  private:
+  static std::array<double, 2> direction_of(const WindComponent& c) {
+    return std::visit(
+        [](const auto& m) -> std::array<double, 2> {
+          if constexpr (requires { m.direction_rad; }) {
+            return {std::cos(m.direction_rad), std::sin(m.direction_rad)};
+          } else {
+            return {1.0, 0.0};
+          }
+        },
+        c);
+  }
   std::vector<WindComponent> components_;
+  std::vector<std::array<double, 2>> directions_;  // parallel to components_
 };
 
 // A copy of `wind` with every component's smoothing_m set to smoothing_m (m; the blends of the
@@ -424,8 +465,8 @@ void CosineThermal::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
 }
 
 template <class T>
-void WindGradient::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
-                              WindSample<T>& out) const {
+void WindGradient::accumulate_toward(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
+                                     double cx, double cy, WindSample<T>& out) const {
   using wind_detail::constant_like;
   const double span = h_max_m - h_min_m;
   const double wg = (w_max_mps - w_min_mps) / span;
@@ -449,7 +490,6 @@ void WindGradient::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
   const double a = shape;
   const T speed = wg * (a * sc + ((1.0 - a) / span) * sc * sc) + w_min_mps;
   const T dspeed_dh = wg * (a + (2.0 * (1.0 - a) / span) * sc) * dsc_ds;
-  const double cx = std::cos(direction_rad), cy = std::sin(direction_rad);
   out.velocity(0) += cx * speed;
   out.velocity(1) += cy * speed;
   out.jacobian(0, 2) += cx * dspeed_dh;
@@ -457,10 +497,10 @@ void WindGradient::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
 }
 
 template <class T>
-void UniformWind::accumulate(const Eigen::Matrix<T, 3, 1>& /*r*/, const T& /*t*/,
-                             WindSample<T>& out) const {
-  out.velocity(0) += speed_mps * std::cos(direction_rad);
-  out.velocity(1) += speed_mps * std::sin(direction_rad);
+void UniformWind::accumulate_toward(const Eigen::Matrix<T, 3, 1>& /*r*/, const T& /*t*/,
+                                    double cos_chi, double sin_chi, WindSample<T>& out) const {
+  out.velocity(0) += speed_mps * cos_chi;
+  out.velocity(1) += speed_mps * sin_chi;
 }
 
 // ---------------------------------------------------------------------------------------------
