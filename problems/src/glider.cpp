@@ -556,7 +556,13 @@ void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
   emat.col(1) = V * e_g_;
   emat.col(2) = V * e_p_;
   Eigen::Matrix3d ry = gmat * emat;
-  ry.noalias() += dm_r_.transpose() * da;
+  // (Eigen's lazy products with a transposed 3 x 3 factor ran as out-of-line per-coefficient
+  // kernels here; spelled out they are a few fused multiply-adds.)
+  for (int c = 0; c < 3; ++c) {
+    for (int q = 0; q < 3; ++q) {
+      ry(q, c) += dm_r_(0, q) * da(0, c) + dm_r_(1, q) * da(1, c) + dm_r_(2, q) * da(2, c);
+    }
+  }
   hm.block<3, 3>(1, cV) = -ry;
   hm.block<3, 3>(cV, 1) = -ry.transpose();
 
@@ -565,7 +571,12 @@ void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
   jemat.col(0) = je_;
   jemat.col(1) = V * jeg_;
   jemat.col(2) = V * jep_;
-  Eigen::Matrix3d cross = da.transpose() * jemat;
+  Eigen::Matrix3d cross;
+  for (int c = 0; c < 3; ++c) {
+    for (int q = 0; q < 3; ++q) {
+      cross(q, c) = da(0, q) * jemat(0, c) + da(1, q) * jemat(1, c) + da(2, q) * jemat(2, c);
+    }
+  }
   Eigen::Matrix3d yy = -(cross + cross.transpose());
   // Kinematic terms sum_j om_j H_yy(V e_j).
   yy(0, 1) += om.dot(e_g_);

@@ -134,8 +134,12 @@ class RiccatiRecursion {
     st.regularization = mu;
     if (!(min_eigenvalue(quu_) >= min_curvature_)) return false;
     llt_.compute(quu_);
-    st.gain_k = -llt_.solve(qux_);
-    st.gain_ff = -llt_.solve(qu_);
+    st.gain_k = qux_;
+    cholesky_solve(st.gain_k);
+    st.gain_k = -st.gain_k;
+    st.gain_ff = qu_;
+    cholesky_solve(st.gain_ff);
+    st.gain_ff = -st.gain_ff;
     quxt_ = qux_.transpose();
     s_mat_ = qxx_;
     s_mat_.noalias() += quxt_.lazyProduct(st.gain_k);
@@ -202,6 +206,25 @@ class RiccatiRecursion {
       du[i].noalias() += st.gain_k * dx[i];
       dx[i + 1].noalias() = st.a * dx[i];
       dx[i + 1].noalias() += st.b * du[i];
+    }
+  }
+
+  // x <- quu^-1 x with the Cholesky factor in llt_, by forward and back substitution spelled out
+  // (Eigen's triangular solve takes its blocked, dynamically sized path even for Nu x Nu).
+  template <int Cols>
+  void cholesky_solve(Eigen::Matrix<double, Nu, Cols>& x) const {
+    const MatrixUU& l = llt_.matrixLLT();  // L in the lower triangle
+    for (int c = 0; c < Cols; ++c) {
+      for (int i = 0; i < Nu; ++i) {
+        double v = x(i, c);
+        for (int k = 0; k < i; ++k) v -= l(i, k) * x(k, c);
+        x(i, c) = v / l(i, i);
+      }
+      for (int i = Nu - 1; i >= 0; --i) {
+        double v = x(i, c);
+        for (int k = i + 1; k < Nu; ++k) v -= l(k, i) * x(k, c);
+        x(i, c) = v / l(i, i);
+      }
     }
   }
 
