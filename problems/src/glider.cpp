@@ -262,13 +262,6 @@ BlendDerivatives smooth_positive_part_derivatives(double a, double w) {
           0.75 * (1.0 - s * s) / w, -1.5 * s / (w * w)};
 }
 
-// The cosine thermal with exp(f rg^2) decay, analytically: Wz = p(q) with q = rg^2 quadratic in
-// (x, y), so d_i Wz = p1 q_i, d_ij Wz = p2 q_i q_j + p1 q_ij and
-// d_ijk Wz = p3 q_i q_j q_k + p2 (q_ij q_k + q_ik q_j + q_jk q_i), pn the n-th derivative of p.
-// The branches are those of CosineThermal::accumulate (cos up to q = 2 rT^2, min(cos, 0) up to
-// 4 rT^2, 0 beyond); with smoothing, min(cos, 0) = -h(-cos) with h the blend above, whose chain
-// rule gives g1 = h1 c1, g2 = h1 c2 - h2 c1^2, g3 = h1 c3 - 3 h2 c1 c2 + h3 c1^3 (cn the
-// derivatives of cos(kq q) in q).
 // The phase kq rg^2 of a cosine thermal at x (the argument of its cosine).
 double cosine_phase(const CosineThermal& c, const Eigen::Vector3d& x) {
   const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
@@ -277,7 +270,13 @@ double cosine_phase(const CosineThermal& c, const Eigen::Vector3d& x) {
   return kq * (ex * ex + ey * ey);
 }
 
-// With cq, sq = cos and sin of cosine_phase(c, x).
+// The cosine thermal with exp(f rg^2) decay, analytically: Wz = p(q) with q = rg^2 quadratic in
+// (x, y), so d_i Wz = p1 q_i, d_ij Wz = p2 q_i q_j + p1 q_ij and
+// d_ijk Wz = p3 q_i q_j q_k + p2 (q_ij q_k + q_ik q_j + q_jk q_i), pn the n-th derivative of p.
+// The branches are those of CosineThermal::accumulate (cos up to q = 2 rT^2, min(cos, 0) up to
+// 4 rT^2, 0 beyond); with smoothing, min(cos, 0) = -h(-cos) with h the blend above, whose chain
+// rule gives g1 = h1 c1, g2 = h1 c2 - h2 c1^2, g3 = h1 c3 - 3 h2 c1 c2 + h3 c1^3 (cn the
+// derivatives of cos(kq q) in q). cq, sq = cos and sin of cosine_phase(c, x).
 void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, double cq, double sq,
                        WindDerivatives& d) {
   const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
