@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <variant>
 
 #include "core/derivative_check.hpp"
 #include "problems/glider_fixtures.hpp"
@@ -24,6 +25,26 @@ std::vector<Vector> sample_stage_points(int count, unsigned seed) {
     points.push_back(z);
   }
   return points;
+}
+
+// M3's wind with the thermal off-centre: the Table 3-6 cosine thermal at (3, -4) m and the
+// Table 3-8 gradient (-1..100 m, 0 -> 12 m/s), both with the given smoothing; the gradient's shape A.
+WindField cosine_and_gradient(double smoothing_m, double shape) {
+  WindField w;
+  CosineThermal c;
+  c.x_center_m = 3.0;
+  c.y_center_m = -4.0;
+  c.smoothing_m = smoothing_m;
+  w.add(c);
+  WindGradient g;
+  g.h_min_m = -1.0;
+  g.h_max_m = 100.0;
+  g.w_min_mps = 0.0;
+  g.w_max_mps = 12.0;
+  g.shape = shape;
+  g.smoothing_m = smoothing_m;
+  w.add(g);
+  return w;
 }
 
 class GliderDerivatives : public ::testing::TestWithParam<bool> {};
@@ -162,20 +183,7 @@ TEST(Glider, AnalyticHessianEqualsNestedAutomaticDifferentiation) {
     for (double smoothing : {0.0, 0.1})
       winds.emplace_back(std::string(s2 ? "S2" : "S1") + (smoothing > 0 ? " smooth" : ""),
                          make_cycle_ocp(s2, smoothing)->model().wind);
-  {
-    WindField w;
-    CosineThermal c;
-    c.x_center_m = 3.0;
-    c.y_center_m = -4.0;
-    w.add(c);
-    WindGradient g;
-    g.h_min_m = -1.0;
-    g.h_max_m = 100.0;
-    g.w_min_mps = 0.0;
-    g.w_max_mps = 12.0;
-    w.add(g);
-    winds.emplace_back("cosine + gradient", w);
-  }
+  winds.emplace_back("cosine + gradient", cosine_and_gradient(0.0, 1.0));
   {
     WindField w;
     CosineThermal c;
@@ -222,20 +230,11 @@ TEST(Glider, AnalyticHessianEqualsNestedAutomaticDifferentiation) {
 // (blends at h_min and h_max) take GliderPointDerivatives' hand-derived paths: at points inside
 // the blends their f, Jacobian and Hessian equal nested AD through the templated wind models.
 TEST(Glider, SmoothedWindFastPathsEqualNestedAutomaticDifferentiation) {
-  WindField w;
-  CosineThermal c;
-  c.x_center_m = 3.0;
-  c.y_center_m = -4.0;
-  c.smoothing_m = 2.0;  // band of about 2 m in rg around rT sqrt(3) = 51.96 m
-  w.add(c);
-  WindGradient g;
-  g.h_min_m = -1.0;
-  g.h_max_m = 100.0;
-  g.w_min_mps = 0.0;
-  g.w_max_mps = 12.0;
-  g.shape = 0.6;  // a curved profile, so the blend's second derivative meets P''
-  g.smoothing_m = 2.0;
-  w.add(g);
+  // Blends about 2 m wide (in rg around rT sqrt(3) = 51.96 m, and in h); a curved gradient profile
+  // (shape 0.6), so the blend's second derivative meets P''.
+  const WindField w = cosine_and_gradient(2.0, 0.6);
+  const CosineThermal& c = std::get<CosineThermal>(w.components()[0]);
+  const WindGradient& g = std::get<WindGradient>(w.components()[1]);
   ClosedCycleModel m;
   m.wind = w;
   const ClosedCycleOcp analytic(m, closed_cycle_info());
