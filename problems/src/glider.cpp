@@ -262,21 +262,13 @@ BlendDerivatives smooth_positive_part_derivatives(double a, double w) {
           0.75 * (1.0 - s * s) / w, -1.5 * s / (w * w)};
 }
 
-// The phase kq rg^2 of a cosine thermal at x (the argument of its cosine).
-double cosine_phase(const CosineThermal& c, const Eigen::Vector3d& x) {
-  const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
-  const double kq = std::numbers::pi / (2.0 * rt2);
-  const double ex = e * (x(0) - c.x_center_m), ey = (x(1) - c.y_center_m) / e;
-  return kq * (ex * ex + ey * ey);
-}
-
 // The cosine thermal with exp(f rg^2) decay, analytically: Wz = p(q) with q = rg^2 quadratic in
 // (x, y), so d_i Wz = p1 q_i, d_ij Wz = p2 q_i q_j + p1 q_ij and
 // d_ijk Wz = p3 q_i q_j q_k + p2 (q_ij q_k + q_ik q_j + q_jk q_i), pn the n-th derivative of p.
 // The branches are those of CosineThermal::accumulate (cos up to q = 2 rT^2, min(cos, 0) up to
 // 4 rT^2, 0 beyond); with smoothing, min(cos, 0) = -h(-cos) with h the blend above, whose chain
 // rule gives g1 = h1 c1, g2 = h1 c2 - h2 c1^2, g3 = h1 c3 - 3 h2 c1 c2 + h3 c1^3 (cn the
-// derivatives of cos(kq q) in q). cq, sq = cos and sin of cosine_phase(c, x).
+// derivatives of cos(kq q) in q). cq, sq = cos and sin of c.phase(x).
 void accumulate_cosine(const CosineThermal& c, const Eigen::Vector3d& x, double cq, double sq,
                        WindDerivatives& d) {
   const double e = c.ellipticity, rt2 = c.radius_m * c.radius_m;
@@ -391,15 +383,10 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   WindDerivatives wd{w, wg_, w2_, jw_, j1_, j2_};
   const Vec3 r = x.head<3>();
   // One sincos4 for the flight-path angle, the heading and the first two cosine thermals' phases.
-  const CosineThermal* fast[2] = {nullptr, nullptr};
-  double angle[4] = {x(kGamma), x(kPsi), 0.0, 0.0};
-  for (int n = 0; const WindComponent& c : wind.components()) {
-    const auto* ct = std::get_if<CosineThermal>(&c);
-    if (n < 2 && ct && ct->decay_form == CosineDecay::kDistanceSquared) {
-      angle[2 + n] = cosine_phase(*ct, r);
-      fast[n++] = ct;
-    }
-  }
+  const CosineThermal* fast[2];
+  double phase[2];
+  wind.cosine_phases(r, fast, phase);
+  const double angle[4] = {x(kGamma), x(kPsi), phase[0], phase[1]};
   double sines[4], cosines[4];
   sincos4(angle, sines, cosines);
   for (std::size_t i = 0; i < wind.components().size(); ++i) {
@@ -411,8 +398,8 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
         continue;
       }
       if (ct->decay_form == CosineDecay::kDistanceSquared) {
-        const double phase = cosine_phase(*ct, r);
-        accumulate_cosine(*ct, r, std::cos(phase), std::sin(phase), wd);
+        const double p = ct->phase(r);
+        accumulate_cosine(*ct, r, std::cos(p), std::sin(p), wd);
         continue;
       }
     } else if (const auto* gw = std::get_if<WindGradient>(&c)) {

@@ -385,6 +385,17 @@ void SoaringStageProblem::dynamics_forward(int, const VectorX& z, const VectorU&
   ws.u = u;
 }
 
+void SoaringStageProblem::dynamics_jacobian_from(int, const StageWorkspace& w, VectorX& z_next,
+                                                 MatrixXX& a, MatrixXU& b) const {
+  const auto& ws = static_cast<const SoaringStageWorkspace&>(w);
+  z_next.head<6>() = ws.forward.x_next;
+  z_next.tail<2>() = ws.u;
+  a.setZero();
+  a.topLeftCorner<6, 6>() = ws.forward.step_jacobian.leftCols<6>();
+  b.topRows<6>() = ws.forward.step_jacobian.rightCols<2>();
+  b.bottomRows<2>().setIdentity();
+}
+
 void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w,
                                                 const VectorX& lambda, VectorX& z_next,
                                                 MatrixXX& a, MatrixXU& b, MatrixXX& hxx,

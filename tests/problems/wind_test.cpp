@@ -9,6 +9,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <variant>
 
 namespace updraft {
 namespace {
@@ -233,6 +234,44 @@ TEST(WindFieldTest, SumOfComponents) {
   Vec3 own = Vec3::Zero();
   for (const WindComponent& c : f.components()) own += eval(c, p).velocity;
   EXPECT_EQ(eval(built, p).velocity, own);
+}
+
+// cosine_phases() picks the first two cosine thermals with exp(f rg^2) decay (not the distance
+// decay form) and their phases; evaluate_with_phases() given the cosines and sines of those
+// phases evaluates as evaluate() does, inside the thermal, in its cut-off band (smoothed and
+// exact) and outside.
+TEST(WindFieldTest, EvaluateWithPhasesMatchesEvaluate) {
+  CosineThermal round, far, distance, third;
+  far.x_center_m = 40.0;
+  far.smoothing_m = 0.5;
+  distance.decay_form = CosineDecay::kDistance;
+  distance.decay = -0.005;
+  third.y_center_m = -30.0;
+  WindField f({distance, round, WindGradient{}, far, third});
+  for (const Vec3& r : {Vec3(3.0, -4.0, 20.0), Vec3(35.0, 12.0, 55.0), Vec3(40.0, 45.0, 60.0),
+                        Vec3(-47.0, 5.0, 41.0), Vec3(200.0, 0.0, 65.0)}) {
+    const CosineThermal* thermal[2];
+    double phase[2];
+    ASSERT_EQ(f.cosine_phases(r, thermal, phase), 2);
+    EXPECT_EQ(thermal[0], &std::get<CosineThermal>(f.components()[1]));
+    EXPECT_EQ(thermal[1], &std::get<CosineThermal>(f.components()[3]));
+    for (int n = 0; n < 2; ++n) {
+      const double ex = r(0) - thermal[n]->x_center_m, ey = r(1) - thermal[n]->y_center_m;
+      EXPECT_NEAR(phase[n], kPi * (ex * ex + ey * ey) / (2.0 * 30.0 * 30.0), 1e-12);
+    }
+    const WindSample<double> w =
+        f.evaluate_with_phases(r, 0.0, thermal, {std::cos(phase[0]), std::cos(phase[1])},
+                               {std::sin(phase[0]), std::sin(phase[1])});
+    const WindSample<double> ref = eval(f, r);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(w.velocity(i), ref.velocity(i), 1e-14) << i;
+    expect_matrix_near(w.jacobian, ref.jacobian, 1e-13, 1e-15, "Jacobian");
+  }
+  WindField none({distance, WindGradient{}});
+  const CosineThermal* thermal[2];
+  double phase[2];
+  EXPECT_EQ(none.cosine_phases(Vec3(1.0, 2.0, 3.0), thermal, phase), 0);
+  EXPECT_EQ(thermal[0], nullptr);
+  EXPECT_EQ(phase[1], 0.0);
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -62,8 +63,10 @@ TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
-// threads = 2 (forward sweeps in a worker) gives the single-threaded iterates to the last bit and
-// allocates nothing inside the iterations either.
+// threads = 2 (stage work shared with a worker, the first Riccati sweep pipelined behind the
+// co-states) gives the single-threaded iterates to the last bit and allocates nothing inside the
+// iterations either. This plan's first iterations are indefinite, so the further regularized
+// sweeps after a failed first sweep are compared too.
 TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
   const Scenario s = load_scenario("M1");
   auto pr = make_soaring_problem(s);
@@ -79,11 +82,14 @@ TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
   a.rollout();
   b.rollout();
   SqpResult ra, rb;
+  int max_sweeps = 0;
   g_allocations = 0;
   g_counting = true;
   for (int k = 0; k < 5; ++k) {
     a.iterate(ra);
     b.iterate(rb);
+    max_sweeps = std::max(max_sweeps, rb.riccati_sweeps);
+    EXPECT_EQ(ra.riccati_sweeps, rb.riccati_sweeps) << "iteration " << k;
   }
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
@@ -93,6 +99,7 @@ TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
     EXPECT_EQ(a.du()[i], b.du()[i]) << "stage " << i;
   }
   EXPECT_EQ(ra.regularization, rb.regularization);
+  EXPECT_GT(max_sweeps, 1);
   SqpOptions bad;
   bad.threads = 3;
   EXPECT_THROW((RiccatiSqp<8, 2>(*pr, bad)), std::invalid_argument);

@@ -21,7 +21,10 @@ namespace updraft {
 
 inline void sincos4(const double (&angle)[4], double (&sine)[4], double (&cosine)[4]) {
 #if defined(UPDRAFT_HAVE_LIBMVEC) && defined(__AVX2__)
-  const __m256d a = _mm256_loadu_pd(angle);
+  // Assembled from the four values, not loaded from the array: the callers have just written
+  // the array element by element, and a 256-bit load of four separate 64-bit stores cannot be
+  // store-forwarded (it waits until they reach the cache).
+  const __m256d a = _mm256_set_pd(angle[3], angle[2], angle[1], angle[0]);
   _mm256_storeu_pd(sine, _ZGVdN4v_sin(a));
   _mm256_storeu_pd(cosine, _ZGVdN4v_cos(a));
 #else

@@ -61,13 +61,18 @@ class StageProblem {
   // RK4 step: the forward sweep over its stage points) of every stage ahead of the backward
   // co-state sweep, e.g. in another thread:
   //   dynamics_forward(i, x, u, w); dynamics_hessian_from(i, w, lambda, ...)
-  // gives what dynamics_hessian(i, x, u, lambda, ...) gives, to the last bit. A problem that
-  // supports it returns a workspace (one per stage, owned by the solver, made before solving)
-  // from make_stage_workspace(); the default returns nullptr and the two calls are never made.
-  // dynamics_forward() writes only into w, so calls for different stages may run concurrently.
+  // gives what dynamics_hessian(i, x, u, lambda, ...) gives, to the last bit, and
+  // dynamics_jacobian_from(i, w, ...) the same x_next, A and B (so the co-states can be swept
+  // before any Hessian is contracted). A problem that supports it returns a workspace (one per
+  // stage, owned by the solver, made before solving) from make_stage_workspace(); the default
+  // returns nullptr and the three calls are never made. dynamics_forward() writes only into w, so
+  // calls for different stages may run concurrently; the other two only read w.
   virtual std::unique_ptr<StageWorkspace> make_stage_workspace() const { return nullptr; }
   virtual void dynamics_forward(int /*i*/, const VectorX& /*x*/, const VectorU& /*u*/,
                                 StageWorkspace& /*w*/) const {}
+  virtual void dynamics_jacobian_from(int /*i*/, const StageWorkspace& /*w*/,
+                                      VectorX& /*x_next*/, MatrixXX& /*a*/,
+                                      MatrixXU& /*b*/) const {}
   virtual void dynamics_hessian_from(int /*i*/, const StageWorkspace& /*w*/,
                                      const VectorX& /*lambda*/, VectorX& /*x_next*/,
                                      MatrixXX& /*a*/, MatrixXU& /*b*/, MatrixXX& /*hxx*/,

@@ -45,17 +45,24 @@ void glider_dynamics(const GliderParameters& g, const WindField& wind, const T& 
   using std::sin;
   const T& V = x(kV);
   T cg, sg, cp, sp;
+  const Eigen::Matrix<T, 3, 1> r = x.template head<3>();
+  WindSample<T> w;
   if constexpr (std::is_same_v<T, double>) {
-    const double angle[4] = {x(kGamma), x(kPsi), 0.0, 0.0};
+    // One sincos4 for the flight-path angle, the heading and the first two cosine thermals'
+    // phases.
+    const CosineThermal* thermal[2];
+    double phase[2];
+    wind.cosine_phases(r, thermal, phase);
+    const double angle[4] = {x(kGamma), x(kPsi), phase[0], phase[1]};
     double s[4], c[4];
     sincos4(angle, s, c);
     cg = c[0], sg = s[0], cp = c[1], sp = s[1];
+    w = wind.evaluate_with_phases(r, t, thermal, {c[2], c[3]}, {s[2], s[3]});
   } else {
     cg = cos(x(kGamma)), sg = sin(x(kGamma));
     cp = cos(x(kPsi)), sp = sin(x(kPsi));
+    w = wind.evaluate<T>(r, t);
   }
-  const Eigen::Matrix<T, 3, 1> r = x.template head<3>();
-  const WindSample<T> w = wind.evaluate<T>(r, t);
 
   Eigen::Matrix<T, 3, 1> e;
   e << cg * cp, cg * sp, sg;

@@ -174,6 +174,8 @@ class SoaringStageProblem : public StageProblem<8, 2> {
   std::unique_ptr<StageWorkspace> make_stage_workspace() const override;
   void dynamics_forward(int i, const VectorX& x, const VectorU& u,
                         StageWorkspace& w) const override;
+  void dynamics_jacobian_from(int i, const StageWorkspace& w, VectorX& x_next, MatrixXX& a,
+                              MatrixXU& b) const override;
   void dynamics_hessian_from(int i, const StageWorkspace& w, const VectorX& lambda,
                              VectorX& x_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
                              MatrixUX& hux, MatrixUU& huu) const override;

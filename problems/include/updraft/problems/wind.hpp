@@ -210,6 +210,18 @@ struct CosineThermal {
 
   template <class T>
   void accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& t, WindSample<T>& out) const;
+  // The cosine's argument pi rg^2 / (2 rT^2) at r (rad).
+  double phase(const Eigen::Vector3d& r) const {
+    const double rt2 = radius_m * radius_m;
+    const double kq = std::numbers::pi / (2.0 * rt2);
+    const double ex = ellipticity * (r(0) - x_center_m), ey = (r(1) - y_center_m) / ellipticity;
+    return kq * (ex * ex + ey * ey);
+  }
+  // accumulate() with cos and sin of phase(r) given (callers that compute them together with
+  // other angles).
+  template <class T>
+  void accumulate_with_phase(const Eigen::Matrix<T, 3, 1>& r, const T& cos_phase,
+                             const T& sin_phase, WindSample<T>& out) const;
   void validate() const;
 };
 
@@ -277,6 +289,44 @@ class WindField {
   // computed once when the component was added.
   const std::array<double, 2>& direction(std::size_t i) const { return directions_[i]; }
 
+  // The first (up to) two cosine thermals with exp(f rg^2) decay and their phases at r (m), for
+  // callers that compute the phases' cosines and sines together with their own angles (the
+  // glider model's four-lane sincos); unused entries are nullptr and 0. Returns how many.
+  int cosine_phases(const Eigen::Vector3d& r, const CosineThermal* (&thermal)[2],
+                    double (&phase)[2]) const {
+    int n = 0;
+    thermal[0] = thermal[1] = nullptr;
+    phase[0] = phase[1] = 0.0;
+    for (const WindComponent& c : components_) {
+      const auto* ct = std::get_if<CosineThermal>(&c);
+      if (n < 2 && ct && ct->decay_form == CosineDecay::kDistanceSquared) {
+        phase[n] = ct->phase(r);
+        thermal[n++] = ct;
+      }
+    }
+    return n;
+  }
+  // evaluate<double> with the cosines and sines of those thermals' phases given.
+  WindSample<double> evaluate_with_phases(const Eigen::Vector3d& r, double t,
+                                          const CosineThermal* const (&thermal)[2],
+                                          const double (&cos_phase)[2],
+                                          const double (&sin_phase)[2]) const {
+    WindSample<double> out;
+    out.velocity.setZero();
+    out.jacobian.setZero();
+    out.time_derivative.setZero();
+    for (std::size_t i = 0; i < components_.size(); ++i) {
+      if (const auto* ct = std::get_if<CosineThermal>(&components_[i]);
+          ct && (ct == thermal[0] || ct == thermal[1])) {
+        const int n = ct == thermal[0] ? 0 : 1;
+        ct->accumulate_with_phase<double>(r, cos_phase[n], sin_phase[n], out);
+        continue;
+      }
+      accumulate_component(i, r, t, out);
+    }
+    return out;
+  }
+
   // The sum of all components at position r (m) and time t (s); zero wind if empty.
   template <class T>
   WindSample<T> evaluate(const Eigen::Matrix<T, 3, 1>& r, const T& t) const {
@@ -285,17 +335,7 @@ class WindField {
     out.velocity.setConstant(zero);
     out.jacobian.setConstant(zero);
     out.time_derivative.setConstant(zero);
-    for (std::size_t i = 0; i < components_.size(); ++i) {
-      std::visit(
-          [&](const auto& m) {
-            if constexpr (requires { m.direction_rad; }) {
-              m.template accumulate_toward<T>(r, t, directions_[i][0], directions_[i][1], out);
-            } else {
-              m.template accumulate<T>(r, t, out);
-            }
-          },
-          components_[i]);
-    }
+    for (std::size_t i = 0; i < components_.size(); ++i) accumulate_component(i, r, t, out);
     return out;
   }
 
@@ -319,6 +359,19 @@ class WindField {
   }
 
  private:
+  template <class T>
+  void accumulate_component(std::size_t i, const Eigen::Matrix<T, 3, 1>& r, const T& t,
+                            WindSample<T>& out) const {
+    std::visit(
+        [&](const auto& m) {
+          if constexpr (requires { m.direction_rad; }) {
+            m.template accumulate_toward<T>(r, t, directions_[i][0], directions_[i][1], out);
+          } else {
+            m.template accumulate<T>(r, t, out);
+          }
+        },
+        components_[i]);
+  }
   static std::array<double, 2> direction_of(const WindComponent& c) {
     return std::visit(
         [](const auto& m) -> std::array<double, 2> {
@@ -422,8 +475,25 @@ template <class T>
 void CosineThermal::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
                                WindSample<T>& out) const {
   using std::cos;
-  using std::exp;
   using std::sin;
+  using wind_detail::zero_like;
+  const double e = ellipticity;
+  const double rt2 = radius_m * radius_m;
+  const double kq = std::numbers::pi / (2.0 * rt2);
+  const T ex = e * (r(0) - x_center_m);
+  const T ey = (r(1) - y_center_m) / e;
+  const T q = ex * ex + ey * ey;  // rg^2
+  if (value_of(q) < 4.0 * rt2) {
+    accumulate_with_phase<T>(r, cos(kq * q), sin(kq * q), out);
+  } else {
+    accumulate_with_phase<T>(r, zero_like(q), zero_like(q), out);  // outside: trig unused
+  }
+}
+
+template <class T>
+void CosineThermal::accumulate_with_phase(const Eigen::Matrix<T, 3, 1>& r, const T& cos_phase,
+                                          const T& sin_phase, WindSample<T>& out) const {
+  using std::exp;
   using wind_detail::zero_like;
   const double e = ellipticity;
   const double rt2 = radius_m * radius_m;
@@ -439,14 +509,14 @@ void CosineThermal::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
   T g = zero_like(q);
   T dg_dq = zero_like(q);
   if (qv < 2.0 * rt2) {
-    g = cos(kq * q);
-    dg_dq = -kq * sin(kq * q);
+    g = cos_phase;
+    dg_dq = -kq * sin_phase;
   } else if (qv < 4.0 * rt2) {
     // Here cos(.) <= 0 up to the cut, so the exact factor is min(cos(.), 0) = -max(-cos(.), 0).
     const double band_c = smoothing_m * std::numbers::pi * std::sqrt(3.0) / radius_m;
-    const T c = cos(kq * q);
+    const T c = cos_phase;
     g = -smooth_positive_part(T(-c), band_c);
-    dg_dq = wind_detail::smooth_positive_part_slope(T(-c), band_c) * (-kq * sin(kq * q));
+    dg_dq = wind_detail::smooth_positive_part_slope(T(-c), band_c) * (-kq * sin_phase);
   }
 
   T d, dd_dq;

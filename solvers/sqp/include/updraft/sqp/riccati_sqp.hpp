@@ -55,9 +55,11 @@ struct SqpOptions {
   double regularization_factor = 10.0;
   int max_regularization_sweeps = 20;
   // 1 or 2. With 2, and a problem offering the two-phase Hessian (StageProblem::
-  // make_stage_workspace), one worker thread runs the lambda-free part of the stage second
-  // derivatives (dynamics_forward) ahead of the backward sweep while this thread finishes each
-  // stage; the result is the same to the last bit. Otherwise (or with 1) everything runs here.
+  // make_stage_workspace), the Newton step's stage work is shared with one worker thread: the
+  // lambda-free part of the stage derivatives (dynamics_forward) and, once a block's co-states
+  // are swept, its Hessian contractions run on either thread, and the Riccati sweep follows a
+  // block behind. The result is the same to the last bit. Otherwise (or with 1) everything runs
+  // here.
   int threads = 1;
 
   // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
@@ -163,6 +165,8 @@ class RiccatiSqp {
         num_blocks_ = (n_ + kBlock - 1) / kBlock;
         block_gradient_norm_.assign(num_blocks_, 0.0);
         block_active_count_.assign(num_blocks_, 0);
+        hessian_generation_ = std::make_unique<std::atomic<std::uint32_t>[]>(num_blocks_);
+        for (int k = 0; k < num_blocks_; ++k) hessian_generation_[k].store(0);
         claim_.store(static_cast<std::uint64_t>(num_blocks_), std::memory_order_release);  // none
         worker_ = std::thread([this] { worker_loop(); });
       } else {
@@ -232,22 +236,38 @@ class RiccatiSqp {
     p_[n_] = terminal_.qx;
     active_count_ = 0;
     double gnorm = 0.0;
+    // The first Riccati sweep (with the mu regularized_backward would start from) runs stage by
+    // stage behind the co-state sweep; only if it meets an indefinite stage are further sweeps
+    // run afterwards. The arithmetic is regularized_backward's, to the last bit.
+    const double mu0 = mu_ / options_.regularization_factor;
+    first_mu_ = mu0 >= options_.regularization_min ? mu0 : 0.0;
+    riccati_.begin(terminal_);
+    bool first_sweep_ok = true;
     if (parallel()) {
-      run_blocks_in_parallel();
+      first_sweep_ok = run_blocks_in_parallel();
       for (int k = 0; k < num_blocks_; ++k) {
         gnorm = std::max(gnorm, block_gradient_norm_[k]);
         active_count_ += block_active_count_[k];
       }
     } else {
       for (int i = n_ - 1; i >= 0; --i) {
-        backward_stage(i, /*two_phase=*/false, gnorm, active_count_);
+        backward_stage(i, gnorm, active_count_);
+        if (first_sweep_ok) first_sweep_ok = riccati_stage(i);
       }
     }
-    const double mu0 = mu_ / options_.regularization_factor;
-    mu_ = riccati_.regularized_backward(lq_orig_, lq_, terminal_, active_, g_, mu0,
-                                        options_.regularization_min,
-                                        options_.regularization_factor,
-                                        options_.max_regularization_sweeps, &sweeps_);
+    if (first_sweep_ok) {
+      mu_ = first_mu_;
+      sweeps_ = 1;
+    } else {
+      const double next = first_mu_ <= 0.0 ? options_.regularization_min
+                                           : first_mu_ * options_.regularization_factor;
+      int more = 0;
+      mu_ = riccati_.regularized_backward(lq_orig_, lq_, terminal_, active_, g_, next,
+                                          options_.regularization_min,
+                                          options_.regularization_factor,
+                                          options_.max_regularization_sweeps - 1, &more);
+      sweeps_ = 1 + more;
+    }
     if (mu_ < 0.0) {
       mu_ = 0.0;
       return false;
@@ -343,9 +363,8 @@ class RiccatiSqp {
 
   // Stage i of the backward sweep: the Lagrangian's Hessian blocks and the co-state with
   // lambda = p_{i+1}, the reduced gradient, the active set of eq 124; folds the free
-  // components' |g| into gnorm and counts the active ones. With two_phase, the lambda-free part
-  // (dynamics_forward) of stage i has been run into its workspace.
-  void backward_stage(int i, bool two_phase, double& gnorm, int& active_count) {
+  // components' |g| into gnorm and counts the active ones.
+  void backward_stage(int i, double& gnorm, int& active_count) {
     const Problem& pr = *problem_;
     VectorX lx, xn;
     MatrixXX lxx, hxx;
@@ -353,23 +372,35 @@ class RiccatiSqp {
     MatrixUX lux, hux;
     MatrixUU luu, huu;
     LqStage<Nx, Nu>& st = lq_orig_[i];
-    if (two_phase) {
-      pr.dynamics_hessian_from(i, *workspaces_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
-    } else {
-      pr.dynamics_hessian(i, x_[i], u_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
-    }
+    pr.dynamics_hessian(i, x_[i], u_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
     pr.stage_cost_derivatives(i, x_[i], u_[i], lx, lu, lxx, lux, luu);
     st.q = lxx + hxx;
     st.m = lux + hux;
     st.r = luu + huu;
     st.qx = lx;
     st.qu = lu;
-    g_[i] = lu;
+    costate_stage(i, gnorm, active_count);
+  }
+  // The same in three parts, for the two-thread sweep. forward_stage: the lambda-free part (the
+  // dynamics' forward sweep into the stage's workspace, A, B and the stage cost's derivatives).
+  void forward_stage(int i) {
+    const Problem& pr = *problem_;
+    LqStage<Nx, Nu>& st = lq_orig_[i];
+    VectorX xn;
+    pr.dynamics_forward(i, x_[i], u_[i], *workspaces_[i]);
+    pr.dynamics_jacobian_from(i, *workspaces_[i], xn, st.a, st.b);
+    pr.stage_cost_derivatives(i, x_[i], u_[i], st.qx, st.qu, st.q, st.m, st.r);
+  }
+  // The co-state p_i, the reduced gradient and the active set from stage i's A, B, qx, qu and
+  // p_{i+1}.
+  void costate_stage(int i, double& gnorm, int& active_count) {
+    const LqStage<Nx, Nu>& st = lq_orig_[i];
+    g_[i] = st.qu;
     g_[i].noalias() += st.b.transpose() * p_[i + 1];
-    p_[i] = lx;
+    p_[i] = st.qx;
     p_[i].noalias() += st.a.transpose() * p_[i + 1];
-    const VectorU& lo = pr.control_lower();
-    const VectorU& hi = pr.control_upper();
+    const VectorU& lo = problem_->control_lower();
+    const VectorU& hi = problem_->control_upper();
     const double eps = options_.bound_tolerance;
     Mask act = Mask::Constant(false);
     for (int j = 0; j < Nu; ++j) {
@@ -383,15 +414,38 @@ class RiccatiSqp {
     }
     active_[i] = act;
   }
+  // Adds the dynamics' Hessian of p_{i+1}' F_i to the stage's cost Hessian.
+  void hessian_stage(int i) {
+    VectorX xn;
+    MatrixXX a, hxx;
+    MatrixXU b;
+    MatrixUX hux;
+    MatrixUU huu;
+    LqStage<Nx, Nu>& st = lq_orig_[i];
+    problem_->dynamics_hessian_from(i, *workspaces_[i], p_[i + 1], xn, a, b, hxx, hux, huu);
+    st.q += hxx;
+    st.m += hux;
+    st.r += huu;
+  }
+  // Stage i of the first Riccati sweep (regularized_backward's first, with first_mu_): false if
+  // the stage is indefinite.
+  bool riccati_stage(int i) {
+    lq_[i] = lq_orig_[i];
+    return riccati_.backward(lq_[i], active_[i], g_[i], first_mu_);
+  }
 
   // The backward sweep on two threads. The stages form blocks of kBlock from the end (block k:
-  // stages n-1-k*kBlock down to ...). A thread claims the next block, runs the lambda-free part
-  // of its stages, waits until the blocks before it are swept (p at the block's end is then
-  // known), sweeps it and claims again. So each block's forward data stay in the cache of the
-  // thread that sweeps it, and while one thread sweeps block k the other prepares block k + 1.
-  // If the worker is late the main thread simply takes every block. claim_ packs
-  // (generation << 32 | next block), swept_ (generation << 32 | blocks swept); x_, u_ are only
-  // read meanwhile, and every stage is computed exactly as in the single-threaded sweep.
+  // stages n-1-k*kBlock down to ...). A thread claims the next block and runs the lambda-free
+  // part of its stages; waits until the blocks before it are swept (p at the block's end is then
+  // known); sweeps the block's co-states (cheap: two matrix-vector products a stage), which lets
+  // the other thread sweep the next block; then contracts the block's Hessians (the costly
+  // part, so the two threads do it side by side) and claims again. So each block's data stay in
+  // the cache of the thread that claimed it. Whichever thread finds the next block's Hessians
+  // ready runs the first Riccati sweep over it (one thread at a time: riccati_busy_). If the
+  // worker is late the main thread simply does everything. claim_ packs (generation << 32 |
+  // next block), swept_ and riccati_done_ (generation << 32 | blocks done), and
+  // hessian_generation_[k] is the generation whose Hessians block k holds; x_, u_ are only read
+  // meanwhile, and every stage is computed exactly as in the single-threaded sweep.
   static constexpr int kBlock = 10;
   static constexpr std::uint64_t kLowMask = 0xffffffffu;
   static void cpu_relax() {
@@ -399,14 +453,62 @@ class RiccatiSqp {
     __builtin_ia32_pause();
 #endif
   }
-  // Until swept_ == value: spins briefly (the other thread is finishing a block), then yields.
-  void wait_until_swept(std::uint64_t value) const {
+  // Spins briefly (the other thread is finishing a block), then yields.
+  static void pause_or_yield(int spins) {
+    if (spins < 4096) {
+      cpu_relax();
+    } else {
+      std::this_thread::yield();
+    }
+  }
+  // Until swept_ == value, advancing the Riccati sweep meanwhile.
+  void wait_until_swept(std::uint64_t value) {
     for (int spins = 0; swept_.load(std::memory_order_acquire) != value; ++spins) {
-      if (spins < 4096) {
-        cpu_relax();
-      } else {
-        std::this_thread::yield();
+      advance_riccati(value >> 32);
+      pause_or_yield(spins);
+    }
+  }
+  // Runs the first Riccati sweep over every block whose Hessians are ready, unless another thread
+  // is doing so. After an indefinite stage it marks every block done and sets riccati_failed_.
+  void advance_riccati(std::uint64_t gen) {
+    const std::uint64_t all = (gen << 32) | static_cast<std::uint64_t>(num_blocks_);
+    {  // Read-only checks first: a waiting thread calls this in its spin loop.
+      const std::uint64_t d = riccati_done_.load(std::memory_order_relaxed);
+      if ((d >> 32) != gen || d == all || riccati_busy_.load(std::memory_order_relaxed)) return;
+      if (hessian_generation_[d & kLowMask].load(std::memory_order_relaxed) !=
+          static_cast<std::uint32_t>(gen)) {
+        return;
       }
+    }
+    if (riccati_busy_.exchange(true, std::memory_order_acquire)) return;
+    std::uint64_t d = riccati_done_.load(std::memory_order_relaxed);
+    while ((d >> 32) == gen && d != all) {
+      const int k = static_cast<int>(d & kLowMask);
+      if (hessian_generation_[k].load(std::memory_order_acquire) !=
+          static_cast<std::uint32_t>(gen)) {
+        break;
+      }
+      const int hi = n_ - 1 - k * kBlock, lo = std::max(0, hi - kBlock + 1);
+      bool ok = true;
+      for (int i = hi; i >= lo && ok; --i) ok = riccati_stage(i);
+      if (ok) {
+        ++d;
+      } else {
+        riccati_failed_.store(true, std::memory_order_relaxed);
+        d = all;
+      }
+      riccati_done_.store(d, std::memory_order_release);
+    }
+    riccati_busy_.store(false, std::memory_order_release);
+  }
+  // Until the generation's first Riccati sweep is done or failed (or a later generation began).
+  void finish_riccati(std::uint64_t gen) {
+    const std::uint64_t all = (gen << 32) | static_cast<std::uint64_t>(num_blocks_);
+    for (int spins = 0; riccati_done_.load(std::memory_order_acquire) != all; ++spins) {
+      advance_riccati(gen);
+      if (riccati_done_.load(std::memory_order_acquire) == all) break;
+      if ((claim_.load(std::memory_order_acquire) >> 32) != gen) break;
+      pause_or_yield(spins);
     }
   }
   // Claims and runs blocks of the generation in v's high bits until none is left.
@@ -419,26 +521,44 @@ class RiccatiSqp {
       }
       const int k = static_cast<int>(v & kLowMask);
       const int hi = n_ - 1 - k * kBlock, lo = std::max(0, hi - kBlock + 1);
-      for (int i = hi; i >= lo; --i) problem_->dynamics_forward(i, x_[i], u_[i], *workspaces_[i]);
+      for (int i = hi; i >= lo; --i) forward_stage(i);
       const std::uint64_t ready = (gen << 32) | static_cast<std::uint64_t>(k);
       wait_until_swept(ready);
       double gnorm = 0.0;
       int active = 0;
-      for (int i = hi; i >= lo; --i) backward_stage(i, /*two_phase=*/true, gnorm, active);
+      for (int i = hi; i >= lo; --i) costate_stage(i, gnorm, active);
       block_gradient_norm_[k] = gnorm;
       block_active_count_[k] = active;
       swept_.store(ready + 1, std::memory_order_release);
+      for (int i = hi; i >= lo; --i) hessian_stage(i);
+      hessian_generation_[k].store(static_cast<std::uint32_t>(gen), std::memory_order_release);
+      advance_riccati(gen);
       v = claim_.load(std::memory_order_acquire);
     }
   }
-  void run_blocks_in_parallel() {
+  // Returns whether the first Riccati sweep met no indefinite stage (every block's co-states and
+  // Hessians are complete either way).
+  bool run_blocks_in_parallel() {
     ++generation_;
-    const std::uint64_t start = static_cast<std::uint64_t>(generation_) << 32;
+    const std::uint64_t gen = generation_;
+    const std::uint64_t start = gen << 32;
     swept_.store(start, std::memory_order_release);
+    riccati_failed_.store(false, std::memory_order_relaxed);
+    riccati_done_.store(start, std::memory_order_relaxed);
     claim_.store(start, std::memory_order_release);
     claim_.notify_one();
     run_blocks(start);
+    finish_riccati(gen);
+    if (!riccati_failed_.load(std::memory_order_acquire)) return true;
     wait_until_swept(start | static_cast<std::uint64_t>(num_blocks_));
+    for (int k = 0; k < num_blocks_; ++k) {
+      for (int spins = 0; hessian_generation_[k].load(std::memory_order_acquire) !=
+                          static_cast<std::uint32_t>(gen);
+           ++spins) {
+        pause_or_yield(spins);
+      }
+    }
+    return false;
   }
   // Between Newton steps the worker spins for up to kWorkerSpin (a rollout and a Riccati sweep
   // take less), so that it is running when the next step's blocks appear, then sleeps.
@@ -448,6 +568,7 @@ class RiccatiSqp {
     while (!stop_.load(std::memory_order_acquire)) {
       if (static_cast<int>(v & kLowMask) < num_blocks_) {
         run_blocks(v);
+        finish_riccati(v >> 32);
         v = claim_.load(std::memory_order_acquire);
         continue;
       }
@@ -481,7 +602,14 @@ class RiccatiSqp {
   std::vector<double> block_gradient_norm_;
   std::vector<int> block_active_count_;
   std::uint32_t generation_ = 0;
-  std::atomic<std::uint64_t> claim_{0}, swept_{0};
+  // The shared counters on separate cache lines (a spinning thread reads them all the time).
+  alignas(64) std::atomic<std::uint64_t> claim_{0};
+  alignas(64) std::atomic<std::uint64_t> swept_{0};
+  alignas(64) std::atomic<std::uint64_t> riccati_done_{0};
+  alignas(64) std::atomic<bool> riccati_busy_{false};
+  std::atomic<bool> riccati_failed_{false};
+  std::unique_ptr<std::atomic<std::uint32_t>[]> hessian_generation_;
+  double first_mu_ = 0.0;
   std::atomic<bool> stop_{false};
   std::thread worker_;  // last: started after every other member exists
 };
