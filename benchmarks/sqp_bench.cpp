@@ -160,7 +160,7 @@ void BM_Rollout200(benchmark::State& st) {
 BENCHMARK(BM_Rollout200)->Unit(benchmark::kMicrosecond);
 
 // One SQP iteration at N = 200 (Newton step + line search), always from the same plan; Arg =
-// SqpOptions::threads (2: the stage derivatives' forward sweeps in a worker thread).
+// SqpOptions::threads (2: the stage work of the Newton step shared with a worker thread).
 void BM_SqpIteration(benchmark::State& st) {
   auto& f = fixture();
   sqp::SqpOptions o;
