@@ -211,10 +211,11 @@ struct CosineThermal {
   template <class T>
   void accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& t, WindSample<T>& out) const;
   // The cosine's argument pi rg^2 / (2 rT^2) at r (rad).
-  double phase(const Eigen::Vector3d& r) const {
-    const double rt2 = radius_m * radius_m;
-    const double kq = std::numbers::pi / (2.0 * rt2);
-    const double ex = ellipticity * (r(0) - x_center_m), ey = (r(1) - y_center_m) / ellipticity;
+  template <class T>
+  T phase(const Eigen::Matrix<T, 3, 1>& r) const {
+    const double kq = std::numbers::pi / (2.0 * radius_m * radius_m);
+    const T ex = ellipticity * (r(0) - x_center_m);
+    const T ey = (r(1) - y_center_m) / ellipticity;
     return kq * (ex * ex + ey * ey);
   }
   // accumulate() with cos and sin of phase(r) given (callers that compute them together with
@@ -476,17 +477,12 @@ void CosineThermal::accumulate(const Eigen::Matrix<T, 3, 1>& r, const T& /*t*/,
                                WindSample<T>& out) const {
   using std::cos;
   using std::sin;
-  using wind_detail::zero_like;
-  const double e = ellipticity;
-  const double rt2 = radius_m * radius_m;
-  const double kq = std::numbers::pi / (2.0 * rt2);
-  const T ex = e * (r(0) - x_center_m);
-  const T ey = (r(1) - y_center_m) / e;
-  const T q = ex * ex + ey * ey;  // rg^2
-  if (value_of(q) < 4.0 * rt2) {
-    accumulate_with_phase<T>(r, cos(kq * q), sin(kq * q), out);
+  const T p = phase<T>(r);
+  if (value_of(p) < 2.0 * std::numbers::pi) {  // rg^2 < 4 rT^2: inside the cut-off band's end
+    accumulate_with_phase<T>(r, cos(p), sin(p), out);
   } else {
-    accumulate_with_phase<T>(r, zero_like(q), zero_like(q), out);  // outside: trig unused
+    const T zero = wind_detail::zero_like(p);  // outside: the trigonometry is unused
+    accumulate_with_phase<T>(r, zero, zero, out);
   }
 }
 
