@@ -453,6 +453,9 @@ class RiccatiSqp {
     __builtin_ia32_pause();
 #endif
   }
+  // Block k holds stages block_first_stage(k) down to block_last_stage(k).
+  int block_first_stage(int k) const { return n_ - 1 - k * kBlock; }
+  int block_last_stage(int k) const { return std::max(0, block_first_stage(k) - kBlock + 1); }
   // Spins briefly (the other thread is finishing a block), then yields.
   static void pause_or_yield(int spins) {
     if (spins < 4096) {
@@ -488,7 +491,7 @@ class RiccatiSqp {
           static_cast<std::uint32_t>(gen)) {
         break;
       }
-      const int hi = n_ - 1 - k * kBlock, lo = std::max(0, hi - kBlock + 1);
+      const int hi = block_first_stage(k), lo = block_last_stage(k);
       bool ok = true;
       for (int i = hi; i >= lo && ok; --i) ok = riccati_stage(i);
       if (ok) {
@@ -520,7 +523,7 @@ class RiccatiSqp {
         continue;
       }
       const int k = static_cast<int>(v & kLowMask);
-      const int hi = n_ - 1 - k * kBlock, lo = std::max(0, hi - kBlock + 1);
+      const int hi = block_first_stage(k), lo = block_last_stage(k);
       for (int i = hi; i >= lo; --i) forward_stage(i);
       const std::uint64_t ready = (gen << 32) | static_cast<std::uint64_t>(k);
       wait_until_swept(ready);
