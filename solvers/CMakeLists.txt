@@ -5,5 +5,5 @@ target_link_libraries(updraft_solvers PUBLIC updraft_core updraft_problems Threa
 # Backends: one target each, plus the factory that knows them all.
 add_subdirectory(ipopt)
 add_subdirectory(nlopt)
-add_subdirectory(backends)
 add_subdirectory(sqp)
+add_subdirectory(backends)

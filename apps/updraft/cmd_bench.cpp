@@ -106,7 +106,7 @@ void add_bench_command(CLI::App& app, Runner& run) {
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,
-                  "Comma-separated solvers: pso, ds, hybrid, ipopt, nlopt:<algorithm> (default "
+                  "Comma-separated solvers: pso, ds, hybrid, ipopt, sqp, nlopt:<algorithm> (default "
                   "pso,ds,hybrid)");
   cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
   f->shared.add_to(*cmd,

@@ -1,4 +1,4 @@
-// updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|nlopt:<alg> [--seed N]
+// updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg> [--seed N]
 //                [--guess default|random|FILE] [--starts N] [--out DIR] [--plot] [--threads N]
 //                [--budget default|thorough|small] [--max-time S]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
@@ -100,7 +100,7 @@ void add_solve_command(CLI::App& app, Runner& run) {
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();
   cmd->add_option("--solver", f->solver,
-                  "pso, ds, hybrid, ipopt or nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, "
+                  "pso, ds, hybrid, ipopt, sqp or nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, "
                   "bobyqa, isres, crs2, direct, mlsl)")
       ->required();
   cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");

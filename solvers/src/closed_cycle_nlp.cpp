@@ -39,6 +39,10 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.airspeed_weight", "finite and >= 0", airspeed_weight);
   require(std::isfinite(airspeed_margin_mps) && airspeed_margin_mps >= 0.0,
           "ClosedCycleNlpOptions.airspeed_margin_mps", "finite and >= 0", airspeed_margin_mps);
+  require(std::isfinite(node_airspeed_margin_mps) && node_airspeed_margin_mps >= 0.0 &&
+              node_airspeed_margin_mps <= 0.1,
+          "ClosedCycleNlpOptions.node_airspeed_margin_mps", "in [0, 0.1]",
+          node_airspeed_margin_mps);
   require(std::isfinite(penalty_scale) && penalty_scale > 0.0,
           "ClosedCycleNlpOptions.penalty_scale", "finite and > 0", penalty_scale);
   require(!std::isnan(max_wall_time_s) && max_wall_time_s > 0.0,
@@ -58,7 +62,12 @@ SolverResult solve_stage(const ClosedCycleOcp& ocp, const ControlParameterizatio
   const auto model_ocp = with_wind_smoothing(ocp, smoothing_m);
   const SingleShooting shooting(model_ocp, controls, steps);
   if (o.transcription == CycleTranscription::kMultipleShooting) {
-    const MultipleShooting ms(model_ocp, controls, steps);
+    // The V box on every node, tightened by the node margin.
+    OcpInfo node_info = model_ocp->info();
+    node_info.state_bounds.lower(kV) += o.node_airspeed_margin_mps;
+    node_info.state_bounds.upper(kV) -= o.node_airspeed_margin_mps;
+    auto node_ocp = std::make_shared<ClosedCycleOcp>(model_ocp->model(), node_info);
+    const MultipleShooting ms(node_ocp, controls, steps);
     const MultipleShootingNlp nlp(ms);
     SolverResult r = solver.solve(nlp, ms.from_single_shooting(shooting, start));
     if (r.solution.size() == ms.num_variables()) {

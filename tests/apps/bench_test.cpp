@@ -109,6 +109,26 @@ TEST(BenchCommand, TimeRatioToIpoptInTheSameRun) {
               hybrid["time_median_s"].get<double>() / ipopt["time_median_s"].get<double>(), 1e-12);
 }
 
+// The sparse-KKT SQP on both periodic cycles with the default budget: feasible cycles on the exact
+// model. Measured (this machine, session 6): S1 19.888 m in 0.8 s, S2 28.765 m in 1.2 s, from the
+// scenarios' guesses; asserted with margins of 0.4 and 0.3 m.
+TEST(BenchCommand, SqpSolvesBothPeriodicCycles) {
+  ScratchDir dir("bench");
+  const RunResult r = run_updraft(
+      {"bench", "--scenarios", "S1,S2", "--solvers", "sqp", "--seeds", "1", "--out", "b"},
+      dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  ASSERT_EQ(j["summary"].size(), 2u);
+  for (const auto& [index, floor_m] : std::vector<std::pair<int, double>>{{0, 19.5}, {1, 28.5}}) {
+    const auto& s = j["summary"][index];
+    SCOPED_TRACE(s["scenario"].get<std::string>());
+    EXPECT_EQ(s["solver"], "sqp");
+    EXPECT_EQ(s["feasible"].get<int>(), 1);
+    EXPECT_GT(s["gain_best_m"].get<double>(), floor_m);
+  }
+}
+
 TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
   ScratchDir dir("bench");
   const std::vector<std::vector<std::string>> cases = {

@@ -124,17 +124,19 @@ TEST(SolveCommand, SameSeedSameResult) {
   EXPECT_EQ(a["cost_evals"], b["cost_evals"]);
 }
 
-// The NLP backends through the same command: Ipopt on multiple shooting, NLopt SLSQP on single
-// shooting, each with a small iteration budget; the reported gain and closure are those of the
-// reported solution re-simulated on the exact model.
+// The NLP backends through the same command: Ipopt and the SQP on multiple shooting, NLopt SLSQP on
+// single shooting, each with a small iteration budget; the reported gain and closure are those of
+// the reported solution re-simulated on the exact model.
 TEST(SolveCommand, IpoptAndSlsqpSmallBudgetReportTheirSolution) {
   ScratchDir dir("solve");
   const Scenario s1 = load_scenario("S1");
   const ScenarioProblem p = build_problem(s1);
   auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
   ASSERT_TRUE(ocp);
-  for (const auto& [solver, transcription] : std::vector<std::pair<std::string, std::string>>{
-           {"ipopt", "multiple-shooting"}, {"nlopt:slsqp", "single-shooting"}}) {
+  for (const auto& [solver, transcription] :
+       std::vector<std::pair<std::string, std::string>>{{"ipopt", "multiple-shooting"},
+                                                        {"sqp", "multiple-shooting"},
+                                                        {"nlopt:slsqp", "single-shooting"}}) {
     SCOPED_TRACE(solver);
     const RunResult r = run_updraft(
         {"solve", "S1", "--solver", solver, "--budget", "small", "--out", "res-" + solver},

@@ -26,6 +26,7 @@
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
 #include "updraft/solvers/nlp_adapters.hpp"
+#include "updraft/sqp/sparse_sqp.hpp"
 
 namespace updraft {
 namespace {
@@ -128,6 +129,35 @@ TEST(Conformance, IpoptLinearQuadraticMatchesRiccati) {
     IpoptOptions lbfgs;
     lbfgs.hessian = IpoptHessian::kLimitedMemory;
     expect_reference(p, Form::kSingle, IpoptSolver(lbfgs));
+  }
+}
+
+// --- The sparse-KKT SQP (updraft/sqp/sparse_sqp.hpp), multiple shooting, exact Hessian ---------
+
+TEST(Conformance, SqpBrysonDenham) {
+  expect_reference(reference::bryson_denham(400), Form::kMultiple, sqp::SparseSqpSolver());
+}
+
+TEST(Conformance, SqpBrachistochrone) {
+  expect_reference(reference::brachistochrone(100), Form::kMultiple, sqp::SparseSqpSolver());
+}
+
+// Goddard's singular thrust arc: the SQP meets COPS's value at nh = 50 (measured relative error
+// 6.3e-6). At nh = 100, 200 and 400 it does not: its line search fails near -1.0078 with large
+// multipliers and a violation of 2-3e-6 (INFEASIBLE; Ipopt, with its full restoration phase,
+// converges there). docs/status.md records this limitation.
+TEST(Conformance, SqpGoddardCops50) {
+  expect_reference(reference::goddard(50), Form::kMultiple, sqp::SparseSqpSolver());
+}
+
+TEST(Conformance, SqpParticleSteeringCops200) {
+  expect_reference(reference::particle_steering(200), Form::kMultiple, sqp::SparseSqpSolver());
+}
+
+TEST(Conformance, SqpLinearQuadraticMatchesRiccati) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    expect_reference(reference::linear_quadratic(40, seed), Form::kMultiple, sqp::SparseSqpSolver(),
+                     1e-8);
   }
 }
 

@@ -11,6 +11,7 @@
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
 #include "updraft/solvers/test_problems.hpp"
+#include "updraft/sqp/sparse_sqp.hpp"
 
 namespace updraft {
 namespace {
@@ -104,6 +105,23 @@ TEST(Nlp, IpoptExactAndLimitedMemorySolveHs071) {
     EXPECT_GT(r.grad_evals, 0);
     EXPECT_FALSE(r.history.empty());
   }
+}
+
+// HS071's inequality row takes a slack; its equality row a multiplier.
+TEST(Nlp, SparseSqpSolvesHs071) {
+  const SolverResult r = sqp::SparseSqpSolver().solve(Hs071(), hs071_start());
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.brief_report();
+  EXPECT_NEAR(r.objective, kHs071, 1e-6);
+  EXPECT_NEAR(r.solution(1), 4.74299963, 1e-6);
+  EXPECT_LE(r.constraint_violation, 1e-6);
+  EXPECT_EQ(r.backend_status_name, "SOLVED");
+  ASSERT_EQ(r.constraint_multipliers.size(), 2);
+  // Ipopt's multipliers at the same optimum (same convention, L = f + lambda'g).
+  const SolverResult ipopt = IpoptSolver().solve(Hs071(), hs071_start());
+  EXPECT_LE((r.constraint_multipliers - ipopt.constraint_multipliers).lpNorm<Eigen::Infinity>(),
+            1e-5);
+  EXPECT_GT(r.iterations, 0);
+  EXPECT_FALSE(r.history.empty());
 }
 
 TEST(Nlp, NloptConstrainedAlgorithmsSolveHs071) {
@@ -228,6 +246,11 @@ TEST(Nlp, ExceptionsInCallbacksBecomeEvaluationErrors) {
     EXPECT_NE(r.message.find("model blew up"), std::string::npos) << r.message;
     EXPECT_EQ(r.backend_status_name, "NLOPT_FORCED_STOP");
   }
+  Hs071 q;
+  q.throw_after_ = 5;
+  r = sqp::SparseSqpSolver().solve(q, hs071_start());
+  EXPECT_EQ(r.status, SolverStatus::kEvaluationError) << r.brief_report();
+  EXPECT_NE(r.message.find("model blew up"), std::string::npos) << r.message;
 }
 
 TEST(Nlp, InfeasibleProblemsAreNotUsable) {
@@ -239,10 +262,13 @@ TEST(Nlp, InfeasibleProblemsAreNotUsable) {
   EXPECT_GT(r.constraint_violation, 1.0);
   const SolverResult s = backends::make_nlp_solver("nlopt:slsqp")->solve(p, hs071_start());
   EXPECT_EQ(s.status, SolverStatus::kInfeasible) << s.brief_report();
+  const SolverResult q = backends::make_nlp_solver("sqp")->solve(p, hs071_start());
+  EXPECT_FALSE(is_usable(q.status)) << q.brief_report();
+  EXPECT_GT(q.constraint_violation, 1.0);
 }
 
 TEST(Nlp, CallbackStopsTheBackends) {
-  for (const std::string name : {"ipopt", "nlopt:slsqp"}) {
+  for (const std::string name : {"ipopt", "sqp", "nlopt:slsqp"}) {
     auto solver = backends::make_nlp_solver(name);
     int calls = 0;
     solver->mutable_common_options().callback = [&](const IterationRecord&) { return ++calls < 3; };
@@ -268,7 +294,12 @@ TEST(Nlp, FactoryKnowsEveryBackend) {
   EXPECT_EQ(backends::make_solver("ipopt")->name(), "ipopt");
   EXPECT_EQ(backends::make_solver("nlopt:slsqp")->name(), "nlopt:slsqp");
   EXPECT_EQ(backends::make_solver("pso")->name(), "pso");
-  EXPECT_EQ(backends::solver_names().size(), 4u + nlopt_algorithm_names().size());
+  EXPECT_EQ(backends::make_solver("sqp")->name(), "sqp");
+  EXPECT_TRUE(backends::is_nlp_solver("sqp"));
+  EXPECT_EQ(backends::cycle_transcription_for("sqp"), CycleTranscription::kMultipleShooting);
+  const auto budgeted = backends::make_nlp_solver("sqp", 7);
+  EXPECT_EQ(dynamic_cast<const sqp::SparseSqpSolver&>(*budgeted).options().max_iterations, 7);
+  EXPECT_EQ(backends::solver_names().size(), 5u + nlopt_algorithm_names().size());
   for (const auto& n : backends::solver_names()) EXPECT_EQ(backends::make_solver(n)->name(), n);
   try {
     backends::make_solver("nlopt:newton");

@@ -5,6 +5,7 @@
 
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
+#include "updraft/sqp/sparse_sqp.hpp"
 
 namespace updraft::backends {
 
@@ -19,13 +20,14 @@ std::string expected_list() {
 }  // namespace
 
 std::vector<std::string> solver_names() {
-  std::vector<std::string> names = {"pso", "ds", "hybrid", "ipopt"};
+  std::vector<std::string> names = {"pso", "ds", "hybrid", "ipopt", "sqp"};
   for (const auto& a : nlopt_algorithm_names()) names.push_back("nlopt:" + a);
   return names;
 }
 
 std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name) {
   if (name == "ipopt") return std::make_unique<IpoptSolver>();
+  if (name == "sqp") return std::make_unique<sqp::SparseSqpSolver>();
   const std::string prefix = "nlopt:";
   if (name.rfind(prefix, 0) == 0) {
     const std::string algorithm = name.substr(prefix.size());
@@ -48,6 +50,8 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iter
   std::unique_ptr<NlpSolver> solver = make_nlp_solver(name);
   if (auto* ipopt = dynamic_cast<IpoptSolver*>(solver.get())) {
     ipopt->mutable_options().max_iterations = max_iterations;
+  } else if (auto* sparse_sqp = dynamic_cast<sqp::SparseSqpSolver*>(solver.get())) {
+    sparse_sqp->mutable_options().max_iterations = max_iterations;
   } else if (auto* nlopt = dynamic_cast<NloptSolver*>(solver.get())) {
     nlopt->mutable_options().max_evaluations = max_iterations;
   }
@@ -55,7 +59,7 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iter
 }
 
 bool is_nlp_solver(const std::string& name) {
-  if (name == "ipopt") return true;
+  if (name == "ipopt" || name == "sqp") return true;
   const std::string prefix = "nlopt:";
   if (name.rfind(prefix, 0) != 0) return false;
   const auto& names = nlopt_algorithm_names();
@@ -63,8 +67,8 @@ bool is_nlp_solver(const std::string& name) {
 }
 
 CycleTranscription cycle_transcription_for(const std::string& name) {
-  return name == "ipopt" ? CycleTranscription::kMultipleShooting
-                         : CycleTranscription::kSingleShooting;
+  return name == "ipopt" || name == "sqp" ? CycleTranscription::kMultipleShooting
+                                          : CycleTranscription::kSingleShooting;
 }
 
 std::unique_ptr<Solver> make_solver(const std::string& name) {

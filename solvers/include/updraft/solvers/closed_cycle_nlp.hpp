@@ -15,7 +15,8 @@
 // NLopt) whose cycle is feasible by MODELS.md section 4 is usable and reported as kStalled.
 // Transcriptions:
 //  kMultipleShooting: MultipleShootingNlp (sparse Jacobian, exact Lagrangian Hessian): periodicity
-//    as equality constraints, the airspeed box as bounds on every node state. For Ipopt.
+//    as equality constraints, the airspeed box (tightened by node_airspeed_margin_mps) as bounds on
+//    every node state. For Ipopt and the SQP.
 //  kSingleShooting: SingleShootingNlp on PenaltyOcp(kKeepConstraints): the periodicity rows stay
 //    constraints (dense 5 x n Jacobian by adjoints), the airspeed box (tightened by
 //    airspeed_margin_mps) an integrated quadratic penalty of weight airspeed_weight. For dense
@@ -51,6 +52,11 @@ struct ClosedCycleNlpOptions {
   double airspeed_weight = 1e4;
   double airspeed_margin_mps = 0.05;
   double penalty_scale = 100.0;
+  // Multiple shooting only: the V box on every node is tightened by this much (m/s), in [0, 0.1],
+  // so that the returned cycle, re-simulated by single shooting from the first node (it differs
+  // from the nodes by the defects, <= the backend's constraint tolerance) and computed by backends
+  // that relax bounds slightly (Ipopt, the SQP: 1e-8 relative), keeps 3 <= V <= 30 at every step.
+  double node_airspeed_margin_mps = 1e-4;
   CycleTolerances tolerances;
   double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
   ProgressCallback callback;  // receives every stage's records, phases prefixed by the stage

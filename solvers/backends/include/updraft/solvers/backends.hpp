@@ -1,9 +1,12 @@
 #pragma once
 // Solver construction by name, including the Ipopt and NLopt backends (target updraft::backends,
-// which links updraft::ipopt and updraft::nlopt; updraft::solvers itself links neither).
+// which links updraft::ipopt, updraft::nlopt and updraft::sqp; updraft::solvers links none of
+// them).
 //
 //   "pso", "ds", "hybrid"      -> updraft::make_solver (box-constrained solvers)
 //   "ipopt"                    -> IpoptSolver with default IpoptOptions
+//   "sqp"                      -> sqp::SparseSqpSolver (updraft/sqp/sparse_sqp.hpp): the paper-3
+//                                 SQP with sparse UMFPACK KKT steps; needs the exact Hessian
 //   "nlopt:<algorithm>"        -> NloptSolver with NloptOptions::algorithm = <algorithm>, one of
 //                                 nlopt_algorithm_names() (e.g. "nlopt:slsqp", "nlopt:cobyla")
 
@@ -19,16 +22,18 @@ namespace updraft::backends {
 
 // Any solver above. Throws std::invalid_argument("unknown solver 'x' (expected ...)").
 std::unique_ptr<Solver> make_solver(const std::string& name);
-// The constrained solvers only ("ipopt", "nlopt:<algorithm>"); throws std::invalid_argument.
+// The constrained solvers only ("ipopt", "sqp", "nlopt:<algorithm>"); throws
+// std::invalid_argument.
 std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name);
-// The same with a budget: Ipopt max_iter, NLopt maxeval = max_iterations (>= 1).
+// The same with a budget: Ipopt max_iter, SQP max_iterations, NLopt maxeval = max_iterations
+// (>= 1).
 std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations);
 // Every accepted name.
 std::vector<std::string> solver_names();
-// Whether `name` is a constrained (NLP) backend: "ipopt" or "nlopt:<algorithm>".
+// Whether `name` is a constrained (NLP) backend: "ipopt", "sqp" or "nlopt:<algorithm>".
 bool is_nlp_solver(const std::string& name);
 // The closed-cycle transcription suited to a backend: multiple shooting (sparse, exact Hessian)
-// for Ipopt, single shooting (dense, few variables) for NLopt's algorithms.
+// for Ipopt and the SQP, single shooting (dense, few variables) for NLopt's algorithms.
 CycleTranscription cycle_transcription_for(const std::string& name);
 
 }  // namespace updraft::backends

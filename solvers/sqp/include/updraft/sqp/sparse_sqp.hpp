@@ -1,0 +1,103 @@
+#pragma once
+// The SQP of paper 3 for problems whose stages do not form a chain: a sparse-KKT SQP behind the
+// NlpSolver API (name "sqp"). The periodic soaring cycles S1 and S2 couple the first and the last
+// stage (x_N = x_0), so their Newton step has no Riccati recursion; here it is one sparse KKT
+// system factorized by SuiteSparse. `updraft solve|bench --solver sqp` run it on the multiple-
+// shooting transcription of the cycle, the conformance suite on the reference catalogue.
+//
+// Problem (nlp.hpp): min f(x) s.t. cl <= g(x) <= cu, xl <= x <= xu, with the exact Hessian of the
+// Lagrangian (NlpProblem::has_hessian() is required). Rows with cl < cu get a slack s (g - s = 0,
+// cl <= s <= cu); variables with xl == xu stay fixed.
+//
+// Each iteration is the paper's Newton step of the Lagrangian (Table 3-4) with every finite bound
+// of x and s kept by the interior-point boundary function of eq 142, here the logarithmic barrier
+// in primal-dual form (the algorithm of Waechter & Biegler 2006, without its full restoration
+// phase):
+//     [ W + Sigma + dw I    J'    ] [ dx      ]     [ grad phi_mu + J' lambda ]
+//     [ J                 -dc I   ] [ dlambda ] = - [ c                       ]
+//   W: Hessian of f + lambda'c (exact); Sigma = Z_L / (x - xl) + Z_U / (xu - x).
+// - Factorization: CHOLMOD's simplicial LDL' (AMD ordering once per solve). dc = 1e-8 is a static
+//   regularization that iterative refinement against the unregularized matrix removes (1e-6 if the
+//   matrix is singular; the regularized step is kept when J is rank-deficient). A solve that LDL'
+//   (no pivoting) leaves inaccurate is repeated with UMFPACK's LU of the same matrix.
+// - Positive-definite modification: D's signs give the inertia; the step is taken once the matrix
+//   has exactly m negative eigenvalues. Otherwise dw grows (1e-4, x100 in a solve's first
+//   correction, x8 later; later iterations start from dw_last / 3).
+// - Line search: the fraction-to-the-boundary rule (tau = max(0.99, 1 - mu)), then a filter on
+//   (|c|_1, phi_mu) with Armijo steps on phi_mu when the step is f-type, up to 4 second-order
+//   corrections on the first trial. If no step is acceptable, a restoration phase of minimum-norm
+//   Gauss-Newton steps on c (at most 20 phases per solve) looks for a point the filter accepts.
+// - Barrier: mu_0 = initial_barrier; mu <- max(tolerance / 10, min(barrier_decrease mu, mu^1.5))
+//   once the barrier problem's error is below 10 mu; the filter is reset. Variables bounded on one
+//   side get Ipopt's damping term 1e-5 mu (x - xl); a slack lost to rounding moves its bound by
+//   eps^(3/4).
+// Scaling: f and each row of g are scaled so that their gradients at the guess are at most 100
+// (Ipopt's gradient-based scaling); tolerances apply to the scaled error, constraint_tolerance to
+// the unscaled violation. Reported multipliers are unscaled, in the convention L = f + lambda'g.
+//
+// Termination (SolverResult::backend_status_name; see nlp.hpp for usable => feasible):
+//   "SOLVED"            scaled KKT error <= tolerance and violation <= constraint_tolerance
+//                       -> kConverged;
+//   "ACCEPTABLE"        acceptable_tolerance met acceptable_iterations times in a row ->
+//   kConverged; "MAX_ITERATIONS"    -> kBudgetExhausted;  "LINE_SEARCH_FAILED" (no acceptable step
+//   and the
+//                       restoration failed) -> kLineSearchFailed;  "REGULARIZATION_FAILED" (dw
+//                       beyond 1e40) -> kBackendError;  the callback / wall time ->
+//                       kUserStopped / kTimeLimitReached. Usable statuses return the last iterate.
+// Known limitation: on Goddard's rocket (singular thrust arc) at nh >= 100 the line search fails
+// near the optimum (tests/solvers/conformance_test.cpp); Ipopt converges there.
+// The solver allocates per solve (KKT structure, factor workspaces), and CHOLMOD/UMFPACK inside
+// their factorizations.
+
+#include <string>
+
+#include "updraft/solvers/nlp.hpp"
+
+namespace updraft::sqp {
+
+struct SparseSqpOptions {
+  double tolerance = 1e-8;             // scaled KKT error for "SOLVED", > 0
+  double constraint_tolerance = 1e-6;  // absolute violation of cl <= g <= cu, > 0 (also the
+                                       // NlpSolver feasibility tolerance)
+  double acceptable_tolerance = 1e-6;  // scaled KKT error for "ACCEPTABLE", >= tolerance
+  int acceptable_iterations = 15;      // consecutive acceptable iterates, >= 1
+  int max_iterations = 3000;           // >= 0
+  double initial_barrier = 0.1;        // mu_0, > 0
+  double barrier_decrease = 0.2;       // kappa_mu, in (0, 1)
+  double bound_push = 1e-2;            // the guess is moved this far (relative) into the interior,
+                                       // in (0, 0.5)
+  double bound_relax = 1e-8;           // every bound but a fixed variable's is relaxed by this
+                                       // (relative) so that the interior is never empty, e.g. when
+                                       // an equality holds a variable at its bound (Ipopt's
+                                       // bound_relax_factor); in [0, 0.01)
+  double armijo = 1e-4;                // sufficient-decrease constant, in (0, 0.5)
+  int max_backtracks = 40;             // step halvings per line search, >= 1
+  bool second_order_correction = true;
+
+  // Throws std::invalid_argument, e.g. "SparseSqpOptions.barrier_decrease must be in (0, 1),
+  // got 1".
+  void validate() const;
+};
+
+class SparseSqpSolver : public NlpSolver {
+ public:
+  explicit SparseSqpSolver(SparseSqpOptions options = {}) : options_(options) {}
+
+  std::string name() const override { return "sqp"; }
+  const SparseSqpOptions& options() const { return options_; }
+  SparseSqpOptions& mutable_options() { return options_; }
+
+  void validate_options() const override { options_.validate(); }
+  double feasibility_tolerance() const override { return options_.constraint_tolerance; }
+  // Requires the exact Hessian of the Lagrangian.
+  std::string check_nlp_problem(const NlpProblem& problem) const override;
+
+ protected:
+  SolverResult do_solve_nlp(const NlpProblem& problem, const Vector& guess,
+                            NlpSolveContext& context) const override;
+
+ private:
+  SparseSqpOptions options_;
+};
+
+}  // namespace updraft::sqp

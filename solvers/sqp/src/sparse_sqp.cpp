@@ -1,0 +1,961 @@
+#include "updraft/sqp/sparse_sqp.hpp"
+
+#include <cholmod.h>
+#include <umfpack.h>
+
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace updraft::sqp {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxGradientScale = 100.0;  // Ipopt's nlp_scaling_max_gradient
+constexpr double kDualScaleMax = 100.0;      // s_max of the scaled KKT error
+constexpr double kMultiplierSafeguard = 1e10;
+constexpr double kFirstRegularization = 1e-4;
+constexpr double kOneSidedDamping = 1e-5;  // kappa_d
+constexpr double kTinySlack = 1e-15;       // relative slack treated as lost to rounding
+constexpr double kSlackMove = 1.8e-12;     // eps^(3/4): the bound then moves this far (relative)
+constexpr double kStaticDc = 1e-8;         // static regularization of the constraint block
+constexpr double kSingularDc = 1e-6;       // ... raised to this when the matrix is singular
+constexpr double kMaxRegularization = 1e40;
+constexpr double kMinRegularization = 1e-20;
+// Filter line search constants (Waechter & Biegler 2006, section 2.3, Ipopt's defaults).
+constexpr double kFilterTheta = 1e-5;  // gamma_theta
+constexpr double kFilterPhi = 1e-8;    // gamma_phi
+constexpr double kSwitchDelta = 1.0;   // delta
+constexpr double kSwitchTheta = 1.1;   // s_theta
+constexpr double kSwitchPhi = 2.3;     // s_phi
+constexpr double kAlphaMinFactor = 0.05;
+constexpr int kMaxSoc = 4;
+constexpr int kMaxRestorations = 20;          // restoration phases per solve
+constexpr int kRestorationSteps = 30;         // Gauss-Newton steps per restoration phase
+constexpr double kRestorationDecrease = 0.9;  // theta must fall below this fraction
+constexpr double kRestorationRho = 1e-4;      // proximal weight of the restoration steps
+constexpr double kSocDecrease = 0.99;
+constexpr int kRefinementSteps = 5;
+constexpr double kRefinedResidual = 1e-12;  // relative to |rhs|_inf: refinement stops
+constexpr double kAcceptedResidual = 1e-8;  // relative: a larger residual counts as singular
+
+enum class Code { kSolved, kAcceptable, kMaxIterations, kLineSearchFailed, kRegularizationFailed };
+
+const char* code_name(Code c) {
+  switch (c) {
+    case Code::kSolved:
+      return "SOLVED";
+    case Code::kAcceptable:
+      return "ACCEPTABLE";
+    case Code::kMaxIterations:
+      return "MAX_ITERATIONS";
+    case Code::kLineSearchFailed:
+      return "LINE_SEARCH_FAILED";
+    case Code::kRegularizationFailed:
+      return "REGULARIZATION_FAILED";
+  }
+  return "?";
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+void require(bool ok, const std::string& field, const std::string& rule, double value) {
+  if (!ok) {
+    throw std::invalid_argument("SparseSqpOptions." + field + " must be " + rule + ", got " +
+                                num(value));
+  }
+}
+
+// The KKT matrix of the barrier problem with its fixed structure, and the position of every
+// source entry (Hessian and Jacobian triplets, diagonals, slack columns) in its CSC values.
+class KktMatrix {
+ public:
+  KktMatrix(const NlpProblem& p, int n, const std::vector<int>& slack_row,
+            const std::vector<bool>& fixed)
+      : nw_(n + static_cast<int>(slack_row.size())), m_(p.num_constraints()) {
+    const int dim = nw_ + m_;
+    const auto& hr = p.hessian_rows();
+    const auto& hc = p.hessian_cols();
+    const auto& jr = p.jacobian_rows();
+    const auto& jc = p.jacobian_cols();
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(2 * hr.size() + 2 * jr.size() + dim + 2 * slack_row.size());
+    for (std::size_t k = 0; k < hr.size(); ++k) {
+      if (fixed[hr[k]] || fixed[hc[k]]) continue;
+      t.emplace_back(hr[k], hc[k], 1.0);
+      t.emplace_back(hc[k], hr[k], 1.0);
+    }
+    for (int i = 0; i < dim; ++i) t.emplace_back(i, i, 1.0);
+    for (std::size_t k = 0; k < jr.size(); ++k) {
+      if (fixed[jc[k]]) continue;
+      t.emplace_back(nw_ + jr[k], jc[k], 1.0);
+      t.emplace_back(jc[k], nw_ + jr[k], 1.0);
+    }
+    for (std::size_t k = 0; k < slack_row.size(); ++k) {
+      t.emplace_back(nw_ + slack_row[k], n + static_cast<int>(k), 1.0);
+      t.emplace_back(n + static_cast<int>(k), nw_ + slack_row[k], 1.0);
+    }
+    matrix_.resize(dim, dim);
+    matrix_.setFromTriplets(t.begin(), t.end());
+    matrix_.makeCompressed();
+
+    hess_lower_.assign(hr.size(), -1);
+    hess_upper_.assign(hr.size(), -1);
+    for (std::size_t k = 0; k < hr.size(); ++k) {
+      if (fixed[hr[k]] || fixed[hc[k]]) continue;
+      hess_lower_[k] = position(hr[k], hc[k]);
+      if (hr[k] != hc[k]) hess_upper_[k] = position(hc[k], hr[k]);
+    }
+    diagonal_.resize(dim);
+    for (int i = 0; i < dim; ++i) diagonal_[i] = position(i, i);
+    jac_.assign(jr.size(), -1);
+    jac_t_.assign(jr.size(), -1);
+    for (std::size_t k = 0; k < jr.size(); ++k) {
+      if (fixed[jc[k]]) continue;
+      jac_[k] = position(nw_ + jr[k], jc[k]);
+      jac_t_[k] = position(jc[k], nw_ + jr[k]);
+    }
+    for (std::size_t k = 0; k < slack_row.size(); ++k) {
+      slack_.push_back(position(nw_ + slack_row[k], n + static_cast<int>(k)));
+      slack_t_.push_back(position(n + static_cast<int>(k), nw_ + slack_row[k]));
+    }
+  }
+
+  // hessian: the problem's Hessian values (or nullptr for none); jacobian: the scaled Jacobian
+  // values; slack_value: the slack columns' entries (-row scale); diagonal: added to the primal
+  // diagonal (fixed variables get 1); dc: subtracted on the constraint diagonal.
+  void assemble(const Vector* hessian, const Vector& jacobian, const Vector& slack_value,
+                const Vector& diagonal, const std::vector<bool>& fixed, double dc) {
+    double* v = matrix_.valuePtr();
+    std::fill(v, v + matrix_.nonZeros(), 0.0);
+    if (hessian != nullptr) {
+      for (std::size_t k = 0; k < hess_lower_.size(); ++k) {
+        if (hess_lower_[k] < 0) continue;
+        v[hess_lower_[k]] += (*hessian)[k];
+        if (hess_upper_[k] >= 0) v[hess_upper_[k]] += (*hessian)[k];
+      }
+    }
+    for (int i = 0; i < nw_; ++i) v[diagonal_[i]] += fixed[i] ? 1.0 : diagonal[i];
+    for (int j = 0; j < m_; ++j) v[diagonal_[nw_ + j]] -= dc;
+    for (std::size_t k = 0; k < jac_.size(); ++k) {
+      if (jac_[k] < 0) continue;
+      v[jac_[k]] += jacobian[k];
+      v[jac_t_[k]] += jacobian[k];
+    }
+    for (std::size_t k = 0; k < slack_.size(); ++k) {
+      v[slack_[k]] += slack_value[k];
+      v[slack_t_[k]] += slack_value[k];
+    }
+  }
+
+  const Eigen::SparseMatrix<double>& matrix() const { return matrix_; }
+
+ private:
+  int position(int row, int col) const {
+    const int* inner = matrix_.innerIndexPtr();
+    const int* begin = inner + matrix_.outerIndexPtr()[col];
+    const int* end = inner + matrix_.outerIndexPtr()[col + 1];
+    const int* it = std::lower_bound(begin, end, row);
+    if (it == end || *it != row) throw std::logic_error("KktMatrix: entry missing");
+    return static_cast<int>(it - inner);
+  }
+
+  int nw_, m_;
+  Eigen::SparseMatrix<double> matrix_;
+  std::vector<int> hess_lower_, hess_upper_, diagonal_, jac_, jac_t_, slack_, slack_t_;
+};
+
+// CHOLMOD's simplicial LDL' of the symmetric KKT matrix (its lower triangle is read): AMD
+// ordering once, then numeric factorizations without pivoting. D's signs give the inertia
+// (Sylvester); a zero or non-finite pivot is reported as a failed factorization.
+class LdlFactor {
+ public:
+  LdlFactor() {
+    cholmod_start(&common_);
+    common_.supernodal = CHOLMOD_SIMPLICIAL;
+    common_.final_ll = 0;
+    common_.nmethods = 1;
+    common_.method[0].ordering = CHOLMOD_AMD;
+    common_.print = 0;
+    common_.error_handler = nullptr;
+  }
+  ~LdlFactor() {
+    if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
+    if (x_ != nullptr) cholmod_free_dense(&x_, &common_);
+    if (y_ != nullptr) cholmod_free_dense(&y_, &common_);
+    if (e_ != nullptr) cholmod_free_dense(&e_, &common_);
+    cholmod_finish(&common_);
+  }
+  LdlFactor(const LdlFactor&) = delete;
+  LdlFactor& operator=(const LdlFactor&) = delete;
+
+  bool analyze(const Eigen::SparseMatrix<double>& a) {
+    cholmod_sparse view = sparse_view(a);
+    factor_ = cholmod_analyze(&view, &common_);
+    return factor_ != nullptr && common_.status == CHOLMOD_OK;
+  }
+  // False on a zero or non-finite pivot (a singular matrix).
+  bool factorize(const Eigen::SparseMatrix<double>& a) {
+    cholmod_sparse view = sparse_view(a);
+    negative_ = 0;
+    if (!cholmod_factorize(&view, factor_, &common_) || common_.status != CHOLMOD_OK ||
+        factor_->minor < factor_->n)
+      return false;
+    const auto* p = static_cast<const int*>(factor_->p);
+    const auto* x = static_cast<const double*>(factor_->x);
+    for (std::size_t j = 0; j < factor_->n; ++j) {
+      const double d = x[p[j]];
+      if (!(std::abs(d) > 0.0) || !std::isfinite(d)) return false;
+      if (d < 0.0) ++negative_;
+    }
+    return true;
+  }
+  int negative_pivots() const { return negative_; }
+  bool solve(const Vector& rhs, Vector& out) {
+    cholmod_dense b;
+    b.nrow = b.nzmax = b.d = static_cast<std::size_t>(rhs.size());
+    b.ncol = 1;
+    b.x = const_cast<double*>(rhs.data());
+    b.z = nullptr;
+    b.xtype = CHOLMOD_REAL;
+    b.dtype = CHOLMOD_DOUBLE;
+    if (!cholmod_solve2(CHOLMOD_A, factor_, &b, nullptr, &x_, nullptr, &y_, &e_, &common_))
+      return false;
+    out = Eigen::Map<const Vector>(static_cast<const double*>(x_->x), rhs.size());
+    return out.allFinite();
+  }
+
+ private:
+  static cholmod_sparse sparse_view(const Eigen::SparseMatrix<double>& a) {
+    cholmod_sparse s;
+    s.nrow = s.ncol = static_cast<std::size_t>(a.rows());
+    s.nzmax = static_cast<std::size_t>(a.nonZeros());
+    s.p = const_cast<int*>(a.outerIndexPtr());
+    s.i = const_cast<int*>(a.innerIndexPtr());
+    s.nz = nullptr;
+    s.x = const_cast<double*>(a.valuePtr());
+    s.z = nullptr;
+    s.stype = -1;  // symmetric, lower triangle used
+    s.itype = CHOLMOD_INT;
+    s.xtype = CHOLMOD_REAL;
+    s.dtype = CHOLMOD_DOUBLE;
+    s.sorted = 1;
+    s.packed = 1;
+    return s;
+  }
+
+  cholmod_common common_;
+  cholmod_factor* factor_ = nullptr;
+  cholmod_dense *x_ = nullptr, *y_ = nullptr, *e_ = nullptr;
+  int negative_ = 0;
+};
+
+// UMFPACK LU (with pivoting) of the same KKT matrix, for the steps whose LDL' solve is not
+// accurate (small pivots): the symbolic analysis on first use, numeric factorizations after.
+class LuFactor {
+ public:
+  LuFactor() {
+    umfpack_di_defaults(control_);
+    control_[UMFPACK_STRATEGY] = UMFPACK_STRATEGY_SYMMETRIC;
+  }
+  ~LuFactor() {
+    if (numeric_ != nullptr) umfpack_di_free_numeric(&numeric_);
+    if (symbolic_ != nullptr) umfpack_di_free_symbolic(&symbolic_);
+  }
+  LuFactor(const LuFactor&) = delete;
+  LuFactor& operator=(const LuFactor&) = delete;
+
+  bool factorize(const Eigen::SparseMatrix<double>& a) {
+    const int n = static_cast<int>(a.rows());
+    if (symbolic_ == nullptr &&
+        umfpack_di_symbolic(n, n, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), &symbolic_,
+                            control_, info_) != UMFPACK_OK)
+      return false;
+    if (numeric_ != nullptr) umfpack_di_free_numeric(&numeric_);
+    a_ = &a;
+    return umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic_,
+                              &numeric_, control_, info_) == UMFPACK_OK;
+  }
+  bool solve(const Vector& rhs, Vector& out) {
+    out.resize(rhs.size());
+    return umfpack_di_solve(UMFPACK_A, a_->outerIndexPtr(), a_->innerIndexPtr(), a_->valuePtr(),
+                            out.data(), rhs.data(), numeric_, control_, info_) == UMFPACK_OK &&
+           out.allFinite();
+  }
+
+ private:
+  double control_[UMFPACK_CONTROL];
+  double info_[UMFPACK_INFO];
+  void* symbolic_ = nullptr;
+  void* numeric_ = nullptr;
+  const Eigen::SparseMatrix<double>* a_ = nullptr;
+};
+
+// One solve's state: the barrier problem in w = (x, s), its scaling and the iterate.
+class SparseSqpRun {
+ public:
+  SparseSqpRun(const SparseSqpOptions& options, NlpSolveContext& context, const Vector& guess)
+      : o_(options),
+        context_(context),
+        p_(context.problem()),
+        n_(p_.num_variables()),
+        m_(p_.num_constraints()) {
+    const Bounds& xb = p_.variable_bounds();
+    const Bounds& cb = p_.constraint_bounds();
+    for (int j = 0; j < m_; ++j) {
+      slack_of_row_.push_back(cb.lower[j] < cb.upper[j] ? static_cast<int>(slack_row_.size()) : -1);
+      if (cb.lower[j] < cb.upper[j]) slack_row_.push_back(j);
+    }
+    ns_ = static_cast<int>(slack_row_.size());
+    nw_ = n_ + ns_;
+    lower_.resize(nw_);
+    upper_.resize(nw_);
+    lower_.head(n_) = xb.lower;
+    upper_.head(n_) = xb.upper;
+    for (int k = 0; k < ns_; ++k) {
+      lower_[n_ + k] = cb.lower[slack_row_[k]];
+      upper_[n_ + k] = cb.upper[slack_row_[k]];
+    }
+    fixed_.assign(nw_, false);
+    for (int i = 0; i < nw_; ++i) fixed_[i] = lower_[i] == upper_[i];
+    for (int i = 0; i < nw_; ++i) {
+      if (fixed_[i]) continue;
+      if (std::isfinite(lower_[i]))
+        lower_[i] -= options.bound_relax * std::max(1.0, std::abs(lower_[i]));
+      if (std::isfinite(upper_[i]))
+        upper_[i] += options.bound_relax * std::max(1.0, std::abs(upper_[i]));
+    }
+    has_lower_.assign(nw_, false);
+    has_upper_.assign(nw_, false);
+    for (int i = 0; i < nw_; ++i) {
+      has_lower_[i] = !fixed_[i] && std::isfinite(lower_[i]);
+      has_upper_[i] = !fixed_[i] && std::isfinite(upper_[i]);
+    }
+
+    const int nj = static_cast<int>(p_.jacobian_rows().size());
+    w_.resize(nw_);
+    grad_.resize(nw_);
+    g_.resize(m_);
+    c_.resize(m_);
+    jac_raw_.resize(nj);
+    jac_.resize(nj);
+    hess_.resize(static_cast<int>(p_.hessian_rows().size()));
+    lambda_ = Vector::Zero(m_);
+    hess_lambda_.resize(m_);
+    z_lower_ = Vector::Zero(nw_);
+    z_upper_ = Vector::Zero(nw_);
+    row_scale_ = Vector::Ones(m_);
+    slack_value_.resize(ns_);
+
+    w_.head(n_) = guess;
+    push_into_interior(0, n_);
+    initialize_scaling();
+    p_.constraints(w_.head(n_), g_);
+    for (int k = 0; k < ns_; ++k) w_[n_ + k] = g_[slack_row_[k]];
+    push_into_interior(n_, nw_);
+    for (int i = 0; i < nw_; ++i) {
+      if (has_lower_[i]) z_lower_[i] = 1.0;
+      if (has_upper_[i]) z_upper_[i] = 1.0;
+    }
+    kkt_ = std::make_unique<KktMatrix>(p_, n_, slack_row_, fixed_);
+    if (!ldl_.analyze(kkt_->matrix())) throw std::runtime_error("CHOLMOD analysis failed");
+  }
+
+  SolverResult run();
+
+ private:
+  void push_into_interior(int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      if (fixed_[i]) {
+        w_[i] = lower_[i];
+        continue;
+      }
+      const double l = lower_[i], u = upper_[i];
+      const double width = u - l;
+      if (std::isfinite(l)) {
+        const double push = std::min(o_.bound_push * std::max(1.0, std::abs(l)),
+                                     std::isfinite(width) ? o_.bound_push * width : kInf);
+        w_[i] = std::max(w_[i], l + push);
+      }
+      if (std::isfinite(u)) {
+        const double push = std::min(o_.bound_push * std::max(1.0, std::abs(u)),
+                                     std::isfinite(width) ? o_.bound_push * width : kInf);
+        w_[i] = std::min(w_[i], u - push);
+      }
+    }
+  }
+
+  void initialize_scaling() {
+    Vector gx(n_);
+    p_.objective_gradient(w_.head(n_), gx);
+    const double gmax = gx.lpNorm<Eigen::Infinity>();
+    objective_scale_ = gmax > kMaxGradientScale ? kMaxGradientScale / gmax : 1.0;
+    p_.jacobian_values(w_.head(n_), jac_raw_);
+    Vector row_max = Vector::Zero(m_);
+    const auto& jr = p_.jacobian_rows();
+    for (int k = 0; k < jac_raw_.size(); ++k)
+      row_max[jr[k]] = std::max(row_max[jr[k]], std::abs(jac_raw_[k]));
+    for (int j = 0; j < m_; ++j)
+      row_scale_[j] = row_max[j] > kMaxGradientScale ? kMaxGradientScale / row_max[j] : 1.0;
+    for (int k = 0; k < ns_; ++k) slack_value_[k] = -row_scale_[slack_row_[k]];
+  }
+
+  // Scaled f(x) and c(w) at `w`, from a fresh g(x); false if not finite.
+  bool evaluate_values(const Vector& w, double& f, Vector& g, Vector& c) const {
+    f = objective_scale_ * p_.objective(w.head(n_));
+    p_.constraints(w.head(n_), g);
+    const Bounds& cb = p_.constraint_bounds();
+    for (int j = 0; j < m_; ++j) {
+      const int k = slack_of_row_[j];
+      c[j] = row_scale_[j] * (g[j] - (k < 0 ? cb.lower[j] : w[n_ + k]));
+    }
+    return std::isfinite(f) && c.allFinite();
+  }
+
+  void evaluate_derivatives() {
+    p_.objective_gradient(w_.head(n_), grad_.head(n_));
+    grad_.head(n_) *= objective_scale_;
+    grad_.tail(ns_).setZero();
+    p_.jacobian_values(w_.head(n_), jac_raw_);
+    const auto& jr = p_.jacobian_rows();
+    for (int k = 0; k < jac_.size(); ++k) jac_[k] = row_scale_[jr[k]] * jac_raw_[k];
+  }
+
+  double barrier_value(const Vector& w, double f) const {
+    double phi = f;
+    for (int i = 0; i < nw_; ++i) {
+      if (has_lower_[i]) phi -= mu_ * std::log(w[i] - lower_[i]);
+      if (has_upper_[i]) phi -= mu_ * std::log(upper_[i] - w[i]);
+      // Ipopt's damping of variables bounded on one side only.
+      if (has_lower_[i] && !has_upper_[i]) phi += kOneSidedDamping * mu_ * (w[i] - lower_[i]);
+      if (has_upper_[i] && !has_lower_[i]) phi += kOneSidedDamping * mu_ * (upper_[i] - w[i]);
+    }
+    return phi;
+  }
+
+  // out = J_w' v (slack columns included).
+  void jacobian_transpose_times(const Vector& v, Vector& out) const {
+    out.setZero();
+    const auto& jr = p_.jacobian_rows();
+    const auto& jc = p_.jacobian_cols();
+    for (int k = 0; k < jac_.size(); ++k) out[jc[k]] += jac_[k] * v[jr[k]];
+    for (int k = 0; k < ns_; ++k) out[n_ + k] += slack_value_[k] * v[slack_row_[k]];
+  }
+
+  double violation(const Vector& g) const {
+    return constraint_violation(p_.constraint_bounds(), g);
+  }
+
+  // Largest step in (0, 1] keeping v + a dv at least (1 - tau) of its distance to the bounds.
+  double fraction_to_boundary(const Vector& dw, double tau) const {
+    double a = 1.0;
+    for (int i = 0; i < nw_; ++i) {
+      if (has_lower_[i] && dw[i] < 0.0) a = std::min(a, -tau * (w_[i] - lower_[i]) / dw[i]);
+      if (has_upper_[i] && dw[i] > 0.0) a = std::min(a, tau * (upper_[i] - w_[i]) / dw[i]);
+    }
+    return a;
+  }
+
+  void dual_steps(const Vector& dw, Vector& dzl, Vector& dzu) const {
+    for (int i = 0; i < nw_; ++i) {
+      dzl[i] = dzu[i] = 0.0;
+      if (has_lower_[i]) {
+        const double s = w_[i] - lower_[i];
+        dzl[i] = (mu_ - z_lower_[i] * s - z_lower_[i] * dw[i]) / s;
+      }
+      if (has_upper_[i]) {
+        const double s = upper_[i] - w_[i];
+        dzu[i] = (mu_ - z_upper_[i] * s + z_upper_[i] * dw[i]) / s;
+      }
+    }
+  }
+
+  double dual_fraction(const Vector& dzl, const Vector& dzu, double tau) const {
+    double a = 1.0;
+    for (int i = 0; i < nw_; ++i) {
+      if (has_lower_[i] && dzl[i] < 0.0) a = std::min(a, -tau * z_lower_[i] / dzl[i]);
+      if (has_upper_[i] && dzu[i] < 0.0) a = std::min(a, -tau * z_upper_[i] / dzu[i]);
+    }
+    return a;
+  }
+
+  // Scaled KKT error of the barrier problem with parameter `mu` (0: of the NLP itself).
+  double kkt_error(const Vector& dual_residual, double mu) const {
+    double zsum = 0.0, compl_max = 0.0;
+    for (int i = 0; i < nw_; ++i) {
+      zsum += z_lower_[i] + z_upper_[i];
+      if (has_lower_[i])
+        compl_max = std::max(compl_max, std::abs((w_[i] - lower_[i]) * z_lower_[i] - mu));
+      if (has_upper_[i])
+        compl_max = std::max(compl_max, std::abs((upper_[i] - w_[i]) * z_upper_[i] - mu));
+    }
+    const int nbounds = std::max(1, nw_);
+    const double sc = std::max(kDualScaleMax, zsum / nbounds) / kDualScaleMax;
+    const double sd =
+        std::max(kDualScaleMax, (lambda_.lpNorm<1>() + zsum) / std::max(1, m_ + nbounds)) /
+        kDualScaleMax;
+    return std::max({dual_residual.lpNorm<Eigen::Infinity>() / sd,
+                     m_ > 0 ? c_.lpNorm<Eigen::Infinity>() : 0.0, compl_max / sc});
+  }
+
+  // Sigma = Z_L / (w - l) + Z_U / (u - w) and the gradient of the barrier objective.
+  void barrier_terms(Vector& sigma, Vector& grad_phi) const {
+    grad_phi = grad_;
+    for (int i = 0; i < nw_; ++i) {
+      sigma[i] = 0.0;
+      if (has_lower_[i]) {
+        const double s = w_[i] - lower_[i];
+        sigma[i] += z_lower_[i] / s;
+        grad_phi[i] -= mu_ / s;
+      }
+      if (has_upper_[i]) {
+        const double s = upper_[i] - w_[i];
+        sigma[i] += z_upper_[i] / s;
+        grad_phi[i] += mu_ / s;
+      }
+      if (has_lower_[i] && !has_upper_[i]) grad_phi[i] += kOneSidedDamping * mu_;
+      if (has_upper_[i] && !has_lower_[i]) grad_phi[i] -= kOneSidedDamping * mu_;
+    }
+  }
+
+  // The Newton step with inertia correction: taken once the KKT matrix has exactly m negative
+  // eigenvalues (W + Sigma + dw I positive definite on the null space of J). last_dw carries the
+  // last nonzero dw between iterations. False if dw exceeds kMaxRegularization.
+  bool newton_step(const Vector& sigma, const Vector& rhs, Vector& sol, double& last_dw) {
+    double dwr = 0.0, dc = kStaticDc;
+    const bool first_increase = last_dw == 0.0;
+    for (;;) {
+      diagonal_ = sigma.array() + dwr;
+      bool singular = !factorize(&hess_, diagonal_, dc);
+      if (singular && dc < kSingularDc && m_ > 0) {
+        dc = kSingularDc;
+        singular = !factorize(&hess_, diagonal_, dc);
+      }
+      if (!singular && ldl_.negative_pivots() == m_ && solve(rhs, sol)) break;
+      if (dwr == 0.0) {
+        dwr = last_dw == 0.0 ? kFirstRegularization : std::max(kMinRegularization, last_dw / 3.0);
+      } else {
+        dwr *= first_increase ? 100.0 : 8.0;
+      }
+      if (dwr > kMaxRegularization) return false;
+    }
+    if (dwr > 0.0) last_dw = dwr;
+    return true;
+  }
+
+  // Assembles and factorizes the KKT matrix with dc on its constraint diagonal; false if it is
+  // singular.
+  bool factorize(const Vector* hessian, const Vector& diagonal, double dc) {
+    kkt_->assemble(hessian, jac_, slack_value_, diagonal, fixed_, dc);
+    factor_dc_ = dc;
+    use_lu_ = false;
+    ++factorizations_;
+    return ldl_.factorize(kkt_->matrix());
+  }
+
+  // Solves with the current factorization. Its dc is a static regularization: iterative
+  // refinement against the matrix without it gives the unregularized step; if that does not
+  // converge (J rank-deficient), the regularized step is taken. When the LDL' solve is not accurate
+  // (small pivots, no pivoting), the same matrix is factorized by UMFPACK's LU and solved again.
+  // False if no solve reaches kAcceptedResidual.
+  bool solve(const Vector& rhs, Vector& sol) {
+    if (!use_lu_) {
+      if (refined_solve(rhs, sol, true) || refined_solve(rhs, sol, false)) return true;
+      ++lu_factorizations_;
+      if (!lu_.factorize(kkt_->matrix())) return false;
+      use_lu_ = true;
+    }
+    return refined_solve(rhs, sol, true) || refined_solve(rhs, sol, false);
+  }
+
+  bool base_solve(const Vector& rhs, Vector& sol) {
+    return use_lu_ ? lu_.solve(rhs, sol) : ldl_.solve(rhs, sol);
+  }
+
+  bool refined_solve(const Vector& rhs, Vector& sol, bool remove_dc) {
+    if (!base_solve(rhs, sol)) return false;
+    const double scale = std::max(1.0, rhs.lpNorm<Eigen::Infinity>());
+    for (int k = 0;; ++k) {
+      residual_ = rhs - kkt_->matrix().selfadjointView<Eigen::Lower>() * sol;
+      if (remove_dc) residual_.tail(m_) -= factor_dc_ * sol.tail(m_);
+      const double r = residual_.lpNorm<Eigen::Infinity>();
+      if (!std::isfinite(r)) return false;
+      if (r <= kRefinedResidual * scale) return true;
+      if (k == kRefinementSteps) return r <= kAcceptedResidual * scale;
+      if (!base_solve(residual_, correction_)) return false;
+      sol += correction_;
+    }
+  }
+
+  void initialize_multipliers();
+  template <class Acceptable>
+  bool restore(const Vector& sigma, const Acceptable& acceptable);
+
+  const SparseSqpOptions& o_;
+  NlpSolveContext& context_;
+  const NlpProblem& p_;
+  const int n_, m_;
+  int ns_ = 0, nw_ = 0;
+  std::vector<int> slack_row_, slack_of_row_;
+  Vector lower_, upper_;
+  std::vector<bool> fixed_, has_lower_, has_upper_;
+  double objective_scale_ = 1.0;
+  Vector row_scale_, slack_value_;
+  Vector w_, grad_, g_, c_, jac_raw_, jac_, hess_, lambda_, hess_lambda_, z_lower_, z_upper_;
+  double f_ = 0.0;
+  double mu_ = 0.1;
+  std::unique_ptr<KktMatrix> kkt_;
+  LdlFactor ldl_;
+  LuFactor lu_;
+  bool use_lu_ = false;
+  long lu_factorizations_ = 0;
+  double factor_dc_ = 0.0;
+  Vector residual_, correction_, diagonal_;
+  long factorizations_ = 0;
+  int restoration_count_ = 0;
+};
+
+// Least-squares multipliers: [I J'; J 0] [d; lambda] = [-(grad f - z_L + z_U); 0]; kept only if
+// modest (as Ipopt's constr_mult_init_max).
+void SparseSqpRun::initialize_multipliers() {
+  if (m_ == 0) return;
+  const int dim = nw_ + m_;
+  Vector rhs = Vector::Zero(dim);
+  rhs.head(nw_) = -(grad_ - z_lower_ + z_upper_);
+  for (int i = 0; i < nw_; ++i)
+    if (fixed_[i]) rhs[i] = 0.0;
+  Vector sol;
+  if (!factorize(nullptr, Vector::Ones(nw_), kStaticDc) || ldl_.negative_pivots() != m_ ||
+      !solve(rhs, sol))
+    return;
+  if (sol.tail(m_).lpNorm<Eigen::Infinity>() <= 1e3) lambda_ = sol.tail(m_);
+}
+
+// Restoration steps: min 0.5 d'(Sigma + rho I)d s.t. J d = -c (the KKT matrix without the
+// Hessian), the fraction-to-the-boundary rule, then backtracking until |c|_1 decreases. Ends with
+// true at the first point `acceptable` takes (theta, phi), false if theta stops decreasing.
+template <class Acceptable>
+bool SparseSqpRun::restore(const Vector& sigma, const Acceptable& acceptable) {
+  if (m_ == 0) return false;
+  const int dim = nw_ + m_;
+  Vector rhs = Vector::Zero(dim), sol(dim), w_t(nw_), g_t(m_), c_t(m_);
+  const double rho = std::max(kRestorationRho, std::sqrt(mu_));
+  for (int it = 0; it < kRestorationSteps; ++it) {
+    Vector diagonal = sigma.array() + rho;
+    rhs.tail(m_) = -c_;
+    if (!factorize(nullptr, diagonal, kStaticDc) || !solve(rhs, sol)) return false;
+    const Vector d = sol.head(nw_);
+    const double theta = c_.lpNorm<1>();
+    double alpha = fraction_to_boundary(d, std::max(0.99, 1.0 - mu_)), f_t = 0.0;
+    bool moved = false;
+    for (int k = 0; k < o_.max_backtracks; ++k, alpha *= 0.5) {
+      w_t = w_ + alpha * d;
+      if (evaluate_values(w_t, f_t, g_t, c_t) && c_t.lpNorm<1>() <= (1.0 - 1e-4 * alpha) * theta) {
+        moved = true;
+        break;
+      }
+    }
+    if (!moved) return false;
+    w_ = w_t;
+    f_ = f_t;
+    g_ = g_t;
+    c_ = c_t;
+    evaluate_derivatives();
+    if (acceptable(c_.lpNorm<1>(), barrier_value(w_, f_))) return true;
+  }
+  return false;
+}
+
+SolverResult SparseSqpRun::run() {
+  SolverResult result;
+  mu_ = o_.initial_barrier;
+  const int dim = nw_ + m_;
+  Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
+  Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_);
+  Vector w_trial(nw_), g_trial(m_), c_trial(m_), g_soc(m_), c_soc(m_);
+  std::vector<std::pair<double, double>> filter;  // (theta, phi) corners
+  double filter_mu = -1.0;
+  Vector w_soc(nw_);
+  double last_dw = 0.0, last_alpha = 0.0, last_alpha_z = 0.0;
+  int acceptable_count = 0;
+  Code code = Code::kMaxIterations;
+  bool stopped = false;
+  int iteration = 0;
+  const double mu_min = o_.tolerance / 10.0;
+
+  if (!evaluate_values(w_, f_, g_, c_)) throw std::runtime_error("f or g not finite at the guess");
+  const double theta_max = 1e4 * std::max(1.0, c_.lpNorm<1>());
+  const double theta_min = 1e-4 * std::max(1.0, c_.lpNorm<1>());
+  evaluate_derivatives();
+  initialize_multipliers();
+
+  for (;; ++iteration) {
+    jacobian_transpose_times(lambda_, jt_lambda);
+    dual_res = grad_ + jt_lambda - z_lower_ + z_upper_;
+    for (int i = 0; i < nw_; ++i)
+      if (fixed_[i]) dual_res[i] = 0.0;
+    const double error = kkt_error(dual_res, 0.0);
+    const double viol = violation(g_);
+    if (!context_.report(f_ / objective_scale_, viol, "sqp")) {
+      stopped = true;
+      break;
+    }
+    if (context_.options().verbosity >= 2) {
+      context_.log(2, "sqp " + std::to_string(iteration) + ": f = " + num(f_ / objective_scale_) +
+                          ", violation = " + num(viol) + ", error = " + num(error) +
+                          ", mu = " + num(mu_) + ", dw = " + num(last_dw) +
+                          ", alpha = " + num(last_alpha) + ", alpha_z = " + num(last_alpha_z));
+    }
+    if (error <= o_.tolerance && viol <= o_.constraint_tolerance) {
+      code = Code::kSolved;
+      break;
+    }
+    acceptable_count = error <= o_.acceptable_tolerance && viol <= o_.constraint_tolerance
+                           ? acceptable_count + 1
+                           : 0;
+    if (acceptable_count >= o_.acceptable_iterations) {
+      code = Code::kAcceptable;
+      break;
+    }
+    if (iteration >= o_.max_iterations) {
+      code = Code::kMaxIterations;
+      break;
+    }
+    while (mu_ > mu_min && kkt_error(dual_res, mu_) <= 10.0 * mu_) {
+      mu_ = std::max(mu_min, std::min(o_.barrier_decrease * mu_, std::pow(mu_, 1.5)));
+    }
+
+    // The Newton step of the barrier problem.
+    for (int j = 0; j < m_; ++j) hess_lambda_[j] = row_scale_[j] * lambda_[j];
+    p_.hessian_values(w_.head(n_), objective_scale_, hess_lambda_, hess_);
+    barrier_terms(sigma, grad_phi);
+    rhs.head(nw_) = -(grad_phi + jt_lambda);
+    for (int i = 0; i < nw_; ++i)
+      if (fixed_[i]) rhs[i] = 0.0;
+    rhs.tail(m_) = -c_;
+
+    if (!newton_step(sigma, rhs, sol, last_dw)) {
+      code = Code::kRegularizationFailed;
+      break;
+    }
+    const Vector dlambda = sol.tail(m_);
+    dw = sol.head(nw_);
+
+    // Filter line search on (theta, phi) = (|c|_1, barrier objective).
+    const double tau = std::max(0.99, 1.0 - mu_);
+    const double alpha_max = fraction_to_boundary(dw, tau);
+    const double theta = c_.lpNorm<1>();
+    const double phi = barrier_value(w_, f_);
+    const double dphi = grad_phi.dot(dw);
+    if (mu_ != filter_mu) {  // a new barrier problem starts with an empty filter
+      filter.clear();
+      filter_mu = mu_;
+    }
+    const auto switching = [&](double a) {
+      return dphi < 0.0 &&
+             a * std::pow(-dphi, kSwitchPhi) > kSwitchDelta * std::pow(theta, kSwitchTheta);
+    };
+    // Returns 0: rejected, 1: accepted by sufficient decrease of theta or phi (the filter grows),
+    // 2: accepted by the Armijo rule on phi (an f-type step: the filter stays).
+    const auto acceptable = [&](double theta_t, double phi_t, double a) {
+      if (!(theta_t <= theta_max)) return 0;
+      for (const auto& [ft, fp] : filter)
+        if (theta_t >= ft && phi_t >= fp) return 0;
+      if (theta <= theta_min && switching(a)) return phi_t <= phi + o_.armijo * a * dphi ? 2 : 0;
+      return theta_t <= (1.0 - kFilterTheta) * theta || phi_t <= phi - kFilterPhi * theta ? 1 : 0;
+    };
+    double alpha_min = kFilterTheta;
+    if (dphi < 0.0) {
+      alpha_min = std::min(alpha_min, kFilterPhi * theta / -dphi);
+      if (theta <= theta_min)
+        alpha_min = std::min(
+            alpha_min, kSwitchDelta * std::pow(theta, kSwitchTheta) / std::pow(-dphi, kSwitchPhi));
+    }
+    alpha_min *= kAlphaMinFactor;
+
+    double alpha = alpha_max, f_trial = 0.0;
+    int verdict = 0;
+    bool used_soc = false;
+    for (int k = 0; k < o_.max_backtracks && alpha >= alpha_min; ++k, alpha *= 0.5) {
+      w_trial = w_ + alpha * dw;
+      if (!evaluate_values(w_trial, f_trial, g_trial, c_trial)) continue;
+      double theta_t = c_trial.lpNorm<1>();
+      verdict = acceptable(theta_t, barrier_value(w_trial, f_trial), alpha);
+      if (verdict != 0) break;
+      if (k > 0 || !o_.second_order_correction || m_ == 0 || theta_t < theta) continue;
+      // Second-order corrections: c_soc <- a_soc c_soc + c(w_soc), at most kMaxSoc of them.
+      c_soc = c_;
+      double a_soc = alpha, theta_soc_old = theta;
+      for (int p = 0; p < kMaxSoc && verdict == 0; ++p) {
+        c_soc = a_soc * c_soc + c_trial;
+        rhs.tail(m_) = -c_soc;
+        if (!solve(rhs, sol_soc)) break;
+        dw_soc = sol_soc.head(nw_);
+        a_soc = fraction_to_boundary(dw_soc, tau);
+        w_soc = w_ + a_soc * dw_soc;
+        double f_soc = 0.0;
+        if (!evaluate_values(w_soc, f_soc, g_soc, c_trial)) break;
+        const double theta_soc = c_trial.lpNorm<1>();
+        verdict = acceptable(theta_soc, barrier_value(w_soc, f_soc), alpha);
+        if (verdict != 0) {
+          w_trial = w_soc;
+          f_trial = f_soc;
+          g_trial = g_soc;
+          dw = dw_soc;
+          alpha = a_soc;
+          used_soc = true;
+        } else if (theta_soc > kSocDecrease * theta_soc_old) {
+          break;
+        }
+        theta_soc_old = theta_soc;
+      }
+      rhs.tail(m_) = -c_;
+      if (verdict != 0) break;
+    }
+    bool accepted = verdict != 0;
+    if (!accepted) {
+      // A step that cannot move w any more is taken as it is (Ipopt's tiny-step rule).
+      const double step = (alpha_max * dw).lpNorm<Eigen::Infinity>();
+      if (step <= 10.0 * std::numeric_limits<double>::epsilon() *
+                      std::max(1.0, w_.lpNorm<Eigen::Infinity>())) {
+        alpha = alpha_max;
+        w_trial = w_ + alpha * dw;
+        accepted = evaluate_values(w_trial, f_trial, g_trial, c_trial);
+        verdict = 2;
+      }
+    }
+    if (!accepted) {
+      // Feasibility restoration: the filter takes the current point, then minimum-norm
+      // Gauss-Newton steps on c reduce theta until a point acceptable to the filter is found.
+      filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
+      const auto to_filter = [&](double theta_t, double phi_t) {
+        for (const auto& [ft, fp] : filter)
+          if (theta_t >= ft && phi_t >= fp) return false;
+        return theta_t <= kRestorationDecrease * theta;
+      };
+      if (restoration_count_ < kMaxRestorations && restore(sigma, to_filter)) {
+        ++restoration_count_;
+        evaluate_derivatives();
+        initialize_multipliers();
+        continue;
+      }
+      code = Code::kLineSearchFailed;
+      break;
+    }
+    if (verdict == 1) filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
+    const Vector dl = used_soc ? Vector(sol_soc.tail(m_)) : dlambda;
+    dual_steps(dw, dzl, dzu);
+    const double alpha_z = dual_fraction(dzl, dzu, tau);
+    last_alpha = alpha;
+    last_alpha_z = alpha_z;
+    w_ = w_trial;
+    f_ = f_trial;
+    g_ = g_trial;
+    c_ = c_trial;
+    lambda_ += alpha * dl;
+    z_lower_ += alpha_z * dzl;
+    z_upper_ += alpha_z * dzu;
+    // A slack lost to rounding (w within eps of a bound) moves the bound a little (Ipopt's
+    // slack correction), so that the barrier stays finite.
+    for (int i = 0; i < nw_; ++i) {
+      const double tiny = kTinySlack * std::max(1.0, std::abs(w_[i]));
+      if (has_lower_[i] && w_[i] - lower_[i] < tiny)
+        lower_[i] = w_[i] - kSlackMove * std::max(1.0, std::abs(lower_[i]));
+      if (has_upper_[i] && upper_[i] - w_[i] < tiny)
+        upper_[i] = w_[i] + kSlackMove * std::max(1.0, std::abs(upper_[i]));
+    }
+    for (int i = 0; i < nw_; ++i) {
+      if (has_lower_[i]) {
+        const double s = w_[i] - lower_[i];
+        z_lower_[i] = std::clamp(z_lower_[i], mu_ / (kMultiplierSafeguard * s),
+                                 kMultiplierSafeguard * mu_ / s);
+      }
+      if (has_upper_[i]) {
+        const double s = upper_[i] - w_[i];
+        z_upper_[i] = std::clamp(z_upper_[i], mu_ / (kMultiplierSafeguard * s),
+                                 kMultiplierSafeguard * mu_ / s);
+      }
+    }
+    evaluate_derivatives();
+  }
+
+  result.solution = w_.head(n_);
+  result.iterations = iteration;
+  result.constraint_multipliers.resize(m_);
+  for (int j = 0; j < m_; ++j)
+    result.constraint_multipliers[j] = row_scale_[j] * lambda_[j] / objective_scale_;
+  if (stopped) {
+    result.status = context_.stop_status();
+    result.message = context_.stop_message();
+    result.backend_status = -1;
+    result.backend_status_name = "STOPPED";
+    return result;
+  }
+  result.backend_status = static_cast<int>(code);
+  result.backend_status_name = code_name(code);
+  switch (code) {
+    case Code::kSolved:
+    case Code::kAcceptable:
+      result.status = SolverStatus::kConverged;
+      break;
+    case Code::kMaxIterations:
+      result.status = SolverStatus::kBudgetExhausted;
+      break;
+    case Code::kLineSearchFailed:
+      result.status = SolverStatus::kLineSearchFailed;
+      break;
+    case Code::kRegularizationFailed:
+      result.status = SolverStatus::kBackendError;
+      break;
+  }
+  result.message = std::string("sqp: ") + code_name(code) + " after " + std::to_string(iteration) +
+                   " iterations (" + std::to_string(factorizations_) + " LDL' factorizations, " +
+                   std::to_string(lu_factorizations_) + " LU, " +
+                   std::to_string(restoration_count_) + " restorations, final mu " + num(mu_) + ")";
+  return result;
+}
+
+}  // namespace
+
+void SparseSqpOptions::validate() const {
+  require(tolerance > 0.0, "tolerance", "> 0", tolerance);
+  require(constraint_tolerance > 0.0, "constraint_tolerance", "> 0", constraint_tolerance);
+  require(acceptable_tolerance >= tolerance, "acceptable_tolerance", ">= tolerance",
+          acceptable_tolerance);
+  require(acceptable_iterations >= 1, "acceptable_iterations", ">= 1", acceptable_iterations);
+  require(max_iterations >= 0, "max_iterations", ">= 0", max_iterations);
+  require(initial_barrier > 0.0 && std::isfinite(initial_barrier), "initial_barrier",
+          "finite and > 0", initial_barrier);
+  require(barrier_decrease > 0.0 && barrier_decrease < 1.0, "barrier_decrease", "in (0, 1)",
+          barrier_decrease);
+  require(bound_push > 0.0 && bound_push < 0.5, "bound_push", "in (0, 0.5)", bound_push);
+  require(bound_relax >= 0.0 && bound_relax < 1e-2, "bound_relax", "in [0, 0.01)", bound_relax);
+  require(armijo > 0.0 && armijo < 0.5, "armijo", "in (0, 0.5)", armijo);
+  require(max_backtracks >= 1, "max_backtracks", ">= 1", max_backtracks);
+}
+
+std::string SparseSqpSolver::check_nlp_problem(const NlpProblem& problem) const {
+  if (!problem.has_hessian()) {
+    return "the sqp solver needs the exact Hessian of the Lagrangian (NlpProblem::has_hessian)";
+  }
+  return {};
+}
+
+SolverResult SparseSqpSolver::do_solve_nlp(const NlpProblem& problem, const Vector& guess,
+                                           NlpSolveContext& context) const {
+  (void)problem;  // evaluated through the context's counting view
+  SparseSqpRun run(options_, context, guess);
+  return run.run();
+}
+
+}  // namespace updraft::sqp

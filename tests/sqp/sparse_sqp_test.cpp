@@ -1,0 +1,224 @@
+// The sparse-KKT SQP backend (updraft/sqp/sparse_sqp.hpp): options, problem checks, exactness on
+// quadratic programs, inequality rows, and the periodic S1 cycle through solve_closed_cycle_nlp.
+// The catalogue's reference problems run against it in tests/solvers/conformance_test.cpp.
+
+#include "updraft/sqp/sparse_sqp.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+#include "problems/glider_fixtures.hpp"
+#include "updraft/solvers/closed_cycle_nlp.hpp"
+
+namespace updraft::sqp {
+namespace {
+
+// A dense test NLP: f = 0.5 x'Qx + q'x (+ quartic), g = Ax (+ b_i x_i^2 on row 0).
+class DenseNlp : public NlpProblem {
+ public:
+  DenseNlp(Matrix q, Vector lin, Matrix a, Bounds xb, Bounds cb, double quartic = 0.0,
+           double curved_row = 0.0)
+      : q_(std::move(q)),
+        lin_(std::move(lin)),
+        a_(std::move(a)),
+        xb_(std::move(xb)),
+        cb_(std::move(cb)),
+        quartic_(quartic),
+        curved_(curved_row) {
+    const int n = static_cast<int>(q_.rows()), m = static_cast<int>(a_.rows());
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < n; ++i) {
+        jr_.push_back(j);
+        jc_.push_back(i);
+      }
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c <= r; ++c) {
+        hr_.push_back(r);
+        hc_.push_back(c);
+      }
+  }
+  int num_variables() const override { return static_cast<int>(q_.rows()); }
+  int num_constraints() const override { return static_cast<int>(a_.rows()); }
+  const Bounds& variable_bounds() const override { return xb_; }
+  const Bounds& constraint_bounds() const override { return cb_; }
+  double objective(const ConstVectorRef& x) const override {
+    return 0.5 * x.dot(q_ * x) + lin_.dot(x) + quartic_ * x.array().pow(4).sum();
+  }
+  double objective_gradient(const ConstVectorRef& x, VectorRef g) const override {
+    g = q_ * x + lin_ + 4.0 * quartic_ * x.array().pow(3).matrix();
+    return objective(x);
+  }
+  void constraints(const ConstVectorRef& x, VectorRef g) const override {
+    g = a_ * x;
+    if (a_.rows() > 0) g[0] += curved_ * x.squaredNorm();
+  }
+  const std::vector<int>& jacobian_rows() const override { return jr_; }
+  const std::vector<int>& jacobian_cols() const override { return jc_; }
+  void jacobian_values(const ConstVectorRef& x, VectorRef v) const override {
+    for (std::size_t k = 0; k < jr_.size(); ++k)
+      v[k] = a_(jr_[k], jc_[k]) + (jr_[k] == 0 ? 2.0 * curved_ * x[jc_[k]] : 0.0);
+  }
+  bool has_hessian() const override { return true; }
+  const std::vector<int>& hessian_rows() const override { return hr_; }
+  const std::vector<int>& hessian_cols() const override { return hc_; }
+  void hessian_values(const ConstVectorRef& x, double sigma, const ConstVectorRef& lambda,
+                      VectorRef v) const override {
+    for (std::size_t k = 0; k < hr_.size(); ++k) {
+      const int r = hr_[k], c = hc_[k];
+      v[k] = sigma * (q_(r, c) + (r == c ? 12.0 * quartic_ * x[r] * x[r] : 0.0));
+      if (r == c && a_.rows() > 0) v[k] += lambda[0] * 2.0 * curved_;
+    }
+  }
+
+ private:
+  Matrix q_;
+  Vector lin_;
+  Matrix a_;
+  Bounds xb_, cb_;
+  double quartic_, curved_;
+  std::vector<int> jr_, jc_, hr_, hc_;
+};
+
+Matrix random_spd(int n, std::mt19937& rng) {
+  std::normal_distribution<double> d;
+  Matrix b(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) b(i, j) = d(rng);
+  return b * b.transpose() + Matrix::Identity(n, n);
+}
+
+Matrix random_matrix(int rows, int cols, std::mt19937& rng) {
+  std::normal_distribution<double> d;
+  Matrix a(rows, cols);
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) a(i, j) = d(rng);
+  return a;
+}
+
+// An equality-constrained convex QP without bounds is solved by its first Newton step: the
+// iterate equals the direct dense KKT solution to 1e-10 after one iteration.
+TEST(SparseSqp, EqualityQpSolvedInOneNewtonStep) {
+  std::mt19937 rng(7);
+  const int n = 12, m = 4;
+  const Matrix q = random_spd(n, rng);
+  const Vector lin = random_matrix(n, 1, rng);
+  const Matrix a = random_matrix(m, n, rng);
+  const Vector b = random_matrix(m, 1, rng);
+  DenseNlp nlp(q, lin, a, Bounds::unbounded(n), Bounds{b, b});
+  const SolverResult r = SparseSqpSolver().solve(nlp, Vector::Zero(n));
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.brief_report();
+  EXPECT_EQ(r.iterations, 1);
+  Matrix k = Matrix::Zero(n + m, n + m);
+  k.topLeftCorner(n, n) = q;
+  k.topRightCorner(n, m) = a.transpose();
+  k.bottomLeftCorner(m, n) = a;
+  Vector rhs(n + m);
+  rhs << -lin, b;
+  const Vector sol = k.partialPivLu().solve(rhs);
+  EXPECT_LE((r.solution - sol.head(n)).lpNorm<Eigen::Infinity>(), 1e-10);
+  // Multipliers in the convention L = f + lambda'g.
+  EXPECT_LE((r.constraint_multipliers - sol.tail(m)).lpNorm<Eigen::Infinity>(), 1e-8);
+}
+
+// Bounds and inequality rows (slacks): min |x - t|^2 + 0.1 sum x^4 with x in [-1, 1]^n and
+// -0.5 <= sum x_i <= 0.5, against the KKT conditions checked directly at the solution.
+TEST(SparseSqp, BoundsAndInequalityRowsMeetKktConditions) {
+  const int n = 6;
+  Vector t(n);
+  t << 2.0, -3.0, 0.5, 0.2, -0.1, 1.5;
+  const Matrix q = 2.0 * Matrix::Identity(n, n);
+  const Matrix a = Matrix::Ones(1, n);
+  DenseNlp nlp(q, -2.0 * t, a, Bounds{Vector::Constant(n, -1.0), Vector::Constant(n, 1.0)},
+               Bounds{Vector::Constant(1, -0.5), Vector::Constant(1, 0.5)}, 0.1);
+  const SolverResult r = SparseSqpSolver().solve(nlp, Vector::Zero(n));
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.brief_report();
+  const Vector& x = r.solution;
+  EXPECT_LE(r.constraint_violation, 1e-8);
+  // Stationarity with the reported row multiplier; the bound multipliers take what is left on
+  // the variables at a bound, with the sign that pushes inwards.
+  Vector grad(n);
+  nlp.objective_gradient(x, grad);
+  const double lambda = r.constraint_multipliers[0];
+  for (int i = 0; i < n; ++i) {
+    const double rest = grad[i] + lambda;  // = z_L - z_U
+    if (x[i] > -1.0 + 1e-6 && x[i] < 1.0 - 1e-6) {
+      EXPECT_NEAR(rest, 0.0, 1e-6) << "x" << i << " = " << x[i];
+    } else if (x[i] <= -1.0 + 1e-6) {
+      EXPECT_GE(rest, -1e-6) << "x" << i;
+    } else {
+      EXPECT_LE(rest, 1e-6) << "x" << i;
+    }
+  }
+  const double sum = x.sum();
+  EXPECT_NEAR(std::abs(sum), 0.5, 1e-7);            // the row is active at the optimum
+  EXPECT_GT(lambda * (sum > 0 ? 1.0 : -1.0), 0.0);  // and its multiplier has the right sign
+}
+
+// A non-convex objective (negative curvature along the constraint) needs the positive-definite
+// modification: min -x0^2 - x1^2 + x0^4 + x1^4 s.t. x0 + x1 = 0 from a point where the
+// unmodified step points to the saddle x = 0.
+TEST(SparseSqp, NegativeCurvatureIsModifiedAndALocalMinimumFound) {
+  const int n = 2;
+  const Matrix q = -2.0 * Matrix::Identity(n, n);
+  DenseNlp nlp(q, Vector::Zero(n), Matrix::Ones(1, n), Bounds::unbounded(n),
+               Bounds{Vector::Zero(1), Vector::Zero(1)}, 1.0);
+  Vector guess(2);
+  guess << 0.1, -0.05;
+  const SolverResult r = SparseSqpSolver().solve(nlp, guess);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.brief_report();
+  // Minima on x1 = -x0: f = -2 x0^2 + 2 x0^4 -> x0 = +-1/sqrt(2), f = -0.5.
+  EXPECT_NEAR(std::abs(r.solution[0]), 1.0 / std::sqrt(2.0), 1e-7);
+  EXPECT_NEAR(r.objective, -0.5, 1e-10);
+}
+
+TEST(SparseSqp, OptionsAreValidatedByName) {
+  SparseSqpOptions o;
+  o.barrier_decrease = 1.0;
+  DenseNlp nlp(Matrix::Identity(1, 1), Vector::Zero(1), Matrix(0, 1), Bounds::unbounded(1),
+               Bounds{Vector(0), Vector(0)});
+  const SolverResult r = SparseSqpSolver(o).solve(nlp, Vector::Zero(1));
+  EXPECT_EQ(r.status, SolverStatus::kInvalidOptions);
+  EXPECT_NE(r.message.find("SparseSqpOptions.barrier_decrease"), std::string::npos) << r.message;
+  o = SparseSqpOptions();
+  o.acceptable_tolerance = 1e-12;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
+// A problem without the Lagrangian Hessian is refused with a message saying so.
+TEST(SparseSqp, RefusesProblemsWithoutHessian) {
+  class NoHessian : public DenseNlp {
+   public:
+    using DenseNlp::DenseNlp;
+    bool has_hessian() const override { return false; }
+  };
+  NoHessian nlp(Matrix::Identity(1, 1), Vector::Zero(1), Matrix(0, 1), Bounds::unbounded(1),
+                Bounds{Vector(0), Vector(0)});
+  const SolverResult r = SparseSqpSolver().solve(nlp, Vector::Zero(1));
+  EXPECT_EQ(r.status, SolverStatus::kInvalidProblem);
+  EXPECT_NE(r.message.find("Hessian"), std::string::npos) << r.message;
+}
+
+// The periodic S1 cycle (first and last node coupled by x_N = x_0): the SQP on multiple shooting
+// through the closed-cycle pipeline, from the fixture's soaring circle.
+TEST(SparseSqp, SolvesThePeriodicS1Cycle) {
+  auto ocp = testing::make_cycle_ocp(false);
+  const auto controls = testing::cycle_controls(false);
+  const int steps = 200;
+  const SingleShooting ss(ocp, controls, steps);
+  SparseSqpSolver solver;
+  ClosedCycleNlpOptions o;
+  o.transcription = CycleTranscription::kMultipleShooting;
+  const ClosedCycleSolveResult r =
+      solve_closed_cycle_nlp(ocp, controls, steps, testing::soaring_guess(ss, false), solver, o);
+  std::printf("[sqp] S1 %s gain %.6f m, %d iterations, %.2f s\n", r.solve.message.c_str(),
+              r.cycle.altitude_gain_m, r.solve.iterations, r.solve.wall_time_s);
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
+  EXPECT_GT(r.cycle.altitude_gain_m, 19.0) << r.cycle.summary();
+}
+
+}  // namespace
+}  // namespace updraft::sqp
