@@ -1,10 +1,11 @@
 // Riccati SQP speed (paper 3: 12.5 ms per iteration at N = 200 on a 2006 laptop; target 0.5 ms).
 // Run with --benchmark_repetitions=N --benchmark_report_aggregates_only=true for medians; the
 // ratio of BM_SqpIteration to BM_StageJacobians200 is the cost of one iteration in units of the
-// bare first-order linearization of the horizon. BM_HorizonSolveSqp / BM_HorizonSolveIpopt solve
-// the same horizon problem (the M1 plan after 8 s of closed loop) to convergence: the Riccati SQP
-// on the controls, Ipopt (exact Hessian, MUMPS) on its multiple-shooting form (HorizonNlp); the
-// counters report the final cost, iterations and (SQP) the projected gradient.
+// bare first-order linearization of the horizon. BM_HorizonSolveSqp / BM_HorizonSolveIpopt /
+// BM_HorizonSolveSparseSqp solve the same horizon problem (the M1 plan after 8 s of closed loop) to
+// convergence: the Riccati SQP on the controls, Ipopt (exact Hessian, MUMPS) and the sparse-KKT
+// SQP on its multiple-shooting form (HorizonNlp); the counters report the final cost, iterations
+// and (Riccati SQP) the projected gradient.
 
 #include <benchmark/benchmark.h>
 
@@ -14,6 +15,7 @@
 #include "updraft/sqp/horizon_nlp.hpp"
 #include "updraft/sqp/mpc.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
+#include "updraft/sqp/sparse_sqp.hpp"
 
 namespace {
 
@@ -244,11 +246,13 @@ void BM_HorizonSolveSqp(benchmark::State& st) {
 }
 BENCHMARK(BM_HorizonSolveSqp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-// The same horizon problem by Ipopt (exact Hessian of the Lagrangian from the same stage
-// derivatives, tol 1e-6) on its multiple-shooting form, started at the same plan and its
-// rollout. The airspeed and flight-path limits of the boundary function are simple bounds so
-// Ipopt (bound_relax_factor 0) never evaluates outside the barrier's domain.
-void BM_HorizonSolveIpopt(benchmark::State& st) {
+// The same horizon problem on its multiple-shooting form (HorizonNlp), started at the same plan and
+// its rollout, by a general NLP solver: Ipopt (exact Hessian of the Lagrangian from the same stage
+// derivatives, MUMPS, tol 1e-6) or the sparse-KKT SQP (the same Newton steps as one CHOLMOD LDL'
+// factorization each instead of the Riccati recursion). The airspeed and flight-path limits of the
+// boundary function are simple bounds, not relaxed, so that neither solver evaluates outside the
+// barrier's domain.
+void horizon_solve_nlp(benchmark::State& st, const NlpSolver& solver) {
   auto& f = fixture();
   const std::vector<Eigen::Vector2d> plan = start_plan(static_cast<int>(st.range(0)));
   const SoaringCostOptions& c = f.problem->cost_options();
@@ -264,12 +268,6 @@ void BM_HorizonSolveIpopt(benchmark::State& st) {
   for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = plan[i];
   s.rollout();
   const Vector w0 = nlp.pack(s.controls(), s.states());
-  IpoptOptions io;
-  io.tolerance = 1e-6;
-  io.hessian = IpoptHessian::kExact;
-  io.numeric_options["bound_relax_factor"] = 0.0;
-  io.string_options["honor_original_bounds"] = "yes";
-  IpoptSolver solver(io);
   SolverResult r;
   for (auto _ : st) {
     r = solver.solve(nlp, w0);
@@ -280,7 +278,24 @@ void BM_HorizonSolveIpopt(benchmark::State& st) {
   st.counters["usable"] = is_usable(r.status);
   st.counters["violation"] = r.constraint_violation;
 }
+
+void BM_HorizonSolveIpopt(benchmark::State& st) {
+  IpoptOptions io;
+  io.tolerance = 1e-6;
+  io.hessian = IpoptHessian::kExact;
+  io.numeric_options["bound_relax_factor"] = 0.0;
+  io.string_options["honor_original_bounds"] = "yes";
+  horizon_solve_nlp(st, IpoptSolver(io));
+}
 BENCHMARK(BM_HorizonSolveIpopt)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_HorizonSolveSparseSqp(benchmark::State& st) {
+  sqp::SparseSqpOptions o;
+  o.tolerance = 1e-6;
+  o.bound_relax = 0.0;
+  horizon_solve_nlp(st, sqp::SparseSqpSolver(o));
+}
+BENCHMARK(BM_HorizonSolveSparseSqp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -8,13 +8,22 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <random>
 
 #include "problems/glider_fixtures.hpp"
+#include "updraft/problems/receding_horizon.hpp"
+#include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/sqp/horizon_nlp.hpp"
+#include "updraft/sqp/mpc.hpp"
+#include "updraft/sqp/riccati_sqp.hpp"
 
 namespace updraft::sqp {
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // A dense test NLP: f = 0.5 x'Qx + q'x (+ quartic), g = Ax (+ b_i x_i^2 on row 0).
 class DenseNlp : public NlpProblem {
@@ -218,6 +227,61 @@ TEST(SparseSqp, SolvesThePeriodicS1Cycle) {
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
   EXPECT_GT(r.cycle.altitude_gain_m, 19.0) << r.cycle.summary();
+}
+
+// The chain problem both SQPs can take: M1's horizon problem after 2 s of closed loop, solved to
+// convergence by the Riccati SQP on the controls and by the sparse-KKT SQP on its multiple-shooting
+// form (HorizonNlp, the airspeed and flight-path limits as unrelaxed bounds), from the same plan.
+// They reach the same optimum: cost to 1e-8 relative, controls to 1e-4.
+TEST(SparseSqp, HorizonProblemMatchesTheRiccatiSqp) {
+  const Scenario m1 = load_scenario("M1");
+  auto problem = make_soaring_problem(m1);
+  GliderControl2 first = m1.receding_horizon.guess_controls;
+  first(kPhi) += MpcOptions{}.initial_bank_offset_rad;
+  RecedingHorizonController ctrl(make_soaring_problem(m1), first, MpcOptions{});
+  GliderState6 x = m1.receding_horizon.start_state.head<6>();
+  GliderControl2 u = ctrl.first_control();
+  MpcUpdateInfo info;
+  for (int k = 0; k < 40; ++k) {
+    const GliderControl2 next = ctrl.update(x, u, info);
+    GliderState6 xn;
+    ctrl.problem().model().step(x, u, xn);
+    x = xn;
+    u = next;
+  }
+  problem->set_initial_state(ctrl.problem().initial_state().head<6>(),
+                             ctrl.problem().initial_state().tail<2>());
+  problem->set_barrier_weight(ctrl.problem().cost_options().barrier_weight);
+
+  SqpOptions ro;
+  ro.max_iterations = 500;
+  ro.gradient_tolerance = 1e-9;
+  RiccatiSqp<8, 2> riccati(*problem, ro);
+  for (int i = 0; i < riccati.horizon(); ++i) riccati.controls()[i] = ctrl.sqp().controls()[i];
+  riccati.rollout();
+  const auto c = problem->cost_options();
+  StageProblem<8, 2>::VectorX lo = StageProblem<8, 2>::VectorX::Constant(-kInf);
+  StageProblem<8, 2>::VectorX hi = StageProblem<8, 2>::VectorX::Constant(kInf);
+  lo(kV) = c.airspeed_min_mps;
+  hi(kV) = c.airspeed_max_mps;
+  lo(kGamma) = -c.flight_path_max_rad;
+  hi(kGamma) = c.flight_path_max_rad;
+  HorizonNlp<8, 2> nlp(*problem, lo, hi);
+  const Vector w0 = nlp.pack(riccati.controls(), riccati.states());
+
+  const SqpResult rr = riccati.solve();
+  ASSERT_EQ(rr.status, SqpStatus::kConverged);
+  SparseSqpOptions so;
+  so.bound_relax = 0.0;
+  const SolverResult rs = SparseSqpSolver(so).solve(nlp, w0);
+  ASSERT_EQ(rs.status, SolverStatus::kConverged) << rs.brief_report();
+  std::printf("[sqp] M1 horizon: riccati %.12g (%d it), sparse %.12g (%d it)\n", rr.cost,
+              rr.iterations, rs.objective, rs.iterations);
+  EXPECT_NEAR(rs.objective, rr.cost, 1e-8 * std::abs(rr.cost));
+  for (int i = 0; i < riccati.horizon(); ++i) {
+    const Eigen::Vector2d ui = rs.solution.segment<2>(i * HorizonNlp<8, 2>::kBlock);
+    EXPECT_LE((ui - riccati.controls()[i]).lpNorm<Eigen::Infinity>(), 1e-4) << "stage " << i;
+  }
 }
 
 }  // namespace

@@ -36,16 +36,20 @@ constexpr double kSwitchTheta = 1.1;   // s_theta
 constexpr double kSwitchPhi = 2.3;     // s_phi
 constexpr double kAlphaMinFactor = 0.05;
 constexpr int kMaxSoc = 4;
-constexpr int kMaxRestorations = 20;          // restoration phases per solve
-constexpr int kRestorationSteps = 30;         // Gauss-Newton steps per restoration phase
-constexpr double kRestorationDecrease = 0.9;  // theta must fall below this fraction
-constexpr double kRestorationRho = 1e-4;      // proximal weight of the restoration steps
 constexpr double kSocDecrease = 0.99;
+constexpr double kStallProgress = 0.5;  // progress: the KKT error halves
 constexpr int kRefinementSteps = 5;
 constexpr double kRefinedResidual = 1e-12;  // relative to |rhs|_inf: refinement stops
 constexpr double kAcceptedResidual = 1e-8;  // relative: a larger residual counts as singular
 
-enum class Code { kSolved, kAcceptable, kMaxIterations, kLineSearchFailed, kRegularizationFailed };
+enum class Code {
+  kSolved,
+  kAcceptable,
+  kMaxIterations,
+  kStalled,
+  kLineSearchFailed,
+  kRegularizationFailed
+};
 
 const char* code_name(Code c) {
   switch (c) {
@@ -55,6 +59,8 @@ const char* code_name(Code c) {
       return "ACCEPTABLE";
     case Code::kMaxIterations:
       return "MAX_ITERATIONS";
+    case Code::kStalled:
+      return "STALLED";
     case Code::kLineSearchFailed:
       return "LINE_SEARCH_FAILED";
     case Code::kRegularizationFailed:
@@ -598,8 +604,6 @@ class SparseSqpRun {
   }
 
   void initialize_multipliers();
-  template <class Acceptable>
-  bool restore(const Vector& sigma, const Acceptable& acceptable);
 
   const SparseSqpOptions& o_;
   NlpSolveContext& context_;
@@ -622,7 +626,6 @@ class SparseSqpRun {
   double factor_dc_ = 0.0;
   Vector residual_, correction_, diagonal_;
   long factorizations_ = 0;
-  int restoration_count_ = 0;
 };
 
 // Least-squares multipliers: [I J'; J 0] [d; lambda] = [-(grad f - z_L + z_U); 0]; kept only if
@@ -641,41 +644,6 @@ void SparseSqpRun::initialize_multipliers() {
   if (sol.tail(m_).lpNorm<Eigen::Infinity>() <= 1e3) lambda_ = sol.tail(m_);
 }
 
-// Restoration steps: min 0.5 d'(Sigma + rho I)d s.t. J d = -c (the KKT matrix without the
-// Hessian), the fraction-to-the-boundary rule, then backtracking until |c|_1 decreases. Ends with
-// true at the first point `acceptable` takes (theta, phi), false if theta stops decreasing.
-template <class Acceptable>
-bool SparseSqpRun::restore(const Vector& sigma, const Acceptable& acceptable) {
-  if (m_ == 0) return false;
-  const int dim = nw_ + m_;
-  Vector rhs = Vector::Zero(dim), sol(dim), w_t(nw_), g_t(m_), c_t(m_);
-  const double rho = std::max(kRestorationRho, std::sqrt(mu_));
-  for (int it = 0; it < kRestorationSteps; ++it) {
-    Vector diagonal = sigma.array() + rho;
-    rhs.tail(m_) = -c_;
-    if (!factorize(nullptr, diagonal, kStaticDc) || !solve(rhs, sol)) return false;
-    const Vector d = sol.head(nw_);
-    const double theta = c_.lpNorm<1>();
-    double alpha = fraction_to_boundary(d, std::max(0.99, 1.0 - mu_)), f_t = 0.0;
-    bool moved = false;
-    for (int k = 0; k < o_.max_backtracks; ++k, alpha *= 0.5) {
-      w_t = w_ + alpha * d;
-      if (evaluate_values(w_t, f_t, g_t, c_t) && c_t.lpNorm<1>() <= (1.0 - 1e-4 * alpha) * theta) {
-        moved = true;
-        break;
-      }
-    }
-    if (!moved) return false;
-    w_ = w_t;
-    f_ = f_t;
-    g_ = g_t;
-    c_ = c_t;
-    evaluate_derivatives();
-    if (acceptable(c_.lpNorm<1>(), barrier_value(w_, f_))) return true;
-  }
-  return false;
-}
-
 SolverResult SparseSqpRun::run() {
   SolverResult result;
   mu_ = o_.initial_barrier;
@@ -688,6 +656,8 @@ SolverResult SparseSqpRun::run() {
   Vector w_soc(nw_);
   double last_dw = 0.0, last_alpha = 0.0, last_alpha_z = 0.0;
   int acceptable_count = 0;
+  double progress_error = kInf;  // the KKT error at the last real progress
+  int progress_iteration = 0;
   Code code = Code::kMaxIterations;
   bool stopped = false;
   int iteration = 0;
@@ -729,6 +699,13 @@ SolverResult SparseSqpRun::run() {
     }
     if (iteration >= o_.max_iterations) {
       code = Code::kMaxIterations;
+      break;
+    }
+    if (error < kStallProgress * progress_error) {
+      progress_error = error;
+      progress_iteration = iteration;
+    } else if (iteration - progress_iteration >= o_.stall_iterations) {
+      code = Code::kStalled;
       break;
     }
     while (mu_ > mu_min && kkt_error(dual_res, mu_) <= 10.0 * mu_) {
@@ -835,20 +812,6 @@ SolverResult SparseSqpRun::run() {
       }
     }
     if (!accepted) {
-      // Feasibility restoration: the filter takes the current point, then minimum-norm
-      // Gauss-Newton steps on c reduce theta until a point acceptable to the filter is found.
-      filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
-      const auto to_filter = [&](double theta_t, double phi_t) {
-        for (const auto& [ft, fp] : filter)
-          if (theta_t >= ft && phi_t >= fp) return false;
-        return theta_t <= kRestorationDecrease * theta;
-      };
-      if (restoration_count_ < kMaxRestorations && restore(sigma, to_filter)) {
-        ++restoration_count_;
-        evaluate_derivatives();
-        initialize_multipliers();
-        continue;
-      }
       code = Code::kLineSearchFailed;
       break;
     }
@@ -911,6 +874,9 @@ SolverResult SparseSqpRun::run() {
     case Code::kMaxIterations:
       result.status = SolverStatus::kBudgetExhausted;
       break;
+    case Code::kStalled:
+      result.status = SolverStatus::kStalled;
+      break;
     case Code::kLineSearchFailed:
       result.status = SolverStatus::kLineSearchFailed;
       break;
@@ -920,8 +886,7 @@ SolverResult SparseSqpRun::run() {
   }
   result.message = std::string("sqp: ") + code_name(code) + " after " + std::to_string(iteration) +
                    " iterations (" + std::to_string(factorizations_) + " LDL' factorizations, " +
-                   std::to_string(lu_factorizations_) + " LU, " +
-                   std::to_string(restoration_count_) + " restorations, final mu " + num(mu_) + ")";
+                   std::to_string(lu_factorizations_) + " LU, final mu " + num(mu_) + ")";
   return result;
 }
 
@@ -934,6 +899,7 @@ void SparseSqpOptions::validate() const {
           acceptable_tolerance);
   require(acceptable_iterations >= 1, "acceptable_iterations", ">= 1", acceptable_iterations);
   require(max_iterations >= 0, "max_iterations", ">= 0", max_iterations);
+  require(stall_iterations >= 1, "stall_iterations", ">= 1", stall_iterations);
   require(initial_barrier > 0.0 && std::isfinite(initial_barrier), "initial_barrier",
           "finite and > 0", initial_barrier);
   require(barrier_decrease > 0.0 && barrier_decrease < 1.0, "barrier_decrease", "in (0, 1)",

@@ -11,8 +11,7 @@
 //
 // Each iteration is the paper's Newton step of the Lagrangian (Table 3-4) with every finite bound
 // of x and s kept by the interior-point boundary function of eq 142, here the logarithmic barrier
-// in primal-dual form (the algorithm of Waechter & Biegler 2006, without its full restoration
-// phase):
+// in primal-dual form (the algorithm of Waechter & Biegler 2006, without its restoration phase):
 //     [ W + Sigma + dw I    J'    ] [ dx      ]     [ grad phi_mu + J' lambda ]
 //     [ J                 -dc I   ] [ dlambda ] = - [ c                       ]
 //   W: Hessian of f + lambda'c (exact); Sigma = Z_L / (x - xl) + Z_U / (xu - x).
@@ -25,8 +24,9 @@
 //   correction, x8 later; later iterations start from dw_last / 3).
 // - Line search: the fraction-to-the-boundary rule (tau = max(0.99, 1 - mu)), then a filter on
 //   (|c|_1, phi_mu) with Armijo steps on phi_mu when the step is f-type, up to 4 second-order
-//   corrections on the first trial. If no step is acceptable, a restoration phase of minimum-norm
-//   Gauss-Newton steps on c (at most 20 phases per solve) looks for a point the filter accepts.
+//   corrections on the first trial. There is no restoration phase: if no step is acceptable, the
+//   solve ends (a restoration of minimum-norm Gauss-Newton steps on c was tried in session 6; it
+//   only prolonged the crawl on S2's non-smooth exact model and rescued no catalogue problem).
 // - Barrier: mu_0 = initial_barrier; mu <- max(tolerance / 10, min(barrier_decrease mu, mu^1.5))
 //   once the barrier problem's error is below 10 mu; the filter is reset. Variables bounded on one
 //   side get Ipopt's damping term 1e-5 mu (x - xl); a slack lost to rounding moves its bound by
@@ -36,14 +36,14 @@
 // the unscaled violation. Reported multipliers are unscaled, in the convention L = f + lambda'g.
 //
 // Termination (SolverResult::backend_status_name; see nlp.hpp for usable => feasible):
-//   "SOLVED"            scaled KKT error <= tolerance and violation <= constraint_tolerance
-//                       -> kConverged;
-//   "ACCEPTABLE"        acceptable_tolerance met acceptable_iterations times in a row ->
-//   kConverged; "MAX_ITERATIONS"    -> kBudgetExhausted;  "LINE_SEARCH_FAILED" (no acceptable step
-//   and the
-//                       restoration failed) -> kLineSearchFailed;  "REGULARIZATION_FAILED" (dw
-//                       beyond 1e40) -> kBackendError;  the callback / wall time ->
-//                       kUserStopped / kTimeLimitReached. Usable statuses return the last iterate.
+// - "SOLVED": scaled KKT error <= tolerance, violation <= constraint_tolerance -> kConverged;
+// - "ACCEPTABLE": acceptable_tolerance met acceptable_iterations times in a row -> kConverged;
+// - "MAX_ITERATIONS" -> kBudgetExhausted;
+// - "STALLED": stall_iterations without the KKT error halving -> kStalled;
+// - "LINE_SEARCH_FAILED": no acceptable step -> kLineSearchFailed;
+// - "REGULARIZATION_FAILED": dw beyond 1e40 -> kBackendError;
+// - the callback or the wall time -> kUserStopped / kTimeLimitReached.
+// Usable statuses return the last iterate.
 // Known limitation: on Goddard's rocket (singular thrust arc) at nh >= 100 the line search fails
 // near the optimum (tests/solvers/conformance_test.cpp); Ipopt converges there.
 // The solver allocates per solve (KKT structure, factor workspaces), and CHOLMOD/UMFPACK inside
@@ -62,6 +62,8 @@ struct SparseSqpOptions {
   double acceptable_tolerance = 1e-6;  // scaled KKT error for "ACCEPTABLE", >= tolerance
   int acceptable_iterations = 15;      // consecutive acceptable iterates, >= 1
   int max_iterations = 3000;           // >= 0
+  int stall_iterations = 100;          // "STALLED" after this many iterations without the scaled
+                                       // KKT error halving (e.g. on a non-smooth model), >= 1
   double initial_barrier = 0.1;        // mu_0, > 0
   double barrier_decrease = 0.2;       // kappa_mu, in (0, 1)
   double bound_push = 1e-2;            // the guess is moved this far (relative) into the interior,
