@@ -26,30 +26,12 @@ struct Fixture {
   std::unique_ptr<SoaringStageProblem> problem;
   std::vector<Eigen::Vector2d> plan;
   Fixture() {
-    const Scenario s = load_scenario("M1");
-    problem = make_soaring_problem(s);
-    auto pr = make_soaring_problem(s);
-    // As run_closed_loop: the first plan's bank seeded off the symmetric saddle (bank 0 on the
-    // thermal's axis, where dJ/dphi = 0 exactly and the plan would never turn).
-    GliderControl2 first = s.receding_horizon.guess_controls;
-    first(kPhi) += sqp::MpcOptions{}.initial_bank_offset_rad;
-    sqp::RecedingHorizonController ctrl(std::move(pr), first, sqp::MpcOptions{});
-    GliderState6 x = s.receding_horizon.start_state.head<6>();
-    GliderControl2 u = ctrl.first_control();
-    sqp::MpcUpdateInfo info;
-    for (int k = 0; k < 160; ++k) {
-      const GliderControl2 un = ctrl.update(x, u, info);
-      GliderState6 xn;
-      ctrl.problem().model().step(x, u, xn);
-      x = xn;
-      u = un;
-    }
-    problem->set_initial_state(ctrl.problem().initial_state().head<6>(),
-                               ctrl.problem().initial_state().tail<2>());
-    problem->set_barrier_weight(ctrl.problem().cost_options().barrier_weight);
-    for (const auto& c : ctrl.sqp().controls()) plan.push_back(c);
+    sqp::WarmHorizon warm = sqp::warm_horizon(load_scenario("M1"), 160);
+    problem = std::move(warm.problem);
+    plan.assign(warm.plan.begin(), warm.plan.end());
   }
 };
+
 Fixture& fixture() {
   static Fixture f;
   return f;

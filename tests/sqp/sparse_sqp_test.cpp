@@ -234,30 +234,14 @@ TEST(SparseSqp, SolvesThePeriodicS1Cycle) {
 // form (HorizonNlp, the airspeed and flight-path limits as unrelaxed bounds), from the same plan.
 // They reach the same optimum: cost to 1e-8 relative, controls to 1e-4.
 TEST(SparseSqp, HorizonProblemMatchesTheRiccatiSqp) {
-  const Scenario m1 = load_scenario("M1");
-  auto problem = make_soaring_problem(m1);
-  GliderControl2 first = m1.receding_horizon.guess_controls;
-  first(kPhi) += MpcOptions{}.initial_bank_offset_rad;
-  RecedingHorizonController ctrl(make_soaring_problem(m1), first, MpcOptions{});
-  GliderState6 x = m1.receding_horizon.start_state.head<6>();
-  GliderControl2 u = ctrl.first_control();
-  MpcUpdateInfo info;
-  for (int k = 0; k < 40; ++k) {
-    const GliderControl2 next = ctrl.update(x, u, info);
-    GliderState6 xn;
-    ctrl.problem().model().step(x, u, xn);
-    x = xn;
-    u = next;
-  }
-  problem->set_initial_state(ctrl.problem().initial_state().head<6>(),
-                             ctrl.problem().initial_state().tail<2>());
-  problem->set_barrier_weight(ctrl.problem().cost_options().barrier_weight);
+  WarmHorizon warm = warm_horizon(load_scenario("M1"), 40);
+  auto& problem = warm.problem;
 
   SqpOptions ro;
   ro.max_iterations = 500;
   ro.gradient_tolerance = 1e-9;
   RiccatiSqp<8, 2> riccati(*problem, ro);
-  for (int i = 0; i < riccati.horizon(); ++i) riccati.controls()[i] = ctrl.sqp().controls()[i];
+  for (int i = 0; i < riccati.horizon(); ++i) riccati.controls()[i] = warm.plan[i];
   riccati.rollout();
   const auto c = problem->cost_options();
   StageProblem<8, 2>::VectorX lo = StageProblem<8, 2>::VectorX::Constant(-kInf);

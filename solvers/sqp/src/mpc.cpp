@@ -26,12 +26,14 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 void MpcOptions::validate() const {
   sqp.validate();
-  if (sqp.max_iterations > 8) bad("sqp.max_iterations", "<= 8 for the controller", sqp.max_iterations);
+  if (sqp.max_iterations > 8)
+    bad("sqp.max_iterations", "<= 8 for the controller", sqp.max_iterations);
   if (!(barrier_raise_factor > 1.0) || !std::isfinite(barrier_raise_factor))
     bad("barrier_raise_factor", "finite and > 1", barrier_raise_factor);
   if (!(barrier_max_weight > 0.0) || !std::isfinite(barrier_max_weight))
     bad("barrier_max_weight", "finite and > 0", barrier_max_weight);
-  if (!(barrier_decay > 0.0 && barrier_decay <= 1.0)) bad("barrier_decay", "in (0, 1]", barrier_decay);
+  if (!(barrier_decay > 0.0 && barrier_decay <= 1.0))
+    bad("barrier_decay", "in (0, 1]", barrier_decay);
   if (!(approach_margin_mps >= 0.0) || !std::isfinite(approach_margin_mps))
     bad("approach_margin_mps", "finite and >= 0", approach_margin_mps);
   if (!(shift_margin_mps > 0.0) || !std::isfinite(shift_margin_mps))
@@ -198,6 +200,30 @@ double ClosedLoopResult::center_offset_m(double t0, double xc, double yc) const 
 
 PlantModel nominal_plant(const Scenario& scenario) { return {scenario.glider, scenario.wind}; }
 
+WarmHorizon warm_horizon(const Scenario& scenario, int updates, const MpcOptions& options) {
+  options.validate();
+  WarmHorizon out;
+  out.problem = make_soaring_problem(scenario);
+  GliderControl2 first = scenario.receding_horizon.guess_controls;
+  first(kPhi) += options.initial_bank_offset_rad;
+  RecedingHorizonController ctrl(make_soaring_problem(scenario), first, options);
+  GliderState6 x = scenario.receding_horizon.start_state.head<6>();
+  GliderControl2 u = ctrl.first_control();
+  MpcUpdateInfo info;
+  for (int k = 0; k < updates; ++k) {
+    const GliderControl2 next = ctrl.update(x, u, info);
+    GliderState6 xn;
+    ctrl.problem().model().step(x, u, xn);
+    x = xn;
+    u = next;
+  }
+  out.problem->set_initial_state(ctrl.problem().initial_state().head<6>(),
+                                 ctrl.problem().initial_state().tail<2>());
+  out.problem->set_barrier_weight(ctrl.problem().cost_options().barrier_weight);
+  out.plan.assign(ctrl.sqp().controls().begin(), ctrl.sqp().controls().end());
+  return out;
+}
+
 ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, double duration_s,
                                  const MpcOptions& options) {
   options.validate();
@@ -233,7 +259,8 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
     const auto t0 = std::chrono::steady_clock::now();
     const GliderControl2 u_next = ctrl.update(x, u, info);
     out.controller_time_s += seconds_since(t0);
-    for (int i = 0; i < info.sqp.iterations; ++i) out.iteration_times_s.push_back(info.iteration_time_s[i]);
+    for (int i = 0; i < info.sqp.iterations; ++i)
+      out.iteration_times_s.push_back(info.iteration_time_s[i]);
     out.iterations += info.sqp.iterations;
     out.bound_shifts += info.bounds_shifted;
     out.barrier_raises += info.barrier_raised;

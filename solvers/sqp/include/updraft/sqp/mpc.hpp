@@ -32,13 +32,13 @@
 namespace updraft::sqp {
 
 struct MpcOptions {
-  SqpOptions sqp;                      // max_iterations = SQP iterations per update
-  double barrier_raise_factor = 2.0;   // > 1
-  double barrier_max_weight = 1.0;     // cap on c (>= the nominal weight)
-  double barrier_decay = 0.9;          // in (0, 1]: c <- max(c_nominal, decay c) when clear
-  double approach_margin_mps = 0.5;    // raise c when the plan is this close to a bound
-  double shift_margin_mps = 0.2;       // shifted bound = extreme of the plan -/+ this
-  int plant_substeps = 4;              // RK4 sub-steps of the plant per update interval
+  SqpOptions sqp;                     // max_iterations = SQP iterations per update
+  double barrier_raise_factor = 2.0;  // > 1
+  double barrier_max_weight = 1.0;    // cap on c (>= the nominal weight)
+  double barrier_decay = 0.9;         // in (0, 1]: c <- max(c_nominal, decay c) when clear
+  double approach_margin_mps = 0.5;   // raise c when the plan is this close to a bound
+  double shift_margin_mps = 0.2;      // shifted bound = extreme of the plan -/+ this
+  int plant_substeps = 4;             // RK4 sub-steps of the plant per update interval
   // Added to the scenario's bank guess in the first plan. M1 and M3 are mirror-symmetric about
   // y = 0 and start on the axis with bank 0, where dJ/dphi = 0 exactly: without a seed the
   // Newton iterates never turn. The seed does not say how its symmetric start turned.
@@ -109,7 +109,7 @@ struct ClosedLoopResult {
   int barrier_raises = 0;
   int unusable_updates = 0;  // SQP status not usable (the shifted plan was applied instead)
   int no_descent_iterations = 0;
-  int full_steps = 0;        // updates whose last SQP iteration accepted alpha = 1
+  int full_steps = 0;            // updates whose last SQP iteration accepted alpha = 1
   int line_search_rollouts = 0;  // trial simulations of the SQP line searches (eq 141)
   int iterations = 0;
   double max_barrier_weight = 0.0;
@@ -134,6 +134,16 @@ ClosedLoopResult run_closed_loop(const Scenario& controller_scenario, const Plan
 
 // The nominal plant of a scenario (its glider and wind).
 PlantModel nominal_plant(const Scenario& scenario);
+
+// A realistic warm-started horizon problem, for benchmarks and tests: the controller of
+// `scenario` (a receding-horizon one) run for `updates` updates with its own model as the plant;
+// `problem` is a copy of its horizon problem at that point (initial state, barrier weight) and
+// `plan` its plan (N controls). Throws ScenarioError as run_closed_loop.
+struct WarmHorizon {
+  std::unique_ptr<SoaringStageProblem> problem;
+  std::vector<GliderControl2> plan;
+};
+WarmHorizon warm_horizon(const Scenario& scenario, int updates, const MpcOptions& options = {});
 
 }  // namespace updraft::sqp
 
