@@ -237,15 +237,8 @@ BENCHMARK(BM_HorizonSolveSqp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 void horizon_solve_nlp(benchmark::State& st, const NlpSolver& solver) {
   auto& f = fixture();
   const std::vector<Eigen::Vector2d> plan = start_plan(static_cast<int>(st.range(0)));
-  const SoaringCostOptions& c = f.problem->cost_options();
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  StageProblem<8, 2>::VectorX lo = StageProblem<8, 2>::VectorX::Constant(-kInf);
-  StageProblem<8, 2>::VectorX hi = StageProblem<8, 2>::VectorX::Constant(kInf);
-  lo(kV) = c.airspeed_min_mps;
-  hi(kV) = c.airspeed_max_mps;
-  lo(kGamma) = -c.flight_path_max_rad;
-  hi(kGamma) = c.flight_path_max_rad;
-  sqp::HorizonNlp<8, 2> nlp(*f.problem, lo, hi);
+  const sqp::StateBounds8 domain = sqp::barrier_domain_bounds(f.problem->cost_options());
+  sqp::HorizonNlp<8, 2> nlp(*f.problem, domain.lower, domain.upper);
   sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
   for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = plan[i];
   s.rollout();

@@ -23,8 +23,6 @@
 namespace updraft::sqp {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 // A dense test NLP: f = 0.5 x'Qx + q'x (+ quartic), g = Ax (+ b_i x_i^2 on row 0).
 class DenseNlp : public NlpProblem {
  public:
@@ -243,14 +241,8 @@ TEST(SparseSqp, HorizonProblemMatchesTheRiccatiSqp) {
   RiccatiSqp<8, 2> riccati(*problem, ro);
   for (int i = 0; i < riccati.horizon(); ++i) riccati.controls()[i] = warm.plan[i];
   riccati.rollout();
-  const auto c = problem->cost_options();
-  StageProblem<8, 2>::VectorX lo = StageProblem<8, 2>::VectorX::Constant(-kInf);
-  StageProblem<8, 2>::VectorX hi = StageProblem<8, 2>::VectorX::Constant(kInf);
-  lo(kV) = c.airspeed_min_mps;
-  hi(kV) = c.airspeed_max_mps;
-  lo(kGamma) = -c.flight_path_max_rad;
-  hi(kGamma) = c.flight_path_max_rad;
-  HorizonNlp<8, 2> nlp(*problem, lo, hi);
+  const StateBounds8 domain = barrier_domain_bounds(problem->cost_options());
+  HorizonNlp<8, 2> nlp(*problem, domain.lower, domain.upper);
   const Vector w0 = nlp.pack(riccati.controls(), riccati.states());
 
   const SqpResult rr = riccati.solve();

@@ -200,6 +200,17 @@ double ClosedLoopResult::center_offset_m(double t0, double xc, double yc) const 
 
 PlantModel nominal_plant(const Scenario& scenario) { return {scenario.glider, scenario.wind}; }
 
+StateBounds8 barrier_domain_bounds(const SoaringCostOptions& cost) {
+  const double inf = std::numeric_limits<double>::infinity();
+  StateBounds8 b{Eigen::Matrix<double, 8, 1>::Constant(-inf),
+                 Eigen::Matrix<double, 8, 1>::Constant(inf)};
+  b.lower(kV) = cost.airspeed_min_mps;
+  b.upper(kV) = cost.airspeed_max_mps;
+  b.lower(kGamma) = -cost.flight_path_max_rad;
+  b.upper(kGamma) = cost.flight_path_max_rad;
+  return b;
+}
+
 WarmHorizon warm_horizon(const Scenario& scenario, int updates, const MpcOptions& options) {
   options.validate();
   WarmHorizon out;

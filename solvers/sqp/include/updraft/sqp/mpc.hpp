@@ -139,6 +139,14 @@ PlantModel nominal_plant(const Scenario& scenario);
 // `scenario` (a receding-horizon one) run for `updates` updates with its own model as the plant;
 // `problem` is a copy of its horizon problem at that point (initial state, barrier weight) and
 // `plan` its plan (N controls). Throws ScenarioError as run_closed_loop.
+// The domain of the soaring cost's boundary function (eq 142) as bounds on the augmented state:
+// the airspeed and flight-path limits, every other component unbounded. For a general NLP solver
+// on HorizonNlp (the bounds keep it from evaluating the cost outside the barrier's domain).
+struct StateBounds8 {
+  Eigen::Matrix<double, 8, 1> lower, upper;
+};
+StateBounds8 barrier_domain_bounds(const SoaringCostOptions& cost);
+
 struct WarmHorizon {
   std::unique_ptr<SoaringStageProblem> problem;
   std::vector<GliderControl2> plan;
