@@ -24,11 +24,12 @@ constexpr SeedFigure kSeedFigures[] = {
     {"S2", "ds", kNaN, kNaN, true},      // Table 2-12: "Failure", "NA"
 };
 
-// docs/best_cycles.md: S1, DS polish of the Ipopt multiple-shooting cycle (repeated from two
-// starts); S2, Ipopt polish of the best of 16 structured SLSQP starts. Exact-model analyses.
+// docs/best_cycles.md (session 7): S1, the SQP from the hybrid's cycle (hybrid+sqp, every seed;
+// basin hopping from another start reaches 20.4224 m); S2, SQP basin hopping from the best of 95
+// structured SLSQP starts (31.2216 m with another hop seed). Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
-    {"S1", 20.414, "docs/best_cycles.md"},
-    {"S2", 31.211, "docs/best_cycles.md"},
+    {"S1", 20.4227, "docs/best_cycles.md"},
+    {"S2", 31.2224, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {
@@ -133,10 +134,10 @@ BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& r
 nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<BenchRun>& runs,
                                   const BenchSummary& summary) {
   nlohmann::ordered_json j;
-  j["config"] = {{"scenarios", config.scenarios}, {"solvers", config.solvers},
-                 {"seeds", config.seeds},         {"guess", config.guess},
-                 {"budget", config.budget},       {"threads", config.threads},
-                 {"starts", config.starts}};
+  j["config"] = {
+      {"scenarios", config.scenarios}, {"solvers", config.solvers}, {"seeds", config.seeds},
+      {"guess", config.guess},         {"budget", config.budget},   {"threads", config.threads},
+      {"starts", config.starts},       {"hops", config.hops},       {"hop_size", config.hop_size}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -215,13 +216,17 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
   for (const auto& x : config.solvers) solv += (solv.empty() ? "" : ", ") + x;
   s += fmt::format(
       "Scenarios {}; solvers {}; seeds 1..{}; {} guess; {} budget; {} thread(s); {} start(s) "
-      "per run. Runs are sequential in one process. Times are wall-clock seconds of the whole "
+      "per run{}. Runs are sequential in one process. Times are wall-clock seconds of the whole "
       "solve pipeline (all starts); gains (m) are over feasible runs only (exact model, "
       "MODELS.md section 4 tolerances); success = feasible fraction; gaps are to the best known "
       "optimum; time ratio = median time / Ipopt's median time in this run. Seed paper: Tables "
       "2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), on other hardware and with other "
       "budgets.\n",
-      scen, solv, config.seeds, config.guess, config.budget, config.threads, config.starts);
+      scen, solv, config.seeds, config.guess, config.budget, config.threads, config.starts,
+      config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after {} "
+                                    "hops without improvement, hop size {}",
+                                    config.hops, config.hop_size)
+                      : "");
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);
     if (b.found) {

@@ -47,9 +47,9 @@ struct BenchStats {
   double time_median_s = 0.0, time_min_s = 0.0, time_max_s = 0.0;  // over all runs
   double gain_median_m = 0.0, gain_best_m = 0.0;            // over feasible runs; NaN if none
   double cost_evals_median = 0.0, grad_evals_median = 0.0;  // over all runs
-  double gap_to_best_pct = 0.0;  // (best known - method best) / |best known| * 100; NaN if the
-                                 // method has no feasible run
-  double gap_median_pct = 0.0;   // the same for the method's median feasible gain
+  double gap_to_best_pct = 0.0;      // (best known - method best) / |best known| * 100; NaN if the
+                                     // method has no feasible run
+  double gap_median_pct = 0.0;       // the same for the method's median feasible gain
   double time_ratio_to_ipopt = 0.0;  // time_median_s / Ipopt's time_median_s in this run; NaN
                                      // without an ipopt entry
 };
@@ -81,6 +81,8 @@ struct BenchConfig {
   std::string budget;
   int threads = 1;
   int starts = 1;
+  int hops = 0;  // basin hops of the NLP solvers and compositions (0 = off)
+  double hop_size = 0.01;
 };
 
 struct BenchSummary {

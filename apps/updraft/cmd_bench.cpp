@@ -11,6 +11,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -38,11 +39,18 @@ int bench(const BenchFlags& f) {
   for (const std::string& s : config.solvers) check_solver_name(s, "--solvers");
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
   const SolveSettings base = f.shared.settings();
+  if (base.hops > 0 && std::none_of(config.solvers.begin(), config.solvers.end(),
+                                    [](const std::string& s) { return takes_basin_hops(s); })) {
+    throw UsageError(
+        "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
+  }
   config.seeds = f.seeds;
   config.guess = guess_label(base);
   config.budget = to_string(base.budget);
   config.threads = base.threads;
   config.starts = base.starts;
+  config.hops = base.hops;
+  config.hop_size = base.hop_size;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {
@@ -66,6 +74,7 @@ int bench(const BenchFlags& f) {
         SolveSettings s = base;
         s.solver = solver;
         s.seed = static_cast<std::uint64_t>(seed);
+        if (!takes_basin_hops(solver)) s.hops = 0;  // box solvers take no basin hops
         const std::string label = fmt::format("[{}/{}] {} {} seed {}", done + 1, total,
                                               config.scenarios[i], solver, seed);
         const SolveRun run = run_solve(scenario, s, label);
@@ -106,8 +115,8 @@ void add_bench_command(CLI::App& app, Runner& run) {
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,
-                  "Comma-separated solvers: pso, ds, hybrid, ipopt, sqp, nlopt:<algorithm> (default "
-                  "pso,ds,hybrid)");
+                  "Comma-separated solvers: pso, ds, hybrid, ipopt, sqp, nlopt:<algorithm>, "
+                  "global+local compositions such as hybrid+sqp (default pso,ds,hybrid)");
   cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
   f->shared.add_to(*cmd,
                    "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "

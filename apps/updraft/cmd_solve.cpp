@@ -1,6 +1,7 @@
-// updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg> [--seed N]
+// updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg>|<global>+<local>
 //                [--guess default|random|FILE] [--starts N] [--out DIR] [--plot] [--threads N]
-//                [--budget default|thorough|small] [--max-time S]
+//                [--budget default|thorough|small] [--max-time S] [--hops N] [--hop-size F] [--seed
+//                N]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
 // as a multi-start keeping the best feasible start (--guess FILE: the first start from the
@@ -40,6 +41,11 @@ int solve(const SolveFlags& f) {
   SolveSettings s = f.shared.settings();
   s.solver = f.solver;
   s.seed = seed;
+  if (s.hops > 0 && !takes_basin_hops(s.solver)) {
+    throw UsageError(
+        fmt::format("--hops applies to NLP solvers and compositions (e.g. {}+sqp), not to '{}'",
+                    s.solver, s.solver));
+  }
   const Scenario scenario = load_scenario(f.scenario);
   const std::string out =
       f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;
@@ -99,9 +105,11 @@ void add_solve_command(CLI::App& app, Runner& run) {
   auto f = std::make_shared<SolveFlags>();
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();
-  cmd->add_option("--solver", f->solver,
-                  "pso, ds, hybrid, ipopt, sqp or nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, "
-                  "bobyqa, isres, crs2, direct, mlsl)")
+  cmd->add_option(
+         "--solver", f->solver,
+         "pso, ds, hybrid, ipopt, sqp or nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, "
+         "bobyqa, isres, crs2, direct, mlsl); or global+local, a box solver whose cycle "
+         "starts an NLP solver, e.g. hybrid+sqp")
       ->required();
   cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
   f->shared.add_to(*cmd,

@@ -107,8 +107,15 @@ std::vector<std::string> cycle_solver_names() { return backends::solver_names();
 void check_solver_name(const std::string& name, const std::string& what) {
   const auto names = cycle_solver_names();
   if (std::find(names.begin(), names.end(), name) != names.end()) return;
-  throw UsageError(
-      fmt::format("{}: unknown solver '{}' (expected one of {})", what, name, joined(names)));
+  if (backends::parse_composed_solver(name)) return;
+  throw UsageError(fmt::format(
+      "{}: unknown solver '{}' (expected one of {}, or a composition <pso|ds|hybrid>+<ipopt|sqp|"
+      "nlopt:algorithm> such as hybrid+sqp)",
+      what, name, joined(names)));
+}
+
+bool takes_basin_hops(const std::string& solver) {
+  return backends::is_nlp_solver(solver) || backends::parse_composed_solver(solver).has_value();
 }
 
 std::uint64_t parse_seed(const std::string& text, const std::string& what) {
@@ -225,6 +232,10 @@ void check_settings(const SolveSettings& s) {
     throw UsageError(
         fmt::format("--max-time must be a number of seconds > 0, got {}", s.max_time_s));
   }
+  if (s.hops < 0) throw UsageError(fmt::format("--hops must be >= 0, got {}", s.hops));
+  if (!(s.hop_size > 0.0 && s.hop_size <= 1.0)) {
+    throw UsageError(fmt::format("--hop-size must be in (0, 1], got {}", s.hop_size));
+  }
 }
 
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
@@ -237,6 +248,13 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer) "
                  "or small (smoke tests)");
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
+  cmd.add_option("--hops", hops,
+                 "Basin hopping after the NLP solve (NLP solvers and compositions such as "
+                 "hybrid+sqp): stop after N hops in a row that do not improve the cycle (default "
+                 "0 = off)");
+  cmd.add_option("--hop-size", hop_size,
+                 "Basin-hop perturbation as a fraction of each variable's bound width (default "
+                 "0.01)");
 }
 
 SolveSettings SharedSolveFlags::settings() const {
@@ -252,6 +270,8 @@ SolveSettings SharedSolveFlags::settings() const {
   s.threads = threads;
   s.starts = starts;
   s.max_time_s = max_time_s;
+  s.hops = hops;
+  s.hop_size = hop_size;
   check_settings(s);
   return s;
 }
@@ -287,7 +307,8 @@ void check_output_dir(const std::string& dir, const std::string& what) {
 
 ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
   ClosedCycleSolveOptions o;
-  o.solver = s.solver;
+  const auto composed = backends::parse_composed_solver(s.solver);
+  o.solver = composed ? composed->global : s.solver;
   o.seed = s.seed;
   o.guess = s.guess;
   o.num_threads = s.threads;
@@ -329,21 +350,31 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
     progress.record(r);
     return true;
   };
-  if (!backends::is_nlp_solver(s.solver)) {
+  const auto composed = backends::parse_composed_solver(s.solver);
+  if (!composed && !backends::is_nlp_solver(s.solver)) {
     ClosedCycleSolveOptions options = make_solve_options(s);
     options.callback = std::move(callback);
     return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
                               options);
   }
+  const std::string nlp_name = composed ? composed->local : s.solver;
   std::unique_ptr<NlpSolver> solver = s.budget == SolveBudget::kSmall
-                                          ? backends::make_nlp_solver(s.solver, kSmallNlpIterations)
-                                          : backends::make_nlp_solver(s.solver);
+                                          ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
+                                          : backends::make_nlp_solver(nlp_name);
   ClosedCycleNlpOptions options;
-  options.transcription = backends::cycle_transcription_for(s.solver);
+  options.transcription = backends::cycle_transcription_for(nlp_name);
   options.seed = s.seed;
   options.guess = s.guess;
+  options.basin_hops = s.hops;
+  options.hop_size = s.hop_size;
   options.max_wall_time_s = s.max_time_s;
-  options.callback = std::move(callback);
+  options.callback = callback;
+  if (composed) {
+    ClosedCycleSolveOptions global = make_solve_options(s);
+    global.callback = std::move(callback);
+    return solve_closed_cycle_composed(ocp, run.problem.controls, run.problem.steps,
+                                       run.problem.guess, global, *solver, options);
+  }
   return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
                                 *solver, options);
 }
@@ -368,9 +399,8 @@ void keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
   if (!g.feasible) return;
   if (result.cycle.feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return;
   result.solve.solution = run.problem.guess;
-  result.solve.objective = ocp.model().objective == CycleObjective::kClimbRate
-                               ? -g.climb_rate_mps
-                               : -g.altitude_gain_m;
+  result.solve.objective =
+      ocp.model().objective == CycleObjective::kClimbRate ? -g.climb_rate_mps : -g.altitude_gain_m;
   result.cycle = g;
   result.solve.message += " (kept the --guess cycle: better than the solve's result)";
 }
@@ -390,8 +420,12 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   ClosedCycleModel exact;
   exact.wind = scenario.wind;
   run.exact_wind = with_wind_smoothing(exact, 0.0).wind;
-  if (backends::is_nlp_solver(settings.solver)) {
+  if (takes_basin_hops(settings.solver)) {  // an NLP backend or a composition
     run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
+  }
+  if (settings.hops > 0 && !takes_basin_hops(settings.solver)) {
+    throw UsageError(fmt::format("--hops applies to NLP solvers and compositions, not to '{}'",
+                                 settings.solver));
   }
   if (!settings.guess_file.empty()) {
     run.problem.guess = read_guess_file(settings.guess_file, run.problem);
@@ -479,6 +513,10 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["steps"] = run.problem.steps;
   if (!run.transcription.empty()) j["transcription"] = run.transcription;
   j["starts"] = settings.starts;
+  if (takes_basin_hops(settings.solver)) {
+    j["hops"] = settings.hops;
+    j["hop_size"] = settings.hop_size;
+  }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();
   for (const StartOutcome& o : run.starts) {

@@ -41,6 +41,11 @@ struct SolveSettings {
   // are random. The best
   // feasible start is kept (else the one closest to closure). >= 1.
   int starts = 1;
+  // Basin hopping of the NLP pipeline (ClosedCycleNlpOptions::basin_hops / hop_size): for NLP
+  // backends and the local half of a composition ("hybrid+sqp"); box solvers take none (>= 0,
+  // (0, 1]).
+  int hops = 0;
+  double hop_size = 0.01;
 };
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random or the path of a
@@ -51,18 +56,22 @@ struct SharedSolveFlags {
   int threads = 1;
   int starts = 1;
   double max_time_s = std::numeric_limits<double>::infinity();
+  int hops = 0;
+  double hop_size = 0.01;
 
-  // Registers the five options on `cmd`; `starts_help` describes --starts for that command.
+  // Registers the seven options on `cmd`; `starts_help` describes --starts for that command.
   void add_to(CLI::App& cmd, const std::string& starts_help);
   // A SolveSettings with these fields parsed and checked (UsageError naming the flag); solver and
   // seed keep their defaults.
   SolveSettings settings() const;
 };
 
-// Every solver `solve` and `bench` accept: "pso", "ds", "hybrid" (solve_closed_cycle), "ipopt"
-// and "nlopt:<algorithm>" (solve_closed_cycle_nlp).
+// Every solver `solve` and `bench` accept: "pso", "ds", "hybrid" (solve_closed_cycle), "ipopt",
+// "sqp" and "nlopt:<algorithm>" (solve_closed_cycle_nlp); besides these, any composition
+// "<pso|ds|hybrid>+<NLP backend>" (solve_closed_cycle_composed), e.g. "hybrid+sqp".
 std::vector<std::string> cycle_solver_names();
-// Throws UsageError naming the flag `what` for a name not in cycle_solver_names().
+// Throws UsageError naming the flag `what` for a name that is neither in cycle_solver_names() nor
+// a composition.
 void check_solver_name(const std::string& name, const std::string& what);
 // A decimal integer in [0, 2^64); throws UsageError naming `what` for anything else (sign, junk,
 // overflow).
@@ -78,7 +87,8 @@ std::string guess_label(const SolveSettings& settings);
 Vector read_guess_file(const std::string& path, const ScenarioProblem& problem);
 SolveBudget parse_budget(const std::string& text, const std::string& what);
 std::string to_string(SolveBudget budget);
-// Checks threads >= 0, starts >= 1 and max_time_s > 0 (finite or +inf); throws UsageError.
+// Checks threads >= 0, starts >= 1, max_time_s > 0 (finite or +inf), hops >= 0 and hop_size in
+// (0, 1]; throws UsageError.
 void check_settings(const SolveSettings& settings);
 // Splits "a,b,c" (no empty items); throws UsageError naming `what`.
 std::vector<std::string> split_list(const std::string& text, const std::string& what);
@@ -111,8 +121,12 @@ struct SolveRun {
   std::string transcription;  // NLP backends: "multiple-shooting" / "single-shooting"; else ""
 };
 
+// Whether settings.hops applies to `solver` (an NLP backend or a composition).
+bool takes_basin_hops(const std::string& solver);
+
 // Solves a closed-cycle scenario (UsageError for a receding-horizon one), settings.starts times
-// (multi-start) with the box pipeline or, for "ipopt" / "nlopt:*", the NLP pipeline. While the
+// (multi-start) with the box pipeline, for "ipopt" / "sqp" / "nlopt:*" the NLP pipeline, or for
+// "<global>+<local>" the composition of the two. While the
 // solve runs longer than a second, a progress line goes to stderr (every 0.5 s on a terminal,
 // rewritten in place; every 5 s otherwise) prefixed by `label`. Throws NumericalError if the
 // re-simulated solution is not finite.

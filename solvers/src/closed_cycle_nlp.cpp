@@ -1,7 +1,10 @@
 #include "updraft/solvers/closed_cycle_nlp.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <stdexcept>
 
 #include "cycle_internal.hpp"
@@ -45,6 +48,11 @@ void ClosedCycleNlpOptions::validate() const {
           node_airspeed_margin_mps);
   require(std::isfinite(penalty_scale) && penalty_scale > 0.0,
           "ClosedCycleNlpOptions.penalty_scale", "finite and > 0", penalty_scale);
+  require(basin_hops >= 0, "ClosedCycleNlpOptions.basin_hops", ">= 0", basin_hops);
+  require(std::isfinite(hop_size) && hop_size > 0.0 && hop_size <= 1.0,
+          "ClosedCycleNlpOptions.hop_size", "in (0, 1]", hop_size);
+  require(std::isfinite(hop_min_gain_m) && hop_min_gain_m >= 0.0,
+          "ClosedCycleNlpOptions.hop_min_gain_m", "finite and >= 0", hop_min_gain_m);
   require(!std::isnan(max_wall_time_s) && max_wall_time_s > 0.0,
           "ClosedCycleNlpOptions.max_wall_time_s", "> 0", max_wall_time_s);
   tolerances.validate();
@@ -114,6 +122,94 @@ bool better_cycle(const CycleAnalysis& b, const CycleAnalysis& a) {
   return b.max_closure_ratio < a.max_closure_ratio;
 }
 
+// The outcome of stages 1-3 from one starting point.
+struct LocalOutcome {
+  bool have_cycle = false;
+  bool user_stopped = false;
+  Vector solution;
+  CycleAnalysis cycle;
+  SolverStatus status = SolverStatus::kConverged;
+  std::string message;
+  double objective = std::numeric_limits<double>::quiet_NaN();
+};
+
+// Stages 1-3 from `from`, stage names prefixed by `prefix`; appends them to `out`.
+LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
+                           int steps, const Vector& from, const std::string& prefix,
+                           NlpSolver& solver, const ClosedCycleNlpOptions& options,
+                           const std::function<double()>& elapsed, ClosedCycleSolveResult& out) {
+  struct Stage {
+    const char* name;
+    double smoothing_m;
+  };
+  std::vector<Stage> stages = {{"smooth", options.smoothing_m}};
+  if (options.smoothing_m == 0.0) {
+    stages.front().name = "exact";
+  } else if (options.exact_resolve) {
+    stages.push_back({"exact", 0.0});
+  }
+  LocalOutcome lo;
+  lo.solution = from;
+  for (const Stage& stage : stages) {
+    if (lo.have_cycle && elapsed() >= options.max_wall_time_s) break;
+    const std::string name = prefix + stage.name;
+    const double t0 = elapsed();
+    solver.set_common_options(
+        internal::cycle_stage_options(out, name, options.callback, t0, options.max_wall_time_s));
+    const SolverResult r =
+        solve_stage(ocp, controls, steps, stage.smoothing_m, lo.solution, solver, options);
+    internal::append_cycle_stage(out, name, 0.0, stage.smoothing_m, r, t0);
+    lo.user_stopped = r.status == SolverStatus::kUserStopped;
+    if (r.solution.size() != from.size() || !r.solution.allFinite()) {
+      if (lo.have_cycle) {  // keep the previous stage's point and status
+        lo.message += "; " + std::string(stage.name) + " failed: " + r.message;
+      } else {
+        lo.status = r.status;
+        lo.message = name + ": " + r.message;
+      }
+      break;
+    }
+    const CycleAnalysis cycle = analyze_cycle(ocp, controls, steps, r.solution, options.tolerances);
+    SolverStatus status = r.status;
+    std::string message = name + ": " + r.message;
+    if (r.status == SolverStatus::kInfeasible && cycle.feasible) {
+      // The backend stopped short of its own (much tighter) constraint tolerance, but the cycle
+      // closes within MODELS.md section 4: usable, reported as stalled.
+      status = SolverStatus::kStalled;
+      message += "; the cycle meets the MODELS.md section 4 tolerances";
+    }
+    if (!lo.have_cycle || better_cycle(cycle, lo.cycle)) {
+      lo.cycle = cycle;
+      lo.solution = r.solution;
+      lo.objective = r.objective;
+      lo.status = status;
+      lo.message = message;
+      lo.have_cycle = true;
+    } else {
+      lo.message += "; " + std::string(stage.name) + " kept the " + stages.front().name +
+                    " point (" + r.message + ")";
+    }
+    if (lo.user_stopped) break;
+  }
+  if (!lo.have_cycle)
+    lo.cycle = analyze_cycle(ocp, controls, steps, lo.solution, options.tolerances);
+  return lo;
+}
+
+// The incumbent perturbed for a basin hop: each control parameter (variables [first, first + n)) by
+// up to hop_size x its bound width.
+Vector perturbed(const Vector& x, const Bounds& bounds, int first, int n, double hop_size,
+                 internal::Random& rng) {
+  Vector y = x;
+  for (int i = first; i < first + n; ++i) {
+    const double lo = bounds.lower[i], hi = bounds.upper[i];
+    const double u = 2.0 * rng.uniform() - 1.0;  // drawn for every variable: fixed draw order
+    if (!(std::isfinite(lo) && std::isfinite(hi) && hi > lo)) continue;
+    y[i] = std::clamp(y[i] + hop_size * (hi - lo) * u, lo, hi);
+  }
+  return y;
+}
+
 }  // namespace
 
 ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
@@ -121,7 +217,9 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
                                               const Vector& default_guess, NlpSolver& solver,
                                               const ClosedCycleNlpOptions& options) {
   const auto start = Clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  const std::function<double()> elapsed = [start] {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  };
   ClosedCycleSolveResult out;
   SolverResult& agg = out.solve;
   agg.solver_name = solver.name();
@@ -144,68 +242,102 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
       out.guess = draw_cycle_guess(*ocp, controls, steps, options.seed);
       agg.solution = out.guess;
     }
-    struct Stage {
-      const char* name;
-      double smoothing_m;
-    };
-    std::vector<Stage> stages = {{"smooth", options.smoothing_m}};
-    if (options.smoothing_m == 0.0) {
-      stages.front().name = "exact";
-    } else if (options.exact_resolve) {
-      stages.push_back({"exact", 0.0});
-    }
-    Vector current = out.guess;
-    bool have_cycle = false;
-    for (const Stage& stage : stages) {
-      if (have_cycle && elapsed() >= options.max_wall_time_s) break;
-      const double t0 = elapsed();
-      solver.set_common_options(internal::cycle_stage_options(out, stage.name, options.callback, t0,
-                                                              options.max_wall_time_s));
-      const SolverResult r =
-          solve_stage(*ocp, controls, steps, stage.smoothing_m, current, solver, options);
-      const SolverStatus previous_status = agg.status;
-      const std::string previous_message = agg.message;
-      const double previous_objective = agg.objective;
-      internal::append_cycle_stage(out, stage.name, 0.0, stage.smoothing_m, r, t0);
-      if (r.solution.size() != current.size() || !r.solution.allFinite()) {
-        if (have_cycle) {  // keep the previous stage's point and status
-          agg.status = previous_status;
-          agg.message = previous_message + "; " + stage.name + " failed: " + r.message;
-          agg.objective = previous_objective;
+    LocalOutcome best =
+        solve_locally(*ocp, controls, steps, out.guess, "", solver, options, elapsed, out);
+    if (options.basin_hops > 0 && best.have_cycle && !best.user_stopped && is_usable(best.status)) {
+      const SingleShooting shooting(ocp, controls, steps);
+      std::uint64_t seed_state = options.seed;
+      internal::Random rng(internal::splitmix64(seed_state));
+      int hops = 0, improved = 0, misses = 0;
+      while (misses < options.basin_hops && elapsed() < options.max_wall_time_s) {
+        ++hops;
+        const Vector from =
+            perturbed(best.solution, shooting.variable_bounds(), shooting.layout().theta_offset(),
+                      shooting.layout().num_theta(), options.hop_size, rng);
+        LocalOutcome hop =
+            solve_locally(*ocp, controls, steps, from, "hop" + std::to_string(hops) + ":", solver,
+                          options, elapsed, out);
+        const bool better =
+            hop.have_cycle && is_usable(hop.status) && hop.cycle.feasible &&
+            (!best.cycle.feasible ||
+             hop.cycle.altitude_gain_m > best.cycle.altitude_gain_m + options.hop_min_gain_m);
+        if (better) {
+          best = std::move(hop);
+          ++improved;
+          misses = 0;
+        } else {
+          ++misses;
         }
-        break;
+        if (hop.user_stopped) break;
       }
-      const CycleAnalysis cycle =
-          analyze_cycle(*ocp, controls, steps, r.solution, options.tolerances);
-      if (r.status == SolverStatus::kInfeasible && cycle.feasible) {
-        // The backend stopped short of its own (much tighter) constraint tolerance, but the cycle
-        // closes within MODELS.md section 4: usable, reported as stalled.
-        agg.status = SolverStatus::kStalled;
-        agg.message = std::string(stage.name) + ": " + r.message +
-                      "; the cycle meets the MODELS.md section 4 tolerances";
-      }
-      if (!have_cycle || better_cycle(cycle, out.cycle)) {
-        out.cycle = cycle;
-        current = r.solution;
-        agg.objective = r.objective;
-        have_cycle = true;
-      } else {
-        agg.status = previous_status;
-        agg.objective = previous_objective;
-        agg.message = previous_message + "; " + stage.name + " kept the " + stages.front().name +
-                      " point (" + r.message + ")";
-      }
-      if (r.status == SolverStatus::kUserStopped) break;
+      best.message += "; basin hopping: " + std::to_string(hops) + " hops, " +
+                      std::to_string(improved) + " improved";
     }
-    agg.solution = current;
-    if (!have_cycle) {
-      out.cycle = analyze_cycle(*ocp, controls, steps, current, options.tolerances);
-    }
+    agg.solution = best.solution;
+    agg.status = best.status;
+    agg.message = best.message;
+    agg.objective = best.objective;
+    out.cycle = best.cycle;
   } catch (const std::exception& e) {
     agg.status = SolverStatus::kEvaluationError;
     agg.message = e.what();
   }
   agg.wall_time_s = elapsed();
+  return out;
+}
+
+ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                                   const ControlParameterization& controls,
+                                                   int steps, const Vector& default_guess,
+                                                   const ClosedCycleSolveOptions& global_options,
+                                                   NlpSolver& local,
+                                                   const ClosedCycleNlpOptions& local_options) {
+  const auto start = Clock::now();
+  ClosedCycleSolveResult out =
+      solve_closed_cycle(ocp, controls, steps, default_guess, global_options);
+  SolverResult& agg = out.solve;
+  const std::string global_name = agg.solver_name.empty() ? global_options.solver : agg.solver_name;
+  agg.solver_name = global_name + "+" + local.name();
+  if (!is_usable(agg.status) || agg.status == SolverStatus::kUserStopped) {
+    agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+    return out;
+  }
+  ClosedCycleNlpOptions o = local_options;
+  o.guess = CycleGuessKind::kDefault;
+  const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
+  const ClosedCycleSolveResult l =
+      solve_closed_cycle_nlp(ocp, controls, steps, agg.solution, local, o);
+  if (l.solve.status == SolverStatus::kInvalidOptions) {
+    agg.status = l.solve.status;
+    agg.message = "local: " + l.solve.message;
+    agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+    return out;
+  }
+  for (CycleSolveStage st : l.stages) {
+    st.name = "local:" + st.name;
+    out.stages.push_back(std::move(st));
+  }
+  for (IterationRecord rec : l.solve.history) {
+    rec.iteration = static_cast<int>(agg.history.size());
+    rec.cost_evals += agg.cost_evals;
+    rec.grad_evals += agg.grad_evals;
+    rec.elapsed_s += t_local;
+    rec.phase = "local:" + rec.phase;
+    agg.history.push_back(std::move(rec));
+  }
+  agg.cost_evals += l.solve.cost_evals;
+  agg.grad_evals += l.solve.grad_evals;
+  agg.iterations += l.solve.iterations;
+  if (is_usable(l.solve.status) && better_cycle(l.cycle, out.cycle)) {
+    agg.status = l.solve.status;
+    agg.message = global_name + " then local: " + l.solve.message;
+    agg.objective = l.solve.objective;
+    agg.solution = l.solve.solution;
+    out.cycle = l.cycle;
+  } else {
+    agg.message += "; local kept the " + global_name + " point (" + l.solve.message + ")";
+  }
+  agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
 }
 

@@ -81,9 +81,9 @@ TEST(BenchCommand, TinyRunWritesConsistentFiles) {
   const double best = *std::max_element(gains.begin(), gains.end());
   EXPECT_DOUBLE_EQ(s["gain_best_m"].get<double>(), best);
   EXPECT_DOUBLE_EQ(j["best_feasible"][0]["altitude_gain_m"].get<double>(), best);
-  // The gap is to the best known optimum (docs/best_cycles.md: S1 20.414 m) unless this run beats
+  // The gap is to the best known optimum (docs/best_cycles.md: S1 20.4227 m) unless this run beats
   // it.
-  const double known = std::max(20.414, best);
+  const double known = std::max(20.4227, best);
   EXPECT_DOUBLE_EQ(j["best_feasible"][0]["best_known_m"].get<double>(), known);
   EXPECT_NEAR(s["gap_to_best_pct"].get<double>(), (known - best) / known * 100.0, 1e-9);
   EXPECT_TRUE(s["time_ratio_to_ipopt"].is_null());  // no ipopt in this run
@@ -132,9 +132,18 @@ TEST(BenchCommand, SqpSolvesBothPeriodicCycles) {
 TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
   ScratchDir dir("bench");
   const std::vector<std::vector<std::string>> cases = {
-      {"--seeds", "0"},      {"--solvers", "hybrid,foo"}, {"--solvers", "nlopt:x"},
-      {"--starts", "0"},     {"--scenarios", "S1,,S2"},   {"--scenarios", "M1"},
-      {"--scenarios", "S9"}, {"--guess", "bad"},          {"--solvers", "ds,ds"},
+      {"--seeds", "0"},
+      {"--solvers", "hybrid,foo"},
+      {"--solvers", "nlopt:x"},
+      {"--starts", "0"},
+      {"--scenarios", "S1,,S2"},
+      {"--scenarios", "M1"},
+      {"--scenarios", "S9"},
+      {"--guess", "bad"},
+      {"--solvers", "ds,ds"},
+      {"--solvers", "pso,ds", "--hops", "2"},
+      {"--solvers", "hybrid+foo"},
+      {"--hop-size", "2"},
   };
   for (const auto& extra : cases) {
     std::vector<std::string> args = {"bench", "--budget", "small", "--out", "b"};

@@ -159,6 +159,28 @@ TEST(SolveCommand, IpoptAndSlsqpSmallBudgetReportTheirSolution) {
   }
 }
 
+// A composition: the hybrid's closed-cycle result starts the SQP (solve_closed_cycle_composed),
+// with one basin hop; every stage is in result.json, the local ones prefixed "local:".
+TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft(
+      {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "small", "--hops", "1", "--out", "res"},
+      dir.path());
+  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  EXPECT_EQ(j["solver"], "hybrid+sqp");
+  EXPECT_EQ(j["transcription"], "multiple-shooting");
+  EXPECT_EQ(j["hops"], 1);
+  bool global = false, local = false;
+  for (const auto& st : j["stages"]) {
+    const std::string name = st["name"];
+    global = global || name == "s1";
+    local = local || name == "local:smooth";
+  }
+  EXPECT_TRUE(global) << j["stages"].dump();
+  EXPECT_TRUE(local) << j["stages"].dump();
+}
+
 // --starts 3: three starts (seeds 5, 6, 7; the first from the scenario's guess), each reported;
 // the kept one is the best feasible start (or, if none is feasible, the best closed), and the
 // counts are summed over the starts.
@@ -297,6 +319,12 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "ds", "--threads", "-1"}, "--threads must be >= 0"},
       {{"--solver", "ds", "--max-time", "nan"}, "max-time"},
       {{"--solver", "ds", "--max-time", "0"}, "--max-time must be"},
+      {{"--solver", "sqp+hybrid"}, "unknown solver 'sqp+hybrid'"},
+      {{"--solver", "hybrid+nlopt:nope"}, "unknown solver 'hybrid+nlopt:nope'"},
+      {{"--solver", "hybrid", "--hops", "2"}, "--hops applies to NLP solvers and compositions"},
+      {{"--solver", "sqp", "--hops", "-1"}, "--hops must be >= 0, got -1"},
+      {{"--solver", "sqp", "--hop-size", "0"}, "--hop-size must be in (0, 1], got 0"},
+      {{"--solver", "sqp", "--hop-size", "nan"}, "--hop-size must be in (0, 1]"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = base;

@@ -11,6 +11,13 @@
 //     stage 1. Its point is kept if it is feasible (analyze_cycle) and gains at least as much, or
 //     if the stage-1 point is infeasible and it closes better; otherwise stage 1's point stays.
 //  3. analyze_cycle on the exact model.
+//  4. Monotonic basin hopping (basin_hops > 0; pagmo's MBH): the incumbent (the best feasible cycle
+//     so far) is perturbed, every control parameter by a uniform draw of up to hop_size times its
+//     bound width (clipped to the bounds; the free initial states and tf stay), and stages 1-3 run
+//     again from there ("hopK:smooth",
+//     "hopK:exact"). A hop whose cycle is feasible and gains more than hop_min_gain_m over the
+//     incumbent replaces it; the search stops after basin_hops hops in a row without that, or
+//     when the wall-time budget is used up. The draws come from `seed`, so a run repeats exactly.
 // A stage the backend reports kInfeasible (violation above its own tolerance, e.g. 1e-8 for
 // NLopt) whose cycle is feasible by MODELS.md section 4 is usable and reported as kStalled.
 // Transcriptions:
@@ -58,6 +65,13 @@ struct ClosedCycleNlpOptions {
   // that relax bounds slightly (Ipopt, the SQP: 1e-8 relative), keeps 3 <= V <= 30 at every step.
   double node_airspeed_margin_mps = 1e-4;
   CycleTolerances tolerances;
+  // Basin hopping (step 4 above): consecutive non-improving hops before it stops, >= 0 (0 = off);
+  // the perturbation as a fraction of each variable's bound width, in (0, 1]; the least gain (m)
+  // that counts as an improvement, >= 0. Measured on S2 (docs/best_cycles.md, session 7): hop_size
+  // 0.01-0.02 climbs through the neighbouring optima, 0.05 mostly lands on infeasible cycles.
+  int basin_hops = 0;
+  double hop_size = 0.01;
+  double hop_min_gain_m = 1e-4;
   double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
   ProgressCallback callback;  // receives every stage's records, phases prefixed by the stage
 
@@ -72,5 +86,22 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
                                               const ControlParameterization& controls, int steps,
                                               const Vector& default_guess, NlpSolver& solver,
                                               const ClosedCycleNlpOptions& options);
+
+// Global + local composition (as pagmo's basin hopping composes a global and a local algorithm):
+// solve_closed_cycle with `global_options` (PSO, DS or HS on the penalized single-shooting problem,
+// from `default_guess` or the random guess of global_options.seed), then solve_closed_cycle_nlp
+// with `local` from the global result's solution (local_options.guess is ignored; its seed drives
+// the basin hops). The local result replaces the global one if its cycle is better on the exact
+// model (feasible first, then altitude gain); otherwise the global result stays and the message
+// says so. Stages, history, counts and wall time cover both phases; the local stages are prefixed
+// "local:" and the solver name is "<global>+<local>", e.g. "hybrid+sqp". Each phase keeps its own
+// max_wall_time_s. The global phase is skipped (kept as result) if it is not usable or was stopped
+// by the callback. Never throws for bad options: they become statuses.
+ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                                   const ControlParameterization& controls,
+                                                   int steps, const Vector& default_guess,
+                                                   const ClosedCycleSolveOptions& global_options,
+                                                   NlpSolver& local,
+                                                   const ClosedCycleNlpOptions& local_options);
 
 }  // namespace updraft

@@ -9,8 +9,12 @@
 //                                 SQP with sparse UMFPACK KKT steps; needs the exact Hessian
 //   "nlopt:<algorithm>"        -> NloptSolver with NloptOptions::algorithm = <algorithm>, one of
 //                                 nlopt_algorithm_names() (e.g. "nlopt:slsqp", "nlopt:cobyla")
+//   "<global>+<local>"         -> a closed-cycle composition (solve_closed_cycle_composed): a box
+//                                 solver (pso, ds, hybrid) whose result starts an NLP backend,
+//                                 e.g. "hybrid+sqp"; see parse_composed_solver
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +38,16 @@ std::vector<std::string> solver_names();
 bool is_nlp_solver(const std::string& name);
 // The closed-cycle transcription suited to a backend: multiple shooting (sparse, exact Hessian)
 // for Ipopt and the SQP, single shooting (dense, few variables) for NLopt's algorithms.
+// For a composition, the transcription of its local backend.
 CycleTranscription cycle_transcription_for(const std::string& name);
+
+// The two halves of a composition name "<global>+<local>": global one of "pso", "ds", "hybrid"
+// and local an NLP backend (is_nlp_solver). std::nullopt for any other name (no '+', or a half
+// that is not one of those).
+struct ComposedSolverName {
+  std::string global;
+  std::string local;
+};
+std::optional<ComposedSolverName> parse_composed_solver(const std::string& name);
 
 }  // namespace updraft::backends

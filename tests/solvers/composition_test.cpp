@@ -1,0 +1,134 @@
+// Global + local compositions (solve_closed_cycle_composed, "hybrid+sqp") and the basin hopping of
+// the NLP pipeline (ClosedCycleNlpOptions::basin_hops), with the real SQP backend on S1.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "problems/glider_fixtures.hpp"
+#include "updraft/problems/scenario.hpp"
+#include "updraft/solvers/backends.hpp"
+#include "updraft/solvers/closed_cycle_nlp.hpp"
+
+namespace updraft {
+namespace {
+
+using testing::cycle_controls;
+using testing::make_cycle_ocp;
+using testing::soaring_guess;
+
+constexpr int kSteps = 200;
+
+TEST(ComposedSolverName, SplitsAGlobalBoxSolverAndALocalNlpBackend) {
+  const auto a = backends::parse_composed_solver("hybrid+sqp");
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->global, "hybrid");
+  EXPECT_EQ(a->local, "sqp");
+  const auto b = backends::parse_composed_solver("pso+nlopt:slsqp");
+  ASSERT_TRUE(b);
+  EXPECT_EQ(b->local, "nlopt:slsqp");
+  EXPECT_EQ(backends::cycle_transcription_for("pso+nlopt:slsqp"),
+            CycleTranscription::kSingleShooting);
+  EXPECT_EQ(backends::cycle_transcription_for("ds+ipopt"), CycleTranscription::kMultipleShooting);
+  for (const char* bad : {"hybrid", "sqp+hybrid", "hybrid+", "+sqp", "hybrid+hybrid",
+                          "hybrid+nlopt:nope", "hybrid+sqp+ipopt"}) {
+    EXPECT_FALSE(backends::parse_composed_solver(bad)) << bad;
+  }
+}
+
+TEST(ClosedCycleNlpOptions, BasinHopOptionsAreValidatedByName) {
+  struct Case {
+    void (*set)(ClosedCycleNlpOptions&);
+    const char* field;
+  };
+  const Case cases[] = {
+      {[](ClosedCycleNlpOptions& o) { o.basin_hops = -1; }, "ClosedCycleNlpOptions.basin_hops"},
+      {[](ClosedCycleNlpOptions& o) { o.hop_size = 0.0; }, "ClosedCycleNlpOptions.hop_size"},
+      {[](ClosedCycleNlpOptions& o) { o.hop_size = 1.5; }, "ClosedCycleNlpOptions.hop_size"},
+      {[](ClosedCycleNlpOptions& o) { o.hop_size = std::nan(""); },
+       "ClosedCycleNlpOptions.hop_size"},
+      {[](ClosedCycleNlpOptions& o) { o.hop_min_gain_m = -1e-3; },
+       "ClosedCycleNlpOptions.hop_min_gain_m"},
+  };
+  for (const Case& c : cases) {
+    ClosedCycleNlpOptions o;
+    c.set(o);
+    try {
+      o.validate();
+      ADD_FAILURE() << c.field << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
+    }
+  }
+}
+
+// HS with its default budget from S1.toml's guess (a 20 deg soaring circle) ends in a local optimum
+// (18.8496 m for every seed, measured); the SQP started from it reaches the best S1 cycle known
+// (20.4227 m, tf = 20 s, docs/best_cycles.md). Asserted: feasible and within 1 % of that, both
+// phases recorded, counts summed, and the reported gain that of the returned vector on the exact
+// model.
+TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
+  const ScenarioProblem p = build_problem(load_scenario("S1"));
+  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  ASSERT_TRUE(ocp);
+  ClosedCycleSolveOptions global;  // solver "hybrid", the tuned default budget
+  ClosedCycleNlpOptions local;
+  local.transcription = backends::cycle_transcription_for("sqp");
+  auto sqp = backends::make_nlp_solver("sqp");
+  const ClosedCycleSolveResult r =
+      solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess, global, *sqp, local);
+  std::printf("[composed] %s: gain %.4f m, %.2f s\n", r.solve.message.c_str(),
+              r.cycle.altitude_gain_m, r.solve.wall_time_s);
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  EXPECT_EQ(r.solve.solver_name, "hybrid+sqp");
+  EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
+  EXPECT_GT(r.cycle.altitude_gain_m, 0.99 * 20.4227) << r.cycle.summary();
+  long cost = 0;
+  bool global_stage = false, local_stage = false;
+  for (const CycleSolveStage& st : r.stages) {
+    cost += st.cost_evals;
+    global_stage = global_stage || st.name == "s1";
+    local_stage = local_stage || st.name == "local:smooth";
+  }
+  EXPECT_TRUE(global_stage);
+  EXPECT_TRUE(local_stage);
+  EXPECT_EQ(cost, r.solve.cost_evals);
+  EXPECT_EQ(r.guess, p.guess);
+  const CycleAnalysis again = analyze_cycle(*ocp, p.controls, p.steps, r.solve.solution);
+  EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
+}
+
+// Basin hopping never returns a worse cycle than the first local solve, repeats exactly for a seed,
+// and records its hops as stages "hopK:...".
+TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  const Vector guess = soaring_guess(ss, false);
+  auto sqp = backends::make_nlp_solver("sqp");
+  ClosedCycleNlpOptions o;
+  const ClosedCycleSolveResult plain =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
+  ASSERT_TRUE(is_usable(plain.solve.status)) << plain.solve.message;
+  ASSERT_TRUE(plain.cycle.feasible) << plain.cycle.summary();
+  o.basin_hops = 1;
+  o.hop_size = 0.01;
+  o.seed = 3;
+  const ClosedCycleSolveResult a = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
+  const ClosedCycleSolveResult b = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
+  std::printf("[hops] plain %.4f m, with hops %.4f m (%s)\n", plain.cycle.altitude_gain_m,
+              a.cycle.altitude_gain_m, a.solve.message.substr(a.solve.message.rfind(';')).c_str());
+  ASSERT_TRUE(is_usable(a.solve.status)) << a.solve.message;
+  EXPECT_TRUE(a.cycle.feasible);
+  EXPECT_GE(a.cycle.altitude_gain_m, plain.cycle.altitude_gain_m);
+  EXPECT_NE(a.solve.message.find("basin hopping"), std::string::npos) << a.solve.message;
+  bool hop_stage = false;
+  for (const CycleSolveStage& st : a.stages) hop_stage = hop_stage || st.name == "hop1:smooth";
+  EXPECT_TRUE(hop_stage);
+  EXPECT_EQ(a.solve.solution, b.solve.solution);
+  EXPECT_EQ(a.stages.size(), b.stages.size());
+}
+
+}  // namespace
+}  // namespace updraft
