@@ -244,6 +244,25 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
     }
     LocalOutcome best =
         solve_locally(*ocp, controls, steps, out.guess, "", solver, options, elapsed, out);
+    if (options.basin_hops > 0 && !best.user_stopped) {
+      // The incumbent is the best feasible cycle known: the start itself if the local solve did
+      // not improve on it (e.g. it failed from a converged point).
+      const CycleAnalysis start_cycle =
+          analyze_cycle(*ocp, controls, steps, out.guess, options.tolerances);
+      const bool local_ok = best.have_cycle && is_usable(best.status) && best.cycle.feasible;
+      if (start_cycle.feasible &&
+          (!local_ok || start_cycle.altitude_gain_m > best.cycle.altitude_gain_m)) {
+        best.message =
+            "kept the start, a better cycle than the local solve's (" + best.message + ")";
+        best.have_cycle = true;
+        best.solution = out.guess;
+        best.cycle = start_cycle;
+        best.status = SolverStatus::kStalled;
+        best.objective = ocp->model().objective == CycleObjective::kClimbRate
+                             ? -start_cycle.climb_rate_mps
+                             : -start_cycle.altitude_gain_m;
+      }
+    }
     if (options.basin_hops > 0 && best.have_cycle && !best.user_stopped && is_usable(best.status)) {
       const SingleShooting shooting(ocp, controls, steps);
       std::uint64_t seed_state = options.seed;

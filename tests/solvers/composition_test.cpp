@@ -130,5 +130,32 @@ TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
   EXPECT_EQ(a.stages.size(), b.stages.size());
 }
 
+// With basin hopping on, a solve from a feasible cycle never ends below it, even when the local
+// solve from it does worse: here an SQP held to 2 iterations per stage, started from the SQP's own
+// converged S1 cycle (its barrier first pushes the point off its active bounds).
+TEST(SolveClosedCycleNlp, BasinHopsNeverEndBelowAFeasibleStart) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  auto sqp = backends::make_nlp_solver("sqp");
+  ClosedCycleNlpOptions o;
+  const ClosedCycleSolveResult converged =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), *sqp, o);
+  ASSERT_TRUE(converged.cycle.feasible) << converged.cycle.summary();
+  auto short_sqp = backends::make_nlp_solver("sqp", 2);
+  const ClosedCycleSolveResult plain =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, converged.solve.solution, *short_sqp, o);
+  o.basin_hops = 1;
+  const ClosedCycleSolveResult hops =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, converged.solve.solution, *short_sqp, o);
+  std::printf("[hops] start %.4f m; 2-iteration SQP: %s %.4f m; with a hop: %s %.4f m\n",
+              converged.cycle.altitude_gain_m, plain.cycle.feasible ? "feasible" : "infeasible",
+              plain.cycle.altitude_gain_m, to_string(hops.solve.status),
+              hops.cycle.altitude_gain_m);
+  ASSERT_TRUE(is_usable(hops.solve.status)) << hops.solve.message;
+  EXPECT_TRUE(hops.cycle.feasible);
+  EXPECT_GE(hops.cycle.altitude_gain_m, converged.cycle.altitude_gain_m);
+}
+
 }  // namespace
 }  // namespace updraft
