@@ -133,10 +133,19 @@ struct LocalOutcome {
   double objective = std::numeric_limits<double>::quiet_NaN();
 };
 
-// Stages 1-3 from `from`, stage names prefixed by `prefix`; appends them to `out`.
+// Which of stages 1-2 a local solve runs: both, stage 1 only, or stage 2 only (a basin hop runs
+// stage 1, and stage 2 only if stage 1 improved on the incumbent).
+enum class LocalStages { kAll, kFirst, kExactResolve };
+
+bool has_exact_resolve(const ClosedCycleNlpOptions& options) {
+  return options.smoothing_m > 0.0 && options.exact_resolve;
+}
+
+// The stages `which` from `from`, stage names prefixed by `prefix`; appends them to `out`.
 LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                            int steps, const Vector& from, const std::string& prefix,
-                           NlpSolver& solver, const ClosedCycleNlpOptions& options,
+                           LocalStages which, NlpSolver& solver,
+                           const ClosedCycleNlpOptions& options,
                            const std::function<double()>& elapsed, ClosedCycleSolveResult& out) {
   struct Stage {
     const char* name;
@@ -148,6 +157,8 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
   } else if (options.exact_resolve) {
     stages.push_back({"exact", 0.0});
   }
+  if (which == LocalStages::kFirst) stages.resize(1);
+  if (which == LocalStages::kExactResolve) stages.erase(stages.begin());
   LocalOutcome lo;
   lo.solution = from;
   for (const Stage& stage : stages) {
@@ -242,8 +253,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
       out.guess = draw_cycle_guess(*ocp, controls, steps, options.seed);
       agg.solution = out.guess;
     }
-    LocalOutcome best =
-        solve_locally(*ocp, controls, steps, out.guess, "", solver, options, elapsed, out);
+    LocalOutcome best = solve_locally(*ocp, controls, steps, out.guess, "", LocalStages::kAll,
+                                      solver, options, elapsed, out);
     if (options.basin_hops > 0 && !best.user_stopped) {
       // The incumbent is the best feasible cycle known: the start itself if the local solve did
       // not improve on it (e.g. it failed from a converged point).
@@ -273,13 +284,26 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
         const Vector from =
             perturbed(best.solution, shooting.variable_bounds(), shooting.layout().theta_offset(),
                       shooting.layout().num_theta(), options.hop_size, rng);
-        LocalOutcome hop =
-            solve_locally(*ocp, controls, steps, from, "hop" + std::to_string(hops) + ":", solver,
-                          options, elapsed, out);
+        const std::string prefix = "hop" + std::to_string(hops) + ":";
+        LocalOutcome hop = solve_locally(*ocp, controls, steps, from, prefix, LocalStages::kFirst,
+                                         solver, options, elapsed, out);
+        bool stopped = hop.user_stopped;
         const bool better =
             hop.have_cycle && is_usable(hop.status) && hop.cycle.feasible &&
             (!best.cycle.feasible ||
              hop.cycle.altitude_gain_m > best.cycle.altitude_gain_m + options.hop_min_gain_m);
+        if (better && has_exact_resolve(options) && !stopped &&
+            elapsed() < options.max_wall_time_s) {
+          LocalOutcome exact =
+              solve_locally(*ocp, controls, steps, hop.solution, prefix, LocalStages::kExactResolve,
+                            solver, options, elapsed, out);
+          stopped = exact.user_stopped;
+          if (exact.have_cycle && better_cycle(exact.cycle, hop.cycle)) {
+            hop = std::move(exact);
+          } else {
+            hop.message += "; exact kept the smooth point (" + exact.message + ")";
+          }
+        }
         if (better) {
           best = std::move(hop);
           ++improved;
@@ -287,7 +311,7 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
         } else {
           ++misses;
         }
-        if (hop.user_stopped) break;
+        if (stopped) break;
       }
       best.message += "; basin hopping: " + std::to_string(hops) + " hops, " +
                       std::to_string(improved) + " improved";

@@ -13,9 +13,10 @@
 //  3. analyze_cycle on the exact model.
 //  4. Monotonic basin hopping (basin_hops > 0; pagmo's MBH): the incumbent (the best feasible cycle
 //     so far) is perturbed, every control parameter by a uniform draw of up to hop_size times its
-//     bound width (clipped to the bounds; the free initial states and tf stay), and stages 1-3 run
-//     again from there ("hopK:smooth",
-//     "hopK:exact"). A hop whose cycle is feasible and gains more than hop_min_gain_m over the
+//     bound width (clipped to the bounds; the free initial states and tf stay). Stage 1 runs
+//     again from there ("hopK:smooth"), and stage 2 ("hopK:exact") only on a hop whose cycle
+//     improves on the incumbent (on S2 the exact stage took 42 % of a hop's time and its point was
+//     never kept). A hop whose cycle is feasible and gains more than hop_min_gain_m over the
 //     incumbent replaces it; the search stops after basin_hops hops in a row without that, or
 //     when the wall-time budget is used up. The draws come from `seed`, so a run repeats exactly.
 //     If the start is itself a feasible cycle (on the exact model) better than the first local
