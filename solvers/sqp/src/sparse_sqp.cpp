@@ -649,7 +649,7 @@ SolverResult SparseSqpRun::run() {
   mu_ = o_.initial_barrier;
   const int dim = nw_ + m_;
   Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
-  Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_);
+  Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_), dlambda(m_), dl(m_);
   Vector w_trial(nw_), g_trial(m_), c_trial(m_), g_soc(m_), c_soc(m_);
   std::vector<std::pair<double, double>> filter;  // (theta, phi) corners
   double filter_mu = -1.0;
@@ -725,7 +725,7 @@ SolverResult SparseSqpRun::run() {
       code = Code::kRegularizationFailed;
       break;
     }
-    const Vector dlambda = sol.tail(m_);
+    dlambda = sol.tail(m_);
     dw = sol.head(nw_);
 
     // Filter line search on (theta, phi) = (|c|_1, barrier objective).
@@ -816,7 +816,11 @@ SolverResult SparseSqpRun::run() {
       break;
     }
     if (verdict == 1) filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
-    const Vector dl = used_soc ? Vector(sol_soc.tail(m_)) : dlambda;
+    if (used_soc) {
+      dl = sol_soc.tail(m_);
+    } else {
+      dl = dlambda;
+    }
     dual_steps(dw, dzl, dzu);
     const double alpha_z = dual_fraction(dzl, dzu, tau);
     last_alpha = alpha;
