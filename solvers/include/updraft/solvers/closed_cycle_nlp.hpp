@@ -15,14 +15,14 @@
 //     so far) is perturbed, every control parameter by a uniform draw of up to hop_size times its
 //     bound width (clipped to the bounds; the free initial states and tf stay). Stage 1 runs
 //     again from there ("hopK:smooth"), and stage 2 ("hopK:exact") only on a hop whose cycle
-//     improves on the incumbent (on S2 the exact stage took 42 % of a hop's time and its point was
-//     never kept). A hop whose cycle is feasible and gains more than hop_min_gain_m over the
-//     incumbent replaces it; the search stops after basin_hops hops in a row without that, or
-//     when the wall-time budget is used up. The draws come from `seed`, so a run repeats exactly.
-//     If the start is itself a feasible cycle (on the exact model) better than the first local
-//     solve's, or that solve ended without a usable feasible cycle, the hops start from it (status
-//     kStalled unless a hop improves on it): with basin_hops > 0 the result never ends below a
-//     feasible start.
+//     improves on the incumbent (on S2 the exact stage took 42 % of a hop's time; skipping it on
+//     the others changed none of five measured results). A hop whose cycle is feasible and gains
+//     more than hop_min_gain_m over the incumbent replaces it; the search stops after basin_hops
+//     hops in a row without that, or when the wall-time budget is used up. The draws come from
+//     `seed`, so a run repeats exactly. If the start is itself a feasible cycle (on the exact
+//     model) better than the first local solve's, or that solve ended without a usable feasible
+//     cycle, the hops start from it (status kStalled unless a hop improves on it): with basin_hops
+//     > 0 the result never ends below a feasible start.
 // A stage the backend reports kInfeasible (violation above its own tolerance, e.g. 1e-8 for
 // NLopt) whose cycle is feasible by MODELS.md section 4 is usable and reported as kStalled.
 // Transcriptions:
