@@ -26,10 +26,10 @@ constexpr SeedFigure kSeedFigures[] = {
 
 // docs/best_cycles.md (session 7): S1, the SQP from the hybrid's cycle (hybrid+sqp, every seed;
 // basin hopping from another start reaches 20.4224 m); S2, SQP basin hopping from the best of 95
-// structured SLSQP starts (31.2216 m with another hop seed). Exact-model analyses.
+// structured SLSQP starts (not repeated: 31.2181 m with another hop seed). Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
     {"S1", 20.4227, "docs/best_cycles.md"},
-    {"S2", 31.2224, "docs/best_cycles.md"},
+    {"S2", 31.2364, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {
