@@ -347,38 +347,48 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
   }
   ClosedCycleNlpOptions o = local_options;
   o.guess = CycleGuessKind::kDefault;
-  const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
-  const ClosedCycleSolveResult l =
-      solve_closed_cycle_nlp(ocp, controls, steps, agg.solution, local, o);
-  if (l.solve.status == SolverStatus::kInvalidOptions) {
-    agg.status = l.solve.status;
-    agg.message = "local: " + l.solve.message;
-    agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
-    return out;
-  }
-  for (CycleSolveStage st : l.stages) {
-    st.name = "local:" + st.name;
-    out.stages.push_back(std::move(st));
-  }
-  for (IterationRecord rec : l.solve.history) {
-    rec.iteration = static_cast<int>(agg.history.size());
-    rec.cost_evals += agg.cost_evals;
-    rec.grad_evals += agg.grad_evals;
-    rec.elapsed_s += t_local;
-    rec.phase = "local:" + rec.phase;
-    agg.history.push_back(std::move(rec));
-  }
-  agg.cost_evals += l.solve.cost_evals;
-  agg.grad_evals += l.solve.grad_evals;
-  agg.iterations += l.solve.iterations;
-  if (is_usable(l.solve.status) && better_cycle(l.cycle, out.cycle)) {
-    agg.status = l.solve.status;
-    agg.message = global_name + " then local: " + l.solve.message;
-    agg.objective = l.solve.objective;
-    agg.solution = l.solve.solution;
-    out.cycle = l.cycle;
-  } else {
-    agg.message += "; local kept the " + global_name + " point (" + l.solve.message + ")";
+  // One local phase from `from`, its stages and records appended under `prefix`; false if the
+  // local options were rejected (the result then says so).
+  auto run_local = [&](const Vector& from, const std::string& prefix) {
+    const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
+    const ClosedCycleSolveResult l = solve_closed_cycle_nlp(ocp, controls, steps, from, local, o);
+    if (l.solve.status == SolverStatus::kInvalidOptions) {
+      agg.status = l.solve.status;
+      agg.message = prefix + " " + l.solve.message;
+      return false;
+    }
+    for (CycleSolveStage st : l.stages) {
+      st.name = prefix + st.name;
+      out.stages.push_back(std::move(st));
+    }
+    for (IterationRecord rec : l.solve.history) {
+      rec.iteration = static_cast<int>(agg.history.size());
+      rec.cost_evals += agg.cost_evals;
+      rec.grad_evals += agg.grad_evals;
+      rec.elapsed_s += t_local;
+      rec.phase = prefix + rec.phase;
+      agg.history.push_back(std::move(rec));
+    }
+    agg.cost_evals += l.solve.cost_evals;
+    agg.grad_evals += l.solve.grad_evals;
+    agg.iterations += l.solve.iterations;
+    if (is_usable(l.solve.status) && better_cycle(l.cycle, out.cycle)) {
+      agg.status = l.solve.status;
+      agg.message = global_name + " then " + prefix + " " + l.solve.message;
+      agg.objective = l.solve.objective;
+      agg.solution = l.solve.solution;
+      out.cycle = l.cycle;
+    } else {
+      agg.message += "; " + prefix + " kept the previous point (" + l.solve.message + ")";
+    }
+    return l.solve.status != SolverStatus::kUserStopped;
+  };
+  bool go_on = run_local(agg.solution, "local:");
+  // The global phase ended far from a closed cycle and the local solve could not close it: the
+  // local solver also starts from the global phase's own start.
+  if (go_on && !out.cycle.feasible && out.guess.size() == agg.solution.size() &&
+      out.guess != agg.solution) {
+    run_local(out.guess, "local-from-guess:");
   }
   agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return out;

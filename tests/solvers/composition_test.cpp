@@ -99,6 +99,38 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
 }
 
+// When the global phase ends far from a closed cycle and the local solve cannot close it, the local
+// solver runs once more from the global phase's start. Forced here by one DS iteration as the
+// global phase and an SQP held to one iteration per stage: both local phases are recorded, and the
+// result closes no worse than the global phase's cycle.
+TEST(SolveClosedCycleComposed, UnclosedGlobalResultAlsoStartsTheLocalSolverFromTheGuess) {
+  const ScenarioProblem p = build_problem(load_scenario("S1"));
+  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  ASSERT_TRUE(ocp);
+  ClosedCycleSolveOptions global;
+  global.solver = "ds";
+  global.penalty_scales = {1.0};
+  global.ds.max_iterations = 1;
+  global.exact_polish_iterations = 0;
+  global.restore_feasibility = false;
+  global.rescue_attempts = 0;
+  const ClosedCycleSolveResult g = solve_closed_cycle(ocp, p.controls, p.steps, p.guess, global);
+  ASSERT_FALSE(g.cycle.feasible) << g.cycle.summary();
+  auto sqp = backends::make_nlp_solver("sqp", 1);
+  ClosedCycleNlpOptions local;
+  const ClosedCycleSolveResult r =
+      solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess, global, *sqp, local);
+  bool first = false, fallback = false;
+  for (const CycleSolveStage& st : r.stages) {
+    first = first || st.name == "local:smooth";
+    fallback = fallback || st.name == "local-from-guess:smooth";
+  }
+  EXPECT_TRUE(first);
+  EXPECT_TRUE(fallback) << r.solve.message;
+  EXPECT_LE(r.cycle.max_closure_ratio, g.cycle.max_closure_ratio);
+  EXPECT_EQ(r.solve.solver_name, "ds+sqp");
+}
+
 // Basin hopping never returns a worse cycle than the first local solve, repeats exactly for a seed,
 // and records its hops as stages "hopK:...".
 TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
