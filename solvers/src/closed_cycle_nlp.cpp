@@ -361,14 +361,7 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
       st.name = prefix + st.name;
       out.stages.push_back(std::move(st));
     }
-    for (IterationRecord rec : l.solve.history) {
-      rec.iteration = static_cast<int>(agg.history.size());
-      rec.cost_evals += agg.cost_evals;
-      rec.grad_evals += agg.grad_evals;
-      rec.elapsed_s += t_local;
-      rec.phase = prefix + rec.phase;
-      agg.history.push_back(std::move(rec));
-    }
+    internal::append_history(out, prefix, l.solve.history, t_local);
     agg.cost_evals += l.solve.cost_evals;
     agg.grad_evals += l.solve.grad_evals;
     agg.iterations += l.solve.iterations;

@@ -130,19 +130,25 @@ CommonOptions cycle_stage_options(const ClosedCycleSolveResult& out, const std::
   return common;
 }
 
+void append_history(ClosedCycleSolveResult& out, const std::string& prefix,
+                    const std::vector<IterationRecord>& history, double t0) {
+  SolverResult& agg = out.solve;
+  for (IterationRecord rec : history) {
+    rec.iteration = static_cast<int>(agg.history.size());
+    rec.cost_evals += agg.cost_evals;
+    rec.grad_evals += agg.grad_evals;
+    rec.elapsed_s += t0;
+    rec.phase = prefix + rec.phase;
+    agg.history.push_back(std::move(rec));
+  }
+}
+
 void append_cycle_stage(ClosedCycleSolveResult& out, const std::string& stage, double rho,
                         double smoothing_m, const SolverResult& r, double t0) {
   SolverResult& agg = out.solve;
   out.stages.push_back(
       {stage, rho, smoothing_m, r.status, r.objective, r.cost_evals, r.grad_evals, r.wall_time_s});
-  for (IterationRecord rec : r.history) {
-    rec.iteration = static_cast<int>(agg.history.size());
-    rec.cost_evals += agg.cost_evals;
-    rec.grad_evals += agg.grad_evals;
-    rec.elapsed_s += t0;
-    rec.phase = stage + ":" + rec.phase;
-    agg.history.push_back(std::move(rec));
-  }
+  append_history(out, stage + ":", r.history, t0);
   agg.cost_evals += r.cost_evals;
   agg.grad_evals += r.grad_evals;
   agg.iterations += r.iterations;
