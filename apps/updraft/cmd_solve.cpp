@@ -1,7 +1,7 @@
 // updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg>|<global>+<local>
 //                [--guess default|random|FILE] [--starts N] [--out DIR] [--plot] [--threads N]
-//                [--budget default|thorough|small] [--max-time S] [--hops N] [--hop-size F] [--seed
-//                N]
+//                [--budget default|thorough|small] [--max-time S] [--hops N] [--hop-size F]
+//                [--seed N]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
 // as a multi-start keeping the best feasible start (--guess FILE: the first start from the
@@ -41,11 +41,6 @@ int solve(const SolveFlags& f) {
   SolveSettings s = f.shared.settings();
   s.solver = f.solver;
   s.seed = seed;
-  if (s.hops > 0 && !takes_basin_hops(s.solver)) {
-    throw UsageError(
-        fmt::format("--hops applies to NLP solvers and compositions (e.g. {}+sqp), not to '{}'",
-                    s.solver, s.solver));
-  }
   const Scenario scenario = load_scenario(f.scenario);
   const std::string out =
       f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;

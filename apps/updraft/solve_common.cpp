@@ -399,8 +399,7 @@ void keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
   if (!g.feasible) return;
   if (result.cycle.feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return;
   result.solve.solution = run.problem.guess;
-  result.solve.objective =
-      ocp.model().objective == CycleObjective::kClimbRate ? -g.climb_rate_mps : -g.altitude_gain_m;
+  result.solve.objective = cycle_objective(ocp, g);
   result.cycle = g;
   result.solve.message += " (kept the --guess cycle: better than the solve's result)";
 }

@@ -65,8 +65,7 @@ double wind_smoothing(const ClosedCycleModel& model) {
 }
 
 CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
-                            int steps, const ConstVectorRef& v,
-                            const CycleTolerances& tolerances) {
+                            int steps, const ConstVectorRef& v, const CycleTolerances& tolerances) {
   tolerances.validate();
   std::shared_ptr<const ClosedCycleOcp> exact;
   if (wind_smoothing(ocp.model()) > 0.0) {
@@ -119,6 +118,11 @@ CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameteriza
   a.feasible = a.violation.empty() && std::isfinite(a.altitude_gain_m);
   if (!a.feasible && a.violation.empty()) a.violation = "non-finite trajectory";
   return a;
+}
+
+double cycle_objective(const ClosedCycleOcp& ocp, const CycleAnalysis& cycle) {
+  return ocp.model().objective == CycleObjective::kClimbRate ? -cycle.climb_rate_mps
+                                                             : -cycle.altitude_gain_m;
 }
 
 }  // namespace updraft

@@ -269,9 +269,7 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
         best.solution = out.guess;
         best.cycle = start_cycle;
         best.status = SolverStatus::kStalled;
-        best.objective = ocp->model().objective == CycleObjective::kClimbRate
-                             ? -start_cycle.climb_rate_mps
-                             : -start_cycle.altitude_gain_m;
+        best.objective = cycle_objective(*ocp, start_cycle);
       }
     }
     if (options.basin_hops > 0 && best.have_cycle && !best.user_stopped && is_usable(best.status)) {

@@ -3,8 +3,8 @@
 // (periodicity) residuals, airspeed range and feasibility, always on the EXACT wind model.
 //
 // Units: m, s, m/s, rad. The decision vector v is the unknown vector of
-// SingleShooting(ocp, controls, steps) (ShootingLayout: [free x0 = y0, V0, gamma0, psi0; theta; tf]);
-// the same layout serves the PenaltyOcp of the same OCP and any smoothed copy of it.
+// SingleShooting(ocp, controls, steps) (ShootingLayout: [free x0 = y0, V0, gamma0, psi0; theta;
+// tf]); the same layout serves the PenaltyOcp of the same OCP and any smoothed copy of it.
 
 #include <array>
 #include <memory>
@@ -18,9 +18,9 @@ namespace updraft {
 // Feasibility tolerances of MODELS.md section 4. The airspeed range is the OCP's state bound on V
 // (3..30 m/s for S1 and S2), checked at every grid node t_k = k tf / N, k = 0..N.
 struct CycleTolerances {
-  double position_m = 0.5;     // |x(tf) - x(0)|, |y(tf) - y(0)|
-  double airspeed_mps = 0.1;   // |V(tf) - V(0)|
-  double angle_rad = 0.01;     // |gamma(tf) - gamma(0)|, |psi(tf) - psi(0) - dpsi|
+  double position_m = 0.5;    // |x(tf) - x(0)|, |y(tf) - y(0)|
+  double airspeed_mps = 0.1;  // |V(tf) - V(0)|
+  double angle_rad = 0.01;    // |gamma(tf) - gamma(0)|, |psi(tf) - psi(0) - dpsi|
   // Throws std::invalid_argument "CycleTolerances.<field> must be finite and > 0, got <v>".
   void validate() const;
   // The tolerance of closure residual i (order x, y, V, gamma, psi).
@@ -61,5 +61,9 @@ double wind_smoothing(const ClosedCycleModel& model);
 CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                             int steps, const ConstVectorRef& v,
                             const CycleTolerances& tolerances = {});
+
+// The objective `ocp` minimizes, for an analysed cycle: -climb_rate_mps
+// (CycleObjective::kClimbRate) or -altitude_gain_m.
+double cycle_objective(const ClosedCycleOcp& ocp, const CycleAnalysis& cycle);
 
 }  // namespace updraft
