@@ -441,8 +441,8 @@ void MultipleShooting::hessian_values(const ConstVectorRef& z, double sigma,
     const auto xk = z.segment(k * nx_, nx_);
     ws.lambda_x = lambda.segment(k * nx_, nx_);
     const double lq = ocp_->has_running_cost() ? sigma : 0.0;
-    rk4_.step_hessian(k, ws.tf, xk, ws.ua, ws.ub, ws.uc, ws.p, ws.lambda_x, lq, hw, ws.scratch);
-    rk4_.step_jacobian(k, ws.tf, xk, ws.ua, ws.ub, ws.uc, ws.p, ws.step, ws.scratch);
+    rk4_.step_hessian(k, ws.tf, xk, ws.ua, ws.ub, ws.uc, ws.p, ws.lambda_x, lq, hw, ws.scratch,
+                      &ws.step);
     gw = ws.step.jacobian.topRows(nx_).transpose() * ws.lambda_x;
     if (lq != 0.0) gw += lq * ws.step.jacobian.row(nx_).transpose();
     add_block_hessian(step_blocks_[k], hw, gw, ws, values, cursor);

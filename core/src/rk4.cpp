@@ -19,7 +19,7 @@ void Rk4Scratch::resize(const OcpDimensions& d) {
   gl.setZero(nz, 4);
   for (int s = 0; s < 4; ++s) {
     jf[s].resize(d.nx, nz);
-    jz[s].setZero(nz, m);
+    jz[s].setZero(d.nx, m);
     jk[s].resize(d.nx, m);
   }
   jl.setZero(4, m);
@@ -173,31 +173,53 @@ void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
     z.segment(1 + nx, nu) = u;
     z.segment(1 + nx + nu, np) = p;
 
-    // Total derivative of z_s with respect to w.
-    Matrix& jz = s.jz[st];
-    jz.setZero();
-    jz(0, layout_.tf) = (k + kNodes[st]) * dh;
-    jz.block(1, layout_.x, nx, nx).setIdentity();
-    if (st > 0) {
-      const double a = kStageShift[st];
-      jz.middleRows(1, nx).noalias() += (a * h) * s.jk[st - 1];
-      jz.block(1, layout_.tf, nx, 1) += (a * dh) * s.kval.col(st - 1);
-    }
-    jz.block(1 + nx, u_offset[st], nu, nu).setIdentity();
-    jz.block(1 + nx + nu, layout_.p, np, np).setIdentity();
-
     auto kcol = s.kval.col(st);
     ocp_->dynamics_jacobian(t, z.segment(1, nx), u, p, kcol, s.jf[st]);
-    s.jk[st].noalias() = s.jf[st].lazyProduct(jz);
+
+    // Total derivatives with respect to w of the stage slope (jk) and running cost (jl), from the
+    // structure of dz_s/dw: dt/dtf, the identity in x, u_s and p, and for s > 0 the chain through
+    // X_s = x + a_s h k_{s-1}.
+    const Matrix& jf = s.jf[st];
+    Matrix& jk = s.jk[st];
+    const double a = kStageShift[st];
+    const double dt_dtf = (k + kNodes[st]) * dh;
+    if (st == 0) {
+      jk.setZero();
+    } else {
+      jk.noalias() = (a * h) * (jf.middleCols(1, nx) * s.jk[st - 1]);
+      jk.col(layout_.tf).noalias() += (a * dh) * (jf.middleCols(1, nx) * s.kval.col(st - 1));
+    }
+    jk.middleCols(layout_.x, nx) += jf.middleCols(1, nx);
+    jk.middleCols(u_offset[st], nu) += jf.middleCols(1 + nx, nu);
+    jk.middleCols(layout_.p, np) += jf.middleCols(1 + nx + nu, np);
+    jk.col(layout_.tf) += dt_dtf * jf.col(0);
     if (running) {
       auto gcol = s.gl.col(st);
       s.lval(st) = ocp_->running_cost_gradient(z, gcol);
-      s.jl.row(st).noalias() = s.gl.col(st).transpose().lazyProduct(jz);
+      auto jl = s.jl.row(st);
+      if (st == 0) {
+        jl.setZero();
+      } else {
+        jl.noalias() = (a * h) * gcol.segment(1, nx).transpose().lazyProduct(s.jk[st - 1]);
+        jl(layout_.tf) += a * dh * gcol.segment(1, nx).dot(s.kval.col(st - 1));
+      }
+      jl.segment(layout_.x, nx) += gcol.segment(1, nx).transpose();
+      jl.segment(u_offset[st], nu) += gcol.segment(1 + nx, nu).transpose();
+      jl.segment(layout_.p, np) += gcol.segment(1 + nx + nu, np).transpose();
+      jl(layout_.tf) += dt_dtf * gcol(0);
     } else {
       s.lval(st) = 0.0;
     }
+    if (!second_order) continue;
+
+    // The dense part of dz_s/dw, which the Hessian's congruence needs: for s > 0 the chain
+    // d(a_s h k_{s-1})/dw in the X_s rows (dz_s/dw is otherwise a selection).
+    if (st > 0) {
+      Matrix& dxs = s.jz[st];
+      dxs.noalias() = (a * h) * s.jk[st - 1];
+      dxs.col(layout_.tf) += (a * dh) * s.kval.col(st - 1);
+    }
   }
-  (void)second_order;
 }
 
 void Rk4Integrator::step_jacobian(int k, double tf, const ConstVectorRef& x,
@@ -205,6 +227,11 @@ void Rk4Integrator::step_jacobian(int k, double tf, const ConstVectorRef& x,
                                   const ConstVectorRef& uc, const ConstVectorRef& p,
                                   Rk4StepJacobian& out, Rk4Scratch& s) const {
   forward_stages(k, tf, x, ua, ub, uc, p, false, s);
+  assemble_jacobian(tf, x, s, out);
+}
+
+void Rk4Integrator::assemble_jacobian(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
+                                      Rk4StepJacobian& out) const {
   const int nx = dims_.nx;
   const double h = tf / steps_;
   const double dh = 1.0 / steps_;
@@ -228,13 +255,16 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
                                  const ConstVectorRef& ua, const ConstVectorRef& ub,
                                  const ConstVectorRef& uc, const ConstVectorRef& p,
                                  const ConstVectorRef& lambda, double lambda_q,
-                                 MatrixRef hessian, Rk4Scratch& s) const {
+                                 MatrixRef hessian, Rk4Scratch& s,
+                                 Rk4StepJacobian* jacobian) const {
   forward_stages(k, tf, x, ua, ub, uc, p, true, s);
+  if (jacobian != nullptr) assemble_jacobian(tf, x, s, *jacobian);
   const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
   const double h = tf / steps_;
   const double dh = 1.0 / steps_;
   const int itf = layout_.tf;
   const bool running = ocp_->has_running_cost() && lambda_q != 0.0;
+  const int u_offset[4] = {layout_.ua, layout_.ub, layout_.ub, layout_.uc};
   hessian.setZero();
 
   // Cross terms of the products h * k_s in x_next and h * L_s in q.
@@ -257,8 +287,19 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
       ocp_->running_cost_hessian(z, s.hl);
       s.hf += omega * s.hl;
     }
-    s.tmp.noalias() = s.hf.lazyProduct(s.jz[st]);
-    hessian.noalias() += s.jz[st].transpose().lazyProduct(s.tmp);
+    // hessian += J' hf J with J = dz_s/dw = selection + [0; D; 0; 0] (D = s.jz[st], s > 0).
+    const double dt_dtf = (k + kNodes[st]) * dh;
+    s.tmp.setZero();
+    s.tmp.col(itf) += dt_dtf * s.hf.col(0);
+    s.tmp.middleCols(layout_.x, nx) += s.hf.middleCols(1, nx);
+    s.tmp.middleCols(u_offset[st], nu) += s.hf.middleCols(1 + nx, nu);
+    s.tmp.middleCols(layout_.p, np) += s.hf.middleCols(1 + nx + nu, np);
+    if (st > 0) s.tmp.noalias() += s.hf.middleCols(1, nx) * s.jz[st];
+    hessian.row(itf) += dt_dtf * s.tmp.row(0);
+    hessian.middleRows(layout_.x, nx) += s.tmp.middleRows(1, nx);
+    hessian.middleRows(u_offset[st], nu) += s.tmp.middleRows(1 + nx, nu);
+    hessian.middleRows(layout_.p, np) += s.tmp.middleRows(1 + nx + nu, np);
+    if (st > 0) hessian.noalias() += s.jz[st].transpose() * s.tmp.middleRows(1, nx);
     if (st == 0) break;
     // Adjoint of X_s, then of k_{s-1} (which enters X_s = x + a_s h k_{s-1} and x_next).
     s.nu.noalias() = s.jf[st].middleCols(1, nx).transpose() * s.mu;
@@ -269,8 +310,6 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
     hessian.row(itf) += (a * dh) * s.g.transpose();
     s.mu = (h * kWeights[st - 1]) * lambda + (a * h) * s.nu;
   }
-  (void)nu;
-  (void)np;
 }
 
 }  // namespace updraft

@@ -157,6 +157,19 @@ TEST(Rk4, StepHessianMatchesDifferencedJacobian) {
   expect_matrix_near(hess, central_jacobian(weighted_gradient, w), kRel, kAbs,
                      "d2(lambda'F + lambda_q q)/dw2");
   EXPECT_LT((hess - hess.transpose()).norm(), 1e-10);
+
+  // The step Jacobian handed back by the same forward pass is step_jacobian()'s.
+  Rk4StepJacobian from_hessian, alone;
+  Matrix hess2(l.size, l.size);
+  rk4.step_hessian(k, w(l.tf), w.segment(l.x, 3), w.segment(l.ua, 2), w.segment(l.ub, 2),
+                   w.segment(l.uc, 2), w.segment(l.p, 1), lambda, lambda_q, hess2, scratch,
+                   &from_hessian);
+  rk4.step_jacobian(k, w(l.tf), w.segment(l.x, 3), w.segment(l.ua, 2), w.segment(l.ub, 2),
+                    w.segment(l.uc, 2), w.segment(l.p, 1), alone, scratch);
+  EXPECT_LT((hess2 - hess).norm(), 1e-14);
+  EXPECT_LT((from_hessian.jacobian - alone.jacobian).norm(), 1e-14);
+  EXPECT_LT((from_hessian.x_next - alone.x_next).norm(), 1e-14);
+  EXPECT_EQ(from_hessian.quadrature, alone.quadrature);
 }
 
 // Single shooting with each control parameterization: the adjoint gradient of the objective and of

@@ -45,7 +45,8 @@ struct Rk4Scratch {
   Vector lval;   // 4: running cost at the stages
   Matrix gl;     // nz x 4: running-cost gradients
   Matrix jf[4];  // nx x nz: dynamics Jacobians
-  Matrix jz[4];  // nz x m: total derivative of the stage point with respect to w
+  Matrix jz[4];  // nx x m: dX_s/dw less its identity in x (s > 0; the rest of dz_s/dw is a
+                 // selection of t, x, u_s and p)
   Matrix jk[4];  // nx x m: total derivative of the stage slope
   Matrix jl;     // 4 x m: total derivative of the stage running cost
   Matrix hf, hl, tmp;
@@ -96,17 +97,21 @@ class Rk4Integrator {
   void step_adjoint(int k, const Rk4StepRecord& rec, const ConstVectorRef& lambda,
                     double lambda_q, VectorRef adjoint, Rk4StepRecord& scratch_rec) const;
 
-  // Hessian (m x m) of lambda' x_next + lambda_q q with respect to w.
+  // Hessian (m x m) of lambda' x_next + lambda_q q with respect to w. With jacobian != nullptr,
+  // also what step_jacobian() returns, from the same forward pass (one pass instead of two).
   void step_hessian(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
                     const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
                     const ConstVectorRef& lambda, double lambda_q, MatrixRef hessian,
-                    Rk4Scratch& s) const;
+                    Rk4Scratch& s, Rk4StepJacobian* jacobian = nullptr) const;
 
  private:
   // Forward pass with stage Jacobians kept in s.
   void forward_stages(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
                       const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
                       bool second_order, Rk4Scratch& s) const;
+  // x_next, the quadrature and their Jacobian from the stage data of forward_stages().
+  void assemble_jacobian(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
+                         Rk4StepJacobian& out) const;
 
   const Ocp* ocp_ = nullptr;
   int steps_ = 0;
