@@ -1,6 +1,6 @@
 // updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N]
 //               [--guess default|random|FILE] [--out DIR] [--threads N]
-//               [--budget default|thorough|small] [--max-time S]
+//               [--budget default|thorough|small|fast] [--max-time S]
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
@@ -44,6 +44,7 @@ int bench(const BenchFlags& f) {
     throw UsageError(
         "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
   }
+  for (const std::string& s : config.solvers) check_budget_fits(base.budget, s, "--solvers");
   config.seeds = f.seeds;
   config.guess = guess_label(base);
   config.budget = to_string(base.budget);
@@ -111,7 +112,9 @@ void add_bench_command(CLI::App& app, Runner& run) {
   cmd->footer(
       "Writes DIR/bench.json, DIR/bench.csv and DIR/bench.md. Runs are sequential in one process, "
       "so their timings are comparable; progress goes to stderr.\n"
-      "--budget small runs every stage for a few iterations only (smoke tests).");
+      "--budget small runs every stage for a few iterations only (smoke tests); --budget fast "
+      "(compositions only, e.g. hybrid+sqp) a short global phase that only starts the local "
+      "solver.");
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,

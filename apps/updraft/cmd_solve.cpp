@@ -1,6 +1,6 @@
 // updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg>|<global>+<local>
 //                [--guess default|random|FILE] [--starts N] [--out DIR] [--plot] [--threads N]
-//                [--budget default|thorough|small] [--max-time S] [--hops N] [--hop-size F]
+//                [--budget default|thorough|small|fast] [--max-time S] [--hops N] [--hop-size F]
 //                [--seed N]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
@@ -96,7 +96,9 @@ void add_solve_command(CLI::App& app, Runner& run) {
       "on the exact model) and DIR/result.json. Exit 0 on a usable result (feasible or not: see "
       "'feasible' in result.json), 1 if the solver failed, 2 on bad input.\n"
       "--budget small runs every stage for a few iterations only (smoke tests; the cycle is "
-      "poor).");
+      "poor). --budget fast (compositions only) cuts the global phase to 5 HS blocks at the first "
+      "penalty scale: on S1 hybrid+sqp then reaches the same cycle in under a third of the time, "
+      "on S2 no better cycles (docs/closed_cycle_solvers.md).");
   auto f = std::make_shared<SolveFlags>();
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();

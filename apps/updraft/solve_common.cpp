@@ -114,6 +114,14 @@ void check_solver_name(const std::string& name, const std::string& what) {
       what, name, joined(names)));
 }
 
+void check_budget_fits(SolveBudget budget, const std::string& solver, const std::string& what) {
+  if (budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
+    throw UsageError(fmt::format(
+        "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but {} has '{}'",
+        what, solver));
+  }
+}
+
 bool takes_basin_hops(const std::string& solver) {
   return backends::is_nlp_solver(solver) || backends::parse_composed_solver(solver).has_value();
 }
@@ -207,7 +215,9 @@ SolveBudget parse_budget(const std::string& text, const std::string& what) {
   if (text == "default") return SolveBudget::kDefault;
   if (text == "thorough") return SolveBudget::kThorough;
   if (text == "small") return SolveBudget::kSmall;
-  throw UsageError(fmt::format("{} must be default, thorough or small, got '{}'", what, text));
+  if (text == "fast") return SolveBudget::kFast;
+  throw UsageError(
+      fmt::format("{} must be default, thorough, small or fast, got '{}'", what, text));
 }
 
 std::string to_string(SolveBudget budget) {
@@ -216,6 +226,8 @@ std::string to_string(SolveBudget budget) {
       return "small";
     case SolveBudget::kThorough:
       return "thorough";
+    case SolveBudget::kFast:
+      return "fast";
     case SolveBudget::kDefault:
       break;
   }
@@ -245,8 +257,9 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--starts", starts, starts_help);
   cmd.add_option("--threads", threads, "PSO evaluation threads (0 = all cores; default 1)");
   cmd.add_option("--budget", budget,
-                 "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer) "
-                 "or small (smoke tests)");
+                 "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer), "
+                 "small (smoke tests) or fast (compositions only: a short global phase whose "
+                 "cycle just starts the local solver)");
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
   cmd.add_option("--hops", hops,
                  "Basin hopping after the NLP solve (NLP solvers and compositions such as "
@@ -319,6 +332,17 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
     o.hybrid.polish_max_iterations = 6000;
     o.ds.lbfgs_memory = 40;
     o.hybrid.ds.lbfgs_memory = 40;
+  }
+  if (s.budget == SolveBudget::kFast) {
+    // The global phase of a composition only finds the basin; the local NLP solver closes the
+    // cycle. So: 5 HS blocks, no polish, one penalty stage, no exact-model stage, closure repair
+    // or rescue.
+    o.hybrid.max_cycles = 5;
+    o.hybrid.polish_max_iterations = 0;
+    o.penalty_scales = {o.penalty_scales.front()};
+    o.exact_polish_iterations = 0;
+    o.restore_feasibility = false;
+    o.rescue_attempts = 0;
   }
   if (s.budget == SolveBudget::kSmall) {
     // Smoke-test budget: every stage runs, each for a few iterations only.
@@ -426,6 +450,7 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     throw UsageError(fmt::format("--hops applies to NLP solvers and compositions, not to '{}'",
                                  settings.solver));
   }
+  check_budget_fits(settings.budget, settings.solver, "--solver");
   if (!settings.guess_file.empty()) {
     run.problem.guess = read_guess_file(settings.guess_file, run.problem);
   }

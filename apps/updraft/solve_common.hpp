@@ -22,7 +22,7 @@ namespace updraft::cli {
 // default, S2 30.83 m vs 28.44 m, docs/closed_cycle_solvers.md; the NLP backends are unchanged)
 // or "small" (a few dozen iterations per stage, for smoke tests; the result is a poor, usually
 // infeasible cycle).
-enum class SolveBudget { kDefault, kThorough, kSmall };
+enum class SolveBudget { kDefault, kThorough, kSmall, kFast };
 
 struct SolveSettings {
   std::string solver = "hybrid";
@@ -123,6 +123,9 @@ struct SolveRun {
 
 // Whether settings.hops applies to `solver` (an NLP backend or a composition).
 bool takes_basin_hops(const std::string& solver);
+// UsageError unless `budget` applies to `solver`: "fast" takes compositions only. `what` names the
+// flag that gave the solver ("--solver", "--solvers").
+void check_budget_fits(SolveBudget budget, const std::string& solver, const std::string& what);
 
 // Solves a closed-cycle scenario (UsageError for a receding-horizon one), settings.starts times
 // (multi-start) with the box pipeline, for "ipopt" / "sqp" / "nlopt:*" the NLP pipeline, or for

@@ -154,6 +154,13 @@ TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(dir.path() / "b"));
   }
+  // --budget fast takes compositions only: one solver in the list that is not one fails the run.
+  const RunResult r = run_updraft(
+      {"bench", "--solvers", "hybrid+sqp,sqp", "--budget", "fast", "--out", "b"}, dir.path());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--budget fast applies to compositions"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--solvers has 'sqp'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "b"));
 }
 
 }  // namespace

@@ -181,6 +181,26 @@ TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
   EXPECT_TRUE(local) << j["stages"].dump();
 }
 
+// --budget fast: the global phase is one short HS stage (no continuation, exact stage or
+// rescue); the SQP then reaches S1's best known cycle (docs/best_cycles.md, 20.4227 m) from it.
+TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft(
+      {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast", "--out", "res"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  EXPECT_EQ(j["budget"], "fast");
+  EXPECT_TRUE(j["feasible"].get<bool>());
+  EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 20.4227);
+  std::vector<std::string> names;
+  for (const auto& st : j["stages"]) names.push_back(st["name"]);
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "s1");
+  for (const std::string& n : names) {
+    EXPECT_TRUE(n == "s1" || n.rfind("local:", 0) == 0) << "unexpected stage " << n;
+  }
+}
+
 // --starts 3: three starts (seeds 5, 6, 7; the first from the scenario's guess), each reported;
 // the kept one is the best feasible start (or, if none is feasible, the best closed), and the
 // counts are summed over the starts.
@@ -315,7 +335,11 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "ds", "--seed", "18446744073709551616"}, "below 2^64"},
       {{"--solver", "ds", "--guess", "best"}, "--guess best: no such file"},
       {{"--solver", "ds", "--guess", ""}, "--guess must be default, random or a result.json"},
-      {{"--solver", "ds", "--budget", "huge"}, "--budget must be default, thorough or small"},
+      {{"--solver", "ds", "--budget", "huge"}, "--budget must be default, thorough, small or fast"},
+      {{"--solver", "hybrid", "--budget", "fast"},
+       "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
+       "'hybrid'"},
+      {{"--solver", "sqp", "--budget", "fast"}, "--budget fast applies to compositions"},
       {{"--solver", "ds", "--threads", "-1"}, "--threads must be >= 0"},
       {{"--solver", "ds", "--max-time", "nan"}, "max-time"},
       {{"--solver", "ds", "--max-time", "0"}, "--max-time must be"},
