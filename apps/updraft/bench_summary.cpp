@@ -222,7 +222,9 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
       "optimum; time ratio = median time / Ipopt's median time in this run. Seed paper: Tables "
       "2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), on other hardware and with other "
       "budgets.\n",
-      scen, solv, config.seeds, config.guess, config.budget, config.threads, config.starts,
+      scen, solv, config.seeds, config.guess,
+      config.budget == "fast" ? "fast (compositions; the other solvers default)" : config.budget,
+      config.threads, config.starts,
       config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after {} "
                                     "hops without improvement, hop size {}",
                                     config.hops, config.hop_size)

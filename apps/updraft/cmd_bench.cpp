@@ -19,6 +19,7 @@
 #include "command.hpp"
 #include "output.hpp"
 #include "solve_common.hpp"
+#include "updraft/solvers/backends.hpp"
 
 namespace updraft::cli {
 
@@ -44,7 +45,13 @@ int bench(const BenchFlags& f) {
     throw UsageError(
         "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
   }
-  for (const std::string& s : config.solvers) check_budget_fits(base.budget, s, "--solvers");
+  if (base.budget == SolveBudget::kFast &&
+      std::none_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
+        return backends::parse_composed_solver(s).has_value();
+      })) {
+    throw UsageError(
+        "--budget fast applies to compositions (e.g. hybrid+sqp), and --solvers has none");
+  }
   config.seeds = f.seeds;
   config.guess = guess_label(base);
   config.budget = to_string(base.budget);
@@ -76,6 +83,9 @@ int bench(const BenchFlags& f) {
         s.solver = solver;
         s.seed = static_cast<std::uint64_t>(seed);
         if (!takes_basin_hops(solver)) s.hops = 0;  // box solvers take no basin hops
+        if (s.budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
+          s.budget = SolveBudget::kDefault;  // fast is for compositions; the others run default
+        }
         const std::string label = fmt::format("[{}/{}] {} {} seed {}", done + 1, total,
                                               config.scenarios[i], solver, seed);
         const SolveRun run = run_solve(scenario, s, label);
@@ -113,8 +123,8 @@ void add_bench_command(CLI::App& app, Runner& run) {
       "Writes DIR/bench.json, DIR/bench.csv and DIR/bench.md. Runs are sequential in one process, "
       "so their timings are comparable; progress goes to stderr.\n"
       "--budget small runs every stage for a few iterations only (smoke tests); --budget fast "
-      "(compositions only, e.g. hybrid+sqp) a short global phase that only starts the local "
-      "solver.");
+      "gives the compositions in --solvers (e.g. hybrid+sqp) a short global phase that only "
+      "starts the local solver, the other solvers their default budget.");
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,

@@ -154,13 +154,41 @@ TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(dir.path() / "b"));
   }
-  // --budget fast takes compositions only: one solver in the list that is not one fails the run.
+  // --budget fast is for compositions: a list without one is refused.
   const RunResult r = run_updraft(
-      {"bench", "--solvers", "hybrid+sqp,sqp", "--budget", "fast", "--out", "b"}, dir.path());
+      {"bench", "--solvers", "hybrid,sqp", "--budget", "fast", "--out", "b"}, dir.path());
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("--budget fast applies to compositions"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--solvers has 'sqp'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--budget fast applies to compositions (e.g. hybrid+sqp), and --solvers "
+                       "has none"),
+            std::string::npos)
+      << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "b"));
+}
+
+// --budget fast in a list that mixes a composition with an NLP solver (so that a reference
+// backend can sit in the same run): the composition gets the short global phase and reaches S1's
+// best known cycle (20.4227 m); the SQP alone runs as with the default budget.
+TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
+  ScratchDir dir("bench");
+  const RunResult r = run_updraft({"bench", "--scenarios", "S1", "--solvers", "hybrid+sqp,sqp",
+                                   "--budget", "fast", "--seeds", "1", "--out", "b"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  EXPECT_EQ(j["config"]["budget"], "fast");
+  ASSERT_EQ(j["runs"].size(), 2u);
+  for (const auto& run : j["runs"]) {
+    ASSERT_TRUE(run["feasible"].get<bool>()) << run.dump();
+    const double gain = run["altitude_gain_m"];
+    if (run["solver"] == "hybrid+sqp") {
+      EXPECT_GE(gain, 0.99 * 20.4227);
+    } else {
+      EXPECT_GE(gain, 19.5);  // the floor of SqpSolvesBothPeriodicCycles
+    }
+  }
+  EXPECT_NE(read_text(dir.path() / "b" / "bench.md").find("fast (compositions; the other solvers "
+                                                         "default) budget"),
+            std::string::npos);
 }
 
 }  // namespace
