@@ -114,14 +114,6 @@ void check_solver_name(const std::string& name, const std::string& what) {
       what, name, joined(names)));
 }
 
-void check_budget_fits(SolveBudget budget, const std::string& solver, const std::string& what) {
-  if (budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
-    throw UsageError(fmt::format(
-        "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but {} has '{}'",
-        what, solver));
-  }
-}
-
 bool takes_basin_hops(const std::string& solver) {
   return backends::is_nlp_solver(solver) || backends::parse_composed_solver(solver).has_value();
 }
@@ -450,7 +442,12 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     throw UsageError(fmt::format("--hops applies to NLP solvers and compositions, not to '{}'",
                                  settings.solver));
   }
-  check_budget_fits(settings.budget, settings.solver, "--solver");
+  if (settings.budget == SolveBudget::kFast && !backends::parse_composed_solver(settings.solver)) {
+    throw UsageError(fmt::format(
+        "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
+        "'{}'",
+        settings.solver));
+  }
   if (!settings.guess_file.empty()) {
     run.problem.guess = read_guess_file(settings.guess_file, run.problem);
   }

@@ -123,9 +123,6 @@ struct SolveRun {
 
 // Whether settings.hops applies to `solver` (an NLP backend or a composition).
 bool takes_basin_hops(const std::string& solver);
-// UsageError unless `budget` applies to `solver`: "fast" takes compositions only. `what` names the
-// flag that gave the solver ("--solver", "--solvers").
-void check_budget_fits(SolveBudget budget, const std::string& solver, const std::string& what);
 
 // Solves a closed-cycle scenario (UsageError for a receding-horizon one), settings.starts times
 // (multi-start) with the box pipeline, for "ipopt" / "sqp" / "nlopt:*" the NLP pipeline, or for
