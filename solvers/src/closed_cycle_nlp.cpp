@@ -347,6 +347,7 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
   o.guess = CycleGuessKind::kDefault;
   // One local phase from `from`, its stages and records appended under `prefix`; false if the
   // local options were rejected (the result then says so).
+  bool improved = false;  // some local phase replaced the global cycle
   auto run_local = [&](const Vector& from, const std::string& prefix) {
     const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
     const ClosedCycleSolveResult l = solve_closed_cycle_nlp(ocp, controls, steps, from, local, o);
@@ -369,15 +370,16 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
       agg.objective = l.solve.objective;
       agg.solution = l.solve.solution;
       out.cycle = l.cycle;
+      improved = true;
     } else {
       agg.message += "; " + prefix + " kept the previous point (" + l.solve.message + ")";
     }
     return l.solve.status != SolverStatus::kUserStopped;
   };
   bool go_on = run_local(agg.solution, "local:");
-  // The global phase ended far from a closed cycle and the local solve could not close it: the
-  // local solver also starts from the global phase's own start.
-  if (go_on && !out.cycle.feasible && out.guess.size() == agg.solution.size() &&
+  // The local solve could not improve the global cycle (or close it, when the global phase ended
+  // far from a closed cycle): the local solver also starts from the global phase's own start.
+  if (go_on && (!improved || !out.cycle.feasible) && out.guess.size() == agg.solution.size() &&
       out.guess != agg.solution) {
     run_local(out.guess, "local-from-guess:");
   }

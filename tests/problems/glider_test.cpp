@@ -8,6 +8,7 @@
 
 #include "core/derivative_check.hpp"
 #include "problems/glider_fixtures.hpp"
+#include "updraft/core/multiple_shooting.hpp"
 
 namespace updraft::testing {
 namespace {
@@ -157,6 +158,53 @@ TEST(ClosedCycle, AdjointGradientMatchesDifferencesOnS1AndS2) {
 
 namespace updraft::testing {
 namespace {
+
+// The multiple-shooting Jacobian and Lagrangian Hessian of the S2 cycle (the structured RK4
+// step derivatives, core/src/rk4.cpp) against central differences of the exact first derivatives.
+// 30 steps keep the differencing short; the S2 guess flies through the thermal and the gradient.
+TEST(ClosedCycle, MultipleShootingDerivativesMatchDifferencesOnS2) {
+  auto ocp = make_cycle_ocp(true, 0.1);
+  SingleShooting ss(ocp, cycle_controls(true), 30);
+  MultipleShooting ms(ocp, cycle_controls(true), 30);
+  const Vector z = ms.from_single_shooting(ss, cycle_guess(ss, true));
+  auto ws = ms.make_workspace();
+  Vector jv(ms.jacobian_rows().size());
+  ms.jacobian_values(z, jv, ws);
+  Matrix jac = Matrix::Zero(ms.num_constraints(), ms.num_variables());
+  for (size_t i = 0; i < jv.size(); ++i) jac(ms.jacobian_rows()[i], ms.jacobian_cols()[i]) += jv(i);
+  auto constraints = [&](const Vector& zz) {
+    auto w2 = ms.make_workspace();
+    Vector g(ms.num_constraints());
+    ms.constraints(zz, g, w2);
+    return g;
+  };
+  expect_matrix_near(jac, central_jacobian(constraints, z, 1e-5), 1e-6, 1e-7, "S2 MS dg/dz");
+
+  const double sigma = -0.9;
+  Vector lambda(ms.num_constraints());
+  for (int i = 0; i < lambda.size(); ++i) lambda(i) = std::cos(0.37 * i + 0.1);
+  Vector hv(ms.hessian_rows().size());
+  ms.hessian_values(z, sigma, lambda, hv, ws);
+  Matrix hess = Matrix::Zero(ms.num_variables(), ms.num_variables());
+  for (size_t i = 0; i < hv.size(); ++i) {
+    const int r = ms.hessian_rows()[i], c = ms.hessian_cols()[i];
+    hess(r, c) += hv(i);
+    if (r != c) hess(c, r) += hv(i);
+  }
+  auto lagrangian_gradient = [&](const Vector& zz) {
+    auto w2 = ms.make_workspace();
+    Vector g(zz.size());
+    ms.objective_gradient(zz, g, w2);
+    Vector jj(ms.jacobian_rows().size());
+    ms.jacobian_values(zz, jj, w2);
+    Vector out = sigma * g;
+    for (size_t i = 0; i < jj.size(); ++i)
+      out(ms.jacobian_cols()[i]) += lambda(ms.jacobian_rows()[i]) * jj(i);
+    return out;
+  };
+  expect_matrix_near(hess, central_jacobian(lagrangian_gradient, z, 1e-5), 1e-5, 1e-6,
+                     "S2 MS Hessian of the Lagrangian");
+}
 
 TEST(Glider, AnalyticJacobianEqualsAutomaticDifferentiation) {
   for (bool s2 : {false, true})

@@ -10,6 +10,7 @@
 #include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/backends.hpp"
 #include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/sqp/sparse_sqp.hpp"
 
 namespace updraft {
 namespace {
@@ -129,6 +130,33 @@ TEST(SolveClosedCycleComposed, UnclosedGlobalResultAlsoStartsTheLocalSolverFromT
   EXPECT_TRUE(fallback) << r.solve.message;
   EXPECT_LE(r.cycle.max_closure_ratio, g.cycle.max_closure_ratio);
   EXPECT_EQ(r.solve.solver_name, "ds+sqp");
+}
+
+// When the local solve cannot improve a feasible global cycle, the local solver also runs from the
+// global phase's start; the global cycle stays if that does not improve it either. Forced by an
+// SQP held to zero iterations after a DS phase.
+TEST(SolveClosedCycleComposed, UnimprovedGlobalCycleAlsoStartsTheLocalSolverFromTheGuess) {
+  const ScenarioProblem p = build_problem(load_scenario("S1"));
+  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  ASSERT_TRUE(ocp);
+  ClosedCycleSolveOptions global;
+  global.solver = "ds";
+  const ClosedCycleSolveResult g = solve_closed_cycle(ocp, p.controls, p.steps, p.guess, global);
+  ASSERT_TRUE(g.cycle.feasible) << g.cycle.summary();
+  sqp::SparseSqpOptions held;
+  held.max_iterations = 0;  // returns its start
+  sqp::SparseSqpSolver sqp(held);
+  const ClosedCycleSolveResult r = solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess,
+                                                               global, sqp, ClosedCycleNlpOptions{});
+  bool first = false, fallback = false;
+  for (const CycleSolveStage& st : r.stages) {
+    first = first || st.name == "local:smooth";
+    fallback = fallback || st.name == "local-from-guess:smooth";
+  }
+  EXPECT_TRUE(first);
+  EXPECT_TRUE(fallback) << r.solve.message;
+  ASSERT_TRUE(r.cycle.feasible);
+  EXPECT_GE(r.cycle.altitude_gain_m, g.cycle.altitude_gain_m);
 }
 
 // Basin hopping never returns a worse cycle than the first local solve, repeats exactly for a seed,
