@@ -345,9 +345,9 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
   }
   ClosedCycleNlpOptions o = local_options;
   o.guess = CycleGuessKind::kDefault;
+  bool improved = false;  // some local phase replaced the global cycle
   // One local phase from `from`, its stages and records appended under `prefix`; false if the
   // local options were rejected (the result then says so).
-  bool improved = false;  // some local phase replaced the global cycle
   auto run_local = [&](const Vector& from, const std::string& prefix) {
     const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
     const ClosedCycleSolveResult l = solve_closed_cycle_nlp(ocp, controls, steps, from, local, o);

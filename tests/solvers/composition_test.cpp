@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "problems/glider_fixtures.hpp"
 #include "updraft/problems/scenario.hpp"
@@ -20,6 +22,11 @@ using testing::make_cycle_ocp;
 using testing::soaring_guess;
 
 constexpr int kSteps = 200;
+
+bool has_stage(const ClosedCycleSolveResult& r, const std::string& name) {
+  return std::any_of(r.stages.begin(), r.stages.end(),
+                     [&](const CycleSolveStage& st) { return st.name == name; });
+}
 
 TEST(ComposedSolverName, SplitsAGlobalBoxSolverAndALocalNlpBackend) {
   const auto a = backends::parse_composed_solver("hybrid+sqp");
@@ -121,13 +128,8 @@ TEST(SolveClosedCycleComposed, UnclosedGlobalResultAlsoStartsTheLocalSolverFromT
   ClosedCycleNlpOptions local;
   const ClosedCycleSolveResult r =
       solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess, global, *sqp, local);
-  bool first = false, fallback = false;
-  for (const CycleSolveStage& st : r.stages) {
-    first = first || st.name == "local:smooth";
-    fallback = fallback || st.name == "local-from-guess:smooth";
-  }
-  EXPECT_TRUE(first);
-  EXPECT_TRUE(fallback) << r.solve.message;
+  EXPECT_TRUE(has_stage(r, "local:smooth"));
+  EXPECT_TRUE(has_stage(r, "local-from-guess:smooth")) << r.solve.message;
   EXPECT_LE(r.cycle.max_closure_ratio, g.cycle.max_closure_ratio);
   EXPECT_EQ(r.solve.solver_name, "ds+sqp");
 }
@@ -148,13 +150,8 @@ TEST(SolveClosedCycleComposed, UnimprovedGlobalCycleAlsoStartsTheLocalSolverFrom
   sqp::SparseSqpSolver sqp(held);
   const ClosedCycleSolveResult r = solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess,
                                                                global, sqp, ClosedCycleNlpOptions{});
-  bool first = false, fallback = false;
-  for (const CycleSolveStage& st : r.stages) {
-    first = first || st.name == "local:smooth";
-    fallback = fallback || st.name == "local-from-guess:smooth";
-  }
-  EXPECT_TRUE(first);
-  EXPECT_TRUE(fallback) << r.solve.message;
+  EXPECT_TRUE(has_stage(r, "local:smooth"));
+  EXPECT_TRUE(has_stage(r, "local-from-guess:smooth")) << r.solve.message;
   ASSERT_TRUE(r.cycle.feasible);
   EXPECT_GE(r.cycle.altitude_gain_m, g.cycle.altitude_gain_m);
 }
@@ -183,9 +180,7 @@ TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
   EXPECT_TRUE(a.cycle.feasible);
   EXPECT_GE(a.cycle.altitude_gain_m, plain.cycle.altitude_gain_m);
   EXPECT_NE(a.solve.message.find("basin hopping"), std::string::npos) << a.solve.message;
-  bool hop_stage = false;
-  for (const CycleSolveStage& st : a.stages) hop_stage = hop_stage || st.name == "hop1:smooth";
-  EXPECT_TRUE(hop_stage);
+  EXPECT_TRUE(has_stage(a, "hop1:smooth"));
   EXPECT_EQ(a.solve.solution, b.solve.solution);
   EXPECT_EQ(a.stages.size(), b.stages.size());
 }
