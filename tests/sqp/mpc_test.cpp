@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <new>
+#include <thread>
 #include <variant>
 
 #include "updraft/problems/receding_horizon.hpp"
@@ -103,6 +105,59 @@ TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
   SqpOptions bad;
   bad.threads = 3;
   EXPECT_THROW((RiccatiSqp<8, 2>(*pr, bad)), std::invalid_argument);
+}
+
+// With threads = 2 the worker computes the dynamics' forward sweep of every stage while this
+// thread simulates, and the following Newton step uses it: given time (the sleeps), all n
+// stages after rollout() and after an accepted line-search trial, with the single-threaded
+// iterates to the last bit. Controls edited after the simulation invalidate the worker's
+// stages: the Newton step then computes them all itself, at the edited controls.
+TEST(RiccatiSqp, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulatedPlan) {
+  const Scenario s = load_scenario("M1");
+  auto pr = make_soaring_problem(s);
+  SqpOptions one, two;
+  two.threads = 2;
+  RiccatiSqp<8, 2> a(*pr, one), b(*pr, two);
+  ASSERT_TRUE(b.parallel());
+  const int n = a.horizon();
+  for (int i = 0; i < n; ++i) {
+    a.controls()[i] << 0.2 * std::cos(0.03 * i), 1.0;
+    b.controls()[i] = a.controls()[i];
+  }
+  a.rollout();
+  b.rollout();
+  const auto pause = std::chrono::milliseconds(50);
+  for (int k = 0; k < 3; ++k) {
+    std::this_thread::sleep_for(pause);
+    SqpResult ra, rb;
+    a.iterate(ra);
+    b.iterate(rb);
+    EXPECT_EQ(ra.reused_forward_stages, 0);
+    EXPECT_EQ(rb.reused_forward_stages, n) << "iteration " << k;
+    ASSERT_GT(rb.last_alpha, 0.0) << "iteration " << k;
+    EXPECT_EQ(a.cost(), b.cost()) << "iteration " << k;
+  }
+  for (int i = 0; i < n; ++i) EXPECT_EQ(a.du()[i], b.du()[i]) << "stage " << i;
+
+  std::this_thread::sleep_for(pause);
+  for (int i = 0; i < n; ++i) {
+    a.controls()[i](0) += 0.01;
+    b.controls()[i](0) += 0.01;
+  }
+  SqpResult ra, rb;
+  ASSERT_TRUE(a.compute_newton_step());
+  ASSERT_TRUE(b.compute_newton_step());
+  for (int i = 0; i < n; ++i) {
+    EXPECT_EQ(a.du()[i], b.du()[i]) << "stage " << i;
+    EXPECT_EQ(a.lq_stages()[i].b, b.lq_stages()[i].b) << "stage " << i;
+  }
+  b.rollout();
+  std::this_thread::sleep_for(pause);
+  b.iterate(rb);
+  EXPECT_EQ(rb.reused_forward_stages, n);
+  b.controls();  // a plan edit, even an empty one: the next step recomputes every stage
+  b.iterate(rb);
+  EXPECT_EQ(rb.reused_forward_stages, 0);
 }
 
 // evaluate_cost() after a change of the barrier weight equals a fresh rollout (same states), to

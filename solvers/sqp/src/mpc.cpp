@@ -64,6 +64,7 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
                                                  const GliderControl2& u_applied,
                                                  MpcUpdateInfo& info) {
   info = MpcUpdateInfo{};
+  sqp_.settle();  // the worker stops following the last trial before the problem changes
   SoaringStageProblem& pr = *problem_;
   // Predict x(t_{k+1}) with the controller's model and the control being applied.
   GliderState6 x_pred;

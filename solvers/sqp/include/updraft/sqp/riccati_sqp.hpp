@@ -21,7 +21,8 @@
 // the constructor; set_initial_state(), iterate() and solve() do not allocate (tested by counting
 // malloc calls).
 // Thread safety: one RiccatiSqp per thread; the problem may be shared if nobody mutates it. Not
-// copyable or movable (its worker refers to it).
+// copyable or movable (its worker refers to it). With threads = 2 the worker may still read the
+// problem's dynamics after rollout() or iterate() return (see settle()).
 
 #include <algorithm>
 #include <atomic>
@@ -58,8 +59,9 @@ struct SqpOptions {
   // make_stage_workspace), the Newton step's stage work is shared with one worker thread: the
   // lambda-free part of the stage derivatives (dynamics_forward) and, once a block's co-states
   // are swept, its Hessian contractions run on either thread, and the Riccati sweep follows a
-  // block behind. The result is the same to the last bit. Otherwise (or with 1) everything runs
-  // here.
+  // block behind; while this thread simulates (rollout(), the line search), the worker computes
+  // the dynamics part of the stages already simulated, for the Newton step that follows. The
+  // result is the same to the last bit. Otherwise (or with 1) everything runs here.
   int threads = 1;
 
   // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
@@ -119,6 +121,9 @@ struct SqpResult {
   double regularization = 0.0;           // mu of the PD modification, last iteration
   int riccati_sweeps = 0;                // backward sweeps, last iteration
   int active_bounds = 0;                 // active control components, last iteration
+  // Stages whose dynamics forward sweep the worker (threads = 2) computed during the simulation
+  // before the last Newton step, instead of that step (0 with one thread).
+  int reused_forward_stages = 0;
   // True when the controls are feasible and no worse than at the start: safe to apply.
   bool usable() const {
     return status == SqpStatus::kConverged || status == SqpStatus::kMaxIterations ||
@@ -165,8 +170,11 @@ class RiccatiSqp {
         num_blocks_ = (n_ + kBlock - 1) / kBlock;
         block_gradient_norm_.assign(num_blocks_, 0.0);
         block_active_count_.assign(num_blocks_, 0);
+        block_reused_count_.assign(num_blocks_, 0);
         hessian_generation_ = std::make_unique<std::atomic<std::uint32_t>[]>(num_blocks_);
         for (int k = 0; k < num_blocks_; ++k) hessian_generation_[k].store(0);
+        forward_state_ = std::make_unique<std::atomic<std::uint64_t>[]>(n_);
+        for (int i = 0; i < n_; ++i) forward_state_[i].store(0);
         claim_.store(static_cast<std::uint64_t>(num_blocks_), std::memory_order_release);  // none
         worker_ = std::thread([this] { worker_loop(); });
       } else {
@@ -176,9 +184,10 @@ class RiccatiSqp {
   }
   ~RiccatiSqp() {
     if (worker_.joinable()) {
+      settle();
       stop_.store(true, std::memory_order_release);
-      claim_.fetch_add(std::uint64_t{1} << 32, std::memory_order_acq_rel);  // wake the worker
-      claim_.notify_one();
+      claim_.fetch_add(std::uint64_t{1} << 32, std::memory_order_acq_rel);
+      wake_worker();
       worker_.join();
     }
   }
@@ -193,7 +202,11 @@ class RiccatiSqp {
   const Problem& problem() const { return *problem_; }
 
   // The controls (edit freely between solves; they are projected onto the bounds by rollout()).
-  std::vector<VectorU>& controls() { return u_; }
+  std::vector<VectorU>& controls() {
+    settle();
+    x_version_ = next_version();  // the stored states no longer belong to the controls
+    return u_;
+  }
   const std::vector<VectorU>& controls() const { return u_; }
   // States of the last rollout (x_0 .. x_N).
   const std::vector<VectorX>& states() const { return x_; }
@@ -201,14 +214,31 @@ class RiccatiSqp {
 
   // Shifts the plan one step (Figure 3-2): u_i <- u_{i+1}, the last control repeated.
   void shift_controls() {
+    settle();
+    x_version_ = next_version();
     for (int i = 0; i + 1 < n_; ++i) u_[i] = u_[i + 1];
+  }
+
+  // With threads = 2 the worker, otherwise idle while this thread simulates (rollout() and the
+  // line search), computes the dynamics' forward sweep of each stage whose state is ready, for
+  // the Newton step that follows (it is used only if that step's states are the simulated ones).
+  // After rollout() or iterate() it may still be doing so; settle() waits until it has stopped
+  // reading the problem and the plan. Every method that changes the plan calls it; call it
+  // before changing the problem's dynamics between iterations.
+  void settle() {
+    if (!parallel() || rollout_progress_.load(std::memory_order_relaxed) == 0) return;
+    rollout_progress_.store(0, std::memory_order_seq_cst);
+    while (speculating_.load(std::memory_order_seq_cst)) cpu_relax();
   }
 
   // Projects the controls onto the bounds, simulates from the problem's initial state and stores
   // states and cost (+inf if outside the barrier domain). Returns the cost.
   double rollout() {
+    settle();
     for (int i = 0; i < n_; ++i) project(u_[i]);
-    cost_ = simulate(u_, x_);
+    const std::uint32_t version = begin_simulation(u_, x_);
+    cost_ = simulate(u_, x_, version);
+    x_version_ = version;
     return cost_;
   }
 
@@ -231,10 +261,13 @@ class RiccatiSqp {
   // non-finite data.
   bool compute_newton_step() {
     const Problem& pr = *problem_;
+    settle();
+    newton_version_ = x_version_;
     terminal_.qx.setZero();
     pr.terminal_cost_derivatives(x_[n_], terminal_.qx, terminal_.q);
     p_[n_] = terminal_.qx;
     active_count_ = 0;
+    reused_count_ = 0;
     double gnorm = 0.0;
     // The first Riccati sweep (with the mu regularized_backward would start from) runs stage by
     // stage behind the co-state sweep; only if it meets an indefinite stage are further sweeps
@@ -248,6 +281,7 @@ class RiccatiSqp {
       for (int k = 0; k < num_blocks_; ++k) {
         gnorm = std::max(gnorm, block_gradient_norm_[k]);
         active_count_ += block_active_count_[k];
+        reused_count_ += block_reused_count_[k];
       }
     } else {
       for (int i = n_ - 1; i >= 0; --i) {
@@ -287,21 +321,25 @@ class RiccatiSqp {
     res.regularization = mu_;
     res.riccati_sweeps = sweeps_;
     res.active_bounds = active_count_;
+    res.reused_forward_stages = reused_count_;
     if (gradient_norm_ <= options_.gradient_tolerance) {
       res.last_alpha = 0.0;
       return SqpStatus::kConverged;
     }
     double alpha = 1.0;
     for (int m = 0; m < options_.max_line_search_steps; ++m, alpha *= options_.line_search_beta) {
+      settle();
       for (int i = 0; i < n_; ++i) {
         u_trial_[i] = u_[i] + alpha * du_[i];
         project(u_trial_[i]);
       }
-      const double c = simulate(u_trial_, x_trial_);
+      const std::uint32_t version = begin_simulation(u_trial_, x_trial_);
+      const double c = simulate(u_trial_, x_trial_, version);
       ++res.cost_evaluations;
       if (c < cost_) {
-        u_.swap(u_trial_);
+        u_.swap(u_trial_);  // swaps the buffers: the worker's pointers stay valid
         x_.swap(x_trial_);
+        x_version_ = version;
         cost_ = c;
         res.last_alpha = alpha;
         return SqpStatus::kMaxIterations;
@@ -331,6 +369,7 @@ class RiccatiSqp {
         break;
       }
     }
+    settle();
     return res;
   }
 
@@ -347,15 +386,38 @@ class RiccatiSqp {
   void project(VectorU& u) const {
     u = u.cwiseMax(problem_->control_lower()).cwiseMin(problem_->control_upper());
   }
-  double simulate(const std::vector<VectorU>& u, std::vector<VectorX>& x) const {
+  std::uint32_t next_version() {
+    if (++version_counter_ == 0) ++version_counter_;  // 0 means "no simulation"
+    return version_counter_;
+  }
+  // A new version for a simulation of (u, x); with the worker, points it at the buffers (the
+  // worker reads them only after simulate() publishes the version).
+  std::uint32_t begin_simulation(const std::vector<VectorU>& u, const std::vector<VectorX>& x) {
+    if (parallel()) {
+      speculation_x_ = x.data();
+      speculation_u_ = u.data();
+    }
+    return next_version();
+  }
+  // With the worker, publishes (version << 32 | stages whose state is ready) as it goes.
+  double simulate(const std::vector<VectorU>& u, std::vector<VectorX>& x, std::uint32_t version) {
     const Problem& pr = *problem_;
     constexpr double kInf = std::numeric_limits<double>::infinity();
+    const bool publish = parallel();
+    const std::uint64_t tag = static_cast<std::uint64_t>(version) << 32;
     x[0] = pr.initial_state();
+    if (publish) {
+      rollout_progress_.store(tag | 1, std::memory_order_release);
+      wake_worker();
+    }
     double c = 0.0;
     for (int i = 0; i < n_; ++i) {
       c += pr.stage_cost(i, x[i], u[i]);
       if (!std::isfinite(c)) return kInf;
       pr.dynamics(i, x[i], u[i], x[i + 1]);
+      if (publish && i + 2 <= n_) {
+        rollout_progress_.store(tag | static_cast<std::uint64_t>(i + 2), std::memory_order_release);
+      }
     }
     c += pr.terminal_cost(x[n_]);
     return std::isfinite(c) ? c : kInf;
@@ -383,13 +445,60 @@ class RiccatiSqp {
   }
   // The same in three parts, for the two-thread sweep. forward_stage: the lambda-free part (the
   // dynamics' forward sweep into the stage's workspace, A, B and the stage cost's derivatives).
-  void forward_stage(int i) {
+  // The dynamics part is skipped when the worker computed it during the simulation of these
+  // states (then it is marked used, so that a repeated Newton step recomputes it).
+  // Returns whether the dynamics part was the worker's.
+  bool forward_stage(int i) {
+    const Problem& pr = *problem_;
+    LqStage<Nx, Nu>& st = lq_orig_[i];
+    const bool reused =
+        forward_state_[i].load(std::memory_order_relaxed) == forward_done(newton_version_);
+    if (reused) {
+      forward_state_[i].store(0, std::memory_order_relaxed);
+    } else {
+      forward_dynamics(i, x_[i], u_[i]);
+    }
+    pr.stage_cost_derivatives(i, x_[i], u_[i], st.qx, st.qu, st.q, st.m, st.r);
+    return reused;
+  }
+  void forward_dynamics(int i, const VectorX& x, const VectorU& u) {
     const Problem& pr = *problem_;
     LqStage<Nx, Nu>& st = lq_orig_[i];
     VectorX xn;
-    pr.dynamics_forward(i, x_[i], u_[i], *workspaces_[i]);
+    pr.dynamics_forward(i, x, u, *workspaces_[i]);
     pr.dynamics_jacobian_from(i, *workspaces_[i], xn, st.a, st.b);
-    pr.stage_cost_derivatives(i, x_[i], u_[i], st.qx, st.qu, st.q, st.m, st.r);
+  }
+  static std::uint64_t forward_done(std::uint32_t version) {
+    return 2 * static_cast<std::uint64_t>(version) + 1;
+  }
+  // Worker: the next stage of the published simulation, if its state is ready. The speculating_
+  // flag and settle() form a Dekker handshake (both sequentially consistent): either settle()
+  // sees the flag and waits, or the worker sees the cancelled version and computes nothing.
+  bool speculation_pending() const {
+    const std::uint64_t p = rollout_progress_.load(std::memory_order_relaxed);
+    const std::uint32_t version = static_cast<std::uint32_t>(p >> 32);
+    return version != 0 &&
+           (version != speculation_version_ || speculation_next_ < static_cast<int>(p & kLowMask));
+  }
+  bool speculate_once() {
+    const std::uint64_t p = rollout_progress_.load(std::memory_order_acquire);
+    const std::uint32_t version = static_cast<std::uint32_t>(p >> 32);
+    if (version == 0) return false;
+    if (version != speculation_version_) {
+      speculation_version_ = version;
+      speculation_next_ = 0;
+    }
+    if (speculation_next_ >= static_cast<int>(p & kLowMask)) return false;
+    speculating_.store(true, std::memory_order_seq_cst);
+    if ((rollout_progress_.load(std::memory_order_seq_cst) >> 32) == version) {
+      const int i = speculation_next_;
+      forward_state_[i].store(0, std::memory_order_relaxed);
+      forward_dynamics(i, speculation_x_[i], speculation_u_[i]);
+      forward_state_[i].store(forward_done(version), std::memory_order_relaxed);
+    }
+    ++speculation_next_;
+    speculating_.store(false, std::memory_order_seq_cst);
+    return true;
   }
   // The co-state p_i, the reduced gradient and the active set from stage i's A, B, qx, qu and
   // p_{i+1}.
@@ -524,7 +633,9 @@ class RiccatiSqp {
       }
       const int k = static_cast<int>(v & kLowMask);
       const int hi = block_first_stage(k), lo = block_last_stage(k);
-      for (int i = hi; i >= lo; --i) forward_stage(i);
+      int reused = 0;
+      for (int i = hi; i >= lo; --i) reused += forward_stage(i) ? 1 : 0;
+      block_reused_count_[k] = reused;
       const std::uint64_t ready = (gen << 32) | static_cast<std::uint64_t>(k);
       wait_until_swept(ready);
       double gnorm = 0.0;
@@ -549,7 +660,7 @@ class RiccatiSqp {
     riccati_failed_.store(false, std::memory_order_relaxed);
     riccati_done_.store(start, std::memory_order_relaxed);
     claim_.store(start, std::memory_order_release);
-    claim_.notify_one();
+    wake_worker();
     run_blocks(start);
     finish_riccati(gen);
     if (!riccati_failed_.load(std::memory_order_acquire)) return true;
@@ -563,27 +674,33 @@ class RiccatiSqp {
     }
     return false;
   }
-  // Between Newton steps the worker spins for up to kWorkerSpin (a rollout and a Riccati sweep
-  // take less), so that it is running when the next step's blocks appear, then sleeps.
+  // With nothing to do the worker spins for up to kWorkerSpin (a rollout and a Riccati sweep
+  // take less), so that it is running when the next blocks or simulation appear, then sleeps
+  // until wake_worker(). The publishers store claim_ or rollout_progress_ before bumping wake_,
+  // and the worker reads wake_ before looking at them, so no wake-up is lost.
   static constexpr std::chrono::microseconds kWorkerSpin{1000};
+  void wake_worker() {
+    wake_.fetch_add(1, std::memory_order_release);
+    wake_.notify_one();
+  }
   void worker_loop() {
-    std::uint64_t v = claim_.load(std::memory_order_acquire);
     while (!stop_.load(std::memory_order_acquire)) {
+      const std::uint32_t w = wake_.load(std::memory_order_acquire);
+      const std::uint64_t v = claim_.load(std::memory_order_acquire);
       if (static_cast<int>(v & kLowMask) < num_blocks_) {
         run_blocks(v);
         finish_riccati(v >> 32);
-        v = claim_.load(std::memory_order_acquire);
         continue;
       }
+      if (speculate_once()) continue;
       const auto spin_end = std::chrono::steady_clock::now() + kWorkerSpin;
       bool changed = false;
       for (int k = 1; !changed; ++k) {
         cpu_relax();
-        changed = claim_.load(std::memory_order_acquire) != v;
+        changed = claim_.load(std::memory_order_acquire) != v || speculation_pending();
         if (k % 256 == 0 && std::chrono::steady_clock::now() > spin_end) break;
       }
-      if (!changed) claim_.wait(v, std::memory_order_acquire);  // the next generation or stop
-      v = claim_.load(std::memory_order_acquire);
+      if (!changed) wake_.wait(w, std::memory_order_acquire);
     }
   }
 
@@ -612,6 +729,22 @@ class RiccatiSqp {
   alignas(64) std::atomic<bool> riccati_busy_{false};
   std::atomic<bool> riccati_failed_{false};
   std::unique_ptr<std::atomic<std::uint32_t>[]> hessian_generation_;
+  // Speculative forward stages. Main thread only: the versions of simulations and of x_ (the
+  // states the next Newton step linearizes about). Written before claim_ is published:
+  // newton_version_. Written before a version is published: the simulated buffers. Per stage:
+  // forward_done(v) when its dynamics part holds the worker's result for simulation v.
+  // Worker only: the simulation it follows and its next stage.
+  std::uint32_t version_counter_ = 0, x_version_ = 0, newton_version_ = 0;
+  const VectorX* speculation_x_ = nullptr;
+  const VectorU* speculation_u_ = nullptr;
+  std::unique_ptr<std::atomic<std::uint64_t>[]> forward_state_;
+  std::uint32_t speculation_version_ = 0;
+  int speculation_next_ = 0;
+  alignas(64) std::atomic<std::uint64_t> rollout_progress_{0};  // version << 32 | ready; 0: none
+  alignas(64) std::atomic<bool> speculating_{false};
+  alignas(64) std::atomic<std::uint32_t> wake_{0};
+  std::vector<int> block_reused_count_;
+  int reused_count_ = 0;
   double first_mu_ = 0.0;
   std::atomic<bool> stop_{false};
   std::thread worker_;  // last: started after every other member exists
