@@ -141,12 +141,15 @@ bool has_exact_resolve(const ClosedCycleNlpOptions& options) {
   return options.smoothing_m > 0.0 && options.exact_resolve;
 }
 
-// The stages `which` from `from`, stage names prefixed by `prefix`; appends them to `out`.
+// The stages `which` from `from`, stage names prefixed by `prefix`; appends them to `out`. The
+// exact-wind stage is warm-started (CommonOptions::warm_start) when it starts from a converged
+// smoothed-wind cycle: the one before it, or `from` if `from_converged`.
 LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                            int steps, const Vector& from, const std::string& prefix,
                            LocalStages which, NlpSolver& solver,
                            const ClosedCycleNlpOptions& options,
-                           const std::function<double()>& elapsed, ClosedCycleSolveResult& out) {
+                           const std::function<double()>& elapsed, ClosedCycleSolveResult& out,
+                           bool from_converged = false) {
   struct Stage {
     const char* name;
     double smoothing_m;
@@ -161,12 +164,15 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
   if (which == LocalStages::kExactResolve) stages.erase(stages.begin());
   LocalOutcome lo;
   lo.solution = from;
+  bool start_converged = from_converged;  // lo.solution is a converged smoothed-wind cycle
   for (const Stage& stage : stages) {
     if (lo.have_cycle && elapsed() >= options.max_wall_time_s) break;
     const std::string name = prefix + stage.name;
     const double t0 = elapsed();
-    solver.set_common_options(
-        internal::cycle_stage_options(out, name, options.callback, t0, options.max_wall_time_s));
+    CommonOptions common =
+        internal::cycle_stage_options(out, name, options.callback, t0, options.max_wall_time_s);
+    common.warm_start = start_converged && stage.smoothing_m == 0.0 && options.smoothing_m > 0.0;
+    solver.set_common_options(std::move(common));
     const SolverResult r =
         solve_stage(ocp, controls, steps, stage.smoothing_m, lo.solution, solver, options);
     internal::append_cycle_stage(out, name, 0.0, stage.smoothing_m, r, t0);
@@ -190,6 +196,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
       message += "; the cycle meets the MODELS.md section 4 tolerances";
     }
     if (!lo.have_cycle || better_cycle(cycle, lo.cycle)) {
+      start_converged = r.status == SolverStatus::kConverged;
       lo.cycle = cycle;
       lo.solution = r.solution;
       lo.objective = r.objective;
@@ -294,7 +301,7 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
             elapsed() < options.max_wall_time_s) {
           LocalOutcome exact =
               solve_locally(*ocp, controls, steps, hop.solution, prefix, LocalStages::kExactResolve,
-                            solver, options, elapsed, out);
+                            solver, options, elapsed, out, hop.status == SolverStatus::kConverged);
           stopped = exact.user_stopped;
           if (exact.have_cycle && better_cycle(exact.cycle, hop.cycle)) {
             hop = std::move(exact);

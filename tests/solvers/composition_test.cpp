@@ -94,13 +94,20 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   EXPECT_GT(r.cycle.altitude_gain_m, 0.99 * 20.4227) << r.cycle.summary();
   long cost = 0;
   bool global_stage = false, local_stage = false;
+  const CycleSolveStage* exact = nullptr;
   for (const CycleSolveStage& st : r.stages) {
     cost += st.cost_evals;
     global_stage = global_stage || st.name == "s1";
     local_stage = local_stage || st.name == "local:smooth";
+    if (st.name == "local:exact") exact = &st;
   }
   EXPECT_TRUE(global_stage);
   EXPECT_TRUE(local_stage);
+  // The exact-wind re-solve starts from the converged smoothed-wind cycle with
+  // CommonOptions::warm_start (measured: 6 evaluations; 21 from the cold barrier).
+  ASSERT_NE(exact, nullptr);
+  EXPECT_EQ(exact->status, SolverStatus::kConverged);
+  EXPECT_LE(exact->cost_evals, 10);
   EXPECT_EQ(cost, r.solve.cost_evals);
   EXPECT_EQ(r.guess, p.guess);
   const CycleAnalysis again = analyze_cycle(*ocp, p.controls, p.steps, r.solve.solution);

@@ -164,6 +164,49 @@ TEST(SparseSqp, BoundsAndInequalityRowsMeetKktConditions) {
   EXPECT_GT(lambda * (sum > 0 ? 1.0 : -1.0), 0.0);  // and its multiplier has the right sign
 }
 
+// CommonOptions::warm_start: the problem above with a slightly moved target, from the first
+// problem's solution (variables on their bounds, the row active). The warm start (small barrier,
+// the guess kept on its bounds) reaches the same solution as a cold start from the same point,
+// in fewer iterations.
+TEST(SparseSqp, WarmStartFromANearbySolutionConvergesFasterToTheSameSolution) {
+  const int n = 6;
+  Vector t(n);
+  t << 2.0, -3.0, 0.5, 0.2, -0.1, 1.5;
+  const Matrix q = 2.0 * Matrix::Identity(n, n);
+  const Matrix a = Matrix::Ones(1, n);
+  const Bounds box{Vector::Constant(n, -1.0), Vector::Constant(n, 1.0)};
+  const Bounds row{Vector::Constant(1, -0.5), Vector::Constant(1, 0.5)};
+  DenseNlp first(q, -2.0 * t, a, box, row, 0.1);
+  const SolverResult r0 = SparseSqpSolver().solve(first, Vector::Zero(n));
+  ASSERT_EQ(r0.status, SolverStatus::kConverged) << r0.brief_report();
+
+  t[2] += 1e-3;
+  DenseNlp nearby(q, -2.0 * t, a, box, row, 0.1);
+  const SolverResult cold = SparseSqpSolver().solve(nearby, r0.solution);
+  SparseSqpSolver warm_solver;
+  warm_solver.mutable_common_options().warm_start = true;
+  const SolverResult warm = warm_solver.solve(nearby, r0.solution);
+  ASSERT_EQ(cold.status, SolverStatus::kConverged) << cold.brief_report();
+  ASSERT_EQ(warm.status, SolverStatus::kConverged) << warm.brief_report();
+  EXPECT_LE((warm.solution - cold.solution).lpNorm<Eigen::Infinity>(), 1e-7);
+  EXPECT_NEAR(warm.objective, cold.objective, 1e-10);
+  EXPECT_LT(warm.iterations, cold.iterations);
+  std::printf("[sqp] warm start %d iterations, cold %d\n", warm.iterations, cold.iterations);
+
+  SparseSqpOptions bad;
+  bad.warm_start_bound_push = 0.5;
+  EXPECT_EQ(SparseSqpSolver(bad).solve(nearby, r0.solution).status, SolverStatus::kInvalidOptions);
+  bad = SparseSqpOptions();
+  bad.warm_start_barrier = 0.0;
+  try {
+    bad.validate();
+    ADD_FAILURE() << "warm_start_barrier = 0 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SparseSqpOptions.warm_start_barrier"), std::string::npos)
+        << e.what();
+  }
+}
+
 // A non-convex objective (negative curvature along the constraint) needs the positive-definite
 // modification: min -x0^2 - x1^2 + x0^4 + x1^4 s.t. x0 + x1 = 0 from a point where the
 // unmodified step points to the saddle x = 0.

@@ -388,14 +388,16 @@ class SparseSqpRun {
       }
       const double l = lower_[i], u = upper_[i];
       const double width = u - l;
+      const double bound_push =
+          context_.options().warm_start ? o_.warm_start_bound_push : o_.bound_push;
       if (std::isfinite(l)) {
-        const double push = std::min(o_.bound_push * std::max(1.0, std::abs(l)),
-                                     std::isfinite(width) ? o_.bound_push * width : kInf);
+        const double push = std::min(bound_push * std::max(1.0, std::abs(l)),
+                                     std::isfinite(width) ? bound_push * width : kInf);
         w_[i] = std::max(w_[i], l + push);
       }
       if (std::isfinite(u)) {
-        const double push = std::min(o_.bound_push * std::max(1.0, std::abs(u)),
-                                     std::isfinite(width) ? o_.bound_push * width : kInf);
+        const double push = std::min(bound_push * std::max(1.0, std::abs(u)),
+                                     std::isfinite(width) ? bound_push * width : kInf);
         w_[i] = std::min(w_[i], u - push);
       }
     }
@@ -646,7 +648,7 @@ void SparseSqpRun::initialize_multipliers() {
 
 SolverResult SparseSqpRun::run() {
   SolverResult result;
-  mu_ = o_.initial_barrier;
+  mu_ = context_.options().warm_start ? o_.warm_start_barrier : o_.initial_barrier;
   const int dim = nw_ + m_;
   Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
   Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_), dlambda(m_), dl(m_);
@@ -909,6 +911,10 @@ void SparseSqpOptions::validate() const {
   require(barrier_decrease > 0.0 && barrier_decrease < 1.0, "barrier_decrease", "in (0, 1)",
           barrier_decrease);
   require(bound_push > 0.0 && bound_push < 0.5, "bound_push", "in (0, 0.5)", bound_push);
+  require(warm_start_barrier > 0.0 && std::isfinite(warm_start_barrier), "warm_start_barrier",
+          "finite and > 0", warm_start_barrier);
+  require(warm_start_bound_push > 0.0 && warm_start_bound_push < 0.5, "warm_start_bound_push",
+          "in (0, 0.5)", warm_start_bound_push);
   require(bound_relax >= 0.0 && bound_relax < 1e-2, "bound_relax", "in [0, 0.01)", bound_relax);
   require(armijo > 0.0 && armijo < 0.5, "armijo", "in (0, 0.5)", armijo);
   require(max_backtracks >= 1, "max_backtracks", ">= 1", max_backtracks);

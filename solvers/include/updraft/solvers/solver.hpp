@@ -79,6 +79,11 @@ struct CommonOptions {
   ProgressCallback callback;
   // Optional log sink; empty means stderr.
   LogSink log_sink;
+  // A hint for constrained solvers: the guess is a converged solution of a nearby problem (the
+  // same cycle on a slightly different wind model, say). The sparse SQP then starts its barrier
+  // small and keeps the guess close to its active bounds (SparseSqpOptions::warm_start_*).
+  // Ipopt, NLopt and the box solvers ignore it: Ipopt's own warm start needs the multipliers.
+  bool warm_start = false;
 
   // Throws std::invalid_argument naming the field and value.
   void validate() const;

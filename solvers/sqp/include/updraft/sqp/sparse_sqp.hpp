@@ -72,6 +72,10 @@ struct SparseSqpOptions {
                                        // (relative) so that the interior is never empty, e.g. when
                                        // an equality holds a variable at its bound (Ipopt's
                                        // bound_relax_factor); in [0, 0.01)
+  // With CommonOptions::warm_start: mu_0, > 0, and the push into the interior, in (0, 0.5),
+  // instead of initial_barrier and bound_push (the guess sits on its active bounds already).
+  double warm_start_barrier = 1e-6;
+  double warm_start_bound_push = 1e-6;
   double armijo = 1e-4;                // sufficient-decrease constant, in (0, 0.5)
   int max_backtracks = 40;             // step halvings per line search, >= 1
   bool second_order_correction = true;
