@@ -167,7 +167,7 @@ TEST(SparseSqp, BoundsAndInequalityRowsMeetKktConditions) {
 // CommonOptions::warm_start: the problem above with a slightly moved target, from the first
 // problem's solution (variables on their bounds, the row active). The warm start (small barrier,
 // the guess kept on its bounds) reaches the same solution as a cold start from the same point,
-// in fewer iterations.
+// in fewer iterations; from a far point it stops at its iteration budget.
 TEST(SparseSqp, WarmStartFromANearbySolutionConvergesFasterToTheSameSolution) {
   const int n = 6;
   Vector t(n);
@@ -193,7 +193,19 @@ TEST(SparseSqp, WarmStartFromANearbySolutionConvergesFasterToTheSameSolution) {
   EXPECT_LT(warm.iterations, cold.iterations);
   std::printf("[sqp] warm start %d iterations, cold %d\n", warm.iterations, cold.iterations);
 
+  // A "warm" start far from the solution stops at warm_start_max_iterations.
+  SparseSqpOptions capped;
+  capped.warm_start_max_iterations = 2;
+  SparseSqpSolver capped_solver(capped);
+  capped_solver.mutable_common_options().warm_start = true;
+  const SolverResult far = capped_solver.solve(nearby, Vector::Constant(n, 0.9));
+  EXPECT_LE(far.iterations, 2);
+  EXPECT_NE(far.status, SolverStatus::kConverged) << far.brief_report();
+
   SparseSqpOptions bad;
+  bad.warm_start_max_iterations = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = SparseSqpOptions();
   bad.warm_start_bound_push = 0.5;
   EXPECT_EQ(SparseSqpSolver(bad).solve(nearby, r0.solution).status, SolverStatus::kInvalidOptions);
   bad = SparseSqpOptions();

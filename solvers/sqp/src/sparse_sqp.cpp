@@ -648,7 +648,10 @@ void SparseSqpRun::initialize_multipliers() {
 
 SolverResult SparseSqpRun::run() {
   SolverResult result;
-  mu_ = context_.options().warm_start ? o_.warm_start_barrier : o_.initial_barrier;
+  const bool warm = context_.options().warm_start;
+  mu_ = warm ? o_.warm_start_barrier : o_.initial_barrier;
+  const int max_iterations =
+      warm ? std::min(o_.max_iterations, o_.warm_start_max_iterations) : o_.max_iterations;
   const int dim = nw_ + m_;
   Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
   Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_), dlambda(m_), dl(m_);
@@ -699,7 +702,7 @@ SolverResult SparseSqpRun::run() {
       code = Code::kAcceptable;
       break;
     }
-    if (iteration >= o_.max_iterations) {
+    if (iteration >= max_iterations) {
       code = Code::kMaxIterations;
       break;
     }
@@ -915,6 +918,8 @@ void SparseSqpOptions::validate() const {
           "finite and > 0", warm_start_barrier);
   require(warm_start_bound_push > 0.0 && warm_start_bound_push < 0.5, "warm_start_bound_push",
           "in (0, 0.5)", warm_start_bound_push);
+  require(warm_start_max_iterations >= 0, "warm_start_max_iterations", ">= 0",
+          warm_start_max_iterations);
   require(bound_relax >= 0.0 && bound_relax < 1e-2, "bound_relax", "in [0, 0.01)", bound_relax);
   require(armijo > 0.0 && armijo < 0.5, "armijo", "in (0, 0.5)", armijo);
   require(max_backtracks >= 1, "max_backtracks", ">= 1", max_backtracks);

@@ -73,9 +73,14 @@ struct SparseSqpOptions {
                                        // an equality holds a variable at its bound (Ipopt's
                                        // bound_relax_factor); in [0, 0.01)
   // With CommonOptions::warm_start: mu_0, > 0, and the push into the interior, in (0, 0.5),
-  // instead of initial_barrier and bound_push (the guess sits on its active bounds already).
+  // instead of initial_barrier and bound_push (the guess sits on its active bounds already), and
+  // an iteration budget, >= 0: a warm start from a point near a solution finishes in a few
+  // iterations (the S1 cycle's exact-wind re-solve: 5); one that does not was started far from a
+  // solution (S2's exact wind, whose kinks the cycle crosses: line-search failure after 40) and
+  // stops, so that the caller keeps its own point.
   double warm_start_barrier = 1e-6;
   double warm_start_bound_push = 1e-6;
+  int warm_start_max_iterations = 10;
   double armijo = 1e-4;                // sufficient-decrease constant, in (0, 0.5)
   int max_backtracks = 40;             // step halvings per line search, >= 1
   bool second_order_correction = true;
