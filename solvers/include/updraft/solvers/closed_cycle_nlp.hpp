@@ -7,9 +7,10 @@
 //  0. Guess: as solve_closed_cycle (the default guess, or draw_cycle_guess(seed) for kRandom), so
 //     the same seed starts every backend from the same point.
 //  1. "smooth": the NLP on the model with the wind smoothed over smoothing_m metres.
-//  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, warm-started from
-//     stage 1. Its point is kept if it is feasible (analyze_cycle) and gains at least as much, or
-//     if the stage-1 point is infeasible and it closes better; otherwise stage 1's point stays.
+//  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, started from
+//     stage 1's point, with CommonOptions::warm_start when stage 1 converged. Its point is kept if
+//     it is feasible (analyze_cycle) and gains at least as much, or if the stage-1 point is
+//     infeasible and it closes better; otherwise stage 1's point stays.
 //  3. analyze_cycle on the exact model.
 //  4. Monotonic basin hopping (basin_hops > 0; pagmo's MBH): the incumbent (the best feasible cycle
 //     so far) is perturbed, every control parameter by a uniform draw of up to hop_size times its
