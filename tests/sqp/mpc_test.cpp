@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <new>
 #include <thread>
 #include <variant>
@@ -65,16 +66,27 @@ TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
+// M1's horizon problem with two solvers on it: `one` (threads = 1) and `two` (threads = 2).
+class OneAndTwoThreads : public ::testing::Test {
+ protected:
+  static SqpOptions with_threads(int threads) {
+    SqpOptions o;
+    o.threads = threads;
+    return o;
+  }
+  std::unique_ptr<SoaringStageProblem> problem_ = make_soaring_problem(load_scenario("M1"));
+  RiccatiSqp<8, 2> one_{*problem_, with_threads(1)};
+  RiccatiSqp<8, 2> two_{*problem_, with_threads(2)};
+};
+
 // threads = 2 (stage work shared with a worker, the first Riccati sweep pipelined behind the
 // co-states) gives the single-threaded iterates to the last bit and allocates nothing inside the
 // iterations either. This plan's first iterations are indefinite, so the further regularized
 // sweeps after a failed first sweep are compared too.
-TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
-  const Scenario s = load_scenario("M1");
-  auto pr = make_soaring_problem(s);
-  SqpOptions one, two;
-  two.threads = 2;
-  RiccatiSqp<8, 2> a(*pr, one), b(*pr, two);
+TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
+  auto& pr = problem_;
+  RiccatiSqp<8, 2>& a = one_;
+  RiccatiSqp<8, 2>& b = two_;
   EXPECT_FALSE(a.parallel());
   ASSERT_TRUE(b.parallel());
   for (int i = 0; i < a.horizon(); ++i) {
@@ -112,12 +124,9 @@ TEST(RiccatiSqp, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
 // stages after rollout() and after an accepted line-search trial, with the single-threaded
 // iterates to the last bit. Controls edited after the simulation invalidate the worker's
 // stages: the Newton step then computes them all itself, at the edited controls.
-TEST(RiccatiSqp, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulatedPlan) {
-  const Scenario s = load_scenario("M1");
-  auto pr = make_soaring_problem(s);
-  SqpOptions one, two;
-  two.threads = 2;
-  RiccatiSqp<8, 2> a(*pr, one), b(*pr, two);
+TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulatedPlan) {
+  RiccatiSqp<8, 2>& a = one_;
+  RiccatiSqp<8, 2>& b = two_;
   ASSERT_TRUE(b.parallel());
   const int n = a.horizon();
   for (int i = 0; i < n; ++i) {

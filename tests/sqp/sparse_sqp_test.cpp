@@ -130,16 +130,25 @@ TEST(SparseSqp, EqualityQpSolvedInOneNewtonStep) {
   EXPECT_LE((r.constraint_multipliers - sol.tail(m)).lpNorm<Eigen::Infinity>(), 1e-8);
 }
 
-// Bounds and inequality rows (slacks): min |x - t|^2 + 0.1 sum x^4 with x in [-1, 1]^n and
-// -0.5 <= sum x_i <= 0.5, against the KKT conditions checked directly at the solution.
+// min |x - t|^2 + 0.1 sum x^4 with x in [-1, 1]^n and -0.5 <= sum x_i <= 0.5 (bounds and an
+// inequality row, so slacks), and its target t: at the solution some variables sit on their
+// bounds and the row is active.
+DenseNlp box_and_row_problem(const Vector& t) {
+  const int n = static_cast<int>(t.size());
+  return DenseNlp(2.0 * Matrix::Identity(n, n), -2.0 * t, Matrix::Ones(1, n),
+                  Bounds{Vector::Constant(n, -1.0), Vector::Constant(n, 1.0)},
+                  Bounds{Vector::Constant(1, -0.5), Vector::Constant(1, 0.5)}, 0.1);
+}
+Vector box_and_row_target() {
+  Vector t(6);
+  t << 2.0, -3.0, 0.5, 0.2, -0.1, 1.5;
+  return t;
+}
+
+// box_and_row_problem against the KKT conditions checked directly at the solution.
 TEST(SparseSqp, BoundsAndInequalityRowsMeetKktConditions) {
   const int n = 6;
-  Vector t(n);
-  t << 2.0, -3.0, 0.5, 0.2, -0.1, 1.5;
-  const Matrix q = 2.0 * Matrix::Identity(n, n);
-  const Matrix a = Matrix::Ones(1, n);
-  DenseNlp nlp(q, -2.0 * t, a, Bounds{Vector::Constant(n, -1.0), Vector::Constant(n, 1.0)},
-               Bounds{Vector::Constant(1, -0.5), Vector::Constant(1, 0.5)}, 0.1);
+  DenseNlp nlp = box_and_row_problem(box_and_row_target());
   const SolverResult r = SparseSqpSolver().solve(nlp, Vector::Zero(n));
   ASSERT_EQ(r.status, SolverStatus::kConverged) << r.brief_report();
   const Vector& x = r.solution;
@@ -164,24 +173,19 @@ TEST(SparseSqp, BoundsAndInequalityRowsMeetKktConditions) {
   EXPECT_GT(lambda * (sum > 0 ? 1.0 : -1.0), 0.0);  // and its multiplier has the right sign
 }
 
-// CommonOptions::warm_start: the problem above with a slightly moved target, from the first
+// CommonOptions::warm_start: box_and_row_problem with a slightly moved target, from the first
 // problem's solution (variables on their bounds, the row active). The warm start (small barrier,
 // the guess kept on its bounds) reaches the same solution as a cold start from the same point,
 // in fewer iterations; from a far point it stops at its iteration budget.
 TEST(SparseSqp, WarmStartFromANearbySolutionConvergesFasterToTheSameSolution) {
   const int n = 6;
-  Vector t(n);
-  t << 2.0, -3.0, 0.5, 0.2, -0.1, 1.5;
-  const Matrix q = 2.0 * Matrix::Identity(n, n);
-  const Matrix a = Matrix::Ones(1, n);
-  const Bounds box{Vector::Constant(n, -1.0), Vector::Constant(n, 1.0)};
-  const Bounds row{Vector::Constant(1, -0.5), Vector::Constant(1, 0.5)};
-  DenseNlp first(q, -2.0 * t, a, box, row, 0.1);
+  Vector t = box_and_row_target();
+  DenseNlp first = box_and_row_problem(t);
   const SolverResult r0 = SparseSqpSolver().solve(first, Vector::Zero(n));
   ASSERT_EQ(r0.status, SolverStatus::kConverged) << r0.brief_report();
 
   t[2] += 1e-3;
-  DenseNlp nearby(q, -2.0 * t, a, box, row, 0.1);
+  DenseNlp nearby = box_and_row_problem(t);
   const SolverResult cold = SparseSqpSolver().solve(nearby, r0.solution);
   SparseSqpSolver warm_solver;
   warm_solver.mutable_common_options().warm_start = true;
