@@ -143,7 +143,8 @@ bool has_exact_resolve(const ClosedCycleNlpOptions& options) {
 
 // The stages `which` from `from`, stage names prefixed by `prefix`; appends them to `out`. The
 // exact-wind stage is warm-started (CommonOptions::warm_start) when it starts from a converged
-// smoothed-wind cycle: the one before it, or `from` if `from_converged`.
+// smoothed-wind cycle that is feasible on the exact model too (so the stage only polishes it):
+// the one before it, or `from` if `from_converged`. Otherwise it starts cold, as a repair.
 LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                            int steps, const Vector& from, const std::string& prefix,
                            LocalStages which, NlpSolver& solver,
@@ -196,7 +197,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
       message += "; the cycle meets the MODELS.md section 4 tolerances";
     }
     if (!lo.have_cycle || better_cycle(cycle, lo.cycle)) {
-      start_converged = r.status == SolverStatus::kConverged;
+      start_converged = r.status == SolverStatus::kConverged && cycle.feasible;
       lo.cycle = cycle;
       lo.solution = r.solution;
       lo.objective = r.objective;
@@ -301,7 +302,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
             elapsed() < options.max_wall_time_s) {
           LocalOutcome exact =
               solve_locally(*ocp, controls, steps, hop.solution, prefix, LocalStages::kExactResolve,
-                            solver, options, elapsed, out, hop.status == SolverStatus::kConverged);
+                            solver, options, elapsed, out,
+                            hop.status == SolverStatus::kConverged && hop.cycle.feasible);
           stopped = exact.user_stopped;
           if (exact.have_cycle && better_cycle(exact.cycle, hop.cycle)) {
             hop = std::move(exact);

@@ -8,7 +8,8 @@
 //     the same seed starts every backend from the same point.
 //  1. "smooth": the NLP on the model with the wind smoothed over smoothing_m metres.
 //  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, started from
-//     stage 1's point, with CommonOptions::warm_start when stage 1 converged. Its point is kept if
+//     stage 1's point, with CommonOptions::warm_start when stage 1 converged to a cycle that is
+//     feasible on the exact model too (otherwise cold, as a repair). Its point is kept if
 //     it is feasible (analyze_cycle) and gains at least as much, or if the stage-1 point is
 //     infeasible and it closes better; otherwise stage 1's point stays.
 //  3. analyze_cycle on the exact model.
