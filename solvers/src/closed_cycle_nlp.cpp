@@ -165,7 +165,8 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
   if (which == LocalStages::kExactResolve) stages.erase(stages.begin());
   LocalOutcome lo;
   lo.solution = from;
-  bool start_converged = from_converged;  // lo.solution is a converged smoothed-wind cycle
+  // lo.solution is a converged smoothed-wind cycle, feasible on the exact model too.
+  bool start_converged = from_converged;
   for (const Stage& stage : stages) {
     if (lo.have_cycle && elapsed() >= options.max_wall_time_s) break;
     const std::string name = prefix + stage.name;
