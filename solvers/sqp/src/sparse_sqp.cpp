@@ -381,6 +381,8 @@ class SparseSqpRun {
 
  private:
   void push_into_interior(int begin, int end) {
+    const double bound_push =
+        context_.options().warm_start ? o_.warm_start_bound_push : o_.bound_push;
     for (int i = begin; i < end; ++i) {
       if (fixed_[i]) {
         w_[i] = lower_[i];
@@ -388,8 +390,6 @@ class SparseSqpRun {
       }
       const double l = lower_[i], u = upper_[i];
       const double width = u - l;
-      const double bound_push =
-          context_.options().warm_start ? o_.warm_start_bound_push : o_.bound_push;
       if (std::isfinite(l)) {
         const double push = std::min(bound_push * std::max(1.0, std::abs(l)),
                                      std::isfinite(width) ? bound_push * width : kInf);
