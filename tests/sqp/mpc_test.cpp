@@ -120,9 +120,9 @@ TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
 }
 
 // With threads = 2 the worker computes the dynamics' forward sweep of every stage while this
-// thread simulates, and the following Newton step uses it: given time (the sleeps), all n
-// stages after rollout() and after an accepted line-search trial, with the single-threaded
-// iterates to the last bit. Controls edited after the simulation invalidate the worker's
+// thread simulates, and the following Newton step uses it: once the worker has caught up
+// (wait_for_speculation(), whatever the scheduling), all n stages after rollout() and after an
+// accepted line-search trial, with the single-threaded iterates to the last bit. Controls edited after the simulation invalidate the worker's
 // stages: the Newton step then computes them all itself, at the edited controls.
 TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulatedPlan) {
   RiccatiSqp<8, 2>& a = one_;
@@ -135,9 +135,9 @@ TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulat
   }
   a.rollout();
   b.rollout();
-  const auto pause = std::chrono::milliseconds(50);
+  const auto timeout = std::chrono::milliseconds(20000);
   for (int k = 0; k < 3; ++k) {
-    std::this_thread::sleep_for(pause);
+    ASSERT_TRUE(b.wait_for_speculation(timeout)) << "iteration " << k;
     SqpResult ra, rb;
     a.iterate(ra);
     b.iterate(rb);
@@ -148,7 +148,7 @@ TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulat
   }
   for (int i = 0; i < n; ++i) EXPECT_EQ(a.du()[i], b.du()[i]) << "stage " << i;
 
-  std::this_thread::sleep_for(pause);
+  ASSERT_TRUE(b.wait_for_speculation(timeout));
   for (int i = 0; i < n; ++i) {
     a.controls()[i](0) += 0.01;
     b.controls()[i](0) += 0.01;
@@ -161,7 +161,7 @@ TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulat
     EXPECT_EQ(a.lq_stages()[i].b, b.lq_stages()[i].b) << "stage " << i;
   }
   b.rollout();
-  std::this_thread::sleep_for(pause);
+  ASSERT_TRUE(b.wait_for_speculation(timeout));
   b.iterate(rb);
   EXPECT_EQ(rb.reused_forward_stages, n);
   b.controls();  // a plan edit, even an empty one: the next step recomputes every stage

@@ -231,6 +231,26 @@ class RiccatiSqp {
     while (speculating_.load(std::memory_order_seq_cst)) cpu_relax();
   }
 
+  // For tests and benchmarks: waits (sleeping in 100 us steps) until the worker has computed
+  // every stage of the last simulation's published states, so that the next Newton step reuses
+  // them all whatever the scheduling. Returns false if that takes longer than `timeout`, or if
+  // there is no worker or no simulation to follow (none yet, or cancelled by settle()).
+  bool wait_for_speculation(std::chrono::milliseconds timeout) const {
+    if (!parallel()) return false;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const std::uint64_t p = rollout_progress_.load(std::memory_order_acquire);
+      const std::uint32_t version = static_cast<std::uint32_t>(p >> 32);
+      const int ready = static_cast<int>(p & kLowMask);
+      if (version == 0 || ready < 1) return false;
+      if (forward_state_[ready - 1].load(std::memory_order_acquire) == forward_done(version)) {
+        return true;
+      }
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  }
+
   // Projects the controls onto the bounds, simulates from the problem's initial state and stores
   // states and cost (+inf if outside the barrier domain). Returns the cost.
   double rollout() {
@@ -413,12 +433,16 @@ class RiccatiSqp {
     double c = 0.0;
     for (int i = 0; i < n_; ++i) {
       c += pr.stage_cost(i, x[i], u[i]);
-      if (!std::isfinite(c)) return kInf;
+      if (!std::isfinite(c)) break;
       pr.dynamics(i, x[i], u[i], x[i + 1]);
       if (publish && i + 2 <= n_) {
         rollout_progress_.store(tag | static_cast<std::uint64_t>(i + 2), std::memory_order_release);
       }
     }
+    // The stores above wake no one: a worker that stopped spinning while this thread was slow
+    // (preempted) would sleep through the rest of the simulation and the Newton step.
+    if (publish) wake_worker();
+    if (!std::isfinite(c)) return kInf;
     c += pr.terminal_cost(x[n_]);
     return std::isfinite(c) ? c : kInf;
   }
