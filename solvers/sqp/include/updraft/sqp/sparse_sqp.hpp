@@ -39,7 +39,8 @@
 // - "SOLVED": scaled KKT error <= tolerance, violation <= constraint_tolerance -> kConverged;
 // - "ACCEPTABLE": acceptable_tolerance met acceptable_iterations times in a row -> kConverged;
 // - "MAX_ITERATIONS" -> kBudgetExhausted;
-// - "STALLED": stall_iterations without the KKT error halving -> kStalled;
+// - "STALLED": stall_iterations without the KKT error halving or the objective falling by 1 %
+//   -> kStalled;
 // - "LINE_SEARCH_FAILED": no acceptable step -> kLineSearchFailed;
 // - "REGULARIZATION_FAILED": dw beyond 1e40 -> kBackendError;
 // - the callback or the wall time -> kUserStopped / kTimeLimitReached.
@@ -62,8 +63,9 @@ struct SparseSqpOptions {
   double acceptable_tolerance = 1e-6;  // scaled KKT error for "ACCEPTABLE", >= tolerance
   int acceptable_iterations = 15;      // consecutive acceptable iterates, >= 1
   int max_iterations = 3000;           // >= 0
-  int stall_iterations = 100;          // "STALLED" after this many iterations without the scaled
-                                       // KKT error halving (e.g. on a non-smooth model), >= 1
+  int stall_iterations = 100;          // "STALLED" after this many iterations in which neither
+                                       // the scaled KKT error halved nor the objective fell by
+                                       // 1 % of max(1, |f|) (e.g. on a non-smooth model), >= 1
   double initial_barrier = 0.1;        // mu_0, > 0
   double barrier_decrease = 0.2;       // kappa_mu, in (0, 1)
   double bound_push = 1e-2;            // the guess is moved this far (relative) into the interior,
