@@ -98,6 +98,11 @@ int resolve_threads(int num_threads, int max_useful);
 bool record_progress(const CommonOptions& options, const IterationRecord& record,
                      const std::string& detail, std::vector<IterationRecord>& history,
                      bool& stopped, SolverStatus& stop_status);
+// Appends a closing record at the returned point (`objective`, `violation`; the last record's
+// phase) when evaluations were spent after the last record, e.g. in a failed line search, so
+// that the history's last counts are the result's. Calls no callback: the solve is over.
+void close_history(std::vector<IterationRecord>& history, double objective, double violation,
+                   long cost_evals, long grad_evals, double elapsed_s);
 // "" if `b` has `size` entries with lower <= upper, no NaN and no infinite wrong side; else
 // "[inconsistent ]<what> bounds ..." naming the entry by name(i). `what` may be empty.
 std::string check_bounds(const Bounds& b, int size, const std::string& what,

@@ -334,6 +334,8 @@ SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
   result.cost_evals = context.counting_->cost_evals_;
   result.grad_evals = context.counting_->grad_evals_;
   result.history = std::move(context.history_);
+  internal::close_history(result.history, result.objective, result.constraint_violation,
+                          result.cost_evals, result.grad_evals, context.elapsed_s());
   return result;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -141,6 +142,23 @@ bool SolveContext::report(double objective, double projected_gradient_norm,
     detail = os.str();
   }
   return internal::record_progress(options_, record, detail, history_, stopped_, stop_status_);
+}
+
+void internal::close_history(std::vector<IterationRecord>& history, double objective,
+                             double violation, long cost_evals, long grad_evals,
+                             double elapsed_s) {
+  if (history.empty()) return;
+  const IterationRecord& last = history.back();
+  if (last.cost_evals == cost_evals && last.grad_evals == grad_evals) return;
+  IterationRecord record;
+  record.iteration = static_cast<int>(history.size());
+  record.objective = objective;
+  record.constraint_violation = violation;
+  record.cost_evals = cost_evals;
+  record.grad_evals = grad_evals;
+  record.elapsed_s = elapsed_s;
+  record.phase = last.phase;
+  history.push_back(std::move(record));
 }
 
 std::string SolveContext::stop_message() const {
@@ -320,6 +338,9 @@ SolverResult Solver::solve(const BoxProblem& problem, const Vector& initial_gues
   result.cost_evals = context.cost_evals();
   result.grad_evals = context.grad_evals();
   result.history = std::move(context.history_);
+  internal::close_history(result.history, result.objective,
+                          std::numeric_limits<double>::quiet_NaN(), result.cost_evals,
+                          result.grad_evals, context.elapsed_s());
   result = finish(std::move(result));
   context.log(1, result.brief_report());
   return result;

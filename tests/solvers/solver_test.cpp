@@ -309,6 +309,46 @@ TEST(Status, CallbackReturningFalseStopsEarly) {
   }
 }
 
+// A solver that evaluates after its last record (as a failed line search does): solve() closes
+// the history with a record at the returned point, whose counts are the result's; a solver whose
+// last record is current gets none.
+class TrailingEvaluations : public Solver {
+ public:
+  explicit TrailingEvaluations(int trailing) : trailing_(trailing) {}
+  std::string name() const override { return "trailing"; }
+
+ protected:
+  SolverResult do_solve(const BoxProblem& problem, const Vector& guess,
+                        SolveContext& context) const override {
+    context.report(context.initial_objective(), 0.0, "trailing/start");
+    Vector x = guess;
+    for (int k = 0; k < trailing_; ++k) x[0] += 0.01, (void)problem.value(x);
+    SolverResult r;
+    r.status = SolverStatus::kLineSearchFailed;
+    r.solution = guess;
+    r.objective = context.initial_objective();
+    return r;
+  }
+
+ private:
+  int trailing_;
+};
+
+TEST(Status, HistoryEndsWithTheResultsCounts) {
+  RosenbrockProblem problem(2, -2.0, 2.0);
+  const SolverResult r = TrailingEvaluations(3).solve(problem, Vector::Zero(2));
+  ASSERT_EQ(r.history.size(), 2u);
+  EXPECT_EQ(r.history[0].cost_evals, 1);
+  EXPECT_EQ(r.history.back().cost_evals, r.cost_evals);
+  EXPECT_EQ(r.cost_evals, 4);
+  EXPECT_EQ(r.history.back().iteration, 1);
+  EXPECT_EQ(r.history.back().phase, "trailing/start");
+  EXPECT_EQ(r.history.back().objective, r.objective);
+  const SolverResult none = TrailingEvaluations(0).solve(problem, Vector::Zero(2));
+  EXPECT_EQ(none.history.size(), 1u);
+  EXPECT_EQ(none.history.back().cost_evals, none.cost_evals);
+}
+
 TEST(Status, WallTimeLimit) {
   RosenbrockProblem problem(4, -2.0, 2.0);
   for (auto& solver : all_solvers()) {

@@ -51,6 +51,8 @@ bool is_usable(SolverStatus status);
 const char* to_string(SolverStatus status);
 
 // One progress record; solvers emit one per iteration (record 0 describes the starting point).
+// When a solver spent evaluations after its last record (a failed line search), solve() appends
+// one more at the returned point, so the last record's counts are always the result's.
 struct IterationRecord {
   int iteration = 0;       // running record index over the whole solve (all phases)
   double objective = 0.0;  // best objective known to the solver at this point
