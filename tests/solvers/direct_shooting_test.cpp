@@ -123,13 +123,18 @@ ActiveSetCase make_active_set_case() {
   return c;
 }
 
+// The active components end exactly on their bounds. The gradient tolerance is one the Armijo
+// test can still verify in double precision (a decrease of about |pg|^2 / lambda_max against
+// rounding of 1e-14 in J = -33.75); with the Hessian's lambda_min >= 2 it puts the inactive
+// components within 5e-7 of the solution. (1e-12 held only where the last conjugate-gradient
+// step happened to land on the face's minimizer: it failed the line search on an x86-64-v3 build.)
 TEST(DirectShooting, IdentifiesTheActiveSetExactly) {
   const ActiveSetCase c = make_active_set_case();
   BoxQuadraticProblem problem(c.hessian, c.linear, c.bounds);
   for (DsScaling scaling : {DsScaling::kBoundWidth, DsScaling::kIdentity}) {
     DsOptions options;
     options.scaling = scaling;
-    options.gradient_tolerance = 1e-12;
+    options.gradient_tolerance = 1e-6;
     const Vector guess = Vector::Constant(7, 0.1);
     const SolverResult result = DirectShootingSolver(options).solve(problem, guess);
     ASSERT_EQ(result.status, SolverStatus::kConverged) << result.brief_report();
