@@ -144,9 +144,14 @@ bool SolveContext::report(double objective, double projected_gradient_norm,
   return internal::record_progress(options_, record, detail, history_, stopped_, stop_status_);
 }
 
-void internal::close_history(std::vector<IterationRecord>& history, double objective,
-                             double violation, long cost_evals, long grad_evals,
-                             double elapsed_s) {
+std::string SolveContext::stop_message() const {
+  return internal::stop_message(stopped_, stop_status_);
+}
+
+namespace internal {
+
+void close_history(std::vector<IterationRecord>& history, double objective, double violation,
+                   long cost_evals, long grad_evals, double elapsed_s) {
   if (history.empty()) return;
   const IterationRecord& last = history.back();
   if (last.cost_evals == cost_evals && last.grad_evals == grad_evals) return;
@@ -160,12 +165,6 @@ void internal::close_history(std::vector<IterationRecord>& history, double objec
   record.phase = last.phase;
   history.push_back(std::move(record));
 }
-
-std::string SolveContext::stop_message() const {
-  return internal::stop_message(stopped_, stop_status_);
-}
-
-namespace internal {
 
 bool record_progress(const CommonOptions& options, const IterationRecord& record,
                      const std::string& detail, std::vector<IterationRecord>& history,

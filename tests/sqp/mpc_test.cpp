@@ -122,8 +122,9 @@ TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
 // With threads = 2 the worker computes the dynamics' forward sweep of every stage while this
 // thread simulates, and the following Newton step uses it: once the worker has caught up
 // (wait_for_speculation(), whatever the scheduling), all n stages after rollout() and after an
-// accepted line-search trial, with the single-threaded iterates to the last bit. Controls edited after the simulation invalidate the worker's
-// stages: the Newton step then computes them all itself, at the edited controls.
+// accepted line-search trial, with the single-threaded iterates to the last bit. Controls edited
+// after the simulation invalidate the worker's stages: the Newton step then computes them all
+// itself, at the edited controls.
 TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulatedPlan) {
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2>& b = two_;

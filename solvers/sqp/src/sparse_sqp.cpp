@@ -37,7 +37,7 @@ constexpr double kSwitchPhi = 2.3;     // s_phi
 constexpr double kAlphaMinFactor = 0.05;
 constexpr int kMaxSoc = 4;
 constexpr double kSocDecrease = 0.99;
-constexpr double kStallProgress = 0.5;  // progress: the KKT error halves,
+constexpr double kStallProgress = 0.5;    // progress: the KKT error halves,
 constexpr double kStallObjective = 0.01;  // or the objective falls by 1 % (relative, at least 1)
 constexpr int kRefinementSteps = 5;
 constexpr double kRefinedResidual = 1e-12;  // relative to |rhs|_inf: refinement stops
@@ -662,7 +662,7 @@ SolverResult SparseSqpRun::run() {
   Vector w_soc(nw_);
   double last_dw = 0.0, last_alpha = 0.0, last_alpha_z = 0.0;
   int acceptable_count = 0;
-  double progress_error = kInf;  // the KKT error at the last real progress
+  double progress_error = kInf;      // the KKT error at the last real progress
   double progress_objective = kInf;  // the objective (unscaled) there
   int progress_iteration = 0;
   Code code = Code::kMaxIterations;
@@ -708,12 +708,13 @@ SolverResult SparseSqpRun::run() {
       code = Code::kMaxIterations;
       break;
     }
-    const double f_scaled = f_ / objective_scale_;
+    const double objective = f_ / objective_scale_;
     const bool objective_progress =
-        f_scaled < progress_objective - kStallObjective * std::max(1.0, std::abs(progress_objective));
+        objective <
+        progress_objective - kStallObjective * std::max(1.0, std::abs(progress_objective));
     if (error < kStallProgress * progress_error || objective_progress) {
       progress_error = std::min(progress_error, error);
-      progress_objective = f_scaled;
+      progress_objective = objective;
       progress_iteration = iteration;
     } else if (iteration - progress_iteration >= o_.stall_iterations) {
       code = Code::kStalled;
