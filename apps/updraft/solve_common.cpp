@@ -406,18 +406,29 @@ bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult&
 }
 
 // A warm start never ends below its guess file: if the guess is a feasible cycle on the exact model
-// with a higher gain than the (usable) result, the result becomes the guess.
+// with a higher gain than the result, or the result is not a usable feasible cycle, the result
+// becomes the guess. A solve that ended unusable after it ran (INFEASIBLE, a backend or evaluation
+// error) then reports STALLED: it made no usable progress from a usable point. Invalid options or
+// problems are reported as they are.
 void keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
                           ClosedCycleSolveResult& result) {
-  if (!is_usable(result.solve.status)) return;
+  const SolverStatus status = result.solve.status;
+  if (status == SolverStatus::kInvalidOptions || status == SolverStatus::kInvalidProblem) return;
   const CycleAnalysis g = analyze_cycle(ocp, run.problem.controls, run.problem.steps,
                                         run.problem.guess);  // on the exact model
   if (!g.feasible) return;
-  if (result.cycle.feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return;
+  const bool result_feasible = is_usable(status) && result.cycle.feasible;
+  if (result_feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return;
   result.solve.solution = run.problem.guess;
   result.solve.objective = cycle_objective(ocp, g);
   result.cycle = g;
-  result.solve.message += " (kept the --guess cycle: better than the solve's result)";
+  if (is_usable(status)) {
+    result.solve.message += " (kept the --guess cycle: better than the solve's result)";
+  } else {
+    result.solve.status = SolverStatus::kStalled;
+    result.solve.message += " (kept the --guess cycle: the solve ended " +
+                            std::string(to_string(status)) + ")";
+  }
 }
 
 }  // namespace

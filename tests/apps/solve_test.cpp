@@ -272,6 +272,47 @@ TEST(SolveCommand, GuessFileWarmStartKeepsTheCycle) {
   EXPECT_EQ(m["start_outcomes"][1]["guess"], "random");
 }
 
+// A --guess start never ends below a feasible guess, even when the solve itself ends unusable:
+// from this point (SLSQP on S2 stopped after 0.8 s, a feasible 30.98 m cycle) the sparse SQP
+// measured on an AVX-512 build ended INFEASIBLE at 24.4 m (LINE_SEARCH_FAILED). The result is
+// then the guess, reported STALLED (usable), with exit code 0.
+TEST(SolveCommand, GuessFileIsKeptWhenTheSolveEndsUnusable) {
+  ScratchDir dir("solve");
+  const std::vector<double> guess = {
+      1.4326896004623822e-13, 10.781367498578389, -0.097161890592516, -0.11927900734912786,
+      0.031957106694957514, -0.06790544026226833, 0.02503977566793466, -0.22630096364191066,
+      0.09910974115399715, -0.7853981633971493, 0.04766233418248292, 0.13344535794518783,
+      -0.01473851078508526, 0.11928035353795127, 1.8839385052262307, 0.20980392984959378,
+      1.1486370911589228, -0.4356553225816225, 0.6806774353277139, 0.568226668895613,
+      -0.2585926487634848, -0.04596582633161862, -2.268928027592614, 0.024878347710275656,
+      -1.1516309821483195, -0.2024299369334149, -0.7660988502244618, -0.7853981633973912,
+      -0.13135691637411392, 0.6743010499917018, -0.20336447360451199, 0.7292728696132876,
+      0.20360655528128918, -0.155279611885885, 1.1999999999999906, -0.4999999999999295,
+      1.1999999999999853, 0.2951692619588026, 0.8672854903340598, -0.06014716306072408,
+      0.88054094524174, -0.10973204357152126, 0.6730403447899111, 0.4999999999999607,
+      0.15869040289137545, -0.4999999999999806, 0.7329848704399291, -0.4999999999999266,
+      0.6113871906770959, 0.49999999999990674, 0.18071400975399096, 0.43722691057093527,
+      0.6363436201476139, 0.4999999999999664, 19.999999999999993};
+  const ScenarioProblem p = build_problem(load_scenario("S2"));
+  const auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  ASSERT_TRUE(ocp);
+  ASSERT_EQ(static_cast<Eigen::Index>(guess.size()), p.guess.size());
+  const Vector v = Eigen::Map<const Vector>(guess.data(), static_cast<Eigen::Index>(guess.size()));
+  const CycleAnalysis g = analyze_cycle(*ocp, p.controls, p.steps, v);
+  ASSERT_TRUE(g.feasible) << g.summary();
+  std::ofstream(dir.path() / "guess.json")
+      << nlohmann::json{{"scenario", "S2"}, {"solution", guess}}.dump();
+  const RunResult r = run_updraft(
+      {"solve", "S2", "--solver", "sqp", "--guess", (dir.path() / "guess.json").string(), "--out",
+       "out"},
+      dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "out" / "result.json"));
+  EXPECT_TRUE(j["usable"].get<bool>()) << j["message"];
+  EXPECT_TRUE(j["feasible"].get<bool>()) << j["message"];
+  EXPECT_GE(j["altitude_gain_m"].get<double>(), g.altitude_gain_m - 1e-9) << j["message"];
+}
+
 // A bad guess file: one line naming the file and what is wrong, exit 2, nothing written.
 TEST(SolveCommand, BadGuessFileExitsTwoNamingTheFile) {
   ScratchDir dir("solve");
