@@ -710,8 +710,9 @@ SolverResult SparseSqpRun::run() {
     }
     const double objective = f_ / objective_scale_;
     const bool objective_progress =
+        std::isfinite(progress_objective) &&
         objective <
-        progress_objective - kStallObjective * std::max(1.0, std::abs(progress_objective));
+            progress_objective - kStallObjective * std::max(1.0, std::abs(progress_objective));
     if (error < kStallProgress * progress_error || objective_progress) {
       progress_error = std::min(progress_error, error);
       progress_objective = objective;
