@@ -134,10 +134,11 @@ BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& r
 nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<BenchRun>& runs,
                                   const BenchSummary& summary) {
   nlohmann::ordered_json j;
-  j["config"] = {
-      {"scenarios", config.scenarios}, {"solvers", config.solvers}, {"seeds", config.seeds},
-      {"guess", config.guess},         {"budget", config.budget},   {"threads", config.threads},
-      {"starts", config.starts},       {"hops", config.hops},       {"hop_size", config.hop_size}};
+  j["config"] = {{"scenarios", config.scenarios}, {"solvers", config.solvers},
+                 {"seeds", config.seeds},         {"guess", config.guess},
+                 {"budget", config.budget},       {"threads", config.threads},
+                 {"starts", config.starts},       {"hops", config.hops},
+                 {"hop_size", config.hop_size},   {"fast_budget_hops", config.fast_budget_hops}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -223,7 +224,11 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
       "2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), on other hardware and with other "
       "budgets.\n",
       scen, solv, config.seeds, config.guess,
-      config.budget == "fast" ? "fast (compositions; the other solvers default)" : config.budget,
+      config.budget != "fast" ? config.budget
+      : config.fast_budget_hops > 0
+          ? fmt::format("fast (compositions, with {} basin hops; the other solvers default)",
+                        config.fast_budget_hops)
+          : std::string("fast (compositions; the other solvers default)"),
       config.threads, config.starts,
       config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after {} "
                                     "hops without improvement, hop size {}",

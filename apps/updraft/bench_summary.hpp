@@ -81,8 +81,9 @@ struct BenchConfig {
   std::string budget;
   int threads = 1;
   int starts = 1;
-  int hops = 0;  // basin hops of the NLP solvers and compositions (0 = off)
+  int hops = 0;  // --hops: basin hops of the NLP solvers and compositions (0 = off)
   double hop_size = 0.01;
+  int fast_budget_hops = 0;  // without --hops, the hops --budget fast gives the compositions
 };
 
 struct BenchSummary {

@@ -40,8 +40,9 @@ int bench(const BenchFlags& f) {
   for (const std::string& s : config.solvers) check_solver_name(s, "--solvers");
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
   const SolveSettings base = f.shared.settings();
-  if (base.hops > 0 && std::none_of(config.solvers.begin(), config.solvers.end(),
-                                    [](const std::string& s) { return takes_basin_hops(s); })) {
+  if (base.hops.value_or(0) > 0 &&
+      std::none_of(config.solvers.begin(), config.solvers.end(),
+                   [](const std::string& s) { return takes_basin_hops(s); })) {
     throw UsageError(
         "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
   }
@@ -57,7 +58,8 @@ int bench(const BenchFlags& f) {
   config.budget = to_string(base.budget);
   config.threads = base.threads;
   config.starts = base.starts;
-  config.hops = base.hops;
+  config.hops = base.hops.value_or(0);
+  if (base.budget == SolveBudget::kFast && !base.hops) config.fast_budget_hops = basin_hops(base);
   config.hop_size = base.hop_size;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;

@@ -97,8 +97,9 @@ void add_solve_command(CLI::App& app, Runner& run) {
       "'feasible' in result.json), 1 if the solver failed, 2 on bad input.\n"
       "--budget small runs every stage for a few iterations only (smoke tests; the cycle is "
       "poor). --budget fast (compositions only) cuts the global phase to 5 HS blocks at the first "
-      "penalty scale: on S1 hybrid+sqp then reaches the same cycle in under a third of the time, "
-      "on S2 no better cycles (docs/closed_cycle_solvers.md).");
+      "penalty scale, then runs the local solver with 2 basin hops (unless --hops says otherwise): "
+      "on S1 hybrid+sqp then reaches the same cycle in about two thirds of the time, on S2 no "
+      "better cycles (docs/closed_cycle_solvers.md).");
   auto f = std::make_shared<SolveFlags>();
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();

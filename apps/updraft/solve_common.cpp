@@ -226,6 +226,10 @@ std::string to_string(SolveBudget budget) {
   return "default";
 }
 
+int basin_hops(const SolveSettings& s) {
+  return s.hops.value_or(s.budget == SolveBudget::kFast ? kFastBudgetHops : 0);
+}
+
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
   if (s.threads < 0) {
@@ -236,7 +240,7 @@ void check_settings(const SolveSettings& s) {
     throw UsageError(
         fmt::format("--max-time must be a number of seconds > 0, got {}", s.max_time_s));
   }
-  if (s.hops < 0) throw UsageError(fmt::format("--hops must be >= 0, got {}", s.hops));
+  if (s.hops && *s.hops < 0) throw UsageError(fmt::format("--hops must be >= 0, got {}", *s.hops));
   if (!(s.hop_size > 0.0 && s.hop_size <= 1.0)) {
     throw UsageError(fmt::format("--hop-size must be in (0, 1], got {}", s.hop_size));
   }
@@ -253,10 +257,11 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "small (smoke tests) or fast (compositions only: a short global phase whose "
                  "cycle just starts the local solver)");
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
-  cmd.add_option("--hops", hops,
-                 "Basin hopping after the NLP solve (NLP solvers and compositions such as "
-                 "hybrid+sqp): stop after N hops in a row that do not improve the cycle (default "
-                 "0 = off)");
+  hops_option = cmd.add_option(
+      "--hops", hops,
+      "Basin hopping after the NLP solve (NLP solvers and compositions such as hybrid+sqp): stop "
+      "after N hops in a row that do not improve the cycle (default 0 = off; 2 with --budget "
+      "fast)");
   cmd.add_option("--hop-size", hop_size,
                  "Basin-hop perturbation as a fraction of each variable's bound width (default "
                  "0.01)");
@@ -275,7 +280,7 @@ SolveSettings SharedSolveFlags::settings() const {
   s.threads = threads;
   s.starts = starts;
   s.max_time_s = max_time_s;
-  s.hops = hops;
+  if (hops_option != nullptr && hops_option->count() > 0) s.hops = hops;
   s.hop_size = hop_size;
   check_settings(s);
   return s;
@@ -381,7 +386,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.transcription = backends::cycle_transcription_for(nlp_name);
   options.seed = s.seed;
   options.guess = s.guess;
-  options.basin_hops = s.hops;
+  options.basin_hops = basin_hops(s);
   options.hop_size = s.hop_size;
   options.max_wall_time_s = s.max_time_s;
   options.callback = callback;
@@ -449,7 +454,7 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   if (takes_basin_hops(settings.solver)) {  // an NLP backend or a composition
     run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
-  if (settings.hops > 0 && !takes_basin_hops(settings.solver)) {
+  if (settings.hops.value_or(0) > 0 && !takes_basin_hops(settings.solver)) {
     throw UsageError(fmt::format("--hops applies to NLP solvers and compositions, not to '{}'",
                                  settings.solver));
   }
@@ -546,7 +551,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   if (!run.transcription.empty()) j["transcription"] = run.transcription;
   j["starts"] = settings.starts;
   if (takes_basin_hops(settings.solver)) {
-    j["hops"] = settings.hops;
+    j["hops"] = basin_hops(settings);
     j["hop_size"] = settings.hop_size;
   }
   j["best_start"] = run.best_start + 1;

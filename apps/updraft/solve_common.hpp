@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,10 +44,20 @@ struct SolveSettings {
   int starts = 1;
   // Basin hopping of the NLP pipeline (ClosedCycleNlpOptions::basin_hops / hop_size): for NLP
   // backends and the local half of a composition ("hybrid+sqp"); box solvers take none (>= 0,
-  // (0, 1]).
-  int hops = 0;
+  // (0, 1]). Unset: the budget's (basin_hops()).
+  std::optional<int> hops;
   double hop_size = 0.01;
 };
+
+// Basin hops of --budget fast when --hops is not given. The fast global phase stops far from
+// convergence, and which neighbouring optimum the local solver then reaches depends on rounding
+// (on S1: 20.42, 20.35, 20.07 or 19.22 m by the CPU's vector width or the number of HS blocks);
+// two hops in a row without improvement reached 20.4227 m from every one of ten such starts
+// (docs/closed_cycle_solvers.md, session 11).
+inline constexpr int kFastBudgetHops = 2;
+
+// The basin hops a run takes: --hops if given, else kFastBudgetHops under --budget fast, else 0.
+int basin_hops(const SolveSettings& s);
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random or the path of a
 // result.json), --budget, --threads, --starts, --max-time.
@@ -58,6 +69,7 @@ struct SharedSolveFlags {
   double max_time_s = std::numeric_limits<double>::infinity();
   int hops = 0;
   double hop_size = 0.01;
+  const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
   // Registers the seven options on `cmd`; `starts_help` describes --starts for that command.
   void add_to(CLI::App& cmd, const std::string& starts_help);

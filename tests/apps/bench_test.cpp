@@ -176,6 +176,8 @@ TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
   EXPECT_EQ(j["config"]["budget"], "fast");
+  EXPECT_EQ(j["config"]["hops"], 0);  // no --hops: the compositions take the budget's own
+  EXPECT_EQ(j["config"]["fast_budget_hops"], 2);
   ASSERT_EQ(j["runs"].size(), 2u);
   for (const auto& run : j["runs"]) {
     ASSERT_TRUE(run["feasible"].get<bool>()) << run.dump();
@@ -186,8 +188,9 @@ TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
       EXPECT_GE(gain, 19.5);  // the floor of SqpSolvesBothPeriodicCycles
     }
   }
-  EXPECT_NE(read_text(dir.path() / "b" / "bench.md").find("fast (compositions; the other solvers "
-                                                         "default) budget"),
+  EXPECT_NE(read_text(dir.path() / "b" / "bench.md")
+                .find("fast (compositions, with 2 basin hops; "
+                      "the other solvers default) budget"),
             std::string::npos);
 }
 

@@ -182,7 +182,9 @@ TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
 }
 
 // --budget fast: the global phase is one short HS stage (no continuation, exact stage or
-// rescue); the SQP then reaches S1's best known cycle (docs/best_cycles.md, 20.4227 m) from it.
+// rescue); the SQP and its two basin hops then reach S1's best known cycle (docs/best_cycles.md,
+// 20.4227 m) from it. Without the hops the SQP alone ends at 20.07 m on AVX2 machines (20.42 m
+// on AVX-512 ones): which neighbouring optimum it reaches depends on rounding.
 TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   ScratchDir dir("solve");
   const RunResult r = run_updraft(
@@ -190,6 +192,7 @@ TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
   EXPECT_EQ(j["budget"], "fast");
+  EXPECT_EQ(j["hops"], 2);  // the budget's basin hops, --hops not given
   EXPECT_TRUE(j["feasible"].get<bool>());
   EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 20.4227);
   std::vector<std::string> names;
@@ -199,6 +202,24 @@ TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   for (const std::string& n : names) {
     EXPECT_TRUE(n == "s1" || n.rfind("local:", 0) == 0) << "unexpected stage " << n;
   }
+}
+
+// An explicit --hops overrides the fast budget's two hops: with --hops 0 no hop stage runs.
+TEST(SolveCommand, ExplicitHopsOverrideTheFastBudgetsHops) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft(
+      {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast", "--hops", "0", "--out", "res"},
+      dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  EXPECT_EQ(j["hops"], 0);
+  bool local = false;
+  for (const auto& st : j["stages"]) {
+    const std::string name = st["name"];
+    EXPECT_EQ(name.find("hop"), std::string::npos) << "unexpected stage " << name;
+    local = local || name == "local:smooth";
+  }
+  EXPECT_TRUE(local) << j["stages"].dump();
 }
 
 // --starts 3: three starts (seeds 5, 6, 7; the first from the scenario's guess), each reported;
