@@ -332,14 +332,15 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
   }
   if (s.budget == SolveBudget::kFast) {
     // The global phase of a composition only finds the basin; the local NLP solver closes the
-    // cycle. So: 5 HS blocks, no polish, one penalty stage, no exact-model stage, closure repair
-    // or rescue.
+    // cycle. So: 5 HS blocks, no polish, one penalty stage, no exact-model stage or closure
+    // repair. The rescue stays: it runs only when that phase ends on an infeasible cycle, as from
+    // S2's random guesses (the tf = 2 s trap), where the SQP could not close the cycle
+    // (0 of 10 seeds feasible without it, 10 of 10 with it; docs/closed_cycle_solvers.md).
     o.hybrid.max_cycles = 5;
     o.hybrid.polish_max_iterations = 0;
     o.penalty_scales = {o.penalty_scales.front()};
     o.exact_polish_iterations = 0;
     o.restore_feasibility = false;
-    o.rescue_attempts = 0;
   }
   if (s.budget == SolveBudget::kSmall) {
     // Smoke-test budget: every stage runs, each for a few iterations only.

@@ -200,8 +200,28 @@ TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   ASSERT_FALSE(names.empty());
   EXPECT_EQ(names.front(), "s1");
   for (const std::string& n : names) {
-    EXPECT_TRUE(n == "s1" || n.rfind("local:", 0) == 0) << "unexpected stage " << n;
+    EXPECT_TRUE(n == "s1" || n == "rescue:s1" || n.rfind("local:", 0) == 0)
+        << "unexpected stage " << n;
   }
+}
+
+// --budget fast from a random S2 guess: the short global phase ends in the tf = 2 s trap, an
+// infeasible short cycle the SQP cannot close; the rescue (re-solve from the cycle stretched to
+// tf = 20 s) runs, and the composition ends feasible. Measured over seeds 1-10 on an AVX2
+// machine: 10 of 10 feasible, 26.8-28.8 m (0 of 10 feasible without the rescue).
+TEST(SolveCommand, FastBudgetRescuesTheShortCycleTrapFromARandomGuess) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft({"solve", "S2", "--solver", "hybrid+sqp", "--budget", "fast",
+                                   "--guess", "random", "--seed", "2", "--out", "res"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  EXPECT_TRUE(j["feasible"].get<bool>()) << j["message"];
+  EXPECT_GE(j["altitude_gain_m"].get<double>(), 20.0);
+  EXPECT_GT(j["tf_s"].get<double>(), 10.0);
+  bool rescued = false;
+  for (const auto& st : j["stages"]) rescued = rescued || st["name"] == "rescue:s1";
+  EXPECT_TRUE(rescued) << j["stages"].dump();
 }
 
 // An explicit --hops overrides the fast budget's two hops: with --hops 0 no hop stage runs.
