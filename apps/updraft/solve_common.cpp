@@ -255,7 +255,7 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--budget", budget,
                  "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer), "
                  "small (smoke tests) or fast (compositions only: a short global phase whose "
-                 "cycle just starts the local solver)");
+                 "cycle just starts the local solver, then 2 basin hops)");
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
   hops_option = cmd.add_option(
       "--hops", hops,
