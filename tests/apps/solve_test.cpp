@@ -181,10 +181,11 @@ TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
   EXPECT_TRUE(local) << j["stages"].dump();
 }
 
-// --budget fast: the global phase is one short HS stage (no continuation, exact stage or
-// rescue); the SQP and its two basin hops then reach S1's best known cycle (docs/best_cycles.md,
-// 20.4227 m) from it. Without the hops the SQP alone ends at 20.07 m on AVX2 machines (20.42 m
-// on AVX-512 ones): which neighbouring optimum it reaches depends on rounding.
+// --budget fast: the global phase is one short HS stage (no continuation or exact stage; the
+// rescue only if that stage ends infeasible); the SQP and its two basin hops then reach S1's best
+// known cycle (docs/best_cycles.md, 20.4227 m) from it. Without the hops the SQP alone ends
+// at 20.07 m on AVX2 machines (20.42 m on AVX-512 ones): which neighbouring optimum it reaches
+// depends on rounding.
 TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   ScratchDir dir("solve");
   const RunResult r = run_updraft(
