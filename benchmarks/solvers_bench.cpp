@@ -5,6 +5,9 @@
 //    threads; items/s = cost evaluations per second (compare with BM_RawSimulation's items/s for
 //    the overhead of the adapter, the counting wrapper and the swarm, and 1 vs 2 threads for the
 //    parallel speed-up);
+//  * BM_S1MultipleShootingDerivatives/threads: the constraint Jacobian and the Hessian of the
+//    Lagrangian of S1's multiple shooting (200 steps) through MultipleShootingNlp, what one sparse
+//    SQP iteration evaluates, on 1 and 2 threads (the values are the same bit for bit);
 //  * BM_HybridSolveS1 / BM_HybridSolveS2: one full solve_closed_cycle (hybrid, seed 1, the
 //    soaring_guess of glider_fixtures.hpp), wall time; counters report the gain (m) and feasibility.
 
@@ -12,6 +15,7 @@
 
 #include "problems/glider_fixtures.hpp"
 #include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/solvers/nlp_adapters.hpp"
 #include "updraft/solvers/pso.hpp"
 #include "updraft/solvers/shooting_problem.hpp"
 
@@ -61,6 +65,26 @@ void BM_AdapterGradient(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_AdapterGradient)->Unit(benchmark::kMicrosecond);
+
+void BM_S1MultipleShootingDerivatives(benchmark::State& state) {
+  const auto ocp = make_cycle_ocp(false, 0.1);
+  const MultipleShooting ms(ocp, cycle_controls(false), 200);
+  const SingleShooting ss(ocp, cycle_controls(false), 200);
+  const Vector z = ms.from_single_shooting(ss, soaring_guess(ss, false));
+  const Vector lambda = Vector::Constant(ms.num_constraints(), 0.1);
+  const MultipleShootingNlp nlp(ms, static_cast<int>(state.range(0)));
+  Vector jac(ms.jacobian_rows().size()), hess(ms.hessian_rows().size());
+  for (auto _ : state) {
+    nlp.jacobian_values(z, jac);
+    nlp.hessian_values(z, 1.0, lambda, hess);
+    benchmark::DoNotOptimize(hess.data());
+  }
+}
+BENCHMARK(BM_S1MultipleShootingDerivatives)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 void BM_PsoS1(benchmark::State& state) {
   const auto& p = s1();

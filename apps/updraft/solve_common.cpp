@@ -251,7 +251,10 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "Starting point: default (the scenario's), random, or FILE: the result.json of an "
                  "earlier solve of this scenario (its \"solution\" vector)");
   cmd.add_option("--starts", starts, starts_help);
-  cmd.add_option("--threads", threads, "PSO evaluation threads (0 = all cores; default 1)");
+  cmd.add_option("--threads", threads,
+                 "Evaluation threads of the PSO particles and of the multiple-shooting "
+                 "derivatives (sqp, ipopt); 0 = all cores; results do not depend on it "
+                 "(default 1)");
   cmd.add_option("--budget", budget,
                  "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer), "
                  "small (smoke tests) or fast (compositions only: a short global phase whose "
@@ -390,6 +393,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.basin_hops = basin_hops(s);
   options.hop_size = s.hop_size;
   options.max_wall_time_s = s.max_time_s;
+  options.num_threads = s.threads;
   options.callback = callback;
   if (composed) {
     ClosedCycleSolveOptions global = make_solve_options(s);

@@ -183,7 +183,14 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
         jac_cols_.push_back(c);
       }
 
-  for (const Block& b : step_blocks_) add_block_structure(b);
+  step_jacobian_offset_.assign(1, 0);
+  step_hessian_offset_.assign(1, 0);
+  for (const Block& b : step_blocks_) {
+    add_block_structure(b);
+    step_jacobian_offset_.push_back(step_jacobian_offset_.back() +
+                                    nx_ * (static_cast<int>(b.cols.size()) + 1));
+    step_hessian_offset_.push_back(static_cast<int>(hess_rows_.size()));
+  }
   add_block_structure(boundary_block_);
   for (const Block& b : path_blocks_) add_block_structure(b);
 }
@@ -295,7 +302,6 @@ Trajectory MultipleShooting::trajectory(const ConstVectorRef& z) const {
 
 double MultipleShooting::objective(const ConstVectorRef& z, Workspace& ws) const {
   unpack(z, ws);
-  const BoundaryLayout bl(ocp_->dimensions());
   double value = 0.0;
   if (ocp_->has_running_cost()) {
     Vector xn(nx_);
@@ -306,6 +312,12 @@ double MultipleShooting::objective(const ConstVectorRef& z, Workspace& ws) const
       value += q;
     }
   }
+  fill_boundary_point(z, ws);
+  return value + ocp_->boundary_cost(ws.zb);
+}
+
+void MultipleShooting::fill_boundary_point(const ConstVectorRef& z, Workspace& ws) const {
+  const BoundaryLayout bl(ocp_->dimensions());
   const double n = steps_;
   ws.zb.segment(bl.x0, nx_) = z.head(nx_);
   ws.zb.segment(bl.xf, nx_) = z.segment(steps_ * nx_, nx_);
@@ -315,7 +327,6 @@ double MultipleShooting::objective(const ConstVectorRef& z, Workspace& ws) const
   ws.zb.segment(bl.uf, nu_) = ws.uc;
   ws.zb.segment(bl.p, np_) = ws.p;
   ws.zb(bl.tf) = ws.tf;
-  return value + ocp_->boundary_cost(ws.zb);
 }
 
 double MultipleShooting::objective_gradient(const ConstVectorRef& z, VectorRef gradient,
@@ -368,11 +379,26 @@ void MultipleShooting::constraints(const ConstVectorRef& z, VectorRef g, Workspa
   }
 }
 
+void MultipleShooting::check_step_range(int step_begin, int step_end) const {
+  if (step_begin < 0 || step_end < step_begin || step_end > steps_)
+    throw std::invalid_argument("MultipleShooting: step range [" + std::to_string(step_begin) +
+                                ", " + std::to_string(step_end) + ") is not within [0, " +
+                                std::to_string(steps_) + "]");
+}
+
 void MultipleShooting::jacobian_values(const ConstVectorRef& z, VectorRef values,
                                        Workspace& ws) const {
-  objective(z, ws);
-  int cursor = 0;
-  for (int k = 0; k < steps_; ++k) {
+  step_jacobian_values(z, 0, steps_, values, ws);
+  rest_jacobian_values(z, values, ws);
+}
+
+void MultipleShooting::step_jacobian_values(const ConstVectorRef& z, int step_begin,
+                                            int step_end, VectorRef values,
+                                            Workspace& ws) const {
+  check_step_range(step_begin, step_end);
+  unpack(z, ws);
+  int cursor = step_jacobian_offset_[step_begin];
+  for (int k = step_begin; k < step_end; ++k) {
     const Block& b = step_blocks_[k];
     stage_controls(k, ws);
     rk4_.step_jacobian(k, ws.tf, z.segment(k * nx_, nx_), ws.ua, ws.ub, ws.uc, ws.p, ws.step,
@@ -384,6 +410,13 @@ void MultipleShooting::jacobian_values(const ConstVectorRef& z, VectorRef values
       values(cursor++) = -1.0;
     }
   }
+}
+
+void MultipleShooting::rest_jacobian_values(const ConstVectorRef& z, VectorRef values,
+                                            Workspace& ws) const {
+  unpack(z, ws);
+  fill_boundary_point(z, ws);
+  int cursor = step_jacobian_offset_.back();
   if (nb_ > 0) {
     Vector bv(nb_);
     ws.jb.resize(nb_, ws.zb.size());
@@ -431,12 +464,23 @@ void MultipleShooting::add_block_hessian(const Block& block, const Matrix& hin, 
 void MultipleShooting::hessian_values(const ConstVectorRef& z, double sigma,
                                       const ConstVectorRef& lambda, VectorRef values,
                                       Workspace& ws) const {
-  objective(z, ws);
+  step_hessian_values(z, sigma, lambda, 0, steps_, values, ws);
+  rest_hessian_values(z, sigma, lambda, values, ws);
+}
+
+void MultipleShooting::step_hessian_values(const ConstVectorRef& z, double sigma,
+                                           const ConstVectorRef& lambda, int step_begin,
+                                           int step_end, VectorRef values,
+                                           Workspace& ws) const {
+  check_step_range(step_begin, step_end);
+  unpack(z, ws);
   const StepLayout& sl = rk4_.layout();
-  int cursor = 0;
-  Matrix hw(sl.size, sl.size);
-  Vector gw(sl.size);
-  for (int k = 0; k < steps_; ++k) {
+  int cursor = step_hessian_offset_[step_begin];
+  ws.hin.resize(sl.size, sl.size);
+  ws.gin.resize(sl.size);
+  Matrix& hw = ws.hin;
+  Vector& gw = ws.gin;
+  for (int k = step_begin; k < step_end; ++k) {
     stage_controls(k, ws);
     const auto xk = z.segment(k * nx_, nx_);
     ws.lambda_x = lambda.segment(k * nx_, nx_);
@@ -447,6 +491,14 @@ void MultipleShooting::hessian_values(const ConstVectorRef& z, double sigma,
     if (lq != 0.0) gw += lq * ws.step.jacobian.row(nx_).transpose();
     add_block_hessian(step_blocks_[k], hw, gw, ws, values, cursor);
   }
+}
+
+void MultipleShooting::rest_hessian_values(const ConstVectorRef& z, double sigma,
+                                           const ConstVectorRef& lambda, VectorRef values,
+                                           Workspace& ws) const {
+  unpack(z, ws);
+  fill_boundary_point(z, ws);
+  int cursor = step_hessian_offset_.back();
   {
     const int nzb = static_cast<int>(ws.zb.size());
     Matrix hb(nzb, nzb), htmp(nzb, nzb);

@@ -55,6 +55,7 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.hop_min_gain_m", "finite and >= 0", hop_min_gain_m);
   require(!std::isnan(max_wall_time_s) && max_wall_time_s > 0.0,
           "ClosedCycleNlpOptions.max_wall_time_s", "> 0", max_wall_time_s);
+  require(num_threads >= 0, "ClosedCycleNlpOptions.num_threads", ">= 0", num_threads);
   tolerances.validate();
 }
 
@@ -76,7 +77,7 @@ SolverResult solve_stage(const ClosedCycleOcp& ocp, const ControlParameterizatio
     node_info.state_bounds.upper(kV) -= o.node_airspeed_margin_mps;
     auto node_ocp = std::make_shared<ClosedCycleOcp>(model_ocp->model(), node_info);
     const MultipleShooting ms(node_ocp, controls, steps);
-    const MultipleShootingNlp nlp(ms);
+    const MultipleShootingNlp nlp(ms, o.num_threads);
     SolverResult r = solver.solve(nlp, ms.from_single_shooting(shooting, start));
     if (r.solution.size() == ms.num_variables()) {
       r.solution = ms.to_single_shooting(shooting, r.solution);

@@ -2,11 +2,25 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
+
+#include "internal.hpp"
 
 namespace updraft {
 
-MultipleShootingNlp::MultipleShootingNlp(const MultipleShooting& ms)
-    : ms_(ms), ws_(ms.make_workspace()) {}
+MultipleShootingNlp::MultipleShootingNlp(const MultipleShooting& ms, int num_threads)
+    : ms_(ms), ws_(ms.make_workspace()) {
+  if (num_threads < 0)
+    throw std::invalid_argument("MultipleShootingNlp: num_threads must be >= 0, got " +
+                                std::to_string(num_threads));
+  const int threads = internal::resolve_threads(num_threads, ms.steps());
+  if (threads > 1) {
+    pool_ = std::make_unique<internal::ParallelFor>(threads);
+    for (int i = 0; i < threads; ++i) step_ws_.push_back(ms.make_workspace());
+  }
+}
+
+MultipleShootingNlp::~MultipleShootingNlp() = default;
 
 double MultipleShootingNlp::objective(const ConstVectorRef& x) const {
   return ms_.objective(x, ws_);
@@ -21,12 +35,30 @@ void MultipleShootingNlp::constraints(const ConstVectorRef& x, VectorRef g) cons
 }
 
 void MultipleShootingNlp::jacobian_values(const ConstVectorRef& x, VectorRef values) const {
-  ms_.jacobian_values(x, values, ws_);
+  if (!pool_) {
+    ms_.jacobian_values(x, values, ws_);
+    return;
+  }
+  const int chunks = num_threads(), steps = ms_.steps();
+  pool_->run(chunks, [&](int c) {
+    ms_.step_jacobian_values(x, c * steps / chunks, (c + 1) * steps / chunks, values,
+                             step_ws_[c]);
+  });
+  ms_.rest_jacobian_values(x, values, ws_);
 }
 
 void MultipleShootingNlp::hessian_values(const ConstVectorRef& x, double sigma,
                                          const ConstVectorRef& lambda, VectorRef values) const {
-  ms_.hessian_values(x, sigma, lambda, values, ws_);
+  if (!pool_) {
+    ms_.hessian_values(x, sigma, lambda, values, ws_);
+    return;
+  }
+  const int chunks = num_threads(), steps = ms_.steps();
+  pool_->run(chunks, [&](int c) {
+    ms_.step_hessian_values(x, sigma, lambda, c * steps / chunks, (c + 1) * steps / chunks,
+                            values, step_ws_[c]);
+  });
+  ms_.rest_hessian_values(x, sigma, lambda, values, ws_);
 }
 
 SingleShootingNlp::SingleShootingNlp(const SingleShooting& ss) : ss_(ss), ws_(ss.make_workspace()) {

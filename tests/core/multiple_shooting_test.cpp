@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "core/derivative_check.hpp"
 #include "core/test_models.hpp"
 #include "updraft/core/multiple_shooting.hpp"
@@ -125,6 +127,39 @@ TEST(MultipleShooting, LagrangianHessianMatchesCentralDifferences) {
                      "Hessian of the Lagrangian");
   for (size_t i = 0; i < f.ms.hessian_rows().size(); ++i)
     ASSERT_GE(f.ms.hessian_rows()[i], f.ms.hessian_cols()[i]) << "lower triangle only";
+}
+
+// The values in parts (any split of the steps, each part with its own workspace, in any order)
+// are exactly the whole's: what MultipleShootingNlp relies on to spread them over threads.
+TEST(MultipleShooting, DerivativeValuesInPartsEqualTheWhole) {
+  Fixture f;
+  const Vector z = f.point();
+  Vector lambda(f.ms.num_constraints());
+  for (int i = 0; i < lambda.size(); ++i) lambda(i) = std::cos(0.7 * i + 0.2);
+  auto ws = f.ms.make_workspace();
+  const int nj = static_cast<int>(f.ms.jacobian_rows().size());
+  const int nh = static_cast<int>(f.ms.hessian_rows().size());
+  Vector jac(nj), hess(nh);
+  f.ms.jacobian_values(z, jac, ws);
+  f.ms.hessian_values(z, 0.8, lambda, hess, ws);
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Vector jac_parts = Vector::Constant(nj, nan), hess_parts = Vector::Constant(nh, nan);
+  const int splits[][2] = {{3, 7}, {3, 3}, {0, 3}};  // out of order, one empty
+  for (const auto& range : splits) {
+    auto part_ws = f.ms.make_workspace();
+    f.ms.step_jacobian_values(z, range[0], range[1], jac_parts, part_ws);
+    f.ms.step_hessian_values(z, 0.8, lambda, range[0], range[1], hess_parts, part_ws);
+  }
+  auto rest_ws = f.ms.make_workspace();
+  f.ms.rest_jacobian_values(z, jac_parts, rest_ws);
+  f.ms.rest_hessian_values(z, 0.8, lambda, hess_parts, rest_ws);
+  EXPECT_TRUE((jac_parts.array() == jac.array()).all()) << "every Jacobian entry, bit for bit";
+  EXPECT_TRUE((hess_parts.array() == hess.array()).all()) << "every Hessian entry, bit for bit";
+
+  EXPECT_THROW(f.ms.step_jacobian_values(z, 2, 8, jac_parts, ws), std::invalid_argument);
+  EXPECT_THROW(f.ms.step_hessian_values(z, 0.8, lambda, 4, 3, hess_parts, ws),
+               std::invalid_argument);
 }
 
 }  // namespace

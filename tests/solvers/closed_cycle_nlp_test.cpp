@@ -10,6 +10,8 @@
 #include "problems/glider_fixtures.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
+#include "updraft/solvers/nlp_adapters.hpp"
+#include "updraft/sqp/sparse_sqp.hpp"
 
 namespace updraft {
 namespace {
@@ -65,8 +67,59 @@ TEST(SolveClosedCycleNlp, IpoptOnMultipleShootingReturnsAShootingVector) {
   EXPECT_EQ(again.feasible, r.cycle.feasible);
 }
 
+// The multiple-shooting derivatives on two threads are the one-thread values bit for bit, so
+// the SQP's S1 solve from the soaring circle (stage 1 cut at 15 iterations) is identical too.
+TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  const MultipleShooting ms(ocp, controls, kSteps);
+  const Vector z = ms.from_single_shooting(ss, soaring_guess(ss, false));
+  const MultipleShootingNlp one(ms), two(ms, 2);
+  EXPECT_EQ(one.num_threads(), 1);
+  EXPECT_EQ(two.num_threads(), 2);
+  Vector lambda(ms.num_constraints());
+  for (int i = 0; i < lambda.size(); ++i) lambda(i) = std::sin(0.3 * i + 0.1);
+  Vector j1(ms.jacobian_rows().size()), j2(j1.size());
+  Vector h1(ms.hessian_rows().size()), h2(h1.size());
+  one.jacobian_values(z, j1);
+  two.jacobian_values(z, j2);
+  one.hessian_values(z, 1.0, lambda, h1);
+  two.hessian_values(z, 1.0, lambda, h2);
+  EXPECT_TRUE((j1.array() == j2.array()).all());
+  EXPECT_TRUE((h1.array() == h2.array()).all());
+  EXPECT_THROW(MultipleShootingNlp(ms, -1), std::invalid_argument);
+
+  ClosedCycleSolveResult results[2];
+  for (int threads : {1, 2}) {
+    sqp::SparseSqpOptions so;
+    so.max_iterations = 15;
+    sqp::SparseSqpSolver solver(so);
+    ClosedCycleNlpOptions o;
+    o.exact_resolve = false;
+    o.num_threads = threads;
+    results[threads - 1] =
+        solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), solver, o);
+  }
+  ASSERT_EQ(results[0].solve.solution.size(), ss.num_variables()) << results[0].solve.message;
+  EXPECT_GE(results[0].solve.iterations, 15) << results[0].solve.message;
+  EXPECT_EQ(results[0].solve.iterations, results[1].solve.iterations);
+  EXPECT_EQ(results[0].solve.message, results[1].solve.message);
+  EXPECT_TRUE((results[0].solve.solution.array() == results[1].solve.solution.array()).all());
+  EXPECT_EQ(results[0].cycle.altitude_gain_m, results[1].cycle.altitude_gain_m);
+}
+
 TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   ClosedCycleNlpOptions o;
+  o.num_threads = -1;
+  try {
+    o.validate();
+    FAIL() << "negative num_threads accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("ClosedCycleNlpOptions.num_threads"), std::string::npos)
+        << e.what();
+  }
+  o.num_threads = 1;
   o.smoothing_m = -1.0;
   try {
     o.validate();

@@ -102,13 +102,29 @@ class MultipleShooting {
   void hessian_values(const ConstVectorRef& z, double sigma, const ConstVectorRef& lambda,
                       VectorRef values, Workspace& ws) const;
 
+  // The same values in parts, for evaluation on several threads: the entries of the RK4 steps
+  // [step_begin, step_end) (0 <= step_begin <= step_end <= steps()), then those of the boundary
+  // and path rows (the rest). Each part writes only its own entries of `values` (of full size),
+  // so parts may run concurrently, each with its own workspace; together they give exactly what
+  // jacobian_values / hessian_values give, whatever the split.
+  void step_jacobian_values(const ConstVectorRef& z, int step_begin, int step_end,
+                            VectorRef values, Workspace& ws) const;
+  void rest_jacobian_values(const ConstVectorRef& z, VectorRef values, Workspace& ws) const;
+  void step_hessian_values(const ConstVectorRef& z, double sigma, const ConstVectorRef& lambda,
+                           int step_begin, int step_end, VectorRef values, Workspace& ws) const;
+  void rest_hessian_values(const ConstVectorRef& z, double sigma, const ConstVectorRef& lambda,
+                           VectorRef values, Workspace& ws) const;
+
  private:
   void unpack(const ConstVectorRef& z, Workspace& ws) const;
   void stage_controls(int k, Workspace& ws) const;
+  // ws.zb from z (after unpack()).
+  void fill_boundary_point(const ConstVectorRef& z, Workspace& ws) const;
   void fill_jin(const Block& block, const Workspace& ws, Matrix& jin) const;
   void add_block_hessian(const Block& block, const Matrix& hin, const Vector& gin,
                          Workspace& ws, VectorRef values, int& cursor) const;
   void add_block_structure(const Block& block);
+  void check_step_range(int step_begin, int step_end) const;
 
   std::shared_ptr<const Ocp> ocp_;
   ControlParameterization controls_;
@@ -123,6 +139,9 @@ class MultipleShooting {
   Block boundary_block_;
   std::vector<Block> path_blocks_;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
+  // Where step k's entries start in the Jacobian and Hessian values (steps_ + 1 entries each;
+  // the last is where the boundary block's start).
+  std::vector<int> step_jacobian_offset_, step_hessian_offset_;
 };
 
 }  // namespace updraft

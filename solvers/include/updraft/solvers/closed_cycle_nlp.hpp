@@ -80,6 +80,9 @@ struct ClosedCycleNlpOptions {
   double hop_size = 0.01;
   double hop_min_gain_m = 1e-4;
   double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
+  // Multiple shooting only: threads for the Jacobian and Hessian values (MultipleShootingNlp),
+  // >= 0 (0 = hardware); results do not depend on it.
+  int num_threads = 1;
   ProgressCallback callback;  // receives every stage's records, phases prefixed by the stage
 
   // Throws std::invalid_argument naming the field and value.

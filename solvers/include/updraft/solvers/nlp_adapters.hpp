@@ -1,8 +1,9 @@
 #pragma once
 // NlpProblem views of the OCP transcriptions. Adapters only forward; the transcription must
-// outlive the adapter. Each adapter keeps one mutable workspace, so it is evaluated from one
+// outlive the adapter. Each adapter keeps mutable workspaces, so it is evaluated from one
 // thread at a time (as NlpSolver does).
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,13 +13,27 @@
 
 namespace updraft {
 
+namespace internal {
+class ParallelFor;
+}
+
 // Multiple shooting: x = z (node states, control parameters, p, tf), g = [defects, boundary,
 // path] with their bounds, the sparse constraint Jacobian and the exact Hessian of the Lagrangian
 // (lower triangle, duplicates summed) from MultipleShooting. The state path box is a variable
 // bound on every node state.
+//
+// With num_threads > 1 (0 = the hardware's), the Jacobian and Hessian values of the RK4 steps
+// are computed on that many threads (the caller's included), each on a contiguous range of
+// steps with its own workspace. Every entry is computed exactly as on one thread, so the
+// values, and every solve, do not depend on the number of threads.
 class MultipleShootingNlp : public NlpProblem {
  public:
-  explicit MultipleShootingNlp(const MultipleShooting& ms);
+  explicit MultipleShootingNlp(const MultipleShooting& ms, int num_threads = 1);
+  ~MultipleShootingNlp() override;
+  MultipleShootingNlp(const MultipleShootingNlp&) = delete;
+  MultipleShootingNlp& operator=(const MultipleShootingNlp&) = delete;
+
+  int num_threads() const { return pool_ ? static_cast<int>(step_ws_.size()) : 1; }
 
   int num_variables() const override { return ms_.num_variables(); }
   int num_constraints() const override { return ms_.num_constraints(); }
@@ -40,6 +55,8 @@ class MultipleShootingNlp : public NlpProblem {
  private:
   const MultipleShooting& ms_;
   mutable MultipleShooting::Workspace ws_;
+  mutable std::vector<MultipleShooting::Workspace> step_ws_;  // one per thread
+  std::unique_ptr<internal::ParallelFor> pool_;               // null on one thread
 };
 
 // Single shooting: x = v (free initial states, control parameters, free p, free tf) with the
