@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <utility>
 
 #include "problems/glider_fixtures.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
@@ -111,22 +113,19 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
 
 TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   ClosedCycleNlpOptions o;
-  o.num_threads = -1;
-  try {
-    o.validate();
-    FAIL() << "negative num_threads accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("ClosedCycleNlpOptions.num_threads"), std::string::npos)
-        << e.what();
-  }
-  o.num_threads = 1;
-  o.smoothing_m = -1.0;
-  try {
-    o.validate();
-    FAIL() << "negative smoothing accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("ClosedCycleNlpOptions.smoothing_m"), std::string::npos)
-        << e.what();
+  const std::pair<std::function<void()>, std::string> bad_fields[] = {
+      {[&o] { o.num_threads = -1; }, "ClosedCycleNlpOptions.num_threads"},
+      {[&o] { o.smoothing_m = -1.0; }, "ClosedCycleNlpOptions.smoothing_m"},
+  };
+  for (const auto& [make_bad, field] : bad_fields) {
+    o = ClosedCycleNlpOptions();
+    make_bad();
+    try {
+      o.validate();
+      ADD_FAILURE() << field << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
   }
   auto ocp = make_cycle_ocp(false);
   const auto controls = cycle_controls(false);
