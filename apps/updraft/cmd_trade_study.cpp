@@ -47,25 +47,28 @@ int trade_study(const TradeOptions& opt) {
     } else {
       const std::vector<MassTradeRow> rows = run_mass_trade(base);
       CsvWriter csv({"mass_kg", "wing_area_m2", "seed_final_pe", "seed_implied_altitude_m",
-                     "final_pe_j", "final_altitude_m", "final_specific_energy_m"});
+                     "final_pe_j", "pe_gain_j", "final_altitude_m", "final_specific_energy_m"});
       const double g = base.glider.gravity_mps2;
       md = fmt::format(
           "# Trade study: glider mass and wing area (layout of Table 1-6)\n\n"
           "Scenario `{}`: first thermal only, 120 s from the mission start (h = {:g} m); final PE "
-          "= m g h(120 s) in J with h from the ground datum. The seed's implied altitude is its "
-          "final PE / (m g). Specific energy = h + V^2 / (2 g) (m). Inertias scale with the mass, "
-          "the chord with the wing area at fixed span; the aerodynamic coefficients are kept.\n\n"
+          "= m g h(120 s) in J with h from the ground datum; PE gain = m g (h(120 s) - h(0)) in J, "
+          "as the seed's conclusions read its Final PE (\"decreased potential energy gain\"). The "
+          "seed's implied altitude is its final PE / (m g). Specific energy = h + V^2 / (2 g) (m). "
+          "Inertias scale with the mass, the chord with the wing area at fixed span; the "
+          "aerodynamic coefficients are kept.\n\n"
           "| Glider mass (kg) | Wing area (m^2) | Final PE, seed | Implied altitude, seed (m) | "
-          "Final PE, ours (J) | Final altitude, ours (m) | Final specific energy, ours (m) "
-          "|\n|---:|---:|---:|---:|---:|---:|---:|\n",
+          "Final PE, ours (J) | PE gain, ours (J) | Final altitude, ours (m) | Final specific "
+          "energy, ours (m) |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n",
           base.source, base.initial_state(sixdof::kH));
       for (const MassTradeRow& r : rows) {
         const double implied = r.seed_final_pe / (r.mass_kg * g);
-        csv.row({r.mass_kg, r.wing_area_m2, r.seed_final_pe, implied, r.final_pe_j,
+        csv.row({r.mass_kg, r.wing_area_m2, r.seed_final_pe, implied, r.final_pe_j, r.pe_gain_j,
                  r.final_altitude_m, r.final_specific_energy_m});
-        md += fmt::format("| {:.7g} | {:.4g} | {:g} | {:.1f} | {:.1f} | {:.2f} | {:.2f} |\n",
-                          r.mass_kg, r.wing_area_m2, r.seed_final_pe, implied, r.final_pe_j,
-                          r.final_altitude_m, r.final_specific_energy_m);
+        md += fmt::format(
+            "| {:.7g} | {:.4g} | {:g} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} |\n", r.mass_kg,
+            r.wing_area_m2, r.seed_final_pe, implied, r.final_pe_j, r.pe_gain_j,
+            r.final_altitude_m, r.final_specific_energy_m);
       }
       csv_text = csv.text();
     }

@@ -278,6 +278,8 @@ std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base) {
     const StaticSoarResult r = run_static_soar(sc, /*single_thermal=*/true);
     row.final_altitude_m = r.final_altitude_m;
     row.final_pe_j = row.mass_kg * sc.glider.gravity_mps2 * r.final_altitude_m;
+    row.pe_gain_j =
+        row.mass_kg * sc.glider.gravity_mps2 * (r.final_altitude_m - sc.initial_state(sixdof::kH));
     const double v = r.samples.back().airspeed_mps;
     row.final_specific_energy_m = r.final_altitude_m + v * v / (2.0 * sc.glider.gravity_mps2);
   }

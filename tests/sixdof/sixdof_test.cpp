@@ -589,7 +589,7 @@ TEST(StaticSoarCli, FiguresAreRenderedWithGnuplot) {
   }
 }
 
-TEST(StaticSoarCli, MassTradeStudyFinalAltitudeFallsWithMass) {
+TEST(StaticSoarCli, MassTradeStudyAltitudeAndEnergyGainFallWithMass) {
   apptest::ScratchDir dir("trade_mass");
   const apptest::RunResult r =
       apptest::run_updraft({"trade-study", "mass", "--out", "t"}, dir.path());
@@ -607,6 +607,20 @@ TEST(StaticSoarCli, MassTradeStudyFinalAltitudeFallsWithMass) {
   // More wing area at the same mass: higher (rows 5: 0.5055 m^2, 6: 0.38 m^2).
   EXPECT_GT(h(5), h(0));
   EXPECT_GT(h(0), h(6));
+
+  // The potential energy gained, m g (h(120 s) - h(0)) with h(0) = 40 m, falls with mass on the
+  // seed's falling branch (0.95 -> 1.13 -> 1.36 kg: 568, 240, -397) and rises with wing area.
+  const int gain_col = t.column("pe_gain_j");
+  ASSERT_GE(gain_col, 0);
+  auto gain = [&](int row) { return std::stod(t.rows[row][gain_col]); };
+  const int mass_col = t.column("mass_kg");
+  for (int row = 0; row < 7; ++row)
+    EXPECT_NEAR(gain(row), std::stod(t.rows[row][mass_col]) * 9.81 * (h(row) - 40.0), 0.05)
+        << "row " << row;
+  EXPECT_GT(gain(0), gain(1));
+  EXPECT_GT(gain(1), gain(2));
+  EXPECT_GT(gain(5), gain(0));
+  EXPECT_GT(gain(0), gain(6));
 }
 
 TEST(StaticSoarCli, BadInputExitsTwoAndWritesNothing) {

@@ -131,6 +131,9 @@ struct BankTradeRow {
 struct MassTradeRow {
   double mass_kg, wing_area_m2, seed_final_pe;
   double final_pe_j = 0.0;  // ours: m g h after 120 s (J, h from the ground datum)
+  // ours: m g (h(120 s) - h(0)) (J), the potential energy gained; the seed's conclusions read its
+  // Final PE so ("decreased potential energy gain")
+  double pe_gain_j = 0.0;
   double final_altitude_m = 0.0;
   double final_specific_energy_m = 0.0;  // h + V^2 / (2 g) after 120 s (m)
 };
