@@ -121,13 +121,14 @@ int bench(const BenchFlags& f) {
 void add_bench_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "bench", "Run every solver x scenario x seed and compare with the seed paper");
-  cmd->footer(
+  cmd->footer(fmt::format(
       "Writes DIR/bench.json, DIR/bench.csv and DIR/bench.md. Runs are sequential in one process, "
       "so their timings are comparable; progress goes to stderr.\n"
       "--budget small runs every stage for a few iterations only (smoke tests); --budget fast "
       "gives the compositions in --solvers (e.g. hybrid+sqp) a short global phase that only "
-      "starts the local solver, then 2 basin hops (unless --hops), and the other solvers their "
-      "default budget.");
+      "starts the local solver, then {} basin hops (unless --hops), and the other solvers their "
+      "default budget.",
+      kFastBudgetHops));
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,

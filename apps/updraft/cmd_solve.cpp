@@ -91,15 +91,16 @@ int solve(const SolveFlags& f) {
 void add_solve_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "solve", "Solve a closed-cycle scenario and write its trajectory and result");
-  cmd->footer(
+  cmd->footer(fmt::format(
       "Writes DIR/trajectory.csv (t,x,y,h,V,gamma,psi,phi,CL,Wx,Wy,Wz: the solution re-simulated "
       "on the exact model) and DIR/result.json. Exit 0 on a usable result (feasible or not: see "
       "'feasible' in result.json), 1 if the solver failed, 2 on bad input.\n"
       "--budget small runs every stage for a few iterations only (smoke tests; the cycle is "
       "poor). --budget fast (compositions only) cuts the global phase to 5 HS blocks at the first "
-      "penalty scale, then runs the local solver with 2 basin hops (unless --hops says otherwise): "
-      "on S1 hybrid+sqp then reaches the same cycle in about two thirds of the time, on S2 no "
-      "better cycles (docs/closed_cycle_solvers.md).");
+      "penalty scale, then runs the local solver with {} basin hops (unless --hops says "
+      "otherwise): on S1 hybrid+sqp then reaches the same cycle faster (session 12: 1.5-2.0 s "
+      "against 2.2-2.3 s), on S2 no better cycles (docs/closed_cycle_solvers.md).",
+      kFastBudgetHops));
   auto f = std::make_shared<SolveFlags>();
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();

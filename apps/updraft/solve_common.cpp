@@ -256,15 +256,18 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "derivatives (sqp, ipopt); 0 = all cores; results do not depend on it "
                  "(default 1)");
   cmd.add_option("--budget", budget,
-                 "Iteration budget: default, thorough (DS stages near convergence, 10-20x longer), "
-                 "small (smoke tests) or fast (compositions only: a short global phase whose "
-                 "cycle just starts the local solver, then 2 basin hops)");
+                 fmt::format("Iteration budget: default, thorough (DS stages near convergence, "
+                             "10-20x longer), small (smoke tests) or fast (compositions only: a "
+                             "short global phase whose cycle just starts the local solver, then "
+                             "{} basin hops)",
+                             kFastBudgetHops));
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
   hops_option = cmd.add_option(
       "--hops", hops,
-      "Basin hopping after the NLP solve (NLP solvers and compositions such as hybrid+sqp): stop "
-      "after N hops in a row that do not improve the cycle (default 0 = off; 2 with --budget "
-      "fast)");
+      fmt::format("Basin hopping after the NLP solve (NLP solvers and compositions such as "
+                  "hybrid+sqp): stop after N hops in a row that do not improve the cycle (default "
+                  "0 = off; {} with --budget fast)",
+                  kFastBudgetHops));
   cmd.add_option("--hop-size", hop_size,
                  "Basin-hop perturbation as a fraction of each variable's bound width (default "
                  "0.01)");

@@ -3,8 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <string>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "apps/app_run.hpp"
@@ -21,6 +24,23 @@ using apptest::run_updraft;
 using apptest::RunResult;
 using apptest::ScratchDir;
 namespace fs = std::filesystem;
+
+// DIR/OUT/result.json of a solve run in `dir`.
+nlohmann::json result_json(const ScratchDir& dir, const std::string& out) {
+  return nlohmann::json::parse(read_text(dir.path() / out / "result.json"));
+}
+
+// The names of a result's stages, in order.
+std::vector<std::string> stage_names(const nlohmann::json& result) {
+  std::vector<std::string> names;
+  for (const auto& st : result["stages"]) names.push_back(st["name"]);
+  return names;
+}
+
+bool has_stage(const nlohmann::json& result, const std::string& name) {
+  const std::vector<std::string> names = stage_names(result);
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
 
 void expect_usage_error(const RunResult& r, const std::string& fragment) {
   EXPECT_EQ(r.code, 2) << r.err;
@@ -116,8 +136,8 @@ TEST(SolveCommand, SameSeedSameResult) {
                                     dir.path());
     ASSERT_EQ(r.code, 0) << r.err;
   }
-  const auto a = nlohmann::json::parse(read_text(dir.path() / "a" / "result.json"));
-  const auto b = nlohmann::json::parse(read_text(dir.path() / "b" / "result.json"));
+  const auto a = result_json(dir, "a");
+  const auto b = result_json(dir, "b");
   EXPECT_EQ(a["guess"], "random");
   EXPECT_EQ(a["solution"], b["solution"]);
   EXPECT_EQ(a["altitude_gain_m"], b["altitude_gain_m"]);
@@ -142,7 +162,7 @@ TEST(SolveCommand, IpoptAndSlsqpSmallBudgetReportTheirSolution) {
         {"solve", "S1", "--solver", solver, "--budget", "small", "--out", "res-" + solver},
         dir.path());
     ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;  // 1: the backend's budget ran out unclosed
-    const auto j = nlohmann::json::parse(read_text(dir.path() / ("res-" + solver) / "result.json"));
+    const auto j = result_json(dir, "res-" + solver);
     EXPECT_EQ(j["solver"], solver);
     EXPECT_EQ(j["transcription"], transcription);
     EXPECT_GT(j["cost_evals"].get<long>(), 0);
@@ -167,18 +187,12 @@ TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
       {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "small", "--hops", "1", "--out", "res"},
       dir.path());
   ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  const auto j = result_json(dir, "res");
   EXPECT_EQ(j["solver"], "hybrid+sqp");
   EXPECT_EQ(j["transcription"], "multiple-shooting");
   EXPECT_EQ(j["hops"], 1);
-  bool global = false, local = false;
-  for (const auto& st : j["stages"]) {
-    const std::string name = st["name"];
-    global = global || name == "s1";
-    local = local || name == "local:smooth";
-  }
-  EXPECT_TRUE(global) << j["stages"].dump();
-  EXPECT_TRUE(local) << j["stages"].dump();
+  EXPECT_TRUE(has_stage(j, "s1")) << j["stages"].dump();
+  EXPECT_TRUE(has_stage(j, "local:smooth")) << j["stages"].dump();
 }
 
 // --budget fast: the global phase is one short HS stage (no continuation or exact stage; the
@@ -191,13 +205,12 @@ TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   const RunResult r = run_updraft(
       {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast", "--out", "res"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  const auto j = result_json(dir, "res");
   EXPECT_EQ(j["budget"], "fast");
   EXPECT_EQ(j["hops"], 2);  // the budget's basin hops, --hops not given
   EXPECT_TRUE(j["feasible"].get<bool>());
   EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 20.4227);
-  std::vector<std::string> names;
-  for (const auto& st : j["stages"]) names.push_back(st["name"]);
+  const std::vector<std::string> names = stage_names(j);
   ASSERT_FALSE(names.empty());
   EXPECT_EQ(names.front(), "s1");
   for (const std::string& n : names) {
@@ -216,13 +229,11 @@ TEST(SolveCommand, FastBudgetRescuesTheShortCycleTrapFromARandomGuess) {
                                    "--guess", "random", "--seed", "2", "--out", "res"},
                                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  const auto j = result_json(dir, "res");
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["message"];
   EXPECT_GE(j["altitude_gain_m"].get<double>(), 20.0);
   EXPECT_GT(j["tf_s"].get<double>(), 10.0);
-  bool rescued = false;
-  for (const auto& st : j["stages"]) rescued = rescued || st["name"] == "rescue:s1";
-  EXPECT_TRUE(rescued) << j["stages"].dump();
+  EXPECT_TRUE(has_stage(j, "rescue:s1")) << j["stages"].dump();
 }
 
 // An explicit --hops overrides the fast budget's two hops: with --hops 0 no hop stage runs.
@@ -232,15 +243,11 @@ TEST(SolveCommand, ExplicitHopsOverrideTheFastBudgetsHops) {
       {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast", "--hops", "0", "--out", "res"},
       dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  const auto j = result_json(dir, "res");
   EXPECT_EQ(j["hops"], 0);
-  bool local = false;
-  for (const auto& st : j["stages"]) {
-    const std::string name = st["name"];
+  for (const std::string& name : stage_names(j))
     EXPECT_EQ(name.find("hop"), std::string::npos) << "unexpected stage " << name;
-    local = local || name == "local:smooth";
-  }
-  EXPECT_TRUE(local) << j["stages"].dump();
+  EXPECT_TRUE(has_stage(j, "local:smooth")) << j["stages"].dump();
 }
 
 // --starts 3: three starts (seeds 5, 6, 7; the first from the scenario's guess), each reported;
@@ -253,7 +260,7 @@ TEST(SolveCommand, MultiStartKeepsTheBestStart) {
                                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("multi-start: 3 starts"), std::string::npos) << r.out;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
+  const auto j = result_json(dir, "res");
   const auto& starts = j["start_outcomes"];
   ASSERT_EQ(starts.size(), 3u);
   EXPECT_EQ(starts[0]["guess"], "default");
@@ -287,7 +294,7 @@ TEST(SolveCommand, GuessFileWarmStartKeepsTheCycle) {
   const RunResult first =
       run_updraft({"solve", "S2", "--solver", "nlopt:slsqp", "--out", "first"}, dir.path());
   ASSERT_EQ(first.code, 0) << first.err;
-  const auto a = nlohmann::json::parse(read_text(dir.path() / "first" / "result.json"));
+  const auto a = result_json(dir, "first");
   ASSERT_TRUE(a["feasible"].get<bool>()) << a["violation"];
   const std::string guess = (dir.path() / "first" / "result.json").string();
   for (const char* solver : {"nlopt:slsqp", "ipopt"}) {
@@ -298,7 +305,7 @@ TEST(SolveCommand, GuessFileWarmStartKeepsTheCycle) {
         dir.path());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find(guess + " guess"), std::string::npos) << r.out;
-    const auto b = nlohmann::json::parse(read_text(dir.path() / out / "result.json"));
+    const auto b = result_json(dir, out);
     EXPECT_EQ(b["scenario"], "S2");
     EXPECT_EQ(b["guess"], guess);
     EXPECT_TRUE(b["feasible"].get<bool>()) << b["violation"];
@@ -308,7 +315,7 @@ TEST(SolveCommand, GuessFileWarmStartKeepsTheCycle) {
                                        "--starts", "2", "--budget", "small", "--out", "multi"},
                                       dir.path());
   ASSERT_EQ(multi.code, 0) << multi.err;
-  const auto m = nlohmann::json::parse(read_text(dir.path() / "multi" / "result.json"));
+  const auto m = result_json(dir, "multi");
   ASSERT_EQ(m["start_outcomes"].size(), 2u);
   EXPECT_EQ(m["start_outcomes"][0]["guess"], guess);
   EXPECT_EQ(m["start_outcomes"][1]["guess"], "random");
@@ -349,7 +356,7 @@ TEST(SolveCommand, GuessFileIsKeptWhenTheSolveEndsUnusable) {
        "out"},
       dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "out" / "result.json"));
+  const auto j = result_json(dir, "out");
   EXPECT_TRUE(j["usable"].get<bool>()) << j["message"];
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["message"];
   EXPECT_GE(j["altitude_gain_m"].get<double>(), g.altitude_gain_m - 1e-9) << j["message"];
