@@ -138,7 +138,8 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"seeds", config.seeds},         {"guess", config.guess},
                  {"budget", config.budget},       {"threads", config.threads},
                  {"starts", config.starts},       {"hops", config.hops},
-                 {"hop_size", config.hop_size},   {"fast_budget_hops", config.fast_budget_hops}};
+                 {"hop_size", config.hop_size},   {"hop_batch", config.hop_batch},
+                 {"fast_budget_hops", config.fast_budget_hops}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -230,10 +231,13 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
                         config.fast_budget_hops)
           : std::string("fast (compositions; the other solvers default)"),
       config.threads, config.starts,
-      config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after {} "
-                                    "hops without improvement, hop size {}",
-                                    config.hops, config.hop_size)
-                      : "");
+      (config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after "
+                                     "{} hops without improvement, hop size {}",
+                                     config.hops, config.hop_size)
+                       : std::string()) +
+          (config.hop_batch > 1
+               ? fmt::format("; {} basin-hop candidates per round", config.hop_batch)
+               : std::string()));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);
     if (b.found) {

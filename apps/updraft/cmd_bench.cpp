@@ -61,6 +61,7 @@ int bench(const BenchFlags& f) {
   config.hops = base.hops.value_or(0);
   if (base.budget == SolveBudget::kFast && !base.hops) config.fast_budget_hops = basin_hops(base);
   config.hop_size = base.hop_size;
+  config.hop_batch = base.hop_batch;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {

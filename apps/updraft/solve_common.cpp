@@ -244,6 +244,9 @@ void check_settings(const SolveSettings& s) {
   if (!(s.hop_size > 0.0 && s.hop_size <= 1.0)) {
     throw UsageError(fmt::format("--hop-size must be in (0, 1], got {}", s.hop_size));
   }
+  if (s.hop_batch < 1) {
+    throw UsageError(fmt::format("--hop-batch must be >= 1, got {}", s.hop_batch));
+  }
 }
 
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
@@ -271,6 +274,9 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--hop-size", hop_size,
                  "Basin-hop perturbation as a fraction of each variable's bound width (default "
                  "0.01)");
+  cmd.add_option("--hop-batch", hop_batch,
+                 "Basin-hop candidates per round, solved concurrently with --threads >= 2 (sqp); "
+                 "the best improving one is kept; a round without one counts N hops (default 1)");
 }
 
 SolveSettings SharedSolveFlags::settings() const {
@@ -288,6 +294,7 @@ SolveSettings SharedSolveFlags::settings() const {
   s.max_time_s = max_time_s;
   if (hops_option != nullptr && hops_option->count() > 0) s.hops = hops;
   s.hop_size = hop_size;
+  s.hop_batch = hop_batch;
   check_settings(s);
   return s;
 }
@@ -395,6 +402,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.guess = s.guess;
   options.basin_hops = basin_hops(s);
   options.hop_size = s.hop_size;
+  options.hop_batch = s.hop_batch;
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -465,6 +473,10 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   if (settings.hops.value_or(0) > 0 && !takes_basin_hops(settings.solver)) {
     throw UsageError(fmt::format("--hops applies to NLP solvers and compositions, not to '{}'",
                                  settings.solver));
+  }
+  if (settings.hop_batch > 1 && !takes_basin_hops(settings.solver)) {
+    throw UsageError(fmt::format(
+        "--hop-batch applies to NLP solvers and compositions, not to '{}'", settings.solver));
   }
   if (settings.budget == SolveBudget::kFast && !backends::parse_composed_solver(settings.solver)) {
     throw UsageError(fmt::format(
@@ -561,6 +573,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   if (takes_basin_hops(settings.solver)) {
     j["hops"] = basin_hops(settings);
     j["hop_size"] = settings.hop_size;
+    j["hop_batch"] = settings.hop_batch;
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

@@ -47,6 +47,8 @@ struct SolveSettings {
   // (0, 1]). Unset: the budget's (basin_hops()).
   std::optional<int> hops;
   double hop_size = 0.01;
+  // Candidates per basin-hopping round (ClosedCycleNlpOptions::hop_batch), >= 1.
+  int hop_batch = 1;
 };
 
 // Basin hops of --budget fast when --hops is not given. The fast global phase stops far from
@@ -69,6 +71,7 @@ struct SharedSolveFlags {
   double max_time_s = std::numeric_limits<double>::infinity();
   int hops = 0;
   double hop_size = 0.01;
+  int hop_batch = 1;
   const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
   // Registers the seven options on `cmd`; `starts_help` describes --starts for that command.

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "cycle_internal.hpp"
@@ -55,6 +57,7 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.hop_min_gain_m", "finite and >= 0", hop_min_gain_m);
   require(!std::isnan(max_wall_time_s) && max_wall_time_s > 0.0,
           "ClosedCycleNlpOptions.max_wall_time_s", "> 0", max_wall_time_s);
+  require(hop_batch >= 1, "ClosedCycleNlpOptions.hop_batch", ">= 1", hop_batch);
   require(num_threads >= 0, "ClosedCycleNlpOptions.num_threads", ">= 0", num_threads);
   tolerances.validate();
 }
@@ -231,6 +234,78 @@ Vector perturbed(const Vector& x, const Bounds& bounds, int first, int n, double
   return y;
 }
 
+// Runs the candidates of one basin-hopping round. With one candidate, or a backend without a
+// concurrent copy, or one thread, they run one after another on the caller's solver; otherwise
+// each on its own copy, on up to num_threads threads, each copy's derivatives on the threads
+// left over. Either way, candidate k's stages are appended to `out` in the order k = 0, 1, ...
+// (records of concurrent candidates overlap in time), so the result does not depend on the
+// thread count. The progress callback is called under a lock; once it asks to stop, every
+// candidate stops.
+class HopWorkers {
+ public:
+  using Task = std::function<void(int, NlpSolver&, const ClosedCycleNlpOptions&,
+                                  ClosedCycleSolveResult&)>;
+
+  HopWorkers(NlpSolver& solver, int batch, const ClosedCycleNlpOptions& options)
+      : solver_(solver), options_(options) {
+    const int threads = internal::resolve_threads(options.num_threads, 1 << 10);
+    const int concurrent = std::min(batch, threads);
+    if (batch == 1) return;
+    if (concurrent > 1) {
+      for (int k = 0; k < batch; ++k) {
+        std::unique_ptr<NlpSolver> copy = solver.concurrent_copy();
+        if (!copy) {
+          copies_.clear();
+          break;
+        }
+        copies_.push_back(std::move(copy));
+      }
+    }
+    if (!copies_.empty()) {
+      pool_ = std::make_unique<internal::ParallelFor>(concurrent);
+      candidate_options_.num_threads = std::max(1, threads / concurrent);
+    }
+    if (options.callback) {
+      candidate_options_.callback = [this](const IterationRecord& r) {
+        const std::lock_guard<std::mutex> lock(callback_mutex_);
+        if (!go_on_) return false;
+        go_on_ = options_.callback(r);
+        return go_on_;
+      };
+    }
+  }
+
+  void run(const std::vector<Vector>& from, const Task& task, ClosedCycleSolveResult& out) {
+    const int batch = static_cast<int>(from.size());
+    if (batch == 1) {
+      task(0, solver_, options_, out);
+      return;
+    }
+    std::vector<ClosedCycleSolveResult> records(batch);
+    if (pool_) {
+      pool_->run(batch, [&](int k) { task(k, *copies_[k], candidate_options_, records[k]); });
+    } else {
+      for (int k = 0; k < batch; ++k) task(k, solver_, candidate_options_, records[k]);
+    }
+    for (ClosedCycleSolveResult& r : records) {
+      for (CycleSolveStage& st : r.stages) out.stages.push_back(std::move(st));
+      internal::append_history(out, "", r.solve.history, 0.0);
+      out.solve.cost_evals += r.solve.cost_evals;
+      out.solve.grad_evals += r.solve.grad_evals;
+      out.solve.iterations += r.solve.iterations;
+    }
+  }
+
+ private:
+  NlpSolver& solver_;
+  const ClosedCycleNlpOptions& options_;
+  ClosedCycleNlpOptions candidate_options_ = options_;
+  std::vector<std::unique_ptr<NlpSolver>> copies_;
+  std::unique_ptr<internal::ParallelFor> pool_;
+  std::mutex callback_mutex_;
+  bool go_on_ = true;
+};
+
 }  // namespace
 
 ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
@@ -286,39 +361,55 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
       const SingleShooting shooting(ocp, controls, steps);
       std::uint64_t seed_state = options.seed;
       internal::Random rng(internal::splitmix64(seed_state));
+      const int batch = options.hop_batch;
+      HopWorkers workers(solver, batch, options);
       int hops = 0, improved = 0, misses = 0;
+      std::vector<Vector> from(batch);
+      std::vector<LocalOutcome> hop(batch);
       while (misses < options.basin_hops && elapsed() < options.max_wall_time_s) {
-        ++hops;
-        const Vector from =
-            perturbed(best.solution, shooting.variable_bounds(), shooting.layout().theta_offset(),
-                      shooting.layout().num_theta(), options.hop_size, rng);
-        const std::string prefix = "hop" + std::to_string(hops) + ":";
-        LocalOutcome hop = solve_locally(*ocp, controls, steps, from, prefix, LocalStages::kFirst,
-                                         solver, options, elapsed, out);
-        bool stopped = hop.user_stopped;
-        const bool better =
-            hop.have_cycle && is_usable(hop.status) && hop.cycle.feasible &&
-            (!best.cycle.feasible ||
-             hop.cycle.altitude_gain_m > best.cycle.altitude_gain_m + options.hop_min_gain_m);
-        if (better && has_exact_resolve(options) && !stopped &&
+        const int first = hops + 1;
+        for (Vector& f : from)
+          f = perturbed(best.solution, shooting.variable_bounds(), shooting.layout().theta_offset(),
+                        shooting.layout().num_theta(), options.hop_size, rng);
+        hops += batch;
+        workers.run(from, [&](int k, NlpSolver& s, const ClosedCycleNlpOptions& o,
+                                     ClosedCycleSolveResult& record) {
+          hop[k] = solve_locally(*ocp, controls, steps, from[k],
+                                 "hop" + std::to_string(first + k) + ":", LocalStages::kFirst, s, o,
+                                 elapsed, record);
+        }, out);
+        bool stopped = false;
+        int chosen = -1;
+        for (int k = 0; k < batch; ++k) {
+          stopped = stopped || hop[k].user_stopped;
+          const bool better =
+              hop[k].have_cycle && is_usable(hop[k].status) && hop[k].cycle.feasible &&
+              (!best.cycle.feasible ||
+               hop[k].cycle.altitude_gain_m > best.cycle.altitude_gain_m + options.hop_min_gain_m);
+          if (better && (chosen < 0 || hop[k].cycle.altitude_gain_m >
+                                           hop[chosen].cycle.altitude_gain_m))
+            chosen = k;
+        }
+        if (chosen >= 0 && has_exact_resolve(options) && !stopped &&
             elapsed() < options.max_wall_time_s) {
-          LocalOutcome exact =
-              solve_locally(*ocp, controls, steps, hop.solution, prefix, LocalStages::kExactResolve,
-                            solver, options, elapsed, out,
-                            hop.status == SolverStatus::kConverged && hop.cycle.feasible);
+          LocalOutcome& h = hop[chosen];
+          LocalOutcome exact = solve_locally(
+              *ocp, controls, steps, h.solution, "hop" + std::to_string(first + chosen) + ":",
+              LocalStages::kExactResolve, solver, options, elapsed, out,
+              h.status == SolverStatus::kConverged && h.cycle.feasible);
           stopped = exact.user_stopped;
-          if (exact.have_cycle && better_cycle(exact.cycle, hop.cycle)) {
-            hop = std::move(exact);
+          if (exact.have_cycle && better_cycle(exact.cycle, h.cycle)) {
+            h = std::move(exact);
           } else {
-            hop.message += "; exact kept the smooth point (" + exact.message + ")";
+            h.message += "; exact kept the smooth point (" + exact.message + ")";
           }
         }
-        if (better) {
-          best = std::move(hop);
+        if (chosen >= 0) {
+          best = std::move(hop[chosen]);
           ++improved;
           misses = 0;
         } else {
-          ++misses;
+          misses += batch;
         }
         if (stopped) break;
       }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -250,6 +251,32 @@ TEST(SolveCommand, ExplicitHopsOverrideTheFastBudgetsHops) {
   EXPECT_TRUE(has_stage(j, "local:smooth")) << j["stages"].dump();
 }
 
+// --hop-batch 2: each basin-hopping round solves two perturbed cycles, concurrently on two
+// threads. The cycle, the stages and the counts are those of one thread; the composition still
+// reaches S1's best known cycle.
+TEST(SolveCommand, HopBatchGivesTheOneThreadResultOnTwoThreads) {
+  ScratchDir dir("solve");
+  for (const char* threads : {"1", "2"}) {
+    const RunResult r =
+        run_updraft({"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast", "--hop-batch",
+                     "2", "--threads", threads, "--out", std::string("res") + threads},
+                    dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  const auto one = result_json(dir, "res1");
+  const auto two = result_json(dir, "res2");
+  EXPECT_EQ(two["hop_batch"], 2);
+  EXPECT_TRUE(two["feasible"].get<bool>());
+  EXPECT_GE(two["altitude_gain_m"].get<double>(), 0.99 * 20.4227);
+  EXPECT_EQ(one["solution"], two["solution"]);
+  EXPECT_EQ(one["cost_evals"], two["cost_evals"]);
+  EXPECT_EQ(stage_names(one), stage_names(two));
+  EXPECT_TRUE(has_stage(two, "local:hop2:smooth")) << two["stages"].dump();
+  std::printf("[hop batch] %.4f m; stages:", two["altitude_gain_m"].get<double>());
+  for (const std::string& n : stage_names(two)) std::printf(" %s", n.c_str());
+  std::printf("\n");
+}
+
 // --starts 3: three starts (seeds 5, 6, 7; the first from the scenario's guess), each reported;
 // the kept one is the best feasible start (or, if none is feasible, the best closed), and the
 // counts are summed over the starts.
@@ -439,6 +466,9 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "sqp", "--hops", "-1"}, "--hops must be >= 0, got -1"},
       {{"--solver", "sqp", "--hop-size", "0"}, "--hop-size must be in (0, 1], got 0"},
       {{"--solver", "sqp", "--hop-size", "nan"}, "--hop-size must be in (0, 1]"},
+      {{"--solver", "sqp", "--hop-batch", "0"}, "--hop-batch must be >= 1, got 0"},
+      {{"--solver", "hybrid", "--hop-batch", "2"},
+       "--hop-batch applies to NLP solvers and compositions, not to 'hybrid'"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = base;

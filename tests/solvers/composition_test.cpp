@@ -58,6 +58,7 @@ TEST(ClosedCycleNlpOptions, BasinHopOptionsAreValidatedByName) {
        "ClosedCycleNlpOptions.hop_size"},
       {[](ClosedCycleNlpOptions& o) { o.hop_min_gain_m = -1e-3; },
        "ClosedCycleNlpOptions.hop_min_gain_m"},
+      {[](ClosedCycleNlpOptions& o) { o.hop_batch = 0; }, "ClosedCycleNlpOptions.hop_batch"},
   };
   for (const Case& c : cases) {
     ClosedCycleNlpOptions o;
@@ -190,6 +191,65 @@ TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
   EXPECT_TRUE(has_stage(a, "hop1:smooth"));
   EXPECT_EQ(a.solve.solution, b.solve.solution);
   EXPECT_EQ(a.stages.size(), b.stages.size());
+}
+
+// Rounds of two basin-hop candidates: on two threads the SQP's copies solve them concurrently, and
+// the result is that of one thread, stage for stage. The progress callback sees every candidate's
+// records (under a lock), and a callback that asks to stop stops the round.
+TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  const Vector guess = soaring_guess(ss, false);
+  auto sqp = backends::make_nlp_solver("sqp");
+  ASSERT_NE(sqp->concurrent_copy(), nullptr);
+  ASSERT_EQ(backends::make_nlp_solver("ipopt")->concurrent_copy(), nullptr);
+  ClosedCycleNlpOptions o;
+  o.basin_hops = 2;
+  o.hop_batch = 2;
+  o.seed = 3;
+  o.num_threads = 1;
+  const ClosedCycleSolveResult one = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
+  o.num_threads = 2;
+  long records = 0;
+  o.callback = [&records](const IterationRecord&) {
+    ++records;
+    return true;
+  };
+  const ClosedCycleSolveResult two = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
+  std::printf("[hop rounds] %.4f m (%s), %zu stages, %ld callback records\n",
+              two.cycle.altitude_gain_m,
+              two.solve.message.substr(two.solve.message.rfind(';')).c_str(), two.stages.size(),
+              records);
+  ASSERT_TRUE(is_usable(two.solve.status)) << two.solve.message;
+  EXPECT_TRUE(two.cycle.feasible);
+  EXPECT_EQ(one.solve.solution, two.solve.solution);
+  EXPECT_EQ(one.solve.message, two.solve.message);
+  EXPECT_EQ(one.solve.cost_evals, two.solve.cost_evals);
+  ASSERT_EQ(one.stages.size(), two.stages.size());
+  for (std::size_t i = 0; i < one.stages.size(); ++i) {
+    EXPECT_EQ(one.stages[i].name, two.stages[i].name);
+    EXPECT_EQ(one.stages[i].objective, two.stages[i].objective) << one.stages[i].name;
+  }
+  EXPECT_TRUE(has_stage(two, "hop1:smooth"));
+  EXPECT_TRUE(has_stage(two, "hop2:smooth"));
+  EXPECT_EQ(records, static_cast<long>(two.solve.history.size()));
+
+  // A callback that asks to stop a few records into the first round stops both candidates: it is
+  // not called again, and the incumbent (the first local solve's cycle) is returned.
+  const auto first_hop = std::find_if(
+      two.solve.history.begin(), two.solve.history.end(),
+      [](const IterationRecord& r) { return r.phase.rfind("hop1:", 0) == 0; });
+  ASSERT_NE(first_hop, two.solve.history.end());
+  const long stop_after = static_cast<long>(first_hop - two.solve.history.begin()) + 3;
+  long seen = 0;
+  o.callback = [&seen, stop_after](const IterationRecord&) { return ++seen < stop_after; };
+  const ClosedCycleSolveResult stopped =
+      solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
+  EXPECT_EQ(seen, stop_after);
+  EXPECT_TRUE(is_usable(stopped.solve.status)) << stopped.solve.message;
+  EXPECT_LT(stopped.solve.history.size(), two.solve.history.size());
+  EXPECT_GE(stopped.cycle.altitude_gain_m, 0.0);
 }
 
 // With basin hopping on, a solve from a feasible cycle never ends below it, even when the local

@@ -24,7 +24,9 @@
 //     `seed`, so a run repeats exactly. If the start is itself a feasible cycle (on the exact
 //     model) better than the first local solve's, or that solve ended without a usable feasible
 //     cycle, the hops start from it (status kStalled unless a hop improves on it): with basin_hops
-//     > 0 the result never ends below a feasible start.
+//     > 0 the result never ends below a feasible start. With hop_batch > 1 the hops come in
+//     rounds of hop_batch candidates, solved concurrently where the backend allows (see
+//     hop_batch).
 // A stage the backend reports kInfeasible (violation above its own tolerance, e.g. 1e-8 for
 // NLopt) whose cycle is feasible by MODELS.md section 4 is usable and reported as kStalled.
 // Transcriptions:
@@ -79,6 +81,14 @@ struct ClosedCycleNlpOptions {
   int basin_hops = 0;
   double hop_size = 0.01;
   double hop_min_gain_m = 1e-4;
+  // Candidates per basin-hopping round, >= 1. A round draws hop_batch perturbations of the
+  // incumbent (one after another from the seed's stream), runs stage 1 from each, and the best
+  // improving candidate (the first on a tie) goes on to stage 2 and replaces the incumbent; a
+  // round without one counts hop_batch hops toward basin_hops. The candidates run concurrently on
+  // up to num_threads threads when the backend has a concurrent copy (NlpSolver::concurrent_copy:
+  // the SQP; Ipopt and NLopt run them one after another). 1 is the sequential search above; the
+  // result depends on hop_batch, never on num_threads.
+  int hop_batch = 1;
   double max_wall_time_s = std::numeric_limits<double>::infinity();  // whole pipeline, > 0
   // Multiple shooting only: threads for the Jacobian and Hessian values (MultipleShootingNlp),
   // >= 0 (0 = hardware); results do not depend on it.

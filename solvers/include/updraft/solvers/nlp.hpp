@@ -19,6 +19,7 @@
 //   updraft::SolverResult r = solver->solve(nlp, z0);
 //   if (updraft::is_usable(r.status)) use(r.solution);          // usable => feasible
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -138,6 +139,11 @@ class NlpSolver : public Solver {
   virtual std::string check_nlp_problem(const NlpProblem& problem) const { return {}; }
 
   std::string check_problem(const BoxProblem& problem) const override;
+
+  // A copy (same options) that may solve at the same time as this solver on another thread, or
+  // null if the backend cannot run two solves at once in one process (Ipopt: MUMPS is not
+  // thread-safe). Callers that get null solve one problem after another.
+  virtual std::unique_ptr<NlpSolver> concurrent_copy() const { return nullptr; }
 
  protected:
   // Runs the backend from `guess` (inside the variable bounds). Must fill status, message,

@@ -50,6 +50,7 @@
 // The solver allocates per solve (KKT structure, factor workspaces), and CHOLMOD/UMFPACK inside
 // their factorizations.
 
+#include <memory>
 #include <string>
 
 #include "updraft/solvers/nlp.hpp"
@@ -104,6 +105,10 @@ class SparseSqpSolver : public NlpSolver {
   double feasibility_tolerance() const override { return options_.constraint_tolerance; }
   // Requires the exact Hessian of the Lagrangian.
   std::string check_nlp_problem(const NlpProblem& problem) const override;
+  // Each solve keeps its state (factorizations included) in its own run: copies solve at once.
+  std::unique_ptr<NlpSolver> concurrent_copy() const override {
+    return std::make_unique<SparseSqpSolver>(*this);
+  }
 
  protected:
   SolverResult do_solve_nlp(const NlpProblem& problem, const Vector& guess,
