@@ -134,11 +134,16 @@ BenchSummary summarize(const BenchConfig& config, const std::vector<BenchRun>& r
 nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<BenchRun>& runs,
                                   const BenchSummary& summary) {
   nlohmann::ordered_json j;
-  j["config"] = {{"scenarios", config.scenarios}, {"solvers", config.solvers},
-                 {"seeds", config.seeds},         {"guess", config.guess},
-                 {"budget", config.budget},       {"threads", config.threads},
-                 {"starts", config.starts},       {"hops", config.hops},
-                 {"hop_size", config.hop_size},   {"hop_batch", config.hop_batch},
+  j["config"] = {{"scenarios", config.scenarios},
+                 {"solvers", config.solvers},
+                 {"seeds", config.seeds},
+                 {"guess", config.guess},
+                 {"budget", config.budget},
+                 {"threads", config.threads},
+                 {"starts", config.starts},
+                 {"hops", config.hops},
+                 {"hop_size", config.hop_size},
+                 {"hop_batch", config.hop_batch},
                  {"fast_budget_hops", config.fast_budget_hops}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {

@@ -447,8 +447,8 @@ void keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
     result.solve.message += " (kept the --guess cycle: better than the solve's result)";
   } else {
     result.solve.status = SolverStatus::kStalled;
-    result.solve.message += " (kept the --guess cycle: the solve ended " +
-                            std::string(to_string(status)) + ")";
+    result.solve.message +=
+        " (kept the --guess cycle: the solve ended " + std::string(to_string(status)) + ")";
   }
 }
 
@@ -475,8 +475,8 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                                  settings.solver));
   }
   if (settings.hop_batch > 1 && !takes_basin_hops(settings.solver)) {
-    throw UsageError(fmt::format(
-        "--hop-batch applies to NLP solvers and compositions, not to '{}'", settings.solver));
+    throw UsageError(fmt::format("--hop-batch applies to NLP solvers and compositions, not to '{}'",
+                                 settings.solver));
   }
   if (settings.budget == SolveBudget::kFast && !backends::parse_composed_solver(settings.solver)) {
     throw UsageError(fmt::format(

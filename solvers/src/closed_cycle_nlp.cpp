@@ -243,14 +243,15 @@ Vector perturbed(const Vector& x, const Bounds& bounds, int first, int n, double
 // candidate stops.
 class HopWorkers {
  public:
-  using Task = std::function<void(int, NlpSolver&, const ClosedCycleNlpOptions&,
-                                  ClosedCycleSolveResult&)>;
+  using Task =
+      std::function<void(int, NlpSolver&, const ClosedCycleNlpOptions&, ClosedCycleSolveResult&)>;
 
   HopWorkers(NlpSolver& solver, int batch, const ClosedCycleNlpOptions& options)
       : solver_(solver), options_(options) {
-    const int threads = internal::resolve_threads(options.num_threads, 1 << 10);
-    const int concurrent = std::min(batch, threads);
     if (batch == 1) return;
+    const int threads =
+        internal::resolve_threads(options.num_threads, std::numeric_limits<int>::max());
+    const int concurrent = std::min(batch, threads);
     if (concurrent > 1) {
       for (int k = 0; k < batch; ++k) {
         std::unique_ptr<NlpSolver> copy = solver.concurrent_copy();
@@ -372,12 +373,15 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
           f = perturbed(best.solution, shooting.variable_bounds(), shooting.layout().theta_offset(),
                         shooting.layout().num_theta(), options.hop_size, rng);
         hops += batch;
-        workers.run(from, [&](int k, NlpSolver& s, const ClosedCycleNlpOptions& o,
-                                     ClosedCycleSolveResult& record) {
-          hop[k] = solve_locally(*ocp, controls, steps, from[k],
-                                 "hop" + std::to_string(first + k) + ":", LocalStages::kFirst, s, o,
-                                 elapsed, record);
-        }, out);
+        workers.run(
+            from,
+            [&](int k, NlpSolver& s, const ClosedCycleNlpOptions& o,
+                ClosedCycleSolveResult& record) {
+              hop[k] = solve_locally(*ocp, controls, steps, from[k],
+                                     "hop" + std::to_string(first + k) + ":", LocalStages::kFirst,
+                                     s, o, elapsed, record);
+            },
+            out);
         bool stopped = false;
         int chosen = -1;
         for (int k = 0; k < batch; ++k) {
@@ -386,8 +390,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
               hop[k].have_cycle && is_usable(hop[k].status) && hop[k].cycle.feasible &&
               (!best.cycle.feasible ||
                hop[k].cycle.altitude_gain_m > best.cycle.altitude_gain_m + options.hop_min_gain_m);
-          if (better && (chosen < 0 || hop[k].cycle.altitude_gain_m >
-                                           hop[chosen].cycle.altitude_gain_m))
+          if (better &&
+              (chosen < 0 || hop[k].cycle.altitude_gain_m > hop[chosen].cycle.altitude_gain_m))
             chosen = k;
         }
         if (chosen >= 0 && has_exact_resolve(options) && !stopped &&

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "problems/glider_fixtures.hpp"
@@ -22,6 +23,14 @@ using testing::make_cycle_ocp;
 using testing::soaring_guess;
 
 constexpr int kSteps = 200;
+
+// S1's test fixture (tests/problems/glider_fixtures.hpp): the OCP, its controls and the
+// 20-degree soaring circle as the guess.
+struct S1Fixture {
+  std::shared_ptr<const ClosedCycleOcp> ocp = make_cycle_ocp(false);
+  ControlParameterization controls = cycle_controls(false);
+  Vector guess = soaring_guess(SingleShooting(ocp, controls, kSteps), false);
+};
 
 bool has_stage(const ClosedCycleSolveResult& r, const std::string& name) {
   return std::any_of(r.stages.begin(), r.stages.end(),
@@ -156,8 +165,8 @@ TEST(SolveClosedCycleComposed, UnimprovedGlobalCycleAlsoStartsTheLocalSolverFrom
   sqp::SparseSqpOptions held;
   held.max_iterations = 0;  // returns its start
   sqp::SparseSqpSolver sqp(held);
-  const ClosedCycleSolveResult r = solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess,
-                                                               global, sqp, ClosedCycleNlpOptions{});
+  const ClosedCycleSolveResult r = solve_closed_cycle_composed(
+      ocp, p.controls, p.steps, p.guess, global, sqp, ClosedCycleNlpOptions{});
   EXPECT_TRUE(has_stage(r, "local:smooth"));
   EXPECT_TRUE(has_stage(r, "local-from-guess:smooth")) << r.solve.message;
   ASSERT_TRUE(r.cycle.feasible);
@@ -167,10 +176,8 @@ TEST(SolveClosedCycleComposed, UnimprovedGlobalCycleAlsoStartsTheLocalSolverFrom
 // Basin hopping never returns a worse cycle than the first local solve, repeats exactly for a seed,
 // and records its hops as stages "hopK:...".
 TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
-  const Vector guess = soaring_guess(ss, false);
+  const S1Fixture f;
+  const auto& [ocp, controls, guess] = f;
   auto sqp = backends::make_nlp_solver("sqp");
   ClosedCycleNlpOptions o;
   const ClosedCycleSolveResult plain =
@@ -197,10 +204,8 @@ TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
 // the result is that of one thread, stage for stage. The progress callback sees every candidate's
 // records (under a lock), and a callback that asks to stop stops the round.
 TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
-  const Vector guess = soaring_guess(ss, false);
+  const S1Fixture f;
+  const auto& [ocp, controls, guess] = f;
   auto sqp = backends::make_nlp_solver("sqp");
   ASSERT_NE(sqp->concurrent_copy(), nullptr);
   ASSERT_EQ(backends::make_nlp_solver("ipopt")->concurrent_copy(), nullptr);
@@ -217,10 +222,9 @@ TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
     return true;
   };
   const ClosedCycleSolveResult two = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
-  std::printf("[hop rounds] %.4f m (%s), %zu stages, %ld callback records\n",
-              two.cycle.altitude_gain_m,
-              two.solve.message.substr(two.solve.message.rfind(';')).c_str(), two.stages.size(),
-              records);
+  std::printf(
+      "[hop rounds] %.4f m (%s), %zu stages, %ld callback records\n", two.cycle.altitude_gain_m,
+      two.solve.message.substr(two.solve.message.rfind(';')).c_str(), two.stages.size(), records);
   ASSERT_TRUE(is_usable(two.solve.status)) << two.solve.message;
   EXPECT_TRUE(two.cycle.feasible);
   EXPECT_EQ(one.solve.solution, two.solve.solution);
@@ -237,9 +241,9 @@ TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
 
   // A callback that asks to stop a few records into the first round stops both candidates: it is
   // not called again, and the incumbent (the first local solve's cycle) is returned.
-  const auto first_hop = std::find_if(
-      two.solve.history.begin(), two.solve.history.end(),
-      [](const IterationRecord& r) { return r.phase.rfind("hop1:", 0) == 0; });
+  const auto first_hop =
+      std::find_if(two.solve.history.begin(), two.solve.history.end(),
+                   [](const IterationRecord& r) { return r.phase.rfind("hop1:", 0) == 0; });
   ASSERT_NE(first_hop, two.solve.history.end());
   const long stop_after = static_cast<long>(first_hop - two.solve.history.begin()) + 3;
   long seen = 0;
@@ -256,13 +260,12 @@ TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
 // solve from it does worse: here an SQP held to 2 iterations per stage, started from the SQP's own
 // converged S1 cycle (its barrier first pushes the point off its active bounds).
 TEST(SolveClosedCycleNlp, BasinHopsNeverEndBelowAFeasibleStart) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const S1Fixture f;
+  const auto& [ocp, controls, guess] = f;
   auto sqp = backends::make_nlp_solver("sqp");
   ClosedCycleNlpOptions o;
   const ClosedCycleSolveResult converged =
-      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), *sqp, o);
+      solve_closed_cycle_nlp(ocp, controls, kSteps, guess, *sqp, o);
   ASSERT_TRUE(converged.cycle.feasible) << converged.cycle.summary();
   auto short_sqp = backends::make_nlp_solver("sqp", 2);
   const ClosedCycleSolveResult plain =

@@ -84,8 +84,8 @@ struct SparseSqpOptions {
   double warm_start_barrier = 1e-6;
   double warm_start_bound_push = 1e-6;
   int warm_start_max_iterations = 10;
-  double armijo = 1e-4;                // sufficient-decrease constant, in (0, 0.5)
-  int max_backtracks = 40;             // step halvings per line search, >= 1
+  double armijo = 1e-4;     // sufficient-decrease constant, in (0, 0.5)
+  int max_backtracks = 40;  // step halvings per line search, >= 1
   bool second_order_correction = true;
 
   // Throws std::invalid_argument, e.g. "SparseSqpOptions.barrier_decrease must be in (0, 1),
