@@ -46,6 +46,13 @@ int bench(const BenchFlags& f) {
     throw UsageError(
         "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
   }
+  if (base.hop_batch > 1 &&
+      std::none_of(config.solvers.begin(), config.solvers.end(),
+                   [](const std::string& s) { return takes_basin_hops(s); })) {
+    throw UsageError(
+        "--hop-batch applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
+        "none");
+  }
   if (base.budget == SolveBudget::kFast &&
       std::none_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
         return backends::parse_composed_solver(s).has_value();
@@ -85,7 +92,10 @@ int bench(const BenchFlags& f) {
         SolveSettings s = base;
         s.solver = solver;
         s.seed = static_cast<std::uint64_t>(seed);
-        if (!takes_basin_hops(solver)) s.hops = 0;  // box solvers take no basin hops
+        if (!takes_basin_hops(solver)) {  // box solvers take no basin hops
+          s.hops = 0;
+          s.hop_batch = 1;
+        }
         if (s.budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
           s.budget = SolveBudget::kDefault;  // fast is for compositions; the others run default
         }

@@ -144,6 +144,8 @@ TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
       {"--solvers", "pso,ds", "--hops", "2"},
       {"--solvers", "hybrid+foo"},
       {"--hop-size", "2"},
+      {"--hop-batch", "0"},
+      {"--solvers", "pso,ds", "--hop-batch", "2"},
   };
   for (const auto& extra : cases) {
     std::vector<std::string> args = {"bench", "--budget", "small", "--out", "b"};
@@ -163,6 +165,22 @@ TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
             std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir.path() / "b"));
+}
+
+// --hop-batch in a list that mixes a box solver with an NLP solver: the box solver runs without
+// it (as without --hops), and bench.json records it.
+TEST(BenchCommand, HopBatchReachesOnlyTheNlpSolvers) {
+  ScratchDir dir("bench");
+  const RunResult r =
+      run_updraft({"bench", "--scenarios", "S1", "--solvers", "ds,sqp", "--budget", "small",
+                   "--hops", "1", "--hop-batch", "2", "--seeds", "1", "--out", "b"},
+                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  EXPECT_EQ(j["config"]["hop_batch"], 2);
+  ASSERT_EQ(j["runs"].size(), 2u);
+  EXPECT_NE(read_text(dir.path() / "b" / "bench.md").find("2 basin-hop candidates per round"),
+            std::string::npos);
 }
 
 // --budget fast in a list that mixes a composition with an NLP solver (so that a reference
