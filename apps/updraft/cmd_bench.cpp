@@ -40,15 +40,14 @@ int bench(const BenchFlags& f) {
   for (const std::string& s : config.solvers) check_solver_name(s, "--solvers");
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
   const SolveSettings base = f.shared.settings();
-  if (base.hops.value_or(0) > 0 &&
-      std::none_of(config.solvers.begin(), config.solvers.end(),
-                   [](const std::string& s) { return takes_basin_hops(s); })) {
+  const bool any_hopping_solver =
+      std::any_of(config.solvers.begin(), config.solvers.end(),
+                  [](const std::string& s) { return takes_basin_hops(s); });
+  if (base.hops.value_or(0) > 0 && !any_hopping_solver) {
     throw UsageError(
         "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
   }
-  if (base.hop_batch > 1 &&
-      std::none_of(config.solvers.begin(), config.solvers.end(),
-                   [](const std::string& s) { return takes_basin_hops(s); })) {
+  if (base.hop_batch > 1 && !any_hopping_solver) {
     throw UsageError(
         "--hop-batch applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
         "none");

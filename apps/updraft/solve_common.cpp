@@ -470,13 +470,14 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   if (takes_basin_hops(settings.solver)) {  // an NLP backend or a composition
     run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
-  if (settings.hops.value_or(0) > 0 && !takes_basin_hops(settings.solver)) {
-    throw UsageError(fmt::format("--hops applies to NLP solvers and compositions, not to '{}'",
-                                 settings.solver));
-  }
-  if (settings.hop_batch > 1 && !takes_basin_hops(settings.solver)) {
-    throw UsageError(fmt::format("--hop-batch applies to NLP solvers and compositions, not to '{}'",
-                                 settings.solver));
+  if (!takes_basin_hops(settings.solver)) {  // a box solver: no basin-hopping flags
+    const char* flag = settings.hops.value_or(0) > 0 ? "--hops"
+                       : settings.hop_batch > 1      ? "--hop-batch"
+                                                     : nullptr;
+    if (flag != nullptr) {
+      throw UsageError(fmt::format("{} applies to NLP solvers and compositions, not to '{}'", flag,
+                                   settings.solver));
+    }
   }
   if (settings.budget == SolveBudget::kFast && !backends::parse_composed_solver(settings.solver)) {
     throw UsageError(fmt::format(

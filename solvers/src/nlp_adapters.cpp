@@ -22,6 +22,13 @@ MultipleShootingNlp::MultipleShootingNlp(const MultipleShooting& ms, int num_thr
 
 MultipleShootingNlp::~MultipleShootingNlp() = default;
 
+void MultipleShootingNlp::for_step_ranges(
+    const std::function<void(int, int, MultipleShooting::Workspace&)>& part) const {
+  const int chunks = num_threads(), steps = ms_.steps();
+  pool_->run(chunks,
+             [&](int c) { part(c * steps / chunks, (c + 1) * steps / chunks, step_ws_[c]); });
+}
+
 double MultipleShootingNlp::objective(const ConstVectorRef& x) const {
   return ms_.objective(x, ws_);
 }
@@ -39,10 +46,8 @@ void MultipleShootingNlp::jacobian_values(const ConstVectorRef& x, VectorRef val
     ms_.jacobian_values(x, values, ws_);
     return;
   }
-  const int chunks = num_threads(), steps = ms_.steps();
-  pool_->run(chunks, [&](int c) {
-    ms_.step_jacobian_values(x, c * steps / chunks, (c + 1) * steps / chunks, values,
-                             step_ws_[c]);
+  for_step_ranges([&](int begin, int end, MultipleShooting::Workspace& ws) {
+    ms_.step_jacobian_values(x, begin, end, values, ws);
   });
   ms_.rest_jacobian_values(x, values, ws_);
 }
@@ -53,10 +58,8 @@ void MultipleShootingNlp::hessian_values(const ConstVectorRef& x, double sigma,
     ms_.hessian_values(x, sigma, lambda, values, ws_);
     return;
   }
-  const int chunks = num_threads(), steps = ms_.steps();
-  pool_->run(chunks, [&](int c) {
-    ms_.step_hessian_values(x, sigma, lambda, c * steps / chunks, (c + 1) * steps / chunks,
-                            values, step_ws_[c]);
+  for_step_ranges([&](int begin, int end, MultipleShooting::Workspace& ws) {
+    ms_.step_hessian_values(x, sigma, lambda, begin, end, values, ws);
   });
   ms_.rest_hessian_values(x, sigma, lambda, values, ws_);
 }

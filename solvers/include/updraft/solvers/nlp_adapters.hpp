@@ -3,6 +3,7 @@
 // outlive the adapter. Each adapter keeps mutable workspaces, so it is evaluated from one
 // thread at a time (as NlpSolver does).
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,6 +54,10 @@ class MultipleShootingNlp : public NlpProblem {
   std::string variable_name(int i) const override { return ms_.variable_names()[i]; }
 
  private:
+  // Calls part(begin, end, workspace) for one contiguous range of steps per thread, concurrently.
+  void for_step_ranges(
+      const std::function<void(int, int, MultipleShooting::Workspace&)>& part) const;
+
   const MultipleShooting& ms_;
   mutable MultipleShooting::Workspace ws_;
   mutable std::vector<MultipleShooting::Workspace> step_ws_;  // one per thread
