@@ -59,6 +59,33 @@ void BM_DynamicsHessian(benchmark::State& state) {
 }
 BENCHMARK(BM_DynamicsHessian);
 
+// The two halves of BM_DynamicsHessian: the point (f, its Jacobian and what the Hessian needs),
+// then the Hessian of mu' f for given weights.
+void BM_GliderPointEvaluate(benchmark::State& state) {
+  const auto& p = s1();
+  const Eigen::Matrix<double, 6, 1> x = sample_state();
+  const Eigen::Vector2d u(0.7, 1.0);
+  GliderPointDerivatives d;
+  for (auto _ : state) {
+    d.evaluate(p.ocp->model().glider, p.ocp->model().wind, x, u);
+    benchmark::DoNotOptimize(d.jacobian().data());
+  }
+}
+BENCHMARK(BM_GliderPointEvaluate);
+
+void BM_GliderPointHessian(benchmark::State& state) {
+  const auto& p = s1();
+  const Eigen::Matrix<double, 6, 1> x = sample_state(), mu = Eigen::Matrix<double, 6, 1>::Constant(0.5);
+  GliderPointDerivatives d;
+  d.evaluate(p.ocp->model().glider, p.ocp->model().wind, x, Eigen::Vector2d(0.7, 1.0));
+  GliderPointDerivatives::Mat99 h;
+  for (auto _ : state) {
+    d.hessian(mu, h);
+    benchmark::DoNotOptimize(h.data());
+  }
+}
+BENCHMARK(BM_GliderPointHessian);
+
 void BM_Rk4StepWithJacobians(benchmark::State& state) {
   const auto& p = s1();
   Rk4Integrator rk4(p.ocp.get(), 200);

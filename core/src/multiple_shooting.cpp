@@ -403,12 +403,18 @@ void MultipleShooting::step_jacobian_values(const ConstVectorRef& z, int step_be
     stage_controls(k, ws);
     rk4_.step_jacobian(k, ws.tf, z.segment(k * nx_, nx_), ws.ua, ws.ub, ws.uc, ws.p, ws.step,
                        ws.scratch);
-    fill_jin(b, ws, ws.jin);
-    ws.jloc.noalias() = ws.step.jacobian.topRows(nx_) * ws.jin;
-    for (int i = 0; i < nx_; ++i) {
-      for (int c = 0; c < static_cast<int>(b.cols.size()); ++c) values(cursor++) = ws.jloc(i, c);
-      values(cursor++) = -1.0;
-    }
+    add_step_jacobian(b, ws, values, cursor);
+  }
+}
+
+void MultipleShooting::add_step_jacobian(const Block& block, Workspace& ws, VectorRef values,
+                                         int& cursor) const {
+  fill_jin(block, ws, ws.jin);
+  ws.jloc.noalias() = ws.step.jacobian.topRows(nx_) * ws.jin;
+  for (int i = 0; i < nx_; ++i) {
+    for (int c = 0; c < static_cast<int>(block.cols.size()); ++c)
+      values(cursor++) = ws.jloc(i, c);
+    values(cursor++) = -1.0;
   }
 }
 
@@ -468,14 +474,39 @@ void MultipleShooting::hessian_values(const ConstVectorRef& z, double sigma,
   rest_hessian_values(z, sigma, lambda, values, ws);
 }
 
+void MultipleShooting::jacobian_and_hessian_values(const ConstVectorRef& z, double sigma,
+                                                   const ConstVectorRef& lambda,
+                                                   VectorRef jacobian, VectorRef hessian,
+                                                   Workspace& ws) const {
+  step_jacobian_and_hessian_values(z, sigma, lambda, 0, steps_, jacobian, hessian, ws);
+  rest_jacobian_values(z, jacobian, ws);
+  rest_hessian_values(z, sigma, lambda, hessian, ws);
+}
+
 void MultipleShooting::step_hessian_values(const ConstVectorRef& z, double sigma,
                                            const ConstVectorRef& lambda, int step_begin,
                                            int step_end, VectorRef values,
                                            Workspace& ws) const {
+  step_second_order_values(z, sigma, lambda, step_begin, step_end, nullptr, values, ws);
+}
+
+void MultipleShooting::step_jacobian_and_hessian_values(const ConstVectorRef& z, double sigma,
+                                                        const ConstVectorRef& lambda,
+                                                        int step_begin, int step_end,
+                                                        VectorRef jacobian, VectorRef hessian,
+                                                        Workspace& ws) const {
+  step_second_order_values(z, sigma, lambda, step_begin, step_end, &jacobian, hessian, ws);
+}
+
+void MultipleShooting::step_second_order_values(const ConstVectorRef& z, double sigma,
+                                                const ConstVectorRef& lambda, int step_begin,
+                                                int step_end, VectorRef* jacobian,
+                                                VectorRef values, Workspace& ws) const {
   check_step_range(step_begin, step_end);
   unpack(z, ws);
   const StepLayout& sl = rk4_.layout();
   int cursor = step_hessian_offset_[step_begin];
+  int jacobian_cursor = step_jacobian_offset_[step_begin];
   ws.hin.resize(sl.size, sl.size);
   ws.gin.resize(sl.size);
   Matrix& hw = ws.hin;
@@ -490,6 +521,7 @@ void MultipleShooting::step_hessian_values(const ConstVectorRef& z, double sigma
     gw = ws.step.jacobian.topRows(nx_).transpose() * ws.lambda_x;
     if (lq != 0.0) gw += lq * ws.step.jacobian.row(nx_).transpose();
     add_block_hessian(step_blocks_[k], hw, gw, ws, values, cursor);
+    if (jacobian != nullptr) add_step_jacobian(step_blocks_[k], ws, *jacobian, jacobian_cursor);
   }
 }
 

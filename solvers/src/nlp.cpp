@@ -26,6 +26,13 @@ void NlpProblem::hessian_values(const ConstVectorRef&, double, const ConstVector
   throw std::logic_error("NlpProblem::hessian_values is not implemented (has_hessian() is false)");
 }
 
+void NlpProblem::jacobian_and_hessian_values(const ConstVectorRef& x, double sigma,
+                                             const ConstVectorRef& lambda, VectorRef jacobian,
+                                             VectorRef hessian) const {
+  jacobian_values(x, jacobian);
+  hessian_values(x, sigma, lambda, hessian);
+}
+
 std::string NlpProblem::variable_name(int i) const { return "x[" + std::to_string(i) + "]"; }
 std::string NlpProblem::constraint_name(int i) const { return "g[" + std::to_string(i) + "]"; }
 
@@ -80,6 +87,11 @@ class NlpSolveContext::CountingNlp : public NlpProblem {
   void hessian_values(const ConstVectorRef& x, double sigma, const ConstVectorRef& lambda,
                       VectorRef v) const override {
     inner_.hessian_values(x, sigma, lambda, v);
+  }
+  void jacobian_and_hessian_values(const ConstVectorRef& x, double sigma,
+                                   const ConstVectorRef& lambda, VectorRef jacobian,
+                                   VectorRef hessian) const override {
+    inner_.jacobian_and_hessian_values(x, sigma, lambda, jacobian, hessian);
   }
   std::string variable_name(int i) const override { return inner_.variable_name(i); }
   std::string constraint_name(int i) const override { return inner_.constraint_name(i); }

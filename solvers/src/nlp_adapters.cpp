@@ -64,6 +64,20 @@ void MultipleShootingNlp::hessian_values(const ConstVectorRef& x, double sigma,
   ms_.rest_hessian_values(x, sigma, lambda, values, ws_);
 }
 
+void MultipleShootingNlp::jacobian_and_hessian_values(const ConstVectorRef& x, double sigma,
+                                                      const ConstVectorRef& lambda,
+                                                      VectorRef jacobian, VectorRef hessian) const {
+  if (!pool_) {
+    ms_.jacobian_and_hessian_values(x, sigma, lambda, jacobian, hessian, ws_);
+    return;
+  }
+  for_step_ranges([&](int begin, int end, MultipleShooting::Workspace& ws) {
+    ms_.step_jacobian_and_hessian_values(x, sigma, lambda, begin, end, jacobian, hessian, ws);
+  });
+  ms_.rest_jacobian_values(x, jacobian, ws_);
+  ms_.rest_hessian_values(x, sigma, lambda, hessian, ws_);
+}
+
 SingleShootingNlp::SingleShootingNlp(const SingleShooting& ss) : ss_(ss), ws_(ss.make_workspace()) {
   const OcpInfo& info = ss.ocp().info();
   for (int i = 0; i < info.state_bounds.size(); ++i) {

@@ -157,6 +157,23 @@ TEST(MultipleShooting, DerivativeValuesInPartsEqualTheWhole) {
   EXPECT_TRUE((jac_parts.array() == jac.array()).all()) << "every Jacobian entry, bit for bit";
   EXPECT_TRUE((hess_parts.array() == hess.array()).all()) << "every Hessian entry, bit for bit";
 
+  // Both from one RK4 pass per step, whole and in parts: the same values again.
+  Vector jac_both = Vector::Constant(nj, nan), hess_both = Vector::Constant(nh, nan);
+  f.ms.jacobian_and_hessian_values(z, 0.8, lambda, jac_both, hess_both, ws);
+  EXPECT_TRUE((jac_both.array() == jac.array()).all());
+  EXPECT_TRUE((hess_both.array() == hess.array()).all());
+  jac_both.setConstant(nan);
+  hess_both.setConstant(nan);
+  for (const auto& range : splits) {
+    auto part_ws = f.ms.make_workspace();
+    f.ms.step_jacobian_and_hessian_values(z, 0.8, lambda, range[0], range[1], jac_both, hess_both,
+                                          part_ws);
+  }
+  f.ms.rest_jacobian_values(z, jac_both, rest_ws);
+  f.ms.rest_hessian_values(z, 0.8, lambda, hess_both, rest_ws);
+  EXPECT_TRUE((jac_both.array() == jac.array()).all());
+  EXPECT_TRUE((hess_both.array() == hess.array()).all());
+
   EXPECT_THROW(f.ms.step_jacobian_values(z, 2, 8, jac_parts, ws), std::invalid_argument);
   EXPECT_THROW(f.ms.step_hessian_values(z, 0.8, lambda, 4, 3, hess_parts, ws),
                std::invalid_argument);

@@ -90,6 +90,13 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
   two.hessian_values(z, 1.0, lambda, h2);
   EXPECT_TRUE((j1.array() == j2.array()).all());
   EXPECT_TRUE((h1.array() == h2.array()).all());
+  // Both from one pass (what the SQP calls), on one and on two threads: the same values.
+  for (const MultipleShootingNlp* nlp : {&one, &two}) {
+    Vector j3 = Vector::Constant(j1.size(), std::nan("")), h3 = Vector::Constant(h1.size(), 0.5);
+    nlp->jacobian_and_hessian_values(z, 1.0, lambda, j3, h3);
+    EXPECT_TRUE((j3.array() == j1.array()).all()) << nlp->num_threads() << " thread(s)";
+    EXPECT_TRUE((h3.array() == h1.array()).all()) << nlp->num_threads() << " thread(s)";
+  }
   EXPECT_THROW(MultipleShootingNlp(ms, -1), std::invalid_argument);
 
   ClosedCycleSolveResult results[2];

@@ -431,13 +431,26 @@ class SparseSqpRun {
     return std::isfinite(f) && c.allFinite();
   }
 
-  void evaluate_derivatives() {
+  // The gradient and Jacobian at w_, and with `with_hessian` the Hessian of the Lagrangian at
+  // (w_, lambda_) too, from one call (MultipleShootingNlp shares its RK4 pass between the two).
+  void evaluate_derivatives(bool with_hessian) {
     p_.objective_gradient(w_.head(n_), grad_.head(n_));
     grad_.head(n_) *= objective_scale_;
     grad_.tail(ns_).setZero();
-    p_.jacobian_values(w_.head(n_), jac_raw_);
+    if (with_hessian) {
+      set_hessian_multipliers();
+      p_.jacobian_and_hessian_values(w_.head(n_), objective_scale_, hess_lambda_, jac_raw_, hess_);
+    } else {
+      p_.jacobian_values(w_.head(n_), jac_raw_);
+    }
+    hessian_current_ = with_hessian;
     const auto& jr = p_.jacobian_rows();
     for (int k = 0; k < jac_.size(); ++k) jac_[k] = row_scale_[jr[k]] * jac_raw_[k];
+  }
+
+  // The multipliers of the unscaled rows (the Hessian is of the unscaled problem).
+  void set_hessian_multipliers() {
+    for (int j = 0; j < m_; ++j) hess_lambda_[j] = row_scale_[j] * lambda_[j];
   }
 
   double barrier_value(const Vector& w, double f) const {
@@ -619,6 +632,7 @@ class SparseSqpRun {
   double objective_scale_ = 1.0;
   Vector row_scale_, slack_value_;
   Vector w_, grad_, g_, c_, jac_raw_, jac_, hess_, lambda_, hess_lambda_, z_lower_, z_upper_;
+  bool hessian_current_ = false;  // hess_ holds the Hessian at (w_, lambda_)
   double f_ = 0.0;
   double mu_ = 0.1;
   std::unique_ptr<KktMatrix> kkt_;
@@ -673,7 +687,7 @@ SolverResult SparseSqpRun::run() {
   if (!evaluate_values(w_, f_, g_, c_)) throw std::runtime_error("f or g not finite at the guess");
   const double theta_max = 1e4 * std::max(1.0, c_.lpNorm<1>());
   const double theta_min = 1e-4 * std::max(1.0, c_.lpNorm<1>());
-  evaluate_derivatives();
+  evaluate_derivatives(false);
   initialize_multipliers();
 
   for (;; ++iteration) {
@@ -726,8 +740,10 @@ SolverResult SparseSqpRun::run() {
     }
 
     // The Newton step of the barrier problem.
-    for (int j = 0; j < m_; ++j) hess_lambda_[j] = row_scale_[j] * lambda_[j];
-    p_.hessian_values(w_.head(n_), objective_scale_, hess_lambda_, hess_);
+    if (!hessian_current_) {
+      set_hessian_multipliers();
+      p_.hessian_values(w_.head(n_), objective_scale_, hess_lambda_, hess_);
+    }
     barrier_terms(sigma, grad_phi);
     rhs.head(nw_) = -(grad_phi + jt_lambda);
     for (int i = 0; i < nw_; ++i)
@@ -866,7 +882,8 @@ SolverResult SparseSqpRun::run() {
                                  kMultiplierSafeguard * mu_ / s);
       }
     }
-    evaluate_derivatives();
+    // The next iteration needs the Hessian at the new iterate unless it stops on the budget.
+    evaluate_derivatives(iteration + 1 < max_iterations);
   }
 
   result.solution = w_.head(n_);

@@ -101,6 +101,12 @@ class MultipleShooting {
   const std::vector<int>& hessian_cols() const { return hess_cols_; }
   void hessian_values(const ConstVectorRef& z, double sigma, const ConstVectorRef& lambda,
                       VectorRef values, Workspace& ws) const;
+  // Both at one z from one RK4 pass per step (the Hessian's forward pass yields the step
+  // Jacobians): the same values as jacobian_values and hessian_values, bit for bit, for about the
+  // cost of hessian_values alone.
+  void jacobian_and_hessian_values(const ConstVectorRef& z, double sigma,
+                                   const ConstVectorRef& lambda, VectorRef jacobian,
+                                   VectorRef hessian, Workspace& ws) const;
 
   // The same values in parts, for evaluation on several threads: the entries of the RK4 steps
   // [step_begin, step_end) (0 <= step_begin <= step_end <= steps()), then those of the boundary
@@ -114,6 +120,11 @@ class MultipleShooting {
                            int step_begin, int step_end, VectorRef values, Workspace& ws) const;
   void rest_hessian_values(const ConstVectorRef& z, double sigma, const ConstVectorRef& lambda,
                            VectorRef values, Workspace& ws) const;
+  // The step entries of both (as step_jacobian_values and step_hessian_values together).
+  void step_jacobian_and_hessian_values(const ConstVectorRef& z, double sigma,
+                                        const ConstVectorRef& lambda, int step_begin,
+                                        int step_end, VectorRef jacobian, VectorRef hessian,
+                                        Workspace& ws) const;
 
  private:
   void unpack(const ConstVectorRef& z, Workspace& ws) const;
@@ -121,6 +132,12 @@ class MultipleShooting {
   // ws.zb from z (after unpack()).
   void fill_boundary_point(const ConstVectorRef& z, Workspace& ws) const;
   void fill_jin(const Block& block, const Workspace& ws, Matrix& jin) const;
+  // Writes the defect rows of one step (ws.step holds its RK4 Jacobian).
+  void add_step_jacobian(const Block& block, Workspace& ws, VectorRef values, int& cursor) const;
+  // The step Hessian entries, and the Jacobian entries too when jacobian != nullptr.
+  void step_second_order_values(const ConstVectorRef& z, double sigma,
+                                const ConstVectorRef& lambda, int step_begin, int step_end,
+                                VectorRef* jacobian, VectorRef values, Workspace& ws) const;
   void add_block_hessian(const Block& block, const Matrix& hin, const Vector& gin,
                          Workspace& ws, VectorRef values, int& cursor) const;
   void add_block_structure(const Block& block);

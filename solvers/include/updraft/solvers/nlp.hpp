@@ -65,6 +65,12 @@ class NlpProblem {
   // std::logic_error; only called if has_hessian().
   virtual void hessian_values(const ConstVectorRef& x, double sigma, const ConstVectorRef& lambda,
                               VectorRef values) const;
+  // jacobian_values and hessian_values at one x in one call, for backends that need both at every
+  // iterate (the sparse SQP). Default: the two calls. A problem that shares work between them
+  // overrides it (MultipleShootingNlp: one RK4 pass per step); the values must be the same.
+  virtual void jacobian_and_hessian_values(const ConstVectorRef& x, double sigma,
+                                           const ConstVectorRef& lambda, VectorRef jacobian,
+                                           VectorRef hessian) const;
 
   // Names for messages. Defaults: "x[i]" and "g[i]".
   virtual std::string variable_name(int i) const;

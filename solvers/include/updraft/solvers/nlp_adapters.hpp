@@ -51,6 +51,9 @@ class MultipleShootingNlp : public NlpProblem {
   const std::vector<int>& hessian_cols() const override { return ms_.hessian_cols(); }
   void hessian_values(const ConstVectorRef& x, double sigma, const ConstVectorRef& lambda,
                       VectorRef values) const override;
+  void jacobian_and_hessian_values(const ConstVectorRef& x, double sigma,
+                                   const ConstVectorRef& lambda, VectorRef jacobian,
+                                   VectorRef hessian) const override;
   std::string variable_name(int i) const override { return ms_.variable_names()[i]; }
 
  private:
