@@ -6,6 +6,33 @@ namespace updraft {
 
 namespace {
 constexpr double kStageShift[4] = {0.0, 0.5, 0.5, 1.0};  // X_s = x + a_s h k_{s-1}
+
+// Views of the scratch matrices with the sizes of Rk4Integrator's *_t bodies known at compile
+// time (all Eigen::Dynamic: any OCP).
+template <int NX, int NU, int NP>
+struct Sizes {
+  static constexpr bool kFixed = NX != Eigen::Dynamic;
+  static constexpr int kZ = kFixed ? 1 + NX + NU + NP : Eigen::Dynamic;  // stage point z
+  static constexpr int kM = kFixed ? NX + 3 * NU + NP + 1 : Eigen::Dynamic;  // step variables w
+  static constexpr int kX1 = kFixed ? NX + 1 : Eigen::Dynamic;
+  template <int R, int C>
+  using Mat = Eigen::Map<Eigen::Matrix<double, R, C>>;
+  template <int R, int C>
+  using ConstMat = Eigen::Map<const Eigen::Matrix<double, R, C>>;
+  using VecX = Mat<NX, 1>;
+  using ConstVecX = ConstMat<NX, 1>;
+  using VecZ = Mat<kZ, 1>;
+  using VecM = Mat<kM, 1>;
+  using MatX4 = Mat<NX, 4>;
+  using ConstMatX4 = ConstMat<NX, 4>;
+  using ConstMatXZ = ConstMat<NX, kZ>;
+  using MatXM = Mat<NX, kM>;
+  using ConstMatXM = ConstMat<NX, kM>;
+  using MatX1M = Mat<kX1, kM>;
+  using MatZZ = ConstMat<kZ, kZ>;
+  using MatZM = Mat<kZ, kM>;
+  using MatMMStrided = Eigen::Map<Eigen::Matrix<double, kM, kM>, 0, Eigen::OuterStride<>>;
+};
 }
 
 void Rk4Scratch::resize(const OcpDimensions& d) {
@@ -43,9 +70,11 @@ void Rk4StepRecord::resize(const OcpDimensions& d) {
   nu.resize(d.nx);
 }
 
-Rk4Integrator::Rk4Integrator(const Ocp* ocp, int steps)
+Rk4Integrator::Rk4Integrator(const Ocp* ocp, int steps, Rk4Kernels kernels)
     : ocp_(ocp), steps_(steps), dims_(ocp->dimensions()), layout_(dims_) {
   if (steps <= 0) throw std::invalid_argument("Rk4Integrator: steps must be > 0");
+  glider_sizes_ = kernels == Rk4Kernels::kFixedSizeWhereAvailable && dims_.nx == 6 &&
+                  dims_.nu == 2 && dims_.np == 0;
 }
 
 void Rk4Integrator::step(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
@@ -120,32 +149,49 @@ void Rk4Integrator::step_record(int k, double tf, const ConstVectorRef& x,
 void Rk4Integrator::step_adjoint(int k, const Rk4StepRecord& rec, const ConstVectorRef& lambda,
                                  double lambda_q, VectorRef adjoint,
                                  Rk4StepRecord& sr) const {
-  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  if (glider_sizes_)
+    step_adjoint_t<6, 2, 0>(k, rec, lambda, lambda_q, adjoint, sr);
+  else
+    step_adjoint_t<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>(k, rec, lambda, lambda_q,
+                                                                   adjoint, sr);
+}
+
+template <int NX, int NU, int NP>
+void Rk4Integrator::step_adjoint_t(int k, const Rk4StepRecord& rec, const ConstVectorRef& lambda,
+                                   double lambda_q, VectorRef adjoint,
+                                   Rk4StepRecord& sr) const {
+  using S = Sizes<NX, NU, NP>;
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np, nz = dims_.nz();
   const double h = rec.tf / steps_;
   const double dh = 1.0 / steps_;
   const bool running = ocp_->has_running_cost() && lambda_q != 0.0;
   const int u_offset[4] = {layout_.ua, layout_.ub, layout_.ub, layout_.uc};
+  const typename S::ConstVecX lam(lambda.data(), nx);
+  const typename S::ConstMatX4 kval(rec.kval.data(), nx, 4);
   adjoint.setZero();
-  adjoint.segment(layout_.x, nx) = lambda;
+  adjoint.template segment<NX>(layout_.x, nx) = lam;
   double gtf = 0.0;
   for (int st = 0; st < 4; ++st) {
-    gtf += dh * kWeights[st] * lambda.dot(rec.kval.col(st));
+    gtf += dh * kWeights[st] * lam.dot(kval.col(st));
     if (running) gtf += dh * kWeights[st] * lambda_q * rec.lval(st);
   }
-  Vector& mu = sr.mu;
-  Vector& zeta = sr.zeta;
-  mu = (h * kWeights[3]) * lambda;
+  sr.mu.resize(nx);  // no-ops once sized
+  sr.zeta.resize(nz);
+  typename S::VecX mu(sr.mu.data(), nx);
+  typename S::VecZ zeta(sr.zeta.data(), nz);
+  mu = (h * kWeights[3]) * lam;
   for (int st = 3; st >= 0; --st) {
-    zeta.noalias() = rec.jf[st].transpose() * mu;
+    const typename S::ConstMatXZ jf(rec.jf[st].data(), nx, nz);
+    zeta.noalias() = jf.transpose() * mu;
     if (running) zeta += (lambda_q * h * kWeights[st]) * rec.gl.col(st);
     gtf += zeta(0) * (k + kNodes[st]) * dh;
-    adjoint.segment(layout_.x, nx) += zeta.segment(1, nx);
-    adjoint.segment(u_offset[st], nu) += zeta.segment(1 + nx, nu);
-    adjoint.segment(layout_.p, np) += zeta.segment(1 + nx + nu, np);
+    adjoint.template segment<NX>(layout_.x, nx) += zeta.template segment<NX>(1, nx);
+    adjoint.template segment<NU>(u_offset[st], nu) += zeta.template segment<NU>(1 + nx, nu);
+    adjoint.template segment<NP>(layout_.p, np) += zeta.template segment<NP>(1 + nx + nu, np);
     if (st == 0) break;
     const double a = kStageShift[st];
-    gtf += a * dh * zeta.segment(1, nx).dot(rec.kval.col(st - 1));
-    mu = (h * kWeights[st - 1]) * lambda + (a * h) * zeta.segment(1, nx);
+    gtf += a * dh * zeta.template segment<NX>(1, nx).dot(kval.col(st - 1));
+    mu = (h * kWeights[st - 1]) * lam + (a * h) * zeta.template segment<NX>(1, nx);
   }
   adjoint(layout_.tf) = gtf;
 }
@@ -154,24 +200,38 @@ void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
                                    const ConstVectorRef& ua, const ConstVectorRef& ub,
                                    const ConstVectorRef& uc, const ConstVectorRef& p,
                                    bool second_order, Rk4Scratch& s) const {
+  if (glider_sizes_)
+    forward_stages_t<6, 2, 0>(k, tf, x, ua, ub, uc, p, second_order, s);
+  else
+    forward_stages_t<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>(k, tf, x, ua, ub, uc, p,
+                                                                     second_order, s);
+}
+
+template <int NX, int NU, int NP>
+void Rk4Integrator::forward_stages_t(int k, double tf, const ConstVectorRef& x,
+                                     const ConstVectorRef& ua, const ConstVectorRef& ub,
+                                     const ConstVectorRef& uc, const ConstVectorRef& p,
+                                     bool second_order, Rk4Scratch& s) const {
+  using S = Sizes<NX, NU, NP>;
   s.resize(dims_);
-  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np, nz = dims_.nz(), m = layout_.size;
   const double h = tf / steps_;
   const double dh = 1.0 / steps_;  // dh / dtf
   const double t0 = k * h;
   const bool running = ocp_->has_running_cost();
   const int u_offset[4] = {layout_.ua, layout_.ub, layout_.ub, layout_.uc};
+  const typename S::MatX4 kval(s.kval.data(), nx, 4);
   for (int st = 0; st < 4; ++st) {
     const double t = t0 + kNodes[st] * h;
     auto z = s.z.col(st);
     const ConstVectorRef& u = st == 0 ? ua : (st == 3 ? uc : ub);
     z(0) = t;
     if (st == 0)
-      z.segment(1, nx) = x;
+      z.template segment<NX>(1, nx) = x;
     else
-      z.segment(1, nx) = x + (kStageShift[st] * h) * s.kval.col(st - 1);
-    z.segment(1 + nx, nu) = u;
-    z.segment(1 + nx + nu, np) = p;
+      z.template segment<NX>(1, nx) = x + (kStageShift[st] * h) * kval.col(st - 1);
+    z.template segment<NU>(1 + nx, nu) = u;
+    z.template segment<NP>(1 + nx + nu, np) = p;
 
     auto kcol = s.kval.col(st);
     ocp_->dynamics_jacobian(t, z.segment(1, nx), u, p, kcol, s.jf[st]);
@@ -179,19 +239,21 @@ void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
     // Total derivatives with respect to w of the stage slope (jk) and running cost (jl), from the
     // structure of dz_s/dw: dt/dtf, the identity in x, u_s and p, and for s > 0 the chain through
     // X_s = x + a_s h k_{s-1}.
-    const Matrix& jf = s.jf[st];
-    Matrix& jk = s.jk[st];
+    const typename S::ConstMatXZ jf(s.jf[st].data(), nx, nz);
+    typename S::MatXM jk(s.jk[st].data(), nx, m);
     const double a = kStageShift[st];
     const double dt_dtf = (k + kNodes[st]) * dh;
     if (st == 0) {
       jk.setZero();
     } else {
-      jk.noalias() = (a * h) * (jf.middleCols(1, nx) * s.jk[st - 1]);
-      jk.col(layout_.tf).noalias() += (a * dh) * (jf.middleCols(1, nx) * s.kval.col(st - 1));
+      const typename S::ConstMatXM jk_prev(s.jk[st - 1].data(), nx, m);
+      jk.noalias() = (a * h) * (jf.template middleCols<NX>(1, nx) * jk_prev);
+      jk.col(layout_.tf).noalias() +=
+          (a * dh) * (jf.template middleCols<NX>(1, nx) * kval.col(st - 1));
     }
-    jk.middleCols(layout_.x, nx) += jf.middleCols(1, nx);
-    jk.middleCols(u_offset[st], nu) += jf.middleCols(1 + nx, nu);
-    jk.middleCols(layout_.p, np) += jf.middleCols(1 + nx + nu, np);
+    jk.template middleCols<NX>(layout_.x, nx) += jf.template middleCols<NX>(1, nx);
+    jk.template middleCols<NU>(u_offset[st], nu) += jf.template middleCols<NU>(1 + nx, nu);
+    jk.template middleCols<NP>(layout_.p, np) += jf.template middleCols<NP>(1 + nx + nu, np);
     jk.col(layout_.tf) += dt_dtf * jf.col(0);
     if (running) {
       auto gcol = s.gl.col(st);
@@ -215,9 +277,9 @@ void Rk4Integrator::forward_stages(int k, double tf, const ConstVectorRef& x,
     // The dense part of dz_s/dw, which the Hessian's congruence needs: for s > 0 the chain
     // d(a_s h k_{s-1})/dw in the X_s rows (dz_s/dw is otherwise a selection).
     if (st > 0) {
-      Matrix& dxs = s.jz[st];
-      dxs.noalias() = (a * h) * s.jk[st - 1];
-      dxs.col(layout_.tf) += (a * dh) * s.kval.col(st - 1);
+      typename S::MatXM dxs(s.jz[st].data(), nx, m);
+      dxs.noalias() = (a * h) * typename S::ConstMatXM(s.jk[st - 1].data(), nx, m);
+      dxs.col(layout_.tf) += (a * dh) * kval.col(st - 1);
     }
   }
 }
@@ -232,22 +294,35 @@ void Rk4Integrator::step_jacobian(int k, double tf, const ConstVectorRef& x,
 
 void Rk4Integrator::assemble_jacobian(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
                                       Rk4StepJacobian& out) const {
-  const int nx = dims_.nx;
+  if (glider_sizes_)
+    assemble_jacobian_t<6, 2, 0>(tf, x, s, out);
+  else
+    assemble_jacobian_t<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>(tf, x, s, out);
+}
+
+template <int NX, int NU, int NP>
+void Rk4Integrator::assemble_jacobian_t(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
+                                        Rk4StepJacobian& out) const {
+  using S = Sizes<NX, NU, NP>;
+  const int nx = dims_.nx, m = layout_.size;
   const double h = tf / steps_;
   const double dh = 1.0 / steps_;
   out.x_next.resize(nx);
-  out.jacobian.setZero(nx + 1, layout_.size);
+  out.jacobian.setZero(nx + 1, m);
   out.x_next = x;
   out.quadrature = 0.0;
-  out.jacobian.block(0, layout_.x, nx, nx).setIdentity();
+  typename S::MatX1M jac(out.jacobian.data(), nx + 1, m);
+  jac.template block<NX, NX>(0, layout_.x, nx, nx).setIdentity();
+  const typename S::ConstMatX4 kval(s.kval.data(), nx, 4);
   for (int st = 0; st < 4; ++st) {
     const double b = kWeights[st];
-    out.x_next += (b * h) * s.kval.col(st);
-    out.jacobian.topRows(nx).noalias() += (b * h) * s.jk[st];
-    out.jacobian.block(0, layout_.tf, nx, 1) += (b * dh) * s.kval.col(st);
+    out.x_next += (b * h) * kval.col(st);
+    jac.template topRows<NX>(nx).noalias() +=
+        (b * h) * typename S::ConstMatXM(s.jk[st].data(), nx, m);
+    jac.col(layout_.tf).template head<NX>(nx) += (b * dh) * kval.col(st);
     out.quadrature += b * h * s.lval(st);
-    out.jacobian.row(nx) += (b * h) * s.jl.row(st);
-    out.jacobian(nx, layout_.tf) += b * dh * s.lval(st);
+    jac.row(nx) += (b * h) * s.jl.row(st);
+    jac(nx, layout_.tf) += b * dh * s.lval(st);
   }
 }
 
@@ -259,25 +334,44 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
                                  Rk4StepJacobian* jacobian) const {
   forward_stages(k, tf, x, ua, ub, uc, p, true, s);
   if (jacobian != nullptr) assemble_jacobian(tf, x, s, *jacobian);
-  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np;
+  if (glider_sizes_)
+    step_hessian_t<6, 2, 0>(k, tf, ua, ub, uc, p, lambda, lambda_q, hessian, s);
+  else
+    step_hessian_t<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>(k, tf, ua, ub, uc, p, lambda,
+                                                                   lambda_q, hessian, s);
+}
+
+template <int NX, int NU, int NP>
+void Rk4Integrator::step_hessian_t(int k, double tf, const ConstVectorRef& ua,
+                                   const ConstVectorRef& ub, const ConstVectorRef& uc,
+                                   const ConstVectorRef& p, const ConstVectorRef& lambda,
+                                   double lambda_q, MatrixRef hessian, Rk4Scratch& s) const {
+  using S = Sizes<NX, NU, NP>;
+  const int nx = dims_.nx, nu = dims_.nu, np = dims_.np, nz = dims_.nz(), m = layout_.size;
   const double h = tf / steps_;
   const double dh = 1.0 / steps_;
   const int itf = layout_.tf;
   const bool running = ocp_->has_running_cost() && lambda_q != 0.0;
   const int u_offset[4] = {layout_.ua, layout_.ub, layout_.ub, layout_.uc};
-  hessian.setZero();
+  typename S::MatMMStrided hess(hessian.data(), m, m, Eigen::OuterStride<>(hessian.outerStride()));
+  hess.setZero();
+  const typename S::ConstVecX lam(lambda.data(), nx);
+  typename S::VecM g(s.g.data(), m);
+  typename S::VecX mu(s.mu.data(), nx), nu_x(s.nu.data(), nx);
+  const typename S::MatZZ hf(s.hf.data(), nz, nz);
+  typename S::MatZM tmp(s.tmp.data(), nz, m);
 
   // Cross terms of the products h * k_s in x_next and h * L_s in q.
-  s.g.setZero();
+  g.setZero();
   for (int st = 0; st < 4; ++st) {
-    s.g.noalias() += kWeights[st] * (s.jk[st].transpose() * lambda);
-    if (running) s.g += (kWeights[st] * lambda_q) * s.jl.row(st).transpose();
+    g.noalias() += kWeights[st] * (typename S::ConstMatXM(s.jk[st].data(), nx, m).transpose() * lam);
+    if (running) g += (kWeights[st] * lambda_q) * s.jl.row(st).transpose();
   }
-  hessian.col(itf) += dh * s.g;
-  hessian.row(itf) += dh * s.g.transpose();
+  hess.col(itf) += dh * g;
+  hess.row(itf) += dh * g.transpose();
 
   // Reverse sweep over the stages: mu = adjoint of k_s, nu = adjoint of X_s.
-  s.mu = (h * kWeights[3]) * lambda;
+  mu = (h * kWeights[3]) * lam;
   for (int st = 3; st >= 0; --st) {
     const double omega = lambda_q * h * kWeights[st];  // adjoint of L_s
     const auto z = s.z.col(st);
@@ -289,26 +383,28 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
     }
     // hessian += J' hf J with J = dz_s/dw = selection + [0; D; 0; 0] (D = s.jz[st], s > 0).
     const double dt_dtf = (k + kNodes[st]) * dh;
-    s.tmp.setZero();
-    s.tmp.col(itf) += dt_dtf * s.hf.col(0);
-    s.tmp.middleCols(layout_.x, nx) += s.hf.middleCols(1, nx);
-    s.tmp.middleCols(u_offset[st], nu) += s.hf.middleCols(1 + nx, nu);
-    s.tmp.middleCols(layout_.p, np) += s.hf.middleCols(1 + nx + nu, np);
-    if (st > 0) s.tmp.noalias() += s.hf.middleCols(1, nx) * s.jz[st];
-    hessian.row(itf) += dt_dtf * s.tmp.row(0);
-    hessian.middleRows(layout_.x, nx) += s.tmp.middleRows(1, nx);
-    hessian.middleRows(u_offset[st], nu) += s.tmp.middleRows(1 + nx, nu);
-    hessian.middleRows(layout_.p, np) += s.tmp.middleRows(1 + nx + nu, np);
-    if (st > 0) hessian.noalias() += s.jz[st].transpose() * s.tmp.middleRows(1, nx);
+    tmp.setZero();
+    tmp.col(itf) += dt_dtf * hf.col(0);
+    tmp.template middleCols<NX>(layout_.x, nx) += hf.template middleCols<NX>(1, nx);
+    tmp.template middleCols<NU>(u_offset[st], nu) += hf.template middleCols<NU>(1 + nx, nu);
+    tmp.template middleCols<NP>(layout_.p, np) += hf.template middleCols<NP>(1 + nx + nu, np);
+    const typename S::ConstMatXM jz(s.jz[st].data(), nx, m);
+    if (st > 0) tmp.noalias() += hf.template middleCols<NX>(1, nx) * jz;
+    hess.row(itf) += dt_dtf * tmp.row(0);
+    hess.template middleRows<NX>(layout_.x, nx) += tmp.template middleRows<NX>(1, nx);
+    hess.template middleRows<NU>(u_offset[st], nu) += tmp.template middleRows<NU>(1 + nx, nu);
+    hess.template middleRows<NP>(layout_.p, np) += tmp.template middleRows<NP>(1 + nx + nu, np);
+    if (st > 0) hess.noalias() += jz.transpose() * tmp.template middleRows<NX>(1, nx);
     if (st == 0) break;
     // Adjoint of X_s, then of k_{s-1} (which enters X_s = x + a_s h k_{s-1} and x_next).
-    s.nu.noalias() = s.jf[st].middleCols(1, nx).transpose() * s.mu;
-    if (running) s.nu += omega * s.gl.col(st).segment(1, nx);
+    const typename S::ConstMatXZ jf(s.jf[st].data(), nx, nz);
+    nu_x.noalias() = jf.template middleCols<NX>(1, nx).transpose() * mu;
+    if (running) nu_x += omega * s.gl.col(st).segment(1, nx);
     const double a = kStageShift[st];
-    s.g.noalias() = s.jk[st - 1].transpose() * s.nu;
-    hessian.col(itf) += (a * dh) * s.g;
-    hessian.row(itf) += (a * dh) * s.g.transpose();
-    s.mu = (h * kWeights[st - 1]) * lambda + (a * h) * s.nu;
+    g.noalias() = typename S::ConstMatXM(s.jk[st - 1].data(), nx, m).transpose() * nu_x;
+    hess.col(itf) += (a * dh) * g;
+    hess.row(itf) += (a * dh) * g.transpose();
+    mu = (h * kWeights[st - 1]) * lam + (a * h) * nu_x;
   }
 }
 

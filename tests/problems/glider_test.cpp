@@ -9,6 +9,8 @@
 #include "core/derivative_check.hpp"
 #include "problems/glider_fixtures.hpp"
 #include "updraft/core/multiple_shooting.hpp"
+#include "updraft/core/penalty.hpp"
+#include "updraft/core/rk4.hpp"
 
 namespace updraft::testing {
 namespace {
@@ -85,6 +87,60 @@ TEST_P(GliderDerivatives, JacobianAndHessianMatchCentralDifferences) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, GliderDerivatives, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "S2" : "S1"; });
+
+// The RK4 bodies unrolled for the glider's sizes (nx = 6, nu = 2, np = 0) against the general
+// ones, on S1 and S2 and on a penalized S1 (running cost): value, Jacobian, Hessian of
+// lambda' x_next + lambda_q q, and the adjoint, agreeing to 1e-12 relative.
+TEST(Rk4, FixedSizeKernelsEqualTheGeneralOnesOnTheGlider) {
+  for (int variant = 0; variant < 3; ++variant) {
+    std::shared_ptr<const Ocp> ocp = make_cycle_ocp(variant == 1);
+    if (variant == 2) {
+      PenaltyWeights w;
+      w.boundary = Vector::Constant(ocp->dimensions().nb, 3.0);
+      w.state = Vector::Constant(6, 0.0);
+      w.state(3) = 100.0;  // the airspeed box, as the direct-shooting penalty has it
+      w.path = Vector::Zero(ocp->dimensions().nc);
+      ocp = std::make_shared<PenaltyOcp>(ocp, w);
+    }
+    SCOPED_TRACE("variant " + std::to_string(variant));
+    const Rk4Integrator fixed(ocp.get(), 200), general(ocp.get(), 200, Rk4Kernels::kGeneral);
+    ASSERT_TRUE(fixed.fixed_size_kernels());
+    ASSERT_FALSE(general.fixed_size_kernels());
+    // A point with every airspeed-box penalty active (V outside [3, 30] on some stages).
+    const Vector x = (Vector(6) << 5.0, 20.0, 50.0, 2.9, 0.05, 0.3).finished();
+    const Vector ua = Eigen::Vector2d(0.7, 1.0), ub = Eigen::Vector2d(0.6, 1.1),
+                 uc = Eigen::Vector2d(0.5, 1.2), p(0);
+    const Vector lambda = (Vector(6) << 0.3, -0.2, 1.0, 0.5, -0.7, 0.1).finished();
+    Rk4Scratch s1, s2;
+    Rk4StepJacobian j1, j2;
+    const int m = fixed.layout().size;
+    Matrix h1(m, m), h2(m, m);
+    fixed.step_hessian(17, 19.5, x, ua, ub, uc, p, lambda, 0.8, h1, s1, &j1);
+    general.step_hessian(17, 19.5, x, ua, ub, uc, p, lambda, 0.8, h2, s2, &j2);
+    const auto close = [](const Matrix& a, const Matrix& b) {
+      return (a - b).lpNorm<Eigen::Infinity>() <= 1e-12 * std::max(1.0, b.lpNorm<Eigen::Infinity>());
+    };
+    EXPECT_TRUE(close(j1.x_next, j2.x_next));
+    EXPECT_NEAR(j1.quadrature, j2.quadrature, 1e-12 * std::max(1.0, std::abs(j2.quadrature)));
+    EXPECT_TRUE(close(j1.jacobian, j2.jacobian)) << (j1.jacobian - j2.jacobian).norm();
+    EXPECT_TRUE(close(h1, h2)) << (h1 - h2).norm();
+    fixed.step_jacobian(17, 19.5, x, ua, ub, uc, p, j1, s1);
+    general.step_jacobian(17, 19.5, x, ua, ub, uc, p, j2, s2);
+    EXPECT_TRUE(close(j1.jacobian, j2.jacobian));
+    Rk4StepRecord r1, r2, sr1, sr2;
+    Vector x1(6), x2(6), a1(m), a2(m);
+    double q1 = 0.0, q2 = 0.0;
+    fixed.step_record(17, 19.5, x, ua, ub, uc, p, x1, &q1, r1, s1);
+    general.step_record(17, 19.5, x, ua, ub, uc, p, x2, &q2, r2, s2);
+    fixed.step_adjoint(17, r1, lambda, 0.8, a1, sr1);
+    general.step_adjoint(17, r2, lambda, 0.8, a2, sr2);
+    EXPECT_TRUE(close(a1, a2)) << (a1 - a2).transpose();
+    // The adjoint is the Jacobian's transpose times the weights.
+    Vector weights(7);
+    weights << lambda, 0.8;
+    EXPECT_TRUE(close(a1, j2.jacobian.transpose() * weights));
+  }
+}
 
 TEST(Glider, EnergyIdentityHoldsExactly) {
   for (bool s2 : {false, true}) {

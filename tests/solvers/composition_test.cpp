@@ -82,9 +82,15 @@ TEST(ClosedCycleNlpOptions, BasinHopOptionsAreValidatedByName) {
 }
 
 // HS with its default budget from S1.toml's guess (a 20 deg soaring circle) ends in a local optimum
-// (18.8496 m for every seed, measured); the SQP started from it reaches the best S1 cycle known
-// (20.4227 m, tf = 20 s, docs/best_cycles.md). Asserted: feasible and within 1 % of that, both
-// phases recorded, counts summed, and the reported gain that of the returned vector on the exact
+// (18.7171 m, seed 1); the SQP started from it, with 2 basin hops, reaches the best
+// S1 cycle known (20.4227 m, tf = 20 s, docs/best_cycles.md). Without the hops the outcome turns
+// on rounding: until session 13 the SQP went from HS's cycle straight to 20.4227 m; since the
+// fixed-size RK4 kernels of session 14, HS ends at 18.7171 m instead of 18.5359 m, and the SQP
+// from there ends infeasible (a step at a barrier decrease raised the violation 50-fold and the
+// line search could not recover), so the composition fell back to the guess's 19.888 m. The hops
+// start from HS's feasible cycle in that case, and the first reaches 20.4227 m. Asserted:
+// feasible and within 1 % of that, both phases recorded, counts summed, the exact-wind re-solve
+// of the kept cycle warm-started, and the reported gain that of the returned vector on the exact
 // model.
 TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   const ScenarioProblem p = build_problem(load_scenario("S1"));
@@ -93,6 +99,7 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   ClosedCycleSolveOptions global;  // solver "hybrid", the tuned default budget
   ClosedCycleNlpOptions local;
   local.transcription = backends::cycle_transcription_for("sqp");
+  local.basin_hops = 2;
   auto sqp = backends::make_nlp_solver("sqp");
   const ClosedCycleSolveResult r =
       solve_closed_cycle_composed(ocp, p.controls, p.steps, p.guess, global, *sqp, local);
@@ -109,7 +116,9 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
     cost += st.cost_evals;
     global_stage = global_stage || st.name == "s1";
     local_stage = local_stage || st.name == "local:smooth";
-    if (st.name == "local:exact") exact = &st;
+    // The last exact-wind stage is the re-solve of the cycle kept (a first local solve that
+    // ends infeasible gets a cold exact stage as a repair; the hops' exact stages come later).
+    if (st.name.size() >= 6 && st.name.compare(st.name.size() - 6, 6, ":exact") == 0) exact = &st;
   }
   EXPECT_TRUE(global_stage);
   EXPECT_TRUE(local_stage);

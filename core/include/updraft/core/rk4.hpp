@@ -68,16 +68,24 @@ struct Rk4StepRecord {
   void resize(const OcpDimensions& d);
 };
 
+// Which bodies an integrator runs: the ones unrolled for compile-time sizes where they match the
+// OCP (nx = 6, nu = 2, np = 0: the point-mass glider; about 2x faster derivatives), or always the
+// general ones. The two agree to rounding (tests compare them); results may differ in the last bits.
+enum class Rk4Kernels { kFixedSizeWhereAvailable, kGeneral };
+
 class Rk4Integrator {
  public:
   static constexpr double kNodes[4] = {0.0, 0.5, 0.5, 1.0};    // c_s
   static constexpr double kWeights[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};  // b_s
 
   Rk4Integrator() = default;
-  Rk4Integrator(const Ocp* ocp, int steps);
+  Rk4Integrator(const Ocp* ocp, int steps,
+                Rk4Kernels kernels = Rk4Kernels::kFixedSizeWhereAvailable);
 
   int steps() const { return steps_; }
   const StepLayout& layout() const { return layout_; }
+  // True if this integrator runs the bodies unrolled for its OCP's sizes.
+  bool fixed_size_kernels() const { return glider_sizes_; }
 
   // x_next (and the quadrature when quadrature != nullptr).
   void step(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
@@ -113,10 +121,29 @@ class Rk4Integrator {
   void assemble_jacobian(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
                          Rk4StepJacobian& out) const;
 
+  // The bodies, on compile-time sizes (Eigen::Dynamic: any) so that the small products of a
+  // glider step (nx = 6, nu = 2, np = 0) are unrolled; the public functions pick the instance.
+  template <int NX, int NU, int NP>
+  void forward_stages_t(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
+                        const ConstVectorRef& ub, const ConstVectorRef& uc,
+                        const ConstVectorRef& p, bool second_order, Rk4Scratch& s) const;
+  template <int NX, int NU, int NP>
+  void assemble_jacobian_t(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
+                           Rk4StepJacobian& out) const;
+  template <int NX, int NU, int NP>
+  void step_hessian_t(int k, double tf, const ConstVectorRef& ua, const ConstVectorRef& ub,
+                      const ConstVectorRef& uc, const ConstVectorRef& p,
+                      const ConstVectorRef& lambda, double lambda_q, MatrixRef hessian,
+                      Rk4Scratch& s) const;
+  template <int NX, int NU, int NP>
+  void step_adjoint_t(int k, const Rk4StepRecord& rec, const ConstVectorRef& lambda,
+                      double lambda_q, VectorRef adjoint, Rk4StepRecord& scratch_rec) const;
+
   const Ocp* ocp_ = nullptr;
   int steps_ = 0;
   OcpDimensions dims_;
   StepLayout layout_;
+  bool glider_sizes_ = false;  // nx = 6, nu = 2, np = 0
 };
 
 }  // namespace updraft
