@@ -1,7 +1,7 @@
 // Speed of the foundation on S1 (Allen thermal, 200 RK4 steps, 36 unknowns): one dynamics
 // evaluation, its Jacobian and Hessian, one RK4 step with Jacobians, a 200-step simulation, the
 // objective with its adjoint gradient, the same gradient by central differences, and the
-// multiple-shooting Jacobian and Lagrangian Hessian.
+// multiple-shooting Jacobian and Lagrangian Hessian, apart and from one pass.
 
 #include <benchmark/benchmark.h>
 
@@ -165,6 +165,22 @@ void BM_S1MultipleShootingLagrangianHessian(benchmark::State& state) {
   state.counters["nnz"] = static_cast<double>(values.size());
 }
 BENCHMARK(BM_S1MultipleShootingLagrangianHessian);
+
+// What the sparse SQP evaluates per accepted step: both from one pass over the steps (against the
+// sum of the two benchmarks above).
+void BM_S1MultipleShootingJacobianAndHessian(benchmark::State& state) {
+  const auto& p = s1();
+  MultipleShooting ms(p.ocp, cycle_controls(false), 200);
+  const Vector z = ms.from_single_shooting(p.ss, p.v);
+  const Vector lambda = Vector::Constant(ms.num_constraints(), 0.1);
+  auto ws = ms.make_workspace();
+  Vector jac(ms.jacobian_rows().size()), hess(ms.hessian_rows().size());
+  for (auto _ : state) {
+    ms.jacobian_and_hessian_values(z, 1.0, lambda, jac, hess, ws);
+    benchmark::DoNotOptimize(hess.data());
+  }
+}
+BENCHMARK(BM_S1MultipleShootingJacobianAndHessian);
 
 }  // namespace
 }  // namespace updraft::testing
