@@ -144,7 +144,7 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"hops", config.hops},
                  {"hop_size", config.hop_size},
                  {"hop_batch", config.hop_batch},
-                 {"fast_budget_hops", config.fast_budget_hops}};
+                 {"composition_hops", config.composition_hops}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -231,15 +231,16 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
       "budgets.\n",
       scen, solv, config.seeds, config.guess,
       config.budget != "fast" ? config.budget
-      : config.fast_budget_hops > 0
-          ? fmt::format("fast (compositions, with {} basin hops; the other solvers default)",
-                        config.fast_budget_hops)
-          : std::string("fast (compositions; the other solvers default)"),
+                              : std::string("fast (compositions; the other solvers default)"),
       config.threads, config.starts,
       (config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after "
                                      "{} hops without improvement, hop size {}",
                                      config.hops, config.hop_size)
-                       : std::string()) +
+       : config.composition_hops > 0
+           ? fmt::format("; basin hopping (compositions): stop after {} hops without "
+                         "improvement, hop size {}",
+                         config.composition_hops, config.hop_size)
+           : std::string()) +
           (config.hop_batch > 1
                ? fmt::format("; {} basin-hop candidates per round", config.hop_batch)
                : std::string()));

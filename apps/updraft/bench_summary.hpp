@@ -84,7 +84,7 @@ struct BenchConfig {
   int hops = 0;  // --hops: basin hops of the NLP solvers and compositions (0 = off)
   double hop_size = 0.01;
   int hop_batch = 1;         // --hop-batch: basin-hop candidates per round
-  int fast_budget_hops = 0;  // without --hops, the hops --budget fast gives the compositions
+  int composition_hops = 0;  // without --hops, the basin hops the compositions take
 };
 
 struct BenchSummary {

@@ -65,7 +65,12 @@ int bench(const BenchFlags& f) {
   config.threads = base.threads;
   config.starts = base.starts;
   config.hops = base.hops.value_or(0);
-  if (base.budget == SolveBudget::kFast && !base.hops) config.fast_budget_hops = basin_hops(base);
+  const bool any_composition =
+      std::any_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
+        return backends::parse_composed_solver(s).has_value();
+      });
+  if (any_composition && base.budget != SolveBudget::kSmall && !base.hops)
+    config.composition_hops = kCompositionHops;
   config.hop_size = base.hop_size;
   config.hop_batch = base.hop_batch;
   // Load every scenario first: a bad name fails before any solve.
@@ -138,7 +143,7 @@ void add_bench_command(CLI::App& app, Runner& run) {
       "gives the compositions in --solvers (e.g. hybrid+sqp) a short global phase that only "
       "starts the local solver, then {} basin hops (unless --hops), and the other solvers their "
       "default budget.",
-      kFastBudgetHops));
+      kCompositionHops));
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,

@@ -227,7 +227,8 @@ std::string to_string(SolveBudget budget) {
 }
 
 int basin_hops(const SolveSettings& s) {
-  return s.hops.value_or(s.budget == SolveBudget::kFast ? kFastBudgetHops : 0);
+  const bool composition = backends::parse_composed_solver(s.solver).has_value();
+  return s.hops.value_or(composition && s.budget != SolveBudget::kSmall ? kCompositionHops : 0);
 }
 
 void check_settings(const SolveSettings& s) {
@@ -263,14 +264,14 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                              "10-20x longer), small (smoke tests) or fast (compositions only: a "
                              "short global phase whose cycle just starts the local solver, then "
                              "{} basin hops)",
-                             kFastBudgetHops));
+                             kCompositionHops));
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
   hops_option = cmd.add_option(
       "--hops", hops,
       fmt::format("Basin hopping after the NLP solve (NLP solvers and compositions such as "
-                  "hybrid+sqp): stop after N hops in a row that do not improve the cycle (default "
-                  "0 = off; {} with --budget fast)",
-                  kFastBudgetHops));
+                  "hybrid+sqp): stop after N hops in a row that do not improve the cycle, 0 = off "
+                  "(default: {} for compositions outside --budget small, 0 for NLP solvers)",
+                  kCompositionHops));
   cmd.add_option("--hop-size", hop_size,
                  "Basin-hop perturbation as a fraction of each variable's bound width (default "
                  "0.01)");

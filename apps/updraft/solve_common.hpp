@@ -51,14 +51,17 @@ struct SolveSettings {
   int hop_batch = 1;
 };
 
-// Basin hops of --budget fast when --hops is not given. The fast global phase stops far from
-// convergence, and which neighbouring optimum the local solver then reaches depends on rounding
-// (on S1: 20.42, 20.35, 20.07 or 19.22 m by the CPU's vector width or the number of HS blocks);
-// two hops in a row without improvement reached 20.4227 m from every one of ten such starts
-// (docs/closed_cycle_solvers.md, session 11).
-inline constexpr int kFastBudgetHops = 2;
+// Basin hops of a composition (hybrid+sqp, ...) when --hops is not given, in every budget but
+// small. Which neighbouring optimum the local solver reaches from the global phase's cycle
+// depends on rounding: under --budget fast on S1, 20.42, 20.35, 20.07 or 19.22 m by the CPU's
+// vector width or the number of HS blocks, and two hops in a row without improvement reached
+// 20.4227 m from every one of ten such starts (docs/closed_cycle_solvers.md, session 11); under
+// the default budget, since the fixed-size RK4 kernels of session 14, the SQP fails from HS's
+// cycle without hops (19.888 m from the guess) and reaches 20.4227 m in the first hop.
+inline constexpr int kCompositionHops = 2;
 
-// The basin hops a run takes: --hops if given, else kFastBudgetHops under --budget fast, else 0.
+// The basin hops a run takes: --hops if given, else kCompositionHops for a composition outside
+// --budget small, else 0.
 int basin_hops(const SolveSettings& s);
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random or the path of a

@@ -195,7 +195,7 @@ TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
   const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
   EXPECT_EQ(j["config"]["budget"], "fast");
   EXPECT_EQ(j["config"]["hops"], 0);  // no --hops: the compositions take the budget's own
-  EXPECT_EQ(j["config"]["fast_budget_hops"], 2);
+  EXPECT_EQ(j["config"]["composition_hops"], 2);
   ASSERT_EQ(j["runs"].size(), 2u);
   for (const auto& run : j["runs"]) {
     ASSERT_TRUE(run["feasible"].get<bool>()) << run.dump();
@@ -207,8 +207,9 @@ TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
     }
   }
   EXPECT_NE(read_text(dir.path() / "b" / "bench.md")
-                .find("fast (compositions, with 2 basin hops; "
-                      "the other solvers default) budget"),
+                .find("fast (compositions; the other solvers default) budget; 1 thread(s); 1 "
+                      "start(s) per run; basin hopping (compositions): stop after 2 hops without "
+                      "improvement"),
             std::string::npos);
 }
 
