@@ -137,47 +137,43 @@ void BM_S1GradientByCentralDifferences(benchmark::State& state) {
 }
 BENCHMARK(BM_S1GradientByCentralDifferences);
 
+// S1's multiple-shooting transcription at the guess, with multipliers 0.1.
+struct S1MultipleShooting {
+  MultipleShooting ms{s1().ocp, cycle_controls(false), 200};
+  Vector z = ms.from_single_shooting(s1().ss, s1().v);
+  Vector lambda = Vector::Constant(ms.num_constraints(), 0.1);
+  MultipleShooting::Workspace ws = ms.make_workspace();
+  Vector jacobian = Vector(ms.jacobian_rows().size());
+  Vector hessian = Vector(ms.hessian_rows().size());
+};
+
 void BM_S1MultipleShootingJacobian(benchmark::State& state) {
-  const auto& p = s1();
-  MultipleShooting ms(p.ocp, cycle_controls(false), 200);
-  const Vector z = ms.from_single_shooting(p.ss, p.v);
-  auto ws = ms.make_workspace();
-  Vector values(ms.jacobian_rows().size());
+  S1MultipleShooting p;
   for (auto _ : state) {
-    ms.jacobian_values(z, values, ws);
-    benchmark::DoNotOptimize(values.data());
+    p.ms.jacobian_values(p.z, p.jacobian, p.ws);
+    benchmark::DoNotOptimize(p.jacobian.data());
   }
-  state.counters["nnz"] = static_cast<double>(values.size());
+  state.counters["nnz"] = static_cast<double>(p.jacobian.size());
 }
 BENCHMARK(BM_S1MultipleShootingJacobian);
 
 void BM_S1MultipleShootingLagrangianHessian(benchmark::State& state) {
-  const auto& p = s1();
-  MultipleShooting ms(p.ocp, cycle_controls(false), 200);
-  const Vector z = ms.from_single_shooting(p.ss, p.v);
-  const Vector lambda = Vector::Constant(ms.num_constraints(), 0.1);
-  auto ws = ms.make_workspace();
-  Vector values(ms.hessian_rows().size());
+  S1MultipleShooting p;
   for (auto _ : state) {
-    ms.hessian_values(z, 1.0, lambda, values, ws);
-    benchmark::DoNotOptimize(values.data());
+    p.ms.hessian_values(p.z, 1.0, p.lambda, p.hessian, p.ws);
+    benchmark::DoNotOptimize(p.hessian.data());
   }
-  state.counters["nnz"] = static_cast<double>(values.size());
+  state.counters["nnz"] = static_cast<double>(p.hessian.size());
 }
 BENCHMARK(BM_S1MultipleShootingLagrangianHessian);
 
 // What the sparse SQP evaluates per accepted step: both from one pass over the steps (against the
 // sum of the two benchmarks above).
 void BM_S1MultipleShootingJacobianAndHessian(benchmark::State& state) {
-  const auto& p = s1();
-  MultipleShooting ms(p.ocp, cycle_controls(false), 200);
-  const Vector z = ms.from_single_shooting(p.ss, p.v);
-  const Vector lambda = Vector::Constant(ms.num_constraints(), 0.1);
-  auto ws = ms.make_workspace();
-  Vector jac(ms.jacobian_rows().size()), hess(ms.hessian_rows().size());
+  S1MultipleShooting p;
   for (auto _ : state) {
-    ms.jacobian_and_hessian_values(z, 1.0, lambda, jac, hess, ws);
-    benchmark::DoNotOptimize(hess.data());
+    p.ms.jacobian_and_hessian_values(p.z, 1.0, p.lambda, p.jacobian, p.hessian, p.ws);
+    benchmark::DoNotOptimize(p.hessian.data());
   }
 }
 BENCHMARK(BM_S1MultipleShootingJacobianAndHessian);
