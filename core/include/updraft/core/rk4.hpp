@@ -69,7 +69,7 @@ struct Rk4StepRecord {
 };
 
 // Which bodies an integrator runs: the ones unrolled for compile-time sizes where they match the
-// OCP (nx = 6, nu = 2, np = 0: the point-mass glider; about 2x faster derivatives), or always the
+// OCP (nx = 6, nu = 2, np = 0: the point-mass glider; 1.3-1.4x faster step derivatives), or the
 // general ones. The two agree to rounding (tests compare them); results may differ in the last bits.
 enum class Rk4Kernels { kFixedSizeWhereAvailable, kGeneral };
 
