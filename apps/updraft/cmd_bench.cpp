@@ -52,10 +52,11 @@ int bench(const BenchFlags& f) {
         "--hop-batch applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
         "none");
   }
-  if (base.budget == SolveBudget::kFast &&
-      std::none_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
+  const bool any_composition =
+      std::any_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
         return backends::parse_composed_solver(s).has_value();
-      })) {
+      });
+  if (base.budget == SolveBudget::kFast && !any_composition) {
     throw UsageError(
         "--budget fast applies to compositions (e.g. hybrid+sqp), and --solvers has none");
   }
@@ -65,10 +66,6 @@ int bench(const BenchFlags& f) {
   config.threads = base.threads;
   config.starts = base.starts;
   config.hops = base.hops.value_or(0);
-  const bool any_composition =
-      std::any_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
-        return backends::parse_composed_solver(s).has_value();
-      });
   if (any_composition && base.budget != SolveBudget::kSmall && !base.hops)
     config.composition_hops = kCompositionHops;
   config.hop_size = base.hop_size;
