@@ -118,7 +118,7 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
     local_stage = local_stage || st.name == "local:smooth";
     // The last exact-wind stage is the re-solve of the cycle kept (a first local solve that
     // ends infeasible gets a cold exact stage as a repair; the hops' exact stages come later).
-    if (st.name.size() >= 6 && st.name.compare(st.name.size() - 6, 6, ":exact") == 0) exact = &st;
+    if (st.name.ends_with(":exact")) exact = &st;
   }
   EXPECT_TRUE(global_stage);
   EXPECT_TRUE(local_stage);
