@@ -8,11 +8,13 @@
 // the report gives the best known optimum (the better of this run's best and the recorded
 // docs/best_cycles.md value), every method's gap to it and, when ipopt is among the solvers, each
 // method's median wall time relative to Ipopt's in the same run. Default DIR = out/bench.
+// DIR/bench.partial.json holds the runs completed so far while the bench runs.
 
 #include <fmt/core.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "bench_summary.hpp"
@@ -24,6 +26,8 @@
 namespace updraft::cli {
 
 namespace {
+
+constexpr const char* kPartialFile = "bench.partial.json";
 
 struct BenchFlags {
   std::string scenarios = "S1,S2";
@@ -52,10 +56,9 @@ int bench(const BenchFlags& f) {
         "--hop-batch applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
         "none");
   }
-  const bool any_composition =
-      std::any_of(config.solvers.begin(), config.solvers.end(), [](const std::string& s) {
-        return backends::parse_composed_solver(s).has_value();
-      });
+  const bool any_composition = std::any_of(
+      config.solvers.begin(), config.solvers.end(),
+      [](const std::string& s) { return backends::parse_composed_solver(s).has_value(); });
   if (base.budget == SolveBudget::kFast && !any_composition) {
     throw UsageError(
         "--budget fast applies to compositions (e.g. hybrid+sqp), and --solvers has none");
@@ -114,6 +117,14 @@ int bench(const BenchFlags& f) {
                      to_string(r.status), c.feasible ? "feasible" : "infeasible", c.altitude_gain_m,
                      r.wall_time_s);
         std::fflush(stderr);
+        // The runs so far, replaced atomically after each one: an interrupted bench keeps them,
+        // and the complete files of an earlier bench in DIR stay until this one completes.
+        nlohmann::ordered_json partial = bench_json(config, runs, summarize(config, runs));
+        partial["runs_completed"] = done;
+        partial["runs_total"] = total;
+        OutputTransaction progress(f.out);
+        progress.add(kPartialFile, json_text(partial));
+        progress.commit();
       }
     }
   }
@@ -123,6 +134,8 @@ int bench(const BenchFlags& f) {
   files.add("bench.csv", bench_csv(runs));
   files.add("bench.md", md);
   files.commit();
+  std::error_code ignored;
+  std::filesystem::remove(std::filesystem::path(f.out) / kPartialFile, ignored);
   fmt::print("{}", md);
   fmt::print("\nwrote {}/bench.json, {}/bench.csv, {}/bench.md\n", f.out, f.out, f.out);
   return kExitOk;
@@ -135,12 +148,15 @@ void add_bench_command(CLI::App& app, Runner& run) {
       "bench", "Run every solver x scenario x seed and compare with the seed paper");
   cmd->footer(fmt::format(
       "Writes DIR/bench.json, DIR/bench.csv and DIR/bench.md. Runs are sequential in one process, "
-      "so their timings are comparable; progress goes to stderr.\n"
+      "so their timings are comparable; progress goes to stderr. After each run, "
+      "DIR/{} holds the runs so far (bench.json's layout with runs_completed and "
+      "runs_total), so an interrupted bench keeps them; it is removed when the bench "
+      "completes.\n"
       "--budget small runs every stage for a few iterations only (smoke tests); --budget fast "
       "gives the compositions in --solvers (e.g. hybrid+sqp) a short global phase that only "
       "starts the local solver, then {} basin hops (unless --hops), and the other solvers their "
       "default budget.",
-      kCompositionHops));
+      kPartialFile, kCompositionHops));
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,

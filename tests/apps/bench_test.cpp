@@ -1,7 +1,11 @@
 // `updraft bench` on a tiny configuration (1 scenario, 1 solver, 2 seeds, small budget): the
 // three files agree with each other and with the statistics recomputed here.
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +22,48 @@ using apptest::run_updraft;
 using apptest::RunResult;
 using apptest::ScratchDir;
 namespace fs = std::filesystem;
+
+// A bench killed after its first run keeps that run in bench.partial.json (bench.json's layout,
+// with runs_completed and runs_total), and writes none of the final files. The first run (sqp on
+// S1, under a second) finishes long before the second (the default-budget hybrid, seconds).
+TEST(BenchCommand, KilledBenchKeepsTheRunsSoFar) {
+  ScratchDir dir("bench");
+  const fs::path out = dir.path() / "b";
+  const fs::path partial = out / "bench.partial.json";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (::chdir(dir.path().c_str()) != 0) ::_exit(127);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    ::dup2(null_fd, 1);
+    ::dup2(null_fd, 2);
+    ::execl(apptest::kBinary.c_str(), "updraft", "bench", "--scenarios", "S1", "--solvers",
+            "sqp,hybrid", "--seeds", "1", "--out", "b", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  bool seen = false;
+  int status = 0;
+  for (int i = 0; i < 12000 && !seen; ++i) {  // up to 120 s
+    if (fs::exists(partial))
+      seen = true;
+    else if (::waitpid(pid, &status, WNOHANG) == pid)
+      break;
+    else
+      ::usleep(10000);
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(seen) << "no " << partial << " while the bench ran";
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the bench ended before it was killed";
+  EXPECT_EQ(apptest::entries(out), (std::vector<std::string>{"bench.partial.json"}));
+  const auto j = nlohmann::json::parse(read_text(partial));
+  EXPECT_EQ(j["runs_completed"], 1);
+  EXPECT_EQ(j["runs_total"], 2);
+  ASSERT_EQ(j["runs"].size(), 1u);
+  EXPECT_EQ(j["runs"][0]["solver"], "sqp");
+  EXPECT_TRUE(j["runs"][0]["feasible"].get<bool>());
+  EXPECT_GT(j["runs"][0]["altitude_gain_m"].get<double>(), 15.0);
+}
 
 TEST(BenchCommand, TinyRunWritesConsistentFiles) {
   ScratchDir dir("bench");
