@@ -25,11 +25,14 @@
 #    y0 0, CL 1.2): (A, psi0) runs through {32.5, 35, 37.5} x {10, 12.5, 15, 17.5, 20}, V0 in
 #    {9, 9.25, 9.75, 10} (never v73's 9.5), y0 in {0, 1, 2.5}, CL 1.2, tf 20 s.
 #    OUTDIR/variants.tsv lists them.
-# 2. Solves each variant with NLopt SLSQP (single shooting): OUTDIR/runs/vNN-slsqp/.
+# 2. Solves each variant with NLopt SLSQP (single shooting): OUTDIR/runs/vNN-slsqp/. With LOCAL=sqp,
+#    with the sparse SQP on multiple shooting and HOPS (default 5) basin hops instead:
+#    OUTDIR/runs/vNN-sqp/ (session 15).
 # 3. Polishes the best POLISH (default 12) distinct feasible SLSQP cycles (gains more than 1e-3 m
 #    apart), and every SLSQP cycle within BAND (default 0.1) m of the best one, on S2 itself with `--solver ipopt --guess <their result.json>` (vNN-ipopt) and with
 #    `--solver nlopt:slsqp --guess ...` (vNN-slsqp2), then each Ipopt result once more with SLSQP
 #    (vNN-ipopt-slsqp).
+#    With LOCAL=sqp: Ipopt (vNN-ipopt) and the SQP with 2 HOPS hops and hop seed 2 (vNN-sqp2).
 # 4. Writes OUTDIR/table.md (every run: guess parameters, solver, status, feasible,
 #    altitude_gain_m, max_closure_ratio, wall_time_s) and OUTDIR/summary.md (the best polished value,
 #    which variants reach it within REPEAT_TOL (default 1e-3) m, and the best decision vector).
@@ -52,6 +55,13 @@ fi
 [ -x "$bin" ] || { echo "$0: no updraft program at '$bin'" >&2; exit 2; }
 command -v jq >/dev/null || { echo "$0: needs jq" >&2; exit 2; }
 polish=${POLISH:-12}
+method=${LOCAL:-slsqp}
+hops=${HOPS:-5}
+case $method in
+  slsqp) local_args=(--solver nlopt:slsqp) ;;
+  sqp) local_args=(--solver sqp --hops "$hops" --seed 1) ;;
+  *) echo "$0: LOCAL must be slsqp or sqp, not '$method'" >&2; exit 2 ;;
+esac
 band=${BAND:-0.1}
 repeat_tol=${REPEAT_TOL:-1e-3}
 force=${FORCE:-0}
@@ -169,10 +179,10 @@ solve() {
   tail -n +2 "$out/runs/$name.log" | grep -m1 'altitude gain' >&2 || true
 }
 
-# --- 2. SLSQP from every variant ---------------------------------------------------------------
+# --- 2. the local solver from every variant ---------------------------------------------------------------
 for ((i = 0; i < nvar; ++i)); do
   id=$(printf 'v%02d' "$i")
-  solve "$id-slsqp" "$out/variants/$id.toml" --solver nlopt:slsqp
+  solve "$id-$method" "$out/variants/$id.toml" "${local_args[@]}"
 done
 
 # gain TAB variant of the feasible runs with the given suffix, best first.
@@ -185,7 +195,7 @@ ranked() {
   done | sort -g -r -k1,1
 }
 
-# --- 3. polish the best distinct SLSQP cycles --------------------------------------------------
+# --- 3. polish the best distinct local cycles --------------------------------------------------
 chosen=()
 last=""
 top=""
@@ -206,9 +216,14 @@ while IFS=$'\t' read -r gain id; do
   chosen+=("$id")
   last=$gain
   distinct=$((distinct + 1))
-done < <(ranked slsqp)
+done < <(ranked "$method")
 for id in "${chosen[@]}"; do
-  guess=$out/runs/$id-slsqp/result.json
+  guess=$out/runs/$id-$method/result.json
+  if [ "$method" = sqp ]; then
+    solve "$id-ipopt" S2 --solver ipopt --guess "$guess"
+    solve "$id-sqp2" S2 --solver sqp --guess "$guess" --hops $((2 * hops)) --seed 2
+    continue
+  fi
   solve "$id-ipopt" S2 --solver ipopt --guess "$guess"
   solve "$id-slsqp2" S2 --solver nlopt:slsqp --guess "$guess"
   if [ -f "$out/runs/$id-ipopt/result.json" ]; then
@@ -232,10 +247,10 @@ done
   done
 } >"$out/table.md"
 
-best=$( { ranked ipopt; ranked slsqp2; ranked ipopt-slsqp; ranked slsqp; } | sort -g -r -k1,1 | awk "NR == 1")
+best=$( { ranked ipopt; ranked slsqp2; ranked ipopt-slsqp; ranked slsqp; ranked sqp; ranked sqp2; } | sort -g -r -k1,1 | awk "NR == 1")
 best_gain=${best%%$'\t'*}
 {
-  echo "# S2 multi-start ($nvar SLSQP starts, ${#chosen[@]} polished)"
+  echo "# S2 multi-start ($nvar $method starts, ${#chosen[@]} polished)"
   echo
   echo "Best feasible gain over all runs: $best_gain m"
   echo
