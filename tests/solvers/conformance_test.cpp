@@ -143,11 +143,18 @@ TEST(Conformance, SqpBrachistochrone) {
 }
 
 // Goddard's singular thrust arc: the SQP meets COPS's value at nh = 50 (measured relative error
-// 6.3e-6). At nh = 100, 200 and 400 it does not: its line search fails near -1.0078 with large
-// multipliers and a violation of 2-3e-6 (INFEASIBLE; Ipopt, with its full restoration phase,
-// converges there). docs/status.md records this limitation.
+// 6.3e-6). At nh = 100 and 200 its line search fails near -1.0078 (large multipliers, violation
+// 2-3e-6) and the restoration phase (two restorations of 17 iterations in all) leads it on to
+// COPS's value (6.4e-6 and 6.6e-6; without restoration the result was INFEASIBLE). At nh = 400 it
+// still ends STALLED near -1.0076 (5e-3 relative; Ipopt converges there): docs/status.md.
 TEST(Conformance, SqpGoddardCops50) {
   expect_reference(reference::goddard(50), Form::kMultiple, sqp::SparseSqpSolver());
+}
+
+TEST(Conformance, SqpGoddardCops100And200WithRestoration) {
+  for (int nh : {100, 200}) {
+    expect_reference(reference::goddard(nh), Form::kMultiple, sqp::SparseSqpSolver());
+  }
 }
 
 TEST(Conformance, SqpParticleSteeringCops200) {

@@ -251,6 +251,93 @@ TEST(SparseSqp, OptionsAreValidatedByName) {
   o = SparseSqpOptions();
   o.acceptable_tolerance = 1e-12;
   EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = SparseSqpOptions();
+  o.max_restoration_iterations = -1;
+  try {
+    o.validate();
+    ADD_FAILURE() << "max_restoration_iterations = -1 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SparseSqpOptions.max_restoration_iterations"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Waechter and Biegler's example (Math. Program. 88, 2000): min x0 s.t. x0^2 - x1 + a = 0,
+// x0 - x2 - b = 0, x1, x2 >= 0, with a = -1, b = 0.5 (the optimum is (1, 0, 0.5)). From x0 < 0
+// its linearized constraints and the fraction-to-the-boundary rule together stop a barrier
+// line-search method at an infeasible, non-stationary point.
+class WaechterBieglerNlp : public NlpProblem {
+ public:
+  WaechterBieglerNlp() {
+    xb_.lower[1] = 0.0;
+    xb_.lower[2] = 0.0;
+  }
+  int num_variables() const override { return 3; }
+  int num_constraints() const override { return 2; }
+  const Bounds& variable_bounds() const override { return xb_; }
+  const Bounds& constraint_bounds() const override { return cb_; }
+  double objective(const ConstVectorRef& x) const override { return x[0]; }
+  double objective_gradient(const ConstVectorRef& x, VectorRef g) const override {
+    g << 1.0, 0.0, 0.0;
+    return x[0];
+  }
+  void constraints(const ConstVectorRef& x, VectorRef g) const override {
+    g << x[0] * x[0] - x[1] + a_, x[0] - x[2] - b_;
+  }
+  const std::vector<int>& jacobian_rows() const override { return jr_; }
+  const std::vector<int>& jacobian_cols() const override { return jc_; }
+  void jacobian_values(const ConstVectorRef& x, VectorRef v) const override {
+    v << 2.0 * x[0], -1.0, 1.0, -1.0;
+  }
+  bool has_hessian() const override { return true; }
+  const std::vector<int>& hessian_rows() const override { return h_; }
+  const std::vector<int>& hessian_cols() const override { return h_; }
+  void hessian_values(const ConstVectorRef&, double, const ConstVectorRef& lambda,
+                      VectorRef v) const override {
+    v[0] = 2.0 * lambda[0];
+  }
+
+ private:
+  double a_ = -1.0, b_ = 0.5;
+  Bounds xb_ = Bounds::unbounded(3);
+  Bounds cb_{Vector::Zero(2), Vector::Zero(2)};
+  std::vector<int> jr_{0, 0, 1, 1}, jc_{0, 1, 0, 2}, h_{0};
+};
+
+// From (-3, 1, 1) the line search fails; restoration finds a point the filter takes, and the
+// solve converges to the optimum. Without restoration it ends there.
+TEST(SparseSqp, RestorationPhaseLeavesTheWaechterBieglerTrap) {
+  WaechterBieglerNlp nlp;
+  Vector guess(3);
+  guess << -3.0, 1.0, 1.0;
+  const SolverResult r = SparseSqpSolver().solve(nlp, guess);
+  std::printf("[sqp] Waechter-Biegler from x0 = -3: %s\n", r.message.c_str());
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.brief_report();
+  EXPECT_NE(r.message.find("restorations"), std::string::npos) << r.message;
+  EXPECT_NEAR(r.solution[0], 1.0, 1e-7);
+  EXPECT_NEAR(r.solution[1], 0.0, 1e-7);
+  EXPECT_NEAR(r.solution[2], 0.5, 1e-7);
+  EXPECT_NEAR(r.objective, 1.0, 1e-7);
+  SparseSqpOptions o;
+  o.max_restoration_iterations = 0;
+  const SolverResult trapped = SparseSqpSolver(o).solve(nlp, guess);
+  EXPECT_EQ(trapped.backend_status_name, "LINE_SEARCH_FAILED") << trapped.brief_report();
+  EXPECT_GT(trapped.constraint_violation, 1e-3) << trapped.brief_report();
+}
+
+// From (-2, 1, 1) the line search fails near x0 = -0.93, and restoration converges to (-1, 0, 0),
+// a local minimizer of the infeasibility |c|_1 (moving x0 either way raises it): the solve ends
+// with RESTORATION_FAILED, not usable, at the point where the line search failed.
+TEST(SparseSqp, RestorationAtALocalMinimumOfTheInfeasibilityFails) {
+  WaechterBieglerNlp nlp;
+  Vector guess(3);
+  guess << -2.0, 1.0, 1.0;
+  const SolverResult r = SparseSqpSolver().solve(nlp, guess);
+  EXPECT_EQ(r.backend_status_name, "RESTORATION_FAILED") << r.brief_report();
+  EXPECT_FALSE(is_usable(r.status)) << r.brief_report();
+  EXPECT_LT(r.solution[0], -0.5) << r.brief_report();
+  EXPECT_GT(r.constraint_violation, 1.0) << r.brief_report();
 }
 
 // A problem without the Lagrangian Hessian is refused with a message saying so.

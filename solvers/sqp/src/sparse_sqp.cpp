@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,10 @@ constexpr double kSwitchPhi = 2.3;     // s_phi
 constexpr double kAlphaMinFactor = 0.05;
 constexpr int kMaxSoc = 4;
 constexpr double kSocDecrease = 0.99;
+// Feasibility restoration (restore()): the penalty rho of its l1 objective and the reduction of
+// |c|_1 it must reach (Ipopt's defaults).
+constexpr double kRestorationPenalty = 1000.0;
+constexpr double kRestorationReduction = 0.9;
 constexpr double kStallProgress = 0.5;    // progress: the KKT error halves,
 constexpr double kStallObjective = 0.01;  // or the objective falls by 1 % (relative, at least 1)
 constexpr int kRefinementSteps = 5;
@@ -49,6 +54,7 @@ enum class Code {
   kMaxIterations,
   kStalled,
   kLineSearchFailed,
+  kRestorationFailed,
   kRegularizationFailed
 };
 
@@ -64,6 +70,8 @@ const char* code_name(Code c) {
       return "STALLED";
     case Code::kLineSearchFailed:
       return "LINE_SEARCH_FAILED";
+    case Code::kRestorationFailed:
+      return "RESTORATION_FAILED";
     case Code::kRegularizationFailed:
       return "REGULARIZATION_FAILED";
   }
@@ -308,13 +316,104 @@ class LuFactor {
   const Eigen::SparseMatrix<double>* a_ = nullptr;
 };
 
+// The feasibility restoration problem of Waechter & Biegler (2006, section 3.3) around x_R:
+//   min  rho sum(p + q) + zeta / 2 |D_R (x - x_R)|^2
+//   s.t. cl <= g(x) - p + q <= cu,  xl <= x <= xu,  p, q >= 0,
+// in the variables (x, p, q), D_R = diag(min(1, 1 / |x_R|)). Its Hessian is the original
+// constraints' part (sigma = 0 for f) plus the proximity diagonal.
+class RestorationNlp : public NlpProblem {
+ public:
+  RestorationNlp(const NlpProblem& p, const Vector& x_ref, double zeta)
+      : p_(p), n_(p.num_variables()), m_(p.num_constraints()), x_ref_(x_ref) {
+    weight_.resize(n_);
+    for (int i = 0; i < n_; ++i)
+      weight_[i] = zeta * std::pow(std::min(1.0, 1.0 / std::max(1e-300, std::abs(x_ref[i]))), 2);
+    const Bounds& xb = p.variable_bounds();
+    bounds_.lower.resize(n_ + 2 * m_);
+    bounds_.upper.resize(n_ + 2 * m_);
+    bounds_.lower << xb.lower, Vector::Zero(2 * m_);
+    bounds_.upper << xb.upper, Vector::Constant(2 * m_, std::numeric_limits<double>::infinity());
+    jr_ = p.jacobian_rows();
+    jc_ = p.jacobian_cols();
+    for (int j = 0; j < m_; ++j) {
+      jr_.push_back(j);
+      jc_.push_back(n_ + j);
+      jr_.push_back(j);
+      jc_.push_back(n_ + m_ + j);
+    }
+    hr_ = p.hessian_rows();
+    hc_ = p.hessian_cols();
+    for (int i = 0; i < n_; ++i) {
+      hr_.push_back(i);
+      hc_.push_back(i);
+    }
+  }
+  int num_variables() const override { return n_ + 2 * m_; }
+  int num_constraints() const override { return m_; }
+  const Bounds& variable_bounds() const override { return bounds_; }
+  const Bounds& constraint_bounds() const override { return p_.constraint_bounds(); }
+  double objective(const ConstVectorRef& v) const override {
+    const Vector d = v.head(n_) - x_ref_;
+    return kRestorationPenalty * v.tail(2 * m_).sum() +
+           0.5 * (weight_.array() * d.array().square()).sum();
+  }
+  double objective_gradient(const ConstVectorRef& v, VectorRef gradient) const override {
+    gradient.head(n_) = weight_.cwiseProduct(v.head(n_) - x_ref_);
+    gradient.tail(2 * m_).setConstant(kRestorationPenalty);
+    return objective(v);
+  }
+  void constraints(const ConstVectorRef& v, VectorRef g) const override {
+    p_.constraints(v.head(n_), g);
+    g += v.segment(n_ + m_, m_) - v.segment(n_, m_);
+  }
+  const std::vector<int>& jacobian_rows() const override { return jr_; }
+  const std::vector<int>& jacobian_cols() const override { return jc_; }
+  void jacobian_values(const ConstVectorRef& v, VectorRef values) const override {
+    const int nj = static_cast<int>(p_.jacobian_rows().size());
+    p_.jacobian_values(v.head(n_), values.head(nj));
+    for (int j = 0; j < m_; ++j) {
+      values[nj + 2 * j] = -1.0;
+      values[nj + 2 * j + 1] = 1.0;
+    }
+  }
+  bool has_hessian() const override { return true; }
+  const std::vector<int>& hessian_rows() const override { return hr_; }
+  const std::vector<int>& hessian_cols() const override { return hc_; }
+  void hessian_values(const ConstVectorRef& v, double sigma, const ConstVectorRef& lambda,
+                      VectorRef values) const override {
+    const int nh = static_cast<int>(p_.hessian_rows().size());
+    p_.hessian_values(v.head(n_), 0.0, lambda, values.head(nh));
+    values.tail(n_) = sigma * weight_;
+  }
+
+ private:
+  const NlpProblem& p_;
+  int n_, m_;
+  Vector x_ref_, weight_;
+  Bounds bounds_;
+  std::vector<int> jr_, jc_, hr_, hc_;
+};
+
+// A run that solves a restoration problem for another run: its barrier and iteration budget,
+// `report` in place of the context's (false stops the run), and `restored`, which ends the run
+// (code SOLVED) as soon as it accepts the original variables x.
+struct RestorationMode {
+  double initial_barrier = 0.0;
+  int max_iterations = 0;
+  std::function<bool(const Vector& x)> report;
+  std::function<bool(const Vector& x)> restored;
+};
+
 // One solve's state: the barrier problem in w = (x, s), its scaling and the iterate.
 class SparseSqpRun {
  public:
-  SparseSqpRun(const SparseSqpOptions& options, NlpSolveContext& context, const Vector& guess)
+  // `problem` is the context's counting view, or a RestorationNlp around it (with `mode`).
+  SparseSqpRun(const SparseSqpOptions& options, NlpSolveContext& context, const NlpProblem& problem,
+               const Vector& guess, const RestorationMode* mode = nullptr)
       : o_(options),
         context_(context),
-        p_(context.problem()),
+        p_(problem),
+        mode_(mode),
         n_(p_.num_variables()),
         m_(p_.num_constraints()) {
     const Bounds& xb = p_.variable_bounds();
@@ -381,9 +480,18 @@ class SparseSqpRun {
   SolverResult run();
 
  private:
+  // Feasibility restoration, when the filter line search finds no acceptable step: this SQP on
+  // RestorationNlp around x (zeta = sqrt(mu), barrier max(mu, |c|_inf), at most `budget`
+  // iterations, no restoration of its own), from p, q that solve its barrier problem for fixed x
+  // (Ipopt's closed form). It ends as soon as its x has |c|_1 <= 0.9 |c|_1 of the failed point and
+  // the filter accepts the point, which is then taken with fresh derivatives, bound multipliers
+  // mu / s and least-squares constraint multipliers. False if it ends elsewhere (e.g. at a local
+  // minimizer of the infeasibility) or is stopped; `iterations` counts its iterations.
+  bool restore(const std::vector<std::pair<double, double>>& filter, int budget, int& iterations);
   void push_into_interior(int begin, int end) {
-    const double bound_push =
-        context_.options().warm_start ? o_.warm_start_bound_push : o_.bound_push;
+    const double bound_push = context_.options().warm_start || mode_ != nullptr
+                                  ? o_.warm_start_bound_push
+                                  : o_.bound_push;
     for (int i = begin; i < end; ++i) {
       if (fixed_[i]) {
         w_[i] = lower_[i];
@@ -624,6 +732,7 @@ class SparseSqpRun {
   const SparseSqpOptions& o_;
   NlpSolveContext& context_;
   const NlpProblem& p_;
+  const RestorationMode* mode_;  // non-null: this run restores another's feasibility
   const int n_, m_;
   int ns_ = 0, nw_ = 0;
   std::vector<int> slack_row_, slack_of_row_;
@@ -643,6 +752,9 @@ class SparseSqpRun {
   double factor_dc_ = 0.0;
   Vector residual_, correction_, diagonal_;
   long factorizations_ = 0;
+  int restorations_ = 0, restoration_iterations_ = 0;
+  bool stopped_in_restoration_ = false;
+  Code code_ = Code::kMaxIterations;  // of the finished run
 };
 
 // Least-squares multipliers: [I J'; J 0] [d; lambda] = [-(grad f - z_L + z_U); 0]; kept only if
@@ -661,12 +773,93 @@ void SparseSqpRun::initialize_multipliers() {
   if (sol.tail(m_).lpNorm<Eigen::Infinity>() <= 1e3) lambda_ = sol.tail(m_);
 }
 
+bool SparseSqpRun::restore(const std::vector<std::pair<double, double>>& filter, int budget,
+                           int& iterations) {
+  ++restorations_;
+  const Vector x_ref = w_.head(n_);
+  const RestorationNlp rp(p_, x_ref, std::sqrt(mu_));
+  // p - q = r, the residual of each row against its bounds; each pair minimizes
+  // rho (p + q) - mu (ln p + ln q) for that difference.
+  const Bounds& cb = p_.constraint_bounds();
+  Vector guess(n_ + 2 * m_);
+  guess.head(n_) = x_ref;
+  double r_max = 0.0;
+  for (int j = 0; j < m_; ++j) {
+    const double r = g_[j] - std::clamp(g_[j], cb.lower[j], cb.upper[j]);
+    r_max = std::max(r_max, std::abs(r));
+    const double a = (mu_ - kRestorationPenalty * r) / (2.0 * kRestorationPenalty);
+    const double q = a + std::sqrt(a * a + mu_ * r / (2.0 * kRestorationPenalty));
+    guess[n_ + m_ + j] = q;
+    guess[n_ + j] = r + q;
+  }
+  const double theta_start = c_.lpNorm<1>();
+  Vector w_new(nw_), g_new(m_), c_new(m_);
+  double f_new = 0.0;
+  RestorationMode mode;
+  mode.initial_barrier = std::max(mu_, r_max);
+  mode.max_iterations = budget;
+  // The nested run passes its variables (x, p, q).
+  mode.report = [&](const Vector& v) {
+    const auto x = v.head(n_);
+    p_.constraints(x, g_new);
+    if (context_.report(p_.objective(x), violation(g_new), "sqp:restoration")) return true;
+    stopped_in_restoration_ = true;
+    return false;
+  };
+  mode.restored = [&](const Vector& v) {
+    const auto x = v.head(n_);
+    w_new.head(n_) = x;
+    p_.constraints(x, g_new);
+    for (int k = 0; k < ns_; ++k) {
+      const int i = n_ + k;
+      const double push = 1e-8 * std::max(1.0, upper_[i] - lower_[i]);
+      w_new[i] = std::clamp(g_new[slack_row_[k]], lower_[i] + push, upper_[i] - push);
+    }
+    for (int i = 0; i < n_; ++i)  // strictly inside the (relaxed) bounds of this run
+      if (!fixed_[i] &&
+          ((has_lower_[i] && x[i] <= lower_[i]) || (has_upper_[i] && x[i] >= upper_[i])))
+        return false;
+    if (!evaluate_values(w_new, f_new, g_new, c_new)) return false;
+    const double theta_new = c_new.lpNorm<1>();
+    if (theta_new > kRestorationReduction * theta_start) return false;
+    const double phi_new = barrier_value(w_new, f_new);
+    for (const auto& [ft, fp] : filter)
+      if (theta_new >= ft && phi_new >= fp) return false;
+    return true;
+  };
+  SparseSqpOptions ro = o_;
+  ro.max_restoration_iterations = 0;
+  SparseSqpRun nested(ro, context_, rp, guess, &mode);
+  const SolverResult r = nested.run();
+  iterations = std::max(1, r.iterations);
+  restoration_iterations_ += r.iterations;
+  factorizations_ += nested.factorizations_;
+  lu_factorizations_ += nested.lu_factorizations_;
+  if (stopped_in_restoration_ || nested.code_ != Code::kSolved ||
+      !mode.restored(nested.w_.head(nested.n_)))
+    return false;
+  w_ = w_new;
+  f_ = f_new;
+  g_ = g_new;
+  c_ = c_new;
+  for (int i = 0; i < nw_; ++i) {
+    if (has_lower_[i]) z_lower_[i] = mu_ / (w_[i] - lower_[i]);
+    if (has_upper_[i]) z_upper_[i] = mu_ / (upper_[i] - w_[i]);
+  }
+  evaluate_derivatives(false);
+  initialize_multipliers();
+  return true;
+}
+
 SolverResult SparseSqpRun::run() {
   SolverResult result;
-  const bool warm = context_.options().warm_start;
-  mu_ = warm ? o_.warm_start_barrier : o_.initial_barrier;
+  const bool warm = context_.options().warm_start && mode_ == nullptr;
+  mu_ = mode_ != nullptr ? mode_->initial_barrier
+                         : (warm ? o_.warm_start_barrier : o_.initial_barrier);
   const int max_iterations =
-      warm ? std::min(o_.max_iterations, o_.warm_start_max_iterations) : o_.max_iterations;
+      mode_ != nullptr
+          ? mode_->max_iterations
+          : (warm ? std::min(o_.max_iterations, o_.warm_start_max_iterations) : o_.max_iterations);
   const int dim = nw_ + m_;
   Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
   Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_), dlambda(m_), dl(m_);
@@ -697,7 +890,12 @@ SolverResult SparseSqpRun::run() {
       if (fixed_[i]) dual_res[i] = 0.0;
     const double error = kkt_error(dual_res, 0.0);
     const double viol = violation(g_);
-    if (!context_.report(f_ / objective_scale_, viol, "sqp")) {
+    if (mode_ != nullptr && iteration > 0 && mode_->restored(w_.head(n_))) {
+      code = Code::kSolved;
+      break;
+    }
+    if (!(mode_ != nullptr ? mode_->report(w_.head(n_))
+                           : context_.report(f_ / objective_scale_, viol, "sqp"))) {
       stopped = true;
       break;
     }
@@ -840,6 +1038,25 @@ SolverResult SparseSqpRun::run() {
         verdict = 2;
       }
     }
+    if (!accepted && mode_ == nullptr && !warm && o_.max_restoration_iterations > 0 &&
+        iteration + 1 < max_iterations) {
+      // The point joins the filter, so that restoration has to leave it (Ipopt's rule).
+      filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
+      const int budget = std::min(o_.max_restoration_iterations, max_iterations - iteration - 1);
+      int steps = 0;
+      const bool restored = restore(filter, budget, steps);
+      iteration += steps;
+      if (stopped_in_restoration_) {
+        stopped = true;
+        break;
+      }
+      if (!restored) {
+        code = Code::kRestorationFailed;
+        break;
+      }
+      last_alpha = last_alpha_z = 0.0;
+      continue;
+    }
     if (!accepted) {
       code = Code::kLineSearchFailed;
       break;
@@ -898,6 +1115,7 @@ SolverResult SparseSqpRun::run() {
     result.backend_status_name = "STOPPED";
     return result;
   }
+  code_ = code;
   result.backend_status = static_cast<int>(code);
   result.backend_status_name = code_name(code);
   switch (code) {
@@ -912,6 +1130,7 @@ SolverResult SparseSqpRun::run() {
       result.status = SolverStatus::kStalled;
       break;
     case Code::kLineSearchFailed:
+    case Code::kRestorationFailed:
       result.status = SolverStatus::kLineSearchFailed;
       break;
     case Code::kRegularizationFailed:
@@ -920,7 +1139,11 @@ SolverResult SparseSqpRun::run() {
   }
   result.message = std::string("sqp: ") + code_name(code) + " after " + std::to_string(iteration) +
                    " iterations (" + std::to_string(factorizations_) + " LDL' factorizations, " +
-                   std::to_string(lu_factorizations_) + " LU, final mu " + num(mu_) + ")";
+                   std::to_string(lu_factorizations_) + " LU, final mu " + num(mu_) +
+                   (restorations_ > 0 ? "; " + std::to_string(restorations_) + " restorations, " +
+                                            std::to_string(restoration_iterations_) + " iterations"
+                                      : std::string()) +
+                   ")";
   return result;
 }
 
@@ -945,6 +1168,8 @@ void SparseSqpOptions::validate() const {
           "in (0, 0.5)", warm_start_bound_push);
   require(warm_start_max_iterations >= 0, "warm_start_max_iterations", ">= 0",
           warm_start_max_iterations);
+  require(max_restoration_iterations >= 0, "max_restoration_iterations", ">= 0",
+          max_restoration_iterations);
   require(bound_relax >= 0.0 && bound_relax < 1e-2, "bound_relax", "in [0, 0.01)", bound_relax);
   require(armijo > 0.0 && armijo < 0.5, "armijo", "in (0, 0.5)", armijo);
   require(max_backtracks >= 1, "max_backtracks", ">= 1", max_backtracks);
@@ -960,7 +1185,7 @@ std::string SparseSqpSolver::check_nlp_problem(const NlpProblem& problem) const 
 SolverResult SparseSqpSolver::do_solve_nlp(const NlpProblem& problem, const Vector& guess,
                                            NlpSolveContext& context) const {
   (void)problem;  // evaluated through the context's counting view
-  SparseSqpRun run(options_, context, guess);
+  SparseSqpRun run(options_, context, context.problem(), guess);
   return run.run();
 }
 

@@ -11,7 +11,7 @@
 //
 // Each iteration is the paper's Newton step of the Lagrangian (Table 3-4) with every finite bound
 // of x and s kept by the interior-point boundary function of eq 142, here the logarithmic barrier
-// in primal-dual form (the algorithm of Waechter & Biegler 2006, without its restoration phase):
+// in primal-dual form (the algorithm of Waechter & Biegler 2006):
 //     [ W + Sigma + dw I    J'    ] [ dx      ]     [ grad phi_mu + J' lambda ]
 //     [ J                 -dc I   ] [ dlambda ] = - [ c                       ]
 //   W: Hessian of f + lambda'c (exact); Sigma = Z_L / (x - xl) + Z_U / (xu - x).
@@ -24,9 +24,17 @@
 //   correction, x8 later; later iterations start from dw_last / 3).
 // - Line search: the fraction-to-the-boundary rule (tau = max(0.99, 1 - mu)), then a filter on
 //   (|c|_1, phi_mu) with Armijo steps on phi_mu when the step is f-type, up to 4 second-order
-//   corrections on the first trial. There is no restoration phase: if no step is acceptable, the
-//   solve ends (a restoration of minimum-norm Gauss-Newton steps on c was tried in session 6; it
-//   only prolonged the crawl on S2's non-smooth exact model and rescued no catalogue problem).
+//   corrections on the first trial.
+// - Restoration: if no step is acceptable, the point joins the filter and the same SQP solves the
+//   l1 feasibility problem of Waechter & Biegler (2006, section 3.3) around it,
+//     min 1000 sum(p + q) + sqrt(mu) / 2 |D_R (x - x_R)|^2  s.t. cl <= g(x) - p + q <= cu,
+//     xl <= x <= xu, p, q >= 0,  D_R = diag(min(1, 1 / |x_R|)),
+//   with barrier max(mu, |c|_inf), until its x reduces |c|_1 to 0.9 of the failed point's and the
+//   filter takes it (then: bound multipliers mu / s, least-squares constraint multipliers). At
+//   most max_restoration_iterations iterations; it ends "RESTORATION_FAILED" when the restoration
+//   problem converges elsewhere, e.g. at a local minimizer of the infeasibility. (Session 6 tried
+//   Gauss-Newton steps on c instead; the fraction-to-the-boundary rule blocks them on Waechter and
+//   Biegler's example, as it blocks the Newton step.)
 // - Barrier: mu_0 = initial_barrier; mu <- max(tolerance / 10, min(barrier_decrease mu, mu^1.5))
 //   once the barrier problem's error is below 10 mu; the filter is reset. Variables bounded on one
 //   side get Ipopt's damping term 1e-5 mu (x - xl); a slack lost to rounding moves its bound by
@@ -41,12 +49,14 @@
 // - "MAX_ITERATIONS" -> kBudgetExhausted;
 // - "STALLED": stall_iterations without the KKT error halving or the objective falling by 1 %
 //   -> kStalled;
-// - "LINE_SEARCH_FAILED": no acceptable step -> kLineSearchFailed;
+// - "LINE_SEARCH_FAILED": no acceptable step, max_restoration_iterations = 0 -> kLineSearchFailed;
+// - "RESTORATION_FAILED": restoration found no point the filter takes -> kLineSearchFailed;
 // - "REGULARIZATION_FAILED": dw beyond 1e40 -> kBackendError;
 // - the callback or the wall time -> kUserStopped / kTimeLimitReached.
 // Usable statuses return the last iterate.
-// Known limitation: on Goddard's rocket (singular thrust arc) at nh >= 100 the line search fails
-// near the optimum (tests/solvers/conformance_test.cpp); Ipopt converges there.
+// Known limitation: on Goddard's rocket (singular thrust arc) at nh = 400 the solve ends STALLED
+// near the optimum (5e-3 relative; at nh = 100 and 200 restoration leads it there,
+// tests/solvers/conformance_test.cpp); Ipopt converges at nh = 400.
 // The solver allocates per solve (KKT structure, factor workspaces), and CHOLMOD/UMFPACK inside
 // their factorizations.
 
@@ -87,6 +97,11 @@ struct SparseSqpOptions {
   double armijo = 1e-4;     // sufficient-decrease constant, in (0, 0.5)
   int max_backtracks = 40;  // step halvings per line search, >= 1
   bool second_order_correction = true;
+  // Feasibility restoration when the line search finds no acceptable step (see the header
+  // comment): at most this many iterations of the restoration problem, counted in the solve's
+  // iterations; 0 ends the solve with "LINE_SEARCH_FAILED" instead. A warm start (its own small
+  // budget, a polish of the caller's point) takes no restoration. >= 0.
+  int max_restoration_iterations = 100;
 
   // Throws std::invalid_argument, e.g. "SparseSqpOptions.barrier_decrease must be in (0, 1),
   // got 1".
