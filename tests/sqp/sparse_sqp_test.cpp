@@ -18,6 +18,7 @@
 #include "updraft/solvers/closed_cycle_nlp.hpp"
 #include "updraft/sqp/horizon_nlp.hpp"
 #include "updraft/sqp/mpc.hpp"
+#include "updraft/sqp/restoration_nlp.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
 
 namespace updraft::sqp {
@@ -304,6 +305,70 @@ class WaechterBieglerNlp : public NlpProblem {
   Bounds cb_{Vector::Zero(2), Vector::Zero(2)};
   std::vector<int> jr_{0, 0, 1, 1}, jc_{0, 1, 0, 2}, h_{0};
 };
+
+// The restoration problem's gradient, Jacobian and Lagrangian Hessian against central
+// differences (step 1e-6, tolerance 1e-6 relative to max(1, |value|)), around a nonlinear NLP
+// (a curved constraint row, a quartic objective whose Hessian the restoration problem drops).
+TEST(RestorationNlp, DerivativesMatchCentralDifferences) {
+  std::mt19937 rng(3);
+  const int n = 4, m = 2;
+  DenseNlp nlp(random_spd(n, rng), random_matrix(n, 1, rng), random_matrix(m, n, rng),
+               Bounds{Vector::Constant(n, -2.0), Vector::Constant(n, 2.0)},
+               Bounds{Vector::Constant(m, -0.5), Vector::Constant(m, 0.5)}, 0.3, 0.7);
+  const Vector x_ref = random_matrix(n, 1, rng);
+  const RestorationNlp rp(nlp, x_ref, 0.3, 1000.0);
+  ASSERT_EQ(rp.num_variables(), n + 2 * m);
+  ASSERT_EQ(rp.num_constraints(), m);
+  const int nv = n + 2 * m;
+  Vector v(nv);
+  v << random_matrix(n, 1, rng), Vector::Constant(2 * m, 0.2);
+  const Vector lambda = random_matrix(m, 1, rng);
+  const double sigma = 0.7, h = 1e-6;
+  const auto close = [](double a, double b) {
+    return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));
+  };
+
+  Vector grad(nv);
+  rp.objective_gradient(v, grad);
+  const Matrix jac = dense_jacobian(rp, v);
+  Matrix hess = Matrix::Zero(nv, nv);
+  Vector hv(rp.hessian_rows().size());
+  rp.hessian_values(v, sigma, lambda, hv);
+  for (std::size_t k = 0; k < rp.hessian_rows().size(); ++k) {
+    const int r = rp.hessian_rows()[k], c = rp.hessian_cols()[k];
+    hess(r, c) += hv[k];
+    if (r != c) hess(c, r) += hv[k];
+  }
+  const auto lagrangian_gradient = [&](const Vector& w) {
+    Vector g(nv);
+    rp.objective_gradient(w, g);
+    return Vector(sigma * g + dense_jacobian(rp, w).transpose() * lambda);
+  };
+  Vector gp(m), gm(m);
+  for (int i = 0; i < nv; ++i) {
+    Vector vp = v, vm = v;
+    vp[i] += h;
+    vm[i] -= h;
+    const double fd = (rp.objective(vp) - rp.objective(vm)) / (2.0 * h);
+    EXPECT_TRUE(close(grad[i], fd)) << "gradient " << i << ": " << grad[i] << " vs " << fd;
+    rp.constraints(vp, gp);
+    rp.constraints(vm, gm);
+    for (int j = 0; j < m; ++j) {
+      const double jd = (gp[j] - gm[j]) / (2.0 * h);
+      EXPECT_TRUE(close(jac(j, i), jd))
+          << "jacobian " << j << "," << i << ": " << jac(j, i) << " vs " << jd;
+    }
+    const Vector hd = (lagrangian_gradient(vp) - lagrangian_gradient(vm)) / (2.0 * h);
+    for (int r = 0; r < nv; ++r) {
+      EXPECT_TRUE(close(hess(r, i), hd[r]))
+          << "hessian " << r << "," << i << ": " << hess(r, i) << " vs " << hd[r];
+    }
+  }
+  // p, q >= 0 with no upper bound; x keeps its bounds.
+  EXPECT_EQ(rp.variable_bounds().lower[n], 0.0);
+  EXPECT_TRUE(std::isinf(rp.variable_bounds().upper[n + 2 * m - 1]));
+  EXPECT_EQ(rp.variable_bounds().upper[0], 2.0);
+}
 
 // From (-3, 1, 1) the line search fails; restoration finds a point the filter takes, and the
 // solve converges to the optimum. Without restoration it ends there.

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "updraft/sqp/restoration_nlp.hpp"
+
 namespace updraft::sqp {
 
 namespace {
@@ -314,84 +316,6 @@ class LuFactor {
   void* symbolic_ = nullptr;
   void* numeric_ = nullptr;
   const Eigen::SparseMatrix<double>* a_ = nullptr;
-};
-
-// The feasibility restoration problem of Waechter & Biegler (2006, section 3.3) around x_R:
-//   min  rho sum(p + q) + zeta / 2 |D_R (x - x_R)|^2
-//   s.t. cl <= g(x) - p + q <= cu,  xl <= x <= xu,  p, q >= 0,
-// in the variables (x, p, q), D_R = diag(min(1, 1 / |x_R|)). Its Hessian is the original
-// constraints' part (sigma = 0 for f) plus the proximity diagonal.
-class RestorationNlp : public NlpProblem {
- public:
-  RestorationNlp(const NlpProblem& p, const Vector& x_ref, double zeta)
-      : p_(p), n_(p.num_variables()), m_(p.num_constraints()), x_ref_(x_ref) {
-    weight_.resize(n_);
-    for (int i = 0; i < n_; ++i)
-      weight_[i] = zeta * std::pow(std::min(1.0, 1.0 / std::max(1e-300, std::abs(x_ref[i]))), 2);
-    const Bounds& xb = p.variable_bounds();
-    bounds_.lower.resize(n_ + 2 * m_);
-    bounds_.upper.resize(n_ + 2 * m_);
-    bounds_.lower << xb.lower, Vector::Zero(2 * m_);
-    bounds_.upper << xb.upper, Vector::Constant(2 * m_, std::numeric_limits<double>::infinity());
-    jr_ = p.jacobian_rows();
-    jc_ = p.jacobian_cols();
-    for (int j = 0; j < m_; ++j) {
-      jr_.push_back(j);
-      jc_.push_back(n_ + j);
-      jr_.push_back(j);
-      jc_.push_back(n_ + m_ + j);
-    }
-    hr_ = p.hessian_rows();
-    hc_ = p.hessian_cols();
-    for (int i = 0; i < n_; ++i) {
-      hr_.push_back(i);
-      hc_.push_back(i);
-    }
-  }
-  int num_variables() const override { return n_ + 2 * m_; }
-  int num_constraints() const override { return m_; }
-  const Bounds& variable_bounds() const override { return bounds_; }
-  const Bounds& constraint_bounds() const override { return p_.constraint_bounds(); }
-  double objective(const ConstVectorRef& v) const override {
-    const Vector d = v.head(n_) - x_ref_;
-    return kRestorationPenalty * v.tail(2 * m_).sum() +
-           0.5 * (weight_.array() * d.array().square()).sum();
-  }
-  double objective_gradient(const ConstVectorRef& v, VectorRef gradient) const override {
-    gradient.head(n_) = weight_.cwiseProduct(v.head(n_) - x_ref_);
-    gradient.tail(2 * m_).setConstant(kRestorationPenalty);
-    return objective(v);
-  }
-  void constraints(const ConstVectorRef& v, VectorRef g) const override {
-    p_.constraints(v.head(n_), g);
-    g += v.segment(n_ + m_, m_) - v.segment(n_, m_);
-  }
-  const std::vector<int>& jacobian_rows() const override { return jr_; }
-  const std::vector<int>& jacobian_cols() const override { return jc_; }
-  void jacobian_values(const ConstVectorRef& v, VectorRef values) const override {
-    const int nj = static_cast<int>(p_.jacobian_rows().size());
-    p_.jacobian_values(v.head(n_), values.head(nj));
-    for (int j = 0; j < m_; ++j) {
-      values[nj + 2 * j] = -1.0;
-      values[nj + 2 * j + 1] = 1.0;
-    }
-  }
-  bool has_hessian() const override { return true; }
-  const std::vector<int>& hessian_rows() const override { return hr_; }
-  const std::vector<int>& hessian_cols() const override { return hc_; }
-  void hessian_values(const ConstVectorRef& v, double sigma, const ConstVectorRef& lambda,
-                      VectorRef values) const override {
-    const int nh = static_cast<int>(p_.hessian_rows().size());
-    p_.hessian_values(v.head(n_), 0.0, lambda, values.head(nh));
-    values.tail(n_) = sigma * weight_;
-  }
-
- private:
-  const NlpProblem& p_;
-  int n_, m_;
-  Vector x_ref_, weight_;
-  Bounds bounds_;
-  std::vector<int> jr_, jc_, hr_, hc_;
 };
 
 // A run that solves a restoration problem for another run: its barrier and iteration budget,
@@ -777,7 +701,7 @@ bool SparseSqpRun::restore(const std::vector<std::pair<double, double>>& filter,
                            int& iterations) {
   ++restorations_;
   const Vector x_ref = w_.head(n_);
-  const RestorationNlp rp(p_, x_ref, std::sqrt(mu_));
+  const RestorationNlp rp(p_, x_ref, std::sqrt(mu_), kRestorationPenalty);
   // p - q = r, the residual of each row against its bounds; each pair minimizes
   // rho (p + q) - mu (ln p + ln q) for that difference.
   const Bounds& cb = p_.constraint_bounds();

@@ -26,7 +26,8 @@
 //   (|c|_1, phi_mu) with Armijo steps on phi_mu when the step is f-type, up to 4 second-order
 //   corrections on the first trial.
 // - Restoration: if no step is acceptable, the point joins the filter and the same SQP solves the
-//   l1 feasibility problem of Waechter & Biegler (2006, section 3.3) around it,
+//   l1 feasibility problem of Waechter & Biegler (2006, section 3.3) around it
+//   (restoration_nlp.hpp),
 //     min 1000 sum(p + q) + sqrt(mu) / 2 |D_R (x - x_R)|^2  s.t. cl <= g(x) - p + q <= cu,
 //     xl <= x <= xu, p, q >= 0,  D_R = diag(min(1, 1 / |x_R|)),
 //   with barrier max(mu, |c|_inf), until its x reduces |c|_1 to 0.9 of the failed point's and the
