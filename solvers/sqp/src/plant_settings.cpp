@@ -16,63 +16,39 @@ namespace {
 
 bool set_field(WindComponent& c, const std::string& f, double v) {
   if (auto* t = std::get_if<CosineThermal>(&c)) {
-    if (f == "x_center_m")
-      t->x_center_m = v;
-    else if (f == "y_center_m")
-      t->y_center_m = v;
-    else if (f == "radius_m")
-      t->radius_m = v;
-    else if (f == "strength_mps")
-      t->strength_mps = v;
-    else if (f == "surrounding_sink_mps")
-      t->surrounding_sink_mps = v;
-    else if (f == "ellipticity")
-      t->ellipticity = v;
-    else if (f == "decay")
-      t->decay = v;
-    else
-      return false;
+    if (f == "x_center_m") t->x_center_m = v;
+    else if (f == "y_center_m") t->y_center_m = v;
+    else if (f == "radius_m") t->radius_m = v;
+    else if (f == "strength_mps") t->strength_mps = v;
+    else if (f == "surrounding_sink_mps") t->surrounding_sink_mps = v;
+    else if (f == "ellipticity") t->ellipticity = v;
+    else if (f == "decay") t->decay = v;
+    else return false;
     return true;
   }
   if (auto* t = std::get_if<AllenThermal>(&c)) {
-    if (f == "x_center_m")
-      t->x_center_m = v;
-    else if (f == "y_center_m")
-      t->y_center_m = v;
-    else if (f == "peak_mps")
-      t->peak_mps = v;
-    else if (f == "outer_radius_m")
-      t->outer_radius_m = v;
-    else if (f == "environmental_sink_mps")
-      t->environmental_sink_mps = v;
-    else
-      return false;
+    if (f == "x_center_m") t->x_center_m = v;
+    else if (f == "y_center_m") t->y_center_m = v;
+    else if (f == "peak_mps") t->peak_mps = v;
+    else if (f == "outer_radius_m") t->outer_radius_m = v;
+    else if (f == "environmental_sink_mps") t->environmental_sink_mps = v;
+    else return false;
     return true;
   }
   if (auto* g = std::get_if<WindGradient>(&c)) {
-    if (f == "h_min_m")
-      g->h_min_m = v;
-    else if (f == "h_max_m")
-      g->h_max_m = v;
-    else if (f == "w_min_mps")
-      g->w_min_mps = v;
-    else if (f == "w_max_mps")
-      g->w_max_mps = v;
-    else if (f == "shape")
-      g->shape = v;
-    else if (f == "direction_rad")
-      g->direction_rad = v;
-    else
-      return false;
+    if (f == "h_min_m") g->h_min_m = v;
+    else if (f == "h_max_m") g->h_max_m = v;
+    else if (f == "w_min_mps") g->w_min_mps = v;
+    else if (f == "w_max_mps") g->w_max_mps = v;
+    else if (f == "shape") g->shape = v;
+    else if (f == "direction_rad") g->direction_rad = v;
+    else return false;
     return true;
   }
   if (auto* u = std::get_if<UniformWind>(&c)) {
-    if (f == "speed_mps")
-      u->speed_mps = v;
-    else if (f == "direction_rad")
-      u->direction_rad = v;
-    else
-      return false;
+    if (f == "speed_mps") u->speed_mps = v;
+    else if (f == "direction_rad") u->direction_rad = v;
+    else return false;
     return true;
   }
   return false;
@@ -85,20 +61,14 @@ void apply_plant_setting(PlantModel& plant, const std::string& key, double value
   PlantModel p = plant;
   GliderParameters& g = p.glider;
   const auto dot = key.find('.');
-  if (dot == std::string::npos)
-    unknown(key, "unknown key (expected glider.*, wind.<i>.*, thermal.* or gradient.*)");
+  if (dot == std::string::npos) unknown(key, "unknown key (expected glider.*, wind.<i>.*, thermal.* or gradient.*)");
   const std::string head = key.substr(0, dot), rest = key.substr(dot + 1);
   if (head == "glider") {
-    if (rest == "mass_kg")
-      g.mass_kg = value;
-    else if (rest == "wing_area_m2")
-      g.wing_area_m2 = value;
-    else if (rest == "air_density_kgpm3")
-      g.air_density_kgpm3 = value;
-    else if (rest == "gravity_mps2")
-      g.gravity_mps2 = value;
-    else if (rest == "lift_to_drag_max")
-      g.lift_to_drag_max = value;
+    if (rest == "mass_kg") g.mass_kg = value;
+    else if (rest == "wing_area_m2") g.wing_area_m2 = value;
+    else if (rest == "air_density_kgpm3") g.air_density_kgpm3 = value;
+    else if (rest == "gravity_mps2") g.gravity_mps2 = value;
+    else if (rest == "lift_to_drag_max") g.lift_to_drag_max = value;
     else if (rest == "cd0") {
       if (!(value > 0.0)) unknown(key, "must be > 0");
       const double k = g.induced_drag_factor();
@@ -108,9 +78,8 @@ void apply_plant_setting(PlantModel& plant, const std::string& key, double value
       if (!(value > 0.0)) unknown(key, "must be > 0");
       g.lift_to_drag_max = 1.0 / std::sqrt(4.0 * g.cd0 * value);
     } else {
-      unknown(key,
-              "unknown glider parameter (mass_kg, wing_area_m2, air_density_kgpm3, "
-              "gravity_mps2, cd0, k, lift_to_drag_max)");
+      unknown(key, "unknown glider parameter (mass_kg, wing_area_m2, air_density_kgpm3, "
+                   "gravity_mps2, cd0, k, lift_to_drag_max)");
     }
   } else {
     std::vector<WindComponent> comps = p.wind.components();
