@@ -318,14 +318,14 @@ class LuFactor {
   const Eigen::SparseMatrix<double>* a_ = nullptr;
 };
 
-// A run that solves a restoration problem for another run: its barrier and iteration budget,
-// `report` in place of the context's (false stops the run), and `restored`, which ends the run
-// (code SOLVED) as soon as it accepts the original variables x.
+// A run that solves a restoration problem for another run: its barrier and iteration budget, and
+// `check`, called at the top of every iteration with the run's variables and iteration in place of
+// the context's report: kRestored ends the run (code SOLVED), kStop stops it.
+enum class RestorationVerdict { kContinue, kRestored, kStop };
 struct RestorationMode {
   double initial_barrier = 0.0;
   int max_iterations = 0;
-  std::function<bool(const Vector& x)> report;
-  std::function<bool(const Vector& x)> restored;
+  std::function<RestorationVerdict(const Vector& v, int iteration)> check;
 };
 
 // One solve's state: the barrier problem in w = (x, s), its scaling and the iterate.
@@ -455,12 +455,17 @@ class SparseSqpRun {
   bool evaluate_values(const Vector& w, double& f, Vector& g, Vector& c) const {
     f = objective_scale_ * p_.objective(w.head(n_));
     p_.constraints(w.head(n_), g);
+    residuals(w, g, c);
+    return std::isfinite(f) && c.allFinite();
+  }
+
+  // Scaled c(w) from g(x).
+  void residuals(const Vector& w, const Vector& g, Vector& c) const {
     const Bounds& cb = p_.constraint_bounds();
     for (int j = 0; j < m_; ++j) {
       const int k = slack_of_row_[j];
       c[j] = row_scale_[j] * (g[j] - (k < 0 ? cb.lower[j] : w[n_ + k]));
     }
-    return std::isfinite(f) && c.allFinite();
   }
 
   // The gradient and Jacobian at w_, and with `with_hessian` the Hessian of the Lagrangian at
@@ -678,7 +683,7 @@ class SparseSqpRun {
   long factorizations_ = 0;
   int restorations_ = 0, restoration_iterations_ = 0;
   bool stopped_in_restoration_ = false;
-  Code code_ = Code::kMaxIterations;  // of the finished run
+  bool restored_ = false;  // a restoration run that ended at a point its caller accepts
 };
 
 // Least-squares multipliers: [I J'; J 0] [d; lambda] = [-(grad f - z_L + z_U); 0]; kept only if
@@ -722,34 +727,35 @@ bool SparseSqpRun::restore(const std::vector<std::pair<double, double>>& filter,
   RestorationMode mode;
   mode.initial_barrier = std::max(mu_, r_max);
   mode.max_iterations = budget;
-  // The nested run passes its variables (x, p, q).
-  mode.report = [&](const Vector& v) {
+  // The nested run passes its variables (x, p, q). Each check evaluates g(x) once; the last one,
+  // at the point that ends the run, leaves that point's values in w_new, f_new, g_new, c_new.
+  mode.check = [&](const Vector& v, int iteration) {
     const auto x = v.head(n_);
     p_.constraints(x, g_new);
-    if (context_.report(p_.objective(x), violation(g_new), "sqp:restoration")) return true;
-    stopped_in_restoration_ = true;
-    return false;
-  };
-  mode.restored = [&](const Vector& v) {
-    const auto x = v.head(n_);
+    f_new = objective_scale_ * p_.objective(x);
+    if (!context_.report(f_new / objective_scale_, violation(g_new), "sqp:restoration")) {
+      stopped_in_restoration_ = true;
+      return RestorationVerdict::kStop;
+    }
+    if (iteration == 0) return RestorationVerdict::kContinue;  // the failed point itself
+    for (int i = 0; i < n_; ++i)  // strictly inside the (relaxed) bounds of this run
+      if (!fixed_[i] &&
+          ((has_lower_[i] && x[i] <= lower_[i]) || (has_upper_[i] && x[i] >= upper_[i])))
+        return RestorationVerdict::kContinue;
     w_new.head(n_) = x;
-    p_.constraints(x, g_new);
     for (int k = 0; k < ns_; ++k) {
       const int i = n_ + k;
       const double push = 1e-8 * std::max(1.0, upper_[i] - lower_[i]);
       w_new[i] = std::clamp(g_new[slack_row_[k]], lower_[i] + push, upper_[i] - push);
     }
-    for (int i = 0; i < n_; ++i)  // strictly inside the (relaxed) bounds of this run
-      if (!fixed_[i] &&
-          ((has_lower_[i] && x[i] <= lower_[i]) || (has_upper_[i] && x[i] >= upper_[i])))
-        return false;
-    if (!evaluate_values(w_new, f_new, g_new, c_new)) return false;
+    residuals(w_new, g_new, c_new);
+    if (!std::isfinite(f_new) || !c_new.allFinite()) return RestorationVerdict::kContinue;
     const double theta_new = c_new.lpNorm<1>();
-    if (theta_new > kRestorationReduction * theta_start) return false;
+    if (theta_new > kRestorationReduction * theta_start) return RestorationVerdict::kContinue;
     const double phi_new = barrier_value(w_new, f_new);
     for (const auto& [ft, fp] : filter)
-      if (theta_new >= ft && phi_new >= fp) return false;
-    return true;
+      if (theta_new >= ft && phi_new >= fp) return RestorationVerdict::kContinue;
+    return RestorationVerdict::kRestored;
   };
   SparseSqpOptions ro = o_;
   ro.max_restoration_iterations = 0;
@@ -759,9 +765,8 @@ bool SparseSqpRun::restore(const std::vector<std::pair<double, double>>& filter,
   restoration_iterations_ += r.iterations;
   factorizations_ += nested.factorizations_;
   lu_factorizations_ += nested.lu_factorizations_;
-  if (stopped_in_restoration_ || nested.code_ != Code::kSolved ||
-      !mode.restored(nested.w_.head(nested.n_)))
-    return false;
+  // Only a kRestored check ends the run at a point to take (w_new and the rest hold it).
+  if (stopped_in_restoration_ || !nested.restored_) return false;
   w_ = w_new;
   f_ = f_new;
   g_ = g_new;
@@ -814,12 +819,18 @@ SolverResult SparseSqpRun::run() {
       if (fixed_[i]) dual_res[i] = 0.0;
     const double error = kkt_error(dual_res, 0.0);
     const double viol = violation(g_);
-    if (mode_ != nullptr && iteration > 0 && mode_->restored(w_.head(n_))) {
-      code = Code::kSolved;
-      break;
-    }
-    if (!(mode_ != nullptr ? mode_->report(w_.head(n_))
-                           : context_.report(f_ / objective_scale_, viol, "sqp"))) {
+    if (mode_ != nullptr) {
+      const RestorationVerdict verdict = mode_->check(w_.head(n_), iteration);
+      if (verdict == RestorationVerdict::kRestored) {
+        restored_ = true;
+        code = Code::kSolved;
+        break;
+      }
+      if (verdict == RestorationVerdict::kStop) {
+        stopped = true;
+        break;
+      }
+    } else if (!context_.report(f_ / objective_scale_, viol, "sqp")) {
       stopped = true;
       break;
     }
@@ -1039,7 +1050,6 @@ SolverResult SparseSqpRun::run() {
     result.backend_status_name = "STOPPED";
     return result;
   }
-  code_ = code;
   result.backend_status = static_cast<int>(code);
   result.backend_status_name = code_name(code);
   switch (code) {
