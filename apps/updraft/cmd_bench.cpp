@@ -1,5 +1,5 @@
 // updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N]
-//               [--guess default|random|FILE] [--out DIR] [--threads N]
+//               [--guess default|random|manoeuvre|FILE] [--out DIR] [--threads N]
 //               [--budget default|thorough|small|fast] [--max-time S]
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
@@ -165,7 +165,8 @@ void add_bench_command(CLI::App& app, Runner& run) {
   cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
   f->shared.add_to(*cmd,
                    "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "
-                   "the others random), keeping the best feasible (default 1)");
+                   "the others random, or random manoeuvres with --guess manoeuvre), keeping the "
+                   "best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/bench)");
   cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
 }

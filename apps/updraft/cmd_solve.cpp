@@ -1,5 +1,6 @@
 // updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg>|<global>+<local>
-//                [--guess default|random|FILE] [--starts N] [--out DIR] [--plot] [--threads N]
+//                [--guess default|random|manoeuvre|FILE] [--starts N] [--out DIR] [--plot]
+//                [--threads N]
 //                [--budget default|thorough|small|fast] [--max-time S] [--hops N] [--hop-size F]
 //                [--seed N]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
@@ -114,7 +115,8 @@ void add_solve_command(CLI::App& app, Runner& run) {
   cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
   f->shared.add_to(*cmd,
                    "Multi-start: N starts with seeds seed..seed+N-1, the first from --guess, the "
-                   "others from random guesses; keeps the best feasible (default 1)");
+                   "others from random guesses (random manoeuvres with --guess manoeuvre); keeps "
+                   "the best feasible (default 1)");
   cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)");
   cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });

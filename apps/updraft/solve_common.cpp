@@ -137,7 +137,7 @@ CycleGuessKind parse_guess(const std::string& text, const std::string& what) {
   try {
     return parse_cycle_guess_kind(text);
   } catch (const std::invalid_argument&) {
-    throw UsageError(fmt::format("{} must be default or random, got '{}'", what, text));
+    throw UsageError(fmt::format("{} must be default, random or manoeuvre, got '{}'", what, text));
   }
 }
 
@@ -151,9 +151,10 @@ Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) 
   };
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
-    throw fail(std::filesystem::exists(path, ec) ? "not a regular file"
-                                                 : "no such file (expected default, random or "
-                                                   "the result.json of an earlier solve)");
+    throw fail(std::filesystem::exists(path, ec)
+                   ? "not a regular file"
+                   : "no such file (expected default, random, manoeuvre or "
+                     "the result.json of an earlier solve)");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw fail("cannot be read");
@@ -252,8 +253,10 @@ void check_settings(const SolveSettings& s) {
 
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--guess", guess,
-                 "Starting point: default (the scenario's), random, or FILE: the result.json of an "
-                 "earlier solve of this scenario (its \"solution\" vector)");
+                 "Starting point: default (the scenario's), random (uniform within the bounds), "
+                 "manoeuvre (a random weave or circle of the family of the best known cycles), or "
+                 "FILE: the result.json of an earlier solve of this scenario (its \"solution\" "
+                 "vector)");
   cmd.add_option("--starts", starts, starts_help);
   cmd.add_option("--threads", threads,
                  "Evaluation threads of the PSO particles and of the multiple-shooting "
@@ -282,10 +285,10 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
 
 SolveSettings SharedSolveFlags::settings() const {
   SolveSettings s;
-  if (guess == "default" || guess == "random") {
+  if (guess == "default" || guess == "random" || guess == "manoeuvre") {
     s.guess = parse_guess(guess, "--guess");
   } else if (guess.empty()) {
-    throw UsageError("--guess must be default, random or a result.json file, got ''");
+    throw UsageError("--guess must be default, random, manoeuvre or a result.json file, got ''");
   } else {
     s.guess_file = guess;  // read and checked against the problem by run_solve
   }
@@ -497,7 +500,7 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     SolveSettings s = settings;
     s.seed = settings.seed + static_cast<std::uint64_t>(k);
     if (k > 0) {
-      s.guess = CycleGuessKind::kRandom;
+      if (s.guess != CycleGuessKind::kManoeuvre) s.guess = CycleGuessKind::kRandom;
       s.guess_file.clear();
     }
     const std::string start_label =

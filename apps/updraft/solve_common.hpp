@@ -38,8 +38,8 @@ struct SolveSettings {
   SolveBudget budget = SolveBudget::kDefault;
   double max_time_s = std::numeric_limits<double>::infinity();  // per start
   // Multi-start: start k = 0..starts-1 uses seed + k; with guess = kDefault start 0 is the
-  // scenario's guess (or guess_file's solution) and the others random guesses, with kRandom all
-  // are random. The best
+  // scenario's guess (or guess_file's solution) and the others random guesses; with kRandom all
+  // are random, with kManoeuvre all are random manoeuvres (draw_manoeuvre_guess). The best
   // feasible start is kept (else the one closest to closure). >= 1.
   int starts = 1;
   // Basin hopping of the NLP pipeline (ClosedCycleNlpOptions::basin_hops / hop_size): for NLP
@@ -64,8 +64,8 @@ inline constexpr int kCompositionHops = 2;
 // --budget small, else 0.
 int basin_hops(const SolveSettings& s);
 
-// The flags `solve` and `bench` share, as typed: --guess (default, random or the path of a
-// result.json), --budget, --threads, --starts, --max-time.
+// The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
+// a result.json), --budget, --threads, --starts, --max-time.
 struct SharedSolveFlags {
   std::string guess = "default";
   std::string budget = "default";
@@ -95,7 +95,7 @@ void check_solver_name(const std::string& name, const std::string& what);
 // overflow).
 std::uint64_t parse_seed(const std::string& text, const std::string& what);
 CycleGuessKind parse_guess(const std::string& text, const std::string& what);
-// "default", "random" or the guess file's path, as recorded in result.json's "guess".
+// "default", "random", "manoeuvre" or the guess file's path, as recorded in result.json's "guess".
 std::string guess_label(const SolveSettings& settings);
 // The "solution" array of the result.json at `path` (written by `updraft solve`) as a starting
 // point for `problem`: exactly the problem's number of decision variables, all finite, each within
@@ -120,7 +120,7 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& settings);
 // One start of a multi-start.
 struct StartOutcome {
   std::uint64_t seed = 0;
-  std::string guess;  // "default", "random" or the guess file
+  std::string guess;  // "default", "random", "manoeuvre" or the guess file
   std::string status;
   bool feasible = false;
   double altitude_gain_m = 0.0;

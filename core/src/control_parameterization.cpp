@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -174,6 +175,34 @@ Vector ControlParameterization::constant(const Vector& u) const {
     }
   }
   return theta;
+}
+
+void ControlParameterization::set_sine(int channel, double mean, double amplitude, int cycles,
+                                       double phase_rad, double tf, VectorRef theta) const {
+  const auto& ch = channels_[channel];
+  const int off = offsets_[channel];
+  const double w = 2.0 * std::numbers::pi * cycles;
+  switch (ch.kind) {
+    case ControlKind::kConstant:
+      theta(off) = mean;
+      return;
+    case ControlKind::kPiecewiseConstant:
+      for (int j = 0; j < ch.segments; ++j) {
+        const double tau = (j + 0.5) / ch.segments;
+        theta(off + j) = mean + amplitude * std::sin(w * tau + phase_rad);
+      }
+      return;
+    case ControlKind::kCubicHermite: {
+      const int nodes = ch.periodic ? ch.segments : ch.segments + 1;
+      for (int j = 0; j < nodes; ++j) {
+        const double tau = static_cast<double>(j) / ch.segments;
+        const double angle = w * tau + phase_rad;
+        theta(off + 2 * j) = mean + amplitude * std::sin(angle);
+        theta(off + 2 * j + 1) = amplitude * w / tf * std::cos(angle);
+      }
+      return;
+    }
+  }
 }
 
 }  // namespace updraft

@@ -307,12 +307,6 @@ void parse_channel_guess(TableReader t, const ControlParameterization& cp, int c
   const int n_values = ch.kind == ControlKind::kConstant ? 1
                        : hermite ? (ch.periodic ? ch.segments : ch.segments + 1)
                                  : ch.segments;
-  // Normalized time of value j.
-  auto tau_of = [&](int j) {
-    if (ch.kind == ControlKind::kConstant) return 0.5;
-    if (hermite) return static_cast<double>(j) / ch.segments;
-    return (j + 0.5) / ch.segments;
-  };
   auto set = [&](int j, double value, double rate) {
     if (hermite) {
       theta(off + 2 * j) = value;
@@ -368,13 +362,7 @@ void parse_channel_guess(TableReader t, const ControlParameterization& cp, int c
     if (!amplitude) t.fail(amplitude_key, "missing required key (with " + mean_key + ")", "");
     const int k = cycles.value_or(1);
     if (k < 1) t.fail("cycles", "must be >= 1", std::to_string(k));
-    const double m = mean.value_or(0.0), a = *amplitude;
-    const double w = 2.0 * kPi * k;
-    for (int j = 0; j < n_values; ++j) {
-      const double tau = tau_of(j);
-      const double v = ch.kind == ControlKind::kConstant ? m : m + a * std::sin(w * tau);
-      set(j, v, a * w / tf * std::cos(w * tau));
-    }
+    cp.set_sine(c, mean.value_or(0.0), *amplitude, k, 0.0, tf, theta);
   }
   t.finish();
   // Every parameter within the parameterization's bounds.

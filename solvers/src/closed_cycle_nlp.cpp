@@ -36,8 +36,9 @@ void ClosedCycleNlpOptions::validate() const {
               transcription == CycleTranscription::kSingleShooting,
           "ClosedCycleNlpOptions.transcription", "multiple- or single-shooting",
           static_cast<int>(transcription));
-  require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom,
-          "ClosedCycleNlpOptions.guess", "default or random", static_cast<int>(guess));
+  require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom ||
+              guess == CycleGuessKind::kManoeuvre,
+          "ClosedCycleNlpOptions.guess", "default, random or manoeuvre", static_cast<int>(guess));
   require(std::isfinite(smoothing_m) && smoothing_m >= 0.0, "ClosedCycleNlpOptions.smoothing_m",
           "finite and >= 0", smoothing_m);
   require(std::isfinite(airspeed_weight) && airspeed_weight >= 0.0,
@@ -337,6 +338,9 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
   try {
     if (options.guess == CycleGuessKind::kRandom) {
       out.guess = draw_cycle_guess(*ocp, controls, steps, options.seed);
+      agg.solution = out.guess;
+    } else if (options.guess == CycleGuessKind::kManoeuvre) {
+      out.guess = draw_manoeuvre_guess(*ocp, controls, steps, options.seed);
       agg.solution = out.guess;
     }
     LocalOutcome best = solve_locally(*ocp, controls, steps, out.guess, "", LocalStages::kAll,

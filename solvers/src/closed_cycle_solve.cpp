@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -18,11 +19,20 @@ using internal::require;
 CycleGuessKind parse_cycle_guess_kind(const std::string& name) {
   if (name == "default") return CycleGuessKind::kDefault;
   if (name == "random") return CycleGuessKind::kRandom;
-  throw std::invalid_argument("unknown guess '" + name + "' (expected default, random)");
+  if (name == "manoeuvre") return CycleGuessKind::kManoeuvre;
+  throw std::invalid_argument("unknown guess '" + name + "' (expected default, random, manoeuvre)");
 }
 
 std::string to_string(CycleGuessKind kind) {
-  return kind == CycleGuessKind::kRandom ? "random" : "default";
+  switch (kind) {
+    case CycleGuessKind::kRandom:
+      return "random";
+    case CycleGuessKind::kManoeuvre:
+      return "manoeuvre";
+    case CycleGuessKind::kDefault:
+      break;
+  }
+  return "default";
 }
 
 ClosedCycleSolveOptions::ClosedCycleSolveOptions() {
@@ -46,8 +56,9 @@ ClosedCycleSolveOptions::ClosedCycleSolveOptions() {
 void ClosedCycleSolveOptions::validate() const {
   require(solver == "pso" || solver == "ds" || solver == "hybrid", "ClosedCycleSolveOptions.solver",
           "pso, ds or hybrid", "'" + solver + "'");
-  require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom,
-          "ClosedCycleSolveOptions.guess", "default or random", static_cast<int>(guess));
+  require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom ||
+              guess == CycleGuessKind::kManoeuvre,
+          "ClosedCycleSolveOptions.guess", "default, random or manoeuvre", static_cast<int>(guess));
   require(num_threads >= 0, "ClosedCycleSolveOptions.num_threads", ">= 0", num_threads);
   require(!penalty_scales.empty(), "ClosedCycleSolveOptions.penalty_scales", "non-empty",
           "an empty list");
@@ -101,6 +112,59 @@ Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization
   Vector v;
   for (int k = 0; k < 100; ++k) {
     v = random_point_in_box(shooting.variable_bounds(), internal::splitmix64(draw_state));
+    if (std::isfinite(shooting.objective(v, ws))) break;
+  }
+  return v;
+}
+
+Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
+                            int steps, std::uint64_t seed) {
+  const OcpInfo& info = ocp.info();
+  if (controls.num_controls() != 2 || info.control_bounds.size() != 2) {
+    throw std::invalid_argument("draw_manoeuvre_guess: needs the controls [phi, CL]");
+  }
+  const SingleShooting shooting(with_wind_smoothing(ocp, 0.0), controls, steps);
+  SingleShooting::Workspace ws = shooting.make_workspace();
+  const ShootingLayout& layout = shooting.layout();
+  const Bounds& box = layout.bounds();
+  const GliderParameters& glider = ocp.model().glider;
+  const double g = glider.gravity_mps2;
+  const Bounds& x0_bounds = info.initial_state_bounds;
+  const double bank_max = std::min(std::abs(info.control_bounds.lower(kPhi)),
+                                   std::abs(info.control_bounds.upper(kPhi)));
+  const double bank_rate_max = std::min(std::abs(info.control_rate_bounds.lower(kPhi)),
+                                        std::abs(info.control_rate_bounds.upper(kPhi)));
+  const double cl_max = info.control_bounds.upper(kCL);
+  const auto clip = [](double v, double lo, double hi) { return std::min(std::max(v, lo), hi); };
+  std::uint64_t state = seed;
+  std::uint64_t draw_state = internal::splitmix64(state);
+  Vector v;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    internal::Random rng(internal::splitmix64(draw_state));
+    const auto uniform = [&rng](double lo, double hi) { return lo + rng.uniform() * (hi - lo); };
+    const double tf = uniform(0.5 * (info.tf_lower + info.tf_upper), info.tf_upper);
+    const double cl = uniform(0.6, 1.0) * cl_max;
+    Vector x0 = 0.5 * (x0_bounds.lower + x0_bounds.upper);
+    const double v_lift =
+        std::sqrt(2.0 * glider.mass_kg * g / (glider.air_density_kgpm3 * glider.wing_area_m2 * cl));
+    x0(kV) = clip(v_lift * uniform(0.95, 1.15), x0_bounds.lower(kV), x0_bounds.upper(kV));
+    x0(kY) = uniform(x0_bounds.lower(kY), 0.5 * (x0_bounds.lower(kY) + x0_bounds.upper(kY)));
+    const double psi_mid = 0.5 * (x0_bounds.lower(kPsi) + x0_bounds.upper(kPsi));
+    const double psi_half = 0.25 * (x0_bounds.upper(kPsi) - x0_bounds.lower(kPsi));
+    x0(kPsi) = uniform(psi_mid - psi_half, psi_mid + psi_half);
+    x0(kGamma) = clip(0.0, x0_bounds.lower(kGamma), x0_bounds.upper(kGamma));
+    const int cycles = rng.uniform() < 0.25 ? 2 : 1;
+    const double phase = rng.uniform() < 0.5 ? 0.0 : std::numbers::pi;
+    const double mean = std::atan(ocp.model().heading_change_rad * x0(kV) / (g * tf));
+    double amplitude = uniform(0.1, 0.4) * bank_max;
+    if (std::isfinite(bank_rate_max)) {
+      amplitude = std::min(amplitude, 0.9 * bank_rate_max * tf / (2.0 * std::numbers::pi * cycles));
+    }
+    Vector theta = Vector::Zero(controls.num_parameters());
+    controls.set_sine(kPhi, mean, amplitude, cycles, phase, tf, theta);
+    controls.set_sine(kCL, cl, 0.0, 1, 0.0, tf, theta);
+    v = layout.pack(x0, theta, Vector::Zero(info.parameter_bounds.size()), tf);
+    v = v.cwiseMax(box.lower).cwiseMin(box.upper);
     if (std::isfinite(shooting.objective(v, ws))) break;
   }
   return v;
@@ -325,6 +389,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     std::unique_ptr<ShootingBoxProblem> problem = make_problem(o.smoothing_m, first_scale);
     if (o.guess == CycleGuessKind::kDefault) {
       out.guess = default_guess;
+    } else if (o.guess == CycleGuessKind::kManoeuvre) {
+      out.guess = draw_manoeuvre_guess(*ocp, controls, steps, o.seed);
     } else {
       out.guess = draw_cycle_guess(*ocp, controls, steps, o.seed);
     }

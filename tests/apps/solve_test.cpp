@@ -313,6 +313,31 @@ TEST(SolveCommand, MultiStartKeepsTheBestStart) {
   EXPECT_NEAR(j["wall_time_s"].get<double>(), time_sum, 1e-9);
 }
 
+// --guess manoeuvre: every start (seeds 3 and 4 here) draws a random manoeuvre
+// (draw_manoeuvre_guess), recorded as such; the first start is the single solve of seed 3.
+TEST(SolveCommand, ManoeuvreGuessesStartEveryStart) {
+  ScratchDir dir("solve");
+  const RunResult multi = run_updraft({"solve", "S2", "--solver", "sqp", "--guess", "manoeuvre",
+                                       "--seed", "3", "--starts", "2", "--out", "multi"},
+                                      dir.path());
+  ASSERT_EQ(multi.code, 0) << multi.err;
+  const RunResult single = run_updraft(
+      {"solve", "S2", "--solver", "sqp", "--guess", "manoeuvre", "--seed", "3", "--out", "single"},
+      dir.path());
+  ASSERT_EQ(single.code, 0) << single.err;
+  const auto m = result_json(dir, "multi");
+  const auto s = result_json(dir, "single");
+  EXPECT_EQ(m["guess"], "manoeuvre");
+  ASSERT_EQ(m["start_outcomes"].size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(m["start_outcomes"][k]["guess"], "manoeuvre");
+    EXPECT_EQ(m["start_outcomes"][k]["seed"], 3 + k);
+  }
+  EXPECT_EQ(m["start_outcomes"][0]["altitude_gain_m"], s["altitude_gain_m"]);
+  EXPECT_TRUE(s["feasible"].get<bool>()) << s["violation"];
+  EXPECT_GT(s["altitude_gain_m"].get<double>(), 25.0);
+}
+
 // --guess FILE: a warm start from the result.json of an earlier solve of the same scenario keeps
 // its cycle (feasible, no lower gain) and records the file as the guess; with --starts the other
 // starts are random.
@@ -450,7 +475,8 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "ds", "--seed", "abc"}, "got 'abc'"},
       {{"--solver", "ds", "--seed", "18446744073709551616"}, "below 2^64"},
       {{"--solver", "ds", "--guess", "best"}, "--guess best: no such file"},
-      {{"--solver", "ds", "--guess", ""}, "--guess must be default, random or a result.json"},
+      {{"--solver", "ds", "--guess", ""},
+       "--guess must be default, random, manoeuvre or a result.json"},
       {{"--solver", "ds", "--budget", "huge"}, "--budget must be default, thorough, small or fast"},
       {{"--solver", "hybrid", "--budget", "fast"},
        "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "

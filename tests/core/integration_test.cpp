@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "core/derivative_check.hpp"
 #include "core/test_models.hpp"
@@ -129,6 +131,46 @@ TEST(ControlParameterization, PiecewiseConstantUsesTheStepMidpoint) {
   cp.evaluate(theta, 1.0, 1.0, -1.0, u);
   EXPECT_EQ(u(0), 4.0);
   EXPECT_THROW(parse_control_kind("spline"), std::invalid_argument);
+}
+
+// set_sine samples u = mean + A sin(2 pi k tau + phase) as each channel kind represents it. The
+// periodic Hermite interpolant of 15 nodes per period of a sine is within the cubic Hermite error
+// bound h^4 max|d4u| / 384 = (1/15)^4 (2 pi)^4 A / 384 = 8.0e-5 A (k = 1) of the sine itself.
+TEST(ControlParameterization, SetSineSamplesTheSineForEveryChannelKind) {
+  ControlParameterization cp({{ControlKind::kCubicHermite, 15, true},
+                              {ControlKind::kPiecewiseConstant, 4, false},
+                              {ControlKind::kConstant, 1, false}},
+                             Bounds::unbounded(3), Bounds::unbounded(3));
+  const double tf = 12.0, mean = 0.3, amplitude = 0.5, phase = 0.7;
+  const double w = 2.0 * std::numbers::pi;
+  Vector theta = Vector::Constant(cp.num_parameters(), -9.0);
+  cp.set_sine(0, mean, amplitude, 1, phase, tf, theta);
+  cp.set_sine(1, mean, amplitude, 2, phase, tf, theta);
+  EXPECT_EQ(theta(cp.offset(2)), -9.0) << "other channels untouched";
+  cp.set_sine(2, mean, amplitude, 1, phase, tf, theta);
+  EXPECT_EQ(theta(cp.offset(2)), mean);
+  const auto u_of = [&](double tau) { return mean + amplitude * std::sin(w * tau + phase); };
+  Vector u(3), udot(3);
+  for (int j = 0; j < 15; ++j) {
+    const double tau = j / 15.0;
+    cp.evaluate(theta, tf, tau, -1.0, u);
+    cp.evaluate_rate(theta, tf, tau, udot);
+    EXPECT_NEAR(u(0), u_of(tau), 1e-14) << "node " << j;
+    EXPECT_NEAR(udot(0), amplitude * w / tf * std::cos(w * tau + phase), 1e-13) << "node " << j;
+  }
+  double worst = 0.0;
+  for (int i = 0; i <= 1000; ++i) {
+    const double tau = i / 1000.0;
+    cp.evaluate(theta, tf, tau, -1.0, u);
+    worst = std::max(worst, std::abs(u(0) - u_of(tau)));
+  }
+  EXPECT_LT(worst, 8.0e-5 * amplitude);
+  EXPECT_GT(worst, 1e-7) << "a cubic does not reproduce a sine exactly";
+  for (int j = 0; j < 4; ++j) {
+    const double tau_mid = (j + 0.5) / 4.0;
+    EXPECT_NEAR(theta(cp.offset(1) + j), mean + amplitude * std::sin(2.0 * w * tau_mid + phase),
+                1e-15);
+  }
 }
 
 TEST(StagewiseDynamics, JacobiansAndHessiansMatchDifferences) {

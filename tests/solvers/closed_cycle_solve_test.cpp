@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <thread>
 
 #include "problems/glider_fixtures.hpp"
@@ -229,6 +230,65 @@ TEST(RandomGuess, IsUniformInTheBoxAndSeeded) {
   EXPECT_EQ(a, c);
   EXPECT_NE(a, d);
   EXPECT_TRUE((a.array() >= -1.0).all() && (a.array() <= 2.0).all());
+}
+
+// draw_manoeuvre_guess: seeded, inside the shooting bounds, simulable, and of the documented
+// family. The bank's node values average to the coordinated-turn bank atan(dpsi V0 / (g tf))
+// (the sine sums to zero over the 15 nodes of whole periods), so S1's circles turn by about 2 pi
+// on average and S2's weaves have mean 0.
+TEST(ManoeuvreGuess, IsSeededInsideTheBoundsAndOfTheDocumentedFamily) {
+  for (const bool s2 : {false, true}) {
+    SCOPED_TRACE(s2 ? "S2" : "S1");
+    const auto ocp = make_cycle_ocp(s2);
+    const ControlParameterization controls = cycle_controls(s2);
+    const SingleShooting ss(ocp, controls, kSteps);
+    const ShootingLayout& layout = ss.layout();
+    const GliderParameters& glider = ocp->model().glider;
+    const Vector again = draw_manoeuvre_guess(*ocp, controls, kSteps, 3);
+    EXPECT_EQ(draw_manoeuvre_guess(*ocp, controls, kSteps, 3), again);
+    EXPECT_NE(draw_manoeuvre_guess(*ocp, controls, kSteps, 4), again);
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      SCOPED_TRACE(seed);
+      const Vector v = draw_manoeuvre_guess(*ocp, controls, kSteps, seed);
+      ASSERT_EQ(v.size(), layout.size());
+      EXPECT_TRUE((v.array() >= layout.bounds().lower.array()).all() &&
+                  (v.array() <= layout.bounds().upper.array()).all());
+      SingleShooting::Workspace ws = ss.make_workspace();
+      EXPECT_TRUE(std::isfinite(ss.objective(v, ws)));
+      Vector x0(6), theta(controls.num_parameters()), p(0);
+      double tf = 0.0;
+      layout.unpack(v, x0, theta, p, tf);
+      EXPECT_GE(tf, 11.0);
+      EXPECT_LE(tf, 20.0);
+      EXPECT_EQ(x0(kGamma), 0.0);
+      EXPECT_LE(x0(kY), 40.0);
+      EXPECT_LE(std::abs(x0(kPsi)), testing::deg(45.0) + 1e-12);
+      const int cl_at = controls.offset(kCL);
+      const double cl = theta(cl_at);
+      EXPECT_GE(cl, 0.72 - 1e-12);
+      EXPECT_LE(cl, 1.2);
+      const double v_lift = std::sqrt(2.0 * glider.mass_kg * glider.gravity_mps2 /
+                                      (glider.air_density_kgpm3 * glider.wing_area_m2 * cl));
+      EXPECT_GE(x0(kV), 0.95 * v_lift - 1e-12);
+      EXPECT_LE(x0(kV), 1.15 * v_lift + 1e-12);
+      double bank_sum = 0.0;
+      for (int j = 0; j < 15; ++j) {
+        bank_sum += theta(controls.offset(kPhi) + 2 * j);
+        EXPECT_LE(std::abs(theta(controls.offset(kPhi) + 2 * j + 1)), testing::deg(45.0));
+      }
+      const double dpsi = s2 ? 0.0 : 2.0 * std::numbers::pi;
+      EXPECT_NEAR(bank_sum / 15.0, std::atan(dpsi * x0(kV) / (glider.gravity_mps2 * tf)), 1e-12);
+      if (s2) {
+        for (int j = 0; j < 10; ++j) {
+          EXPECT_EQ(theta(cl_at + 2 * j), cl);
+          EXPECT_EQ(theta(cl_at + 2 * j + 1), 0.0);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(parse_cycle_guess_kind("manoeuvre"), CycleGuessKind::kManoeuvre);
+  EXPECT_EQ(to_string(CycleGuessKind::kManoeuvre), "manoeuvre");
+  EXPECT_THROW(parse_cycle_guess_kind("maneuver"), std::invalid_argument);
 }
 
 // A small-budget hybrid solve of S1 from the default guess. Measured (docs/best_cycles.md):

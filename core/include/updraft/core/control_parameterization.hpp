@@ -77,6 +77,15 @@ class ControlParameterization {
   // Parameters that reproduce a constant control u (rates zero).
   Vector constant(const Vector& u) const;
 
+  // Writes channel c's parameters into theta (size num_parameters()) for the sine
+  //     u(tau) = mean + amplitude sin(2 pi cycles tau + phase_rad)
+  // sampled as the channel represents it: kConstant takes the mean; kPiecewiseConstant the
+  // value at each interval's midpoint; kCubicHermite the value at each node and its rate
+  // du/dt = amplitude (2 pi cycles / tf) cos(.) in units per second, for the cycle time tf > 0.
+  // The other channels' parameters are left as they are; nothing is clipped to the bounds.
+  void set_sine(int channel, double mean, double amplitude, int cycles, double phase_rad, double tf,
+                VectorRef theta) const;
+
  private:
   std::vector<ControlChannelSpec> channels_;
   std::vector<int> offsets_;

@@ -4,8 +4,9 @@
 // with the same result type, so that `updraft solve/bench` compare them run for run.
 //
 // Pipeline (each stage one NlpSolver::solve; counts, history and time accumulated):
-//  0. Guess: as solve_closed_cycle (the default guess, or draw_cycle_guess(seed) for kRandom), so
-//     the same seed starts every backend from the same point.
+//  0. Guess: as solve_closed_cycle (the default guess, draw_cycle_guess(seed) for kRandom or
+//     draw_manoeuvre_guess(seed) for kManoeuvre), so the same seed starts every backend from the
+//     same point.
 //  1. "smooth": the NLP on the model with the wind smoothed over smoothing_m metres.
 //  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, started from
 //     stage 1's point, with CommonOptions::warm_start when stage 1 converged to a cycle that is

@@ -8,6 +8,7 @@
 //  0. Guess: the caller's default guess, or (guess = kRandom) a point drawn uniformly within the
 //     shooting bounds by a xoshiro256** generator seeded with `seed` (deterministic). A draw whose
 //     penalty cost is not finite (the glider stalls to V <= 0) is redrawn, at most 100 times.
+//     guess = kManoeuvre draws a structured manoeuvre instead (draw_manoeuvre_guess).
 //  1. Stage 1 ("s1"): the chosen solver on the penalty form of the OCP with the wind smoothed over
 //     smoothing_m metres (MODELS.md "Kinks"), penalty scale penalty_scales[0].
 //     The penalty (PenaltyOcp) is, with scale rho and the feasibility tolerances tol_i of
@@ -52,8 +53,9 @@
 
 namespace updraft {
 
-enum class CycleGuessKind { kDefault, kRandom };
-// "default" / "random"; parse throws std::invalid_argument.
+// kDefault: the caller's guess; kRandom: draw_cycle_guess; kManoeuvre: draw_manoeuvre_guess.
+enum class CycleGuessKind { kDefault, kRandom, kManoeuvre };
+// "default" / "random" / "manoeuvre"; parse throws std::invalid_argument.
 CycleGuessKind parse_cycle_guess_kind(const std::string& name);
 std::string to_string(CycleGuessKind kind);
 
@@ -141,6 +143,22 @@ Vector random_point_in_box(const Bounds& bounds, std::uint64_t seed);
 // steps), redrawn (at most 100 times) while the simulated cost is not finite.
 Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                         int steps, std::uint64_t seed);
+
+// The start of guess = kManoeuvre for `seed`: a random manoeuvre of the family the best known S1
+// and S2 cycles come from (docs/best_cycles.md), drawn by xoshiro256** seeded with `seed`:
+//  - tf uniform in the upper half of [tf_lower, tf_upper];
+//  - CL constant, uniform in [0.6, 1.0] x its upper bound; V0 = sqrt(2 m g / (rho S CL)) (lift =
+//    weight) times a uniform factor in [0.95, 1.15], clipped to the V0 bounds;
+//  - bank phi(tau) = mean + A sin(2 pi k tau + phase): the mean is the coordinated-turn bank
+//    atan(heading_change V0 / (g tf)) that turns the cycle's heading change on average; A uniform
+//    in [0.1, 0.4] x the bank bound (at most 0.9 of what the bank-rate bound allows at this k and
+//    tf); k = 2 for one draw in four, else 1; phase 0 or pi (which way the first turn goes);
+//  - y0 uniform in the lower half of its bounds, psi0 uniform in the middle half of its bounds,
+//    gamma0 = 0 (clipped to its bounds); every value then clipped to the shooting bounds.
+// A draw whose cost is not finite is redrawn, at most 100 times. Needs controls [phi, CL] as
+// the closed-cycle OCP has them; throws std::invalid_argument otherwise.
+Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
+                            int steps, std::uint64_t seed);
 
 // The shooting vector v with tf set to its upper bound and every control node rate ("*.rate[j]",
 // in 1/s) divided by tf_upper / tf (clamped to its bounds): the same control shape in normalized
