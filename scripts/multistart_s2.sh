@@ -24,15 +24,19 @@
 #    v80..v94 are 15 distinct starts around v73 (the first 31.2 m cycle, A 35, psi0 15, V0 9.5,
 #    y0 0, CL 1.2): (A, psi0) runs through {32.5, 35, 37.5} x {10, 12.5, 15, 17.5, 20}, V0 in
 #    {9, 9.25, 9.75, 10} (never v73's 9.5), y0 in {0, 1, 2.5}, CL 1.2, tf 20 s.
+#    With NEXTRA=N (default 0; session 16), v95..v(94+N) are a fourth LCG stream over the
+#    whole structured family: A 15..50 deg, k = 1 (k = 2 for every fourth), mean -10..10 deg,
+#    tf 14..20 s, psi0 -40..40 deg, V0 7..12 m/s, y0 0..40 m, CL 0.9..1.2.
 #    OUTDIR/variants.tsv lists them.
 # 2. Solves each variant with NLopt SLSQP (single shooting): OUTDIR/runs/vNN-slsqp/. With LOCAL=sqp,
 #    with the sparse SQP on multiple shooting and HOPS (default 5) basin hops instead:
-#    OUTDIR/runs/vNN-sqp/ (session 15).
+#    OUTDIR/runs/vNN-sqp/ (session 15; HOPS=0 is one SQP solve per start).
 # 3. Polishes the best POLISH (default 12) distinct feasible SLSQP cycles (gains more than 1e-3 m
 #    apart), and every SLSQP cycle within BAND (default 0.1) m of the best one, on S2 itself with `--solver ipopt --guess <their result.json>` (vNN-ipopt) and with
 #    `--solver nlopt:slsqp --guess ...` (vNN-slsqp2), then each Ipopt result once more with SLSQP
 #    (vNN-ipopt-slsqp).
-#    With LOCAL=sqp: Ipopt (vNN-ipopt) and the SQP with 2 HOPS hops and hop seed 2 (vNN-sqp2).
+#    With LOCAL=sqp: Ipopt (vNN-ipopt) and the SQP with POLISH_HOPS (default 2 HOPS) hops and hop
+#    seed 2 (vNN-sqp2).
 # 4. Writes OUTDIR/table.md (every run: guess parameters, solver, status, feasible,
 #    altitude_gain_m, max_closure_ratio, wall_time_s) and OUTDIR/summary.md (the best polished value,
 #    which variants reach it within REPEAT_TOL (default 1e-3) m, and the best decision vector).
@@ -57,6 +61,7 @@ command -v jq >/dev/null || { echo "$0: needs jq" >&2; exit 2; }
 polish=${POLISH:-12}
 method=${LOCAL:-slsqp}
 hops=${HOPS:-5}
+polish_hops=${POLISH_HOPS:-$((2 * hops))}
 case $method in
   slsqp) local_args=(--solver nlopt:slsqp) ;;
   sqp) local_args=(--solver sqp --hops "$hops" --seed 1) ;;
@@ -99,12 +104,33 @@ ring_amps=(32.5 35 37.5)
 ring_psis=(10 12.5 15 17.5 20)
 ring_v0s=(9 9.25 9.75 10)
 ring_y0s=(0 1 2.5)
-nvar=95
+extra_amps=(15 20 25 30 35 40 45 50)
+extra_means=(-10 -5 0 0 5 10)
+extra_tfs=(14 15 16 17 18 19 20 20)
+extra_psis=(-40 -30 -20 -10 0 10 20 30 40)
+extra_v0s=(7 8 9 10 11 12)
+extra_y0s=(0 5 10 20 30 40)
+extra_cls=(0.9 1.0 1.1 1.15 1.2)
+nextra=${NEXTRA:-0}
+[[ $nextra =~ ^[0-9]+$ ]] || { echo "$0: NEXTRA must be a count, not '$nextra'" >&2; exit 2; }
+nvar=$((95 + nextra))
 fl() { case $1 in *.*) echo "$1" ;; *) echo "$1.0" ;; esac; }  # TOML float
-printf 'variant\tamplitude_deg\tcycles\ttf_s\tpsi0_deg\tV0_mps\ty0_m\tCL\n' >"$out/variants.tsv"
+printf 'variant\tamplitude_deg\tcycles\ttf_s\tpsi0_deg\tV0_mps\ty0_m\tCL\tmean_deg\n' >"$out/variants.tsv"
 for ((i = 0; i < nvar; ++i)); do
+  mean=0
   if [ "$i" -eq 0 ]; then
     a=30 k=1 tf=20 psi=0 v0=9 y0=0 cl=1.2
+  elif [ "$i" -ge 95 ]; then
+    if [ "$i" -eq 95 ]; then rng=20261222; fi  # the fourth stream
+    k=1
+    if [ $((i % 4)) -eq 0 ]; then k=2; fi
+    draw 8; a=${extra_amps[$r]}
+    draw 6; mean=${extra_means[$r]}
+    draw 8; tf=${extra_tfs[$r]}
+    draw 9; psi=${extra_psis[$r]}
+    draw 6; v0=${extra_v0s[$r]}
+    draw 6; y0=${extra_y0s[$r]}
+    draw 5; cl=${extra_cls[$r]}
   elif [ "$i" -ge "$ntight" ]; then
     j=$((i - ntight))  # j mod 3 and j mod 5 together: 15 distinct (A, psi0) pairs
     k=1 tf=20 cl=1.2
@@ -140,7 +166,7 @@ for ((i = 0; i < nvar; ++i)); do
     draw 5; cl=${cls[$r]}
   fi
   id=$(printf 'v%02d' "$i")
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$id" "$a" "$k" "$tf" "$psi" "$v0" "$y0" "$cl" \
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$id" "$a" "$k" "$tf" "$psi" "$v0" "$y0" "$cl" "$mean" \
     >>"$out/variants.tsv"
   {
     sed '/^\[closed_cycle.guess\]/,$d' "$base"
@@ -153,7 +179,7 @@ for ((i = 0; i < nvar; ++i)); do
     echo "tf_s = $(fl "$tf")"
     echo
     echo "[closed_cycle.guess.phi]"
-    echo "mean_deg = 0.0"
+    echo "mean_deg = $(fl "$mean")"
     echo "amplitude_deg = $(fl "$a")"
     echo "cycles = $k"
     echo
@@ -188,9 +214,11 @@ done
 # gain TAB variant of the feasible runs with the given suffix, best first.
 ranked() {
   local suffix=$1 f
-  for f in "$out"/runs/v[0-9][0-9]-"$suffix"/result.json; do
+  for f in "$out"/runs/v[0-9]*-"$suffix"/result.json; do
     [ -f "$f" ] || continue
-    jq -r --arg v "$(basename "$(dirname "$f")" "-$suffix")" \
+    v=$(basename "$(dirname "$f")" "-$suffix")
+    [[ $v =~ ^v[0-9]+$ ]] || continue  # e.g. vNN-ipopt-slsqp is not an slsqp start
+    jq -r --arg v "$v" \
       'select(.feasible) | "\(.altitude_gain_m)\t\($v)"' "$f"
   done | sort -g -r -k1,1
 }
@@ -221,7 +249,7 @@ for id in "${chosen[@]}"; do
   guess=$out/runs/$id-$method/result.json
   if [ "$method" = sqp ]; then
     solve "$id-ipopt" S2 --solver ipopt --guess "$guess"
-    solve "$id-sqp2" S2 --solver sqp --guess "$guess" --hops $((2 * hops)) --seed 2
+    solve "$id-sqp2" S2 --solver sqp --guess "$guess" --hops "$polish_hops" --seed 2
     continue
   fi
   solve "$id-ipopt" S2 --solver ipopt --guess "$guess"
@@ -233,13 +261,13 @@ done
 
 # --- 4. tables -----------------------------------------------------------------------------------
 {
-  echo "| run | A deg | k | tf s | psi0 deg | V0 m/s | y0 m | CL | solver | guess | status | feasible | altitude_gain_m | max_closure_ratio | wall_time_s |"
-  echo "|---|---:|---:|---:|---:|---:|---:|---:|---|---|---|---|---:|---:|---:|"
+  echo "| run | A deg | k | tf s | psi0 deg | V0 m/s | y0 m | CL | mean deg | solver | guess | status | feasible | altitude_gain_m | max_closure_ratio | wall_time_s |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---|---:|---:|---:|"
   for f in "$out"/runs/v*/result.json; do
     [ -f "$f" ] || continue
     run=$(basename "$(dirname "$f")")
     id=${run%%-*}
-    params=$(awk -F'\t' -v v="$id" '$1 == v { print $2 " | " $3 " | " $4 " | " $5 " | " $6 " | " $7 " | " $8 }' \
+    params=$(awk -F'\t' -v v="$id" '$1 == v { print $2 " | " $3 " | " $4 " | " $5 " | " $6 " | " $7 " | " $8 " | " ($9 == "" ? 0 : $9) }' \
       "$out/variants.tsv")
     jq -r --arg run "$run" --arg p "$params" \
       '"| \($run) | \($p) | \(.solver) | \(.guess | if test("/") then (split("/") | .[-2] + "/result.json") else . end) | \(.status) | \(.feasible) | \(.altitude_gain_m * 10000 | round / 10000) | \(.max_closure_ratio * 1000 | round / 1000) | \(.wall_time_s * 100 | round / 100) |"' \
