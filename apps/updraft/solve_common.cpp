@@ -4,11 +4,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -260,8 +262,9 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--starts", starts, starts_help);
   cmd.add_option("--threads", threads,
                  "Evaluation threads of the PSO particles and of the multiple-shooting "
-                 "derivatives (sqp, ipopt); 0 = all cores; results do not depend on it "
-                 "(default 1)");
+                 "derivatives (sqp, ipopt); with --starts and sqp (alone or as the local "
+                 "solver), starts solved side by side instead; 0 = all cores; results do not "
+                 "depend on it (default 1)");
   cmd.add_option("--budget", budget,
                  fmt::format("Iteration budget: default, thorough (DS stages near convergence, "
                              "10-20x longer), small (smoke tests) or fast (compositions only: a "
@@ -420,6 +423,21 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
                                 *solver, options);
 }
 
+// Starts that run at the same time: with --starts > 1 and --threads N != 1 (0 = every core),
+// min(N, starts) when the NLP backend (the local one of a composition) can solve concurrently
+// (NlpSolver::concurrent_copy: sqp), each start then on one thread; else 1.
+int concurrent_starts(const SolveSettings& s) {
+  if (s.starts <= 1 || s.threads == 1) return 1;
+  const auto composed = backends::parse_composed_solver(s.solver);
+  const std::string nlp_name = composed ? composed->local : s.solver;
+  if (!backends::is_nlp_solver(nlp_name) || !backends::make_nlp_solver(nlp_name)->concurrent_copy())
+    return 1;
+  const int threads = s.threads > 0
+                          ? s.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::min(threads, s.starts);
+}
+
 // Is b a better start than a? Usable and feasible first, then gain; else closer to closure.
 bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult& a) {
   const bool bf = is_usable(b.solve.status) && b.cycle.feasible;
@@ -493,21 +511,59 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     run.problem.guess = read_guess_file(settings.guess_file, run.problem);
   }
 
-  long cost_evals = 0, grad_evals = 0;
-  int iterations = 0;
-  double wall_time_s = 0.0;
-  for (int k = 0; k < settings.starts; ++k) {
+  // Each start is deterministic for its seed, whatever runs beside it, so concurrent starts give
+  // the one-after-another result; they are reduced in start order below.
+  const int workers = concurrent_starts(settings);
+  const auto start_settings = [&settings, workers](int k) {
     SolveSettings s = settings;
     s.seed = settings.seed + static_cast<std::uint64_t>(k);
     if (k > 0) {
       if (s.guess != CycleGuessKind::kManoeuvre) s.guess = CycleGuessKind::kRandom;
       s.guess_file.clear();
     }
+    if (workers > 1) s.threads = 1;
+    return s;
+  };
+  std::vector<ClosedCycleSolveResult> results(settings.starts);
+  const auto solve_one = [&](int k) {
     const std::string start_label =
         settings.starts > 1 ? fmt::format("{} start {}/{}", label, k + 1, settings.starts) : label;
     ProgressLine progress(start_label);
-    ClosedCycleSolveResult result = solve_start(run, ocp, s, progress);
-    progress.stop();
+    results[k] = solve_start(run, ocp, start_settings(k), progress);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  if (workers <= 1) {
+    for (int k = 0; k < settings.starts; ++k) solve_one(k);
+  } else {
+    std::atomic<int> next{0};
+    std::mutex error_mutex;
+    std::exception_ptr error;
+    std::vector<std::thread> pool;
+    for (int w = 0; w < workers; ++w) {
+      pool.emplace_back([&] {
+        for (int k = next++; k < settings.starts; k = next++) {
+          try {
+            solve_one(k);
+          } catch (...) {
+            std::lock_guard<std::mutex> lock(error_mutex);
+            if (!error) error = std::current_exception();
+            next = settings.starts;
+          }
+        }
+      });
+    }
+    for (std::thread& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  long cost_evals = 0, grad_evals = 0;
+  int iterations = 0;
+  double wall_time_s = 0.0;
+  for (int k = 0; k < settings.starts; ++k) {
+    const SolveSettings s = start_settings(k);
+    ClosedCycleSolveResult& result = results[k];
     if (result.solve.status == SolverStatus::kInvalidOptions) {
       throw NumericalError("the solver rejected its options: " + result.solve.message);
     }
@@ -525,6 +581,7 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
       run.best_start = k;
     }
   }
+  if (workers > 1) wall_time_s = elapsed_s;
   run.result.solve.cost_evals = cost_evals;
   run.result.solve.grad_evals = grad_evals;
   run.result.solve.iterations = iterations;

@@ -34,6 +34,10 @@ struct SolveSettings {
   // guess itself if it is a feasible cycle better than the solve's (usable) result, so a warm start
   // never ends below its guess.
   std::string guess_file;
+  // Threads (0 = every core). One start: the PSO particles' and the multiple-shooting
+  // derivatives' threads. Several starts with sqp (alone or as a composition's local solver):
+  // that many starts solved side by side, each on one thread (the result is the one-thread
+  // result; the reported wall time is then the elapsed time, not the sum of the starts').
   int threads = 1;
   SolveBudget budget = SolveBudget::kDefault;
   double max_time_s = std::numeric_limits<double>::infinity();  // per start

@@ -314,7 +314,8 @@ TEST(SolveCommand, MultiStartKeepsTheBestStart) {
 }
 
 // --guess manoeuvre: every start (seeds 3 and 4 here) draws a random manoeuvre
-// (draw_manoeuvre_guess), recorded as such; the first start is the single solve of seed 3.
+// (draw_manoeuvre_guess), recorded as such; the first start is the single solve of seed 3. With
+// --threads 2 the two starts run side by side (sqp) and give the same result.
 TEST(SolveCommand, ManoeuvreGuessesStartEveryStart) {
   ScratchDir dir("solve");
   const RunResult multi = run_updraft({"solve", "S2", "--solver", "sqp", "--guess", "manoeuvre",
@@ -336,6 +337,18 @@ TEST(SolveCommand, ManoeuvreGuessesStartEveryStart) {
   EXPECT_EQ(m["start_outcomes"][0]["altitude_gain_m"], s["altitude_gain_m"]);
   EXPECT_TRUE(s["feasible"].get<bool>()) << s["violation"];
   EXPECT_GT(s["altitude_gain_m"].get<double>(), 25.0);
+  const RunResult side_by_side =
+      run_updraft({"solve", "S2", "--solver", "sqp", "--guess", "manoeuvre", "--seed", "3",
+                   "--starts", "2", "--threads", "2", "--out", "threads2"},
+                  dir.path());
+  ASSERT_EQ(side_by_side.code, 0) << side_by_side.err;
+  const auto t = result_json(dir, "threads2");
+  EXPECT_EQ(t["solution"], m["solution"]);
+  EXPECT_EQ(t["best_start"], m["best_start"]);
+  EXPECT_EQ(t["cost_evals"], m["cost_evals"]);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(t["start_outcomes"][k]["altitude_gain_m"], m["start_outcomes"][k]["altitude_gain_m"]);
+  }
 }
 
 // --guess FILE: a warm start from the result.json of an earlier solve of the same scenario keeps
