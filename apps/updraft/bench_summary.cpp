@@ -24,12 +24,13 @@ constexpr SeedFigure kSeedFigures[] = {
     {"S2", "ds", kNaN, kNaN, true},      // Table 2-12: "Failure", "NA"
 };
 
-// docs/best_cycles.md (session 7): S1, the SQP from the hybrid's cycle (hybrid+sqp, every seed;
-// basin hopping from another start reaches 20.4224 m); S2, SQP basin hopping from the best of 95
-// structured SLSQP starts (not repeated: 31.2181 m with another hop seed). Exact-model analyses.
+// docs/best_cycles.md: S1 (session 7), the SQP from the hybrid's cycle (hybrid+sqp, every seed;
+// basin hopping from another start reaches 20.4224 m); S2 (session 16), the SQP with 5 basin hops
+// from the random manoeuvre of seed 126 (`--guess manoeuvre`, 31.2670 m), then 20 hops with hop
+// seed 3 (not repeated by another start). Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
     {"S1", 20.4227, "docs/best_cycles.md"},
-    {"S2", 31.2364, "docs/best_cycles.md"},
+    {"S2", 31.2689, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {

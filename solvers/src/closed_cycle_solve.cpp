@@ -123,6 +123,9 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
   if (controls.num_controls() != 2 || info.control_bounds.size() != 2) {
     throw std::invalid_argument("draw_manoeuvre_guess: needs the controls [phi, CL]");
   }
+  if (!(info.control_bounds.upper(kCL) > 0.0)) {
+    throw std::invalid_argument("draw_manoeuvre_guess: needs a positive upper bound on CL");
+  }
   const SingleShooting shooting(with_wind_smoothing(ocp, 0.0), controls, steps);
   SingleShooting::Workspace ws = shooting.make_workspace();
   const ShootingLayout& layout = shooting.layout();
@@ -132,8 +135,11 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
   const Bounds& x0_bounds = info.initial_state_bounds;
   const double bank_max = std::min(std::abs(info.control_bounds.lower(kPhi)),
                                    std::abs(info.control_bounds.upper(kPhi)));
-  const double bank_rate_max = std::min(std::abs(info.control_rate_bounds.lower(kPhi)),
-                                        std::abs(info.control_rate_bounds.upper(kPhi)));
+  const double bank_rate_max =
+      info.control_rate_bounds.size() == 2
+          ? std::min(std::abs(info.control_rate_bounds.lower(kPhi)),
+                     std::abs(info.control_rate_bounds.upper(kPhi)))
+          : std::numeric_limits<double>::infinity();
   const double cl_max = info.control_bounds.upper(kCL);
   const auto clip = [](double v, double lo, double hi) { return std::min(std::max(v, lo), hi); };
   std::uint64_t state = seed;

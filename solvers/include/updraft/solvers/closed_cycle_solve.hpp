@@ -156,7 +156,8 @@ Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization
 //  - y0 uniform in the lower half of its bounds, psi0 uniform in the middle half of its bounds,
 //    gamma0 = 0 (clipped to its bounds); every value then clipped to the shooting bounds.
 // A draw whose cost is not finite is redrawn, at most 100 times. Needs controls [phi, CL] as
-// the closed-cycle OCP has them; throws std::invalid_argument otherwise.
+// the closed-cycle OCP has them and a positive upper bound on CL (throws std::invalid_argument
+// otherwise); the free initial states' and tf's bounds must be finite, as for draw_cycle_guess.
 Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                             int steps, std::uint64_t seed);
 
