@@ -103,18 +103,33 @@ void ClosedCycleSolveOptions::validate() const {
   hybrid.validate();
 }
 
-Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
-                        int steps, std::uint64_t seed) {
+namespace {
+
+// Calls draw(shooting, draw_seed) with the draw seeds of `seed`, up to 100 times, until the drawn
+// shooting vector simulates to a finite cost on the exact model; returns the last draw.
+template <class Draw>
+Vector draw_simulable(const ClosedCycleOcp& ocp, const ControlParameterization& controls, int steps,
+                      std::uint64_t seed, Draw draw) {
   const SingleShooting shooting(with_wind_smoothing(ocp, 0.0), controls, steps);
   SingleShooting::Workspace ws = shooting.make_workspace();
   std::uint64_t state = seed;
   std::uint64_t draw_state = internal::splitmix64(state);
   Vector v;
   for (int k = 0; k < 100; ++k) {
-    v = random_point_in_box(shooting.variable_bounds(), internal::splitmix64(draw_state));
+    v = draw(shooting, internal::splitmix64(draw_state));
     if (std::isfinite(shooting.objective(v, ws))) break;
   }
   return v;
+}
+
+}  // namespace
+
+Vector draw_cycle_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
+                        int steps, std::uint64_t seed) {
+  return draw_simulable(ocp, controls, steps, seed,
+                        [](const SingleShooting& shooting, std::uint64_t draw_seed) {
+                          return random_point_in_box(shooting.variable_bounds(), draw_seed);
+                        });
 }
 
 Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
@@ -126,10 +141,6 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
   if (!(info.control_bounds.upper(kCL) > 0.0)) {
     throw std::invalid_argument("draw_manoeuvre_guess: needs a positive upper bound on CL");
   }
-  const SingleShooting shooting(with_wind_smoothing(ocp, 0.0), controls, steps);
-  SingleShooting::Workspace ws = shooting.make_workspace();
-  const ShootingLayout& layout = shooting.layout();
-  const Bounds& box = layout.bounds();
   const GliderParameters& glider = ocp.model().glider;
   const double g = glider.gravity_mps2;
   const Bounds& x0_bounds = info.initial_state_bounds;
@@ -142,11 +153,8 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
           : std::numeric_limits<double>::infinity();
   const double cl_max = info.control_bounds.upper(kCL);
   const auto clip = [](double v, double lo, double hi) { return std::min(std::max(v, lo), hi); };
-  std::uint64_t state = seed;
-  std::uint64_t draw_state = internal::splitmix64(state);
-  Vector v;
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    internal::Random rng(internal::splitmix64(draw_state));
+  const auto draw = [&](const SingleShooting& shooting, std::uint64_t draw_seed) {
+    internal::Random rng(draw_seed);
     const auto uniform = [&rng](double lo, double hi) { return lo + rng.uniform() * (hi - lo); };
     const double tf = uniform(0.5 * (info.tf_lower + info.tf_upper), info.tf_upper);
     const double cl = uniform(0.6, 1.0) * cl_max;
@@ -169,11 +177,12 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
     Vector theta = Vector::Zero(controls.num_parameters());
     controls.set_sine(kPhi, mean, amplitude, cycles, phase, tf, theta);
     controls.set_sine(kCL, cl, 0.0, 1, 0.0, tf, theta);
-    v = layout.pack(x0, theta, Vector::Zero(info.parameter_bounds.size()), tf);
-    v = v.cwiseMax(box.lower).cwiseMin(box.upper);
-    if (std::isfinite(shooting.objective(v, ws))) break;
-  }
-  return v;
+    const Bounds& box = shooting.layout().bounds();
+    const Vector v =
+        shooting.layout().pack(x0, theta, Vector::Zero(info.parameter_bounds.size()), tf);
+    return Vector(v.cwiseMax(box.lower).cwiseMin(box.upper));
+  };
+  return draw_simulable(ocp, controls, steps, seed, draw);
 }
 
 namespace internal {
