@@ -152,7 +152,6 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
                      std::abs(info.control_rate_bounds.upper(kPhi)))
           : std::numeric_limits<double>::infinity();
   const double cl_max = info.control_bounds.upper(kCL);
-  const auto clip = [](double v, double lo, double hi) { return std::min(std::max(v, lo), hi); };
   const auto draw = [&](const SingleShooting& shooting, std::uint64_t draw_seed) {
     internal::Random rng(draw_seed);
     const auto uniform = [&rng](double lo, double hi) { return lo + rng.uniform() * (hi - lo); };
@@ -161,12 +160,12 @@ Vector draw_manoeuvre_guess(const ClosedCycleOcp& ocp, const ControlParameteriza
     Vector x0 = 0.5 * (x0_bounds.lower + x0_bounds.upper);
     const double v_lift =
         std::sqrt(2.0 * glider.mass_kg * g / (glider.air_density_kgpm3 * glider.wing_area_m2 * cl));
-    x0(kV) = clip(v_lift * uniform(0.95, 1.15), x0_bounds.lower(kV), x0_bounds.upper(kV));
+    x0(kV) = std::clamp(v_lift * uniform(0.95, 1.15), x0_bounds.lower(kV), x0_bounds.upper(kV));
     x0(kY) = uniform(x0_bounds.lower(kY), 0.5 * (x0_bounds.lower(kY) + x0_bounds.upper(kY)));
     const double psi_mid = 0.5 * (x0_bounds.lower(kPsi) + x0_bounds.upper(kPsi));
     const double psi_half = 0.25 * (x0_bounds.upper(kPsi) - x0_bounds.lower(kPsi));
     x0(kPsi) = uniform(psi_mid - psi_half, psi_mid + psi_half);
-    x0(kGamma) = clip(0.0, x0_bounds.lower(kGamma), x0_bounds.upper(kGamma));
+    x0(kGamma) = 0.0;  // clipped to its bounds with the rest below
     const int cycles = rng.uniform() < 0.25 ? 2 : 1;
     const double phase = rng.uniform() < 0.5 ? 0.0 : std::numbers::pi;
     const double mean = std::atan(ocp.model().heading_change_rad * x0(kV) / (g * tf));
