@@ -142,18 +142,24 @@ TEST(Conformance, SqpBrachistochrone) {
   expect_reference(reference::brachistochrone(100), Form::kMultiple, sqp::SparseSqpSolver());
 }
 
-// Goddard's singular thrust arc: the SQP meets COPS's value at nh = 50 (measured relative error
-// 6.3e-6). At nh = 100 and 200 its line search fails near -1.0078 (large multipliers, violation
-// 2-3e-6) and the restoration phase (two restorations of 17 iterations in all) leads it on to
-// COPS's value (6.4e-6 and 6.6e-6; without restoration the result was INFEASIBLE). At nh = 400 it
-// still ends STALLED near -1.0076 (5e-3 relative; Ipopt converges there): docs/status.md.
-TEST(Conformance, SqpGoddardCops50) {
-  expect_reference(reference::goddard(50), Form::kMultiple, sqp::SparseSqpSolver());
+// Goddard's singular thrust arc. Without Ipopt's soft restoration phase and watchdog the SQP met
+// COPS's value at nh = 50 only by itself, at nh = 100 and 200 through the restoration phase (its
+// line search fails near -1.0078 with multipliers near 6e4), and ended STALLED near -1.0076 at
+// nh = 400 (5e-3 relative). With both (the defaults since session 17) it meets the value at
+// every mesh of this suite, nh = 400 (COPS's mesh) included: measured relative errors 6.3e-6,
+// 6.4e-6, 6.6e-6 and 5.5e-6 (docs/sparse_sqp.md). The restoration-only path stays covered.
+TEST(Conformance, SqpGoddardCops50To400) {
+  for (int nh : {50, 100, 200, 400}) {
+    expect_reference(reference::goddard(nh), Form::kMultiple, sqp::SparseSqpSolver());
+  }
 }
 
-TEST(Conformance, SqpGoddardCops100And200WithRestoration) {
+TEST(Conformance, SqpGoddardCops100And200ByRestorationAlone) {
+  sqp::SparseSqpOptions o;
+  o.soft_restoration_reduction = 0.0;
+  o.watchdog_trigger = 0;
   for (int nh : {100, 200}) {
-    expect_reference(reference::goddard(nh), Form::kMultiple, sqp::SparseSqpSolver());
+    expect_reference(reference::goddard(nh), Form::kMultiple, sqp::SparseSqpSolver(o));
   }
 }
 

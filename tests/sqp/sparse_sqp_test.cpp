@@ -262,6 +262,32 @@ TEST(SparseSqp, OptionsAreValidatedByName) {
               std::string::npos)
         << e.what();
   }
+  // The soft restoration phase and the watchdog: each bad value named with its field.
+  const auto expect_named = [](const SparseSqpOptions& bad, const std::string& field) {
+    try {
+      bad.validate();
+      ADD_FAILURE() << field << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("SparseSqpOptions." + field), std::string::npos)
+          << e.what();
+    }
+  };
+  o = SparseSqpOptions();
+  o.soft_restoration_reduction = 1.0;
+  expect_named(o, "soft_restoration_reduction");
+  o = SparseSqpOptions();
+  o.max_soft_restoration_steps = -1;
+  expect_named(o, "max_soft_restoration_steps");
+  o = SparseSqpOptions();
+  o.watchdog_trigger = -1;
+  expect_named(o, "watchdog_trigger");
+  o = SparseSqpOptions();
+  o.watchdog_trial_iterations = 0;
+  expect_named(o, "watchdog_trial_iterations");
+  o = SparseSqpOptions();
+  o.soft_restoration_reduction = 0.0;  // off
+  o.watchdog_trigger = 0;              // off
+  EXPECT_NO_THROW(o.validate());
 }
 
 // Waechter and Biegler's example (Math. Program. 88, 2000): min x0 s.t. x0^2 - x1 + a = 0,

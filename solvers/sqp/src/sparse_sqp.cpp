@@ -548,6 +548,34 @@ class SparseSqpRun {
     return a;
   }
 
+  // Ipopt's primal-dual error of the barrier problem at (w, lambda, z) with the scaled gradient
+  // `grad` and unscaled Jacobian values `jac_raw` at w, and c = c(w): the 1-norms of the dual
+  // residual, c and the complementarity against mu, over their number of entries. `work` has nw_.
+  double primal_dual_error(const Vector& w, const Vector& grad, const Vector& jac_raw,
+                           const Vector& c, const Vector& lambda, const Vector& zl,
+                           const Vector& zu, Vector& work) const {
+    work = grad - zl + zu;
+    const auto& jr = p_.jacobian_rows();
+    const auto& jc = p_.jacobian_cols();
+    for (int k = 0; k < jac_raw.size(); ++k)
+      work[jc[k]] += row_scale_[jr[k]] * jac_raw[k] * lambda[jr[k]];
+    for (int k = 0; k < ns_; ++k) work[n_ + k] += slack_value_[k] * lambda[slack_row_[k]];
+    double dual = 0.0, compl_sum = 0.0;
+    int nbounds = 0;
+    for (int i = 0; i < nw_; ++i) {
+      if (!fixed_[i]) dual += std::abs(work[i]);
+      if (has_lower_[i]) {
+        compl_sum += std::abs((w[i] - lower_[i]) * zl[i] - mu_);
+        ++nbounds;
+      }
+      if (has_upper_[i]) {
+        compl_sum += std::abs((upper_[i] - w[i]) * zu[i] - mu_);
+        ++nbounds;
+      }
+    }
+    return (dual + c.lpNorm<1>() + compl_sum) / std::max(1, nw_ + m_ + nbounds);
+  }
+
   // Scaled KKT error of the barrier problem with parameter `mu` (0: of the NLP itself).
   double kkt_error(const Vector& dual_residual, double mu) const {
     double zsum = 0.0, compl_max = 0.0;
@@ -657,6 +685,48 @@ class SparseSqpRun {
   }
 
   void initialize_multipliers();
+
+  // The iterate and step where a watchdog started, and the quantities its tests compare with.
+  struct WatchdogPoint {
+    Vector w, g, c, lambda, z_lower, z_upper, lower, upper, dw, dlambda;
+    double f = 0.0, theta = 0.0, phi = 0.0, dphi = 0.0, alpha_max = 0.0;
+    void save(const SparseSqpRun& r, const Vector& step, const Vector& step_lambda, double th,
+              double ph, double dph, double a_max) {
+      w = r.w_;
+      f = r.f_;
+      g = r.g_;
+      c = r.c_;
+      lambda = r.lambda_;
+      z_lower = r.z_lower_;
+      z_upper = r.z_upper_;
+      lower = r.lower_;
+      upper = r.upper_;
+      dw = step;
+      dlambda = step_lambda;
+      theta = th;
+      phi = ph;
+      dphi = dph;
+      alpha_max = a_max;
+    }
+    void restore(SparseSqpRun& r, Vector& step, Vector& step_lambda, double& th, double& ph,
+                 double& dph, double& a_max) const {
+      r.w_ = w;
+      r.f_ = f;
+      r.g_ = g;
+      r.c_ = c;
+      r.lambda_ = lambda;
+      r.z_lower_ = z_lower;
+      r.z_upper_ = z_upper;
+      r.lower_ = lower;
+      r.upper_ = upper;
+      step = dw;
+      step_lambda = dlambda;
+      th = theta;
+      ph = phi;
+      dph = dphi;
+      a_max = alpha_max;
+    }
+  };
 
   const SparseSqpOptions& o_;
   NlpSolveContext& context_;
@@ -796,6 +866,13 @@ SolverResult SparseSqpRun::run() {
   std::vector<std::pair<double, double>> filter;  // (theta, phi) corners
   double filter_mu = -1.0;
   Vector w_soc(nw_);
+  Vector soft_grad(nw_), soft_jac(jac_raw_.size()), soft_lambda(m_), soft_zl(nw_), soft_zu(nw_),
+      pd_work(nw_);
+  bool in_soft_phase = false, in_watchdog = false;
+  int shortened_steps = 0, watchdog_trials = 0;  // shortened: accepted after backtracking
+  double watchdog_mu = -1.0;
+  WatchdogPoint wd;
+  int soft_steps = 0;  // iterations in the soft restoration phase
   double last_dw = 0.0, last_alpha = 0.0, last_alpha_z = 0.0;
   int acceptable_count = 0;
   double progress_error = kInf;      // the KKT error at the last real progress
@@ -892,17 +969,36 @@ SolverResult SparseSqpRun::run() {
 
     // Filter line search on (theta, phi) = (|c|_1, barrier objective).
     const double tau = std::max(0.99, 1.0 - mu_);
-    const double alpha_max = fraction_to_boundary(dw, tau);
-    const double theta = c_.lpNorm<1>();
-    const double phi = barrier_value(w_, f_);
-    const double dphi = grad_phi.dot(dw);
+    double alpha_max = fraction_to_boundary(dw, tau);
+    double theta = c_.lpNorm<1>();
+    double phi = barrier_value(w_, f_);
+    double dphi = grad_phi.dot(dw);
     if (mu_ != filter_mu) {  // a new barrier problem starts with an empty filter
       filter.clear();
       filter_mu = mu_;
     }
+    if (mu_ != watchdog_mu) {  // as in Ipopt, a new barrier problem stops the watchdog
+      in_watchdog = false;
+      shortened_steps = 0;
+      watchdog_mu = mu_;
+    }
+    // Ipopt's watchdog: after watchdog_trigger shortened steps in a row, up to
+    // watchdog_trial_iterations full steps are taken unchecked, and the first that is acceptable
+    // against the point where the watchdog started ends it; if none is, the solve returns to that
+    // point and backtracks along its step from half its length.
+    if (o_.watchdog_trigger > 0 && !in_watchdog && !in_soft_phase &&
+        shortened_steps >= o_.watchdog_trigger) {
+      in_watchdog = true;
+      watchdog_trials = 0;
+      wd.save(*this, dw, dlambda, theta, phi, dphi, alpha_max);
+    }
+    // The point the acceptance tests compare with: the current one, or the watchdog's.
+    double ref_theta = in_watchdog ? wd.theta : theta;
+    double ref_phi = in_watchdog ? wd.phi : phi;
+    double ref_dphi = in_watchdog ? wd.dphi : dphi;
     const auto switching = [&](double a) {
-      return dphi < 0.0 &&
-             a * std::pow(-dphi, kSwitchPhi) > kSwitchDelta * std::pow(theta, kSwitchTheta);
+      return ref_dphi < 0.0 &&
+             a * std::pow(-ref_dphi, kSwitchPhi) > kSwitchDelta * std::pow(ref_theta, kSwitchTheta);
     };
     // Returns 0: rejected, 1: accepted by sufficient decrease of theta or phi (the filter grows),
     // 2: accepted by the Armijo rule on phi (an f-type step: the filter stays).
@@ -910,9 +1006,38 @@ SolverResult SparseSqpRun::run() {
       if (!(theta_t <= theta_max)) return 0;
       for (const auto& [ft, fp] : filter)
         if (theta_t >= ft && phi_t >= fp) return 0;
-      if (theta <= theta_min && switching(a)) return phi_t <= phi + o_.armijo * a * dphi ? 2 : 0;
-      return theta_t <= (1.0 - kFilterTheta) * theta || phi_t <= phi - kFilterPhi * theta ? 1 : 0;
+      if (ref_theta <= theta_min && switching(a))
+        return phi_t <= ref_phi + o_.armijo * a * ref_dphi ? 2 : 0;
+      return theta_t <= (1.0 - kFilterTheta) * ref_theta ||
+                     phi_t <= ref_phi - kFilterPhi * ref_theta
+                 ? 1
+                 : 0;
     };
+
+    double alpha = alpha_max, f_trial = 0.0;
+    int verdict = 0;
+    bool used_soc = false, watchdog_step = false, skip_full_step = false;
+    if (in_watchdog) {
+      w_trial = w_ + alpha * dw;
+      const bool finite = evaluate_values(w_trial, f_trial, g_trial, c_trial);
+      if (finite)
+        verdict = acceptable(c_trial.lpNorm<1>(), barrier_value(w_trial, f_trial), wd.alpha_max);
+      if (verdict != 0) {
+        in_watchdog = false;  // the watchdog succeeded
+      } else if (finite && ++watchdog_trials <= o_.watchdog_trial_iterations) {
+        verdict = 2;  // taken unchecked; the filter stays
+        watchdog_step = true;
+      } else {  // back to the watchdog's point, whose step is searched from half its length
+        in_watchdog = false;
+        wd.restore(*this, dw, dlambda, theta, phi, dphi, alpha_max);
+        ref_theta = theta;
+        ref_phi = phi;
+        ref_dphi = dphi;
+        evaluate_derivatives(false);
+        alpha = 0.5 * alpha_max;
+        skip_full_step = true;
+      }
+    }
     double alpha_min = kFilterTheta;
     if (dphi < 0.0) {
       alpha_min = std::min(alpha_min, kFilterPhi * theta / -dphi);
@@ -922,16 +1047,18 @@ SolverResult SparseSqpRun::run() {
     }
     alpha_min *= kAlphaMinFactor;
 
-    double alpha = alpha_max, f_trial = 0.0;
-    int verdict = 0;
-    bool used_soc = false;
-    for (int k = 0; k < o_.max_backtracks && alpha >= alpha_min; ++k, alpha *= 0.5) {
+    // In the soft restoration phase the line search is replaced by the soft step below.
+    const int backtracks = in_soft_phase || verdict != 0 ? 0 : o_.max_backtracks;
+    int backtracks_taken = 0;
+    for (int k = 0; k < backtracks && alpha >= alpha_min; ++k, alpha *= 0.5) {
+      backtracks_taken = k + (skip_full_step ? 1 : 0);
       w_trial = w_ + alpha * dw;
       if (!evaluate_values(w_trial, f_trial, g_trial, c_trial)) continue;
       double theta_t = c_trial.lpNorm<1>();
       verdict = acceptable(theta_t, barrier_value(w_trial, f_trial), alpha);
       if (verdict != 0) break;
-      if (k > 0 || !o_.second_order_correction || m_ == 0 || theta_t < theta) continue;
+      if (k > 0 || skip_full_step || !o_.second_order_correction || m_ == 0 || theta_t < theta)
+        continue;
       // Second-order corrections: c_soc <- a_soc c_soc + c(w_soc), at most kMaxSoc of them.
       c_soc = c_;
       double a_soc = alpha, theta_soc_old = theta;
@@ -962,7 +1089,7 @@ SolverResult SparseSqpRun::run() {
       if (verdict != 0) break;
     }
     bool accepted = verdict != 0;
-    if (!accepted) {
+    if (!accepted && !in_soft_phase) {
       // A step that cannot move w any more is taken as it is (Ipopt's tiny-step rule).
       const double step = (alpha_max * dw).lpNorm<Eigen::Infinity>();
       if (step <= 10.0 * std::numeric_limits<double>::epsilon() *
@@ -973,10 +1100,53 @@ SolverResult SparseSqpRun::run() {
         verdict = 2;
       }
     }
+    // Ipopt's soft restoration phase: when the line search fails, the step cut only by the
+    // fraction to the boundary (one length for the primal and the dual variables) is taken if
+    // the filter accepts it (the phase ends) or if it reduces the primal-dual error (the phase
+    // goes on, for at most max_soft_restoration_steps iterations, without line search).
+    bool soft = false, filter_has_point = false;
+    if (!accepted && mode_ == nullptr && o_.soft_restoration_reduction > 0.0 &&
+        (!in_soft_phase || ++soft_steps <= o_.max_soft_restoration_steps)) {
+      if (!in_soft_phase) {  // the point joins the filter, as for the restoration phase
+        filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
+        filter_has_point = true;
+      }
+      dual_steps(dw, dzl, dzu);
+      const double a = std::min(alpha_max, dual_fraction(dzl, dzu, tau));
+      w_trial = w_ + a * dw;
+      if (evaluate_values(w_trial, f_trial, g_trial, c_trial)) {
+        bool original = acceptable(c_trial.lpNorm<1>(), barrier_value(w_trial, f_trial), 0.0) != 0;
+        if (!original) {
+          p_.objective_gradient(w_trial.head(n_), soft_grad.head(n_));
+          soft_grad.head(n_) *= objective_scale_;
+          soft_grad.tail(ns_).setZero();
+          p_.jacobian_values(w_trial.head(n_), soft_jac);
+          soft_lambda = lambda_ + a * dlambda;
+          soft_zl = z_lower_ + a * dzl;
+          soft_zu = z_upper_ + a * dzu;
+          const double error_now =
+              primal_dual_error(w_, grad_, jac_raw_, c_, lambda_, z_lower_, z_upper_, pd_work);
+          const double error_trial = primal_dual_error(w_trial, soft_grad, soft_jac, c_trial,
+                                                       soft_lambda, soft_zl, soft_zu, pd_work);
+          soft = std::isfinite(error_trial) &&
+                 error_trial <= o_.soft_restoration_reduction * error_now;
+        }
+        if (original || soft) {
+          accepted = soft = true;
+          alpha = a;
+          verdict = 3;
+          in_soft_phase = !original;
+          if (original) soft_steps = 0;
+        }
+      }
+    }
     if (!accepted && mode_ == nullptr && !warm && o_.max_restoration_iterations > 0 &&
         iteration + 1 < max_iterations) {
       // The point joins the filter, so that restoration has to leave it (Ipopt's rule).
-      filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
+      if (!filter_has_point && !in_soft_phase)
+        filter.emplace_back((1.0 - kFilterTheta) * theta, phi - kFilterPhi * theta);
+      in_soft_phase = in_watchdog = false;
+      soft_steps = shortened_steps = 0;
       const int budget = std::min(o_.max_restoration_iterations, max_iterations - iteration - 1);
       int steps = 0;
       const bool restored = restore(filter, budget, steps);
@@ -1003,7 +1173,8 @@ SolverResult SparseSqpRun::run() {
       dl = dlambda;
     }
     dual_steps(dw, dzl, dzu);
-    const double alpha_z = dual_fraction(dzl, dzu, tau);
+    const double alpha_z = soft ? alpha : dual_fraction(dzl, dzu, tau);
+    if (!soft && !watchdog_step) shortened_steps = backtracks_taken > 0 ? shortened_steps + 1 : 0;
     last_alpha = alpha;
     last_alpha_z = alpha_z;
     w_ = w_trial;
@@ -1104,6 +1275,13 @@ void SparseSqpOptions::validate() const {
           warm_start_max_iterations);
   require(max_restoration_iterations >= 0, "max_restoration_iterations", ">= 0",
           max_restoration_iterations);
+  require(soft_restoration_reduction >= 0.0 && soft_restoration_reduction < 1.0,
+          "soft_restoration_reduction", "in [0, 1)", soft_restoration_reduction);
+  require(max_soft_restoration_steps >= 0, "max_soft_restoration_steps", ">= 0",
+          max_soft_restoration_steps);
+  require(watchdog_trigger >= 0, "watchdog_trigger", ">= 0", watchdog_trigger);
+  require(watchdog_trial_iterations >= 1, "watchdog_trial_iterations", ">= 1",
+          watchdog_trial_iterations);
   require(bound_relax >= 0.0 && bound_relax < 1e-2, "bound_relax", "in [0, 0.01)", bound_relax);
   require(armijo > 0.0 && armijo < 0.5, "armijo", "in (0, 0.5)", armijo);
   require(max_backtracks >= 1, "max_backtracks", ">= 1", max_backtracks);

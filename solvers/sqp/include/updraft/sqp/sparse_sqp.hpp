@@ -24,7 +24,12 @@
 //   correction, x8 later; later iterations start from dw_last / 3).
 // - Line search: the fraction-to-the-boundary rule (tau = max(0.99, 1 - mu)), then a filter on
 //   (|c|_1, phi_mu) with Armijo steps on phi_mu when the step is f-type, up to 4 second-order
-//   corrections on the first trial.
+//   corrections on the first trial. Two of Ipopt's safeguards: the watchdog (after
+//   watchdog_trigger shortened steps in a row, up to watchdog_trial_iterations full steps
+//   unchecked, then back to where it started if none is acceptable there) and the soft
+//   restoration phase (when no step is acceptable, the step cut only by the fraction to the
+//   boundary is taken if it reduces the primal-dual error; at most max_soft_restoration_steps
+//   in a row, without line search, until the filter accepts a step or the restoration runs).
 // - Restoration: if no step is acceptable, the point joins the filter and the same SQP solves the
 //   l1 feasibility problem of Waechter & Biegler (2006, section 3.3) around it
 //   (restoration_nlp.hpp),
@@ -55,9 +60,8 @@
 // - "REGULARIZATION_FAILED": dw beyond 1e40 -> kBackendError;
 // - the callback or the wall time -> kUserStopped / kTimeLimitReached.
 // Usable statuses return the last iterate.
-// Known limitation: on Goddard's rocket (singular thrust arc) at nh = 400 the solve ends STALLED
-// near the optimum (5e-3 relative; at nh = 100 and 200 restoration leads it there,
-// tests/solvers/conformance_test.cpp); Ipopt converges at nh = 400.
+// Goddard's rocket (singular thrust arc) needs the restoration phase at nh = 100 and 200, and
+// the soft restoration phase with the watchdog at nh = 400 (tests/solvers/conformance_test.cpp).
 // The solver allocates per solve (KKT structure, factor workspaces), and CHOLMOD/UMFPACK inside
 // their factorizations.
 
@@ -103,6 +107,20 @@ struct SparseSqpOptions {
   // iterations; 0 ends the solve with "LINE_SEARCH_FAILED" instead. A warm start (its own small
   // budget, a polish of the caller's point) takes no restoration. >= 0.
   int max_restoration_iterations = 100;
+  // Soft restoration (Ipopt's soft_resto_pderror_reduction_factor and max_soft_resto_iters): when
+  // the line search finds no acceptable step, the step cut only by the fraction to the boundary
+  // is taken if it multiplies the barrier problem's primal-dual error by at most this factor, in
+  // [0, 1) (0: off); at most `max_soft_restoration_steps` (>= 0) such steps in a row, then the
+  // restoration phase runs.
+  double soft_restoration_reduction = 0.9999;
+  int max_soft_restoration_steps = 10;
+  // Watchdog (Ipopt's watchdog_shortened_iter_trigger and watchdog_trial_iter_max): after this
+  // many accepted steps in a row that were shortened by backtracking (>= 0; 0: off), up to
+  // `watchdog_trial_iterations` (>= 1) full steps are taken without the acceptance test; if none
+  // of them is acceptable against the point where the watchdog started, the solve goes back
+  // there and backtracks along that point's step.
+  int watchdog_trigger = 10;
+  int watchdog_trial_iterations = 3;
 
   // Throws std::invalid_argument, e.g. "SparseSqpOptions.barrier_decrease must be in (0, 1),
   // got 1".
