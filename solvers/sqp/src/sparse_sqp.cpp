@@ -690,41 +690,31 @@ class SparseSqpRun {
   struct WatchdogPoint {
     Vector w, g, c, lambda, z_lower, z_upper, lower, upper, dw, dlambda;
     double f = 0.0, theta = 0.0, phi = 0.0, dphi = 0.0, alpha_max = 0.0;
-    void save(const SparseSqpRun& r, const Vector& step, const Vector& step_lambda, double th,
-              double ph, double dph, double a_max) {
-      w = r.w_;
-      f = r.f_;
-      g = r.g_;
-      c = r.c_;
-      lambda = r.lambda_;
-      z_lower = r.z_lower_;
-      z_upper = r.z_upper_;
-      lower = r.lower_;
-      upper = r.upper_;
-      dw = step;
-      dlambda = step_lambda;
-      theta = th;
-      phi = ph;
-      dphi = dph;
-      alpha_max = a_max;
-    }
-    void restore(SparseSqpRun& r, Vector& step, Vector& step_lambda, double& th, double& ph,
-                 double& dph, double& a_max) const {
-      r.w_ = w;
-      r.f_ = f;
-      r.g_ = g;
-      r.c_ = c;
-      r.lambda_ = lambda;
-      r.z_lower_ = z_lower;
-      r.z_upper_ = z_upper;
-      r.lower_ = lower;
-      r.upper_ = upper;
-      step = dw;
-      step_lambda = dlambda;
-      th = theta;
-      ph = phi;
-      dph = dphi;
-      a_max = alpha_max;
+    // save: copies the run's iterate and the step quantities here; otherwise back into them.
+    void transfer(SparseSqpRun& r, Vector& step, Vector& step_lambda, double& th, double& ph,
+                  double& dph, double& a_max, bool save) {
+      const auto copy = [save](auto& here, auto& there) {
+        if (save) {
+          here = there;
+        } else {
+          there = here;
+        }
+      };
+      copy(w, r.w_);
+      copy(f, r.f_);
+      copy(g, r.g_);
+      copy(c, r.c_);
+      copy(lambda, r.lambda_);
+      copy(z_lower, r.z_lower_);
+      copy(z_upper, r.z_upper_);
+      copy(lower, r.lower_);
+      copy(upper, r.upper_);
+      copy(dw, step);
+      copy(dlambda, step_lambda);
+      copy(theta, th);
+      copy(phi, ph);
+      copy(dphi, dph);
+      copy(alpha_max, a_max);
     }
   };
 
@@ -990,7 +980,7 @@ SolverResult SparseSqpRun::run() {
         shortened_steps >= o_.watchdog_trigger) {
       in_watchdog = true;
       watchdog_trials = 0;
-      wd.save(*this, dw, dlambda, theta, phi, dphi, alpha_max);
+      wd.transfer(*this, dw, dlambda, theta, phi, dphi, alpha_max, true);
     }
     // The point the acceptance tests compare with: the current one, or the watchdog's.
     double ref_theta = in_watchdog ? wd.theta : theta;
@@ -1029,7 +1019,7 @@ SolverResult SparseSqpRun::run() {
         watchdog_step = true;
       } else {  // back to the watchdog's point, whose step is searched from half its length
         in_watchdog = false;
-        wd.restore(*this, dw, dlambda, theta, phi, dphi, alpha_max);
+        wd.transfer(*this, dw, dlambda, theta, phi, dphi, alpha_max, false);
         ref_theta = theta;
         ref_phi = phi;
         ref_dphi = dphi;
