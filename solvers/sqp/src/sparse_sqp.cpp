@@ -504,10 +504,14 @@ class SparseSqpRun {
 
   // out = J_w' v (slack columns included).
   void jacobian_transpose_times(const Vector& v, Vector& out) const {
+    jacobian_transpose_times(jac_, v, out);
+  }
+  // J' v with the scaled Jacobian values `jac` (the slack columns included).
+  void jacobian_transpose_times(const Vector& jac, const Vector& v, Vector& out) const {
     out.setZero();
     const auto& jr = p_.jacobian_rows();
     const auto& jc = p_.jacobian_cols();
-    for (int k = 0; k < jac_.size(); ++k) out[jc[k]] += jac_[k] * v[jr[k]];
+    for (int k = 0; k < jac.size(); ++k) out[jc[k]] += jac[k] * v[jr[k]];
     for (int k = 0; k < ns_; ++k) out[n_ + k] += slack_value_[k] * v[slack_row_[k]];
   }
 
@@ -549,17 +553,13 @@ class SparseSqpRun {
   }
 
   // Ipopt's primal-dual error of the barrier problem at (w, lambda, z) with the scaled gradient
-  // `grad` and unscaled Jacobian values `jac_raw` at w, and c = c(w): the 1-norms of the dual
-  // residual, c and the complementarity against mu, over their number of entries. `work` has nw_.
-  double primal_dual_error(const Vector& w, const Vector& grad, const Vector& jac_raw,
-                           const Vector& c, const Vector& lambda, const Vector& zl,
-                           const Vector& zu, Vector& work) const {
-    work = grad - zl + zu;
-    const auto& jr = p_.jacobian_rows();
-    const auto& jc = p_.jacobian_cols();
-    for (int k = 0; k < jac_raw.size(); ++k)
-      work[jc[k]] += row_scale_[jr[k]] * jac_raw[k] * lambda[jr[k]];
-    for (int k = 0; k < ns_; ++k) work[n_ + k] += slack_value_[k] * lambda[slack_row_[k]];
+  // `grad` and scaled Jacobian values `jac` at w, and c = c(w): the 1-norms of the dual residual,
+  // c and the complementarity against mu, over their number of entries. `work` has nw_.
+  double primal_dual_error(const Vector& w, const Vector& grad, const Vector& jac, const Vector& c,
+                           const Vector& lambda, const Vector& zl, const Vector& zu,
+                           Vector& work) const {
+    jacobian_transpose_times(jac, lambda, work);
+    work += grad - zl + zu;
     double dual = 0.0, compl_sum = 0.0;
     int nbounds = 0;
     for (int i = 0; i < nw_; ++i) {
@@ -1111,11 +1111,13 @@ SolverResult SparseSqpRun::run() {
           soft_grad.head(n_) *= objective_scale_;
           soft_grad.tail(ns_).setZero();
           p_.jacobian_values(w_trial.head(n_), soft_jac);
+          const auto& jr = p_.jacobian_rows();
+          for (int k = 0; k < soft_jac.size(); ++k) soft_jac[k] *= row_scale_[jr[k]];
           soft_lambda = lambda_ + a * dlambda;
           soft_zl = z_lower_ + a * dzl;
           soft_zu = z_upper_ + a * dzu;
           const double error_now =
-              primal_dual_error(w_, grad_, jac_raw_, c_, lambda_, z_lower_, z_upper_, pd_work);
+              primal_dual_error(w_, grad_, jac_, c_, lambda_, z_lower_, z_upper_, pd_work);
           const double error_trial = primal_dual_error(w_trial, soft_grad, soft_jac, c_trial,
                                                        soft_lambda, soft_zl, soft_zu, pd_work);
           soft = std::isfinite(error_trial) &&
