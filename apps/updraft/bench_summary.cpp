@@ -1,6 +1,7 @@
 #include "bench_summary.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -145,7 +146,8 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"hops", config.hops},
                  {"hop_size", config.hop_size},
                  {"hop_batch", config.hop_batch},
-                 {"composition_hops", config.composition_hops}};
+                 {"composition_hops", config.composition_hops},
+                 {"presmoothing_m", config.presmoothing_m}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -244,6 +246,10 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
            : std::string()) +
           (config.hop_batch > 1
                ? fmt::format("; {} basin-hop candidates per round", config.hop_batch)
+               : std::string()) +
+          (!config.presmoothing_m.empty()
+               ? fmt::format("; smoothing continuation {} m before the first local solve",
+                             fmt::join(config.presmoothing_m, ", "))
                : std::string()));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);

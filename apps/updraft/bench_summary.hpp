@@ -85,6 +85,7 @@ struct BenchConfig {
   double hop_size = 0.01;
   int hop_batch = 1;         // --hop-batch: basin-hop candidates per round
   int composition_hops = 0;  // without --hops, the basin hops the compositions take
+  std::vector<double> presmoothing_m;  // --presmooth (m), empty = off
 };
 
 struct BenchSummary {

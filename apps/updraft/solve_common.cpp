@@ -10,6 +10,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -251,6 +252,17 @@ void check_settings(const SolveSettings& s) {
   if (s.hop_batch < 1) {
     throw UsageError(fmt::format("--hop-batch must be >= 1, got {}", s.hop_batch));
   }
+  const double stage1_smoothing_m = ClosedCycleNlpOptions{}.smoothing_m;
+  for (std::size_t k = 0; k < s.presmoothing_m.size(); ++k) {
+    const double w = s.presmoothing_m[k];
+    const double next =
+        k + 1 < s.presmoothing_m.size() ? s.presmoothing_m[k + 1] : stage1_smoothing_m;
+    if (!(std::isfinite(w) && w > next)) {
+      throw UsageError(fmt::format(
+          "--presmooth must list finite widths in metres, strictly decreasing and > {}, got {}",
+          stage1_smoothing_m, w));
+    }
+  }
 }
 
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
@@ -281,6 +293,11 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--hop-size", hop_size,
                  "Basin-hop perturbation as a fraction of each variable's bound width (default "
                  "0.01)");
+  cmd.add_option("--presmooth", presmooth,
+                 "Smoothing continuation before the NLP pipeline's first local solve (NLP "
+                 "solvers and compositions): comma-separated wind-smoothing widths in metres, "
+                 "strictly decreasing and > 0.1, each solved in turn from the best cycle so far, "
+                 "e.g. 1 (default: none)");
   cmd.add_option("--hop-batch", hop_batch,
                  "Basin-hop candidates per round, solved concurrently with --threads >= 2 (sqp); "
                  "the best improving one is kept; a round without one counts N hops (default 1)");
@@ -302,6 +319,16 @@ SolveSettings SharedSolveFlags::settings() const {
   if (hops_option != nullptr && hops_option->count() > 0) s.hops = hops;
   s.hop_size = hop_size;
   s.hop_batch = hop_batch;
+  if (!presmooth.empty()) {
+    for (const std::string& item : split_list(presmooth, "--presmooth")) {
+      char* end = nullptr;
+      const double w = std::strtod(item.c_str(), &end);
+      if (end != item.c_str() + item.size()) {
+        throw UsageError(fmt::format("--presmooth must list numbers (m), got '{}'", item));
+      }
+      s.presmoothing_m.push_back(w);
+    }
+  }
   check_settings(s);
   return s;
 }
@@ -410,6 +437,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.basin_hops = basin_hops(s);
   options.hop_size = s.hop_size;
   options.hop_batch = s.hop_batch;
+  options.presmoothing_m = s.presmoothing_m;
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -493,9 +521,10 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
   if (!takes_basin_hops(settings.solver)) {  // a box solver: no basin-hopping flags
-    const char* flag = settings.hops.value_or(0) > 0 ? "--hops"
-                       : settings.hop_batch > 1      ? "--hop-batch"
-                                                     : nullptr;
+    const char* flag = settings.hops.value_or(0) > 0      ? "--hops"
+                       : settings.hop_batch > 1           ? "--hop-batch"
+                       : !settings.presmoothing_m.empty() ? "--presmooth"
+                                                          : nullptr;
     if (flag != nullptr) {
       throw UsageError(fmt::format("{} applies to NLP solvers and compositions, not to '{}'", flag,
                                    settings.solver));
@@ -636,6 +665,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["hops"] = basin_hops(settings);
     j["hop_size"] = settings.hop_size;
     j["hop_batch"] = settings.hop_batch;
+    if (!settings.presmoothing_m.empty()) j["presmoothing_m"] = settings.presmoothing_m;
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

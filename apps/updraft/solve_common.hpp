@@ -53,6 +53,9 @@ struct SolveSettings {
   double hop_size = 0.01;
   // Candidates per basin-hopping round (ClosedCycleNlpOptions::hop_batch), >= 1.
   int hop_batch = 1;
+  // Smoothing continuation of the NLP pipeline's first local solve
+  // (ClosedCycleNlpOptions::presmoothing_m, m): NLP solvers and compositions only; empty = off.
+  std::vector<double> presmoothing_m;
 };
 
 // Basin hops of a composition (hybrid+sqp, ...) when --hops is not given, in every budget but
@@ -79,6 +82,7 @@ struct SharedSolveFlags {
   int hops = 0;
   double hop_size = 0.01;
   int hop_batch = 1;
+  std::string presmooth;                     // --presmooth: comma-separated widths (m), empty = off
   const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
   // Registers the seven options on `cmd`; `starts_help` describes --starts for that command.

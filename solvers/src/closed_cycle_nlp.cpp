@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 
 #include "cycle_internal.hpp"
@@ -41,6 +42,12 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.guess", "default, random or manoeuvre", static_cast<int>(guess));
   require(std::isfinite(smoothing_m) && smoothing_m >= 0.0, "ClosedCycleNlpOptions.smoothing_m",
           "finite and >= 0", smoothing_m);
+  for (std::size_t k = 0; k < presmoothing_m.size(); ++k) {
+    const double w = presmoothing_m[k];
+    const double next = k + 1 < presmoothing_m.size() ? presmoothing_m[k + 1] : smoothing_m;
+    require(std::isfinite(w) && w > next, "ClosedCycleNlpOptions.presmoothing_m",
+            "finite, strictly decreasing and > smoothing_m", w);
+  }
   require(std::isfinite(airspeed_weight) && airspeed_weight >= 0.0,
           "ClosedCycleNlpOptions.airspeed_weight", "finite and >= 0", airspeed_weight);
   require(std::isfinite(airspeed_margin_mps) && airspeed_margin_mps >= 0.0,
@@ -157,21 +164,24 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
                            const std::function<double()>& elapsed, ClosedCycleSolveResult& out,
                            bool from_converged = false) {
   struct Stage {
-    const char* name;
+    std::string name;
     double smoothing_m;
   };
-  std::vector<Stage> stages = {{"smooth", options.smoothing_m}};
-  if (options.smoothing_m == 0.0) {
-    stages.front().name = "exact";
-  } else if (options.exact_resolve) {
-    stages.push_back({"exact", 0.0});
-  }
-  if (which == LocalStages::kFirst) stages.resize(1);
-  if (which == LocalStages::kExactResolve) stages.erase(stages.begin());
+  std::vector<Stage> stages;
+  if (which == LocalStages::kAll)
+    for (const double w : options.presmoothing_m) {
+      std::ostringstream name;
+      name << "smooth" << w << "m";
+      stages.push_back({name.str(), w});
+    }
+  if (which != LocalStages::kExactResolve)
+    stages.push_back({options.smoothing_m == 0.0 ? "exact" : "smooth", options.smoothing_m});
+  if (which != LocalStages::kFirst && has_exact_resolve(options)) stages.push_back({"exact", 0.0});
   LocalOutcome lo;
   lo.solution = from;
   // lo.solution is a converged smoothed-wind cycle, feasible on the exact model too.
   bool start_converged = from_converged;
+  std::string kept_name;  // the stage whose point lo holds
   for (const Stage& stage : stages) {
     if (lo.have_cycle && elapsed() >= options.max_wall_time_s) break;
     const std::string name = prefix + stage.name;
@@ -186,7 +196,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
     lo.user_stopped = r.status == SolverStatus::kUserStopped;
     if (r.solution.size() != from.size() || !r.solution.allFinite()) {
       if (lo.have_cycle) {  // keep the previous stage's point and status
-        lo.message += "; " + std::string(stage.name) + " failed: " + r.message;
+        lo.message += "; " + stage.name + " failed: " + r.message;
       } else {
         lo.status = r.status;
         lo.message = name + ": " + r.message;
@@ -203,6 +213,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
       message += "; the cycle meets the MODELS.md section 4 tolerances";
     }
     if (!lo.have_cycle || better_cycle(cycle, lo.cycle)) {
+      kept_name = stage.name;
       start_converged = r.status == SolverStatus::kConverged && cycle.feasible;
       lo.cycle = cycle;
       lo.solution = r.solution;
@@ -211,8 +222,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
       lo.message = message;
       lo.have_cycle = true;
     } else {
-      lo.message += "; " + std::string(stage.name) + " kept the " + stages.front().name +
-                    " point (" + r.message + ")";
+      lo.message += "; " + stage.name + " kept the " + kept_name + " point (" + r.message + ")";
     }
     if (lo.user_stopped) break;
   }

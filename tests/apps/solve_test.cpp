@@ -351,6 +351,32 @@ TEST(SolveCommand, ManoeuvreGuessesStartEveryStart) {
   }
 }
 
+// --presmooth: the first local solve runs the listed smoothing widths before stage 1; the hops do
+// not; result.json records the widths.
+TEST(SolveCommand, PresmoothStagesRunBeforeTheFirstLocalSolveOnly) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft(
+      {"solve", "S1", "--solver", "sqp", "--presmooth", "2,0.5", "--hops", "1", "--out", "ps"},
+      dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = result_json(dir, "ps");
+  EXPECT_EQ(j["presmoothing_m"], nlohmann::json::parse("[2.0, 0.5]"));
+  std::vector<std::string> names;
+  for (const auto& st : j["stages"]) names.push_back(st["name"].get<std::string>());
+  ASSERT_GE(names.size(), 4u);
+  EXPECT_EQ(names[0], "smooth2m");
+  EXPECT_EQ(names[1], "smooth0.5m");
+  EXPECT_EQ(names[2], "smooth");
+  EXPECT_EQ(names[3], "exact");
+  bool hopped = false;
+  for (std::size_t k = 3; k < names.size(); ++k) {
+    hopped = hopped || names[k].rfind("hop1:", 0) == 0;
+    EXPECT_NE(names[k].back(), 'm') << names[k];  // no "hopK:smooth<W>m" stage
+  }
+  EXPECT_TRUE(hopped);
+  EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
+}
+
 // --guess FILE: a warm start from the result.json of an earlier solve of the same scenario keeps
 // its cycle (feasible, no lower gain) and records the file as the guess; with --starts the other
 // starts are random.
@@ -507,6 +533,14 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "sqp", "--hop-batch", "0"}, "--hop-batch must be >= 1, got 0"},
       {{"--solver", "hybrid", "--hop-batch", "2"},
        "--hop-batch applies to NLP solvers and compositions, not to 'hybrid'"},
+      {{"--solver", "sqp", "--presmooth", "0.05"},
+       "--presmooth must list finite widths in metres, strictly decreasing and > 0.1, got 0.05"},
+      {{"--solver", "sqp", "--presmooth", "1,3"}, "strictly decreasing and > 0.1, got 1"},
+      {{"--solver", "sqp", "--presmooth", "inf"}, "--presmooth must list finite widths"},
+      {{"--solver", "sqp", "--presmooth", "1m"}, "--presmooth must list numbers (m), got '1m'"},
+      {{"--solver", "sqp", "--presmooth", "3,,1"}, "--presmooth must be a comma-separated list"},
+      {{"--solver", "hybrid", "--presmooth", "1"},
+       "--presmooth applies to NLP solvers and compositions, not to 'hybrid'"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = base;

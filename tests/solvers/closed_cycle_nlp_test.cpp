@@ -123,6 +123,12 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   const std::pair<std::function<void()>, std::string> bad_fields[] = {
       {[&o] { o.num_threads = -1; }, "ClosedCycleNlpOptions.num_threads"},
       {[&o] { o.smoothing_m = -1.0; }, "ClosedCycleNlpOptions.smoothing_m"},
+      {[&o] { o.presmoothing_m = {0.05}; }, "ClosedCycleNlpOptions.presmoothing_m"},
+      {[&o] {
+         o.presmoothing_m = {1.0, 3.0};
+       },
+       "ClosedCycleNlpOptions.presmoothing_m"},
+      {[&o] { o.presmoothing_m = {std::nan("")}; }, "ClosedCycleNlpOptions.presmoothing_m"},
   };
   for (const auto& [make_bad, field] : bad_fields) {
     o = ClosedCycleNlpOptions();
@@ -134,6 +140,9 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
       EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
     }
   }
+  ClosedCycleNlpOptions continuation;
+  continuation.presmoothing_m = {3.0, 1.0};
+  EXPECT_NO_THROW(continuation.validate());
   auto ocp = make_cycle_ocp(false);
   const auto controls = cycle_controls(false);
   const SingleShooting ss(ocp, controls, kSteps);

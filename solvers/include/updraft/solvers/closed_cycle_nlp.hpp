@@ -7,7 +7,8 @@
 //  0. Guess: as solve_closed_cycle (the default guess, draw_cycle_guess(seed) for kRandom or
 //     draw_manoeuvre_guess(seed) for kManoeuvre), so the same seed starts every backend from the
 //     same point.
-//  1. "smooth": the NLP on the model with the wind smoothed over smoothing_m metres.
+//  1. "smooth": the NLP on the model with the wind smoothed over smoothing_m metres (after the
+//     "smooth<W>m" stages of presmoothing_m, if any, on the first local solve).
 //  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, started from
 //     stage 1's point, with CommonOptions::warm_start when stage 1 converged to a cycle that is
 //     feasible on the exact model too (otherwise cold, as a repair). Its point is kept if
@@ -46,6 +47,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "updraft/solvers/closed_cycle_solve.hpp"
 #include "updraft/solvers/nlp.hpp"
@@ -62,6 +64,12 @@ struct ClosedCycleNlpOptions {
   std::uint64_t seed = 1;  // random-guess seed (as ClosedCycleSolveOptions::seed)
   CycleGuessKind guess = CycleGuessKind::kDefault;
   double smoothing_m = 0.1;   // wind smoothing of stage 1 (0 = exact model only), >= 0
+  // Smoothing continuation before stage 1 of the first local solve (not of the basin hops): the
+  // NLP on the wind smoothed over each of these widths (m) in turn, each started from the best
+  // cycle so far ("smooth<W>m" stages), then stage 1 from the best. Strictly decreasing, finite,
+  // each > smoothing_m; empty (the default) = off. Measured on S2 from random manoeuvres
+  // (docs/closed_cycle_solvers.md "Session 17").
+  std::vector<double> presmoothing_m;
   bool exact_resolve = true;  // stage 2 on the exact model when smoothing_m > 0
   // Single shooting only: airspeed penalty weight (per (m/s)^2 per s), >= 0, and the tightening of
   // the V box inside the penalty (m/s), >= 0; penalty_scale (m per tolerance^2, > 0) for backends
