@@ -147,7 +147,8 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"hop_size", config.hop_size},
                  {"hop_batch", config.hop_batch},
                  {"composition_hops", config.composition_hops},
-                 {"presmoothing_m", config.presmoothing_m}};
+                 {"presmoothing_m", config.presmoothing_m},
+                 {"composition_presmoothing_m", config.composition_presmoothing_m}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -250,6 +251,10 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
           (!config.presmoothing_m.empty()
                ? fmt::format("; smoothing continuation {} m before the first local solve",
                              fmt::join(config.presmoothing_m, ", "))
+           : !config.composition_presmoothing_m.empty()
+               ? fmt::format("; smoothing continuation (compositions) {} m before the first "
+                             "local solve",
+                             fmt::join(config.composition_presmoothing_m, ", "))
                : std::string()));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);

@@ -86,6 +86,8 @@ struct BenchConfig {
   int hop_batch = 1;         // --hop-batch: basin-hop candidates per round
   int composition_hops = 0;  // without --hops, the basin hops the compositions take
   std::vector<double> presmoothing_m;  // --presmooth (m), empty = off
+  // Without --presmooth, the smoothing continuation the compositions take (--budget fast).
+  std::vector<double> composition_presmoothing_m;
 };
 
 struct BenchSummary {

@@ -51,7 +51,7 @@ int bench(const BenchFlags& f) {
     throw UsageError(
         "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
   }
-  if (!base.presmoothing_m.empty() && !any_hopping_solver) {
+  if (!base.presmoothing_m.value_or(std::vector<double>{}).empty() && !any_hopping_solver) {
     throw UsageError(
         "--presmooth applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
         "none");
@@ -78,7 +78,9 @@ int bench(const BenchFlags& f) {
     config.composition_hops = kCompositionHops;
   config.hop_size = base.hop_size;
   config.hop_batch = base.hop_batch;
-  config.presmoothing_m = base.presmoothing_m;
+  config.presmoothing_m = base.presmoothing_m.value_or(std::vector<double>{});
+  if (any_composition && base.budget == SolveBudget::kFast && !base.presmoothing_m)
+    config.composition_presmoothing_m = kFastCompositionPresmoothing;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {
@@ -105,7 +107,7 @@ int bench(const BenchFlags& f) {
         if (!takes_basin_hops(solver)) {  // box solvers take no basin hops
           s.hops = 0;
           s.hop_batch = 1;
-          s.presmoothing_m.clear();
+          s.presmoothing_m = std::vector<double>{};
         }
         if (s.budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
           s.budget = SolveBudget::kDefault;  // fast is for compositions; the others run default

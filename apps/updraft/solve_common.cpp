@@ -235,6 +235,13 @@ int basin_hops(const SolveSettings& s) {
   return s.hops.value_or(composition && s.budget != SolveBudget::kSmall ? kCompositionHops : 0);
 }
 
+std::vector<double> presmoothing(const SolveSettings& s) {
+  const bool composition = backends::parse_composed_solver(s.solver).has_value();
+  return s.presmoothing_m.value_or(composition && s.budget == SolveBudget::kFast
+                                       ? kFastCompositionPresmoothing
+                                       : std::vector<double>{});
+}
+
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
   if (s.threads < 0) {
@@ -253,10 +260,10 @@ void check_settings(const SolveSettings& s) {
     throw UsageError(fmt::format("--hop-batch must be >= 1, got {}", s.hop_batch));
   }
   const double stage1_smoothing_m = ClosedCycleNlpOptions{}.smoothing_m;
-  for (std::size_t k = 0; k < s.presmoothing_m.size(); ++k) {
-    const double w = s.presmoothing_m[k];
-    const double next =
-        k + 1 < s.presmoothing_m.size() ? s.presmoothing_m[k + 1] : stage1_smoothing_m;
+  const std::vector<double> widths = s.presmoothing_m.value_or(std::vector<double>{});
+  for (std::size_t k = 0; k < widths.size(); ++k) {
+    const double w = widths[k];
+    const double next = k + 1 < widths.size() ? widths[k + 1] : stage1_smoothing_m;
     if (!(std::isfinite(w) && w > next)) {
       throw UsageError(fmt::format(
           "--presmooth must list finite widths in metres, strictly decreasing and > {}, got {}",
@@ -280,8 +287,8 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--budget", budget,
                  fmt::format("Iteration budget: default, thorough (DS stages near convergence, "
                              "10-20x longer), small (smoke tests) or fast (compositions only: a "
-                             "short global phase whose cycle just starts the local solver, then "
-                             "{} basin hops)",
+                             "short global phase whose cycle just starts the local solver after "
+                             "a smoothing continuation, then {} basin hops)",
                              kCompositionHops));
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
   hops_option = cmd.add_option(
@@ -297,7 +304,8 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "Smoothing continuation before the NLP pipeline's first local solve (NLP "
                  "solvers and compositions): comma-separated wind-smoothing widths in metres, "
                  "strictly decreasing and > 0.1, each solved in turn from the best cycle so far, "
-                 "e.g. 1 (default: none)");
+                 "e.g. 1, or none (default: 3,1 for compositions under --budget fast, else "
+                 "none)");
   cmd.add_option("--hop-batch", hop_batch,
                  "Basin-hop candidates per round, solved concurrently with --threads >= 2 (sqp); "
                  "the best improving one is kept; a round without one counts N hops (default 1)");
@@ -319,14 +327,17 @@ SolveSettings SharedSolveFlags::settings() const {
   if (hops_option != nullptr && hops_option->count() > 0) s.hops = hops;
   s.hop_size = hop_size;
   s.hop_batch = hop_batch;
-  if (!presmooth.empty()) {
+  if (presmooth == "none") {
+    s.presmoothing_m = std::vector<double>{};
+  } else if (!presmooth.empty()) {
+    s.presmoothing_m = std::vector<double>{};
     for (const std::string& item : split_list(presmooth, "--presmooth")) {
       char* end = nullptr;
       const double w = std::strtod(item.c_str(), &end);
       if (end != item.c_str() + item.size()) {
         throw UsageError(fmt::format("--presmooth must list numbers (m), got '{}'", item));
       }
-      s.presmoothing_m.push_back(w);
+      s.presmoothing_m->push_back(w);
     }
   }
   check_settings(s);
@@ -437,7 +448,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.basin_hops = basin_hops(s);
   options.hop_size = s.hop_size;
   options.hop_batch = s.hop_batch;
-  options.presmoothing_m = s.presmoothing_m;
+  options.presmoothing_m = presmoothing(s);
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -521,10 +532,11 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
   if (!takes_basin_hops(settings.solver)) {  // a box solver: no basin-hopping flags
-    const char* flag = settings.hops.value_or(0) > 0      ? "--hops"
-                       : settings.hop_batch > 1           ? "--hop-batch"
-                       : !settings.presmoothing_m.empty() ? "--presmooth"
-                                                          : nullptr;
+    const char* flag = settings.hops.value_or(0) > 0 ? "--hops"
+                       : settings.hop_batch > 1      ? "--hop-batch"
+                       : !settings.presmoothing_m.value_or(std::vector<double>{}).empty()
+                           ? "--presmooth"
+                           : nullptr;
     if (flag != nullptr) {
       throw UsageError(fmt::format("{} applies to NLP solvers and compositions, not to '{}'", flag,
                                    settings.solver));
@@ -665,7 +677,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["hops"] = basin_hops(settings);
     j["hop_size"] = settings.hop_size;
     j["hop_batch"] = settings.hop_batch;
-    if (!settings.presmoothing_m.empty()) j["presmoothing_m"] = settings.presmoothing_m;
+    j["presmoothing_m"] = presmoothing(settings);
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

@@ -55,7 +55,8 @@ struct SolveSettings {
   int hop_batch = 1;
   // Smoothing continuation of the NLP pipeline's first local solve
   // (ClosedCycleNlpOptions::presmoothing_m, m): NLP solvers and compositions only; empty = off.
-  std::vector<double> presmoothing_m;
+  // Unset: the budget's (presmoothing()).
+  std::optional<std::vector<double>> presmoothing_m;
 };
 
 // Basin hops of a composition (hybrid+sqp, ...) when --hops is not given, in every budget but
@@ -71,6 +72,16 @@ inline constexpr int kCompositionHops = 2;
 // --budget small, else 0.
 int basin_hops(const SolveSettings& s);
 
+// The smoothing continuation of a composition under --budget fast when --presmooth is not given:
+// 3 m, then 1 m, then the pipeline's 0.1 m stage. Measured on 30 seeds of S2's fast hybrid+sqp
+// (docs/closed_cycle_solvers.md "Session 17", one window): median gain 29.37 -> 30.32 m, within
+// 1 % of the best known 1 -> 8 of 30, median time 4.75 -> 2.43 s; S1 10/10 at 20.423 m as before.
+inline const std::vector<double> kFastCompositionPresmoothing = {3.0, 1.0};
+
+// The smoothing continuation a run takes: --presmooth if given ("none": off), else
+// kFastCompositionPresmoothing for a composition under --budget fast, else none.
+std::vector<double> presmoothing(const SolveSettings& s);
+
 // The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
 // a result.json), --budget, --threads, --starts, --max-time.
 struct SharedSolveFlags {
@@ -82,7 +93,7 @@ struct SharedSolveFlags {
   int hops = 0;
   double hop_size = 0.01;
   int hop_batch = 1;
-  std::string presmooth;                     // --presmooth: comma-separated widths (m), empty = off
+  std::string presmooth;                     // --presmooth: widths (m) or "none"; empty = not given
   const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
   // Registers the seven options on `cmd`; `starts_help` describes --starts for that command.

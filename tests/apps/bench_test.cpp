@@ -242,6 +242,9 @@ TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
   EXPECT_EQ(j["config"]["budget"], "fast");
   EXPECT_EQ(j["config"]["hops"], 0);  // no --hops: the compositions take the budget's own
   EXPECT_EQ(j["config"]["composition_hops"], 2);
+  // ... and its smoothing continuation (kFastCompositionPresmoothing), --presmooth not given.
+  EXPECT_EQ(j["config"]["composition_presmoothing_m"], nlohmann::json::parse("[3.0, 1.0]"));
+  EXPECT_EQ(j["config"]["presmoothing_m"], nlohmann::json::array());
   ASSERT_EQ(j["runs"].size(), 2u);
   for (const auto& run : j["runs"]) {
     ASSERT_TRUE(run["feasible"].get<bool>()) << run.dump();

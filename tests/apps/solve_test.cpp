@@ -209,9 +209,24 @@ TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Cycle) {
   const auto j = result_json(dir, "res");
   EXPECT_EQ(j["budget"], "fast");
   EXPECT_EQ(j["hops"], 2);  // the budget's basin hops, --hops not given
+  // ... and its smoothing continuation, --presmooth not given: 3 m, 1 m, then the 0.1 m stage.
+  EXPECT_EQ(j["presmoothing_m"], nlohmann::json::parse("[3.0, 1.0]"));
   EXPECT_TRUE(j["feasible"].get<bool>());
   EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 20.4227);
   const std::vector<std::string> names = stage_names(j);
+  const auto at = std::find(names.begin(), names.end(), "local:smooth3m");
+  ASSERT_NE(at, names.end());
+  ASSERT_GE(names.end() - at, 3);
+  EXPECT_EQ(at[1], "local:smooth1m");
+  EXPECT_EQ(at[2], "local:smooth");
+  // --presmooth none turns it off.
+  const RunResult off = run_updraft({"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast",
+                                     "--presmooth", "none", "--out", "off"},
+                                    dir.path());
+  ASSERT_EQ(off.code, 0) << off.err;
+  const auto j_off = result_json(dir, "off");
+  EXPECT_EQ(j_off["presmoothing_m"], nlohmann::json::array());
+  for (const std::string& n : stage_names(j_off)) EXPECT_EQ(n.find("smooth3m"), std::string::npos);
   ASSERT_FALSE(names.empty());
   EXPECT_EQ(names.front(), "s1");
   for (const std::string& n : names) {
