@@ -260,15 +260,11 @@ void check_settings(const SolveSettings& s) {
     throw UsageError(fmt::format("--hop-batch must be >= 1, got {}", s.hop_batch));
   }
   const double stage1_smoothing_m = ClosedCycleNlpOptions{}.smoothing_m;
-  const std::vector<double> widths = s.presmoothing_m.value_or(std::vector<double>{});
-  for (std::size_t k = 0; k < widths.size(); ++k) {
-    const double w = widths[k];
-    const double next = k + 1 < widths.size() ? widths[k + 1] : stage1_smoothing_m;
-    if (!(std::isfinite(w) && w > next)) {
-      throw UsageError(fmt::format(
-          "--presmooth must list finite widths in metres, strictly decreasing and > {}, got {}",
-          stage1_smoothing_m, w));
-    }
+  if (const std::optional<double> bad = invalid_presmoothing_width(
+          s.presmoothing_m.value_or(std::vector<double>{}), stage1_smoothing_m)) {
+    throw UsageError(fmt::format(
+        "--presmooth must list finite widths in metres, strictly decreasing and > {}, got {}",
+        stage1_smoothing_m, *bad));
   }
 }
 

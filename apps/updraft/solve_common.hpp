@@ -96,7 +96,7 @@ struct SharedSolveFlags {
   std::string presmooth;                     // --presmooth: widths (m) or "none"; empty = not given
   const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
-  // Registers the seven options on `cmd`; `starts_help` describes --starts for that command.
+  // Registers these options on `cmd`; `starts_help` describes --starts for that command.
   void add_to(CLI::App& cmd, const std::string& starts_help);
   // A SolveSettings with these fields parsed and checked (UsageError naming the flag); solver and
   // seed keep their defaults.

@@ -32,6 +32,16 @@ std::string to_string(CycleTranscription transcription) {
                                                               : "multiple-shooting";
 }
 
+std::optional<double> invalid_presmoothing_width(const std::vector<double>& presmoothing_m,
+                                                 double smoothing_m) {
+  for (std::size_t k = 0; k < presmoothing_m.size(); ++k) {
+    const double w = presmoothing_m[k];
+    const double next = k + 1 < presmoothing_m.size() ? presmoothing_m[k + 1] : smoothing_m;
+    if (!(std::isfinite(w) && w > next)) return w;
+  }
+  return std::nullopt;
+}
+
 void ClosedCycleNlpOptions::validate() const {
   require(transcription == CycleTranscription::kMultipleShooting ||
               transcription == CycleTranscription::kSingleShooting,
@@ -42,12 +52,9 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.guess", "default, random or manoeuvre", static_cast<int>(guess));
   require(std::isfinite(smoothing_m) && smoothing_m >= 0.0, "ClosedCycleNlpOptions.smoothing_m",
           "finite and >= 0", smoothing_m);
-  for (std::size_t k = 0; k < presmoothing_m.size(); ++k) {
-    const double w = presmoothing_m[k];
-    const double next = k + 1 < presmoothing_m.size() ? presmoothing_m[k + 1] : smoothing_m;
-    require(std::isfinite(w) && w > next, "ClosedCycleNlpOptions.presmoothing_m",
-            "finite, strictly decreasing and > smoothing_m", w);
-  }
+  const std::optional<double> bad_width = invalid_presmoothing_width(presmoothing_m, smoothing_m);
+  require(!bad_width, "ClosedCycleNlpOptions.presmoothing_m",
+          "finite, strictly decreasing and > smoothing_m", bad_width.value_or(0.0));
   require(std::isfinite(airspeed_weight) && airspeed_weight >= 0.0,
           "ClosedCycleNlpOptions.airspeed_weight", "finite and >= 0", airspeed_weight);
   require(std::isfinite(airspeed_margin_mps) && airspeed_margin_mps >= 0.0,

@@ -376,8 +376,7 @@ TEST(SolveCommand, PresmoothStagesRunBeforeTheFirstLocalSolveOnly) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = result_json(dir, "ps");
   EXPECT_EQ(j["presmoothing_m"], nlohmann::json::parse("[2.0, 0.5]"));
-  std::vector<std::string> names;
-  for (const auto& st : j["stages"]) names.push_back(st["name"].get<std::string>());
+  const std::vector<std::string> names = stage_names(j);
   ASSERT_GE(names.size(), 4u);
   EXPECT_EQ(names[0], "smooth2m");
   EXPECT_EQ(names[1], "smooth0.5m");

@@ -46,6 +46,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -107,6 +108,11 @@ struct ClosedCycleNlpOptions {
   // Throws std::invalid_argument naming the field and value.
   void validate() const;
 };
+
+// The first width of `presmoothing_m` that breaks ClosedCycleNlpOptions' rule for it (finite,
+// strictly decreasing, each > smoothing_m), or nothing if all are valid.
+std::optional<double> invalid_presmoothing_width(const std::vector<double>& presmoothing_m,
+                                                 double smoothing_m);
 
 // Solves the closed cycle `ocp` with `solver` (its own options are used as set; its CommonOptions
 // are replaced per stage by the wall-time budget and callback above). Never throws for bad options
