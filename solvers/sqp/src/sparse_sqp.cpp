@@ -688,6 +688,18 @@ class SparseSqpRun {
 
   // The iterate and step where a watchdog started, and the quantities its tests compare with.
   struct WatchdogPoint {
+    // Sized once per solve, so that a watchdog does not allocate inside the iterations.
+    WatchdogPoint(int nw, int m)
+        : w(nw),
+          g(m),
+          c(m),
+          lambda(m),
+          z_lower(nw),
+          z_upper(nw),
+          lower(nw),
+          upper(nw),
+          dw(nw),
+          dlambda(m) {}
     Vector w, g, c, lambda, z_lower, z_upper, lower, upper, dw, dlambda;
     double f = 0.0, theta = 0.0, phi = 0.0, dphi = 0.0, alpha_max = 0.0;
     // save: copies the run's iterate and the step quantities here; otherwise back into them.
@@ -861,7 +873,7 @@ SolverResult SparseSqpRun::run() {
   bool in_soft_phase = false, in_watchdog = false;
   int shortened_steps = 0, watchdog_trials = 0;  // shortened: accepted after backtracking
   double watchdog_mu = -1.0;
-  WatchdogPoint wd;
+  WatchdogPoint wd(nw_, m_);
   int soft_steps = 0;  // iterations in the soft restoration phase
   double last_dw = 0.0, last_alpha = 0.0, last_alpha_z = 0.0;
   int acceptable_count = 0;
