@@ -148,7 +148,9 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"hop_batch", config.hop_batch},
                  {"composition_hops", config.composition_hops},
                  {"presmoothing_m", config.presmoothing_m},
-                 {"composition_presmoothing_m", config.composition_presmoothing_m}};
+                 {"composition_presmoothing_m", config.composition_presmoothing_m},
+                 {"screening_starts", config.screening_starts},
+                 {"screening_steps", config.screening_steps}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -255,6 +257,13 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
                ? fmt::format("; smoothing continuation (compositions) {} m before the first "
                              "local solve",
                              fmt::join(config.composition_presmoothing_m, ", "))
+               : std::string()) +
+          (config.screening_starts > 0
+               ? fmt::format("; screened start: {} random manoeuvres besides the start, each "
+                             "solved on the first smoothing width on {} RK4 steps",
+                             config.screening_starts,
+                             config.screening_steps > 0 ? std::to_string(config.screening_steps)
+                                                        : std::string("the scenario's"))
                : std::string()));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);

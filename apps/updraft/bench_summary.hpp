@@ -88,6 +88,9 @@ struct BenchConfig {
   std::vector<double> presmoothing_m;  // --presmooth (m), empty = off
   // Without --presmooth, the smoothing continuation the compositions take (--budget fast).
   std::vector<double> composition_presmoothing_m;
+  // --screen / --screen-steps: the screened start of the runs with a smoothing continuation.
+  int screening_starts = 0;
+  int screening_steps = 0;
 };
 
 struct BenchSummary {

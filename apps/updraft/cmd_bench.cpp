@@ -1,6 +1,7 @@
 // updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N]
 //               [--guess default|random|manoeuvre|FILE] [--out DIR] [--threads N]
-//               [--budget default|thorough|small|fast] [--max-time S]
+//               [--budget default|thorough|small|fast] [--max-time S] [--hops N] [--hop-size F]
+//               [--hop-batch N] [--presmooth W1,...|none] [--screen N] [--screen-steps M]
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
@@ -61,6 +62,11 @@ int bench(const BenchFlags& f) {
         "--hop-batch applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
         "none");
   }
+  if (base.screening_starts.value_or(0) > 0 && !any_hopping_solver) {
+    throw UsageError(
+        "--screen applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
+        "none");
+  }
   const bool any_composition = std::any_of(
       config.solvers.begin(), config.solvers.end(),
       [](const std::string& s) { return backends::parse_composed_solver(s).has_value(); });
@@ -81,6 +87,8 @@ int bench(const BenchFlags& f) {
   config.presmoothing_m = base.presmoothing_m.value_or(std::vector<double>{});
   if (any_composition && base.budget == SolveBudget::kFast && !base.presmoothing_m)
     config.composition_presmoothing_m = kFastCompositionPresmoothing;
+  config.screening_starts = base.screening_starts.value_or(0);
+  config.screening_steps = base.screening_steps;
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {
@@ -112,6 +120,8 @@ int bench(const BenchFlags& f) {
         if (s.budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
           s.budget = SolveBudget::kDefault;  // fast is for compositions; the others run default
         }
+        // The screened start needs a smoothing continuation: runs without one take none.
+        if (presmoothing(s).empty()) s.screening_starts = 0;
         const std::string label = fmt::format("[{}/{}] {} {} seed {}", done + 1, total,
                                               config.scenarios[i], solver, seed);
         const SolveRun run = run_solve(scenario, s, label);

@@ -242,6 +242,8 @@ std::vector<double> presmoothing(const SolveSettings& s) {
                                        : std::vector<double>{});
 }
 
+int screening_starts(const SolveSettings& s) { return s.screening_starts.value_or(0); }
+
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
   if (s.threads < 0) {
@@ -265,6 +267,13 @@ void check_settings(const SolveSettings& s) {
     throw UsageError(fmt::format(
         "--presmooth must list finite widths in metres, strictly decreasing and > {}, got {}",
         stage1_smoothing_m, *bad));
+  }
+  if (s.screening_starts && *s.screening_starts < 0) {
+    throw UsageError(fmt::format("--screen must be >= 0, got {}", *s.screening_starts));
+  }
+  if (s.screening_steps < 0) {
+    throw UsageError(
+        fmt::format("--screen-steps must be >= 0 (0 = the scenario's), got {}", s.screening_steps));
   }
 }
 
@@ -302,6 +311,14 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "strictly decreasing and > 0.1, each solved in turn from the best cycle so far, "
                  "e.g. 1, or none (default: 3,1 for compositions under --budget fast, else "
                  "none)");
+  screen_option = cmd.add_option(
+      "--screen", screen,
+      "Screened start (NLP solvers and compositions, with a smoothing continuation): besides "
+      "the start, N random manoeuvres each solved on the first --presmooth width only; the best "
+      "goes on to the rest of the first local solve; in bench, runs without a continuation take "
+      "none (default 0 = off)");
+  cmd.add_option("--screen-steps", screen_steps,
+                 "RK4 steps of the --screen solves (default 0 = the scenario's)");
   cmd.add_option("--hop-batch", hop_batch,
                  "Basin-hop candidates per round, solved concurrently with --threads >= 2 (sqp); "
                  "the best improving one is kept; a round without one counts N hops (default 1)");
@@ -323,6 +340,8 @@ SolveSettings SharedSolveFlags::settings() const {
   if (hops_option != nullptr && hops_option->count() > 0) s.hops = hops;
   s.hop_size = hop_size;
   s.hop_batch = hop_batch;
+  if (screen_option != nullptr && screen_option->count() > 0) s.screening_starts = screen;
+  s.screening_steps = screen_steps;
   if (presmooth == "none") {
     s.presmoothing_m = std::vector<double>{};
   } else if (!presmooth.empty()) {
@@ -445,6 +464,8 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.hop_size = s.hop_size;
   options.hop_batch = s.hop_batch;
   options.presmoothing_m = presmoothing(s);
+  options.screening_starts = screening_starts(s);
+  options.screening_steps = s.screening_steps;
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -532,7 +553,8 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                        : settings.hop_batch > 1      ? "--hop-batch"
                        : !settings.presmoothing_m.value_or(std::vector<double>{}).empty()
                            ? "--presmooth"
-                           : nullptr;
+                       : settings.screening_starts.value_or(0) > 0 ? "--screen"
+                                                                   : nullptr;
     if (flag != nullptr) {
       throw UsageError(fmt::format("{} applies to NLP solvers and compositions, not to '{}'", flag,
                                    settings.solver));
@@ -543,6 +565,12 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
         "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
         "'{}'",
         settings.solver));
+  }
+  if (screening_starts(settings) > 0 && presmoothing(settings).empty()) {
+    throw UsageError(fmt::format(
+        "--screen {} needs a smoothing continuation (--presmooth W1,...): the screening solves "
+        "run on its first width",
+        screening_starts(settings)));
   }
   if (!settings.guess_file.empty()) {
     run.problem.guess = read_guess_file(settings.guess_file, run.problem);
@@ -674,6 +702,8 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["hop_size"] = settings.hop_size;
     j["hop_batch"] = settings.hop_batch;
     j["presmoothing_m"] = presmoothing(settings);
+    j["screening_starts"] = screening_starts(settings);
+    j["screening_steps"] = settings.screening_steps;
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

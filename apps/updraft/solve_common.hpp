@@ -57,6 +57,12 @@ struct SolveSettings {
   // (ClosedCycleNlpOptions::presmoothing_m, m): NLP solvers and compositions only; empty = off.
   // Unset: the budget's (presmoothing()).
   std::optional<std::vector<double>> presmoothing_m;
+  // Screened start of the NLP pipeline (ClosedCycleNlpOptions::screening_starts and
+  // screening_steps): random manoeuvres screened on the first presmoothing width besides the
+  // start, on that many RK4 steps (0 = the scenario's). Needs a smoothing continuation. Unset:
+  // the budget's (screening_starts()).
+  std::optional<int> screening_starts;
+  int screening_steps = 0;
 };
 
 // Basin hops of a composition (hybrid+sqp, ...) when --hops is not given, in every budget but
@@ -82,6 +88,9 @@ inline const std::vector<double> kFastCompositionPresmoothing = {3.0, 1.0};
 // kFastCompositionPresmoothing for a composition under --budget fast, else none.
 std::vector<double> presmoothing(const SolveSettings& s);
 
+// The screened starts a run takes: --screen if given, else none.
+int screening_starts(const SolveSettings& s);
+
 // The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
 // a result.json), --budget, --threads, --starts, --max-time.
 struct SharedSolveFlags {
@@ -94,6 +103,9 @@ struct SharedSolveFlags {
   double hop_size = 0.01;
   int hop_batch = 1;
   std::string presmooth;                     // --presmooth: widths (m) or "none"; empty = not given
+  int screen = 0;                            // --screen
+  int screen_steps = 0;                      // --screen-steps
+  const CLI::Option* screen_option = nullptr;  // set by add_to: whether --screen was given
   const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
   // Registers these options on `cmd`; `starts_help` describes --starts for that command.

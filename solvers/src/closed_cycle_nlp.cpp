@@ -65,6 +65,12 @@ void ClosedCycleNlpOptions::validate() const {
           node_airspeed_margin_mps);
   require(std::isfinite(penalty_scale) && penalty_scale > 0.0,
           "ClosedCycleNlpOptions.penalty_scale", "finite and > 0", penalty_scale);
+  require(screening_starts >= 0, "ClosedCycleNlpOptions.screening_starts", ">= 0",
+          screening_starts);
+  require(screening_starts == 0 || !presmoothing_m.empty(),
+          "ClosedCycleNlpOptions.screening_starts", "0 when presmoothing_m is empty",
+          screening_starts);
+  require(screening_steps >= 0, "ClosedCycleNlpOptions.screening_steps", ">= 0", screening_steps);
   require(basin_hops >= 0, "ClosedCycleNlpOptions.basin_hops", ">= 0", basin_hops);
   require(std::isfinite(hop_size) && hop_size > 0.0 && hop_size <= 1.0,
           "ClosedCycleNlpOptions.hop_size", "in (0, 1]", hop_size);
@@ -160,27 +166,33 @@ bool has_exact_resolve(const ClosedCycleNlpOptions& options) {
   return options.smoothing_m > 0.0 && options.exact_resolve;
 }
 
+std::string presmoothing_stage_name(double width_m) {
+  std::ostringstream name;
+  name << "smooth" << width_m << "m";
+  return name.str();
+}
+
 // The stages `which` from `from`, stage names prefixed by `prefix`; appends them to `out`. The
 // exact-wind stage is warm-started (CommonOptions::warm_start) when it starts from a converged
 // smoothed-wind cycle that is feasible on the exact model too (so the stage only polishes it):
-// the one before it, or `from` if `from_converged`. Otherwise it starts cold, as a repair.
+// the one before it, or `from` if `from_converged`. Otherwise it starts cold, as a repair. With
+// kAll, the presmoothing stages before `first_presmoothing` are skipped (a screened start has run
+// them).
 LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                            int steps, const Vector& from, const std::string& prefix,
                            LocalStages which, NlpSolver& solver,
                            const ClosedCycleNlpOptions& options,
                            const std::function<double()>& elapsed, ClosedCycleSolveResult& out,
-                           bool from_converged = false) {
+                           bool from_converged = false, std::size_t first_presmoothing = 0) {
   struct Stage {
     std::string name;
     double smoothing_m;
   };
   std::vector<Stage> stages;
   if (which == LocalStages::kAll)
-    for (const double w : options.presmoothing_m) {
-      std::ostringstream name;
-      name << "smooth" << w << "m";
-      stages.push_back({name.str(), w});
-    }
+    for (std::size_t k = first_presmoothing; k < options.presmoothing_m.size(); ++k)
+      stages.push_back(
+          {presmoothing_stage_name(options.presmoothing_m[k]), options.presmoothing_m[k]});
   if (which != LocalStages::kExactResolve)
     stages.push_back({options.smoothing_m == 0.0 ? "exact" : "smooth", options.smoothing_m});
   if (which != LocalStages::kFirst && has_exact_resolve(options)) stages.push_back({"exact", 0.0});
@@ -325,6 +337,63 @@ class HopWorkers {
   bool go_on_ = true;
 };
 
+// One screened start: the backend's point after the first presmoothing stage and its objective
+// there (the NLP's own: a multiple-shooting point re-simulated by single shooting drifts by up to
+// its defects, which on this unstable flight path can exceed the closure tolerances).
+struct ScreenedStart {
+  bool usable = false;
+  bool converged = false;
+  double objective = std::numeric_limits<double>::infinity();
+  Vector solution;
+};
+
+// The screening of ClosedCycleNlpOptions::screening_starts: candidate 0 is `start`, candidates
+// 1..n random manoeuvres. Returns the index of the best screened point (-1 if none): converged
+// before merely usable, then the lowest objective, the lowest index on a tie.
+int screen_starts(const ClosedCycleOcp& ocp, const ControlParameterization& controls, int steps,
+                  const Vector& start, NlpSolver& solver, const ClosedCycleNlpOptions& options,
+                  const std::function<double()>& elapsed, ClosedCycleSolveResult& out,
+                  std::vector<ScreenedStart>& screened) {
+  const int n = options.screening_starts + 1;
+  const int screen_steps = options.screening_steps > 0 ? options.screening_steps : steps;
+  const double width = options.presmoothing_m.front();
+  std::vector<Vector> from(n);
+  from[0] = start;
+  std::uint64_t seed_state = options.seed ^ 0x5c3ee7ab1e5eed5ULL;  // not the hops' stream
+  for (int k = 1; k < n; ++k)
+    from[k] = draw_manoeuvre_guess(ocp, controls, steps, internal::splitmix64(seed_state));
+  screened.assign(n, ScreenedStart{});
+  HopWorkers workers(solver, n, options);
+  workers.run(
+      from,
+      [&](int k, NlpSolver& s, const ClosedCycleNlpOptions& o, ClosedCycleSolveResult& record) {
+        const std::string name =
+            "screen" + std::to_string(k) + ":" + presmoothing_stage_name(width);
+        const double t0 = elapsed();
+        s.set_common_options(
+            internal::cycle_stage_options(record, name, o.callback, t0, o.max_wall_time_s));
+        const SolverResult r = solve_stage(ocp, controls, screen_steps, width, from[k], s, o);
+        internal::append_cycle_stage(record, name, 0.0, width, r, t0);
+        if (!is_usable(r.status) || r.status == SolverStatus::kUserStopped ||
+            r.solution.size() != from[k].size() || !r.solution.allFinite())
+          return;
+        screened[k].usable = std::isfinite(r.objective);
+        screened[k].converged = r.status == SolverStatus::kConverged;
+        screened[k].objective = r.objective;
+        screened[k].solution = r.solution;
+      },
+      out);
+  int best = -1;
+  for (int k = 0; k < n; ++k) {
+    const ScreenedStart& c = screened[k];
+    if (!c.usable) continue;
+    if (best < 0 || (c.converged && !screened[best].converged) ||
+        (c.converged == screened[best].converged && c.objective < screened[best].objective))
+      best = k;
+  }
+  return best;
+}
+
 }  // namespace
 
 ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
@@ -360,8 +429,20 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
       out.guess = draw_manoeuvre_guess(*ocp, controls, steps, options.seed);
       agg.solution = out.guess;
     }
-    LocalOutcome best = solve_locally(*ocp, controls, steps, out.guess, "", LocalStages::kAll,
-                                      solver, options, elapsed, out);
+    Vector first_start = out.guess;
+    std::size_t first_presmoothing = 0;
+    if (options.screening_starts > 0) {
+      std::vector<ScreenedStart> screened;
+      const int chosen =
+          screen_starts(*ocp, controls, steps, out.guess, solver, options, elapsed, out, screened);
+      if (chosen >= 0) {
+        first_start = screened[chosen].solution;
+        const bool same_grid = options.screening_steps == 0 || options.screening_steps == steps;
+        if (same_grid) first_presmoothing = 1;
+      }
+    }
+    LocalOutcome best = solve_locally(*ocp, controls, steps, first_start, "", LocalStages::kAll,
+                                      solver, options, elapsed, out, false, first_presmoothing);
     if (options.basin_hops > 0 && !best.user_stopped) {
       // The incumbent is the best feasible cycle known: the start itself if the local solve did
       // not improve on it (e.g. it failed from a converged point).

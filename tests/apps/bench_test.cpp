@@ -192,6 +192,8 @@ TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
       {"--hop-size", "2"},
       {"--hop-batch", "0"},
       {"--solvers", "pso,ds", "--hop-batch", "2"},
+      {"--solvers", "pso,ds", "--screen", "2"},
+      {"--solvers", "sqp", "--presmooth", "3", "--screen", "-1"},
   };
   for (const auto& extra : cases) {
     std::vector<std::string> args = {"bench", "--budget", "small", "--out", "b"};
@@ -226,6 +228,27 @@ TEST(BenchCommand, HopBatchReachesOnlyTheNlpSolvers) {
   EXPECT_EQ(j["config"]["hop_batch"], 2);
   ASSERT_EQ(j["runs"].size(), 2u);
   EXPECT_NE(read_text(dir.path() / "b" / "bench.md").find("2 basin-hop candidates per round"),
+            std::string::npos);
+}
+
+// --screen in a list with a fast composition and the SQP alone: the composition (with the fast
+// budget's continuation) screens its start, the SQP (no continuation) runs without; bench.json
+// and bench.md record the setting.
+TEST(BenchCommand, ScreenReachesTheRunsWithAContinuation) {
+  ScratchDir dir("bench");
+  const RunResult r =
+      run_updraft({"bench", "--scenarios", "S1", "--solvers", "hybrid+sqp,sqp", "--budget", "fast",
+                   "--screen", "2", "--screen-steps", "50", "--seeds", "1", "--out", "b"},
+                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  EXPECT_EQ(j["config"]["screening_starts"], 2);
+  EXPECT_EQ(j["config"]["screening_steps"], 50);
+  ASSERT_EQ(j["runs"].size(), 2u);
+  for (const auto& run : j["runs"]) EXPECT_TRUE(run["feasible"].get<bool>()) << run.dump();
+  EXPECT_NE(read_text(dir.path() / "b" / "bench.md")
+                .find("screened start: 2 random manoeuvres besides the start, each solved on the "
+                      "first smoothing width on 50 RK4 steps"),
             std::string::npos);
 }
 

@@ -391,6 +391,27 @@ TEST(SolveCommand, PresmoothStagesRunBeforeTheFirstLocalSolveOnly) {
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
 }
 
+// --screen N --screen-steps M: the start and N random manoeuvres are each solved on the first
+// --presmooth width on M RK4 steps, then the rest of the first local solve runs from the best;
+// result.json records both settings.
+TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft({"solve", "S2", "--solver", "sqp", "--presmooth", "3,1",
+                                   "--screen", "4", "--screen-steps", "50", "--out", "sc"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = result_json(dir, "sc");
+  EXPECT_EQ(j["screening_starts"], 4);
+  EXPECT_EQ(j["screening_steps"], 50);
+  const std::vector<std::string> names = stage_names(j);
+  ASSERT_GE(names.size(), 8u);
+  for (int k = 0; k <= 4; ++k) EXPECT_EQ(names[k], "screen" + std::to_string(k) + ":smooth3m");
+  EXPECT_EQ(names[5], "smooth3m");
+  EXPECT_EQ(names[6], "smooth1m");
+  EXPECT_EQ(names[7], "smooth");
+  EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
+}
+
 // --guess FILE: a warm start from the result.json of an earlier solve of the same scenario keeps
 // its cycle (feasible, no lower gain) and records the file as the guess; with --starts the other
 // starts are random.
@@ -555,6 +576,15 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "sqp", "--presmooth", "3,,1"}, "--presmooth must be a comma-separated list"},
       {{"--solver", "hybrid", "--presmooth", "1"},
        "--presmooth applies to NLP solvers and compositions, not to 'hybrid'"},
+      {{"--solver", "sqp", "--presmooth", "3", "--screen", "-1"}, "--screen must be >= 0, got -1"},
+      {{"--solver", "sqp", "--presmooth", "3", "--screen", "2", "--screen-steps", "-5"},
+       "--screen-steps must be >= 0 (0 = the scenario's), got -5"},
+      {{"--solver", "sqp", "--screen", "3"},
+       "--screen 3 needs a smoothing continuation (--presmooth W1,...)"},
+      {{"--solver", "hybrid+sqp", "--budget", "fast", "--presmooth", "none", "--screen", "3"},
+       "--screen 3 needs a smoothing continuation"},
+      {{"--solver", "pso", "--screen", "2"},
+       "--screen applies to NLP solvers and compositions, not to 'pso'"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = base;

@@ -118,6 +118,51 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
   EXPECT_EQ(results[0].cycle.altitude_gain_m, results[1].cycle.altitude_gain_m);
 }
 
+// The screened start on S2 (MODELS.md section 4) from the fixture's figure eight: the SQP's first
+// local solve alone (3 m, 1 m continuation, no basin hops) ends on the wings-level hover well
+// below the best known 31.2689 m (docs/best_cycles.md); screening 30 random manoeuvres on the
+// 3 m wind on 50 RK4 steps finds a start within 1 % of it (measured: 31.146 m from the
+// scenario's guess for seeds 1-3, docs/closed_cycle_solvers.md "Session 18"). The screening runs
+// its candidates on two threads with the one-thread result.
+TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount) {
+  auto ocp = make_cycle_ocp(true);
+  const auto controls = cycle_controls(true);
+  const SingleShooting ss(ocp, controls, kSteps);
+  const Vector guess = soaring_guess(ss, true);
+  ClosedCycleNlpOptions o;
+  o.presmoothing_m = {3.0, 1.0};
+  sqp::SparseSqpSolver plain_solver;
+  const auto plain = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, plain_solver, o);
+  ASSERT_TRUE(is_usable(plain.solve.status)) << plain.solve.message;
+  EXPECT_LT(plain.cycle.altitude_gain_m, 0.99 * 31.2689) << plain.cycle.summary();
+
+  o.screening_starts = 30;
+  o.screening_steps = 50;
+  ClosedCycleSolveResult screened[2];
+  for (int threads : {1, 2}) {
+    sqp::SparseSqpSolver solver;
+    o.num_threads = threads;
+    screened[threads - 1] = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, solver, o);
+  }
+  const ClosedCycleSolveResult& r = screened[0];
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
+  EXPECT_GE(r.cycle.altitude_gain_m, 0.99 * 31.2689) << r.cycle.summary();
+  // Stages: screen0..screen30 on the 3 m wind, then the rest of the continuation from the winner
+  // (on the problem's own steps: its 3 m stage again).
+  ASSERT_GE(r.stages.size(), 31u + 3u);
+  for (int k = 0; k <= 30; ++k) {
+    EXPECT_EQ(r.stages[k].name, "screen" + std::to_string(k) + ":smooth3m");
+    EXPECT_EQ(r.stages[k].smoothing_m, 3.0);
+  }
+  EXPECT_EQ(r.stages[31].name, "smooth3m");
+  EXPECT_EQ(r.stages[32].name, "smooth1m");
+  EXPECT_EQ(r.stages[33].name, "smooth");
+  EXPECT_EQ(r.solve.cost_evals, screened[1].solve.cost_evals);
+  EXPECT_TRUE((r.solve.solution.array() == screened[1].solve.solution.array()).all());
+  EXPECT_EQ(r.cycle.altitude_gain_m, screened[1].cycle.altitude_gain_m);
+}
+
 TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   ClosedCycleNlpOptions o;
   const std::pair<std::function<void()>, std::string> bad_fields[] = {
@@ -129,6 +174,18 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
        },
        "ClosedCycleNlpOptions.presmoothing_m"},
       {[&o] { o.presmoothing_m = {std::nan("")}; }, "ClosedCycleNlpOptions.presmoothing_m"},
+      {[&o] {
+         o.presmoothing_m = {3.0};
+         o.screening_starts = -1;
+       },
+       "ClosedCycleNlpOptions.screening_starts"},
+      {[&o] { o.screening_starts = 5; }, "ClosedCycleNlpOptions.screening_starts"},
+      {[&o] {
+         o.presmoothing_m = {3.0};
+         o.screening_starts = 5;
+         o.screening_steps = -1;
+       },
+       "ClosedCycleNlpOptions.screening_steps"},
   };
   for (const auto& [make_bad, field] : bad_fields) {
     o = ClosedCycleNlpOptions();

@@ -71,6 +71,17 @@ struct ClosedCycleNlpOptions {
   // each > smoothing_m; empty (the default) = off. Measured on S2 from random manoeuvres
   // (docs/closed_cycle_solvers.md "Session 17").
   std::vector<double> presmoothing_m;
+  // Screened start (needs presmoothing_m): before the first local solve, the start and this many
+  // random manoeuvres (draw_manoeuvre_guess, their seeds drawn from `seed`) each run only the
+  // first presmoothing stage, on screening_steps RK4 steps ("screen<k>:smooth<W>m" stages, k = 0
+  // the start; concurrently on num_threads threads when the backend has a concurrent copy). The
+  // best screened cycle on that smoothed wind (feasible there first, then gain; the lowest k on a
+  // tie) goes on to the rest of the first local solve (all its stages, on the problem's steps,
+  // unless screening_steps is the problem's, when its first presmoothing stage is already done).
+  // The result does not depend on num_threads. 0 = off, >= 0. Measured on S2
+  // (docs/closed_cycle_solvers.md "Session 18").
+  int screening_starts = 0;
+  int screening_steps = 0;    // RK4 steps of the screening solves, >= 0 (0 = the problem's steps)
   bool exact_resolve = true;  // stage 2 on the exact model when smoothing_m > 0
   // Single shooting only: airspeed penalty weight (per (m/s)^2 per s), >= 0, and the tightening of
   // the V box inside the penalty (m/s), >= 0; penalty_scale (m per tolerance^2, > 0) for backends
