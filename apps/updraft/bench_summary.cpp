@@ -150,7 +150,9 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"presmoothing_m", config.presmoothing_m},
                  {"composition_presmoothing_m", config.composition_presmoothing_m},
                  {"screening_starts", config.screening_starts},
-                 {"screening_steps", config.screening_steps}};
+                 {"screening_steps", config.screening_steps},
+                 {"composition_screening_starts", config.composition_screening_starts},
+                 {"composition_screening_steps", config.composition_screening_steps}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -221,6 +223,19 @@ std::string bench_csv(const std::vector<BenchRun>& runs) {
   }
   return s;
 }
+namespace {
+
+// The bench.md header's note on the screened start ("" without one).
+std::string screening_note(int starts, int steps, bool compositions_only) {
+  if (starts <= 0) return "";
+  return fmt::format(
+      "; screened start{}: {} random manoeuvres besides the start, each solved on the first "
+      "smoothing width on {} RK4 steps",
+      compositions_only ? " (compositions)" : "", starts,
+      steps > 0 ? std::to_string(steps) : std::string("the scenario's"));
+}
+
+}  // namespace
 
 std::string bench_markdown(const BenchConfig& config, const BenchSummary& summary) {
   std::string s = "# updraft bench\n\n";
@@ -236,8 +251,9 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
       "2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), on other hardware and with other "
       "budgets.\n",
       scen, solv, config.seeds, config.guess,
-      config.budget != "fast" ? config.budget
-                              : std::string("fast (compositions; the other solvers default)"),
+      config.budget != "fast" && config.budget != "screened"
+          ? config.budget
+          : config.budget + " (compositions; the other solvers default)",
       config.threads, config.starts,
       (config.hops > 0 ? fmt::format("; basin hopping (NLP solvers and compositions): stop after "
                                      "{} hops without improvement, hop size {}",
@@ -258,13 +274,12 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
                              "local solve",
                              fmt::join(config.composition_presmoothing_m, ", "))
                : std::string()) +
-          (config.screening_starts > 0
-               ? fmt::format("; screened start: {} random manoeuvres besides the start, each "
-                             "solved on the first smoothing width on {} RK4 steps",
-                             config.screening_starts,
-                             config.screening_steps > 0 ? std::to_string(config.screening_steps)
-                                                        : std::string("the scenario's"))
-               : std::string()));
+          screening_note(
+              config.composition_screening_starts > 0 ? config.composition_screening_starts
+                                                      : config.screening_starts,
+              config.composition_screening_starts > 0 ? config.composition_screening_steps
+                                                      : config.screening_steps,
+              config.composition_screening_starts > 0));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);
     if (b.found) {

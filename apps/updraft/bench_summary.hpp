@@ -91,6 +91,10 @@ struct BenchConfig {
   // --screen / --screen-steps: the screened start of the runs with a smoothing continuation.
   int screening_starts = 0;
   int screening_steps = 0;
+  // Without --screen / --screen-steps, the screened start the compositions take (--budget
+  // screened; 0 = none).
+  int composition_screening_starts = 0;
+  int composition_screening_steps = 0;
 };
 
 struct BenchSummary {

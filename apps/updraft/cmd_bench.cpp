@@ -70,9 +70,10 @@ int bench(const BenchFlags& f) {
   const bool any_composition = std::any_of(
       config.solvers.begin(), config.solvers.end(),
       [](const std::string& s) { return backends::parse_composed_solver(s).has_value(); });
-  if (base.budget == SolveBudget::kFast && !any_composition) {
+  if (is_composition_budget(base.budget) && !any_composition) {
     throw UsageError(
-        "--budget fast applies to compositions (e.g. hybrid+sqp), and --solvers has none");
+        fmt::format("--budget {} applies to compositions (e.g. hybrid+sqp), and --solvers has none",
+                    to_string(base.budget)));
   }
   config.seeds = f.seeds;
   config.guess = guess_label(base);
@@ -81,14 +82,23 @@ int bench(const BenchFlags& f) {
   config.starts = base.starts;
   config.hops = base.hops.value_or(0);
   if (any_composition && base.budget != SolveBudget::kSmall && !base.hops)
-    config.composition_hops = kCompositionHops;
+    config.composition_hops =
+        base.budget == SolveBudget::kScreened ? kScreenedComposition.basin_hops : kCompositionHops;
   config.hop_size = base.hop_size;
   config.hop_batch = base.hop_batch;
   config.presmoothing_m = base.presmoothing_m.value_or(std::vector<double>{});
   if (any_composition && base.budget == SolveBudget::kFast && !base.presmoothing_m)
     config.composition_presmoothing_m = kFastCompositionPresmoothing;
+  if (any_composition && base.budget == SolveBudget::kScreened && !base.presmoothing_m)
+    config.composition_presmoothing_m = kScreenedComposition.presmoothing_m;
   config.screening_starts = base.screening_starts.value_or(0);
-  config.screening_steps = base.screening_steps;
+  config.screening_steps = base.screening_steps.value_or(0);
+  if (any_composition && base.budget == SolveBudget::kScreened) {
+    config.composition_screening_starts =
+        base.screening_starts.value_or(kScreenedComposition.screening_starts);
+    config.composition_screening_steps =
+        base.screening_steps.value_or(kScreenedComposition.screening_steps);
+  }
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;
   for (const std::string& id : config.scenarios) {
@@ -117,10 +127,11 @@ int bench(const BenchFlags& f) {
           s.hop_batch = 1;
           s.presmoothing_m = std::vector<double>{};
         }
-        if (s.budget == SolveBudget::kFast && !backends::parse_composed_solver(solver)) {
-          s.budget = SolveBudget::kDefault;  // fast is for compositions; the others run default
+        if (is_composition_budget(s.budget) && !backends::parse_composed_solver(solver)) {
+          // fast and screened are for compositions; the others run the default budget and take
+          // --screen only with a continuation of their own (--presmooth).
+          s.budget = SolveBudget::kDefault;
         }
-        // The screened start needs a smoothing continuation: runs without one take none.
         if (presmoothing(s).empty()) s.screening_starts = 0;
         const std::string label = fmt::format("[{}/{}] {} {} seed {}", done + 1, total,
                                               config.scenarios[i], solver, seed);

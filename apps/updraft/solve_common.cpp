@@ -212,8 +212,13 @@ SolveBudget parse_budget(const std::string& text, const std::string& what) {
   if (text == "thorough") return SolveBudget::kThorough;
   if (text == "small") return SolveBudget::kSmall;
   if (text == "fast") return SolveBudget::kFast;
+  if (text == "screened") return SolveBudget::kScreened;
   throw UsageError(
-      fmt::format("{} must be default, thorough, small or fast, got '{}'", what, text));
+      fmt::format("{} must be default, thorough, small, fast or screened, got '{}'", what, text));
+}
+
+bool is_composition_budget(SolveBudget budget) {
+  return budget == SolveBudget::kFast || budget == SolveBudget::kScreened;
 }
 
 std::string to_string(SolveBudget budget) {
@@ -224,25 +229,46 @@ std::string to_string(SolveBudget budget) {
       return "thorough";
     case SolveBudget::kFast:
       return "fast";
+    case SolveBudget::kScreened:
+      return "screened";
     case SolveBudget::kDefault:
       break;
   }
   return "default";
 }
 
+namespace {
+
+bool screened_composition(const SolveSettings& s) {
+  return s.budget == SolveBudget::kScreened && backends::parse_composed_solver(s.solver);
+}
+
+}  // namespace
+
 int basin_hops(const SolveSettings& s) {
   const bool composition = backends::parse_composed_solver(s.solver).has_value();
+  if (screened_composition(s)) return s.hops.value_or(kScreenedComposition.basin_hops);
   return s.hops.value_or(composition && s.budget != SolveBudget::kSmall ? kCompositionHops : 0);
 }
 
 std::vector<double> presmoothing(const SolveSettings& s) {
   const bool composition = backends::parse_composed_solver(s.solver).has_value();
+  if (screened_composition(s))
+    return s.presmoothing_m.value_or(kScreenedComposition.presmoothing_m);
   return s.presmoothing_m.value_or(composition && s.budget == SolveBudget::kFast
                                        ? kFastCompositionPresmoothing
                                        : std::vector<double>{});
 }
 
-int screening_starts(const SolveSettings& s) { return s.screening_starts.value_or(0); }
+int screening_starts(const SolveSettings& s) {
+  return s.screening_starts.value_or(screened_composition(s) ? kScreenedComposition.screening_starts
+                                                             : 0);
+}
+
+int screening_steps(const SolveSettings& s) {
+  return s.screening_steps.value_or(screened_composition(s) ? kScreenedComposition.screening_steps
+                                                            : 0);
+}
 
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
@@ -271,9 +297,9 @@ void check_settings(const SolveSettings& s) {
   if (s.screening_starts && *s.screening_starts < 0) {
     throw UsageError(fmt::format("--screen must be >= 0, got {}", *s.screening_starts));
   }
-  if (s.screening_steps < 0) {
-    throw UsageError(
-        fmt::format("--screen-steps must be >= 0 (0 = the scenario's), got {}", s.screening_steps));
+  if (s.screening_steps && *s.screening_steps < 0) {
+    throw UsageError(fmt::format("--screen-steps must be >= 0 (0 = the scenario's), got {}",
+                                 *s.screening_steps));
   }
 }
 
@@ -291,10 +317,14 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                  "depend on it (default 1)");
   cmd.add_option("--budget", budget,
                  fmt::format("Iteration budget: default, thorough (DS stages near convergence, "
-                             "10-20x longer), small (smoke tests) or fast (compositions only: a "
+                             "10-20x longer), small (smoke tests), fast (compositions only: a "
                              "short global phase whose cycle just starts the local solver after "
-                             "a smoothing continuation, then {} basin hops)",
-                             kCompositionHops));
+                             "a smoothing continuation, then {} basin hops) or screened "
+                             "(compositions only: as fast, but the local solver starts from the "
+                             "best of the global cycle and {} random manoeuvres screened on the "
+                             "{} m smoothed wind, and no basin hops)",
+                             kCompositionHops, kScreenedComposition.screening_starts,
+                             kScreenedComposition.presmoothing_m.front()));
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
   hops_option = cmd.add_option(
       "--hops", hops,
@@ -317,8 +347,9 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
       "the start, N random manoeuvres each solved on the first --presmooth width only; the best "
       "goes on to the rest of the first local solve; in bench, runs without a continuation take "
       "none (default 0 = off)");
-  cmd.add_option("--screen-steps", screen_steps,
-                 "RK4 steps of the --screen solves (default 0 = the scenario's)");
+  screen_steps_option =
+      cmd.add_option("--screen-steps", screen_steps,
+                     "RK4 steps of the --screen solves (default 0 = the scenario's)");
   cmd.add_option("--hop-batch", hop_batch,
                  "Basin-hop candidates per round, solved concurrently with --threads >= 2 (sqp); "
                  "the best improving one is kept; a round without one counts N hops (default 1)");
@@ -341,7 +372,8 @@ SolveSettings SharedSolveFlags::settings() const {
   s.hop_size = hop_size;
   s.hop_batch = hop_batch;
   if (screen_option != nullptr && screen_option->count() > 0) s.screening_starts = screen;
-  s.screening_steps = screen_steps;
+  if (screen_steps_option != nullptr && screen_steps_option->count() > 0)
+    s.screening_steps = screen_steps;
   if (presmooth == "none") {
     s.presmoothing_m = std::vector<double>{};
   } else if (!presmooth.empty()) {
@@ -403,7 +435,7 @@ ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
     o.ds.lbfgs_memory = 40;
     o.hybrid.ds.lbfgs_memory = 40;
   }
-  if (s.budget == SolveBudget::kFast) {
+  if (is_composition_budget(s.budget)) {
     // The global phase of a composition only finds the basin; the local NLP solver closes the
     // cycle. So: 5 HS blocks, no polish, one penalty stage, no exact-model stage or closure
     // repair. The rescue stays: it runs only when that phase ends on an infeasible cycle, as from
@@ -465,7 +497,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.hop_batch = s.hop_batch;
   options.presmoothing_m = presmoothing(s);
   options.screening_starts = screening_starts(s);
-  options.screening_steps = s.screening_steps;
+  options.screening_steps = screening_steps(s);
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -560,11 +592,11 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                                    settings.solver));
     }
   }
-  if (settings.budget == SolveBudget::kFast && !backends::parse_composed_solver(settings.solver)) {
+  if (is_composition_budget(settings.budget) && !backends::parse_composed_solver(settings.solver)) {
     throw UsageError(fmt::format(
-        "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
+        "--budget {} applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
         "'{}'",
-        settings.solver));
+        to_string(settings.budget), settings.solver));
   }
   if (screening_starts(settings) > 0 && presmoothing(settings).empty()) {
     throw UsageError(fmt::format(
@@ -703,7 +735,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["hop_batch"] = settings.hop_batch;
     j["presmoothing_m"] = presmoothing(settings);
     j["screening_starts"] = screening_starts(settings);
-    j["screening_steps"] = settings.screening_steps;
+    j["screening_steps"] = screening_steps(settings);
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

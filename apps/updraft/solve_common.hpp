@@ -22,8 +22,13 @@ namespace updraft::cli {
 // polish 6000 iterations, L-BFGS memory 40; 20-50 s; measured HS S1 20.412 m vs 18.69 m by
 // default, S2 30.83 m vs 28.44 m, docs/closed_cycle_solvers.md; the NLP backends are unchanged)
 // or "small" (a few dozen iterations per stage, for smoke tests; the result is a poor, usually
-// infeasible cycle).
-enum class SolveBudget { kDefault, kThorough, kSmall, kFast };
+// infeasible cycle). "fast" and "screened" are for compositions (global+local): see
+// kFastCompositionPresmoothing and kScreenedComposition below.
+enum class SolveBudget { kDefault, kThorough, kSmall, kFast, kScreened };
+
+// Is `budget` one of the compositions' budgets (fast, screened): a short global phase whose
+// cycle only starts the local solver?
+bool is_composition_budget(SolveBudget budget);
 
 struct SolveSettings {
   std::string solver = "hybrid";
@@ -62,7 +67,7 @@ struct SolveSettings {
   // start, on that many RK4 steps (0 = the scenario's). Needs a smoothing continuation. Unset:
   // the budget's (screening_starts()).
   std::optional<int> screening_starts;
-  int screening_steps = 0;
+  std::optional<int> screening_steps;
 };
 
 // Basin hops of a composition (hybrid+sqp, ...) when --hops is not given, in every budget but
@@ -85,11 +90,30 @@ int basin_hops(const SolveSettings& s);
 inline const std::vector<double> kFastCompositionPresmoothing = {3.0, 1.0};
 
 // The smoothing continuation a run takes: --presmooth if given ("none": off), else
-// kFastCompositionPresmoothing for a composition under --budget fast, else none.
+// kFastCompositionPresmoothing for a composition under --budget fast, kScreenedComposition's under
+// --budget screened, else none.
 std::vector<double> presmoothing(const SolveSettings& s);
 
-// The screened starts a run takes: --screen if given, else none.
+// --budget screened: the fast budget's short global phase, then a screened start (40 random
+// manoeuvres besides the global phase's cycle, each solved on the 10 m smoothed wind on 50 RK4
+// steps), the 10 m, 3 m, 1 m continuation from the best, and no basin hops. Measured on S2
+// (docs/closed_cycle_solvers.md "Session 18", 30 seeds in one window): within 1 % of the best
+// known 30 of 30 (the fast budget: 1 of 10), median 1.84 s. On S1 the fast budget is the faster
+// way to the same cycle (0.48 s against about 2 s).
+struct ScreenedComposition {
+  std::vector<double> presmoothing_m;
+  int screening_starts;
+  int screening_steps;
+  int basin_hops;
+};
+inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, 0};
+
+// The screened starts a run takes: --screen if given, else kScreenedComposition's for a
+// composition under --budget screened, else none.
 int screening_starts(const SolveSettings& s);
+// The RK4 steps of the screening solves: --screen-steps if given, else kScreenedComposition's for
+// a composition under --budget screened, else 0 (the scenario's).
+int screening_steps(const SolveSettings& s);
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
 // a result.json), --budget, --threads, --starts, --max-time.
@@ -106,6 +130,7 @@ struct SharedSolveFlags {
   int screen = 0;                            // --screen
   int screen_steps = 0;                      // --screen-steps
   const CLI::Option* screen_option = nullptr;  // set by add_to: whether --screen was given
+  const CLI::Option* screen_steps_option = nullptr;  // ... and --screen-steps
   const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
 
   // Registers these options on `cmd`; `starts_help` describes --starts for that command.

@@ -589,6 +589,7 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
   // far from a closed cycle): the local solver also starts from the global phase's own start.
   if (go_on && (!improved || !out.cycle.feasible) && out.guess.size() == agg.solution.size() &&
       out.guess != agg.solution) {
+    o.screening_starts = 0;  // the first local phase screened the same manoeuvres already
     run_local(out.guess, "local-from-guess:");
   }
   agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();

@@ -252,6 +252,31 @@ TEST(BenchCommand, ScreenReachesTheRunsWithAContinuation) {
             std::string::npos);
 }
 
+// --budget screened in a list with the SQP alone: the composition takes the budget's continuation
+// and screened start (bench.json's composition_* fields, bench.md's header), the SQP neither.
+TEST(BenchCommand, ScreenedBudgetAppliesToTheCompositionsInTheList) {
+  ScratchDir dir("bench");
+  const RunResult r =
+      run_updraft({"bench", "--scenarios", "S2", "--solvers", "hybrid+sqp,sqp", "--budget",
+                   "screened", "--seeds", "1", "--threads", "2", "--out", "b"},
+                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  EXPECT_EQ(j["config"]["budget"], "screened");
+  EXPECT_EQ(j["config"]["composition_hops"], 0);
+  EXPECT_EQ(j["config"]["composition_presmoothing_m"], nlohmann::json::parse("[10.0, 3.0, 1.0]"));
+  EXPECT_EQ(j["config"]["composition_screening_starts"], 40);
+  EXPECT_EQ(j["config"]["composition_screening_steps"], 50);
+  EXPECT_EQ(j["config"]["screening_starts"], 0);
+  ASSERT_EQ(j["runs"].size(), 2u);
+  EXPECT_EQ(j["runs"][0]["solver"], "hybrid+sqp");
+  EXPECT_TRUE(j["runs"][0]["feasible"].get<bool>());
+  EXPECT_GE(j["runs"][0]["altitude_gain_m"].get<double>(), 0.99 * 31.2689);
+  EXPECT_NE(read_text(dir.path() / "b" / "bench.md")
+                .find("screened start (compositions): 40 random manoeuvres besides the start"),
+            std::string::npos);
+}
+
 // --budget fast in a list that mixes a composition with an NLP solver (so that a reference
 // backend can sit in the same run): the composition gets the short global phase and reaches S1's
 // best known cycle (20.4227 m); the SQP alone runs as with the default budget.

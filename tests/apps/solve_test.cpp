@@ -412,6 +412,34 @@ TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
 }
 
+// --budget screened: the fast global phase, then the best of its cycle and 40 random manoeuvres
+// screened on the 10 m wind on 50 RK4 steps goes on through the 10 m, 3 m, 1 m continuation, with
+// no basin hops; on S2 that reaches the band within 1 % of the best known 31.2689 m
+// (docs/best_cycles.md), which the fast budget reaches on 1 seed of 10 (seed 1: 30.81 m).
+TEST(SolveCommand, ScreenedBudgetReachesTheBestKnownS2Band) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft({"solve", "S2", "--solver", "hybrid+sqp", "--budget", "screened",
+                                   "--threads", "2", "--out", "res"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = result_json(dir, "res");
+  EXPECT_EQ(j["budget"], "screened");
+  EXPECT_EQ(j["hops"], 0);
+  EXPECT_EQ(j["presmoothing_m"], nlohmann::json::parse("[10.0, 3.0, 1.0]"));
+  EXPECT_EQ(j["screening_starts"], 40);
+  EXPECT_EQ(j["screening_steps"], 50);
+  EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
+  EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 31.2689);
+  const std::vector<std::string> names = stage_names(j);
+  const auto last_screen = std::find(names.begin(), names.end(), "local:screen40:smooth10m");
+  ASSERT_NE(last_screen, names.end());
+  ASSERT_GE(names.end() - last_screen, 4);
+  EXPECT_EQ(last_screen[1], "local:smooth10m");
+  EXPECT_EQ(last_screen[2], "local:smooth3m");
+  EXPECT_EQ(last_screen[3], "local:smooth1m");
+  for (const std::string& n : names) EXPECT_EQ(n.find("hop"), std::string::npos) << n;
+}
+
 // --guess FILE: a warm start from the result.json of an earlier solve of the same scenario keeps
 // its cycle (feasible, no lower gain) and records the file as the guess; with --starts the other
 // starts are random.
@@ -551,11 +579,13 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       {{"--solver", "ds", "--guess", "best"}, "--guess best: no such file"},
       {{"--solver", "ds", "--guess", ""},
        "--guess must be default, random, manoeuvre or a result.json"},
-      {{"--solver", "ds", "--budget", "huge"}, "--budget must be default, thorough, small or fast"},
+      {{"--solver", "ds", "--budget", "huge"},
+       "--budget must be default, thorough, small, fast or screened"},
       {{"--solver", "hybrid", "--budget", "fast"},
        "--budget fast applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
        "'hybrid'"},
       {{"--solver", "sqp", "--budget", "fast"}, "--budget fast applies to compositions"},
+      {{"--solver", "sqp", "--budget", "screened"}, "--budget screened applies to compositions"},
       {{"--solver", "ds", "--threads", "-1"}, "--threads must be >= 0"},
       {{"--solver", "ds", "--max-time", "nan"}, "max-time"},
       {{"--solver", "ds", "--max-time", "0"}, "--max-time must be"},

@@ -141,7 +141,8 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
 // model (feasible first, then altitude gain); otherwise the global result stays and the message
 // says so. If the local solver did not improve the global cycle, or the cycle is still infeasible
 // after it (the global phase ended far from closure, e.g. S2 with HS seeds 6 and 8), the local
-// solver runs once more from the global phase's own start (stages "local-from-guess:..."). Stages,
+// solver runs once more from the global phase's own start (stages "local-from-guess:...", without
+// local_options' screened start: the first local phase screened the same manoeuvres). Stages,
 // history, counts and wall time cover both phases; the local stages are prefixed "local:" and the
 // solver name is "<global>+<local>", e.g. "hybrid+sqp". Each phase keeps its own max_wall_time_s.
 // The global phase is skipped (kept as result) if it is not usable or was stopped by the callback.
