@@ -1,7 +1,8 @@
 // updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg>|<global>+<local>
 //                [--guess default|random|manoeuvre|FILE] [--starts N] [--out DIR] [--plot]
 //                [--threads N]
-//                [--budget default|thorough|small|fast] [--max-time S] [--hops N] [--hop-size F]
+//                [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
+//                [--hop-size F]
 //                [--hop-batch N] [--presmooth W1,...|none] [--screen N] [--screen-steps M]
 //                [--seed N]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)

@@ -94,12 +94,12 @@ inline const std::vector<double> kFastCompositionPresmoothing = {3.0, 1.0};
 // --budget screened, else none.
 std::vector<double> presmoothing(const SolveSettings& s);
 
-// --budget screened: the fast budget's short global phase, then a screened start (40 random
-// manoeuvres besides the global phase's cycle, each solved on the 10 m smoothed wind on 50 RK4
-// steps), the 10 m, 3 m, 1 m continuation from the best, and no basin hops. Measured on S2
-// (docs/closed_cycle_solvers.md "Session 18", 30 seeds in one window): within 1 % of the best
-// known 30 of 30 (the fast budget: 1 of 10), median 1.84 s. On S1 the fast budget is the faster
-// way to the same cycle (0.48 s against about 2 s).
+// --budget screened: the fast budget's short global phase (without its rescue), then a screened
+// start (40 random manoeuvres besides the global phase's cycle, each solved on the 10 m smoothed
+// wind on 50 RK4 steps), the 10 m, 3 m, 1 m continuation from the best, and no basin hops.
+// Measured on S2 (docs/closed_cycle_solvers.md "Session 18"): within 1 % of the best known on 30
+// of 30 seeds (the fast budget: 1 of 10) and on 10 of 10 random guesses, about 2 s. On S1 the
+// fast budget is the faster way to the same cycle (0.48 s against about 2 s).
 struct ScreenedComposition {
   std::vector<double> presmoothing_m;
   int screening_starts;
