@@ -1,8 +1,8 @@
 // updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N]
 //               [--guess default|random|manoeuvre|FILE] [--out DIR] [--threads N]
 //               [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
-//               [--hop-size F]
-//               [--hop-batch N] [--presmooth W1,...|none] [--screen N] [--screen-steps M]
+//               [--hop-size F] [--hop-batch N] [--presmooth W1,...|none]
+//               [--screen N] [--screen-steps M]
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best

@@ -2,8 +2,8 @@
 //                [--guess default|random|manoeuvre|FILE] [--starts N] [--out DIR] [--plot]
 //                [--threads N]
 //                [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
-//                [--hop-size F]
-//                [--hop-batch N] [--presmooth W1,...|none] [--screen N] [--screen-steps M]
+//                [--hop-size F] [--hop-batch N] [--presmooth W1,...|none]
+//                [--screen N] [--screen-steps M]
 //                [--seed N]
 // Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
