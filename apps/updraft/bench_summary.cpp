@@ -223,6 +223,7 @@ std::string bench_csv(const std::vector<BenchRun>& runs) {
   }
   return s;
 }
+
 namespace {
 
 // The bench.md header's note on the screened start ("" without one).
