@@ -26,12 +26,12 @@ constexpr SeedFigure kSeedFigures[] = {
 };
 
 // docs/best_cycles.md: S1 (session 7), the SQP from the hybrid's cycle (hybrid+sqp, every seed;
-// basin hopping from another start reaches 20.4224 m); S2 (session 16), the SQP with 5 basin hops
-// from the random manoeuvre of seed 126 (`--guess manoeuvre`, 31.2670 m), then 20 hops with hop
-// seed 3 (not repeated by another start). Exact-model analyses.
+// basin hopping from another start reaches 20.4224 m); S2 (session 18), the SQP from a screened
+// start with 30 basin hops of size 0.015 (seed 290 of 130 such runs; not repeated by another
+// start). Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
     {"S1", 20.4227, "docs/best_cycles.md"},
-    {"S2", 31.2689, "docs/best_cycles.md"},
+    {"S2", 31.3011, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {

@@ -271,7 +271,7 @@ TEST(BenchCommand, ScreenedBudgetAppliesToTheCompositionsInTheList) {
   ASSERT_EQ(j["runs"].size(), 2u);
   EXPECT_EQ(j["runs"][0]["solver"], "hybrid+sqp");
   EXPECT_TRUE(j["runs"][0]["feasible"].get<bool>());
-  EXPECT_GE(j["runs"][0]["altitude_gain_m"].get<double>(), 0.99 * 31.2689);
+  EXPECT_GE(j["runs"][0]["altitude_gain_m"].get<double>(), 0.99 * 31.3011);
   EXPECT_NE(read_text(dir.path() / "b" / "bench.md")
                 .find("screened start (compositions): 40 random manoeuvres besides the start"),
             std::string::npos);

@@ -414,7 +414,7 @@ TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
 
 // --budget screened: the fast global phase, then the best of its cycle and 40 random manoeuvres
 // screened on the 10 m wind on 50 RK4 steps goes on through the 10 m, 3 m, 1 m continuation, with
-// no basin hops; on S2 that reaches the band within 1 % of the best known 31.2689 m
+// no basin hops; on S2 that reaches the band within 1 % of the best known 31.3011 m
 // (docs/best_cycles.md), which the fast budget reaches on 1 seed of 10 (seed 1: 30.81 m).
 TEST(SolveCommand, ScreenedBudgetReachesTheBestKnownS2Band) {
   ScratchDir dir("solve");
@@ -429,7 +429,7 @@ TEST(SolveCommand, ScreenedBudgetReachesTheBestKnownS2Band) {
   EXPECT_EQ(j["screening_starts"], 40);
   EXPECT_EQ(j["screening_steps"], 50);
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
-  EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 31.2689);
+  EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 31.3011);
   const std::vector<std::string> names = stage_names(j);
   const auto last_screen = std::find(names.begin(), names.end(), "local:screen40:smooth10m");
   ASSERT_NE(last_screen, names.end());

@@ -120,7 +120,7 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
 
 // The screened start on S2 (MODELS.md section 4) from the fixture's figure eight: the SQP's first
 // local solve alone (3 m, 1 m continuation, no basin hops) ends on the wings-level hover well
-// below the best known 31.2689 m (docs/best_cycles.md); screening 30 random manoeuvres on the
+// below the best known 31.3011 m (docs/best_cycles.md); screening 30 random manoeuvres on the
 // 3 m wind on 50 RK4 steps finds a start within 1 % of it (measured: 31.146 m from the
 // scenario's guess for seeds 1-3, docs/closed_cycle_solvers.md "Session 18"). The screening runs
 // its candidates on two threads with the one-thread result.
@@ -134,7 +134,7 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
   sqp::SparseSqpSolver plain_solver;
   const auto plain = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, plain_solver, o);
   ASSERT_TRUE(is_usable(plain.solve.status)) << plain.solve.message;
-  EXPECT_LT(plain.cycle.altitude_gain_m, 0.99 * 31.2689) << plain.cycle.summary();
+  EXPECT_LT(plain.cycle.altitude_gain_m, 0.99 * 31.3011) << plain.cycle.summary();
 
   o.screening_starts = 30;
   o.screening_steps = 50;
@@ -147,7 +147,7 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
   const ClosedCycleSolveResult& r = screened[0];
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
-  EXPECT_GE(r.cycle.altitude_gain_m, 0.99 * 31.2689) << r.cycle.summary();
+  EXPECT_GE(r.cycle.altitude_gain_m, 0.99 * 31.3011) << r.cycle.summary();
   // Stages: screen0..screen30 on the 3 m wind, then the rest of the continuation from the winner
   // (on the problem's own steps: its 3 m stage again).
   ASSERT_GE(r.stages.size(), 31u + 3u);
