@@ -606,10 +606,14 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
         to_string(settings.budget), settings.solver));
   }
   if (screening_starts(settings) > 0 && presmoothing(settings).empty()) {
+    const std::string what =
+        settings.screening_starts
+            ? fmt::format("--screen {}", *settings.screening_starts)
+            : fmt::format("--budget {}'s screened start", to_string(settings.budget));
     throw UsageError(fmt::format(
-        "--screen {} needs a smoothing continuation (--presmooth W1,...): the screening solves "
-        "run on its first width",
-        screening_starts(settings)));
+        "{} needs a smoothing continuation (--presmooth W1,...): the screening solves run on "
+        "its first width",
+        what));
   }
   if (!settings.guess_file.empty()) {
     run.problem.guess = read_guess_file(settings.guess_file, run.problem);

@@ -613,6 +613,8 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
        "--screen 3 needs a smoothing continuation (--presmooth W1,...)"},
       {{"--solver", "hybrid+sqp", "--budget", "fast", "--presmooth", "none", "--screen", "3"},
        "--screen 3 needs a smoothing continuation"},
+      {{"--solver", "hybrid+sqp", "--budget", "screened", "--presmooth", "none"},
+       "--budget screened's screened start needs a smoothing continuation"},
       {{"--solver", "pso", "--screen", "2"},
        "--screen applies to NLP solvers and compositions, not to 'pso'"},
   };
