@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -347,22 +348,24 @@ struct ScreenedStart {
   Vector solution;
 };
 
-// The screening of ClosedCycleNlpOptions::screening_starts: candidate 0 is `start`, candidates
-// 1..n random manoeuvres. Returns the index of the best screened point (-1 if none): converged
-// before merely usable, then the lowest objective, the lowest index on a tie.
-int screen_starts(const ClosedCycleOcp& ocp, const ControlParameterization& controls, int steps,
-                  const Vector& start, NlpSolver& solver, const ClosedCycleNlpOptions& options,
-                  const std::function<double()>& elapsed, ClosedCycleSolveResult& out,
-                  std::vector<ScreenedStart>& screened) {
+// The screening of ClosedCycleNlpOptions::screening_starts on `screen_steps` RK4 steps:
+// candidate 0 is `start`, candidates 1..n random manoeuvres (drawn on the problem's `steps`).
+// Returns the best screened point (nothing if none is usable): converged before merely usable,
+// then the lowest objective, the lowest index on a tie.
+std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
+                                    const ControlParameterization& controls, int steps,
+                                    int screen_steps, const Vector& start, NlpSolver& solver,
+                                    const ClosedCycleNlpOptions& options,
+                                    const std::function<double()>& elapsed,
+                                    ClosedCycleSolveResult& out) {
   const int n = options.screening_starts + 1;
-  const int screen_steps = options.screening_steps > 0 ? options.screening_steps : steps;
   const double width = options.presmoothing_m.front();
   std::vector<Vector> from(n);
   from[0] = start;
   std::uint64_t seed_state = options.seed ^ 0x5c3ee7ab1e5eed5ULL;  // not the hops' stream
   for (int k = 1; k < n; ++k)
     from[k] = draw_manoeuvre_guess(ocp, controls, steps, internal::splitmix64(seed_state));
-  screened.assign(n, ScreenedStart{});
+  std::vector<ScreenedStart> screened(n);
   HopWorkers workers(solver, n, options);
   workers.run(
       from,
@@ -391,7 +394,8 @@ int screen_starts(const ClosedCycleOcp& ocp, const ControlParameterization& cont
         (c.converged == screened[best].converged && c.objective < screened[best].objective))
       best = k;
   }
-  return best;
+  if (best < 0) return std::nullopt;
+  return std::move(screened[best].solution);
 }
 
 }  // namespace
@@ -432,13 +436,12 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
     Vector first_start = out.guess;
     std::size_t first_presmoothing = 0;
     if (options.screening_starts > 0) {
-      std::vector<ScreenedStart> screened;
-      const int chosen =
-          screen_starts(*ocp, controls, steps, out.guess, solver, options, elapsed, out, screened);
-      if (chosen >= 0) {
-        first_start = screened[chosen].solution;
-        const bool same_grid = options.screening_steps == 0 || options.screening_steps == steps;
-        if (same_grid) first_presmoothing = 1;
+      const int screen_steps = options.screening_steps > 0 ? options.screening_steps : steps;
+      if (std::optional<Vector> screened = screen_starts(*ocp, controls, steps, screen_steps,
+                                                         out.guess, solver, options, elapsed, out)) {
+        first_start = std::move(*screened);
+        // On the problem's own grid the winner has run the first presmoothing stage already.
+        if (screen_steps == steps) first_presmoothing = 1;
       }
     }
     LocalOutcome best = solve_locally(*ocp, controls, steps, first_start, "", LocalStages::kAll,

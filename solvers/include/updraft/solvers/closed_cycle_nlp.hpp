@@ -75,9 +75,10 @@ struct ClosedCycleNlpOptions {
   // random manoeuvres (draw_manoeuvre_guess, their seeds drawn from `seed`) each run only the
   // first presmoothing stage, on screening_steps RK4 steps ("screen<k>:smooth<W>m" stages, k = 0
   // the start; concurrently on num_threads threads when the backend has a concurrent copy). The
-  // best screened cycle on that smoothed wind (feasible there first, then gain; the lowest k on a
-  // tie) goes on to the rest of the first local solve (all its stages, on the problem's steps,
-  // unless screening_steps is the problem's, when its first presmoothing stage is already done).
+  // best screened point by the backend's own objective (converged before merely usable; the
+  // lowest k on a tie) goes on to the rest of the first local solve (all its stages, on the
+  // problem's steps, unless screening_steps is the problem's, when its first presmoothing stage
+  // is already done).
   // The result does not depend on num_threads. 0 = off, >= 0. Measured on S2
   // (docs/closed_cycle_solvers.md "Session 18").
   int screening_starts = 0;
