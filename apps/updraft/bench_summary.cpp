@@ -27,8 +27,8 @@ constexpr SeedFigure kSeedFigures[] = {
 
 // docs/best_cycles.md: S1 (session 7), the SQP from the hybrid's cycle (hybrid+sqp, every seed;
 // basin hopping from another start reaches 20.4224 m); S2 (session 18), the SQP from a screened
-// start with 30 basin hops of size 0.015 (seed 290 of 130 such runs; not repeated by another
-// start). Exact-model analyses.
+// start with 30 basin hops of size 0.015 (seed 290 of 130 such runs; session 19: reached again
+// from seed 298's start, scripts/screened_multistart_s2.sh). Exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
     {"S1", 20.4227, "docs/best_cycles.md"},
     {"S2", 31.3011, "docs/best_cycles.md"},
