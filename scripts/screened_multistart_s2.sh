@@ -53,6 +53,7 @@ done
 mkdir -p "$out/starts" "$out/polish"
 
 gain() { jq -r 'if .feasible then .altitude_gain_m else "nan" end' "$1/result.json"; }
+within_tol() { awk -v a="$1" -v b="$2" -v t="$same_tol" 'BEGIN { d = a - b; exit !(d <= t && -d <= t) }'; }
 # max |a - b| over the decision vectors of two result.json files
 distance() {
   jq -n --slurpfile a "$1/result.json" --slurpfile b "$2/result.json" \
@@ -115,8 +116,7 @@ while read -r g s; do
   [ "${#chosen[@]}" -ge "$elite" ] && break
   dup=0
   for c in "${chosen[@]}"; do
-    if awk -v a="$g" -v b="$(gain "$out/starts/s$c")" -v t="$same_tol" \
-      'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }'; then dup=1; fi
+    within_tol "$g" "$(gain "$out/starts/s$c")" && dup=1
   done
   [ "$dup" -eq 0 ] && chosen+=("$s")
 done <<<"$ranked"
@@ -162,8 +162,7 @@ done
     polished=-
     [ -n "${polished_seed[$s]:-}" ] && polished=$(printf '%.6f' "$g")
     dist=-
-    if [ "$g" != nan ] && awk -v a="$g" -v b="$best_gain" -v t="$same_tol" \
-      'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }'; then
+    if [ "$g" != nan ] && within_tol "$g" "$best_gain"; then
       reach=$((reach + 1))
       dist=$(distance "$d" "$best_dir")
     fi
@@ -188,5 +187,6 @@ done
   echo "Best decision vector:"
   echo
   jq -c '.solution' "$best_dir/result.json"
-} >"$out/summary.md"
+} >"$out/summary.md.tmp"
+mv "$out/summary.md.tmp" "$out/summary.md"
 echo "$out/summary.md: best $best_gain m" >&2
