@@ -23,6 +23,11 @@ using apptest::RunResult;
 using apptest::ScratchDir;
 namespace fs = std::filesystem;
 
+// DIR/OUT/bench.json of a bench run in `dir`.
+nlohmann::json bench_json(const ScratchDir& dir, const std::string& out) {
+  return nlohmann::json::parse(read_text(dir.path() / out / "bench.json"));
+}
+
 // A bench killed after its first run keeps that run in bench.partial.json (bench.json's layout,
 // with runs_completed and runs_total), and writes none of the final files. The first run (sqp on
 // S1, under a second) finishes long before the second (the default-budget hybrid, seconds).
@@ -145,7 +150,7 @@ TEST(BenchCommand, TimeRatioToIpoptInTheSameRun) {
                                    "--seeds", "1", "--budget", "small", "--out", "b"},
                                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  const auto j = bench_json(dir, "b");
   ASSERT_EQ(j["summary"].size(), 2u);
   const auto& hybrid = j["summary"][0];
   const auto& ipopt = j["summary"][1];
@@ -164,7 +169,7 @@ TEST(BenchCommand, SqpSolvesBothPeriodicCycles) {
       {"bench", "--scenarios", "S1,S2", "--solvers", "sqp", "--seeds", "1", "--out", "b"},
       dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  const auto j = bench_json(dir, "b");
   ASSERT_EQ(j["summary"].size(), 2u);
   for (const auto& [index, floor_m] : std::vector<std::pair<int, double>>{{0, 19.5}, {1, 28.5}}) {
     const auto& s = j["summary"][index];
@@ -224,7 +229,7 @@ TEST(BenchCommand, HopBatchReachesOnlyTheNlpSolvers) {
                    "--hops", "1", "--hop-batch", "2", "--seeds", "1", "--out", "b"},
                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  const auto j = bench_json(dir, "b");
   EXPECT_EQ(j["config"]["hop_batch"], 2);
   ASSERT_EQ(j["runs"].size(), 2u);
   EXPECT_NE(read_text(dir.path() / "b" / "bench.md").find("2 basin-hop candidates per round"),
@@ -241,7 +246,7 @@ TEST(BenchCommand, ScreenReachesTheRunsWithAContinuation) {
                    "--screen", "2", "--screen-steps", "50", "--seeds", "1", "--out", "b"},
                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  const auto j = bench_json(dir, "b");
   EXPECT_EQ(j["config"]["screening_starts"], 2);
   EXPECT_EQ(j["config"]["screening_steps"], 50);
   ASSERT_EQ(j["runs"].size(), 2u);
@@ -261,7 +266,7 @@ TEST(BenchCommand, ScreenedBudgetAppliesToTheCompositionsInTheList) {
                    "screened", "--seeds", "1", "--threads", "2", "--out", "b"},
                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  const auto j = bench_json(dir, "b");
   EXPECT_EQ(j["config"]["budget"], "screened");
   EXPECT_EQ(j["config"]["composition_hops"], 0);
   EXPECT_EQ(j["config"]["composition_presmoothing_m"], nlohmann::json::parse("[10.0, 3.0, 1.0]"));
@@ -286,7 +291,7 @@ TEST(BenchCommand, FastBudgetAppliesToTheCompositionsInTheList) {
                                    "--budget", "fast", "--seeds", "1", "--out", "b"},
                                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_text(dir.path() / "b" / "bench.json"));
+  const auto j = bench_json(dir, "b");
   EXPECT_EQ(j["config"]["budget"], "fast");
   EXPECT_EQ(j["config"]["hops"], 0);  // no --hops: the compositions take the budget's own
   EXPECT_EQ(j["config"]["composition_hops"], 2);
