@@ -226,14 +226,17 @@ std::string bench_csv(const std::vector<BenchRun>& runs) {
 
 namespace {
 
-// The bench.md header's note on the screened start ("" without one).
+// The bench.md header's note on the screened start ("" without one); compositions_only: the
+// screening of --budget screened (kScreenedComposition), without restoration.
 std::string screening_note(int starts, int steps, bool compositions_only) {
   if (starts <= 0) return "";
   return fmt::format(
       "; screened start{}: {} random manoeuvres besides the start, each solved on the first "
-      "smoothing width on {} RK4 steps",
+      "smoothing width on {} RK4 steps{}",
       compositions_only ? " (compositions)" : "", starts,
-      steps > 0 ? std::to_string(steps) : std::string("the scenario's"));
+      steps > 0 ? std::to_string(steps) : std::string("the scenario's"),
+      compositions_only ? " (a manoeuvre that would need the SQP's restoration phase drops out)"
+                        : "");
 }
 
 }  // namespace

@@ -270,6 +270,10 @@ int screening_steps(const SolveSettings& s) {
                                                             : 0);
 }
 
+bool screening_restoration(const SolveSettings& s) {
+  return screened_composition(s) ? kScreenedComposition.screening_restoration : true;
+}
+
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
   if (s.threads < 0) {
@@ -505,6 +509,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.presmoothing_m = presmoothing(s);
   options.screening_starts = screening_starts(s);
   options.screening_steps = screening_steps(s);
+  options.screening_restoration = screening_restoration(s);
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -747,6 +752,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["presmoothing_m"] = presmoothing(settings);
     j["screening_starts"] = screening_starts(settings);
     j["screening_steps"] = screening_steps(settings);
+    j["screening_restoration"] = screening_restoration(settings);
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

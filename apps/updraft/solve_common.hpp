@@ -96,17 +96,19 @@ std::vector<double> presmoothing(const SolveSettings& s);
 
 // --budget screened: the fast budget's short global phase (without its rescue), then a screened
 // start (40 random manoeuvres besides the global phase's cycle, each solved on the 10 m smoothed
-// wind on 50 RK4 steps), the 10 m, 3 m, 1 m continuation from the best, and no basin hops.
-// Measured on S2 (docs/closed_cycle_solvers.md "Session 18"): within 1 % of the best known on 30
-// of 30 seeds (the fast budget: 1 of 10) and on 10 of 10 random guesses, about 2 s. On S1 the
-// fast budget is the faster way to the same cycle (0.48 s against about 2 s).
+// wind on 50 RK4 steps; a manoeuvre that would need the SQP's restoration phase drops out), the
+// 10 m, 3 m, 1 m continuation from the best, and no basin hops. Measured on S2
+// (docs/closed_cycle_solvers.md "Session 18", "Session 20"): within 1 % of the best known on 30
+// of 30 seeds (the fast budget: 1 of 10) and on 10 of 10 random guesses, about 1.7 s. On S1 the
+// fast budget is the faster way to the same cycle (0.46 s against about 2 s).
 struct ScreenedComposition {
   std::vector<double> presmoothing_m;
   int screening_starts;
   int screening_steps;
+  bool screening_restoration;  // ClosedCycleNlpOptions::screening_restoration
   int basin_hops;
 };
-inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, 0};
+inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, false, 0};
 
 // The screened starts a run takes: --screen if given, else kScreenedComposition's for a
 // composition under --budget screened, else none.
@@ -114,6 +116,9 @@ int screening_starts(const SolveSettings& s);
 // The RK4 steps of the screening solves: --screen-steps if given, else kScreenedComposition's for
 // a composition under --budget screened, else 0 (the scenario's).
 int screening_steps(const SolveSettings& s);
+// Whether the screening solves may run the SQP's restoration phase: not for a composition under
+// --budget screened (kScreenedComposition), else yes.
+bool screening_restoration(const SolveSettings& s);
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
 // a result.json), --budget, --threads, --starts, --max-time.

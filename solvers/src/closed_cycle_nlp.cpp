@@ -373,8 +373,10 @@ std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
         const std::string name =
             "screen" + std::to_string(k) + ":" + presmoothing_stage_name(width);
         const double t0 = elapsed();
-        s.set_common_options(
-            internal::cycle_stage_options(record, name, o.callback, t0, o.max_wall_time_s));
+        CommonOptions common =
+            internal::cycle_stage_options(record, name, o.callback, t0, o.max_wall_time_s);
+        common.screening = !o.screening_restoration;
+        s.set_common_options(std::move(common));
         const SolverResult r = solve_stage(ocp, controls, screen_steps, width, from[k], s, o);
         internal::append_cycle_stage(record, name, 0.0, width, r, t0);
         if (!is_usable(r.status) || r.status == SolverStatus::kUserStopped ||

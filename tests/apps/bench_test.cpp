@@ -277,8 +277,10 @@ TEST(BenchCommand, ScreenedBudgetAppliesToTheCompositionsInTheList) {
   EXPECT_EQ(j["runs"][0]["solver"], "hybrid+sqp");
   EXPECT_TRUE(j["runs"][0]["feasible"].get<bool>());
   EXPECT_GE(j["runs"][0]["altitude_gain_m"].get<double>(), 0.99 * 31.3011);
-  EXPECT_NE(read_text(dir.path() / "b" / "bench.md")
-                .find("screened start (compositions): 40 random manoeuvres besides the start"),
+  const std::string md = read_text(dir.path() / "b" / "bench.md");
+  EXPECT_NE(md.find("screened start (compositions): 40 random manoeuvres besides the start"),
+            std::string::npos);
+  EXPECT_NE(md.find("(a manoeuvre that would need the SQP's restoration phase drops out)"),
             std::string::npos);
 }
 

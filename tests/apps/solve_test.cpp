@@ -393,7 +393,8 @@ TEST(SolveCommand, PresmoothStagesRunBeforeTheFirstLocalSolveOnly) {
 
 // --screen N --screen-steps M: the start and N random manoeuvres are each solved on the first
 // --presmooth width on M RK4 steps, then the rest of the first local solve runs from the best;
-// result.json records both settings.
+// result.json records the settings (the screening solves may restore: only --budget screened's
+// drop such starts).
 TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
   ScratchDir dir("solve");
   const RunResult r = run_updraft({"solve", "S2", "--solver", "sqp", "--presmooth", "3,1",
@@ -403,6 +404,7 @@ TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
   const auto j = result_json(dir, "sc");
   EXPECT_EQ(j["screening_starts"], 4);
   EXPECT_EQ(j["screening_steps"], 50);
+  EXPECT_TRUE(j["screening_restoration"].get<bool>());
   const std::vector<std::string> names = stage_names(j);
   ASSERT_GE(names.size(), 8u);
   for (int k = 0; k <= 4; ++k) EXPECT_EQ(names[k], "screen" + std::to_string(k) + ":smooth3m");
@@ -415,7 +417,9 @@ TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
 // --budget screened: the fast global phase, then the best of its cycle and 40 random manoeuvres
 // screened on the 10 m wind on 50 RK4 steps goes on through the 10 m, 3 m, 1 m continuation, with
 // no basin hops; on S2 that reaches the band within 1 % of the best known 31.3011 m
-// (docs/best_cycles.md), which the fast budget reaches on 1 seed of 10 (seed 1: 30.81 m).
+// (docs/best_cycles.md), which the fast budget reaches on 1 seed of 10 (seed 1: 30.81 m). A
+// manoeuvre whose screening solve would need the SQP's restoration phase drops out (with it, 3
+// of seed 1's screens restore).
 TEST(SolveCommand, ScreenedBudgetReachesTheBestKnownS2Band) {
   ScratchDir dir("solve");
   const RunResult r = run_updraft({"solve", "S2", "--solver", "hybrid+sqp", "--budget", "screened",
@@ -428,8 +432,17 @@ TEST(SolveCommand, ScreenedBudgetReachesTheBestKnownS2Band) {
   EXPECT_EQ(j["presmoothing_m"], nlohmann::json::parse("[10.0, 3.0, 1.0]"));
   EXPECT_EQ(j["screening_starts"], 40);
   EXPECT_EQ(j["screening_steps"], 50);
+  EXPECT_FALSE(j["screening_restoration"].get<bool>());
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
   EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * 31.3011);
+  int screen_phases = 0;
+  for (const auto& phase : j["history"]["phases"]) {
+    const std::string name = phase["phase"].get<std::string>();
+    if (name.find(":screen") == std::string::npos) continue;
+    ++screen_phases;
+    EXPECT_EQ(name.find("restoration"), std::string::npos) << name;
+  }
+  EXPECT_GE(screen_phases, 41);
   const std::vector<std::string> names = stage_names(j);
   const auto last_screen = std::find(names.begin(), names.end(), "local:screen40:smooth10m");
   ASSERT_NE(last_screen, names.end());

@@ -415,6 +415,18 @@ TEST(SparseSqp, RestorationPhaseLeavesTheWaechterBieglerTrap) {
   const SolverResult trapped = SparseSqpSolver(o).solve(nlp, guess);
   EXPECT_EQ(trapped.backend_status_name, "LINE_SEARCH_FAILED") << trapped.brief_report();
   EXPECT_GT(trapped.constraint_violation, 1e-3) << trapped.brief_report();
+  // A screening solve (CommonOptions::screening) takes no restoration either: it stops where the
+  // default options restore, at the same point as with max_restoration_iterations = 0.
+  SparseSqpSolver screening_solver;
+  CommonOptions screening;
+  screening.screening = true;
+  screening_solver.set_common_options(screening);
+  const SolverResult screened = screening_solver.solve(nlp, guess);
+  EXPECT_EQ(screened.backend_status_name, "LINE_SEARCH_FAILED") << screened.brief_report();
+  EXPECT_EQ(screened.message.find("restorations"), std::string::npos) << screened.message;
+  EXPECT_EQ(screened.iterations, trapped.iterations) << screened.brief_report();
+  EXPECT_LT((screened.solution - trapped.solution).lpNorm<Eigen::Infinity>(), 1e-12)
+      << screened.brief_report();
 }
 
 // From (-2, 1, 1) the line search fails near x0 = -0.93, and restoration converges to (-1, 0, 0),

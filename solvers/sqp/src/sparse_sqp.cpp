@@ -855,6 +855,7 @@ bool SparseSqpRun::restore(const std::vector<std::pair<double, double>>& filter,
 SolverResult SparseSqpRun::run() {
   SolverResult result;
   const bool warm = context_.options().warm_start && mode_ == nullptr;
+  const bool screening = context_.options().screening;
   mu_ = mode_ != nullptr ? mode_->initial_barrier
                          : (warm ? o_.warm_start_barrier : o_.initial_barrier);
   const int max_iterations =
@@ -1144,7 +1145,7 @@ SolverResult SparseSqpRun::run() {
         }
       }
     }
-    if (!accepted && mode_ == nullptr && !warm && o_.max_restoration_iterations > 0 &&
+    if (!accepted && mode_ == nullptr && !warm && !screening && o_.max_restoration_iterations > 0 &&
         iteration + 1 < max_iterations) {
       // The point joins the filter, so that restoration has to leave it (Ipopt's rule).
       if (!filter_has_point && !in_soft_phase)

@@ -83,6 +83,12 @@ struct ClosedCycleNlpOptions {
   // (docs/closed_cycle_solvers.md "Session 18").
   int screening_starts = 0;
   int screening_steps = 0;    // RK4 steps of the screening solves, >= 0 (0 = the problem's steps)
+  // false: the screening solves carry CommonOptions::screening, so a start that would need the
+  // SQP's restoration phase drops out instead of being restored (other backends: no effect).
+  // Measured (docs/closed_cycle_solvers.md "Session 20"): on S2's screened composition the same
+  // cycles on 30 of 30 seeds with 19 % less screening time; with `--solver sqp --screen 40
+  // --hops 30`, 3 of 22 seeds end elsewhere (among them seed 290's best known cycle).
+  bool screening_restoration = true;
   bool exact_resolve = true;  // stage 2 on the exact model when smoothing_m > 0
   // Single shooting only: airspeed penalty weight (per (m/s)^2 per s), >= 0, and the tightening of
   // the V box inside the penalty (m/s), >= 0; penalty_scale (m per tolerance^2, > 0) for backends

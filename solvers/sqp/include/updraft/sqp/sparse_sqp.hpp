@@ -105,7 +105,8 @@ struct SparseSqpOptions {
   // Feasibility restoration when the line search finds no acceptable step (see the header
   // comment): at most this many iterations of the restoration problem, counted in the solve's
   // iterations; 0 ends the solve with "LINE_SEARCH_FAILED" instead. A warm start (its own small
-  // budget, a polish of the caller's point) takes no restoration. >= 0.
+  // budget, a polish of the caller's point) takes no restoration, nor does a solve with
+  // CommonOptions::screening (it ends "LINE_SEARCH_FAILED" there). >= 0.
   int max_restoration_iterations = 100;
   // Soft restoration (Ipopt's soft_resto_pderror_reduction_factor and max_soft_resto_iters): when
   // the line search finds no acceptable step, the step cut only by the fraction to the boundary
