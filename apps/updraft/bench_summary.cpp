@@ -152,7 +152,8 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                  {"screening_starts", config.screening_starts},
                  {"screening_steps", config.screening_steps},
                  {"composition_screening_starts", config.composition_screening_starts},
-                 {"composition_screening_steps", config.composition_screening_steps}};
+                 {"composition_screening_steps", config.composition_screening_steps},
+                 {"composition_screening_restoration", config.composition_screening_restoration}};
   nlohmann::ordered_json rs = nlohmann::ordered_json::array();
   for (const BenchRun& r : runs) {
     rs.push_back({{"scenario", r.scenario},
@@ -226,17 +227,15 @@ std::string bench_csv(const std::vector<BenchRun>& runs) {
 
 namespace {
 
-// The bench.md header's note on the screened start ("" without one); compositions_only: the
-// screening of --budget screened (kScreenedComposition), without restoration.
-std::string screening_note(int starts, int steps, bool compositions_only) {
+// The bench.md header's note on the screened start ("" without one).
+std::string screening_note(int starts, int steps, bool compositions_only, bool restoration) {
   if (starts <= 0) return "";
   return fmt::format(
       "; screened start{}: {} random manoeuvres besides the start, each solved on the first "
       "smoothing width on {} RK4 steps{}",
       compositions_only ? " (compositions)" : "", starts,
       steps > 0 ? std::to_string(steps) : std::string("the scenario's"),
-      compositions_only ? " (a manoeuvre that would need the SQP's restoration phase drops out)"
-                        : "");
+      restoration ? "" : " (a manoeuvre that would need the SQP's restoration phase drops out)");
 }
 
 }  // namespace
@@ -283,7 +282,9 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
                                                       : config.screening_starts,
               config.composition_screening_starts > 0 ? config.composition_screening_steps
                                                       : config.screening_steps,
-              config.composition_screening_starts > 0));
+              config.composition_screening_starts > 0,
+              config.composition_screening_starts > 0 ? config.composition_screening_restoration
+                                                      : true));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);
     if (b.found) {

@@ -95,6 +95,9 @@ struct BenchConfig {
   // screened; 0 = none).
   int composition_screening_starts = 0;
   int composition_screening_steps = 0;
+  // ... and whether their screening solves may restore
+  // (ClosedCycleNlpOptions::screening_restoration).
+  bool composition_screening_restoration = true;
 };
 
 struct BenchSummary {

@@ -99,6 +99,7 @@ int bench(const BenchFlags& f) {
         base.screening_starts.value_or(kScreenedComposition.screening_starts);
     config.composition_screening_steps =
         base.screening_steps.value_or(kScreenedComposition.screening_steps);
+    config.composition_screening_restoration = kScreenedComposition.screening_restoration;
   }
   // Load every scenario first: a bad name fails before any solve.
   std::vector<Scenario> scenarios;

@@ -326,7 +326,8 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                              "a smoothing continuation, then {} basin hops) or screened "
                              "(compositions only: as fast, but the local solver starts from the "
                              "best of the global cycle and {} random manoeuvres screened on the "
-                             "{} m smoothed wind, and no basin hops)",
+                             "{} m smoothed wind (a manoeuvre whose screening solve would need "
+                             "the SQP's restoration phase drops out), and no basin hops)",
                              kCompositionHops, kScreenedComposition.screening_starts,
                              kScreenedComposition.presmoothing_m.front()));
   cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");

@@ -272,6 +272,7 @@ TEST(BenchCommand, ScreenedBudgetAppliesToTheCompositionsInTheList) {
   EXPECT_EQ(j["config"]["composition_presmoothing_m"], nlohmann::json::parse("[10.0, 3.0, 1.0]"));
   EXPECT_EQ(j["config"]["composition_screening_starts"], 40);
   EXPECT_EQ(j["config"]["composition_screening_steps"], 50);
+  EXPECT_FALSE(j["config"]["composition_screening_restoration"].get<bool>());
   EXPECT_EQ(j["config"]["screening_starts"], 0);
   ASSERT_EQ(j["runs"].size(), 2u);
   EXPECT_EQ(j["runs"][0]["solver"], "hybrid+sqp");
