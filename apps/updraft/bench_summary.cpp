@@ -227,13 +227,18 @@ std::string bench_csv(const std::vector<BenchRun>& runs) {
 
 namespace {
 
-// The bench.md header's note on the screened start ("" without one).
-std::string screening_note(int starts, int steps, bool compositions_only, bool restoration) {
+// The bench.md header's note on the screened start ("" without one): the compositions' (--budget
+// screened) if they take one, else the one of --screen.
+std::string screening_note(const BenchConfig& c) {
+  const bool compositions = c.composition_screening_starts > 0;
+  const int starts = compositions ? c.composition_screening_starts : c.screening_starts;
+  const int steps = compositions ? c.composition_screening_steps : c.screening_steps;
+  const bool restoration = !compositions || c.composition_screening_restoration;
   if (starts <= 0) return "";
   return fmt::format(
       "; screened start{}: {} random manoeuvres besides the start, each solved on the first "
       "smoothing width on {} RK4 steps{}",
-      compositions_only ? " (compositions)" : "", starts,
+      compositions ? " (compositions)" : "", starts,
       steps > 0 ? std::to_string(steps) : std::string("the scenario's"),
       restoration ? "" : " (a manoeuvre that would need the SQP's restoration phase drops out)");
 }
@@ -277,14 +282,7 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
                              "local solve",
                              fmt::join(config.composition_presmoothing_m, ", "))
                : std::string()) +
-          screening_note(
-              config.composition_screening_starts > 0 ? config.composition_screening_starts
-                                                      : config.screening_starts,
-              config.composition_screening_starts > 0 ? config.composition_screening_steps
-                                                      : config.screening_steps,
-              config.composition_screening_starts > 0,
-              config.composition_screening_starts > 0 ? config.composition_screening_restoration
-                                                      : true));
+          screening_note(config));
   for (const BenchScenarioBest& b : summary.best) {
     s += fmt::format("\n## {}\n\n", b.scenario);
     if (b.found) {
