@@ -1,7 +1,8 @@
-// updraft trade-study bank|mass [--scenario FILE] [--out DIR]: the trade studies of the seed's
-// paper 1 on the 6DOF glider, in the layout of Table 1-5 (prescribed bank, pitch and tracked radius
-// against the steady climb rate in the first thermal) and Table 1-6 (mass and wing area against
-// the final potential energy after 2 minutes), the seed's numbers beside ours. Writes
+// updraft trade-study bank|mass|drag [--scenario FILE] [--out DIR]: the trade studies of the
+// seed's paper 1 on the 6DOF glider, in the layout of Table 1-5 (prescribed bank, pitch and
+// tracked radius against the steady climb rate in the first thermal) and Table 1-6 (mass and wing
+// area against the final potential energy after 2 minutes), the seed's numbers beside ours, and
+// the climb rates of the whole mission against the drag polar (CD0, Oswald e). Writes
 // DIR/trade_<kind>.md and DIR/trade_<kind>.csv (default DIR = out/trade_study), all or nothing.
 
 #include <fmt/core.h>
@@ -43,6 +44,43 @@ int trade_study(const TradeOptions& opt) {
         md += fmt::format("| {:g} | {:g} | {:g} | {:.5f} | {:.5f} |\n", r.bank_deg, r.pitch_deg,
                           r.radius_m, r.seed_climb_mps, r.climb_mps);
       }
+      csv_text = csv.text();
+    } else if (opt.kind == "drag") {
+      const std::vector<DragTradeRow> rows = run_drag_trade(base);
+      CsvWriter csv({"drag_0", "oswald_efficiency", "drag_induced", "scenario_polar",
+                     "max_lift_to_drag", "trim_lift_to_drag", "trim_sink_mps",
+                     "climb_rate_thermal1_mps", "climb_rate_thermal2_mps", "time_to_target_s",
+                     "circles_to_target"});
+      md = fmt::format(
+          "# Trade study: drag polar (zero-lift drag and Oswald efficiency)\n\n"
+          "Scenario `{}`: the whole two-thermal mission ({:g} s) with CD = CD0 + k CL^2 + "
+          "CD_f2 flap^2, k = 1 / (pi e AR), AR = {:.3f}; every other coefficient as in the "
+          "scenario. Trim: steady wings-level glide in still air at {:.4g} m/s. Climb rates as in "
+          "`static-soar`'s summary.json. Seed (paper 1): 0.5 and 0.25 m/s, 200 m after about "
+          "3.5 min.\n\n"
+          "| CD0 | e | k | (L/D)max | L/D at trim | sink at trim (m/s) | climb, thermal 1 (m/s) "
+          "| climb, thermal 2 (m/s) | time to {:g} m (s) | circles |\n"
+          "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+          base.source, base.duration_s,
+          base.glider.span_m * base.glider.span_m / base.glider.wing_area_m2,
+          base.initial_state.segment<3>(sixdof::kU).norm(), base.target_altitude_m);
+      for (const DragTradeRow& r : rows) {
+        csv.row({r.drag_0, r.oswald_efficiency, r.drag_induced, r.is_base ? 1.0 : 0.0,
+                 r.max_lift_to_drag, r.trim_lift_to_drag, r.trim_sink_mps,
+                 r.climb_rate_thermal1_mps, r.climb_rate_thermal2_mps, r.time_to_target_s,
+                 r.circles_to_target});
+        const std::string mark = r.is_base ? "**" : "";
+        md += fmt::format(
+            "| {0}{1:.4g}{0} | {0}{2:.3g}{0} | {3:.4f} | {4:.2f} | {5:.2f} | {6:.3f} | {7:.3f} | "
+            "{8:.3f} | {9} | {10:.1f} |\n",
+            mark, r.drag_0, r.oswald_efficiency, r.drag_induced, r.max_lift_to_drag,
+            r.trim_lift_to_drag, r.trim_sink_mps, r.climb_rate_thermal1_mps,
+            r.climb_rate_thermal2_mps,
+            r.time_to_target_s >= 0.0 ? fmt::format("{:.1f}", r.time_to_target_s)
+                                      : std::string("not reached"),
+            r.circles_to_target);
+      }
+      md += "\nBold: the scenario's own polar.\n";
       csv_text = csv.text();
     } else {
       const std::vector<MassTradeRow> rows = run_mass_trade(base);
@@ -90,11 +128,12 @@ int trade_study(const TradeOptions& opt) {
 
 void add_trade_study_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
-      "trade-study", "6DOF trade studies of paper 1: bank (Table 1-5) or mass (Table 1-6)");
+      "trade-study",
+      "6DOF trade studies: bank (Table 1-5), mass (Table 1-6) or drag (the drag polar)");
   auto opt = std::make_shared<TradeOptions>();
-  cmd->add_option("kind", opt->kind, "bank or mass")
+  cmd->add_option("kind", opt->kind, "bank, mass or drag")
       ->required()
-      ->check(CLI::IsMember({"bank", "mass"}));
+      ->check(CLI::IsMember({"bank", "mass", "drag"}));
   cmd->add_option("--scenario", opt->scenario,
                   "Static-soaring scenario file (default: builtin static_soar)");
   cmd->add_option("--out", opt->out, "Output directory (default out/trade_study)");

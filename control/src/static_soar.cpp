@@ -286,4 +286,51 @@ std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base) {
   return rows;
 }
 
+std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base) {
+  const SixDofParameters& g0 = base.glider;
+  const double aspect_ratio = g0.span_m * g0.span_m / g0.wing_area_m2;
+  const double base_e = 1.0 / (std::numbers::pi * aspect_ratio * g0.aero.drag_induced);
+  auto with_base = [](std::vector<double> v, double b) {
+    v.push_back(b);
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end(),
+                        [](double a, double c) { return std::abs(a - c) <= 1e-12 * std::abs(c); }),
+            v.end());
+    return v;
+  };
+  const std::vector<double> drags =
+      with_base({0.015, 0.022, 0.026, 0.030, 0.034, 0.040}, g0.aero.drag_0);
+  std::vector<double> efficiencies = with_base({0.70, 0.80, 0.95}, base_e);
+  std::reverse(efficiencies.begin(), efficiencies.end());
+
+  TrimOptions trim_options;
+  trim_options.airspeed_mps = base.initial_state.segment<3>(sixdof::kU).norm();
+  std::vector<DragTradeRow> rows;
+  for (double e : efficiencies) {
+    for (double cd0 : drags) {
+      DragTradeRow row;
+      row.drag_0 = cd0;
+      row.oswald_efficiency = e;
+      row.is_base =
+          std::abs(cd0 - g0.aero.drag_0) <= 1e-12 * cd0 && std::abs(e - base_e) <= 1e-12 * base_e;
+      row.drag_induced =
+          row.is_base ? g0.aero.drag_induced : 1.0 / (std::numbers::pi * aspect_ratio * e);
+      row.max_lift_to_drag = 0.5 / std::sqrt(cd0 * row.drag_induced);
+      StaticSoarScenario sc = base;
+      sc.glider.aero.drag_0 = cd0;
+      sc.glider.aero.drag_induced = row.drag_induced;
+      const TrimResult trim = trim_sixdof(sc.glider, trim_options);
+      row.trim_lift_to_drag = trim.lift_to_drag;
+      row.trim_sink_mps = trim.sink_rate_mps;
+      const StaticSoarResult r = run_static_soar(sc);
+      row.climb_rate_thermal1_mps = r.climb_rate_thermal1_mps;
+      row.climb_rate_thermal2_mps = r.climb_rate_thermal2_mps;
+      row.time_to_target_s = r.time_to_target_s;
+      row.circles_to_target = r.circles_to_target;
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+
 }  // namespace updraft::control

@@ -180,6 +180,13 @@ StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
     g.deflection_max_rad = t->positive("deflection_max_deg", g.deflection_max_rad / kDeg) * kDeg;
     t->finish();
   }
+  if (auto t = top.table("aerodynamics")) {
+    for (const SixDofCoefficient& c : sixdof_aero_coefficients()) {
+      g.aero.*c.member = t->number(c.name, g.aero.*c.member);
+    }
+    t->finish();
+  }
+  checked(top, "aerodynamics", [&] { g.aero.validate(); });
   checked(top, "glider", [&] { g.validate(); });
 
   if (auto t = top.table("wind")) {

@@ -34,25 +34,41 @@ void require_negative(const char* field, double v) {
 
 }  // namespace
 
+const std::array<SixDofCoefficient, 24>& sixdof_aero_coefficients() {
+  using A = SixDofAerodynamics;
+  static const std::array<SixDofCoefficient, 24> all = {{
+      {"lift_0", &A::lift_0},
+      {"lift_alpha", &A::lift_alpha},
+      {"lift_q", &A::lift_q},
+      {"lift_flap", &A::lift_flap},
+      {"lift_elevator", &A::lift_elevator},
+      {"drag_0", &A::drag_0},
+      {"drag_induced", &A::drag_induced},
+      {"drag_flap2", &A::drag_flap2},
+      {"side_beta", &A::side_beta},
+      {"side_p", &A::side_p},
+      {"side_r", &A::side_r},
+      {"roll_beta", &A::roll_beta},
+      {"roll_p", &A::roll_p},
+      {"roll_r", &A::roll_r},
+      {"roll_aileron", &A::roll_aileron},
+      {"pitch_0", &A::pitch_0},
+      {"pitch_alpha", &A::pitch_alpha},
+      {"pitch_q", &A::pitch_q},
+      {"pitch_flap", &A::pitch_flap},
+      {"pitch_elevator", &A::pitch_elevator},
+      {"yaw_beta", &A::yaw_beta},
+      {"yaw_p", &A::yaw_p},
+      {"yaw_r", &A::yaw_r},
+      {"yaw_aileron", &A::yaw_aileron},
+  }};
+  return all;
+}
+
 void SixDofAerodynamics::validate() const {
-  const std::pair<const char*, double> all[] = {{"aero.lift_0", lift_0},
-                                                {"aero.lift_alpha", lift_alpha},
-                                                {"aero.lift_q", lift_q},
-                                                {"aero.lift_flap", lift_flap},
-                                                {"aero.lift_elevator", lift_elevator},
-                                                {"aero.drag_flap2", drag_flap2},
-                                                {"aero.side_beta", side_beta},
-                                                {"aero.side_p", side_p},
-                                                {"aero.side_r", side_r},
-                                                {"aero.roll_beta", roll_beta},
-                                                {"aero.roll_r", roll_r},
-                                                {"aero.roll_aileron", roll_aileron},
-                                                {"aero.pitch_0", pitch_0},
-                                                {"aero.pitch_flap", pitch_flap},
-                                                {"aero.pitch_elevator", pitch_elevator},
-                                                {"aero.yaw_p", yaw_p},
-                                                {"aero.yaw_aileron", yaw_aileron}};
-  for (const auto& [name, v] : all) require_finite(name, v);
+  for (const SixDofCoefficient& c : sixdof_aero_coefficients()) {
+    require_finite(("aero." + std::string(c.name)).c_str(), this->*c.member);
+  }
   require_positive("aero.drag_0", drag_0);
   require_positive("aero.drag_induced", drag_induced);
   require_negative("aero.pitch_alpha", pitch_alpha);

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "apps/app_run.hpp"
@@ -501,6 +502,56 @@ TEST(StaticSoar, ScenarioErrorsNameTheKeyAndValue) {
   EXPECT_THROW(load_static_soar_scenario("/nonexistent/x.toml"), ScenarioError);
 }
 
+TEST(StaticSoar, AerodynamicsTableListsEveryCoefficientWithItsDefault) {
+  // The builtin file spells out all 24 coefficients with the struct's defaults, so the mission
+  // runs on the derived set of docs/sixdof_aero.md whether it is read from the file or not.
+  const SixDofAerodynamics defaults;
+  const StaticSoarScenario s = load_static_soar_scenario("");
+  std::set<std::string> names;
+  for (const SixDofCoefficient& c : sixdof_aero_coefficients()) {
+    EXPECT_TRUE(names.insert(c.name).second) << c.name;
+    EXPECT_EQ(s.glider.aero.*c.member, defaults.*c.member) << c.name;
+    EXPECT_NE(builtin_static_soar_text().find("\n" + std::string(c.name) + " = "),
+              std::string::npos)
+        << c.name;
+  }
+  // Each name reaches its own field: write i to the i-th field and read every field back.
+  SixDofAerodynamics a;
+  const auto& all = sixdof_aero_coefficients();
+  for (std::size_t i = 0; i < all.size(); ++i) a.*all[i].member = static_cast<double>(i);
+  for (std::size_t i = 0; i < all.size(); ++i)
+    EXPECT_EQ(a.*all[i].member, static_cast<double>(i)) << all[i].name;
+  EXPECT_EQ(a.drag_0, 5.0);
+  EXPECT_EQ(a.yaw_aileron, 23.0);
+}
+
+TEST(StaticSoar, AerodynamicsTableOverridesAndChecksTheCoefficients) {
+  const std::string thermals = "[[thermals]]\nx_m = 0.0\n[[thermals]]\nx_m = 350.0\n";
+  const StaticSoarScenario s = parse_static_soar_scenario(
+      thermals + "[aerodynamics]\ndrag_0 = 0.026\nyaw_r = -0.2\n", "drag.toml");
+  EXPECT_EQ(s.glider.aero.drag_0, 0.026);
+  EXPECT_EQ(s.glider.aero.yaw_r, -0.2);
+  EXPECT_EQ(s.glider.aero.lift_alpha, SixDofAerodynamics{}.lift_alpha);
+  auto message = [&](const std::string& table) {
+    try {
+      parse_static_soar_scenario(thermals + "[aerodynamics]\n" + table, "bad.toml");
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::string m = message("drag_0 = nan\n");
+  EXPECT_NE(m.find("bad.toml: aerodynamics.drag_0: must be finite, got nan"), std::string::npos)
+      << m;
+  m = message("pitch_alpha = 0.1\n");
+  EXPECT_NE(m.find("bad.toml: aerodynamics: "), std::string::npos) << m;
+  EXPECT_NE(m.find("aero.pitch_alpha must be < 0 (stability), got 0.1"), std::string::npos) << m;
+  m = message("cd0 = 0.02\n");
+  EXPECT_NE(m.find("bad.toml: aerodynamics.cd0: unknown key"), std::string::npos) << m;
+  m = message("drag_induced = -0.1\n");
+  EXPECT_NE(m.find("aero.drag_induced must be > 0"), std::string::npos) << m;
+}
+
 TEST(StaticSoar, TwoThermalMissionGainsAltitudeInEachThermal) {
   // The builtin mission (900 s simulated, well under a second of run time).
   const StaticSoarScenario s = load_static_soar_scenario("");
@@ -623,6 +674,68 @@ TEST(StaticSoarCli, MassTradeStudyAltitudeAndEnergyGainFallWithMass) {
   EXPECT_GT(gain(0), gain(6));
 }
 
+TEST(StaticSoarCli, DragTradeStudyClimbFollowsThePolar) {
+  apptest::ScratchDir dir("trade_drag");
+  const apptest::RunResult r =
+      apptest::run_updraft({"trade-study", "drag", "--out", "t"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir.path() / "t/trade_drag.md"));
+  const apptest::CsvTable t = apptest::read_csv_table(dir.path() / "t/trade_drag.csv");
+  // 7 CD0 values (6 + the scenario's 0.0179) by 4 efficiencies (3 + the scenario's 0.90).
+  ASSERT_EQ(t.rows.size(), 28u);
+  auto value = [&](std::size_t row, const char* column) {
+    const int c = t.column(column);
+    EXPECT_GE(c, 0) << column;
+    return std::stod(t.rows[row][c]);
+  };
+  const double aspect_ratio = 0.9144 * 0.9144 / 0.4044;
+  int base_rows = 0;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const double cd0 = value(i, "drag_0"), k = value(i, "drag_induced");
+    if (value(i, "scenario_polar") == 1.0) {
+      ++base_rows;
+      EXPECT_EQ(cd0, 0.0179);
+      EXPECT_EQ(k, 0.1711);
+    } else {
+      EXPECT_NEAR(k, 1.0 / (std::numbers::pi * value(i, "oswald_efficiency") * aspect_ratio),
+                  1e-12);
+    }
+    EXPECT_NEAR(value(i, "max_lift_to_drag"), 0.5 / std::sqrt(cd0 * k), 1e-9);
+    // Same thermals, same guidance: the same climb in both (within 0.01 m/s).
+    EXPECT_NEAR(value(i, "climb_rate_thermal1_mps"), value(i, "climb_rate_thermal2_mps"), 0.01)
+        << "row " << i;
+    EXPECT_GT(value(i, "time_to_target_s"), 0.0) << "row " << i;
+    if (i % 7 == 0) continue;
+    // Within one efficiency, rows rise in CD0: less L/D, more sink, slower climb, later at 200 m.
+    EXPECT_GT(cd0, value(i - 1, "drag_0"));
+    EXPECT_LT(value(i, "trim_lift_to_drag"), value(i - 1, "trim_lift_to_drag")) << "row " << i;
+    EXPECT_GT(value(i, "trim_sink_mps"), value(i - 1, "trim_sink_mps")) << "row " << i;
+    EXPECT_LT(value(i, "climb_rate_thermal1_mps"), value(i - 1, "climb_rate_thermal1_mps"))
+        << "row " << i;
+    EXPECT_GT(value(i, "time_to_target_s"), value(i - 1, "time_to_target_s")) << "row " << i;
+  }
+  EXPECT_EQ(base_rows, 1);
+  // Falling efficiency at the same CD0 (blocks of 7 rows): slower climb.
+  for (std::size_t i = 7; i < t.rows.size(); ++i) {
+    EXPECT_EQ(value(i, "drag_0"), value(i - 7, "drag_0"));
+    EXPECT_LT(value(i, "oswald_efficiency"), value(i - 7, "oswald_efficiency"));
+    EXPECT_LT(value(i, "climb_rate_thermal1_mps"), value(i - 7, "climb_rate_thermal1_mps"))
+        << "row " << i;
+  }
+  // The scenario's row is the mission itself: static-soar's summary, bit for bit.
+  const apptest::RunResult m =
+      apptest::run_updraft({"static-soar", "--out", "run", "--no-figures"}, dir.path());
+  ASSERT_EQ(m.code, 0) << m.err;
+  std::ifstream in(dir.path() / "run/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    if (value(i, "scenario_polar") != 1.0) continue;
+    EXPECT_EQ(value(i, "climb_rate_thermal1_mps"), j["climb_rate_thermal1_mps"].get<double>());
+    EXPECT_EQ(value(i, "climb_rate_thermal2_mps"), j["climb_rate_thermal2_mps"].get<double>());
+    EXPECT_EQ(value(i, "time_to_target_s"), j["time_to_target_s"].get<double>());
+  }
+}
+
 TEST(StaticSoarCli, BadInputExitsTwoAndWritesNothing) {
   apptest::ScratchDir dir("static_soar_bad");
   auto expect_usage = [&](const std::vector<std::string>& args, const std::string& fragment) {
@@ -641,6 +754,13 @@ TEST(StaticSoarCli, BadInputExitsTwoAndWritesNothing) {
   }
   expect_usage({"static-soar", "nan.toml", "--out", "out"}, "start.h_m: must be finite, got nan");
   expect_usage({"trade-study", "speed", "--out", "out"}, "speed");
+  {
+    std::ofstream f(dir.path() / "unstable.toml");
+    f << "[[thermals]]\nx_m = 0.0\n[[thermals]]\nx_m = 350.0\n[aerodynamics]\n"
+         "yaw_beta = -0.1\n";
+  }
+  expect_usage({"trade-study", "drag", "--scenario", "unstable.toml", "--out", "out"},
+               "unstable.toml: aerodynamics: sixdof: aero.yaw_beta must be > 0");
   expect_usage({"trade-study", "bank", "--scenario", "missing.toml", "--out", "out"},
                "missing.toml");
 }

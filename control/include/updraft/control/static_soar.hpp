@@ -137,6 +137,28 @@ struct MassTradeRow {
   double final_altitude_m = 0.0;
   double final_specific_energy_m = 0.0;  // h + V^2 / (2 g) after 120 s (m)
 };
+// Drag trade study (not in the seed): the whole two-thermal mission with the zero-lift drag CD0
+// and the Oswald efficiency e (drag_induced = 1 / (pi e AR), AR = b^2 / S) varied about the
+// scenario's polar, every other coefficient kept (lift_0 and pitch_0 too, so the trim moves
+// slightly with the drag). Shows how the climb rates follow the drag polar (docs/static_soar.md).
+struct DragTradeRow {
+  double drag_0 = 0.0;             // CD0
+  double oswald_efficiency = 0.0;  // e
+  double drag_induced = 0.0;       // k = 1 / (pi e AR)
+  bool is_base = false;            // the scenario's own (CD0, e)
+  double max_lift_to_drag = 0.0;   // of the polar, 1 / (2 sqrt(CD0 k))
+  // Steady wings-level glide in still air at the start's airspeed |(u, v, w)|.
+  double trim_lift_to_drag = 0.0;
+  double trim_sink_mps = 0.0;
+  double climb_rate_thermal1_mps = 0.0;  // as StaticSoarResult
+  double climb_rate_thermal2_mps = 0.0;
+  double time_to_target_s = -1.0;
+  double circles_to_target = 0.0;
+};
+// The grid: CD0 in {0.015, 0.022, 0.026, 0.030, 0.034, 0.040} and e in {0.95, 0.80, 0.70}, each
+// with the scenario's own value added; rows ordered by e (falling), then CD0 (rising).
+std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base);
+
 const std::vector<BankTradeRow>& seed_bank_trade();  // Table 1-5 (26 rows)
 const std::vector<MassTradeRow>& seed_mass_trade();  // Table 1-6 (7 rows)
 std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base);

@@ -40,6 +40,7 @@
 // ...), evaluated at the mass centre (x, y, h) and time t.
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -109,6 +110,16 @@ struct SixDofAerodynamics {
   // drag_induced > 0).
   void validate() const;
 };
+
+// One coefficient of SixDofAerodynamics by name: the field name without the type ("drag_0"), as
+// the static-soaring scenario file's [aerodynamics] keys and validate()'s messages ("aero.drag_0")
+// spell it.
+struct SixDofCoefficient {
+  const char* name;
+  double SixDofAerodynamics::*member;
+};
+// All 24 coefficients in declaration order.
+const std::array<SixDofCoefficient, 24>& sixdof_aero_coefficients();
 
 // Airframe of Table 1-2 (mass, inertia, span) with the wing area of Table 1-6.
 struct SixDofParameters {
