@@ -53,16 +53,20 @@ int trade_study(const TradeOptions& opt) {
                      "circles_to_target"});
       md = fmt::format(
           "# Trade study: drag polar (zero-lift drag and Oswald efficiency)\n\n"
-          "Scenario `{}`: the whole two-thermal mission ({:g} s) with CD = CD0 + k CL^2 + "
-          "CD_f2 flap^2, k = 1 / (pi e AR), AR = {:.3f}; every other coefficient as in the "
-          "scenario. Trim: steady wings-level glide in still air at {:.4g} m/s. Climb rates as in "
-          "`static-soar`'s summary.json. Seed (paper 1): 0.5 and 0.25 m/s, 200 m after about "
-          "3.5 min.\n\n"
+          "Scenario `{}`: the whole two-thermal mission ({:g} s) with the polar CD = CD0 + k "
+          "CL^2 + CD_f2 flap^2, k = 1 / (pi e AR), AR = {:.3f}{}; every other coefficient as in "
+          "the scenario. Trim: steady wings-level glide in still air at {:.4g} m/s. Climb rates "
+          "as in `static-soar`'s summary.json. Seed (paper 1): 0.5 and 0.25 m/s, 200 m after "
+          "about 3.5 min.\n\n"
           "| CD0 | e | k | (L/D)max | L/D at trim | sink at trim (m/s) | climb, thermal 1 (m/s) "
           "| climb, thermal 2 (m/s) | time to {:g} m (s) | circles |\n"
           "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
           base.source, base.duration_s,
           base.glider.span_m * base.glider.span_m / base.glider.wing_area_m2,
+          base.glider.aero.force_model == SixDofForceModel::kBodyAxisLinear
+              ? " (force model body_axis_linear: eqs 6-7's body-axis coefficients are "
+                "linearized from each polar about its trim)"
+              : " (force model drag_polar)",
           base.initial_state.segment<3>(sixdof::kU).norm(), base.target_altitude_m);
       for (const DragTradeRow& r : rows) {
         csv.row({r.drag_0, r.oswald_efficiency, r.drag_induced, r.is_base ? 1.0 : 0.0,

@@ -317,8 +317,12 @@ std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base) {
           row.is_base ? g0.aero.drag_induced : 1.0 / (std::numbers::pi * aspect_ratio * e);
       row.max_lift_to_drag = 0.5 / std::sqrt(cd0 * row.drag_induced);
       StaticSoarScenario sc = base;
+      sc.glider.aero.force_model = SixDofForceModel::kDragPolar;
       sc.glider.aero.drag_0 = cd0;
       sc.glider.aero.drag_induced = row.drag_induced;
+      if (base.glider.aero.force_model == SixDofForceModel::kBodyAxisLinear) {
+        sc.glider = with_body_axis_forces(sc.glider, trim_options);  // re-linearized per polar
+      }
       const TrimResult trim = trim_sixdof(sc.glider, trim_options);
       row.trim_lift_to_drag = trim.lift_to_drag;
       row.trim_sink_mps = trim.sink_rate_mps;

@@ -180,9 +180,18 @@ StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
     g.deflection_max_rad = t->positive("deflection_max_deg", g.deflection_max_rad / kDeg) * kDeg;
     t->finish();
   }
+  bool body_axis_forces = true;  // the builtin file's force_model
   if (auto t = top.table("aerodynamics")) {
     for (const SixDofCoefficient& c : sixdof_aero_coefficients()) {
       g.aero.*c.member = t->number(c.name, g.aero.*c.member);
+    }
+    if (auto fm = t->string("force_model")) {
+      const std::string polar = sixdof_force_model_name(SixDofForceModel::kDragPolar);
+      const std::string body = sixdof_force_model_name(SixDofForceModel::kBodyAxisLinear);
+      if (*fm != polar && *fm != body) {
+        t->fail("force_model", "must be \"" + polar + "\" or \"" + body + "\"", "\"" + *fm + "\"");
+      }
+      body_axis_forces = *fm == body;
     }
     t->finish();
   }
@@ -241,6 +250,18 @@ StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
     x(sd::kQ) = t->number("q_deg_s", 0.0) * kDeg;
     x(sd::kR) = t->number("r_deg_s", 0.0) * kDeg;
     t->finish();
+  }
+
+  if (body_axis_forces) {
+    // Eqs 6-7's body-axis coefficients from the polar, about the steady glide at the start's
+    // airspeed.
+    TrimOptions at;
+    at.airspeed_mps = x.segment<3>(sd::kU).norm();
+    try {
+      g = with_body_axis_forces(g, at);
+    } catch (const std::exception& e) {
+      top.fail("aerodynamics.force_model", std::string("body_axis_linear: ") + e.what(), "");
+    }
   }
 
   GuidanceOptions& gd = s.guidance;

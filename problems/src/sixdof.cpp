@@ -76,6 +76,20 @@ void SixDofAerodynamics::validate() const {
   require_negative("aero.roll_p", roll_p);
   require_negative("aero.yaw_r", yaw_r);
   require_positive("aero.yaw_beta", yaw_beta);
+  if (force_model == SixDofForceModel::kBodyAxisLinear) {
+    const SixDofBodyAxisForces& b = body_axis;
+    const std::pair<const char*, double> all[] = {{"aero.body_axis.x_0", b.x_0},
+                                                  {"aero.body_axis.x_alpha", b.x_alpha},
+                                                  {"aero.body_axis.x_q", b.x_q},
+                                                  {"aero.body_axis.x_flap", b.x_flap},
+                                                  {"aero.body_axis.x_elevator", b.x_elevator},
+                                                  {"aero.body_axis.z_0", b.z_0},
+                                                  {"aero.body_axis.z_q", b.z_q},
+                                                  {"aero.body_axis.z_flap", b.z_flap},
+                                                  {"aero.body_axis.z_elevator", b.z_elevator}};
+    for (const auto& [name, v] : all) require_finite(name, v);
+    require_negative("aero.body_axis.z_alpha", b.z_alpha);
+  }
 }
 
 void SixDofParameters::validate() const {
@@ -193,9 +207,10 @@ TrimResult trim_sixdof(const SixDofParameters& glider, const TrimOptions& option
       out.state(sixdof::kW) = options.airspeed_mps * std::sin(z(0));
       out.control << 0.0, options.flap_rad, z(2);
       out.sink_rate_mps = -options.airspeed_mps * std::sin(z(1));
-      const SixDofAerodynamics& c = glider.aero;
-      out.lift_coefficient =
-          c.lift_0 + c.lift_alpha * z(0) + c.lift_flap * options.flap_rad + c.lift_elevator * z(2);
+      double cx = 0.0, cz = 0.0;
+      sixdof_detail::force_coefficients<double>(glider.aero, z(0), 0.0, options.flap_rad, z(2), cx,
+                                                cz);
+      out.lift_coefficient = cx * std::sin(z(0)) - cz * std::cos(z(0));
       out.lift_to_drag = 1.0 / std::tan(-z(1));
       return out;
     }
@@ -204,6 +219,44 @@ TrimResult trim_sixdof(const SixDofParameters& glider, const TrimOptions& option
   throw std::runtime_error("sixdof trim: Newton did not converge at airspeed " +
                            wind_detail::format_value(options.airspeed_mps) + " m/s (residual " +
                            wind_detail::format_value(out.residual) + ")");
+}
+
+const char* sixdof_force_model_name(SixDofForceModel model) {
+  return model == SixDofForceModel::kBodyAxisLinear ? "body_axis_linear" : "drag_polar";
+}
+
+SixDofBodyAxisForces linearize_body_axis_forces(const SixDofAerodynamics& polar, double alpha_rad,
+                                                double flap_rad, double elevator_rad) {
+  using J = Jet<4>;
+  const J alpha = make_variable<4>(alpha_rad, 0), qh = make_variable<4>(0.0, 1),
+          flap = make_variable<4>(flap_rad, 2), elevator = make_variable<4>(elevator_rad, 3);
+  J cx, cz;
+  sixdof_detail::polar_force_coefficients<J>(polar, alpha, qh, flap, elevator, cx, cz);
+  SixDofBodyAxisForces b;
+  b.x_alpha = cx.derivatives()(0);
+  b.x_q = cx.derivatives()(1);
+  b.x_flap = cx.derivatives()(2);
+  b.x_elevator = cx.derivatives()(3);
+  b.x_0 = cx.value() - b.x_alpha * alpha_rad - b.x_flap * flap_rad - b.x_elevator * elevator_rad;
+  b.z_alpha = cz.derivatives()(0);
+  b.z_q = cz.derivatives()(1);
+  b.z_flap = cz.derivatives()(2);
+  b.z_elevator = cz.derivatives()(3);
+  b.z_0 = cz.value() - b.z_alpha * alpha_rad - b.z_flap * flap_rad - b.z_elevator * elevator_rad;
+  return b;
+}
+
+SixDofParameters with_body_axis_forces(const SixDofParameters& glider, const TrimOptions& at) {
+  if (glider.aero.force_model != SixDofForceModel::kDragPolar) {
+    throw std::invalid_argument(
+        "sixdof: with_body_axis_forces needs a glider with the drag-polar force model");
+  }
+  const TrimResult trim = trim_sixdof(glider, at);
+  SixDofParameters out = glider;
+  out.aero.body_axis = linearize_body_axis_forces(
+      glider.aero, trim.alpha_rad, trim.control(sixdof::kFlap), trim.control(sixdof::kElevator));
+  out.aero.force_model = SixDofForceModel::kBodyAxisLinear;
+  return out;
 }
 
 }  // namespace updraft

@@ -73,68 +73,123 @@ SixDofState generic_state() {
 // ------------------------------------------------------------------------------------------------
 // Model
 
-TEST(SixDof, AutodiffJacobianMatchesCentralDifferences) {
-  const SixDofParameters g;
-  const WindField wind = test_wind();
-  const SixDofState x = generic_state();
-  const auto ocp = make_sixdof_ocp(g, wind, x, 10.0);
-  SixDofControl d(0.03, -0.02, 0.05);
-  const Vector p(0);
-  const double t = 3.0;
-  Eigen::Matrix<double, 12, 1> f;
-  Eigen::Matrix<double, 12, 16> jac;
-  ocp->dynamics_jacobian(t, x, d, p, f, jac);
+// The derived airframe with each force model (the drag polar, and eqs 6-7's body-axis
+// coefficients linearized about its trim).
+std::vector<SixDofParameters> both_force_models() {
+  return {SixDofParameters{}, with_body_axis_forces(SixDofParameters{})};
+}
 
-  // z = [t, x, u]: central differences, step 1e-6 relative.
-  Eigen::Matrix<double, 16, 1> z;
-  z << t, x, d;
-  auto eval = [&](const Eigen::Matrix<double, 16, 1>& zz) {
-    Eigen::Matrix<double, 12, 1> out;
-    ocp->dynamics(zz(0), zz.segment<12>(1), zz.segment<3>(13), p, out);
-    return out;
-  };
-  EXPECT_LT((eval(z) - f).cwiseAbs().maxCoeff(), 1e-13);
-  for (int j = 0; j < 16; ++j) {
-    const double h = 1e-6 * std::max(1.0, std::abs(z(j)));
-    Eigen::Matrix<double, 16, 1> zp = z, zm = z;
-    zp(j) += h;
-    zm(j) -= h;
-    const Eigen::Matrix<double, 12, 1> fd = (eval(zp) - eval(zm)) / (2.0 * h);
-    for (int i = 0; i < 12; ++i) {
-      EXPECT_NEAR(jac(i, j), fd(i), 1e-6 * std::max(1.0, std::abs(fd(i))))
-          << "d f_" << i << " / d z_" << j;
+TEST(SixDof, AutodiffJacobianMatchesCentralDifferences) {
+  for (const SixDofParameters& g : both_force_models()) {
+    SCOPED_TRACE(g.aero.force_model == SixDofForceModel::kDragPolar ? "polar" : "body axis");
+    const WindField wind = test_wind();
+    const SixDofState x = generic_state();
+    const auto ocp = make_sixdof_ocp(g, wind, x, 10.0);
+    SixDofControl d(0.03, -0.02, 0.05);
+    const Vector p(0);
+    const double t = 3.0;
+    Eigen::Matrix<double, 12, 1> f;
+    Eigen::Matrix<double, 12, 16> jac;
+    ocp->dynamics_jacobian(t, x, d, p, f, jac);
+
+    // z = [t, x, u]: central differences, step 1e-6 relative.
+    Eigen::Matrix<double, 16, 1> z;
+    z << t, x, d;
+    auto eval = [&](const Eigen::Matrix<double, 16, 1>& zz) {
+      Eigen::Matrix<double, 12, 1> out;
+      ocp->dynamics(zz(0), zz.segment<12>(1), zz.segment<3>(13), p, out);
+      return out;
+    };
+    EXPECT_LT((eval(z) - f).cwiseAbs().maxCoeff(), 1e-13);
+    for (int j = 0; j < 16; ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(z(j)));
+      Eigen::Matrix<double, 16, 1> zp = z, zm = z;
+      zp(j) += h;
+      zm(j) -= h;
+      const Eigen::Matrix<double, 12, 1> fd = (eval(zp) - eval(zm)) / (2.0 * h);
+      for (int i = 0; i < 12; ++i) {
+        EXPECT_NEAR(jac(i, j), fd(i), 1e-6 * std::max(1.0, std::abs(fd(i))))
+            << "d f_" << i << " / d z_" << j;
+      }
     }
   }
 }
 
 TEST(SixDof, AutodiffHessianMatchesDifferencesOfTheJacobian) {
-  const SixDofParameters g;
-  const SixDofState x = generic_state();
-  const auto ocp = make_sixdof_ocp(g, test_wind(), x, 10.0);
-  const SixDofControl d(0.03, -0.02, 0.05);
-  const Vector p(0);
-  Eigen::Matrix<double, 12, 1> mu;
-  mu << 0.3, -0.2, 0.5, 1.0, -1.0, 0.7, 0.2, -0.4, 0.9, 1.1, -0.6, 0.8;
-  Eigen::Matrix<double, 16, 16> hess;
-  ocp->dynamics_hessian(1.0, x, d, p, mu, hess);
-  Eigen::Matrix<double, 16, 1> z;
-  z << 1.0, x, d;
-  auto grad = [&](const Eigen::Matrix<double, 16, 1>& zz) {
-    Eigen::Matrix<double, 12, 1> f;
-    Eigen::Matrix<double, 12, 16> j;
-    ocp->dynamics_jacobian(zz(0), zz.segment<12>(1), zz.segment<3>(13), p, f, j);
-    return Eigen::Matrix<double, 16, 1>(j.transpose() * mu);
-  };
-  for (int k = 0; k < 16; ++k) {
-    const double h = 1e-6 * std::max(1.0, std::abs(z(k)));
-    Eigen::Matrix<double, 16, 1> zp = z, zm = z;
-    zp(k) += h;
-    zm(k) -= h;
-    const Eigen::Matrix<double, 16, 1> fd = (grad(zp) - grad(zm)) / (2.0 * h);
-    for (int i = 0; i < 16; ++i) {
-      EXPECT_NEAR(hess(i, k), fd(i), 2e-5 * std::max(1.0, std::abs(fd(i)))) << i << "," << k;
+  for (const SixDofParameters& g : both_force_models()) {
+    SCOPED_TRACE(g.aero.force_model == SixDofForceModel::kDragPolar ? "polar" : "body axis");
+    const SixDofState x = generic_state();
+    const auto ocp = make_sixdof_ocp(g, test_wind(), x, 10.0);
+    const SixDofControl d(0.03, -0.02, 0.05);
+    const Vector p(0);
+    Eigen::Matrix<double, 12, 1> mu;
+    mu << 0.3, -0.2, 0.5, 1.0, -1.0, 0.7, 0.2, -0.4, 0.9, 1.1, -0.6, 0.8;
+    Eigen::Matrix<double, 16, 16> hess;
+    ocp->dynamics_hessian(1.0, x, d, p, mu, hess);
+    Eigen::Matrix<double, 16, 1> z;
+    z << 1.0, x, d;
+    auto grad = [&](const Eigen::Matrix<double, 16, 1>& zz) {
+      Eigen::Matrix<double, 12, 1> f;
+      Eigen::Matrix<double, 12, 16> j;
+      ocp->dynamics_jacobian(zz(0), zz.segment<12>(1), zz.segment<3>(13), p, f, j);
+      return Eigen::Matrix<double, 16, 1>(j.transpose() * mu);
+    };
+    for (int k = 0; k < 16; ++k) {
+      const double h = 1e-6 * std::max(1.0, std::abs(z(k)));
+      Eigen::Matrix<double, 16, 1> zp = z, zm = z;
+      zp(k) += h;
+      zm(k) -= h;
+      const Eigen::Matrix<double, 16, 1> fd = (grad(zp) - grad(zm)) / (2.0 * h);
+      for (int i = 0; i < 16; ++i) {
+        EXPECT_NEAR(hess(i, k), fd(i), 2e-5 * std::max(1.0, std::abs(fd(i)))) << i << "," << k;
+      }
     }
   }
+}
+
+TEST(SixDof, BodyAxisForcesAgreeWithThePolarToFirstOrderAtTrim) {
+  // Eqs 6-7's linear body-axis coefficients from the polar about the trim: the same trim, the
+  // same state derivative and Jacobian there; away from it, more drag due to lift (no leading-
+  // edge suction: CD grows with CL^2 / CL_a instead of k CL^2).
+  const SixDofParameters polar;
+  const SixDofParameters body = with_body_axis_forces(polar);
+  EXPECT_EQ(body.aero.force_model, SixDofForceModel::kBodyAxisLinear);
+  EXPECT_THROW(with_body_axis_forces(body), std::invalid_argument);
+  const TrimResult tp = trim_sixdof(polar), tb = trim_sixdof(body);
+  EXPECT_NEAR(tb.alpha_rad, tp.alpha_rad, 1e-10);
+  EXPECT_NEAR(tb.gamma_rad, tp.gamma_rad, 1e-10);
+  EXPECT_NEAR(tb.control(sixdof::kElevator), tp.control(sixdof::kElevator), 1e-10);
+  EXPECT_NEAR(tb.lift_coefficient, tp.lift_coefficient, 1e-10);
+  const WindField still;
+  const auto op = make_sixdof_ocp(polar, still, tp.state, 10.0);
+  const auto ob = make_sixdof_ocp(body, still, tp.state, 10.0);
+  const Vector p(0);
+  Eigen::Matrix<double, 12, 1> fp, fb;
+  Eigen::Matrix<double, 12, 16> jp, jb;
+  op->dynamics_jacobian(0.0, tp.state, tp.control, p, fp, jp);
+  ob->dynamics_jacobian(0.0, tp.state, tp.control, p, fb, jb);
+  EXPECT_LT((fp - fb).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((jp - jb).cwiseAbs().maxCoeff(), 1e-10);
+  // Wind-axis drag of each model at alpha_trim + da: the excess of the body-axis model over the
+  // polar is (1 / CL_a - k) (CL_a da)^2 to second order.
+  auto drag = [](const SixDofAerodynamics& c, double alpha) {
+    double cx = 0.0, cz = 0.0;
+    sixdof_detail::force_coefficients<double>(c, alpha, 0.0, 0.0, 0.0, cx, cz);
+    return -cx * std::cos(alpha) - cz * std::sin(alpha);
+  };
+  const double a_t = tp.alpha_rad, cla = polar.aero.lift_alpha, k = polar.aero.drag_induced;
+  for (double da : {-0.04, 0.02, 0.04, 0.06}) {
+    const double excess = drag(body.aero, a_t + da) - drag(polar.aero, a_t + da);
+    const double expected = (1.0 / cla - k) * cla * cla * da * da;
+    EXPECT_GT(excess, 0.0) << da;
+    EXPECT_NEAR(excess, expected, 0.15 * expected) << da;
+  }
+  SixDofParameters bad = body;
+  bad.aero.body_axis.z_alpha = 1.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = body;
+  bad.aero.body_axis.x_0 = std::nan("");
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
 TEST(SixDof, ErrataGravityAndGyroscopicSign) {
@@ -550,6 +605,22 @@ TEST(StaticSoar, AerodynamicsTableOverridesAndChecksTheCoefficients) {
   EXPECT_NE(m.find("bad.toml: aerodynamics.cd0: unknown key"), std::string::npos) << m;
   m = message("drag_induced = -0.1\n");
   EXPECT_NE(m.find("aero.drag_induced must be > 0"), std::string::npos) << m;
+  m = message("force_model = \"linear\"\n");
+  EXPECT_NE(m.find("bad.toml: aerodynamics.force_model: must be \"drag_polar\" or "
+                   "\"body_axis_linear\", got \"linear\""),
+            std::string::npos)
+      << m;
+  // Eqs 6-7 as written: the body-axis coefficients come from the polar about the glide at the
+  // start's airspeed.
+  const StaticSoarScenario b = parse_static_soar_scenario(
+      thermals + "[aerodynamics]\nforce_model = \"body_axis_linear\"\n", "b.toml");
+  EXPECT_EQ(b.glider.aero.force_model, SixDofForceModel::kBodyAxisLinear);
+  TrimOptions at;
+  at.airspeed_mps = b.initial_state.segment<3>(sixdof::kU).norm();
+  const SixDofParameters expected = with_body_axis_forces(SixDofParameters{}, at);
+  EXPECT_EQ(b.glider.aero.body_axis.x_0, expected.aero.body_axis.x_0);
+  EXPECT_EQ(b.glider.aero.body_axis.z_alpha, expected.aero.body_axis.z_alpha);
+  EXPECT_LT(b.glider.aero.body_axis.z_alpha, -2.0);  // ~ -(CL_a + CD)
 }
 
 TEST(StaticSoar, TwoThermalMissionGainsAltitudeInEachThermal) {
@@ -617,6 +688,13 @@ TEST(StaticSoarCli, WritesTrajectoryAndSummary) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_GT(j["climb_rate_thermal1_mps"].get<double>(), 0.0);
+  // The builtin scenario uses eqs 6-7 as written, linearized from the polar about the trim.
+  EXPECT_EQ(j["force_model"], "body_axis_linear");
+  TrimOptions at;
+  at.airspeed_mps = std::hypot(12.6, 0.25);  // the start's |(u, v, w)|
+  const SixDofParameters body = with_body_axis_forces(SixDofParameters{}, at);
+  EXPECT_EQ(j["body_axis_forces"]["z_alpha"].get<double>(), body.aero.body_axis.z_alpha);
+  EXPECT_EQ(j["body_axis_forces"]["x_0"].get<double>(), body.aero.body_axis.x_0);
   std::ifstream csv(dir.path() / "run/trajectory.csv");
   std::string header;
   std::getline(csv, header);
@@ -701,10 +779,15 @@ TEST(StaticSoarCli, DragTradeStudyClimbFollowsThePolar) {
                   1e-12);
     }
     EXPECT_NEAR(value(i, "max_lift_to_drag"), 0.5 / std::sqrt(cd0 * k), 1e-9);
-    // Same thermals, same guidance: the same climb in both (within 0.01 m/s).
-    EXPECT_NEAR(value(i, "climb_rate_thermal1_mps"), value(i, "climb_rate_thermal2_mps"), 0.01)
-        << "row " << i;
-    EXPECT_GT(value(i, "time_to_target_s"), 0.0) << "row " << i;
+    // Same thermals, same guidance: the same climb in both (within 0.01 m/s), wherever the
+    // glider reaches 200 m and so the second thermal (all but the most draggy polars).
+    const bool reached = value(i, "time_to_target_s") > 0.0;
+    if (reached) {
+      EXPECT_NEAR(value(i, "climb_rate_thermal1_mps"), value(i, "climb_rate_thermal2_mps"), 0.01)
+          << "row " << i;
+    } else {
+      EXPECT_GE(cd0, 0.034) << "row " << i;
+    }
     if (i % 7 == 0) continue;
     // Within one efficiency, rows rise in CD0: less L/D, more sink, slower climb, later at 200 m.
     EXPECT_GT(cd0, value(i - 1, "drag_0"));
@@ -712,7 +795,9 @@ TEST(StaticSoarCli, DragTradeStudyClimbFollowsThePolar) {
     EXPECT_GT(value(i, "trim_sink_mps"), value(i - 1, "trim_sink_mps")) << "row " << i;
     EXPECT_LT(value(i, "climb_rate_thermal1_mps"), value(i - 1, "climb_rate_thermal1_mps"))
         << "row " << i;
-    EXPECT_GT(value(i, "time_to_target_s"), value(i - 1, "time_to_target_s")) << "row " << i;
+    if (reached) {
+      EXPECT_GT(value(i, "time_to_target_s"), value(i - 1, "time_to_target_s")) << "row " << i;
+    }
   }
   EXPECT_EQ(base_rows, 1);
   // Falling efficiency at the same CD0 (blocks of 7 rows): slower climb.

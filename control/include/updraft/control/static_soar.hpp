@@ -140,7 +140,9 @@ struct MassTradeRow {
 // Drag trade study (not in the seed): the whole two-thermal mission with the zero-lift drag CD0
 // and the Oswald efficiency e (drag_induced = 1 / (pi e AR), AR = b^2 / S) varied about the
 // scenario's polar, every other coefficient kept (lift_0 and pitch_0 too, so the trim moves
-// slightly with the drag). Shows how the climb rates follow the drag polar (docs/static_soar.md).
+// slightly with the drag). With the body-axis force model, eqs 6-7's coefficients are
+// re-linearized from each polar about its trim at the start's airspeed. Shows how the climb rates
+// follow the drag polar (docs/static_soar.md).
 struct DragTradeRow {
   double drag_0 = 0.0;             // CD0
   double oswald_efficiency = 0.0;  // e
@@ -163,7 +165,8 @@ const std::vector<BankTradeRow>& seed_bank_trade();  // Table 1-5 (26 rows)
 const std::vector<MassTradeRow>& seed_mass_trade();  // Table 1-6 (7 rows)
 std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base);
 // Mass and wing area scaled from the base airframe: inertias scale with mass, the chord with the
-// area at fixed span; the non-dimensional coefficients are kept.
+// area at fixed span; the non-dimensional coefficients are kept (eqs 6-7's body-axis ones too:
+// they are the airframe's, not re-linearized at each mass's trim).
 std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base);
 
 }  // namespace updraft::control

@@ -22,8 +22,10 @@
 // Air data (eqs 10-13, beta erratum): the wind W (MODELS.md convention, Wz > 0 up) is rotated into
 // body axes, W_b = T_B/I^T (Wx, Wy, -Wz) (eq 16), (u_r, v_r, w_r) = (u, v, w) - W_b,
 //   V = |(u_r, v_r, w_r)|, alpha = atan2(w_r, u_r), beta = asin(v_r / V).
-// Aerodynamics: the lumped-parameter model of eqs 6-9 written with a drag polar in wind axes (the
-// linear body-axis X_A of eq 6 cannot carry induced drag; its linearization about trim is eq 6):
+// Aerodynamics: the lumped-parameter model of eqs 6-9. Longitudinal forces either from a drag
+// polar in wind axes (SixDofForceModel::kDragPolar, the default of SixDofAerodynamics) or, as the
+// seed writes eqs 6-7, linear in body axes (kBodyAxisLinear; with_body_axis_forces linearizes
+// the polar about trim; the static-soaring scenario's default):
 //   CL = CL0 + CL_a alpha + CL_q qh + CL_f df + CL_e de,   CD = CD0 + k CL^2 + CD_f2 df^2,
 //   CY = CY_b beta + CY_p ph + CY_r rh,
 //   Cl = Cl_b beta + Cl_p ph + Cl_r rh + Cl_a da,
@@ -32,7 +34,8 @@
 // with ph = p b / (2V), qh = q c / (2V), rh = r b / (2V) (the seed writes c/V for q and b/2 as
 // the roll/yaw reference length; both are factors of 2 in the coefficient values). Forces
 // (X, Z) = qbar S (-CD cos a + CL sin a, -CD sin a - CL cos a), Y = qbar S CY; moments
-// qbar S (b Cl, c Cm, b Cn), qbar = rho V^2 / 2 (P V^2 of eq 13). The coefficient set and its
+// qbar S (b Cl, c Cm, b Cn), qbar = rho V^2 / 2 (P V^2 of eq 13); with kBodyAxisLinear
+// (X, Z) = qbar S (Cx, Cz) of SixDofBodyAxisForces. The coefficient set and its
 // derivation for the Table 1-2 airframe are in docs/sixdof_aero.md. The linear model is meant for
 // |alpha| below about 10 deg and small beta (no stall model).
 //
@@ -75,6 +78,36 @@ inline constexpr int kNumControls = 3;
 using SixDofState = Eigen::Matrix<double, 12, 1>;
 using SixDofControl = Eigen::Matrix<double, 3, 1>;
 
+// How the longitudinal forces X, Z are formed from the coefficients.
+enum class SixDofForceModel {
+  // CL and CD = CD0 + k CL^2 + CD_f2 df^2 in wind axes, rotated into body axes: the induced drag
+  // of the lifting-line polar (leading-edge suction included).
+  kDragPolar,
+  // Eqs 6-7 as the seed writes them: body-axis coefficients linear in alpha, qh and the
+  // deflections (SixDofBodyAxisForces). The drag due to lift is then the normal force tilted by
+  // alpha, CD ~ CL^2 / CL_a (no leading-edge suction), whatever the coefficient values.
+  kBodyAxisLinear,
+};
+
+// "drag_polar" or "body_axis_linear" (the scenario file's aerodynamics.force_model).
+const char* sixdof_force_model_name(SixDofForceModel model);
+
+// Body-axis force coefficients of eqs 6-7 (z down, per rad and per qh = q c / 2V):
+//   X = qbar S (x_0 + x_alpha alpha + x_q qh + x_flap df + x_elevator de), Z likewise with z_.
+// linearize_body_axis_forces derives them from a drag polar at a flight condition.
+struct SixDofBodyAxisForces {
+  double x_0 = 0.0;
+  double x_alpha = 0.0;
+  double x_q = 0.0;
+  double x_flap = 0.0;
+  double x_elevator = 0.0;
+  double z_0 = 0.0;
+  double z_alpha = 0.0;
+  double z_q = 0.0;
+  double z_flap = 0.0;
+  double z_elevator = 0.0;
+};
+
 // Non-dimensional aerodynamic coefficients (per rad; rate derivatives per normalized rate ph, qh,
 // rh). Defaults: the derived set of docs/sixdof_aero.md for the Table 1-2 airframe, statically
 // stable (Cm_a < 0, Cn_b > 0, Cl_b < 0, Cl_p < 0) and trimmed with zero deflections at the seed's
@@ -104,10 +137,16 @@ struct SixDofAerodynamics {
   double yaw_p = -0.0275;          // Cn_p
   double yaw_r = -0.175;           // Cn_r
   double yaw_aileron = -0.0123;    // Cn_a (adverse yaw)
+  // Longitudinal forces: the polar above (default) or eqs 6-7's linear body-axis coefficients
+  // `body_axis` (used only with kBodyAxisLinear; the lift_* and drag_* fields are then unused by
+  // the dynamics).
+  SixDofForceModel force_model = SixDofForceModel::kDragPolar;
+  SixDofBodyAxisForces body_axis;
 
-  // Throws std::invalid_argument naming the first non-finite coefficient or a violated stability
-  // sign (pitch_alpha < 0, yaw_beta > 0, roll_p < 0, pitch_q < 0, yaw_r < 0, drag_0 > 0,
-  // drag_induced > 0).
+  // Throws std::invalid_argument naming the first non-finite coefficient (body_axis too, with
+  // kBodyAxisLinear) or a violated stability sign (pitch_alpha < 0, yaw_beta > 0, roll_p < 0,
+  // pitch_q < 0, yaw_r < 0, drag_0 > 0, drag_induced > 0; with kBodyAxisLinear also
+  // body_axis.z_alpha < 0, i.e. lift rising with alpha).
   void validate() const;
 };
 
@@ -225,6 +264,34 @@ SixDofAirData<T> sixdof_air_data(const WindField& wind, const T& t,
   return a;
 }
 
+namespace sixdof_detail {
+// Body-axis force coefficients (Cx, Cz; z down) of the wind-axis drag polar at (alpha, qh, df, de).
+template <class T>
+void polar_force_coefficients(const SixDofAerodynamics& c, const T& alpha, const T& qh, const T& df,
+                              const T& de, T& cx, T& cz) {
+  using std::cos;
+  using std::sin;
+  const T cl =
+      c.lift_0 + c.lift_alpha * alpha + c.lift_q * qh + c.lift_flap * df + c.lift_elevator * de;
+  const T cd = c.drag_0 + c.drag_induced * cl * cl + c.drag_flap2 * df * df;
+  const T ca = cos(alpha), sa = sin(alpha);
+  cx = -cd * ca + cl * sa;
+  cz = -cd * sa - cl * ca;
+}
+// (Cx, Cz) of the force model c.force_model.
+template <class T>
+void force_coefficients(const SixDofAerodynamics& c, const T& alpha, const T& qh, const T& df,
+                        const T& de, T& cx, T& cz) {
+  if (c.force_model == SixDofForceModel::kBodyAxisLinear) {
+    const SixDofBodyAxisForces& b = c.body_axis;
+    cx = b.x_0 + b.x_alpha * alpha + b.x_q * qh + b.x_flap * df + b.x_elevator * de;
+    cz = b.z_0 + b.z_alpha * alpha + b.z_q * qh + b.z_flap * df + b.z_elevator * de;
+    return;
+  }
+  polar_force_coefficients<T>(c, alpha, qh, df, de, cx, cz);
+}
+}  // namespace sixdof_detail
+
 // xdot = f(t, x, delta) for any scalar type T. Precondition: airspeed > 0, |theta| < 90 deg.
 template <class T>
 void sixdof_dynamics(const SixDofParameters& g, const WindField& wind, const T& t,
@@ -256,17 +323,15 @@ void sixdof_dynamics(const SixDofParameters& g, const WindField& wind, const T& 
   const T& da = delta(kAileron);
   const T& df = delta(kFlap);
   const T& de = delta(kElevator);
-  const T cl =
-      c.lift_0 + c.lift_alpha * ad.alpha + c.lift_q * qh + c.lift_flap * df + c.lift_elevator * de;
-  const T cd = c.drag_0 + c.drag_induced * cl * cl + c.drag_flap2 * df * df;
+  T cx, cz;
+  sixdof_detail::force_coefficients<T>(c, ad.alpha, qh, df, de, cx, cz);
   const T cy = c.side_beta * ad.beta + c.side_p * ph + c.side_r * rh;
   const T croll = c.roll_beta * ad.beta + c.roll_p * ph + c.roll_r * rh + c.roll_aileron * da;
   const T cm = c.pitch_0 + c.pitch_alpha * ad.alpha + c.pitch_q * qh + c.pitch_flap * df +
                c.pitch_elevator * de;
   const T cn = c.yaw_beta * ad.beta + c.yaw_p * ph + c.yaw_r * rh + c.yaw_aileron * da;
   const T qs = (0.5 * g.air_density_kgpm3 * g.wing_area_m2) * V * V;
-  const T ca = cos(ad.alpha), sa = sin(ad.alpha);
-  const T fx = qs * (-cd * ca + cl * sa), fy = qs * cy, fz = qs * (-cd * sa - cl * ca);
+  const T fx = qs * cx, fy = qs * cy, fz = qs * cz;
   const T ml = qs * g.span_m * croll, mm = qs * g.chord_m * cm, mn = qs * g.span_m * cn;
 
   // Translational dynamics, eq 4 with gravity (erratum). Scalar arithmetic only: Eigen does not
@@ -356,6 +421,16 @@ struct TrimResult {
 
 // Throws std::runtime_error if Newton does not converge within max_iterations.
 TrimResult trim_sixdof(const SixDofParameters& glider, const TrimOptions& options = {});
+
+// Eqs 6-7's body-axis coefficients as the first-order Taylor expansion of the drag polar of
+// `polar` (its lift_* and drag_* fields) about (alpha, qh = 0, flap, elevator): the same forces
+// and force derivatives there. Angles in rad.
+SixDofBodyAxisForces linearize_body_axis_forces(const SixDofAerodynamics& polar, double alpha_rad,
+                                                double flap_rad, double elevator_rad);
+// `glider` (whose force_model must be kDragPolar) switched to kBodyAxisLinear with the body-axis
+// coefficients linearized about its steady wings-level glide trim_sixdof(glider, at): the trim
+// point and its force derivatives are kept; away from it the drag due to lift is eqs 6-7's.
+SixDofParameters with_body_axis_forces(const SixDofParameters& glider, const TrimOptions& at = {});
 
 const std::vector<std::string>& sixdof_state_names();    // "x", "y", "h", "psi", ... "r"
 const std::vector<std::string>& sixdof_control_names();  // "aileron", "flap", "elevator"
