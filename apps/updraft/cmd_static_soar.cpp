@@ -69,17 +69,10 @@ nlohmann::ordered_json summary_json(const StaticSoarScenario& sc, const StaticSo
   const SixDofAerodynamics& aero = sc.glider.aero;
   j["force_model"] = sixdof_force_model_name(aero.force_model);
   if (aero.force_model == SixDofForceModel::kBodyAxisLinear) {
-    const SixDofBodyAxisForces& b = aero.body_axis;
-    j["body_axis_forces"] = {{"x_0", b.x_0},
-                             {"x_alpha", b.x_alpha},
-                             {"x_q", b.x_q},
-                             {"x_flap", b.x_flap},
-                             {"x_elevator", b.x_elevator},
-                             {"z_0", b.z_0},
-                             {"z_alpha", b.z_alpha},
-                             {"z_q", b.z_q},
-                             {"z_flap", b.z_flap},
-                             {"z_elevator", b.z_elevator}};
+    nlohmann::ordered_json& b = j["body_axis_forces"];
+    for (const SixDofBodyAxisCoefficient& c : sixdof_body_axis_coefficients()) {
+      b[c.name] = aero.body_axis.*c.member;
+    }
   }
   j["climb_rate_thermal1_mps"] = r.climb_rate_thermal1_mps;
   j["climb_rate_thermal2_mps"] = r.climb_rate_thermal2_mps;

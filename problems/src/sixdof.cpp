@@ -65,6 +65,23 @@ const std::array<SixDofCoefficient, 24>& sixdof_aero_coefficients() {
   return all;
 }
 
+const std::array<SixDofBodyAxisCoefficient, 10>& sixdof_body_axis_coefficients() {
+  using B = SixDofBodyAxisForces;
+  static const std::array<SixDofBodyAxisCoefficient, 10> all = {{
+      {"x_0", &B::x_0},
+      {"x_alpha", &B::x_alpha},
+      {"x_q", &B::x_q},
+      {"x_flap", &B::x_flap},
+      {"x_elevator", &B::x_elevator},
+      {"z_0", &B::z_0},
+      {"z_alpha", &B::z_alpha},
+      {"z_q", &B::z_q},
+      {"z_flap", &B::z_flap},
+      {"z_elevator", &B::z_elevator},
+  }};
+  return all;
+}
+
 void SixDofAerodynamics::validate() const {
   for (const SixDofCoefficient& c : sixdof_aero_coefficients()) {
     require_finite(("aero." + std::string(c.name)).c_str(), this->*c.member);
@@ -77,18 +94,10 @@ void SixDofAerodynamics::validate() const {
   require_negative("aero.yaw_r", yaw_r);
   require_positive("aero.yaw_beta", yaw_beta);
   if (force_model == SixDofForceModel::kBodyAxisLinear) {
-    const SixDofBodyAxisForces& b = body_axis;
-    const std::pair<const char*, double> all[] = {{"aero.body_axis.x_0", b.x_0},
-                                                  {"aero.body_axis.x_alpha", b.x_alpha},
-                                                  {"aero.body_axis.x_q", b.x_q},
-                                                  {"aero.body_axis.x_flap", b.x_flap},
-                                                  {"aero.body_axis.x_elevator", b.x_elevator},
-                                                  {"aero.body_axis.z_0", b.z_0},
-                                                  {"aero.body_axis.z_q", b.z_q},
-                                                  {"aero.body_axis.z_flap", b.z_flap},
-                                                  {"aero.body_axis.z_elevator", b.z_elevator}};
-    for (const auto& [name, v] : all) require_finite(name, v);
-    require_negative("aero.body_axis.z_alpha", b.z_alpha);
+    for (const SixDofBodyAxisCoefficient& c : sixdof_body_axis_coefficients()) {
+      require_finite(("aero.body_axis." + std::string(c.name)).c_str(), body_axis.*c.member);
+    }
+    require_negative("aero.body_axis.z_alpha", body_axis.z_alpha);
   }
 }
 

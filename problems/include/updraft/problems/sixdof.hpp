@@ -108,6 +108,15 @@ struct SixDofBodyAxisForces {
   double z_elevator = 0.0;
 };
 
+// One body-axis force coefficient by name ("x_0", ..., "z_elevator"): summary.json's and
+// validate()'s spelling ("aero.body_axis.x_0").
+struct SixDofBodyAxisCoefficient {
+  const char* name;
+  double SixDofBodyAxisForces::*member;
+};
+// All 10 in declaration order.
+const std::array<SixDofBodyAxisCoefficient, 10>& sixdof_body_axis_coefficients();
+
 // Non-dimensional aerodynamic coefficients (per rad; rate derivatives per normalized rate ph, qh,
 // rh). Defaults: the derived set of docs/sixdof_aero.md for the Table 1-2 airframe, statically
 // stable (Cm_a < 0, Cn_b > 0, Cl_b < 0, Cl_p < 0) and trimmed with zero deflections at the seed's
