@@ -262,6 +262,7 @@ StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
     } catch (const std::exception& e) {
       top.fail("aerodynamics.force_model", std::string("body_axis_linear: ") + e.what(), "");
     }
+    checked(top, "aerodynamics", [&] { g.aero.validate(); });
   }
 
   GuidanceOptions& gd = s.guidance;
