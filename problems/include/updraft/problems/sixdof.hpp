@@ -108,12 +108,16 @@ struct SixDofBodyAxisForces {
   double z_elevator = 0.0;
 };
 
-// One body-axis force coefficient by name ("x_0", ..., "z_elevator"): summary.json's and
-// validate()'s spelling ("aero.body_axis.x_0").
-struct SixDofBodyAxisCoefficient {
+// One double field of a coefficient struct by name: the field name (coefficients.*member).
+template <class Coefficients>
+struct NamedCoefficient {
   const char* name;
-  double SixDofBodyAxisForces::*member;
+  double Coefficients::*member;
 };
+
+// The body-axis force coefficients by name ("x_0", ..., "z_elevator"): summary.json's and
+// validate()'s spelling ("aero.body_axis.x_0").
+using SixDofBodyAxisCoefficient = NamedCoefficient<SixDofBodyAxisForces>;
 // All 10 in declaration order.
 const std::array<SixDofBodyAxisCoefficient, 10>& sixdof_body_axis_coefficients();
 
@@ -162,10 +166,7 @@ struct SixDofAerodynamics {
 // One coefficient of SixDofAerodynamics by name: the field name without the type ("drag_0"), as
 // the static-soaring scenario file's [aerodynamics] keys and validate()'s messages ("aero.drag_0")
 // spell it.
-struct SixDofCoefficient {
-  const char* name;
-  double SixDofAerodynamics::*member;
-};
+using SixDofCoefficient = NamedCoefficient<SixDofAerodynamics>;
 // All 24 coefficients in declaration order.
 const std::array<SixDofCoefficient, 24>& sixdof_aero_coefficients();
 
