@@ -81,7 +81,7 @@ std::vector<SixDofParameters> both_force_models() {
 
 TEST(SixDof, AutodiffJacobianMatchesCentralDifferences) {
   for (const SixDofParameters& g : both_force_models()) {
-    SCOPED_TRACE(g.aero.force_model == SixDofForceModel::kDragPolar ? "polar" : "body axis");
+    SCOPED_TRACE(sixdof_force_model_name(g.aero.force_model));
     const WindField wind = test_wind();
     const SixDofState x = generic_state();
     const auto ocp = make_sixdof_ocp(g, wind, x, 10.0);
@@ -117,7 +117,7 @@ TEST(SixDof, AutodiffJacobianMatchesCentralDifferences) {
 
 TEST(SixDof, AutodiffHessianMatchesDifferencesOfTheJacobian) {
   for (const SixDofParameters& g : both_force_models()) {
-    SCOPED_TRACE(g.aero.force_model == SixDofForceModel::kDragPolar ? "polar" : "body axis");
+    SCOPED_TRACE(sixdof_force_model_name(g.aero.force_model));
     const SixDofState x = generic_state();
     const auto ocp = make_sixdof_ocp(g, test_wind(), x, 10.0);
     const SixDofControl d(0.03, -0.02, 0.05);
