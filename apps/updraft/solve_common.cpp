@@ -738,6 +738,34 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["max_closure_ratio"] = number_or_null(c.max_closure_ratio);
   j["min_airspeed_mps"] = number_or_null(c.min_airspeed_mps);
   j["max_airspeed_mps"] = number_or_null(c.max_airspeed_mps);
+  j["bounds_held"] = c.bounds_held;
+  j["bound_violations"] = {{"phi_rad", number_or_null(c.bound_violations.phi_rad)},
+                           {"phi_rate_rad_s", number_or_null(c.bound_violations.phi_rate_rad_s)},
+                           {"CL", number_or_null(c.bound_violations.cl)},
+                           {"CL_rate_per_s", number_or_null(c.bound_violations.cl_rate_per_s)},
+                           {"V_mps", number_or_null(c.bound_violations.airspeed_mps)}};
+  j["control_extremes"] = {{"max_abs_phi_rad", number_or_null(c.max_abs_phi_rad)},
+                           {"max_abs_phi_rate_rad_s", number_or_null(c.max_abs_phi_rate_rad_s)},
+                           {"min_CL", number_or_null(c.min_cl)},
+                           {"max_CL", number_or_null(c.max_cl)},
+                           {"max_abs_CL_rate_per_s", number_or_null(c.max_abs_cl_rate_per_s)}};
+  const auto* cycle_ocp = dynamic_cast<const ClosedCycleOcp*>(run.problem.ocp.get());
+  if (cycle_ocp != nullptr && r.solution.size() > 0) {
+    const CycleReintegration re =
+        reintegrate_cycle(*cycle_ocp, run.problem.controls, run.problem.steps, r.solution);
+    j["reintegrated"] = {{"integrator", "Dormand-Prince 5(4), rtol = atol = 1e-10"},
+                         {"ok", re.ok},
+                         {"altitude_gain_m", number_or_null(re.altitude_gain_m)},
+                         {"closure",
+                          {{"x_m", number_or_null(re.closure[0])},
+                           {"y_m", number_or_null(re.closure[1])},
+                           {"V_mps", number_or_null(re.closure[2])},
+                           {"gamma_rad", number_or_null(re.closure[3])},
+                           {"psi_rad", number_or_null(re.closure[4])}}},
+                         {"max_closure_ratio", number_or_null(re.max_closure_ratio)},
+                         {"closes", re.ok && re.max_closure_ratio <= 1.0},
+                         {"steps", re.steps}};
+  }
   j["objective"] = number_or_null(r.objective);
   j["iterations"] = r.iterations;
   j["cost_evals"] = r.cost_evals;

@@ -50,9 +50,11 @@ int interval_of(double tau, int n) {
 
 ControlParameterization::ControlParameterization(std::vector<ControlChannelSpec> channels,
                                                  Bounds control_bounds, Bounds rate_bounds)
-    : channels_(std::move(channels)) {
+    : channels_(std::move(channels)),
+      control_bounds_(std::move(control_bounds)),
+      rate_bounds_(std::move(rate_bounds)) {
   const int nu = static_cast<int>(channels_.size());
-  if (control_bounds.size() != nu || rate_bounds.size() != nu)
+  if (control_bounds_.size() != nu || rate_bounds_.size() != nu)
     throw std::invalid_argument("ControlParameterization: bounds must have one entry per channel");
   offsets_.resize(nu);
   num_parameters_ = 0;
@@ -77,7 +79,7 @@ ControlParameterization::ControlParameterization(std::vector<ControlChannelSpec>
     const int n = channel_size(ch);
     for (int i = 0; i < n; ++i) {
       const bool is_rate = ch.kind == ControlKind::kCubicHermite && (i % 2 == 1);
-      const Bounds& b = is_rate ? rate_bounds : control_bounds;
+      const Bounds& b = is_rate ? rate_bounds_ : control_bounds_;
       parameter_bounds_.lower(offsets_[c] + i) = b.lower(c);
       parameter_bounds_.upper(offsets_[c] + i) = b.upper(c);
     }

@@ -41,7 +41,8 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
   p_offset_ = theta_offset_ + nth_;
   tf_index_ = p_offset_ + np_;
   num_variables_ = tf_index_ + 1;
-  num_constraints_ = steps_ * nx_ + nb_ + (steps_ + 1) * nc_;
+  control_rows_ = ControlBoundConstraints(controls_, steps_);
+  num_constraints_ = control_row() + control_rows_.size();
   rk4_ = Rk4Integrator(ocp_.get(), steps_);
 
   // Bounds and names.
@@ -84,6 +85,8 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
     constraint_bounds_.lower.segment(path_row(k), nc_) = info.path_bounds.lower;
     constraint_bounds_.upper.segment(path_row(k), nc_) = info.path_bounds.upper;
   }
+  constraint_bounds_.lower.tail(control_rows_.size()) = control_rows_.bounds().lower;
+  constraint_bounds_.upper.tail(control_rows_.size()) = control_rows_.bounds().upper;
 
   // Blocks: local unknowns and their map to each function's inputs.
   const double n = steps_;
@@ -193,6 +196,27 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
   }
   add_block_structure(boundary_block_);
   for (const Block& b : path_blocks_) add_block_structure(b);
+  for (int r = 0; r < control_rows_.size(); ++r) {
+    const std::vector<int> cols = control_row_columns(r);
+    for (int c : cols) {
+      jac_rows_.push_back(control_row() + r);
+      jac_cols_.push_back(c);
+    }
+    for (int a : cols)
+      for (int b : cols)
+        if (a >= b) {
+          hess_rows_.push_back(a);
+          hess_cols_.push_back(b);
+        }
+  }
+}
+
+std::vector<int> MultipleShooting::control_row_columns(int row) const {
+  const ControlBoundConstraints::Row& r = control_rows_.rows()[row];
+  std::vector<int> cols;
+  for (int i = 0; i < r.num_theta; ++i) cols.push_back(theta_offset_ + r.theta[i]);
+  cols.push_back(tf_index_);
+  return cols;
 }
 
 void MultipleShooting::add_block_structure(const Block& block) {
@@ -377,6 +401,8 @@ void MultipleShooting::constraints(const ConstVectorRef& z, VectorRef g, Workspa
       g.segment(path_row(k), nc_) = c;
     }
   }
+  if (control_rows_.size() > 0)
+    control_rows_.values(ws.theta, ws.tf, g.segment(control_row(), control_rows_.size()));
 }
 
 void MultipleShooting::check_step_range(int step_begin, int step_end) const {
@@ -448,6 +474,12 @@ void MultipleShooting::rest_jacobian_values(const ConstVectorRef& z, VectorRef v
         for (int col = 0; col < static_cast<int>(b.cols.size()); ++col)
           values(cursor++) = ws.jloc(i, col);
     }
+  }
+  ControlBoundConstraints::RowDerivatives d;
+  for (int r = 0; r < control_rows_.size(); ++r) {
+    control_rows_.derivatives(r, ws.theta, ws.tf, false, d);
+    const int nl = control_rows_.rows()[r].num_theta + 1;
+    for (int i = 0; i < nl; ++i) values(cursor++) = d.gradient[i];
   }
 }
 
@@ -563,6 +595,16 @@ void MultipleShooting::rest_hessian_values(const ConstVectorRef& z, double sigma
       gc = jc.transpose() * mu;
       add_block_hessian(path_blocks_[k], hc, gc, ws, values, cursor);
     }
+  }
+  ControlBoundConstraints::RowDerivatives d;
+  for (int r = 0; r < control_rows_.size(); ++r) {
+    const double mu = lambda(control_row() + r);
+    const std::vector<int> cols = control_row_columns(r);
+    const int nl = static_cast<int>(cols.size());
+    if (mu != 0.0) control_rows_.derivatives(r, ws.theta, ws.tf, true, d);
+    for (int i = 0; i < nl; ++i)
+      for (int j = 0; j < nl; ++j)
+        if (cols[i] >= cols[j]) values(cursor++) = mu != 0.0 ? mu * d.hessian[i * nl + j] : 0.0;
   }
 }
 

@@ -75,6 +75,11 @@ void ClosedCycleSolveOptions::validate() const {
           "ClosedCycleSolveOptions.airspeed_weight", "finite and >= 0", airspeed_weight);
   require(std::isfinite(airspeed_margin_mps) && airspeed_margin_mps >= 0.0,
           "ClosedCycleSolveOptions.airspeed_margin_mps", "finite and >= 0", airspeed_margin_mps);
+  require(std::isfinite(control_bound_scale) && control_bound_scale > 0.0,
+          "ClosedCycleSolveOptions.control_bound_scale", "finite and > 0", control_bound_scale);
+  require(std::isfinite(control_bound_margin) && control_bound_margin >= 0.0,
+          "ClosedCycleSolveOptions.control_bound_margin", "finite and >= 0",
+          control_bound_margin);
   require(std::isfinite(smoothing_m) && smoothing_m >= 0.0, "ClosedCycleSolveOptions.smoothing_m",
           "finite and >= 0", smoothing_m);
   require(continuation_iterations >= 0, "ClosedCycleSolveOptions.continuation_iterations", ">= 0",
@@ -384,7 +389,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
     auto make_problem = [&](double smoothing, double rho) {
       return std::make_unique<ShootingBoxProblem>(
           penalty_base(*ocp, smoothing, o.airspeed_margin_mps, shift), penalty_weights(o, rho),
-          controls, steps);
+          controls, steps, VariableScaling::kNone,
+          ControlBoundPenalty{rho, o.control_bound_scale, o.control_bound_margin});
     };
     // Closure residuals b(v) (unshifted) on the model with the given smoothing.
     auto closure = [&](double smoothing, const Vector& v) {
@@ -483,12 +489,8 @@ ClosedCycleSolveResult solve_closed_cycle(std::shared_ptr<const ClosedCycleOcp> 
         const SingleShooting shooting(exact, controls, steps);
         const Vector restored = restore_closure(shooting, current, o.restoration_iterations);
         const CycleAnalysis after = analyze_cycle(*ocp, controls, steps, restored, o.tolerances);
-        const bool airspeed_ok = after.min_airspeed_mps >= after.airspeed_lower_mps &&
-                                 after.max_airspeed_mps <= after.airspeed_upper_mps;
-        const bool airspeed_was_ok = before.min_airspeed_mps >= before.airspeed_lower_mps &&
-                                     before.max_airspeed_mps <= before.airspeed_upper_mps;
         const bool accept = after.max_closure_ratio < before.max_closure_ratio &&
-                            (airspeed_ok || !airspeed_was_ok) &&
+                            (after.bounds_held || !before.bounds_held) &&
                             std::isfinite(after.altitude_gain_m);
         out.stages.push_back({"restore", 0.0, 0.0,
                               accept ? SolverStatus::kConverged : SolverStatus::kStalled,

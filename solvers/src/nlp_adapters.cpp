@@ -107,6 +107,32 @@ SingleShootingNlp::SingleShootingNlp(const SingleShooting& ss) : ss_(ss), ws_(ss
       jac_cols_.push_back(c);
     }
   }
+  controls_ = ControlBoundConstraints(ss.controls(), ss.steps());
+  const int mc = controls_.size();
+  bounds_.lower.resize(m + mc);
+  bounds_.upper.resize(m + mc);
+  bounds_.lower.head(m) = info.boundary_bounds.lower;
+  bounds_.upper.head(m) = info.boundary_bounds.upper;
+  bounds_.lower.tail(mc) = controls_.bounds().lower;
+  bounds_.upper.tail(mc) = controls_.bounds().upper;
+  const ShootingLayout& layout = ss.layout();
+  for (int r = 0; r < mc; ++r) {
+    const auto& row = controls_.rows()[r];
+    for (int i = 0; i < row.num_theta; ++i) {
+      jac_rows_.push_back(m + r);
+      jac_cols_.push_back(layout.theta_offset() + row.theta[i]);
+    }
+    if (layout.tf_free()) {
+      jac_rows_.push_back(m + r);
+      jac_cols_.push_back(layout.tf_index());
+    }
+  }
+}
+
+std::string SingleShootingNlp::constraint_name(int i) const {
+  const int m = ss_.ocp().dimensions().nb;
+  if (i < m) return NlpProblem::constraint_name(i);
+  return controls_.row_name(i - m, ss_.ocp().info().control_names);
 }
 
 double SingleShootingNlp::objective(const ConstVectorRef& x) const { return ss_.objective(x, ws_); }
@@ -117,14 +143,28 @@ double SingleShootingNlp::objective_gradient(const ConstVectorRef& x, VectorRef 
 
 void SingleShootingNlp::constraints(const ConstVectorRef& x, VectorRef g) const {
   ss_.objective(x, ws_);
-  g = ws_.b;
+  const int m = static_cast<int>(ws_.b.size());
+  g.head(m) = ws_.b;
+  if (controls_.size() == 0) return;
+  ss_.layout().unpack(x, ws_.x0, ws_.theta, ws_.p, ws_.tf);
+  controls_.values(ws_.theta, ws_.tf, g.tail(controls_.size()));
 }
 
 void SingleShootingNlp::jacobian_values(const ConstVectorRef& x, VectorRef values) const {
-  Vector b(num_constraints());
+  Vector b(ss_.ocp().dimensions().nb);
   ss_.boundary_jacobian(x, b, jac_, ws_);
   const int n = num_variables();
   for (int r = 0; r < jac_.rows(); ++r) values.segment(r * n, n) = jac_.row(r).transpose();
+  int cursor = static_cast<int>(jac_.rows()) * n;
+  if (controls_.size() == 0) return;
+  ss_.layout().unpack(x, ws_.x0, ws_.theta, ws_.p, ws_.tf);
+  ControlBoundConstraints::RowDerivatives d;
+  for (int r = 0; r < controls_.size(); ++r) {
+    controls_.derivatives(r, ws_.theta, ws_.tf, false, d);
+    const int nt = controls_.rows()[r].num_theta;
+    for (int i = 0; i < nt; ++i) values(cursor++) = d.gradient[i];
+    if (ss_.layout().tf_free()) values(cursor++) = d.gradient[nt];
+  }
 }
 
 }  // namespace updraft

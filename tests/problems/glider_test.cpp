@@ -222,7 +222,12 @@ TEST(ClosedCycle, MultipleShootingDerivativesMatchDifferencesOnS2) {
   auto ocp = make_cycle_ocp(true, 0.1);
   SingleShooting ss(ocp, cycle_controls(true), 30);
   MultipleShooting ms(ocp, cycle_controls(true), 30);
-  const Vector z = ms.from_single_shooting(ss, cycle_guess(ss, true));
+  Vector z = ms.from_single_shooting(ss, cycle_guess(ss, true));
+  // The guess's CL is flat at its bound, where the control-bound rows (segment maxima) are not
+  // differentiable: every point of the segment is a maximizer. Move the control parameters off
+  // such ties.
+  for (int i = 0; i < ms.controls().num_parameters(); ++i)
+    z(ms.theta_offset() + i) += 0.1 * std::sin(1.7 * i + 0.3);
   auto ws = ms.make_workspace();
   Vector jv(ms.jacobian_rows().size());
   ms.jacobian_values(z, jv, ws);

@@ -59,6 +59,10 @@ class ControlParameterization {
   int offset(int channel) const { return offsets_[channel]; }
   // Box bounds on theta: values by the control bounds, Hermite rates by the rate bounds.
   const Bounds& parameter_bounds() const { return parameter_bounds_; }
+  // The per-channel bounds the parameterization was built with (values; rates in units per
+  // second). Every bound holds at every instant: see updraft/core/control_bounds.hpp.
+  const Bounds& control_bounds() const { return control_bounds_; }
+  const Bounds& rate_bounds() const { return rate_bounds_; }
   // Human-readable names "phi.value[3]", "phi.rate[3]", "CL.value[0]" given the control names.
   std::vector<std::string> parameter_names(const std::vector<std::string>& control_names) const;
 
@@ -91,6 +95,8 @@ class ControlParameterization {
   std::vector<int> offsets_;
   int num_parameters_ = 0;
   Bounds parameter_bounds_;
+  Bounds control_bounds_;
+  Bounds rate_bounds_;
 };
 
 }  // namespace updraft

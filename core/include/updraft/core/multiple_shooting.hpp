@@ -7,9 +7,12 @@
 //   subject to  d_k = F_k(X_k, U_k(theta, tf), p, tf) - X_{k+1} = 0   k = 0..N-1   (defects)
 //               bl <= b(zb) <= bu                                     zb = [X_0, X_N, u(0), u(tf), p, tf]
 //               cl <= c(t_k, X_k, u(t_k), p) <= cu                    k = 0..N      (path)
+//               the control bounds at every instant of [0, tf] (ControlBoundConstraints of the
+//               parameterization: segment extremes of Hermite values and rates, piecewise-
+//               constant jumps)                                                       (controls)
 //               bounds: X_0 in the initial box and the path box, X_k (k >= 1) in the path box,
 //                       theta by the parameterization, p and tf by the OCP.
-// Constraint order: defects (step by step), boundary, path (node by node).
+// Constraint order: defects (step by step), boundary, path (node by node), controls.
 //
 // Derivatives are exact: a sparse constraint Jacobian (triplets with a fixed structure) and the
 // Hessian of the Lagrangian sigma J + lambda' g (lower triangle, triplets; entries with the same
@@ -20,6 +23,7 @@
 #include <memory>
 #include <vector>
 
+#include "updraft/core/control_bounds.hpp"
 #include "updraft/core/rk4.hpp"
 #include "updraft/core/transcription.hpp"
 
@@ -76,6 +80,9 @@ class MultipleShooting {
   int tf_index() const { return tf_index_; }
   int boundary_row() const { return steps_ * nx_; }
   int path_row(int node) const { return steps_ * nx_ + nb_ + node * nc_; }
+  // The first row of the control-bound constraints and the constraints themselves.
+  int control_row() const { return steps_ * nx_ + nb_ + (steps_ + 1) * nc_; }
+  const ControlBoundConstraints& control_constraints() const { return control_rows_; }
 
   Workspace make_workspace() const;
 
@@ -142,6 +149,8 @@ class MultipleShooting {
                          Workspace& ws, VectorRef values, int& cursor) const;
   void add_block_structure(const Block& block);
   void check_step_range(int step_begin, int step_end) const;
+  // Global columns of control-bound row `row`: its theta entries, then tf.
+  std::vector<int> control_row_columns(int row) const;
 
   std::shared_ptr<const Ocp> ocp_;
   ControlParameterization controls_;
@@ -155,6 +164,7 @@ class MultipleShooting {
   std::vector<Block> step_blocks_;
   Block boundary_block_;
   std::vector<Block> path_blocks_;
+  ControlBoundConstraints control_rows_;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
   // Where step k's entries start in the Jacobian and Hessian values (steps_ + 1 entries each;
   // the last is where the boundary block's start).

@@ -17,7 +17,11 @@
 //            + rho airspeed_weight integral viol(V, [V_lo + margin, V_hi - margin])^2 dt
 //     i.e. a closure residual at its tolerance costs rho metres of altitude. The airspeed box is
 //     tightened by airspeed_margin_mps so that the (always slightly violating) exterior penalty
-//     keeps the true bound.
+//     keeps the true bound. The control bounds at every instant (ControlBoundPenalty of
+//     shooting_problem.hpp: Hermite segment extremes of bank, CL and their rates) add
+//        rho sum_r (e_r / (control_bound_scale m_r))^2
+//     with e_r the excess over the bound tightened by control_bound_margin m_r, m_r = max(1, |b_r|):
+//     an excess of 1 % of a bound costs rho metres.
 //  2. Stages 2..k: penalty continuation, rho = penalty_scales[1..]: DS from the previous solution
 //     (pso: a PSO search in a small region around it, since PSO alone has no gradient).
 //  2b. Multiplier updates ("al1", "al2", ...; multiplier_updates > 0): the method of multipliers on
@@ -30,7 +34,8 @@
 //  4. Restoration (gradient methods only, restore_feasibility): Gauss-Newton projection onto the
 //     closure constraints b(v) = 0 on the exact model, minimum-norm in bound-width-scaled
 //     variables, variables at their bounds held fixed; accepted only if it lowers the largest
-//     closure ratio without breaking the airspeed bound.
+//     closure ratio without breaking a bound that held (airspeed, control values and rates at
+//     every instant).
 //  5. analyze_cycle on the exact model.
 //  6. Rescue (rescue_attempts > 0): an infeasible result is re-solved by this pipeline from
 //     stretch_to_tf_max(result) (stages and history prefixed "rescue:"), kept if better closed.
@@ -70,6 +75,8 @@ struct ClosedCycleSolveOptions {
   double airspeed_weight = 100.0;     // per (m/s)^2 per s, times rho; >= 0
   double airspeed_margin_mps = 0.05;  // tightening of the V box inside the penalty; >= 0
   double smoothing_m = 0.1;           // wind smoothing during stages 1..k (0 = exact); >= 0
+  double control_bound_scale = 0.01;   // relative excess that costs rho metres; > 0
+  double control_bound_margin = 1e-3;  // relative tightening of the control bounds; >= 0
   CycleTolerances tolerances;
 
   // Solver settings of stage 1 (their seeds and thread counts are overridden by seed and

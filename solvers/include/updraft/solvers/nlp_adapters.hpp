@@ -68,9 +68,11 @@ class MultipleShootingNlp : public NlpProblem {
 };
 
 // Single shooting: x = v (free initial states, control parameters, free p, free tf) with the
-// layout's bounds, g = b(v) (the OCP's boundary function, nb rows) with the boundary bounds, a
-// dense Jacobian (all nb x n entries) from SingleShooting::boundary_jacobian (nb adjoint sweeps)
-// and the objective gradient from one adjoint sweep. No Hessian.
+// layout's bounds, g = [b(v) (the OCP's boundary function, nb rows) with the boundary bounds,
+// the control bounds at every instant (ControlBoundConstraints of the parameterization)], a
+// Jacobian dense in the boundary rows (all nb x n entries, from SingleShooting::boundary_jacobian:
+// nb adjoint sweeps) and sparse in the control rows, and the objective gradient from one adjoint
+// sweep. No Hessian.
 //
 // Path constraints and the state path box are NOT constraints of single shooting. They are
 // handled by penalty: build the SingleShooting on a PenaltyOcp (updraft/core/penalty.hpp), which
@@ -83,9 +85,9 @@ class SingleShootingNlp : public NlpProblem {
   explicit SingleShootingNlp(const SingleShooting& ss);
 
   int num_variables() const override { return ss_.num_variables(); }
-  int num_constraints() const override { return ss_.ocp().dimensions().nb; }
+  int num_constraints() const override { return static_cast<int>(bounds_.size()); }
   const Bounds& variable_bounds() const override { return ss_.variable_bounds(); }
-  const Bounds& constraint_bounds() const override { return ss_.ocp().info().boundary_bounds; }
+  const Bounds& constraint_bounds() const override { return bounds_; }
   double objective(const ConstVectorRef& x) const override;
   double objective_gradient(const ConstVectorRef& x, VectorRef gradient) const override;
   void constraints(const ConstVectorRef& x, VectorRef g) const override;
@@ -93,12 +95,17 @@ class SingleShootingNlp : public NlpProblem {
   const std::vector<int>& jacobian_cols() const override { return jac_cols_; }
   void jacobian_values(const ConstVectorRef& x, VectorRef values) const override;
   std::string variable_name(int i) const override { return ss_.layout().names()[i]; }
+  std::string constraint_name(int i) const override;
 
  private:
   const SingleShooting& ss_;
+  ControlBoundConstraints controls_;
+  Bounds bounds_;  // boundary rows, then control rows
   mutable SingleShooting::Workspace ws_;
   mutable Matrix jac_;
-  std::vector<int> jac_rows_, jac_cols_;  // row-major: entry k = (k / n, k % n)
+  // Boundary rows row-major (entry k = (k / n, k % n)), then each control row's theta columns
+  // and tf (if free).
+  std::vector<int> jac_rows_, jac_cols_;
 };
 
 }  // namespace updraft
