@@ -1,9 +1,11 @@
 #include "updraft/solvers/nlp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -231,6 +233,122 @@ class BoxAsNlp : public NlpProblem {
   std::vector<int> none_;
 };
 
+// The problem in its free variables (lower < upper) only, the fixed ones (lower == upper) held at
+// their value: what NlpSolver::run hands the backend when some, not all, variables are fixed.
+// Derivative structures are the full problem's restricted to free columns (and rows), in their
+// order, renumbered. Evaluations use one mutable workspace, as the solving thread is the only one.
+class ReducedNlp : public NlpProblem {
+ public:
+  explicit ReducedNlp(const NlpProblem& full)
+      : full_(full), x_(full.variable_bounds().lower), gradient_(full.num_variables()) {
+    const Bounds& vb = full.variable_bounds();
+    const int n = full.num_variables();
+    std::vector<int> reduced_index(n, -1);
+    for (int i = 0; i < n; ++i) {
+      if (vb.lower(i) == vb.upper(i)) continue;
+      reduced_index[i] = static_cast<int>(free_.size());
+      free_.push_back(i);
+    }
+    const int nr = num_variables();
+    bounds_ = Bounds{Vector(nr), Vector(nr)};
+    for (int k = 0; k < nr; ++k) {
+      bounds_.lower(k) = vb.lower(free_[k]);
+      bounds_.upper(k) = vb.upper(free_[k]);
+    }
+    const auto& jr = full.jacobian_rows();
+    const auto& jc = full.jacobian_cols();
+    for (std::size_t k = 0; k < jr.size(); ++k) {
+      if (reduced_index[jc[k]] < 0) continue;
+      jacobian_kept_.push_back(static_cast<int>(k));
+      jacobian_rows_.push_back(jr[k]);
+      jacobian_cols_.push_back(reduced_index[jc[k]]);
+    }
+    jacobian_full_.resize(static_cast<int>(jr.size()));
+    if (full.has_hessian()) {
+      const auto& hr = full.hessian_rows();
+      const auto& hc = full.hessian_cols();
+      for (std::size_t k = 0; k < hr.size(); ++k) {
+        if (reduced_index[hr[k]] < 0 || reduced_index[hc[k]] < 0) continue;
+        hessian_kept_.push_back(static_cast<int>(k));
+        hessian_rows_.push_back(reduced_index[hr[k]]);  // monotone: stays in the lower triangle
+        hessian_cols_.push_back(reduced_index[hc[k]]);
+      }
+      hessian_full_.resize(static_cast<int>(hr.size()));
+    }
+  }
+
+  // The full point: the fixed values with `x` (size num_variables()) in the free places.
+  Vector expand(const ConstVectorRef& x) const {
+    Vector full = full_.variable_bounds().lower;
+    for (int k = 0; k < num_variables(); ++k) full(free_[k]) = x(k);
+    return full;
+  }
+  // The free components of a full point.
+  Vector reduce(const ConstVectorRef& full) const {
+    Vector x(num_variables());
+    for (int k = 0; k < num_variables(); ++k) x(k) = full(free_[k]);
+    return x;
+  }
+
+  int num_variables() const override { return static_cast<int>(free_.size()); }
+  int num_constraints() const override { return full_.num_constraints(); }
+  const Bounds& variable_bounds() const override { return bounds_; }
+  const Bounds& constraint_bounds() const override { return full_.constraint_bounds(); }
+  double objective(const ConstVectorRef& x) const override { return full_.objective(at(x)); }
+  double objective_gradient(const ConstVectorRef& x, VectorRef gradient) const override {
+    const double f = full_.objective_gradient(at(x), gradient_);
+    for (int k = 0; k < num_variables(); ++k) gradient(k) = gradient_(free_[k]);
+    return f;
+  }
+  void constraints(const ConstVectorRef& x, VectorRef g) const override {
+    full_.constraints(at(x), g);
+  }
+  const std::vector<int>& jacobian_rows() const override { return jacobian_rows_; }
+  const std::vector<int>& jacobian_cols() const override { return jacobian_cols_; }
+  void jacobian_values(const ConstVectorRef& x, VectorRef values) const override {
+    full_.jacobian_values(at(x), jacobian_full_);
+    gather(jacobian_full_, jacobian_kept_, values);
+  }
+  bool has_hessian() const override { return full_.has_hessian(); }
+  const std::vector<int>& hessian_rows() const override { return hessian_rows_; }
+  const std::vector<int>& hessian_cols() const override { return hessian_cols_; }
+  void hessian_values(const ConstVectorRef& x, double sigma, const ConstVectorRef& lambda,
+                      VectorRef values) const override {
+    full_.hessian_values(at(x), sigma, lambda, hessian_full_);
+    gather(hessian_full_, hessian_kept_, values);
+  }
+  void jacobian_and_hessian_values(const ConstVectorRef& x, double sigma,
+                                   const ConstVectorRef& lambda, VectorRef jacobian,
+                                   VectorRef hessian) const override {
+    full_.jacobian_and_hessian_values(at(x), sigma, lambda, jacobian_full_, hessian_full_);
+    gather(jacobian_full_, jacobian_kept_, jacobian);
+    gather(hessian_full_, hessian_kept_, hessian);
+  }
+  std::string variable_name(int i) const override { return full_.variable_name(free_[i]); }
+  std::string constraint_name(int i) const override { return full_.constraint_name(i); }
+
+ private:
+  // The workspace full point at `x`.
+  const Vector& at(const ConstVectorRef& x) const {
+    for (int k = 0; k < num_variables(); ++k) x_(free_[k]) = x(k);
+    return x_;
+  }
+  static void gather(const Vector& full, const std::vector<int>& kept, VectorRef values) {
+    for (std::size_t k = 0; k < kept.size(); ++k)
+      values(static_cast<int>(k)) = full(kept[k]);
+  }
+
+  const NlpProblem& full_;
+  std::vector<int> free_;  // full index of each free variable, increasing
+  Bounds bounds_;
+  std::vector<int> jacobian_rows_, jacobian_cols_, jacobian_kept_;
+  std::vector<int> hessian_rows_, hessian_cols_, hessian_kept_;
+  mutable Vector x_;  // fixed components at their value; free ones overwritten per evaluation
+  mutable Vector gradient_;
+  mutable Vector jacobian_full_;
+  mutable Vector hessian_full_;
+};
+
 }  // namespace
 
 std::string NlpSolver::check_problem(const BoxProblem& problem) const {
@@ -304,23 +422,38 @@ SolverResult NlpSolver::solve(const NlpProblem& problem, const Vector& initial_g
 
 SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
                             SolveContext* forward) const {
-  NlpSolveContext context(problem, common_options(), forward);
+  // Step 4 of solve(): the backend sees the free variables only.
+  const Bounds& vb = problem.variable_bounds();
+  const int num_fixed = static_cast<int>((vb.lower.array() == vb.upper.array()).count());
+  std::unique_ptr<ReducedNlp> reduced;
+  if (num_fixed > 0 && num_fixed < problem.num_variables())
+    reduced = std::make_unique<ReducedNlp>(problem);
+  const NlpProblem& backend_problem = reduced ? *reduced : problem;
+  const Vector backend_guess = reduced ? reduced->reduce(guess) : guess;
+  NlpSolveContext context(backend_problem, common_options(), forward);
   SolverResult result;
   std::string failure;
-  try {
-    result = do_solve_nlp(context.problem(), guess, context);
-  } catch (const std::exception& e) {
-    failure = e.what();
-  } catch (...) {
-    failure = "unknown exception";
+  if (num_fixed == problem.num_variables()) {
+    result.status = SolverStatus::kConverged;
+    result.message = "every variable is fixed (lower == upper): no backend run";
+    result.solution = guess;
+  } else {
+    try {
+      result = do_solve_nlp(context.problem(), backend_guess, context);
+    } catch (const std::exception& e) {
+      failure = e.what();
+    } catch (...) {
+      failure = "unknown exception";
+    }
   }
   if (!failure.empty()) {
     result = SolverResult{};
     result.status = SolverStatus::kEvaluationError;
     result.message = "evaluation failed: " + failure;
-    result.solution = guess;
+    result.solution = backend_guess;
   }
-  if (result.solution.size() != guess.size()) result.solution = guess;
+  if (result.solution.size() != backend_guess.size()) result.solution = backend_guess;
+  if (reduced) result.solution = reduced->expand(result.solution);
   result.solution = project_onto_bounds(problem.variable_bounds(), result.solution);
   // Final objective and violation at the returned point (not counted as solver evaluations).
   try {

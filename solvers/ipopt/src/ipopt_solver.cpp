@@ -318,9 +318,7 @@ SolverResult IpoptSolver::do_solve_nlp(const NlpProblem& problem, const Vector& 
   set_i("max_iter", options_.max_iterations);
   set_s("hessian_approximation", exact ? "exact" : "limited-memory");
   set_s("linear_solver", options_.linear_solver);
-  // See IpoptOptions: Ipopt 3.11's default make_parameter returned infeasible "optimal" points on
-  // the glider cycles (fixed initial states); relax_bounds keeps fixed variables as variables.
-  set_s("fixed_variable_treatment", "relax_bounds");
+  // No fixed_variable_treatment: NlpSolver eliminates fixed variables (see IpoptOptions).
   for (const auto& [k, v] : options_.string_options) set_s(k, v);
   for (const auto& [k, v] : options_.numeric_options) set_n(k, v);
   for (const auto& [k, v] : options_.integer_options) set_i(k, v);

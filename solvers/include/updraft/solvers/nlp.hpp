@@ -133,7 +133,14 @@ class NlpSolver : public Solver {
   //     kInvalidProblem; then check_nlp_problem(); a guess outside the variable bounds is
   //     projected onto them;
   //  3. f(guess) and g(guess) finite -> kInvalidProblem;
-  //  4. do_solve_nlp(); exceptions -> kEvaluationError.
+  //  4. Fixed variables (lower == upper, exactly) are eliminated: do_solve_nlp() gets the reduced
+  //     problem of the free variables only (the fixed ones held at their value; Jacobian columns,
+  //     Hessian rows and columns and names of the free ones, renumbered in order), and its point
+  //     is expanded back. So no backend relaxes or moves a fixed variable: Ipopt, which relaxes
+  //     every bound by bound_relax_factor (1e-8 relative), would otherwise return h(0) = 1000 m
+  //     off by 1e-5, and the projection of step 5 would put that 1e-5 into the first defect. If
+  //     every variable is fixed, no backend runs: the fixed point is the solution (kConverged,
+  //     then the verdict of step 5). Exceptions -> kEvaluationError.
   //  5. The solution is projected onto the variable bounds; objective and constraint_violation
   //     are recomputed there. A usable backend status with constraint_violation >
   //     feasibility_tolerance() becomes kInfeasible. Hence usable => feasible.
@@ -152,9 +159,11 @@ class NlpSolver : public Solver {
   virtual std::unique_ptr<NlpSolver> concurrent_copy() const { return nullptr; }
 
  protected:
-  // Runs the backend from `guess` (inside the variable bounds). Must fill status, message,
-  // solution, iterations, backend_status(_name) and, if known, constraint_multipliers; the base
-  // fills objective, violation, counts, time, history and name.
+  // Runs the backend from `guess` (inside the variable bounds) on `problem`, the counting view of
+  // the problem with its fixed variables eliminated (see solve(): n >= 1, no lower == upper).
+  // Must fill status, message, solution (of the reduced problem), iterations,
+  // backend_status(_name) and, if known, constraint_multipliers; the base fills objective,
+  // violation, counts, time, history and name.
   virtual SolverResult do_solve_nlp(const NlpProblem& problem, const Vector& guess,
                                     NlpSolveContext& context) const = 0;
 

@@ -38,10 +38,11 @@ struct IpoptOptions {
   IpoptHessian hessian = IpoptHessian::kAuto;  // kExact needs NlpProblem::has_hessian()
   std::string linear_solver = "mumps";  // "linear_solver": mumps (Debian); ma27/ma57/... if built
   int print_level = 0;                  // "print_level", 0..12; 0 also sets "sb yes" (no banner)
-  // Always set (overridable by pass-through): "fixed_variable_treatment" = "relax_bounds". With
-  // Ipopt 3.11's default make_parameter, multiple shooting of the S1 glider cycle (fixed x(0),
-  // h(0)) returned Solve_Succeeded at a point whose first defect was 1e-4 (the NlpSolver
-  // feasibility check flagged it kInfeasible); relax_bounds converges to a feasible point.
+  // Fixed variables (lower == upper) never reach Ipopt: NlpSolver::solve eliminates them (see
+  // nlp.hpp), so "fixed_variable_treatment" has nothing to act on. (It was forced to
+  // "relax_bounds" before: Ipopt 3.11's make_parameter had returned Solve_Succeeded at a point of
+  // the S1 cycle whose first defect was 1e-4, but relax_bounds let Ipopt move a fixed h(0) =
+  // 1000 m by its bound_relax_factor, 1e-5 m, into the first defect.)
   // Pass-through options by Ipopt name, applied last (they override the fields above). Names must
   // be non-empty; Ipopt rejects unknown names or bad values at solve time -> kInvalidOptions
   // naming the option.
