@@ -209,6 +209,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
     CommonOptions common =
         internal::cycle_stage_options(out, name, options.callback, t0, options.max_wall_time_s);
     common.warm_start = start_converged && stage.smoothing_m == 0.0 && options.smoothing_m > 0.0;
+    common.feasibility_tolerance = solver.common_options().feasibility_tolerance;
     solver.set_common_options(std::move(common));
     const SolverResult r =
         solve_stage(ocp, controls, steps, stage.smoothing_m, lo.solution, solver, options);
@@ -376,6 +377,7 @@ std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
         CommonOptions common =
             internal::cycle_stage_options(record, name, o.callback, t0, o.max_wall_time_s);
         common.screening = !o.screening_restoration;
+        common.feasibility_tolerance = s.common_options().feasibility_tolerance;
         s.set_common_options(std::move(common));
         const SolverResult r = solve_stage(ocp, controls, screen_steps, width, from[k], s, o);
         internal::append_cycle_stage(record, name, 0.0, width, r, t0);

@@ -47,6 +47,18 @@ double constraint_violation(const Bounds& bounds, const ConstVectorRef& g) {
   return worst;
 }
 
+double scaled_constraint_violation(const Bounds& bounds, const ConstVectorRef& g) {
+  double worst = 0.0;
+  for (int i = 0; i < g.size(); ++i) {
+    if (std::isnan(g(i))) return std::numeric_limits<double>::infinity();
+    const double below = bounds.lower(i) - g(i);
+    const double above = g(i) - bounds.upper(i);
+    if (below > 0.0) worst = std::max(worst, below / std::max(1.0, std::abs(bounds.lower(i))));
+    if (above > 0.0) worst = std::max(worst, above / std::max(1.0, std::abs(bounds.upper(i))));
+  }
+  return worst;
+}
+
 Matrix dense_jacobian(const NlpProblem& problem, const ConstVectorRef& x) {
   const auto& rows = problem.jacobian_rows();
   const auto& cols = problem.jacobian_cols();
@@ -456,23 +468,28 @@ SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
   if (reduced) result.solution = reduced->expand(result.solution);
   result.solution = project_onto_bounds(problem.variable_bounds(), result.solution);
   // Final objective and violation at the returned point (not counted as solver evaluations).
+  double scaled_violation = std::numeric_limits<double>::quiet_NaN();
   try {
     result.objective = problem.objective(result.solution);
     Vector g(problem.num_constraints());
     problem.constraints(result.solution, g);
     result.constraint_violation = constraint_violation(problem.constraint_bounds(), g);
+    scaled_violation = scaled_constraint_violation(problem.constraint_bounds(), g);
   } catch (const std::exception& e) {
     if (is_usable(result.status)) {
       result.status = SolverStatus::kEvaluationError;
       result.message = std::string("evaluation failed at the solution: ") + e.what();
     }
   }
-  if (is_usable(result.status) && !(std::isfinite(result.objective) &&
-                                    result.constraint_violation <= feasibility_tolerance())) {
+  // The one feasibility verdict (step 5 of solve()), whatever the backend.
+  if (is_usable(result.status) &&
+      !(std::isfinite(result.objective) && scaled_violation <= feasibility_tolerance())) {
     std::ostringstream os;
     os.precision(6);
-    os << "not feasible: constraint violation " << result.constraint_violation << " > "
-       << feasibility_tolerance() << " (backend: " << result.message << ")";
+    os << "not feasible: scaled constraint violation " << scaled_violation << " > "
+       << "CommonOptions.feasibility_tolerance " << feasibility_tolerance()
+       << " (absolute violation " << result.constraint_violation
+       << "; backend: " << result.message << ")";
     result.status = SolverStatus::kInfeasible;
     result.message = os.str();
   }

@@ -1,5 +1,6 @@
-// NlpSolver's elimination of fixed variables: a converged solve with a large fixed initial state
-// stays converged.
+// The one feasibility verdict of NlpSolver (CommonOptions::feasibility_tolerance, scaled by the
+// violated bound) and the elimination of fixed variables: every backend gives the same verdict on
+// the same point, and a converged solve with a large fixed initial state stays converged.
 
 #include <gtest/gtest.h>
 
@@ -113,6 +114,111 @@ TEST(FeasibilityVerdict, FixedInitialAltitudeOf1000ConvergesWithEveryMultipleSho
   }
   // The same optimum as the free-h(0) problem shifted: h(tf) - h(0) does not depend on h(0).
   EXPECT_LT(reference, -kH0);
+}
+
+// A problem whose variables are all fixed, with two constraint rows: g0 = x0 + x1 in
+// [kBig, kBig] (a bound of magnitude 1000) and g1 = x0 - x1 in [0, +inf). Every backend sees
+// the same point, so every backend must give the same verdict.
+class FixedPoint : public NlpProblem {
+ public:
+  static constexpr double kBig = 1000.0;
+  FixedPoint(double x0, double x1)
+      : vb_(Bounds::fixed(Eigen::Vector2d(x0, x1))),
+        cb_{Eigen::Vector2d(kBig, 0.0), Eigen::Vector2d(kBig, kInf)} {}
+  int num_variables() const override { return 2; }
+  int num_constraints() const override { return 2; }
+  const Bounds& variable_bounds() const override { return vb_; }
+  const Bounds& constraint_bounds() const override { return cb_; }
+  double objective(const ConstVectorRef& x) const override { return x.squaredNorm(); }
+  double objective_gradient(const ConstVectorRef& x, VectorRef g) const override {
+    g = 2.0 * x;
+    return objective(x);
+  }
+  void constraints(const ConstVectorRef& x, VectorRef g) const override {
+    g << x(0) + x(1), x(0) - x(1);
+  }
+  const std::vector<int>& jacobian_rows() const override { return rows_; }
+  const std::vector<int>& jacobian_cols() const override { return cols_; }
+  void jacobian_values(const ConstVectorRef&, VectorRef v) const override { v << 1, 1, 1, -1; }
+  bool has_hessian() const override { return true; }  // the SQP needs one: sigma 2 I (g linear)
+  const std::vector<int>& hessian_rows() const override { return diagonal_; }
+  const std::vector<int>& hessian_cols() const override { return diagonal_; }
+  void hessian_values(const ConstVectorRef&, double sigma, const ConstVectorRef&,
+                      VectorRef v) const override {
+    v << 2 * sigma, 2 * sigma;
+  }
+
+ private:
+  Bounds vb_, cb_;
+  std::vector<int> rows_{0, 0, 1, 1}, cols_{0, 1, 0, 1}, diagonal_{0, 1};
+};
+
+// Ipopt, NLopt (SLSQP, COBYLA) and the sparse SQP agree on the verdict of the same point: a
+// violation of 5e-7 of a bound 0 (NLopt's former absolute 1e-8 called it INFEASIBLE), or of 5e-4
+// of a bound 1000 (5e-7 relative), is feasible; 2e-6 of 0 or 2e-3 of 1000 is not.
+TEST(FeasibilityVerdict, NloptIpoptAndSqpAgreeOnTheFeasibilityOfTheSamePoint) {
+  struct Case {
+    double x0, x1;
+    bool feasible;
+  };
+  const double b = FixedPoint::kBig;
+  const std::vector<Case> cases = {
+      {500.0, 500.0, true},                      // on both bounds
+      {500.0 - 2.5e-7, 500.0 + 2.5e-7, true},    // g1 = -5e-7 below 0
+      {500.0 - 1e-6, 500.0 + 1e-6, false},       // g1 = -2e-6 below 0
+      {500.0 + 2.5e-4, 500.0 + 2.5e-4, true},    // g0 = b + 5e-4: 5e-7 of b
+      {500.0 + 1e-3, 500.0 + 1e-3, false},       // g0 = b + 2e-3: 2e-6 of b
+      {500.0 - 2.5e-4, 500.0 - 2.5e-4, true},    // g0 = b - 5e-4
+  };
+  for (const Case& c : cases) {
+    const FixedPoint p(c.x0, c.x1);
+    Vector g(2);
+    p.constraints(Eigen::Vector2d(c.x0, c.x1), g);
+    EXPECT_EQ(scaled_constraint_violation(p.constraint_bounds(), g) <= 1e-6, c.feasible)
+        << "g = " << g.transpose() << " (b = " << b << ")";
+    for (const std::string name : {"ipopt", "nlopt:slsqp", "nlopt:cobyla", "sqp"}) {
+      const auto solver = backends::make_nlp_solver(name);
+      const SolverResult r = solver->solve(p, Eigen::Vector2d(c.x0, c.x1));
+      SCOPED_TRACE(name + " at g = (" + std::to_string(g(0)) + ", " + std::to_string(g(1)) +
+                   "): " + r.brief_report());
+      EXPECT_EQ(r.status, c.feasible ? SolverStatus::kConverged : SolverStatus::kInfeasible);
+      EXPECT_EQ(r.solution, Eigen::Vector2d(c.x0, c.x1));
+    }
+  }
+}
+
+// The verdict follows CommonOptions::feasibility_tolerance, the same for every backend.
+TEST(FeasibilityVerdict, ToleranceIsCommonOptionsFeasibilityTolerance) {
+  const FixedPoint p(500.0 + 1e-3, 500.0 + 1e-3);  // 2e-6 of the bound 1000
+  for (const std::string name : {"ipopt", "nlopt:slsqp", "sqp"}) {
+    auto solver = backends::make_nlp_solver(name);
+    EXPECT_EQ(solver->feasibility_tolerance(), 1e-6) << name;
+    EXPECT_EQ(solver->solve(p, Eigen::Vector2d(0, 0)).status, SolverStatus::kInfeasible) << name;
+    solver->mutable_common_options().feasibility_tolerance = 3e-6;
+    const SolverResult r = solver->solve(p, Eigen::Vector2d(0, 0));
+    EXPECT_EQ(r.status, SolverStatus::kConverged) << name << ": " << r.brief_report();
+    EXPECT_NE(r.message.find("every variable is fixed"), std::string::npos) << r.message;
+  }
+  for (const double bad : {0.0, -1e-6, kInf, std::nan("")}) {
+    IpoptSolver solver;
+    solver.mutable_common_options().feasibility_tolerance = bad;
+    const SolverResult r = solver.solve(p, Eigen::Vector2d(0, 0));
+    EXPECT_EQ(r.status, SolverStatus::kInvalidOptions) << bad;
+    EXPECT_NE(r.message.find("CommonOptions.feasibility_tolerance"), std::string::npos)
+        << r.message;
+  }
+}
+
+TEST(FeasibilityVerdict, ScaledViolationIsRelativeToTheViolatedBoundBeyondOne) {
+  const Bounds cb{Eigen::Vector4d(-0.5, 1000.0, -kInf, -2000.0),
+                  Eigen::Vector4d(0.5, kInf, 10.0, 2000.0)};
+  EXPECT_EQ(scaled_constraint_violation(cb, Eigen::Vector4d(0.0, 1000.0, 10.0, 0.0)), 0.0);
+  EXPECT_DOUBLE_EQ(scaled_constraint_violation(cb, Eigen::Vector4d(0.5 + 1e-3, 1e3, 0, 0)), 1e-3);
+  EXPECT_DOUBLE_EQ(scaled_constraint_violation(cb, Eigen::Vector4d(0, 999.0, 0, 0)), 1e-3);
+  EXPECT_DOUBLE_EQ(scaled_constraint_violation(cb, Eigen::Vector4d(0, 1e3, 10.5, 0)), 0.05);
+  EXPECT_DOUBLE_EQ(scaled_constraint_violation(cb, Eigen::Vector4d(0, 1e3, 0, -2004.0)), 2e-3);
+  EXPECT_DOUBLE_EQ(constraint_violation(cb, Eigen::Vector4d(0, 1e3, 0, -2004.0)), 4.0);
+  EXPECT_EQ(scaled_constraint_violation(cb, Eigen::Vector4d(0, std::nan(""), 0, 0)), kInf);
 }
 
 }  // namespace

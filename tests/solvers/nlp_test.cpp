@@ -132,7 +132,11 @@ TEST(Nlp, NloptConstrainedAlgorithmsSolveHs071) {
     o.algorithm = algorithm;
     o.constraint_tolerance = algorithm == "isres" ? 1e-3 : 1e-8;
     o.max_evaluations = algorithm == "isres" ? 200000 : 20000;
-    const SolverResult r = NloptSolver(o).solve(Hs071(), hs071_start());
+    NloptSolver solver(o);
+    // ISRES meets its constraints to 1e-3 only: the verdict, scaled by the bounds 25 and 40, at
+    // 1e-4 (the default 1e-6 for the local methods).
+    if (algorithm == "isres") solver.mutable_common_options().feasibility_tolerance = 1e-4;
+    const SolverResult r = solver.solve(Hs071(), hs071_start());
     ASSERT_TRUE(is_usable(r.status)) << algorithm << ": " << r.brief_report();
     EXPECT_NEAR(r.objective, kHs071, tol * kHs071) << algorithm;
     EXPECT_EQ(r.solver_name, "nlopt:" + algorithm);

@@ -29,8 +29,9 @@
 //     > 0 the result never ends below a feasible start. With hop_batch > 1 the hops come in
 //     rounds of hop_batch candidates, solved concurrently where the backend allows (see
 //     hop_batch).
-// A stage the backend reports kInfeasible (violation above its own tolerance, e.g. 1e-8 for
-// NLopt) whose cycle is feasible by MODELS.md section 4 is usable and reported as kStalled.
+// A stage the backend reports kInfeasible (its point fails the NLP verdict,
+// CommonOptions::feasibility_tolerance) whose cycle is feasible by MODELS.md section 4 is usable
+// and reported as kStalled.
 // Transcriptions:
 //  kMultipleShooting: MultipleShootingNlp (sparse Jacobian, exact Lagrangian Hessian): periodicity
 //    as equality constraints, the airspeed box (tightened by node_airspeed_margin_mps) as bounds on
@@ -133,8 +134,8 @@ std::optional<double> invalid_presmoothing_width(const std::vector<double>& pres
                                                  double smoothing_m);
 
 // Solves the closed cycle `ocp` with `solver` (its own options are used as set; its CommonOptions
-// are replaced per stage by the wall-time budget and callback above). Never throws for bad options
-// or evaluation errors: they become statuses.
+// are replaced per stage by the wall-time budget and callback above, keeping its
+// feasibility_tolerance). Never throws for bad options or evaluation errors: they become statuses.
 ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
                                               const ControlParameterization& controls, int steps,
                                               const Vector& default_guess, NlpSolver& solver,

@@ -77,8 +77,13 @@ class NlpProblem {
   virtual std::string constraint_name(int i) const;
 };
 
-// Max over the constraints of the distance of g_i to [cl_i, cu_i] (0 if m == 0).
+// Max over the constraints of the distance of g_i to [cl_i, cu_i] (0 if m == 0; +inf if some g_i
+// is NaN).
 double constraint_violation(const Bounds& constraint_bounds, const ConstVectorRef& g);
+// The violation that CommonOptions::feasibility_tolerance bounds: max over the constraints of
+// dist(g_i, [cl_i, cu_i]) / max(1, |b_i|), b_i the bound g_i violates (0 if m == 0; +inf if some
+// g_i is NaN). Dimensionless.
+double scaled_constraint_violation(const Bounds& constraint_bounds, const ConstVectorRef& g);
 
 // Dense m x n Jacobian from the problem's triplets (for backends that need dense gradients).
 Matrix dense_jacobian(const NlpProblem& problem, const ConstVectorRef& x);
@@ -142,12 +147,13 @@ class NlpSolver : public Solver {
   //     every variable is fixed, no backend runs: the fixed point is the solution (kConverged,
   //     then the verdict of step 5). Exceptions -> kEvaluationError.
   //  5. The solution is projected onto the variable bounds; objective and constraint_violation
-  //     are recomputed there. A usable backend status with constraint_violation >
-  //     feasibility_tolerance() becomes kInfeasible. Hence usable => feasible.
+  //     are recomputed there. A usable backend status whose point fails the feasibility verdict
+  //     (scaled_constraint_violation > CommonOptions::feasibility_tolerance) becomes kInfeasible,
+  //     the same verdict for every backend. Hence usable => feasible.
   SolverResult solve(const NlpProblem& problem, const Vector& initial_guess) const;
 
-  // Absolute tolerance on constraint_violation for a usable result.
-  virtual double feasibility_tolerance() const = 0;
+  // CommonOptions::feasibility_tolerance: the tolerance of the verdict of step 5 above.
+  double feasibility_tolerance() const { return common_options().feasibility_tolerance; }
   // Backend-specific requirements (e.g. no equality constraints for MMA); empty if acceptable.
   virtual std::string check_nlp_problem(const NlpProblem& problem) const { return {}; }
 

@@ -90,6 +90,17 @@ struct CommonOptions {
   // start), so a start that needs rescuing is not worth its cost. The sparse SQP then ends with
   // LINE_SEARCH_FAILED where it would enter its restoration phase. Others ignore it.
   bool screening = false;
+  // The feasibility verdict of every constrained solver (NlpSolver, all backends alike; box
+  // solvers have no constraints and ignore it), dimensionless, finite and > 0. At the returned
+  // point (inside the variable bounds) a usable result needs, on every constraint row i,
+  //     dist(g_i, [cl_i, cu_i]) <= feasibility_tolerance * max(1, |b_i|),
+  // b_i the bound that g_i violates (cl_i below, cu_i above): absolute for bounds of magnitude up
+  // to 1, relative to the bound beyond (a row g_i = 1000 cannot be met closer than its own
+  // rounding and the backends' relative bound relaxations allow). Otherwise the status becomes
+  // kInfeasible. The default 1e-6 is Ipopt's and the sparse SQP's constraint_tolerance: a backend's
+  // own stopping tolerance (IpoptOptions::constraint_tolerance, NloptOptions::constraint_tolerance,
+  // ...) only steers that backend, and should be at most this for its results to pass.
+  double feasibility_tolerance = 1e-6;
 
   // Throws std::invalid_argument naming the field and value.
   void validate() const;

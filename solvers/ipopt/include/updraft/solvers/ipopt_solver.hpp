@@ -13,8 +13,9 @@
 //   Internal_Error -> kBackendError; Invalid_Number_Detected and exceptions thrown by the problem
 //   -> kEvaluationError; Not_Enough_Degrees_Of_Freedom, Invalid_Problem_Definition ->
 //   kInvalidProblem; Invalid_Option -> kInvalidOptions.
-// As for every NlpSolver, a usable status is downgraded to kInfeasible when the constraint
-// violation at the solution exceeds IpoptOptions::constraint_tolerance.
+// As for every NlpSolver, a usable status is downgraded to kInfeasible when the point fails the
+// one feasibility verdict (CommonOptions::feasibility_tolerance, scaled; see nlp.hpp), and Ipopt
+// never sees a fixed variable (NlpSolver eliminates them, so bound_relax_factor cannot move one).
 //
 // THREAD SAFETY: Ipopt with MUMPS is not thread-safe. All IpoptSolver solves in a process are
 // serialized by one process-wide mutex (concurrent calls wait); run parallel Ipopt work in
@@ -33,7 +34,8 @@ enum class IpoptHessian { kAuto, kExact, kLimitedMemory };
 struct IpoptOptions {
   double tolerance = 1e-8;             // Ipopt "tol" (scaled NLP error), > 0
   double constraint_tolerance = 1e-6;  // "constr_viol_tol" and "acceptable_constr_viol_tol"
-                                       // (absolute, unscaled), > 0; also the feasibility tolerance
+                                       // (absolute, unscaled), > 0: Ipopt's own stopping test;
+                                       // the verdict is CommonOptions::feasibility_tolerance
   int max_iterations = 3000;           // "max_iter", >= 0
   IpoptHessian hessian = IpoptHessian::kAuto;  // kExact needs NlpProblem::has_hessian()
   std::string linear_solver = "mumps";  // "linear_solver": mumps (Debian); ma27/ma57/... if built
@@ -65,7 +67,6 @@ class IpoptSolver : public NlpSolver {
   IpoptOptions& mutable_options() { return options_; }
 
   void validate_options() const override { options_.validate(); }
-  double feasibility_tolerance() const override { return options_.constraint_tolerance; }
   std::string check_nlp_problem(const NlpProblem& problem) const override;
 
  protected:

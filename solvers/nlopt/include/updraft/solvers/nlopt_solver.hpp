@@ -25,8 +25,9 @@
 //   FORCED_STOP -> kEvaluationError if a problem callback threw (the exception is caught, the
 //   message kept, and nlopt::forced_stop raised), else kUserStopped / kTimeLimitReached (progress
 //   callback or wall time); FAILURE, OUT_OF_MEMORY -> kBackendError; INVALID_ARGS ->
-//   kInvalidProblem. As for every NlpSolver, usable => constraint violation <=
-//   constraint_tolerance (else kInfeasible).
+//   kInvalidProblem. As for every NlpSolver, usable => the point passes the one feasibility
+//   verdict, CommonOptions::feasibility_tolerance (scaled; see nlp.hpp), else kInfeasible;
+//   constraint_tolerance only steers NLopt.
 //
 // Progress: one history record per objective evaluation. NLopt is re-entrant; an NloptSolver may
 // be used from several threads on different problems.
@@ -45,8 +46,10 @@ struct NloptOptions {
   double relative_tolerance = 1e-10;      // ftol_rel on f, >= 0
   double absolute_tolerance = 0.0;        // ftol_abs on f, >= 0
   double x_relative_tolerance = 1e-10;    // xtol_rel on x, >= 0
-  double constraint_tolerance = 1e-8;     // per-row tolerance on g, and the feasibility tolerance,
-                                          // > 0 (SLSQP and COBYLA meet it closely)
+  double constraint_tolerance = 1e-8;     // per-row tolerance on g handed to NLopt, > 0 (SLSQP
+                                          // and COBYLA meet it roughly: violations of 1e-8 to
+                                          // 2e-7 were measured); not the verdict (that is
+                                          // CommonOptions::feasibility_tolerance)
   int max_evaluations = 20000;            // objective evaluations, >= 1
   int population = 0;                     // isres/crs2/mlsl; 0 = NLopt's default, >= 0
   std::uint64_t seed = 42;                // stochastic methods (nlopt_srand; process-wide)
@@ -69,7 +72,6 @@ class NloptSolver : public NlpSolver {
   NloptOptions& mutable_options() { return options_; }
 
   void validate_options() const override { options_.validate(); }
-  double feasibility_tolerance() const override { return options_.constraint_tolerance; }
   std::string check_nlp_problem(const NlpProblem& problem) const override;
 
  protected:

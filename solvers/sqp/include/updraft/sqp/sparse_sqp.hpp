@@ -74,8 +74,8 @@ namespace updraft::sqp {
 
 struct SparseSqpOptions {
   double tolerance = 1e-8;             // scaled KKT error for "SOLVED", > 0
-  double constraint_tolerance = 1e-6;  // absolute violation of cl <= g <= cu, > 0 (also the
-                                       // NlpSolver feasibility tolerance)
+  double constraint_tolerance = 1e-6;  // absolute violation of cl <= g <= cu for "SOLVED", > 0
+                                       // (the verdict: CommonOptions::feasibility_tolerance)
   double acceptable_tolerance = 1e-6;  // scaled KKT error for "ACCEPTABLE", >= tolerance
   int acceptable_iterations = 15;      // consecutive acceptable iterates, >= 1
   int max_iterations = 3000;           // >= 0
@@ -137,7 +137,6 @@ class SparseSqpSolver : public NlpSolver {
   SparseSqpOptions& mutable_options() { return options_; }
 
   void validate_options() const override { options_.validate(); }
-  double feasibility_tolerance() const override { return options_.constraint_tolerance; }
   // Requires the exact Hessian of the Lagrangian.
   std::string check_nlp_problem(const NlpProblem& problem) const override;
   // Each solve keeps its state (factorizations included) in its own run: copies solve at once.
