@@ -346,8 +346,7 @@ class ReducedNlp : public NlpProblem {
     return x_;
   }
   static void gather(const Vector& full, const std::vector<int>& kept, VectorRef values) {
-    for (std::size_t k = 0; k < kept.size(); ++k)
-      values(static_cast<int>(k)) = full(kept[k]);
+    for (std::size_t k = 0; k < kept.size(); ++k) values(static_cast<int>(k)) = full(kept[k]);
   }
 
   const NlpProblem& full_;
@@ -488,8 +487,8 @@ SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
     os.precision(6);
     os << "not feasible: scaled constraint violation " << scaled_violation << " > "
        << "CommonOptions.feasibility_tolerance " << feasibility_tolerance()
-       << " (absolute violation " << result.constraint_violation
-       << "; backend: " << result.message << ")";
+       << " (absolute violation " << result.constraint_violation << "; backend: " << result.message
+       << ")";
     result.status = SolverStatus::kInfeasible;
     result.message = os.str();
   }

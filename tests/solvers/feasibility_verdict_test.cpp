@@ -163,12 +163,12 @@ TEST(FeasibilityVerdict, NloptIpoptAndSqpAgreeOnTheFeasibilityOfTheSamePoint) {
   };
   const double b = FixedPoint::kBig;
   const std::vector<Case> cases = {
-      {500.0, 500.0, true},                      // on both bounds
-      {500.0 - 2.5e-7, 500.0 + 2.5e-7, true},    // g1 = -5e-7 below 0
-      {500.0 - 1e-6, 500.0 + 1e-6, false},       // g1 = -2e-6 below 0
-      {500.0 + 2.5e-4, 500.0 + 2.5e-4, true},    // g0 = b + 5e-4: 5e-7 of b
-      {500.0 + 1e-3, 500.0 + 1e-3, false},       // g0 = b + 2e-3: 2e-6 of b
-      {500.0 - 2.5e-4, 500.0 - 2.5e-4, true},    // g0 = b - 5e-4
+      {500.0, 500.0, true},                    // on both bounds
+      {500.0 - 2.5e-7, 500.0 + 2.5e-7, true},  // g1 = -5e-7 below 0
+      {500.0 - 1e-6, 500.0 + 1e-6, false},     // g1 = -2e-6 below 0
+      {500.0 + 2.5e-4, 500.0 + 2.5e-4, true},  // g0 = b + 5e-4: 5e-7 of b
+      {500.0 + 1e-3, 500.0 + 1e-3, false},     // g0 = b + 2e-3: 2e-6 of b
+      {500.0 - 2.5e-4, 500.0 - 2.5e-4, true},  // g0 = b - 5e-4
   };
   for (const Case& c : cases) {
     const FixedPoint p(c.x0, c.x1);
