@@ -64,6 +64,7 @@ int solve(const SolveFlags& f) {
   fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
              guess_label(s), to_string(s.budget), to_string(r.status),
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
+  if (!run.kept_guess.empty()) fmt::print("  kept the --guess cycle: {}\n", run.kept_guess);
   if (s.starts > 1) {
     int feasible = 0;
     for (const StartOutcome& o : run.starts) feasible += o.feasible ? 1 : 0;

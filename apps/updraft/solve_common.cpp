@@ -551,28 +551,40 @@ bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult&
 
 // A warm start never ends below its guess file: if the guess is a feasible cycle on the exact model
 // with a higher gain than the result, or the result is not a usable feasible cycle, the result
-// becomes the guess. A solve that ended unusable after it ran (INFEASIBLE, a backend or evaluation
-// error) then reports STALLED: it made no usable progress from a usable point. Invalid options or
-// problems are reported as they are.
-void keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
-                          ClosedCycleSolveResult& result) {
+// becomes the guess, reported STALLED (usable: it made no progress from a usable point), its
+// message starting "kept the --guess cycle: <why>". Returns the why (empty if the result stands):
+// the solve ended unusable, or its cycle is infeasible on the exact model, or it gains less; plus
+// the status of its last stage when that did not converge. Invalid options or problems are
+// reported as they are.
+std::string keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
+                                 ClosedCycleSolveResult& result) {
   const SolverStatus status = result.solve.status;
-  if (status == SolverStatus::kInvalidOptions || status == SolverStatus::kInvalidProblem) return;
+  if (status == SolverStatus::kInvalidOptions || status == SolverStatus::kInvalidProblem) return {};
   const CycleAnalysis g = analyze_cycle(ocp, run.problem.controls, run.problem.steps,
                                         run.problem.guess);  // on the exact model
-  if (!g.feasible) return;
+  if (!g.feasible) return {};
   const bool result_feasible = is_usable(status) && result.cycle.feasible;
-  if (result_feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return;
+  if (result_feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return {};
+  std::string why;
+  if (!is_usable(status)) {
+    why = fmt::format("the solve ended {}", to_string(status));
+  } else if (!result.cycle.feasible) {
+    why = fmt::format("the solve ended {} on a cycle infeasible on the exact model ({})",
+                      to_string(status), result.cycle.violation);
+  } else {
+    why = fmt::format("the solve ended {} on a cycle that gains less ({:.6f} m < {:.6f} m)",
+                      to_string(status), result.cycle.altitude_gain_m, g.altitude_gain_m);
+  }
+  if (!result.stages.empty() && result.stages.back().status != SolverStatus::kConverged) {
+    why += fmt::format("; its last stage, {}, ended {}", result.stages.back().name,
+                       to_string(result.stages.back().status));
+  }
   result.solve.solution = run.problem.guess;
   result.solve.objective = cycle_objective(ocp, g);
   result.cycle = g;
-  if (is_usable(status)) {
-    result.solve.message += " (kept the --guess cycle: better than the solve's result)";
-  } else {
-    result.solve.status = SolverStatus::kStalled;
-    result.solve.message +=
-        " (kept the --guess cycle: the solve ended " + std::string(to_string(status)) + ")";
-  }
+  result.solve.status = SolverStatus::kStalled;
+  result.solve.message = "kept the --guess cycle: " + why + " (" + result.solve.message + ")";
+  return why;
 }
 
 }  // namespace
@@ -681,7 +693,8 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     if (result.solve.status == SolverStatus::kInvalidOptions) {
       throw NumericalError("the solver rejected its options: " + result.solve.message);
     }
-    if (k == 0 && !s.guess_file.empty()) keep_guess_if_better(run, *ocp, result);
+    const std::string kept =
+        k == 0 && !s.guess_file.empty() ? keep_guess_if_better(run, *ocp, result) : "";
     const SolverResult& r = result.solve;
     run.starts.push_back(
         {s.seed, guess_label(s), to_string(r.status), is_usable(r.status) && result.cycle.feasible,
@@ -693,6 +706,7 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     if (k == 0 || better_start(result, run.result)) {
       run.result = std::move(result);
       run.best_start = k;
+      run.kept_guess = kept;
     }
   }
   if (workers > 1) wall_time_s = elapsed_s;

@@ -36,8 +36,9 @@ struct SolveSettings {
   CycleGuessKind guess = CycleGuessKind::kDefault;
   // Non-empty: the first start's guess is the "solution" of this result.json (of an earlier
   // `updraft solve`) instead of the scenario's guess; guess is then kDefault. That start keeps the
-  // guess itself if it is a feasible cycle better than the solve's (usable) result, so a warm start
-  // never ends below its guess.
+  // guess itself if it is a feasible cycle better than the solve's result (or the solve ended
+  // unusable or infeasible), so a warm start never ends below its guess; it is then reported
+  // STALLED and SolveRun::kept_guess says why.
   std::string guess_file;
   // Threads (0 = every core). One start: the PSO particles' and the multiple-shooting
   // derivatives' threads. Several starts with sqp (alone or as a composition's local solver):
@@ -198,6 +199,10 @@ struct SolveRun {
   std::vector<StartOutcome> starts;
   int best_start = 0;
   std::string transcription;  // NLP backends: "multiple-shooting" / "single-shooting"; else ""
+  // --guess FILE: why the kept result is the guess file's cycle (the first start's solve ended
+  // unusable, or on an infeasible cycle, or on a lower gain; its status is then STALLED), e.g.
+  // "the solve ended INFEASIBLE"; empty if the solve's own result stands.
+  std::string kept_guess;
 };
 
 // Whether settings.hops applies to `solver` (an NLP backend or a composition).

@@ -528,6 +528,44 @@ TEST(SolveCommand, GuessFileIsKeptWhenTheSolveEndsUnusable) {
   EXPECT_GE(j["altitude_gain_m"].get<double>(), g.altitude_gain_m - 1e-9) << j["message"];
 }
 
+// A warm start that keeps its guess says so: the fast composition's S1 cycle (20.4228 m, kept from
+// its 1 m smoothed-wind stage, closure ratio 2e-3) gains more than the exact-model optimum that
+// Ipopt and SLSQP converge to from it (20.4227 m; SLSQP's small budget ends with its exact stage
+// INFEASIBLE), so the guess is kept, reported STALLED with the reason in the message and on the
+// printed line. (Ipopt's solve was reported CONVERGED with the guess kept.)
+TEST(SolveCommand, GuessFileKeptOverALowerResultIsReportedStalledWithTheReason) {
+  ScratchDir dir("solve");
+  const RunResult first = run_updraft(
+      {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "fast", "--out", "first"}, dir.path());
+  ASSERT_EQ(first.code, 0) << first.err;
+  const auto a = result_json(dir, "first");
+  ASSERT_TRUE(a["feasible"].get<bool>()) << a["violation"];
+  const std::string guess = (dir.path() / "first" / "result.json").string();
+  struct Case {
+    const char* solver;
+    const char* budget;
+    const char* out;
+  };
+  for (const Case& c :
+       {Case{"ipopt", "default", "warm-ipopt"}, Case{"nlopt:slsqp", "small", "warm-slsqp"}}) {
+    SCOPED_TRACE(c.solver);
+    const RunResult r = run_updraft({"solve", "S1", "--solver", c.solver, "--budget", c.budget,
+                                     "--guess", guess, "--out", c.out},
+                                    dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto b = result_json(dir, c.out);
+    const std::string message = b["message"];
+    ASSERT_EQ(message.rfind("kept the --guess cycle: the solve ended ", 0), 0u) << message;
+    EXPECT_EQ(b["status"], "STALLED") << message;
+    EXPECT_TRUE(b["feasible"].get<bool>());
+    EXPECT_NEAR(b["altitude_gain_m"].get<double>(), a["altitude_gain_m"].get<double>(), 1e-9);
+    EXPECT_NE(r.out.find("): STALLED, feasible\n  kept the --guess cycle: the solve ended "),
+              std::string::npos)
+        << r.out;
+    EXPECT_NE(message.find("gains less"), std::string::npos) << message;
+  }
+}
+
 // A bad guess file: one line naming the file and what is wrong, exit 2, nothing written.
 TEST(SolveCommand, BadGuessFileExitsTwoNamingTheFile) {
   ScratchDir dir("solve");
