@@ -13,8 +13,9 @@
 //   Internal_Error -> kBackendError; Invalid_Number_Detected and exceptions thrown by the problem
 //   -> kEvaluationError; Not_Enough_Degrees_Of_Freedom, Invalid_Problem_Definition ->
 //   kInvalidProblem; Invalid_Option -> kInvalidOptions.
-// As for every NlpSolver, a usable status is downgraded to kInfeasible when the constraint
-// violation at the solution exceeds IpoptOptions::constraint_tolerance.
+// As for every NlpSolver, a usable status is downgraded to kInfeasible when the point fails the
+// one feasibility verdict (CommonOptions::feasibility_tolerance, scaled; see nlp.hpp), and Ipopt
+// never sees a fixed variable (NlpSolver eliminates them, so bound_relax_factor cannot move one).
 //
 // THREAD SAFETY: Ipopt with MUMPS is not thread-safe. All IpoptSolver solves in a process are
 // serialized by one process-wide mutex (concurrent calls wait); run parallel Ipopt work in
@@ -33,15 +34,17 @@ enum class IpoptHessian { kAuto, kExact, kLimitedMemory };
 struct IpoptOptions {
   double tolerance = 1e-8;             // Ipopt "tol" (scaled NLP error), > 0
   double constraint_tolerance = 1e-6;  // "constr_viol_tol" and "acceptable_constr_viol_tol"
-                                       // (absolute, unscaled), > 0; also the feasibility tolerance
+                                       // (absolute, unscaled), > 0: Ipopt's own stopping test;
+                                       // the verdict is CommonOptions::feasibility_tolerance
   int max_iterations = 3000;           // "max_iter", >= 0
   IpoptHessian hessian = IpoptHessian::kAuto;  // kExact needs NlpProblem::has_hessian()
   std::string linear_solver = "mumps";  // "linear_solver": mumps (Debian); ma27/ma57/... if built
   int print_level = 0;                  // "print_level", 0..12; 0 also sets "sb yes" (no banner)
-  // Always set (overridable by pass-through): "fixed_variable_treatment" = "relax_bounds". With
-  // Ipopt 3.11's default make_parameter, multiple shooting of the S1 glider cycle (fixed x(0),
-  // h(0)) returned Solve_Succeeded at a point whose first defect was 1e-4 (the NlpSolver
-  // feasibility check flagged it kInfeasible); relax_bounds converges to a feasible point.
+  // Fixed variables (lower == upper) never reach Ipopt: NlpSolver::solve eliminates them (see
+  // nlp.hpp), so "fixed_variable_treatment" has nothing to act on. (It was forced to
+  // "relax_bounds" before: Ipopt 3.11's make_parameter had returned Solve_Succeeded at a point of
+  // the S1 cycle whose first defect was 1e-4, but relax_bounds let Ipopt move a fixed h(0) =
+  // 1000 m by its bound_relax_factor, 1e-5 m, into the first defect.)
   // Pass-through options by Ipopt name, applied last (they override the fields above). Names must
   // be non-empty; Ipopt rejects unknown names or bad values at solve time -> kInvalidOptions
   // naming the option.
@@ -64,7 +67,6 @@ class IpoptSolver : public NlpSolver {
   IpoptOptions& mutable_options() { return options_; }
 
   void validate_options() const override { options_.validate(); }
-  double feasibility_tolerance() const override { return options_.constraint_tolerance; }
   std::string check_nlp_problem(const NlpProblem& problem) const override;
 
  protected:
