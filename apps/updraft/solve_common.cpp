@@ -105,15 +105,21 @@ class ProgressLine {
 
 }  // namespace
 
-std::vector<std::string> cycle_solver_names() { return backends::solver_names(); }
+std::vector<std::string> cycle_solver_names() {
+  std::vector<std::string> names = closed_cycle_method_names();
+  for (const std::string& n : backends::solver_names()) {
+    if (backends::is_nlp_solver(n)) names.push_back(n);
+  }
+  return names;
+}
 
 void check_solver_name(const std::string& name, const std::string& what) {
   const auto names = cycle_solver_names();
   if (std::find(names.begin(), names.end(), name) != names.end()) return;
   if (backends::parse_composed_solver(name)) return;
   throw UsageError(fmt::format(
-      "{}: unknown solver '{}' (expected one of {}, or a composition <pso|ds|hybrid>+<ipopt|sqp|"
-      "nlopt:algorithm> such as hybrid+sqp)",
+      "{}: unknown solver '{}' (expected one of {}, or a composition "
+      "<pso|ds|ds-lbfgs|hybrid|hybrid-lbfgs>+<ipopt|sqp|nlopt:algorithm> such as hybrid+sqp)",
       what, name, joined(names)));
 }
 
@@ -426,9 +432,8 @@ void check_output_dir(const std::string& dir, const std::string& what) {
 }
 
 ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
-  ClosedCycleSolveOptions o;
   const auto composed = backends::parse_composed_solver(s.solver);
-  o.solver = composed ? composed->global : s.solver;
+  ClosedCycleSolveOptions o(composed ? composition_global_method(composed->global) : s.solver);
   o.seed = s.seed;
   o.guess = s.guess;
   o.num_threads = s.threads;

@@ -17,10 +17,12 @@
 
 namespace updraft::cli {
 
-// Budgets: "default" (ClosedCycleSolveOptions as tuned for speed: about 2 s), "thorough" (the
+// Budgets: "default" (ClosedCycleSolveOptions(method): the seed's settings for pso, ds and
+// hybrid, the project's tuned ones for ds-lbfgs and hybrid-lbfgs, about 2 s), "thorough" (the
 // box solvers' DS stages run close to convergence: continuation 4000, exact polish 2000, hybrid
-// polish 6000 iterations, L-BFGS memory 40; 20-50 s; measured HS S1 20.412 m vs 18.69 m by
-// default, S2 30.83 m vs 28.44 m, docs/closed_cycle_solvers.md; the NLP backends are unchanged)
+// polish 6000 iterations, L-BFGS memory 40; 20-50 s; measured hybrid-lbfgs S1 20.412 m vs
+// 18.69 m by default, S2 30.83 m vs 28.44 m, docs/closed_cycle_solvers.md; the NLP backends are
+// unchanged)
 // or "small" (a few dozen iterations per stage, for smoke tests; the result is a poor, usually
 // infeasible cycle). "fast" and "screened" are for compositions (global+local): see
 // kFastCompositionPresmoothing and kScreenedComposition below.
@@ -145,9 +147,12 @@ struct SharedSolveFlags {
   SolveSettings settings() const;
 };
 
-// Every solver `solve` and `bench` accept: "pso", "ds", "hybrid" (solve_closed_cycle), "ipopt",
-// "sqp" and "nlopt:<algorithm>" (solve_closed_cycle_nlp); besides these, any composition
-// "<pso|ds|hybrid>+<NLP backend>" (solve_closed_cycle_composed), e.g. "hybrid+sqp".
+// Every solver `solve` and `bench` accept: the closed-cycle methods "pso", "ds", "ds-lbfgs",
+// "hybrid", "hybrid-lbfgs" (solve_closed_cycle; closed_cycle_method_names: pso, ds and hybrid are
+// the seed's methods, the -lbfgs ones the project's variants), "ipopt", "sqp" and
+// "nlopt:<algorithm>" (solve_closed_cycle_nlp); besides these, any composition
+// "<method>+<NLP backend>" (solve_closed_cycle_composed), e.g. "hybrid+sqp", whose global phase
+// is composition_global_method(method) (hybrid+sqp runs hybrid-lbfgs, then the SQP).
 std::vector<std::string> cycle_solver_names();
 // Throws UsageError naming the flag `what` for a name that is neither in cycle_solver_names() nor
 // a composition.

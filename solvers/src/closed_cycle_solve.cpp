@@ -35,27 +35,89 @@ std::string to_string(CycleGuessKind kind) {
   return "default";
 }
 
-ClosedCycleSolveOptions::ClosedCycleSolveOptions() {
-  // Tuned budgets (docs/best_cycles.md, "Tuning"): the paper's swarm parameters with a shorter
-  // final polish, since the continuation stages polish anyway.
+const std::vector<std::string>& closed_cycle_method_names() {
+  static const std::vector<std::string> names = {"pso", "ds", "ds-lbfgs", "hybrid", "hybrid-lbfgs"};
+  return names;
+}
+
+bool is_closed_cycle_method(const std::string& name) {
+  const auto& names = closed_cycle_method_names();
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+std::string composition_global_method(const std::string& global) {
+  if (!is_closed_cycle_method(global)) {
+    throw std::invalid_argument("composition_global_method: '" + global + "' is not a method");
+  }
+  if (global == "ds") return "ds-lbfgs";
+  if (global == "hybrid") return "hybrid-lbfgs";
+  return global;
+}
+
+namespace {
+
+bool is_hybrid(const std::string& solver) { return solver.rfind("hybrid", 0) == 0; }
+bool is_lbfgs(const std::string& solver) {
+  return solver == "ds-lbfgs" || solver == "hybrid-lbfgs";
+}
+
+const char* direction_name(DsDirection d) {
+  return d == DsDirection::kLbfgs ? "kLbfgs" : "kConjugateGradient";
+}
+
+}  // namespace
+
+ClosedCycleSolveOptions::ClosedCycleSolveOptions() : ClosedCycleSolveOptions("hybrid") {}
+
+ClosedCycleSolveOptions::ClosedCycleSolveOptions(const std::string& method) : solver(method) {
+  if (!is_closed_cycle_method(method)) {
+    throw std::invalid_argument("ClosedCycleSolveOptions: unknown method '" + method +
+                                "' (expected pso, ds, ds-lbfgs, hybrid or hybrid-lbfgs)");
+  }
+  // pso: the paper's swarm parameters (PsoOptions' defaults) with 200 moves.
   pso.max_iterations = 200;
-  ds.direction = DsDirection::kLbfgs;
-  ds.lbfgs_memory = 20;
-  ds.max_iterations = 400;
-  hybrid.ds.direction = DsDirection::kLbfgs;
-  hybrid.ds.lbfgs_memory = 20;
-  hybrid.polish_max_iterations = 100;
-  // From a default (structured) guess the swarm's first block was measured to lose gain (S1 median
-  // 17.8 -> 19.1 m, S2 26.1 -> 28.3 m without it, docs/closed_cycle_solvers.md): HS starts with DS
-  // blocks of 60 iterations and uses PSO only for the eq 91 restarts. Random guesses get the
-  // swarm first (random_guess_initial_pso_iterations, over random_guess_region_fraction).
-  hybrid.initial_pso_iterations = 0;
-  hybrid.ds_steps = 60;
+  if (method == "ds") {
+    // The seed's DS runs "until Equations (86) are approximately satisfied": the gradient test
+    // of DsOptions, with a cap on the line searches.
+    ds.max_iterations = 2000;
+  }
+  // "hybrid": HybridOptions' defaults are Tables 2-10 and 2-13; its DS blocks and the later
+  // stages use the seed's CG (DsOptions' default direction).
+  if (is_lbfgs(method)) {
+    // The project's tuned budgets (docs/best_cycles.md, "Tuning"): the paper's swarm parameters
+    // with a shorter final polish, since the continuation stages polish anyway.
+    ds.direction = DsDirection::kLbfgs;
+    ds.lbfgs_memory = 20;
+    ds.max_iterations = 400;
+    hybrid.ds.direction = DsDirection::kLbfgs;
+    hybrid.ds.lbfgs_memory = 20;
+    hybrid.polish_max_iterations = 100;
+  }
+  if (method == "hybrid-lbfgs") {
+    // From a default (structured) guess the swarm's first block was measured to lose gain (S1
+    // median 17.8 -> 19.1 m, S2 26.1 -> 28.3 m without it, docs/closed_cycle_solvers.md): HS
+    // starts with DS blocks of 60 iterations and uses PSO only for the eq 91 restarts. Random
+    // guesses get the swarm first (random_guess_initial_pso_iterations, over
+    // random_guess_region_fraction).
+    hybrid.initial_pso_iterations = 0;
+    hybrid.ds_steps = 60;
+  }
 }
 
 void ClosedCycleSolveOptions::validate() const {
-  require(solver == "pso" || solver == "ds" || solver == "hybrid", "ClosedCycleSolveOptions.solver",
-          "pso, ds or hybrid", "'" + solver + "'");
+  require(is_closed_cycle_method(solver), "ClosedCycleSolveOptions.solver",
+          "pso, ds, ds-lbfgs, hybrid or hybrid-lbfgs", "'" + solver + "'");
+  if (solver != "pso") {
+    const DsDirection want =
+        is_lbfgs(solver) ? DsDirection::kLbfgs : DsDirection::kConjugateGradient;
+    const std::string requirement = std::string(direction_name(want)) + " for solver " + solver;
+    require(ds.direction == want, "ClosedCycleSolveOptions.ds.direction", requirement.c_str(),
+            direction_name(ds.direction));
+    if (is_hybrid(solver)) {
+      require(hybrid.ds.direction == want, "ClosedCycleSolveOptions.hybrid.ds.direction",
+              requirement.c_str(), direction_name(hybrid.ds.direction));
+    }
+  }
   require(guess == CycleGuessKind::kDefault || guess == CycleGuessKind::kRandom ||
               guess == CycleGuessKind::kManoeuvre,
           "ClosedCycleSolveOptions.guess", "default, random or manoeuvre", static_cast<int>(guess));
@@ -278,7 +340,7 @@ PenaltyWeights penalty_weights(const ClosedCycleSolveOptions& o, double rho) {
 
 std::unique_ptr<Solver> make_stage_solver(const ClosedCycleSolveOptions& o, bool first,
                                           int iterations, std::uint64_t seed) {
-  if (o.solver == "hybrid" && first) {
+  if (is_hybrid(o.solver) && first) {
     HybridOptions h = o.hybrid;
     h.pso.seed = seed;
     h.pso.num_threads = o.num_threads;

@@ -134,7 +134,8 @@ TEST(ClosedCycleSolveOptions, ValidationNamesFieldAndValue) {
     return std::string("no error");
   };
   EXPECT_EQ(message([](auto& o) { o.solver = "ipopt"; }),
-            "ClosedCycleSolveOptions.solver must be pso, ds or hybrid, got 'ipopt'");
+            "ClosedCycleSolveOptions.solver must be pso, ds, ds-lbfgs, hybrid or hybrid-lbfgs, "
+            "got 'ipopt'");
   EXPECT_EQ(message([](auto& o) { o.penalty_scales = {1.0, -2.0}; }),
             "ClosedCycleSolveOptions.penalty_scales[1] must be finite and > 0, got -2");
   EXPECT_EQ(message([](auto& o) { o.penalty_scales = {10.0, 1.0}; }),
@@ -193,8 +194,7 @@ TEST(SolveClosedCycle, MultiplierUpdatesRunAsStagesAndStayFeasible) {
   auto ocp = make_cycle_ocp(false);
   const auto controls = cycle_controls(false);
   const SingleShooting ss(ocp, controls, kSteps);
-  ClosedCycleSolveOptions o;
-  o.solver = "ds";
+  ClosedCycleSolveOptions o("ds-lbfgs");
   o.ds.max_iterations = 150;
   o.continuation_iterations = 60;
   o.exact_polish_iterations = 30;
@@ -295,14 +295,13 @@ TEST(ManoeuvreGuess, IsSeededInsideTheBoundsAndOfTheDocumentedFamily) {
 // gains of 7.6..10.2 m over seeds 1..5 with these budgets (fixture cycle_guess); the test asserts a feasible cycle
 // above the seed's HS result of 8.6 m for seed 2 (10.18 m measured), with 0.3 m tolerance for
 // platform rounding of a long chaotic-ish optimization path.
-// The HS block sizes are the paper's (Table 2-10: 40 initial PSO moves, DS blocks of 20), not the
-// library defaults (no initial swarm, DS blocks of 60, tuned for the soaring guesses: from this
-// 40 deg guess they give 7.92 m, the 8-10 m family, docs/closed_cycle_solvers.md).
+// hybrid-lbfgs (L-BFGS DS) with the paper's HS block sizes (Table 2-10: 40 initial PSO moves, DS
+// blocks of 20), not its own (no initial swarm, DS blocks of 60, tuned for the soaring guesses:
+// from this 40 deg guess they give 7.92 m, the 8-10 m family, docs/closed_cycle_solvers.md).
 ClosedCycleSolveOptions small_hybrid(int threads) {
-  ClosedCycleSolveOptions o;
+  ClosedCycleSolveOptions o("hybrid-lbfgs");
   o.hybrid.initial_pso_iterations = 40;
   o.hybrid.ds_steps = 20;
-  o.solver = "hybrid";
   o.seed = 2;
   o.num_threads = threads;
   return o;

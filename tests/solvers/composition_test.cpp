@@ -96,7 +96,8 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   const ScenarioProblem p = build_problem(load_scenario("S1"));
   auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
   ASSERT_TRUE(ocp);
-  ClosedCycleSolveOptions global;  // solver "hybrid", the tuned default budget
+  // hybrid+sqp's global phase: the tuned HS (composition_global_method("hybrid")).
+  ClosedCycleSolveOptions global(composition_global_method("hybrid"));
   ClosedCycleNlpOptions local;
   local.transcription = backends::cycle_transcription_for("sqp");
   local.basin_hops = 2;
@@ -106,7 +107,7 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   std::printf("[composed] %s: gain %.4f m, %.2f s\n", r.solve.message.c_str(),
               r.cycle.altitude_gain_m, r.solve.wall_time_s);
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
-  EXPECT_EQ(r.solve.solver_name, "hybrid+sqp");
+  EXPECT_EQ(r.solve.solver_name, "hybrid-lbfgs+sqp");
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
   EXPECT_GT(r.cycle.altitude_gain_m, 0.99 * 20.4227) << r.cycle.summary();
   long cost = 0;
@@ -141,8 +142,7 @@ TEST(SolveClosedCycleComposed, UnclosedGlobalResultAlsoStartsTheLocalSolverFromT
   const ScenarioProblem p = build_problem(load_scenario("S1"));
   auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
   ASSERT_TRUE(ocp);
-  ClosedCycleSolveOptions global;
-  global.solver = "ds";
+  ClosedCycleSolveOptions global("ds-lbfgs");
   global.penalty_scales = {1.0};
   global.ds.max_iterations = 1;
   global.exact_polish_iterations = 0;
@@ -157,7 +157,7 @@ TEST(SolveClosedCycleComposed, UnclosedGlobalResultAlsoStartsTheLocalSolverFromT
   EXPECT_TRUE(has_stage(r, "local:smooth"));
   EXPECT_TRUE(has_stage(r, "local-from-guess:smooth")) << r.solve.message;
   EXPECT_LE(r.cycle.max_closure_ratio, g.cycle.max_closure_ratio);
-  EXPECT_EQ(r.solve.solver_name, "ds+sqp");
+  EXPECT_EQ(r.solve.solver_name, "ds-lbfgs+sqp");
 }
 
 // When the local solve cannot improve a feasible global cycle, the local solver also runs from the
@@ -167,8 +167,7 @@ TEST(SolveClosedCycleComposed, UnimprovedGlobalCycleAlsoStartsTheLocalSolverFrom
   const ScenarioProblem p = build_problem(load_scenario("S1"));
   auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
   ASSERT_TRUE(ocp);
-  ClosedCycleSolveOptions global;
-  global.solver = "ds";
+  ClosedCycleSolveOptions global("ds-lbfgs");
   const ClosedCycleSolveResult g = solve_closed_cycle(ocp, p.controls, p.steps, p.guess, global);
   ASSERT_TRUE(g.cycle.feasible) << g.cycle.summary();
   sqp::SparseSqpOptions held;

@@ -78,7 +78,7 @@ std::optional<ComposedSolverName> parse_composed_solver(const std::string& name)
   const auto plus = name.find('+');
   if (plus == std::string::npos) return std::nullopt;
   ComposedSolverName parts{name.substr(0, plus), name.substr(plus + 1)};
-  const bool global_ok = parts.global == "pso" || parts.global == "ds" || parts.global == "hybrid";
+  const bool global_ok = is_closed_cycle_method(parts.global);
   if (!global_ok || !is_nlp_solver(parts.local)) return std::nullopt;
   return parts;
 }

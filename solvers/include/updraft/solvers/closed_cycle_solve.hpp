@@ -53,6 +53,31 @@
 
 namespace updraft {
 
+// The methods of the pipeline by name (ClosedCycleSolveOptions::solver), in this order:
+//   "pso"           the seed's particle swarm (paper 2, eqs 81-84, Table 2-4) in every stage.
+//   "ds"            the seed's direct shooting (Table 2-5, eqs 85-90): the projected, diagonally
+//                   scaled Polak-Ribiere conjugate gradient (DsDirection::kConjugateGradient) in
+//                   every stage; stage 1 runs to the eq 86 convergence test, at most 2000 steps.
+//   "ds-lbfgs"      the project's variant of DS: the same projection, scaling and line search with
+//                   the L-BFGS direction (memory 20), 400 stage-1 iterations.
+//   "hybrid"        the seed's HS (Table 2-6, eq 91) with the parameters of Tables 2-10 and 2-13
+//                   (HybridOptions' defaults: 25 particles, 8 neighbours, inertia 0.9 -> 0.4,
+//                   c1 = c2 = 2, T% = 5 %, 40 initial PSO moves, DS blocks of 20, 30 subsequent
+//                   PSO moves), its DS blocks and the later stages the seed's CG.
+//   "hybrid-lbfgs"  the project's tuned HS: L-BFGS DS blocks of 60 iterations, no first PSO block
+//                   from a default guess (the swarm runs for the eq 91 restarts and, over the whole
+//                   box, for random guesses), a final polish of 100 iterations; the L-BFGS DS in
+//                   the later stages. The global phase of the compositions (hybrid+sqp).
+// The first three are the seed's methods as it describes them; the "-lbfgs" ones are measured
+// faster and better on S1 and S2 (docs/closed_cycle_solvers.md).
+const std::vector<std::string>& closed_cycle_method_names();
+bool is_closed_cycle_method(const std::string& name);
+// The method a composition "<global>+<local>" runs as its global phase: the L-BFGS variant of DS
+// and HS ("ds" -> "ds-lbfgs", "hybrid" -> "hybrid-lbfgs"; the others as named), since a global
+// phase only has to find the basin for the local solver (so "hybrid+sqp" = "hybrid-lbfgs+sqp").
+// Throws std::invalid_argument for a name that is not a method.
+std::string composition_global_method(const std::string& global);
+
 // kDefault: the caller's guess; kRandom: draw_cycle_guess; kManoeuvre: draw_manoeuvre_guess.
 enum class CycleGuessKind { kDefault, kRandom, kManoeuvre };
 // "default" / "random" / "manoeuvre"; parse throws std::invalid_argument.
@@ -60,7 +85,10 @@ CycleGuessKind parse_cycle_guess_kind(const std::string& name);
 std::string to_string(CycleGuessKind kind);
 
 struct ClosedCycleSolveOptions {
-  std::string solver = "hybrid";  // "pso", "ds" or "hybrid"
+  // One of closed_cycle_method_names(). The DS direction must match the name: kConjugateGradient
+  // in ds (and hybrid.ds for "hybrid") for "ds" and "hybrid", kLbfgs for "ds-lbfgs" and
+  // "hybrid-lbfgs" (validate() says so); construct with the name to get its settings.
+  std::string solver = "hybrid";
   std::uint64_t seed = 1;         // PSO / hybrid seed and random-guess seed
   CycleGuessKind guess = CycleGuessKind::kDefault;
   int num_threads = 1;  // PSO evaluation threads (0 = hardware); results do not depend on it
@@ -74,6 +102,8 @@ struct ClosedCycleSolveOptions {
 
   // Solver settings of stage 1 (their seeds and thread counts are overridden by seed and
   // num_threads). Budgets: pso.max_iterations, ds.max_iterations, the hybrid's block sizes.
+  // `ds` (with continuation_iterations / exact_polish_iterations) is also the DS of the later
+  // stages of every method but pso.
   PsoOptions pso;
   DsOptions ds;
   HybridOptions hybrid;
@@ -104,10 +134,16 @@ struct ClosedCycleSolveOptions {
   // (status kUserStopped). Empty = none.
   ProgressCallback callback;
 
+  // The settings of "hybrid", the seed's HS.
   ClosedCycleSolveOptions();
+  // The settings of `method` (see closed_cycle_method_names); std::invalid_argument naming the
+  // method for any other name.
+  explicit ClosedCycleSolveOptions(const std::string& method);
   // Throws std::invalid_argument naming the field and value, e.g.
-  // "ClosedCycleSolveOptions.solver must be pso, ds or hybrid, got 'x'"; nested options are
-  // validated with their own messages ("PsoOptions.c1 must be ...").
+  // "ClosedCycleSolveOptions.solver must be pso, ds, ds-lbfgs, hybrid or hybrid-lbfgs, got 'x'"
+  // or "ClosedCycleSolveOptions.ds.direction must be kLbfgs for solver ds-lbfgs, got
+  // kConjugateGradient"; nested options are validated with their own messages
+  // ("PsoOptions.c1 must be ...").
   void validate() const;
 };
 

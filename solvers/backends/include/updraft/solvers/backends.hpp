@@ -9,9 +9,12 @@
 //                                 SQP with sparse UMFPACK KKT steps; needs the exact Hessian
 //   "nlopt:<algorithm>"        -> NloptSolver with NloptOptions::algorithm = <algorithm>, one of
 //                                 nlopt_algorithm_names() (e.g. "nlopt:slsqp", "nlopt:cobyla")
-//   "<global>+<local>"         -> a closed-cycle composition (solve_closed_cycle_composed): a box
-//                                 solver (pso, ds, hybrid) whose result starts an NLP backend,
-//                                 e.g. "hybrid+sqp"; see parse_composed_solver
+//   "<global>+<local>"         -> a closed-cycle composition (solve_closed_cycle_composed): a
+//                                 closed-cycle method (closed_cycle_method_names: pso, ds,
+//                                 ds-lbfgs, hybrid, hybrid-lbfgs) whose result starts an NLP
+//                                 backend, e.g. "hybrid+sqp"; the global phase runs
+//                                 composition_global_method(global) (hybrid -> hybrid-lbfgs);
+//                                 see parse_composed_solver
 
 #include <memory>
 #include <optional>
@@ -19,6 +22,7 @@
 #include <vector>
 
 #include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/solvers/closed_cycle_solve.hpp"
 #include "updraft/solvers/factory.hpp"
 #include "updraft/solvers/nlp.hpp"
 
@@ -41,8 +45,9 @@ bool is_nlp_solver(const std::string& name);
 // For a composition, the transcription of its local backend.
 CycleTranscription cycle_transcription_for(const std::string& name);
 
-// The two halves of a composition name "<global>+<local>": global one of "pso", "ds", "hybrid"
-// and local an NLP backend (is_nlp_solver). std::nullopt for any other name (no '+', or a half
+// The two halves of a composition name "<global>+<local>": global one of
+// closed_cycle_method_names() ("pso", "ds", "ds-lbfgs", "hybrid", "hybrid-lbfgs") and local an
+// NLP backend (is_nlp_solver). std::nullopt for any other name (no '+', or a half
 // that is not one of those).
 struct ComposedSolverName {
   std::string global;
