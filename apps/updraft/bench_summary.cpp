@@ -17,12 +17,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The seed's paper 2 (shared/seed/000_999c0a64038f3164.txt): Table 2-9 "Method Performance
 // Comparison" (S1, single thermal) and Table 2-12 "Thermal and Wind Gradient Scenario Algorithm
-// Performance" (S2). HS (the hybrid solver) is "hybrid" here; the paper has no PSO-only result.
+// Performance" (S2). The paper has no PSO-only result (PSO runs only inside HS).
 constexpr SeedFigure kSeedFigures[] = {
-    {"S1", "hybrid", 27.0, 8.6, false},  // Table 2-9
-    {"S1", "ds", 26.0, 7.5, false},      // Table 2-9
-    {"S2", "hybrid", 57.8, 9.9, false},  // Table 2-12
-    {"S2", "ds", kNaN, kNaN, true},      // Table 2-12: "Failure", "NA"
+    {"S1", "HS", "Table 2-9", 27.0, 8.6, false},
+    {"S1", "DS", "Table 2-9", 26.0, 7.5, false},
+    {"S2", "HS", "Table 2-12", 57.8, 9.9, false},
+    {"S2", "DS", "Table 2-12", kNaN, kNaN, true},  // "Failure", "NA"
 };
 
 // docs/best_cycles.md: S1 (session 7), the SQP from the hybrid's cycle (hybrid+sqp, every seed;
@@ -38,18 +38,33 @@ std::string num(double v, int decimals) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("-");
 }
 
+// "HS 8.6 m in 27 s", "DS failed", "PSO not reported" or "-" (no counterpart).
 std::string seed_text(const std::string& scenario, const std::string& solver) {
+  const SeedCounterpart c = seed_counterpart(solver);
+  if (c.method.empty()) return "-";
   const auto f = seed_figure(scenario, solver);
-  if (!f) return "-";
-  if (f->failed) return "failed";
-  return fmt::format("{} m in {} s", num(f->gain_m, 1), fmt::format("{:g}", f->time_s));
+  if (!f) return c.method + " not reported";
+  if (f->failed) return c.method + " failed";
+  return fmt::format("{} {} m in {} s", c.method, num(f->gain_m, 1),
+                     fmt::format("{:g}", f->time_s));
 }
 
 }  // namespace
 
+SeedCounterpart seed_counterpart(const std::string& solver) {
+  const std::string global = solver.substr(0, solver.find('+'));
+  SeedCounterpart c;
+  if (global == "hybrid" || global == "hybrid-lbfgs") c.method = "HS";
+  if (global == "ds" || global == "ds-lbfgs") c.method = "DS";
+  if (global == "pso") c.method = "PSO";
+  c.faithful = solver == "pso" || solver == "ds" || solver == "hybrid";
+  return c;
+}
+
 std::optional<SeedFigure> seed_figure(const std::string& scenario, const std::string& solver) {
+  const std::string method = seed_counterpart(solver).method;
   for (const SeedFigure& f : kSeedFigures) {
-    if (scenario == f.scenario && solver == f.solver) return f;
+    if (scenario == f.scenario && method == f.method) return f;
   }
   return std::nullopt;
 }
@@ -189,8 +204,14 @@ nlohmann::ordered_json bench_json(const BenchConfig& config, const std::vector<B
                                 {"time_ratio_to_ipopt", number_or_null(s.time_ratio_to_ipopt)},
                                 {"cost_evals_median", number_or_null(s.cost_evals_median)},
                                 {"grad_evals_median", number_or_null(s.grad_evals_median)}};
+    const SeedCounterpart c = seed_counterpart(s.solver);
+    e["seed_method"] =
+        c.method.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(c.method);
+    e["seed_faithful"] = c.faithful;
     const auto f = seed_figure(s.scenario, s.solver);
-    e["seed_paper"] = f ? nlohmann::ordered_json{{"time_s", number_or_null(f->time_s)},
+    e["seed_paper"] = f ? nlohmann::ordered_json{{"method", f->method},
+                                                 {"table", f->table},
+                                                 {"time_s", number_or_null(f->time_s)},
                                                  {"altitude_gain_m", number_or_null(f->gain_m)},
                                                  {"failed", f->failed}}
                         : nlohmann::ordered_json(nullptr);
@@ -243,6 +264,47 @@ std::string screening_note(const BenchConfig& c) {
       restoration ? "" : " (a manoeuvre that would need the SQP's restoration phase drops out)");
 }
 
+// "as the seed describes it (Table 2-6)" / "project variant" / "project composition" / "-".
+std::string reproduces_text(const std::string& solver) {
+  const SeedCounterpart c = seed_counterpart(solver);
+  if (c.method.empty()) return "- (not in the seed)";
+  if (c.faithful) {
+    const char* table = c.method == "HS"   ? "Table 2-6"
+                        : c.method == "DS" ? "Table 2-5"
+                                           : "Table 2-4";
+    return fmt::format("{}, as the seed describes it ({})", c.method, table);
+  }
+  return fmt::format("{}, project {}", c.method,
+                     solver.find('+') != std::string::npos ? "composition" : "variant");
+}
+
+// The "Seed paper vs this run" table of one scenario: the seed-faithful methods first, then the
+// project's, each next to the seed figure of its counterpart (seed_counterpart).
+std::string seed_comparison(const std::string& scenario, const BenchSummary& summary) {
+  std::string s = fmt::format(
+      "\n### {}: seed paper vs this run\n\n"
+      "| method | reproduces | seed paper | success | gain median m | gain best m | "
+      "gain median - seed m | time median s | time / seed |\n"
+      "|---|---|---|---:|---:|---:|---:|---:|---:|\n",
+      scenario);
+  for (const bool faithful : {true, false}) {
+    for (const BenchStats& st : summary.stats) {
+      if (st.scenario != scenario || seed_counterpart(st.solver).faithful != faithful) continue;
+      const auto f = seed_figure(scenario, st.solver);
+      const bool figure = f && !f->failed;
+      s += fmt::format("| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} |\n", st.solver,
+                       reproduces_text(st.solver),
+                       f ? fmt::format("{} ({})", seed_text(scenario, st.solver), f->table)
+                         : seed_text(scenario, st.solver),
+                       st.feasible, st.runs, num(st.gain_median_m, 3), num(st.gain_best_m, 3),
+                       figure ? num(st.gain_median_m - f->gain_m, 2) : std::string("-"),
+                       num(st.time_median_s, 2),
+                       figure ? num(st.time_median_s / f->time_s, 3) : std::string("-"));
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 std::string bench_markdown(const BenchConfig& config, const BenchSummary& summary) {
@@ -256,8 +318,11 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
       "solve pipeline (all starts); gains (m) are over feasible runs only (exact model, "
       "MODELS.md section 4 tolerances); success = feasible fraction; gaps are to the best known "
       "optimum; time ratio = median time / Ipopt's median time in this run. Seed paper: Tables "
-      "2-9 (S1) and 2-12 (S2) of paper 2 (HS = hybrid), on other hardware and with other "
-      "budgets.\n",
+      "2-9 (S1) and 2-12 (S2) of paper 2, on other hardware (2006) and with other budgets; "
+      "pso, ds and hybrid are the seed's methods as it describes them (Tables 2-4, 2-5, 2-6 with "
+      "the parameters of Tables 2-10 and 2-13), ds-lbfgs, hybrid-lbfgs and the compositions "
+      "(global+local, whose global phase is the -lbfgs variant) the project's; each is set "
+      "beside the seed figure of the method it reproduces or builds on (HS, DS, PSO).\n",
       scen, solv, config.seeds, config.guess,
       config.budget != "fast" && config.budget != "screened"
           ? config.budget
@@ -310,6 +375,7 @@ std::string bench_markdown(const BenchConfig& config, const BenchSummary& summar
           num(st.gap_median_pct, 2), num(st.gap_to_best_pct, 2), num(st.cost_evals_median, 0),
           num(st.grad_evals_median, 0), seed_text(st.scenario, st.solver));
     }
+    s += seed_comparison(b.scenario, summary);
   }
   return s;
 }

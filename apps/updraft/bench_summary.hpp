@@ -25,16 +25,29 @@ struct BenchRun {
   int iterations = 0;
 };
 
-// A result reported by the seed's paper 2 for one (scenario, method).
+// The seed paper 2 method a bench method is measured against, by the global phase of its name:
+// "HS" for hybrid, hybrid-lbfgs and hybrid+<local>; "DS" for ds, ds-lbfgs and ds+<local>; "PSO"
+// for pso and pso+<local>; "" (none) for the NLP backends alone. faithful: the method is the
+// seed's own as the paper describes it (pso = Table 2-4, ds = Table 2-5, hybrid = Table 2-6);
+// the others are the project's variants and compositions.
+struct SeedCounterpart {
+  std::string method;  // "HS", "DS", "PSO" or ""
+  bool faithful = false;
+};
+SeedCounterpart seed_counterpart(const std::string& solver);
+
+// A result reported by the seed's paper 2 for one (scenario, seed method).
 struct SeedFigure {
   const char* scenario;
-  const char* solver;  // "hybrid" = the paper's HS
+  const char* method;  // "HS" or "DS" (the paper reports no PSO-only result)
+  const char* table;   // "Table 2-9" (S1) or "Table 2-12" (S2)
   double time_s;       // solution time (s); NaN if not reported
   double gain_m;       // altitude gain (m); NaN if not reported
   bool failed;         // the paper reports a failure
 };
 
-// The seed's figure for (scenario, solver), if the paper reports one.
+// The seed's figure of the counterpart of `solver` (seed_counterpart) for `scenario`, if the paper
+// reports one.
 std::optional<SeedFigure> seed_figure(const std::string& scenario, const std::string& solver);
 
 struct BenchStats {

@@ -1,4 +1,4 @@
-// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid] [--seeds N]
+// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid,hybrid+sqp] [--seeds N]
 //               [--guess default|random|manoeuvre|FILE] [--out DIR] [--threads N]
 //               [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
 //               [--hop-size F] [--hop-batch N] [--presmooth W1,...|none]
@@ -6,11 +6,14 @@
 // Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
 // DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
 // time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
-// feasible gain of the run). With --starts N each run is a multi-start of N starts. Per scenario
-// the report gives the best known optimum (the better of this run's best and the recorded
-// docs/best_cycles.md value), every method's gap to it and, when ipopt is among the solvers, each
-// method's median wall time relative to Ipopt's in the same run. Default DIR = out/bench.
-// DIR/bench.partial.json holds the runs completed so far while the bench runs.
+// feasible gain of the run; then "seed paper vs this run": the seed's methods as it describes
+// them (pso, ds, hybrid) and the project's (ds-lbfgs, hybrid-lbfgs, compositions) each beside the
+// seed's Table 2-9 / 2-12 figure of the method it reproduces or builds on). With --starts N each
+// run is a multi-start of N starts. Per scenario the report gives the best known optimum (the
+// better of this run's best and the recorded docs/best_cycles.md value), every method's gap to it
+// and, when ipopt is among the solvers, each method's median wall time relative to Ipopt's in the
+// same run. Default DIR = out/bench. DIR/bench.partial.json holds the runs completed so far while
+// the bench runs.
 
 #include <fmt/core.h>
 
@@ -33,7 +36,9 @@ constexpr const char* kPartialFile = "bench.partial.json";
 
 struct BenchFlags {
   std::string scenarios = "S1,S2";
-  std::string solvers = "pso,ds,hybrid";
+  // The seed's three methods and the project's best composition (under --budget fast or screened
+  // the composition gets its short global phase, the others their default budget).
+  std::string solvers = "pso,ds,hybrid,hybrid+sqp";
   int seeds = 10;
   std::string out = "out/bench";
   SharedSolveFlags shared;
@@ -187,13 +192,19 @@ void add_bench_command(CLI::App& app, Runner& run) {
       "--budget small runs every stage for a few iterations only (smoke tests); --budget fast "
       "gives the compositions in --solvers (e.g. hybrid+sqp) a short global phase that only "
       "starts the local solver, then {} basin hops (unless --hops), and the other solvers their "
-      "default budget.",
+      "default budget.\n"
+      "bench.md sets every method beside the seed paper's figure (Tables 2-9, 2-12) of the method "
+      "it reproduces (pso, ds, hybrid: the seed's methods as it describes them) or builds on "
+      "(ds-lbfgs, hybrid-lbfgs, compositions: the project's).",
       kPartialFile, kCompositionHops));
   auto f = std::make_shared<BenchFlags>();
   cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
   cmd->add_option("--solvers", f->solvers,
-                  "Comma-separated solvers: pso, ds, hybrid, ipopt, sqp, nlopt:<algorithm>, "
-                  "global+local compositions such as hybrid+sqp (default pso,ds,hybrid)");
+                  "Comma-separated solvers: pso, ds, hybrid (the seed's methods), ds-lbfgs, "
+                  "hybrid-lbfgs (the project's L-BFGS variants), ipopt, sqp, nlopt:<algorithm>, "
+                  "global+local compositions such as hybrid+sqp (default "
+                  "pso,ds,hybrid,hybrid+sqp; --budget screened gives hybrid+sqp its best "
+                  "budget and the others their default)");
   cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
   f->shared.add_to(*cmd,
                    "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "

@@ -1,11 +1,13 @@
-// updraft solve ID|FILE --solver pso|ds|hybrid|ipopt|sqp|nlopt:<alg>|<global>+<local>
+// updraft solve ID|FILE --solver pso|ds|ds-lbfgs|hybrid|hybrid-lbfgs|ipopt|sqp|nlopt:<alg>|
+//                         <global>+<local>
 //                [--guess default|random|manoeuvre|FILE] [--starts N] [--out DIR] [--plot]
 //                [--threads N]
 //                [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
 //                [--hop-size F] [--hop-batch N] [--presmooth W1,...|none]
 //                [--screen N] [--screen-steps M]
 //                [--seed N]
-// Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid)
+// Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid:
+// the seed's methods; ds-lbfgs, hybrid-lbfgs: the project's variants)
 // or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
 // as a multi-start keeping the best feasible start (--guess FILE: the first start from the
 // "solution" of an earlier result.json of the same scenario, e.g. to polish it with another
@@ -110,9 +112,13 @@ void add_solve_command(CLI::App& app, Runner& run) {
       ->required();
   cmd->add_option(
          "--solver", f->solver,
-         "pso, ds, hybrid, ipopt, sqp or nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, "
-         "bobyqa, isres, crs2, direct, mlsl); or global+local, a box solver whose cycle "
-         "starts an NLP solver, e.g. hybrid+sqp")
+         "pso, ds, hybrid (the seed's particle swarm, projected diagonally scaled "
+         "conjugate-gradient direct shooting and hybrid search, paper 2 Tables 2-4, 2-5, 2-6), "
+         "ds-lbfgs (DS with the L-BFGS direction), hybrid-lbfgs (the project's tuned HS: L-BFGS "
+         "DS blocks of 60, no first swarm from a default guess), ipopt, sqp or "
+         "nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, bobyqa, isres, crs2, direct, "
+         "mlsl); or global+local, a box solver whose cycle starts an NLP solver, e.g. "
+         "hybrid+sqp (the global phase runs the -lbfgs variant: hybrid+sqp = hybrid-lbfgs+sqp)")
       ->required();
   cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
   f->shared.add_to(*cmd,

@@ -750,6 +750,9 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["wall_time_s"] = r.wall_time_s;
   j["steps"] = run.problem.steps;
   if (!run.transcription.empty()) j["transcription"] = run.transcription;
+  if (const auto composed = backends::parse_composed_solver(settings.solver)) {
+    j["global_method"] = composition_global_method(composed->global);  // hybrid -> hybrid-lbfgs
+  }
   j["starts"] = settings.starts;
   if (takes_basin_hops(settings.solver)) {
     j["hops"] = basin_hops(settings);

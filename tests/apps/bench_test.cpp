@@ -143,6 +143,85 @@ TEST(BenchCommand, TinyRunWritesConsistentFiles) {
   EXPECT_NE(md.find(best_text), std::string::npos) << md;
 }
 
+// bench.md's "seed paper vs this run" tables: the seed's methods (pso, ds, hybrid) first, each
+// beside the figure of Tables 2-9 / 2-12 it reproduces, then the project's variant beside the
+// figure of the seed method it builds on; bench.json's summary names the counterpart. The
+// differences to the seed are recomputed from bench.json.
+TEST(BenchCommand, SeedMethodsStandBesideTheSeedPaper) {
+  ScratchDir dir("bench");
+  const RunResult r =
+      run_updraft({"bench", "--scenarios", "S1,S2", "--solvers", "hybrid-lbfgs,pso,ds,hybrid",
+                   "--seeds", "1", "--budget", "small", "--out", "b"},
+                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = bench_json(dir, "b");
+  ASSERT_EQ(j["summary"].size(), 8u);
+  const std::string md = read_text(dir.path() / "b" / "bench.md");
+  for (const auto& s : j["summary"]) {
+    const std::string scenario = s["scenario"], solver = s["solver"];
+    SCOPED_TRACE(scenario + " " + solver);
+    const bool faithful = solver != "hybrid-lbfgs";
+    EXPECT_EQ(s["seed_faithful"].get<bool>(), faithful);
+    const std::string method = solver == "pso" ? "PSO" : solver == "ds" ? "DS" : "HS";
+    EXPECT_EQ(s["seed_method"], method);
+    if (method == "PSO") {
+      EXPECT_TRUE(s["seed_paper"].is_null());  // the paper has no PSO-only result
+      continue;
+    }
+    const auto& paper = s["seed_paper"];
+    EXPECT_EQ(paper["method"], method);
+    EXPECT_EQ(paper["table"], scenario == "S1" ? "Table 2-9" : "Table 2-12");
+    if (scenario == "S2" && method == "DS") {
+      EXPECT_TRUE(paper["failed"].get<bool>());
+      continue;
+    }
+    const double seed_gain = paper["altitude_gain_m"].get<double>();
+    const double seed_time = paper["time_s"].get<double>();
+    EXPECT_DOUBLE_EQ(seed_gain, scenario == "S2" ? 9.9 : method == "HS" ? 8.6 : 7.5);
+    EXPECT_DOUBLE_EQ(seed_time, scenario == "S2" ? 57.8 : method == "HS" ? 27.0 : 26.0);
+    if (s["gain_median_m"].is_null()) continue;  // no feasible run with the small budget
+    char diff[32], ratio[32];
+    std::snprintf(diff, sizeof diff, "| %.2f |", s["gain_median_m"].get<double>() - seed_gain);
+    std::snprintf(ratio, sizeof ratio, "| %.3f |", s["time_median_s"].get<double>() / seed_time);
+    const std::string row_start = "| " + solver + " | ";
+    const auto row = md.find(row_start, md.find("### " + scenario + ": seed paper vs this run"));
+    ASSERT_NE(row, std::string::npos) << md;
+    const std::string line = md.substr(row, md.find('\n', row) - row);
+    EXPECT_NE(line.find(diff), std::string::npos) << line;
+    EXPECT_NE(line.find(ratio), std::string::npos) << line;
+  }
+  for (const std::string scenario : {"S1", "S2"}) {
+    SCOPED_TRACE(scenario);
+    const auto table = md.find("### " + scenario + ": seed paper vs this run");
+    ASSERT_NE(table, std::string::npos) << md;
+    const auto at = [&](const std::string& row) { return md.find("| " + row + " | ", table); };
+    // The seed's methods first, in the configured order, then the project's variant.
+    EXPECT_LT(at("pso"), at("ds"));
+    EXPECT_LT(at("ds"), at("hybrid"));
+    EXPECT_LT(at("hybrid"), at("hybrid-lbfgs"));
+  }
+  EXPECT_NE(md.find("| hybrid | HS, as the seed describes it (Table 2-6) | HS 8.6 m in 27 s "
+                    "(Table 2-9) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| ds | DS, as the seed describes it (Table 2-5) | DS 7.5 m in 26 s "
+                    "(Table 2-9) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| ds | DS, as the seed describes it (Table 2-5) | DS failed (Table 2-12) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| pso | PSO, as the seed describes it (Table 2-4) | PSO not reported |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| hybrid-lbfgs | HS, project variant | HS 9.9 m in 57.8 s (Table 2-12) |"),
+            std::string::npos)
+      << md;
+  // bench --help names the default list: the seed's methods and the best composition.
+  const RunResult help = run_updraft({"bench", "--help"}, dir.path());
+  EXPECT_NE(help.out.find("default pso,ds,hybrid,hybrid+sqp"), std::string::npos) << help.out;
+}
+
 // Ipopt next to the hybrid in one run: each method's time ratio to Ipopt's median time.
 TEST(BenchCommand, TimeRatioToIpoptInTheSameRun) {
   ScratchDir dir("bench");

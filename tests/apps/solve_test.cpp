@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -190,10 +191,45 @@ TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
   ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;
   const auto j = result_json(dir, "res");
   EXPECT_EQ(j["solver"], "hybrid+sqp");
+  EXPECT_EQ(j["global_method"], "hybrid-lbfgs");  // the tuned HS, not the seed's
   EXPECT_EQ(j["transcription"], "multiple-shooting");
   EXPECT_EQ(j["hops"], 1);
   EXPECT_TRUE(has_stage(j, "s1")) << j["stages"].dump();
   EXPECT_TRUE(has_stage(j, "local:smooth")) << j["stages"].dump();
+}
+
+// The seed's methods and the project's variants by name: ds and ds-lbfgs run different
+// directions from the same guess (different cycles), hybrid starts with its swarm (the small
+// budget's 4 first PSO moves: 5 records), an unknown name is refused with the list, and --help
+// names them all.
+TEST(SolveCommand, SeedMethodsAndTheirVariantsByName) {
+  ScratchDir dir("solve");
+  std::map<std::string, nlohmann::json> results;
+  for (const char* solver : {"ds", "ds-lbfgs", "hybrid"}) {
+    SCOPED_TRACE(solver);
+    const RunResult r = run_updraft(
+        {"solve", "S1", "--solver", solver, "--budget", "small", "--out", solver}, dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+    results[solver] = result_json(dir, solver);
+    EXPECT_EQ(results[solver]["solver"], solver);
+    EXPECT_FALSE(results[solver].contains("global_method"));
+  }
+  EXPECT_EQ(results["ds"]["history"]["phases"][0]["phase"], "s1:ds");
+  EXPECT_EQ(results["ds-lbfgs"]["history"]["phases"][0]["phase"], "s1:ds");
+  EXPECT_NE(results["ds"]["solution"], results["ds-lbfgs"]["solution"]);
+  const auto& first = results["hybrid"]["history"]["phases"][0];
+  EXPECT_EQ(first["phase"], "s1:hybrid/pso");
+  EXPECT_EQ(first["records"], 5);
+  const RunResult help = run_updraft({"solve", "--help"}, dir.path());
+  ASSERT_EQ(help.code, 0) << help.err;
+  for (const char* name : {"ds-lbfgs", "hybrid-lbfgs", "conjugate-gradient", "Tables 2-4, 2-5, 2-6",
+                           "hybrid+sqp = hybrid-lbfgs+sqp"}) {
+    EXPECT_NE(help.out.find(name), std::string::npos) << name << "\n" << help.out;
+  }
+  const RunResult bad =
+      run_updraft({"solve", "S1", "--solver", "hybrid-cg", "--out", "x"}, dir.path());
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("ds-lbfgs, hybrid, hybrid-lbfgs"), std::string::npos) << bad.err;
 }
 
 // --budget fast: the global phase is one short HS stage (no continuation or exact stage; the
