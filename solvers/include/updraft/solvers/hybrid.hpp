@@ -25,6 +25,11 @@
 //         = min_region_ratio otherwise (the cost crossed zero: a large improvement),
 // which is <= 1 whenever J_k <= J_PG0, clamped to [min_region_ratio, 1] for each update.
 //
+// The closed-cycle method "hybrid" (closed_cycle_solve.hpp) runs these defaults, which are
+// Tables 2-10 and 2-13 of the seed (N_HS = max_cycles and the final polish are not in the seed:
+// the polish runs DS to its eq 86 test, as the seed's DS does); "hybrid-lbfgs" is the project's
+// tuned variant.
+//
 // Status: that of the polish (kConverged when it converged); kTimeLimitReached / kUserStopped if
 // stopped early. The solution is the best point ever evaluated by a phase.
 // Deterministic for a fixed pso.seed whatever pso.num_threads (block b uses a seed derived from

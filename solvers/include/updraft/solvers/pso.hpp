@@ -15,7 +15,12 @@
 // Initialization (Table 2-4 "randomly in region T% of the total feasible region"): particle 0 is
 // the centre (the initial guess) itself; the others are uniform in the box
 // [c - T/2 (ub - lb), c + T/2 (ub - lb)] clipped to the bounds, with velocities
-// (uniform point of that box - x) / 2. All bounds must be finite.
+// (uniform point of that box - x) / 2. All bounds must be finite. Two readings of the text: T% is
+// a fraction of each bound width (of the volume it would be T^(1/n) per width, 0.92 for S1's 36
+// unknowns: nearly the whole box), and the centre is kept as a particle although Table 2-4 draws
+// every particle at random, so that HS's "update v = gbest" never leaves a better guess (S1 from
+// its default guess: swarms without it end 7..40 m of penalized cost above the guess after 40
+// moves, docs/closed_cycle_solvers.md "The seed's methods by name").
 //
 // Evaluation count of one search: (num_particles - 1) for the initial swarm (the centre's value is
 // known) + num_particles per move.
