@@ -109,8 +109,7 @@ void solve_bench(benchmark::State& state, bool s2) {
   const auto controls = cycle_controls(s2);
   const SingleShooting ss(ocp, controls, 200);
   const Vector guess = soaring_guess(ss, s2);
-  ClosedCycleSolveOptions o;
-  o.solver = "hybrid";
+  ClosedCycleSolveOptions o("hybrid-lbfgs");  // the tuned HS these benchmarks have measured
   o.seed = 1;
   o.num_threads = static_cast<int>(state.range(0));
   ClosedCycleSolveResult r;
