@@ -197,13 +197,22 @@ void BM_RiccatiOnly200(benchmark::State& st) {
 BENCHMARK(BM_RiccatiOnly200)->Unit(benchmark::kMicrosecond);
 
 // The starting plan of a horizon solve: Arg 0 = warm (the fixture plan: the controller's plan
-// after 8 s), Arg 1 = cold (constant wings-level bank 0, CL = 0.8, from the same initial state;
+// after 8 s), Arg 1 = cold (wings-level bank 0, CL = 0.8, reached from the previous control as
+// fast as the rate bounds allow, from the same initial state;
 // the closed loop's own first plan, CL = CL max, stalls below the airspeed barrier from there).
 // Both converge to the same optimum.
 std::vector<Eigen::Vector2d> start_plan(int which) {
   auto& f = fixture();
   if (which == 0) return f.plan;
-  return std::vector<Eigen::Vector2d>(f.plan.size(), Eigen::Vector2d(0.0, 0.8));
+  // Ramped from the previous control within the rate bounds (the rate boundary function is +inf
+  // outside them).
+  std::vector<Eigen::Vector2d> plan(f.plan.size());
+  Eigen::Vector2d prev = f.problem->initial_state().tail<2>();
+  for (auto& u : plan) {
+    u = f.problem->rate_limited(Eigen::Vector2d(0.0, 0.8), prev);
+    prev = u;
+  }
+  return plan;
 }
 
 // A converged horizon solve by the Riccati SQP (projected gradient <= 1e-6 or no further descent,

@@ -1,5 +1,6 @@
 #include "updraft/problems/receding_horizon.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -233,6 +234,10 @@ void SoaringCostOptions::validate() const {
     fail(n, "airspeed_max_mps", "> airspeed_min_mps", airspeed_max_mps);
   if (!(flight_path_max_rad > 0.0 && flight_path_max_rad < 1.5707963267948966))
     fail(n, "flight_path_max_rad", "in (0, pi/2)", flight_path_max_rad);
+  if (!(rate_max(0) > 0.0)) fail(n, "rate_max[0] (bank rate, rad/s)", "> 0", rate_max(0));
+  if (!(rate_max(1) > 0.0)) fail(n, "rate_max[1] (CL rate, 1/s)", "> 0", rate_max(1));
+  finite("rate_barrier_weight", rate_barrier_weight);
+  if (!(rate_barrier_weight > 0.0)) fail(n, "rate_barrier_weight", "> 0", rate_barrier_weight);
 }
 
 SoaringStageProblem::SoaringStageProblem(GliderStepModel model, SoaringCostOptions cost,
@@ -409,37 +414,97 @@ void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w,
   augment(xn, ax, bx, h, ws.u, z_next, a, b, hxx, hux, huu);
 }
 
-double SoaringStageProblem::stage_cost(int i, const VectorX& z, const VectorU& u) const {
+bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Vector2d& g,
+                                         Eigen::Vector2d& h) const {
+  const double dt = model_.dt();
+  const bool inverse = cost_.barrier_form == BarrierForm::kInverse;
+  for (int j = 0; j < 2; ++j) {
+    const double rmax = cost_.rate_max(j);
+    if (!std::isfinite(rmax)) continue;
+    // R on s = r / r_max: c_r / (1 + s) = (c_r r_max) / (r + r_max) for kInverse; for kLog
+    // -c_r log(1 + s) = -c_r log(r + r_max) + c_r log(r_max). The domain test is on r itself, so
+    // that a finite R means |fl(du) / dt| < r_max exactly.
+    const double c = inverse ? cost_.rate_barrier_weight * rmax : cost_.rate_barrier_weight;
+    double f, d1, d2;
+    if (!boundary_function(cost_.barrier_form, c, -rmax, rmax, du(j) / dt, f, d1, d2)) {
+      return false;
+    }
+    if (!inverse) f += 2.0 * c * std::log(rmax);
+    l += f;
+    g(j) += d1 / dt;
+    h(j) += d2 / (dt * dt);
+  }
+  return true;
+}
+
+double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, VectorX* lx,
+                                         VectorU* lu, MatrixXX* lxx, MatrixUX* lux,
+                                         MatrixUU* luu) const {
   const VectorU du = u - z.tail<2>();
-  double l = 0.5 * du.dot(cost_.rate_weight.cwiseProduct(du));
-  if (i >= 1) l += state_cost(z, nullptr, nullptr);
+  const Eigen::Vector2d& d = cost_.rate_weight;
+  double l = 0.5 * du.dot(d.cwiseProduct(du));
+  // With respect to u: gradient g and diagonal Hessian h of 0.5 du' D du + R.
+  Eigen::Vector2d g = d.cwiseProduct(du), h = d;
+  if (!add_rate_terms(du, l, g, h)) return kInf;
+  if (lu) {
+    // Functions of du = u - C z: d/du = g, d/dz = -C' g; second: diag(h), C' diag(h) C, -diag(h) C.
+    *lu = g;
+    lx->tail<2>() -= g;
+    (*lxx)(6, 6) += h(0);
+    (*lxx)(7, 7) += h(1);
+    luu->setZero();
+    (*luu)(0, 0) = h(0);
+    (*luu)(1, 1) = h(1);
+    lux->setZero();
+    (*lux)(0, 6) = -h(0);
+    (*lux)(1, 7) = -h(1);
+  }
+  return l;
+}
+
+double SoaringStageProblem::rate_cost(const VectorU& u, const VectorU& u_prev) const {
+  double l = 0.0;
+  Eigen::Vector2d g = Eigen::Vector2d::Zero(), h = Eigen::Vector2d::Zero();
+  return add_rate_terms(u - u_prev, l, g, h) ? l : kInf;
+}
+
+SoaringStageProblem::VectorU SoaringStageProblem::rate_limited(const VectorU& u,
+                                                               const VectorU& u_prev) const {
+  VectorU out = u;
+  const double dt = model_.dt();
+  for (int j = 0; j < 2; ++j) {
+    const double rmax = cost_.rate_max(j);
+    if (std::isfinite(rmax)) {
+      const double r = (u(j) - u_prev(j)) / dt;
+      // The domain test of boundary_function.
+      if (!(r - (-rmax) > 0.0) || !(rmax - r > 0.0)) {
+        const double step = (1.0 - kRateMargin) * rmax * dt;
+        out(j) = r > 0.0 ? u_prev(j) + step : u_prev(j) - step;
+      }
+    }
+    out(j) = std::clamp(out(j), u_lower_(j), u_upper_(j));
+  }
+  return out;
+}
+
+double SoaringStageProblem::stage_cost(int i, const VectorX& z, const VectorU& u) const {
+  double l = control_cost(z, u, nullptr, nullptr, nullptr, nullptr, nullptr);
+  if (i >= 1 && std::isfinite(l)) l += state_cost(z, nullptr, nullptr);
   return l;
 }
 
 double SoaringStageProblem::stage_cost_derivatives(int i, const VectorX& z, const VectorU& u,
                                                    VectorX& lx, VectorU& lu, MatrixXX& lxx,
                                                    MatrixUX& lux, MatrixUU& luu) const {
-  const VectorU du = u - z.tail<2>();
-  const Eigen::Vector2d& d = cost_.rate_weight;
-  double l = 0.5 * du.dot(d.cwiseProduct(du));
+  double e = 0.0;
   if (i >= 1) {
-    l += state_cost(z, &lx, &lxx);
+    e = state_cost(z, &lx, &lxx);
   } else {
     lx.setZero();
     lxx.setZero();
   }
-  // 0.5 (u - C z)' D (u - C z): d/du = D du, d/dz = -C' D du; second: D, C'DC, -DC.
-  lu = d.cwiseProduct(du);
-  lx.tail<2>() -= d.cwiseProduct(du);
-  lxx(6, 6) += d(0);
-  lxx(7, 7) += d(1);
-  luu.setZero();
-  luu(0, 0) = d(0);
-  luu(1, 1) = d(1);
-  lux.setZero();
-  lux(0, 6) = -d(0);
-  lux(1, 7) = -d(1);
-  return l;
+  const double l = control_cost(z, u, &lx, &lu, &lxx, &lux, &luu);
+  return l + e;
 }
 
 double SoaringStageProblem::terminal_cost(const VectorX& z) const {
@@ -464,6 +529,10 @@ SoaringCostOptions soaring_cost_options(const Scenario& s) {
   c.barrier_weight = rh.barrier_weight;
   c.airspeed_min_mps = s.airspeed_min_mps;
   c.airspeed_max_mps = s.airspeed_max_mps;
+  // [bounds] gives symmetric rate bounds (lower = -upper); hold the tighter side if not.
+  c.rate_max =
+      s.control_rate_bounds.upper.head<2>().cwiseMin(-s.control_rate_bounds.lower.head<2>());
+  c.rate_barrier_weight = rh.rate_barrier_weight;
   // The thermal core: the first thermal component's centre (origin if there is none).
   for (const WindComponent& w : s.wind.components()) {
     if (const auto* ct = std::get_if<CosineThermal>(&w)) {

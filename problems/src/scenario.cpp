@@ -51,7 +51,9 @@
 //     [receding_horizon.start]      opt: x_m -50, y_m 0, h_m 0, V_mps 10, gamma_{rad,deg} 0,
 //                                   psi_{rad,deg} 0
 //     [receding_horizon.cost]       opt: potential_weight 1, kinetic_weight 1,
-//       core_distance_weight_per_m2 1e-4, rate_weight [10, 10], barrier_weight 0.01 (all >= 0)
+//       core_distance_weight_per_m2 1e-4, rate_weight [10, 10], barrier_weight 0.01 (all >= 0),
+//       rate_barrier_weight 0.01 (> 0; holds [bounds]' bank and CL rate bounds on every control
+//       step of the controller's plans)
 //     [receding_horizon.guess]      phi_{rad,deg}, CL (constant controls)
 
 #include "updraft/problems/scenario.hpp"
@@ -517,6 +519,7 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
       *field = c->number_or(key, *field);
       require_non_negative(*c, key, *field);
     }
+    rh.rate_barrier_weight = positive_or(*c, "rate_barrier_weight", rh.rate_barrier_weight);
     if (const auto d = c->numbers("rate_weight")) {
       if (d->size() != 2) {
         c->fail("rate_weight", "must have 2 entries [phi, CL]",
@@ -832,7 +835,8 @@ std::string describe(const Scenario& s) {
     os << "\n  stage cost: potential weight " << num(rh.potential_weight) << ", kinetic weight "
        << num(rh.kinetic_weight) << ", core distance weight " << num(rh.core_distance_weight_per_m2)
        << " m/m^2, rate weight D = [" << num(rh.rate_weight(0)) << " m/rad^2, "
-       << num(rh.rate_weight(1)) << " m], barrier weight " << num(rh.barrier_weight) << " m\n";
+       << num(rh.rate_weight(1)) << " m], barrier weight " << num(rh.barrier_weight)
+       << " m, rate barrier weight " << num(rh.rate_barrier_weight) << " m\n";
     os << "guess\n  constant controls phi " << angle(rh.guess_controls(0)) << ", CL "
        << num(rh.guess_controls(1)) << "\n";
   }

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "updraft/core/single_shooting.hpp"
+#include "updraft/problems/receding_horizon.hpp"
 
 namespace updraft {
 namespace {
@@ -263,6 +264,13 @@ void expect_receding_horizon_section_5(const Scenario& s) {
   EXPECT_GT(rh.core_distance_weight_per_m2, 0.0);
   EXPECT_GT(rh.rate_weight.minCoeff(), 0.0);
   EXPECT_EQ(rh.model_wind_smoothing_m, 0.5);
+  // The controller's problem holds the [bounds] rate bounds by its rate boundary function.
+  EXPECT_EQ(rh.rate_barrier_weight, 0.01);
+  const SoaringCostOptions c = soaring_cost_options(s);
+  EXPECT_EQ(c.rate_max(kPhi), s.control_rate_bounds.upper(kPhi));
+  EXPECT_NEAR(c.rate_max(kPhi), 45.0 * kDeg, 1e-15);
+  EXPECT_EQ(c.rate_max(kCL), 0.5);
+  EXPECT_EQ(c.rate_barrier_weight, rh.rate_barrier_weight);
   // Placeholder problem: one horizon, fixed start, piecewise-constant controls on every step.
   const ScenarioProblem p = build_problem(s);
   EXPECT_EQ(p.steps, 200);
@@ -271,6 +279,27 @@ void expect_receding_horizon_section_5(const Scenario& s) {
   EXPECT_EQ(p.ocp->info().tf_lower, 10.0);
   EXPECT_EQ(p.ocp->info().tf_upper, 10.0);
   EXPECT_EQ(p.ocp->info().state_bounds.lower(kV), 2.5);
+}
+
+// [bounds]' rate bounds and receding_horizon.cost.rate_barrier_weight reach the controller's
+// problem.
+TEST(Scenario, RecedingHorizonRateBoundsReachTheStageProblem) {
+  std::string text = builtin_scenario_text("M3");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("bank_rate_max_deg_s = 45.0", "bank_rate_max_deg_s = 30.0");
+  replace("cl_rate_max_per_s = 0.5", "cl_rate_max_per_s = 0.25");
+  replace("\nbarrier_weight = 0.01\n", "\nbarrier_weight = 0.01\nrate_barrier_weight = 0.05\n");
+  const Scenario s = parse_scenario(text, "M3-rates.toml");
+  EXPECT_EQ(s.receding_horizon.rate_barrier_weight, 0.05);
+  const auto problem = make_soaring_problem(s);
+  EXPECT_NEAR(problem->cost_options().rate_max(kPhi), 30.0 * kDeg, 1e-15);
+  EXPECT_EQ(problem->cost_options().rate_max(kCL), 0.25);
+  EXPECT_EQ(problem->cost_options().rate_barrier_weight, 0.05);
+  EXPECT_NE(describe(s).find("rate barrier weight 0.05 m"), std::string::npos) << describe(s);
 }
 
 TEST(Scenario, M1M2M3MatchModels) {

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <random>
 
 #include "updraft/core/autodiff.hpp"
@@ -121,104 +123,201 @@ TEST(GliderStepModel, MatchesExactAutodiffHessians) {
 
 // The augmented OP2 stage: Jacobian and Hessian of lambda' F and the stage cost derivatives
 // against central differences.
+// Both forms of the boundary functions (eq 142); the previous control puts the rate boundary
+// function's arguments at 90 % and 60 % of the rate bounds (where it is steep), alternating sides.
 TEST(SoaringStageProblem, DerivativesMatchDifferences) {
   const Scenario s = scenario("M3");
-  auto pr = make_soaring_problem(s);
-  using P = SoaringStageProblem;
-  for (const auto& [x6, u] : sample_points(11, 6)) {
-    P::VectorX z;
-    z.head<6>() = x6;
-    z.tail<2>() << 0.2, 0.9;
-    P::VectorX lambda;
-    lambda << 0.5, -0.2, 1.0, 0.3, -1.5, 0.6, 0.8, -0.4;
-    P::VectorX zn;
-    P::MatrixXX a, hxx;
-    P::MatrixXU b;
-    P::MatrixUX hux;
-    P::MatrixUU huu;
-    pr->dynamics_hessian(1, z, u, lambda, zn, a, b, hxx, hux, huu);
-    // Gradient of lambda' F by differences of the Jacobian-vector products.
-    const double eps = 1e-6;
-    Eigen::Matrix<double, 10, 10> hnum;
-    auto grad = [&](const P::VectorX& zz, const P::VectorU& uu, Eigen::Matrix<double, 10, 1>& g) {
-      P::VectorX zn2;
-      P::MatrixXX a2;
-      P::MatrixXU b2;
-      pr->dynamics_jacobian(1, zz, uu, zn2, a2, b2);
-      g.head<8>() = a2.transpose() * lambda;
-      g.tail<2>() = b2.transpose() * lambda;
-    };
-    for (int k = 0; k < 10; ++k) {
-      P::VectorX zp = z, zm = z;
-      P::VectorU up = u, um = u;
-      if (k < 8) {
-        zp(k) += eps;
-        zm(k) -= eps;
-      } else {
-        up(k - 8) += eps;
-        um(k - 8) -= eps;
+  for (BarrierForm form : {BarrierForm::kInverse, BarrierForm::kLog}) {
+    SoaringCostOptions options = soaring_cost_options(s);
+    options.barrier_form = form;
+    auto pr = std::make_unique<SoaringStageProblem>(
+        make_soaring_problem(s)->model(), options, s.receding_horizon.steps,
+        s.control_bounds.lower.head<2>(), s.control_bounds.upper.head<2>());
+    using P = SoaringStageProblem;
+    const Eigen::Vector2d max_step = options.rate_max * s.receding_horizon.update_interval_s;
+    ASSERT_TRUE(max_step.allFinite());
+    double sign = 1.0;
+    for (const auto& [x6, u] : sample_points(11, 6)) {
+      P::VectorX z;
+      z.head<6>() = x6;
+      sign = -sign;
+      z.tail<2>() = u - sign * Eigen::Vector2d(0.9 * max_step(0), -0.6 * max_step(1));
+      ASSERT_TRUE(std::isfinite(pr->rate_cost(u, z.tail<2>())));
+      P::VectorX lambda;
+      lambda << 0.5, -0.2, 1.0, 0.3, -1.5, 0.6, 0.8, -0.4;
+      P::VectorX zn;
+      P::MatrixXX a, hxx;
+      P::MatrixXU b;
+      P::MatrixUX hux;
+      P::MatrixUU huu;
+      pr->dynamics_hessian(1, z, u, lambda, zn, a, b, hxx, hux, huu);
+      // Gradient of lambda' F by differences of the Jacobian-vector products.
+      const double eps = 1e-6;
+      Eigen::Matrix<double, 10, 10> hnum;
+      auto grad = [&](const P::VectorX& zz, const P::VectorU& uu, Eigen::Matrix<double, 10, 1>& g) {
+        P::VectorX zn2;
+        P::MatrixXX a2;
+        P::MatrixXU b2;
+        pr->dynamics_jacobian(1, zz, uu, zn2, a2, b2);
+        g.head<8>() = a2.transpose() * lambda;
+        g.tail<2>() = b2.transpose() * lambda;
+      };
+      for (int k = 0; k < 10; ++k) {
+        P::VectorX zp = z, zm = z;
+        P::VectorU up = u, um = u;
+        if (k < 8) {
+          zp(k) += eps;
+          zm(k) -= eps;
+        } else {
+          up(k - 8) += eps;
+          um(k - 8) -= eps;
+        }
+        Eigen::Matrix<double, 10, 1> gp, gm;
+        grad(zp, up, gp);
+        grad(zm, um, gm);
+        hnum.col(k) = (gp - gm) / (2 * eps);
       }
-      Eigen::Matrix<double, 10, 1> gp, gm;
-      grad(zp, up, gp);
-      grad(zm, um, gm);
-      hnum.col(k) = (gp - gm) / (2 * eps);
-    }
-    const double sc = 1.0 + hnum.cwiseAbs().maxCoeff();
-    EXPECT_LT((hnum.topLeftCorner<8, 8>() - hxx).cwiseAbs().maxCoeff(), 1e-6 * sc);
-    EXPECT_LT((hnum.block<2, 8>(8, 0) - hux).cwiseAbs().maxCoeff(), 1e-6 * sc);
-    EXPECT_LT((hnum.block<2, 2>(8, 8) - huu).cwiseAbs().maxCoeff(), 1e-6 * sc);
+      const double sc = 1.0 + hnum.cwiseAbs().maxCoeff();
+      EXPECT_LT((hnum.topLeftCorner<8, 8>() - hxx).cwiseAbs().maxCoeff(), 1e-6 * sc);
+      EXPECT_LT((hnum.block<2, 8>(8, 0) - hux).cwiseAbs().maxCoeff(), 1e-6 * sc);
+      EXPECT_LT((hnum.block<2, 2>(8, 8) - huu).cwiseAbs().maxCoeff(), 1e-6 * sc);
 
-    // Stage cost.
-    pr->set_initial_state(x6 + GliderState6::Constant(0.3), GliderControl2(0.1, 1.0));
-    P::VectorX lx;
-    P::VectorU lu;
-    P::MatrixXX lxx;
-    P::MatrixUX lux;
-    P::MatrixUU luu;
-    const double l = pr->stage_cost_derivatives(3, z, u, lx, lu, lxx, lux, luu);
-    EXPECT_NEAR(l, pr->stage_cost(3, z, u), 1e-12);
-    auto cost_grad = [&](const P::VectorX& zz, const P::VectorU& uu,
-                         Eigen::Matrix<double, 10, 1>& g) {
-      P::VectorX gx;
-      P::VectorU gu;
-      P::MatrixXX t1;
-      P::MatrixUX t2;
-      P::MatrixUU t3;
-      pr->stage_cost_derivatives(3, zz, uu, gx, gu, t1, t2, t3);
-      g << gx, gu;
-    };
-    for (int k = 0; k < 10; ++k) {
-      P::VectorX zp = z, zm = z;
-      P::VectorU up = u, um = u;
-      if (k < 8) {
-        zp(k) += eps;
-        zm(k) -= eps;
-      } else {
-        up(k - 8) += eps;
-        um(k - 8) -= eps;
+      // Stage cost.
+      pr->set_initial_state(x6 + GliderState6::Constant(0.3), GliderControl2(0.1, 1.0));
+      P::VectorX lx;
+      P::VectorU lu;
+      P::MatrixXX lxx;
+      P::MatrixUX lux;
+      P::MatrixUU luu;
+      const double l = pr->stage_cost_derivatives(3, z, u, lx, lu, lxx, lux, luu);
+      EXPECT_NEAR(l, pr->stage_cost(3, z, u), 1e-12);
+      auto cost_grad = [&](const P::VectorX& zz, const P::VectorU& uu,
+                           Eigen::Matrix<double, 10, 1>& g) {
+        P::VectorX gx;
+        P::VectorU gu;
+        P::MatrixXX t1;
+        P::MatrixUX t2;
+        P::MatrixUU t3;
+        pr->stage_cost_derivatives(3, zz, uu, gx, gu, t1, t2, t3);
+        g << gx, gu;
+      };
+      for (int k = 0; k < 10; ++k) {
+        P::VectorX zp = z, zm = z;
+        P::VectorU up = u, um = u;
+        if (k < 8) {
+          zp(k) += eps;
+          zm(k) -= eps;
+        } else {
+          up(k - 8) += eps;
+          um(k - 8) -= eps;
+        }
+        const double d = (pr->stage_cost(3, zp, up) - pr->stage_cost(3, zm, um)) / (2 * eps);
+        const double gk = k < 8 ? lx(k) : lu(k - 8);
+        EXPECT_NEAR(gk, d, 1e-6 * (1.0 + std::abs(d))) << k;
+        Eigen::Matrix<double, 10, 1> gp, gm;
+        cost_grad(zp, up, gp);
+        cost_grad(zm, um, gm);
+        const Eigen::Matrix<double, 10, 1> hc = (gp - gm) / (2 * eps);
+        for (int r = 0; r < 10; ++r) {
+          double he;
+          if (r < 8 && k < 8)
+            he = lxx(r, k);
+          else if (r >= 8 && k < 8)
+            he = lux(r - 8, k);
+          else if (r < 8 && k >= 8)
+            he = lux(k - 8, r);
+          else
+            he = luu(r - 8, k - 8);
+          EXPECT_NEAR(he, hc(r), 1e-6 * (1.0 + std::abs(hc(r)))) << r << "," << k;
+        }
       }
-      const double d = (pr->stage_cost(3, zp, up) - pr->stage_cost(3, zm, um)) / (2 * eps);
-      const double gk = k < 8 ? lx(k) : lu(k - 8);
-      EXPECT_NEAR(gk, d, 1e-6 * (1.0 + std::abs(d))) << k;
-      Eigen::Matrix<double, 10, 1> gp, gm;
-      cost_grad(zp, up, gp);
-      cost_grad(zm, um, gm);
-      const Eigen::Matrix<double, 10, 1> hc = (gp - gm) / (2 * eps);
-      for (int r = 0; r < 10; ++r) {
-        double he;
-        if (r < 8 && k < 8) he = lxx(r, k);
-        else if (r >= 8 && k < 8) he = lux(r - 8, k);
-        else if (r < 8 && k >= 8) he = lux(k - 8, r);
-        else he = luu(r - 8, k - 8);
-        EXPECT_NEAR(he, hc(r), 1e-6 * (1.0 + std::abs(hc(r)))) << r << "," << k;
+      // Outside the barrier's domain the cost is +inf.
+      P::VectorX slow = z;
+      slow(kV) = 2.0;
+      EXPECT_TRUE(std::isinf(pr->stage_cost(3, slow, u)));
+      EXPECT_TRUE(std::isinf(pr->terminal_cost(slow)));
+      EXPECT_TRUE(std::isfinite(pr->stage_cost(0, slow, u)));  // x_0 is given: no barrier on it
+      // Outside the rate bounds too, at every stage (stage 0's u_prev is the control being flown).
+      P::VectorX jump = z;
+      jump(6) = u(0) - 1.01 * max_step(0);
+      EXPECT_TRUE(std::isinf(pr->stage_cost(0, jump, u)));
+      EXPECT_TRUE(std::isinf(pr->stage_cost(3, jump, u)));
+    }
+  }
+}
+
+// The rate boundary function R of receding_horizon.hpp: its value is eq 142's on the normalized
+// rate s = (u - u_prev) / (r_max dt), with the same form as the airspeed barrier; it is finite
+// exactly when |fl(u - u_prev) / dt| < r_max (tested across the boundary in steps of one ulp of
+// u); stage 0 carries it; rate_limited() leaves a feasible control unchanged and moves an
+// infeasible one inside the bounds and onto the control bounds.
+TEST(SoaringStageProblem, RateBoundaryFunctionHoldsTheRateBoundsExactly) {
+  const Scenario s = scenario("M3");
+  const double dt = s.receding_horizon.update_interval_s;
+  for (BarrierForm form : {BarrierForm::kInverse, BarrierForm::kLog}) {
+    SoaringCostOptions bounded = soaring_cost_options(s), free = bounded;
+    bounded.barrier_form = free.barrier_form = form;
+    free.rate_max.setConstant(std::numeric_limits<double>::infinity());
+    const GliderStepModel model = make_soaring_problem(s)->model();
+    const Eigen::Vector2d lo = s.control_bounds.lower.head<2>(),
+                          hi = s.control_bounds.upper.head<2>();
+    const SoaringStageProblem with(model, bounded, 200, lo, hi), without(model, free, 200, lo, hi);
+    const Eigen::Vector2d rmax = bounded.rate_max;
+    const double c = bounded.rate_barrier_weight;
+    SoaringStageProblem::VectorX z;
+    z << 3.0, -4.0, 10.0, 9.0, 0.05, 0.3, 0.4, 0.7;
+    const GliderControl2 u_prev = z.tail<2>();
+    for (double f0 : {-0.95, -0.3, 0.0, 0.5, 0.99}) {
+      const double f1 = -0.7 * f0;
+      const GliderControl2 u = u_prev + Eigen::Vector2d(f0 * rmax(0), f1 * rmax(1)) * dt;
+      const Eigen::Vector2d sv((u(0) - u_prev(0)) / dt / rmax(0),
+                               (u(1) - u_prev(1)) / dt / rmax(1));
+      double expected = 0.0;
+      for (int j = 0; j < 2; ++j) {
+        expected += form == BarrierForm::kInverse
+                        ? c / (1.0 + sv(j)) + c / (1.0 - sv(j))
+                        : -c * (std::log(1.0 + sv(j)) + std::log(1.0 - sv(j)));
+      }
+      EXPECT_NEAR(with.rate_cost(u, u_prev), expected, 1e-12 * (1.0 + std::abs(expected))) << f0;
+      EXPECT_EQ(without.rate_cost(u, u_prev), 0.0);
+      for (int i : {0, 5}) {
+        EXPECT_NEAR(with.stage_cost(i, z, u) - without.stage_cost(i, z, u), expected,
+                    1e-9 * (1.0 + std::abs(expected)))
+            << f0 << " stage " << i;
+      }
+      EXPECT_EQ(with.rate_limited(u, u_prev), u);  // feasible: kept to the last bit
+    }
+    // Across the boundary, one ulp of u at a time, on each side and for each control.
+    for (int j = 0; j < 2; ++j) {
+      for (double side : {1.0, -1.0}) {
+        GliderControl2 u = u_prev;
+        u(j) = u_prev(j) + side * rmax(j) * dt;
+        for (int k = 0; k < 8; ++k) u(j) = std::nextafter(u(j), u_prev(j));
+        int finite = 0, infinite = 0;
+        for (int k = 0; k < 16; ++k) {
+          const double r = (u(j) - u_prev(j)) / dt;
+          const bool inside = std::abs(r) < rmax(j);
+          EXPECT_EQ(std::isfinite(with.rate_cost(u, u_prev)), inside) << j << " " << k;
+          EXPECT_EQ(std::isfinite(with.stage_cost(2, z, u)), inside) << j << " " << k;
+          (inside ? finite : infinite) += 1;
+          const GliderControl2 limited = with.rate_limited(u, u_prev);
+          EXPECT_TRUE(std::isfinite(with.rate_cost(limited, u_prev)));
+          if (inside) EXPECT_EQ(limited, u);
+          u(j) = std::nextafter(u(j), side * 1e9);
+        }
+        EXPECT_GT(finite, 0);
+        EXPECT_GT(infinite, 0);
       }
     }
-    // Outside the barrier's domain the cost is +inf.
-    P::VectorX slow = z;
-    slow(kV) = 2.0;
-    EXPECT_TRUE(std::isinf(pr->stage_cost(3, slow, u)));
-    EXPECT_TRUE(std::isinf(pr->terminal_cost(slow)));
-    EXPECT_TRUE(std::isfinite(pr->stage_cost(0, slow, u)));  // x_0 is given: no barrier on it
+    // A far jump is limited to (1 - kRateMargin) r_max dt on its side, then to the control bounds.
+    const GliderControl2 far(u_prev(0) - 0.5, u_prev(1) + 0.3);
+    const GliderControl2 limited = with.rate_limited(far, u_prev);
+    EXPECT_NEAR(limited(0), u_prev(0) - (1.0 - SoaringStageProblem::kRateMargin) * rmax(0) * dt,
+                1e-15);
+    EXPECT_NEAR(limited(1), u_prev(1) + (1.0 - SoaringStageProblem::kRateMargin) * rmax(1) * dt,
+                1e-15);
+    const GliderControl2 at_top(1.19, 1.19);
+    EXPECT_EQ(with.rate_limited(GliderControl2(1.19, 1.5), at_top)(1), 1.2);
   }
 }
 
@@ -305,6 +404,22 @@ TEST(SoaringCostOptions, ValidateNamesFieldAndValue) {
   c = SoaringCostOptions{};
   c.airspeed_max_mps = 2.0;
   EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = SoaringCostOptions{};
+  c.rate_max(1) = 0.0;
+  try {
+    c.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "SoaringCostOptions.rate_max[1] (CL rate, 1/s) must be > 0, got 0");
+  }
+  c = SoaringCostOptions{};
+  c.rate_barrier_weight = -0.5;
+  try {
+    c.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "SoaringCostOptions.rate_barrier_weight must be > 0, got -0.5");
+  }
 }
 
 }  // namespace

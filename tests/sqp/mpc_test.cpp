@@ -44,6 +44,8 @@ namespace {
 TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
   const Scenario s = load_scenario("M1");
   auto pr = make_soaring_problem(s);
+  // The previous control of z_0 equal to the plan's: inside the rate bounds.
+  pr->set_initial_state(s.receding_horizon.start_state.head<6>(), GliderControl2(0.2, 1.1));
   RiccatiSqp<8, 2> sqp(*pr, SqpOptions{});
   for (auto& u : sqp.controls()) u << 0.2, 1.1;
   g_allocations = 0;
@@ -74,6 +76,10 @@ class OneAndTwoThreads : public ::testing::Test {
     o.threads = threads;
     return o;
   }
+  // z_0's previous control, so that the tests' plans start inside the rate bounds.
+  void set_previous_control(const GliderControl2& u) {
+    problem_->set_initial_state(problem_->initial_state().head<6>(), u);
+  }
   std::unique_ptr<SoaringStageProblem> problem_ = make_soaring_problem(load_scenario("M1"));
   RiccatiSqp<8, 2> one_{*problem_, with_threads(1)};
   RiccatiSqp<8, 2> two_{*problem_, with_threads(2)};
@@ -87,6 +93,7 @@ TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
   auto& pr = problem_;
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2>& b = two_;
+  set_previous_control(GliderControl2(0.0, 1.0));
   EXPECT_FALSE(a.parallel());
   ASSERT_TRUE(b.parallel());
   for (int i = 0; i < a.horizon(); ++i) {
@@ -129,6 +136,7 @@ TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulat
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2>& b = two_;
   ASSERT_TRUE(b.parallel());
+  set_previous_control(GliderControl2(0.2, 1.0));
   const int n = a.horizon();
   for (int i = 0; i < n; ++i) {
     a.controls()[i] << 0.2 * std::cos(0.03 * i), 1.0;
@@ -175,6 +183,8 @@ TEST_F(OneAndTwoThreads, TwoThreadsReuseTheWorkersForwardStagesOnlyForTheSimulat
 TEST(RiccatiSqp, EvaluateCostMatchesRolloutAfterBarrierWeightChange) {
   const Scenario s = load_scenario("M1");
   auto pr = make_soaring_problem(s);
+  const GliderState6 x0 = s.receding_horizon.start_state.head<6>();
+  pr->set_initial_state(x0, GliderControl2(0.2, 1.1));
   RiccatiSqp<8, 2> sqp(*pr, SqpOptions{});
   for (auto& u : sqp.controls()) u << 0.2, 1.1;
   const double c0 = sqp.rollout();
@@ -183,7 +193,8 @@ TEST(RiccatiSqp, EvaluateCostMatchesRolloutAfterBarrierWeightChange) {
   const double reevaluated = sqp.evaluate_cost();
   EXPECT_NE(reevaluated, c0);
   EXPECT_EQ(reevaluated, sqp.rollout());
-  // A plan below the airspeed barrier: +inf either way.
+  // A plan below the airspeed barrier (inside the rate bounds): +inf either way.
+  pr->set_initial_state(x0, GliderControl2(0.0, -0.2));
   for (auto& u : sqp.controls()) u << 0.0, -0.2;
   EXPECT_FALSE(std::isfinite(sqp.rollout()));
   EXPECT_FALSE(std::isfinite(sqp.evaluate_cost()));

@@ -224,7 +224,10 @@ TEST(RiccatiSqp, UnconstrainedLqProblemSolvedInOneNewtonStep) {
 TEST(RiccatiSqp, GliderNewtonStepMatchesSparseKkt) {
   for (double cl : {1.0, 1.2}) {
     for (const char* id : {"M1", "M3"}) {
-      auto pr = make_soaring_problem(load_scenario(id));
+      const Scenario sc = load_scenario(id);
+      auto pr = make_soaring_problem(sc);
+      // z_0's previous control equal to the plan's, inside the rate bounds.
+      pr->set_initial_state(sc.receding_horizon.start_state.head<6>(), GliderControl2(0.3, cl));
       RiccatiSqp<8, 2> sqp(*pr, SqpOptions{});
       for (auto& u : sqp.controls()) u << 0.3, cl;
       ASSERT_TRUE(std::isfinite(sqp.rollout()));

@@ -6,7 +6,8 @@
 //
 // Augmented state z = [x, y, h, V, gamma, psi, phi_prev, CL_prev] (8), control u = [phi, CL] (2):
 //     z_{i+1} = [F(x_i, u_i); u_i]                F: `substeps` RK4 steps of dt / substeps
-//     l_i(z_i, u_i) = 0.5 (u_i - C z_i)' D (u_i - C z_i) + [i >= 1] e(z_i)      (eq 113)
+//     l_i(z_i, u_i) = 0.5 (u_i - C z_i)' D (u_i - C z_i) + R(u_i, C z_i) + [i >= 1] e(z_i)
+//                                                                                   (eq 113)
 //     l_N(z_N)      = e(z_N)
 //     e(z) = w_p (h0 - h) + w_k (V0^2 - V^2) / (2 g)                           (eq 168, metres)
 //            + w_c ((x - x_c)^2 + (y - y_c)^2)           (light pull toward the thermal core)
@@ -15,8 +16,19 @@
 //            = -c [log(V - V_min) + log(V_max - V)]  (kLog); +inf outside (V_min, V_max);
 //            plus the same function of gamma on (-gamma_max, gamma_max) (see SoaringCostOptions).
 // C extracts the previous control, (h0, V0) are the altitude and airspeed of z_0, and the control
-// bounds are simple bounds (section 4: |phi| <= 130 deg, -0.2 <= CL <= 1.2). The rate bounds of
-// section 4 are not hard constraints here: as in the seed, D keeps the rates small.
+// bounds are simple bounds (section 4: |phi| <= 130 deg, -0.2 <= CL <= 1.2).
+// The rate bounds of section 4 (|phidot| <= 45 deg/s, |CLdot| <= 0.5 1/s, the scenario's
+// [bounds]) are held by every plan: R is the same boundary function of eq 142 on each control's
+// rate over the step, r_j = (u_j - u_prev_j) / dt, on (-r_max_j, r_max_j), in every stage cost
+// (stage 0 included: u_prev of z_0 is the control being flown),
+//     R = sum_j c_r [1 / (1 + s_j) + 1 / (1 - s_j)]   (kInverse), s_j = r_j / r_max_j, or
+//       = -sum_j c_r [log(1 + s_j) + log(1 - s_j)]    (kLog);  +inf unless |r_j| < r_max_j,
+// c_r = SoaringCostOptions::rate_barrier_weight (m). As with the airspeed barrier the line search
+// rejects +inf, so every accepted plan, and so every flown control step, has |u_i - u_{i-1}| <
+// r_max dt (in floating point: |fl(u_i - u_{i-1}) / dt| < r_max). rate_limited() makes a plan
+// feasible for R (the receding-horizon controller applies it to its initial plan and to every
+// shifted warm start; both are already feasible unless the caller's previous control is not).
+// D still shapes the rates inside the bounds, as in the seed.
 //
 // Derivatives are exact and analytic: the RK4 step's Jacobian by the chain rule through the four
 // stages and the Hessian of lambda' F by the RK4 second-order adjoint (a reverse sweep for the
@@ -29,6 +41,7 @@
 // Units: SI, radians; costs in metres of energy height.
 
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 
 #include "updraft/core/stage_problem.hpp"
@@ -134,6 +147,11 @@ struct SoaringCostOptions {
   // (psidot has V cos(gamma) in the denominator), and without it the controller flies loops in
   // the M2/M3 wind fields and the plant's trajectory diverges. Our choice: 75 deg.
   double flight_path_max_rad = 1.3089969389957472;
+  // The rate bounds [phidot (rad/s), CLdot (1/s)] held by the boundary function R of the header
+  // (> 0; +inf: that control's rate is unbounded and R has no term for it), and R's weight c_r
+  // (m, > 0; the same for both controls: R is a function of the normalized rate s = r / r_max).
+  Eigen::Vector2d rate_max = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  double rate_barrier_weight = 0.01;
   // Throws std::invalid_argument "SoaringCostOptions.<field> must be ..., got <value>".
   void validate() const;
 };
@@ -158,6 +176,14 @@ class SoaringStageProblem : public StageProblem<8, 2> {
 
   // Energy height e(z) without the barrier (m), for diagnostics.
   double energy_cost(const VectorX& z) const;
+  // The rate boundary function R(u, u_prev) of the header (m); +inf outside its domain.
+  double rate_cost(const VectorU& u, const VectorU& u_prev) const;
+  // u moved into R's domain from u_prev and onto the control bounds: each component whose rate
+  // |u_j - u_prev_j| / dt is not below r_max_j is set to u_prev_j +- (1 - kRateMargin) r_max_j dt
+  // (the side of u_j), then clipped to the control bounds. Components inside R's domain are kept
+  // to the last bit, so a feasible plan is left unchanged. u_prev must lie within the bounds.
+  VectorU rate_limited(const VectorU& u, const VectorU& u_prev) const;
+  static constexpr double kRateMargin = 1e-3;
 
   int horizon() const override { return horizon_; }
   const VectorX& initial_state() const override { return z0_; }
@@ -195,6 +221,13 @@ class SoaringStageProblem : public StageProblem<8, 2> {
 
   // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain.
   double state_cost(const VectorX& z, VectorX* g, MatrixXX* h) const;
+  // The control terms 0.5 du' D du + R of l_i; with derivatives, adds them to lx, lxx (the
+  // previous-control block) and sets lu, lux, luu. +inf outside R's domain.
+  double control_cost(const VectorX& z, const VectorU& u, VectorX* lx, VectorU* lu, MatrixXX* lxx,
+                      MatrixUX* lux, MatrixUU* luu) const;
+  // Adds R(du) to l and its gradient and (diagonal) Hessian with respect to u to g, h; false
+  // outside R's domain.
+  bool add_rate_terms(const VectorU& du, double& l, Eigen::Vector2d& g, Eigen::Vector2d& h) const;
 
   GliderStepModel model_;
   SoaringCostOptions cost_;
@@ -206,7 +239,9 @@ class SoaringStageProblem : public StageProblem<8, 2> {
 
 // The controller's stage problem of a receding-horizon scenario (kind kRecedingHorizon): its glider,
 // wind (smoothed by receding_horizon.model_wind_smoothing_m when > 0), dt = update_interval_s,
-// N = steps, cost weights, control bounds and airspeed bounds.
+// N = steps, cost weights, control bounds, control rate bounds (rate_max from [bounds]
+// bank_rate_max and cl_rate_max_per_s, weight receding_horizon.cost.rate_barrier_weight) and
+// airspeed bounds.
 // Throws ScenarioError if the scenario is not a receding-horizon one.
 SoaringCostOptions soaring_cost_options(const Scenario& scenario);
 std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& scenario);

@@ -59,12 +59,16 @@ struct RecedingHorizonSpec {
   // Stage cost in energy height (m): potential_weight (h0 - h_i) + kinetic_weight (V0^2 - V_i^2)/2g
   // + core_distance_weight_per_m2 * (squared horizontal distance to the first thermal's centre)
   // + 0.5 du' diag(rate_weight) du, du = u_i - u_{i-1} per update (phi in rad, CL),
-  // - barrier_weight * [log(V - V_min) + log(V_max - V)].
+  // - barrier_weight * [log(V - V_min) + log(V_max - V)]
+  // + the rate bounds' boundary function, weight rate_barrier_weight.
   double potential_weight = 1.0;
   double kinetic_weight = 1.0;
   double core_distance_weight_per_m2 = 0.0;
   Eigen::Vector2d rate_weight = Eigen::Vector2d::Zero();     // [m/rad^2, m]
   double barrier_weight = 0.0;                               // m
+  // Weight c_r (m) of the boundary function (eq 142) that holds the [bounds] rate bounds on every
+  // plan's control steps (receding_horizon.hpp).
+  double rate_barrier_weight = 0.01;
   Eigen::Vector2d guess_controls = Eigen::Vector2d::Zero();  // constant [phi (rad), CL]
   // Wind smoothing (m) of the controller's internal model only (MODELS.md section 3's blends of
   // the thermal cut-off and the gradient clamps; the plant always flies the scenario's wind). The
