@@ -8,8 +8,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <new>
+#include <numbers>
 #include <thread>
 #include <variant>
 
@@ -281,6 +283,136 @@ TEST(ClosedLoop, ModelWindSmoothingReachesTheModelNotThePlant) {
   EXPECT_LT(2 * a.line_search_rollouts, b.line_search_rollouts);
   EXPECT_EQ(a.unusable_updates, 0);
   EXPECT_GT(a.min_airspeed_mps(), s.airspeed_min_mps);
+}
+
+// The largest |u_k - u_{k-1}| / dt of each control over the flown controls, step by step from
+// the scenario's guess (the controller's previous control at t = 0), with the first step that
+// exceeds bound + 1e-9 (-1 if none).
+struct FlownRates {
+  Eigen::Vector2d max = Eigen::Vector2d::Zero();
+  double first_violation_t[2] = {-1.0, -1.0};
+};
+FlownRates flown_rates(const ClosedLoopResult& r, const GliderControl2& u_guess,
+                       const Eigen::Vector2d& bound) {
+  FlownRates f;
+  GliderControl2 prev = u_guess;
+  for (const ClosedLoopSample& q : r.samples) {
+    for (int j = 0; j < 2; ++j) {
+      const double rate = std::abs(q.u(j) - prev(j)) / r.dt;
+      f.max(j) = std::max(f.max(j), rate);
+      if (rate > bound(j) + 1e-9 && f.first_violation_t[j] < 0.0) f.first_violation_t[j] = q.t;
+    }
+    prev = q.u;
+  }
+  return f;
+}
+
+// M3 for 22 s: without the rate boundary function its bank rate exceeds 45 deg/s from t = 20.25 s
+// (56.8 deg/s at 20.65 s) and its CL rate 0.5 1/s from the first update (4.5 1/s). With it every
+// flown step holds both bounds; the same run with the bounds removed from the scenario (rate_max
+// = +inf: no term) exceeds them, so the check below can fail.
+TEST(ClosedLoop, M3FlownControlsHoldTheRateBoundsAtEveryStep) {
+  const Scenario s = load_scenario("M3");
+  const Eigen::Vector2d bound = s.control_rate_bounds.upper.head<2>();
+  EXPECT_NEAR(bound(kPhi), 45.0 * std::numbers::pi / 180.0, 1e-15);
+  EXPECT_EQ(bound(kCL), 0.5);
+  const ClosedLoopResult r = run_closed_loop(s, nominal_plant(s), 22.0, MpcOptions{});
+  ASSERT_EQ(r.samples.size(), 441u);
+  EXPECT_EQ(r.initial_previous_control, s.receding_horizon.guess_controls);
+  EXPECT_EQ(r.rate_bound, bound);
+  const FlownRates f = flown_rates(r, s.receding_horizon.guess_controls, bound);
+  EXPECT_EQ(f.first_violation_t[kPhi], -1.0)
+      << "bank rate above 45 deg/s at t = " << f.first_violation_t[kPhi];
+  EXPECT_EQ(f.first_violation_t[kCL], -1.0)
+      << "CL rate above 0.5 1/s at t = " << f.first_violation_t[kCL];
+  EXPECT_LE(f.max(kPhi), bound(kPhi));
+  EXPECT_LE(f.max(kCL), bound(kCL));
+  EXPECT_GT(f.max(kPhi), 0.5 * bound(kPhi));  // the bound matters: the controller banks hard
+  EXPECT_EQ(r.max_control_rate(), f.max);
+  EXPECT_TRUE(r.rate_bound_held(kPhi));
+  EXPECT_TRUE(r.rate_bound_held(kCL));
+  EXPECT_EQ(r.unusable_updates, 0);
+  EXPECT_GT(r.altitude_gain_m(), 0.0);
+
+  Scenario unbounded = s;
+  unbounded.control_rate_bounds.upper.setConstant(std::numeric_limits<double>::infinity());
+  unbounded.control_rate_bounds.lower.setConstant(-std::numeric_limits<double>::infinity());
+  const ClosedLoopResult u = run_closed_loop(unbounded, nominal_plant(s), 22.0, MpcOptions{});
+  const FlownRates g = flown_rates(u, s.receding_horizon.guess_controls, bound);
+  EXPECT_GT(g.first_violation_t[kPhi], 0.0);
+  EXPECT_GT(g.first_violation_t[kCL], 0.0);
+  EXPECT_GT(g.max(kPhi), bound(kPhi));
+  EXPECT_TRUE(std::isinf(u.rate_bound(kPhi)));  // no bound to hold: the verdict says held
+  EXPECT_TRUE(u.rate_bound_held(kPhi));
+}
+
+// M1 with its bank-rate bound tightened to 30 deg/s (its closed loop reaches 30 deg/s at t = 3.75 s
+// and 40.6 deg/s at 4.15 s with the 45 deg/s bound) and its CL rate bound to 0.3 1/s: every flown
+// step holds them from the first one on.
+TEST(ClosedLoop, M1FlownControlsHoldATighterBankRateBound) {
+  Scenario s = load_scenario("M1");
+  const double bank_rate = 30.0 * std::numbers::pi / 180.0;
+  s.control_rate_bounds.upper << bank_rate, 0.3;
+  s.control_rate_bounds.lower = -s.control_rate_bounds.upper;
+  const Eigen::Vector2d bound = s.control_rate_bounds.upper.head<2>();
+  const ClosedLoopResult r = run_closed_loop(s, nominal_plant(s), 6.0, MpcOptions{});
+  ASSERT_EQ(r.samples.size(), 121u);
+  const FlownRates f = flown_rates(r, s.receding_horizon.guess_controls, bound);
+  EXPECT_EQ(f.first_violation_t[kPhi], -1.0)
+      << "bank rate above 30 deg/s at t = " << f.first_violation_t[kPhi];
+  EXPECT_EQ(f.first_violation_t[kCL], -1.0)
+      << "CL rate above 0.3 1/s at t = " << f.first_violation_t[kCL];
+  EXPECT_GT(f.max(kPhi), 0.9 * bank_rate);
+  EXPECT_TRUE(r.rate_bound_held(kPhi));
+  EXPECT_TRUE(r.rate_bound_held(kCL));
+  EXPECT_EQ(r.unusable_updates, 0);
+}
+
+// max_control_rate() and rate_bound_held() on a hand-made history: the first step is measured
+// from initial_previous_control and the last row counts; the verdicts compare exactly.
+TEST(ClosedLoopResult, MaxControlRatesIncludeTheFirstStepAndTheVerdictsCompareExactly) {
+  ClosedLoopResult r;
+  r.dt = 0.05;
+  r.initial_previous_control = GliderControl2(0.0, 1.2);
+  r.rate_bound = Eigen::Vector2d(0.5, 0.5);
+  for (const auto& [phi, cl] :
+       {std::pair{0.03, 1.2}, std::pair{0.05, 1.19}, std::pair{0.06, 1.15}}) {
+    ClosedLoopSample q;
+    q.u = GliderControl2(phi, cl);
+    r.samples.push_back(q);
+  }
+  const Eigen::Vector2d m = r.max_control_rate();
+  EXPECT_NEAR(m(kPhi), 0.6, 1e-12);  // the first step, 0.03 in 0.05 s
+  EXPECT_NEAR(m(kCL), 0.8, 1e-12);   // the last step, 0.04 in 0.05 s
+  EXPECT_NEAR(r.max_bank_rate_dps(), 0.6 * 180.0 / std::numbers::pi, 1e-10);
+  EXPECT_FALSE(r.rate_bound_held(kPhi));
+  EXPECT_FALSE(r.rate_bound_held(kCL));
+  r.rate_bound = m;
+  EXPECT_TRUE(r.rate_bound_held(kPhi));
+  EXPECT_TRUE(r.rate_bound_held(kCL));
+  r.rate_bound(kCL) = std::nextafter(m(kCL), 0.0);
+  EXPECT_FALSE(r.rate_bound_held(kCL));
+}
+
+// The controller starts from any initial controls inside the rate bounds of z_0's previous
+// control: a first plan 0.5 rad of bank away is ramped at (1 - kRateMargin) r_max.
+TEST(RecedingHorizonController, InitialPlanIsRateLimitedFromThePreviousControl) {
+  const Scenario s = load_scenario("M1");
+  auto pr = make_soaring_problem(s);
+  const GliderControl2 prev = pr->initial_state().tail<2>();
+  const double step = (1.0 - SoaringStageProblem::kRateMargin) * pr->cost_options().rate_max(kPhi) *
+                      s.receding_horizon.update_interval_s;
+  RecedingHorizonController ctrl(std::move(pr), GliderControl2(prev(kPhi) + 0.5, prev(kCL)),
+                                 MpcOptions{});
+  const auto& plan = ctrl.sqp().controls();
+  EXPECT_NEAR(plan[0](kPhi), prev(kPhi) + step, 1e-15);
+  EXPECT_NEAR(plan[1](kPhi), prev(kPhi) + 2.0 * step, 1e-15);
+  EXPECT_EQ(plan[199](kPhi), prev(kPhi) + 0.5);
+  GliderControl2 before = prev;
+  for (const auto& u : plan) {
+    EXPECT_TRUE(std::isfinite(ctrl.problem().rate_cost(u, before)));
+    before = u;
+  }
 }
 
 TEST(PlantSettings, KeysValuesAndErrors) {

@@ -57,6 +57,7 @@ RecedingHorizonController::RecedingHorizonController(std::unique_ptr<SoaringStag
   nominal_upper_ = problem_->cost_options().airspeed_max_mps;
   nominal_gamma_ = problem_->cost_options().flight_path_max_rad;
   for (auto& u : sqp_.controls()) u = initial_controls;
+  limit_plan_rates(problem_->initial_state().tail<2>());
   scratch_states_.assign(problem_->horizon() + 1, StageProblem<8, 2>::VectorX::Zero());
 }
 
@@ -71,6 +72,7 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
   pr.model().step(x_measured, u_applied, x_pred);
   pr.set_initial_state(x_pred, u_applied);
   sqp_.shift_controls();
+  limit_plan_rates(u_applied);
 
   pr.set_airspeed_bounds(nominal_lower_, nominal_upper_);
   pr.set_barrier_weight(weight_);
@@ -146,6 +148,16 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
   return sqp_.controls()[0];
 }
 
+void RecedingHorizonController::limit_plan_rates(const GliderControl2& u_prev) {
+  const SoaringStageProblem& pr = *problem_;
+  std::vector<StageProblem<8, 2>::VectorU>& plan = sqp_.controls();
+  GliderControl2 prev = u_prev;
+  for (auto& u : plan) {
+    u = pr.rate_limited(u, prev);
+    prev = u;
+  }
+}
+
 double ClosedLoopResult::altitude_gain_m() const {
   if (samples.empty()) return 0.0;
   return samples.back().x(kH) - samples.front().x(kH);
@@ -160,11 +172,20 @@ double ClosedLoopResult::max_airspeed_mps() const {
   for (const auto& s : samples) v = std::max(v, s.x(kV));
   return v;
 }
+Eigen::Vector2d ClosedLoopResult::max_control_rate() const {
+  Eigen::Vector2d r = Eigen::Vector2d::Zero();
+  GliderControl2 prev = initial_previous_control;
+  for (const auto& s : samples) {
+    for (int j = 0; j < 2; ++j) r(j) = std::max(r(j), std::abs(s.u(j) - prev(j)) / dt);
+    prev = s.u;
+  }
+  return r;
+}
 double ClosedLoopResult::max_bank_rate_dps() const {
-  double r = 0.0;
-  for (std::size_t i = 1; i + 1 < samples.size(); ++i)
-    r = std::max(r, std::abs(samples[i].u(kPhi) - samples[i - 1].u(kPhi)) / dt);
-  return r * 180.0 / std::numbers::pi;
+  return max_control_rate()(kPhi) * 180.0 / std::numbers::pi;
+}
+bool ClosedLoopResult::rate_bound_held(int j) const {
+  return max_control_rate()(j) <= rate_bound(j);
 }
 double ClosedLoopResult::real_time_factor() const {
   const double sim = updates * dt;
@@ -251,6 +272,8 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   ClosedLoopResult out;
   out.dt = dt;
   out.plant_substeps = options.plant_substeps;
+  out.initial_previous_control = ctrl.problem().initial_state().tail<2>();
+  out.rate_bound = ctrl.problem().cost_options().rate_max;
   const int updates = std::max(0, static_cast<int>(std::llround(duration_s / dt)));
   out.updates = updates;
   out.samples.reserve(updates + 1);

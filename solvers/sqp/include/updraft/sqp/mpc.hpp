@@ -10,6 +10,14 @@
 //     (Figure 3-2: u_i <- u_{i+1}, the last control repeated), sets z_0 = [x(t_{k+1}); u_k] and
 //     runs `sqp.max_iterations` SQP iterations (2) during the interval;
 //   * at t_{k+1} the first control of the new plan is applied.
+// Rate bounds (MODELS.md sections 4-5: |phidot| <= 45 deg/s, |CLdot| <= 0.5 1/s): the stage cost's
+// rate boundary function (receding_horizon.hpp) is finite only for plans whose every step, the
+// first one from u_k included, is strictly inside the bounds, and the SQP's line search accepts
+// only finite costs. The shifted plan is such a plan when the previous one was (its steps are the
+// previous plan's, then a zero step); the initial plan and every shifted plan are also passed
+// through SoaringStageProblem::rate_limited from the previous control (a no-op for a feasible
+// plan), so a caller's initial controls or u_applied cannot start it outside. So every control
+// the controller returns is within r_max dt of u_applied.
 // Barrier management (eq 142 and the text after it): the airspeed bounds are the nominal ones
 // unless the shifted plan violates them (plant/model mismatch); then they are shifted to
 // [min V - shift_margin, max V + shift_margin] of the plan, so the iterate is strictly feasible,
@@ -21,6 +29,7 @@
 // is integrated with RK4 at dt / plant_substeps.
 
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -76,6 +85,9 @@ class RecedingHorizonController {
   const RiccatiSqp<8, 2>& sqp() const { return sqp_; }
 
  private:
+  // The plan made feasible for the rate bounds, step by step from u_prev (rate_limited).
+  void limit_plan_rates(const GliderControl2& u_prev);
+
   std::unique_ptr<SoaringStageProblem> problem_;
   MpcOptions options_;
   RiccatiSqp<8, 2> sqp_;
@@ -102,6 +114,11 @@ struct ClosedLoopResult {
   double dt = 0.0;
   int plant_substeps = 1;
   int updates = 0;
+  // The controller's previous control at t = 0 (the scenario's guess, z_0 of the first plan):
+  // the first flown step is samples[0].u - initial_previous_control.
+  GliderControl2 initial_previous_control = GliderControl2::Zero();
+  // The rate bounds the controller holds [phidot (rad/s), CLdot (1/s)] (+inf: none).
+  Eigen::Vector2d rate_bound = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   std::vector<double> iteration_times_s;  // every SQP iteration
   double wall_time_s = 0.0;               // whole closed loop (controller + plant)
   double controller_time_s = 0.0;         // controller updates only
@@ -117,7 +134,12 @@ struct ClosedLoopResult {
   double altitude_gain_m() const;
   double min_airspeed_mps() const;
   double max_airspeed_mps() const;
-  double max_bank_rate_dps() const;
+  // Largest |u_k - u_{k-1}| / dt of [phi (rad/s), CL (1/s)] over every row of samples (the
+  // controls of trajectory.csv), u_{-1} = initial_previous_control.
+  Eigen::Vector2d max_control_rate() const;
+  double max_bank_rate_dps() const;  // max_control_rate()(kPhi) in deg/s
+  // max_control_rate()(j) <= rate_bound(j) (j = kPhi, kCL), compared exactly.
+  bool rate_bound_held(int j) const;
   double real_time_factor() const;  // simulated time / wall time
   // First time the plant is within `radius_m` of (xc, yc); -1 if never.
   double entry_time_s(double xc, double yc, double radius_m) const;
