@@ -5,9 +5,13 @@
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
 // wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
-// mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, max_bank_rate_dps,
-// thermal entry time and mean climb after it, cycle centre offset over the last 20 s, barrier
-// statistics, final state, plant settings.
+// mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, the largest flown
+// control rates (max_bank_rate_rad_s, max_bank_rate_dps, max_cl_rate_per_s: max |u_k - u_{k-1}| /
+// dt over the rows of trajectory.csv, the first from the scenario's guess) with the bounds the
+// controller holds (bank_rate_bound_rad_s, bank_rate_bound_dps, cl_rate_bound_per_s) and whether
+// each held (bank_rate_bound_held, cl_rate_bound_held: max <= bound, exactly), thermal entry time
+// and mean climb after it, cycle centre offset over the last 20 s, barrier statistics, final
+// state, plant settings.
 
 #include <fmt/core.h>
 
@@ -72,7 +76,16 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const sqp::ClosedL
   j["min_airspeed_mps"] = r.min_airspeed_mps();
   j["max_airspeed_mps"] = r.max_airspeed_mps();
   j["airspeed_bound_mps"] = s.airspeed_min_mps;
-  j["max_bank_rate_dps"] = r.max_bank_rate_dps();
+  const Eigen::Vector2d rate = r.max_control_rate();
+  constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+  j["max_bank_rate_rad_s"] = rate(kPhi);
+  j["max_bank_rate_dps"] = rate(kPhi) * kDegPerRad;
+  j["max_cl_rate_per_s"] = rate(kCL);
+  j["bank_rate_bound_rad_s"] = r.rate_bound(kPhi);
+  j["bank_rate_bound_dps"] = r.rate_bound(kPhi) * kDegPerRad;
+  j["cl_rate_bound_per_s"] = r.rate_bound(kCL);
+  j["bank_rate_bound_held"] = r.rate_bound_held(kPhi);
+  j["cl_rate_bound_held"] = r.rate_bound_held(kCL);
   j["thermal_entry_time_s"] = entry;
   j["mean_climb_after_entry_mps"] = entry >= 0.0 ? r.mean_climb_rate(entry) : 0.0;
   j["mean_climb_last_20s_mps"] = r.mean_climb_rate(std::max(0.0, tend - 20.0));
@@ -142,6 +155,14 @@ int mpc(const MpcCliOptions& opt) {
   fmt::print("  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g}\n",
              summary["median_iteration_time_s"].get<double>() * 1e3,
              summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor());
+  const auto held = [](bool h) { return h ? "held" : "VIOLATED"; };
+  fmt::print(
+      "  max bank rate {:.4g} deg/s ({:.4g} rad/s; bound {:.4g} deg/s {}), max CL rate {:.4g} 1/s "
+      "(bound {:.4g} 1/s {})\n",
+      summary["max_bank_rate_dps"].get<double>(), summary["max_bank_rate_rad_s"].get<double>(),
+      summary["bank_rate_bound_dps"].get<double>(), held(r.rate_bound_held(kPhi)),
+      summary["max_cl_rate_per_s"].get<double>(), summary["cl_rate_bound_per_s"].get<double>(),
+      held(r.rate_bound_held(kCL)));
   fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
   return kExitOk;
 }

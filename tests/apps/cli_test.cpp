@@ -296,6 +296,44 @@ TEST(Cli, SimulateS1WritesReintegrableTrajectoryAndSummary) {
   EXPECT_EQ(j["files"], nlohmann::json({"trajectory.csv", "summary.json"}));
 }
 
+// `updraft mpc`: summary.json reports the largest flown rate of each control, recomputed here
+// from the rows of trajectory.csv (the first step from the scenario's guess), the bounds of the
+// scenario's [bounds] and whether each held; the printed line says so too.
+TEST(Cli, MpcSummaryReportsTheLargestControlRatesAndTheirBounds) {
+  TempDir dir;
+  const RunResult r = run({"mpc", "M1", "--duration", "1.5", "--out", "m1"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("max bank rate"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bound 45 deg/s held"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(bound 0.5 1/s held)"), std::string::npos) << r.out;
+  const fs::path out = dir.path() / "m1";
+  const Csv csv = read_csv(out / "trajectory.csv");
+  const nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  const Scenario s = load_scenario("M1");
+  const double dt = j["update_interval_s"].get<double>();
+  ASSERT_EQ(csv.rows.size(), 31u);
+  double prev_phi = s.receding_horizon.guess_controls(kPhi);
+  double prev_cl = s.receding_horizon.guess_controls(kCL);
+  double bank_rate = 0.0, cl_rate = 0.0;
+  for (const auto& row : csv.rows) {
+    bank_rate = std::max(bank_rate, std::abs(row[7] - prev_phi) / dt);
+    cl_rate = std::max(cl_rate, std::abs(row[8] - prev_cl) / dt);
+    prev_phi = row[7];
+    prev_cl = row[8];
+  }
+  EXPECT_GT(bank_rate, 0.0);
+  EXPECT_EQ(j["max_bank_rate_rad_s"].get<double>(), bank_rate);
+  EXPECT_NEAR(j["max_bank_rate_dps"].get<double>(), bank_rate * 180.0 / std::numbers::pi, 1e-12);
+  EXPECT_EQ(j["max_cl_rate_per_s"].get<double>(), cl_rate);
+  EXPECT_EQ(j["bank_rate_bound_rad_s"].get<double>(), s.control_rate_bounds.upper(kPhi));
+  EXPECT_NEAR(j["bank_rate_bound_dps"].get<double>(), 45.0, 1e-12);
+  EXPECT_EQ(j["cl_rate_bound_per_s"].get<double>(), 0.5);
+  EXPECT_EQ(j["bank_rate_bound_held"].get<bool>(), bank_rate <= s.control_rate_bounds.upper(kPhi));
+  EXPECT_EQ(j["cl_rate_bound_held"].get<bool>(), cl_rate <= 0.5);
+  EXPECT_TRUE(j["bank_rate_bound_held"].get<bool>());
+  EXPECT_TRUE(j["cl_rate_bound_held"].get<bool>());
+}
+
 TEST(Cli, SimulateS2ReintegratesWithinTheHermiteMidpointBound) {
   TempDir dir;
   const RunResult r = run({"simulate", "S2", "--out", "s2"}, dir.path());
