@@ -1,6 +1,7 @@
 #include "updraft/core/multiple_shooting.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "updraft/core/single_shooting.hpp"
@@ -42,7 +43,11 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
   tf_index_ = p_offset_ + np_;
   num_variables_ = tf_index_ + 1;
   control_rows_ = ControlBoundConstraints(controls_, steps_);
-  num_constraints_ = control_row() + control_rows_.size();
+  for (int i = 0; i < nx_; ++i)
+    if (std::isfinite(info.state_bounds.lower(i)) || std::isfinite(info.state_bounds.upper(i)))
+      stage_bounded_.push_back(i);
+  const int nsb = static_cast<int>(stage_bounded_.size());
+  num_constraints_ = stage_row() + 3 * steps_ * nsb;
   rk4_ = Rk4Integrator(ocp_.get(), steps_);
 
   // Bounds and names.
@@ -85,8 +90,15 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
     constraint_bounds_.lower.segment(path_row(k), nc_) = info.path_bounds.lower;
     constraint_bounds_.upper.segment(path_row(k), nc_) = info.path_bounds.upper;
   }
-  constraint_bounds_.lower.tail(control_rows_.size()) = control_rows_.bounds().lower;
-  constraint_bounds_.upper.tail(control_rows_.size()) = control_rows_.bounds().upper;
+  constraint_bounds_.lower.segment(control_row(), control_rows_.size()) =
+      control_rows_.bounds().lower;
+  constraint_bounds_.upper.segment(control_row(), control_rows_.size()) =
+      control_rows_.bounds().upper;
+  for (int r = 0; r < 3 * steps_; ++r)
+    for (int j = 0; j < nsb; ++j) {
+      constraint_bounds_.lower(stage_row() + r * nsb + j) = info.state_bounds.lower(stage_bounded_[j]);
+      constraint_bounds_.upper(stage_row() + r * nsb + j) = info.state_bounds.upper(stage_bounded_[j]);
+    }
 
   // Blocks: local unknowns and their map to each function's inputs.
   const double n = steps_;
@@ -208,6 +220,30 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
           hess_rows_.push_back(a);
           hess_cols_.push_back(b);
         }
+  }
+  // Stage rows: dense in their step block (their Hessian lies in the step block's).
+  for (int k = 0; k < steps_; ++k) {
+    stage_jacobian_offset_.push_back(static_cast<int>(jac_rows_.size()));
+    for (int r = 0; r < 3 * nsb; ++r)
+      for (int c : step_blocks_[k].cols) {
+        jac_rows_.push_back(stage_row() + 3 * nsb * k + r);
+        jac_cols_.push_back(c);
+      }
+  }
+}
+
+void MultipleShooting::add_stage_jacobian(int k, Workspace& ws, VectorRef values) const {
+  const int nsb = static_cast<int>(stage_bounded_.size());
+  if (nsb == 0) return;
+  const int nc = static_cast<int>(step_blocks_[k].cols.size());
+  int cursor = stage_jacobian_offset_[k];
+  ws.stage_jac.resize(nx_, rk4_.layout().size);
+  for (int st = 1; st <= 3; ++st) {
+    rk4_.stage_state_jacobian(ws.tf, st, ws.scratch, ws.stage_jac);
+    for (int j = 0; j < nsb; ++j) {
+      ws.out.noalias() = ws.jin.transpose() * ws.stage_jac.row(stage_bounded_[j]).transpose();
+      for (int c = 0; c < nc; ++c) values(cursor++) = ws.out(c);
+    }
   }
 }
 
@@ -385,6 +421,13 @@ void MultipleShooting::constraints(const ConstVectorRef& z, VectorRef g, Workspa
     rk4_.step(k, ws.tf, z.segment(k * nx_, nx_), ws.ua, ws.ub, ws.uc, ws.p, xn, nullptr,
               ws.scratch);
     g.segment(k * nx_, nx_) = xn - z.segment((k + 1) * nx_, nx_);
+    const int nsb = static_cast<int>(stage_bounded_.size());
+    for (int st = 1; st <= 3 && nsb > 0; ++st) {
+      ws.xs.resize(nx_);
+      rk4_.stage_state(ws.tf, z.segment(k * nx_, nx_), st, ws.scratch, ws.xs);
+      for (int j = 0; j < nsb; ++j)
+        g(stage_row() + (3 * k + st - 1) * nsb + j) = ws.xs(stage_bounded_[j]);
+    }
   }
   if (nb_ > 0) {
     Vector b(nb_);
@@ -430,6 +473,7 @@ void MultipleShooting::step_jacobian_values(const ConstVectorRef& z, int step_be
     rk4_.step_jacobian(k, ws.tf, z.segment(k * nx_, nx_), ws.ua, ws.ub, ws.uc, ws.p, ws.step,
                        ws.scratch);
     add_step_jacobian(b, ws, values, cursor);
+    add_stage_jacobian(k, ws, values);
   }
 }
 
@@ -548,12 +592,30 @@ void MultipleShooting::step_second_order_values(const ConstVectorRef& z, double 
     const auto xk = z.segment(k * nx_, nx_);
     ws.lambda_x = lambda.segment(k * nx_, nx_);
     const double lq = ocp_->has_running_cost() ? sigma : 0.0;
+    const int nsb = static_cast<int>(stage_bounded_.size());
+    if (nsb > 0) {
+      ws.stage_lambda.setZero(nx_, 3);
+      for (int st = 1; st <= 3; ++st)
+        for (int j = 0; j < nsb; ++j)
+          ws.stage_lambda(stage_bounded_[j], st - 1) =
+              lambda(stage_row() + (3 * k + st - 1) * nsb + j);
+    }
     rk4_.step_hessian(k, ws.tf, xk, ws.ua, ws.ub, ws.uc, ws.p, ws.lambda_x, lq, hw, ws.scratch,
-                      &ws.step);
+                      &ws.step, nsb > 0 ? &ws.stage_lambda : nullptr);
     gw = ws.step.jacobian.topRows(nx_).transpose() * ws.lambda_x;
     if (lq != 0.0) gw += lq * ws.step.jacobian.row(nx_).transpose();
+    if (nsb > 0) {
+      ws.stage_jac.resize(nx_, sl.size);
+      for (int st = 1; st <= 3; ++st) {
+        rk4_.stage_state_jacobian(ws.tf, st, ws.scratch, ws.stage_jac);
+        gw.noalias() += ws.stage_jac.transpose() * ws.stage_lambda.col(st - 1);
+      }
+    }
     add_block_hessian(step_blocks_[k], hw, gw, ws, values, cursor);
-    if (jacobian != nullptr) add_step_jacobian(step_blocks_[k], ws, *jacobian, jacobian_cursor);
+    if (jacobian != nullptr) {
+      add_step_jacobian(step_blocks_[k], ws, *jacobian, jacobian_cursor);
+      add_stage_jacobian(k, ws, *jacobian);
+    }
   }
 }
 

@@ -331,19 +331,35 @@ void Rk4Integrator::step_hessian(int k, double tf, const ConstVectorRef& x,
                                  const ConstVectorRef& uc, const ConstVectorRef& p,
                                  const ConstVectorRef& lambda, double lambda_q,
                                  MatrixRef hessian, Rk4Scratch& s,
-                                 Rk4StepJacobian* jacobian) const {
+                                 Rk4StepJacobian* jacobian,
+                                 const Matrix* stage_lambda) const {
   forward_stages(k, tf, x, ua, ub, uc, p, true, s);
   if (jacobian != nullptr) assemble_jacobian(tf, x, s, *jacobian);
   if (glider_sizes_)
-    step_hessian_t<6, 2, 0>(k, tf, ua, ub, uc, p, lambda, lambda_q, hessian, s);
+    step_hessian_t<6, 2, 0>(stage_lambda, k, tf, ua, ub, uc, p, lambda, lambda_q, hessian, s);
   else
-    step_hessian_t<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>(k, tf, ua, ub, uc, p, lambda,
-                                                                   lambda_q, hessian, s);
+    step_hessian_t<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>(
+        stage_lambda, k, tf, ua, ub, uc, p, lambda, lambda_q, hessian, s);
+}
+
+void Rk4Integrator::stage_state(double tf, const ConstVectorRef& x, int stage,
+                                const Rk4Scratch& s, VectorRef xs) const {
+  xs = x + (kStageShift[stage] * tf / steps_) * s.kval.col(stage - 1);
+}
+
+void Rk4Integrator::stage_state_jacobian(double tf, int stage, const Rk4Scratch& s,
+                                         MatrixRef jacobian) const {
+  const int nx = dims_.nx, m = layout_.size;
+  const double a = kStageShift[stage];
+  jacobian = (a * tf / steps_) * Eigen::Map<const Matrix>(s.jk[stage - 1].data(), nx, m);
+  jacobian.col(layout_.tf) += (a / steps_) * s.kval.col(stage - 1);
+  jacobian.middleCols(layout_.x, nx) += Matrix::Identity(nx, nx);
 }
 
 template <int NX, int NU, int NP>
-void Rk4Integrator::step_hessian_t(int k, double tf, const ConstVectorRef& ua,
-                                   const ConstVectorRef& ub, const ConstVectorRef& uc,
+void Rk4Integrator::step_hessian_t(const Matrix* stage_lambda, int k, double tf,
+                                   const ConstVectorRef& ua, const ConstVectorRef& ub,
+                                   const ConstVectorRef& uc,
                                    const ConstVectorRef& p, const ConstVectorRef& lambda,
                                    double lambda_q, MatrixRef hessian, Rk4Scratch& s) const {
   using S = Sizes<NX, NU, NP>;
@@ -361,17 +377,33 @@ void Rk4Integrator::step_hessian_t(int k, double tf, const ConstVectorRef& ua,
   const typename S::MatZZ hf(s.hf.data(), nz, nz);
   typename S::MatZM tmp(s.tmp.data(), nz, m);
 
+  // The weight of h k_s in the output: b_s lambda in x_next, plus a_{s+1} stage_lambda_{s+1} in
+  // the stage state X_{s+1} = x + a_{s+1} h k_s.
+  Vector weight_store;
+  auto weight = [&](int st) -> const Vector& {
+    weight_store = kWeights[st] * lambda;
+    if (stage_lambda != nullptr && st < 3)
+      weight_store += kStageShift[st + 1] * stage_lambda->col(st);
+    return weight_store;
+  };
   // Cross terms of the products h * k_s in x_next and h * L_s in q.
   g.setZero();
   for (int st = 0; st < 4; ++st) {
-    g.noalias() += kWeights[st] * (typename S::ConstMatXM(s.jk[st].data(), nx, m).transpose() * lam);
+    if (stage_lambda == nullptr)
+      g.noalias() +=
+          kWeights[st] * (typename S::ConstMatXM(s.jk[st].data(), nx, m).transpose() * lam);
+    else
+      g.noalias() += typename S::ConstMatXM(s.jk[st].data(), nx, m).transpose() * weight(st);
     if (running) g += (kWeights[st] * lambda_q) * s.jl.row(st).transpose();
   }
   hess.col(itf) += dh * g;
   hess.row(itf) += dh * g.transpose();
 
   // Reverse sweep over the stages: mu = adjoint of k_s, nu = adjoint of X_s.
-  mu = (h * kWeights[3]) * lam;
+  if (stage_lambda == nullptr)
+    mu = (h * kWeights[3]) * lam;
+  else
+    mu = h * weight(3);
   for (int st = 3; st >= 0; --st) {
     const double omega = lambda_q * h * kWeights[st];  // adjoint of L_s
     const auto z = s.z.col(st);
@@ -404,7 +436,10 @@ void Rk4Integrator::step_hessian_t(int k, double tf, const ConstVectorRef& ua,
     g.noalias() = typename S::ConstMatXM(s.jk[st - 1].data(), nx, m).transpose() * nu_x;
     hess.col(itf) += (a * dh) * g;
     hess.row(itf) += (a * dh) * g.transpose();
-    mu = (h * kWeights[st - 1]) * lam + (a * h) * nu_x;
+    if (stage_lambda == nullptr)
+      mu = (h * kWeights[st - 1]) * lam + (a * h) * nu_x;
+    else
+      mu = h * weight(st - 1) + (a * h) * nu_x;
   }
 }
 

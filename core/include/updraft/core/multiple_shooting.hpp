@@ -8,11 +8,14 @@
 //               bl <= b(zb) <= bu                                     zb = [X_0, X_N, u(0), u(tf), p, tf]
 //               cl <= c(t_k, X_k, u(t_k), p) <= cu                    k = 0..N      (path)
 //               the control bounds at every instant of [0, tf] (ControlBoundConstraints of the
-//               parameterization: segment extremes of Hermite values and rates, piecewise-
-//               constant jumps)                                                       (controls)
+//               parameterization, Bezier-hull form: Hermite values and rates between the nodes,
+//               piecewise-constant jumps)                                              (controls)
+//               xl_i <= X_s,i <= xu_i for every state i with a finite path bound, at the three
+//               intermediate RK4 stage states X_s = X_k + a_s h k_{s-1} of every step (stages)
 //               bounds: X_0 in the initial box and the path box, X_k (k >= 1) in the path box,
 //                       theta by the parameterization, p and tf by the OCP.
-// Constraint order: defects (step by step), boundary, path (node by node), controls.
+// Constraint order: defects (step by step), boundary, path (node by node), controls, stages (step
+// by step, stage by stage, bounded state by bounded state).
 //
 // Derivatives are exact: a sparse constraint Jacobian (triplets with a fixed structure) and the
 // Hessian of the Lagrangian sigma J + lambda' g (lower triangle, triplets; entries with the same
@@ -58,8 +61,8 @@ class MultipleShooting {
     double tf = 0.0;
     Rk4Scratch scratch;
     Rk4StepJacobian step;
-    Vector ua, ub, uc, w, zb, zs, gin, out, lambda_x;
-    Matrix jin, hin, hloc, jloc, jb;
+    Vector ua, ub, uc, w, zb, zs, gin, out, lambda_x, xs;
+    Matrix jin, hin, hloc, jloc, jb, stage_jac, stage_lambda;
   };
 
   MultipleShooting(std::shared_ptr<const Ocp> ocp, ControlParameterization controls, int steps);
@@ -83,6 +86,9 @@ class MultipleShooting {
   // The first row of the control-bound constraints and the constraints themselves.
   int control_row() const { return steps_ * nx_ + nb_ + (steps_ + 1) * nc_; }
   const ControlBoundConstraints& control_constraints() const { return control_rows_; }
+  // The first row of the stage-state bounds; the states they bound (finite path bounds).
+  int stage_row() const { return control_row() + control_rows_.size(); }
+  const std::vector<int>& stage_bounded_states() const { return stage_bounded_; }
 
   Workspace make_workspace() const;
 
@@ -151,6 +157,9 @@ class MultipleShooting {
   void check_step_range(int step_begin, int step_end) const;
   // Global columns of control-bound row `row`: its theta entries, then tf.
   std::vector<int> control_row_columns(int row) const;
+  // Writes the stage rows' Jacobian entries of step k (ws.scratch and ws.jin hold the step's
+  // forward pass and input map).
+  void add_stage_jacobian(int k, Workspace& ws, VectorRef values) const;
 
   std::shared_ptr<const Ocp> ocp_;
   ControlParameterization controls_;
@@ -165,6 +174,9 @@ class MultipleShooting {
   Block boundary_block_;
   std::vector<Block> path_blocks_;
   ControlBoundConstraints control_rows_;
+  std::vector<int> stage_bounded_;
+  // Where step k's stage-row Jacobian entries start (steps_ entries).
+  std::vector<int> stage_jacobian_offset_;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
   // Where step k's entries start in the Jacobian and Hessian values (steps_ + 1 entries each;
   // the last is where the boundary block's start).

@@ -107,10 +107,19 @@ class Rk4Integrator {
 
   // Hessian (m x m) of lambda' x_next + lambda_q q with respect to w. With jacobian != nullptr,
   // also what step_jacobian() returns, from the same forward pass (one pass instead of two).
+  // With stage_lambda != nullptr (nx x 3), also of sum_s stage_lambda.col(s - 1)' X_s over the
+  // intermediate stage states X_s = x + a_s h k_{s-1}, s = 1..3 (for constraints on them).
   void step_hessian(int k, double tf, const ConstVectorRef& x, const ConstVectorRef& ua,
                     const ConstVectorRef& ub, const ConstVectorRef& uc, const ConstVectorRef& p,
                     const ConstVectorRef& lambda, double lambda_q, MatrixRef hessian,
-                    Rk4Scratch& s, Rk4StepJacobian* jacobian = nullptr) const;
+                    Rk4Scratch& s, Rk4StepJacobian* jacobian = nullptr,
+                    const Matrix* stage_lambda = nullptr) const;
+  // After a step, step_jacobian or step_hessian with the same scratch: the intermediate stage
+  // state X_s (s = 1..3) and its Jacobian with respect to w (nx x m; the latter needs a pass
+  // with derivatives).
+  void stage_state(double tf, const ConstVectorRef& x, int stage, const Rk4Scratch& s,
+                   VectorRef xs) const;
+  void stage_state_jacobian(double tf, int stage, const Rk4Scratch& s, MatrixRef jacobian) const;
 
  private:
   // Forward pass with stage Jacobians kept in s.
@@ -131,7 +140,8 @@ class Rk4Integrator {
   void assemble_jacobian_t(double tf, const ConstVectorRef& x, const Rk4Scratch& s,
                            Rk4StepJacobian& out) const;
   template <int NX, int NU, int NP>
-  void step_hessian_t(int k, double tf, const ConstVectorRef& ua, const ConstVectorRef& ub,
+  void step_hessian_t(const Matrix* stage_lambda, int k, double tf, const ConstVectorRef& ua,
+                      const ConstVectorRef& ub,
                       const ConstVectorRef& uc, const ConstVectorRef& p,
                       const ConstVectorRef& lambda, double lambda_q, MatrixRef hessian,
                       Rk4Scratch& s) const;
