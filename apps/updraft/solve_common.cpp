@@ -569,7 +569,10 @@ std::string keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
                                         run.problem.guess);  // on the exact model
   if (!g.feasible) return {};
   const bool result_feasible = is_usable(status) && result.cycle.feasible;
-  if (result_feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m) return {};
+  // A feasible result within kSameGainM of the guess's gain is the guess's cycle found again
+  // (a solve from an optimum converges to it up to rounding): it stands with its own status.
+  constexpr double kSameGainM = 1e-6;
+  if (result_feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m - kSameGainM) return {};
   std::string why;
   if (!is_usable(status)) {
     why = fmt::format("the solve ended {}", to_string(status));

@@ -53,7 +53,8 @@ void check_solver(const std::string& scenario, const std::string& solver,
   std::vector<std::string> args = {"solve", scenario, "--solver", solver, "--out", "res"};
   args.insert(args.end(), extra.begin(), extra.end());
   const auto r = run_updraft(args, dir.path());
-  ASSERT_EQ(r.code, 0) << scenario << " " << solver << ": " << r.err;
+  // A solve that ends unusable (a small budget) exits 1 and still writes its cycle.
+  if (must_be_feasible || r.code != 1) ASSERT_EQ(r.code, 0) << scenario << " " << solver << ": " << r.err;
   const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
   const auto t = read_csv_table(dir.path() / "res" / "trajectory.csv");
   ASSERT_GT(t.rows.size(), 100u);

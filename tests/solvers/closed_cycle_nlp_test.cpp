@@ -1,6 +1,7 @@
 // The closed-cycle NLP pipeline (solve_closed_cycle_nlp) with the real NLopt and Ipopt backends on
 // S1 (MODELS.md section 4), and the progress callback of both closed-cycle pipelines.
 
+#include "best_known.hpp"
 #include "updraft/solvers/closed_cycle_nlp.hpp"
 
 #include <gtest/gtest.h>
@@ -24,10 +25,10 @@ using testing::soaring_guess;
 
 constexpr int kSteps = 200;
 
-// SLSQP on single shooting (36 unknowns, 5 periodicity constraints, the airspeed box as an
-// integrated penalty) from the 20 deg soaring circle. Measured: 20.05 m at tf = 20 s from the
-// S1.toml guess, closure ratio 1e-8 (docs/closed_cycle_solvers.md); asserted: a feasible cycle
-// above 19 m, well above the seed's 8.6 m, and a consistent stage record.
+// SLSQP on single shooting (36 unknowns, 5 periodicity constraints, the control-bound rows, the
+// airspeed box as an integrated penalty) from the 20 deg soaring circle. Measured: 12.48 m at
+// tf = 16.2 s, closure ratio 1e-8 (a local optimum; bounds at every instant); asserted: a
+// feasible cycle above the seed's HS figure (Table 2-9, 8.6 m) and a consistent stage record.
 TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
   auto ocp = make_cycle_ocp(false);
   const auto controls = cycle_controls(false);
@@ -39,7 +40,7 @@ TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
       solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
-  EXPECT_GT(r.cycle.altitude_gain_m, 19.0) << r.cycle.summary();
+  EXPECT_GT(r.cycle.altitude_gain_m, 8.6) << r.cycle.summary();
   EXPECT_GE(r.cycle.min_airspeed_mps, 3.0);
   ASSERT_EQ(r.stages.size(), 2u);
   EXPECT_EQ(r.stages[0].name, "smooth");
@@ -134,7 +135,7 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
   sqp::SparseSqpSolver plain_solver;
   const auto plain = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, plain_solver, o);
   ASSERT_TRUE(is_usable(plain.solve.status)) << plain.solve.message;
-  EXPECT_LT(plain.cycle.altitude_gain_m, 0.99 * 31.3011) << plain.cycle.summary();
+  EXPECT_LT(plain.cycle.altitude_gain_m, 0.99 * testing::kBestKnownS2GainM) << plain.cycle.summary();
 
   o.screening_starts = 30;
   o.screening_steps = 50;
@@ -147,7 +148,7 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
   const ClosedCycleSolveResult& r = screened[0];
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
-  EXPECT_GE(r.cycle.altitude_gain_m, 0.99 * 31.3011) << r.cycle.summary();
+  EXPECT_GE(r.cycle.altitude_gain_m, 0.99 * testing::kBestKnownS2GainM) << r.cycle.summary();
   // Stages: screen0..screen30 on the 3 m wind, then the rest of the continuation from the winner
   // (on the problem's own steps: its 3 m stage again).
   ASSERT_GE(r.stages.size(), 31u + 3u);
