@@ -25,13 +25,11 @@ constexpr SeedFigure kSeedFigures[] = {
     {"S2", "DS", "Table 2-12", kNaN, kNaN, true},  // "Failure", "NA"
 };
 
-// docs/best_cycles.md: S1 (session 7), the SQP from the hybrid's cycle (hybrid+sqp, every seed;
-// basin hopping from another start reaches 20.4224 m); S2 (session 18), the SQP from a screened
-// start with 30 basin hops of size 0.015 (seed 290 of 130 such runs; session 19: reached again
-// from seed 298's start, scripts/screened_multistart_s2.sh). Exact-model analyses.
+// docs/best_cycles.md: the best cycles of multi-start studies (scripts/multistart_cycles.sh) with
+// every bound of MODELS.md section 4 held at every instant; exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
-    {"S1", 20.4227, "docs/best_cycles.md"},
-    {"S2", 31.3011, "docs/best_cycles.md"},
+    {"S1", 19.6468, "docs/best_cycles.md"},
+    {"S2", 30.6359, "docs/best_cycles.md"},
 };
 
 std::string num(double v, int decimals) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 namespace updraft {
 
@@ -16,8 +17,7 @@ void hermite_basis(int k, double s, double b[4]) {
   const double s2 = s * s, s3 = s2 * s;
   switch (k) {
     case 0:
-      b[0] = 2 * s3 - 3 * s2 + 1, b[1] = s3 - 2 * s2 + s, b[2] = -2 * s3 + 3 * s2,
-      b[3] = s3 - s2;
+      b[0] = 2 * s3 - 3 * s2 + 1, b[1] = s3 - 2 * s2 + s, b[2] = -2 * s3 + 3 * s2, b[3] = s3 - s2;
       return;
     case 1:
       b[0] = 6 * s2 - 6 * s, b[1] = 3 * s2 - 4 * s + 1, b[2] = -6 * s2 + 6 * s,
@@ -45,8 +45,8 @@ void segment_function(int k, int p, double s, const double w[kL], int n, bool wi
                       SegmentFunction& out);
 
 // f = h^p (b0 u0 + b2 u1) + h^(p+1) (b1 r0 + b3 r1) for given coefficients b.
-void linear_segment_function(const double b[4], int p, const double w[kL], int n,
-                             bool with_hessian, SegmentFunction& out) {
+void linear_segment_function(const double b[4], int p, const double w[kL], int n, bool with_hessian,
+                             SegmentFunction& out) {
   const double tf = w[4];
   const double hs = tf / n;
   const double P = b[0] * w[0] + b[2] * w[2];
@@ -92,30 +92,24 @@ std::vector<Coef> hermite_bezier(bool rate) {
   return {diff3(p0, p1), diff3(p1, p2), diff3(p2, p3)};
 }
 
-// The control points of the piece [a, b] of a Bezier curve with control points `pts` (de
-// Casteljau on coefficient vectors).
+// De Casteljau's split of a Bezier curve at t: the control points of [0, t] and of [t, 1], on
+// coefficient vectors.
+std::pair<std::vector<Coef>, std::vector<Coef>> bezier_split(std::vector<Coef> q, double t) {
+  const int deg = static_cast<int>(q.size()) - 1;
+  std::vector<Coef> left = {q[0]}, right = {q[deg]};
+  for (int r = 1; r <= deg; ++r) {
+    for (int i = 0; i + r <= deg; ++i)
+      for (int c = 0; c < 4; ++c) q[i][c] = (1 - t) * q[i][c] + t * q[i + 1][c];
+    left.push_back(q[0]);
+    right.insert(right.begin(), q[deg - r]);
+  }
+  return {left, right};
+}
+
+// The control points of the piece [a, b] of a Bezier curve with control points `pts`.
 std::vector<Coef> bezier_piece(std::vector<Coef> pts, double a, double b) {
-  const int deg = static_cast<int>(pts.size()) - 1;
-  auto split_left = [&](std::vector<Coef> q, double t) {  // points of [0, t]
-    std::vector<Coef> left = {q[0]};
-    for (int r = 1; r <= deg; ++r) {
-      for (int i = 0; i + r <= deg; ++i)
-        for (int c = 0; c < 4; ++c) q[i][c] = (1 - t) * q[i][c] + t * q[i + 1][c];
-      left.push_back(q[0]);
-    }
-    return left;
-  };
-  auto split_right = [&](std::vector<Coef> q, double t) {  // points of [t, 1]
-    std::vector<Coef> right = {q[deg]};
-    for (int r = 1; r <= deg; ++r) {
-      for (int i = 0; i + r <= deg; ++i)
-        for (int c = 0; c < 4; ++c) q[i][c] = (1 - t) * q[i][c] + t * q[i + 1][c];
-      right.insert(right.begin(), q[deg - r]);
-    }
-    return right;
-  };
-  if (b < 1.0) pts = split_left(pts, b);
-  if (a > 0.0) pts = split_right(pts, a / b);
+  if (b < 1.0) pts = bezier_split(pts, b).first;
+  if (a > 0.0) pts = bezier_split(pts, a / b).second;
   return pts;
 }
 
@@ -161,8 +155,8 @@ const char* kind_name(ControlBoundConstraints::Kind kind) {
 
 }  // namespace
 
-ControlBoundConstraints::ControlBoundConstraints(const ControlParameterization& controls,
-                                                 int steps, Form form, int subdivisions)
+ControlBoundConstraints::ControlBoundConstraints(const ControlParameterization& controls, int steps,
+                                                 Form form, int subdivisions)
     : steps_(steps), form_(form) {
   if (steps < 1)
     throw std::invalid_argument("ControlBoundConstraints: steps must be >= 1, got " +

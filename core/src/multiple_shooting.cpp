@@ -22,7 +22,8 @@ int local_theta_col(MultipleShooting::Block& block, std::vector<int>& theta_of_c
 }  // namespace
 
 MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
-                                   ControlParameterization controls, int steps)
+                                   ControlParameterization controls, int steps,
+                                   StagePathBounds stage_bounds)
     : ocp_(std::move(ocp)), controls_(std::move(controls)), steps_(steps) {
   if (!ocp_) throw std::invalid_argument("MultipleShooting: null OCP");
   if (steps_ <= 0) throw std::invalid_argument("MultipleShooting: steps must be > 0");
@@ -43,7 +44,7 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
   tf_index_ = p_offset_ + np_;
   num_variables_ = tf_index_ + 1;
   control_rows_ = ControlBoundConstraints(controls_, steps_);
-  for (int i = 0; i < nx_; ++i)
+  for (int i = 0; i < nx_ && stage_bounds == StagePathBounds::kNodesAndStages; ++i)
     if (std::isfinite(info.state_bounds.lower(i)) || std::isfinite(info.state_bounds.upper(i)))
       stage_bounded_.push_back(i);
   const int nsb = static_cast<int>(stage_bounded_.size());

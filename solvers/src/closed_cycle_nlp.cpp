@@ -101,7 +101,8 @@ SolverResult solve_stage(const ClosedCycleOcp& ocp, const ControlParameterizatio
     node_info.state_bounds.lower(kV) += o.node_airspeed_margin_mps;
     node_info.state_bounds.upper(kV) -= o.node_airspeed_margin_mps;
     auto node_ocp = std::make_shared<ClosedCycleOcp>(model_ocp->model(), node_info);
-    const MultipleShooting ms(node_ocp, controls, steps);
+    // MODELS.md section 4: the airspeed bound at every RK4 stage point.
+    const MultipleShooting ms(node_ocp, controls, steps, StagePathBounds::kNodesAndStages);
     const MultipleShootingNlp nlp(ms, o.num_threads);
     SolverResult r = solver.solve(nlp, ms.from_single_shooting(shooting, start));
     if (r.solution.size() == ms.num_variables()) {

@@ -40,8 +40,7 @@ RowCheck check_rows(const apptest::CsvTable& t) {
     c.v_high = std::max(c.v_high, v - 30.0);
     if (i == 0) continue;
     const double dt = t.number(i, "t") - t.number(i - 1, "t");
-    c.phi_rate = std::max(
-        c.phi_rate, std::abs(phi - t.number(i - 1, "phi")) / dt - 45 * kDeg);
+    c.phi_rate = std::max(c.phi_rate, std::abs(phi - t.number(i - 1, "phi")) / dt - 45 * kDeg);
     c.cl_rate = std::max(c.cl_rate, std::abs(cl - t.number(i - 1, "CL")) / dt - 0.5);
   }
   return c;
@@ -54,7 +53,8 @@ void check_solver(const std::string& scenario, const std::string& solver,
   args.insert(args.end(), extra.begin(), extra.end());
   const auto r = run_updraft(args, dir.path());
   // A solve that ends unusable (a small budget) exits 1 and still writes its cycle.
-  if (must_be_feasible || r.code != 1) ASSERT_EQ(r.code, 0) << scenario << " " << solver << ": " << r.err;
+  if (must_be_feasible || r.code != 1)
+    ASSERT_EQ(r.code, 0) << scenario << " " << solver << ": " << r.err;
   const auto j = nlohmann::json::parse(read_text(dir.path() / "res" / "result.json"));
   const auto t = read_csv_table(dir.path() / "res" / "trajectory.csv");
   ASSERT_GT(t.rows.size(), 100u);

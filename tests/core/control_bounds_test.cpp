@@ -68,11 +68,20 @@ TEST(ControlBounds, HermiteSegmentInsideAtItsNodesButOutsideBetweenIsCaught) {
     const int j = row.segment;
     double sampled = 0.0;
     switch (row.kind) {
-      case ControlBoundConstraints::Kind::kValueMax: sampled = s.u_max[j]; break;
-      case ControlBoundConstraints::Kind::kValueMin: sampled = s.u_min[j]; break;
-      case ControlBoundConstraints::Kind::kRateMax: sampled = s.r_max[j]; break;
-      case ControlBoundConstraints::Kind::kRateMin: sampled = s.r_min[j]; break;
-      default: FAIL();
+      case ControlBoundConstraints::Kind::kValueMax:
+        sampled = s.u_max[j];
+        break;
+      case ControlBoundConstraints::Kind::kValueMin:
+        sampled = s.u_min[j];
+        break;
+      case ControlBoundConstraints::Kind::kRateMax:
+        sampled = s.r_max[j];
+        break;
+      case ControlBoundConstraints::Kind::kRateMin:
+        sampled = s.r_min[j];
+        break;
+      default:
+        FAIL();
     }
     EXPECT_NEAR(v(r), sampled, 1e-6) << rows.row_name(r, {"u"});
     if (ControlBoundConstraints::excess(v(r), rows.bounds().lower(r), rows.bounds().upper(r)) >
@@ -80,7 +89,7 @@ TEST(ControlBounds, HermiteSegmentInsideAtItsNodesButOutsideBetweenIsCaught) {
       ++violated;
   }
   EXPECT_NEAR(v(0), 1.4, 1e-12);  // segment 0's value maximum
-  EXPECT_EQ(violated, 1);  // segments 1 and 2 stay within [-1, 1] (their dips reach 0.60)
+  EXPECT_EQ(violated, 1);         // segments 1 and 2 stay within [-1, 1] (their dips reach 0.60)
   EXPECT_EQ(rows.row_name(0, {"phi"}), "phi.value_max[0]");
 }
 
@@ -100,14 +109,13 @@ TEST(ControlBounds, ExtremesMatchDenseSamplingOnRandomSegments) {
       for (int r = 0; r < rows.size(); ++r) {
         const auto& row = rows.rows()[r];
         const int j = row.segment;
-        const double expected =
-            row.kind == ControlBoundConstraints::Kind::kValueMax   ? s.u_max[j]
-            : row.kind == ControlBoundConstraints::Kind::kValueMin ? s.u_min[j]
-            : row.kind == ControlBoundConstraints::Kind::kRateMax  ? s.r_max[j]
-                                                                   : s.r_min[j];
+        const double expected = row.kind == ControlBoundConstraints::Kind::kValueMax   ? s.u_max[j]
+                                : row.kind == ControlBoundConstraints::Kind::kValueMin ? s.u_min[j]
+                                : row.kind == ControlBoundConstraints::Kind::kRateMax  ? s.r_max[j]
+                                                                                       : s.r_min[j];
         // Sampling misses the true extreme by O(step^2): at most ~1e-7 here.
-        EXPECT_NEAR(v(r), expected, 1e-6) << "periodic " << periodic << " trial " << trial
-                                          << " " << rows.row_name(r, {"u"});
+        EXPECT_NEAR(v(r), expected, 1e-6)
+            << "periodic " << periodic << " trial " << trial << " " << rows.row_name(r, {"u"});
       }
     }
   }

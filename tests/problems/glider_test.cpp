@@ -221,7 +221,7 @@ namespace {
 TEST(ClosedCycle, MultipleShootingDerivativesMatchDifferencesOnS2) {
   auto ocp = make_cycle_ocp(true, 0.1);
   SingleShooting ss(ocp, cycle_controls(true), 30);
-  MultipleShooting ms(ocp, cycle_controls(true), 30);
+  MultipleShooting ms(ocp, cycle_controls(true), 30, StagePathBounds::kNodesAndStages);
   Vector z = ms.from_single_shooting(ss, cycle_guess(ss, true));
   // The guess's CL is flat at its bound, where the control-bound rows (segment maxima) are not
   // differentiable: every point of the segment is a maximizer. Move the control parameters off

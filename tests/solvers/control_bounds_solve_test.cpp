@@ -84,8 +84,8 @@ double largest_excess(const ControlParameterization& c, int steps, const Vector&
     const double tau = i / 4000.0;
     c.evaluate(theta, tf, tau, -1.0, u);
     c.evaluate_rate(theta, tf, tau, ud);
-    worst = std::max({worst, u(0) - cb.upper(0), cb.lower(0) - u(0), ud(0) - rb.upper(0),
-                      rb.lower(0) - ud(0)});
+    worst = std::max(
+        {worst, u(0) - cb.upper(0), cb.lower(0) - u(0), ud(0) - rb.upper(0), rb.lower(0) - ud(0)});
   }
   return worst;
 }
@@ -129,8 +129,8 @@ TEST(ControlBoundsSolve, ConstrainedBackendsKeepTheBoundsBetweenNodes) {
     const ControlParameterization c = controls_of(*ocp, k.kind, k.segments);
     const MultipleShooting ms(ocp, c, kSteps);
     const SingleShooting ss(ocp, c, kSteps);
-    Vector v0 = ss.layout().pack(Vector::Zero(1), c.constant(Vector::Constant(1, 0.0)),
-                                 Vector(0), 2.0);
+    Vector v0 =
+        ss.layout().pack(Vector::Zero(1), c.constant(Vector::Constant(1, 0.0)), Vector(0), 2.0);
     // Start from a point that overshoots (Hermite) / jumps (piecewise) to tempt the solver.
     for (const char* name : {"sqp", "ipopt"}) {
       auto solver = backends::make_nlp_solver(name);
@@ -144,8 +144,8 @@ TEST(ControlBoundsSolve, ConstrainedBackendsKeepTheBoundsBetweenNodes) {
     SingleShootingNlp nlp(ss);
     const SolverResult r = slsqp->solve(nlp, v0);
     ASSERT_TRUE(is_usable(r.status)) << "nlopt:slsqp: " << r.message;
-    expect_bounds_held(k, *ocp, c, r.solution.segment(ss.layout().theta_offset(),
-                                                      c.num_parameters()),
+    expect_bounds_held(k, *ocp, c,
+                       r.solution.segment(ss.layout().theta_offset(), c.num_parameters()),
                        -r.objective, "nlopt:slsqp");
   }
 }

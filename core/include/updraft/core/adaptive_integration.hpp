@@ -26,9 +26,9 @@ struct AdaptiveIntegrationOptions {
 };
 
 struct AdaptiveIntegrationResult {
-  bool ok = false;        // reached tf with finite states within max_steps
-  std::string message;    // why not, if !ok
-  Vector x_final;         // x(tf)
+  bool ok = false;      // reached tf with finite states within max_steps
+  std::string message;  // why not, if !ok
+  Vector x_final;       // x(tf)
   int accepted_steps = 0;
   int rejected_steps = 0;
 };

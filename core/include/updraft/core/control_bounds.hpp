@@ -63,8 +63,8 @@ class ControlBoundConstraints {
     int segment = 0;
     int num_theta = 0;
     int theta[4] = {0, 0, 0, 0};
-    int slot[4] = {0, 1, 2, 3};  // Hermite: position in theta[] of u_j, r_j, u_j+1, r_j+1
-    int point = 0;               // hull rows: the control point's index within the segment
+    int slot[4] = {0, 1, 2, 3};     // Hermite: position in theta[] of u_j, r_j, u_j+1, r_j+1
+    int point = 0;                  // hull rows: the control point's index within the segment
     double coef[4] = {0, 0, 0, 0};  // hull rows: c of the row's formula
   };
 
@@ -84,8 +84,7 @@ class ControlBoundConstraints {
   // built with.
   static constexpr int kDefaultSubdivisions = 2;
   ControlBoundConstraints(const ControlParameterization& controls, int steps,
-                          Form form = Form::kBezierHull,
-                          int subdivisions = kDefaultSubdivisions);
+                          Form form = Form::kBezierHull, int subdivisions = kDefaultSubdivisions);
   Form form() const { return form_; }
 
   int size() const { return static_cast<int>(rows_.size()); }

@@ -10,8 +10,9 @@
 //               the control bounds at every instant of [0, tf] (ControlBoundConstraints of the
 //               parameterization, Bezier-hull form: Hermite values and rates between the nodes,
 //               piecewise-constant jumps)                                              (controls)
-//               xl_i <= X_s,i <= xu_i for every state i with a finite path bound, at the three
-//               intermediate RK4 stage states X_s = X_k + a_s h k_{s-1} of every step (stages)
+//               with StagePathBounds::kNodesAndStages also xl_i <= X_s,i <= xu_i for every state i
+//               with a finite path bound, at the three intermediate RK4 stage states
+//               X_s = X_k + a_s h k_{s-1} of every step                                   (stages)
 //               bounds: X_0 in the initial box and the path box, X_k (k >= 1) in the path box,
 //                       theta by the parameterization, p and tf by the OCP.
 // Constraint order: defects (step by step), boundary, path (node by node), controls, stages (step
@@ -33,6 +34,12 @@
 namespace updraft {
 
 class SingleShooting;
+
+// Where the state path box holds: at the nodes only (variable bounds on X_k; the default), or
+// also at the intermediate RK4 stage states of every step (MODELS.md section 4 asks this of the
+// closed cycles' airspeed bound). The stage rows make some problems harder: on Goddard's rocket,
+// whose optimum rides its bounds along a singular arc, the SQP no longer converges with them.
+enum class StagePathBounds { kNodes, kNodesAndStages };
 
 class MultipleShooting {
  public:
@@ -65,7 +72,8 @@ class MultipleShooting {
     Matrix jin, hin, hloc, jloc, jb, stage_jac, stage_lambda;
   };
 
-  MultipleShooting(std::shared_ptr<const Ocp> ocp, ControlParameterization controls, int steps);
+  MultipleShooting(std::shared_ptr<const Ocp> ocp, ControlParameterization controls, int steps,
+                   StagePathBounds stage_bounds = StagePathBounds::kNodes);
 
   const Ocp& ocp() const { return *ocp_; }
   const ControlParameterization& controls() const { return controls_; }
