@@ -28,13 +28,13 @@
 //     airspeed_max_mps 30                                                    (all opt)
 //   [closed_cycle]                 kind = closed_cycle only
 //     heading_change_{rad,deg}      required
-//     objective "altitude_gain" | "climb_rate" (opt), steps 200 (opt, integer > 0),
+//     objective "altitude_gain" | "climb_rate" (opt), steps 200 (opt, integer in 1..kMaxSteps),
 //     tf_min_s 2, tf_max_s 20 (opt)
 //     [closed_cycle.initial]        opt table: x0_m 0, h0_m 50 (fixed), y0_min_m 0, y0_max_m 80,
 //       V0_min_mps 3, V0_max_mps 30, gamma0_min_{rad,deg} -50 deg, gamma0_max_* 50 deg,
 //       psi0_min_* -90 deg, psi0_max_* 90 deg
 //     [closed_cycle.controls.phi], [closed_cycle.controls.CL]
-//       kind "constant" | "piecewise_constant" | "cubic_hermite"; segments (integer >= 1, required
+//       kind "constant" | "piecewise_constant" | "cubic_hermite"; segments (integer in 1..kMaxControlSegments, required
 //       unless constant); periodic (opt bool, cubic_hermite only)
 //     [closed_cycle.guess]          y0_m, V0_mps, gamma0_{rad,deg}, psi0_{rad,deg}, tf_s
 //     [closed_cycle.guess.phi], [closed_cycle.guess.CL]   exactly one form:
@@ -288,7 +288,9 @@ ControlChannelSpec parse_channel(TableReader t) {
     c.segments = 1;
   } else {
     if (!segments) t.fail("segments", "missing required key (an integer)", "");
-    if (*segments < 1) t.fail("segments", "must be >= 1", std::to_string(*segments));
+    if (*segments < 1 || *segments > kMaxControlSegments)
+      t.fail("segments", "must be in 1.." + std::to_string(kMaxControlSegments),
+             std::to_string(*segments));
     c.segments = *segments;
   }
   const std::optional<bool> periodic = t.boolean("periodic");
@@ -397,7 +399,8 @@ void parse_closed_cycle(TableReader t, Scenario& s) {
     }
   }
   cc.steps = t.integer("steps").value_or(200);
-  if (cc.steps < 1) t.fail("steps", "must be > 0", std::to_string(cc.steps));
+  if (cc.steps < 1 || cc.steps > kMaxSteps)
+    t.fail("steps", "must be in 1.." + std::to_string(kMaxSteps), std::to_string(cc.steps));
   cc.tf_min_s = positive_or(t, "tf_min_s", 2.0);
   cc.tf_max_s = t.number_or("tf_max_s", 20.0);
   require_ordered(t, "tf_max_s", cc.tf_max_s, "tf_min_s", cc.tf_min_s);
@@ -464,7 +467,8 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
   rh.horizon_s = positive_or(t, "horizon_s", 10.0);
   rh.update_interval_s = positive_or(t, "update_interval_s", 0.05);
   rh.steps = t.integer("steps").value_or(200);
-  if (rh.steps < 1) t.fail("steps", "must be > 0", std::to_string(rh.steps));
+  if (rh.steps < 1 || rh.steps > kMaxSteps)
+    t.fail("steps", "must be in 1.." + std::to_string(kMaxSteps), std::to_string(rh.steps));
   const double step = rh.horizon_s / rh.steps;
   if (std::abs(step - rh.update_interval_s) > 1e-9 * rh.update_interval_s) {
     t.fail_number("update_interval_s", "must equal horizon_s / steps (" + format_number(step) + ")",

@@ -33,6 +33,12 @@ enum class ScenarioKind { kClosedCycle, kRecedingHorizon };
 std::string to_string(ScenarioKind kind);
 std::string to_string(CycleObjective objective);
 
+// The largest sizes a scenario file may ask for, checked before anything is allocated: RK4 steps
+// of a cycle or horizon, and segments of one control channel. Beyond them the transcriptions'
+// sizes (and the memory they imply) stop being sensible on any machine this runs on.
+inline constexpr int kMaxSteps = 20000;
+inline constexpr int kMaxControlSegments = 10000;
+
 // Closed-cycle problem of MODELS.md section 4.
 struct ClosedCycleSpec {
   double heading_change_rad = 0.0;  // psi(tf) - psi(0)
