@@ -34,8 +34,8 @@
 //       V0_min_mps 3, V0_max_mps 30, gamma0_min_{rad,deg} -50 deg, gamma0_max_* 50 deg,
 //       psi0_min_* -90 deg, psi0_max_* 90 deg
 //     [closed_cycle.controls.phi], [closed_cycle.controls.CL]
-//       kind "constant" | "piecewise_constant" | "cubic_hermite"; segments (integer in 1..kMaxControlSegments, required
-//       unless constant); periodic (opt bool, cubic_hermite only)
+//       kind "constant" | "piecewise_constant" | "cubic_hermite"; segments (integer in
+//       1..kMaxControlSegments, required unless constant); periodic (opt bool, cubic_hermite only)
 //     [closed_cycle.guess]          y0_m, V0_mps, gamma0_{rad,deg}, psi0_{rad,deg}, tf_s
 //     [closed_cycle.guess.phi], [closed_cycle.guess.CL]   exactly one form:
 //       value                        constant (Hermite rates 0)
