@@ -210,7 +210,8 @@ void add_bench_command(CLI::App& app, Runner& run) {
                    "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "
                    "the others random, or random manoeuvres with --guess manoeuvre), keeping the "
                    "best feasible (default 1)");
-  cmd->add_option("--out", f->out, "Output directory (default out/bench)");
+  cmd->add_option("--out", f->out, "Output directory (default out/bench)")
+      ->check(output_directory_check());
   cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
 }
 

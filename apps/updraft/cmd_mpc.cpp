@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include "command.hpp"
 #include "mpc_output.hpp"
@@ -108,9 +109,12 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const sqp::ClosedL
 
 namespace {
 
+// The longest closed-loop flight --duration accepts: one day of simulated time.
+constexpr double kMaxMpcDurationS = 86400.0;
+
 struct MpcCliOptions {
   std::string scenario;
-  double duration = -1.0;
+  std::optional<double> duration;  // --duration; unset: the scenario's
   std::vector<std::string> settings;
   std::string out;
   int substeps = 4;
@@ -118,12 +122,17 @@ struct MpcCliOptions {
 };
 
 int mpc(const MpcCliOptions& opt) {
+  if (opt.duration &&
+      !(std::isfinite(*opt.duration) && *opt.duration > 0.0 && *opt.duration <= kMaxMpcDurationS)) {
+    throw UsageError(fmt::format("--duration must be a finite number of seconds in (0, {}], got {}",
+                                 kMaxMpcDurationS, *opt.duration));
+  }
   const Scenario scenario = load_scenario(opt.scenario);
   if (scenario.kind != ScenarioKind::kRecedingHorizon) {
     throw UsageError("mpc: scenario " + scenario.id + " is a " + to_string(scenario.kind) +
                      " problem (expected receding_horizon: M1, M2, M3)");
   }
-  const double duration = opt.duration < 0.0 ? scenario.receding_horizon.duration_s : opt.duration;
+  const double duration = opt.duration.value_or(scenario.receding_horizon.duration_s);
   if (!std::isfinite(duration) || duration <= 0.0)
     throw UsageError(fmt::format("--duration must be > 0, got {}", duration));
   sqp::PlantModel plant = sqp::nominal_plant(scenario);
@@ -175,7 +184,8 @@ void add_mpc_command(CLI::App& app, Runner& run) {
   auto opt = std::make_shared<MpcCliOptions>();
   cmd->add_option("scenario", opt->scenario, "Builtin id (M1, M2, M3) or a scenario file")
       ->required();
-  cmd->add_option("--duration", opt->duration, "Simulated time in s (default: the scenario's)");
+  cmd->add_option("--duration", opt->duration,
+                  "Simulated time in s, finite and in (0, 86400] (default: the scenario's)");
   cmd->add_option("--set", opt->settings,
                   "Perturb the plant only: key=value (glider.cd0, glider.k, glider.mass_kg, "
                   "thermal.x_center_m, gradient.w_min_mps, wind.<i>.<field>, ...)")
@@ -186,7 +196,8 @@ void add_mpc_command(CLI::App& app, Runner& run) {
                   "SQP threads: 1, or 2 (a worker computes the stage derivatives' forward sweeps "
                   "ahead of the backward sweep; same result)")
       ->check(CLI::Range(1, 2));
-  cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)");
+  cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)")
+      ->check(output_directory_check());
   cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });
 }
 

@@ -29,6 +29,9 @@ struct PlotFlags {
 // file path), if any and loadable.
 std::optional<Scenario> recorded_scenario(const fs::path& dir) {
   for (const char* name : {"result.json", "summary.json"}) {
+    std::error_code ec;
+    if (!fs::is_regular_file(dir / name, ec) || fs::file_size(dir / name, ec) > kMaxInputFileBytes)
+      continue;
     std::ifstream in(dir / name);
     if (!in) continue;
     std::ostringstream ss;

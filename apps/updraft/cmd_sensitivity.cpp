@@ -149,7 +149,8 @@ void add_sensitivity_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "sensitivity", "Seed Tables 3-9..3-12: M3 closed loop with a perturbed plant, ours vs the seed");
   auto opt = std::make_shared<SensitivityOptions>();
-  cmd->add_option("--out", opt->out, "Output directory (default out/sensitivity)");
+  cmd->add_option("--out", opt->out, "Output directory (default out/sensitivity)")
+      ->check(output_directory_check());
   cmd->add_option("--duration", opt->duration, "Simulated seconds per case (default 60)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--jobs", opt->jobs, "Cases run in parallel (default 2)")->check(CLI::Range(1, 64));

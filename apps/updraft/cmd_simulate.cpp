@@ -58,7 +58,8 @@ void add_simulate_command(CLI::App& app, Runner& run) {
   auto opt = std::make_shared<SimulateOptions>();
   cmd->add_option("scenario", opt->scenario, "Builtin id (S1, S2, M1, M2, M3) or a scenario file")
       ->required();
-  cmd->add_option("--out", opt->out, "Output directory (default out/<id>)");
+  cmd->add_option("--out", opt->out, "Output directory (default out/<id>)")
+      ->check(output_directory_check());
   cmd->callback([&run, opt] { run = [opt] { return simulate(*opt); }; });
 }
 

@@ -126,7 +126,8 @@ void add_solve_command(CLI::App& app, Runner& run) {
                    "Multi-start: N starts with seeds seed..seed+N-1, the first from --guess, the "
                    "others from random guesses (random manoeuvres with --guess manoeuvre); keeps "
                    "the best feasible (default 1)");
-  cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)");
+  cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)")
+      ->check(output_directory_check());
   cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });
 }

@@ -326,7 +326,8 @@ void add_static_soar_command(CLI::App& app, Runner& run) {
   cmd->add_option(
       "scenario", opt->scenario,
       "Scenario file (default: builtin static_soar, problems/scenarios/static_soar.toml)");
-  cmd->add_option("--out", opt->out, "Output directory (default out/<id>)");
+  cmd->add_option("--out", opt->out, "Output directory (default out/<id>)")
+      ->check(output_directory_check());
   cmd->add_flag("--no-figures", opt->no_figures, "Skip the gnuplot figures");
   cmd->callback([&run, opt] { run = [opt] { return static_soar(*opt); }; });
 }

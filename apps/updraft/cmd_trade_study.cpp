@@ -140,7 +140,8 @@ void add_trade_study_command(CLI::App& app, Runner& run) {
       ->check(CLI::IsMember({"bank", "mass", "drag"}));
   cmd->add_option("--scenario", opt->scenario,
                   "Static-soaring scenario file (default: builtin static_soar)");
-  cmd->add_option("--out", opt->out, "Output directory (default out/trade_study)");
+  cmd->add_option("--out", opt->out, "Output directory (default out/trade_study)")
+      ->check(output_directory_check());
   cmd->callback([&run, opt] { run = [opt] { return trade_study(*opt); }; });
 }
 

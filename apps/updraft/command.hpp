@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <stdexcept>
+#include <string>
 
 namespace updraft::cli {
 
@@ -27,6 +28,16 @@ class NumericalError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// The check of every --out DIR option: an empty path is refused ("--out: must name a directory,
+// got ''"), exit 2.
+inline CLI::Validator output_directory_check() {
+  return CLI::Validator(
+      [](std::string& dir) {
+        return dir.empty() ? std::string("must name a directory, got ''") : std::string();
+      },
+      "", "DIR");
+}
 
 // The work a parsed subcommand runs; returns the exit code.
 using Runner = std::function<int()>;

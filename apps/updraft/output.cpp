@@ -14,7 +14,20 @@ namespace updraft::cli {
 
 namespace fs = std::filesystem;
 
-OutputTransaction::OutputTransaction(fs::path directory) : directory_(std::move(directory)) {}
+namespace {
+
+// The directory as users type it, normalized lexically and without a trailing separator: "x/",
+// "./x/./y/." and "a/../b" become "x", "x/y" and "b"; "/" stays the root.
+fs::path normal_directory(const fs::path& directory) {
+  fs::path p = directory.lexically_normal();
+  if (!p.has_filename() && p.has_relative_path()) p = p.parent_path();
+  return p;
+}
+
+}  // namespace
+
+OutputTransaction::OutputTransaction(fs::path directory)
+    : directory_(normal_directory(directory)) {}
 
 OutputTransaction::~OutputTransaction() {
   if (!committed_) rollback();

@@ -4,8 +4,9 @@
 //
 // OutputTransaction writes every file to a temporary name in the target directory and renames them
 // into place only when all were written; on any failure the temporaries are removed, directories it
-// created are removed again, and UsageError (exit 2) is thrown. No fsync: crash durability is not a
-// goal, a half-written file under the final name is.
+// created are removed again, and UsageError (exit 2) is thrown. The directory is taken as users
+// type it: lexically normalized, without a trailing separator ("x/", "./x/./y/.", "a/../b"). No
+// fsync: crash durability is not a goal, a half-written file under the final name is.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -51,6 +51,12 @@ TrajectoryColumns read_trajectory(const fs::path& path) {
                     "'updraft simulate' or 'updraft solve')",
                     path.string()));
   }
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw UsageError(fmt::format("{}: cannot be read ({})", path.string(), ec.message()));
+  if (size > kMaxInputFileBytes) {
+    throw UsageError(fmt::format("{}: too large ({} bytes; at most {} MiB)", path.string(), size,
+                                 kMaxInputFileBytes >> 20));
+  }
   std::ifstream in(path);
   if (!in) throw UsageError(fmt::format("{}: cannot be read", path.string()));
   std::string line;

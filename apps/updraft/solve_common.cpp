@@ -165,6 +165,11 @@ Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) 
                    : "no such file (expected default, random, manoeuvre or "
                      "the result.json of an earlier solve)");
   }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw fail("cannot be read (" + ec.message() + ")");
+  if (size > kMaxInputFileBytes) {
+    throw fail(fmt::format("too large ({} bytes; at most {} MiB)", size, kMaxInputFileBytes >> 20));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw fail("cannot be read");
   nlohmann::json j;
@@ -336,7 +341,9 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
                              "the SQP's restoration phase drops out), and no basin hops)",
                              kCompositionHops, kScreenedComposition.screening_starts,
                              kScreenedComposition.presmoothing_m.front()));
-  cmd.add_option("--max-time", max_time_s, "Wall-time limit of each start (s)");
+  max_time_option = cmd.add_option("--max-time", max_time_s,
+                                   "Wall-time limit of each start (s), finite and > 0 (default: "
+                                   "none)");
   hops_option = cmd.add_option(
       "--hops", hops,
       fmt::format("Basin hopping after the NLP solve (NLP solvers and compositions such as "
@@ -346,12 +353,13 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--hop-size", hop_size,
                  "Basin-hop perturbation as a fraction of each variable's bound width (default "
                  "0.01)");
-  cmd.add_option("--presmooth", presmooth,
-                 "Smoothing continuation before the NLP pipeline's first local solve (NLP "
-                 "solvers and compositions): comma-separated wind-smoothing widths in metres, "
-                 "strictly decreasing and > 0.1, each solved in turn from the best cycle so far, "
-                 "e.g. 1, or none (default: 3,1 for compositions under --budget fast, else "
-                 "none)");
+  presmooth_option = cmd.add_option(
+      "--presmooth", presmooth,
+      "Smoothing continuation before the NLP pipeline's first local solve (NLP "
+      "solvers and compositions): comma-separated wind-smoothing widths in metres, "
+      "strictly decreasing and > 0.1, each solved in turn from the best cycle so far, "
+      "e.g. 1, or none (default: 3,1 for compositions under --budget fast, else "
+      "none)");
   screen_option = cmd.add_option(
       "--screen", screen,
       "Screened start (NLP solvers and compositions, with a smoothing continuation): besides "
@@ -379,12 +387,20 @@ SolveSettings SharedSolveFlags::settings() const {
   s.threads = threads;
   s.starts = starts;
   s.max_time_s = max_time_s;
+  if (max_time_option != nullptr && max_time_option->count() > 0 &&
+      !(std::isfinite(max_time_s) && max_time_s > 0.0)) {
+    throw UsageError(
+        fmt::format("--max-time must be a finite number of seconds > 0, got {}", max_time_s));
+  }
   if (hops_option != nullptr && hops_option->count() > 0) s.hops = hops;
   s.hop_size = hop_size;
   s.hop_batch = hop_batch;
   if (screen_option != nullptr && screen_option->count() > 0) s.screening_starts = screen;
   if (screen_steps_option != nullptr && screen_steps_option->count() > 0)
     s.screening_steps = screen_steps;
+  if (presmooth_option != nullptr && presmooth_option->count() > 0 && presmooth.empty()) {
+    throw UsageError("--presmooth must be comma-separated widths in metres or none, got ''");
+  }
   if (presmooth == "none") {
     s.presmoothing_m = std::vector<double>{};
   } else if (!presmooth.empty()) {

@@ -134,12 +134,14 @@ struct SharedSolveFlags {
   int hops = 0;
   double hop_size = 0.01;
   int hop_batch = 1;
-  std::string presmooth;                     // --presmooth: widths (m) or "none"; empty = not given
-  int screen = 0;                            // --screen
-  int screen_steps = 0;                      // --screen-steps
-  const CLI::Option* screen_option = nullptr;  // set by add_to: whether --screen was given
+  std::string presmooth;  // --presmooth: widths (m) or "none"; empty = not given
+  int screen = 0;         // --screen
+  int screen_steps = 0;   // --screen-steps
+  const CLI::Option* screen_option = nullptr;        // set by add_to: whether --screen was given
   const CLI::Option* screen_steps_option = nullptr;  // ... and --screen-steps
-  const CLI::Option* hops_option = nullptr;  // set by add_to: whether --hops was given
+  const CLI::Option* hops_option = nullptr;          // set by add_to: whether --hops was given
+  const CLI::Option* max_time_option = nullptr;      // ... --max-time
+  const CLI::Option* presmooth_option = nullptr;     // ... --presmooth
 
   // Registers these options on `cmd`; `starts_help` describes --starts for that command.
   void add_to(CLI::App& cmd, const std::string& starts_help);
@@ -172,7 +174,8 @@ std::string guess_label(const SolveSettings& settings);
 Vector read_guess_file(const std::string& path, const ScenarioProblem& problem);
 SolveBudget parse_budget(const std::string& text, const std::string& what);
 std::string to_string(SolveBudget budget);
-// Checks threads >= 0, starts >= 1, max_time_s > 0 (finite or +inf), hops >= 0 and hop_size in
+// Checks threads >= 0, starts >= 1, max_time_s > 0 (finite or +inf, the default: no limit; a
+// --max-time given must be finite: SharedSolveFlags::settings), hops >= 0 and hop_size in
 // (0, 1]; throws UsageError.
 void check_settings(const SolveSettings& settings);
 // Splits "a,b,c" (no empty items); throws UsageError naming `what`.

@@ -60,6 +60,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <numbers>
@@ -550,17 +551,35 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
 }
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) {
     std::string ids;
     for (const auto& id : builtin_scenario_ids()) ids += (ids.empty() ? "" : ", ") + id;
-    throw ScenarioError(path + ": cannot open scenario file (not a file, nor a built-in id: " + ids +
-                        ")");
+    throw ScenarioError(path +
+                        ": cannot open scenario file (not a file, nor a built-in id: " + ids + ")");
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  const std::string limit = std::to_string(kMaxInputFileBytes >> 20) + " MiB";
+  if (!std::filesystem::is_regular_file(st)) {
+    throw ScenarioError(path +
+                        ": not a regular file (a scenario file must be a regular file of at most " +
+                        limit + ")");
+  }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw ScenarioError(path + ": cannot read scenario file (" + ec.message() + ")");
+  if (size > kMaxInputFileBytes) {
+    throw ScenarioError(path + ": scenario file too large (" + std::to_string(size) +
+                        " bytes; at most " + limit + ")");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ": cannot open scenario file");
+  // Read at most one byte beyond the measured size: a file that grew meanwhile is refused.
+  std::string text(static_cast<std::size_t>(size) + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) throw ScenarioError(path + ": cannot read scenario file");
-  return ss.str();
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > size) throw ScenarioError(path + ": scenario file changed while being read");
+  return text;
 }
 
 bool valid_id(const std::string& id) {

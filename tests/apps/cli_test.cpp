@@ -2,6 +2,7 @@
 // and the exit code / one-line message contract for bad input.
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -64,10 +65,13 @@ struct RunResult {
   std::string err;
 };
 
-// Runs updraft with the arguments (each shell-quoted) inside `cwd`.
-RunResult run(const std::vector<std::string>& args, const fs::path& cwd) {
+// Runs updraft with the arguments (each shell-quoted) inside `cwd`; with timeout_s > 0, killed
+// after that many seconds (exit code 137: a hang fails the test instead of blocking it).
+RunResult run(const std::vector<std::string>& args, const fs::path& cwd, int timeout_s = 0) {
   std::string cmd("cd ");
-  cmd.append(shell_quote(cwd.string())).append(" && ").append(shell_quote(kBinary));
+  cmd.append(shell_quote(cwd.string())).append(" && ");
+  if (timeout_s > 0) cmd.append("timeout -s KILL ").append(std::to_string(timeout_s)).append(" ");
+  cmd.append(shell_quote(kBinary));
   for (const std::string& a : args) cmd.append(1, ' ').append(shell_quote(a));
   const fs::path out = cwd / ".stdout", err = cwd / ".stderr";
   cmd.append(" >").append(shell_quote(out.string()));
@@ -431,6 +435,74 @@ TEST(Cli, FailedRenameLeavesNoTemporaries) {
   for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
   EXPECT_EQ(names, std::vector<std::string>{"trajectory.csv"});
   EXPECT_TRUE(empty_dir(out / "trajectory.csv"));
+}
+
+// Issue 34: a scenario file or --guess file that is not a regular file (a device that never ends,
+// a named pipe nobody writes, a directory) or is larger than kMaxInputFileBytes is refused at once.
+TEST(Cli, InputFilesMustBeRegularFilesBelowTheSizeLimit) {
+  TempDir dir;
+  expect_usage_error(run({"show", "/dev/zero"}, dir.path(), 20), "/dev/zero: not a regular file");
+  ASSERT_EQ(::mkfifo((dir.path() / "fifo").c_str(), 0600), 0);
+  expect_usage_error(run({"show", "fifo"}, dir.path(), 20), "fifo: not a regular file");
+  expect_usage_error(run({"simulate", "fifo", "--out", "o"}, dir.path(), 20),
+                     "fifo: not a regular file");
+  expect_usage_error(run({"show", "."}, dir.path(), 20), ".: not a regular file");
+  {
+    std::ofstream big(dir.path() / "big.toml");
+    big << "id = \"big\"\n";
+  }
+  fs::resize_file(dir.path() / "big.toml", kMaxInputFileBytes + 1);  // sparse
+  expect_usage_error(run({"show", "big.toml"}, dir.path(), 20),
+                     "big.toml: scenario file too large");
+  fs::copy_file(dir.path() / "big.toml", dir.path() / "big.json");
+  expect_usage_error(
+      run({"solve", "S1", "--solver", "sqp", "--guess", "big.json", "--out", "o"}, dir.path(), 20),
+      "--guess big.json: too large");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+}
+
+// Issue 34: out-of-range values of --duration, --max-time, --presmooth and --out are refused with
+// one line naming the flag and the value, and nothing is written.
+TEST(Cli, OutOfRangeFlagValuesAreRefused) {
+  TempDir dir;
+  for (const std::string d : {"-1", "0", "1e308", "1e12", "86400.5", "inf", "nan"}) {
+    SCOPED_TRACE(d);
+    expect_usage_error(run({"mpc", "M1", "--duration", d, "--out", "o"}, dir.path(), 20),
+                       "--duration must be a finite number of seconds in (0, 86400], got ");
+  }
+  expect_usage_error(run({"mpc", "M1", "--duration", "-1", "--out", "o"}, dir.path(), 20),
+                     "got -1");
+  expect_usage_error(
+      run({"solve", "S1", "--solver", "sqp", "--max-time", "1e999", "--out", "o"}, dir.path(), 20),
+      "--max-time must be a finite number of seconds > 0, got inf");
+  expect_usage_error(
+      run({"solve", "S1", "--solver", "sqp", "--presmooth", "", "--out", "o"}, dir.path(), 20),
+      "--presmooth must be comma-separated widths in metres or none, got ''");
+  for (const std::string cmd : {"simulate", "mpc"}) {
+    SCOPED_TRACE(cmd);
+    expect_usage_error(run({cmd, cmd == "mpc" ? "M1" : "S1", "--out", ""}, dir.path(), 20),
+                       "--out: must name a directory, got ''");
+  }
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    names.push_back(e.path().filename().string());
+  }
+  EXPECT_EQ(names, std::vector<std::string>{});
+}
+
+// Issue 34: --out as users type it: a trailing slash (shell completion), "." and ".." components.
+TEST(Cli, OutPathsAsUsersTypeThem) {
+  TempDir dir;
+  fs::create_directory(dir.path() / "a");
+  for (const auto& [out, where] : std::vector<std::pair<std::string, std::string>>{
+           {"x/", "x"}, {"./x/./y/.", "x/y"}, {"a/../b", "b"}, {"c//d/", "c/d"}}) {
+    SCOPED_TRACE(out);
+    const RunResult r = run({"simulate", "S1", "--out", out}, dir.path(), 60);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::is_regular_file(dir.path() / where / "trajectory.csv"));
+    EXPECT_TRUE(fs::is_regular_file(dir.path() / where / "summary.json"));
+  }
+  EXPECT_TRUE(empty_dir(dir.path() / "a"));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 // radians. The file format (every key, its unit and default) is documented at the top of
 // problems/src/scenario.cpp and by the builtin files in problems/scenarios/.
 
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -106,7 +107,12 @@ std::vector<std::string> builtin_scenario_ids();
 // The TOML text of a builtin scenario (embedded at build time); throws ScenarioError if unknown.
 const std::string& builtin_scenario_text(const std::string& id);
 
-// An id of builtin_scenario_ids() (case-sensitive) loads the builtin; anything else is a file path.
+// The largest input file the toolkit reads (scenario file, --guess result.json, plot input).
+inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{16} << 20;
+
+// An id of builtin_scenario_ids() (case-sensitive) loads the builtin; anything else is a file path,
+// which must name a regular file (symlinks followed) of at most kMaxInputFileBytes: a directory,
+// FIFO or device (e.g. /dev/zero) or a larger file is refused with ScenarioError.
 Scenario load_scenario(const std::string& id_or_path);
 // Parses and validates; source_name is used in error messages and stored as Scenario::source.
 Scenario parse_scenario(const std::string& toml_text, const std::string& source_name);
