@@ -210,7 +210,8 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
   add_block_structure(boundary_block_);
   for (const Block& b : path_blocks_) add_block_structure(b);
   for (int r = 0; r < control_rows_.size(); ++r) {
-    const std::vector<int> cols = control_row_columns(r);
+    control_cols_.push_back(control_row_columns(r));
+    const std::vector<int>& cols = control_cols_.back();
     for (int c : cols) {
       jac_rows_.push_back(control_row() + r);
       jac_cols_.push_back(c);
@@ -662,7 +663,7 @@ void MultipleShooting::rest_hessian_values(const ConstVectorRef& z, double sigma
   ControlBoundConstraints::RowDerivatives d;
   for (int r = 0; r < control_rows_.size(); ++r) {
     const double mu = lambda(control_row() + r);
-    const std::vector<int> cols = control_row_columns(r);
+    const std::vector<int>& cols = control_cols_[r];
     const int nl = static_cast<int>(cols.size());
     if (mu != 0.0) control_rows_.derivatives(r, ws.theta, ws.tf, true, d);
     for (int i = 0; i < nl; ++i)

@@ -379,12 +379,11 @@ void Rk4Integrator::step_hessian_t(const Matrix* stage_lambda, int k, double tf,
 
   // The weight of h k_s in the output: b_s lambda in x_next, plus a_{s+1} stage_lambda_{s+1} in
   // the stage state X_{s+1} = x + a_{s+1} h k_s.
-  Vector weight_store;
+  // (s.xs is free during the reverse sweep: the stage points live in s.z.)
   auto weight = [&](int st) -> const Vector& {
-    weight_store = kWeights[st] * lambda;
-    if (stage_lambda != nullptr && st < 3)
-      weight_store += kStageShift[st + 1] * stage_lambda->col(st);
-    return weight_store;
+    s.xs = kWeights[st] * lambda;
+    if (stage_lambda != nullptr && st < 3) s.xs += kStageShift[st + 1] * stage_lambda->col(st);
+    return s.xs;
   };
   // Cross terms of the products h * k_s in x_next and h * L_s in q.
   g.setZero();

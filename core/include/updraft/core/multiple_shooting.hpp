@@ -165,6 +165,7 @@ class MultipleShooting {
   void check_step_range(int step_begin, int step_end) const;
   // Global columns of control-bound row `row`: its theta entries, then tf.
   std::vector<int> control_row_columns(int row) const;
+  std::vector<std::vector<int>> control_cols_;  // control_row_columns of every row, once
   // Writes the stage rows' Jacobian entries of step k (ws.scratch and ws.jin hold the step's
   // forward pass and input map).
   void add_stage_jacobian(int k, Workspace& ws, VectorRef values) const;
