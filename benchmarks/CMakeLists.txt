@@ -1,22 +1,11 @@
+# Google Benchmark programs, one per module with hot paths (see each file's header for what it
+# measures and the floor it is compared with).
 file(GLOB UPDRAFT_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 foreach(src ${UPDRAFT_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE updraft_problems updraft_core benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE updraft_cycles updraft_control updraft_backends updraft_sqp
+                        updraft_ipopt updraft_solvers updraft_problems updraft_core
+                        benchmark::benchmark)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endforeach()
-# The solver benchmarks (solvers_bench.cpp) need the solver layer.
-if(TARGET updraft_solvers)
-  foreach(src ${UPDRAFT_BENCH_SOURCES})
-    get_filename_component(name ${src} NAME_WE)
-    target_link_libraries(${name} PRIVATE updraft_solvers)
-  endforeach()
-endif()
-# The Riccati SQP benchmarks (sqp_bench.cpp) need solvers/sqp.
-if(TARGET sqp_bench AND TARGET updraft_sqp)
-  target_link_libraries(sqp_bench PRIVATE updraft_sqp)
-endif()
-# ... and the Ipopt backend for the horizon-solve comparison.
-if(TARGET sqp_bench AND TARGET updraft_ipopt)
-  target_link_libraries(sqp_bench PRIVATE updraft_ipopt)
-endif()

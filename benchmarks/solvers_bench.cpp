@@ -14,7 +14,7 @@
 #include <benchmark/benchmark.h>
 
 #include "problems/glider_fixtures.hpp"
-#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/cycles/closed_cycle_solve.hpp"
 #include "updraft/solvers/nlp_adapters.hpp"
 #include "updraft/solvers/pso.hpp"
 #include "updraft/solvers/shooting_problem.hpp"

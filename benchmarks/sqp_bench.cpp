@@ -13,7 +13,7 @@
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/sqp/horizon_nlp.hpp"
-#include "updraft/sqp/mpc.hpp"
+#include "updraft/control/mpc.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
 #include "updraft/sqp/sparse_sqp.hpp"
 
@@ -26,7 +26,7 @@ struct Fixture {
   std::unique_ptr<SoaringStageProblem> problem;
   std::vector<Eigen::Vector2d> plan;
   Fixture() {
-    sqp::WarmHorizon warm = sqp::warm_horizon(load_scenario("M1"), 160);
+    control::WarmHorizon warm = control::warm_horizon(load_scenario("M1"), 160);
     problem = std::move(warm.problem);
     plan.assign(warm.plan.begin(), warm.plan.end());
   }
@@ -248,7 +248,7 @@ BENCHMARK(BM_HorizonSolveSqp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 void horizon_solve_nlp(benchmark::State& st, const NlpSolver& solver) {
   auto& f = fixture();
   const std::vector<Eigen::Vector2d> plan = start_plan(static_cast<int>(st.range(0)));
-  const sqp::StateBounds8 domain = sqp::barrier_domain_bounds(f.problem->cost_options());
+  const control::StateBounds8 domain = control::barrier_domain_bounds(f.problem->cost_options());
   sqp::HorizonNlp<8, 2> nlp(*f.problem, domain.lower, domain.upper);
   sqp::RiccatiSqp<8, 2> s(*f.problem, sqp::SqpOptions{});
   for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = plan[i];

@@ -1,5 +1,7 @@
-# updraft_control: the Taylor-series nonlinear predictive control law (seed paper 1, eqs 17-64),
-# circle guidance (eqs 65-66) and the two-thermal static-soaring mission of the 6DOF glider.
+# updraft_control: the controllers. The receding-horizon controller on the Riccati SQP (seed
+# paper 3) with its plant settings; the Taylor-series nonlinear predictive control law (seed
+# paper 1, eqs 17-64), circle guidance (eqs 65-66) and the two-thermal static-soaring mission of
+# the 6DOF glider.
 file(GLOB UPDRAFT_CONTROL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 
 # The builtin static-soaring scenario (problems/scenarios/static_soar.toml), embedded as a raw
@@ -13,5 +15,5 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/builtin_static_soar.cpp
 
 updraft_add_library(updraft_control EXPORT_NAME control
                     SOURCES ${UPDRAFT_CONTROL_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/builtin_static_soar.cpp)
-target_link_libraries(updraft_control PUBLIC updraft_problems updraft_core
+target_link_libraries(updraft_control PUBLIC updraft_sqp updraft_problems updraft_core
                       PRIVATE tomlplusplus::tomlplusplus)

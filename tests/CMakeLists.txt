@@ -1,38 +1,27 @@
 include(GoogleTest)
-# One test program per module; every *_test.cpp in the module's folder belongs to it.
-foreach(module core problems solvers apps sqp sixdof)
+# One test program per module (tests mirror the modules; sqp is the solvers' sub-module
+# solvers/sqp); every *_test.cpp in the module's folder belongs to it. Each links the libraries
+# of every module: a test may set up its problem with any of them.
+set(UPDRAFT_TEST_LIBRARIES updraft_cycles updraft_control updraft_backends updraft_sqp
+    updraft_ipopt updraft_nlopt updraft_solvers updraft_problems updraft_core)
+if(TARGET updraft_studies)
+  list(PREPEND UPDRAFT_TEST_LIBRARIES updraft_studies)
+endif()
+foreach(module core problems solvers sqp cycles control studies apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(${module}_tests ${sources})
-    target_link_libraries(${module}_tests PRIVATE updraft_problems updraft_core GTest::gtest_main)
-    if(TARGET updraft_solvers)
-      target_link_libraries(${module}_tests PRIVATE updraft_solvers)
-    endif()
+    target_link_libraries(${module}_tests PRIVATE ${UPDRAFT_TEST_LIBRARIES} GTest::gtest_main)
     target_include_directories(${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${module}_tests PRIVATE
       UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       UPDRAFT_BINARY_DIR="${PROJECT_BINARY_DIR}")
     gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    if(TARGET updraft)
+      add_dependencies(${module}_tests updraft)  # the CLI tests run the updraft binary
+    endif()
   endif()
 endforeach()
-# The conformance suite of the NLP backends lives in solvers_tests.
-if(TARGET solvers_tests AND TARGET updraft_backends)
-  target_link_libraries(solvers_tests PRIVATE updraft_backends)
-endif()
-# The Riccati SQP and receding-horizon controller (solvers/sqp).
-if(TARGET sqp_tests AND TARGET updraft_sqp)
-  target_link_libraries(sqp_tests PRIVATE updraft_sqp)
-endif()
-if(TARGET apps_tests AND TARGET updraft)
-  add_dependencies(apps_tests updraft)
-endif()
-# The 6DOF glider and Taylor-series NMPC (issue 6); the CLI tests run the updraft binary.
-if(TARGET sixdof_tests)
-  target_link_libraries(sixdof_tests PRIVATE updraft_control)
-  if(TARGET updraft)
-    add_dependencies(sixdof_tests updraft)
-  endif()
-endif()
 
 # The installed package: a separate project finds and links it.
 add_test(NAME consumer.installed_package

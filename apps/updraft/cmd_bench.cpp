@@ -22,11 +22,13 @@
 #include <filesystem>
 #include <memory>
 
-#include "bench_summary.hpp"
 #include "command.hpp"
 #include "output.hpp"
 #include "solve_common.hpp"
+#include "updraft/cycles/composition.hpp"
 #include "updraft/solvers/backends.hpp"
+#include "updraft/studies/bench.hpp"
+#include "updraft/studies/closed_cycle_bench.hpp"
 
 namespace updraft::cli {
 
@@ -45,130 +47,90 @@ struct BenchFlags {
 };
 
 int bench(const BenchFlags& f) {
-  BenchConfig config;
-  config.scenarios = split_list(f.scenarios, "--scenarios");
-  config.solvers = split_list(f.solvers, "--solvers");
-  for (const std::string& s : config.solvers) check_solver_name(s, "--solvers");
+  const std::vector<std::string> scenario_ids = split_list(f.scenarios, "--scenarios");
+  const std::vector<std::string> solvers = split_list(f.solvers, "--solvers");
+  for (const std::string& s : solvers) check_solver_name(s, "--solvers");
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
   const SolveSettings base = f.shared.settings();
-  const bool any_hopping_solver =
-      std::any_of(config.solvers.begin(), config.solvers.end(),
-                  [](const std::string& s) { return takes_basin_hops(s); });
-  if (base.hops.value_or(0) > 0 && !any_hopping_solver) {
-    throw UsageError(
-        "--hops applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none");
-  }
-  if (!base.presmoothing_m.value_or(std::vector<double>{}).empty() && !any_hopping_solver) {
-    throw UsageError(
-        "--presmooth applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
-        "none");
-  }
-  if (base.hop_batch > 1 && !any_hopping_solver) {
-    throw UsageError(
-        "--hop-batch applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
-        "none");
-  }
-  if (base.screening_starts.value_or(0) > 0 && !any_hopping_solver) {
-    throw UsageError(
-        "--screen applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has "
-        "none");
-  }
-  const bool any_composition = std::any_of(
-      config.solvers.begin(), config.solvers.end(),
-      [](const std::string& s) { return backends::parse_composed_solver(s).has_value(); });
+  const bool any_hopping_solver = std::any_of(solvers.begin(), solvers.end(),
+                                              [](const std::string& s) { return takes_basin_hops(s); });
+  const auto needs_hopping_solver = [&](bool given, const char* flag) {
+    if (given && !any_hopping_solver) {
+      throw UsageError(fmt::format(
+          "{} applies to NLP solvers and compositions (e.g. hybrid+sqp), and --solvers has none",
+          flag));
+    }
+  };
+  needs_hopping_solver(base.hops.value_or(0) > 0, "--hops");
+  needs_hopping_solver(!base.presmoothing_m.value_or(std::vector<double>{}).empty(), "--presmooth");
+  needs_hopping_solver(base.hop_batch > 1, "--hop-batch");
+  needs_hopping_solver(base.screening_starts.value_or(0) > 0, "--screen");
+  const bool any_composition =
+      std::any_of(solvers.begin(), solvers.end(),
+                  [](const std::string& s) { return parse_composed_solver(s).has_value(); });
   if (is_composition_budget(base.budget) && !any_composition) {
     throw UsageError(
         fmt::format("--budget {} applies to compositions (e.g. hybrid+sqp), and --solvers has none",
                     to_string(base.budget)));
   }
-  config.seeds = f.seeds;
-  config.guess = guess_label(base);
-  config.budget = to_string(base.budget);
-  config.threads = base.threads;
-  config.starts = base.starts;
-  config.hops = base.hops.value_or(0);
-  if (any_composition && base.budget != SolveBudget::kSmall && !base.hops)
-    config.composition_hops =
-        base.budget == SolveBudget::kScreened ? kScreenedComposition.basin_hops : kCompositionHops;
-  config.hop_size = base.hop_size;
-  config.hop_batch = base.hop_batch;
-  config.presmoothing_m = base.presmoothing_m.value_or(std::vector<double>{});
-  if (any_composition && base.budget == SolveBudget::kFast && !base.presmoothing_m)
-    config.composition_presmoothing_m = kFastCompositionPresmoothing;
-  if (any_composition && base.budget == SolveBudget::kScreened && !base.presmoothing_m)
-    config.composition_presmoothing_m = kScreenedComposition.presmoothing_m;
-  config.screening_starts = base.screening_starts.value_or(0);
-  config.screening_steps = base.screening_steps.value_or(0);
-  if (any_composition && base.budget == SolveBudget::kScreened) {
-    config.composition_screening_starts =
-        base.screening_starts.value_or(kScreenedComposition.screening_starts);
-    config.composition_screening_steps =
-        base.screening_steps.value_or(kScreenedComposition.screening_steps);
-    config.composition_screening_restoration = kScreenedComposition.screening_restoration;
-  }
-  // Load every scenario first: a bad name fails before any solve.
-  std::vector<Scenario> scenarios;
-  for (const std::string& id : config.scenarios) {
-    scenarios.push_back(load_scenario(id));
-    if (scenarios.back().kind != ScenarioKind::kClosedCycle) {
+  const studies::ClosedCycleBenchConfig config = studies::closed_cycle_bench_config(
+      scenario_ids, solvers, f.seeds, guess_label(base), base);
+
+  // Load every scenario first: a bad name or a guess file that does not fit fails before any
+  // solve.
+  studies::Bench harness;
+  auto position = std::make_shared<std::string>();  // "[3/20]": the run in progress
+  for (const std::string& id : scenario_ids) {
+    Scenario scenario = load_scenario(id);
+    if (scenario.kind != ScenarioKind::kClosedCycle) {
       throw UsageError(fmt::format("--scenarios: '{}' is not a closed-cycle scenario", id));
     }
-    // A guess file must fit every scenario: checked here, before any solve.
-    if (!base.guess_file.empty()) read_guess_file(base.guess_file, build_problem(scenarios.back()));
+    if (!base.guess_file.empty()) read_guess_file(base.guess_file, build_problem(scenario));
+    // Each run goes through run_solve: the flags' checks, the guess file and the progress line.
+    auto solve = [base, id, position](const Scenario& sc, const CycleSolveSettings& s,
+                            const studies::BenchCase& c) {
+      SolveSettings run_settings = base;
+      static_cast<CycleSolveSettings&>(run_settings) = s;
+      return run_solve(sc, run_settings,
+                       fmt::format("{} {} {} seed {}", *position, id, c.solver, c.seed));
+    };
+    harness.add_problem(std::make_shared<studies::ClosedCycleBenchProblem>(
+        std::move(scenario), static_cast<const CycleSolveSettings&>(base), solve));
   }
   check_output_dir(f.out, "--out");
   OutputTransaction files(f.out);  // the directory is made on commit
 
-  std::vector<BenchRun> runs;
-  const int total = static_cast<int>(scenarios.size() * config.solvers.size()) * f.seeds;
-  int done = 0;
-  for (std::size_t i = 0; i < scenarios.size(); ++i) {
-    const Scenario& scenario = scenarios[i];
-    for (const std::string& solver : config.solvers) {
-      for (int seed = 1; seed <= f.seeds; ++seed) {
-        SolveSettings s = base;
-        s.solver = solver;
-        s.seed = static_cast<std::uint64_t>(seed);
-        if (!takes_basin_hops(solver)) {  // box solvers take no basin hops
-          s.hops = 0;
-          s.hop_batch = 1;
-          s.presmoothing_m = std::vector<double>{};
-        }
-        if (is_composition_budget(s.budget) && !backends::parse_composed_solver(solver)) {
-          // fast and screened are for compositions; the others run the default budget and take
-          // --screen only with a continuation of their own (--presmooth).
-          s.budget = SolveBudget::kDefault;
-        }
-        if (presmoothing(s).empty()) s.screening_starts = 0;
-        const std::string label = fmt::format("[{}/{}] {} {} seed {}", done + 1, total,
-                                              config.scenarios[i], solver, seed);
-        const SolveRun run = run_solve(scenario, s, label);
-        const SolverResult& r = run.result.solve;
-        const CycleAnalysis& c = run.result.cycle;
-        runs.push_back({config.scenarios[i], solver, s.seed, to_string(r.status),
-                        is_usable(r.status), is_usable(r.status) && c.feasible, c.altitude_gain_m,
-                        c.tf_s, c.max_closure_ratio, r.wall_time_s, r.cost_evals, r.grad_evals,
-                        r.iterations});
-        ++done;
-        std::fprintf(stderr, "%s: %s, %s, gain %.3f m, %.2f s\n", label.c_str(),
-                     to_string(r.status), c.feasible ? "feasible" : "infeasible", c.altitude_gain_m,
-                     r.wall_time_s);
-        std::fflush(stderr);
-        // The runs so far, replaced atomically after each one: an interrupted bench keeps them,
-        // and the complete files of an earlier bench in DIR stay until this one completes.
-        nlohmann::ordered_json partial = bench_json(config, runs, summarize(config, runs));
-        partial["runs_completed"] = done;
-        partial["runs_total"] = total;
-        OutputTransaction progress(f.out);
-        progress.add(kPartialFile, json_text(partial));
-        progress.commit();
-      }
-    }
-  }
-  const BenchSummary summary = summarize(config, runs);
-  const std::string md = bench_markdown(config, summary);
-  files.add("bench.json", json_text(bench_json(config, runs, summary)));
-  files.add("bench.csv", bench_csv(runs));
+  studies::BenchOptions options;
+  options.solvers = solvers;
+  options.seeds.clear();
+  for (int seed = 1; seed <= f.seeds; ++seed) options.seeds.push_back(seed);
+  options.guesses = {guess_label(base)};
+  options.baseline_solver = "ipopt";
+  const nlohmann::ordered_json config_json = studies::closed_cycle_bench_config_json(config);
+  options.on_start = [position](const studies::BenchCase&, const std::string&, int index,
+                                 int total) { *position = fmt::format("[{}/{}]", index + 1, total); };
+  options.on_record = [&](const std::vector<studies::BenchRecord>& records, int total) {
+    const studies::BenchRecord& r = records.back();
+    std::fprintf(stderr, "[%d/%d] %s %s seed %llu: %s, %s, gain %.3f m, %.2f s\n",
+                 static_cast<int>(records.size()), total, r.problem.c_str(), r.solver.c_str(),
+                 static_cast<unsigned long long>(r.seed), r.status.c_str(),
+                 r.feasible ? "feasible" : "infeasible", r.objective, r.wall_time_s);
+    std::fflush(stderr);
+    // The runs so far, replaced atomically after each one: an interrupted bench keeps them,
+    // and the complete files of an earlier bench in DIR stay until this one completes.
+    nlohmann::ordered_json partial =
+        studies::bench_json(studies::summarize(harness.problems(), options, records), config_json);
+    partial["runs_completed"] = static_cast<int>(records.size());
+    partial["runs_total"] = total;
+    OutputTransaction progress(f.out);
+    progress.add(kPartialFile, json_text(partial));
+    progress.commit();
+  };
+  const studies::BenchReport report = harness.run(options);
+  const std::string md =
+      studies::bench_markdown(report, studies::closed_cycle_bench_preamble(config));
+  files.add("bench.json", json_text(studies::bench_json(report, config_json)));
+  files.add("bench.csv", studies::bench_csv(report));
   files.add("bench.md", md);
   files.commit();
   std::error_code ignored;

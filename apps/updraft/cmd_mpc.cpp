@@ -27,7 +27,7 @@
 
 namespace updraft::cli {
 
-std::string closed_loop_csv(const sqp::ClosedLoopResult& r) {
+std::string closed_loop_csv(const control::ClosedLoopResult& r) {
   CsvWriter csv({"t", "x", "y", "h", "V", "gamma", "psi", "phi", "CL", "Wx", "Wy", "Wz"});
   std::vector<double> row(12);
   for (const auto& s : r.samples) {
@@ -41,7 +41,7 @@ std::string closed_loop_csv(const sqp::ClosedLoopResult& r) {
   return csv.text();
 }
 
-nlohmann::ordered_json closed_loop_summary(const Scenario& s, const sqp::ClosedLoopResult& r) {
+nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::ClosedLoopResult& r) {
   std::vector<double> it = r.iteration_times_s;
   double mean = 0.0, median = 0.0, mx = 0.0;
   if (!it.empty()) {
@@ -135,20 +135,20 @@ int mpc(const MpcCliOptions& opt) {
   const double duration = opt.duration.value_or(scenario.receding_horizon.duration_s);
   if (!std::isfinite(duration) || duration <= 0.0)
     throw UsageError(fmt::format("--duration must be > 0, got {}", duration));
-  sqp::PlantModel plant = sqp::nominal_plant(scenario);
+  control::PlantModel plant = control::nominal_plant(scenario);
   for (const std::string& s : opt.settings) {
     try {
-      sqp::apply_plant_setting(plant, s);
+      control::apply_plant_setting(plant, s);
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }
   }
-  sqp::MpcOptions mo;
+  control::MpcOptions mo;
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = opt.threads;
   const std::string out = opt.out.empty() ? "out/" + scenario.id + "-mpc" : opt.out;
   OutputTransaction files(out);  // validates nothing yet; commit() reports a bad directory
-  const sqp::ClosedLoopResult r = sqp::run_closed_loop(scenario, plant, duration, mo);
+  const control::ClosedLoopResult r = control::run_closed_loop(scenario, plant, duration, mo);
   for (const auto& s : r.samples)
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);

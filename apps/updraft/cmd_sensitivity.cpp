@@ -86,19 +86,19 @@ int sensitivity(const SensitivityOptions& opt) {
   Scenario sc = load_scenario("M3");
   sc.airspeed_min_mps = 4.0;  // the seed's sensitivity study
   const std::vector<Case> cases = sensitivity_cases(sc);
-  std::vector<sqp::PlantModel> plants;
+  std::vector<control::PlantModel> plants;
   for (const Case& c : cases) {
-    sqp::PlantModel p = sqp::nominal_plant(sc);
-    if (!c.key.empty()) sqp::apply_plant_setting(p, c.key, c.value);
+    control::PlantModel p = control::nominal_plant(sc);
+    if (!c.key.empty()) control::apply_plant_setting(p, c.key, c.value);
     plants.push_back(p);
   }
   const std::string out = opt.out.empty() ? "out/sensitivity" : opt.out;
   OutputTransaction files(out);
-  std::vector<sqp::ClosedLoopResult> results(cases.size());
+  std::vector<control::ClosedLoopResult> results(cases.size());
   std::atomic<std::size_t> next{0};
   auto worker = [&] {
     for (std::size_t i; (i = next.fetch_add(1)) < cases.size();) {
-      results[i] = sqp::run_closed_loop(sc, plants[i], opt.duration, sqp::MpcOptions{});
+      results[i] = control::run_closed_loop(sc, plants[i], opt.duration, control::MpcOptions{});
     }
   };
   std::vector<std::thread> pool;

@@ -14,6 +14,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -21,10 +22,11 @@
 
 #include "command.hpp"
 #include "trajectory_output.hpp"
+#include "updraft/cycles/composition.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/solvers/backends.hpp"
-#include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/cycles/closed_cycle_nlp.hpp"
 
 namespace updraft::cli {
 
@@ -105,26 +107,13 @@ class ProgressLine {
 
 }  // namespace
 
-std::vector<std::string> cycle_solver_names() {
-  std::vector<std::string> names = closed_cycle_method_names();
-  for (const std::string& n : backends::solver_names()) {
-    if (backends::is_nlp_solver(n)) names.push_back(n);
-  }
-  return names;
-}
-
 void check_solver_name(const std::string& name, const std::string& what) {
+  if (is_cycle_solver_name(name)) return;
   const auto names = cycle_solver_names();
-  if (std::find(names.begin(), names.end(), name) != names.end()) return;
-  if (backends::parse_composed_solver(name)) return;
   throw UsageError(fmt::format(
       "{}: unknown solver '{}' (expected one of {}, or a composition "
       "<pso|ds|ds-lbfgs|hybrid|hybrid-lbfgs>+<ipopt|sqp|nlopt:algorithm> such as hybrid+sqp)",
       what, name, joined(names)));
-}
-
-bool takes_basin_hops(const std::string& solver) {
-  return backends::is_nlp_solver(solver) || backends::parse_composed_solver(solver).has_value();
 }
 
 std::uint64_t parse_seed(const std::string& text, const std::string& what) {
@@ -226,63 +215,6 @@ SolveBudget parse_budget(const std::string& text, const std::string& what) {
   if (text == "screened") return SolveBudget::kScreened;
   throw UsageError(
       fmt::format("{} must be default, thorough, small, fast or screened, got '{}'", what, text));
-}
-
-bool is_composition_budget(SolveBudget budget) {
-  return budget == SolveBudget::kFast || budget == SolveBudget::kScreened;
-}
-
-std::string to_string(SolveBudget budget) {
-  switch (budget) {
-    case SolveBudget::kSmall:
-      return "small";
-    case SolveBudget::kThorough:
-      return "thorough";
-    case SolveBudget::kFast:
-      return "fast";
-    case SolveBudget::kScreened:
-      return "screened";
-    case SolveBudget::kDefault:
-      break;
-  }
-  return "default";
-}
-
-namespace {
-
-bool screened_composition(const SolveSettings& s) {
-  return s.budget == SolveBudget::kScreened && backends::parse_composed_solver(s.solver);
-}
-
-}  // namespace
-
-int basin_hops(const SolveSettings& s) {
-  const bool composition = backends::parse_composed_solver(s.solver).has_value();
-  if (screened_composition(s)) return s.hops.value_or(kScreenedComposition.basin_hops);
-  return s.hops.value_or(composition && s.budget != SolveBudget::kSmall ? kCompositionHops : 0);
-}
-
-std::vector<double> presmoothing(const SolveSettings& s) {
-  const bool composition = backends::parse_composed_solver(s.solver).has_value();
-  if (screened_composition(s))
-    return s.presmoothing_m.value_or(kScreenedComposition.presmoothing_m);
-  return s.presmoothing_m.value_or(composition && s.budget == SolveBudget::kFast
-                                       ? kFastCompositionPresmoothing
-                                       : std::vector<double>{});
-}
-
-int screening_starts(const SolveSettings& s) {
-  return s.screening_starts.value_or(screened_composition(s) ? kScreenedComposition.screening_starts
-                                                             : 0);
-}
-
-int screening_steps(const SolveSettings& s) {
-  return s.screening_steps.value_or(screened_composition(s) ? kScreenedComposition.screening_steps
-                                                            : 0);
-}
-
-bool screening_restoration(const SolveSettings& s) {
-  return screened_composition(s) ? kScreenedComposition.screening_restoration : true;
 }
 
 void check_settings(const SolveSettings& s) {
@@ -447,169 +379,42 @@ void check_output_dir(const std::string& dir, const std::string& what) {
   }
 }
 
-ClosedCycleSolveOptions make_solve_options(const SolveSettings& s) {
-  const auto composed = backends::parse_composed_solver(s.solver);
-  ClosedCycleSolveOptions o(composed ? composition_global_method(composed->global) : s.solver);
-  o.seed = s.seed;
-  o.guess = s.guess;
-  o.num_threads = s.threads;
-  o.max_wall_time_s = s.max_time_s;
-  if (s.budget == SolveBudget::kThorough) {
-    o.continuation_iterations = 4000;
-    o.exact_polish_iterations = 2000;
-    o.hybrid.polish_max_iterations = 6000;
-    o.ds.lbfgs_memory = 40;
-    o.hybrid.ds.lbfgs_memory = 40;
-  }
-  if (is_composition_budget(s.budget)) {
-    // The global phase of a composition only finds the basin; the local NLP solver closes the
-    // cycle. So: 5 HS blocks, no polish, one penalty stage, no exact-model stage or closure
-    // repair. The rescue stays: it runs only when that phase ends on an infeasible cycle, as from
-    // S2's random guesses (the tf = 2 s trap), where the SQP could not close the cycle
-    // (0 of 10 seeds feasible without it, 10 of 10 with it; docs/closed_cycle_solvers.md).
-    o.hybrid.max_cycles = 5;
-    o.hybrid.polish_max_iterations = 0;
-    o.penalty_scales = {o.penalty_scales.front()};
-    o.exact_polish_iterations = 0;
-    o.restore_feasibility = false;
-  }
-  if (s.budget == SolveBudget::kScreened) {
-    // The screened start does not depend on the global cycle closing (its manoeuvres are
-    // screened beside it), so the rescue only costs time: S2 from S2.toml's guess and from
-    // random guesses, seeds 1-10, 10 of 10 within 1 % with and without it, 0.1 s faster without
-    // (docs/closed_cycle_solvers.md "Session 18").
-    o.rescue_attempts = 0;
-  }
-  if (s.budget == SolveBudget::kSmall) {
-    // Smoke-test budget: every stage runs, each for a few iterations only.
-    o.pso.num_particles = 10;
-    o.pso.max_iterations = 8;
-    o.ds.max_iterations = 15;
-    o.hybrid.pso.num_particles = 10;
-    o.hybrid.initial_pso_iterations = 4;
-    o.hybrid.subsequent_pso_iterations = 3;
-    o.hybrid.ds_steps = 5;
-    o.hybrid.max_cycles = 2;
-    o.hybrid.polish_max_iterations = 10;
-    o.continuation_iterations = 10;
-    o.exact_polish_iterations = 10;
-    o.restoration_iterations = 3;
-  }
-  return o;
-}
-
 namespace {
 
-// Smoke-test budget of the NLP backends (Ipopt iterations, NLopt evaluations).
-constexpr int kSmallNlpIterations = 30;
+// The progress lines of a solve's starts (one at a time, or side by side).
+class ProgressLines : public CycleSolveObserver {
+ public:
+  explicit ProgressLines(std::string label) : label_(std::move(label)) {}
 
-ClosedCycleSolveResult solve_start(const SolveRun& run,
-                                   const std::shared_ptr<const ClosedCycleOcp>& ocp,
-                                   const SolveSettings& s, ProgressLine& progress) {
-  ProgressCallback callback = [&progress](const IterationRecord& r) {
-    progress.record(r);
-    return true;
-  };
-  const auto composed = backends::parse_composed_solver(s.solver);
-  if (!composed && !backends::is_nlp_solver(s.solver)) {
-    ClosedCycleSolveOptions options = make_solve_options(s);
-    options.callback = std::move(callback);
-    return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
-                              options);
+  ProgressCallback start_began(int start, int starts) override {
+    const std::string label =
+        starts > 1 ? fmt::format("{} start {}/{}", label_, start + 1, starts) : label_;
+    auto line = std::make_shared<ProgressLine>(label);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      lines_[start] = line;
+    }
+    return [line](const IterationRecord& r) {
+      line->record(r);
+      return true;
+    };
   }
-  const std::string nlp_name = composed ? composed->local : s.solver;
-  std::unique_ptr<NlpSolver> solver = s.budget == SolveBudget::kSmall
-                                          ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
-                                          : backends::make_nlp_solver(nlp_name);
-  ClosedCycleNlpOptions options;
-  options.transcription = backends::cycle_transcription_for(nlp_name);
-  options.seed = s.seed;
-  options.guess = s.guess;
-  options.basin_hops = basin_hops(s);
-  options.hop_size = s.hop_size;
-  options.hop_batch = s.hop_batch;
-  options.presmoothing_m = presmoothing(s);
-  options.screening_starts = screening_starts(s);
-  options.screening_steps = screening_steps(s);
-  options.screening_restoration = screening_restoration(s);
-  options.max_wall_time_s = s.max_time_s;
-  options.num_threads = s.threads;
-  options.callback = callback;
-  if (composed) {
-    ClosedCycleSolveOptions global = make_solve_options(s);
-    global.callback = std::move(callback);
-    return solve_closed_cycle_composed(ocp, run.problem.controls, run.problem.steps,
-                                       run.problem.guess, global, *solver, options);
-  }
-  return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
-                                *solver, options);
-}
 
-// Starts that run at the same time: with --starts > 1 and --threads N != 1 (0 = every core),
-// min(N, starts) when the NLP backend (the local one of a composition) can solve concurrently
-// (NlpSolver::concurrent_copy: sqp), each start then on one thread; else 1.
-int concurrent_starts(const SolveSettings& s) {
-  if (s.starts <= 1 || s.threads == 1) return 1;
-  const auto composed = backends::parse_composed_solver(s.solver);
-  const std::string nlp_name = composed ? composed->local : s.solver;
-  if (!backends::is_nlp_solver(nlp_name) || !backends::make_nlp_solver(nlp_name)->concurrent_copy())
-    return 1;
-  const int threads = s.threads > 0
-                          ? s.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  return std::min(threads, s.starts);
-}
-
-// Is b a better start than a? Usable and feasible first, then gain; else closer to closure.
-bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult& a) {
-  const bool bf = is_usable(b.solve.status) && b.cycle.feasible;
-  const bool af = is_usable(a.solve.status) && a.cycle.feasible;
-  if (bf != af) return bf;
-  if (bf) return b.cycle.altitude_gain_m > a.cycle.altitude_gain_m;
-  if (is_usable(b.solve.status) != is_usable(a.solve.status)) return is_usable(b.solve.status);
-  return b.cycle.max_closure_ratio < a.cycle.max_closure_ratio;
-}
-
-// A warm start never ends below its guess file: if the guess is a feasible cycle on the exact model
-// with a higher gain than the result, or the result is not a usable feasible cycle, the result
-// becomes the guess, reported STALLED (usable: it made no progress from a usable point), its
-// message starting "kept the --guess cycle: <why>". Returns the why (empty if the result stands):
-// the solve ended unusable, or its cycle is infeasible on the exact model, or it gains less; plus
-// the status of its last stage when that did not converge. Invalid options or problems are
-// reported as they are.
-std::string keep_guess_if_better(const SolveRun& run, const ClosedCycleOcp& ocp,
-                                 ClosedCycleSolveResult& result) {
-  const SolverStatus status = result.solve.status;
-  if (status == SolverStatus::kInvalidOptions || status == SolverStatus::kInvalidProblem) return {};
-  const CycleAnalysis g = analyze_cycle(ocp, run.problem.controls, run.problem.steps,
-                                        run.problem.guess);  // on the exact model
-  if (!g.feasible) return {};
-  const bool result_feasible = is_usable(status) && result.cycle.feasible;
-  // A feasible result within kSameGainM of the guess's gain is the guess's cycle found again
-  // (a solve from an optimum converges to it up to rounding): it stands with its own status.
-  constexpr double kSameGainM = 1e-6;
-  if (result_feasible && result.cycle.altitude_gain_m >= g.altitude_gain_m - kSameGainM) return {};
-  std::string why;
-  if (!is_usable(status)) {
-    why = fmt::format("the solve ended {}", to_string(status));
-  } else if (!result.cycle.feasible) {
-    why = fmt::format("the solve ended {} on a cycle infeasible on the exact model ({})",
-                      to_string(status), result.cycle.violation);
-  } else {
-    why = fmt::format("the solve ended {} on a cycle that gains less ({:.6f} m < {:.6f} m)",
-                      to_string(status), result.cycle.altitude_gain_m, g.altitude_gain_m);
+  void start_ended(int start) override {
+    std::shared_ptr<ProgressLine> line;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      line = std::move(lines_[start]);
+      lines_.erase(start);
+    }
+    if (line) line->stop();
   }
-  if (!result.stages.empty() && result.stages.back().status != SolverStatus::kConverged) {
-    why += fmt::format("; its last stage, {}, ended {}", result.stages.back().name,
-                       to_string(result.stages.back().status));
-  }
-  result.solve.solution = run.problem.guess;
-  result.solve.objective = cycle_objective(ocp, g);
-  result.cycle = g;
-  result.solve.status = SolverStatus::kStalled;
-  result.solve.message = "kept the --guess cycle: " + why + " (" + result.solve.message + ")";
-  return why;
-}
+
+ private:
+  std::string label_;
+  std::mutex mutex_;
+  std::map<int, std::shared_ptr<ProgressLine>> lines_;
+};
 
 }  // namespace
 
@@ -619,15 +424,6 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     throw UsageError(fmt::format(
         "{}: scenario '{}' is a {} problem; solve and bench take closed-cycle scenarios (S1, S2)",
         scenario.source, scenario.id, to_string(scenario.kind)));
-  }
-  SolveRun run{scenario, build_problem(scenario), {}, {}, {}, {}, 0, {}};
-  auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(run.problem.ocp);
-  if (!ocp) throw NumericalError("the closed-cycle scenario did not build a ClosedCycleOcp");
-  ClosedCycleModel exact;
-  exact.wind = scenario.wind;
-  run.exact_wind = with_wind_smoothing(exact, 0.0).wind;
-  if (takes_basin_hops(settings.solver)) {  // an NLP backend or a composition
-    run.transcription = to_string(backends::cycle_transcription_for(settings.solver));
   }
   if (!takes_basin_hops(settings.solver)) {  // a box solver: no basin-hopping flags
     const char* flag = settings.hops.value_or(0) > 0 ? "--hops"
@@ -641,7 +437,7 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                                    settings.solver));
     }
   }
-  if (is_composition_budget(settings.budget) && !backends::parse_composed_solver(settings.solver)) {
+  if (is_composition_budget(settings.budget) && !parse_composed_solver(settings.solver)) {
     throw UsageError(fmt::format(
         "--budget {} applies to compositions (global+local, e.g. hybrid+sqp), but --solver has "
         "'{}'",
@@ -657,97 +453,30 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
         "its first width",
         what));
   }
+  CycleSolveSettings s = settings;
   if (!settings.guess_file.empty()) {
-    run.problem.guess = read_guess_file(settings.guess_file, run.problem);
+    s.warm_start = read_guess_file(settings.guess_file, build_problem(scenario));
+    s.warm_start_label = settings.guess_file;
+    s.warm_start_origin = "--guess";
   }
-
-  // Each start is deterministic for its seed, whatever runs beside it, so concurrent starts give
-  // the one-after-another result; they are reduced in start order below.
-  const int workers = concurrent_starts(settings);
-  const auto start_settings = [&settings, workers](int k) {
-    SolveSettings s = settings;
-    s.seed = settings.seed + static_cast<std::uint64_t>(k);
-    if (k > 0) {
-      if (s.guess != CycleGuessKind::kManoeuvre) s.guess = CycleGuessKind::kRandom;
-      s.guess_file.clear();
-    }
-    if (workers > 1) s.threads = 1;
-    return s;
-  };
-  std::vector<ClosedCycleSolveResult> results(settings.starts);
-  const auto solve_one = [&](int k) {
-    const std::string start_label =
-        settings.starts > 1 ? fmt::format("{} start {}/{}", label, k + 1, settings.starts) : label;
-    ProgressLine progress(start_label);
-    results[k] = solve_start(run, ocp, start_settings(k), progress);
-  };
-  const auto t0 = std::chrono::steady_clock::now();
-  if (workers <= 1) {
-    for (int k = 0; k < settings.starts; ++k) solve_one(k);
-  } else {
-    std::atomic<int> next{0};
-    std::mutex error_mutex;
-    std::exception_ptr error;
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w) {
-      pool.emplace_back([&] {
-        for (int k = next++; k < settings.starts; k = next++) {
-          try {
-            solve_one(k);
-          } catch (...) {
-            std::lock_guard<std::mutex> lock(error_mutex);
-            if (!error) error = std::current_exception();
-            next = settings.starts;
-          }
-        }
-      });
-    }
-    for (std::thread& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
+  try {
+    check_cycle_solve_settings(s);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
   }
-  const double elapsed_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
-  long cost_evals = 0, grad_evals = 0;
-  int iterations = 0;
-  double wall_time_s = 0.0;
-  for (int k = 0; k < settings.starts; ++k) {
-    const SolveSettings s = start_settings(k);
-    ClosedCycleSolveResult& result = results[k];
-    if (result.solve.status == SolverStatus::kInvalidOptions) {
-      throw NumericalError("the solver rejected its options: " + result.solve.message);
-    }
-    const std::string kept =
-        k == 0 && !s.guess_file.empty() ? keep_guess_if_better(run, *ocp, result) : "";
-    const SolverResult& r = result.solve;
-    run.starts.push_back(
-        {s.seed, guess_label(s), to_string(r.status), is_usable(r.status) && result.cycle.feasible,
-         result.cycle.altitude_gain_m, result.cycle.max_closure_ratio, r.wall_time_s});
-    cost_evals += r.cost_evals;
-    grad_evals += r.grad_evals;
-    iterations += r.iterations;
-    wall_time_s += r.wall_time_s;
-    if (k == 0 || better_start(result, run.result)) {
-      run.result = std::move(result);
-      run.best_start = k;
-      run.kept_guess = kept;
-    }
+  ProgressLines progress(label);
+  SolveRun run;
+  try {
+    run = solve_scenario_cycle(scenario, s, &progress);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const std::runtime_error& e) {  // the solver rejected its options
+    throw NumericalError(e.what());
   }
-  if (workers > 1) wall_time_s = elapsed_s;
-  run.result.solve.cost_evals = cost_evals;
-  run.result.solve.grad_evals = grad_evals;
-  run.result.solve.iterations = iterations;
-  run.result.solve.wall_time_s = wall_time_s;
-  const SingleShooting exact_ss(with_wind_smoothing(*ocp, 0.0), run.problem.controls,
-                                run.problem.steps);
-  run.trajectory = exact_ss.simulate(run.result.solve.solution);
   check_trajectory_finite(run.trajectory);
   return run;
 }
 
-nlohmann::ordered_json number_or_null(double value) {
-  return std::isfinite(value) ? nlohmann::ordered_json(value) : nlohmann::ordered_json(nullptr);
-}
 
 nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings) {
   const SolverResult& r = run.result.solve;
@@ -811,7 +540,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["wall_time_s"] = r.wall_time_s;
   j["steps"] = run.problem.steps;
   if (!run.transcription.empty()) j["transcription"] = run.transcription;
-  if (const auto composed = backends::parse_composed_solver(settings.solver)) {
+  if (const auto composed = parse_composed_solver(settings.solver)) {
     j["global_method"] = composition_global_method(composed->global);  // hybrid -> hybrid-lbfgs
   }
   j["starts"] = settings.starts;

@@ -3,6 +3,5 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
 updraft_add_library(updraft_ipopt EXPORT_NAME ipopt SOURCES src/ipopt_solver.cpp)
-target_include_directories(updraft_ipopt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 # (updraftConfig.cmake re-creates PkgConfig::IPOPT for consumers of the installed package.)
 target_link_libraries(updraft_ipopt PUBLIC updraft_solvers PRIVATE PkgConfig::IPOPT)

@@ -2,5 +2,4 @@
 # nlopt_cxx); pin the C one, whose NLopt::nlopt carries the C++ wrapper header nlopt.hpp.
 find_package(NLopt REQUIRED CONFIG HINTS /usr/lib/x86_64-linux-gnu/cmake/nlopt)
 updraft_add_library(updraft_nlopt EXPORT_NAME nlopt SOURCES src/nlopt_solver.cpp)
-target_include_directories(updraft_nlopt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_link_libraries(updraft_nlopt PUBLIC updraft_solvers PRIVATE NLopt::nlopt)

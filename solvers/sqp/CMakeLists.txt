@@ -1,5 +1,6 @@
-# Riccati SQP, its sparse-KKT cross-check, the receding-horizon controller (paper 3) and the
-# sparse-KKT SQP backend "sqp" for coupled problems (the periodic cycles).
+# Riccati SQP (paper 3), its sparse-KKT cross-check and the sparse-KKT SQP backend "sqp" for
+# coupled problems (the periodic cycles). The receding-horizon controller built on the Riccati SQP
+# lives in control/.
 # SuiteSparse 5.12 ships no CMake config: find UMFPACK and its dependencies directly.
 find_path(UPDRAFT_SUITESPARSE_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
 set(UPDRAFT_SUITESPARSE_LIBRARIES)
@@ -9,8 +10,7 @@ foreach(lib umfpack cholmod amd colamd camd ccolamd suitesparseconfig)
 endforeach()
 
 updraft_add_library(updraft_sqp EXPORT_NAME sqp
-                    SOURCES src/kkt.cpp src/mpc.cpp src/plant_settings.cpp src/restoration_nlp.cpp
-                            src/sparse_sqp.cpp)
+                    SOURCES src/kkt.cpp src/restoration_nlp.cpp src/sparse_sqp.cpp)
 target_include_directories(updraft_sqp PRIVATE ${UPDRAFT_SUITESPARSE_INCLUDE_DIR})
-target_link_libraries(updraft_sqp PUBLIC updraft_solvers updraft_problems updraft_core
+target_link_libraries(updraft_sqp PUBLIC updraft_solvers updraft_core
                       PRIVATE ${UPDRAFT_SUITESPARSE_LIBRARIES})

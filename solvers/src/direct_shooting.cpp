@@ -6,7 +6,7 @@
 #include <sstream>
 #include <vector>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft {
 

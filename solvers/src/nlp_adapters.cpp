@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft {
 

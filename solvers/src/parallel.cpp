@@ -1,6 +1,6 @@
 #include <algorithm>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft::internal {
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <sstream>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft {
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "updraft/cycles/composition.hpp"
 #include "updraft/solvers/backends.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
@@ -300,7 +301,7 @@ TEST(Nlp, FactoryKnowsEveryBackend) {
   EXPECT_EQ(backends::make_solver("pso")->name(), "pso");
   EXPECT_EQ(backends::make_solver("sqp")->name(), "sqp");
   EXPECT_TRUE(backends::is_nlp_solver("sqp"));
-  EXPECT_EQ(backends::cycle_transcription_for("sqp"), CycleTranscription::kMultipleShooting);
+  EXPECT_EQ(cycle_transcription_for("sqp"), CycleTranscription::kMultipleShooting);
   const auto budgeted = backends::make_nlp_solver("sqp", 7);
   EXPECT_EQ(dynamic_cast<const sqp::SparseSqpSolver&>(*budgeted).options().max_iterations, 7);
   EXPECT_EQ(backends::solver_names().size(), 5u + nlopt_algorithm_names().size());

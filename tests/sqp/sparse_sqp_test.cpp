@@ -15,13 +15,14 @@
 #include "problems/glider_fixtures.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/problems/scenario.hpp"
-#include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/cycles/closed_cycle_nlp.hpp"
 #include "updraft/sqp/horizon_nlp.hpp"
-#include "updraft/sqp/mpc.hpp"
+#include "updraft/control/mpc.hpp"
 #include "updraft/sqp/restoration_nlp.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
 
 namespace updraft::sqp {
+using namespace updraft::control;
 namespace {
 
 // A dense test NLP: f = 0.5 x'Qx + q'x (+ quartic), g = Ax (+ b_i x_i^2 on row 0).

@@ -66,23 +66,6 @@ bool is_nlp_solver(const std::string& name) {
   return std::find(names.begin(), names.end(), name.substr(prefix.size())) != names.end();
 }
 
-CycleTranscription cycle_transcription_for(const std::string& name) {
-  if (const auto composed = parse_composed_solver(name)) {
-    return cycle_transcription_for(composed->local);
-  }
-  return name == "ipopt" || name == "sqp" ? CycleTranscription::kMultipleShooting
-                                          : CycleTranscription::kSingleShooting;
-}
-
-std::optional<ComposedSolverName> parse_composed_solver(const std::string& name) {
-  const auto plus = name.find('+');
-  if (plus == std::string::npos) return std::nullopt;
-  ComposedSolverName parts{name.substr(0, plus), name.substr(plus + 1)};
-  const bool global_ok = is_closed_cycle_method(parts.global);
-  if (!global_ok || !is_nlp_solver(parts.local)) return std::nullopt;
-  return parts;
-}
-
 std::unique_ptr<Solver> make_solver(const std::string& name) {
   if (name == "pso" || name == "ds" || name == "hybrid") return updraft::make_solver(name);
   return make_nlp_solver(name);

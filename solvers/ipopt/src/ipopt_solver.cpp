@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft {
 

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 
 namespace updraft {
 

@@ -11,7 +11,7 @@
 #include "problems/glider_fixtures.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/problems/scenario.hpp"
-#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/cycles/closed_cycle_solve.hpp"
 #include "updraft/solvers/shooting_problem.hpp"
 
 namespace updraft {

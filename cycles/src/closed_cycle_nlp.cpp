@@ -1,4 +1,4 @@
-#include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/cycles/closed_cycle_nlp.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -12,7 +12,7 @@
 #include <stdexcept>
 
 #include "cycle_internal.hpp"
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 #include "updraft/core/multiple_shooting.hpp"
 #include "updraft/core/penalty.hpp"
 #include "updraft/solvers/nlp_adapters.hpp"

@@ -1,7 +1,7 @@
 // Tests of the closed-cycle solve pipeline: the ShootingBoxProblem adapter, the exact-model cycle
 // analysis and solve_closed_cycle on S1 (MODELS.md section 4).
 
-#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/cycles/closed_cycle_solve.hpp"
 
 #include <gtest/gtest.h>
 

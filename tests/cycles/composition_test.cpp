@@ -11,9 +11,10 @@
 
 #include "best_known.hpp"
 #include "problems/glider_fixtures.hpp"
+#include "updraft/cycles/composition.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/backends.hpp"
-#include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/cycles/closed_cycle_nlp.hpp"
 #include "updraft/sqp/sparse_sqp.hpp"
 
 namespace updraft {
@@ -39,19 +40,19 @@ bool has_stage(const ClosedCycleSolveResult& r, const std::string& name) {
 }
 
 TEST(ComposedSolverName, SplitsAGlobalBoxSolverAndALocalNlpBackend) {
-  const auto a = backends::parse_composed_solver("hybrid+sqp");
+  const auto a = parse_composed_solver("hybrid+sqp");
   ASSERT_TRUE(a);
   EXPECT_EQ(a->global, "hybrid");
   EXPECT_EQ(a->local, "sqp");
-  const auto b = backends::parse_composed_solver("pso+nlopt:slsqp");
+  const auto b = parse_composed_solver("pso+nlopt:slsqp");
   ASSERT_TRUE(b);
   EXPECT_EQ(b->local, "nlopt:slsqp");
-  EXPECT_EQ(backends::cycle_transcription_for("pso+nlopt:slsqp"),
+  EXPECT_EQ(cycle_transcription_for("pso+nlopt:slsqp"),
             CycleTranscription::kSingleShooting);
-  EXPECT_EQ(backends::cycle_transcription_for("ds+ipopt"), CycleTranscription::kMultipleShooting);
+  EXPECT_EQ(cycle_transcription_for("ds+ipopt"), CycleTranscription::kMultipleShooting);
   for (const char* bad : {"hybrid", "sqp+hybrid", "hybrid+", "+sqp", "hybrid+hybrid",
                           "hybrid+nlopt:nope", "hybrid+sqp+ipopt"}) {
-    EXPECT_FALSE(backends::parse_composed_solver(bad)) << bad;
+    EXPECT_FALSE(parse_composed_solver(bad)) << bad;
   }
 }
 
@@ -100,7 +101,7 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   // hybrid+sqp's global phase: the tuned HS (composition_global_method("hybrid")).
   ClosedCycleSolveOptions global(composition_global_method("hybrid"));
   ClosedCycleNlpOptions local;
-  local.transcription = backends::cycle_transcription_for("sqp");
+  local.transcription = cycle_transcription_for("sqp");
   local.basin_hops = 2;
   auto sqp = backends::make_nlp_solver("sqp");
   const ClosedCycleSolveResult r =

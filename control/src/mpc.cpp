@@ -1,4 +1,4 @@
-#include "updraft/sqp/mpc.hpp"
+#include "updraft/control/mpc.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace updraft::sqp {
+namespace updraft::control {
 
 namespace {
 
@@ -125,22 +125,22 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
   info.airspeed_lower_mps = pr.cost_options().airspeed_min_mps;
   info.plan_min_airspeed_mps = vmin;
 
-  SqpResult& res = info.sqp;
+  sqp::SqpResult& res = info.sqp;
   res.initial_cost = cost;
   res.cost = cost;
   if (!std::isfinite(cost)) {
-    res.status = SqpStatus::kInfeasibleStart;
+    res.status = sqp::SqpStatus::kInfeasibleStart;
     return sqp_.controls()[0];
   }
-  res.status = SqpStatus::kMaxIterations;
+  res.status = sqp::SqpStatus::kMaxIterations;
   const int iters = options_.sqp.max_iterations;
   for (int k = 0; k < iters; ++k) {
     const auto t0 = std::chrono::steady_clock::now();
-    const SqpStatus s = sqp_.iterate(res);
+    const sqp::SqpStatus s = sqp_.iterate(res);
     info.iteration_time_s[k] = seconds_since(t0);
     ++res.iterations;
     res.cost = sqp_.cost();
-    if (s != SqpStatus::kMaxIterations) {
+    if (s != sqp::SqpStatus::kMaxIterations) {
       res.status = s;
       break;
     }
@@ -300,7 +300,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
     out.bound_shifts += info.bounds_shifted;
     out.barrier_raises += info.barrier_raised;
     out.unusable_updates += !info.sqp.usable();
-    out.no_descent_iterations += info.sqp.status == SqpStatus::kNoDescent;
+    out.no_descent_iterations += info.sqp.status == sqp::SqpStatus::kNoDescent;
     out.max_barrier_weight = std::max(out.max_barrier_weight, info.barrier_weight);
     if (info.sqp.last_alpha == 1.0) ++out.full_steps;
     out.line_search_rollouts += info.sqp.cost_evaluations;
@@ -314,4 +314,4 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   return out;
 }
 
-}  // namespace updraft::sqp
+}  // namespace updraft::control

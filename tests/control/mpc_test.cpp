@@ -16,34 +16,25 @@
 #include <variant>
 
 #include "updraft/problems/receding_horizon.hpp"
-#include "updraft/sqp/mpc.hpp"
+#include "control/allocation_count.hpp"
+#include "updraft/control/mpc.hpp"
 
-// Counting allocator: every operator new and malloc of the test program while counting is on.
+namespace updraft::control {
+using namespace updraft::sqp;
 namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* malloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  return __libc_malloc(n);
-}
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  void* p = __libc_malloc(n ? n : 1);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
-namespace updraft::sqp {
-namespace {
+std::atomic<bool>& g_counting = testing::counting();
+std::atomic<long>& g_allocations = testing::allocations();
+
+#ifdef UPDRAFT_COUNT_ALLOCATIONS
+#define UPDRAFT_NEEDS_ALLOCATION_COUNT() (void)0
+#else
+#define UPDRAFT_NEEDS_ALLOCATION_COUNT() \
+  GTEST_SKIP() << "allocation counting needs glibc without AddressSanitizer"
+#endif
 
 TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
+  UPDRAFT_NEEDS_ALLOCATION_COUNT();
   const Scenario s = load_scenario("M1");
   auto pr = make_soaring_problem(s);
   // The previous control of z_0 equal to the plan's: inside the rate bounds.
@@ -92,6 +83,7 @@ class OneAndTwoThreads : public ::testing::Test {
 // iterations either. This plan's first iterations are indefinite, so the further regularized
 // sweeps after a failed first sweep are compared too.
 TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
+  UPDRAFT_NEEDS_ALLOCATION_COUNT();
   auto& pr = problem_;
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2>& b = two_;
@@ -460,4 +452,4 @@ TEST(MpcOptions, ValidateNamesFieldAndValue) {
 }
 
 }  // namespace
-}  // namespace updraft::sqp
+}  // namespace updraft::control

@@ -38,10 +38,10 @@
 #include "updraft/problems/scenario.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
 
-namespace updraft::sqp {
+namespace updraft::control {
 
 struct MpcOptions {
-  SqpOptions sqp;                     // max_iterations = SQP iterations per update
+  sqp::SqpOptions sqp;                     // max_iterations = SQP iterations per update
   double barrier_raise_factor = 2.0;  // > 1
   double barrier_max_weight = 1.0;    // cap on c (>= the nominal weight)
   double barrier_decay = 0.9;         // in (0, 1]: c <- max(c_nominal, decay c) when clear
@@ -58,7 +58,7 @@ struct MpcOptions {
 
 // What one update did.
 struct MpcUpdateInfo {
-  SqpResult sqp;
+  sqp::SqpResult sqp;
   double iteration_time_s[8] = {};  // wall time of each SQP iteration (first sqp.iterations)
   bool bounds_shifted = false;
   bool barrier_raised = false;
@@ -82,7 +82,7 @@ class RecedingHorizonController {
                         MpcUpdateInfo& info);
 
   const SoaringStageProblem& problem() const { return *problem_; }
-  const RiccatiSqp<8, 2>& sqp() const { return sqp_; }
+  const sqp::RiccatiSqp<8, 2>& sqp() const { return sqp_; }
 
  private:
   // The plan made feasible for the rate bounds, step by step from u_prev (rate_limited).
@@ -90,7 +90,7 @@ class RecedingHorizonController {
 
   std::unique_ptr<SoaringStageProblem> problem_;
   MpcOptions options_;
-  RiccatiSqp<8, 2> sqp_;
+  sqp::RiccatiSqp<8, 2> sqp_;
   double nominal_weight_, weight_;
   double nominal_lower_, nominal_upper_, nominal_gamma_;
   std::vector<StageProblem<8, 2>::VectorX> scratch_states_;
@@ -175,9 +175,9 @@ struct WarmHorizon {
 };
 WarmHorizon warm_horizon(const Scenario& scenario, int updates, const MpcOptions& options = {});
 
-}  // namespace updraft::sqp
+}  // namespace updraft::control
 
-namespace updraft::sqp {
+namespace updraft::control {
 
 // Perturbs the plant (the "real world" only; the controller keeps the scenario's model).
 // Keys (SI units):
@@ -198,4 +198,4 @@ void apply_plant_setting(PlantModel& plant, const std::string& key, double value
 // "key=value".
 void apply_plant_setting(PlantModel& plant, const std::string& assignment);
 
-}  // namespace updraft::sqp
+}  // namespace updraft::control

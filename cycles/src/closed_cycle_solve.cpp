@@ -1,4 +1,4 @@
-#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/cycles/closed_cycle_solve.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "cycle_internal.hpp"
-#include "internal.hpp"
+#include "updraft/solvers/internal.hpp"
 #include "updraft/solvers/shooting_problem.hpp"
 
 namespace updraft {

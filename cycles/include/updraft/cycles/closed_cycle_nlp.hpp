@@ -51,7 +51,7 @@
 #include <string>
 #include <vector>
 
-#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/cycles/closed_cycle_solve.hpp"
 #include "updraft/solvers/nlp.hpp"
 
 namespace updraft {

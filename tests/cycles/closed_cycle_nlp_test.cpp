@@ -2,7 +2,7 @@
 // S1 (MODELS.md section 4), and the progress callback of both closed-cycle pipelines.
 
 #include "best_known.hpp"
-#include "updraft/solvers/closed_cycle_nlp.hpp"
+#include "updraft/cycles/closed_cycle_nlp.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,9 +4,9 @@
 #include <string>
 #include <variant>
 
-#include "updraft/sqp/mpc.hpp"
+#include "updraft/control/mpc.hpp"
 
-namespace updraft::sqp {
+namespace updraft::control {
 
 namespace {
 
@@ -140,4 +140,4 @@ void apply_plant_setting(PlantModel& plant, const std::string& assignment) {
   apply_plant_setting(plant, key, v);
 }
 
-}  // namespace updraft::sqp
+}  // namespace updraft::control

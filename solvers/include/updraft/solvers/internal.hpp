@@ -1,5 +1,7 @@
 #pragma once
-// Internal helpers of the solver layer (not installed).
+// Support of the solver layer and the modules built on it (cycles, studies): argument checks,
+// portable random numbers, a parallel loop and progress bookkeeping. Not part of the API: the
+// names may change between versions.
 
 #include <condition_variable>
 #include <cstdint>

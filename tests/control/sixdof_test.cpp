@@ -19,24 +19,11 @@
 #include <sstream>
 
 #include "apps/app_run.hpp"
+#include "control/allocation_count.hpp"
 #include "updraft/control/static_soar.hpp"
 #include "updraft/control/taylor_nmpc.hpp"
 #include "updraft/problems/scenario.hpp"
 
-// Counting malloc (glibc, not under AddressSanitizer, which intercepts malloc itself): used to
-// check that the control update does not allocate (Eigen's heap goes through malloc).
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
-#define UPDRAFT_COUNT_MALLOC 1
-extern "C" void* __libc_malloc(std::size_t n);
-namespace {
-std::atomic<long> g_mallocs{0};
-std::atomic<bool> g_count_mallocs{false};
-}  // namespace
-extern "C" void* malloc(std::size_t n) {
-  if (g_count_mallocs.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1);
-  return __libc_malloc(n);
-}
-#endif
 
 namespace updraft {
 namespace {
@@ -460,8 +447,8 @@ TEST(TaylorNmpc, DecouplingMatrixIsEq61WithTheClosedFormInverseOfEq64) {
 }
 
 TEST(TaylorNmpc, ControlUpdateDoesNotAllocate) {
-#ifndef UPDRAFT_COUNT_MALLOC
-  GTEST_SKIP() << "malloc counting needs glibc without AddressSanitizer";
+#ifndef UPDRAFT_COUNT_ALLOCATIONS
+  GTEST_SKIP() << "allocation counting needs glibc without AddressSanitizer";
 #else
   const SixDofParameters g;
   const auto ocp = make_sixdof_ocp(g, test_wind(), generic_state(), 10.0);
@@ -471,11 +458,13 @@ TEST(TaylorNmpc, ControlUpdateDoesNotAllocate) {
   SixDofControl d = SixDofControl::Zero();
   const SixDofState x = generic_state();
   d = ctl.update(0.0, x, ref, d).deflection;  // warm-up
-  g_mallocs = 0;
-  g_count_mallocs = true;
-  for (int i = 0; i < 100; ++i) d = ctl.update(0.01 * i, x, ref, d).deflection;
-  g_count_mallocs = false;
-  EXPECT_EQ(g_mallocs.load(), 0);
+  long allocations = 0;
+  {
+    testing::CountAllocations scope;
+    for (int i = 0; i < 100; ++i) d = ctl.update(0.01 * i, x, ref, d).deflection;
+    allocations = scope.count();
+  }
+  EXPECT_EQ(allocations, 0);
   EXPECT_TRUE(d.allFinite());
 #endif
 }

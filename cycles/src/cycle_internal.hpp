@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "updraft/solvers/closed_cycle_solve.hpp"
+#include "updraft/cycles/closed_cycle_solve.hpp"
 
 namespace updraft::internal {
 
