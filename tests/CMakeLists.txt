@@ -29,3 +29,35 @@ add_test(NAME consumer.installed_package
                  -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-test -P
                  ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer.installed_package PROPERTIES TIMEOUT 600)
+
+# The module rules: which module may include which (docs/architecture.md), and public headers that
+# compile on their own.
+add_test(NAME modules.dependencies
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DCHECK=deps -P
+                 ${CMAKE_CURRENT_SOURCE_DIR}/modules/check_modules.cmake)
+# Every public header compiles on its own: one generated translation unit per header, built with
+# the tests (ccache makes the rebuilds free).
+set(UPDRAFT_HEADER_CHECK_SOURCES "")
+foreach(module core problems solvers cycles control studies)
+  file(GLOB_RECURSE headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${module}/*.hpp)
+  foreach(h ${headers})
+    if(NOT h MATCHES "/include/(updraft/.*)$")
+      continue()
+    endif()
+    set(include_path ${CMAKE_MATCH_1})
+    string(REPLACE "/" "_" stem ${include_path})
+    set(tu ${CMAKE_CURRENT_BINARY_DIR}/header_check/${stem}.cpp)
+    file(CONFIGURE OUTPUT ${tu} CONTENT "#include \"${include_path}\"\n")
+    list(APPEND UPDRAFT_HEADER_CHECK_SOURCES ${tu})
+  endforeach()
+endforeach()
+add_library(updraft_header_check OBJECT ${UPDRAFT_HEADER_CHECK_SOURCES})
+target_link_libraries(updraft_header_check PRIVATE ${UPDRAFT_TEST_LIBRARIES})
+# ... and the check fails on a tree that breaks the rule (the solver layer including a glider).
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/modules/bad_tree/solvers/src/uses_glider.cpp
+     CONTENT "#include \"updraft/problems/glider.hpp\"\n")
+add_test(NAME modules.dependencies_catch_a_violation
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_BINARY_DIR}/modules/bad_tree
+                 -DCHECK=deps -P ${CMAKE_CURRENT_SOURCE_DIR}/modules/check_modules.cmake)
+set_tests_properties(modules.dependencies_catch_a_violation PROPERTIES
+                     PASS_REGULAR_EXPRESSION "uses_glider.cpp: module solvers includes")

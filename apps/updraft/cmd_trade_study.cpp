@@ -9,13 +9,14 @@
 
 #include "command.hpp"
 #include "output.hpp"
-#include "updraft/control/static_soar.hpp"
+#include "updraft/studies/trade_study.hpp"
 
 namespace updraft::cli {
 
 namespace {
 
 using namespace updraft::control;
+using namespace updraft::studies;
 
 struct TradeOptions {
   std::string kind;

@@ -178,9 +178,11 @@ BenchReport summarize(const std::vector<std::shared_ptr<const BenchProblem>>& pr
         const double known = best.best_known;
         const bool gap = std::isfinite(known) && known != 0.0 && !objectives.empty();
         const double sign = sense == ObjectiveSense::kMaximize ? 1.0 : -1.0;
-        s.gap_to_best_pct = gap ? sign * (known - s.objective_best) / std::abs(known) * 100.0 : kNaN;
+        // (+ 0.0 turns a -0 of a minimized objective into 0.)
+        s.gap_to_best_pct =
+            gap ? sign * (known - s.objective_best) / std::abs(known) * 100.0 + 0.0 : kNaN;
         s.gap_median_pct =
-            gap ? sign * (known - s.objective_median) / std::abs(known) * 100.0 : kNaN;
+            gap ? sign * (known - s.objective_median) / std::abs(known) * 100.0 + 0.0 : kNaN;
         s.time_ratio_to_baseline = kNaN;
         out.stats.push_back(s);
       }

@@ -29,3 +29,26 @@ if(NOT out MATCHES "variables 36 altitude_gain_m -?[0-9]+\\.[0-9]+ gradient_norm
   message(FATAL_ERROR "unexpected consumer output: ${out}")
 endif()
 message(STATUS "consumer: ${out}")
+
+# The benchmark-harness example (examples/bench): two solvers on a user's OCP.
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/bench -B ${WORK_DIR}/bench-build
+                        -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "configuring examples/bench failed:\n${out}\n${err}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/bench-build -j2
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "building examples/bench failed:\n${out}\n${err}")
+endif()
+execute_process(COMMAND ${WORK_DIR}/bench-build/bench_user_problem
+                WORKING_DIRECTORY ${WORK_DIR}/bench-build RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "examples/bench exited with ${rc}:\n${out}")
+endif()
+if(NOT out MATCHES "## zermelo" OR NOT out MATCHES "\\| sqp \\(default\\) \\| 3 \\|"
+   OR NOT EXISTS ${WORK_DIR}/bench-build/bench.json)
+  message(FATAL_ERROR "unexpected examples/bench output:\n${out}")
+endif()
+message(STATUS "examples/bench:\n${out}")

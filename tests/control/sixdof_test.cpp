@@ -655,13 +655,6 @@ TEST(StaticSoar, ClimbRatePeaksAtAModerateBank) {
   EXPECT_GT(climb[0], 0.0);
 }
 
-TEST(StaticSoar, TradeStudyTablesHaveTheSeedLayout) {
-  EXPECT_EQ(seed_bank_trade().size(), 26u);
-  EXPECT_EQ(seed_mass_trade().size(), 7u);
-  EXPECT_DOUBLE_EQ(seed_bank_trade()[2].seed_climb_mps, 0.37809);
-  EXPECT_DOUBLE_EQ(seed_mass_trade()[5].wing_area_m2, 0.5055);
-}
-
 // ------------------------------------------------------------------------------------------------
 // Command line
 
