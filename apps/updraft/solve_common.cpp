@@ -425,17 +425,14 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
         "{}: scenario '{}' is a {} problem; solve and bench take closed-cycle scenarios (S1, S2)",
         scenario.source, scenario.id, to_string(scenario.kind)));
   }
-  if (!takes_basin_hops(settings.solver)) {  // a box solver: no basin-hopping flags
-    const char* flag = settings.hops.value_or(0) > 0 ? "--hops"
-                       : settings.hop_batch > 1      ? "--hop-batch"
-                       : !settings.presmoothing_m.value_or(std::vector<double>{}).empty()
-                           ? "--presmooth"
-                       : settings.screening_starts.value_or(0) > 0 ? "--screen"
-                                                                   : nullptr;
-    if (flag != nullptr) {
-      throw UsageError(fmt::format("{} applies to NLP solvers and compositions, not to '{}'", flag,
-                                   settings.solver));
-    }
+  if (const char* field = box_solver_misapplied_setting(settings)) {  // a box solver
+    const std::string f = field;
+    const char* flag = f == "hops"             ? "--hops"
+                       : f == "hop_batch"      ? "--hop-batch"
+                       : f == "presmoothing_m" ? "--presmooth"
+                                               : "--screen";
+    throw UsageError(fmt::format("{} applies to NLP solvers and compositions, not to '{}'", flag,
+                                 settings.solver));
   }
   if (is_composition_budget(settings.budget) && !parse_composed_solver(settings.solver)) {
     throw UsageError(fmt::format(

@@ -377,17 +377,9 @@ void check_cycle_solve_settings(const CycleSolveSettings& s) {
   if (s.screening_steps) {
     internal::require(*s.screening_steps >= 0, "screening_steps", ">= 0", *s.screening_steps);
   }
-  if (!takes_basin_hops(s.solver)) {
-    const char* field = s.hops.value_or(0) > 0 ? "hops"
-                        : s.hop_batch > 1      ? "hop_batch"
-                        : !s.presmoothing_m.value_or(std::vector<double>{}).empty()
-                            ? "presmoothing_m"
-                        : s.screening_starts.value_or(0) > 0 ? "screening_starts"
-                                                             : nullptr;
-    if (field != nullptr) {
-      throw std::invalid_argument(fmt::format(
-          "{} applies to NLP solvers and compositions, not to '{}'", field, s.solver));
-    }
+  if (const char* field = box_solver_misapplied_setting(s)) {
+    throw std::invalid_argument(
+        fmt::format("{} applies to NLP solvers and compositions, not to '{}'", field, s.solver));
   }
   if (is_composition_budget(s.budget) && !parse_composed_solver(s.solver)) {
     throw std::invalid_argument(
@@ -399,6 +391,15 @@ void check_cycle_solve_settings(const CycleSolveSettings& s) {
         "a screened start needs a smoothing continuation (presmoothing_m): the screening solves "
         "run on its first width");
   }
+}
+
+const char* box_solver_misapplied_setting(const CycleSolveSettings& s) {
+  if (takes_basin_hops(s.solver)) return nullptr;
+  return s.hops.value_or(0) > 0  ? "hops"
+         : s.hop_batch > 1       ? "hop_batch"
+         : !s.presmoothing_m.value_or(std::vector<double>{}).empty() ? "presmoothing_m"
+         : s.screening_starts.value_or(0) > 0                        ? "screening_starts"
+                                                                     : nullptr;
 }
 
 std::vector<std::string> cycle_solver_names() {

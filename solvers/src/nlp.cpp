@@ -153,14 +153,8 @@ bool NlpSolveContext::report(double objective, double violation, const std::stri
   record.grad_evals = counting_->grad_evals_;
   record.elapsed_s = elapsed_s();
   record.phase = phase;
-  std::string detail;
-  if (options_.verbosity >= 2) {
-    std::ostringstream os;
-    os.precision(12);
-    os << "f = " << objective << " viol = " << violation;
-    detail = os.str();
-  }
-  return internal::record_progress(options_, record, detail, history_, stopped_, stop_status_);
+  return internal::record_progress(options_, record, "f", "viol", violation, history_, stopped_,
+                                   stop_status_);
 }
 
 std::string NlpSolveContext::stop_message() const {
@@ -384,20 +378,13 @@ SolverResult NlpSolver::solve(const NlpProblem& problem, const Vector& initial_g
     r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
   };
-  try {
-    common_options().validate();
-    validate_options();
-  } catch (const std::invalid_argument& e) {
-    result.status = SolverStatus::kInvalidOptions;
-    result.message = e.what();
-    return finish(std::move(result));
+  if (std::string why = options_error(); !why.empty()) {
+    return finish(early_result(std::move(result), SolverStatus::kInvalidOptions, std::move(why)));
   }
   std::string error = check_nlp(problem, initial_guess);
   if (error.empty()) error = check_nlp_problem(problem);
   if (!error.empty()) {
-    result.status = SolverStatus::kInvalidProblem;
-    result.message = error;
-    return finish(std::move(result));
+    return finish(early_result(std::move(result), SolverStatus::kInvalidProblem, std::move(error)));
   }
   const Vector guess = project_onto_bounds(problem.variable_bounds(), initial_guess);
   result.solution = guess;

@@ -136,14 +136,8 @@ bool SolveContext::report(double objective, double projected_gradient_norm,
   record.grad_evals = grad_evals();
   record.elapsed_s = elapsed_s();
   record.phase = phase;
-  std::string detail;
-  if (options_.verbosity >= 2) {
-    std::ostringstream os;
-    os.precision(12);
-    os << "J = " << objective << " |pg| = " << projected_gradient_norm;
-    detail = os.str();
-  }
-  return internal::record_progress(options_, record, detail, history_, stopped_, stop_status_);
+  return internal::record_progress(options_, record, "J", "|pg|", projected_gradient_norm, history_, stopped_,
+                                   stop_status_);
 }
 
 std::string SolveContext::stop_message() const {
@@ -169,13 +163,15 @@ void close_history(std::vector<IterationRecord>& history, double objective, doub
 }
 
 bool record_progress(const CommonOptions& options, const IterationRecord& record,
-                     const std::string& detail, std::vector<IterationRecord>& history,
-                     bool& stopped, SolverStatus& stop_status) {
+                     const char* objective_label, const char* measure_label, double measure,
+                     std::vector<IterationRecord>& history, bool& stopped,
+                     SolverStatus& stop_status) {
   history.push_back(record);
   if (options.verbosity >= 2) {
     std::ostringstream os;
     os.precision(12);
-    os << "[" << record.phase << "] record " << record.iteration << " " << detail
+    os << "[" << record.phase << "] record " << record.iteration << " " << objective_label
+       << " = " << record.objective << " " << measure_label << " = " << measure
        << " evals = " << record.cost_evals << "/" << record.grad_evals
        << " t = " << record.elapsed_s << " s";
     write_log(options, 2, os.str());
@@ -261,6 +257,22 @@ std::string check_basic(const BoxProblem& problem, const Vector& guess) {
 
 }  // namespace
 
+std::string Solver::options_error() const {
+  try {
+    common_.validate();
+    validate_options();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return {};
+}
+
+SolverResult Solver::early_result(SolverResult result, SolverStatus status, std::string message) {
+  result.status = status;
+  result.message = std::move(message);
+  return result;
+}
+
 SolverResult Solver::solve(const BoxProblem& problem, const Vector& initial_guess) const {
   SolverResult result;
   result.solver_name = name();
@@ -272,21 +284,14 @@ SolverResult Solver::solve(const BoxProblem& problem, const Vector& initial_gues
     return r;
   };
 
-  try {
-    common_.validate();
-    validate_options();
-  } catch (const std::invalid_argument& e) {
-    result.status = SolverStatus::kInvalidOptions;
-    result.message = e.what();
-    return finish(std::move(result));
+  if (std::string why = options_error(); !why.empty()) {
+    return finish(early_result(std::move(result), SolverStatus::kInvalidOptions, std::move(why)));
   }
-
   std::string problem_error = check_basic(problem, initial_guess);
   if (problem_error.empty()) problem_error = check_problem(problem);
   if (!problem_error.empty()) {
-    result.status = SolverStatus::kInvalidProblem;
-    result.message = problem_error;
-    return finish(std::move(result));
+    return finish(
+        early_result(std::move(result), SolverStatus::kInvalidProblem, std::move(problem_error)));
   }
 
   const Bounds& bounds = problem.bounds();

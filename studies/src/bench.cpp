@@ -7,21 +7,16 @@
 #include <set>
 #include <stdexcept>
 
+#include "text.hpp"
+
 namespace updraft::studies {
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string num(double v, int decimals) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("-");
-}
-
-std::string joined(const std::vector<std::string>& items) {
-  std::string s;
-  for (const std::string& i : items) s += (s.empty() ? "" : ", ") + i;
-  return s;
-}
+using internal::joined;
+using internal::num;
 
 // Is a better than b under `sense`?
 bool better(ObjectiveSense sense, double a, double b) {
@@ -240,17 +235,17 @@ nlohmann::ordered_json bench_json(const BenchReport& report, const nlohmann::ord
     const std::string u = unit_suffix(o);
     nlohmann::ordered_json e = {{"scenario", s.problem}, {"solver", s.solver}};
     if (several_guesses) e["guess"] = s.guess;
-    e["runs"] = s.runs;
-    e["usable"] = s.usable;
-    e["feasible"] = s.feasible;
-    e["success_rate"] = number_or_null(s.success_rate);
-    e["time_median_s"] = number_or_null(s.time_median_s);
-    e["time_min_s"] = number_or_null(s.time_min_s);
-    e["time_max_s"] = number_or_null(s.time_max_s);
-    e[o.stem + "_median" + u] = number_or_null(s.objective_median);
-    e[o.stem + "_best" + u] = number_or_null(s.objective_best);
-    e["gap_to_best_pct"] = number_or_null(s.gap_to_best_pct);
-    e["gap_median_pct"] = number_or_null(s.gap_median_pct);
+    e.update(nlohmann::ordered_json{{"runs", s.runs},
+                                    {"usable", s.usable},
+                                    {"feasible", s.feasible},
+                                    {"success_rate", number_or_null(s.success_rate)},
+                                    {"time_median_s", number_or_null(s.time_median_s)},
+                                    {"time_min_s", number_or_null(s.time_min_s)},
+                                    {"time_max_s", number_or_null(s.time_max_s)},
+                                    {o.stem + "_median" + u, number_or_null(s.objective_median)},
+                                    {o.stem + "_best" + u, number_or_null(s.objective_best)},
+                                    {"gap_to_best_pct", number_or_null(s.gap_to_best_pct)},
+                                    {"gap_median_pct", number_or_null(s.gap_median_pct)}});
     if (!report.baseline_solver.empty()) {
       e["time_ratio_to_" + report.baseline_solver] = number_or_null(s.time_ratio_to_baseline);
     }

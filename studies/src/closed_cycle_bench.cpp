@@ -10,6 +10,8 @@
 
 #include "updraft/cycles/composition.hpp"
 
+#include "text.hpp"
+
 namespace updraft::studies {
 
 namespace {
@@ -33,15 +35,8 @@ constexpr KnownOptimum kKnownOptima[] = {
     {"S2", 30.6359, "docs/best_cycles.md"},
 };
 
-std::string num(double v, int decimals) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("-");
-}
-
-std::string joined(const std::vector<std::string>& items) {
-  std::string s;
-  for (const std::string& i : items) s += (s.empty() ? "" : ", ") + i;
-  return s;
-}
+using internal::joined;
+using internal::num;
 
 // "HS 8.6 m in 27 s", "DS failed", "PSO not reported" or "-" (no counterpart).
 std::string seed_text(const std::string& scenario, const std::string& solver) {

@@ -12,20 +12,6 @@ namespace updraft::studies {
 
 namespace {
 
-// Max over the variables of dist(z_i, [l_i, u_i]) / max(1, |bound|).
-double scaled_bound_violation(const Bounds& b, const Vector& z) {
-  double worst = 0.0;
-  for (int i = 0; i < z.size(); ++i) {
-    if (!std::isfinite(z[i])) return std::numeric_limits<double>::infinity();
-    if (z[i] < b.lower[i]) {
-      worst = std::max(worst, (b.lower[i] - z[i]) / std::max(1.0, std::abs(b.lower[i])));
-    } else if (z[i] > b.upper[i]) {
-      worst = std::max(worst, (z[i] - b.upper[i]) / std::max(1.0, std::abs(b.upper[i])));
-    }
-  }
-  return worst;
-}
-
 // Multiple shooting for Ipopt and the SQP (sparse, exact Hessian), single shooting for NLopt.
 bool uses_multiple_shooting(const std::string& solver) {
   return solver == "ipopt" || solver == "sqp";
@@ -34,16 +20,14 @@ bool uses_multiple_shooting(const std::string& solver) {
 }  // namespace
 
 OcpBenchSpec ocp_bench_spec(const reference::ReferenceProblem& p) {
-  OcpBenchSpec s;
-  s.name = p.name;
-  s.ocp = p.ocp;
-  s.controls = p.controls;
-  s.steps = p.steps;
-  s.single_shooting_guess = p.single_shooting_guess;
-  s.node_state_guess = p.node_state_guess;
-  s.known_objective = p.reference_objective;
-  s.known_source = p.source.empty() ? p.reference_kind : p.source;
-  return s;
+  return {.name = p.name,
+          .ocp = p.ocp,
+          .controls = p.controls,
+          .steps = p.steps,
+          .single_shooting_guess = p.single_shooting_guess,
+          .node_state_guess = p.node_state_guess,
+          .known_objective = p.reference_objective,
+          .known_source = p.source.empty() ? p.reference_kind : p.source};
 }
 
 OcpBenchProblem::OcpBenchProblem(OcpBenchSpec spec) : spec_(std::move(spec)) {
@@ -121,7 +105,7 @@ BenchRecord OcpBenchProblem::run(const BenchCase& c) const {
     Vector g(ms.num_constraints());
     ms.constraints(z, g, ws);
     const double violation = std::max(scaled_constraint_violation(ms.constraint_bounds(), g),
-                                      scaled_bound_violation(ms.variable_bounds(), z));
+                                      scaled_constraint_violation(ms.variable_bounds(), z));
     out.objective = ms.objective(z, ws);
     out.feasible = out.usable && violation <= spec_.feasibility_tolerance;
     out.figures = {{"violation", violation}};

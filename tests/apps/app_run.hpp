@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -23,6 +24,12 @@ inline std::string read_text(const fs::path& p) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// DIR/OUT/<name> of a run in `dir`, parsed as JSON (bench.json, result.json, summary.json).
+inline nlohmann::json read_output_json(const fs::path& dir, const std::string& out,
+                                       const std::string& name) {
+  return nlohmann::json::parse(read_text(dir / out / name));
 }
 
 inline std::string shell_quote(const std::string& s) {

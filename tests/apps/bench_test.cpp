@@ -24,9 +24,8 @@ using apptest::RunResult;
 using apptest::ScratchDir;
 namespace fs = std::filesystem;
 
-// DIR/OUT/bench.json of a bench run in `dir`.
 nlohmann::json bench_json(const ScratchDir& dir, const std::string& out) {
-  return nlohmann::json::parse(read_text(dir.path() / out / "bench.json"));
+  return apptest::read_output_json(dir.path(), out, "bench.json");
 }
 
 // A bench killed after its first run keeps that run in bench.partial.json (bench.json's layout,

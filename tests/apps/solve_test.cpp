@@ -28,9 +28,8 @@ using apptest::RunResult;
 using apptest::ScratchDir;
 namespace fs = std::filesystem;
 
-// DIR/OUT/result.json of a solve run in `dir`.
 nlohmann::json result_json(const ScratchDir& dir, const std::string& out) {
-  return nlohmann::json::parse(read_text(dir.path() / out / "result.json"));
+  return apptest::read_output_json(dir.path(), out, "result.json");
 }
 
 // The names of a result's stages, in order.

@@ -157,6 +157,11 @@ struct CycleSolveRun {
 // Whether the basin-hopping, smoothing and screening settings apply to `solver` (an NLP backend or a composition).
 bool takes_basin_hops(const std::string& solver);
 
+// For a box solver (no NLP backend, no composition), the first of the settings that apply only to
+// NLP backends and compositions that is in use ("hops", "hop_batch", "presmoothing_m",
+// "screening_starts"); nullptr if none (or for an NLP backend or composition).
+const char* box_solver_misapplied_setting(const CycleSolveSettings& settings);
+
 // Every non-composition name a scenario solve takes: closed_cycle_method_names() and the NLP
 // backends of backends::solver_names().
 std::vector<std::string> cycle_solver_names();

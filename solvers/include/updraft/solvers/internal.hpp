@@ -95,11 +95,13 @@ class ParallelFor {
 int resolve_threads(int num_threads, int max_useful);
 
 // The progress bookkeeping shared by SolveContext and NlpSolveContext: appends `record` to the
-// history, logs `detail` at verbosity 2, then calls the callback and checks the wall-time budget.
-// Returns false (and sets stopped / stop_status) when the solver must stop.
+// history, logs "<objective_label> = <objective> <measure_label> = <measure>" at verbosity 2,
+// then calls the callback and checks the wall-time budget. Returns false (and sets stopped /
+// stop_status) when the solver must stop.
 bool record_progress(const CommonOptions& options, const IterationRecord& record,
-                     const std::string& detail, std::vector<IterationRecord>& history,
-                     bool& stopped, SolverStatus& stop_status);
+                     const char* objective_label, const char* measure_label, double measure,
+                     std::vector<IterationRecord>& history, bool& stopped,
+                     SolverStatus& stop_status);
 // Appends a closing record at the returned point (`objective`, `violation`; the last record's
 // phase) when evaluations were spent after the last record, e.g. in a failed line search, so
 // that the history's last counts are the result's. Calls no callback: the solve is over.
