@@ -103,9 +103,7 @@ void add_solve_command(CLI::App& app, Runner& run) {
       "'feasible' in result.json), 1 if the solver failed, 2 on bad input.\n"
       "--budget small runs every stage for a few iterations only (smoke tests; the cycle is "
       "poor). --budget fast (compositions only) cuts the global phase to 5 HS blocks at the first "
-      "penalty scale, then runs the local solver: on S1 hybrid+sqp then reaches the same cycle "
-      "faster (session 14: 0.5-0.6 s against about 2 s), on S2 no better cycles "
-      "(docs/closed_cycle_solvers.md). Compositions take {} basin hops in every budget but small "
+      "penalty scale, then runs the local solver (docs/closed_cycle_solvers.md). Compositions take {} basin hops in every budget but small "
       "unless --hops says otherwise.",
       kCompositionHops));
   auto f = std::make_shared<SolveFlags>();

@@ -107,8 +107,7 @@ ClosedCycleSolveOptions make_solve_options(const CycleSolveSettings& s) {
   if (s.budget == SolveBudget::kScreened) {
     // The screened start does not depend on the global cycle closing (its manoeuvres are
     // screened beside it), so the rescue only costs time: S2 from S2.toml's guess and from
-    // random guesses, seeds 1-10, 10 of 10 within 1 % with and without it, 0.1 s faster without
-    // (docs/closed_cycle_solvers.md "Session 18").
+    // random guesses, seeds 1-10, 10 of 10 within 1 % with and without it, 0.1 s faster without.
     o.rescue_attempts = 0;
   }
   if (s.budget == SolveBudget::kSmall) {

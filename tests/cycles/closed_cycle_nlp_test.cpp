@@ -120,11 +120,10 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
 }
 
 // The screened start on S2 (MODELS.md section 4) from the fixture's figure eight: the SQP's first
-// local solve alone (3 m, 1 m continuation, no basin hops) ends on the wings-level hover well
-// below the best known 31.3011 m (docs/best_cycles.md); screening 30 random manoeuvres on the
-// 3 m wind on 50 RK4 steps finds a start within 1 % of it (measured: 31.146 m from the
-// scenario's guess for seeds 1-3, docs/closed_cycle_solvers.md "Session 18"). The screening runs
-// its candidates on two threads with the one-thread result.
+// local solve alone (3 m, 1 m continuation, no basin hops) ends more than 1 % below the best known
+// cycle (docs/best_cycles.md); screening 30 random manoeuvres on the 3 m wind on 50 RK4 steps
+// finds a start within 1 % of it. The screening runs its candidates on two threads with the
+// one-thread result.
 TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount) {
   auto ocp = make_cycle_ocp(true);
   const auto controls = cycle_controls(true);

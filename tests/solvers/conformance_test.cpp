@@ -145,7 +145,7 @@ TEST(Conformance, SqpBrachistochrone) {
 // Goddard's singular thrust arc. Without Ipopt's soft restoration phase and watchdog the SQP met
 // COPS's value at nh = 50 only by itself, at nh = 100 and 200 through the restoration phase (its
 // line search fails near -1.0078 with multipliers near 6e4), and ended STALLED near -1.0076 at
-// nh = 400 (5e-3 relative). With both (the defaults since session 17) it meets the value at
+// nh = 400 (5e-3 relative). With both (the defaults) it meets the value at
 // every mesh of this suite, nh = 400 (COPS's mesh) included: measured relative errors 6.3e-6,
 // 6.4e-6, 6.6e-6 and 5.5e-6 (docs/sparse_sqp.md). The restoration-only path stays covered.
 TEST(Conformance, SqpGoddardCops50To400) {

@@ -38,8 +38,8 @@
 //   with barrier max(mu, |c|_inf), until its x reduces |c|_1 to 0.9 of the failed point's and the
 //   filter takes it (then: bound multipliers mu / s, least-squares constraint multipliers). At
 //   most max_restoration_iterations iterations; it ends "RESTORATION_FAILED" when the restoration
-//   problem converges elsewhere, e.g. at a local minimizer of the infeasibility. (Session 6 tried
-//   Gauss-Newton steps on c instead; the fraction-to-the-boundary rule blocks them on Waechter and
+//   problem converges elsewhere, e.g. at a local minimizer of the infeasibility. (Gauss-Newton
+//   steps on c would not do: the fraction-to-the-boundary rule blocks them on Waechter and
 //   Biegler's example, as it blocks the Newton step.)
 // - Barrier: mu_0 = initial_barrier; mu <- max(tolerance / 10, min(barrier_decrease mu, mu^1.5))
 //   once the barrier problem's error is below 10 mu; the filter is reset. Variables bounded on one
