@@ -3,6 +3,7 @@
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "command.hpp"
 #include "updraft/problems/scenario.hpp"
@@ -47,6 +48,21 @@ int main(int argc, char** argv) {
   add_static_soar_command(app, run);
   add_trade_study_command(app, run);
 
+  // `updraft help [COMMAND]`: the same as `updraft [COMMAND] --help`.
+  std::vector<std::string> help_args;
+  if (argc >= 2 && std::string(argv[1]) == "help") {
+    if (argc > 3) return report(kExitUsage, "help takes at most one command (see 'updraft help')");
+    help_args = {argv[0]};
+    if (argc == 3) help_args.emplace_back(argv[2]);
+    help_args.emplace_back("--help");
+  }
+  std::vector<char*> help_argv;
+  for (std::string& a : help_args) help_argv.push_back(a.data());
+  if (!help_args.empty()) {
+    argc = static_cast<int>(help_argv.size());
+    argv = help_argv.data();
+  }
+
   // CLI11 reports an unknown subcommand as "A subcommand is required"; name it instead.
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -67,7 +83,32 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    return report(kExitUsage, std::string(e.what()) + " (see 'updraft --help')");
+    // CLI11 checks required options before unknown ones, so "--solver is required" would hide a
+    // mistyped flag: name the first flag the command does not know instead.
+    CLI::App* command = &app;
+    std::string help = "updraft --help";
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg.empty() || arg[0] == '-') continue;
+      for (CLI::App* sub : app.get_subcommands({})) {
+        if (sub->get_name() != arg) continue;
+        command = sub;
+        help = "updraft " + arg + " --help";
+      }
+      break;
+    }
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg.size() < 2 || arg[0] != '-' || (arg[1] >= '0' && arg[1] <= '9') || arg[1] == '.') {
+        continue;  // a value or a negative number
+      }
+      if (arg == "--") break;
+      const std::string name = arg.substr(0, arg.find('='));
+      if (command->get_option_no_throw(name) == nullptr && app.get_option_no_throw(name) == nullptr) {
+        return report(kExitUsage, "unknown flag '" + name + "' (see '" + help + "')");
+      }
+    }
+    return report(kExitUsage, std::string(e.what()) + " (see '" + help + "')");
   }
   if (!run) return report(kExitUsage, "no subcommand given (see 'updraft --help')");
   try {

@@ -130,6 +130,32 @@ TEST(Cli, VersionAndHelpExitZero) {
   EXPECT_EQ(run({"simulate", "--help"}, dir.path()).code, 0);
 }
 
+TEST(Cli, HelpCommandShowsTheCommandsHelp) {
+  TempDir dir;
+  const RunResult all = run({"help"}, dir.path());
+  EXPECT_EQ(all.code, 0);
+  EXPECT_NE(all.out.find("Usage: updraft"), std::string::npos) << all.out;
+  const RunResult solve = run({"help", "solve"}, dir.path());
+  EXPECT_EQ(solve.code, 0);
+  EXPECT_NE(solve.out.find("Usage: updraft solve"), std::string::npos) << solve.out;
+  expect_usage_error(run({"help", "frob"}, dir.path()), "unknown subcommand 'frob'");
+  expect_usage_error(run({"help", "solve", "bench"}, dir.path()), "at most one command");
+}
+
+// A mistyped flag is named, even when a required option is missing too, and every error points
+// at the subcommand's help.
+TEST(Cli, UnknownFlagsAreNamedWithTheCommandsHelp) {
+  TempDir dir;
+  expect_usage_error(run({"solve", "S1", "--frob"}, dir.path()),
+                     "unknown flag '--frob' (see 'updraft solve --help')");
+  expect_usage_error(run({"solve", "S1", "--solver", "pso", "--frob=3"}, dir.path()),
+                     "unknown flag '--frob' (see 'updraft solve --help')");
+  expect_usage_error(run({"--frob"}, dir.path()), "unknown flag '--frob' (see 'updraft --help')");
+  expect_usage_error(run({"solve", "S1"}, dir.path()),
+                     "--solver is required (see 'updraft solve --help')");
+  expect_usage_error(run({"bench", "--seeds=x"}, dir.path()), "(see 'updraft bench --help')");
+}
+
 TEST(Cli, ScenariosListsEveryBuiltin) {
   TempDir dir;
   const RunResult r = run({"scenarios"}, dir.path());
