@@ -5,6 +5,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -195,6 +196,13 @@ class KktMatrix {
 // CHOLMOD's simplicial LDL' of the symmetric KKT matrix (its lower triangle is read): AMD
 // ordering once, then numeric factorizations without pivoting. D's signs give the inertia
 // (Sylvester); a zero or non-finite pivot is reported as a failed factorization.
+// The AMD permutation P is applied once, to the structure: analyze() keeps the upper triangle of
+// P A P' with the position of each of its entries in A's values, and a factor of it in its
+// natural order. A numeric factorization then gathers A's values and runs CHOLMOD's row
+// factorization on them directly; given A itself and the AMD factor, CHOLMOD would form
+// triu(P A P') by a transpose on every factorization. The entries keep the order within each
+// column that CHOLMOD's transpose gives them, so the factor and every solve are the same to the
+// last bit.
 class LdlFactor {
  public:
   LdlFactor() {
@@ -217,13 +225,61 @@ class LdlFactor {
   LdlFactor& operator=(const LdlFactor&) = delete;
 
   bool analyze(const Eigen::SparseMatrix<double>& a) {
-    cholmod_sparse view = sparse_view(a);
-    factor_ = cholmod_analyze(&view, &common_);
+    // The AMD ordering (with CHOLMOD's postorder) of A ...
+    cholmod_sparse view = sparse_view(a.rows(), a.nonZeros(), a.outerIndexPtr(), a.innerIndexPtr(),
+                                      a.valuePtr(), -1, true);
+    cholmod_factor* ordering = cholmod_analyze(&view, &common_);
+    if (ordering == nullptr || common_.status != CHOLMOD_OK) {
+      if (ordering != nullptr) cholmod_free_factor(&ordering, &common_);
+      return false;
+    }
+    const int n = static_cast<int>(a.rows());
+    const auto* perm = static_cast<const int*>(ordering->Perm);
+    perm_.assign(perm, perm + n);
+    cholmod_free_factor(&ordering, &common_);
+    // ... and the upper triangle of P A P' (row i of it is row perm_[i] of A): entry (i, j) of
+    // A's lower triangle goes to column max(i', j') (i' = inverse[i]), in the order of CHOLMOD's
+    // transpose (by j', then by its position in A), so its rows are not sorted.
+    std::vector<int> inverse(n);
+    for (int i = 0; i < n; ++i) inverse[perm_[i]] = i;
+    std::vector<std::array<int, 4>> entries;  // (column, j', position in A, row)
+    const int* outer = a.outerIndexPtr();
+    const int* inner = a.innerIndexPtr();
+    for (int j = 0; j < n; ++j)
+      for (int q = outer[j]; q < outer[j + 1]; ++q) {
+        if (inner[q] < j) continue;  // A's lower triangle only, as CHOLMOD reads it
+        const int pi = inverse[inner[q]], pj = inverse[j];
+        entries.push_back({std::max(pi, pj), pj, q, std::min(pi, pj)});
+      }
+    std::sort(entries.begin(), entries.end());
+    outer_.assign(n + 1, 0);
+    inner_.resize(entries.size());
+    source_.resize(entries.size());
+    values_.resize(entries.size());
+    for (std::size_t q = 0; q < entries.size(); ++q) {
+      ++outer_[entries[q][0] + 1];
+      inner_[q] = entries[q][3];
+      source_[q] = entries[q][2];
+    }
+    for (int j = 0; j < n; ++j) outer_[j + 1] += outer_[j];
+    rhs_.resize(n);
+    // The factor of P A P' in its natural order (the AMD factor's postorder is in P already).
+    cholmod_sparse permuted = sparse_view(n, static_cast<long>(entries.size()), outer_.data(),
+                                          inner_.data(), values_.data(), 1, false);
+    if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
+    common_.nmethods = 1;
+    common_.method[0].ordering = CHOLMOD_NATURAL;
+    common_.postorder = 0;
+    factor_ = cholmod_analyze(&permuted, &common_);
     return factor_ != nullptr && common_.status == CHOLMOD_OK;
   }
   // False on a zero or non-finite pivot (a singular matrix).
   bool factorize(const Eigen::SparseMatrix<double>& a) {
-    cholmod_sparse view = sparse_view(a);
+    const double* v = a.valuePtr();
+    for (std::size_t q = 0; q < source_.size(); ++q) values_[q] = v[source_[q]];
+    cholmod_sparse view =
+        sparse_view(static_cast<long>(perm_.size()), static_cast<long>(values_.size()),
+                    outer_.data(), inner_.data(), values_.data(), 1, false);
     negative_ = 0;
     if (!cholmod_factorize(&view, factor_, &common_) || common_.status != CHOLMOD_OK ||
         factor_->minor < factor_->n)
@@ -239,34 +295,39 @@ class LdlFactor {
   }
   int negative_pivots() const { return negative_; }
   bool solve(const Vector& rhs, Vector& out) {
+    const int n = static_cast<int>(perm_.size());
+    for (int i = 0; i < n; ++i) rhs_[i] = rhs[perm_[i]];
     cholmod_dense b;
-    b.nrow = b.nzmax = b.d = static_cast<std::size_t>(rhs.size());
+    b.nrow = b.nzmax = b.d = static_cast<std::size_t>(n);
     b.ncol = 1;
-    b.x = const_cast<double*>(rhs.data());
+    b.x = rhs_.data();
     b.z = nullptr;
     b.xtype = CHOLMOD_REAL;
     b.dtype = CHOLMOD_DOUBLE;
     if (!cholmod_solve2(CHOLMOD_A, factor_, &b, nullptr, &x_, nullptr, &y_, &e_, &common_))
       return false;
-    out = Eigen::Map<const Vector>(static_cast<const double*>(x_->x), rhs.size());
+    const auto* x = static_cast<const double*>(x_->x);
+    out.resize(n);
+    for (int i = 0; i < n; ++i) out[perm_[i]] = x[i];
     return out.allFinite();
   }
 
  private:
-  static cholmod_sparse sparse_view(const Eigen::SparseMatrix<double>& a) {
+  static cholmod_sparse sparse_view(long n, long nnz, const int* outer, const int* inner,
+                                    const double* values, int stype, bool sorted) {
     cholmod_sparse s;
-    s.nrow = s.ncol = static_cast<std::size_t>(a.rows());
-    s.nzmax = static_cast<std::size_t>(a.nonZeros());
-    s.p = const_cast<int*>(a.outerIndexPtr());
-    s.i = const_cast<int*>(a.innerIndexPtr());
+    s.nrow = s.ncol = static_cast<std::size_t>(n);
+    s.nzmax = static_cast<std::size_t>(nnz);
+    s.p = const_cast<int*>(outer);
+    s.i = const_cast<int*>(inner);
     s.nz = nullptr;
-    s.x = const_cast<double*>(a.valuePtr());
+    s.x = const_cast<double*>(values);
     s.z = nullptr;
-    s.stype = -1;  // symmetric, lower triangle used
+    s.stype = stype;
     s.itype = CHOLMOD_INT;
     s.xtype = CHOLMOD_REAL;
     s.dtype = CHOLMOD_DOUBLE;
-    s.sorted = 1;
+    s.sorted = sorted ? 1 : 0;
     s.packed = 1;
     return s;
   }
@@ -275,6 +336,10 @@ class LdlFactor {
   cholmod_factor* factor_ = nullptr;
   cholmod_dense *x_ = nullptr, *y_ = nullptr, *e_ = nullptr;
   int negative_ = 0;
+  std::vector<int> perm_;           // row i of P A P' is row perm_[i] of A
+  std::vector<int> outer_, inner_;  // triu(P A P'), CSC
+  std::vector<int> source_;         // the position of each of its entries in A's values
+  std::vector<double> values_, rhs_;
 };
 
 // UMFPACK LU (with pivoting) of the same KKT matrix, for the steps whose LDL' solve is not
