@@ -234,16 +234,18 @@ MultipleShooting::MultipleShooting(std::shared_ptr<const Ocp> ocp,
   }
 }
 
-void MultipleShooting::add_stage_jacobian(int k, Workspace& ws, VectorRef values) const {
+void MultipleShooting::add_stage_jacobian(int k, Workspace& ws, VectorRef values,
+                                          bool stage_jacobians_ready) const {
   const int nsb = static_cast<int>(stage_bounded_.size());
   if (nsb == 0) return;
   const int nc = static_cast<int>(step_blocks_[k].cols.size());
   int cursor = stage_jacobian_offset_[k];
-  ws.stage_jac.resize(nx_, rk4_.layout().size);
+  if (!stage_jacobians_ready) ws.stage_jac.resize(nx_, rk4_.layout().size);
   for (int st = 1; st <= 3; ++st) {
-    rk4_.stage_state_jacobian(ws.tf, st, ws.scratch, ws.stage_jac);
+    if (!stage_jacobians_ready) rk4_.stage_state_jacobian(ws.tf, st, ws.scratch, ws.stage_jac);
+    const Matrix& stage_jac = stage_jacobians_ready ? ws.stage_jacs[st - 1] : ws.stage_jac;
     for (int j = 0; j < nsb; ++j) {
-      ws.out.noalias() = ws.jin.transpose() * ws.stage_jac.row(stage_bounded_[j]).transpose();
+      ws.out.noalias() = ws.jin.transpose() * stage_jac.row(stage_bounded_[j]).transpose();
       for (int c = 0; c < nc; ++c) values(cursor++) = ws.out(c);
     }
   }
@@ -480,8 +482,8 @@ void MultipleShooting::step_jacobian_values(const ConstVectorRef& z, int step_be
 }
 
 void MultipleShooting::add_step_jacobian(const Block& block, Workspace& ws, VectorRef values,
-                                         int& cursor) const {
-  fill_jin(block, ws, ws.jin);
+                                         int& cursor, bool jin_ready) const {
+  if (!jin_ready) fill_jin(block, ws, ws.jin);
   ws.jloc.noalias() = ws.step.jacobian.topRows(nx_) * ws.jin;
   for (int i = 0; i < nx_; ++i) {
     for (int c = 0; c < static_cast<int>(block.cols.size()); ++c)
@@ -532,7 +534,8 @@ void MultipleShooting::rest_jacobian_values(const ConstVectorRef& z, VectorRef v
 void MultipleShooting::add_block_hessian(const Block& block, const Matrix& hin, const Vector& gin,
                                          Workspace& ws, VectorRef values, int& cursor) const {
   fill_jin(block, ws, ws.jin);
-  ws.hloc.noalias() = ws.jin.transpose() * hin * ws.jin;
+  ws.jhin.noalias() = ws.jin.transpose() * hin;  // in the workspace: no temporary per call
+  ws.hloc.noalias() = ws.jhin * ws.jin;
   // Bilinear control terms: d2 u / (d theta d tf) = b.
   for (const auto& c : block.control) {
     const double v = gin(c.row) * c.b;
@@ -607,16 +610,17 @@ void MultipleShooting::step_second_order_values(const ConstVectorRef& z, double 
     gw = ws.step.jacobian.topRows(nx_).transpose() * ws.lambda_x;
     if (lq != 0.0) gw += lq * ws.step.jacobian.row(nx_).transpose();
     if (nsb > 0) {
-      ws.stage_jac.resize(nx_, sl.size);
       for (int st = 1; st <= 3; ++st) {
-        rk4_.stage_state_jacobian(ws.tf, st, ws.scratch, ws.stage_jac);
-        gw.noalias() += ws.stage_jac.transpose() * ws.stage_lambda.col(st - 1);
+        Matrix& stage_jac = ws.stage_jacs[st - 1];
+        stage_jac.resize(nx_, sl.size);
+        rk4_.stage_state_jacobian(ws.tf, st, ws.scratch, stage_jac);
+        gw.noalias() += stage_jac.transpose() * ws.stage_lambda.col(st - 1);
       }
     }
-    add_block_hessian(step_blocks_[k], hw, gw, ws, values, cursor);
+    add_block_hessian(step_blocks_[k], hw, gw, ws, values, cursor);  // leaves the block's jin
     if (jacobian != nullptr) {
-      add_step_jacobian(step_blocks_[k], ws, *jacobian, jacobian_cursor);
-      add_stage_jacobian(k, ws, *jacobian);
+      add_step_jacobian(step_blocks_[k], ws, *jacobian, jacobian_cursor, true);
+      add_stage_jacobian(k, ws, *jacobian, true);
     }
   }
 }

@@ -69,7 +69,8 @@ class MultipleShooting {
     Rk4Scratch scratch;
     Rk4StepJacobian step;
     Vector ua, ub, uc, w, zb, zs, gin, out, lambda_x, xs;
-    Matrix jin, hin, hloc, jloc, jb, stage_jac, stage_lambda;
+    Matrix jin, hin, hloc, jloc, jb, stage_jac, stage_lambda, jhin;
+    Matrix stage_jacs[3];  // the step's stage-state Jacobians (stages 1-3), Hessian pass
   };
 
   MultipleShooting(std::shared_ptr<const Ocp> ocp, ControlParameterization controls, int steps,
@@ -153,8 +154,10 @@ class MultipleShooting {
   // ws.zb from z (after unpack()).
   void fill_boundary_point(const ConstVectorRef& z, Workspace& ws) const;
   void fill_jin(const Block& block, const Workspace& ws, Matrix& jin) const;
-  // Writes the defect rows of one step (ws.step holds its RK4 Jacobian).
-  void add_step_jacobian(const Block& block, Workspace& ws, VectorRef values, int& cursor) const;
+  // Writes the defect rows of one step (ws.step holds its RK4 Jacobian); jin_ready: ws.jin holds
+  // the block's input map already.
+  void add_step_jacobian(const Block& block, Workspace& ws, VectorRef values, int& cursor,
+                         bool jin_ready = false) const;
   // The step Hessian entries, and the Jacobian entries too when jacobian != nullptr.
   void step_second_order_values(const ConstVectorRef& z, double sigma,
                                 const ConstVectorRef& lambda, int step_begin, int step_end,
@@ -167,8 +170,10 @@ class MultipleShooting {
   std::vector<int> control_row_columns(int row) const;
   std::vector<std::vector<int>> control_cols_;  // control_row_columns of every row, once
   // Writes the stage rows' Jacobian entries of step k (ws.scratch and ws.jin hold the step's
-  // forward pass and input map).
-  void add_stage_jacobian(int k, Workspace& ws, VectorRef values) const;
+  // forward pass and input map; with stage_jacobians_ready, ws.stage_jacs its stage-state
+  // Jacobians too).
+  void add_stage_jacobian(int k, Workspace& ws, VectorRef values,
+                          bool stage_jacobians_ready = false) const;
 
   std::shared_ptr<const Ocp> ocp_;
   ControlParameterization controls_;
