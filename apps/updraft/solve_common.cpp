@@ -285,6 +285,10 @@ bool screening_restoration(const SolveSettings& s) {
   return screened_composition(s) ? kScreenedComposition.screening_restoration : true;
 }
 
+bool warm_continuation(const SolveSettings& s) {
+  return screened_composition(s) && kScreenedComposition.warm_continuation;
+}
+
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
   if (s.threads < 0) {
@@ -532,6 +536,7 @@ ClosedCycleSolveResult solve_start(const SolveRun& run,
   options.screening_starts = screening_starts(s);
   options.screening_steps = screening_steps(s);
   options.screening_restoration = screening_restoration(s);
+  options.warm_continuation = warm_continuation(s);
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;
@@ -823,6 +828,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["screening_starts"] = screening_starts(settings);
     j["screening_steps"] = screening_steps(settings);
     j["screening_restoration"] = screening_restoration(settings);
+    j["warm_continuation"] = warm_continuation(settings);
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();

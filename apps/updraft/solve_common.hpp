@@ -100,18 +100,20 @@ std::vector<double> presmoothing(const SolveSettings& s);
 // --budget screened: the fast budget's short global phase (without its rescue), then a screened
 // start (40 random manoeuvres besides the global phase's cycle, each solved on the 10 m smoothed
 // wind on 50 RK4 steps; a manoeuvre that would need the SQP's restoration phase drops out), the
-// 10 m, 3 m, 1 m continuation from the best, and no basin hops. Measured on S2
-// (docs/closed_cycle_solvers.md "Session 18", "Session 20"): within 1 % of the best known on 30
-// of 30 seeds (the fast budget: 1 of 10) and on 10 of 10 random guesses, about 1.7 s. On S1 the
-// fast budget is the faster way to the same cycle (0.46 s against about 2 s).
+// 10 m, 3 m, 1 m continuation from the best with warm starts after the first converged stage
+// (ClosedCycleNlpOptions::warm_continuation), and no basin hops. Measured
+// (docs/closed_cycle_solvers.md "Measured"): within 1 % of the best known on 10 of 10 seeds on S1
+// and S2, from the scenarios' guesses and from random guesses. Fewer screens keep S1's quality but
+// not S2's (docs/closed_cycle_solvers.md "Where the screened composition's time goes").
 struct ScreenedComposition {
   std::vector<double> presmoothing_m;
   int screening_starts;
   int screening_steps;
   bool screening_restoration;  // ClosedCycleNlpOptions::screening_restoration
   int basin_hops;
+  bool warm_continuation;  // ClosedCycleNlpOptions::warm_continuation
 };
-inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, false, 0};
+inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, false, 0, true};
 
 // The screened starts a run takes: --screen if given, else kScreenedComposition's for a
 // composition under --budget screened, else none.
@@ -122,6 +124,9 @@ int screening_steps(const SolveSettings& s);
 // Whether the screening solves may run the SQP's restoration phase: not for a composition under
 // --budget screened (kScreenedComposition), else yes.
 bool screening_restoration(const SolveSettings& s);
+// Whether the stages of a local solve start warm from a converged stage: for a composition under
+// --budget screened (kScreenedComposition), else no.
+bool warm_continuation(const SolveSettings& s);
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
 // a result.json), --budget, --threads, --starts, --max-time.

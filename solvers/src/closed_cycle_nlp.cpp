@@ -79,6 +79,8 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.hop_min_gain_m", "finite and >= 0", hop_min_gain_m);
   require(!std::isnan(max_wall_time_s) && max_wall_time_s > 0.0,
           "ClosedCycleNlpOptions.max_wall_time_s", "> 0", max_wall_time_s);
+  require(warm_continuation_iterations >= 1, "ClosedCycleNlpOptions.warm_continuation_iterations",
+          ">= 1", warm_continuation_iterations);
   require(hop_batch >= 1, "ClosedCycleNlpOptions.hop_batch", ">= 1", hop_batch);
   require(num_threads >= 0, "ClosedCycleNlpOptions.num_threads", ">= 0", num_threads);
   tolerances.validate();
@@ -178,6 +180,9 @@ std::string presmoothing_stage_name(double width_m) {
 // exact-wind stage is warm-started (CommonOptions::warm_start) when it starts from a converged
 // smoothed-wind cycle that is feasible on the exact model too (so the stage only polishes it):
 // the one before it, or `from` if `from_converged`. Otherwise it starts cold, as a repair. With
+// warm_continuation, every other stage whose start is the point of a stage that converged starts
+// warm too, with warm_continuation_iterations iterations at most; if it does not converge, it is
+// repeated cold from the same start (stage "<name>-cold"), and the better point stays. With
 // kAll, the presmoothing stages before `first_presmoothing` are skipped (a screened start has run
 // them).
 LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
@@ -189,6 +194,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
   struct Stage {
     std::string name;
     double smoothing_m;
+    bool retry = false;  // the cold repeat of a warm-continued stage that did not converge
   };
   std::vector<Stage> stages;
   if (which == LocalStages::kAll)
@@ -202,18 +208,35 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
   lo.solution = from;
   // lo.solution is a converged smoothed-wind cycle, feasible on the exact model too.
   bool start_converged = from_converged;
+  // lo.solution is the point of a stage that converged (warm_continuation).
+  bool stage_converged = false;
   std::string kept_name;  // the stage whose point lo holds
-  for (const Stage& stage : stages) {
+  Vector retry_from;      // the start of a warm-continued stage that did not converge
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    const Stage stage = stages[k];
     if (lo.have_cycle && elapsed() >= options.max_wall_time_s) break;
     const std::string name = prefix + stage.name;
     const double t0 = elapsed();
     CommonOptions common =
         internal::cycle_stage_options(out, name, options.callback, t0, options.max_wall_time_s);
     common.warm_start = start_converged && stage.smoothing_m == 0.0 && options.smoothing_m > 0.0;
+    // Warm only by the warm continuation: a budget of its own, and a cold repeat if it fails.
+    const bool continued =
+        options.warm_continuation && !common.warm_start && !stage.retry && stage_converged;
+    if (continued) {
+      common.warm_start = true;
+      common.warm_start_max_iterations = options.warm_continuation_iterations;
+    }
     common.feasibility_tolerance = solver.common_options().feasibility_tolerance;
     solver.set_common_options(std::move(common));
+    const Vector& stage_from = stage.retry ? retry_from : lo.solution;
+    if (continued) retry_from = lo.solution;
     const SolverResult r =
-        solve_stage(ocp, controls, steps, stage.smoothing_m, lo.solution, solver, options);
+        solve_stage(ocp, controls, steps, stage.smoothing_m, stage_from, solver, options);
+    if (continued && r.status != SolverStatus::kConverged &&
+        r.status != SolverStatus::kUserStopped && r.status != SolverStatus::kTimeLimitReached)
+      stages.insert(stages.begin() + static_cast<std::ptrdiff_t>(k) + 1,
+                    Stage{stage.name + "-cold", stage.smoothing_m, true});
     internal::append_cycle_stage(out, name, 0.0, stage.smoothing_m, r, t0);
     lo.user_stopped = r.status == SolverStatus::kUserStopped;
     if (r.solution.size() != from.size() || !r.solution.allFinite()) {
@@ -237,6 +260,7 @@ LocalOutcome solve_locally(const ClosedCycleOcp& ocp, const ControlParameterizat
     if (!lo.have_cycle || better_cycle(cycle, lo.cycle)) {
       kept_name = stage.name;
       start_converged = r.status == SolverStatus::kConverged && cycle.feasible;
+      stage_converged = r.status == SolverStatus::kConverged;
       lo.cycle = cycle;
       lo.solution = r.solution;
       lo.objective = r.objective;

@@ -440,6 +440,7 @@ TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
   EXPECT_EQ(j["screening_starts"], 4);
   EXPECT_EQ(j["screening_steps"], 50);
   EXPECT_TRUE(j["screening_restoration"].get<bool>());
+  EXPECT_FALSE(j["warm_continuation"].get<bool>());
   const std::vector<std::string> names = stage_names(j);
   ASSERT_GE(names.size(), 8u);
   for (int k = 0; k <= 4; ++k) EXPECT_EQ(names[k], "screen" + std::to_string(k) + ":smooth3m");
@@ -450,8 +451,8 @@ TEST(SolveCommand, ScreenedStartRunsBeforeTheContinuation) {
 }
 
 // --budget screened: the fast global phase, then the best of its cycle and 40 random manoeuvres
-// screened on the 10 m wind on 50 RK4 steps goes on through the 10 m, 3 m, 1 m continuation, with
-// no basin hops; on S2 that reaches the band within 1 % of the best known 31.3011 m
+// screened on the 10 m wind on 50 RK4 steps goes on through the 10 m, 3 m, 1 m continuation
+// (warm after the first converged stage), with no basin hops; on S2 that reaches the band within 1 % of the best known 31.3011 m
 // (docs/best_cycles.md), which the fast budget reaches on 1 seed of 10 (seed 1: 30.81 m). A
 // manoeuvre whose screening solve would need the SQP's restoration phase drops out (with it, 3
 // of seed 1's screens restore).
@@ -468,6 +469,7 @@ TEST(SolveCommand, ScreenedBudgetReachesTheBestKnownS2Band) {
   EXPECT_EQ(j["screening_starts"], 40);
   EXPECT_EQ(j["screening_steps"], 50);
   EXPECT_FALSE(j["screening_restoration"].get<bool>());
+  EXPECT_TRUE(j["warm_continuation"].get<bool>());
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
   EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * testing::kBestKnownS2GainM);
   int screen_phases = 0;

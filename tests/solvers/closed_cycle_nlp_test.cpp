@@ -164,6 +164,44 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
   EXPECT_EQ(r.cycle.altitude_gain_m, screened[1].cycle.altitude_gain_m);
 }
 
+// The warm continuation on S1 from the fixture's soaring circle (3 m, 1 m continuation, then the
+// 0.1 m and exact stages): the stages after the first start warm from the converged stage before
+// them (a warm stage that does not converge is repeated cold, "<stage>-cold"), and the pipeline
+// takes fewer SQP iterations than the cold one. Its end point is a neighbouring local optimum,
+// not always as high (measured: 16.03 m against 16.17 m cold). Asserted: both feasible, the warm
+// one with fewer iterations and within 2 % of the cold one's gain.
+TEST(SolveClosedCycleNlp, WarmContinuationTakesFewerIterationsForTheSameCycle) {
+  auto ocp = make_cycle_ocp(false);
+  const auto controls = cycle_controls(false);
+  const SingleShooting ss(ocp, controls, kSteps);
+  const Vector guess = soaring_guess(ss, false);
+  ClosedCycleNlpOptions o;
+  o.presmoothing_m = {3.0, 1.0};
+  ClosedCycleSolveResult results[2];
+  for (bool warm : {false, true}) {
+    sqp::SparseSqpSolver solver;
+    o.warm_continuation = warm;
+    results[warm ? 1 : 0] = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, solver, o);
+  }
+  const ClosedCycleSolveResult& cold = results[0];
+  const ClosedCycleSolveResult& warm = results[1];
+  ASSERT_TRUE(is_usable(cold.solve.status)) << cold.solve.message;
+  ASSERT_TRUE(is_usable(warm.solve.status)) << warm.solve.message;
+  EXPECT_TRUE(cold.cycle.feasible) << cold.cycle.summary();
+  EXPECT_TRUE(warm.cycle.feasible) << warm.cycle.summary();
+  EXPECT_GE(warm.cycle.altitude_gain_m, cold.cycle.altitude_gain_m * (1.0 - 2e-2))
+      << warm.cycle.summary() << " vs " << cold.cycle.summary();
+  EXPECT_LT(warm.solve.iterations, cold.solve.iterations)
+      << warm.solve.iterations << " vs " << cold.solve.iterations;
+  ASSERT_GE(warm.stages.size(), 4u);
+  EXPECT_EQ(warm.stages[0].name, "smooth3m");
+  for (const CycleSolveStage& st : warm.stages)
+    EXPECT_TRUE(st.name == "smooth3m" || st.name == "smooth1m" || st.name == "smooth1m-cold" ||
+                st.name == "smooth" || st.name == "smooth-cold" || st.name == "exact" ||
+                st.name == "exact-cold")
+        << st.name;
+}
+
 TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   ClosedCycleNlpOptions o;
   const std::pair<std::function<void()>, std::string> bad_fields[] = {

@@ -69,6 +69,8 @@ TEST(ClosedCycleNlpOptions, BasinHopOptionsAreValidatedByName) {
       {[](ClosedCycleNlpOptions& o) { o.hop_min_gain_m = -1e-3; },
        "ClosedCycleNlpOptions.hop_min_gain_m"},
       {[](ClosedCycleNlpOptions& o) { o.hop_batch = 0; }, "ClosedCycleNlpOptions.hop_batch"},
+      {[](ClosedCycleNlpOptions& o) { o.warm_continuation_iterations = 0; },
+       "ClosedCycleNlpOptions.warm_continuation_iterations"},
   };
   for (const Case& c : cases) {
     ClosedCycleNlpOptions o;

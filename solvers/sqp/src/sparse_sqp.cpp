@@ -923,10 +923,12 @@ SolverResult SparseSqpRun::run() {
   const bool screening = context_.options().screening;
   mu_ = mode_ != nullptr ? mode_->initial_barrier
                          : (warm ? o_.warm_start_barrier : o_.initial_barrier);
+  const int warm_budget = context_.options().warm_start_max_iterations >= 0
+                              ? context_.options().warm_start_max_iterations
+                              : o_.warm_start_max_iterations;
   const int max_iterations =
-      mode_ != nullptr
-          ? mode_->max_iterations
-          : (warm ? std::min(o_.max_iterations, o_.warm_start_max_iterations) : o_.max_iterations);
+      mode_ != nullptr ? mode_->max_iterations
+                       : (warm ? std::min(o_.max_iterations, warm_budget) : o_.max_iterations);
   const int dim = nw_ + m_;
   Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
   Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_), dlambda(m_), dl(m_);

@@ -11,7 +11,8 @@
 //     "smooth<W>m" stages of presmoothing_m, if any, on the first local solve).
 //  2. "exact" (smoothing_m > 0 and exact_resolve): the NLP on the exact model, started from
 //     stage 1's point, with CommonOptions::warm_start when stage 1 converged to a cycle that is
-//     feasible on the exact model too (otherwise cold, as a repair). Its point is kept if
+//     feasible on the exact model too (otherwise cold, as a repair; with warm_continuation, warm
+//     from any converged stage 1). Its point is kept if
 //     it is feasible (analyze_cycle) and gains at least as much, or if the stage-1 point is
 //     infeasible and it closes better; otherwise stage 1's point stays.
 //  3. analyze_cycle on the exact model.
@@ -91,6 +92,18 @@ struct ClosedCycleNlpOptions {
   // --hops 30`, 3 of 22 seeds end elsewhere (among them seed 290's best known cycle).
   bool screening_restoration = true;
   bool exact_resolve = true;  // stage 2 on the exact model when smoothing_m > 0
+  // Warm continuation: within a local solve, each stage that starts from the point of a stage
+  // that converged (the later presmoothing widths, stage 1, stage 2) starts warm
+  // (CommonOptions::warm_start: the sparse SQP's small barrier and bound push), with
+  // warm_continuation_iterations iterations at most (>= 1); one that does not converge is
+  // repeated cold from the same start ("<stage>-cold"), and the better point stays (as between
+  // any stages). The first stage starts cold. false: only stage 2 from a converged cycle feasible
+  // on the exact model starts warm (with the backend's own budget). Measured
+  // (docs/closed_cycle_solvers.md "Where the screened composition's time goes"): on S1 from a
+  // screened start (seed 1, --screen 5) the 3 m, 1 m, 0.1 m and exact stages take 15, 6, 9 and 9
+  // SQP iterations instead of 42, 32, 29 and 5.
+  bool warm_continuation = false;
+  int warm_continuation_iterations = 40;
   // Single shooting only: airspeed penalty weight (per (m/s)^2 per s), >= 0, and the tightening of
   // the V box inside the penalty (m/s), >= 0; penalty_scale (m per tolerance^2, > 0) for backends
   // without constraints.

@@ -86,6 +86,9 @@ struct CommonOptions {
   // small and keeps the guess close to its active bounds (SparseSqpOptions::warm_start_*).
   // Ipopt, NLopt and the box solvers ignore it: Ipopt's own warm start needs the multipliers.
   bool warm_start = false;
+  // With warm_start: the iteration budget of a backend that caps its warm starts (the sparse
+  // SQP: SparseSqpOptions::warm_start_max_iterations otherwise), >= -1; -1: the backend's own.
+  int warm_start_max_iterations = -1;
   // A hint for constrained solvers: this solve only ranks a start among others (a screened
   // start), so a start that needs rescuing is not worth its cost. The sparse SQP then ends with
   // LINE_SEARCH_FAILED where it would enter its restoration phase. Others ignore it.
