@@ -78,6 +78,10 @@ bool screening_restoration(const CycleSolveSettings& s) {
   return screened_composition(s) ? kScreenedComposition.screening_restoration : true;
 }
 
+bool warm_continuation(const CycleSolveSettings& s) {
+  return screened_composition(s) && kScreenedComposition.warm_continuation;
+}
+
 ClosedCycleSolveOptions make_solve_options(const CycleSolveSettings& s) {
   const auto composed = parse_composed_solver(s.solver);
   ClosedCycleSolveOptions o(composed ? composition_global_method(composed->global) : s.solver);
@@ -158,6 +162,7 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
   options.screening_starts = screening_starts(s);
   options.screening_steps = screening_steps(s);
   options.screening_restoration = screening_restoration(s);
+  options.warm_continuation = warm_continuation(s);
   options.max_wall_time_s = s.max_time_s;
   options.num_threads = s.threads;
   options.callback = callback;

@@ -104,15 +104,20 @@ std::vector<double> presmoothing(const CycleSolveSettings& s);
 // The screened budget: the fast budget's short global phase (without its rescue), then a screened
 // start (40 random manoeuvres besides the global phase's cycle, each solved on the 10 m smoothed
 // wind on 50 RK4 steps; a manoeuvre that would need the SQP's restoration phase drops out), the
-// 10 m, 3 m, 1 m continuation from the best, and no basin hops.
+// 10 m, 3 m, 1 m continuation from the best with warm starts after the first converged stage
+// (ClosedCycleNlpOptions::warm_continuation), and no basin hops. Measured
+// (docs/closed_cycle_solvers.md "Measured"): within 1 % of the best known on 10 of 10 seeds on S1
+// and S2, from the scenarios' guesses and from random guesses. Fewer screens keep S1's quality but
+// not S2's (docs/closed_cycle_solvers.md "Where the screened composition's time goes").
 struct ScreenedComposition {
   std::vector<double> presmoothing_m;
   int screening_starts;
   int screening_steps;
   bool screening_restoration;  // ClosedCycleNlpOptions::screening_restoration
   int basin_hops;
+  bool warm_continuation;  // ClosedCycleNlpOptions::warm_continuation
 };
-inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, false, 0};
+inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, false, 0, true};
 
 // The screened starts a run takes: screening_starts if set, else kScreenedComposition's for a
 // composition under the screened budget, else none.
@@ -123,6 +128,9 @@ int screening_steps(const CycleSolveSettings& s);
 // Whether the screening solves may run the SQP's restoration phase: not for a composition under
 // the screened budget (kScreenedComposition), else yes.
 bool screening_restoration(const CycleSolveSettings& s);
+// Whether the stages of a local solve start warm from a converged stage: for a composition under
+// the screened budget (kScreenedComposition), else no.
+bool warm_continuation(const CycleSolveSettings& s);
 
 // The box pipeline's options of a run (the global phase's for a composition): the method's
 // defaults adjusted by the budget.
