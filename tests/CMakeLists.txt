@@ -26,6 +26,12 @@ endif()
 if(TARGET apps_tests AND TARGET updraft)
   add_dependencies(apps_tests updraft)
 endif()
+# The input-file readers of the program are tested (and fuzzed, fuzz/) on their own.
+if(TARGET apps_tests)
+  target_sources(apps_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/updraft/input_files.cpp)
+  target_include_directories(apps_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/updraft)
+  target_link_libraries(apps_tests PRIVATE fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11)
+endif()
 # The 6DOF glider and Taylor-series NMPC (issue 6); the CLI tests run the updraft binary.
 if(TARGET sixdof_tests)
   target_link_libraries(sixdof_tests PRIVATE updraft_control)

@@ -19,6 +19,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "input_files.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 
 extern char** environ;
@@ -31,10 +32,6 @@ namespace {
 
 constexpr const char* kFigureNames[] = {"top_view", "altitude_wind", "bank_lift"};
 constexpr const char* kFormats[] = {"png", "svg"};
-
-struct TrajectoryColumns {
-  std::vector<double> t, x, y, h, phi, cl, wz;
-};
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -57,56 +54,11 @@ TrajectoryColumns read_trajectory(const fs::path& path) {
     throw UsageError(fmt::format("{}: too large ({} bytes; at most {} MiB)", path.string(), size,
                                  kMaxInputFileBytes >> 20));
   }
-  std::ifstream in(path);
-  if (!in) throw UsageError(fmt::format("{}: cannot be read", path.string()));
-  std::string line;
-  if (!std::getline(in, line)) throw UsageError(fmt::format("{}: empty file", path.string()));
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) header.push_back(cell);
-  }
-  const std::vector<std::string> needed = {"t", "x", "y", "h", "phi", "CL", "Wz"};
-  std::map<std::string, std::size_t> index;
-  for (const std::string& name : needed) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) {
-      throw UsageError(
-          fmt::format("{}:1: the header has no column '{}' (got '{}')", path.string(), name, line));
-    }
-    index[name] = static_cast<std::size_t>(it - header.begin());
-  }
-  TrajectoryColumns c;
-  std::vector<std::vector<double>*> targets = {&c.t, &c.x, &c.y, &c.h, &c.phi, &c.cl, &c.wz};
-  int line_number = 1;
-  std::vector<std::string> cells;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty()) continue;
-    cells.clear();
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (cells.size() != header.size()) {
-      throw UsageError(fmt::format("{}:{}: expected {} columns, got {}", path.string(), line_number,
-                                   header.size(), cells.size()));
-    }
-    for (std::size_t k = 0; k < needed.size(); ++k) {
-      const std::string& text = cells[index[needed[k]]];
-      char* end = nullptr;
-      const double v = std::strtod(text.c_str(), &end);
-      if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
-        throw UsageError(fmt::format("{}:{}: column '{}' must be a finite number, got '{}'",
-                                     path.string(), line_number, needed[k], text));
-      }
-      targets[k]->push_back(v);
-    }
-  }
-  if (c.t.size() < 2) {
-    throw UsageError(fmt::format("{}: needs at least 2 rows, got {}", path.string(), c.t.size()));
-  }
-  return c;
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in || in.bad()) throw UsageError(fmt::format("{}: cannot be read", path.string()));
+  return parse_trajectory_csv(text.str(), path.string());
 }
 
 // Details for the titles from result.json (solve) or summary.json (simulate).
@@ -115,25 +67,7 @@ std::string describe_run(const fs::path& dir) {
     const fs::path p = dir / name;
     std::error_code ec;
     if (!fs::is_regular_file(p, ec)) continue;
-    const auto j = nlohmann::json::parse(read_file(p), nullptr, /*allow_exceptions=*/false);
-    if (!j.is_object()) continue;
-    std::string s = j.value("scenario", std::string("?"));
-    if (j.contains("solver")) {
-      s += fmt::format(", {} seed {}", j.value("solver", std::string("?")),
-                       j.contains("seed") ? j["seed"].dump() : "?");
-    } else {
-      s += ", initial guess";
-    }
-    if (j.contains("altitude_gain_m") && j["altitude_gain_m"].is_number()) {
-      s += fmt::format(", gain {:.2f} m", j["altitude_gain_m"].get<double>());
-    }
-    if (j.contains("tf_s") && j["tf_s"].is_number()) {
-      s += fmt::format(" in {:.2f} s", j["tf_s"].get<double>());
-    }
-    if (j.contains("feasible") && j["feasible"].is_boolean()) {
-      s += j["feasible"].get<bool>() ? ", feasible" : ", infeasible";
-    }
-    return s;
+    if (const auto details = describe_run_json(read_file(p))) return *details;
   }
   return dir.filename().string();
 }

@@ -16,10 +16,12 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
 #include "command.hpp"
+#include "input_files.hpp"
 #include "trajectory_output.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/closed_cycle.hpp"
@@ -171,51 +173,10 @@ Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) 
     throw fail(fmt::format("too large ({} bytes; at most {} MiB)", size, kMaxInputFileBytes >> 20));
   }
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw fail("cannot be read");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    std::string why = e.what();
-    std::replace(why.begin(), why.end(), '\n', ' ');
-    // out_of_range: a number too large for a double (e.g. 1e999), i.e. not finite.
-    const bool overflow = dynamic_cast<const nlohmann::json::out_of_range*>(&e) != nullptr;
-    throw fail((overflow ? "has a number that is not finite (" : "not a JSON result file (") + why +
-               ")");
-  }
-  if (!j.is_object() || !j.contains("solution")) {
-    throw fail("has no \"solution\" (expected the result.json of an earlier solve)");
-  }
-  const nlohmann::json& sol = j["solution"];
-  if (!sol.is_array()) throw fail("\"solution\" is not an array of numbers");
-  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
-  const int n = ss.num_variables();
-  if (static_cast<int>(sol.size()) != n) {
-    throw fail(fmt::format(
-        "\"solution\" has {} numbers, this scenario has {} decision variables (is it a result of "
-        "another scenario?)",
-        sol.size(), n));
-  }
-  const Bounds& b = ss.variable_bounds();
-  const std::vector<std::string>& names = ss.layout().names();
-  Vector v(n);
-  for (int i = 0; i < n; ++i) {
-    const std::string name = i < static_cast<int>(names.size()) ? " (" + names[i] + ")" : "";
-    if (!sol[i].is_number() || !std::isfinite(sol[i].get<double>())) {
-      throw fail(
-          fmt::format("\"solution\"[{}]{} is {}, not a finite number", i, name, sol[i].dump()));
-    }
-    v[i] = sol[i].get<double>();
-    const double lo = b.lower[i], hi = b.upper[i];
-    const double slack = std::isfinite(hi - lo) ? std::max(1e-6, 1e-6 * (hi - lo))
-                                                : 1e-6 * std::max(1.0, std::abs(v[i]));
-    if (v[i] < lo - slack || v[i] > hi + slack) {
-      throw fail(fmt::format("\"solution\"[{}]{} = {} is outside its bounds [{}, {}]", i, name,
-                             v[i], lo, hi));
-    }
-    v[i] = std::clamp(v[i], lo, hi);
-  }
-  return v;
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in || in.bad()) throw fail("cannot be read");
+  return parse_guess_json(text.str(), path, problem);
 }
 
 SolveBudget parse_budget(const std::string& text, const std::string& what) {

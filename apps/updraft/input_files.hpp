@@ -1,0 +1,36 @@
+#pragma once
+// The readers of the files `updraft` takes back as input (besides scenario files): the --guess
+// result.json of an earlier solve and the trajectory.csv, result.json and summary.json that `plot`
+// reads. They work on the file's text, so that the fuzz harnesses (fuzz/) drive them without the
+// file system; the callers check that the file is regular and small enough (kMaxInputFileBytes)
+// and read it. Bad content throws UsageError (exit 2) with one line naming the file and what is
+// wrong; no input reaches undefined behaviour or another exception.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "updraft/problems/scenario.hpp"
+
+namespace updraft::cli {
+
+// The "solution" array of a result.json text (written by `updraft solve`) as a starting point for
+// `problem`: see read_guess_file (solve_common.hpp). `path` names the file in errors.
+Vector parse_guess_json(const std::string& text, const std::string& path,
+                        const ScenarioProblem& problem);
+
+// The columns `plot` draws from a trajectory.csv (written by simulate or solve): a header line
+// naming at least t, x, y, h, phi, CL and Wz (in any order, more columns allowed), then rows of as
+// many cells, each drawn cell a finite number; empty lines are skipped; at least 2 rows.
+struct TrajectoryColumns {
+  std::vector<double> t, x, y, h, phi, cl, wz;
+};
+TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::string& path);
+
+// The figure title's run details from a result.json (solve) or summary.json (simulate) text:
+// "<scenario>, <solver> seed <seed>, gain <m> in <s>, feasible"; members missing or of another
+// type are left out or shown as '?'; control characters become spaces (the title is one line of
+// the gnuplot script). nullopt if the text is not a JSON object.
+std::optional<std::string> describe_run_json(const std::string& text);
+
+}  // namespace updraft::cli
