@@ -12,7 +12,8 @@ foreach(module core problems solvers apps sqp sixdof)
     target_compile_definitions(${module}_tests PRIVATE
       UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       UPDRAFT_BINARY_DIR="${PROJECT_BINARY_DIR}")
-    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    # Each module's tests carry its name as a label (ctest -L: scripts/ci_sanitize.sh's subset).
+    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${module})
   endif()
 endforeach()
 # The conformance suite of the NLP backends lives in solvers_tests.
@@ -40,9 +41,16 @@ if(TARGET sixdof_tests)
   endif()
 endif()
 
-# The installed package: a separate project finds and links it.
+# The installed package: a separate project finds and links it. Under UPDRAFT_SANITIZE the
+# installed static libraries are instrumented, so the consumer is compiled and linked with the
+# same sanitizer flags (a consumer of a sanitized install must be).
+set(UPDRAFT_CONSUMER_FLAGS "")
+if(UPDRAFT_SANITIZE)
+  set(UPDRAFT_CONSUMER_FLAGS "-fsanitize=address,undefined")
+endif()
 add_test(NAME consumer.installed_package
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-test -P
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-test
+                 -DCXX_COMPILER=${CMAKE_CXX_COMPILER} "-DEXTRA_FLAGS=${UPDRAFT_CONSUMER_FLAGS}" -P
                  ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
-set_tests_properties(consumer.installed_package PROPERTIES TIMEOUT 600)
+set_tests_properties(consumer.installed_package PROPERTIES TIMEOUT 600 LABELS consumer)

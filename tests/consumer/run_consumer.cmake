@@ -1,6 +1,8 @@
 # Installs the current build into a temporary prefix, builds examples/consumer against it with
 # find_package(updraft), runs it and checks its output.
-# Inputs: -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=...
+# Inputs: -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=..., optionally -DCXX_COMPILER=... (the
+# build's compiler) and -DEXTRA_FLAGS=... (compile and link flags the installed libraries need,
+# e.g. -fsanitize=address,undefined for a sanitized build).
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
                 RESULT_VARIABLE rc OUTPUT_QUIET)
@@ -10,8 +12,15 @@ endif()
 if(NOT EXISTS ${WORK_DIR}/prefix/bin/updraft)
   message(FATAL_ERROR "the install did not leave bin/updraft")
 endif()
+set(consumer_args -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix)
+if(CXX_COMPILER)
+  list(APPEND consumer_args -DCMAKE_CXX_COMPILER=${CXX_COMPILER})
+endif()
+if(EXTRA_FLAGS)
+  list(APPEND consumer_args "-DCMAKE_CXX_FLAGS=${EXTRA_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${EXTRA_FLAGS}")
+endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/consumer -B ${WORK_DIR}/build
-                        -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix
+                        ${consumer_args}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "configuring the consumer failed:\n${out}\n${err}")

@@ -24,8 +24,17 @@
 #include "updraft/problems/scenario.hpp"
 
 // Counting malloc (glibc, not under AddressSanitizer, which intercepts malloc itself): used to
-// check that the control update does not allocate (Eigen's heap goes through malloc).
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+// check that the control update does not allocate (Eigen's heap goes through malloc). GCC says
+// ASan by __SANITIZE_ADDRESS__, clang by __has_feature(address_sanitizer).
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define UPDRAFT_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define UPDRAFT_ASAN 1
+#endif
+#if defined(__GLIBC__) && !defined(UPDRAFT_ASAN)
 #define UPDRAFT_COUNT_MALLOC 1
 extern "C" void* __libc_malloc(std::size_t n);
 namespace {

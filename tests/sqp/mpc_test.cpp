@@ -19,10 +19,32 @@
 #include "updraft/sqp/mpc.hpp"
 
 // Counting allocator: every operator new and malloc of the test program while counting is on.
+// Only with glibc and without AddressSanitizer, which intercepts malloc and new itself (replacing
+// them here crashes the sanitized program before main); the allocation checks are skipped there.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define UPDRAFT_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define UPDRAFT_ASAN 1
+#endif
+#if defined(__GLIBC__) && !defined(UPDRAFT_ASAN)
+#define UPDRAFT_COUNT_ALLOCATIONS 1
+#endif
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
+#ifdef UPDRAFT_COUNT_ALLOCATIONS
+constexpr bool kCountsAllocations = true;
+#else
+constexpr bool kCountsAllocations = false;
+constexpr const char* kNoCountingReason =
+    "allocation counting replaces malloc and operator new, which AddressSanitizer intercepts "
+    "itself (needs glibc without ASan)";
+#endif
 }  // namespace
+#ifdef UPDRAFT_COUNT_ALLOCATIONS
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* malloc(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
@@ -39,11 +61,15 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace updraft::sqp {
 namespace {
 
 TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
+#ifndef UPDRAFT_COUNT_ALLOCATIONS
+  GTEST_SKIP() << kNoCountingReason;
+#endif
   const Scenario s = load_scenario("M1");
   auto pr = make_soaring_problem(s);
   // The previous control of z_0 equal to the plan's: inside the rate bounds.
@@ -115,7 +141,8 @@ TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
     EXPECT_EQ(ra.riccati_sweeps, rb.riccati_sweeps) << "iteration " << k;
   }
   g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  // Without counting (under ASan) the iterates are still compared.
+  if (kCountsAllocations) EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(a.cost(), b.cost());
   for (int i = 0; i < a.horizon(); ++i) {
     EXPECT_EQ(a.controls()[i], b.controls()[i]) << "stage " << i;
