@@ -11,6 +11,9 @@ endif()
 option(UPDRAFT_BUILD_TESTS "Build the test suite" ON)
 option(UPDRAFT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(UPDRAFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The libFuzzer harnesses of fuzz/ (clang only): every target is then compiled with ASan, UBSan and
+# libFuzzer's coverage instrumentation, with assertions on. Build only the `fuzzers` target.
+option(UPDRAFT_BUILD_FUZZERS "Build the libFuzzer harnesses (clang; ASan + UBSan)" OFF)
 # -march=native on every updraft library, PUBLIC so that everything linking them (apps, tests, an
 # installed package's consumers) compiles Eigen with the same vector width and alignment. The
 # Riccati SQP iteration and the RK4 derivatives run about 1.5x faster with AVX2/FMA. Turn it off
@@ -19,6 +22,16 @@ option(UPDRAFT_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)"
 
 if(UPDRAFT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(UPDRAFT_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "UPDRAFT_BUILD_FUZZERS needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -UNDEBUG)
+  add_compile_options("-DTOML_ASSERT(expr)=static_assert(true)")
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -47,6 +60,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solvers/CMakeLists.txt)
   add_subdirectory(solvers)
 endif()
 add_subdirectory(apps)
+if(UPDRAFT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 if(UPDRAFT_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -1,0 +1,35 @@
+// libFuzzer harness of the files `updraft plot DIR` reads (apps/updraft/input_files.cpp): the input
+// is taken both as DIR/trajectory.csv (parse_trajectory_csv) and as DIR/result.json or
+// summary.json (describe_run_json, the figure titles).
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "command.hpp"
+#include "fuzz_check.hpp"
+#include "input_files.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace updraft;
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    const cli::TrajectoryColumns c = cli::parse_trajectory_csv(text, "trajectory.csv");
+    if (c.t.size() < 2 || c.x.size() != c.t.size() || c.wz.size() != c.t.size()) {
+      fuzz::finding("parse_trajectory_csv returned ragged or short columns");
+    }
+  } catch (const cli::UsageError& e) {
+    fuzz::check_one_line("UsageError", e);
+  } catch (const std::exception& e) {
+    fuzz::finding(std::string("parse_trajectory_csv threw a non-UsageError: ") + e.what());
+  }
+  try {
+    const auto title = cli::describe_run_json(text);
+    if (title && title->find('\n') != std::string::npos) {
+      fuzz::finding("describe_run_json gave a title of more than one line");
+    }
+  } catch (const std::exception& e) {
+    fuzz::finding(std::string("describe_run_json threw: ") + e.what());
+  }
+  return 0;
+}
