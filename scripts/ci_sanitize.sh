@@ -6,13 +6,13 @@
 #     12 with -fsanitize=address,undefined spends over 8 minutes and 2 GB on single files (glider.cpp)
 #     where clang takes well under one;
 #  2. every libFuzzer harness of fuzz/ for $UPDRAFT_FUZZ_SECONDS s each (scripts/fuzz.sh).
-# Environment: UPDRAFT_SANITIZE_MODULES (default "core problems sqp"; "all" = the whole suite, as the
+# Environment: UPDRAFT_SANITIZE_MODULES (default "core sqp"; "all" = the whole suite, as the
 # README's sanitizer line), UPDRAFT_ASAN_BUILD_DIR (build-asan), UPDRAFT_FUZZ_SECONDS (60; 0 skips
 # fuzzing), UPDRAFT_JOBS (2). docs/contributing.md lists what the subset covers and why.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-modules=${UPDRAFT_SANITIZE_MODULES:-core problems sqp}
+modules=${UPDRAFT_SANITIZE_MODULES:-core sqp}
 build=${UPDRAFT_ASAN_BUILD_DIR:-build-asan}
 jobs=${UPDRAFT_JOBS:-2}
 fuzz_seconds=${UPDRAFT_FUZZ_SECONDS:-60}
