@@ -1,32 +1,57 @@
 include(GoogleTest)
 # One test program per module (tests mirror the modules; sqp is the solvers' sub-module
 # solvers/sqp); every *_test.cpp in the module's folder belongs to it. Each links the libraries
-# of every module: a test may set up its problem with any of them.
+# its tests set their problems up with (a sanitizer build of one module's tests builds only those).
 set(UPDRAFT_TEST_LIBRARIES updraft_cycles updraft_control updraft_backends updraft_sqp
     updraft_ipopt updraft_nlopt updraft_solvers updraft_problems updraft_core)
 if(TARGET updraft_studies)
   list(PREPEND UPDRAFT_TEST_LIBRARIES updraft_studies)
 endif()
+set(UPDRAFT_core_TEST_LIBRARIES updraft_core)
+set(UPDRAFT_problems_TEST_LIBRARIES updraft_problems updraft_core)
+set(UPDRAFT_solvers_TEST_LIBRARIES updraft_cycles updraft_backends updraft_sqp updraft_ipopt
+    updraft_nlopt updraft_solvers updraft_problems updraft_core)
+set(UPDRAFT_sqp_TEST_LIBRARIES updraft_cycles updraft_control updraft_backends updraft_sqp
+    updraft_ipopt updraft_nlopt updraft_solvers updraft_problems updraft_core)
 foreach(module core problems solvers sqp cycles control studies apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(${module}_tests ${sources})
-    target_link_libraries(${module}_tests PRIVATE ${UPDRAFT_TEST_LIBRARIES} GTest::gtest_main)
+    if(DEFINED UPDRAFT_${module}_TEST_LIBRARIES)
+      target_link_libraries(${module}_tests PRIVATE ${UPDRAFT_${module}_TEST_LIBRARIES}
+                            GTest::gtest_main)
+    else()
+      target_link_libraries(${module}_tests PRIVATE ${UPDRAFT_TEST_LIBRARIES} GTest::gtest_main)
+    endif()
     target_include_directories(${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${module}_tests PRIVATE
       UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       UPDRAFT_BINARY_DIR="${PROJECT_BINARY_DIR}")
-    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-    if(TARGET updraft)
-      add_dependencies(${module}_tests updraft)  # the CLI tests run the updraft binary
+    # Each module's tests carry its name as a label (ctest -L: scripts/ci_sanitize.sh's subset).
+    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${module})
+    if(TARGET updraft AND module MATCHES "^(apps|control)$")
+      add_dependencies(${module}_tests updraft)  # their CLI tests run the updraft binary
     endif()
   endif()
 endforeach()
+# The input-file readers of the program are tested (and fuzzed, fuzz/) on their own.
+if(TARGET apps_tests)
+  target_sources(apps_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/updraft/input_files.cpp)
+  target_include_directories(apps_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/updraft)
+  target_link_libraries(apps_tests PRIVATE fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11)
+endif()
 
-# The installed package: a separate project finds and links it.
+# The installed package: a separate project finds and links it. Under UPDRAFT_SANITIZE the
+# installed static libraries are instrumented, so the consumer is compiled and linked with the
+# same sanitizer flags (a consumer of a sanitized install must be).
+set(UPDRAFT_CONSUMER_FLAGS "")
+if(UPDRAFT_SANITIZE)
+  set(UPDRAFT_CONSUMER_FLAGS "-fsanitize=address,undefined")
+endif()
 add_test(NAME consumer.installed_package
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-test -P
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer-test
+                 -DCXX_COMPILER=${CMAKE_CXX_COMPILER} "-DEXTRA_FLAGS=${UPDRAFT_CONSUMER_FLAGS}" -P
                  ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer.installed_package PROPERTIES TIMEOUT 600)
 

@@ -7,7 +7,16 @@
 
 #include <atomic>
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+// GCC says AddressSanitizer by __SANITIZE_ADDRESS__, clang by __has_feature(address_sanitizer).
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define UPDRAFT_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define UPDRAFT_ASAN 1
+#endif
+#if defined(__GLIBC__) && !defined(UPDRAFT_ASAN)
 #define UPDRAFT_COUNT_ALLOCATIONS 1
 #endif
 

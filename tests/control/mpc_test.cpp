@@ -27,8 +27,10 @@ std::atomic<bool>& g_counting = testing::counting();
 std::atomic<long>& g_allocations = testing::allocations();
 
 #ifdef UPDRAFT_COUNT_ALLOCATIONS
+constexpr bool kCountsAllocations = true;
 #define UPDRAFT_NEEDS_ALLOCATION_COUNT() (void)0
 #else
+constexpr bool kCountsAllocations = false;
 #define UPDRAFT_NEEDS_ALLOCATION_COUNT() \
   GTEST_SKIP() << "allocation counting needs glibc without AddressSanitizer"
 #endif
@@ -83,7 +85,6 @@ class OneAndTwoThreads : public ::testing::Test {
 // iterations either. This plan's first iterations are indefinite, so the further regularized
 // sweeps after a failed first sweep are compared too.
 TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
-  UPDRAFT_NEEDS_ALLOCATION_COUNT();
   auto& pr = problem_;
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2>& b = two_;
@@ -107,7 +108,8 @@ TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
     EXPECT_EQ(ra.riccati_sweeps, rb.riccati_sweeps) << "iteration " << k;
   }
   g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  // Without counting (under ASan) the iterates are still compared.
+  if (kCountsAllocations) EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_EQ(a.cost(), b.cost());
   for (int i = 0; i < a.horizon(); ++i) {
     EXPECT_EQ(a.controls()[i], b.controls()[i]) << "stage " << i;
