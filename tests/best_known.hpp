@@ -5,7 +5,7 @@
 
 namespace updraft::testing {
 
-inline constexpr double kBestKnownS1GainM = 19.6468;
+inline constexpr double kBestKnownS1GainM = 19.6702;
 inline constexpr double kBestKnownS2GainM = 30.6359;
 
 }  // namespace updraft::testing

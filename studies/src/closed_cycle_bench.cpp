@@ -31,7 +31,7 @@ constexpr SeedFigure kSeedFigures[] = {
 // docs/best_cycles.md: the best cycles of multi-start studies (scripts/multistart_cycles.sh) with
 // every bound of MODELS.md section 4 held at every instant; exact-model analyses.
 constexpr KnownOptimum kKnownOptima[] = {
-    {"S1", 19.6468, "docs/best_cycles.md"},
+    {"S1", 19.6702, "docs/best_cycles.md"},
     {"S2", 30.6359, "docs/best_cycles.md"},
 };
 
