@@ -22,6 +22,9 @@ struct SimulateOptions {
 
 int simulate(const SimulateOptions& opt) {
   const Scenario scenario = load_scenario(opt.scenario);
+  if (!scenario.guess_note.empty()) {
+    fmt::print(stderr, "note: {}: {}\n", scenario.id, scenario.guess_note);
+  }
   const std::string out = opt.out.empty() ? "out/" + scenario.id : opt.out;
   const ScenarioProblem problem = build_problem(scenario);
   const SingleShooting ss(problem.ocp, problem.controls, problem.steps);

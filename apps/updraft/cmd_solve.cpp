@@ -47,6 +47,9 @@ int solve(const SolveFlags& f) {
   s.solver = f.solver;
   s.seed = seed;
   const Scenario scenario = load_scenario(f.scenario);
+  if (!scenario.guess_note.empty() && s.guess_file.empty() && s.guess == CycleGuessKind::kDefault) {
+    fmt::print(stderr, "note: {}: {}\n", scenario.id, scenario.guess_note);
+  }
   const std::string out =
       f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;
   check_output_dir(out, "--out");

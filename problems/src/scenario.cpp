@@ -1,59 +1,79 @@
 // Scenario files: strict loader, description and problem builder.
 //
 // File format (TOML). SI units; angles in radians in keys ending _rad / _rad_s, or in degrees in
-// the same keys ending _deg / _deg_s (give one, never both). "opt" keys default to the value shown
-// (MODELS.md); every other key is required. Unknown keys are errors at every level.
+// the same keys ending _deg / _deg_s (give one, never both). Unknown keys are errors at every
+// level.
+//
+// Strictness. A file states every physical and numerical key listed below, or names its base:
+//   base = "S1"                    a builtin id (S1, S2, M1, M2, M3) whose kind matches the file's
+// and states only the keys it changes. Without a base, a missing key is an error
+// "<file>: <path>.<key>: missing required key ...". The only keys that are not physical or
+// numerical, and so never required, are `description` and `base`; besides them, a few keys apply
+// only to one choice of another key and are refused (or, where noted, may only repeat the choice's
+// value) outside it: `segments` of a constant control (1), `periodic` of a non-Hermite control
+// (false), an Allen thermal's `thermal_height_m` and `downdraft_inner_ratio` (downdraft = true
+// only), and the guess forms of [closed_cycle.guess.phi] / [closed_cycle.guess.CL] (one form).
+//
+// Base merge (at the TOML level, before validation): the base's tables take the file's keys key
+// by key; a value or an array (e.g. [[wind.components]], rate_weight) replaces the base's whole;
+// an angle stated in one unit replaces the base's key in the other (bank_max_rad over
+// bank_max_deg); a guess channel table [closed_cycle.guess.phi] or [closed_cycle.guess.CL] that
+// states any key replaces the base's whole (its form is the file's). `id` is always the file's own
+// and `description` is never inherited (empty if absent); `kind` may be left to the base. Errors in
+// a value taken from the base end in "(from base S1)". Scenario::base and
+// Scenario::inherited_keys record the base and the key paths taken from it; `updraft show`
+// lists them.
+//
+// The guess with a base. A closed cycle whose file changes the base's [glider] or [wind] but takes
+// (any of) [closed_cycle.guess] from the base keeps the base's guess as it is: it is not re-trimmed
+// (the builtin guesses are trims for their own glider and still air, or manoeuvres that do not
+// close anyway; a general re-trim would be an optimization of its own). Scenario::guess_note then
+// says so: `show` prints it, `simulate` and `solve` (default guess) print it on stderr. State
+// [closed_cycle.guess] to give a guess for the changed glider or wind.
 //
 //   id = "S1"                      string of [A-Za-z0-9_-]
 //   kind = "closed_cycle"          or "receding_horizon"
-//   description = "..."            one line
-//   [glider]                       opt table; Table 2-7 defaults
-//     mass_kg 1.55, wing_area_m2 0.3406, cd0 0.010, lift_to_drag_max 38, air_density_kgpm3 1.225,
-//     gravity_mps2 9.81             (all opt, > 0)
+//   description = "..."            optional, one line
+//   [glider]                       Table 2-7: mass_kg, wing_area_m2, cd0, lift_to_drag_max,
+//                                  air_density_kgpm3, gravity_mps2 (all > 0)
 //   [wind]
-//     smoothing_m = 0               opt, >= 0, applied to every component (0 = exact model)
+//     smoothing_m                   >= 0, applied to every component (0 = exact model)
 //     [[wind.components]]           array of tables (may be empty: still air)
 //       type = "allen_thermal":  x_center_m, y_center_m, peak_mps, outer_radius_m, k1, k2, k3, k4,
-//                                environmental_sink_mps, downdraft (bool), thermal_height_m,
-//                                downdraft_inner_ratio                      (opt, Table 2-8)
+//                                environmental_sink_mps, downdraft (bool); with downdraft = true
+//                                also thermal_height_m, downdraft_inner_ratio      (Table 2-8)
 //       type = "cosine_thermal": x_center_m, y_center_m, radius_m, strength_mps,
 //                                surrounding_sink_mps, ellipticity, decay,
-//                                decay_form ("distance_squared" | "distance") (opt, Table 3-6)
+//                                decay_form ("distance_squared" | "distance")     (Table 3-6)
 //       type = "wind_gradient":  h_min_m, h_max_m, w_min_mps, w_max_mps, shape, direction_{rad,deg}
-//                                                                           (opt, Table 2-11)
-//       type = "uniform_wind":   speed_mps, direction_{rad,deg}             (opt, 0)
-//   [bounds]                       opt table
-//     bank_max_{rad,deg} 130 deg, bank_rate_max_{rad_s,deg_s} 45 deg/s, cl_min -0.2, cl_max 1.2,
-//     cl_rate_max_per_s 0.5, airspeed_min_mps (3 closed cycle, 2.5 receding horizon),
-//     airspeed_max_mps 30                                                    (all opt)
+//                                                                                  (Table 2-11)
+//       type = "uniform_wind":   speed_mps, direction_{rad,deg}
+//   [bounds]                       bank_max_{rad,deg}, bank_rate_max_{rad_s,deg_s}, cl_min, cl_max,
+//                                  cl_rate_max_per_s, airspeed_min_mps, airspeed_max_mps
 //   [closed_cycle]                 kind = closed_cycle only
-//     heading_change_{rad,deg}      required
-//     objective "altitude_gain" | "climb_rate" (opt), steps 200 (opt, integer in 1..kMaxSteps),
-//     tf_min_s 2, tf_max_s 20 (opt)
-//     [closed_cycle.initial]        opt table: x0_m 0, h0_m 50 (fixed), y0_min_m 0, y0_max_m 80,
-//       V0_min_mps 3, V0_max_mps 30, gamma0_min_{rad,deg} -50 deg, gamma0_max_* 50 deg,
-//       psi0_min_* -90 deg, psi0_max_* 90 deg
+//     heading_change_{rad,deg}, objective ("altitude_gain" | "climb_rate"), steps (integer in
+//     1..kMaxSteps), tf_min_s, tf_max_s
+//     [closed_cycle.initial]        x0_m, h0_m (fixed), y0_min_m, y0_max_m, V0_min_mps,
+//       V0_max_mps, gamma0_min_{rad,deg}, gamma0_max_*, psi0_min_*, psi0_max_*
 //     [closed_cycle.controls.phi], [closed_cycle.controls.CL]
 //       kind "constant" | "piecewise_constant" | "cubic_hermite"; segments (integer in
-//       1..kMaxControlSegments, required unless constant); periodic (opt bool, cubic_hermite only)
+//       1..kMaxControlSegments; for a constant control absent or 1); periodic (bool; stated for
+//       cubic_hermite, absent or false otherwise)
 //     [closed_cycle.guess]          y0_m, V0_mps, gamma0_{rad,deg}, psi0_{rad,deg}, tf_s
 //     [closed_cycle.guess.phi], [closed_cycle.guess.CL]   exactly one form:
 //       value                        constant (Hermite rates 0)
-//       amplitude, mean (opt 0), cycles (opt integer 1): u = mean + amplitude sin(2 pi cycles
-//       t/tf),
+//       amplitude, mean, cycles (integer >= 1): u = mean + amplitude sin(2 pi cycles t/tf),
 //                                    Hermite rates amplitude (2 pi cycles / tf) cos(.)
 //       values, rates                one value per parameter node (Hermite: per node, rates
 //                                    required; piecewise constant: per segment; constant: one)
 //       phi keys carry _rad/_deg (rates _rad_s/_deg_s); CL keys are plain, rates are rates_per_s.
 //   [receding_horizon]             kind = receding_horizon only
-//     horizon_s 10, update_interval_s 0.05, steps 200 (= horizon / update interval), duration_s 60,
-//     model_wind_smoothing_m 0 (>= 0; the controller's model only, must fit every wind component)
-//     [receding_horizon.start]      opt: x_m -50, y_m 0, h_m 0, V_mps 10, gamma_{rad,deg} 0,
-//                                   psi_{rad,deg} 0
-//     [receding_horizon.cost]       opt: potential_weight 1, kinetic_weight 1,
-//       core_distance_weight_per_m2 1e-4, rate_weight [10, 10], barrier_weight 0.01 (all >= 0),
-//       rate_barrier_weight 0.01 (> 0; holds [bounds]' bank and CL rate bounds on every control
-//       step of the controller's plans)
+//     horizon_s, update_interval_s, steps (= horizon / update interval), duration_s,
+//     model_wind_smoothing_m (>= 0; the controller's model only, must fit every wind component)
+//     [receding_horizon.start]      x_m, y_m, h_m, V_mps, gamma_{rad,deg}, psi_{rad,deg}
+//     [receding_horizon.cost]       potential_weight, kinetic_weight, core_distance_weight_per_m2,
+//       rate_weight [phi, CL], barrier_weight (all >= 0), rate_barrier_weight (> 0; holds
+//       [bounds]' bank and CL rate bounds on every control step of the controller's plans)
 //     [receding_horizon.guess]      phi_{rad,deg}, CL (constant controls)
 
 #include "updraft/problems/scenario.hpp"
@@ -112,8 +132,8 @@ void require_within(TableReader& t, const std::string& key, double v, double lo,
   }
 }
 
-double positive_or(TableReader& t, const std::string& key, double fallback) {
-  const double v = t.number_or(key, fallback);
+double required_positive(TableReader& t, const std::string& key) {
+  const double v = t.required_number(key);
   require_positive(t, key, v);
   return v;
 }
@@ -121,16 +141,15 @@ double positive_or(TableReader& t, const std::string& key, double fallback) {
 // ---------------------------------------------------------------------------------------------
 // Sections.
 
-GliderParameters parse_glider(std::optional<TableReader> t) {
+GliderParameters parse_glider(TableReader t) {
   GliderParameters g;
-  if (!t) return g;
-  g.mass_kg = positive_or(*t, "mass_kg", g.mass_kg);
-  g.wing_area_m2 = positive_or(*t, "wing_area_m2", g.wing_area_m2);
-  g.cd0 = positive_or(*t, "cd0", g.cd0);
-  g.lift_to_drag_max = positive_or(*t, "lift_to_drag_max", g.lift_to_drag_max);
-  g.air_density_kgpm3 = positive_or(*t, "air_density_kgpm3", g.air_density_kgpm3);
-  g.gravity_mps2 = positive_or(*t, "gravity_mps2", g.gravity_mps2);
-  t->finish();
+  g.mass_kg = required_positive(t, "mass_kg");
+  g.wing_area_m2 = required_positive(t, "wing_area_m2");
+  g.cd0 = required_positive(t, "cd0");
+  g.lift_to_drag_max = required_positive(t, "lift_to_drag_max");
+  g.air_density_kgpm3 = required_positive(t, "air_density_kgpm3");
+  g.gravity_mps2 = required_positive(t, "gravity_mps2");
+  t.finish();
   return g;
 }
 
@@ -166,66 +185,69 @@ void finish_component(C& c, double smoothing, TableReader& t, TableReader& wind)
   }
 }
 
-double direction(TableReader& t, double fallback) {
-  return t.angle("direction").value_or(fallback);
-}
-
 WindComponent parse_component(TableReader& t, TableReader& wind, double smoothing) {
   const std::string type = t.required_string("type");
   if (type == AllenThermal::kTypeName) {
     AllenThermal c;
-    c.x_center_m = t.number_or("x_center_m", c.x_center_m);
-    c.y_center_m = t.number_or("y_center_m", c.y_center_m);
-    c.peak_mps = positive_or(t, "peak_mps", c.peak_mps);
-    c.outer_radius_m = positive_or(t, "outer_radius_m", c.outer_radius_m);
-    c.k1 = t.number_or("k1", c.k1);
-    c.k2 = t.number_or("k2", c.k2);
-    c.k3 = t.number_or("k3", c.k3);
-    c.k4 = t.number_or("k4", c.k4);
-    c.environmental_sink_mps = t.number_or("environmental_sink_mps", c.environmental_sink_mps);
-    c.downdraft = t.boolean("downdraft").value_or(c.downdraft);
-    c.thermal_height_m = t.number_or("thermal_height_m", c.thermal_height_m);
-    c.downdraft_inner_ratio = t.number_or("downdraft_inner_ratio", c.downdraft_inner_ratio);
+    c.x_center_m = t.required_number("x_center_m");
+    c.y_center_m = t.required_number("y_center_m");
+    c.peak_mps = required_positive(t, "peak_mps");
+    c.outer_radius_m = required_positive(t, "outer_radius_m");
+    c.k1 = t.required_number("k1");
+    c.k2 = t.required_number("k2");
+    c.k3 = t.required_number("k3");
+    c.k4 = t.required_number("k4");
+    c.environmental_sink_mps = t.required_number("environmental_sink_mps");
+    c.downdraft = t.required_boolean("downdraft");
+    // The downdraft's shape: stated with downdraft = true, refused without it (it would not act).
+    for (const auto& [key, field] :
+         {std::pair{"thermal_height_m", &c.thermal_height_m},
+          std::pair{"downdraft_inner_ratio", &c.downdraft_inner_ratio}}) {
+      if (c.downdraft) {
+        *field = t.required_number(key);
+      } else if (t.has(key)) {
+        t.fail(key, "applies only with downdraft = true", "");
+      }
+    }
     finish_component(c, smoothing, t, wind);
     return c;
   }
   if (type == CosineThermal::kTypeName) {
     CosineThermal c;
-    c.x_center_m = t.number_or("x_center_m", c.x_center_m);
-    c.y_center_m = t.number_or("y_center_m", c.y_center_m);
-    c.radius_m = positive_or(t, "radius_m", c.radius_m);
-    c.strength_mps = positive_or(t, "strength_mps", c.strength_mps);
-    c.surrounding_sink_mps = t.number_or("surrounding_sink_mps", c.surrounding_sink_mps);
-    c.ellipticity = positive_or(t, "ellipticity", c.ellipticity);
-    c.decay = t.number_or("decay", c.decay);
-    if (const auto form = t.string("decay_form")) {
-      if (*form == "distance_squared") {
-        c.decay_form = CosineDecay::kDistanceSquared;
-      } else if (*form == "distance") {
-        c.decay_form = CosineDecay::kDistance;
-      } else {
-        t.fail("decay_form", "must be \"distance_squared\" or \"distance\"", quote_text(*form));
-      }
+    c.x_center_m = t.required_number("x_center_m");
+    c.y_center_m = t.required_number("y_center_m");
+    c.radius_m = required_positive(t, "radius_m");
+    c.strength_mps = required_positive(t, "strength_mps");
+    c.surrounding_sink_mps = t.required_number("surrounding_sink_mps");
+    c.ellipticity = required_positive(t, "ellipticity");
+    c.decay = t.required_number("decay");
+    const std::string form = t.required_string("decay_form");
+    if (form == "distance_squared") {
+      c.decay_form = CosineDecay::kDistanceSquared;
+    } else if (form == "distance") {
+      c.decay_form = CosineDecay::kDistance;
+    } else {
+      t.fail("decay_form", "must be \"distance_squared\" or \"distance\"", quote_text(form));
     }
     finish_component(c, smoothing, t, wind);
     return c;
   }
   if (type == WindGradient::kTypeName) {
     WindGradient c;
-    c.h_min_m = t.number_or("h_min_m", c.h_min_m);
-    c.h_max_m = t.number_or("h_max_m", c.h_max_m);
-    c.w_min_mps = t.number_or("w_min_mps", c.w_min_mps);
-    c.w_max_mps = t.number_or("w_max_mps", c.w_max_mps);
-    c.shape = t.number_or("shape", c.shape);
-    c.direction_rad = direction(t, c.direction_rad);
+    c.h_min_m = t.required_number("h_min_m");
+    c.h_max_m = t.required_number("h_max_m");
+    c.w_min_mps = t.required_number("w_min_mps");
+    c.w_max_mps = t.required_number("w_max_mps");
+    c.shape = t.required_number("shape");
+    c.direction_rad = t.required_angle("direction");
     finish_component(c, smoothing, t, wind);
     return c;
   }
   if (type == UniformWind::kTypeName) {
     UniformWind c;
-    c.speed_mps = t.number_or("speed_mps", c.speed_mps);
+    c.speed_mps = t.required_number("speed_mps");
     require_non_negative(t, "speed_mps", c.speed_mps);
-    c.direction_rad = direction(t, c.direction_rad);
+    c.direction_rad = t.required_angle("direction");
     finish_component(c, smoothing, t, wind);
     return c;
   }
@@ -235,7 +257,7 @@ WindComponent parse_component(TableReader& t, TableReader& wind, double smoothin
 }
 
 void parse_wind(TableReader wind, Scenario& s) {
-  s.smoothing_m = wind.number_or("smoothing_m", 0.0);
+  s.smoothing_m = wind.required_number("smoothing_m");
   require_non_negative(wind, "smoothing_m", s.smoothing_m);
   std::optional<std::vector<TableReader>> comps = wind.table_array("components");
   if (!comps) wind.fail("components", "missing required array of tables [[wind.components]]", "");
@@ -245,27 +267,21 @@ void parse_wind(TableReader wind, Scenario& s) {
   s.wind = WindField(std::move(list));
 }
 
-void parse_bounds(std::optional<TableReader> t, Scenario& s) {
-  double bank_max = 130.0 * kDeg, bank_rate_max = 45.0 * kDeg;
-  double cl_min = -0.2, cl_max = 1.2, cl_rate_max = 0.5;
-  s.airspeed_min_mps = s.kind == ScenarioKind::kClosedCycle ? 3.0 : 2.5;
-  s.airspeed_max_mps = 30.0;
-  if (t) {
-    std::string key;
-    bank_max = t->angle("bank_max", false, &key).value_or(bank_max);
-    require_positive(*t, key, bank_max);
-    bank_rate_max = t->angle("bank_rate_max", true, &key).value_or(bank_rate_max);
-    require_positive(*t, key, bank_rate_max);
-    cl_min = t->number_or("cl_min", cl_min);
-    cl_max = t->number_or("cl_max", cl_max);
-    require_ordered(*t, "cl_max", cl_max, "cl_min", cl_min);
-    cl_rate_max = positive_or(*t, "cl_rate_max_per_s", cl_rate_max);
-    s.airspeed_min_mps = positive_or(*t, "airspeed_min_mps", s.airspeed_min_mps);
-    s.airspeed_max_mps = t->number_or("airspeed_max_mps", s.airspeed_max_mps);
-    require_ordered(*t, "airspeed_max_mps", s.airspeed_max_mps, "airspeed_min_mps",
-                    s.airspeed_min_mps);
-    t->finish();
-  }
+void parse_bounds(TableReader t, Scenario& s) {
+  std::string key;
+  const double bank_max = t.required_angle("bank_max", false, &key);
+  require_positive(t, key, bank_max);
+  const double bank_rate_max = t.required_angle("bank_rate_max", true, &key);
+  require_positive(t, key, bank_rate_max);
+  const double cl_min = t.required_number("cl_min");
+  const double cl_max = t.required_number("cl_max");
+  require_ordered(t, "cl_max", cl_max, "cl_min", cl_min);
+  const double cl_rate_max = required_positive(t, "cl_rate_max_per_s");
+  s.airspeed_min_mps = required_positive(t, "airspeed_min_mps");
+  s.airspeed_max_mps = t.required_number("airspeed_max_mps");
+  require_ordered(t, "airspeed_max_mps", s.airspeed_max_mps, "airspeed_min_mps",
+                  s.airspeed_min_mps);
+  t.finish();
   s.control_bounds.lower = Eigen::Vector2d(-bank_max, cl_min);
   s.control_bounds.upper = Eigen::Vector2d(bank_max, cl_max);
   s.control_rate_bounds.lower = Eigen::Vector2d(-bank_rate_max, -cl_rate_max);
@@ -294,8 +310,12 @@ ControlChannelSpec parse_channel(TableReader t) {
              std::to_string(*segments));
     c.segments = *segments;
   }
+  // Whether the last Hermite node wraps to the first: stated for cubic_hermite (it changes the
+  // parameterization); other kinds may only say false.
   const std::optional<bool> periodic = t.boolean("periodic");
-  if (periodic && *periodic && c.kind != ControlKind::kCubicHermite) {
+  if (c.kind == ControlKind::kCubicHermite) {
+    if (!periodic) t.fail("periodic", "missing required key (true or false)", "");
+  } else if (periodic && *periodic) {
     t.fail("periodic", "applies to cubic_hermite controls only", "true");
   }
   c.periodic = periodic.value_or(false);
@@ -340,6 +360,14 @@ void parse_channel_guess(TableReader t, const ControlParameterization& cp, int c
   }
   const std::optional<int> cycles = t.integer("cycles");
   const int forms = (value ? 1 : 0) + ((amplitude || mean || cycles) ? 1 : 0) + (values ? 1 : 0);
+  if (forms == 0) {
+    const std::string value_rad = angular ? "value_rad" : "value";
+    t.fail(value_rad,
+           "missing required key (" + std::string(angular ? "or value_deg, " : "") +
+               "or the form " + amplitude_key + " with " + mean_key + " and cycles, or " +
+               values_key + " with " + rates_key + ")",
+           "");
+  }
   if (forms != 1) {
     t.fail("",
            "give exactly one of " + value_key + ", " + amplitude_key + " (with " + mean_key +
@@ -364,10 +392,18 @@ void parse_channel_guess(TableReader t, const ControlParameterization& cp, int c
     }
     for (int j = 0; j < n_values; ++j) set(j, (*values)[j], rates ? (*rates)[j] : 0.0);
   } else {
-    if (!amplitude) t.fail(amplitude_key, "missing required key (with " + mean_key + ")", "");
-    const int k = cycles.value_or(1);
+    if (!amplitude) {
+      t.fail(amplitude_key, "missing required key (with " + mean_key + " and cycles)", "");
+    }
+    if (!mean) {
+      t.fail(mean_key, "missing required key (with " + amplitude_key + " and cycles)", "");
+    }
+    if (!cycles) {
+      t.fail("cycles", "missing required key (an integer, with " + amplitude_key + ")", "");
+    }
+    const int k = *cycles;
     if (k < 1) t.fail("cycles", "must be >= 1", std::to_string(k));
-    cp.set_sine(c, mean.value_or(0.0), *amplitude, k, 0.0, tf, theta);
+    cp.set_sine(c, *mean, *amplitude, k, 0.0, tf, theta);
   }
   t.finish();
   // Every parameter within the parameterization's bounds.
@@ -386,47 +422,40 @@ void parse_channel_guess(TableReader t, const ControlParameterization& cp, int c
 
 void parse_closed_cycle(TableReader t, Scenario& s) {
   ClosedCycleSpec& cc = s.closed_cycle;
-  std::string key;
-  const std::optional<double> dpsi = t.angle("heading_change", false, &key);
-  if (!dpsi) t.fail("heading_change_rad", "missing required key (or heading_change_deg)", "");
-  cc.heading_change_rad = *dpsi;
-  if (const auto obj = t.string("objective")) {
-    if (*obj == "altitude_gain") {
-      cc.objective = CycleObjective::kAltitudeGain;
-    } else if (*obj == "climb_rate") {
-      cc.objective = CycleObjective::kClimbRate;
-    } else {
-      t.fail("objective", "must be \"altitude_gain\" or \"climb_rate\"", quote_text(*obj));
-    }
+  cc.heading_change_rad = t.required_angle("heading_change");
+  const std::string obj = t.required_string("objective");
+  if (obj == "altitude_gain") {
+    cc.objective = CycleObjective::kAltitudeGain;
+  } else if (obj == "climb_rate") {
+    cc.objective = CycleObjective::kClimbRate;
+  } else {
+    t.fail("objective", "must be \"altitude_gain\" or \"climb_rate\"", quote_text(obj));
   }
-  cc.steps = t.integer("steps").value_or(200);
+  cc.steps = t.required_integer("steps");
   if (cc.steps < 1 || cc.steps > kMaxSteps)
     t.fail("steps", "must be in 1.." + std::to_string(kMaxSteps), std::to_string(cc.steps));
-  cc.tf_min_s = positive_or(t, "tf_min_s", 2.0);
-  cc.tf_max_s = t.number_or("tf_max_s", 20.0);
+  cc.tf_min_s = required_positive(t, "tf_min_s");
+  cc.tf_max_s = t.required_number("tf_max_s");
   require_ordered(t, "tf_max_s", cc.tf_max_s, "tf_min_s", cc.tf_min_s);
 
   // Initial-state box.
-  double x0 = 0.0, h0 = 50.0, y_lo = 0.0, y_hi = 80.0, v_lo = 3.0, v_hi = 30.0;
-  double g_lo = -50.0 * kDeg, g_hi = 50.0 * kDeg, p_lo = -90.0 * kDeg, p_hi = 90.0 * kDeg;
-  if (std::optional<TableReader> in = t.table("initial")) {
-    x0 = in->number_or("x0_m", x0);
-    h0 = in->number_or("h0_m", h0);
-    y_lo = in->number_or("y0_min_m", y_lo);
-    y_hi = in->number_or("y0_max_m", y_hi);
-    require_ordered(*in, "y0_max_m", y_hi, "y0_min_m", y_lo);
-    v_lo = positive_or(*in, "V0_min_mps", v_lo);
-    v_hi = in->number_or("V0_max_mps", v_hi);
-    require_ordered(*in, "V0_max_mps", v_hi, "V0_min_mps", v_lo);
-    std::string lo_key, hi_key;
-    g_lo = in->angle("gamma0_min", false, &lo_key).value_or(g_lo);
-    g_hi = in->angle("gamma0_max", false, &hi_key).value_or(g_hi);
-    require_ordered(*in, hi_key, g_hi, lo_key, g_lo);
-    p_lo = in->angle("psi0_min", false, &lo_key).value_or(p_lo);
-    p_hi = in->angle("psi0_max", false, &hi_key).value_or(p_hi);
-    require_ordered(*in, hi_key, p_hi, lo_key, p_lo);
-    in->finish();
-  }
+  TableReader in = t.required_table("initial");
+  const double x0 = in.required_number("x0_m");
+  const double h0 = in.required_number("h0_m");
+  const double y_lo = in.required_number("y0_min_m");
+  const double y_hi = in.required_number("y0_max_m");
+  require_ordered(in, "y0_max_m", y_hi, "y0_min_m", y_lo);
+  const double v_lo = required_positive(in, "V0_min_mps");
+  const double v_hi = in.required_number("V0_max_mps");
+  require_ordered(in, "V0_max_mps", v_hi, "V0_min_mps", v_lo);
+  std::string lo_key, hi_key;
+  const double g_lo = in.required_angle("gamma0_min", false, &lo_key);
+  const double g_hi = in.required_angle("gamma0_max", false, &hi_key);
+  require_ordered(in, hi_key, g_hi, lo_key, g_lo);
+  const double p_lo = in.required_angle("psi0_min", false, &lo_key);
+  const double p_hi = in.required_angle("psi0_max", false, &hi_key);
+  require_ordered(in, hi_key, p_hi, lo_key, p_lo);
+  in.finish();
   cc.initial_state_bounds.lower.resize(6);
   cc.initial_state_bounds.upper.resize(6);
   cc.initial_state_bounds.lower << x0, y_lo, h0, v_lo, g_lo, p_lo;
@@ -449,10 +478,9 @@ void parse_closed_cycle(TableReader t, Scenario& s) {
        {std::tuple{"gamma0", g_lo, g_hi, static_cast<int>(kGamma)},
         std::tuple{"psi0", p_lo, p_hi, static_cast<int>(kPsi)}}) {
     std::string k;
-    const std::optional<double> a = guess.angle(base, false, &k);
-    if (!a) guess.fail(std::string(base) + "_rad", "missing required key (or _deg)", "");
-    require_within(guess, k, *a, lo, hi);
-    cc.guess_x0(index) = *a;
+    const double a = guess.required_angle(base, false, &k);
+    require_within(guess, k, a, lo, hi);
+    cc.guess_x0(index) = a;
   }
   cc.guess_tf_s = guess.required_number("tf_s");
   require_within(guess, "tf_s", cc.guess_tf_s, cc.tf_min_s, cc.tf_max_s);
@@ -465,9 +493,9 @@ void parse_closed_cycle(TableReader t, Scenario& s) {
 
 void parse_receding_horizon(TableReader t, Scenario& s) {
   RecedingHorizonSpec& rh = s.receding_horizon;
-  rh.horizon_s = positive_or(t, "horizon_s", 10.0);
-  rh.update_interval_s = positive_or(t, "update_interval_s", 0.05);
-  rh.steps = t.integer("steps").value_or(200);
+  rh.horizon_s = required_positive(t, "horizon_s");
+  rh.update_interval_s = required_positive(t, "update_interval_s");
+  rh.steps = t.required_integer("steps");
   if (rh.steps < 1 || rh.steps > kMaxSteps)
     t.fail("steps", "must be in 1.." + std::to_string(kMaxSteps), std::to_string(rh.steps));
   const double step = rh.horizon_s / rh.steps;
@@ -475,8 +503,8 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
     t.fail_number("update_interval_s", "must equal horizon_s / steps (" + format_number(step) + ")",
                   rh.update_interval_s);
   }
-  rh.duration_s = positive_or(t, "duration_s", 60.0);
-  rh.model_wind_smoothing_m = t.number_or("model_wind_smoothing_m", 0.0);
+  rh.duration_s = required_positive(t, "duration_s");
+  rh.model_wind_smoothing_m = t.required_number("model_wind_smoothing_m");
   require_non_negative(t, "model_wind_smoothing_m", rh.model_wind_smoothing_m);
   if (rh.model_wind_smoothing_m > 0.0) {
     try {
@@ -496,56 +524,47 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
   }
 
   rh.start_state.resize(6);
-  rh.start_state << -50.0, 0.0, 0.0, 10.0, 0.0, 0.0;
-  if (std::optional<TableReader> st = t.table("start")) {
-    rh.start_state(kX) = st->number_or("x_m", rh.start_state(kX));
-    rh.start_state(kY) = st->number_or("y_m", rh.start_state(kY));
-    rh.start_state(kH) = st->number_or("h_m", rh.start_state(kH));
-    rh.start_state(kV) = st->number_or("V_mps", rh.start_state(kV));
-    require_within(*st, "V_mps", rh.start_state(kV), s.airspeed_min_mps, s.airspeed_max_mps);
-    std::string key;
-    rh.start_state(kGamma) = st->angle("gamma", false, &key).value_or(0.0);
-    if (!(std::abs(rh.start_state(kGamma)) < 0.5 * kPi)) {
-      st->fail_number(key, "must be within (-pi/2, pi/2)", rh.start_state(kGamma));
-    }
-    rh.start_state(kPsi) = st->angle("psi", false, &key).value_or(0.0);
-    st->finish();
+  TableReader st = t.required_table("start");
+  rh.start_state(kX) = st.required_number("x_m");
+  rh.start_state(kY) = st.required_number("y_m");
+  rh.start_state(kH) = st.required_number("h_m");
+  rh.start_state(kV) = st.required_number("V_mps");
+  require_within(st, "V_mps", rh.start_state(kV), s.airspeed_min_mps, s.airspeed_max_mps);
+  std::string key;
+  rh.start_state(kGamma) = st.required_angle("gamma", false, &key);
+  if (!(std::abs(rh.start_state(kGamma)) < 0.5 * kPi)) {
+    st.fail_number(key, "must be within (-pi/2, pi/2)", rh.start_state(kGamma));
   }
+  rh.start_state(kPsi) = st.required_angle("psi");
+  st.finish();
 
-  rh.core_distance_weight_per_m2 = 1e-4;
-  rh.rate_weight = Eigen::Vector2d(10.0, 10.0);
-  rh.barrier_weight = 0.01;
-  if (std::optional<TableReader> c = t.table("cost")) {
-    for (const auto& [key, field] :
-         {std::pair{"potential_weight", &rh.potential_weight},
-          std::pair{"kinetic_weight", &rh.kinetic_weight},
-          std::pair{"core_distance_weight_per_m2", &rh.core_distance_weight_per_m2},
-          std::pair{"barrier_weight", &rh.barrier_weight}}) {
-      *field = c->number_or(key, *field);
-      require_non_negative(*c, key, *field);
-    }
-    rh.rate_barrier_weight = positive_or(*c, "rate_barrier_weight", rh.rate_barrier_weight);
-    if (const auto d = c->numbers("rate_weight")) {
-      if (d->size() != 2) {
-        c->fail("rate_weight", "must have 2 entries [phi, CL]",
-                std::to_string(d->size()) + " entries");
-      }
-      for (int i = 0; i < 2; ++i) {
-        require_non_negative(*c, "rate_weight[" + std::to_string(i) + "]", (*d)[i]);
-        rh.rate_weight(i) = (*d)[i];
-      }
-    }
-    c->finish();
+  TableReader c = t.required_table("cost");
+  for (const auto& [cost_key, field] :
+       {std::pair{"potential_weight", &rh.potential_weight},
+        std::pair{"kinetic_weight", &rh.kinetic_weight},
+        std::pair{"core_distance_weight_per_m2", &rh.core_distance_weight_per_m2},
+        std::pair{"barrier_weight", &rh.barrier_weight}}) {
+    *field = c.required_number(cost_key);
+    require_non_negative(c, cost_key, *field);
   }
+  rh.rate_barrier_weight = required_positive(c, "rate_barrier_weight");
+  const std::optional<std::vector<double>> d = c.numbers("rate_weight");
+  if (!d) c.fail("rate_weight", "missing required key (an array [phi, CL])", "");
+  if (d->size() != 2) {
+    c.fail("rate_weight", "must have 2 entries [phi, CL]", std::to_string(d->size()) + " entries");
+  }
+  for (int i = 0; i < 2; ++i) {
+    require_non_negative(c, "rate_weight[" + std::to_string(i) + "]", (*d)[i]);
+    rh.rate_weight(i) = (*d)[i];
+  }
+  c.finish();
 
   TableReader g = t.required_table("guess");
-  std::string key;
-  const std::optional<double> phi = g.angle("phi", false, &key);
-  if (!phi) g.fail("phi_rad", "missing required key (or phi_deg)", "");
-  require_within(g, key, *phi, s.control_bounds.lower(kPhi), s.control_bounds.upper(kPhi));
+  const double phi = g.required_angle("phi", false, &key);
+  require_within(g, key, phi, s.control_bounds.lower(kPhi), s.control_bounds.upper(kPhi));
   const double cl = g.required_number("CL");
   require_within(g, "CL", cl, s.control_bounds.lower(kCL), s.control_bounds.upper(kCL));
-  rh.guess_controls = Eigen::Vector2d(*phi, cl);
+  rh.guess_controls = Eigen::Vector2d(phi, cl);
   g.finish();
   t.finish();
 }
@@ -618,10 +637,11 @@ Scenario load_scenario(const std::string& id_or_path) {
   return parse_scenario(read_file(id_or_path), id_or_path);
 }
 
-Scenario parse_scenario(const std::string& toml_text, const std::string& source_name) {
-  toml::table root;
+namespace {
+
+toml::table parse_toml(const std::string& toml_text, const std::string& source_name) {
   try {
-    root = toml::parse(toml_text, source_name);
+    return toml::parse(toml_text, source_name);
   } catch (const toml::parse_error& e) {
     std::string d(e.description());
     for (char& c : d) {
@@ -630,12 +650,69 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source_
     throw ScenarioError(source_name + ":" + std::to_string(e.source().begin.line) + ":" +
                         std::to_string(e.source().begin.column) + ": TOML syntax error: " + d);
   }
+}
+
+bool same_table(const toml::table& a, const toml::table& b, const char* key) {
+  const toml::table* ta = a[key].as_table();
+  const toml::table* tb = b[key].as_table();
+  return ta && tb ? *ta == *tb : ta == tb;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& toml_text, const std::string& source_name) {
+  const toml::table root = parse_toml(toml_text, source_name);
   Scenario s;
   s.source = source_name;
-  TableReader top(root, "", &s.source);
+  scenario_detail::ReaderContext context{source_name, "", {}, {}};
+  const toml::table* doc = &root;
+  toml::table merged;
+  std::string base_kind;
+  if (root.contains("base")) {
+    // `base = "S1"`: the file's keys over the builtin's (its id and description excepted).
+    TableReader file(root, "", &context);
+    s.base = file.required_string("base");
+    const std::vector<std::string> ids = builtin_scenario_ids();
+    if (std::find(ids.begin(), ids.end(), s.base) == ids.end()) {
+      std::string list;
+      for (const std::string& id : ids) list += (list.empty() ? "" : ", ") + id;
+      file.fail("base", "must be a builtin scenario id (" + list + ")", quote_text(s.base));
+    }
+    toml::table base_root = parse_toml(builtin_scenario_text(s.base), "builtin:" + s.base);
+    base_root.erase("id");
+    base_root.erase("description");
+    base_kind = base_root["kind"].value_or(std::string());
+    toml::table over = root;
+    over.erase("base");
+    merged = scenario_detail::merge_over_base(base_root, over, &s.inherited_keys, &context.stated);
+    context.base = s.base;
+    context.inherited.insert(s.inherited_keys.begin(), s.inherited_keys.end());
+    doc = &merged;
+
+    // A closed cycle whose glider or wind differs from the base's but whose guess is (partly) the
+    // base's: the guess was made for the base and may not suit this scenario.
+    const bool glider_changed = !same_table(merged, base_root, "glider");
+    const bool wind_changed = !same_table(merged, base_root, "wind");
+    const bool guess_inherited =
+        std::any_of(s.inherited_keys.begin(), s.inherited_keys.end(),
+                    [](const std::string& k) { return k.rfind("closed_cycle.guess", 0) == 0; });
+    if (base_kind == "closed_cycle" && (glider_changed || wind_changed) && guess_inherited) {
+      const std::string what = glider_changed && wind_changed ? "glider and wind"
+                               : glider_changed               ? "glider"
+                                                              : "wind";
+      s.guess_note = "the initial guess is " + s.base + "'s, made for " + s.base +
+                     "'s glider and wind, not re-trimmed for this scenario's " + what +
+                     " (state [closed_cycle.guess] to give one)";
+    }
+  }
+  TableReader top(*doc, "", &context);
   s.id = top.required_string("id");
   if (!valid_id(s.id)) top.fail("id", "must be 1-64 characters of [A-Za-z0-9_-]", quote_text(s.id));
   const std::string kind = top.required_string("kind");
+  if (!s.base.empty() && kind != base_kind) {
+    top.fail("kind", "must match base " + s.base + "'s kind " + quote_text(base_kind),
+             quote_text(kind));
+  }
   if (kind == "closed_cycle") {
     s.kind = ScenarioKind::kClosedCycle;
   } else if (kind == "receding_horizon") {
@@ -643,10 +720,10 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source_
   } else {
     top.fail("kind", "must be \"closed_cycle\" or \"receding_horizon\"", quote_text(kind));
   }
-  s.description = top.required_string("description");
-  s.glider = parse_glider(top.table("glider"));
+  s.description = top.string("description").value_or("");
+  s.glider = parse_glider(top.required_table("glider"));
   parse_wind(top.required_table("wind"), s);
-  parse_bounds(top.table("bounds"), s);
+  parse_bounds(top.required_table("bounds"), s);
   if (s.kind == ScenarioKind::kClosedCycle) {
     if (top.has("receding_horizon")) {
       top.fail("receding_horizon", "not allowed with kind = \"closed_cycle\"", "a table");
@@ -772,7 +849,7 @@ struct ComponentWriter {
 std::string describe(const Scenario& s) {
   std::ostringstream os;
   os << "scenario " << s.id << " (" << to_string(s.kind) << ")\n";
-  os << "  description: " << s.description << "\n";
+  os << "  description: " << (s.description.empty() ? "(none)" : s.description) << "\n";
   os << "  source: " << s.source;
   if (s.source.rfind("builtin:", 0) == 0) {
     for (const auto& e : scenario_detail::embedded_scenarios()) {
@@ -782,6 +859,24 @@ std::string describe(const Scenario& s) {
     }
   }
   os << "\n";
+  if (s.base.empty()) {
+    os << "  base: none (the file states every key)\n";
+  } else {
+    os << "  base: " << s.base << " (builtin:" << s.base << "); " << s.inherited_keys.size()
+       << " value(s) inherited from it, the rest stated in the file:";
+    std::size_t width = 100;
+    for (std::size_t i = 0; i < s.inherited_keys.size(); ++i) {
+      const std::string item = s.inherited_keys[i] + (i + 1 < s.inherited_keys.size() ? "," : "");
+      if (width + 1 + item.size() > 100) {
+        os << "\n   ";
+        width = 3;
+      }
+      os << " " << item;
+      width += 1 + item.size();
+    }
+    os << "\n";
+  }
+  if (!s.guess_note.empty()) os << "  note: " << s.guess_note << "\n";
   const GliderParameters& g = s.glider;
   const double k = g.induced_drag_factor();
   os << "glider\n";

@@ -1,5 +1,6 @@
 #include "scenario_toml.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -52,8 +53,102 @@ std::string describe_node(const toml::node& node) {
   }
 }
 
-TableReader::TableReader(const toml::table& table, std::string path, const std::string* source)
-    : table_(&table), path_(std::move(path)), source_(source) {}
+namespace {
+
+std::string join_path(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+// The other unit's spelling of an angle key ("bank_max_deg" for "bank_max_rad"), or "".
+std::string other_angle_spelling(const std::string& key) {
+  const auto ends_with = [&](const std::string& suffix) {
+    return key.size() > suffix.size() &&
+           key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  for (const auto& [from, to] : {std::pair{"_rad_s", "_deg_s"}, std::pair{"_deg_s", "_rad_s"},
+                                 std::pair{"_rad", "_deg"}, std::pair{"_deg", "_rad"}}) {
+    const std::string suffix(from);
+    if (ends_with(suffix)) return key.substr(0, key.size() - suffix.size()) + to;
+  }
+  return "";
+}
+
+// Tables that select one of several forms: stated at all, they replace the base's whole.
+bool replaced_whole(const std::string& path) {
+  return path == "closed_cycle.guess.phi" || path == "closed_cycle.guess.CL";
+}
+
+void collect_values(const toml::node& node, const std::string& path,
+                    std::vector<std::string>* out) {
+  if (const toml::table* t = node.as_table()) {
+    for (const auto& [k, v] : *t) collect_values(v, join_path(path, std::string(k.str())), out);
+  } else {
+    out->push_back(path);
+  }
+}
+
+void merge_into(toml::table& into, const toml::table& over, const std::string& path,
+                std::set<std::string>& stated) {
+  for (const auto& [k, v] : over) {
+    const std::string key(k.str());
+    const std::string key_path = join_path(path, key);
+    toml::table* into_table = into[key].as_table();
+    const toml::table* over_table = v.as_table();
+    if (into_table && over_table && !(replaced_whole(key_path) && !over_table->empty())) {
+      merge_into(*into_table, *over_table, key_path, stated);
+      continue;
+    }
+    if (const std::string other = other_angle_spelling(key); !other.empty()) into.erase(other);
+    into.insert_or_assign(key, v);
+    std::vector<std::string> values;
+    collect_values(v, key_path, &values);
+    stated.insert(values.begin(), values.end());
+  }
+}
+
+}  // namespace
+
+toml::table merge_over_base(const toml::table& base, const toml::table& over,
+                            std::vector<std::string>* inherited, std::set<std::string>* stated) {
+  toml::table merged = base;
+  merge_into(merged, over, "", *stated);
+  std::vector<std::string> values;
+  collect_values(merged, "", &values);
+  const std::size_t first = inherited->size();
+  for (const std::string& v : values) {
+    if (!stated->count(v)) inherited->push_back(v);
+  }
+  // In the order the base's file writes them (a table's keys are held sorted).
+  const auto line = [&base](const std::string& path) {
+    const toml::node* n = toml::at_path(base, path).node();
+    return n ? n->source().begin.line : 0u;
+  };
+  std::stable_sort(
+      inherited->begin() + static_cast<std::ptrdiff_t>(first), inherited->end(),
+      [&line](const std::string& a, const std::string& b) { return line(a) < line(b); });
+  return merged;
+}
+
+bool ReaderContext::is_inherited(const std::string& key_path) const {
+  if (inherited.empty()) return false;
+  // The path itself or a prefix ending before '.' or '[' (a table or array holding it).
+  for (std::size_t end = key_path.size(); end != 0;) {
+    if (inherited.count(key_path.substr(0, end))) return true;
+    const std::size_t cut = key_path.find_last_of(".[", end - 1);
+    if (cut == std::string::npos) break;
+    end = cut;
+  }
+  // A table: every value in it.
+  const std::string prefix = key_path + ".";
+  const auto under = [&prefix](const std::set<std::string>& set) {
+    const auto it = set.lower_bound(prefix);
+    return it != set.end() && it->rfind(prefix, 0) == 0;
+  };
+  return !key_path.empty() && under(inherited) && !under(stated);
+}
+
+TableReader::TableReader(const toml::table& table, std::string path, const ReaderContext* context)
+    : table_(&table), path_(std::move(path)), context_(context) {}
 
 std::string TableReader::key_path(const std::string& key) const {
   if (key.empty()) return path_;
@@ -64,8 +159,10 @@ bool TableReader::has(const std::string& key) const { return table_->contains(ke
 
 void TableReader::fail(const std::string& key, const std::string& problem,
                        const std::string& got) const {
-  std::string msg = *source_ + ": " + key_path(key) + ": " + problem;
+  const std::string at = key_path(key);
+  std::string msg = context_->source + ": " + at + ": " + problem;
   if (!got.empty()) msg += ", got " + got;
+  if (context_->is_inherited(at)) msg += " (from base " + context_->base + ")";
   throw ScenarioError(one_line(msg));
 }
 
@@ -89,10 +186,6 @@ std::optional<double> TableReader::number(const std::string& key) {
   return v;
 }
 
-double TableReader::number_or(const std::string& key, double fallback) {
-  return number(key).value_or(fallback);
-}
-
 double TableReader::required_number(const std::string& key) {
   const std::optional<double> v = number(key);
   if (!v) fail(key, "missing required key (a number)", "");
@@ -110,11 +203,23 @@ std::optional<int> TableReader::integer(const std::string& key) {
   return static_cast<int>(v);
 }
 
+int TableReader::required_integer(const std::string& key) {
+  const std::optional<int> v = integer(key);
+  if (!v) fail(key, "missing required key (an integer)", "");
+  return *v;
+}
+
 std::optional<bool> TableReader::boolean(const std::string& key) {
   const toml::node* n = get(key);
   if (!n) return std::nullopt;
   if (!n->is_boolean()) fail(key, "must be true or false", describe_node(*n));
   return n->as_boolean()->get();
+}
+
+bool TableReader::required_boolean(const std::string& key) {
+  const std::optional<bool> v = boolean(key);
+  if (!v) fail(key, "missing required key (true or false)", "");
+  return *v;
 }
 
 std::optional<std::string> TableReader::string(const std::string& key) {
@@ -191,11 +296,20 @@ std::optional<std::vector<double>> TableReader::angles(const std::string& base, 
   return d;
 }
 
+double TableReader::required_angle(const std::string& base, bool rate, std::string* used_key) {
+  const std::optional<double> v = angle(base, rate, used_key);
+  if (!v) {
+    fail(base + (rate ? "_rad_s" : "_rad"),
+         "missing required key (or " + base + (rate ? "_deg_s" : "_deg") + ")", "");
+  }
+  return *v;
+}
+
 std::optional<TableReader> TableReader::table(const std::string& key) {
   const toml::node* n = get(key);
   if (!n) return std::nullopt;
   if (!n->is_table()) fail(key, "must be a table", describe_node(*n));
-  return TableReader(*n->as_table(), key_path(key), source_);
+  return TableReader(*n->as_table(), key_path(key), context_);
 }
 
 TableReader TableReader::required_table(const std::string& key) {
@@ -214,7 +328,7 @@ std::optional<std::vector<TableReader>> TableReader::table_array(const std::stri
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string item = key + "[" + std::to_string(i) + "]";
     if (!a[i].is_table()) fail(item, "must be a table", describe_node(a[i]));
-    out.emplace_back(*a[i].as_table(), key_path(item), source_);
+    out.emplace_back(*a[i].as_table(), key_path(item), context_);
   }
   return out;
 }

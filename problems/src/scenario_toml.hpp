@@ -3,7 +3,8 @@
 //
 // A TableReader wraps one TOML table and its key path ("wind.components[0]"). Every accessor marks
 // its key as used; finish() rejects keys that were never asked for. Errors throw ScenarioError with
-// one line "<source>: <path>.<key>: <problem>, got <value>".
+// one line "<source>: <path>.<key>: <problem>, got <value>"; a key the file took from its base
+// scenario says so: "... (from base S1)".
 
 #include <toml++/toml.h>
 
@@ -29,9 +30,30 @@ std::string format_number(double v);
 // The value of a node as written in a message: numbers, quoted strings, "a table", ...
 std::string describe_node(const toml::node& node);
 
+// Deep merge of a scenario file over its base (see the format in scenario.cpp): tables merge key
+// by key, a value or an array replaces the base's whole; stating an angle in one unit drops the
+// base's spelling in the other (bank_max_rad replaces bank_max_deg); a guess channel table
+// (closed_cycle.guess.phi / .CL) that states any key replaces the base's whole. `over` must not
+// hold `base`. The key paths of the result's values (arrays count as one value) that came from
+// `base` are appended to *inherited, in the base file's order, and those `over` states to *stated.
+toml::table merge_over_base(const toml::table& base, const toml::table& over,
+                            std::vector<std::string>* inherited, std::set<std::string>* stated);
+
+// What every reader of one file shares: the name errors start with, the base's id ("" = none)
+// and the key paths taken from it.
+struct ReaderContext {
+  std::string source;
+  std::string base;
+  std::set<std::string> inherited;
+  std::set<std::string> stated;  // with a base: the values the file states
+  // Whether the value at `key_path` (or the array or table holding it) came from the base; a table
+  // did if every value in it did.
+  bool is_inherited(const std::string& key_path) const;
+};
+
 class TableReader {
  public:
-  TableReader(const toml::table& table, std::string path, const std::string* source);
+  TableReader(const toml::table& table, std::string path, const ReaderContext* context);
 
   const std::string& path() const { return path_; }
   std::string key_path(const std::string& key) const;
@@ -44,13 +66,15 @@ class TableReader {
     fail(key, problem, format_number(got));
   }
 
-  // Numbers accept TOML integers and floats and must be finite.
+  // Numbers accept TOML integers and floats and must be finite. There are no defaults: a key is
+  // either optional (std::optional) or required.
   std::optional<double> number(const std::string& key);
-  double number_or(const std::string& key, double fallback);
   double required_number(const std::string& key);
   // Integers must be TOML integers (a float is rejected) that fit in an int.
   std::optional<int> integer(const std::string& key);
+  int required_integer(const std::string& key);
   std::optional<bool> boolean(const std::string& key);
+  bool required_boolean(const std::string& key);
   std::optional<std::string> string(const std::string& key);
   std::string required_string(const std::string& key);
   // An array of numbers.
@@ -62,6 +86,10 @@ class TableReader {
                               std::string* used_key = nullptr);
   std::optional<std::vector<double>> angles(const std::string& base, bool rate = false,
                                             std::string* used_key = nullptr);
+  // The same, required: a missing angle fails as "<path>.<base>_rad: missing required key (or
+  // <base>_deg)".
+  double required_angle(const std::string& base, bool rate = false,
+                        std::string* used_key = nullptr);
 
   std::optional<TableReader> table(const std::string& key);
   TableReader required_table(const std::string& key);
@@ -75,7 +103,7 @@ class TableReader {
 
   const toml::table* table_;
   std::string path_;
-  const std::string* source_;
+  const ReaderContext* context_;
   std::set<std::string> used_;
 };
 

@@ -187,6 +187,117 @@ TEST(Cli, ShowSaysWhereTheScenarioCameFrom) {
   EXPECT_NE(f.out.find("source: " + file.string()), std::string::npos);
 }
 
+// The key lines of a scenario file: (line index, "<table path>.<key>", key).
+struct ScenarioKey {
+  std::size_t line;
+  std::string path;
+  std::string key;
+};
+
+std::vector<ScenarioKey> scenario_keys(const std::vector<std::string>& lines) {
+  std::vector<ScenarioKey> keys;
+  std::string table;
+  int components = 0;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::string& l = lines[i];
+    if (l == "[[wind.components]]" || l.rfind("[[wind.components]] ", 0) == 0) {
+      table = "wind.components[" + std::to_string(components++) + "]";
+    } else if (l.rfind('[', 0) == 0) {
+      table = l.substr(1, l.find(']') - 1);
+    } else if (!l.empty() && l[0] != '#' && l.find(" = ") != std::string::npos) {
+      const std::string key = l.substr(0, l.find(" = "));
+      keys.push_back({i, table.empty() ? key : table + "." + key, key});
+    }
+  }
+  return keys;
+}
+
+void write_without(const fs::path& file, const std::vector<std::string>& lines, std::size_t skip) {
+  std::ofstream out(file);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (i != skip) out << lines[i] << "\n";
+  }
+}
+
+// Every key of S1.toml removed in turn: refused with exit code 2 naming the key without a base,
+// taken from S1 (and listed by show) with `base = "S1"`.
+TEST(Cli, ShowRefusesAScenarioMissingAKeyUnlessItsBaseHasIt) {
+  TempDir dir;
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(builtin_scenario_text("S1"));
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  const std::vector<ScenarioKey> keys = scenario_keys(lines);
+  ASSERT_GE(keys.size(), 50u);
+  for (const ScenarioKey& k : keys) {
+    if (k.key == "description") continue;  // optional
+    SCOPED_TRACE(k.path);
+    write_without(dir.path() / "s.toml", lines, k.line);
+    const RunResult r = run({"show", "s.toml"}, dir.path());
+    expect_usage_error(r, "missing required key");
+    // An angle is named by its radian spelling first ("... (or bank_max_deg)").
+    std::string named = k.path;
+    for (const auto& [deg, rad] : {std::pair{"_deg_s", "_rad_s"}, std::pair{"_deg", "_rad"}}) {
+      const std::string d(deg);
+      if (named.size() > d.size() && named.compare(named.size() - d.size(), d.size(), d) == 0) {
+        named = named.substr(0, named.size() - d.size()) + rad;
+        break;
+      }
+    }
+    EXPECT_NE(r.err.find("s.toml: " + named + ": missing required key"), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find(k.key), std::string::npos) << r.err;
+  }
+  std::vector<std::string> based = lines;
+  based.insert(based.begin(), "base = \"S1\"");
+  const std::string s1 = run({"show", "S1"}, dir.path()).out;
+  const std::string s1_values = s1.substr(s1.find("\nglider\n"));
+  int taken = 0;
+  for (const ScenarioKey& k : scenario_keys(based)) {
+    if (k.key == "id" || k.key == "base" || k.key == "description" ||
+        k.path.rfind("wind.components", 0) == 0) {
+      continue;  // the file's own, not inherited, or in an array the file replaces whole
+    }
+    SCOPED_TRACE(k.path);
+    write_without(dir.path() / "b.toml", based, k.line);
+    const RunResult r = run({"show", "b.toml"}, dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("base: S1 (builtin:S1); 1 value(s) inherited from it"), std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find(" " + k.path + "\n"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.substr(r.out.find("\nglider\n")), s1_values);
+    ++taken;
+  }
+  EXPECT_GE(taken, 40);
+}
+
+TEST(Cli, AChangedGliderUnderTheBaseGuessIsNoted) {
+  TempDir dir;
+  std::ofstream(dir.path() / "heavy.toml")
+      << "base = \"S1\"\nid = \"S1-heavy\"\n[glider]\nmass_kg = 2.5\n";
+  const RunResult show = run({"show", "heavy.toml"}, dir.path());
+  ASSERT_EQ(show.code, 0) << show.err;
+  EXPECT_NE(show.out.find("  note: the initial guess is S1's"), std::string::npos) << show.out;
+  EXPECT_EQ(show.out.find("glider.mass_kg"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("glider.cd0"), std::string::npos) << show.out;
+  const RunResult sim = run({"simulate", "heavy.toml", "--out", "o"}, dir.path());
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  EXPECT_EQ(sim.err.rfind("note: S1-heavy: the initial guess is S1's", 0), 0u) << sim.err;
+  EXPECT_EQ(sim.err.find('\n'), sim.err.size() - 1) << "not one line: " << sim.err;
+  // A builtin: no note.
+  const RunResult s1 = run({"simulate", "S1", "--out", "s1"}, dir.path());
+  ASSERT_EQ(s1.code, 0) << s1.err;
+  EXPECT_EQ(s1.err, "");
+  std::ofstream(dir.path() / "k.toml") << "base = \"M1\"\nid = \"x\"\nkind = \"closed_cycle\"\n";
+  expect_usage_error(run({"show", "k.toml"}, dir.path()),
+                     "k.toml: kind: must match base M1's kind \"receding_horizon\"");
+  std::ofstream(dir.path() / "u.toml") << "base = \"S7\"\nid = \"x\"\n";
+  expect_usage_error(run({"simulate", "u.toml", "--out", "u"}, dir.path()),
+                     "u.toml: base: must be a builtin scenario id");
+  EXPECT_FALSE(fs::exists(dir.path() / "u"));
+}
+
 // Re-integrates every step of the CSV with RK4 using the CSV's own controls: row k at the start,
 // (row k + row k+1) / 2 at the midpoint, row k+1 at the end.
 //

@@ -5,8 +5,10 @@
 //
 // Units: SI everywhere (m, s, kg, m/s, rad). Scenario files may give angles in degrees only in keys
 // whose name says so (`bank_max_deg`, `psi0_deg`, `rates_deg_s`, ...); the loaded Scenario holds
-// radians. The file format (every key, its unit and default) is documented at the top of
-// problems/src/scenario.cpp and by the builtin files in problems/scenarios/.
+// radians. A file states every physical and numerical key, or names a builtin as its base
+// (`base = "S1"`) and states the keys it changes. The file format (every key, its unit, the merge
+// with a base) is documented at the top of problems/src/scenario.cpp and by the builtin files in
+// problems/scenarios/.
 
 #include <cstdint>
 #include <memory>
@@ -88,6 +90,16 @@ struct Scenario {
   std::string id;
   std::string description;
   std::string source;  // file path, or "builtin:S1"
+  // The builtin the file names as `base = "S1"` ("" = none: the file states every key). Keys the
+  // file does not state are the base's (except id and description).
+  std::string base;
+  // Paths of the values taken from the base ("glider.cd0", "wind.components": an array counts as
+  // one value), in key order; empty without a base.
+  std::vector<std::string> inherited_keys;
+  // One line, set when a closed cycle with a base changes the base's glider or wind but keeps (part
+  // of) its guess, which is not re-trimmed; "" otherwise. describe() prints it, and simulate and
+  // solve on stderr.
+  std::string guess_note;
   ScenarioKind kind = ScenarioKind::kClosedCycle;
   GliderParameters glider;
   WindField wind;
