@@ -119,16 +119,27 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
   EXPECT_EQ(results[0].cycle.altitude_gain_m, results[1].cycle.altitude_gain_m);
 }
 
+// The fixture's cycle problem (S2's form, or S1's) on kSteps steps with its soaring guess.
+struct CycleSetup {
+  explicit CycleSetup(bool s2)
+      : ocp(make_cycle_ocp(s2)),
+        controls(cycle_controls(s2)),
+        ss(ocp, controls, kSteps),
+        guess(soaring_guess(ss, s2)) {}
+  decltype(make_cycle_ocp(false)) ocp;
+  decltype(cycle_controls(false)) controls;
+  SingleShooting ss;
+  Vector guess;
+};
+
 // The screened start on S2 (MODELS.md section 4) from the fixture's figure eight: the SQP's first
 // local solve alone (3 m, 1 m continuation, no basin hops) ends more than 1 % below the best known
 // cycle (docs/best_cycles.md); screening 30 random manoeuvres on the 3 m wind on 50 RK4 steps
 // finds a start within 1 % of it. The screening runs its candidates on two threads with the
 // one-thread result.
 TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount) {
-  auto ocp = make_cycle_ocp(true);
-  const auto controls = cycle_controls(true);
-  const SingleShooting ss(ocp, controls, kSteps);
-  const Vector guess = soaring_guess(ss, true);
+  const CycleSetup setup(true);
+  const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
   sqp::SparseSqpSolver plain_solver;
@@ -170,10 +181,8 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
 // not always as high (measured: 16.03 m against 16.17 m cold). Asserted: both feasible, the warm
 // one with fewer iterations and within 2 % of the cold one's gain.
 TEST(SolveClosedCycleNlp, WarmContinuationTakesFewerIterationsForTheSameCycle) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
-  const Vector guess = soaring_guess(ss, false);
+  const CycleSetup setup(false);
+  const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
   ClosedCycleSolveResult results[2];

@@ -482,12 +482,10 @@ TEST(Scenario, CustomFileRoundTrip) {
   EXPECT_EQ(s.id, "custom-1");
   EXPECT_EQ(s.source, file.string());
   EXPECT_EQ(s.description, "custom test scenario");
-  EXPECT_EQ(s.glider.mass_kg, 2.0);
-  EXPECT_EQ(s.glider.wing_area_m2, 0.5);
-  EXPECT_EQ(s.glider.cd0, 0.012);
-  EXPECT_EQ(s.glider.lift_to_drag_max, 30.0);
-  EXPECT_EQ(s.glider.air_density_kgpm3, 1.2);
-  EXPECT_EQ(s.glider.gravity_mps2, 9.8);
+  const GliderParameters& g = s.glider;
+  EXPECT_EQ(std::vector<double>({g.mass_kg, g.wing_area_m2, g.cd0, g.lift_to_drag_max,
+                                 g.air_density_kgpm3, g.gravity_mps2}),
+            std::vector<double>({2.0, 0.5, 0.012, 30.0, 1.2, 9.8}));
   EXPECT_TRUE(s.base.empty());
   EXPECT_TRUE(s.inherited_keys.empty());
   EXPECT_EQ(s.smoothing_m, 0.25);
