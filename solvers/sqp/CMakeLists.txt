@@ -10,7 +10,8 @@ foreach(lib umfpack cholmod amd colamd camd ccolamd suitesparseconfig)
 endforeach()
 
 updraft_add_library(updraft_sqp EXPORT_NAME sqp
-                    SOURCES src/kkt.cpp src/restoration_nlp.cpp src/sparse_sqp.cpp)
+                    SOURCES src/kkt.cpp src/restoration_nlp.cpp src/sparse_kkt.cpp src/sparse_sqp.cpp
+                            src/sparse_sqp_restoration.cpp src/sparse_sqp_run.cpp)
 target_include_directories(updraft_sqp PRIVATE ${UPDRAFT_SUITESPARSE_INCLUDE_DIR})
 target_link_libraries(updraft_sqp PUBLIC updraft_solvers updraft_core
                       PRIVATE ${UPDRAFT_SUITESPARSE_LIBRARIES})
