@@ -70,8 +70,9 @@ struct ClosedCycleNlpOptions {
   // Smoothing continuation before stage 1 of the first local solve (not of the basin hops): the
   // NLP on the wind smoothed over each of these widths (m) in turn, each started from the best
   // cycle so far ("smooth<W>m" stages), then stage 1 from the best. Strictly decreasing, finite,
-  // each > smoothing_m; empty (the default) = off. Measured on S2 from random manoeuvres
-  // (docs/closed_cycle_solvers.md "Session 17").
+  // each > smoothing_m; empty (the default) = off. The wide widths let a start far from a cycle
+  // (e.g. a random manoeuvre on S2) cross the thermal's edge before the narrow ones resolve it;
+  // the fast and screened budgets use it (scenario_solve.hpp).
   std::vector<double> presmoothing_m;
   // Screened start (needs presmoothing_m): before the first local solve, the start and this many
   // random manoeuvres (draw_manoeuvre_guess, their seeds drawn from `seed`) each run only the
@@ -81,15 +82,15 @@ struct ClosedCycleNlpOptions {
   // lowest k on a tie) goes on to the rest of the first local solve (all its stages, on the
   // problem's steps, unless screening_steps is the problem's, when its first presmoothing stage
   // is already done).
-  // The result does not depend on num_threads. 0 = off, >= 0. Measured on S2
-  // (docs/closed_cycle_solvers.md "Session 18").
+  // The result does not depend on num_threads. 0 = off, >= 0. The screened budget uses it
+  // (kScreenedComposition; its measured quality and cost: docs/closed_cycle_solvers.md
+  // "Measured" and "Where the screened composition's time goes").
   int screening_starts = 0;
   int screening_steps = 0;    // RK4 steps of the screening solves, >= 0 (0 = the problem's steps)
   // false: the screening solves carry CommonOptions::screening, so a start that would need the
-  // SQP's restoration phase drops out instead of being restored (other backends: no effect).
-  // Measured (docs/closed_cycle_solvers.md "Session 20"): on S2's screened composition the same
-  // cycles on 30 of 30 seeds with 19 % less screening time; with `--solver sqp --screen 40
-  // --hops 30`, 3 of 22 seeds end elsewhere (among them seed 290's best known cycle).
+  // SQP's restoration phase drops out instead of being restored (other backends: no effect): a
+  // screened start that needs rescuing is not worth its cost. The screened budget sets it false;
+  // elsewhere a restored start may still lead to the best cycle, so the default keeps it.
   bool screening_restoration = true;
   bool exact_resolve = true;  // stage 2 on the exact model when smoothing_m > 0
   // Warm continuation: within a local solve, each stage that starts from the point of a stage
@@ -118,8 +119,8 @@ struct ClosedCycleNlpOptions {
   CycleTolerances tolerances;
   // Basin hopping (step 4 above): consecutive non-improving hops before it stops, >= 0 (0 = off);
   // the perturbation as a fraction of each variable's bound width, in (0, 1]; the least gain (m)
-  // that counts as an improvement, >= 0. Measured on S2 (docs/best_cycles.md, session 7): hop_size
-  // 0.01-0.02 climbs through the neighbouring optima, 0.05 mostly lands on infeasible cycles.
+  // that counts as an improvement, >= 0. On S2 a hop_size of 0.01-0.02 climbs through the
+  // neighbouring optima; 0.05 mostly lands on infeasible cycles.
   int basin_hops = 0;
   double hop_size = 0.01;
   double hop_min_gain_m = 1e-4;
