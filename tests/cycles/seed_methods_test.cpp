@@ -143,7 +143,7 @@ TEST(ClosedCycleMethods, DsIsTheSeedsConjugateGradientMethodEndToEnd) {
 // the callback when the first DS block starts: the swarm makes its 40 moves (41 records with the
 // initial swarm's) and improves on the guess. The first record is the best of the initial swarm,
 // which holds the guess, so it is never worse than the guess.
-// Measured (docs/closed_cycle_solvers.md "The seed's methods by name"): S2's poor guess
+// Measured (docs/closed_cycle_solvers.md "The methods by name"): S2's poor guess
 // (penalized cost about 7e4) falls 6x..700x in each of seeds 1-10; S1's guess is a nearly closed
 // circle (cost -0.059 m): no point of the 5 % box beats it (0 of 400 draws: 39.5 m at best, 762 m
 // median, the closure penalties dominate), and the swarm's best improves on it, by 2.5..2.7 m, in

@@ -20,7 +20,7 @@
 // unknowns: nearly the whole box), and the centre is kept as a particle although Table 2-4 draws
 // every particle at random, so that HS's "update v = gbest" never leaves a better guess (S1 from
 // its default guess: swarms without it end 7..40 m of penalized cost above the guess after 40
-// moves, docs/closed_cycle_solvers.md "The seed's methods by name").
+// moves, docs/closed_cycle_solvers.md "The methods by name").
 //
 // Evaluation count of one search: (num_particles - 1) for the initial swarm (the centre's value is
 // known) + num_particles per move.
