@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "solve_entry.hpp"
 #include "updraft/solvers/internal.hpp"
 
 namespace updraft {
@@ -369,23 +370,18 @@ SolverResult NlpSolver::do_solve(const BoxProblem& problem, const Vector& guess,
 }
 
 SolverResult NlpSolver::solve(const NlpProblem& problem, const Vector& initial_guess) const {
+  const auto start = internal::SolveClock::now();
+  auto finish = [&](SolverResult r) { return internal::finished_result(std::move(r), name(), start); };
+  const auto problem_error = [&] {
+    std::string error = check_nlp(problem, initial_guess);
+    return error.empty() ? check_nlp_problem(problem) : error;
+  };
+  if (auto refused =
+          internal::refused_result(name(), options_error(), problem_error, initial_guess, start)) {
+    return *refused;
+  }
   SolverResult result;
   result.solver_name = name();
-  result.solution = initial_guess;
-  const auto start = std::chrono::steady_clock::now();
-  auto finish = [&](SolverResult r) {
-    r.solver_name = name();
-    r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return r;
-  };
-  if (std::string why = options_error(); !why.empty()) {
-    return finish(early_result(std::move(result), SolverStatus::kInvalidOptions, std::move(why)));
-  }
-  std::string error = check_nlp(problem, initial_guess);
-  if (error.empty()) error = check_nlp_problem(problem);
-  if (!error.empty()) {
-    return finish(early_result(std::move(result), SolverStatus::kInvalidProblem, std::move(error)));
-  }
   const Vector guess = project_onto_bounds(problem.variable_bounds(), initial_guess);
   result.solution = guess;
   try {

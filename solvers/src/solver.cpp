@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "solve_entry.hpp"
 #include "updraft/solvers/internal.hpp"
 
 namespace updraft {
@@ -269,32 +270,19 @@ std::string Solver::options_error() const {
   return {};
 }
 
-SolverResult Solver::early_result(SolverResult result, SolverStatus status, std::string message) {
-  result.status = status;
-  result.message = std::move(message);
-  return result;
-}
-
 SolverResult Solver::solve(const BoxProblem& problem, const Vector& initial_guess) const {
+  const auto start = internal::SolveClock::now();
+  auto finish = [&](SolverResult r) { return internal::finished_result(std::move(r), name(), start); };
+  const auto problem_error = [&] {
+    std::string error = check_basic(problem, initial_guess);
+    return error.empty() ? check_problem(problem) : error;
+  };
+  if (auto refused =
+          internal::refused_result(name(), options_error(), problem_error, initial_guess, start)) {
+    return *refused;
+  }
   SolverResult result;
   result.solver_name = name();
-  result.solution = initial_guess;
-  const auto start = std::chrono::steady_clock::now();
-  auto finish = [&](SolverResult r) {
-    r.solver_name = name();
-    r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return r;
-  };
-
-  if (std::string why = options_error(); !why.empty()) {
-    return finish(early_result(std::move(result), SolverStatus::kInvalidOptions, std::move(why)));
-  }
-  std::string problem_error = check_basic(problem, initial_guess);
-  if (problem_error.empty()) problem_error = check_problem(problem);
-  if (!problem_error.empty()) {
-    return finish(
-        early_result(std::move(result), SolverStatus::kInvalidProblem, std::move(problem_error)));
-  }
 
   const Bounds& bounds = problem.bounds();
   Vector guess = project_onto_bounds(bounds, initial_guess);

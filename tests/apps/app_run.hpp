@@ -124,3 +124,12 @@ inline std::vector<std::string> entries(const fs::path& dir) {
 }
 
 }  // namespace updraft::apptest
+
+// The CLI tests (namespace updraft) use these names unqualified.
+namespace updraft {
+using apptest::read_csv_table;
+using apptest::read_text;
+using apptest::run_updraft;
+using apptest::RunResult;
+using apptest::ScratchDir;
+}  // namespace updraft

@@ -17,11 +17,6 @@
 namespace updraft {
 namespace {
 
-using apptest::read_csv_table;
-using apptest::read_text;
-using apptest::run_updraft;
-using apptest::RunResult;
-using apptest::ScratchDir;
 namespace fs = std::filesystem;
 
 nlohmann::json bench_json(const ScratchDir& dir, const std::string& out) {

@@ -17,10 +17,6 @@
 namespace updraft {
 namespace {
 
-using apptest::read_csv_table;
-using apptest::read_text;
-using apptest::run_updraft;
-using apptest::ScratchDir;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 

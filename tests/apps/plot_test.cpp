@@ -11,10 +11,6 @@
 namespace updraft {
 namespace {
 
-using apptest::read_text;
-using apptest::run_updraft;
-using apptest::RunResult;
-using apptest::ScratchDir;
 namespace fs = std::filesystem;
 
 const std::vector<std::string> kFigures = {"altitude_wind.png", "altitude_wind.svg",

@@ -213,8 +213,6 @@ class Solver {
   // "" if CommonOptions and the solver's own options (validate_options) are valid, else the
   // reason (the validators' message).
   std::string options_error() const;
-  // A result of `status` with `message` (solve()'s early exits for invalid options or problems).
-  static SolverResult early_result(SolverResult result, SolverStatus status, std::string message);
 
   // Runs the algorithm. `problem` is the counting view (same as context.problem()); `guess` is
   // inside the bounds and J(guess) = context.initial_objective() is finite. Must fill status,
