@@ -1,29 +1,26 @@
-// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid,hybrid+sqp] [--seeds N]
-//               [--guess default|random|manoeuvre|FILE] [--out DIR] [--threads N]
-//               [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
-//               [--hop-size F] [--hop-batch N] [--presmooth W1,...|none]
-//               [--screen N] [--screen-steps M]
-// Runs every solver x scenario x seed (seeds 1..N) sequentially in this process and writes
-// DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
-// time, gain, success rate, evaluations, the seed paper's figures and the gap to the best
-// feasible gain of the run; then "seed paper vs this run": the seed's methods as it describes
-// them (pso, ds, hybrid) and the project's (ds-lbfgs, hybrid-lbfgs, compositions) each beside the
-// seed's Table 2-9 / 2-12 figure of the method it reproduces or builds on). With --starts N each
-// run is a multi-start of N starts. Per scenario the report gives the best known optimum (the
-// better of this run's best and the recorded docs/best_cycles.md value), every method's gap to it
-// and, when ipopt is among the solvers, each method's median wall time relative to Ipopt's in the
-// same run. Default DIR = out/bench. DIR/bench.partial.json holds the runs completed so far while
-// the bench runs.
+// updraft bench [--scenarios S1,S2] [--solvers pso,ds,hybrid,hybrid+sqp] [--seed N] [--seeds N]
+//               [--set KEY=VALUE ...] [--out DIR] [--quiet|--verbose] [solve's options]
+// Runs every solver x scenario x seed (seeds seed..seed+N-1) sequentially in this process and
+// writes DIR/bench.json, DIR/bench.csv (one row per run) and DIR/bench.md (per scenario and method:
+// time, gain, success rate, evaluations, the seed paper's figures beside ours, every method's gap
+// to the best known optimum and, when ipopt is among the solvers, its median wall time relative to
+// Ipopt's in the same run). DIR/bench.partial.json holds the runs completed so far while the bench
+// runs. The default DIR names the scenarios, solvers, budget and seeds, then a hash of any other
+// setting given (output_folder.hpp).
 
 #include <fmt/core.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
+#include "progress.hpp"
 #include "solve_common.hpp"
 #include "updraft/cycles/composition.hpp"
 #include "updraft/solvers/backends.hpp"
@@ -41,17 +38,43 @@ struct BenchFlags {
   // The seed's three methods and the project's best composition (under --budget fast or screened
   // the composition gets its short global phase, the others their default budget).
   std::string solvers = "pso,ds,hybrid,hybrid+sqp";
+  std::string seed = "1";
   int seeds = 10;
-  std::string out = "out/bench";
+  std::string out;
+  std::vector<std::string> settings;  // --set
   SharedSolveFlags shared;
+  const CLI::App* command = nullptr;
 };
+
+// Options not spelled out in bench's default folder name; their values are hashed into it.
+const std::vector<std::string> kHashedOptions = {
+    "--guess",     "--starts",    "--max-time", "--hops",         "--hop-size",
+    "--hop-batch", "--presmooth", "--screen",   "--screen-steps", "--set"};
+
+// out/bench-<scenarios>-<solvers>-<budget>-seeds<first>-<last>[-<hash of the other settings>].
+std::string default_out(const BenchFlags& f, const SolveSettings& s, std::uint64_t first) {
+  std::string name = fmt::format("bench-{}-{}-{}-seeds{}-{}", f.scenarios, f.solvers,
+                                 to_string(s.budget), first, first + f.seeds - 1);
+  const std::vector<std::string> hashed = given_option_values(*f.command, kHashedOptions);
+  if (!hashed.empty()) name += "-" + settings_hash(hashed);
+  return "out/" + portable_name(name);
+}
 
 int bench(const BenchFlags& f) {
   const std::vector<std::string> scenario_ids = split_list(f.scenarios, "--scenarios");
   const std::vector<std::string> solvers = split_list(f.solvers, "--solvers");
   for (const std::string& s : solvers) check_solver_name(s, "--solvers");
   if (f.seeds < 1) throw UsageError(fmt::format("--seeds must be >= 1, got {}", f.seeds));
-  const SolveSettings base = f.shared.settings();
+  const std::uint64_t first_seed = parse_seed(f.seed, "--seed");
+  if (first_seed >
+      std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(f.seeds)) {
+    throw UsageError(fmt::format("--seed {} with --seeds {} overflows", first_seed, f.seeds));
+  }
+  const SolveSettings base =
+      f.shared.settings(std::any_of(solvers.begin(), solvers.end(), [](const std::string& s) {
+        return parse_composed_solver(s).has_value();
+      }));
+  const std::string out = f.out.empty() ? default_out(f, base, first_seed) : f.out;
   const bool any_hopping_solver = std::any_of(solvers.begin(), solvers.end(),
                                               [](const std::string& s) { return takes_basin_hops(s); });
   const auto needs_hopping_solver = [&](bool given, const char* flag) {
@@ -74,7 +97,7 @@ int bench(const BenchFlags& f) {
                     to_string(base.budget)));
   }
   const studies::ClosedCycleBenchConfig config = studies::closed_cycle_bench_config(
-      scenario_ids, solvers, f.seeds, guess_label(base), base);
+      scenario_ids, solvers, f.seeds, guess_label(base), base, first_seed);
 
   // Load every scenario first: a bad name or a guess file that does not fit fails before any
   // solve.
@@ -82,6 +105,7 @@ int bench(const BenchFlags& f) {
   auto position = std::make_shared<std::string>();  // "[3/20]": the run in progress
   for (const std::string& id : scenario_ids) {
     Scenario scenario = load_scenario(id);
+    apply_scenario_settings(scenario, f.settings);
     if (scenario.kind != ScenarioKind::kClosedCycle) {
       throw UsageError(fmt::format("--scenarios: '{}' is not a closed-cycle scenario", id));
     }
@@ -97,13 +121,13 @@ int bench(const BenchFlags& f) {
     harness.add_problem(std::make_shared<studies::ClosedCycleBenchProblem>(
         std::move(scenario), static_cast<const CycleSolveSettings&>(base), solve));
   }
-  check_output_dir(f.out, "--out");
-  OutputTransaction files(f.out);  // the directory is made on commit
+  check_output_dir(out, "--out");
+  OutputTransaction files(out);  // the directory is made on commit
 
   studies::BenchOptions options;
   options.solvers = solvers;
   options.seeds.clear();
-  for (int seed = 1; seed <= f.seeds; ++seed) options.seeds.push_back(seed);
+  for (int k = 0; k < f.seeds; ++k) options.seeds.push_back(first_seed + k);
   options.guesses = {guess_label(base)};
   options.baseline_solver = "ipopt";
   const nlohmann::ordered_json config_json = studies::closed_cycle_bench_config_json(config);
@@ -111,10 +135,11 @@ int bench(const BenchFlags& f) {
                                  int total) { *position = fmt::format("[{}/{}]", index + 1, total); };
   options.on_record = [&](const std::vector<studies::BenchRecord>& records, int total) {
     const studies::BenchRecord& r = records.back();
-    std::fprintf(stderr, "[%d/%d] %s %s seed %llu: %s, %s, gain %.3f m, %.2f s\n",
-                 static_cast<int>(records.size()), total, r.problem.c_str(), r.solver.c_str(),
-                 static_cast<unsigned long long>(r.seed), r.status.c_str(),
-                 r.feasible ? "feasible" : "infeasible", r.objective, r.wall_time_s);
+    if (verbosity() != Verbosity::kQuiet)
+      std::fprintf(stderr, "[%d/%d] %s %s seed %llu: %s, %s, gain %.3f m, %.2f s\n",
+                   static_cast<int>(records.size()), total, r.problem.c_str(), r.solver.c_str(),
+                   static_cast<unsigned long long>(r.seed), r.status.c_str(),
+                   r.feasible ? "feasible" : "infeasible", r.objective, r.wall_time_s);
     std::fflush(stderr);
     // The runs so far, replaced atomically after each one: an interrupted bench keeps them,
     // and the complete files of an earlier bench in DIR stay until this one completes.
@@ -122,7 +147,7 @@ int bench(const BenchFlags& f) {
         studies::bench_json(studies::summarize(harness.problems(), options, records), config_json);
     partial["runs_completed"] = static_cast<int>(records.size());
     partial["runs_total"] = total;
-    OutputTransaction progress(f.out);
+    OutputTransaction progress(out, OutputTransaction::Mode::kAdd);
     progress.add(kPartialFile, json_text(partial));
     progress.commit();
   };
@@ -133,10 +158,8 @@ int bench(const BenchFlags& f) {
   files.add("bench.csv", studies::bench_csv(report));
   files.add("bench.md", md);
   files.commit();
-  std::error_code ignored;
-  std::filesystem::remove(std::filesystem::path(f.out) / kPartialFile, ignored);
-  fmt::print("{}", md);
-  fmt::print("\nwrote {}/bench.json, {}/bench.csv, {}/bench.md\n", f.out, f.out, f.out);
+  fmt::print("{}", md);  // the commit replaced the folder whole: the partial file is gone
+  fmt::print("\nwrote {}/bench.json, {}/bench.csv, {}/bench.md\n", out, out, out);
   return kExitOk;
 }
 
@@ -144,36 +167,26 @@ int bench(const BenchFlags& f) {
 
 void add_bench_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
-      "bench", "Run every solver x scenario x seed and compare with the seed paper");
+      "bench", "Run every solver x scenario x seed and compare with the published figures");
   cmd->footer(fmt::format(
       "Writes DIR/bench.json, DIR/bench.csv and DIR/bench.md. Runs are sequential in one process, "
-      "so their timings are comparable; progress goes to stderr. After each run, "
-      "DIR/{} holds the runs so far (bench.json's layout with runs_completed and "
-      "runs_total), so an interrupted bench keeps them; it is removed when the bench "
-      "completes.\n"
-      "--budget small runs every stage for a few iterations only (smoke tests); --budget fast "
-      "gives the compositions in --solvers (e.g. hybrid+sqp) a short global phase that only "
-      "starts the local solver, then {} basin hops (unless --hops), and the other solvers their "
-      "default budget.\n"
-      "bench.md sets every method beside the seed paper's figure (Tables 2-9, 2-12) of the method "
-      "it reproduces (pso, ds, hybrid: the seed's methods as it describes them) or builds on "
-      "(ds-lbfgs, hybrid-lbfgs, compositions: the project's).",
-      kPartialFile, kCompositionHops));
+      "so their times are comparable. While it runs, DIR/{} holds the runs so far. Details: "
+      "docs/usage.md.",
+      kPartialFile));
   auto f = std::make_shared<BenchFlags>();
-  cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)");
+  f->command = cmd;
+  cmd->add_option("--scenarios", f->scenarios, "Comma-separated scenarios (default S1,S2)")
+      ->type_name("LIST");
   cmd->add_option("--solvers", f->solvers,
-                  "Comma-separated solvers: pso, ds, hybrid (the seed's methods), ds-lbfgs, "
-                  "hybrid-lbfgs (the project's L-BFGS variants), ipopt, sqp, nlopt:<algorithm>, "
-                  "global+local compositions such as hybrid+sqp (default "
-                  "pso,ds,hybrid,hybrid+sqp; --budget screened gives hybrid+sqp its best "
-                  "budget and the others their default)");
-  cmd->add_option("--seeds", f->seeds, "Seeds 1..N per solver and scenario (default 10)");
-  f->shared.add_to(*cmd,
-                   "Multi-start per run: N starts (seeds seed..seed+N-1, the first from --guess, "
-                   "the others random, or random manoeuvres with --guess manoeuvre), keeping the "
-                   "best feasible (default 1)");
-  cmd->add_option("--out", f->out, "Output directory (default out/bench)")
-      ->check(output_directory_check());
+                  "Comma-separated solvers, as solve's --solver (default "
+                  "pso,ds,hybrid,hybrid+sqp)")
+      ->type_name("LIST");
+  add_seed_flag(*cmd, f->seed, "First random seed, an integer >= 0 (default 1)");
+  add_seeds_flag(*cmd, f->seeds, "Runs per solver and scenario, seeds seed..seed+N-1 (default 10)");
+  f->shared.add_to(*cmd, "Starts of each run, as solve's --starts (default 1)");
+  add_set_flag(*cmd, f->settings);
+  add_out_flag(*cmd, f->out, "out/bench-<scenarios>-<solvers>-<budget>-seeds<first>-<last>...");
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, f] { run = [f] { return bench(*f); }; });
 }
 

@@ -1,7 +1,9 @@
-// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--out DIR]: the
-// receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
-// perturbs the PLANT only (the controller keeps the scenario's model). Writes DIR/trajectory.csv
-// and DIR/summary.json (default DIR = out/<id>-mpc).
+// updraft mpc ID|FILE [--duration S] [--set KEY=VALUE ...] [--plant KEY=VALUE ...] [--threads N]
+//                     [--out DIR] [--quiet|--verbose]: the receding-horizon Riccati-SQP controller
+// flying a scenario in closed loop. --set changes the scenario (the controller's model and the
+// plant), --plant the plant only (the controller keeps the scenario's model). Writes
+// DIR/trajectory.csv and DIR/summary.json (default DIR = out/<id>-mpc-<duration>s, then a hash of
+// the --set, --plant and --plant-substeps values given).
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
 // wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
@@ -21,8 +23,11 @@
 #include <optional>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "mpc_output.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
+#include "progress.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 
 namespace updraft::cli {
@@ -115,11 +120,17 @@ constexpr double kMaxMpcDurationS = 86400.0;
 struct MpcCliOptions {
   std::string scenario;
   std::optional<double> duration;  // --duration; unset: the scenario's
-  std::vector<std::string> settings;
+  std::vector<std::string> settings;  // --set
+  std::vector<std::string> plant;     // --plant
   std::string out;
   int substeps = 4;
   int threads = 1;
+  const CLI::App* command = nullptr;
 };
+
+// The SQP uses at most two threads (a worker computes the stage derivatives' forward sweeps
+// ahead of the backward sweep).
+constexpr int kMaxSqpThreads = 2;
 
 int mpc(const MpcCliOptions& opt) {
   if (opt.duration &&
@@ -127,7 +138,9 @@ int mpc(const MpcCliOptions& opt) {
     throw UsageError(fmt::format("--duration must be a finite number of seconds in (0, {}], got {}",
                                  kMaxMpcDurationS, *opt.duration));
   }
-  const Scenario scenario = load_scenario(opt.scenario);
+  if (opt.threads < 0)
+    throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", opt.threads));
+  Scenario scenario = load_scenario(opt.scenario);
   if (scenario.kind != ScenarioKind::kRecedingHorizon) {
     throw UsageError("mpc: scenario " + scenario.id + " is a " + to_string(scenario.kind) +
                      " problem (expected receding_horizon: M1, M2, M3)");
@@ -135,25 +148,32 @@ int mpc(const MpcCliOptions& opt) {
   const double duration = opt.duration.value_or(scenario.receding_horizon.duration_s);
   if (!std::isfinite(duration) || duration <= 0.0)
     throw UsageError(fmt::format("--duration must be > 0, got {}", duration));
-  control::PlantModel plant = control::nominal_plant(scenario);
-  for (const std::string& s : opt.settings) {
-    try {
-      control::apply_plant_setting(plant, s);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(e.what());
-    }
-  }
+  apply_scenario_settings(scenario, opt.settings);
+  Scenario plant_scenario = scenario;
+  apply_scenario_settings(plant_scenario, opt.plant, "--plant");
+  const control::PlantModel plant = control::nominal_plant(plant_scenario);
   control::MpcOptions mo;
   mo.plant_substeps = opt.substeps;
-  mo.sqp.threads = opt.threads;
-  const std::string out = opt.out.empty() ? "out/" + scenario.id + "-mpc" : opt.out;
-  OutputTransaction files(out);  // validates nothing yet; commit() reports a bad directory
-  const control::ClosedLoopResult r = control::run_closed_loop(scenario, plant, duration, mo);
+  mo.sqp.threads = std::min(resolved_threads(opt.threads), kMaxSqpThreads);
+  std::string out = opt.out;
+  if (out.empty()) {
+    out = portable_name(fmt::format("out/{}-mpc-{:g}s", scenario.id, duration));
+    const auto hashed = given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps"});
+    if (!hashed.empty()) out += "-" + settings_hash(hashed);
+  }
+  check_output_dir(out, "--out");
+  OutputTransaction files(out);
+  control::ClosedLoopResult r;
+  {
+    ProgressLine progress(fmt::format("mpc {} ({:g} s of flight)", scenario.id, duration));
+    r = control::run_closed_loop(scenario, plant, duration, mo);
+  }
   for (const auto& s : r.samples)
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
-  summary["threads"] = opt.threads;
-  summary["plant_settings"] = opt.settings;
+  summary["threads"] = mo.sqp.threads;
+  summary["scenario_settings"] = opt.settings;
+  summary["plant_settings"] = opt.plant;
   summary["files"] = {"trajectory.csv", "summary.json"};
   files.add("trajectory.csv", closed_loop_csv(r));
   files.add("summary.json", json_text(summary));
@@ -182,22 +202,23 @@ void add_mpc_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "mpc", "Fly a receding-horizon scenario with the Riccati-SQP controller in closed loop");
   auto opt = std::make_shared<MpcCliOptions>();
+  opt->command = cmd;
   cmd->add_option("scenario", opt->scenario, "Builtin id (M1, M2, M3) or a scenario file")
       ->required();
   cmd->add_option("--duration", opt->duration,
-                  "Simulated time in s, finite and in (0, 86400] (default: the scenario's)");
-  cmd->add_option("--set", opt->settings,
-                  "Perturb the plant only: key=value (glider.cd0, glider.k, glider.mass_kg, "
-                  "thermal.x_center_m, gradient.w_min_mps, wind.<i>.<field>, ...)")
+                  "Simulated time in s, in (0, 86400] (default: the scenario's)")
+      ->type_name("S");
+  add_set_flag(*cmd, opt->settings);
+  cmd->add_option("--plant", opt->plant,
+                  "Change a value of the simulated plant only, keys as --set (repeatable)")
+      ->type_name("KEY=VALUE")
       ->take_all();
   cmd->add_option("--plant-substeps", opt->substeps, "RK4 sub-steps of the plant per update")
+      ->type_name("N")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--threads", opt->threads,
-                  "SQP threads: 1, or 2 (a worker computes the stage derivatives' forward sweeps "
-                  "ahead of the backward sweep; same result)")
-      ->check(CLI::Range(1, 2));
-  cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)")
-      ->check(output_directory_check());
+  add_threads_flag(*cmd, opt->threads, "SQP threads, at most 2 used (same result)");
+  add_out_flag(*cmd, opt->out, "out/<id>-mpc-<duration>s...");
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });
 }
 

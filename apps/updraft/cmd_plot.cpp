@@ -84,7 +84,8 @@ void add_plot_command(CLI::App& app, Runner& run) {
   cmd->add_option("dir", f->dir, "Output directory of 'updraft simulate' or 'updraft solve'")
       ->required();
   cmd->add_option("--scenario", f->scenario,
-                  "Scenario for the wind map (default: the one recorded in DIR)");
+                  "Scenario for the wind map (default: the one recorded in DIR)")
+      ->type_name("ID|FILE");
   cmd->callback([&run, f] { run = [f] { return plot(*f); }; });
 }
 

@@ -1,14 +1,17 @@
-// updraft sensitivity [--out DIR] [--duration S] [--jobs N]: the seed's Tables 3-9 .. 3-12 on M3
-// (studies/sensitivity.hpp). Writes DIR/sensitivity.csv and DIR/summary.json (default DIR =
-// out/sensitivity); a line on stderr after each case.
+// updraft sensitivity [--out DIR] [--duration S] [--threads N] [--quiet|--verbose]: the
+// published Tables 3-9 .. 3-12 on M3 (studies/sensitivity.hpp). Writes DIR/sensitivity.csv and
+// DIR/summary.json (default DIR = out/sensitivity-<duration>s); a progress line on stderr.
 
 #include <fmt/core.h>
 
 #include <cstdio>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "mpc_output.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
+#include "progress.hpp"
 #include "updraft/studies/sensitivity.hpp"
 
 namespace updraft::cli {
@@ -18,17 +21,25 @@ namespace {
 struct SensitivityOptions {
   std::string out;
   double duration = 60.0;
-  int jobs = 2;
+  int threads = 0;
 };
 
 int sensitivity(const SensitivityOptions& opt) {
-  const std::string out = opt.out.empty() ? "out/sensitivity" : opt.out;
+  if (opt.threads < 0)
+    throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", opt.threads));
+  const std::string out =
+      opt.out.empty() ? portable_name(fmt::format("out/sensitivity-{:g}s", opt.duration)) : opt.out;
+  check_output_dir(out, "--out");
   OutputTransaction files(out);
-  const studies::SensitivityResult r =
-      studies::run_sensitivity(opt.duration, opt.jobs, [](int done, int total) {
-        std::fprintf(stderr, "sensitivity: %d/%d cases flown\n", done, total);
-        std::fflush(stderr);
-      });
+  studies::SensitivityResult r;
+  {
+    ProgressLine progress(fmt::format("sensitivity ({:g} s per case)", opt.duration));
+    progress.set_detail("0 cases flown");
+    r = studies::run_sensitivity(
+        opt.duration, resolved_threads(opt.threads), [&progress](int done, int total) {
+          progress.set_detail(fmt::format("{}/{} cases flown", done, total));
+        });
+  }
   fmt::print("{:<6} {:<28} {:>9} {:>10} {:>10} {:>8}\n", "table", "parameter", "seed pert", "seed (m)",
              "ours (m)", "min V");
   for (std::size_t i = 0; i < r.cases.size(); ++i) {
@@ -48,13 +59,14 @@ int sensitivity(const SensitivityOptions& opt) {
 
 void add_sensitivity_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
-      "sensitivity", "Seed Tables 3-9..3-12: M3 closed loop with a perturbed plant, ours vs the seed");
+      "sensitivity", "Fly M3 with a perturbed plant, case by case, beside the published tables");
   auto opt = std::make_shared<SensitivityOptions>();
-  cmd->add_option("--out", opt->out, "Output directory (default out/sensitivity)")
-      ->check(output_directory_check());
+  add_out_flag(*cmd, opt->out, "out/sensitivity-<duration>s");
   cmd->add_option("--duration", opt->duration, "Simulated seconds per case (default 60)")
+      ->type_name("S")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--jobs", opt->jobs, "Cases run in parallel (default 2)")->check(CLI::Range(1, 64));
+  add_threads_flag(*cmd, opt->threads, "Cases flown side by side (same result)");
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return sensitivity(*opt); }; });
 }
 

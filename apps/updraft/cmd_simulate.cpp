@@ -1,12 +1,18 @@
-// updraft simulate ID|FILE [--out DIR]: integrate a scenario's initial guess and write
-// DIR/trajectory.csv and DIR/summary.json (default DIR = out/<id>).
+// updraft simulate ID|FILE [--set KEY=VALUE ...] [--out DIR] [--plot] [--quiet|--verbose]:
+// integrate a scenario's initial guess and write DIR/trajectory.csv and DIR/summary.json (default
+// DIR = out/<id>, then a hash of the --set values given); --plot renders the figures of
+// `updraft plot` into DIR.
 
 #include <fmt/core.h>
 
 #include <cmath>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
+#include "plot.hpp"
+#include "progress.hpp"
 #include "trajectory_output.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/scenario.hpp"
@@ -18,20 +24,28 @@ namespace {
 struct SimulateOptions {
   std::string scenario;
   std::string out;
+  std::vector<std::string> settings;  // --set
+  bool plot = false;
 };
 
 int simulate(const SimulateOptions& opt) {
-  const Scenario scenario = load_scenario(opt.scenario);
-  if (!scenario.guess_note.empty()) {
-    fmt::print(stderr, "note: {}: {}\n", scenario.id, scenario.guess_note);
+  Scenario scenario = load_scenario(opt.scenario);
+  apply_scenario_settings(scenario, opt.settings);
+  if (!scenario.guess_note.empty()) print_note(scenario.id + ": " + scenario.guess_note);
+  std::string out = opt.out;
+  if (out.empty()) {
+    out = "out/" + portable_name(scenario.id);
+    if (!opt.settings.empty()) out += "-" + settings_hash(opt.settings);
   }
-  const std::string out = opt.out.empty() ? "out/" + scenario.id : opt.out;
+  check_output_dir(out, "--out");
+  if (opt.plot) find_gnuplot();
   const ScenarioProblem problem = build_problem(scenario);
   const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
   const Trajectory tr = ss.simulate(problem.guess);
   check_trajectory_finite(tr);
 
   nlohmann::ordered_json summary = trajectory_summary(scenario, tr);
+  summary["settings"] = opt.settings;  // --set, applied to the scenario of "source"
   summary["files"] = {"trajectory.csv", "summary.json"};
   OutputTransaction files(out);
   files.add("trajectory.csv", trajectory_csv(tr, scenario.wind));
@@ -50,6 +64,9 @@ int simulate(const SimulateOptions& opt) {
       res["x_m"].get<double>(), res["y_m"].get<double>(), res["V_mps"].get<double>(),
       res["gamma_rad"].get<double>(), res["psi_rad"].get<double>());
   fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
+  if (opt.plot) {
+    for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
+  }
   return kExitOk;
 }
 
@@ -61,8 +78,10 @@ void add_simulate_command(CLI::App& app, Runner& run) {
   auto opt = std::make_shared<SimulateOptions>();
   cmd->add_option("scenario", opt->scenario, "Builtin id (S1, S2, M1, M2, M3) or a scenario file")
       ->required();
-  cmd->add_option("--out", opt->out, "Output directory (default out/<id>)")
-      ->check(output_directory_check());
+  add_set_flag(*cmd, opt->settings);
+  add_out_flag(*cmd, opt->out, "out/<id>");
+  add_plot_flags(*cmd, opt->plot);
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return simulate(*opt); }; });
 }
 

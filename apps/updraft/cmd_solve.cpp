@@ -1,20 +1,12 @@
-// updraft solve ID|FILE --solver pso|ds|ds-lbfgs|hybrid|hybrid-lbfgs|ipopt|sqp|nlopt:<alg>|
-//                         <global>+<local>
-//                [--guess default|random|manoeuvre|FILE] [--starts N] [--out DIR] [--plot]
-//                [--threads N]
-//                [--budget default|thorough|small|fast|screened] [--max-time S] [--hops N]
-//                [--hop-size F] [--hop-batch N] [--presmooth W1,...|none]
-//                [--screen N] [--screen-steps M]
-//                [--seed N]
-// Solves a closed-cycle scenario (MODELS.md section 4) with solve_closed_cycle (pso, ds, hybrid:
-// the seed's methods; ds-lbfgs, hybrid-lbfgs: the project's variants)
-// or solve_closed_cycle_nlp (Ipopt on multiple shooting, NLopt on single shooting), optionally
-// as a multi-start keeping the best feasible start (--guess FILE: the first start from the
-// "solution" of an earlier result.json of the same scenario, e.g. to polish it with another
-// solver), and writes
+// updraft solve ID|FILE [--solver NAME] [--budget NAME] [--seed N] [--guess KIND|FILE]
+//                [--starts N] [--threads N] [--set KEY=VALUE ...] [--out DIR] [--plot]
+//                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
+// Solves a closed-cycle scenario by solve_scenario_cycle (cycles/scenario_solve.hpp) and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
-// DIR/result.json (default DIR = out/<id>-<solver>-seed<N>); --plot renders the figures of
-// `updraft plot` into DIR afterwards.
+// DIR/result.json; --plot renders the figures of `updraft plot` into DIR afterwards. Without
+// flags it runs the project's best composition, hybrid+sqp under the screened budget
+// (docs/usage.md says why). The default DIR names the scenario, solver, budget, guess and seed,
+// then a hash of any other setting given (output_folder.hpp).
 
 #include <fmt/core.h>
 
@@ -22,42 +14,74 @@
 #include <memory>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
 #include "plot.hpp"
+#include "progress.hpp"
 #include "solve_common.hpp"
 #include "trajectory_output.hpp"
+#include "updraft/cycles/composition.hpp"
 
 namespace updraft::cli {
 
 namespace {
 
+// The solver and budget `updraft solve ID` runs without flags: measured in docs/usage.md.
+constexpr const char* kDefaultSolver = "hybrid+sqp";
+
+// The options that select a run's settings but are not spelled out in its default folder name;
+// their values are hashed into it.
+const std::vector<std::string> kHashedOptions = {"--starts",   "--max-time",     "--hops",
+                                                 "--hop-size", "--hop-batch",    "--presmooth",
+                                                 "--screen",   "--screen-steps", "--set"};
+
 struct SolveFlags {
   std::string scenario;
-  std::string solver;
+  std::string solver = kDefaultSolver;
   std::string seed = "1";
   std::string out;
   bool plot = false;
+  std::vector<std::string> settings;  // --set
   SharedSolveFlags shared;
+  const CLI::App* command = nullptr;
 };
+
+// out/<id>-<solver>-<budget>[-<guess>]-seed<N>[-<hash of the other settings given>].
+std::string default_out(const std::string& id, const SolveSettings& s, const SolveFlags& f) {
+  std::vector<std::string> hashed = given_option_values(*f.command, kHashedOptions);
+  std::string guess;
+  if (!s.guess_file.empty()) {
+    guess = "-guessfile";
+    hashed.push_back("--guess=" + s.guess_file);
+  } else if (s.guess != CycleGuessKind::kDefault) {
+    guess = "-" + guess_label(s);
+  }
+  std::string name =
+      fmt::format("{}-{}-{}{}-seed{}", id, s.solver, to_string(s.budget), guess, s.seed);
+  if (!hashed.empty()) name += "-" + settings_hash(hashed);
+  return "out/" + portable_name(name);
+}
 
 int solve(const SolveFlags& f) {
   check_solver_name(f.solver, "--solver");
   const std::uint64_t seed = parse_seed(f.seed, "--seed");
-  SolveSettings s = f.shared.settings();
+  SolveSettings s = f.shared.settings(parse_composed_solver(f.solver).has_value());
   s.solver = f.solver;
   s.seed = seed;
-  const Scenario scenario = load_scenario(f.scenario);
+  Scenario scenario = load_scenario(f.scenario);
+  apply_scenario_settings(scenario, f.settings);
   if (!scenario.guess_note.empty() && s.guess_file.empty() && s.guess == CycleGuessKind::kDefault) {
-    fmt::print(stderr, "note: {}: {}\n", scenario.id, scenario.guess_note);
+    print_note(scenario.id + ": " + scenario.guess_note);
   }
-  const std::string out =
-      f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;
+  const std::string out = f.out.empty() ? default_out(scenario.id, s, f) : f.out;
   check_output_dir(out, "--out");
   if (f.plot) find_gnuplot();  // fail before solving, not after
 
   const SolveRun run =
       run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
   nlohmann::ordered_json result = result_json(run, s);
+  result["settings"] = f.settings;  // --set, applied to the scenario of "source"
   result["files"] = {"trajectory.csv", "result.json"};
   OutputTransaction files(out);
   files.add("trajectory.csv", trajectory_csv(run.trajectory, run.exact_wind));
@@ -100,36 +124,28 @@ int solve(const SolveFlags& f) {
 void add_solve_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "solve", "Solve a closed-cycle scenario and write its trajectory and result");
-  cmd->footer(fmt::format(
-      "Writes DIR/trajectory.csv (t,x,y,h,V,gamma,psi,phi,CL,Wx,Wy,Wz: the solution re-simulated "
-      "on the exact model) and DIR/result.json. Exit 0 on a usable result (feasible or not: see "
-      "'feasible' in result.json), 1 if the solver failed, 2 on bad input.\n"
-      "--budget small runs every stage for a few iterations only (smoke tests; the cycle is "
-      "poor). --budget fast (compositions only) cuts the global phase to 5 HS blocks at the first "
-      "penalty scale, then runs the local solver (docs/closed_cycle_solvers.md). Compositions take {} basin hops in every budget but small "
-      "unless --hops says otherwise.",
-      kCompositionHops));
+  cmd->footer(
+      "Without flags: the best composition, hybrid+sqp with the screened budget (S1: about 4 s "
+      "of CPU, within 0.4 % of the best known cycle).\n"
+      "Writes DIR/trajectory.csv and DIR/result.json. Exit 0 on a usable result (feasible or not: "
+      "see 'feasible' in result.json), 1 if the solver failed, 2 on bad input. Solvers, budgets "
+      "and options: docs/usage.md.");
   auto f = std::make_shared<SolveFlags>();
+  f->command = cmd;
   cmd->add_option("scenario", f->scenario, "Builtin id (S1, S2) or a closed-cycle scenario file")
       ->required();
-  cmd->add_option(
-         "--solver", f->solver,
-         "pso, ds, hybrid (the seed's particle swarm, projected diagonally scaled "
-         "conjugate-gradient direct shooting and hybrid search, paper 2 Tables 2-4, 2-5, 2-6), "
-         "ds-lbfgs (DS with the L-BFGS direction), hybrid-lbfgs (the project's tuned HS: L-BFGS "
-         "DS blocks of 60, no first swarm from a default guess), ipopt, sqp or "
-         "nlopt:<algorithm> (slsqp, mma, ccsaq, lbfgs, cobyla, bobyqa, isres, crs2, direct, "
-         "mlsl); or global+local, a box solver whose cycle starts an NLP solver, e.g. "
-         "hybrid+sqp (the global phase runs the -lbfgs variant: hybrid+sqp = hybrid-lbfgs+sqp)")
-      ->required();
-  cmd->add_option("--seed", f->seed, "Random seed, integer >= 0 (default 1)");
+  cmd->add_option("--solver", f->solver,
+                  "pso, ds, hybrid, ds-lbfgs, hybrid-lbfgs, ipopt, sqp, nlopt:<algorithm>, or "
+                  "global+local such as hybrid+sqp (default hybrid+sqp)")
+      ->type_name("NAME");
+  add_seed_flag(*cmd, f->seed, "Random seed, an integer >= 0 (default 1)");
   f->shared.add_to(*cmd,
-                   "Multi-start: N starts with seeds seed..seed+N-1, the first from --guess, the "
-                   "others from random guesses (random manoeuvres with --guess manoeuvre); keeps "
-                   "the best feasible (default 1)");
-  cmd->add_option("--out", f->out, "Output directory (default out/<id>-<solver>-seed<N>)")
-      ->check(output_directory_check());
-  cmd->add_flag("--plot", f->plot, "Render the figures of 'updraft plot' into DIR afterwards");
+                   "Starts with the seeds seed..seed+N-1, the first from --guess, the others "
+                   "random; keeps the best feasible (default 1)");
+  add_set_flag(*cmd, f->settings);
+  add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");
+  add_plot_flags(*cmd, f->plot);
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, f] { run = [f] { return solve(*f); }; });
 }
 

@@ -1,7 +1,7 @@
-// updraft static-soar [FILE] [--out DIR] [--no-figures]: the two-thermal static-soaring mission
-// of the 6DOF glider under the Taylor-series NMPC (seed paper 1). Writes DIR/trajectory.csv,
-// DIR/summary.json and the figures of Figures 1-2..1-11 (PNG and SVG, rendered by gnuplot), all or
-// nothing. Default DIR = out/<scenario id>.
+// updraft static-soar [FILE] [--out DIR] [--plot] [--quiet|--verbose]: the two-thermal
+// static-soaring mission of the 6DOF glider under the Taylor-series NMPC. Writes
+// DIR/trajectory.csv, DIR/summary.json and, with --plot, the figures (PNG and SVG, rendered by
+// gnuplot), all or nothing. Default DIR = out/<scenario id>.
 
 #include <fcntl.h>
 #include <fmt/core.h>
@@ -17,8 +17,11 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
 #include "plot.hpp"
+#include "progress.hpp"
 #include "updraft/control/static_soar.hpp"
 
 namespace updraft::cli {
@@ -31,7 +34,7 @@ using namespace updraft::control;
 struct StaticSoarOptions {
   std::string scenario;
   std::string out;
-  bool no_figures = false;
+  bool plot = false;
 };
 
 const std::vector<std::string>& csv_columns() {
@@ -280,9 +283,12 @@ std::vector<std::pair<std::string, std::string>> render(const StaticSoarScenario
 
 int static_soar(const StaticSoarOptions& opt) {
   const StaticSoarScenario sc = load_static_soar_scenario(opt.scenario);
-  const std::string out = opt.out.empty() ? "out/" + sc.id : opt.out;
+  const std::string out = opt.out.empty() ? "out/" + portable_name(sc.id) : opt.out;
+  check_output_dir(out, "--out");
+  if (opt.plot) find_gnuplot();  // fail before flying, not after
   StaticSoarResult r;
   try {
+    ProgressLine progress(fmt::format("static-soar {} ({:g} s of flight)", sc.id, sc.duration_s));
     r = run_static_soar(sc);
   } catch (const std::invalid_argument& e) {
     throw UsageError(sc.source + ": " + e.what());
@@ -293,7 +299,7 @@ int static_soar(const StaticSoarOptions& opt) {
   const std::string csv = trajectory_csv(r);
   OutputTransaction files(out);
   files.add("trajectory.csv", csv);
-  if (!opt.no_figures) {
+  if (opt.plot) {
     for (auto& [name, bytes] : render(sc, r, csv)) {
       summary["files"].push_back(name);
       files.add(name, std::move(bytes));
@@ -312,7 +318,7 @@ int static_soar(const StaticSoarOptions& opt) {
       r.circles_to_target, sc.target_altitude_m, r.time_to_target_s, r.altitude_lost_in_transit_m,
       r.final_altitude_m);
   fmt::print("  wrote {}/trajectory.csv, {}/summary.json{}\n", out, out,
-             opt.no_figures ? "" : " and figures fig1_2..fig1_11 (.png, .svg)");
+             opt.plot ? " and figures fig1_2..fig1_11 (.png, .svg)" : "");
   return kExitOk;
 }
 
@@ -326,9 +332,9 @@ void add_static_soar_command(CLI::App& app, Runner& run) {
   cmd->add_option(
       "scenario", opt->scenario,
       "Scenario file (default: builtin static_soar, problems/scenarios/static_soar.toml)");
-  cmd->add_option("--out", opt->out, "Output directory (default out/<id>)")
-      ->check(output_directory_check());
-  cmd->add_flag("--no-figures", opt->no_figures, "Skip the gnuplot figures");
+  add_out_flag(*cmd, opt->out, "out/<id>");
+  add_plot_flags(*cmd, opt->plot);
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return static_soar(*opt); }; });
 }
 

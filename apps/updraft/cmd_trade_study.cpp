@@ -3,12 +3,16 @@
 // tracked radius against the steady climb rate in the first thermal) and Table 1-6 (mass and wing
 // area against the final potential energy after 2 minutes), the seed's numbers beside ours, and
 // the climb rates of the whole mission against the drag polar (CD0, Oswald e). Writes
-// DIR/trade_<kind>.md and DIR/trade_<kind>.csv (default DIR = out/trade_study), all or nothing.
+// DIR/trade_<kind>.md and DIR/trade_<kind>.csv (default DIR = out/trade-<kind>-<scenario id>),
+// all or nothing; a progress line on stderr.
 
 #include <fmt/core.h>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "output.hpp"
+#include "output_folder.hpp"
+#include "progress.hpp"
 #include "updraft/studies/trade_study.hpp"
 
 namespace updraft::cli {
@@ -21,16 +25,23 @@ using namespace updraft::studies;
 struct TradeOptions {
   std::string kind;
   std::string scenario;
-  std::string out = "out/trade_study";
+  std::string out;
 };
 
 int trade_study(const TradeOptions& opt) {
   const StaticSoarScenario base = load_static_soar_scenario(opt.scenario);
+  const std::string out =
+      opt.out.empty() ? "out/" + portable_name("trade-" + opt.kind + "-" + base.id) : opt.out;
+  check_output_dir(out, "--out");
   std::string md, name = "trade_" + opt.kind;
   std::string csv_text;
+  ProgressLine progress(fmt::format("trade-study {}", opt.kind));
+  const TradeProgress on_row = [&progress](int done, int total) {
+    progress.set_detail(fmt::format("{}/{} rows", done, total));
+  };
   try {
     if (opt.kind == "bank") {
-      const std::vector<BankTradeRow> rows = run_bank_trade(base);
+      const std::vector<BankTradeRow> rows = run_bank_trade(base, on_row);
       CsvWriter csv({"bank_deg", "pitch_deg", "radius_m", "seed_climb_mps", "climb_mps"});
       md = fmt::format(
           "# Trade study: bank angle, pitch angle and tracked radius (layout of Table 1-5)\n\n"
@@ -47,7 +58,7 @@ int trade_study(const TradeOptions& opt) {
       }
       csv_text = csv.text();
     } else if (opt.kind == "drag") {
-      const std::vector<DragTradeRow> rows = run_drag_trade(base);
+      const std::vector<DragTradeRow> rows = run_drag_trade(base, on_row);
       CsvWriter csv({"drag_0", "oswald_efficiency", "drag_induced", "scenario_polar",
                      "max_lift_to_drag", "trim_lift_to_drag", "trim_sink_mps",
                      "climb_rate_thermal1_mps", "climb_rate_thermal2_mps", "time_to_target_s",
@@ -88,7 +99,7 @@ int trade_study(const TradeOptions& opt) {
       md += "\nBold: the scenario's own polar.\n";
       csv_text = csv.text();
     } else {
-      const std::vector<MassTradeRow> rows = run_mass_trade(base);
+      const std::vector<MassTradeRow> rows = run_mass_trade(base, on_row);
       CsvWriter csv({"mass_kg", "wing_area_m2", "seed_final_pe", "seed_implied_altitude_m",
                      "final_pe_j", "pe_gain_j", "final_altitude_m", "final_specific_energy_m"});
       const double g = base.glider.gravity_mps2;
@@ -120,12 +131,13 @@ int trade_study(const TradeOptions& opt) {
   } catch (const std::runtime_error& e) {
     throw NumericalError(e.what());
   }
-  OutputTransaction files(opt.out);
+  progress.stop();
+  OutputTransaction files(out);
   files.add(name + ".md", md);
   files.add(name + ".csv", csv_text);
   files.commit();
   fmt::print("{}", md);
-  fmt::print("\nwrote {}/{}.md, {}/{}.csv\n", opt.out, name, opt.out, name);
+  fmt::print("\nwrote {}/{}.md, {}/{}.csv\n", out, name, out, name);
   return kExitOk;
 }
 
@@ -134,15 +146,16 @@ int trade_study(const TradeOptions& opt) {
 void add_trade_study_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "trade-study",
-      "6DOF trade studies: bank (Table 1-5), mass (Table 1-6) or drag (the drag polar)");
+      "6DOF glider trade studies: bank angle, mass or drag polar against the climb rate");
   auto opt = std::make_shared<TradeOptions>();
   cmd->add_option("kind", opt->kind, "bank, mass or drag")
       ->required()
       ->check(CLI::IsMember({"bank", "mass", "drag"}));
   cmd->add_option("--scenario", opt->scenario,
-                  "Static-soaring scenario file (default: builtin static_soar)");
-  cmd->add_option("--out", opt->out, "Output directory (default out/trade_study)")
-      ->check(output_directory_check());
+                  "Static-soaring scenario file (default: the builtin static_soar)")
+      ->type_name("FILE");
+  add_out_flag(*cmd, opt->out, "out/trade-<kind>-<scenario id>");
+  add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return trade_study(*opt); }; });
 }
 

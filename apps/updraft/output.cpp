@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "command.hpp"
+#include "output_folder.hpp"
 
 namespace updraft::cli {
 
@@ -26,8 +27,8 @@ fs::path normal_directory(const fs::path& directory) {
 
 }  // namespace
 
-OutputTransaction::OutputTransaction(fs::path directory)
-    : directory_(normal_directory(directory)) {}
+OutputTransaction::OutputTransaction(fs::path directory, Mode mode)
+    : directory_(normal_directory(directory)), mode_(mode) {}
 
 OutputTransaction::~OutputTransaction() {
   if (!committed_) rollback();
@@ -48,6 +49,18 @@ void OutputTransaction::rollback() {
   created_directories_.clear();
 }
 
+void OutputTransaction::remove_other_entries() {
+  std::error_code ec;
+  std::vector<fs::path> others;
+  for (const fs::directory_entry& e : fs::directory_iterator(directory_, ec)) {
+    const std::string name = e.path().filename().string();
+    bool ours = false;
+    for (const auto& file : files_) ours = ours || file.first == name;
+    if (!ours) others.push_back(e.path());
+  }
+  for (const fs::path& p : others) fs::remove_all(p, ec);
+}
+
 std::vector<fs::path> OutputTransaction::commit() {
   static std::atomic<int> counter{0};
   const std::string shown = directory_.string();
@@ -57,6 +70,7 @@ std::vector<fs::path> OutputTransaction::commit() {
     if (!fs::is_directory(st)) {
       throw UsageError("output directory " + shown + " exists and is not a directory");
     }
+    check_output_dir(shown, "output directory");
   } else {
     // Remember which ancestors we create, so a failure can remove them again.
     std::vector<fs::path> missing;
@@ -74,6 +88,10 @@ std::vector<fs::path> OutputTransaction::commit() {
       created_directories_.push_back(*it);
     }
   }
+  bool marked = false;
+  for (const auto& file : files_) marked = marked || file.first == kOutputMark;
+  if (!marked)
+    add(kOutputMark, "updraft output folder: the next run writing here replaces it whole\n");
   try {
     for (const auto& [name, contents] : files_) {
       const fs::path temp = directory_ / fmt::format(".{}.tmp.{}.{}", name, ::getpid(), counter++);
@@ -96,6 +114,7 @@ std::vector<fs::path> OutputTransaction::commit() {
     temporaries_.clear();
     created_directories_.clear();
     committed_ = true;
+    if (mode_ == Mode::kReplace) remove_other_entries();
     return finals;
   } catch (...) {
     rollback();

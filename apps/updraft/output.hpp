@@ -7,6 +7,12 @@
 // created are removed again, and UsageError (exit 2) is thrown. The directory is taken as users
 // type it: lexically normalized, without a trailing separator ("x/", "./x/./y/.", "a/../b"). No
 // fsync: crash durability is not a goal, a half-written file under the final name is.
+//
+// The folder policy is output_folder.hpp's: commit() refuses a non-empty folder that updraft did
+// not write, writes the mark file kOutputMark, and in the kReplace mode removes every other entry
+// of the folder once the new files are in place (the folder then holds this run's files only).
+// kAdd keeps the other entries: for files added to a run's folder (figures, a bench's partial
+// results).
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -17,7 +23,8 @@ namespace updraft::cli {
 
 class OutputTransaction {
  public:
-  explicit OutputTransaction(std::filesystem::path directory);
+  enum class Mode { kReplace, kAdd };
+  explicit OutputTransaction(std::filesystem::path directory, Mode mode = Mode::kReplace);
   ~OutputTransaction();
   OutputTransaction(const OutputTransaction&) = delete;
   OutputTransaction& operator=(const OutputTransaction&) = delete;
@@ -31,8 +38,10 @@ class OutputTransaction {
 
  private:
   void rollback();
+  void remove_other_entries();  // kReplace, after a commit
 
   std::filesystem::path directory_;
+  Mode mode_;
   std::vector<std::pair<std::string, std::string>> files_;
   std::vector<std::filesystem::path> temporaries_;
   std::vector<std::filesystem::path> created_directories_;  // innermost last

@@ -22,13 +22,15 @@
 #include <thread>
 
 #include "command.hpp"
+#include "common_flags.hpp"
 #include "input_files.hpp"
+#include "progress.hpp"
 #include "trajectory_output.hpp"
-#include "updraft/cycles/composition.hpp"
 #include "updraft/core/single_shooting.hpp"
+#include "updraft/cycles/closed_cycle_nlp.hpp"
+#include "updraft/cycles/composition.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/solvers/backends.hpp"
-#include "updraft/cycles/closed_cycle_nlp.hpp"
 
 namespace updraft::cli {
 
@@ -39,73 +41,6 @@ std::string joined(const std::vector<std::string>& items) {
   for (const std::string& i : items) s += (s.empty() ? "" : ", ") + i;
   return s;
 }
-
-// Prints a progress line on stderr from a helper thread while a solve runs.
-class ProgressLine {
- public:
-  explicit ProgressLine(std::string label)
-      : label_(std::move(label)), tty_(::isatty(STDERR_FILENO) == 1) {
-    thread_ = std::thread([this] { loop(); });
-  }
-  ~ProgressLine() { stop(); }
-  ProgressLine(const ProgressLine&) = delete;
-  ProgressLine& operator=(const ProgressLine&) = delete;
-
-  void record(const IterationRecord& r) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    last_ = r;
-    have_record_ = true;
-  }
-
-  void stop() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (done_) return;
-      done_ = true;
-    }
-    wake_.notify_all();
-    thread_.join();
-    if (tty_ && printed_) std::fputc('\n', stderr);
-  }
-
- private:
-  void loop() {
-    const auto start = std::chrono::steady_clock::now();
-    const auto interval = std::chrono::milliseconds(tty_ ? 500 : 5000);
-    auto next = start + std::chrono::seconds(1);
-    std::unique_lock<std::mutex> lock(mutex_);
-    while (!done_) {
-      if (wake_.wait_until(lock, next, [this] { return done_; })) break;
-      const double elapsed =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::string line = fmt::format("{}: {:.1f} s", label_, elapsed);
-      if (have_record_) {
-        line += fmt::format(", {} iteration {}, objective {:.6g}, {} cost evals", last_.phase,
-                            last_.iteration, last_.objective, last_.cost_evals);
-      } else {
-        line += " elapsed, solving";
-      }
-      if (tty_) {
-        std::fprintf(stderr, "\r%s\033[K", line.c_str());
-      } else {
-        std::fprintf(stderr, "%s\n", line.c_str());
-      }
-      std::fflush(stderr);
-      printed_ = true;
-      next += interval;
-    }
-  }
-
-  std::string label_;
-  bool tty_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  IterationRecord last_;
-  bool have_record_ = false;
-  bool done_ = false;
-  bool printed_ = false;
-  std::thread thread_;
-};
 
 }  // namespace
 
@@ -213,61 +148,45 @@ void check_settings(const SolveSettings& s) {
 
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--guess", guess,
-                 "Starting point: default (the scenario's), random (uniform within the bounds), "
-                 "manoeuvre (a random weave or circle of the family of the best known cycles), or "
-                 "FILE: the result.json of an earlier solve of this scenario (its \"solution\" "
-                 "vector)");
-  cmd.add_option("--starts", starts, starts_help);
-  cmd.add_option("--threads", threads,
-                 "Evaluation threads of the PSO particles and of the multiple-shooting "
-                 "derivatives (sqp, ipopt); with --starts and sqp (alone or as the local "
-                 "solver), starts solved side by side instead; 0 = all cores; results do not "
-                 "depend on it (default 1)");
-  cmd.add_option("--budget", budget,
-                 fmt::format("Iteration budget: default, thorough (DS stages near convergence, "
-                             "10-20x longer), small (smoke tests), fast (compositions only: a "
-                             "short global phase whose cycle just starts the local solver after "
-                             "a smoothing continuation, then {} basin hops) or screened "
-                             "(compositions only: as fast, but the local solver starts from the "
-                             "best of the global cycle and {} random manoeuvres screened on the "
-                             "{} m smoothed wind (a manoeuvre whose screening solve would need "
-                             "the SQP's restoration phase drops out), and no basin hops)",
-                             kCompositionHops, kScreenedComposition.screening_starts,
-                             kScreenedComposition.presmoothing_m.front()));
-  max_time_option = cmd.add_option("--max-time", max_time_s,
-                                   "Wall-time limit of each start (s), finite and > 0 (default: "
-                                   "none)");
-  hops_option = cmd.add_option(
-      "--hops", hops,
-      fmt::format("Basin hopping after the NLP solve (NLP solvers and compositions such as "
-                  "hybrid+sqp): stop after N hops in a row that do not improve the cycle, 0 = off "
-                  "(default: {} for compositions outside --budget small, 0 for NLP solvers)",
-                  kCompositionHops));
+                 "Starting point: default (the scenario's), random, manoeuvre (a random weave or "
+                 "circle) or the result.json of an earlier solve")
+      ->type_name("KIND|FILE");
+  cmd.add_option("--starts", starts, starts_help)->type_name("N");
+  add_threads_flag(cmd, threads,
+                   "Threads of one solve, or starts solved side by side (same result)");
+  budget_option = cmd.add_option("--budget", budget,
+                                 "default, thorough, small, fast or screened (default: screened "
+                                 "for compositions such as hybrid+sqp, else default)")
+                      ->type_name("NAME");
+  max_time_option =
+      cmd.add_option("--max-time", max_time_s, "Time limit of each start in s (default: none)")
+          ->type_name("S");
+  hops_option = cmd.add_option("--hops", hops,
+                               fmt::format("Basin hops without improvement before stopping, 0 = "
+                                           "off (default: {} for compositions outside the small "
+                                           "and screened budgets, else 0)",
+                                           kCompositionHops))
+                    ->type_name("N");
   cmd.add_option("--hop-size", hop_size,
-                 "Basin-hop perturbation as a fraction of each variable's bound width (default "
-                 "0.01)");
-  presmooth_option = cmd.add_option(
-      "--presmooth", presmooth,
-      "Smoothing continuation before the NLP pipeline's first local solve (NLP "
-      "solvers and compositions): comma-separated wind-smoothing widths in metres, "
-      "strictly decreasing and > 0.1, each solved in turn from the best cycle so far, "
-      "e.g. 1, or none (default: 3,1 for compositions under --budget fast, else "
-      "none)");
-  screen_option = cmd.add_option(
-      "--screen", screen,
-      "Screened start (NLP solvers and compositions, with a smoothing continuation): besides "
-      "the start, N random manoeuvres each solved on the first --presmooth width only; the best "
-      "goes on to the rest of the first local solve; in bench, runs without a continuation take "
-      "none (default 0 = off)");
-  screen_steps_option =
-      cmd.add_option("--screen-steps", screen_steps,
-                     "RK4 steps of the --screen solves (default 0 = the scenario's)");
+                 "Basin-hop step as a fraction of each variable's range (default 0.01)")
+      ->type_name("F");
+  presmooth_option = cmd.add_option("--presmooth", presmooth,
+                                    "Wind-smoothing widths in m solved in turn first, e.g. 3,1, "
+                                    "or none (default: the budget's)")
+                         ->type_name("W1,...");
+  screen_option = cmd.add_option("--screen", screen,
+                                 "Random manoeuvres tried on the first smoothing width before "
+                                 "the local solve (default: the budget's)")
+                      ->type_name("N");
+  screen_steps_option = cmd.add_option("--screen-steps", screen_steps,
+                                       "RK4 steps of the --screen solves (default: the scenario's)")
+                            ->type_name("N");
   cmd.add_option("--hop-batch", hop_batch,
-                 "Basin-hop candidates per round, solved concurrently with --threads >= 2 (sqp); "
-                 "the best improving one is kept; a round without one counts N hops (default 1)");
+                 "Basin-hop candidates per round, solved side by side with --threads (default 1)")
+      ->type_name("N");
 }
 
-SolveSettings SharedSolveFlags::settings() const {
+SolveSettings SharedSolveFlags::settings(bool composition) const {
   SolveSettings s;
   if (guess == "default" || guess == "random" || guess == "manoeuvre") {
     s.guess = parse_guess(guess, "--guess");
@@ -276,7 +195,10 @@ SolveSettings SharedSolveFlags::settings() const {
   } else {
     s.guess_file = guess;  // read and checked against the problem by run_solve
   }
-  s.budget = parse_budget(budget, "--budget");
+  const bool budget_given = budget_option != nullptr && budget_option->count() > 0;
+  s.budget = budget_given  ? parse_budget(budget, "--budget")
+             : composition ? SolveBudget::kScreened
+                           : SolveBudget::kDefault;
   s.threads = threads;
   s.starts = starts;
   s.max_time_s = max_time_s;
@@ -330,14 +252,6 @@ std::vector<std::string> split_list(const std::string& text, const std::string& 
     begin = end + 1;
   }
   return items;
-}
-
-void check_output_dir(const std::string& dir, const std::string& what) {
-  std::error_code ec;
-  const auto st = std::filesystem::status(dir, ec);
-  if (std::filesystem::exists(st) && !std::filesystem::is_directory(st)) {
-    throw UsageError(fmt::format("{}: '{}' exists and is not a directory", what, dir));
-  }
 }
 
 namespace {

@@ -11,10 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "output_folder.hpp"
 #include "updraft/core/transcription.hpp"
-#include "updraft/problems/scenario.hpp"
 #include "updraft/cycles/closed_cycle_solve.hpp"
 #include "updraft/cycles/scenario_solve.hpp"
+#include "updraft/problems/scenario.hpp"
 #include "updraft/studies/bench.hpp"
 
 namespace updraft::cli {
@@ -30,7 +31,7 @@ using SolveRun = CycleSolveRun;
 // a result.json), --budget, --threads, --starts, --max-time.
 struct SharedSolveFlags {
   std::string guess = "default";
-  std::string budget = "default";
+  std::string budget = "default";  // used only if --budget is given
   int threads = 1;
   int starts = 1;
   double max_time_s = std::numeric_limits<double>::infinity();
@@ -45,12 +46,14 @@ struct SharedSolveFlags {
   const CLI::Option* hops_option = nullptr;          // set by add_to: whether --hops was given
   const CLI::Option* max_time_option = nullptr;      // ... --max-time
   const CLI::Option* presmooth_option = nullptr;     // ... --presmooth
+  const CLI::Option* budget_option = nullptr;        // ... --budget
 
   // Registers these options on `cmd`; `starts_help` describes --starts for that command.
   void add_to(CLI::App& cmd, const std::string& starts_help);
   // A SolveSettings with these fields parsed and checked (UsageError naming the flag); solver and
-  // seed keep their defaults.
-  SolveSettings settings() const;
+  // seed keep their defaults. Without --budget the budget is screened if `composition` (the
+  // solver, or one of bench's, is a composition such as hybrid+sqp), else default.
+  SolveSettings settings(bool composition) const;
 };
 
 // Throws UsageError naming the flag `what` for a name that is neither in cycle_solver_names() nor
@@ -75,10 +78,6 @@ SolveBudget parse_budget(const std::string& text, const std::string& what);
 void check_settings(const SolveSettings& settings);
 // Splits "a,b,c" (no empty items); throws UsageError naming `what`.
 std::vector<std::string> split_list(const std::string& text, const std::string& what);
-
-// Fails early (UsageError) if `dir` exists and is not a directory, so that a long run does not
-// end in an unwritable output.
-void check_output_dir(const std::string& dir, const std::string& what);
 
 // solve_scenario_cycle with the flags' checks (UsageError naming the flag; also for a
 // receding-horizon scenario) and the guess file read. While the solve runs longer than a second,

@@ -108,13 +108,15 @@ std::optional<KnownOptimum> known_optimum(const std::string& scenario) {
 }
 
 ClosedCycleBenchConfig closed_cycle_bench_config(const std::vector<std::string>& scenarios,
-                                                 const std::vector<std::string>& solvers,
-                                                 int seeds, const std::string& guess,
-                                                 const CycleSolveSettings& base) {
+                                                 const std::vector<std::string>& solvers, int seeds,
+                                                 const std::string& guess,
+                                                 const CycleSolveSettings& base,
+                                                 std::uint64_t first_seed) {
   ClosedCycleBenchConfig config;
   config.scenarios = scenarios;
   config.solvers = solvers;
   config.seeds = seeds;
+  config.first_seed = first_seed;
   config.guess = guess;
   config.budget = to_string(base.budget);
   config.threads = base.threads;
@@ -147,30 +149,32 @@ ClosedCycleBenchConfig closed_cycle_bench_config(const std::vector<std::string>&
 }
 
 nlohmann::ordered_json closed_cycle_bench_config_json(const ClosedCycleBenchConfig& config) {
-  return nlohmann::ordered_json{{"scenarios", config.scenarios},
-                 {"solvers", config.solvers},
-                 {"seeds", config.seeds},
-                 {"guess", config.guess},
-                 {"budget", config.budget},
-                 {"threads", config.threads},
-                 {"starts", config.starts},
-                 {"hops", config.hops},
-                 {"hop_size", config.hop_size},
-                 {"hop_batch", config.hop_batch},
-                 {"composition_hops", config.composition_hops},
-                 {"presmoothing_m", config.presmoothing_m},
-                 {"composition_presmoothing_m", config.composition_presmoothing_m},
-                 {"screening_starts", config.screening_starts},
-                 {"screening_steps", config.screening_steps},
-                 {"composition_screening_starts", config.composition_screening_starts},
-                 {"composition_screening_steps", config.composition_screening_steps},
-                 {"composition_screening_restoration", config.composition_screening_restoration}};
+  return nlohmann::ordered_json{
+      {"scenarios", config.scenarios},
+      {"solvers", config.solvers},
+      {"seeds", config.seeds},
+      {"first_seed", config.first_seed},
+      {"guess", config.guess},
+      {"budget", config.budget},
+      {"threads", config.threads},
+      {"starts", config.starts},
+      {"hops", config.hops},
+      {"hop_size", config.hop_size},
+      {"hop_batch", config.hop_batch},
+      {"composition_hops", config.composition_hops},
+      {"presmoothing_m", config.presmoothing_m},
+      {"composition_presmoothing_m", config.composition_presmoothing_m},
+      {"screening_starts", config.screening_starts},
+      {"screening_steps", config.screening_steps},
+      {"composition_screening_starts", config.composition_screening_starts},
+      {"composition_screening_steps", config.composition_screening_steps},
+      {"composition_screening_restoration", config.composition_screening_restoration}};
 }
 
 std::string closed_cycle_bench_preamble(const ClosedCycleBenchConfig& config) {
   std::string scen = joined(config.scenarios), solv = joined(config.solvers);
   return fmt::format(
-      "Scenarios {}; solvers {}; seeds 1..{}; {} guess; {} budget; {} thread(s); {} start(s) "
+      "Scenarios {}; solvers {}; seeds {}..{}; {} guess; {} budget; {} thread(s); {} start(s) "
       "per run{}. Runs are sequential in one process. Times are wall-clock seconds of the whole "
       "solve pipeline (all starts); gains (m) are over feasible runs only (exact model, "
       "MODELS.md section 4 tolerances); success = feasible fraction; gaps are to the best known "
@@ -180,7 +184,7 @@ std::string closed_cycle_bench_preamble(const ClosedCycleBenchConfig& config) {
       "the parameters of Tables 2-10 and 2-13), ds-lbfgs, hybrid-lbfgs and the compositions "
       "(global+local, whose global phase is the -lbfgs variant) the project's; each is set "
       "beside the seed figure of the method it reproduces or builds on (HS, DS, PSO).\n",
-      scen, solv, config.seeds, config.guess,
+      scen, solv, config.first_seed, config.first_seed + config.seeds - 1, config.guess,
       config.budget != "fast" && config.budget != "screened"
           ? config.budget
           : config.budget + " (compositions; the other solvers default)",

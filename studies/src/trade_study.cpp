@@ -36,8 +36,10 @@ const std::vector<MassTradeRow>& seed_mass_trade() {
   return rows;
 }
 
-std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base) {
+std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base,
+                                         const TradeProgress& on_row) {
   std::vector<BankTradeRow> rows = seed_bank_trade();
+  int done = 0;
   for (BankTradeRow& row : rows) {
     StaticSoarScenario sc = base;
     sc.duration_s = 360.0;  // "directed into the thermal for a duration of 6 minutes"
@@ -47,12 +49,15 @@ std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base) {
     sc.guidance.circle_radius_m = row.radius_m;
     const StaticSoarResult r = run_static_soar(sc, /*single_thermal=*/true);
     row.climb_mps = fitted_climb_rate(r.samples, 240.0, 360.0);
+    if (on_row) on_row(++done, static_cast<int>(rows.size()));
   }
   return rows;
 }
 
-std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base) {
+std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base,
+                                         const TradeProgress& on_row) {
   std::vector<MassTradeRow> rows = seed_mass_trade();
+  int done = 0;
   for (MassTradeRow& row : rows) {
     StaticSoarScenario sc = base;
     sc.duration_s = 120.0;  // "a simulation of 2 minutes"
@@ -71,11 +76,13 @@ std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base) {
         row.mass_kg * sc.glider.gravity_mps2 * (r.final_altitude_m - sc.initial_state(sixdof::kH));
     const double v = r.samples.back().airspeed_mps;
     row.final_specific_energy_m = r.final_altitude_m + v * v / (2.0 * sc.glider.gravity_mps2);
+    if (on_row) on_row(++done, static_cast<int>(rows.size()));
   }
   return rows;
 }
 
-std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base) {
+std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base,
+                                         const TradeProgress& on_row) {
   const SixDofParameters& g0 = base.glider;
   const double aspect_ratio = g0.span_m * g0.span_m / g0.wing_area_m2;
   const double base_e = 1.0 / (std::numbers::pi * aspect_ratio * g0.aero.drag_induced);
@@ -121,6 +128,9 @@ std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base) {
       row.time_to_target_s = r.time_to_target_s;
       row.circles_to_target = r.circles_to_target;
       rows.push_back(row);
+      if (on_row) {
+        on_row(static_cast<int>(rows.size()), static_cast<int>(drags.size() * efficiencies.size()));
+      }
     }
   }
   return rows;

@@ -55,7 +55,8 @@ TEST(BenchCommand, KilledBenchKeepsTheRunsSoFar) {
   ::waitpid(pid, &status, 0);
   ASSERT_TRUE(seen) << "no " << partial << " while the bench ran";
   ASSERT_TRUE(WIFSIGNALED(status)) << "the bench ended before it was killed";
-  EXPECT_EQ(apptest::entries(out), (std::vector<std::string>{"bench.partial.json"}));
+  EXPECT_EQ(apptest::entries(out),
+            (std::vector<std::string>{".updraft-output", "bench.partial.json"}));
   const auto j = nlohmann::json::parse(read_text(partial));
   EXPECT_EQ(j["runs_completed"], 1);
   EXPECT_EQ(j["runs_total"], 2);
@@ -73,7 +74,7 @@ TEST(BenchCommand, TinyRunWritesConsistentFiles) {
   ASSERT_EQ(r.code, 0) << r.err;
   const fs::path out = dir.path() / "b";
   EXPECT_EQ(apptest::entries(out),
-            (std::vector<std::string>{"bench.csv", "bench.json", "bench.md"}));
+            (std::vector<std::string>{".updraft-output", "bench.csv", "bench.json", "bench.md"}));
   // Progress: one line per run on stderr.
   EXPECT_NE(r.err.find("[1/2] S1 hybrid seed 1"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("[2/2] S1 hybrid seed 2"), std::string::npos) << r.err;

@@ -151,8 +151,10 @@ TEST(Cli, UnknownFlagsAreNamedWithTheCommandsHelp) {
   expect_usage_error(run({"solve", "S1", "--solver", "pso", "--frob=3"}, dir.path()),
                      "unknown flag '--frob' (see 'updraft solve --help')");
   expect_usage_error(run({"--frob"}, dir.path()), "unknown flag '--frob' (see 'updraft --help')");
-  expect_usage_error(run({"solve", "S1"}, dir.path()),
-                     "--solver is required (see 'updraft solve --help')");
+  expect_usage_error(run({"solve", "--frob"}, dir.path()),
+                     "unknown flag '--frob' (see 'updraft solve --help')");
+  expect_usage_error(run({"solve"}, dir.path()),
+                     "scenario is required (see 'updraft solve --help')");
   expect_usage_error(run({"bench", "--seeds=x"}, dir.path()), "(see 'updraft bench --help')");
 }
 

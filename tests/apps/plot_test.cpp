@@ -94,7 +94,7 @@ TEST(PlotCommand, BadInputExitsTwo) {
   expect_two(run_updraft({"plot", "sim"}, dir.path(), {"PATH=/nonexistent"}),
              "cannot run 'gnuplot': not installed");
   EXPECT_EQ(apptest::entries(dir.path() / "sim"),
-            (std::vector<std::string>{"summary.json", "trajectory.csv"}));
+            (std::vector<std::string>{".updraft-output", "summary.json", "trajectory.csv"}));
 }
 
 TEST(PlotCommand, FailingGnuplotExitsOneAndWritesNothing) {
@@ -104,7 +104,7 @@ TEST(PlotCommand, FailingGnuplotExitsOneAndWritesNothing) {
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("failed with exit code 1"), std::string::npos) << r.err;
   EXPECT_EQ(apptest::entries(dir.path() / "sim"),
-            (std::vector<std::string>{"summary.json", "trajectory.csv"}));
+            (std::vector<std::string>{".updraft-output", "summary.json", "trajectory.csv"}));
 }
 
 }  // namespace

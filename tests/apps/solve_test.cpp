@@ -55,7 +55,8 @@ TEST(SolveCommand, S1HybridSmallBudgetResultMatchesTrajectory) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("altitude gain"), std::string::npos) << r.out;
   const fs::path out = dir.path() / "res";
-  EXPECT_EQ(apptest::entries(out), (std::vector<std::string>{"result.json", "trajectory.csv"}));
+  EXPECT_EQ(apptest::entries(out),
+            (std::vector<std::string>{".updraft-output", "result.json", "trajectory.csv"}));
 
   const auto j = nlohmann::json::parse(read_text(out / "result.json"));
   for (const char* key : {"scenario", "solver", "seed", "status", "feasible", "altitude_gain_m",
@@ -196,7 +197,7 @@ TEST(SolveCommand, CompositionRunsTheLocalSolverFromTheGlobalResult) {
 // The seed's methods and the project's variants by name: ds and ds-lbfgs run different
 // directions from the same guess (different cycles), hybrid starts with its swarm (the small
 // budget's 4 first PSO moves: 5 records), an unknown name is refused with the list, and --help
-// names them all.
+// names them (their methods are described in docs/closed_cycle_solvers.md).
 TEST(SolveCommand, SeedMethodsAndTheirVariantsByName) {
   ScratchDir dir("solve");
   std::map<std::string, nlohmann::json> results;
@@ -217,8 +218,7 @@ TEST(SolveCommand, SeedMethodsAndTheirVariantsByName) {
   EXPECT_EQ(first["records"], 5);
   const RunResult help = run_updraft({"solve", "--help"}, dir.path());
   ASSERT_EQ(help.code, 0) << help.err;
-  for (const char* name : {"ds-lbfgs", "hybrid-lbfgs", "conjugate-gradient", "Tables 2-4, 2-5, 2-6",
-                           "hybrid+sqp = hybrid-lbfgs+sqp"}) {
+  for (const char* name : {"ds-lbfgs", "hybrid-lbfgs", "nlopt:<algorithm>", "hybrid+sqp"}) {
     EXPECT_NE(help.out.find(name), std::string::npos) << name << "\n" << help.out;
   }
   const RunResult bad =
@@ -231,6 +231,26 @@ TEST(SolveCommand, SeedMethodsAndTheirVariantsByName) {
 // rescue only if that stage ends infeasible); the SQP and its two basin hops then end on a local
 // optimum near S1's best known cycle (docs/best_cycles.md): measured 18.80 m, 4.3 % below it,
 // asserted within 5 %.
+// `updraft solve S1` with no flags runs the best composition (hybrid+sqp, screened budget) and
+// ends converged and feasible within 1 % of the best known S1 cycle (seed 1 measures 19.594 m,
+// 0.39 % below 19.6702 m; docs/usage.md), in the folder its settings name.
+TEST(SolveCommand, NoFlagsGiveTheBestKnownS1Band) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft({"solve", "S1"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("S1: hybrid+sqp seed 1 (default guess, screened budget): CONVERGED, "
+                       "feasible"),
+            std::string::npos)
+      << r.out;
+  const auto j = result_json(dir, "out/S1-hybrid_sqp-screened-seed1");
+  EXPECT_EQ(j["solver"], "hybrid+sqp");
+  EXPECT_EQ(j["budget"], "screened");
+  EXPECT_EQ(j["status"], "CONVERGED");
+  EXPECT_TRUE(j["feasible"].get<bool>());
+  EXPECT_GE(j["altitude_gain_m"].get<double>(), 0.99 * testing::kBestKnownS1GainM);
+  EXPECT_LE(j["altitude_gain_m"].get<double>(), 1.0001 * testing::kBestKnownS1GainM);
+}
+
 TEST(SolveCommand, FastBudgetCompositionReachesTheBestKnownS1Band) {
   ScratchDir dir("solve");
   const RunResult r = run_updraft(
@@ -701,7 +721,8 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
     expect_usage_error(run_updraft(args, dir.path()), c.fragment);
     EXPECT_FALSE(fs::exists(dir.path() / "res"));
   }
-  expect_usage_error(run_updraft({"solve", "S1", "--out", "res"}, dir.path()), "--solver");
+  expect_usage_error(run_updraft({"solve", "S1", "--solver", "nosuch", "--out", "res"}, dir.path()),
+                     "--solver: unknown solver 'nosuch'");
   expect_usage_error(run_updraft({"solve", "M1", "--solver", "ds", "--out", "res"}, dir.path()),
                      "closed-cycle");
   expect_usage_error(

@@ -660,8 +660,7 @@ TEST(StaticSoar, ClimbRatePeaksAtAModerateBank) {
 
 TEST(StaticSoarCli, WritesTrajectoryAndSummary) {
   apptest::ScratchDir dir("static_soar");
-  const apptest::RunResult r =
-      apptest::run_updraft({"static-soar", "--out", "run", "--no-figures"}, dir.path());
+  const apptest::RunResult r = apptest::run_updraft({"static-soar", "--out", "run"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(dir.path() / "run/summary.json");
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -682,13 +681,15 @@ TEST(StaticSoarCli, WritesTrajectoryAndSummary) {
   std::getline(csv, header);
   EXPECT_EQ(header.rfind("t,x,y,h,psi,theta,phi,u,v,w,p,q,r,aileron,flap,elevator,Wx,Wy,Wz", 0), 0u)
       << header;
+  EXPECT_FALSE(fs::exists(dir.path() / "run/fig1_2_top_view.png"));  // figures only with --plot
 }
 
 TEST(StaticSoarCli, FiguresAreRenderedWithGnuplot) {
   if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
     GTEST_SKIP() << "gnuplot not installed";
   apptest::ScratchDir dir("static_soar_fig");
-  const apptest::RunResult r = apptest::run_updraft({"static-soar", "--out", "run"}, dir.path());
+  const apptest::RunResult r =
+      apptest::run_updraft({"static-soar", "--out", "run", "--plot"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f :
        {"fig1_2_top_view", "fig1_3_path_3d", "fig1_4_altitude_wind", "fig1_5_deflections",
@@ -790,8 +791,7 @@ TEST(StaticSoarCli, DragTradeStudyClimbFollowsThePolar) {
         << "row " << i;
   }
   // The scenario's row is the mission itself: static-soar's summary, bit for bit.
-  const apptest::RunResult m =
-      apptest::run_updraft({"static-soar", "--out", "run", "--no-figures"}, dir.path());
+  const apptest::RunResult m = apptest::run_updraft({"static-soar", "--out", "run"}, dir.path());
   ASSERT_EQ(m.code, 0) << m.err;
   std::ifstream in(dir.path() / "run/summary.json");
   const nlohmann::json j = nlohmann::json::parse(in);

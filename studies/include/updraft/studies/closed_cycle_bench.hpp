@@ -5,6 +5,7 @@
 // every instant: analyze_cycle), and the seed paper's figures (Tables 2-9, 2-12) beside each
 // method in the rendered files. `updraft bench` is this with flag parsing and progress lines.
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -54,6 +55,7 @@ struct ClosedCycleBenchConfig {
   std::vector<std::string> scenarios;
   std::vector<std::string> solvers;
   int seeds = 0;
+  std::uint64_t first_seed = 1;  // the runs' seeds are first_seed..first_seed+seeds-1
   std::string guess;
   std::string budget;
   int threads = 1;
@@ -76,11 +78,12 @@ struct ClosedCycleBenchConfig {
 };
 
 // The config of a bench of `base` (the settings every run starts from) over `scenarios`,
-// `solvers` and seeds 1..`seeds`; guess is the label of base's guess.
+// `solvers` and seeds first_seed..first_seed+`seeds`-1; guess is the label of base's guess.
 ClosedCycleBenchConfig closed_cycle_bench_config(const std::vector<std::string>& scenarios,
-                                                 const std::vector<std::string>& solvers,
-                                                 int seeds, const std::string& guess,
-                                                 const CycleSolveSettings& base);
+                                                 const std::vector<std::string>& solvers, int seeds,
+                                                 const std::string& guess,
+                                                 const CycleSolveSettings& base,
+                                                 std::uint64_t first_seed = 1);
 nlohmann::ordered_json closed_cycle_bench_config_json(const ClosedCycleBenchConfig& config);
 // bench.md's preamble for a closed-cycle bench (one paragraph).
 std::string closed_cycle_bench_preamble(const ClosedCycleBenchConfig& config);

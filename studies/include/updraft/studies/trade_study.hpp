@@ -5,6 +5,7 @@
 // potential energy after 2 minutes), and the climb rates of the whole mission against the drag
 // polar. `updraft trade-study` renders them.
 
+#include <functional>
 #include <vector>
 
 #include "updraft/control/static_soar.hpp"
@@ -12,6 +13,9 @@
 namespace updraft::studies {
 
 using control::StaticSoarScenario;
+
+// Called after each row of a trade study with (rows done, rows in all), on the calling thread.
+using TradeProgress = std::function<void(int done, int total)>;
 
 // Trade studies (Tables 1-5 and 1-6), each row with the seed's value beside ours.
 struct BankTradeRow {
@@ -49,14 +53,17 @@ struct DragTradeRow {
 };
 // The grid: CD0 in {0.015, 0.022, 0.026, 0.030, 0.034, 0.040} and e in {0.95, 0.80, 0.70}, each
 // with the scenario's own value added; rows ordered by e (falling), then CD0 (rising).
-std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base);
+std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base,
+                                         const TradeProgress& on_row = {});
 
 const std::vector<BankTradeRow>& seed_bank_trade();  // Table 1-5 (26 rows)
 const std::vector<MassTradeRow>& seed_mass_trade();  // Table 1-6 (7 rows)
-std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base);
+std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base,
+                                         const TradeProgress& on_row = {});
 // Mass and wing area scaled from the base airframe: inertias scale with mass, the chord with the
 // area at fixed span; the non-dimensional coefficients are kept (eqs 6-7's body-axis ones too:
 // they are the airframe's, not re-linearized at each mass's trim).
-std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base);
+std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base,
+                                         const TradeProgress& on_row = {});
 
 }  // namespace updraft::studies

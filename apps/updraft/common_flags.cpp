@@ -1,0 +1,77 @@
+#include "common_flags.hpp"
+
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <thread>
+
+#include "command.hpp"
+#include "updraft/control/mpc.hpp"
+
+namespace updraft::cli {
+
+CLI::Option* add_threads_flag(CLI::App& cmd, int& threads, const std::string& what) {
+  return cmd
+      .add_option("--threads", threads,
+                  fmt::format("{}, 0 = all cores (default {})", what, threads))
+      ->type_name("N");
+}
+
+int resolved_threads(int threads) {
+  if (threads > 0) return threads;
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+CLI::Option* add_seed_flag(CLI::App& cmd, std::string& seed, const std::string& help) {
+  return cmd.add_option("--seed", seed, help)->type_name("N");
+}
+
+CLI::Option* add_seeds_flag(CLI::App& cmd, int& seeds, const std::string& help) {
+  return cmd.add_option("--seeds", seeds, help)->type_name("N");
+}
+
+CLI::Option* add_set_flag(CLI::App& cmd, std::vector<std::string>& settings) {
+  return cmd
+      .add_option("--set", settings,
+                  "Change a scenario value, e.g. glider.mass_kg=2.5 or wind.0.peak_mps=3 "
+                  "(repeatable)")
+      ->type_name("KEY=VALUE")
+      ->take_all();
+}
+
+void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>& settings,
+                             const std::string& flag) {
+  if (settings.empty()) return;
+  control::PlantModel model{scenario.glider, scenario.wind};
+  for (const std::string& s : settings) {
+    try {
+      control::apply_plant_setting(model, s);
+    } catch (const std::invalid_argument& e) {
+      std::string what = e.what();
+      if (what.rfind("--set", 0) == 0) what = flag + what.substr(5);
+      throw UsageError(what);
+    }
+  }
+  scenario.glider = model.glider;
+  scenario.wind = model.wind;
+  if (scenario.kind == ScenarioKind::kClosedCycle && scenario.guess_note.empty()) {
+    scenario.guess_note = flag +
+                          " changes the glider or wind; the initial guess is the scenario's, not "
+                          "re-trimmed";
+  }
+}
+
+CLI::Option* add_plot_flags(CLI::App& cmd, bool& plot) {
+  return cmd
+      .add_flag("--plot,!--no-plot", plot,
+                "Render the figures into the output folder, or not (default: not)")
+      ->default_str("");
+}
+
+CLI::Option* add_out_flag(CLI::App& cmd, std::string& out, const std::string& default_help) {
+  return cmd.add_option("--out", out, "Output folder (default " + default_help + ")")
+      ->check(output_directory_check())
+      ->type_name("DIR");
+}
+
+}  // namespace updraft::cli

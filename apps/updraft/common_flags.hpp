@@ -1,0 +1,45 @@
+#pragma once
+// The flags that mean the same in every subcommand that takes them (docs/usage.md):
+//   --threads N       threads, 0 = all cores
+//   --seed N          the first random seed (an integer >= 0)
+//   --seeds N         runs with the seeds seed..seed+N-1
+//   --set key=value   changes a value of the loaded scenario (glider.mass_kg, wind.0.peak_mps,
+//                     thermal.strength_mps, gradient.w_max_mps, ...)
+//   --plot/--no-plot  render the figures into the output folder (default: no)
+//   --out DIR         the output folder (default: a name unique to the run's settings)
+//   --quiet/--verbose (progress.hpp)
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "updraft/problems/scenario.hpp"
+
+namespace updraft::cli {
+
+// --threads N (0 = all cores) into `threads`, whose value is the default; `what` says what the
+// threads do. The command checks N >= 0 ("--threads must be >= 0 (0 = all cores), got N").
+CLI::Option* add_threads_flag(CLI::App& cmd, int& threads, const std::string& what);
+// The number of threads `threads` asks for: itself, or the number of cores for 0.
+int resolved_threads(int threads);
+
+// --seed N into `seed` (parsed by parse_seed, solve_common.hpp), shown as N.
+CLI::Option* add_seed_flag(CLI::App& cmd, std::string& seed, const std::string& help);
+// --seeds N (N >= 1) into `seeds`.
+CLI::Option* add_seeds_flag(CLI::App& cmd, int& seeds, const std::string& help);
+
+// --set key=value (repeatable) into `settings`.
+CLI::Option* add_set_flag(CLI::App& cmd, std::vector<std::string>& settings);
+// `scenario` with every "key=value" of `settings` applied in turn to its glider and wind (the keys
+// of control::apply_plant_setting); `flag` names the flag in errors (UsageError). A closed cycle
+// whose glider or wind changes keeps its initial guess, and its guess_note says so.
+void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>& settings,
+                             const std::string& flag = "--set");
+
+// --plot / --no-plot into `plot` (default false).
+CLI::Option* add_plot_flags(CLI::App& cmd, bool& plot);
+
+// --out DIR into `out`; `default_help` describes the default folder.
+CLI::Option* add_out_flag(CLI::App& cmd, std::string& out, const std::string& default_help);
+
+}  // namespace updraft::cli
