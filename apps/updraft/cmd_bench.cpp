@@ -57,7 +57,7 @@ std::string default_out(const BenchFlags& f, const SolveSettings& s, std::uint64
                                  to_string(s.budget), first, first + f.seeds - 1);
   const std::vector<std::string> hashed = given_option_values(*f.command, kHashedOptions);
   if (!hashed.empty()) name += "-" + settings_hash(hashed);
-  return "out/" + portable_name(name);
+  return default_output_dir(name);
 }
 
 int bench(const BenchFlags& f) {

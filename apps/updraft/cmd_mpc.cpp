@@ -157,7 +157,7 @@ int mpc(const MpcCliOptions& opt) {
   mo.sqp.threads = std::min(resolved_threads(opt.threads), kMaxSqpThreads);
   std::string out = opt.out;
   if (out.empty()) {
-    out = portable_name(fmt::format("out/{}-mpc-{:g}s", scenario.id, duration));
+    out = default_output_dir(fmt::format("{}-mpc-{:g}s", scenario.id, duration));
     const auto hashed = given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps"});
     if (!hashed.empty()) out += "-" + settings_hash(hashed);
   }

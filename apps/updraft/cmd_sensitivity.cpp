@@ -27,8 +27,9 @@ struct SensitivityOptions {
 int sensitivity(const SensitivityOptions& opt) {
   if (opt.threads < 0)
     throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", opt.threads));
-  const std::string out =
-      opt.out.empty() ? portable_name(fmt::format("out/sensitivity-{:g}s", opt.duration)) : opt.out;
+  const std::string out = opt.out.empty()
+                              ? default_output_dir(fmt::format("sensitivity-{:g}s", opt.duration))
+                              : opt.out;
   check_output_dir(out, "--out");
   OutputTransaction files(out);
   studies::SensitivityResult r;

@@ -34,7 +34,7 @@ int simulate(const SimulateOptions& opt) {
   if (!scenario.guess_note.empty()) print_note(scenario.id + ": " + scenario.guess_note);
   std::string out = opt.out;
   if (out.empty()) {
-    out = "out/" + portable_name(scenario.id);
+    out = default_output_dir(scenario.id);
     if (!opt.settings.empty()) out += "-" + settings_hash(opt.settings);
   }
   check_output_dir(out, "--out");

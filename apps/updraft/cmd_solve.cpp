@@ -60,7 +60,7 @@ std::string default_out(const std::string& id, const SolveSettings& s, const Sol
   std::string name =
       fmt::format("{}-{}-{}{}-seed{}", id, s.solver, to_string(s.budget), guess, s.seed);
   if (!hashed.empty()) name += "-" + settings_hash(hashed);
-  return "out/" + portable_name(name);
+  return default_output_dir(name);
 }
 
 int solve(const SolveFlags& f) {

@@ -283,7 +283,7 @@ std::vector<std::pair<std::string, std::string>> render(const StaticSoarScenario
 
 int static_soar(const StaticSoarOptions& opt) {
   const StaticSoarScenario sc = load_static_soar_scenario(opt.scenario);
-  const std::string out = opt.out.empty() ? "out/" + portable_name(sc.id) : opt.out;
+  const std::string out = opt.out.empty() ? default_output_dir(sc.id) : opt.out;
   check_output_dir(out, "--out");
   if (opt.plot) find_gnuplot();  // fail before flying, not after
   StaticSoarResult r;

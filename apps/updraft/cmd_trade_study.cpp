@@ -31,7 +31,7 @@ struct TradeOptions {
 int trade_study(const TradeOptions& opt) {
   const StaticSoarScenario base = load_static_soar_scenario(opt.scenario);
   const std::string out =
-      opt.out.empty() ? "out/" + portable_name("trade-" + opt.kind + "-" + base.id) : opt.out;
+      opt.out.empty() ? default_output_dir("trade-" + opt.kind + "-" + base.id) : opt.out;
   check_output_dir(out, "--out");
   std::string md, name = "trade_" + opt.kind;
   std::string csv_text;

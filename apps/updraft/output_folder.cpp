@@ -18,6 +18,8 @@ std::string portable_name(const std::string& text) {
   return s;
 }
 
+std::string default_output_dir(const std::string& name) { return "out/" + portable_name(name); }
+
 std::string settings_hash(const std::vector<std::string>& items) {
   std::uint32_t h = 2166136261u;
   for (const std::string& item : items) {

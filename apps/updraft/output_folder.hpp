@@ -25,6 +25,9 @@ inline constexpr const char* kOutputMark = ".updraft-output";
 // '.', anything else by '_'.
 std::string portable_name(const std::string& text);
 
+// "out/" + portable_name(name): where a run writes without --out.
+std::string default_output_dir(const std::string& name);
+
 // 8 hexadecimal digits (FNV-1a, 32 bits) of `items` joined: a stable short name of settings.
 std::string settings_hash(const std::vector<std::string>& items);
 

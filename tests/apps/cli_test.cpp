@@ -404,11 +404,11 @@ TEST(Cli, SimulateS1WritesReintegrableTrajectoryAndSummary) {
   EXPECT_TRUE(r.err.empty()) << r.err;
   EXPECT_NE(r.out.find("altitude gain"), std::string::npos);
   const fs::path out = dir.path() / "tmp";
-  // Only the two files: no temporaries left behind.
+  // Only the two files and the output folder's mark: no temporaries left behind.
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"summary.json", "trajectory.csv"}));
+  EXPECT_EQ(names, (std::vector<std::string>{".updraft-output", "summary.json", "trajectory.csv"}));
 
   double delta = -1.0;
   reintegrate("S1", out, &delta);
@@ -569,10 +569,12 @@ TEST(Cli, FailedRenameLeavesNoTemporaries) {
   TempDir dir;
   const fs::path out = dir.path() / "o";
   fs::create_directories(out / "trajectory.csv");
+  std::ofstream(out / ".updraft-output") << "an earlier run's folder\n";  // else refused at once
   expect_usage_error(run({"simulate", "S1", "--out", "o"}, dir.path()), "cannot write");
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
-  EXPECT_EQ(names, std::vector<std::string>{"trajectory.csv"});
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{".updraft-output", "trajectory.csv"}));
   EXPECT_TRUE(empty_dir(out / "trajectory.csv"));
 }
 
