@@ -86,7 +86,7 @@ SensitivityResult run_sensitivity(double duration_s, int jobs,
     }
   };
   std::vector<std::thread> pool;
-  for (int j = 0; j < std::max(1, jobs); ++j) pool.emplace_back(worker);
+  for (int j = 0; j < std::clamp(jobs, 1, std::max(1, total)); ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
   return out;

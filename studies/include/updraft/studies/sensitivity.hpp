@@ -42,7 +42,8 @@ struct SensitivityResult {
   std::vector<control::ClosedLoopResult> flights;  // one per case
 };
 
-// Flies every case for `duration_s` on `jobs` threads (>= 1; the results do not depend on it).
+// Flies every case for `duration_s` on `jobs` threads (>= 1, at most one per case; the results do
+// not depend on it).
 // `on_case(done, total)` is called after each case (from the worker threads, serialized).
 SensitivityResult run_sensitivity(double duration_s, int jobs,
                                   const std::function<void(int, int)>& on_case = {});
