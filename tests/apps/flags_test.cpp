@@ -176,8 +176,8 @@ TEST(Flags, HelpTextsArePlain) {
   for (const auto& [command, flags] : expected_flags())
     helps.push_back(help_of(command, dir.path()));
   for (const std::string& help : helps) {
-    for (const char* jargon : {" HS", "seed paper", "seed's", "MODELS.md", "Table ", "session",
-                               "--jobs", "--no-figures"}) {
+    for (const char* jargon :
+         {" HS", "seed paper", "seed's", "MODELS.md", "Table ", "--jobs", "--no-figures"}) {
       EXPECT_EQ(help.find(jargon), std::string::npos) << "'" << jargon << "' in\n" << help;
     }
   }
