@@ -1,7 +1,8 @@
 // updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--out DIR]: the
 // receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
 // perturbs the PLANT only (the controller keeps the scenario's model). Writes DIR/trajectory.csv
-// and DIR/summary.json (default DIR = out/<id>-mpc).
+// DIR/plans.csv (the controller's plan every horizon, for the figures) and DIR/summary.json
+// (default DIR = out/<id>-mpc); --plot renders the figures of `updraft plot` into DIR afterwards.
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
 // wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
@@ -23,6 +24,7 @@
 #include "command.hpp"
 #include "mpc_output.hpp"
 #include "output.hpp"
+#include "plot_flight.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 
 namespace updraft::cli {
@@ -62,6 +64,7 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   const double tend = r.samples.empty() ? 0.0 : r.samples.back().t;
   nlohmann::ordered_json j;
   j["scenario"] = s.id;
+  j["source"] = s.source;
   j["duration_s"] = tend;
   j["updates"] = r.updates;
   j["update_interval_s"] = r.dt;
@@ -119,6 +122,7 @@ struct MpcCliOptions {
   std::string out;
   int substeps = 4;
   int threads = 1;
+  bool plot = false;
 };
 
 int mpc(const MpcCliOptions& opt) {
@@ -154,8 +158,9 @@ int mpc(const MpcCliOptions& opt) {
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
   summary["threads"] = opt.threads;
   summary["plant_settings"] = opt.settings;
-  summary["files"] = {"trajectory.csv", "summary.json"};
+  summary["files"] = {"trajectory.csv", "plans.csv", "summary.json"};
   files.add("trajectory.csv", closed_loop_csv(r));
+  files.add("plans.csv", closed_loop_plans_csv(r));
   files.add("summary.json", json_text(summary));
   files.commit();
   fmt::print("{}: {} updates of {:.3g} s, altitude gain {:.4g} m, airspeed {:.3g} .. {:.3g} m/s\n",
@@ -172,7 +177,8 @@ int mpc(const MpcCliOptions& opt) {
       summary["bank_rate_bound_dps"].get<double>(), held(r.rate_bound_held(kPhi)),
       summary["max_cl_rate_per_s"].get<double>(), summary["cl_rate_bound_per_s"].get<double>(),
       held(r.rate_bound_held(kCL)));
-  fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
+  fmt::print("  wrote {}/trajectory.csv, {}/plans.csv, {}/summary.json\n", out, out, out);
+  if (opt.plot) plot_flight_after_run(out, scenario);
   return kExitOk;
 }
 
@@ -198,6 +204,7 @@ void add_mpc_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 2));
   cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)")
       ->check(output_directory_check());
+  cmd->add_flag("--plot", opt->plot, "Render the figures of 'updraft plot' into DIR afterwards");
   cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });
 }
 

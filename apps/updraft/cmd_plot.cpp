@@ -1,5 +1,5 @@
-// updraft plot DIR [--scenario ID|FILE]: figures of a simulate / solve output directory (see
-// plot.hpp), PNG and SVG, written into DIR.
+// updraft plot DIR [--scenario ID|FILE]: figures of a simulate / solve / mpc output directory (see
+// plot_flight.hpp), PNG (300 dpi), PDF and SVG, written into DIR.
 
 #include <fmt/core.h>
 
@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "command.hpp"
-#include "plot.hpp"
+#include "plot_flight.hpp"
 
 namespace updraft::cli {
 
@@ -37,8 +37,11 @@ std::optional<Scenario> recorded_scenario(const fs::path& dir) {
     std::ostringstream ss;
     ss << in.rdbuf();
     const auto j = nlohmann::json::parse(ss.str(), nullptr, /*allow_exceptions=*/false);
-    if (!j.is_object() || !j.contains("source") || !j["source"].is_string()) continue;
-    std::string source = j["source"].get<std::string>();
+    if (!j.is_object()) continue;
+    // "source" (simulate, solve, mpc); an older mpc summary names only its builtin "scenario".
+    const char* key = j.contains("source") ? "source" : "scenario";
+    if (!j.contains(key) || !j[key].is_string()) continue;
+    std::string source = j[key].get<std::string>();
     if (source.rfind("builtin:", 0) == 0) source = source.substr(8);
     try {
       return load_scenario(source);
@@ -57,7 +60,7 @@ int plot(const PlotFlags& f) {
   if (!fs::is_directory(dir, ec)) {
     throw UsageError(
         fmt::format("{}: not a directory (expected the output directory of "
-                    "'updraft simulate' or 'updraft solve')",
+                    "'updraft simulate', 'updraft solve' or 'updraft mpc')",
                     f.dir));
   }
   std::optional<Scenario> scenario;
@@ -75,13 +78,14 @@ int plot(const PlotFlags& f) {
 
 void add_plot_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
-      "plot", "Render PNG and SVG figures of a simulate or solve output directory (gnuplot)");
+      "plot", "Render the figures of a simulate, solve or mpc output directory (gnuplot)");
   cmd->footer(
-      "Reads DIR/trajectory.csv (and result.json / summary.json for titles and the scenario) and "
-      "writes DIR/{top_view,altitude_wind,bank_lift}.{png,svg}, plus the data and script "
-      "(path.dat, wind_wz_grid.dat, plot.gp). Needs gnuplot on PATH, or UPDRAFT_GNUPLOT.");
+      "Reads DIR/trajectory.csv (result.json / summary.json for titles and the scenario, "
+      "plans.csv of an mpc flight) and writes DIR/{top_view,side_view,controls,energy}"
+      ".{png,pdf,svg}, plus the data and the script plot.gp (docs/figures.md). Needs gnuplot on "
+      "PATH, or UPDRAFT_GNUPLOT.");
   auto f = std::make_shared<PlotFlags>();
-  cmd->add_option("dir", f->dir, "Output directory of 'updraft simulate' or 'updraft solve'")
+  cmd->add_option("dir", f->dir, "Output directory of 'updraft simulate', 'solve' or 'mpc'")
       ->required();
   cmd->add_option("--scenario", f->scenario,
                   "Scenario for the wind map (default: the one recorded in DIR)");

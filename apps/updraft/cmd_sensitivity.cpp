@@ -9,6 +9,7 @@
 #include "command.hpp"
 #include "mpc_output.hpp"
 #include "output.hpp"
+#include "plot_studies.hpp"
 #include "updraft/studies/sensitivity.hpp"
 
 namespace updraft::cli {
@@ -39,6 +40,7 @@ int sensitivity(const SensitivityOptions& opt) {
   }
   files.add("sensitivity.csv", studies::sensitivity_csv(r));
   files.add("summary.json", json_text(studies::sensitivity_summary(r)));
+  add_figures(files, sensitivity_figures(r));
   files.commit();
   fmt::print("wrote {}/sensitivity.csv, {}/summary.json\n", out, out);
   return kExitOk;

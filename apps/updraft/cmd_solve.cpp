@@ -14,7 +14,7 @@
 // solver), and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
 // DIR/result.json (default DIR = out/<id>-<solver>-seed<N>); --plot renders the figures of
-// `updraft plot` into DIR afterwards.
+// `updraft plot` into DIR afterwards (a missing gnuplot: one note on stderr, the solve stands).
 
 #include <fmt/core.h>
 
@@ -23,7 +23,7 @@
 
 #include "command.hpp"
 #include "output.hpp"
-#include "plot.hpp"
+#include "plot_flight.hpp"
 #include "solve_common.hpp"
 #include "trajectory_output.hpp"
 
@@ -53,7 +53,6 @@ int solve(const SolveFlags& f) {
   const std::string out =
       f.out.empty() ? fmt::format("out/{}-{}-seed{}", scenario.id, s.solver, s.seed) : f.out;
   check_output_dir(out, "--out");
-  if (f.plot) find_gnuplot();  // fail before solving, not after
 
   const SolveRun run =
       run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
@@ -86,9 +85,7 @@ int solve(const SolveFlags& f) {
   fmt::print("  {} iterations, {} cost evals, {} gradient evals, {:.3f} s\n", r.iterations,
              r.cost_evals, r.grad_evals, r.wall_time_s);
   fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
-  if (f.plot) {
-    for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
-  }
+  if (f.plot) plot_flight_after_run(out, scenario);
   if (!is_usable(r.status)) {
     throw NumericalError(fmt::format("the solve failed ({}): {}", to_string(r.status), r.message));
   }

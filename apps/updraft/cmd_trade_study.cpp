@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "output.hpp"
+#include "plot_studies.hpp"
 #include "updraft/studies/trade_study.hpp"
 
 namespace updraft::cli {
@@ -123,6 +124,7 @@ int trade_study(const TradeOptions& opt) {
   OutputTransaction files(opt.out);
   files.add(name + ".md", md);
   files.add(name + ".csv", csv_text);
+  add_figures(files, trade_figures(opt.kind, csv_text));
   files.commit();
   fmt::print("{}", md);
   fmt::print("\nwrote {}/{}.md, {}/{}.csv\n", opt.out, name, opt.out, name);

@@ -75,7 +75,8 @@ TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::strin
     std::string cell;
     while (std::getline(ss, cell, ',')) header.push_back(cell);
   }
-  const std::vector<std::string> needed = {"t", "x", "y", "h", "phi", "CL", "Wz"};
+  const std::vector<std::string> needed = {"t",   "x",  "y",  "h",  "V",  "gamma",
+                                           "psi", "phi", "CL", "Wx", "Wy", "Wz"};
   std::map<std::string, std::size_t> index;
   for (const std::string& name : needed) {
     const auto it = std::find(header.begin(), header.end(), name);
@@ -86,7 +87,8 @@ TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::strin
     index[name] = static_cast<std::size_t>(it - header.begin());
   }
   TrajectoryColumns c;
-  std::vector<std::vector<double>*> targets = {&c.t, &c.x, &c.y, &c.h, &c.phi, &c.cl, &c.wz};
+  std::vector<std::vector<double>*> targets = {&c.t,   &c.x,   &c.y,  &c.h,  &c.v,  &c.gamma,
+                                               &c.psi, &c.phi, &c.cl, &c.wx, &c.wy, &c.wz};
   int line_number = 1;
   std::vector<std::string> cells;
   while (std::getline(in, line)) {
@@ -129,6 +131,8 @@ std::optional<std::string> describe_run_json(const std::string& text) {
   if (j.contains("solver")) {
     s += fmt::format(", {} seed {}", string_member("solver"),
                      j.contains("seed") ? j["seed"].dump() : "?");
+  } else if (j.contains("updates")) {
+    s += ", receding-horizon flight";  // the closed loop of `updraft mpc`
   } else {
     s += ", initial guess";
   }

@@ -19,16 +19,18 @@ namespace updraft::cli {
 Vector parse_guess_json(const std::string& text, const std::string& path,
                         const ScenarioProblem& problem);
 
-// The columns `plot` draws from a trajectory.csv (written by simulate or solve): a header line
-// naming at least t, x, y, h, phi, CL and Wz (in any order, more columns allowed), then rows of as
+// The columns `plot` draws from a trajectory.csv (written by simulate, solve or mpc): a header line
+// naming at least t, x, y, h, V, gamma, psi, phi, CL, Wx, Wy and Wz (in any order, more columns
+// allowed), then rows of as
 // many cells, each drawn cell a finite number; empty lines are skipped; at least 2 rows.
 struct TrajectoryColumns {
-  std::vector<double> t, x, y, h, phi, cl, wz;
+  std::vector<double> t, x, y, h, v, gamma, psi, phi, cl, wx, wy, wz;
 };
 TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::string& path);
 
-// The figure title's run details from a result.json (solve) or summary.json (simulate) text:
-// "<scenario>, <solver> seed <seed>, gain <m> in <s>, feasible"; members missing or of another
+// The figure title's run details from a result.json (solve) or summary.json (simulate, mpc) text:
+// "<scenario>, <solver> seed <seed>, gain <m> in <s>, feasible" (", receding-horizon flight" for
+// an mpc summary, ", initial guess" for a simulate summary); members missing or of another
 // type are left out or shown as '?'; control characters become spaces (the title is one line of
 // the gnuplot script). nullopt if the text is not a JSON object.
 std::optional<std::string> describe_run_json(const std::string& text);

@@ -3,24 +3,19 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <spawn.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
+#include <array>
 #include <cerrno>
-#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <map>
-#include <nlohmann/json.hpp>
-#include <numbers>
+#include <iostream>
 #include <sstream>
 
 #include "command.hpp"
-#include "input_files.hpp"
-#include "updraft/problems/closed_cycle.hpp"
 
 extern char** environ;
 
@@ -30,8 +25,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kFigureNames[] = {"top_view", "altitude_wind", "bank_lift"};
-constexpr const char* kFormats[] = {"png", "svg"};
+// Points per inch of the vector terminals' font sizes (PostScript points).
+constexpr double kPointsPerInch = 72.0;
+constexpr int kFontPoints = 9;
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -40,43 +36,11 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
-TrajectoryColumns read_trajectory(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    throw UsageError(
-        fmt::format("{}: no such file (expected the trajectory.csv written by "
-                    "'updraft simulate' or 'updraft solve')",
-                    path.string()));
-  }
-  const std::uintmax_t size = fs::file_size(path, ec);
-  if (ec) throw UsageError(fmt::format("{}: cannot be read ({})", path.string(), ec.message()));
-  if (size > kMaxInputFileBytes) {
-    throw UsageError(fmt::format("{}: too large ({} bytes; at most {} MiB)", path.string(), size,
-                                 kMaxInputFileBytes >> 20));
-  }
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in || in.bad()) throw UsageError(fmt::format("{}: cannot be read", path.string()));
-  return parse_trajectory_csv(text.str(), path.string());
-}
-
-// Details for the titles from result.json (solve) or summary.json (simulate).
-std::string describe_run(const fs::path& dir) {
-  for (const char* name : {"result.json", "summary.json"}) {
-    const fs::path p = dir / name;
-    std::error_code ec;
-    if (!fs::is_regular_file(p, ec)) continue;
-    if (const auto details = describe_run_json(read_file(p))) return *details;
-  }
-  return dir.filename().string();
-}
-
-// A gnuplot single-quoted string.
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
+void write_file(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) throw UsageError(fmt::format("{}: cannot be written", p.string()));
 }
 
 bool executable(const fs::path& p) {
@@ -85,10 +49,10 @@ bool executable(const fs::path& p) {
 
 class TempDirectory {
  public:
-  explicit TempDirectory(const fs::path& parent) {
-    std::string pattern = (parent / ".updraft-plot-XXXXXX").string();
+  TempDirectory() {
+    std::string pattern = (fs::temp_directory_path() / "updraft-plot-XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr) {
-      throw UsageError(fmt::format("{}: cannot create a temporary directory: {}", parent.string(),
+      throw UsageError(fmt::format("cannot create a temporary directory for the figures: {}",
                                    std::strerror(errno)));
     }
     path_ = pattern;
@@ -102,13 +66,6 @@ class TempDirectory {
  private:
   fs::path path_;
 };
-
-void write_file(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw UsageError(fmt::format("{}: cannot be written", p.string()));
-}
 
 std::string first_error_line(const std::string& log) {
   std::stringstream ss(log);
@@ -124,45 +81,113 @@ std::string first_error_line(const std::string& log) {
   return best.empty() ? "no output" : best;
 }
 
-std::string terminal_lines(const std::string& format, const std::string& figure) {
-  std::string s;
+// The terminal of one format at the figure's size: the PNG at kPngDotsPerInch with fonts and
+// lines scaled to match the PDF.
+std::string terminal_line(const std::string& format, double width_in, double height_in) {
+  const char* common = "noenhanced background rgb 'white'";
   if (format == "png") {
-    s += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-         "  set terminal pngcairo size 1000,750 noenhanced font 'Sans,11' background rgb 'white'\n"
-         "} else {\n"
-         "  set terminal png size 1000,750 noenhanced background rgb 'white'\n"
-         "}\n";
-  } else {
-    s += "set terminal svg size 1000,750 noenhanced font 'Sans,12' background rgb 'white'\n";
+    const double scale = kPngDotsPerInch / kPointsPerInch;
+    return fmt::format(
+        "set terminal pngcairo size {},{} font 'Sans,{}' fontscale {:.4f} linewidth {:.4f} "
+        "pointscale {:.4f} {}\n",
+        static_cast<int>(width_in * kPngDotsPerInch), static_cast<int>(height_in * kPngDotsPerInch),
+        kFontPoints, scale, scale, scale, common);
   }
-  s += fmt::format("set output {}\n", quoted(figure + "." + format));
+  if (format == "pdf") {
+    return fmt::format("set terminal pdfcairo size {:.3f}in,{:.3f}in font 'Sans,{}' {}\n", width_in,
+                       height_in, kFontPoints, common);
+  }
+  return fmt::format("set terminal svg size {},{} dynamic font 'Sans,{}' {}\n",
+                     static_cast<int>(width_in * kPointsPerInch),
+                     static_cast<int>(height_in * kPointsPerInch), kFontPoints, common);
+}
+
+// The style every figure starts from: Okabe-Ito line types, a light grid, opaque key.
+std::string style_lines() {
+  const char* colours[] = {palette::kBlue,   palette::kVermillion, palette::kGreen,
+                           palette::kOrange, palette::kPurple,     palette::kSkyBlue,
+                           palette::kBlack,  palette::kYellow};
+  std::string s = "reset\nset encoding utf8\n";
+  for (int i = 0; i < 8; ++i) {
+    s += fmt::format("set linetype {} lc rgb '{}' lw 1.5 pt {} ps 0.8\n", i + 1, colours[i], i + 5);
+  }
+  s += "set linetype cycle 8\n";
+  s += "set grid lc rgb '#d9d9d9' lw 0.5\nset key opaque box lc rgb '#bbbbbb'\n";
+  s += "set style textbox opaque noborder\n";
   return s;
 }
 
-// One column of path.dat plotted against time in one panel.
-struct TimePanel {
-  const char* ylabel;
-  int column;
-  const char* color;
-};
+std::uint32_t crc32(const std::string& bytes, std::size_t begin, std::size_t end) {
+  static const std::array<std::uint32_t, 256> table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t n = 0; n < 256; ++n) {
+      std::uint32_t c = n;
+      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[n] = c;
+    }
+    return t;
+  }();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = begin; i < end; ++i) {
+    c = table[(c ^ static_cast<unsigned char>(bytes[i])) & 0xFFu] ^ (c >> 8);
+  }
+  return c ^ 0xFFFFFFFFu;
+}
 
-// A figure of two stacked panels sharing the time axis (upper without an x label).
-std::string two_panels_against_time(const std::string& format, const std::string& figure,
-                                    const std::string& title, const TimePanel& upper,
-                                    const TimePanel& lower) {
-  std::string gp = terminal_lines(format, figure);
-  gp += fmt::format("set multiplot layout 2,1 title {}\n", quoted(title));
-  gp += fmt::format(
-      "set key off\nset ylabel '{}'\nunset xlabel\n"
-      "plot 'path.dat' using 1:{} with lines lw 2 lc rgb '{}'\n"
-      "set xlabel 'time t (s)'\nset ylabel '{}'\n"
-      "plot 'path.dat' using 1:{} with lines lw 2 lc rgb '{}'\n"
-      "unset multiplot\nset output\nreset\nset grid\nset autoscale xfix\n",
-      upper.ylabel, upper.column, upper.color, lower.ylabel, lower.column, lower.color);
-  return gp;
+void append_u32(std::string& s, std::uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8) s += static_cast<char>((v >> shift) & 0xFFu);
 }
 
 }  // namespace
+
+void FigureSet::add_data(const std::string& name, std::string text) {
+  data_.push_back({name, std::move(text)});
+}
+
+void FigureSet::add_figure(const std::string& name, std::string body, double width_in,
+                           double height_in) {
+  figures_.push_back({name, std::move(body), width_in, height_in});
+}
+
+std::vector<std::string> FigureSet::figure_files() const {
+  std::vector<std::string> names;
+  for (const Figure& f : figures_) {
+    for (const char* format : kFigureFormats) names.push_back(f.name + "." + format);
+  }
+  return names;
+}
+
+std::string FigureSet::script() const {
+  std::string gp = fmt::format(
+      "# {}\n# Generated by updraft; run 'gnuplot {}' in this directory to re-render.\n",
+      description_, script_name_);
+  if (!setup_.empty()) gp += "reset\n" + setup_;
+  for (const Figure& f : figures_) {
+    gp += fmt::format("\n# ---- {} ----\n", f.name);
+    for (const char* format : kFigureFormats) {
+      gp += style_lines();
+      gp += terminal_line(format, f.width_in, f.height_in);
+      gp += fmt::format("set output {}\n", gnuplot_quoted(f.name + "." + format));
+      gp += f.body;
+      gp += "unset multiplot\nset output\n";
+    }
+  }
+  return gp;
+}
+
+std::string gnuplot_quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      q += "''";
+    } else if (c >= 0 && c < ' ') {
+      q += ' ';  // one line of the script
+    } else {
+      q += c;
+    }
+  }
+  return q + "'";
+}
 
 int run_gnuplot(const std::string& program, const fs::path& dir, const std::string& script,
                 const fs::path& log) {
@@ -218,142 +243,64 @@ std::string find_gnuplot() {
       program));
 }
 
-std::vector<fs::path> render_figures(const fs::path& dir, const Scenario* scenario) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) {
-    throw UsageError(
-        fmt::format("{}: not a directory (expected the output directory of "
-                    "'updraft simulate' or 'updraft solve')",
-                    dir.string()));
+std::string png_with_resolution(const std::string& png, int dots_per_inch) {
+  static const std::string kSignature("\x89PNG\r\n\x1a\n", 8);
+  constexpr std::size_t kIhdrEnd = 8 + 4 + 4 + 13 + 4;  // signature, IHDR length, type, data, CRC
+  if (png.size() < kIhdrEnd || png.compare(0, 8, kSignature) != 0 ||
+      png.compare(12, 4, "IHDR") != 0 || png.find("pHYs") != std::string::npos) {
+    return png;
   }
-  const TrajectoryColumns c = read_trajectory(dir / "trajectory.csv");
+  const auto per_metre = static_cast<std::uint32_t>(dots_per_inch / 0.0254 + 0.5);
+  std::string chunk;
+  append_u32(chunk, 9);
+  chunk += "pHYs";
+  append_u32(chunk, per_metre);
+  append_u32(chunk, per_metre);
+  chunk += '\x01';  // unit: metre
+  append_u32(chunk, crc32(chunk, 4, chunk.size()));
+  return png.substr(0, kIhdrEnd) + chunk + png.substr(kIhdrEnd);
+}
+
+std::vector<FigureFile> render_figure_set(const FigureSet& set) {
   const std::string program = find_gnuplot();
-  const std::string title = describe_run(dir);
-  const std::size_t n = c.t.size();
-
-  // Path data: t x y h Wz phi(deg) CL.
-  std::string path_data = "# t x y h Wz phi_deg CL (from trajectory.csv)\n";
-  double h_mean = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    path_data +=
-        fmt::format("{:.10g} {:.10g} {:.10g} {:.10g} {:.10g} {:.10g} {:.10g}\n", c.t[k], c.x[k],
-                    c.y[k], c.h[k], c.wz[k], c.phi[k] * 180.0 / std::numbers::pi, c.cl[k]);
-    h_mean += c.h[k] / static_cast<double>(n);
-  }
-
-  // Wind grid at the mean altitude: a square around the path, 25% margin, at least 20 m wide.
-  const auto [xmin, xmax] = std::minmax_element(c.x.begin(), c.x.end());
-  const auto [ymin, ymax] = std::minmax_element(c.y.begin(), c.y.end());
-  const double cx = 0.5 * (*xmin + *xmax), cy = 0.5 * (*ymin + *ymax);
-  const double half = std::max(10.0, 0.625 * std::max(*xmax - *xmin, *ymax - *ymin));
-  constexpr int kGrid = 101;
-  std::string grid_data;
-  double wz_min = 0.0, wz_max = 0.0;
-  if (scenario != nullptr) {
-    ClosedCycleModel exact;
-    exact.wind = scenario->wind;
-    const WindField wind = with_wind_smoothing(exact, 0.0).wind;
-    grid_data =
-        fmt::format("# x y Wz (m/s) of scenario {} at h = {:.6g} m, t = 0\n", scenario->id, h_mean);
-    for (int i = 0; i < kGrid; ++i) {
-      const double x = cx - half + 2.0 * half * i / (kGrid - 1);
-      for (int j = 0; j < kGrid; ++j) {
-        const double y = cy - half + 2.0 * half * j / (kGrid - 1);
-        const Eigen::Vector3d r(x, y, h_mean);
-        const double wz = wind.evaluate<double>(r, 0.0).velocity(2);
-        if (!std::isfinite(wz)) {
-          throw NumericalError(
-              fmt::format("the wind Wz is not finite at ({:.4g}, {:.4g}, {:.4g})", x, y, h_mean));
-        }
-        wz_min = std::min(wz_min, wz);
-        wz_max = std::max(wz_max, wz);
-        grid_data += fmt::format("{:.10g} {:.10g} {:.10g}\n", x, y, wz);
-      }
-      grid_data += "\n";
-    }
-  }
-
-  // The script: relative file names, run in (and kept beside) the figures.
-  std::string gp = fmt::format(
-      "# Figures of {} (generated by updraft plot; run 'gnuplot plot.gp' in this directory)\n"
-      "set encoding utf8\nset grid\n",
-      title);
-  for (const char* format : kFormats) {
-    // (1) Top view over the vertical wind.
-    gp += terminal_lines(format, "top_view");
-    gp += fmt::format("set title {}\n", quoted("Top view: " + title));
-    gp += "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\nset key top left opaque\n";
-    if (scenario != nullptr) {
-      const double m = std::max({std::abs(wz_min), std::abs(wz_max), 1e-6});
-      gp += fmt::format(
-          "set view map\nset pm3d map interpolate 1,1\nset contour base\n"
-          "set cntrparam levels 12\nunset clabel\n"
-          "set palette defined (-1 '#2166ac', 0 '#f7f7f7', 1 '#b2182b')\n"
-          "set cbrange [{:.6g}:{:.6g}]\n"
-          "set cblabel {}\n"
-          "set xrange [{:.6g}:{:.6g}]\nset yrange [{:.6g}:{:.6g}]\n"
-          "splot 'wind_wz_grid.dat' using 1:2:3 with pm3d nocontours notitle, \\\n"
-          "      'wind_wz_grid.dat' using 1:2:3 with lines nosurface lc rgb '#555555' "
-          "notitle, \\\n"
-          "      'path.dat' using 2:3:(0) with lines nocontours lw 2.5 lc rgb 'black' "
-          "title 'path', \\\n"
-          "      'path.dat' every ::0::0 using 2:3:(0) with points nocontours pt 7 ps 1.6 "
-          "lc rgb '#1b9e77' title 'start'\n",
-          -m, m, quoted(fmt::format("Wz (m/s) at h = {:.1f} m (mean)", h_mean)), cx - half,
-          cx + half, cy - half, cy + half);
-      gp += "unset view\nunset pm3d\nunset contour\nunset colorbox\n";
-    } else {
-      gp +=
-          "plot 'path.dat' using 2:3 with lines lw 2.5 lc rgb 'black' title 'path', \\\n"
-          "     'path.dat' every ::0::0 using 2:3 with points pt 7 ps 1.6 lc rgb '#1b9e77' "
-          "title 'start'\n";
-    }
-    gp +=
-        "set output\nunset title\nset size noratio\nset autoscale\nreset\nset grid\n"
-        "set autoscale xfix\n";
-
-    // (2) Altitude and vertical wind against time; (3) bank angle and lift coefficient.
-    gp += two_panels_against_time(format, "altitude_wind", title, {"altitude h (m)", 4, "#1f78b4"},
-                                  {"vertical wind Wz (m/s)", 5, "#e31a1c"});
-    gp +=
-        two_panels_against_time(format, "bank_lift", title, {"bank angle phi (deg)", 6, "#33a02c"},
-                                {"lift coefficient CL", 7, "#6a3d9a"});
-  }
-
-  TempDirectory tmp(dir);
-  write_file(tmp.path() / "path.dat", path_data);
-  if (scenario != nullptr) write_file(tmp.path() / "wind_wz_grid.dat", grid_data);
-  write_file(tmp.path() / "plot.gp", gp);
-  const fs::path log = tmp.path() / "gnuplot.log";
-  const int code = run_gnuplot(program, tmp.path(), "plot.gp", log);
+  TempDirectory tmp;
+  const std::string script = set.script();
+  for (const FigureFile& d : set.data()) write_file(tmp.path() / d.name, d.bytes);
+  write_file(tmp.path() / set.script_name(), script);
+  const fs::path log = tmp.path() / ".gnuplot.log";
+  const int code = run_gnuplot(program, tmp.path(), set.script_name(), log);
   if (code != 0) {
     throw NumericalError(fmt::format("gnuplot ('{}') failed with exit code {}: {}", program, code,
                                      first_error_line(read_file(log))));
   }
-  std::vector<std::string> names;
-  for (const char* figure : kFigureNames) {
-    for (const char* format : kFormats) names.push_back(fmt::format("{}.{}", figure, format));
-  }
-  for (const std::string& name : names) {
+  std::vector<FigureFile> files;
+  for (const std::string& name : set.figure_files()) {
+    std::error_code ec;
     if (fs::file_size(tmp.path() / name, ec) == 0 || ec) {
       throw NumericalError(fmt::format("gnuplot ('{}') exited 0 but did not write {}: {}", program,
                                        name, first_error_line(read_file(log))));
     }
+    std::string bytes = read_file(tmp.path() / name);
+    if (name.ends_with(".png")) bytes = png_with_resolution(bytes, kPngDotsPerInch);
+    files.push_back({name, std::move(bytes)});
   }
-  std::vector<fs::path> figures;
-  std::vector<std::string> moves = names;
-  moves.push_back("path.dat");
-  moves.push_back("plot.gp");
-  if (scenario != nullptr) moves.push_back("wind_wz_grid.dat");
-  for (const std::string& name : moves) {
-    fs::rename(tmp.path() / name, dir / name, ec);
-    if (ec) {
-      throw UsageError(
-          fmt::format("{}: cannot be written: {}", (dir / name).string(), ec.message()));
+  for (const FigureFile& d : set.data()) files.push_back(d);
+  files.push_back({set.script_name(), script});
+  return files;
+}
+
+std::vector<std::string> add_figures(OutputTransaction& files, const FigureSet& set) {
+  std::vector<std::string> names;
+  try {
+    for (FigureFile& f : render_figure_set(set)) {
+      names.push_back(f.name);
+      files.add(f.name, std::move(f.bytes));
     }
+  } catch (const std::exception& e) {
+    std::cerr << "updraft: note: no figures: " << e.what() << "\n";
+    return {};
   }
-  for (const std::string& name : names) figures.push_back(dir / name);
-  return figures;
+  return names;
 }
 
 }  // namespace updraft::cli

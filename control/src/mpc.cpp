@@ -294,6 +294,11 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
     const auto t0 = std::chrono::steady_clock::now();
     const GliderControl2 u_next = ctrl.update(x, u, info);
     out.controller_time_s += seconds_since(t0);
+    if (k % ctrl.problem().horizon() == 0) {
+      ClosedLoopPlan& plan = out.plans.emplace_back();
+      plan.t = (k + 1) * dt;
+      for (const auto& xs : ctrl.sqp().states()) plan.states.push_back(xs.head<6>());
+    }
     for (int i = 0; i < info.sqp.iterations; ++i)
       out.iteration_times_s.push_back(info.iteration_time_s[i]);
     out.iterations += info.sqp.iterations;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -122,6 +123,55 @@ inline std::vector<std::string> entries(const fs::path& dir) {
   std::sort(names.begin(), names.end());
   return names;
 }
+
+// The largest SVG any figure may be (bytes): measured at most 243 kB (the static-soaring
+// attitude, 750 rows of points), top views at most 118 kB (fields are one embedded raster image;
+// they were 1.2-1.9 MB as thousands of polygons). docs/figures.md.
+inline constexpr std::uintmax_t kMaxSvgBytes = 400'000;
+inline constexpr std::uintmax_t kMaxTopViewSvgBytes = 200'000;
+
+// What is wrong with the figure file `p` ("" = nothing): it must exist, be non-empty and be of the
+// kind its extension names: a PNG (signature, then a pHYs chunk of 300 dpi = 11811 dots per metre
+// in both directions), a PDF (%PDF- header) or an SVG (an XML text whose root element is <svg>,
+// closed, of at most `svg_ceiling` bytes).
+inline std::string figure_problem(const fs::path& p, std::uintmax_t svg_ceiling = kMaxSvgBytes) {
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return p.string() + ": missing";
+  const std::string data = read_text(p);
+  if (data.size() < 1000) return p.string() + ": " + std::to_string(data.size()) + " bytes";
+  const std::string ext = p.extension().string();
+  if (ext == ".png") {
+    if (data.compare(0, 8, std::string("\x89PNG\r\n\x1a\n", 8)) != 0)
+      return p.string() + ": no PNG signature";
+    const std::size_t at = data.find("pHYs");
+    if (at == std::string::npos || at + 13 > data.size()) return p.string() + ": no pHYs chunk";
+    auto u32 = [&](std::size_t i) {
+      std::uint32_t v = 0;
+      for (int k = 0; k < 4; ++k) v = v << 8 | static_cast<unsigned char>(data[i + k]);
+      return v;
+    };
+    if (u32(at + 4) != 11811 || u32(at + 8) != 11811 || data[at + 12] != 1) {
+      return p.string() + ": pHYs is not 300 dpi";
+    }
+    return "";
+  }
+  if (ext == ".pdf") return data.rfind("%PDF-", 0) == 0 ? "" : p.string() + ": no %PDF- header";
+  if (ext == ".svg") {
+    const std::size_t root = data.find("<svg");
+    if (data.rfind("<?xml", 0) != 0 || root == std::string::npos ||
+        data.find('<', data.find("?>") + 2) != root || data.find("</svg>") == std::string::npos) {
+      return p.string() + ": not an SVG document";
+    }
+    if (data.size() > svg_ceiling) {
+      return p.string() + ": " + std::to_string(data.size()) + " bytes, more than " +
+             std::to_string(svg_ceiling);
+    }
+    return "";
+  }
+  return p.string() + ": not a figure extension";
+}
+
+inline bool has_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 }  // namespace updraft::apptest
 

@@ -63,11 +63,16 @@ TEST(GuessFile, BadContentIsRefusedInOneLineNamingTheFile) {
 
 TEST(TrajectoryCsv, ColumnsAreFoundByName) {
   const TrajectoryColumns c = parse_trajectory_csv(
-      "x,t,Wz,CL,phi,h,y\n1,0,0,1,0,50,2\n\n2,0.1,0.5,1.1,0.1,51,2\n", "trajectory.csv");
+      "x,t,Wz,CL,phi,h,y,V,gamma,psi,Wx,Wy\n1,0,0,1,0,50,2,9,0,0,0,0\n\n"
+      "2,0.1,0.5,1.1,0.1,51,2,9.5,0.1,0.2,-4,0\n",
+      "trajectory.csv");
   ASSERT_EQ(c.t.size(), 2u);
   EXPECT_EQ(c.t[1], 0.1);
   EXPECT_EQ(c.h[1], 51.0);
   EXPECT_EQ(c.wz[1], 0.5);
+  EXPECT_EQ(c.v[1], 9.5);
+  EXPECT_EQ(c.psi[1], 0.2);
+  EXPECT_EQ(c.wx[1], -4.0);
 }
 
 TEST(TrajectoryCsv, BadContentIsRefusedInOneLineNamingFileAndLine) {
@@ -76,11 +81,13 @@ TEST(TrajectoryCsv, BadContentIsRefusedInOneLineNamingFileAndLine) {
   };
   EXPECT_EQ(message(""), "t.csv: empty file");
   EXPECT_EQ(message("t,x\n"), "t.csv:1: the header has no column 'y' (got 't,x')");
-  const std::string header = "t,x,y,h,phi,CL,Wz\n";
-  EXPECT_EQ(message(header + "0,0,0,0,0,0\n"), "t.csv:2: expected 7 columns, got 6");
-  EXPECT_EQ(message(header + "0,0,0,nan,0,0,0\n"),
+  EXPECT_EQ(message("t,x,y,h,phi,CL,Wz\n"),
+            "t.csv:1: the header has no column 'V' (got 't,x,y,h,phi,CL,Wz')");
+  const std::string header = "t,x,y,h,V,gamma,psi,phi,CL,Wx,Wy,Wz\n";
+  EXPECT_EQ(message(header + "0,0,0,0,0,0,0,0,0,0,0\n"), "t.csv:2: expected 12 columns, got 11");
+  EXPECT_EQ(message(header + "0,0,0,nan,0,0,0,0,0,0,0,0\n"),
             "t.csv:2: column 'h' must be a finite number, got 'nan'");
-  EXPECT_EQ(message(header + "0,0,0,0,0,0,0\n"), "t.csv: needs at least 2 rows, got 1");
+  EXPECT_EQ(message(header + "0,0,0,0,0,0,0,0,0,0,0,0\n"), "t.csv: needs at least 2 rows, got 1");
 }
 
 TEST(RunDetails, ResultAndSummaryGiveTheTitle) {
@@ -88,6 +95,8 @@ TEST(RunDetails, ResultAndSummaryGiveTheTitle) {
                                   "altitude_gain_m": 18.8, "tf_s": 20, "feasible": true})"),
             "S1, sqp seed 3, gain 18.80 m in 20.00 s, feasible");
   EXPECT_EQ(describe_run_json(R"({"scenario": "S2", "tf_s": 9.5})"), "S2, initial guess in 9.50 s");
+  EXPECT_EQ(describe_run_json(R"({"scenario": "M1", "updates": 1200, "altitude_gain_m": 12.5})"),
+            "M1, receding-horizon flight, gain 12.50 m");
   EXPECT_EQ(describe_run_json("not json"), std::nullopt);
   EXPECT_EQ(describe_run_json("[1]"), std::nullopt);
 }

@@ -1,5 +1,7 @@
-// `updraft plot`: figures of a simulate output (PNG signature, SVG text), the all-or-nothing
-// contract when gnuplot fails, and exit 2 for bad directories, files and a missing gnuplot.
+// `updraft plot`, `solve --plot` and `mpc --plot`: every figure written, non-empty and of its kind
+// (PNG at 300 dpi, PDF, compact SVG), the bounds and the wind gradient drawn, the all-or-nothing
+// contract when gnuplot fails, exit 2 for bad directories, files and a missing gnuplot, and a solve
+// that stands without gnuplot.
 
 #include <gtest/gtest.h>
 
@@ -13,43 +15,73 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kFigures = {"altitude_wind.png", "altitude_wind.svg",
-                                           "bank_lift.png",     "bank_lift.svg",
-                                           "top_view.png",      "top_view.svg"};
+// The figures of a flight, each in every format.
+std::vector<std::string> flight_figures() {
+  std::vector<std::string> names;
+  for (const char* figure : {"top_view", "side_view", "controls", "energy"}) {
+    for (const char* ext : {".png", ".pdf", ".svg"}) names.push_back(std::string(figure) + ext);
+  }
+  return names;
+}
 
 void expect_figures(const fs::path& dir, const std::string& stdout_text) {
-  for (const std::string& name : kFigures) {
+  for (const std::string& name : flight_figures()) {
     SCOPED_TRACE(name);
     const fs::path p = dir / name;
-    ASSERT_TRUE(fs::exists(p));
-    const std::string data = read_text(p);
-    ASSERT_GT(data.size(), 1000u);
-    if (name.ends_with(".png")) {
-      EXPECT_EQ(data.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-    } else {
-      EXPECT_NE(data.find("<svg"), std::string::npos);
-      EXPECT_NE(data.find("</svg>"), std::string::npos);
-    }
+    EXPECT_EQ(apptest::figure_problem(
+                  p, name == "top_view.svg" ? apptest::kMaxTopViewSvgBytes : apptest::kMaxSvgBytes),
+              "");
     EXPECT_NE(stdout_text.find(p.filename().string()), std::string::npos) << stdout_text;
   }
 }
 
-bool has_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+using apptest::has_gnuplot;
 
-TEST(PlotCommand, SimulateOutputGetsPngAndSvgFigures) {
+// The kinds the checks of figure_problem tell apart: a file of another kind under a figure's name
+// is refused (the plot tests can fail).
+TEST(PlotCommand, FigureCheckRefusesOtherKinds) {
+  ScratchDir dir("plot");
+  const std::string filler(2000, 'x');
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir.path() / name, std::ios::binary) << text;
+    return dir.path() / name;
+  };
+  EXPECT_NE(apptest::figure_problem(write("a.png", "%PDF-1.5" + filler)), "");
+  EXPECT_NE(apptest::figure_problem(write("b.png", std::string("\x89PNG\r\n\x1a\n", 8) + filler)),
+            "");  // no 300 dpi pHYs chunk
+  EXPECT_NE(apptest::figure_problem(write("c.pdf", "<?xml?><svg>" + filler)), "");
+  EXPECT_NE(apptest::figure_problem(write("d.svg", "<?xml?><html>" + filler + "</svg>")), "");
+  EXPECT_NE(apptest::figure_problem(write("e.svg", "<?xml?><svg>" + filler + "</svg>"), 1000), "");
+  EXPECT_EQ(apptest::figure_problem(write("f.svg", "<?xml?>\n<svg>" + filler + "</svg>")), "");
+  EXPECT_NE(apptest::figure_problem(dir.path() / "missing.pdf"), "");
+}
+
+TEST(PlotCommand, SimulateOutputGetsPngPdfAndSvgFigures) {
   if (!has_gnuplot()) GTEST_SKIP() << "gnuplot not installed";
   ScratchDir dir("plot");
   ASSERT_EQ(run_updraft({"simulate", "S1", "--out", "sim"}, dir.path()).code, 0);
   const RunResult r = run_updraft({"plot", "sim"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   expect_figures(dir.path() / "sim", r.out);
-  // The wind grid beside them: Wz of S1's thermal, 101 x 101 points, peak near the core.
+  // The wind grid beside them: Wz of S1's thermal over its whole extent (1.6 r2 = 66 m around the
+  // centre), a raster of about 100 cells a side.
   const std::string grid = read_text(dir.path() / "sim" / "wind_wz_grid.dat");
   EXPECT_NE(grid.find("scenario S1"), std::string::npos);
-  EXPECT_TRUE(fs::exists(dir.path() / "sim" / "plot.gp"));
+  EXPECT_NE(grid.find("\n-6"), std::string::npos);  // x from about -70 m
+  const std::string gp = read_text(dir.path() / "sim" / "plot.gp");
+  // The bounds of MODELS.md section 4 as dashed lines: |phi| <= 130 deg, |phidot| <= 45 deg/s,
+  // -0.2 <= CL <= 1.2, |CLdot| <= 0.5 1/s, 3 <= V <= 30 m/s; the Okabe-Ito colours, no rainbow.
+  for (const char* bound :
+       {"-130 with lines dt 2", "130 with lines dt 2", "45 with lines dt 2", "-0.2 with lines dt 2",
+        "1.2 with lines dt 2", "0.5 with lines dt 2", "3 with lines dt 2", "30 with lines dt 2"}) {
+    EXPECT_NE(gp.find(bound), std::string::npos) << bound;
+  }
+  EXPECT_NE(gp.find("#D55E00"), std::string::npos);
+  EXPECT_EQ(gp.find("rgbformulae"), std::string::npos);
+  EXPECT_NE(gp.find("S1, initial guess"), std::string::npos);
   // Nothing temporary is left behind.
   for (const std::string& name : apptest::entries(dir.path() / "sim")) {
-    EXPECT_EQ(name.find(".updraft-plot-"), std::string::npos) << name;
+    EXPECT_EQ(name.find(".updraft-"), std::string::npos) << name;
   }
 }
 
@@ -61,6 +93,49 @@ TEST(PlotCommand, SolvePlotRendersAfterSolving) {
   ASSERT_EQ(r.code, 0) << r.err;
   expect_figures(dir.path() / "s", r.out);
   EXPECT_TRUE(fs::exists(dir.path() / "s" / "result.json"));
+  // S2's wind gradient: the side view shades its layer, the top view names its direction.
+  const std::string gp = read_text(dir.path() / "s" / "plot.gp");
+  EXPECT_NE(gp.find("wind-gradient layer (4 to 9 m/s)"), std::string::npos);
+  EXPECT_NE(gp.find("toward 180°"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir.path() / "s" / "wind_profile.dat"));
+}
+
+// The figures never fail a solve: without gnuplot the solve writes its files and exits 0, with one
+// line saying why there are no figures.
+TEST(PlotCommand, SolvePlotWithoutGnuplotStillSolves) {
+  ScratchDir dir("plot");
+  const RunResult r =
+      run_updraft({"solve", "S1", "--solver", "ds", "--budget", "small", "--out", "s", "--plot"},
+                  dir.path(), {"UPDRAFT_GNUPLOT=/nonexistent/gnuplot"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  const std::string line =
+      "updraft: note: no figures: cannot run '/nonexistent/gnuplot' (from UPDRAFT_GNUPLOT): not "
+      "installed or not executable\n";
+  EXPECT_NE(r.err.find(line), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("no figures"), r.err.rfind("no figures")) << r.err;
+  EXPECT_EQ(apptest::entries(dir.path() / "s"),
+            (std::vector<std::string>{"result.json", "trajectory.csv"}));
+}
+
+// An mpc flight's figures draw the controller's plans and are titled as a closed-loop flight.
+TEST(PlotCommand, MpcPlotDrawsThePlanHorizon) {
+  if (!has_gnuplot()) GTEST_SKIP() << "gnuplot not installed";
+  ScratchDir dir("plot");
+  const RunResult r =
+      run_updraft({"mpc", "M1", "--duration", "12", "--out", "m", "--plot"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_figures(dir.path() / "m", r.out);
+  // Plans at t = 0.05 s and 10.05 s (one per 10 s horizon), 201 states each.
+  const apptest::CsvTable plans = read_csv_table(dir.path() / "m" / "plans.csv");
+  ASSERT_EQ(plans.header, (std::vector<std::string>{"plan", "t", "x", "y", "h", "V"}));
+  ASSERT_EQ(plans.rows.size(), 402u);
+  EXPECT_EQ(plans.rows.front()[0], "0");
+  EXPECT_EQ(plans.rows.back()[0], "1");
+  EXPECT_NEAR(std::stod(plans.rows.back()[1]) - std::stod(plans.rows[201][1]), 10.0, 1e-9);
+  const std::string gp = read_text(dir.path() / "m" / "plot.gp");
+  EXPECT_NE(gp.find("plans (10 s horizon)"), std::string::npos);
+  EXPECT_NE(gp.find("M1, receding-horizon flight"), std::string::npos);
+  EXPECT_EQ(gp.find("initial guess"), std::string::npos);
 }
 
 TEST(PlotCommand, BadInputExitsTwo) {

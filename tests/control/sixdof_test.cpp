@@ -690,14 +690,34 @@ TEST(StaticSoarCli, FiguresAreRenderedWithGnuplot) {
   apptest::ScratchDir dir("static_soar_fig");
   const apptest::RunResult r = apptest::run_updraft({"static-soar", "--out", "run"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f :
-       {"fig1_2_top_view", "fig1_3_path_3d", "fig1_4_altitude_wind", "fig1_5_deflections",
-        "fig1_6_heading", "fig1_7_pitch", "fig1_8_bank", "fig1_9_u", "fig1_10_v", "fig1_11_w"}) {
-    for (const char* ext : {".png", ".svg"}) {
-      const fs::path p = dir.path() / "run" / (std::string(f) + ext);
-      EXPECT_TRUE(fs::exists(p) && fs::file_size(p) > 1000) << p;
+  const nlohmann::json j = nlohmann::json::parse(apptest::read_text(dir.path() / "run/summary.json"));
+  for (const char* f : {"top_view", "thermal_profile", "altitude_wind", "attitude", "deflections",
+                        "body_velocity", "energy"}) {
+    for (const char* ext : {".png", ".pdf", ".svg"}) {
+      const std::string name = std::string(f) + ext;
+      EXPECT_EQ(apptest::figure_problem(dir.path() / "run" / name,
+                                        name == "top_view.svg" ? apptest::kMaxTopViewSvgBytes
+                                                               : apptest::kMaxSvgBytes),
+                "");
+      EXPECT_NE(std::find(j["files"].begin(), j["files"].end(), name), j["files"].end()) << name;
     }
   }
+  // The seed's Figure 1-1 for both thermals of the scenario: Wz(0) = M + 0 at the centre.
+  const std::string profile = apptest::read_text(dir.path() / "run" / "thermal_profile.dat");
+  EXPECT_NE(profile.find("\n0 "), std::string::npos);
+}
+
+// The figures never fail the mission: without gnuplot the run writes its files and exits 0.
+TEST(StaticSoarCli, MissingGnuplotLeavesTheRunStanding) {
+  apptest::ScratchDir dir("static_soar_nofig");
+  const apptest::RunResult r = apptest::run_updraft(
+      {"static-soar", "--out", "run"}, dir.path(), {"UPDRAFT_GNUPLOT=/nonexistent/gnuplot"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("updraft: note: no figures: cannot run '/nonexistent/gnuplot'"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(apptest::entries(dir.path() / "run"),
+            (std::vector<std::string>{"summary.json", "trajectory.csv"}));
 }
 
 TEST(StaticSoarCli, MassTradeStudyAltitudeAndEnergyGainFallWithMass) {
@@ -706,6 +726,11 @@ TEST(StaticSoarCli, MassTradeStudyAltitudeAndEnergyGainFallWithMass) {
       apptest::run_updraft({"trade-study", "mass", "--out", "t"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   ASSERT_TRUE(fs::exists(dir.path() / "t/trade_mass.md"));
+  if (apptest::has_gnuplot()) {  // the figure beside the table
+    for (const char* ext : {".png", ".pdf", ".svg"}) {
+      EXPECT_EQ(apptest::figure_problem(dir.path() / "t" / (std::string("trade_mass") + ext)), "");
+    }
+  }
   const apptest::CsvTable t = apptest::read_csv_table(dir.path() / "t/trade_mass.csv");
   ASSERT_EQ(t.rows.size(), 7u);
   const int col = t.column("final_altitude_m");
@@ -740,6 +765,11 @@ TEST(StaticSoarCli, DragTradeStudyClimbFollowsThePolar) {
       apptest::run_updraft({"trade-study", "drag", "--out", "t"}, dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   ASSERT_TRUE(fs::exists(dir.path() / "t/trade_drag.md"));
+  if (apptest::has_gnuplot()) {
+    for (const char* ext : {".png", ".pdf", ".svg"}) {
+      EXPECT_EQ(apptest::figure_problem(dir.path() / "t" / (std::string("trade_drag") + ext)), "");
+    }
+  }
   const apptest::CsvTable t = apptest::read_csv_table(dir.path() / "t/trade_drag.csv");
   // 7 CD0 values (6 + the scenario's 0.0179) by 4 efficiencies (3 + the scenario's 0.90).
   ASSERT_EQ(t.rows.size(), 28u);

@@ -109,8 +109,16 @@ struct ClosedLoopSample {
   Eigen::Vector3d wind = Eigen::Vector3d::Zero();
 };
 
+// The controller's plan made at one update: the states it predicts over its horizon.
+struct ClosedLoopPlan {
+  double t = 0.0;                    // time of the plan's first state (s)
+  std::vector<GliderState6> states;  // horizon + 1 states, dt apart
+};
+
 struct ClosedLoopResult {
   std::vector<ClosedLoopSample> samples;  // updates + 1 rows: t = 0, dt, ..., duration
+  // The plans of the updates at t = 0, T, 2 T, ... (T = the horizon), for figures.
+  std::vector<ClosedLoopPlan> plans;
   double dt = 0.0;
   int plant_substeps = 1;
   int updates = 0;
