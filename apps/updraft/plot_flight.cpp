@@ -22,13 +22,6 @@ namespace {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 constexpr double kDefaultGravity = 9.81;
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // A file of the run directory, checked like every input file (regular, at most 16 MiB).
 std::optional<std::string> read_input(const fs::path& path, bool required, const char* expected) {
   std::error_code ec;
@@ -55,7 +48,9 @@ std::string describe_run(const fs::path& dir) {
     std::error_code ec;
     if (!fs::is_regular_file(dir / name, ec) || fs::file_size(dir / name, ec) > kMaxInputFileBytes)
       continue;
-    if (const auto details = describe_run_json(read_file(dir / name))) return *details;
+    const auto text = read_input(dir / name, false, "");
+    if (!text) continue;
+    if (const auto details = describe_run_json(*text)) return *details;
   }
   return dir.filename().string();
 }
