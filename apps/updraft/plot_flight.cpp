@@ -296,7 +296,7 @@ FigureSet flight_figures(const TrajectoryColumns& c, const std::string& details,
   const double v_lo = scenario != nullptr ? scenario->airspeed_min_mps : -inf;
   const double v_hi = scenario != nullptr ? scenario->airspeed_max_mps : inf;
   std::string controls = fmt::format(
-      "set multiplot layout 3,2 title {} margins 0.1,0.96,0.07,0.89 spacing 0.15,0.07\n"
+      "set multiplot layout 3,2 title {} margins 0.13,0.96,0.085,0.89 spacing 0.15,0.07\n"
       "set key off\nset xrange [{:.8g}:{:.8g}]\nset offsets 0, 0, graph 0.06, graph 0.06\n",
       two_line_title("Airspeed, flight-path angle, bank, CL and their rates (dashed: bounds)",
                      details),
@@ -315,7 +315,7 @@ FigureSet flight_figures(const TrajectoryColumns& c, const std::string& details,
   set.add_figure("controls", controls, 6.5, 7.0);
 
   std::string energy = fmt::format(
-      "set multiplot layout 2,1 title {} margins 0.11,0.97,0.09,0.88 spacing 0,0.07\n"
+      "set multiplot layout 2,1 title {} margins 0.13,0.97,0.1,0.88 spacing 0,0.07\n"
       "set xrange [{:.8g}:{:.8g}]\nunset xlabel\n"
       "set ylabel 'energy / weight (m)'\nset key top left horizontal\n"
       "plot 'flight.dat' using 1:16 with lines lw 2 lc rgb '{}' title 'total h + V²/2g', "

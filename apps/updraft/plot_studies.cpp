@@ -158,16 +158,16 @@ FigureSet static_soar_figures(const StaticSoarScenario& sc, const StaticSoarResu
   set.add_data("thermal_profile.dat", profile);
   std::string thermal_gp = fmt::format(
       "set title {}\nset xlabel 'distance D from the thermal centre along x (m)'\n"
-      "set ylabel 'vertical wind Wz (m/s)'\nset key top right\nset xzeroaxis lt -1 lw 0.5\n"
-      "set autoscale xfix\nplot ",
+      "set ylabel 'vertical wind Wz (m/s)'\nset key top center\nset xzeroaxis lt -1 lw 0.5\n"
+      "set autoscale xfix\nset offsets 0, 0, graph 0.3, 0\nplot ",
       two_line_title("Thermal velocity profile: Wz against the distance from the centre",
                      fmt::format("{}: eq 15, cut off at D² = 3 r²", sc.id)));
   std::vector<std::string> items;
   for (std::size_t i = 0; i < sc.thermals.size(); ++i) {
     const CosineThermal& t = sc.thermals[i];
     items.push_back(fmt::format(
-        "'thermal_profile.dat' using 1:{} with lines lw 2 lc rgb '{}' title {}", i + 2,
-        i == 0 ? palette::kVermillion : palette::kBlue,
+        "'thermal_profile.dat' using 1:{} with lines lw 2 dt {} lc rgb '{}' title {}", i + 2,
+        i == 0 ? 1 : 2, i == 0 ? palette::kVermillion : palette::kBlue,
         gnuplot_quoted(fmt::format("thermal {}: M = {:.3g} m/s, r = {:.3g} m, f = {:.3g}", i + 1,
                                    t.strength_mps, t.radius_m, t.decay))));
   }
@@ -176,9 +176,9 @@ FigureSet static_soar_figures(const StaticSoarScenario& sc, const StaticSoarResu
 
   auto multiplot = [&](int rows, const std::string& title) {
     return fmt::format(
-        "set multiplot layout {},1 title {} margins 0.11,0.97,{:.3f},0.88 spacing 0,0.05\n"
+        "set multiplot layout {},1 title {} margins 0.13,0.97,{:.3f},0.88 spacing 0,0.05\n"
         "set autoscale xfix\nset key top right horizontal font ',8'\n",
-        rows, two_line_title(title, details), rows > 2 ? 0.07 : 0.09);
+        rows, two_line_title(title, details), rows > 2 ? 0.085 : 0.11);
   };
   set.add_figure("altitude_wind",
                  multiplot(2, "Altitude and the vertical wind at the glider") +
