@@ -57,24 +57,48 @@ AdaptiveIntegrationResult integrate_adaptive(const Ocp& ocp,
   for (const ControlChannelSpec& ch : controls.channels())
     if (ch.kind != ControlKind::kConstant)
       for (int j = 1; j < ch.segments; ++j) breaks.insert(static_cast<double>(j) / ch.segments);
-  const std::vector<double> tau(breaks.begin(), breaks.end());
+  std::vector<double> times;
+  for (double tau : breaks) times.push_back(tau * tf);
+  times.back() = tf;
+  const PieceControl control = [&](double t, int piece, VectorRef u) {
+    // The control of the piece (its middle), at instant t.
+    const double mid = 0.5 * (times[piece] + times[piece + 1]) / tf;
+    controls.evaluate(theta, tf, std::clamp(t / tf, 0.0, 1.0), mid, u);
+  };
+  return integrate_adaptive_pieces(ocp, times, control, p, x0, options);
+}
+
+AdaptiveIntegrationResult integrate_adaptive_pieces(const Ocp& ocp,
+                                                    const std::vector<double>& breaks,
+                                                    const PieceControl& control, const Vector& p,
+                                                    const Vector& x0,
+                                                    const AdaptiveIntegrationOptions& options) {
+  options.validate();
+  const int nx = ocp.dimensions().nx, nu = ocp.dimensions().nu;
+  if (x0.size() != nx || p.size() != ocp.dimensions().np)
+    throw std::invalid_argument("integrate_adaptive_pieces: sizes do not match the OCP");
+  if (breaks.size() < 2)
+    throw std::invalid_argument("integrate_adaptive_pieces: needs at least two break points");
+  for (std::size_t i = 0; i < breaks.size(); ++i)
+    if (!std::isfinite(breaks[i]) || (i > 0 && !(breaks[i] > breaks[i - 1])))
+      throw std::invalid_argument(
+          "integrate_adaptive_pieces: break points must be finite and strictly increasing");
+  const double span = breaks.back() - breaks.front();
 
   AdaptiveIntegrationResult out;
   Vector x = x0, xn(nx), u(nu), err(nx), k[7];
   for (auto& ki : k) ki.resize(nx);
-  auto f = [&](double t, const Vector& state, double tau_piece, Vector& xdot) {
-    // The control of the piece that holds tau_piece (its middle), at instant t.
-    controls.evaluate(theta, tf, std::clamp(t / tf, 0.0, 1.0), tau_piece, u);
-    ocp.dynamics(t, state, u, p, xdot);
-  };
   int steps = 0;
   double h = 0.0;
-  for (std::size_t piece = 0; piece + 1 < tau.size(); ++piece) {
-    const double t0 = tau[piece] * tf, t1 = tau[piece + 1] * tf;
-    const double mid = 0.5 * (tau[piece] + tau[piece + 1]);
+  for (std::size_t piece = 0; piece + 1 < breaks.size(); ++piece) {
+    const double t0 = breaks[piece], t1 = breaks[piece + 1];
+    auto f = [&](double t, const Vector& state, Vector& xdot) {
+      control(t, static_cast<int>(piece), u);
+      ocp.dynamics(t, state, u, p, xdot);
+    };
     double t = t0;
-    if (h <= 0.0) h = std::min(t1 - t0, 1e-3 * tf);
-    f(t, x, mid, k[0]);
+    if (h <= 0.0) h = std::min(t1 - t0, 1e-3 * span);
+    f(t, x, k[0]);
     while (t < t1) {
       if (++steps > options.max_steps) {
         out.message = "more than " + std::to_string(options.max_steps) + " steps";
@@ -86,7 +110,7 @@ AdaptiveIntegrationResult integrate_adaptive(const Ocp& ocp,
       for (int s = 1; s < 7; ++s) {
         xn = x;
         for (int j = 0; j < s; ++j) xn += (step * kA[s][j]) * k[j];
-        f(t + kC[s] * step, xn, mid, k[s]);
+        f(t + kC[s] * step, xn, k[s]);
       }
       // xn holds the 5th-order solution (stage 7's argument; FSAL: k[6] = f(t + step, xn)).
       err.setZero();
@@ -98,7 +122,7 @@ AdaptiveIntegrationResult integrate_adaptive(const Ocp& ocp,
         norm = std::max(norm, std::abs(err(i)) / sc);
       }
       if (!std::isfinite(norm) || !xn.allFinite()) {
-        if (step < 1e-14 * tf) {
+        if (step < 1e-14 * span) {
           out.message = "non-finite state at t = " + std::to_string(t);
           out.x_final = x;
           return out;

@@ -10,7 +10,9 @@
 //
 // Units: those of the OCP. Thread safety: a pure function of its arguments.
 
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "updraft/core/control_parameterization.hpp"
 #include "updraft/core/ocp.hpp"
@@ -40,5 +42,18 @@ AdaptiveIntegrationResult integrate_adaptive(const Ocp& ocp,
                                              const Vector& theta, const Vector& p, double tf,
                                              const Vector& x0,
                                              const AdaptiveIntegrationOptions& options = {});
+
+// The control of one smooth piece: u(t) for t in [breaks[piece], breaks[piece + 1]].
+using PieceControl = std::function<void(double t, int piece, VectorRef u)>;
+
+// The same integrator under any piecewise-smooth control: x(breaks.back()) from
+// x(breaks.front()) = x0, restarting at every break point. Preconditions: at least two finite,
+// strictly increasing break points (s); sizes matching the OCP. Used by the collocation error
+// estimate (updraft/core/collocation.hpp) with the collocation's own control interpolant.
+AdaptiveIntegrationResult integrate_adaptive_pieces(const Ocp& ocp,
+                                                    const std::vector<double>& breaks,
+                                                    const PieceControl& control, const Vector& p,
+                                                    const Vector& x0,
+                                                    const AdaptiveIntegrationOptions& options = {});
 
 }  // namespace updraft

@@ -122,6 +122,7 @@ inline ReferenceProblem linear_quadratic(int steps, unsigned seed, double contro
   p.reference_objective = linear_quadratic_riccati(p.ocp, steps, x0, model.qf);
   p.relative_tolerance = 1e-8;
   p.reference_kind = "exact discrete optimum (Riccati of the RK4 step)";
+  p.reference_is_continuous = false;
   p.source = "Anderson & Moore, Optimal Control: Linear Quadratic Methods (1990), ch. 2";
   return p;
 }

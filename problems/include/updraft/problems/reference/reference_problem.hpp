@@ -28,6 +28,9 @@ struct ReferenceProblem {
   double reference_objective = 0.0;
   double relative_tolerance = 1e-4;
   std::string reference_kind;  // what the reference is: continuous optimum, exact discrete, ...
+  // False when the reference is the optimum of the RK4-discretized problem on `steps` steps (then
+  // another transcription, e.g. collocation, has no reference value to meet).
+  bool reference_is_continuous = true;
   std::string source;          // published source of the reference value
 
   double relative_error(double objective) const {

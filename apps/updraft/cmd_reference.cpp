@@ -1,0 +1,164 @@
+// updraft reference [list | NAME... | all]: the reference catalogue solved by the chosen
+// transcriptions and NLP backends, each checked against its published optimum.
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "output.hpp"
+#include "updraft/problems/reference/catalogue.hpp"
+#include "updraft/solvers/backends.hpp"
+#include "updraft/studies/reference_runs.hpp"
+
+namespace updraft::cli {
+namespace {
+
+struct ReferenceArgs {
+  std::vector<std::string> names;
+  std::vector<std::string> transcriptions = {"ms", "hermite-simpson"};
+  std::vector<std::string> solvers = {"ipopt", "sqp"};
+  double mesh_tolerance = 1e-6;
+  int steps = 100;
+  int intervals = 20;
+  std::string out;
+  bool quiet = false;
+};
+
+std::string known_names(const std::vector<reference::ReferenceProblem>& all) {
+  std::string s;
+  for (const auto& p : all) s += (s.empty() ? "" : ", ") + p.name;
+  return s;
+}
+
+int run_reference_command(const ReferenceArgs& args) {
+  if (args.steps < 1 || args.steps > 100000)
+    throw UsageError("reference: --steps must be in 1..100000, got " + std::to_string(args.steps));
+  if (args.intervals < 1 || args.intervals > 100000)
+    throw UsageError("reference: --intervals must be in 1..100000, got " +
+                     std::to_string(args.intervals));
+  const std::vector<reference::ReferenceProblem> all = reference::catalogue(args.steps);
+  if (args.names.empty() || (args.names.size() == 1 && args.names[0] == "list")) {
+    for (const auto& p : all)
+      fmt::print("{:<20} J* = {:<14.10g} {} ({})\n", p.name, p.reference_objective,
+                 p.reference_kind, p.source);
+    return kExitOk;
+  }
+  std::vector<const reference::ReferenceProblem*> chosen;
+  for (const std::string& name : args.names) {
+    if (name == "all") {
+      for (const auto& p : all) chosen.push_back(&p);
+      continue;
+    }
+    auto it = std::find_if(all.begin(), all.end(), [&](const auto& p) { return p.name == name; });
+    if (it == all.end())
+      throw UsageError("reference: unknown problem '" + name + "' (expected list, all or one of " +
+                       known_names(all) + ")");
+    chosen.push_back(&*it);
+  }
+  const std::vector<std::string> known = studies::reference_transcriptions();
+  for (const std::string& t : args.transcriptions)
+    if (std::find(known.begin(), known.end(), t) == known.end())
+      throw UsageError("reference: --transcription: unknown '" + t +
+                       "' (expected ms, trapezoidal, hermite-simpson or radau)");
+  for (const std::string& s : args.solvers)
+    if (!backends::is_nlp_solver(s))
+      throw UsageError("reference: --solver: '" + s +
+                       "' is not an NLP backend (expected ipopt, sqp or nlopt:<algorithm>)");
+  studies::ReferenceRunOptions options;
+  options.mesh_tolerance = args.mesh_tolerance;
+  options.initial_intervals = args.intervals;
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("reference: --mesh-tolerance: ") + e.what());
+  }
+
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  int missed = 0;
+  if (!args.quiet)
+    fmt::print("{:<18} {:<16} {:<12} {:>16} {:>16} {:>9} {:>6} {:>8}  {:<18} {:<22} {}\n",
+               "problem", "transcription", "solver", "J", "published", "rel.err", "iter",
+               "time s", "status", "mesh", "mesh error");
+  for (const auto* p : chosen)
+    for (const std::string& t : args.transcriptions)
+      for (const std::string& s : args.solvers) {
+        const studies::ReferenceRun r = studies::run_reference(*p, t, s, options);
+        const char* verdict = !r.applicable ? "n/a" : (r.passed() ? "ok" : "MISSED");
+        if (r.applicable && !r.passed()) ++missed;
+        if (!args.quiet)
+          fmt::print(
+              "{:<18} {:<16} {:<12} {:>16.10g} {:>16.10g} {:>9.2e} {:>6} {:>8.3f}  {:<18} {:<22} "
+              "{:.1e}{} [{}]\n",
+              r.problem, r.transcription, r.solver, r.objective, r.reference, r.relative_error,
+              r.iterations, r.seconds, r.status, r.mesh, r.mesh_error,
+              r.mesh_converged ? "" : " (above the tolerance)", verdict);
+        nlohmann::ordered_json row;
+        row["problem"] = r.problem;
+        row["transcription"] = r.transcription;
+        row["solver"] = r.solver;
+        row["status"] = r.status;
+        row["objective"] = std::isfinite(r.objective) ? nlohmann::ordered_json(r.objective)
+                                                      : nlohmann::ordered_json(nullptr);
+        row["published"] = r.reference;
+        row["relative_error"] = std::isfinite(r.relative_error)
+                                    ? nlohmann::ordered_json(r.relative_error)
+                                    : nlohmann::ordered_json(nullptr);
+        row["tolerance"] = r.tolerance;
+        row["mesh"] = r.mesh;
+        row["mesh_error"] = std::isfinite(r.mesh_error) ? nlohmann::ordered_json(r.mesh_error)
+                                                        : nlohmann::ordered_json(nullptr);
+        row["mesh_converged"] = r.mesh_converged;
+        row["iterations"] = r.iterations;
+        row["seconds"] = r.seconds;
+        row["verdict"] = verdict;
+        rows.push_back(row);
+      }
+  if (!args.out.empty()) {
+    OutputTransaction out(args.out);
+    nlohmann::ordered_json doc;
+    doc["runs"] = rows;
+    doc["missed"] = missed;
+    out.add("reference.json", json_text(doc));
+    out.commit();
+  }
+  if (missed > 0) {
+    fmt::print(stderr, "updraft: {} run(s) missed their published optimum's tolerance\n", missed);
+    return kExitNumerical;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_reference_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "reference", "Solve the reference catalogue and compare with the published optima");
+  auto args = std::make_shared<ReferenceArgs>();
+  cmd->add_option("problems", args->names, "list (the default), all, or problem names");
+  cmd->add_option("--transcription", args->transcriptions,
+                  "Comma-separated: ms, trapezoidal, hermite-simpson, radau (default "
+                  "ms,hermite-simpson)")
+      ->delimiter(',');
+  cmd->add_option("--solver", args->solvers,
+                  "Comma-separated NLP backends: ipopt, sqp, nlopt:<algorithm> (default ipopt,sqp)")
+      ->delimiter(',');
+  cmd->add_option("--mesh-tolerance", args->mesh_tolerance,
+                  "Collocation: the mesh refinement's local error tolerance (default 1e-6)");
+  cmd->add_option("--steps", args->steps, "RK4 steps of the ms transcription (default 100)");
+  cmd->add_option("--intervals", args->intervals,
+                  "Collocation: intervals of the first, uniform mesh (default 20)");
+  cmd->add_option("--out", args->out, "Also write DIR/reference.json")
+      ->check(output_directory_check());
+  cmd->add_flag("--quiet", args->quiet, "Print nothing but errors");
+  cmd->footer(
+      "Exit 0 when every run reaches its problem's published optimum within the source's digits "
+      "(and, for collocation, its mesh tolerance), 1 when one misses, 2 on bad input. "
+      "docs/collocation.md describes the transcriptions.");
+  cmd->callback([&run, args] { run = [args] { return run_reference_command(*args); }; });
+}
+
+}  // namespace updraft::cli

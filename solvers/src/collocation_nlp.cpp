@@ -1,0 +1,100 @@
+#include "updraft/solvers/collocation_nlp.hpp"
+
+#include <chrono>
+#include <limits>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace updraft {
+
+void MeshRefinementOptions::validate() const {
+  auto fail = [](const char* field, const char* rule, double v) {
+    std::ostringstream os;
+    os << "MeshRefinementOptions." << field << " must be " << rule << ", got " << v;
+    throw std::invalid_argument(os.str());
+  };
+  if (!(std::isfinite(tolerance) && tolerance > 0.0)) fail("tolerance", "finite and > 0", tolerance);
+  if (max_refinements < 0) fail("max_refinements", ">= 0", max_refinements);
+  if (max_intervals < 1) fail("max_intervals", ">= 1", max_intervals);
+  if (max_split < 2) fail("max_split", ">= 2", max_split);
+  integration.validate();
+}
+
+std::string MeshRefinementResult::brief_report() const {
+  std::ostringstream os;
+  os << (collocation ? to_string(collocation->method()) : std::string("collocation")) << ", "
+     << history.size() << (history.size() == 1 ? " mesh" : " meshes");
+  if (!history.empty())
+    os << " (" << history.front().intervals << " -> " << history.back().intervals
+       << " intervals)";
+  os << ": " << to_string(result.status) << ", objective = " << result.objective
+     << ", max error " << max_error << (mesh_converged ? " (mesh converged)" : " (mesh NOT converged)");
+  if (!message.empty()) os << "; " << message;
+  return os.str();
+}
+
+MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
+                                                const NlpSolver& solver,
+                                                const MeshRefinementOptions& options) {
+  options.validate();
+  MeshRefinementResult out;
+  auto current = std::make_shared<const Collocation>(initial);
+  Vector z = z0;
+  for (int round = 0;; ++round) {
+    const auto start = std::chrono::steady_clock::now();
+    CollocationNlp nlp(*current);
+    SolverResult r = solver.solve(nlp, z);
+    MeshIteration it;
+    it.intervals = current->intervals();
+    it.variables = current->num_variables();
+    it.status = r.status;
+    it.objective = r.objective;
+    it.iterations = r.iterations;
+    out.result = std::move(r);
+    out.collocation = current;
+    if (!is_usable(out.result.status)) {
+      it.wall_time_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      out.history.push_back(it);
+      out.max_error = std::numeric_limits<double>::infinity();
+      out.message = "the solve on mesh " + std::to_string(round + 1) + " is not usable";
+      return out;
+    }
+    z = out.result.solution;
+    const Collocation::ErrorEstimate est = current->estimate_error(z, options.integration);
+    it.max_error = est.max_error;
+    it.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out.history.push_back(it);
+    out.max_error = est.max_error;
+    out.mesh_converged = est.ok && est.max_error <= options.tolerance;
+    if (out.mesh_converged) {
+      std::ostringstream os;
+      os << "error below the tolerance " << options.tolerance;
+      out.message = os.str();
+      return out;
+    }
+    if (!est.ok) {
+      out.message = "error estimate failed: " + est.message;
+      return out;
+    }
+    if (round >= options.max_refinements) {
+      out.message = "max_refinements (" + std::to_string(options.max_refinements) + ") reached";
+      return out;
+    }
+    CollocationMesh next = current->refined_mesh(est, options.tolerance, options.max_split);
+    if (next.intervals() > options.max_intervals) {
+      out.message = "the next mesh would have " + std::to_string(next.intervals()) +
+                    " intervals, above max_intervals (" + std::to_string(options.max_intervals) +
+                    ")";
+      return out;
+    }
+    auto refined = std::make_shared<const Collocation>(current->ocp_ptr(), current->method(),
+                                                       std::move(next));
+    z = refined->interpolate_from(*current, z);
+    current = std::move(refined);
+  }
+}
+
+}  // namespace updraft
