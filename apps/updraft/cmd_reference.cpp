@@ -81,8 +81,8 @@ int run_reference_command(const ReferenceArgs& args) {
   int missed = 0;
   if (!args.quiet)
     fmt::print("{:<18} {:<16} {:<12} {:>16} {:>16} {:>9} {:>6} {:>8}  {:<18} {:<22} {}\n",
-               "problem", "transcription", "solver", "J", "published", "rel.err", "iter",
-               "time s", "status", "mesh", "mesh error");
+               "problem", "transcription", "solver", "J", "published", "rel.err", "iter", "time s",
+               "status", "mesh", "mesh error");
   for (const auto* p : chosen)
     for (const std::string& t : args.transcriptions)
       for (const std::string& s : args.solvers) {

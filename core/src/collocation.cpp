@@ -68,8 +68,7 @@ void CollocationMesh::validate(CollocationMethod method) const {
     throw std::invalid_argument("CollocationMesh." + what);
   };
   if (breaks.size() < 2)
-    fail("breaks needs at least two entries (one interval), got " +
-         std::to_string(breaks.size()));
+    fail("breaks needs at least two entries (one interval), got " + std::to_string(breaks.size()));
   if (breaks.front() != 0.0 || breaks.back() != 1.0)
     fail("breaks must run from 0 to 1, got " + std::to_string(breaks.front()) + " .. " +
          std::to_string(breaks.back()));
@@ -83,8 +82,8 @@ void CollocationMesh::validate(CollocationMethod method) const {
            std::to_string(points.size()));
     for (std::size_t k = 0; k < points.size(); ++k)
       if (points[k] < 1 || points[k] > kMaxRadauPoints)
-        fail("points[" + std::to_string(k) + "] must be in 1.." +
-             std::to_string(kMaxRadauPoints) + ", got " + std::to_string(points[k]));
+        fail("points[" + std::to_string(k) + "] must be in 1.." + std::to_string(kMaxRadauPoints) +
+             ", got " + std::to_string(points[k]));
   } else if (!points.empty()) {
     fail("points applies to the radau method only");
   }
@@ -141,8 +140,7 @@ void Collocation::build() {
       }
       variable_bounds_.lower(state_index(j) + i) = lo;
       variable_bounds_.upper(state_index(j) + i) = hi;
-      variable_names_[state_index(j) + i] =
-          "x[" + std::to_string(j) + "]." + info.state_names[i];
+      variable_names_[state_index(j) + i] = "x[" + std::to_string(j) + "]." + info.state_names[i];
     }
     for (int i = 0; i < nu_; ++i) {
       variable_bounds_.lower(control_index(j) + i) = info.control_bounds.lower(i);
@@ -190,7 +188,8 @@ void Collocation::build() {
   // Constraint bounds.
   defect_rows_ = 0;
   for (int k = 0; k < K; ++k) defect_rows_ += static_cast<int>(schemes_[k]->a.rows()) * nx_;
-  num_constraints_ = defect_rows_ + nb_ + num_points_ * nc_ + static_cast<int>(control_rows_.size());
+  num_constraints_ =
+      defect_rows_ + nb_ + num_points_ * nc_ + static_cast<int>(control_rows_.size());
   constraint_bounds_ = Bounds{Vector::Zero(num_constraints_), Vector::Zero(num_constraints_)};
   constraint_bounds_.lower.segment(boundary_row(), nb_) = info.boundary_bounds.lower;
   constraint_bounds_.upper.segment(boundary_row(), nb_) = info.boundary_bounds.upper;
@@ -397,8 +396,8 @@ void Collocation::constraints(const ConstVectorRef& z, VectorRef g, Workspace& w
       }
       if (!need_f) continue;
       stage_point(z, j, ws);
-      ocp_->dynamics(ws.zs(0), ws.zs.segment(1, nx_), ws.zs.segment(1 + nx_, nu_),
-                     ws.zs.tail(np_), ws.f);
+      ocp_->dynamics(ws.zs(0), ws.zs.segment(1, nx_), ws.zs.segment(1 + nx_, nu_), ws.zs.tail(np_),
+                     ws.f);
       for (int rr = 0; rr < rows; ++rr)
         if (s.b(rr, q) != 0.0) g.segment(row + rr * nx_, nx_) += (h * s.b(rr, q)) * ws.f;
     }
@@ -425,8 +424,7 @@ void Collocation::constraints(const ConstVectorRef& z, VectorRef g, Workspace& w
   }
 }
 
-void Collocation::jacobian_values(const ConstVectorRef& z, VectorRef values,
-                                  Workspace& ws) const {
+void Collocation::jacobian_values(const ConstVectorRef& z, VectorRef values, Workspace& ws) const {
   const double tf = z(tf_index());
   const int local = nx_ + nu_;
   std::vector<Vector>& f = ws.fq;
@@ -448,8 +446,7 @@ void Collocation::jacobian_values(const ConstVectorRef& z, VectorRef values,
       for (int i = 0; i < nx_; ++i) {
         for (int q = 0; q < m; ++q) {
           const double a = s.a(rr, q), b = h * s.b(rr, q);
-          for (int c = 0; c < local; ++c)
-            values(e++) = (c == i ? a : 0.0) + b * jac[q](i, 1 + c);
+          for (int c = 0; c < local; ++c) values(e++) = (c == i ? a : 0.0) + b * jac[q](i, 1 + c);
         }
         for (int c = 0; c < np_; ++c) {
           double v = 0.0;
@@ -638,7 +635,8 @@ Vector Collocation::guess_from_samples(const Vector& t, const Matrix& x, const M
   return z;
 }
 
-Vector Collocation::interpolate_from(const Collocation& other, const ConstVectorRef& z_other) const {
+Vector Collocation::interpolate_from(const Collocation& other,
+                                     const ConstVectorRef& z_other) const {
   if (other.nx_ != nx_ || other.nu_ != nu_ || other.np_ != np_ ||
       z_other.size() != other.num_variables())
     throw std::invalid_argument("Collocation::interpolate_from: the other OCP's sizes differ");
@@ -726,7 +724,8 @@ Collocation::ErrorEstimate Collocation::estimate_error(
 CollocationMesh Collocation::refined_mesh(const ErrorEstimate& estimate, double tolerance,
                                           int max_split) const {
   if (!(tolerance > 0.0) || max_split < 2)
-    throw std::invalid_argument("Collocation::refined_mesh: tolerance must be > 0 and max_split >= 2");
+    throw std::invalid_argument(
+        "Collocation::refined_mesh: tolerance must be > 0 and max_split >= 2");
   if (estimate.interval_error.size() != intervals())
     throw std::invalid_argument("Collocation::refined_mesh: the estimate is of another mesh");
   CollocationMesh out;

@@ -29,9 +29,8 @@ MeshErrorEstimate estimate_shooting_error(const MultipleShooting& ms, const Cons
     const PieceControl control = [&](double t, int, VectorRef u) {
       controls.evaluate(theta, tf, std::clamp(t / tf, 0.0, 1.0), mid, u);
     };
-    const AdaptiveIntegrationResult r =
-        integrate_adaptive_pieces(ocp, breaks, control, p, z.segment(ms.state_index(k), nx),
-                                  options);
+    const AdaptiveIntegrationResult r = integrate_adaptive_pieces(
+        ocp, breaks, control, p, z.segment(ms.state_index(k), nx), options);
     if (!r.ok) {
       est.ok = false;
       est.message = "step " + std::to_string(k) + ": " + r.message;

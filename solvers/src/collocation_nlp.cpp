@@ -1,8 +1,8 @@
 #include "updraft/solvers/collocation_nlp.hpp"
 
 #include <chrono>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -14,7 +14,8 @@ void MeshRefinementOptions::validate() const {
     os << "MeshRefinementOptions." << field << " must be " << rule << ", got " << v;
     throw std::invalid_argument(os.str());
   };
-  if (!(std::isfinite(tolerance) && tolerance > 0.0)) fail("tolerance", "finite and > 0", tolerance);
+  if (!(std::isfinite(tolerance) && tolerance > 0.0))
+    fail("tolerance", "finite and > 0", tolerance);
   if (max_refinements < 0) fail("max_refinements", ">= 0", max_refinements);
   if (max_intervals < 1) fail("max_intervals", ">= 1", max_intervals);
   if (max_split < 2) fail("max_split", ">= 2", max_split);
@@ -26,10 +27,9 @@ std::string MeshRefinementResult::brief_report() const {
   os << (collocation ? to_string(collocation->method()) : std::string("collocation")) << ", "
      << history.size() << (history.size() == 1 ? " mesh" : " meshes");
   if (!history.empty())
-    os << " (" << history.front().intervals << " -> " << history.back().intervals
-       << " intervals)";
-  os << ": " << to_string(result.status) << ", objective = " << result.objective
-     << ", max error " << max_error << (mesh_converged ? " (mesh converged)" : " (mesh NOT converged)");
+    os << " (" << history.front().intervals << " -> " << history.back().intervals << " intervals)";
+  os << ": " << to_string(result.status) << ", objective = " << result.objective << ", max error "
+     << max_error << (mesh_converged ? " (mesh converged)" : " (mesh NOT converged)");
   if (!message.empty()) os << "; " << message;
   return os.str();
 }
@@ -90,8 +90,8 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
                     ")";
       return out;
     }
-    auto refined = std::make_shared<const Collocation>(current->ocp_ptr(), current->method(),
-                                                       std::move(next));
+    auto refined =
+        std::make_shared<const Collocation>(current->ocp_ptr(), current->method(), std::move(next));
     z = refined->interpolate_from(*current, z);
     current = std::move(refined);
   }

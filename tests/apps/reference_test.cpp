@@ -46,12 +46,11 @@ TEST(ReferenceCommand, AMissedToleranceExitsOne) {
 
 TEST(ReferenceCommand, BadNamesAndFlagsExitTwo) {
   ScratchDir dir("reference");
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"reference", "zermelo"},
-        {"reference", "goddard", "--transcription", "euler"},
-        {"reference", "goddard", "--solver", "pso"},
-        {"reference", "goddard", "--mesh-tolerance", "0"},
-        {"reference", "goddard", "--steps", "0"}}) {
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"reference", "zermelo"},
+                                               {"reference", "goddard", "--transcription", "euler"},
+                                               {"reference", "goddard", "--solver", "pso"},
+                                               {"reference", "goddard", "--mesh-tolerance", "0"},
+                                               {"reference", "goddard", "--steps", "0"}}) {
     const RunResult r = run_updraft(args, dir.path());
     EXPECT_EQ(r.code, 2) << args.back() << ": " << r.err;
     EXPECT_NE(r.err.find("reference"), std::string::npos) << r.err;

@@ -56,9 +56,8 @@ TEST_P(CollocationDerivatives, JacobianAndGradientMatchCentralDifferences) {
   auto ws = c.make_workspace();
   Vector values(c.jacobian_rows().size());
   c.jacobian_values(z, values, ws);
-  const Matrix jac =
-      dense(c.num_constraints(), c.num_variables(), c.jacobian_rows(), c.jacobian_cols(), values,
-            false);
+  const Matrix jac = dense(c.num_constraints(), c.num_variables(), c.jacobian_rows(),
+                           c.jacobian_cols(), values, false);
   auto g = [&](const Vector& zz) {
     auto w2 = c.make_workspace();
     Vector out(c.num_constraints());
@@ -93,8 +92,8 @@ TEST_P(CollocationDerivatives, LagrangianHessianMatchesCentralDifferences) {
   auto ws = c.make_workspace();
   Vector values(c.hessian_rows().size());
   c.hessian_values(z, sigma, lambda, values, ws);
-  const Matrix hess = dense(c.num_variables(), c.num_variables(), c.hessian_rows(),
-                            c.hessian_cols(), values, true);
+  const Matrix hess =
+      dense(c.num_variables(), c.num_variables(), c.hessian_rows(), c.hessian_cols(), values, true);
   auto lagrangian_gradient = [&](const Vector& zz) {
     auto w2 = c.make_workspace();
     Vector gr(zz.size());

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "updraft/core/mesh_error.hpp"
 #include "updraft/problems/reference/catalogue.hpp"
 #include "updraft/solvers/backends.hpp"
-#include "updraft/core/mesh_error.hpp"
 #include "updraft/solvers/collocation_nlp.hpp"
 #include "updraft/solvers/nlp_adapters.hpp"
 
@@ -46,9 +46,10 @@ TEST_P(BrachistochroneRefinement, ReachesTheCycloidAndItsErrorTolerance) {
               r.brief_report().c_str(),
               std::abs(r.result.objective - p.reference_objective) / p.reference_objective);
   for (const MeshIteration& it : r.history)
-    std::printf("[collocation]   %4d intervals %5d variables  %-16s J = %.10f  error %.2e  %3d it\n",
-                it.intervals, it.variables, to_string(it.status), it.objective, it.max_error,
-                it.iterations);
+    std::printf(
+        "[collocation]   %4d intervals %5d variables  %-16s J = %.10f  error %.2e  %3d it\n",
+        it.intervals, it.variables, to_string(it.status), it.objective, it.max_error,
+        it.iterations);
   ASSERT_TRUE(is_usable(r.result.status)) << r.brief_report() << " " << r.result.message;
   EXPECT_TRUE(r.mesh_converged) << r.brief_report();
   EXPECT_LE(r.max_error, options.tolerance);
@@ -77,19 +78,19 @@ TEST_P(BrachistochroneRefinement, ReachesTheCycloidAndItsErrorTolerance) {
   EXPECT_NEAR(sim.x_final(1), 2.0, 1e-4);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Backends, BrachistochroneRefinement,
-    ::testing::Values(Case{"ipopt", CollocationMethod::kTrapezoidal},
-                      Case{"ipopt", CollocationMethod::kHermiteSimpson},
-                      Case{"ipopt", CollocationMethod::kRadau},
-                      Case{"sqp", CollocationMethod::kHermiteSimpson},
-                      Case{"sqp", CollocationMethod::kRadau}),
-    [](const auto& info) {
-      std::string s = std::string(info.param.solver) + "_" + to_string(info.param.method);
-      for (char& ch : s)
-        if (ch == '-') ch = '_';
-      return s;
-    });
+INSTANTIATE_TEST_SUITE_P(Backends, BrachistochroneRefinement,
+                         ::testing::Values(Case{"ipopt", CollocationMethod::kTrapezoidal},
+                                           Case{"ipopt", CollocationMethod::kHermiteSimpson},
+                                           Case{"ipopt", CollocationMethod::kRadau},
+                                           Case{"sqp", CollocationMethod::kHermiteSimpson},
+                                           Case{"sqp", CollocationMethod::kRadau}),
+                         [](const auto& info) {
+                           std::string s =
+                               std::string(info.param.solver) + "_" + to_string(info.param.method);
+                           for (char& ch : s)
+                             if (ch == '-') ch = '_';
+                           return s;
+                         });
 
 // A state path bound holds at every collocation point: Bryson-Denham's x <= 1/9 with its
 // boundary arc, J* = 4.
@@ -136,18 +137,19 @@ TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Backends, CatalogueRefinement,
-    ::testing::Values(CatalogueCase{"ipopt", CollocationMethod::kHermiteSimpson},
-                      CatalogueCase{"sqp", CollocationMethod::kHermiteSimpson},
-                      CatalogueCase{"ipopt", CollocationMethod::kRadau},
-                      CatalogueCase{"sqp", CollocationMethod::kRadau}),
-    [](const auto& info) {
-      std::string s = std::string(info.param.solver) + "_" + to_string(info.param.method);
-      for (char& ch : s)
-        if (ch == '-') ch = '_';
-      return s;
-    });
+INSTANTIATE_TEST_SUITE_P(Backends, CatalogueRefinement,
+                         ::testing::Values(CatalogueCase{"ipopt",
+                                                         CollocationMethod::kHermiteSimpson},
+                                           CatalogueCase{"sqp", CollocationMethod::kHermiteSimpson},
+                                           CatalogueCase{"ipopt", CollocationMethod::kRadau},
+                                           CatalogueCase{"sqp", CollocationMethod::kRadau}),
+                         [](const auto& info) {
+                           std::string s =
+                               std::string(info.param.solver) + "_" + to_string(info.param.method);
+                           for (char& ch : s)
+                             if (ch == '-') ch = '_';
+                           return s;
+                         });
 
 // On a smooth problem the error estimate falls at the method's order: halving the intervals
 // divides the local error by about 2^(order + 1).
@@ -157,8 +159,7 @@ TEST(CollocationSolve, TheErrorEstimateFallsAtTheMethodsOrder) {
   MeshRefinementOptions once;
   once.max_refinements = 0;
   for (CollocationMethod method : {CollocationMethod::kTrapezoidal,
-                                   CollocationMethod::kHermiteSimpson,
-                                   CollocationMethod::kRadau}) {
+                                   CollocationMethod::kHermiteSimpson, CollocationMethod::kRadau}) {
     std::vector<double> errors;
     for (int n : {8, 16, 32}) {
       const Collocation c(p.ocp, method, CollocationMesh::uniform(n, method, 3));

@@ -4,7 +4,8 @@
 //
 //   mesh        0 = s_0 < s_1 < ... < s_K = 1 in normalized time (t = s tf), interval k of length
 //               h_k = (s_{k+1} - s_k) tf, each with the method's points tau_0 = 0 < ... < tau_d = 1
-//               (shared with the neighbours at the ends): global points j = 0..P-1, t_j = sigma_j tf
+//               (shared with the neighbours at the ends): global points j = 0..P-1, t_j = sigma_j
+//               tf
 //   z           [X_0, U_0, X_1, U_1, ..., X_{P-1}, U_{P-1} (nx + nu each), p (np), tf]
 //   minimize    Phi(zb) + sum_k h_k sum_i w_i L(t_i, X_i, U_i, p)     (the method's quadrature)
 //   subject to  sum_i A_ri X_i + h_k sum_i B_ri f(t_i, X_i, U_i, p) = 0  every interval, row r
@@ -70,7 +71,7 @@ inline constexpr int kMaxRadauPoints = 12;
 // A mesh in normalized time.
 struct CollocationMesh {
   std::vector<double> breaks;  // 0 = s_0 < ... < s_K = 1, K >= 1
-  std::vector<int> points;     // kRadau: points per interval (1..kMaxRadauPoints), size K; else empty
+  std::vector<int> points;  // kRadau: points per interval (1..kMaxRadauPoints), size K; else empty
 
   int intervals() const { return static_cast<int>(breaks.size()) - 1; }
   // K equal intervals; radau_points per interval (kept only for kRadau).
@@ -85,17 +86,17 @@ class Collocation {
   // weights and the map from point values to Bernstein coefficients of the control polynomial.
   struct Scheme {
     std::vector<double> tau;
-    Matrix a, b;      // defect rows: sum_i a(r, i) X_i + h sum_i b(r, i) f_i
-    Vector weights;   // quadrature of L: h sum_i w_i L_i
-    Matrix bernstein; // (d + 1) x (d + 1): Bernstein coefficients = bernstein * point values
+    Matrix a, b;       // defect rows: sum_i a(r, i) X_i + h sum_i b(r, i) f_i
+    Vector weights;    // quadrature of L: h sum_i w_i L_i
+    Matrix bernstein;  // (d + 1) x (d + 1): Bernstein coefficients = bernstein * point values
   };
 
   // Preallocated by make_workspace(): evaluations do not allocate.
   struct Workspace {
     Vector x, u, p, f, zs, zb, gz, gl, gb, mu, out;
     Matrix jz, hz, hc, hl, jb, hb, hbc;
-    std::vector<Vector> fq;  // per point of an interval: f
-    std::vector<Matrix> jq;  // per point of an interval: df/dz
+    std::vector<Vector> fq;        // per point of an interval: f
+    std::vector<Matrix> jq;        // per point of an interval: df/dz
     std::vector<Vector> mu_point;  // per global point: the dynamics multiplier
     std::vector<double> omega_point;
   };

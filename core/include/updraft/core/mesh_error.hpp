@@ -18,8 +18,8 @@ namespace updraft {
 struct MeshErrorEstimate {
   Vector interval_error;  // one per interval (step)
   double max_error = 0.0;
-  bool ok = true;         // every interval integrated
-  std::string message;    // why not
+  bool ok = true;       // every interval integrated
+  std::string message;  // why not
 };
 
 // The estimate for a multiple-shooting point z (its node states, control parameters, p, tf).

@@ -87,7 +87,7 @@ struct MeshRefinementResult {
   SolverResult result;  // the last mesh's solve (its solution is a z of `collocation`)
   std::shared_ptr<const Collocation> collocation;  // the last mesh
   std::vector<MeshIteration> history;              // one per mesh solved, in order
-  double max_error = 0.0;       // the last mesh's error estimate
+  double max_error = 0.0;                          // the last mesh's error estimate
   bool mesh_converged = false;  // max_error <= tolerance and the estimate integrated
   std::string message;          // why the refinement stopped
   // "hermite-simpson, 3 meshes (20 -> 74 intervals): CONVERGED, objective = ..., max error ...".

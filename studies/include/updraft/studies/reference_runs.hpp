@@ -27,18 +27,18 @@ struct ReferenceRunOptions {
 
 struct ReferenceRun {
   std::string problem, transcription, solver;
-  std::string status;         // the last solve's SolverStatus name
+  std::string status;  // the last solve's SolverStatus name
   bool usable = false;
-  double objective = 0.0;     // J (the catalogue minimizes)
-  double reference = 0.0;     // the published optimum
+  double objective = 0.0;  // J (the catalogue minimizes)
+  double reference = 0.0;  // the published optimum
   double relative_error = 0.0;
-  double tolerance = 0.0;     // the source's digits (ReferenceProblem::relative_tolerance)
-  std::string mesh;           // "N = 40 steps" or "20 -> 55 intervals"
-  double mesh_error = 0.0;    // the final mesh's local error estimate
-  bool mesh_converged = true; // the error estimate is within mesh_tolerance
-  int iterations = 0;         // summed over the meshes
+  double tolerance = 0.0;      // the source's digits (ReferenceProblem::relative_tolerance)
+  std::string mesh;            // "N = 40 steps" or "20 -> 55 intervals"
+  double mesh_error = 0.0;     // the final mesh's local error estimate
+  bool mesh_converged = true;  // the error estimate is within mesh_tolerance
+  int iterations = 0;          // summed over the meshes
   double seconds = 0.0;
-  bool applicable = true;     // false: the reference is of the RK4 problem, not for collocation
+  bool applicable = true;  // false: the reference is of the RK4 problem, not for collocation
   // Usable and within tolerance; collocation also with its mesh converged (an RK4 grid coarser
   // than the tolerance is reported by mesh_converged, not counted against the run).
   bool passed() const {
