@@ -19,6 +19,8 @@ void MeshRefinementOptions::validate() const {
   if (max_refinements < 0) fail("max_refinements", ">= 0", max_refinements);
   if (max_intervals < 1) fail("max_intervals", ">= 1", max_intervals);
   if (max_split < 2) fail("max_split", ">= 2", max_split);
+  if (!(std::isfinite(objective_tolerance) && objective_tolerance >= 0.0))
+    fail("objective_tolerance", "finite and >= 0", objective_tolerance);
   integration.validate();
 }
 
@@ -68,10 +70,19 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     out.history.push_back(it);
     out.max_error = est.max_error;
-    out.mesh_converged = est.ok && est.max_error <= options.tolerance;
+    const bool error_ok = est.ok && est.max_error <= options.tolerance;
+    const double change =
+        out.history.size() < 2
+            ? std::numeric_limits<double>::infinity()
+            : std::abs(it.objective - out.history[out.history.size() - 2].objective) /
+                  std::max(1.0, std::abs(it.objective));
+    const bool objective_ok =
+        options.objective_tolerance == 0.0 || change <= options.objective_tolerance;
+    out.mesh_converged = error_ok && objective_ok;
     if (out.mesh_converged) {
       std::ostringstream os;
       os << "error below the tolerance " << options.tolerance;
+      if (options.objective_tolerance > 0.0) os << ", objective change " << change;
       out.message = os.str();
       return out;
     }
@@ -83,7 +94,13 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
       out.message = "max_refinements (" + std::to_string(options.max_refinements) + ") reached";
       return out;
     }
-    CollocationMesh next = current->refined_mesh(est, options.tolerance, options.max_split);
+    // The estimate is met but the objective has not settled: halve every interval.
+    CollocationMesh next =
+        error_ok ? current->refined_mesh(
+                       Collocation::ErrorEstimate{
+                           Vector::Constant(current->intervals(), INFINITY), INFINITY, true, {}},
+                       options.tolerance, 2)
+                 : current->refined_mesh(est, options.tolerance, options.max_split);
     if (next.intervals() > options.max_intervals) {
       out.message = "the next mesh would have " + std::to_string(next.intervals()) +
                     " intervals, above max_intervals (" + std::to_string(options.max_intervals) +

@@ -118,7 +118,7 @@ class CatalogueRefinement : public ::testing::TestWithParam<CatalogueCase> {};
 TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
   const std::vector<reference::ReferenceProblem> problems = {
       reference::brachistochrone(20), reference::bryson_denham(20),
-      reference::particle_steering(20), reference::goddard(20)};
+      reference::particle_steering(20), reference::goddard(20), reference::moon_lander(20)};
   const CollocationMethod method = GetParam().method;
   const auto solver = backends::make_nlp_solver(GetParam().solver, 500);
   for (const reference::ReferenceProblem& p : problems) {
@@ -133,7 +133,11 @@ TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
     std::printf("[collocation] %-16s %-6s %s, relerr %.2e (tolerance %.0e)\n", p.name.c_str(),
                 GetParam().solver, r.brief_report().c_str(), relerr, p.relative_tolerance);
     EXPECT_TRUE(is_usable(r.result.status)) << p.name << ": " << r.brief_report();
-    EXPECT_LE(relerr, p.relative_tolerance) << p.name << ": " << r.brief_report();
+    EXPECT_TRUE(r.mesh_converged) << p.name << ": " << r.brief_report();
+    // 1e-6 of an analytic optimum; the digits a published table gives (COPS: 6).
+    const bool analytic = p.reference_kind.rfind("continuous optimum", 0) == 0;
+    EXPECT_LE(relerr, analytic ? 1e-6 : p.relative_tolerance) << p.name << ": "
+                                                              << r.brief_report();
   }
 }
 

@@ -66,6 +66,13 @@ struct MeshRefinementOptions {
   int max_intervals = 5000;
   // The most parts one interval is split into per refinement, >= 2.
   int max_split = 8;
+  // The largest accepted relative change of the objective, |J_k - J_{k-1}| / max(1, |J_k|),
+  // between the last two meshes, >= 0 (0: not checked). The local error estimate cannot see an
+  // optimal control that a polynomial cannot follow inside an interval (a bang-bang switch, the
+  // corner where a state constraint becomes active): the dynamics are then solved exactly while
+  // the objective is still off. So once the estimate is below `tolerance`, the mesh is halved
+  // everywhere and solved again until the objective settles too.
+  double objective_tolerance = 1e-6;
   // The error estimate's integrator.
   AdaptiveIntegrationOptions integration;
   // Throws std::invalid_argument "MeshRefinementOptions.<field> must be ..., got <value>".
@@ -88,15 +95,18 @@ struct MeshRefinementResult {
   std::shared_ptr<const Collocation> collocation;  // the last mesh
   std::vector<MeshIteration> history;              // one per mesh solved, in order
   double max_error = 0.0;                          // the last mesh's error estimate
-  bool mesh_converged = false;  // max_error <= tolerance and the estimate integrated
+  bool mesh_converged = false;  // max_error <= tolerance, the estimate integrated and the
+                                // objective settled (MeshRefinementOptions::objective_tolerance)
   std::string message;          // why the refinement stopped
   // "hermite-simpson, 3 meshes (20 -> 74 intervals): CONVERGED, objective = ..., max error ...".
   std::string brief_report() const;
 };
 
 // Solves `initial` from z0 with `solver`, estimates the error, refines the mesh where the error
-// exceeds the tolerance, warm-starts the next mesh from the interpolated solution, and repeats
-// until the largest estimate is below the tolerance, a solve is unusable, or a limit is reached.
+// exceeds the tolerance (everywhere, in halves, when only the objective has not settled),
+// warm-starts the next mesh from the interpolated solution, and repeats until the largest
+// estimate is below the tolerance and the objective has settled, a solve is unusable, or a limit
+// is reached.
 // Never throws for solver failures (they end the refinement with their status); throws
 // std::invalid_argument for invalid options.
 MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
