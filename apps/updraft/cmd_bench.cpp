@@ -23,8 +23,10 @@
 #include <memory>
 
 #include "command.hpp"
+#include "interrupt.hpp"
 #include "output.hpp"
 #include "solve_common.hpp"
+#include "updraft/core/stop_request.hpp"
 #include "updraft/cycles/composition.hpp"
 #include "updraft/solvers/backends.hpp"
 #include "updraft/studies/bench.hpp"
@@ -45,6 +47,13 @@ struct BenchFlags {
   std::string out = "out/bench";
   SharedSolveFlags shared;
 };
+
+// The line an interrupted bench ends with.
+std::string bench_interrupted_summary(const std::string& out, int completed, int total) {
+  if (completed == 0) return fmt::format("the bench stopped before its first of {} runs completed; nothing written", total);
+  return fmt::format("the bench stopped after {} of {} runs; {}/{} holds them", completed, total,
+                     out, kPartialFile);
+}
 
 int bench(const BenchFlags& f) {
   const std::vector<std::string> scenario_ids = split_list(f.scenarios, "--scenarios");
@@ -107,9 +116,17 @@ int bench(const BenchFlags& f) {
   options.guesses = {guess_label(base)};
   options.baseline_solver = "ipopt";
   const nlohmann::ordered_json config_json = studies::closed_cycle_bench_config_json(config);
-  options.on_start = [position](const studies::BenchCase&, const std::string&, int index,
-                                 int total) { *position = fmt::format("[{}/{}]", index + 1, total); };
+  options.on_start = [position, &f](const studies::BenchCase&, const std::string&, int index,
+                                     int total) {
+    if (stop_requested()) throw Interrupted(bench_interrupted_summary(f.out, index, total));
+    *position = fmt::format("[{}/{}]", index + 1, total);
+  };
   options.on_record = [&](const std::vector<studies::BenchRecord>& records, int total) {
+    // The run in hand was stopped by the interrupt: abandoned, the partial file keeps the others.
+    if (stop_requested()) {
+      throw Interrupted(
+          bench_interrupted_summary(f.out, static_cast<int>(records.size()) - 1, total));
+    }
     const studies::BenchRecord& r = records.back();
     std::fprintf(stderr, "[%d/%d] %s %s seed %llu: %s, %s, gain %.3f m, %.2f s\n",
                  static_cast<int>(records.size()), total, r.problem.c_str(), r.solver.c_str(),

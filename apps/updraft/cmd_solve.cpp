@@ -22,10 +22,11 @@
 #include <memory>
 
 #include "command.hpp"
+#include "interrupt.hpp"
 #include "output.hpp"
 #include "plot.hpp"
 #include "solve_common.hpp"
-#include "trajectory_output.hpp"
+#include "solve_files.hpp"
 
 namespace updraft::cli {
 
@@ -55,14 +56,16 @@ int solve(const SolveFlags& f) {
   check_output_dir(out, "--out");
   if (f.plot) find_gnuplot();  // fail before solving, not after
 
-  const SolveRun run =
-      run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
-  nlohmann::ordered_json result = result_json(run, s);
-  result["files"] = {"trajectory.csv", "result.json"};
-  OutputTransaction files(out);
-  files.add("trajectory.csv", trajectory_csv(run.trajectory, run.exact_wind));
-  files.add("result.json", json_text(result));
-  files.commit();
+  SolveRun run;
+  try {
+    run = run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
+  } catch (const NumericalError& e) {  // the solve threw: its result.json says so
+    OutputTransaction files(out);
+    files.add("result.json", json_text(solve_error_json(scenario, s, e.what())));
+    files.commit();
+    throw NumericalError(fmt::format("{} (wrote {}/result.json)", e.what(), out));
+  }
+  const SolveFiles written = write_solve_files(out, run, result_json(run, s));
 
   const SolverResult& r = run.result.solve;
   const CycleAnalysis& c = run.result.cycle;
@@ -85,7 +88,17 @@ int solve(const SolveFlags& f) {
       c.closure[0], c.closure[1], c.closure[2], c.closure[3], c.closure[4], c.max_closure_ratio);
   fmt::print("  {} iterations, {} cost evals, {} gradient evals, {:.3f} s\n", r.iterations,
              r.cost_evals, r.grad_evals, r.wall_time_s);
+  if (!written.divergence.empty()) {
+    throw NumericalError(fmt::format("the re-simulated cycle diverged: {} (wrote {}/result.json)",
+                                     written.divergence, out));
+  }
   fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
+  if (interrupt_signal() != 0) {
+    throw Interrupted(fmt::format("the solve stopped after {} iterations ({}, {}); wrote "
+                                  "{}/trajectory.csv and {}/result.json with the best cycle so far",
+                                  r.iterations, to_string(r.status),
+                                  c.feasible ? "feasible" : "infeasible", out, out));
+  }
   if (f.plot) {
     for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
   }

@@ -2,10 +2,13 @@
 
 #include <exception>
 #include <iostream>
+#include <new>
 #include <string>
 #include <vector>
 
 #include "command.hpp"
+#include "interrupt.hpp"
+#include "updraft/core/stop_request.hpp"
 #include "updraft/problems/scenario.hpp"
 
 #ifndef UPDRAFT_VERSION
@@ -25,6 +28,14 @@ std::string one_line(std::string s) {
 int report(int code, const std::string& message) {
   std::cerr << "updraft: error: " << one_line(message) << "\n";
   return code;
+}
+
+// An interrupted run: "updraft: interrupted by SIGINT: <what completed>", exit 128 + signal.
+int report_interrupt(const std::string& what) {
+  const int signal = updraft::cli::interrupt_signal();
+  std::cerr << "updraft: interrupted by " << updraft::cli::signal_name(signal) << ": "
+            << one_line(what) << "\n";
+  return updraft::cli::interrupt_exit_code(signal);
 }
 
 }  // namespace
@@ -111,8 +122,23 @@ int main(int argc, char** argv) {
     return report(kExitUsage, std::string(e.what()) + " (see '" + help + "')");
   }
   if (!run) return report(kExitUsage, "no subcommand given (see 'updraft --help')");
+  install_interrupt_handlers();
   try {
-    return run();
+    const int code = run();
+    // A stop requested after the last check (the outputs are complete): still an interrupt.
+    if (interrupt_signal() != 0) return report_interrupt("the run had completed; its outputs are written");
+    return code;
+  } catch (const Interrupted& e) {
+    return report_interrupt(e.what());
+  } catch (const updraft::StopRequested& e) {
+    return report_interrupt(std::string(e.what()) + "; nothing written");
+  } catch (const std::bad_alloc&) {
+    return report(kExitUsage,
+                  "out of memory: the run needs more memory than the system gives it (fewer "
+                  "segments, steps, particles, starts or threads need less)");
+  } catch (const std::length_error& e) {
+    return report(kExitUsage, std::string("out of memory: a size exceeds what can be allocated (") +
+                                  e.what() + ")");
   } catch (const updraft::ScenarioError& e) {
     return report(kExitUsage, e.what());
   } catch (const UsageError& e) {
@@ -120,6 +146,7 @@ int main(int argc, char** argv) {
   } catch (const NumericalError& e) {
     return report(kExitNumerical, e.what());
   } catch (const std::exception& e) {
+    if (interrupt_signal() != 0) return report_interrupt(std::string("the run failed: ") + e.what());
     return report(kExitNumerical, std::string("internal error: ") + e.what());
   }
 }

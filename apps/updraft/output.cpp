@@ -1,11 +1,16 @@
 #include "output.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 #include "command.hpp"
@@ -24,6 +29,89 @@ fs::path normal_directory(const fs::path& directory) {
   return p;
 }
 
+constexpr const char* kStagingTag = ".updraft-tmp.";
+
+std::atomic<int>& temporary_counter() {
+  static std::atomic<int> counter{0};
+  return counter;
+}
+
+// The pid of a hidden temporary of this program (".<name>.updraft-tmp.<pid>.<n>" folders,
+// ".<name>.tmp.<pid>.<n>" files), 0 for any other name.
+pid_t temporary_owner(const std::string& name) {
+  if (name.size() < 2 || name[0] != '.') return 0;
+  std::size_t tag = name.rfind(kStagingTag);
+  std::size_t digits = tag == std::string::npos ? std::string::npos : tag + std::strlen(kStagingTag);
+  if (tag == std::string::npos) {
+    tag = name.rfind(".tmp.");
+    if (tag == std::string::npos || tag == 0) return 0;
+    digits = tag + 5;
+  }
+  const std::size_t dot = name.find('.', digits);
+  if (dot == std::string::npos || dot == digits || dot + 1 >= name.size()) return 0;
+  long pid = 0;
+  for (std::size_t i = digits; i < dot; ++i) {
+    if (name[i] < '0' || name[i] > '9' || pid > 4194304) return 0;
+    pid = pid * 10 + (name[i] - '0');
+  }
+  for (std::size_t i = dot + 1; i < name.size(); ++i) {
+    if (name[i] < '0' || name[i] > '9') return 0;
+  }
+  return static_cast<pid_t>(pid);
+}
+
+// Removes the hidden temporaries in `folder` whose process is gone (a killed run's).
+void remove_stale_temporaries(const fs::path& folder) {
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const pid_t pid = temporary_owner(it->path().filename().string());
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(pid, 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to ask)
+    std::error_code ignored;
+    fs::remove_all(it->path(), ignored);
+  }
+}
+
+// Writes `contents` to a new file `path`, checking every write and the close; throws UsageError
+// naming `shown` and the system's reason.
+void write_file(const fs::path& path, const std::string& contents, const fs::path& shown) {
+  const auto fail = [&shown](int error) {
+    return UsageError(fmt::format("cannot write {}: {}", shown.string(), std::strerror(error)));
+  };
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) throw fail(errno);
+  std::size_t done = 0;
+  while (done < contents.size()) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int error = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      throw fail(error);
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0) throw fail(errno);
+}
+
+bool glob_match(const std::string& pattern, const std::string& name) {
+  if (pattern.size() > 1 && pattern[0] == '*') {
+    const std::string suffix = pattern.substr(1);
+    return name.size() >= suffix.size() &&
+           name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  }
+  return pattern == name;
+}
+
+// Whether `dir` is the working directory or one of its ancestors (it cannot be swapped).
+bool holds_working_directory(const fs::path& dir) {
+  std::error_code ec;
+  const fs::path cwd = fs::current_path(ec);
+  if (ec) return true;
+  const fs::path rel = cwd.lexically_relative(dir);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
 }  // namespace
 
 OutputTransaction::OutputTransaction(fs::path directory)
@@ -39,7 +127,7 @@ void OutputTransaction::add(const std::string& name, std::string contents) {
 
 void OutputTransaction::rollback() {
   std::error_code ec;
-  for (const fs::path& p : temporaries_) fs::remove(p, ec);
+  for (const fs::path& p : temporaries_) fs::remove_all(p, ec);
   temporaries_.clear();
   // Innermost first; fs::remove leaves non-empty directories alone.
   for (auto it = created_directories_.rbegin(); it != created_directories_.rend(); ++it) {
@@ -48,59 +136,162 @@ void OutputTransaction::rollback() {
   created_directories_.clear();
 }
 
+bool OutputTransaction::in_previous_set(const std::string& name) const {
+  static const std::vector<std::string> kRunFiles = {
+      "trajectory.csv", "result.json", "summary.json",     "*.png",        "*.svg",
+      "path.dat",       "plot.gp",     "wind_wz_grid.dat", "wind_grid.dat"};
+  static const std::vector<std::string> kBenchFiles = {"bench.json", "bench.csv", "bench.md",
+                                                       "bench.partial.json"};
+  bool run = false, bench = false;
+  for (const auto& [file, contents] : files_) {
+    if (file == name) return true;
+    run = run || file == "trajectory.csv";
+    bench = bench || file.rfind("bench.", 0) == 0;
+  }
+  const auto any = [&name](const std::vector<std::string>& patterns) {
+    return std::any_of(patterns.begin(), patterns.end(),
+                       [&name](const std::string& p) { return glob_match(p, name); });
+  };
+  return (run && any(kRunFiles)) || (bench && any(kBenchFiles));
+}
+
 std::vector<fs::path> OutputTransaction::commit() {
-  static std::atomic<int> counter{0};
   const std::string shown = directory_.string();
   std::error_code ec;
   const fs::file_status st = fs::status(directory_, ec);
-  if (fs::exists(st)) {
-    if (!fs::is_directory(st)) {
-      throw UsageError("output directory " + shown + " exists and is not a directory");
-    }
-  } else {
-    // Remember which ancestors we create, so a failure can remove them again.
-    std::vector<fs::path> missing;
-    for (fs::path p = fs::absolute(directory_, ec); !p.empty() && !fs::exists(p, ec);
-         p = p.parent_path()) {
-      missing.push_back(p);
-      if (p == p.parent_path()) break;
-    }
-    for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
-      if (!fs::create_directory(*it, ec) || ec) {
-        const std::string why = ec ? ec.message() : "cannot create";
-        rollback();
-        throw UsageError("cannot create output directory " + shown + ": " + why);
-      }
-      created_directories_.push_back(*it);
-    }
-  }
+  const bool exists = fs::exists(st);
+  fs::path target;
   try {
-    for (const auto& [name, contents] : files_) {
-      const fs::path temp = directory_ / fmt::format(".{}.tmp.{}.{}", name, ::getpid(), counter++);
-      temporaries_.push_back(temp);
-      std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-      if (!out) throw UsageError("cannot write " + (directory_ / name).string());
-      out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-      out.close();
-      if (!out) throw UsageError("cannot write " + (directory_ / name).string());
-    }
-    std::vector<fs::path> finals;
-    for (std::size_t i = 0; i < files_.size(); ++i) {
-      const fs::path final_path = directory_ / files_[i].first;
-      fs::rename(temporaries_[i], final_path, ec);
-      if (ec) {
-        throw UsageError("cannot write " + final_path.string() + ": " + ec.message());
+    if (exists) {
+      if (!fs::is_directory(st)) {
+        throw UsageError("output directory " + shown + " exists and is not a directory");
       }
-      finals.push_back(final_path);
+      target = fs::canonical(directory_, ec);  // a symlink to a directory: its target
+      if (ec) throw UsageError("cannot use output directory " + shown + ": " + ec.message());
+    } else {
+      // Remember which ancestors we create, so a failure can remove them again; the directory
+      // itself appears complete, by rename.
+      target = fs::absolute(directory_, ec);
+      std::vector<fs::path> missing;
+      for (fs::path p = target.parent_path(); !p.empty() && !fs::exists(p, ec);
+           p = p.parent_path()) {
+        missing.push_back(p);
+        if (p == p.parent_path()) break;
+      }
+      for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+        if (!fs::create_directory(*it, ec) || ec) {
+          const std::string why = ec ? ec.message() : "cannot create";
+          throw UsageError("cannot create output directory " + shown + ": " + why);
+        }
+        created_directories_.push_back(*it);
+      }
     }
-    temporaries_.clear();
-    created_directories_.clear();
-    committed_ = true;
-    return finals;
+    remove_stale_temporaries(target.parent_path());
+    if (exists) remove_stale_temporaries(target);
+    if (!commit_by_swap(target, exists)) {
+      if (!exists) {
+        if (!fs::create_directory(target, ec) || ec) {
+          throw UsageError("cannot create output directory " + shown + ": " +
+                           (ec ? ec.message() : std::string("cannot create")));
+        }
+        created_directories_.push_back(target);
+      }
+      commit_in_place(target);
+    }
   } catch (...) {
     rollback();
     throw;
   }
+  std::vector<fs::path> finals;
+  for (const auto& [name, contents] : files_) finals.push_back(directory_ / name);
+  temporaries_.clear();
+  created_directories_.clear();
+  committed_ = true;
+  return finals;
+}
+
+bool OutputTransaction::commit_by_swap(const fs::path& target, bool target_exists) {
+  std::error_code ec;
+  // The working directory cannot be swapped, a directory the user may not write is not replaced.
+  if (target_exists && (holds_working_directory(target) || ::access(target.c_str(), W_OK) != 0)) {
+    return false;
+  }
+  const fs::path staging =
+      target.parent_path() / fmt::format(".{}{}{}.{}", target.filename().string(), kStagingTag,
+                                         ::getpid(), temporary_counter()++);
+  if (!fs::create_directory(staging, ec) || ec) return false;  // e.g. a read-only parent
+  temporaries_.push_back(staging);
+  for (const auto& [name, contents] : files_) {
+    write_file(staging / name, contents, directory_ / name);
+  }
+  if (!target_exists) {
+    if (::rename(staging.c_str(), target.c_str()) != 0) {
+      throw UsageError(fmt::format("cannot write {}: {}", directory_.string(),
+                                   std::strerror(errno)));
+    }
+    temporaries_.clear();
+    return true;
+  }
+  // Keep the files that are not the previous set's: hard links into the new folder.
+  for (fs::directory_iterator it(target, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const fs::file_status s = it->symlink_status(ec);
+    if (in_previous_set(name) || temporary_owner(name) > 0) {
+      // Only files are replaced: a directory under a name of the set stays, so no swap.
+      if (fs::is_directory(s)) ec = std::make_error_code(std::errc::is_a_directory);
+      if (ec) break;
+      continue;
+    }
+    if (fs::is_symlink(s)) {
+      fs::copy_symlink(it->path(), staging / name, ec);
+    } else if (fs::is_regular_file(s)) {
+      fs::create_hard_link(it->path(), staging / name, ec);
+    } else {
+      ec = std::make_error_code(std::errc::is_a_directory);
+    }
+    if (ec) break;
+  }
+  if (!ec) fs::permissions(staging, fs::status(target, ec).permissions(), ec);
+  if (ec || ::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
+    std::error_code ignored;
+    fs::remove_all(staging, ignored);
+    temporaries_.pop_back();
+    return false;
+  }
+  // `staging` now holds the previous set.
+  fs::remove_all(staging, ec);
+  temporaries_.clear();
+  return true;
+}
+
+void OutputTransaction::commit_in_place(const fs::path& target) {
+  std::vector<fs::path> written;
+  for (const auto& [name, contents] : files_) {
+    const fs::path temp = target / fmt::format(".{}.tmp.{}.{}", name, ::getpid(),
+                                               temporary_counter()++);
+    temporaries_.push_back(temp);
+    write_file(temp, contents, directory_ / name);
+    written.push_back(temp);
+  }
+  for (std::size_t i = 0; i < files_.size(); ++i) {
+    const fs::path final_path = directory_ / files_[i].first;
+    if (::rename(written[i].c_str(), (target / files_[i].first).c_str()) != 0) {
+      throw UsageError(fmt::format("cannot write {}: {}", final_path.string(), std::strerror(errno)));
+    }
+  }
+  temporaries_.clear();
+  // The rest of the previous set goes.
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (fs::directory_iterator it(target, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const bool ours = std::any_of(files_.begin(), files_.end(),
+                                  [&name](const auto& f) { return f.first == name; });
+    if (!ours && in_previous_set(name) && fs::is_regular_file(it->symlink_status(ec))) {
+      stale.push_back(it->path());
+    }
+  }
+  for (const fs::path& p : stale) fs::remove(p, ec);
 }
 
 CsvWriter::CsvWriter(const std::vector<std::string>& header) : columns_(header.size()) {

@@ -1,12 +1,27 @@
 #pragma once
-// Output helpers shared by the subcommands: an all-or-nothing writer for a set of files in one
-// directory, and CSV / JSON formatting.
+// Output helpers shared by the subcommands: an all-or-nothing writer for a run's set of files in
+// one directory, and CSV / JSON formatting.
 //
-// OutputTransaction writes every file to a temporary name in the target directory and renames them
-// into place only when all were written; on any failure the temporaries are removed, directories it
-// created are removed again, and UsageError (exit 2) is thrown. The directory is taken as users
-// type it: lexically normalized, without a trailing separator ("x/", "./x/./y/.", "a/../b"). No
-// fsync: crash durability is not a goal, a half-written file under the final name is.
+// OutputTransaction makes the directory hold either the new run's complete set or the previous
+// set untouched, never a mix, even if the process is killed at any instant:
+// - the whole set is written into a hidden sibling folder ".<dir>.updraft-tmp.<pid>.<n>", every
+//   write and close checked (a full or read-only disk: UsageError "cannot write DIR/NAME: No space
+//   left on device", exit 2, nothing changed);
+// - a new directory is that folder renamed into place; an existing one is swapped with it in one
+//   atomic rename (renameat2 RENAME_EXCHANGE) after the files of the directory that are not part
+//   of the previous set were hard-linked into it, and the previous set is then removed;
+// - the previous set is the new set's names, and with a trajectory.csv every file derived from a
+//   run (trajectory.csv, result.json, summary.json, the figures *.png and *.svg, path.dat, plot.gp,
+//   wind_wz_grid.dat, wind_grid.dat), with a bench.* file the bench's four (bench.json, bench.csv,
+//   bench.md, bench.partial.json); other files in the directory are kept;
+// - where no swap is possible (the directory is the working directory or holds a subdirectory,
+//   the parent is not writable, the file system cannot exchange), the files are written as hidden
+//   temporaries inside the directory and renamed one by one;
+// - hidden temporaries left by a killed run (whose process is gone) are removed by the next
+//   commit into the same directory.
+// The directory is taken as users type it: lexically normalized, without a trailing separator
+// ("x/", "./x/./y/.", "a/../b"); a symlink to a directory is followed (the target is written).
+// No fsync: crash durability is not a goal, a half-written file under a final name is.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -31,6 +46,11 @@ class OutputTransaction {
 
  private:
   void rollback();
+  // The set swapped in through a hidden sibling folder; false if no swap is possible there.
+  bool commit_by_swap(const std::filesystem::path& target, bool target_exists);
+  // The files renamed into `target` one by one.
+  void commit_in_place(const std::filesystem::path& target);
+  bool in_previous_set(const std::string& name) const;
 
   std::filesystem::path directory_;
   std::vector<std::pair<std::string, std::string>> files_;

@@ -26,6 +26,7 @@
 #include "trajectory_output.hpp"
 #include "updraft/cycles/composition.hpp"
 #include "updraft/core/single_shooting.hpp"
+#include "updraft/core/stop_request.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/solvers/backends.hpp"
 #include "updraft/cycles/closed_cycle_nlp.hpp"
@@ -357,7 +358,7 @@ class ProgressLines : public CycleSolveObserver {
     }
     return [line](const IterationRecord& r) {
       line->record(r);
-      return true;
+      return !stop_requested();  // SIGINT / SIGTERM: the solver stops with the best so far
     };
   }
 
@@ -431,7 +432,6 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   } catch (const std::runtime_error& e) {  // the solver rejected its options
     throw NumericalError(e.what());
   }
-  check_trajectory_finite(run.trajectory);
   return run;
 }
 

@@ -83,8 +83,10 @@ void check_output_dir(const std::string& dir, const std::string& what);
 // solve_scenario_cycle with the flags' checks (UsageError naming the flag; also for a
 // receding-horizon scenario) and the guess file read. While the solve runs longer than a second,
 // a progress line goes to stderr (every 0.5 s on a terminal, rewritten in place; every 5 s
-// otherwise) prefixed by `label`. Throws NumericalError if the
-// re-simulated solution is not finite.
+// otherwise) prefixed by `label`. The solve stops early, with the best so far, once a stop is
+// requested (SIGINT, SIGTERM: interrupt.hpp). The re-simulated trajectory may be non-finite (a
+// diverging cycle): write_solve_files (solve_files.hpp) reports it. Throws NumericalError if the
+// solver rejected its options or the solve threw.
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                    const std::string& label);
 

@@ -1,4 +1,5 @@
 #include "updraft/control/mpc.hpp"
+#include "updraft/core/stop_request.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -291,6 +292,11 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
     out.samples.push_back(s);
     if (k == updates) break;
     if (!x.allFinite()) break;
+    if (stop_requested()) {
+      std::ostringstream where;
+      where << "closed loop stopped at t = " << s.t << " s of " << updates * dt << " s";
+      throw StopRequested(where.str());
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const GliderControl2 u_next = ctrl.update(x, u, info);
     out.controller_time_s += seconds_since(t0);

@@ -1,6 +1,7 @@
 // Circle guidance, the two-thermal mission and the trade studies.
 
 #include "updraft/control/static_soar.hpp"
+#include "updraft/core/stop_request.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -135,6 +136,10 @@ StaticSoarResult run_static_soar(const StaticSoarScenario& sc, bool single_therm
   GuidanceOutput guide;
   for (int k = 0; k <= steps; ++k) {
     t = k * dt;
+    if (stop_requested()) {
+      throw StopRequested("static soaring stopped at t = " + wind_detail::format_value(t) +
+                          " s of " + wind_detail::format_value(steps * dt) + " s");
+    }
     if (!x.allFinite()) {
       throw std::runtime_error(
           "static_soar: the state became non-finite at t = " + wind_detail::format_value(t) + " s");
