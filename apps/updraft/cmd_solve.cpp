@@ -20,6 +20,7 @@
 
 #include <iostream>
 #include <memory>
+#include <new>
 
 #include "command.hpp"
 #include "interrupt.hpp"
@@ -103,6 +104,12 @@ int solve(const SolveFlags& f) {
     for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
   }
   if (!is_usable(r.status)) {
+    // The solvers turn an exception into a status with its what(), Ipopt reports its own status:
+    // out of memory is said so.
+    if (r.message.find("std::bad_alloc") != std::string::npos ||
+        r.message.find("Ipopt: Insufficient_Memory") != std::string::npos) {
+      throw std::bad_alloc();
+    }
     throw NumericalError(fmt::format("the solve failed ({}): {}", to_string(r.status), r.message));
   }
   return kExitOk;

@@ -4,7 +4,9 @@
 // the registered callback stores the work to run after parsing in `Runner`.
 //
 // Exit codes: 0 success, 1 internal numerical failure, 2 bad input (usage, scenario file, output
-// path). Errors are reported by main() as one line "updraft: error: ..." on stderr.
+// path, a full or read-only disk, out of memory), 128 + signal (130, 143) when SIGINT or SIGTERM
+// stopped the run (interrupt.hpp). Errors are reported by main() as one line "updraft: error: ..."
+// on stderr, interrupts as "updraft: interrupted by SIGINT: <what completed>".
 
 #include <CLI/CLI.hpp>
 #include <functional>

@@ -144,12 +144,8 @@ StaticSoarScenario load_static_soar_scenario(const std::string& id_or_path) {
   if (id_or_path.empty() || id_or_path == "static_soar") {
     return parse_static_soar_scenario(builtin_static_soar_text(), "builtin:static_soar");
   }
-  std::ifstream in(id_or_path, std::ios::binary);
-  if (!in) throw ScenarioError(id_or_path + ": cannot be read (no such file or not readable)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw ScenarioError(id_or_path + ": cannot be read");
-  return parse_static_soar_scenario(ss.str(), id_or_path);
+  return parse_static_soar_scenario(read_input_file(id_or_path, "static-soaring scenario file"),
+                                    id_or_path);
 }
 
 StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,

@@ -48,6 +48,7 @@
 //       type = "wind_gradient":  h_min_m, h_max_m, w_min_mps, w_max_mps, shape, direction_{rad,deg}
 //                                                                                  (Table 2-11)
 //       type = "uniform_wind":   speed_mps, direction_{rad,deg}
+//     (thermal radii outer_radius_m and radius_m are >= 1 m: kMinThermalRadiusM, wind.hpp)
 //   [bounds]                       bank_max_{rad,deg}, bank_rate_max_{rad_s,deg_s}, cl_min, cl_max,
 //                                  cl_rate_max_per_s, airspeed_min_mps, airspeed_max_mps
 //   [closed_cycle]                 kind = closed_cycle only
@@ -571,34 +572,13 @@ void parse_receding_horizon(TableReader t, Scenario& s) {
 
 std::string read_file(const std::string& path) {
   std::error_code ec;
-  const std::filesystem::file_status st = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(st)) {
+  if (!std::filesystem::exists(std::filesystem::status(path, ec))) {
     std::string ids;
     for (const auto& id : builtin_scenario_ids()) ids += (ids.empty() ? "" : ", ") + id;
     throw ScenarioError(path +
                         ": cannot open scenario file (not a file, nor a built-in id: " + ids + ")");
   }
-  const std::string limit = std::to_string(kMaxInputFileBytes >> 20) + " MiB";
-  if (!std::filesystem::is_regular_file(st)) {
-    throw ScenarioError(path +
-                        ": not a regular file (a scenario file must be a regular file of at most " +
-                        limit + ")");
-  }
-  const std::uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) throw ScenarioError(path + ": cannot read scenario file (" + ec.message() + ")");
-  if (size > kMaxInputFileBytes) {
-    throw ScenarioError(path + ": scenario file too large (" + std::to_string(size) +
-                        " bytes; at most " + limit + ")");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open scenario file");
-  // Read at most one byte beyond the measured size: a file that grew meanwhile is refused.
-  std::string text(static_cast<std::size_t>(size) + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (in.bad()) throw ScenarioError(path + ": cannot read scenario file");
-  text.resize(static_cast<std::size_t>(in.gcount()));
-  if (text.size() > size) throw ScenarioError(path + ": scenario file changed while being read");
-  return text;
+  return read_input_file(path, "scenario file");
 }
 
 bool valid_id(const std::string& id) {
@@ -628,6 +608,32 @@ const std::string& builtin_scenario_text(const std::string& id) {
     if (k == id) return v;
   }
   throw ScenarioError("unknown builtin scenario '" + id + "'");
+}
+
+std::string read_input_file(const std::string& path, const std::string& kind) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) throw ScenarioError(path + ": cannot open " + kind + " (no such file)");
+  const std::string limit = std::to_string(kMaxInputFileBytes >> 20) + " MiB";
+  if (!std::filesystem::is_regular_file(st)) {
+    throw ScenarioError(path + ": not a regular file (a " + kind +
+                        " must be a regular file of at most " + limit + ")");
+  }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw ScenarioError(path + ": cannot read " + kind + " (" + ec.message() + ")");
+  if (size > kMaxInputFileBytes) {
+    throw ScenarioError(path + ": " + kind + " too large (" + std::to_string(size) +
+                        " bytes; at most " + limit + ")");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ": cannot open " + kind);
+  // Read at most one byte beyond the measured size: a file that grew meanwhile is refused.
+  std::string text(static_cast<std::size_t>(size) + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) throw ScenarioError(path + ": cannot read " + kind);
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > size) throw ScenarioError(path + ": " + kind + " changed while being read");
+  return text;
 }
 
 Scenario load_scenario(const std::string& id_or_path) {

@@ -626,6 +626,21 @@ TEST(ValidationTest, DefaultsAreValid) {
       WindField({AllenThermal{}, CosineThermal{}, WindGradient{}, UniformWind{}}).validate());
 }
 
+// Issue 34: a thermal radius of 1e-9 m made the box solvers' problem non-finite (INVALID_PROBLEM)
+// while Ipopt and the SQP converged on it; every backend now gets it refused at once.
+TEST(ValidationTest, ThermalRadiiBelowTheMinimumAreRefused) {
+  AllenThermal a;
+  a.outer_radius_m = 1e-9;
+  expect_invalid(a, "outer_radius_m must be >= 1 m", "1e-09");
+  a.outer_radius_m = kMinThermalRadiusM;
+  EXPECT_NO_THROW(a.validate());
+  CosineThermal c;
+  c.radius_m = 0.5;
+  expect_invalid(c, "radius_m must be >= 1 m", "0.5");
+  c.radius_m = kMinThermalRadiusM;
+  EXPECT_NO_THROW(c.validate());
+}
+
 TEST(ValidationTest, AllenThermal) {
   AllenThermal a;
   a.outer_radius_m = -3;

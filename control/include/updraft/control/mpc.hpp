@@ -150,7 +150,8 @@ struct ClosedLoopResult {
 };
 
 // Runs the controller of `controller_scenario` against `plant` for duration_s (rounded to whole
-// updates). Throws ScenarioError if the scenario is not a receding-horizon one.
+// updates). Throws ScenarioError if the scenario is not a receding-horizon one, and StopRequested
+// (updraft/core/stop_request.hpp) before the next update once a stop is requested.
 ClosedLoopResult run_closed_loop(const Scenario& controller_scenario, const PlantModel& plant,
                                  double duration_s, const MpcOptions& options);
 

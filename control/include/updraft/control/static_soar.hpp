@@ -76,8 +76,10 @@ struct StaticSoarScenario {
 };
 
 // The builtin scenario: "static_soar" or empty loads it; anything else is a TOML file path.
-// Throws ScenarioError (one line naming the file, key and value) for unreadable files, syntax
-// errors, unknown keys, wrong types, non-finite or out-of-range values.
+// Throws ScenarioError (one line naming the file, key and value) for unreadable files, files that
+// are not regular or larger than kMaxInputFileBytes (read_input_file, problems/scenario.hpp: a
+// device or FIFO is refused without reading), syntax errors, unknown keys, wrong types, non-finite
+// or out-of-range values.
 StaticSoarScenario load_static_soar_scenario(const std::string& id_or_path);
 StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
                                               const std::string& source_name);
@@ -117,8 +119,9 @@ struct StaticSoarResult {
 };
 
 // Runs the mission. With single_thermal = true the glider stays in the first thermal for the whole
-// duration (trade studies). Throws std::invalid_argument for invalid options and
-// std::runtime_error if the state becomes non-finite.
+// duration (trade studies). Throws std::invalid_argument for invalid options,
+// std::runtime_error if the state becomes non-finite, and StopRequested
+// (updraft/core/stop_request.hpp) before the next step once a stop is requested.
 StaticSoarResult run_static_soar(const StaticSoarScenario& scenario, bool single_thermal = false);
 
 // Least-squares slope of h(t) over samples with t0 <= t <= t1 (m/s); 0 with fewer than 2 samples.

@@ -122,6 +122,13 @@ const std::string& builtin_scenario_text(const std::string& id);
 // The largest input file the toolkit reads (scenario file, --guess result.json, plot input).
 inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{16} << 20;
 
+// The text of an input file: `path` must name a regular file (symlinks followed) of at most
+// kMaxInputFileBytes, else ScenarioError "<path>: not a regular file (a <kind> must be ...)",
+// "<path>: <kind> too large (...)", "<path>: cannot open <kind> (no such file)"; a device such as
+// /dev/zero or a FIFO is refused without reading. `kind` names the file in messages
+// ("scenario file").
+std::string read_input_file(const std::string& path, const std::string& kind);
+
 // An id of builtin_scenario_ids() (case-sensitive) loads the builtin; anything else is a file path,
 // which must name a regular file (symlinks followed) of at most kMaxInputFileBytes: a directory,
 // FIFO or device (e.g. /dev/zero) or a larger file is refused with ScenarioError.

@@ -176,7 +176,7 @@ struct AllenThermal {
   double x_center_m = 0.0;
   double y_center_m = 0.0;
   double peak_mps = 1.55;        // w_peak
-  double outer_radius_m = 41.2;  // r2
+  double outer_radius_m = 41.2;  // r2, >= kMinThermalRadiusM (1 m)
   double k1 = 1.93;              // must be > 0
   double k2 = 2.63;              // must be >= 1 (finite slope of |.|^k2)
   double k3 = -0.015;
@@ -200,7 +200,7 @@ struct CosineThermal {
   static constexpr const char* kTypeName = "cosine_thermal";
   double x_center_m = 0.0;
   double y_center_m = 0.0;
-  double radius_m = 30.0;              // rT
+  double radius_m = 30.0;              // rT, >= kMinThermalRadiusM (1 m)
   double strength_mps = 2.0;           // WT
   double surrounding_sink_mps = -0.1;  // wd (negative = sink)
   double ellipticity = 1.0;            // e
@@ -571,6 +571,12 @@ void UniformWind::accumulate_toward(const Eigen::Matrix<T, 3, 1>& /*r*/, const T
 
 // ---------------------------------------------------------------------------------------------
 // Validation: throws std::invalid_argument "type: field must be ..., got value".
+//
+// Thermal radii (AllenThermal::outer_radius_m, CosineThermal::radius_m) are at least
+// kMinThermalRadiusM: a thermal much narrower than the glider is outside the models' scope, and
+// the wind's derivatives overflow below it (a radius of 1e-9 m made the penalized problem of the
+// box solvers non-finite while the NLP backends converged on it).
+inline constexpr double kMinThermalRadiusM = 1.0;
 
 inline void AllenThermal::validate() const {
   using namespace wind_detail;
@@ -579,6 +585,9 @@ inline void AllenThermal::validate() const {
   require_finite(n, "y_center_m", y_center_m);
   require_positive(n, "peak_mps", peak_mps);
   require_positive(n, "outer_radius_m", outer_radius_m);
+  if (!(outer_radius_m >= kMinThermalRadiusM)) {
+    fail(n, "outer_radius_m", ">= " + format_value(kMinThermalRadiusM) + " m", outer_radius_m);
+  }
   require_positive(n, "k1", k1);
   require_finite(n, "k2", k2);
   if (!(k2 >= 1.0)) fail(n, "k2", ">= 1", k2);
@@ -610,6 +619,9 @@ inline void CosineThermal::validate() const {
   require_finite(n, "x_center_m", x_center_m);
   require_finite(n, "y_center_m", y_center_m);
   require_positive(n, "radius_m", radius_m);
+  if (!(radius_m >= kMinThermalRadiusM)) {
+    fail(n, "radius_m", ">= " + format_value(kMinThermalRadiusM) + " m", radius_m);
+  }
   require_positive(n, "strength_mps", strength_mps);
   require_finite(n, "surrounding_sink_mps", surrounding_sink_mps);
   require_positive(n, "ellipticity", ellipticity);
