@@ -50,7 +50,9 @@ struct BenchFlags {
 
 // The line an interrupted bench ends with.
 std::string bench_interrupted_summary(const std::string& out, int completed, int total) {
-  if (completed == 0) return fmt::format("the bench stopped before its first of {} runs completed; nothing written", total);
+  if (completed == 0)
+    return fmt::format("the bench stopped before its first of {} runs completed; nothing written",
+                       total);
   return fmt::format("the bench stopped after {} of {} runs; {}/{} holds them", completed, total,
                      out, kPartialFile);
 }
@@ -117,7 +119,7 @@ int bench(const BenchFlags& f) {
   options.baseline_solver = "ipopt";
   const nlohmann::ordered_json config_json = studies::closed_cycle_bench_config_json(config);
   options.on_start = [position, &f](const studies::BenchCase&, const std::string&, int index,
-                                     int total) {
+                                    int total) {
     if (stop_requested()) throw Interrupted(bench_interrupted_summary(f.out, index, total));
     *position = fmt::format("[{}/{}]", index + 1, total);
   };

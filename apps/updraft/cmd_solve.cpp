@@ -95,10 +95,10 @@ int solve(const SolveFlags& f) {
   }
   fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
   if (interrupt_signal() != 0) {
-    throw Interrupted(fmt::format("the solve stopped after {} iterations ({}, {}); wrote "
-                                  "{}/trajectory.csv and {}/result.json with the best cycle so far",
-                                  r.iterations, to_string(r.status),
-                                  c.feasible ? "feasible" : "infeasible", out, out));
+    throw Interrupted(fmt::format(
+        "the solve stopped after {} iterations ({}, {}); wrote "
+        "{}/trajectory.csv and {}/result.json with the best cycle so far",
+        r.iterations, to_string(r.status), c.feasible ? "feasible" : "infeasible", out, out));
   }
   if (f.plot) {
     for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());

@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
   try {
     const int code = run();
     // A stop requested after the last check (the outputs are complete): still an interrupt.
-    if (interrupt_signal() != 0) return report_interrupt("the run had completed; its outputs are written");
+    if (interrupt_signal() != 0)
+      return report_interrupt("the run had completed; its outputs are written");
     return code;
   } catch (const Interrupted& e) {
     return report_interrupt(e.what());
@@ -146,7 +147,8 @@ int main(int argc, char** argv) {
   } catch (const NumericalError& e) {
     return report(kExitNumerical, e.what());
   } catch (const std::exception& e) {
-    if (interrupt_signal() != 0) return report_interrupt(std::string("the run failed: ") + e.what());
+    if (interrupt_signal() != 0)
+      return report_interrupt(std::string("the run failed: ") + e.what());
     return report(kExitNumerical, std::string("internal error: ") + e.what());
   }
 }

@@ -41,7 +41,8 @@ std::atomic<int>& temporary_counter() {
 pid_t temporary_owner(const std::string& name) {
   if (name.size() < 2 || name[0] != '.') return 0;
   std::size_t tag = name.rfind(kStagingTag);
-  std::size_t digits = tag == std::string::npos ? std::string::npos : tag + std::strlen(kStagingTag);
+  std::size_t digits =
+      tag == std::string::npos ? std::string::npos : tag + std::strlen(kStagingTag);
   if (tag == std::string::npos) {
     tag = name.rfind(".tmp.");
     if (tag == std::string::npos || tag == 0) return 0;
@@ -226,8 +227,8 @@ bool OutputTransaction::commit_by_swap(const fs::path& target, bool target_exist
   }
   if (!target_exists) {
     if (::rename(staging.c_str(), target.c_str()) != 0) {
-      throw UsageError(fmt::format("cannot write {}: {}", directory_.string(),
-                                   std::strerror(errno)));
+      throw UsageError(
+          fmt::format("cannot write {}: {}", directory_.string(), std::strerror(errno)));
     }
     temporaries_.clear();
     return true;
@@ -252,7 +253,8 @@ bool OutputTransaction::commit_by_swap(const fs::path& target, bool target_exist
     if (ec) break;
   }
   if (!ec) fs::permissions(staging, fs::status(target, ec).permissions(), ec);
-  if (ec || ::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
+  if (ec ||
+      ::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
     std::error_code ignored;
     fs::remove_all(staging, ignored);
     temporaries_.pop_back();
@@ -267,8 +269,8 @@ bool OutputTransaction::commit_by_swap(const fs::path& target, bool target_exist
 void OutputTransaction::commit_in_place(const fs::path& target) {
   std::vector<fs::path> written;
   for (const auto& [name, contents] : files_) {
-    const fs::path temp = target / fmt::format(".{}.tmp.{}.{}", name, ::getpid(),
-                                               temporary_counter()++);
+    const fs::path temp =
+        target / fmt::format(".{}.tmp.{}.{}", name, ::getpid(), temporary_counter()++);
     temporaries_.push_back(temp);
     write_file(temp, contents, directory_ / name);
     written.push_back(temp);
@@ -276,7 +278,8 @@ void OutputTransaction::commit_in_place(const fs::path& target) {
   for (std::size_t i = 0; i < files_.size(); ++i) {
     const fs::path final_path = directory_ / files_[i].first;
     if (::rename(written[i].c_str(), (target / files_[i].first).c_str()) != 0) {
-      throw UsageError(fmt::format("cannot write {}: {}", final_path.string(), std::strerror(errno)));
+      throw UsageError(
+          fmt::format("cannot write {}: {}", final_path.string(), std::strerror(errno)));
     }
   }
   temporaries_.clear();

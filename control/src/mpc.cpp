@@ -1,5 +1,4 @@
 #include "updraft/control/mpc.hpp"
-#include "updraft/core/stop_request.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,6 +7,8 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+
+#include "updraft/core/stop_request.hpp"
 
 namespace updraft::control {
 

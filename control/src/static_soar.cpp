@@ -1,13 +1,14 @@
 // Circle guidance, the two-thermal mission and the trade studies.
 
 #include "updraft/control/static_soar.hpp"
-#include "updraft/core/stop_request.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+
+#include "updraft/core/stop_request.hpp"
 
 namespace updraft::control {
 

@@ -613,7 +613,8 @@ const std::string& builtin_scenario_text(const std::string& id) {
 std::string read_input_file(const std::string& path, const std::string& kind) {
   std::error_code ec;
   const std::filesystem::file_status st = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(st)) throw ScenarioError(path + ": cannot open " + kind + " (no such file)");
+  if (!std::filesystem::exists(st))
+    throw ScenarioError(path + ": cannot open " + kind + " (no such file)");
   const std::string limit = std::to_string(kMaxInputFileBytes >> 20) + " MiB";
   if (!std::filesystem::is_regular_file(st)) {
     throw ScenarioError(path + ": not a regular file (a " + kind +

@@ -121,9 +121,9 @@ TEST(Interrupt, SigintMidBenchKeepsTheCompletedRunsAlone) {
     std::ofstream(out / name) << "an older bench\n";
   }
   std::ofstream(out / "notes.txt") << "mine\n";
-  Child bench({"bench", "--scenarios", "S1", "--solvers", "sqp,hybrid", "--seeds", "1", "--out",
-               "b"},
-              dir.path());
+  Child bench(
+      {"bench", "--scenarios", "S1", "--solvers", "sqp,hybrid", "--seeds", "1", "--out", "b"},
+      dir.path());
   // The second run (hybrid, about 10 s of CPU) is in progress once its progress line shows.
   ASSERT_TRUE(bench.wait_until(
       [&] { return bench.err().find("[2/2] S1 hybrid seed 1: ") != std::string::npos; }, 300))
@@ -150,8 +150,7 @@ TEST(Interrupt, SigtermMidSolveWritesTheBestSoFar) {
       << solve.err();
   EXPECT_EQ(solve.signal_and_wait(SIGTERM, 120), 143) << solve.err();
   expect_interrupt_line(solve.err(), "SIGTERM", "wrote s/trajectory.csv and s/result.json");
-  EXPECT_EQ(entries(dir.path() / "s"),
-            (std::vector<std::string>{"result.json", "trajectory.csv"}));
+  EXPECT_EQ(entries(dir.path() / "s"), (std::vector<std::string>{"result.json", "trajectory.csv"}));
   const auto j = apptest::read_output_json(dir.path(), "s", "result.json");
   EXPECT_EQ(j["interrupted"], "SIGTERM");
   EXPECT_TRUE(j["status"].is_string());
@@ -171,8 +170,8 @@ TEST(Interrupt, EveryLongRunningCommandStopsAndWritesNothing) {
       SCOPED_TRACE(args[0] + (signal == SIGINT ? " SIGINT" : " SIGTERM"));
       ScratchDir dir("harden");
       // The static-soaring mission for a day of simulated time (the builtin's 900 s take 0.2 s).
-      std::string day = apptest::read_text(fs::path(UPDRAFT_SOURCE_DIR) /
-                                           "problems/scenarios/static_soar.toml");
+      std::string day =
+          apptest::read_text(fs::path(UPDRAFT_SOURCE_DIR) / "problems/scenarios/static_soar.toml");
       const std::size_t at = day.find("duration_s = 900.0");
       ASSERT_NE(at, std::string::npos);
       day.replace(at, 18, "duration_s = 86400.0");
@@ -182,8 +181,7 @@ TEST(Interrupt, EveryLongRunningCommandStopsAndWritesNothing) {
       run.wait_until([] { return false; }, 1);
       const int code = run.signal_and_wait(signal, 120);
       EXPECT_EQ(code, signal == SIGINT ? 130 : 143) << run.err();
-      expect_interrupt_line(run.err(), signal == SIGINT ? "SIGINT" : "SIGTERM",
-                            "stopped at t = ");
+      expect_interrupt_line(run.err(), signal == SIGINT ? "SIGINT" : "SIGTERM", "stopped at t = ");
       EXPECT_NE(run.err().find("nothing written"), std::string::npos) << run.err();
       EXPECT_FALSE(fs::exists(dir.path() / "o"));
     }
@@ -250,10 +248,11 @@ TEST(OutputSets, ANewSetReplacesThePreviousOneAndStaleTemporariesGo) {
 std::optional<RunResult> run_in_mount_namespace(const std::string& script, const fs::path& cwd) {
   if (std::system("unshare -rm true >/dev/null 2>&1") != 0) return std::nullopt;
   const fs::path out = cwd / ".stdout", err = cwd / ".stderr";
-  const std::string cmd = "cd " + apptest::shell_quote(cwd.string()) + " && U=" +
-                          apptest::shell_quote(apptest::kBinary) + " unshare -rm sh -c " +
-                          apptest::shell_quote(script) + " >" + apptest::shell_quote(out.string()) +
-                          " 2>" + apptest::shell_quote(err.string());
+  const std::string cmd = "cd " + apptest::shell_quote(cwd.string()) +
+                          " && U=" + apptest::shell_quote(apptest::kBinary) +
+                          " unshare -rm sh -c " + apptest::shell_quote(script) + " >" +
+                          apptest::shell_quote(out.string()) + " 2>" +
+                          apptest::shell_quote(err.string());
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -262,9 +261,9 @@ std::optional<RunResult> run_in_mount_namespace(const std::string& script, const
   return r;
 }
 
-// A full disk (a 48 KiB tmpfs: room for one simulate set, not for two; a 4 KiB one for a bench) and a read-only one: one
-// line naming the file and the system's reason, exit code 2, the previous set untouched, no
-// temporaries; a bench on a full disk fails the same way instead of exiting 0.
+// A full disk (a 48 KiB tmpfs: room for one simulate set, not for two; a 4 KiB one for a bench) and
+// a read-only one: one line naming the file and the system's reason, exit code 2, the previous set
+// untouched, no temporaries; a bench on a full disk fails the same way instead of exiting 0.
 TEST(OutputSets, FullAndReadOnlyDisksFailWithOneLineAndKeepThePreviousSet) {
   ScratchDir dir("harden");
   fs::create_directory(dir.path() / "mnt");
