@@ -8,6 +8,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "updraft/core/stop_request.hpp"
+
 namespace updraft::control {
 
 namespace {
@@ -135,6 +137,10 @@ StaticSoarResult run_static_soar(const StaticSoarScenario& sc, bool single_therm
   GuidanceOutput guide;
   for (int k = 0; k <= steps; ++k) {
     t = k * dt;
+    if (stop_requested()) {
+      throw StopRequested("static soaring stopped at t = " + wind_detail::format_value(t) +
+                          " s of " + wind_detail::format_value(steps * dt) + " s");
+    }
     if (!x.allFinite()) {
       throw std::runtime_error(
           "static_soar: the state became non-finite at t = " + wind_detail::format_value(t) + " s");

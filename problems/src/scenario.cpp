@@ -48,6 +48,7 @@
 //       type = "wind_gradient":  h_min_m, h_max_m, w_min_mps, w_max_mps, shape, direction_{rad,deg}
 //                                                                                  (Table 2-11)
 //       type = "uniform_wind":   speed_mps, direction_{rad,deg}
+//     (thermal radii outer_radius_m and radius_m are >= 1 m: kMinThermalRadiusM, wind.hpp)
 //   [bounds]                       bank_max_{rad,deg}, bank_rate_max_{rad_s,deg_s}, cl_min, cl_max,
 //                                  cl_rate_max_per_s, airspeed_min_mps, airspeed_max_mps
 //   [closed_cycle]                 kind = closed_cycle only
