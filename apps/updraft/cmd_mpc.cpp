@@ -1,10 +1,11 @@
-// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--out DIR]: the
-// receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
+// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--rti] [--out DIR]:
+// the receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
 // perturbs the PLANT only (the controller keeps the scenario's model). Writes DIR/trajectory.csv
 // and DIR/summary.json (default DIR = out/<id>-mpc).
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
-// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
+// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), cpu_time_s,
+// cpu_real_time_factor (simulated s per CPU s of the process), sqp_iterations,
 // mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, the largest flown
 // control rates (max_bank_rate_rad_s, max_bank_rate_dps, max_cl_rate_per_s: max |u_k - u_{k-1}| /
 // dt over the rows of trajectory.csv, the first from the scenario's guess) with the bounds the
@@ -70,6 +71,8 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   j["wall_time_s"] = r.wall_time_s;
   j["controller_time_s"] = r.controller_time_s;
   j["real_time_factor"] = r.real_time_factor();
+  j["cpu_time_s"] = r.cpu_time_s;
+  j["cpu_real_time_factor"] = r.cpu_real_time_factor();
   j["sqp_iterations"] = r.iterations;
   j["mean_iteration_time_s"] = mean;
   j["median_iteration_time_s"] = median;
@@ -119,6 +122,7 @@ struct MpcCliOptions {
   std::string out;
   int substeps = 4;
   int threads = 1;
+  bool rti = false;  // --rti: one SQP iteration per update
 };
 
 int mpc(const MpcCliOptions& opt) {
@@ -146,6 +150,7 @@ int mpc(const MpcCliOptions& opt) {
   control::MpcOptions mo;
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = opt.threads;
+  mo.real_time_iteration = opt.rti;
   const std::string out = opt.out.empty() ? "out/" + scenario.id + "-mpc" : opt.out;
   OutputTransaction files(out);  // validates nothing yet; commit() reports a bad directory
   const control::ClosedLoopResult r = control::run_closed_loop(scenario, plant, duration, mo);
@@ -153,6 +158,8 @@ int mpc(const MpcCliOptions& opt) {
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
   summary["threads"] = opt.threads;
+  summary["real_time_iteration"] = opt.rti;
+  summary["sqp_iterations_per_update"] = mo.iterations_per_update();
   summary["plant_settings"] = opt.settings;
   summary["files"] = {"trajectory.csv", "summary.json"};
   files.add("trajectory.csv", closed_loop_csv(r));
@@ -161,9 +168,12 @@ int mpc(const MpcCliOptions& opt) {
   fmt::print("{}: {} updates of {:.3g} s, altitude gain {:.4g} m, airspeed {:.3g} .. {:.3g} m/s\n",
              scenario.id, r.updates, r.dt, r.altitude_gain_m(), r.min_airspeed_mps(),
              r.max_airspeed_mps());
-  fmt::print("  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g}\n",
-             summary["median_iteration_time_s"].get<double>() * 1e3,
-             summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor());
+  fmt::print(
+      "  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g} (wall), {:.3g} "
+      "(CPU)\n",
+      summary["median_iteration_time_s"].get<double>() * 1e3,
+      summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor(),
+      r.cpu_real_time_factor());
   const auto held = [](bool h) { return h ? "held" : "VIOLATED"; };
   fmt::print(
       "  max bank rate {:.4g} deg/s ({:.4g} rad/s; bound {:.4g} deg/s {}), max CL rate {:.4g} 1/s "
@@ -196,6 +206,8 @@ void add_mpc_command(CLI::App& app, Runner& run) {
                   "SQP threads: 1, or 2 (a worker computes the stage derivatives' forward sweeps "
                   "ahead of the backward sweep; same result)")
       ->check(CLI::Range(1, 2));
+  cmd->add_flag("--rti", opt->rti,
+               "Real-time iteration: one SQP iteration per update instead of two");
   cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)")
       ->check(output_directory_check());
   cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });

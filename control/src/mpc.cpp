@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -20,6 +21,13 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// CPU time of the process (every thread), in s.
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 }  // namespace
@@ -133,7 +141,7 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
     return sqp_.controls()[0];
   }
   res.status = sqp::SqpStatus::kMaxIterations;
-  const int iters = options_.sqp.max_iterations;
+  const int iters = options_.iterations_per_update();
   for (int k = 0; k < iters; ++k) {
     const auto t0 = std::chrono::steady_clock::now();
     const sqp::SqpStatus s = sqp_.iterate(res);
@@ -190,6 +198,10 @@ bool ClosedLoopResult::rate_bound_held(int j) const {
 double ClosedLoopResult::real_time_factor() const {
   const double sim = updates * dt;
   return wall_time_s > 0.0 ? sim / wall_time_s : 0.0;
+}
+double ClosedLoopResult::cpu_real_time_factor() const {
+  const double sim = updates * dt;
+  return cpu_time_s > 0.0 ? sim / cpu_time_s : 0.0;
 }
 double ClosedLoopResult::entry_time_s(double xc, double yc, double radius_m) const {
   for (const auto& s : samples) {
@@ -261,6 +273,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
                                  const MpcOptions& options) {
   options.validate();
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = process_cpu_seconds();
   std::unique_ptr<SoaringStageProblem> problem = make_soaring_problem(sc);
   const RecedingHorizonSpec& rh = sc.receding_horizon;
   const double dt = rh.update_interval_s;
@@ -277,7 +290,8 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   const int updates = std::max(0, static_cast<int>(std::llround(duration_s / dt)));
   out.updates = updates;
   out.samples.reserve(updates + 1);
-  out.iteration_times_s.reserve(static_cast<std::size_t>(updates) * options.sqp.max_iterations);
+  out.iteration_times_s.reserve(static_cast<std::size_t>(updates) *
+                                options.iterations_per_update());
 
   GliderState6 x = rh.start_state.head<6>();
   GliderControl2 u = ctrl.first_control();
@@ -311,6 +325,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
     u = u_next;
   }
   out.wall_time_s = seconds_since(wall0);
+  out.cpu_time_s = process_cpu_seconds() - cpu0;
   return out;
 }
 

@@ -238,6 +238,31 @@ TEST(ClosedLoop, M1ShortRunIsDeterministicFeasibleAndReintegrates) {
   EXPECT_LT(err, 1e-12);
 }
 
+// Real-time iteration: one SQP iteration per update whatever sqp.max_iterations says, a
+// deterministic flight of its own (the plans differ from two iterations' from the first update).
+TEST(ClosedLoop, RealTimeIterationRunsOneIterationPerUpdate) {
+  const Scenario s = load_scenario("M1");
+  const PlantModel plant = nominal_plant(s);
+  MpcOptions o;
+  o.real_time_iteration = true;
+  o.sqp.max_iterations = 3;
+  EXPECT_EQ(o.iterations_per_update(), 1);
+  const ClosedLoopResult a = run_closed_loop(s, plant, 2.0, o);
+  const ClosedLoopResult b = run_closed_loop(s, plant, 2.0, o);
+  const ClosedLoopResult two = run_closed_loop(s, plant, 2.0, MpcOptions{});
+  EXPECT_EQ(a.updates, 40);
+  EXPECT_EQ(a.iterations, 40);
+  EXPECT_EQ(a.iteration_times_s.size(), 40u);
+  EXPECT_EQ(two.iterations, 80);
+  EXPECT_EQ(a.unusable_updates, 0);
+  EXPECT_GT(a.min_airspeed_mps(), s.airspeed_min_mps);
+  ASSERT_EQ(a.samples.size(), b.samples.size());
+  for (std::size_t k = 0; k < a.samples.size(); ++k) EXPECT_EQ(a.samples[k].x, b.samples[k].x);
+  EXPECT_NE(a.samples[1].u, two.samples[1].u);
+  EXPECT_GT(a.cpu_time_s, 0.0);
+  EXPECT_GT(a.cpu_real_time_factor(), 0.0);
+}
+
 // The plant and the controller's model are separate: perturbing the plant changes the flight,
 // not the controller's model.
 TEST(ClosedLoop, PlantPerturbationOnlyAffectsThePlant) {

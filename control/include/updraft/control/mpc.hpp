@@ -42,6 +42,10 @@ namespace updraft::control {
 
 struct MpcOptions {
   sqp::SqpOptions sqp;                     // max_iterations = SQP iterations per update
+  // Real-time iteration (in the style of acados' RTI): one SQP iteration per update whatever
+  // sqp.max_iterations says. The plan is then refined by one Newton step (with its line search)
+  // per 0.05 s, and successive updates carry the convergence on, shifted.
+  bool real_time_iteration = false;
   double barrier_raise_factor = 2.0;  // > 1
   double barrier_max_weight = 1.0;    // cap on c (>= the nominal weight)
   double barrier_decay = 0.9;         // in (0, 1]: c <- max(c_nominal, decay c) when clear
@@ -52,6 +56,8 @@ struct MpcOptions {
   // y = 0 and start on the axis with bank 0, where dJ/dphi = 0 exactly: without a seed the
   // Newton iterates never turn. The seed does not say how its symmetric start turned.
   double initial_bank_offset_rad = 0.01;
+  // SQP iterations run per update: 1 with real_time_iteration, else sqp.max_iterations.
+  int iterations_per_update() const { return real_time_iteration ? 1 : sqp.max_iterations; }
   // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
   void validate() const;
 };
@@ -121,6 +127,7 @@ struct ClosedLoopResult {
   Eigen::Vector2d rate_bound = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   std::vector<double> iteration_times_s;  // every SQP iteration
   double wall_time_s = 0.0;               // whole closed loop (controller + plant)
+  double cpu_time_s = 0.0;                // the process's CPU time over the closed loop
   double controller_time_s = 0.0;         // controller updates only
   int bound_shifts = 0;
   int barrier_raises = 0;
@@ -141,6 +148,9 @@ struct ClosedLoopResult {
   // max_control_rate()(j) <= rate_bound(j) (j = kPhi, kCL), compared exactly.
   bool rate_bound_held(int j) const;
   double real_time_factor() const;  // simulated time / wall time
+  // Simulated time / cpu_time_s: the real-time factor on a machine shared with other jobs (wall
+  // time then counts their share of the cores too). With threads = 2 it counts both threads.
+  double cpu_real_time_factor() const;
   // First time the plant is within `radius_m` of (xc, yc); -1 if never.
   double entry_time_s(double xc, double yc, double radius_m) const;
   // Mean climb rate (m/s) over [t0, end].
