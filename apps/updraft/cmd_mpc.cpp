@@ -123,7 +123,62 @@ struct MpcCliOptions {
   int substeps = 4;
   int threads = 1;
   bool rti = false;  // --rti: one SQP iteration per update
+  bool estimate = false;
+  std::optional<double> sensor_noise;  // --sensor-noise (m/s), with --estimate
+  std::optional<int> particles;        // --particles, with --estimate
 };
+
+// estimate.csv: the thermal estimate and the plant's thermal at every update.
+std::string estimate_csv(const control::ClosedLoopResult& r) {
+  CsvWriter csv({"t", "x_center_est", "y_center_est", "strength_est", "radius_est", "x_center",
+                 "y_center", "strength", "radius", "centre_error"});
+  std::vector<double> row(10);
+  for (const auto& e : r.estimates) {
+    row = {e.t,
+           e.estimate.x_center_m,
+           e.estimate.y_center_m,
+           e.estimate.strength_mps,
+           e.estimate.radius_m,
+           e.truth.x_center_m,
+           e.truth.y_center_m,
+           e.truth.strength_mps,
+           e.truth.radius_m,
+           e.centre_error_m};
+    csv.row(row);
+  }
+  return csv.text();
+}
+
+// summary.json's "estimation": the centre error at whole seconds and its final and mean values.
+nlohmann::ordered_json estimation_summary(const control::ClosedLoopResult& r,
+                                          const control::MpcOptions& mo) {
+  nlohmann::ordered_json j;
+  j["sensor_noise_mps"] = mo.sensor_noise_mps;
+  j["particles"] = mo.estimator.particles;
+  j["likelihood_sigma_mps"] = mo.estimator.likelihood_sigma_mps;
+  nlohmann::ordered_json t = nlohmann::ordered_json::array(), err = t;
+  double sum = 0.0;
+  const int per_second = std::max(1, static_cast<int>(std::llround(1.0 / r.dt)));
+  for (std::size_t k = 0; k < r.estimates.size(); ++k) {
+    sum += r.estimates[k].centre_error_m;
+    if (k % per_second == 0) {
+      t.push_back(r.estimates[k].t);
+      err.push_back(r.estimates[k].centre_error_m);
+    }
+  }
+  j["t_s"] = t;
+  j["centre_error_m"] = err;
+  if (!r.estimates.empty()) {
+    const auto& last = r.estimates.back();
+    j["final_centre_error_m"] = last.centre_error_m;
+    j["mean_centre_error_m"] = sum / r.estimates.size();
+    j["final_estimate"] = {{"x_center_m", last.estimate.x_center_m},
+                           {"y_center_m", last.estimate.y_center_m},
+                           {"strength_mps", last.estimate.strength_mps},
+                           {"radius_m", last.estimate.radius_m}};
+  }
+  return j;
+}
 
 int mpc(const MpcCliOptions& opt) {
   if (opt.duration &&
@@ -147,7 +202,21 @@ int mpc(const MpcCliOptions& opt) {
       throw UsageError(e.what());
     }
   }
+  if (!opt.estimate && (opt.sensor_noise || opt.particles))
+    throw UsageError("mpc: --sensor-noise and --particles need --estimate");
   control::MpcOptions mo;
+  mo.estimate_thermal = opt.estimate;
+  if (opt.sensor_noise) {
+    if (!(std::isfinite(*opt.sensor_noise) && *opt.sensor_noise >= 0.0))
+      throw UsageError(fmt::format("--sensor-noise must be a finite number of m/s >= 0, got {}",
+                                   *opt.sensor_noise));
+    mo.sensor_noise_mps = *opt.sensor_noise;
+  }
+  if (opt.particles) {
+    if (*opt.particles < 10 || *opt.particles > 1000000)
+      throw UsageError(fmt::format("--particles must be in [10, 1000000], got {}", *opt.particles));
+    mo.estimator.particles = *opt.particles;
+  }
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = opt.threads;
   mo.real_time_iteration = opt.rti;
@@ -162,6 +231,11 @@ int mpc(const MpcCliOptions& opt) {
   summary["sqp_iterations_per_update"] = mo.iterations_per_update();
   summary["plant_settings"] = opt.settings;
   summary["files"] = {"trajectory.csv", "summary.json"};
+  if (opt.estimate) {
+    summary["estimation"] = estimation_summary(r, mo);
+    summary["files"].push_back("estimate.csv");
+    files.add("estimate.csv", estimate_csv(r));
+  }
   files.add("trajectory.csv", closed_loop_csv(r));
   files.add("summary.json", json_text(summary));
   files.commit();
@@ -182,6 +256,11 @@ int mpc(const MpcCliOptions& opt) {
       summary["bank_rate_bound_dps"].get<double>(), held(r.rate_bound_held(kPhi)),
       summary["max_cl_rate_per_s"].get<double>(), summary["cl_rate_bound_per_s"].get<double>(),
       held(r.rate_bound_held(kCL)));
+  if (opt.estimate && !r.estimates.empty()) {
+    fmt::print("  thermal estimate: centre error {:.3g} m at the end, {:.3g} m on average\n",
+               r.estimates.back().centre_error_m,
+               summary["estimation"]["mean_centre_error_m"].get<double>());
+  }
   fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
   return kExitOk;
 }
@@ -206,6 +285,14 @@ void add_mpc_command(CLI::App& app, Runner& run) {
                   "SQP threads: 1, or 2 (a worker computes the stage derivatives' forward sweeps "
                   "ahead of the backward sweep; same result)")
       ->check(CLI::Range(1, 2));
+  cmd->add_flag("--estimate", opt->estimate,
+               "Estimate the thermal online (particle filter on total-energy vertical-wind "
+               "measurements) and feed it to the controller's model; writes estimate.csv");
+  cmd->add_option("--sensor-noise", opt->sensor_noise,
+                  "With --estimate: standard deviation of the vertical-wind measurement noise, "
+                  "m/s (default 0.1)");
+  cmd->add_option("--particles", opt->particles,
+                  "With --estimate: particles of the filter, in [10, 1000000] (default 4000)");
   cmd->add_flag("--rti", opt->rti,
                "Real-time iteration: one SQP iteration per update instead of two");
   cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)")

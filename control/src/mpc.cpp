@@ -6,6 +6,7 @@
 #include <ctime>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -30,6 +31,25 @@ double process_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+const CosineThermal* first_cosine_thermal(const WindField& wind) {
+  for (const WindComponent& c : wind.components())
+    if (const auto* ct = std::get_if<CosineThermal>(&c)) return ct;
+  return nullptr;
+}
+
+// `wind` with its first cosine thermal's centre moved by d (m).
+WindField moved_thermal(const WindField& wind, const Eigen::Vector2d& d) {
+  std::vector<WindComponent> components = wind.components();
+  for (WindComponent& c : components) {
+    if (auto* ct = std::get_if<CosineThermal>(&c)) {
+      ct->x_center_m += d(0);
+      ct->y_center_m += d(1);
+      break;
+    }
+  }
+  return WindField(std::move(components));
+}
+
 }  // namespace
 
 void MpcOptions::validate() const {
@@ -49,6 +69,9 @@ void MpcOptions::validate() const {
   if (plant_substeps < 1) bad("plant_substeps", ">= 1", plant_substeps);
   if (!std::isfinite(initial_bank_offset_rad))
     bad("initial_bank_offset_rad", "finite", initial_bank_offset_rad);
+  if (!(sensor_noise_mps >= 0.0) || !std::isfinite(sensor_noise_mps))
+    bad("sensor_noise_mps", "finite and >= 0", sensor_noise_mps);
+  estimator.validate();
 }
 
 RecedingHorizonController::RecedingHorizonController(std::unique_ptr<SoaringStageProblem> problem,
@@ -154,6 +177,21 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
     }
   }
   return sqp_.controls()[0];
+}
+
+void RecedingHorizonController::set_model_thermal(const CosineThermal& thermal) {
+  sqp_.settle();  // the worker stops reading the dynamics first
+  std::vector<WindComponent> components = problem_->model().wind().components();
+  for (WindComponent& c : components) {
+    if (auto* ct = std::get_if<CosineThermal>(&c)) {
+      CosineThermal t = thermal;
+      t.smoothing_m = ct->smoothing_m;
+      *ct = t;
+      problem_->set_wind(WindField(std::move(components)), t.x_center_m, t.y_center_m);
+      return;
+    }
+  }
+  throw std::invalid_argument("RecedingHorizonController: the model wind has no cosine thermal");
 }
 
 void RecedingHorizonController::limit_plan_rates(const GliderControl2& u_prev) {
@@ -277,7 +315,12 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   std::unique_ptr<SoaringStageProblem> problem = make_soaring_problem(sc);
   const RecedingHorizonSpec& rh = sc.receding_horizon;
   const double dt = rh.update_interval_s;
-  const GliderStepModel plant_step(plant.glider, plant.wind, dt, options.plant_substeps);
+  GliderStepModel plant_step(plant.glider, plant.wind, dt, options.plant_substeps);
+  const CosineThermal* plant_thermal = first_cosine_thermal(plant.wind);
+  const bool drifting = plant.thermal_drift_mps.squaredNorm() > 0.0;
+  if (drifting && !plant_thermal)
+    throw std::invalid_argument("run_closed_loop: a thermal drift needs a cosine thermal in the plant");
+  WindField plant_wind = plant.wind;  // the drifting plant's wind over the current update
   GliderControl2 first = rh.guess_controls;
   first(kPhi) += options.initial_bank_offset_rad;
   RecedingHorizonController ctrl(std::move(problem), first, options);
@@ -293,19 +336,52 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   out.iteration_times_s.reserve(static_cast<std::size_t>(updates) *
                                 options.iterations_per_update());
 
+  std::unique_ptr<ThermalEstimator> estimator;
+  std::mt19937_64 sensor_rng(options.sensor_seed);
+  std::normal_distribution<double> sensor_noise(0.0, 1.0);
+  if (options.estimate_thermal) {
+    const CosineThermal* model_thermal = first_cosine_thermal(ctrl.problem().model().wind());
+    if (!model_thermal || !plant_thermal)
+      throw std::invalid_argument(
+          "run_closed_loop: thermal estimation needs a cosine thermal in the model and the plant");
+    estimator = std::make_unique<ThermalEstimator>(*model_thermal, options.estimator);
+    out.estimates.reserve(updates);
+  }
+
   GliderState6 x = rh.start_state.head<6>();
   GliderControl2 u = ctrl.first_control();
   MpcUpdateInfo info;
   for (int k = 0; k <= updates; ++k) {
+    if (drifting) {  // the plant's thermal over [t_k, t_{k+1}]
+      plant_wind = moved_thermal(plant.wind, (k + 0.5) * dt * plant.thermal_drift_mps);
+      plant_step = GliderStepModel(plant.glider, plant_wind, dt, options.plant_substeps);
+    }
     ClosedLoopSample s;
     s.t = k * dt;
     s.x = x;
     s.u = u;
-    s.wind = plant.wind.evaluate<double>(x.head<3>(), 0.0).velocity;
+    s.wind = plant_wind.evaluate<double>(x.head<3>(), 0.0).velocity;
     out.samples.push_back(s);
     if (k == updates) break;
     if (!x.allFinite()) break;
     const auto t0 = std::chrono::steady_clock::now();
+    if (estimator) {
+      // The glider measures its total-energy vertical wind at x(t_k) under u_k.
+      GliderState6 xdot;
+      glider_dynamics<double>(plant.glider, plant_wind, 0.0, x, u, xdot);
+      const double w = total_energy_vertical_wind(ctrl.problem().model().glider(), x, u, xdot) +
+                       options.sensor_noise_mps * sensor_noise(sensor_rng);
+      estimator->update(x(kX), x(kY), w, k == 0 ? 0.0 : dt);
+      ctrl.set_model_thermal(estimator->thermal());
+      const CosineThermal& truth = *first_cosine_thermal(plant_wind);
+      EstimateSample e;
+      e.t = s.t;
+      e.estimate = estimator->estimate();
+      e.truth = {truth.x_center_m, truth.y_center_m, truth.strength_mps, truth.radius_m};
+      e.centre_error_m = std::hypot(e.estimate.x_center_m - e.truth.x_center_m,
+                                    e.estimate.y_center_m - e.truth.y_center_m);
+      out.estimates.push_back(e);
+    }
     const GliderControl2 u_next = ctrl.update(x, u, info);
     out.controller_time_s += seconds_since(t0);
     for (int i = 0; i < info.sqp.iterations; ++i)

@@ -63,7 +63,9 @@ void apply_plant_setting(PlantModel& plant, const std::string& key, double value
   const auto dot = key.find('.');
   if (dot == std::string::npos) unknown(key, "unknown key (expected glider.*, wind.<i>.*, thermal.* or gradient.*)");
   const std::string head = key.substr(0, dot), rest = key.substr(dot + 1);
-  if (head == "glider") {
+  if (key == "thermal.drift_x_mps" || key == "thermal.drift_y_mps") {
+    p.thermal_drift_mps(key == "thermal.drift_x_mps" ? 0 : 1) = value;
+  } else if (head == "glider") {
     if (rest == "mass_kg") g.mass_kg = value;
     else if (rest == "wing_area_m2") g.wing_area_m2 = value;
     else if (rest == "air_density_kgpm3") g.air_density_kgpm3 = value;

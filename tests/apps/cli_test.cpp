@@ -643,4 +643,29 @@ TEST(Cli, OutPathsAsUsersTypeThem) {
 }
 
 }  // namespace
+// `updraft mpc --estimate`: bad estimation settings are refused with one line naming the flag
+// (exit 2, nothing written); a short run writes estimate.csv and the summary's estimation block.
+TEST(Cli, MpcEstimateSettings) {
+  TempDir dir;
+  for (const std::string v : {"-0.1", "nan", "inf"}) {
+    SCOPED_TRACE(v);
+    expect_usage_error(
+        run({"mpc", "M3", "--estimate", "--sensor-noise", v, "--out", "o"}, dir.path(), 20),
+        "--sensor-noise must be a finite number of m/s >= 0, got ");
+  }
+  expect_usage_error(
+      run({"mpc", "M3", "--estimate", "--particles", "3", "--out", "o"}, dir.path(), 20),
+      "--particles must be in [10, 1000000], got 3");
+  expect_usage_error(run({"mpc", "M3", "--sensor-noise", "0.2", "--out", "o"}, dir.path(), 20),
+                     "--sensor-noise and --particles need --estimate");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+  const RunResult r = run({"mpc", "M3", "--estimate", "--set", "thermal.x_center_m=15",
+                           "--duration", "1", "--particles", "200", "--out", "e"},
+                          dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "e" / "estimate.csv"));
+  const std::string summary = read_text(dir.path() / "e" / "summary.json");
+  EXPECT_NE(summary.find("\"final_centre_error_m\""), std::string::npos);
+}
+
 }  // namespace updraft

@@ -29,11 +29,13 @@
 // is integrated with RK4 at dt / plant_substeps.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "updraft/control/thermal_estimator.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
@@ -56,6 +58,15 @@ struct MpcOptions {
   // y = 0 and start on the axis with bank 0, where dJ/dphi = 0 exactly: without a seed the
   // Newton iterates never turn. The seed does not say how its symmetric start turned.
   double initial_bank_offset_rad = 0.01;
+  // Thermal estimation in the closed loop (run_closed_loop): at every update the glider's
+  // total-energy vertical wind (thermal_estimator.hpp) with N(0, sensor_noise_mps^2) noise
+  // (seeded by sensor_seed) updates a ThermalEstimator whose prior is the controller's model
+  // thermal (its first cosine thermal), and the estimate replaces that thermal (and the cost's
+  // core) in the controller's model before the update.
+  bool estimate_thermal = false;
+  ThermalEstimatorOptions estimator;
+  double sensor_noise_mps = 0.1;  // finite, >= 0
+  std::uint64_t sensor_seed = 2;
   // SQP iterations run per update: 1 with real_time_iteration, else sqp.max_iterations.
   int iterations_per_update() const { return real_time_iteration ? 1 : sqp.max_iterations; }
   // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
@@ -89,6 +100,10 @@ class RecedingHorizonController {
 
   const SoaringStageProblem& problem() const { return *problem_; }
   const sqp::RiccatiSqp<8, 2>& sqp() const { return sqp_; }
+  // Replaces the model wind's first cosine thermal by `thermal` (its smoothing_m set to the
+  // model's) and the cost's core by its centre, between updates. Throws std::invalid_argument
+  // if the model has no cosine thermal or the thermal is invalid. Allocates.
+  void set_model_thermal(const CosineThermal& thermal);
 
  private:
   // The plan made feasible for the rate bounds, step by step from u_prev (rate_limited).
@@ -106,6 +121,18 @@ class RecedingHorizonController {
 struct PlantModel {
   GliderParameters glider;
   WindField wind;
+  // The first cosine thermal's centre moves at this velocity (m/s, x and y): over update k it is
+  // held at its position at the interval's midpoint, (t_k + dt / 2) v from the wind's centre
+  // (the moving air's dW/dt is not in the plant's Wdot).
+  Eigen::Vector2d thermal_drift_mps = Eigen::Vector2d::Zero();
+};
+
+// The estimate at one update and its error against the plant's thermal.
+struct EstimateSample {
+  double t = 0.0;
+  ThermalEstimate estimate;
+  ThermalEstimate truth;
+  double centre_error_m = 0.0;
 };
 
 struct ClosedLoopSample {
@@ -117,6 +144,7 @@ struct ClosedLoopSample {
 
 struct ClosedLoopResult {
   std::vector<ClosedLoopSample> samples;  // updates + 1 rows: t = 0, dt, ..., duration
+  std::vector<EstimateSample> estimates;  // one per update with MpcOptions::estimate_thermal
   double dt = 0.0;
   int plant_substeps = 1;
   int updates = 0;
@@ -198,6 +226,7 @@ namespace updraft::control {
 //   wind.<i>.<field>          (component i of the wind, a field of its type, e.g.
 //                              wind.0.x_center_m, wind.1.w_min_mps)
 //   thermal.<field>           (the first cosine or Allen thermal)
+//   thermal.drift_x_mps, thermal.drift_y_mps   (PlantModel::thermal_drift_mps)
 //   gradient.<field>          (the first wind gradient)
 // Fields: cosine_thermal x_center_m y_center_m radius_m strength_mps surrounding_sink_mps
 // ellipticity decay; allen_thermal x_center_m y_center_m peak_mps outer_radius_m

@@ -171,6 +171,13 @@ class SoaringStageProblem : public StageProblem<8, 2> {
     cost_.airspeed_max_mps = upper;
   }
   void set_flight_path_bound(double gamma_max) { cost_.flight_path_max_rad = gamma_max; }
+  // Replaces the model's wind (the same glider, dt and substeps; validated, throws
+  // std::invalid_argument) and the thermal core of the cost's distance term (m).
+  void set_wind(WindField wind, double core_x_m, double core_y_m) {
+    model_ = GliderStepModel(model_.glider(), std::move(wind), model_.dt(), model_.substeps());
+    cost_.core_x_m = core_x_m;
+    cost_.core_y_m = core_y_m;
+  }
   const SoaringCostOptions& cost_options() const { return cost_; }
   const GliderStepModel& model() const { return model_; }
 
