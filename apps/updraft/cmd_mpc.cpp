@@ -1,11 +1,12 @@
-// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--out DIR]: the
-// receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
+// updraft mpc ID|FILE [--duration S] [--set key=value ...] [--threads 1|2] [--rti] [--out DIR]:
+// the receding-horizon Riccati-SQP controller (paper 3) flying a scenario in closed loop; --set
 // perturbs the PLANT only (the controller keeps the scenario's model). Writes DIR/trajectory.csv
 // DIR/plans.csv (the controller's plan every horizon, for the figures) and DIR/summary.json
 // (default DIR = out/<id>-mpc); --plot renders the figures of `updraft plot` into DIR afterwards.
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
-// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
+// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), cpu_time_s,
+// cpu_real_time_factor (simulated s per CPU s of the process), sqp_iterations,
 // mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, the largest flown
 // control rates (max_bank_rate_rad_s, max_bank_rate_dps, max_cl_rate_per_s: max |u_k - u_{k-1}| /
 // dt over the rows of trajectory.csv, the first from the scenario's guess) with the bounds the
@@ -73,6 +74,8 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   j["wall_time_s"] = r.wall_time_s;
   j["controller_time_s"] = r.controller_time_s;
   j["real_time_factor"] = r.real_time_factor();
+  j["cpu_time_s"] = r.cpu_time_s;
+  j["cpu_real_time_factor"] = r.cpu_real_time_factor();
   j["sqp_iterations"] = r.iterations;
   j["mean_iteration_time_s"] = mean;
   j["median_iteration_time_s"] = median;
@@ -123,7 +126,63 @@ struct MpcCliOptions {
   int substeps = 4;
   int threads = 1;
   bool plot = false;
+  bool rti = false;  // --rti: one SQP iteration per update
+  bool estimate = false;
+  std::optional<double> sensor_noise;  // --sensor-noise (m/s), with --estimate
+  std::optional<int> particles;        // --particles, with --estimate
 };
+
+// estimate.csv: the thermal estimate and the plant's thermal at every update.
+std::string estimate_csv(const control::ClosedLoopResult& r) {
+  CsvWriter csv({"t", "x_center_est", "y_center_est", "strength_est", "radius_est", "x_center",
+                 "y_center", "strength", "radius", "centre_error"});
+  std::vector<double> row(10);
+  for (const auto& e : r.estimates) {
+    row = {e.t,
+           e.estimate.x_center_m,
+           e.estimate.y_center_m,
+           e.estimate.strength_mps,
+           e.estimate.radius_m,
+           e.truth.x_center_m,
+           e.truth.y_center_m,
+           e.truth.strength_mps,
+           e.truth.radius_m,
+           e.centre_error_m};
+    csv.row(row);
+  }
+  return csv.text();
+}
+
+// summary.json's "estimation": the centre error at whole seconds and its final and mean values.
+nlohmann::ordered_json estimation_summary(const control::ClosedLoopResult& r,
+                                          const control::MpcOptions& mo) {
+  nlohmann::ordered_json j;
+  j["sensor_noise_mps"] = mo.sensor_noise_mps;
+  j["particles"] = mo.estimator.particles;
+  j["likelihood_sigma_mps"] = mo.estimator.likelihood_sigma_mps;
+  nlohmann::ordered_json t = nlohmann::ordered_json::array(), err = t;
+  double sum = 0.0;
+  const int per_second = std::max(1, static_cast<int>(std::llround(1.0 / r.dt)));
+  for (std::size_t k = 0; k < r.estimates.size(); ++k) {
+    sum += r.estimates[k].centre_error_m;
+    if (k % per_second == 0) {
+      t.push_back(r.estimates[k].t);
+      err.push_back(r.estimates[k].centre_error_m);
+    }
+  }
+  j["t_s"] = t;
+  j["centre_error_m"] = err;
+  if (!r.estimates.empty()) {
+    const auto& last = r.estimates.back();
+    j["final_centre_error_m"] = last.centre_error_m;
+    j["mean_centre_error_m"] = sum / r.estimates.size();
+    j["final_estimate"] = {{"x_center_m", last.estimate.x_center_m},
+                           {"y_center_m", last.estimate.y_center_m},
+                           {"strength_mps", last.estimate.strength_mps},
+                           {"radius_m", last.estimate.radius_m}};
+  }
+  return j;
+}
 
 int mpc(const MpcCliOptions& opt) {
   if (opt.duration &&
@@ -147,9 +206,24 @@ int mpc(const MpcCliOptions& opt) {
       throw UsageError(e.what());
     }
   }
+  if (!opt.estimate && (opt.sensor_noise || opt.particles))
+    throw UsageError("mpc: --sensor-noise and --particles need --estimate");
   control::MpcOptions mo;
+  mo.estimate_thermal = opt.estimate;
+  if (opt.sensor_noise) {
+    if (!(std::isfinite(*opt.sensor_noise) && *opt.sensor_noise >= 0.0))
+      throw UsageError(fmt::format("--sensor-noise must be a finite number of m/s >= 0, got {}",
+                                   *opt.sensor_noise));
+    mo.sensor_noise_mps = *opt.sensor_noise;
+  }
+  if (opt.particles) {
+    if (*opt.particles < 10 || *opt.particles > 1000000)
+      throw UsageError(fmt::format("--particles must be in [10, 1000000], got {}", *opt.particles));
+    mo.estimator.particles = *opt.particles;
+  }
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = opt.threads;
+  mo.real_time_iteration = opt.rti;
   const std::string out = opt.out.empty() ? "out/" + scenario.id + "-mpc" : opt.out;
   OutputTransaction files(out);  // validates nothing yet; commit() reports a bad directory
   const control::ClosedLoopResult r = control::run_closed_loop(scenario, plant, duration, mo);
@@ -157,8 +231,15 @@ int mpc(const MpcCliOptions& opt) {
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
   summary["threads"] = opt.threads;
+  summary["real_time_iteration"] = opt.rti;
+  summary["sqp_iterations_per_update"] = mo.iterations_per_update();
   summary["plant_settings"] = opt.settings;
   summary["files"] = {"trajectory.csv", "plans.csv", "summary.json"};
+  if (opt.estimate) {
+    summary["estimation"] = estimation_summary(r, mo);
+    summary["files"].push_back("estimate.csv");
+    files.add("estimate.csv", estimate_csv(r));
+  }
   files.add("trajectory.csv", closed_loop_csv(r));
   files.add("plans.csv", closed_loop_plans_csv(r));
   files.add("summary.json", json_text(summary));
@@ -166,9 +247,12 @@ int mpc(const MpcCliOptions& opt) {
   fmt::print("{}: {} updates of {:.3g} s, altitude gain {:.4g} m, airspeed {:.3g} .. {:.3g} m/s\n",
              scenario.id, r.updates, r.dt, r.altitude_gain_m(), r.min_airspeed_mps(),
              r.max_airspeed_mps());
-  fmt::print("  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g}\n",
-             summary["median_iteration_time_s"].get<double>() * 1e3,
-             summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor());
+  fmt::print(
+      "  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g} (wall), {:.3g} "
+      "(CPU)\n",
+      summary["median_iteration_time_s"].get<double>() * 1e3,
+      summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor(),
+      r.cpu_real_time_factor());
   const auto held = [](bool h) { return h ? "held" : "VIOLATED"; };
   fmt::print(
       "  max bank rate {:.4g} deg/s ({:.4g} rad/s; bound {:.4g} deg/s {}), max CL rate {:.4g} 1/s "
@@ -177,6 +261,11 @@ int mpc(const MpcCliOptions& opt) {
       summary["bank_rate_bound_dps"].get<double>(), held(r.rate_bound_held(kPhi)),
       summary["max_cl_rate_per_s"].get<double>(), summary["cl_rate_bound_per_s"].get<double>(),
       held(r.rate_bound_held(kCL)));
+  if (opt.estimate && !r.estimates.empty()) {
+    fmt::print("  thermal estimate: centre error {:.3g} m at the end, {:.3g} m on average\n",
+               r.estimates.back().centre_error_m,
+               summary["estimation"]["mean_centre_error_m"].get<double>());
+  }
   fmt::print("  wrote {}/trajectory.csv, {}/plans.csv, {}/summary.json\n", out, out, out);
   if (opt.plot) plot_flight_after_run(out, scenario);
   return kExitOk;
@@ -202,6 +291,16 @@ void add_mpc_command(CLI::App& app, Runner& run) {
                   "SQP threads: 1, or 2 (a worker computes the stage derivatives' forward sweeps "
                   "ahead of the backward sweep; same result)")
       ->check(CLI::Range(1, 2));
+  cmd->add_flag("--estimate", opt->estimate,
+               "Estimate the thermal online (particle filter on total-energy vertical-wind "
+               "measurements) and feed it to the controller's model; writes estimate.csv");
+  cmd->add_option("--sensor-noise", opt->sensor_noise,
+                  "With --estimate: standard deviation of the vertical-wind measurement noise, "
+                  "m/s (default 0.1)");
+  cmd->add_option("--particles", opt->particles,
+                  "With --estimate: particles of the filter, in [10, 1000000] (default 4000)");
+  cmd->add_flag("--rti", opt->rti,
+               "Real-time iteration: one SQP iteration per update instead of two");
   cmd->add_option("--out", opt->out, "Output directory (default out/<id>-mpc)")
       ->check(output_directory_check());
   cmd->add_flag("--plot", opt->plot, "Render the figures of 'updraft plot' into DIR afterwards");

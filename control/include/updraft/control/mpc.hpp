@@ -29,11 +29,13 @@
 // is integrated with RK4 at dt / plant_substeps.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "updraft/control/thermal_estimator.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
@@ -42,6 +44,10 @@ namespace updraft::control {
 
 struct MpcOptions {
   sqp::SqpOptions sqp;                     // max_iterations = SQP iterations per update
+  // Real-time iteration (in the style of acados' RTI): one SQP iteration per update whatever
+  // sqp.max_iterations says. The plan is then refined by one Newton step (with its line search)
+  // per 0.05 s, and successive updates carry the convergence on, shifted.
+  bool real_time_iteration = false;
   double barrier_raise_factor = 2.0;  // > 1
   double barrier_max_weight = 1.0;    // cap on c (>= the nominal weight)
   double barrier_decay = 0.9;         // in (0, 1]: c <- max(c_nominal, decay c) when clear
@@ -52,6 +58,17 @@ struct MpcOptions {
   // y = 0 and start on the axis with bank 0, where dJ/dphi = 0 exactly: without a seed the
   // Newton iterates never turn. The seed does not say how its symmetric start turned.
   double initial_bank_offset_rad = 0.01;
+  // Thermal estimation in the closed loop (run_closed_loop): at every update the glider's
+  // total-energy vertical wind (thermal_estimator.hpp) with N(0, sensor_noise_mps^2) noise
+  // (seeded by sensor_seed) updates a ThermalEstimator whose prior is the controller's model
+  // thermal (its first cosine thermal), and the estimate replaces that thermal (and the cost's
+  // core) in the controller's model before the update.
+  bool estimate_thermal = false;
+  ThermalEstimatorOptions estimator;
+  double sensor_noise_mps = 0.1;  // finite, >= 0
+  std::uint64_t sensor_seed = 2;
+  // SQP iterations run per update: 1 with real_time_iteration, else sqp.max_iterations.
+  int iterations_per_update() const { return real_time_iteration ? 1 : sqp.max_iterations; }
   // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
   void validate() const;
 };
@@ -83,6 +100,10 @@ class RecedingHorizonController {
 
   const SoaringStageProblem& problem() const { return *problem_; }
   const sqp::RiccatiSqp<8, 2>& sqp() const { return sqp_; }
+  // Replaces the model wind's first cosine thermal by `thermal` (its smoothing_m set to the
+  // model's) and the cost's core by its centre, between updates. Throws std::invalid_argument
+  // if the model has no cosine thermal or the thermal is invalid. Allocates.
+  void set_model_thermal(const CosineThermal& thermal);
 
  private:
   // The plan made feasible for the rate bounds, step by step from u_prev (rate_limited).
@@ -100,6 +121,18 @@ class RecedingHorizonController {
 struct PlantModel {
   GliderParameters glider;
   WindField wind;
+  // The first cosine thermal's centre moves at this velocity (m/s, x and y): over update k it is
+  // held at its position at the interval's midpoint, (t_k + dt / 2) v from the wind's centre
+  // (the moving air's dW/dt is not in the plant's Wdot).
+  Eigen::Vector2d thermal_drift_mps = Eigen::Vector2d::Zero();
+};
+
+// The estimate at one update and its error against the plant's thermal.
+struct EstimateSample {
+  double t = 0.0;
+  ThermalEstimate estimate;
+  ThermalEstimate truth;
+  double centre_error_m = 0.0;
 };
 
 struct ClosedLoopSample {
@@ -119,6 +152,7 @@ struct ClosedLoopResult {
   std::vector<ClosedLoopSample> samples;  // updates + 1 rows: t = 0, dt, ..., duration
   // The plans of the updates at t = 0, T, 2 T, ... (T = the horizon), for figures.
   std::vector<ClosedLoopPlan> plans;
+  std::vector<EstimateSample> estimates;  // one per update with MpcOptions::estimate_thermal
   double dt = 0.0;
   int plant_substeps = 1;
   int updates = 0;
@@ -129,6 +163,7 @@ struct ClosedLoopResult {
   Eigen::Vector2d rate_bound = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   std::vector<double> iteration_times_s;  // every SQP iteration
   double wall_time_s = 0.0;               // whole closed loop (controller + plant)
+  double cpu_time_s = 0.0;                // the process's CPU time over the closed loop
   double controller_time_s = 0.0;         // controller updates only
   int bound_shifts = 0;
   int barrier_raises = 0;
@@ -149,6 +184,9 @@ struct ClosedLoopResult {
   // max_control_rate()(j) <= rate_bound(j) (j = kPhi, kCL), compared exactly.
   bool rate_bound_held(int j) const;
   double real_time_factor() const;  // simulated time / wall time
+  // Simulated time / cpu_time_s: the real-time factor on a machine shared with other jobs (wall
+  // time then counts their share of the cores too). With threads = 2 it counts both threads.
+  double cpu_real_time_factor() const;
   // First time the plant is within `radius_m` of (xc, yc); -1 if never.
   double entry_time_s(double xc, double yc, double radius_m) const;
   // Mean climb rate (m/s) over [t0, end].
@@ -197,6 +235,7 @@ namespace updraft::control {
 //   wind.<i>.<field>          (component i of the wind, a field of its type, e.g.
 //                              wind.0.x_center_m, wind.1.w_min_mps)
 //   thermal.<field>           (the first cosine or Allen thermal)
+//   thermal.drift_x_mps, thermal.drift_y_mps   (PlantModel::thermal_drift_mps)
 //   gradient.<field>          (the first wind gradient)
 // Fields: cosine_thermal x_center_m y_center_m radius_m strength_mps surrounding_sink_mps
 // ellipticity decay; allen_thermal x_center_m y_center_m peak_mps outer_radius_m
