@@ -18,10 +18,12 @@
 
 #include "command.hpp"
 #include "common_flags.hpp"
+#include "interrupt.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
 #include "progress.hpp"
 #include "solve_common.hpp"
+#include "updraft/core/stop_request.hpp"
 #include "updraft/cycles/composition.hpp"
 #include "updraft/solvers/backends.hpp"
 #include "updraft/studies/bench.hpp"
@@ -58,6 +60,15 @@ std::string default_out(const BenchFlags& f, const SolveSettings& s, std::uint64
   const std::vector<std::string> hashed = given_option_values(*f.command, kHashedOptions);
   if (!hashed.empty()) name += "-" + settings_hash(hashed);
   return default_output_dir(name);
+}
+
+// The line an interrupted bench ends with.
+std::string bench_interrupted_summary(const std::string& out, int completed, int total) {
+  if (completed == 0)
+    return fmt::format("the bench stopped before its first of {} runs completed; nothing written",
+                       total);
+  return fmt::format("the bench stopped after {} of {} runs; {}/{} holds them", completed, total,
+                     out, kPartialFile);
 }
 
 int bench(const BenchFlags& f) {
@@ -131,9 +142,17 @@ int bench(const BenchFlags& f) {
   options.guesses = {guess_label(base)};
   options.baseline_solver = "ipopt";
   const nlohmann::ordered_json config_json = studies::closed_cycle_bench_config_json(config);
-  options.on_start = [position](const studies::BenchCase&, const std::string&, int index,
-                                 int total) { *position = fmt::format("[{}/{}]", index + 1, total); };
+  options.on_start = [position, &out](const studies::BenchCase&, const std::string&, int index,
+                                      int total) {
+    if (stop_requested()) throw Interrupted(bench_interrupted_summary(out, index, total));
+    *position = fmt::format("[{}/{}]", index + 1, total);
+  };
   options.on_record = [&](const std::vector<studies::BenchRecord>& records, int total) {
+    // The run in hand was stopped by the interrupt: abandoned, the partial file keeps the others.
+    if (stop_requested()) {
+      throw Interrupted(
+          bench_interrupted_summary(out, static_cast<int>(records.size()) - 1, total));
+    }
     const studies::BenchRecord& r = records.back();
     if (verbosity() != Verbosity::kQuiet)
       std::fprintf(stderr, "[%d/%d] %s %s seed %llu: %s, %s, gain %.3f m, %.2f s\n",
@@ -141,13 +160,13 @@ int bench(const BenchFlags& f) {
                    static_cast<unsigned long long>(r.seed), r.status.c_str(),
                    r.feasible ? "feasible" : "infeasible", r.objective, r.wall_time_s);
     std::fflush(stderr);
-    // The runs so far, replaced atomically after each one: an interrupted bench keeps them,
-    // and the complete files of an earlier bench in DIR stay until this one completes.
+    // The runs so far, replaced atomically after each one: an interrupted bench keeps them. The
+    // folder is replaced whole, so an earlier bench's files never stay beside them.
     nlohmann::ordered_json partial =
         studies::bench_json(studies::summarize(harness.problems(), options, records), config_json);
     partial["runs_completed"] = static_cast<int>(records.size());
     partial["runs_total"] = total;
-    OutputTransaction progress(out, OutputTransaction::Mode::kAdd);
+    OutputTransaction progress(out);
     progress.add(kPartialFile, json_text(partial));
     progress.commit();
   };

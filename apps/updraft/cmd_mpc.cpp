@@ -1,12 +1,16 @@
 // updraft mpc ID|FILE [--duration S] [--set KEY=VALUE ...] [--plant KEY=VALUE ...] [--threads N]
-//                     [--out DIR] [--quiet|--verbose]: the receding-horizon Riccati-SQP controller
-// flying a scenario in closed loop. --set changes the scenario (the controller's model and the
-// plant), --plant the plant only (the controller keeps the scenario's model). Writes
-// DIR/trajectory.csv and DIR/summary.json (default DIR = out/<id>-mpc-<duration>s, then a hash of
-// the --set, --plant and --plant-substeps values given).
+//                     [--rti] [--estimate [--sensor-noise M] [--particles N]] [--out DIR]
+//                     [--plot] [--quiet|--verbose]: the receding-horizon Riccati-SQP controller
+// (paper 3) flying a scenario in closed loop. --set changes the scenario (the controller's model
+// and the plant), --plant the plant only (the controller keeps the scenario's model). Writes
+// DIR/trajectory.csv, DIR/plans.csv (the controller's plan every horizon, for the figures) and
+// DIR/summary.json (default DIR = out/<id>-mpc-<duration>s, then a hash of the --set, --plant,
+// --plant-substeps, --rti, --estimate, --sensor-noise and --particles values given); --plot
+// renders the figures of `updraft plot` into DIR afterwards.
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
-// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), sqp_iterations,
+// wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), cpu_time_s,
+// cpu_real_time_factor (simulated s per CPU s of the process), sqp_iterations,
 // mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, the largest flown
 // control rates (max_bank_rate_rad_s, max_bank_rate_dps, max_cl_rate_per_s: max |u_k - u_{k-1}| /
 // dt over the rows of trajectory.csv, the first from the scenario's guess) with the bounds the
@@ -27,6 +31,7 @@
 #include "mpc_output.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
+#include "plot_flight.hpp"
 #include "progress.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 
@@ -67,6 +72,7 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   const double tend = r.samples.empty() ? 0.0 : r.samples.back().t;
   nlohmann::ordered_json j;
   j["scenario"] = s.id;
+  j["source"] = s.source;
   j["duration_s"] = tend;
   j["updates"] = r.updates;
   j["update_interval_s"] = r.dt;
@@ -75,6 +81,8 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   j["wall_time_s"] = r.wall_time_s;
   j["controller_time_s"] = r.controller_time_s;
   j["real_time_factor"] = r.real_time_factor();
+  j["cpu_time_s"] = r.cpu_time_s;
+  j["cpu_real_time_factor"] = r.cpu_real_time_factor();
   j["sqp_iterations"] = r.iterations;
   j["mean_iteration_time_s"] = mean;
   j["median_iteration_time_s"] = median;
@@ -126,11 +134,68 @@ struct MpcCliOptions {
   int substeps = 4;
   int threads = 1;
   const CLI::App* command = nullptr;
+  bool plot = false;
+  bool rti = false;  // --rti: one SQP iteration per update
+  bool estimate = false;
+  std::optional<double> sensor_noise;  // --sensor-noise (m/s), with --estimate
+  std::optional<int> particles;        // --particles, with --estimate
 };
 
 // The SQP uses at most two threads (a worker computes the stage derivatives' forward sweeps
 // ahead of the backward sweep).
 constexpr int kMaxSqpThreads = 2;
+
+// estimate.csv: the thermal estimate and the plant's thermal at every update.
+std::string estimate_csv(const control::ClosedLoopResult& r) {
+  CsvWriter csv({"t", "x_center_est", "y_center_est", "strength_est", "radius_est", "x_center",
+                 "y_center", "strength", "radius", "centre_error"});
+  std::vector<double> row(10);
+  for (const auto& e : r.estimates) {
+    row = {e.t,
+           e.estimate.x_center_m,
+           e.estimate.y_center_m,
+           e.estimate.strength_mps,
+           e.estimate.radius_m,
+           e.truth.x_center_m,
+           e.truth.y_center_m,
+           e.truth.strength_mps,
+           e.truth.radius_m,
+           e.centre_error_m};
+    csv.row(row);
+  }
+  return csv.text();
+}
+
+// summary.json's "estimation": the centre error at whole seconds and its final and mean values.
+nlohmann::ordered_json estimation_summary(const control::ClosedLoopResult& r,
+                                          const control::MpcOptions& mo) {
+  nlohmann::ordered_json j;
+  j["sensor_noise_mps"] = mo.sensor_noise_mps;
+  j["particles"] = mo.estimator.particles;
+  j["likelihood_sigma_mps"] = mo.estimator.likelihood_sigma_mps;
+  nlohmann::ordered_json t = nlohmann::ordered_json::array(), err = t;
+  double sum = 0.0;
+  const int per_second = std::max(1, static_cast<int>(std::llround(1.0 / r.dt)));
+  for (std::size_t k = 0; k < r.estimates.size(); ++k) {
+    sum += r.estimates[k].centre_error_m;
+    if (k % per_second == 0) {
+      t.push_back(r.estimates[k].t);
+      err.push_back(r.estimates[k].centre_error_m);
+    }
+  }
+  j["t_s"] = t;
+  j["centre_error_m"] = err;
+  if (!r.estimates.empty()) {
+    const auto& last = r.estimates.back();
+    j["final_centre_error_m"] = last.centre_error_m;
+    j["mean_centre_error_m"] = sum / r.estimates.size();
+    j["final_estimate"] = {{"x_center_m", last.estimate.x_center_m},
+                           {"y_center_m", last.estimate.y_center_m},
+                           {"strength_mps", last.estimate.strength_mps},
+                           {"radius_m", last.estimate.radius_m}};
+  }
+  return j;
+}
 
 int mpc(const MpcCliOptions& opt) {
   if (opt.duration &&
@@ -149,16 +214,32 @@ int mpc(const MpcCliOptions& opt) {
   if (!std::isfinite(duration) || duration <= 0.0)
     throw UsageError(fmt::format("--duration must be > 0, got {}", duration));
   apply_scenario_settings(scenario, opt.settings);
-  Scenario plant_scenario = scenario;
-  apply_scenario_settings(plant_scenario, opt.plant, "--plant");
-  const control::PlantModel plant = control::nominal_plant(plant_scenario);
+  control::PlantModel plant = control::nominal_plant(scenario);
+  apply_plant_settings(plant, opt.plant, "--plant");
+  if (!opt.estimate && (opt.sensor_noise || opt.particles))
+    throw UsageError("mpc: --sensor-noise and --particles need --estimate");
   control::MpcOptions mo;
+  mo.estimate_thermal = opt.estimate;
+  if (opt.sensor_noise) {
+    if (!(std::isfinite(*opt.sensor_noise) && *opt.sensor_noise >= 0.0))
+      throw UsageError(fmt::format("--sensor-noise must be a finite number of m/s >= 0, got {}",
+                                   *opt.sensor_noise));
+    mo.sensor_noise_mps = *opt.sensor_noise;
+  }
+  if (opt.particles) {
+    if (*opt.particles < 10 || *opt.particles > 1000000)
+      throw UsageError(fmt::format("--particles must be in [10, 1000000], got {}", *opt.particles));
+    mo.estimator.particles = *opt.particles;
+  }
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = std::min(resolved_threads(opt.threads), kMaxSqpThreads);
+  mo.real_time_iteration = opt.rti;
   std::string out = opt.out;
   if (out.empty()) {
     out = default_output_dir(fmt::format("{}-mpc-{:g}s", scenario.id, duration));
-    const auto hashed = given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps"});
+    const auto hashed =
+        given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps", "--rti",
+                                           "--estimate", "--sensor-noise", "--particles"});
     if (!hashed.empty()) out += "-" + settings_hash(hashed);
   }
   check_output_dir(out, "--out");
@@ -172,18 +253,29 @@ int mpc(const MpcCliOptions& opt) {
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
   summary["threads"] = mo.sqp.threads;
+  summary["real_time_iteration"] = opt.rti;
+  summary["sqp_iterations_per_update"] = mo.iterations_per_update();
   summary["scenario_settings"] = opt.settings;
   summary["plant_settings"] = opt.plant;
-  summary["files"] = {"trajectory.csv", "summary.json"};
+  summary["files"] = {"trajectory.csv", "plans.csv", "summary.json"};
+  if (opt.estimate) {
+    summary["estimation"] = estimation_summary(r, mo);
+    summary["files"].push_back("estimate.csv");
+    files.add("estimate.csv", estimate_csv(r));
+  }
   files.add("trajectory.csv", closed_loop_csv(r));
+  files.add("plans.csv", closed_loop_plans_csv(r));
   files.add("summary.json", json_text(summary));
   files.commit();
   fmt::print("{}: {} updates of {:.3g} s, altitude gain {:.4g} m, airspeed {:.3g} .. {:.3g} m/s\n",
              scenario.id, r.updates, r.dt, r.altitude_gain_m(), r.min_airspeed_mps(),
              r.max_airspeed_mps());
-  fmt::print("  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g}\n",
-             summary["median_iteration_time_s"].get<double>() * 1e3,
-             summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor());
+  fmt::print(
+      "  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g} (wall), {:.3g} "
+      "(CPU)\n",
+      summary["median_iteration_time_s"].get<double>() * 1e3,
+      summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor(),
+      r.cpu_real_time_factor());
   const auto held = [](bool h) { return h ? "held" : "VIOLATED"; };
   fmt::print(
       "  max bank rate {:.4g} deg/s ({:.4g} rad/s; bound {:.4g} deg/s {}), max CL rate {:.4g} 1/s "
@@ -192,7 +284,13 @@ int mpc(const MpcCliOptions& opt) {
       summary["bank_rate_bound_dps"].get<double>(), held(r.rate_bound_held(kPhi)),
       summary["max_cl_rate_per_s"].get<double>(), summary["cl_rate_bound_per_s"].get<double>(),
       held(r.rate_bound_held(kCL)));
-  fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
+  if (opt.estimate && !r.estimates.empty()) {
+    fmt::print("  thermal estimate: centre error {:.3g} m at the end, {:.3g} m on average\n",
+               r.estimates.back().centre_error_m,
+               summary["estimation"]["mean_centre_error_m"].get<double>());
+  }
+  fmt::print("  wrote {}/trajectory.csv, {}/plans.csv, {}/summary.json\n", out, out, out);
+  if (opt.plot) plot_flight_after_run(out, scenario);
   return kExitOk;
 }
 
@@ -210,14 +308,28 @@ void add_mpc_command(CLI::App& app, Runner& run) {
       ->type_name("S");
   add_set_flag(*cmd, opt->settings);
   cmd->add_option("--plant", opt->plant,
-                  "Change a value of the simulated plant only, keys as --set (repeatable)")
+                  "Change a value of the simulated plant only: the keys of --set and "
+                  "thermal.drift_x_mps, thermal.drift_y_mps (repeatable)")
       ->type_name("KEY=VALUE")
       ->take_all();
   cmd->add_option("--plant-substeps", opt->substeps, "RK4 sub-steps of the plant per update")
       ->type_name("N")
       ->check(CLI::Range(1, 1000));
   add_threads_flag(*cmd, opt->threads, "SQP threads, at most 2 used (same result)");
+  cmd->add_flag("--rti", opt->rti,
+                "Real-time iteration: one SQP iteration per update instead of two");
+  cmd->add_flag("--estimate", opt->estimate,
+                "Estimate the thermal online (particle filter on total-energy vertical-wind "
+                "measurements) and feed it to the controller's model; writes estimate.csv");
+  cmd->add_option("--sensor-noise", opt->sensor_noise,
+                  "With --estimate: standard deviation of the vertical-wind measurement noise, "
+                  "m/s (default 0.1)")
+      ->type_name("M");
+  cmd->add_option("--particles", opt->particles,
+                  "With --estimate: particles of the filter, in [10, 1000000] (default 4000)")
+      ->type_name("N");
   add_out_flag(*cmd, opt->out, "out/<id>-mpc-<duration>s...");
+  add_plot_flags(*cmd, opt->plot);
   add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return mpc(*opt); }; });
 }

@@ -11,6 +11,7 @@
 #include "mpc_output.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
+#include "plot_studies.hpp"
 #include "progress.hpp"
 #include "updraft/studies/sensitivity.hpp"
 
@@ -51,6 +52,7 @@ int sensitivity(const SensitivityOptions& opt) {
   }
   files.add("sensitivity.csv", studies::sensitivity_csv(r));
   files.add("summary.json", json_text(studies::sensitivity_summary(r)));
+  add_figures(files, sensitivity_figures(r));
   files.commit();
   fmt::print("wrote {}/sensitivity.csv, {}/summary.json\n", out, out);
   return kExitOk;

@@ -11,7 +11,7 @@
 #include "common_flags.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
-#include "plot.hpp"
+#include "plot_flight.hpp"
 #include "progress.hpp"
 #include "trajectory_output.hpp"
 #include "updraft/core/single_shooting.hpp"
@@ -38,7 +38,6 @@ int simulate(const SimulateOptions& opt) {
     if (!opt.settings.empty()) out += "-" + settings_hash(opt.settings);
   }
   check_output_dir(out, "--out");
-  if (opt.plot) find_gnuplot();
   const ScenarioProblem problem = build_problem(scenario);
   const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
   const Trajectory tr = ss.simulate(problem.guess);
@@ -64,9 +63,7 @@ int simulate(const SimulateOptions& opt) {
       res["x_m"].get<double>(), res["y_m"].get<double>(), res["V_mps"].get<double>(),
       res["gamma_rad"].get<double>(), res["psi_rad"].get<double>());
   fmt::print("  wrote {}/trajectory.csv, {}/summary.json\n", out, out);
-  if (opt.plot) {
-    for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
-  }
+  if (opt.plot) plot_flight_after_run(out, scenario);
   return kExitOk;
 }
 

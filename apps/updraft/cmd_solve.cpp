@@ -3,24 +3,27 @@
 //                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
 // Solves a closed-cycle scenario by solve_scenario_cycle (cycles/scenario_solve.hpp) and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
-// DIR/result.json; --plot renders the figures of `updraft plot` into DIR afterwards. Without
-// flags it runs the project's best composition, hybrid+sqp under the screened budget
-// (docs/usage.md says why). The default DIR names the scenario, solver, budget, guess and seed,
-// then a hash of any other setting given (output_folder.hpp).
+// DIR/result.json (written for every solve that ran, whatever its outcome: solve_files.hpp);
+// --plot renders the figures of `updraft plot` into DIR afterwards (a missing gnuplot: one note on
+// stderr, the solve stands). Without flags it runs the project's best composition, hybrid+sqp
+// under the screened budget (docs/usage.md says why). The default DIR names the scenario, solver,
+// budget, guess and seed, then a hash of any other setting given (output_folder.hpp).
 
 #include <fmt/core.h>
 
 #include <iostream>
 #include <memory>
+#include <new>
 
 #include "command.hpp"
 #include "common_flags.hpp"
+#include "interrupt.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
-#include "plot.hpp"
+#include "plot_flight.hpp"
 #include "progress.hpp"
 #include "solve_common.hpp"
-#include "trajectory_output.hpp"
+#include "solve_files.hpp"
 #include "updraft/cycles/composition.hpp"
 
 namespace updraft::cli {
@@ -76,17 +79,21 @@ int solve(const SolveFlags& f) {
   }
   const std::string out = f.out.empty() ? default_out(scenario.id, s, f) : f.out;
   check_output_dir(out, "--out");
-  if (f.plot) find_gnuplot();  // fail before solving, not after
 
-  const SolveRun run =
-      run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
+  SolveRun run;
+  try {
+    run = run_solve(scenario, s, fmt::format("solve {} {} seed {}", scenario.id, s.solver, s.seed));
+  } catch (const NumericalError& e) {  // the solve threw: its result.json says so
+    nlohmann::ordered_json error = solve_error_json(scenario, s, e.what());
+    error["settings"] = f.settings;  // --set, applied to the scenario of "source"
+    OutputTransaction files(out);
+    files.add("result.json", json_text(error));
+    files.commit();
+    throw NumericalError(fmt::format("{} (wrote {}/result.json)", e.what(), out));
+  }
   nlohmann::ordered_json result = result_json(run, s);
   result["settings"] = f.settings;  // --set, applied to the scenario of "source"
-  result["files"] = {"trajectory.csv", "result.json"};
-  OutputTransaction files(out);
-  files.add("trajectory.csv", trajectory_csv(run.trajectory, run.exact_wind));
-  files.add("result.json", json_text(result));
-  files.commit();
+  const SolveFiles written = write_solve_files(out, run, std::move(result));
 
   const SolverResult& r = run.result.solve;
   const CycleAnalysis& c = run.result.cycle;
@@ -109,11 +116,25 @@ int solve(const SolveFlags& f) {
       c.closure[0], c.closure[1], c.closure[2], c.closure[3], c.closure[4], c.max_closure_ratio);
   fmt::print("  {} iterations, {} cost evals, {} gradient evals, {:.3f} s\n", r.iterations,
              r.cost_evals, r.grad_evals, r.wall_time_s);
-  fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
-  if (f.plot) {
-    for (const auto& p : render_figures(out, &scenario)) fmt::print("  figure {}\n", p.string());
+  if (!written.divergence.empty()) {
+    throw NumericalError(fmt::format("the re-simulated cycle diverged: {} (wrote {}/result.json)",
+                                     written.divergence, out));
   }
+  fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
+  if (interrupt_signal() != 0) {
+    throw Interrupted(fmt::format(
+        "the solve stopped after {} iterations ({}, {}); wrote "
+        "{}/trajectory.csv and {}/result.json with the best cycle so far",
+        r.iterations, to_string(r.status), c.feasible ? "feasible" : "infeasible", out, out));
+  }
+  if (f.plot) plot_flight_after_run(out, scenario);
   if (!is_usable(r.status)) {
+    // The solvers turn an exception into a status with its what(), Ipopt reports its own status:
+    // out of memory is said so.
+    if (r.message.find("std::bad_alloc") != std::string::npos ||
+        r.message.find("Ipopt: Insufficient_Memory") != std::string::npos) {
+      throw std::bad_alloc();
+    }
     throw NumericalError(fmt::format("the solve failed ({}): {}", to_string(r.status), r.message));
   }
   return kExitOk;

@@ -12,6 +12,7 @@
 #include "common_flags.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
+#include "plot_studies.hpp"
 #include "progress.hpp"
 #include "updraft/studies/trade_study.hpp"
 
@@ -135,6 +136,7 @@ int trade_study(const TradeOptions& opt) {
   OutputTransaction files(out);
   files.add(name + ".md", md);
   files.add(name + ".csv", csv_text);
+  add_figures(files, trade_figures(opt.kind, csv_text));
   files.commit();
   fmt::print("{}", md);
   fmt::print("\nwrote {}/{}.md, {}/{}.csv\n", out, name, out, name);

@@ -39,18 +39,28 @@ CLI::Option* add_set_flag(CLI::App& cmd, std::vector<std::string>& settings) {
       ->take_all();
 }
 
-void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>& settings,
-                             const std::string& flag) {
-  if (settings.empty()) return;
-  control::PlantModel model{scenario.glider, scenario.wind};
+void apply_plant_settings(control::PlantModel& plant, const std::vector<std::string>& settings,
+                          const std::string& flag) {
   for (const std::string& s : settings) {
     try {
-      control::apply_plant_setting(model, s);
+      control::apply_plant_setting(plant, s);
     } catch (const std::invalid_argument& e) {
       std::string what = e.what();
       if (what.rfind("--set", 0) == 0) what = flag + what.substr(5);
       throw UsageError(what);
     }
+  }
+}
+
+void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>& settings,
+                             const std::string& flag) {
+  if (settings.empty()) return;
+  control::PlantModel model{scenario.glider, scenario.wind};
+  apply_plant_settings(model, settings, flag);
+  if (model.thermal_drift_mps.squaredNorm() > 0.0) {
+    throw UsageError(flag +
+                     ": thermal.drift_x_mps and thermal.drift_y_mps move the simulated plant's "
+                     "thermal only (mpc --plant)");
   }
   scenario.glider = model.glider;
   scenario.wind = model.wind;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "updraft/control/mpc.hpp"
 #include "updraft/problems/scenario.hpp"
 
 namespace updraft::cli {
@@ -30,6 +31,10 @@ CLI::Option* add_seeds_flag(CLI::App& cmd, int& seeds, const std::string& help);
 
 // --set key=value (repeatable) into `settings`.
 CLI::Option* add_set_flag(CLI::App& cmd, std::vector<std::string>& settings);
+// `plant` with every "key=value" of `settings` applied in turn (control::apply_plant_setting's
+// keys, the thermal's drift too); `flag` names the flag in errors (UsageError).
+void apply_plant_settings(control::PlantModel& plant, const std::vector<std::string>& settings,
+                          const std::string& flag);
 // `scenario` with every "key=value" of `settings` applied in turn to its glider and wind (the keys
 // of control::apply_plant_setting); `flag` names the flag in errors (UsageError). A closed cycle
 // whose glider or wind changes keeps its initial guess, and its guess_note says so.

@@ -37,6 +37,7 @@ std::vector<std::string> given_option_values(const CLI::App& cmd,
   for (const std::string& name : names) {
     const CLI::Option* option = cmd.get_option_no_throw(name);
     if (option == nullptr || option->count() == 0) continue;
+    if (option->results().empty()) items.push_back(name);  // a flag
     for (const std::string& value : option->results()) items.push_back(name + "=" + value);
   }
   return items;

@@ -29,9 +29,10 @@ const std::map<std::string, std::vector<std::string>>& expected_flags() {
       {"solve",
        {"--threads", "--seed", "--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"bench", {"--threads", "--seed", "--seeds", "--set", "--out", "--quiet", "--verbose"}},
-      {"mpc", {"--threads", "--set", "--out", "--quiet", "--verbose"}},
+      {"mpc", {"--threads", "--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"sensitivity", {"--threads", "--out", "--quiet", "--verbose"}},
       {"plot", {}},
+      {"reference", {"--out", "--quiet", "--verbose"}},
       {"static-soar", {"--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"trade-study", {"--out", "--quiet", "--verbose"}},
   };
