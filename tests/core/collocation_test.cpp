@@ -15,16 +15,6 @@
 namespace updraft::testing {
 namespace {
 
-Matrix dense(int rows, int cols, const std::vector<int>& r, const std::vector<int>& c,
-             const Vector& v, bool symmetric_lower) {
-  Matrix m = Matrix::Zero(rows, cols);
-  for (size_t i = 0; i < r.size(); ++i) {
-    m(r[i], c[i]) += v(i);
-    if (symmetric_lower && r[i] != c[i]) m(c[i], r[i]) += v(i);
-  }
-  return m;
-}
-
 // The coupled model with finite control and rate bounds, so that every row kind is present.
 std::shared_ptr<const Ocp> bounded_coupled() {
   OcpInfo info = coupled_info(true);

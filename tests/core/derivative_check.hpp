@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <vector>
 
 #include "updraft/core/ocp.hpp"
 
@@ -24,6 +25,18 @@ inline Matrix central_jacobian(const std::function<Vector(const Vector&)>& f, co
     jac.col(j) = (f(xp) - f(xm)) / (2.0 * step);
   }
   return jac;
+}
+
+// The dense matrix of (row, col, value) triplets; with symmetric_lower, the triplets are a lower
+// triangle whose off-diagonal entries are mirrored. Duplicates are summed.
+inline Matrix dense(int rows, int cols, const std::vector<int>& r, const std::vector<int>& c,
+                    const Vector& v, bool symmetric_lower) {
+  Matrix m = Matrix::Zero(rows, cols);
+  for (size_t i = 0; i < r.size(); ++i) {
+    m(r[i], c[i]) += v(i);
+    if (symmetric_lower && r[i] != c[i]) m(c[i], r[i]) += v(i);
+  }
+  return m;
 }
 
 // Asserts |a - b| <= rel * max(|a|, |b|) + abs elementwise, reporting the worst entry.

@@ -1,13 +1,14 @@
 // The multiple-shooting transcription: constraint values against single shooting, the sparse
 // Jacobian and the Hessian of the Lagrangian against central differences.
 
+#include "updraft/core/multiple_shooting.hpp"
+
 #include <gtest/gtest.h>
 
 #include <limits>
 
 #include "core/derivative_check.hpp"
 #include "core/test_models.hpp"
-#include "updraft/core/multiple_shooting.hpp"
 #include "updraft/core/single_shooting.hpp"
 
 namespace updraft::testing {
@@ -29,16 +30,6 @@ struct Fixture {
     return z;
   }
 };
-
-Matrix dense(int rows, int cols, const std::vector<int>& r, const std::vector<int>& c,
-             const Vector& v, bool symmetric_lower) {
-  Matrix m = Matrix::Zero(rows, cols);
-  for (size_t i = 0; i < r.size(); ++i) {
-    m(r[i], c[i]) += v(i);
-    if (symmetric_lower && r[i] != c[i]) m(c[i], r[i]) += v(i);
-  }
-  return m;
-}
 
 TEST(MultipleShooting, DefectsVanishOnASimulatedTrajectory) {
   Fixture f;

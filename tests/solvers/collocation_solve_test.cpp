@@ -31,6 +31,14 @@ struct Case {
   CollocationMethod method;
 };
 
+// "ipopt_hermite_simpson": a test name of a backend and a method.
+std::string case_name(const ::testing::TestParamInfo<Case>& info) {
+  std::string s = std::string(info.param.solver) + "_" + to_string(info.param.method);
+  for (char& ch : s)
+    if (ch == '-') ch = '_';
+  return s;
+}
+
 class BrachistochroneRefinement : public ::testing::TestWithParam<Case> {};
 
 TEST_P(BrachistochroneRefinement, ReachesTheCycloidAndItsErrorTolerance) {
@@ -84,13 +92,7 @@ INSTANTIATE_TEST_SUITE_P(Backends, BrachistochroneRefinement,
                                            Case{"ipopt", CollocationMethod::kRadau},
                                            Case{"sqp", CollocationMethod::kHermiteSimpson},
                                            Case{"sqp", CollocationMethod::kRadau}),
-                         [](const auto& info) {
-                           std::string s =
-                               std::string(info.param.solver) + "_" + to_string(info.param.method);
-                           for (char& ch : s)
-                             if (ch == '-') ch = '_';
-                           return s;
-                         });
+                         case_name);
 
 // A state path bound holds at every collocation point: Bryson-Denham's x <= 1/9 with its
 // boundary arc, J* = 4.
@@ -108,12 +110,7 @@ TEST(CollocationSolve, BrysonDenhamKeepsTheStateBoundAtEveryPoint) {
 
 // The catalogue under mesh refinement from each problem's documented guess (its multiple-shooting
 // guess carried to the mesh as a trajectory), with Ipopt and with the sparse SQP.
-struct CatalogueCase {
-  const char* solver;
-  CollocationMethod method;
-};
-
-class CatalogueRefinement : public ::testing::TestWithParam<CatalogueCase> {};
+class CatalogueRefinement : public ::testing::TestWithParam<Case> {};
 
 TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
   const std::vector<reference::ReferenceProblem> problems = {
@@ -136,24 +133,16 @@ TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
     EXPECT_TRUE(r.mesh_converged) << p.name << ": " << r.brief_report();
     // 1e-6 of an analytic optimum; the digits a published table gives (COPS: 6).
     const bool analytic = p.reference_kind.rfind("continuous optimum", 0) == 0;
-    EXPECT_LE(relerr, analytic ? 1e-6 : p.relative_tolerance) << p.name << ": "
-                                                              << r.brief_report();
+    EXPECT_LE(relerr, analytic ? 1e-6 : p.relative_tolerance) << p.name << ": " << r.brief_report();
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, CatalogueRefinement,
-                         ::testing::Values(CatalogueCase{"ipopt",
-                                                         CollocationMethod::kHermiteSimpson},
-                                           CatalogueCase{"sqp", CollocationMethod::kHermiteSimpson},
-                                           CatalogueCase{"ipopt", CollocationMethod::kRadau},
-                                           CatalogueCase{"sqp", CollocationMethod::kRadau}),
-                         [](const auto& info) {
-                           std::string s =
-                               std::string(info.param.solver) + "_" + to_string(info.param.method);
-                           for (char& ch : s)
-                             if (ch == '-') ch = '_';
-                           return s;
-                         });
+                         ::testing::Values(Case{"ipopt", CollocationMethod::kHermiteSimpson},
+                                           Case{"sqp", CollocationMethod::kHermiteSimpson},
+                                           Case{"ipopt", CollocationMethod::kRadau},
+                                           Case{"sqp", CollocationMethod::kRadau}),
+                         case_name);
 
 // On a smooth problem the error estimate falls at the method's order: halving the intervals
 // divides the local error by about 2^(order + 1).
