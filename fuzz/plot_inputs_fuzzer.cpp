@@ -1,7 +1,9 @@
 // libFuzzer harness of the files `updraft plot DIR` reads (apps/updraft/input_files.cpp): the input
-// is taken both as DIR/trajectory.csv (parse_trajectory_csv) and as DIR/result.json or
-// summary.json (describe_run_json, the figure titles).
+// is taken as DIR/trajectory.csv (parse_trajectory_csv), as DIR/plans.csv (parse_plans_csv, an
+// mpc output's plans) and as DIR/result.json or summary.json (describe_run_json, the figure
+// titles).
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -22,6 +24,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::check_one_line("UsageError", e);
   } catch (const std::exception& e) {
     fuzz::finding(std::string("parse_trajectory_csv threw a non-UsageError: ") + e.what());
+  }
+  try {
+    for (const auto& row : cli::parse_plans_csv(text, "plans.csv"))
+      for (double v : row)
+        if (!std::isfinite(v)) fuzz::finding("parse_plans_csv returned a non-finite cell");
+  } catch (const cli::UsageError& e) {
+    fuzz::check_one_line("UsageError", e);
+  } catch (const std::exception& e) {
+    fuzz::finding(std::string("parse_plans_csv threw a non-UsageError: ") + e.what());
   }
   try {
     const auto title = cli::describe_run_json(text);

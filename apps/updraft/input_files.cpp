@@ -151,4 +151,36 @@ std::optional<std::string> describe_run_json(const std::string& text) {
   return s;
 }
 
+std::vector<std::array<double, 6>> parse_plans_csv(const std::string& text,
+                                                   const std::string& path) {
+  std::vector<std::array<double, 6>> rows;
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);
+  if (line != "plan,t,x,y,h,V") {
+    throw UsageError(fmt::format("{}:1: expected the header 'plan,t,x,y,h,V', got '{}'", path,
+                                 line.substr(0, 80)));
+  }
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    std::array<double, 6> row{};
+    std::stringstream ss(line);
+    std::string cell;
+    int k = 0;
+    for (; k < 6 && std::getline(ss, cell, ','); ++k) {
+      char* end = nullptr;
+      row[k] = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || end != cell.c_str() + cell.size() || !std::isfinite(row[k])) {
+        throw UsageError(fmt::format("{}:{}: cell {} must be a finite number, got '{}'", path,
+                                     number, k + 1, cell.substr(0, 40)));
+      }
+    }
+    if (k != 6 || std::getline(ss, cell, ',')) {
+      throw UsageError(fmt::format("{}:{}: expected 6 columns", path, number));
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 }  // namespace updraft::cli

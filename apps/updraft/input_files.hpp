@@ -6,6 +6,7 @@
 // and read it. Bad content throws UsageError (exit 2) with one line naming the file and what is
 // wrong; no input reaches undefined behaviour or another exception.
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,12 @@ struct TrajectoryColumns {
   std::vector<double> t, x, y, h, v, gamma, psi, phi, cl, wx, wy, wz;
 };
 TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::string& path);
+
+// The controller's plans of an mpc output's plans.csv (written by `updraft mpc`), for the
+// figures: the header "plan,t,x,y,h,V", then rows of 6 finite numbers (empty lines skipped), as
+// rows [plan, t, x, y, h, V].
+std::vector<std::array<double, 6>> parse_plans_csv(const std::string& text,
+                                                   const std::string& path);
 
 // The figure title's run details from a result.json (solve) or summary.json (simulate, mpc) text:
 // "<scenario>, <solver> seed <seed>, gain <m> in <s>, feasible" (", receding-horizon flight" for

@@ -55,38 +55,6 @@ std::string describe_run(const fs::path& dir) {
   return dir.filename().string();
 }
 
-// Plans of plans.csv, already parsed into rows of [plan, t, x, y, h, V].
-std::vector<std::array<double, 6>> parse_plans(const std::string& text, const std::string& path) {
-  std::vector<std::array<double, 6>> rows;
-  std::istringstream in(text);
-  std::string line;
-  std::getline(in, line);
-  if (line != "plan,t,x,y,h,V") {
-    throw UsageError(fmt::format("{}:1: expected the header 'plan,t,x,y,h,V', got '{}'", path,
-                                 line.substr(0, 80)));
-  }
-  for (int number = 2; std::getline(in, line); ++number) {
-    if (line.empty()) continue;
-    std::array<double, 6> row{};
-    std::stringstream ss(line);
-    std::string cell;
-    int k = 0;
-    for (; k < 6 && std::getline(ss, cell, ','); ++k) {
-      char* end = nullptr;
-      row[k] = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || end != cell.c_str() + cell.size() || !std::isfinite(row[k])) {
-        throw UsageError(fmt::format("{}:{}: cell {} must be a finite number, got '{}'", path,
-                                     number, k + 1, cell.substr(0, 40)));
-      }
-    }
-    if (k != 6 || std::getline(ss, cell, ',')) {
-      throw UsageError(fmt::format("{}:{}: expected 6 columns", path, number));
-    }
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 std::string side_view(const std::string& details, const HorizontalWind& hw, double h_lo,
                       double h_hi, bool profile, bool plans) {
   const double right = profile ? 0.70 : 0.97;
@@ -228,7 +196,7 @@ FigureSet flight_figures(const TrajectoryColumns& c, const std::string& details,
 
   // Plans of an mpc flight (two blank lines between plans: separate lines in every plot).
   const std::vector<std::array<double, 6>> plan_rows =
-      plans_csv.empty() ? std::vector<std::array<double, 6>>{} : parse_plans(plans_csv, plans_path);
+      plans_csv.empty() ? std::vector<std::array<double, 6>>{} : parse_plans_csv(plans_csv, plans_path);
   double horizon_s = 0.0;
   if (!plan_rows.empty()) {
     std::string plans = "# plan t x y h s V\n";

@@ -90,6 +90,21 @@ TEST(TrajectoryCsv, BadContentIsRefusedInOneLineNamingFileAndLine) {
   EXPECT_EQ(message(header + "0,0,0,0,0,0,0,0,0,0,0,0\n"), "t.csv: needs at least 2 rows, got 1");
 }
 
+TEST(PlansCsv, RowsAreReadAndBadContentIsRefusedInOneLine) {
+  const auto rows = parse_plans_csv("plan,t,x,y,h,V\n0,0,1,2,3,4\n\n0,0.05,1.5,2,3,4.1\n", "p.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1][1], 0.05);
+  EXPECT_EQ(rows[1][5], 4.1);
+  auto message = [](const std::string& text) {
+    return refusal([&] { parse_plans_csv(text, "p.csv"); });
+  };
+  EXPECT_EQ(message("t,x\n"), "p.csv:1: expected the header 'plan,t,x,y,h,V', got 't,x'");
+  EXPECT_EQ(message("plan,t,x,y,h,V\n0,0,1,2,3\n"), "p.csv:2: expected 6 columns");
+  EXPECT_EQ(message("plan,t,x,y,h,V\n0,0,1,2,3,4,5\n"), "p.csv:2: expected 6 columns");
+  EXPECT_EQ(message("plan,t,x,y,h,V\n0,inf,1,2,3,4\n"),
+            "p.csv:2: cell 2 must be a finite number, got 'inf'");
+}
+
 TEST(RunDetails, ResultAndSummaryGiveTheTitle) {
   EXPECT_EQ(describe_run_json(R"({"scenario": "S1", "solver": "sqp", "seed": 3,
                                   "altitude_gain_m": 18.8, "tf_s": 20, "feasible": true})"),
