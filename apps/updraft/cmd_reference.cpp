@@ -13,6 +13,7 @@
 
 #include "command.hpp"
 #include "common_flags.hpp"
+#include "interrupt.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
 #include "progress.hpp"
@@ -102,6 +103,7 @@ int run_reference_command(const ReferenceArgs& args) {
   check_output_dir(out, "--out");
 
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  const std::size_t total = chosen.size() * args.transcriptions.size() * args.solvers.size();
   int missed = 0;
   fmt::print("{:<18} {:<16} {:<12} {:>16} {:>16} {:>9} {:>6} {:>8}  {:<18} {:<22} {}\n", "problem",
              "transcription", "solver", "J", "published", "rel.err", "iter", "time s", "status",
@@ -109,6 +111,10 @@ int run_reference_command(const ReferenceArgs& args) {
   for (const auto* p : chosen)
     for (const std::string& t : args.transcriptions)
       for (const std::string& s : args.solvers) {
+        if (interrupt_signal() != 0) {
+          throw Interrupted(fmt::format("reference stopped after {} of {} runs; nothing written",
+                                        rows.size(), total));
+        }
         studies::ReferenceRun r;
         {
           ProgressLine progress(fmt::format("reference {} {} {}", p->name, t, s));

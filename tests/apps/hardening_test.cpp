@@ -188,6 +188,24 @@ TEST(Interrupt, EveryLongRunningCommandStopsAndWritesNothing) {
   }
 }
 
+// The reference catalogue stops between its runs: the run in hand finishes, nothing is written.
+TEST(Interrupt, ReferenceStopsBetweenRunsAndWritesNothing) {
+  for (const int signal : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(signal == SIGINT ? "SIGINT" : "SIGTERM");
+    ScratchDir dir("harden");
+    Child run({"reference", "all", "--transcription", "trapezoidal,hermite-simpson,radau",
+               "--solver", "ipopt,sqp", "--out", "o"},
+              dir.path());
+    run.wait_until([] { return false; }, 1);
+    const int code = run.signal_and_wait(signal, 120);
+    EXPECT_EQ(code, signal == SIGINT ? 130 : 143) << run.err();
+    expect_interrupt_line(run.err(), signal == SIGINT ? "SIGINT" : "SIGTERM",
+                          "reference stopped after ");
+    EXPECT_NE(run.err().find("nothing written"), std::string::npos) << run.err();
+    EXPECT_FALSE(fs::exists(dir.path() / "o"));
+  }
+}
+
 // A cycle whose re-simulation diverges (an extreme shear) wrote nothing at all; now result.json
 // holds the status and where the cycle diverged, under every kind of solver; exit code 1.
 TEST(SolveOutputs, ADivergingCycleStillWritesItsStatus) {
