@@ -36,6 +36,22 @@ std::string MeshRefinementResult::brief_report() const {
   return os.str();
 }
 
+namespace {
+
+// Every interval split in two equal halves (Radau: each half keeps its interval's points).
+CollocationMesh halved(const CollocationMesh& mesh) {
+  CollocationMesh out;
+  out.breaks.push_back(mesh.breaks.front());
+  for (int k = 0; k < mesh.intervals(); ++k) {
+    out.breaks.push_back(0.5 * (mesh.breaks[k] + mesh.breaks[k + 1]));
+    out.breaks.push_back(mesh.breaks[k + 1]);
+    if (!mesh.points.empty()) out.points.insert(out.points.end(), 2, mesh.points[k]);
+  }
+  return out;
+}
+
+}  // namespace
+
 MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
                                                 const NlpSolver& solver,
                                                 const MeshRefinementOptions& options) {
@@ -95,12 +111,9 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
       return out;
     }
     // The estimate is met but the objective has not settled: halve every interval.
-    CollocationMesh next =
-        error_ok ? current->refined_mesh(
-                       Collocation::ErrorEstimate{
-                           Vector::Constant(current->intervals(), INFINITY), INFINITY, true, {}},
-                       options.tolerance, 2)
-                 : current->refined_mesh(est, options.tolerance, options.max_split);
+    CollocationMesh next = error_ok
+                               ? halved(current->mesh())
+                               : current->refined_mesh(est, options.tolerance, options.max_split);
     if (next.intervals() > options.max_intervals) {
       out.message = "the next mesh would have " + std::to_string(next.intervals()) +
                     " intervals, above max_intervals (" + std::to_string(options.max_intervals) +
