@@ -1,4 +1,4 @@
-// updraft static-soar [FILE] [--out DIR] [--plot] [--quiet|--verbose]: the two-thermal
+// updraft static-soar [FILE] [--set KEY=VALUE ...] [--out DIR] [--plot] [--quiet|--verbose]: the two-thermal
 // static-soaring mission of the 6DOF glider under the Taylor-series NMPC (paper 1). Writes
 // DIR/trajectory.csv, DIR/summary.json and, with --plot, the figures of plot_studies.hpp (PNG, PDF
 // and SVG, rendered by gnuplot; a missing gnuplot is one note on stderr), all or nothing. Default
@@ -26,6 +26,7 @@ struct StaticSoarOptions {
   std::string scenario;
   std::string out;
   bool plot = false;
+  std::vector<std::string> settings;  // --set
 };
 
 const std::vector<std::string>& csv_columns() {
@@ -56,10 +57,12 @@ std::string trajectory_csv(const StaticSoarResult& r) {
   return csv.text();
 }
 
-nlohmann::ordered_json summary_json(const StaticSoarScenario& sc, const StaticSoarResult& r) {
+nlohmann::ordered_json summary_json(const StaticSoarScenario& sc, const StaticSoarResult& r,
+                                    const std::vector<std::string>& settings) {
   nlohmann::ordered_json j;
   j["scenario"] = sc.id;
   j["source"] = sc.source;
+  j["settings"] = settings;
   const SixDofAerodynamics& aero = sc.glider.aero;
   j["force_model"] = sixdof_force_model_name(aero.force_model);
   if (aero.force_model == SixDofForceModel::kBodyAxisLinear) {
@@ -98,8 +101,12 @@ nlohmann::ordered_json summary_json(const StaticSoarScenario& sc, const StaticSo
 }
 
 int static_soar(const StaticSoarOptions& opt) {
-  const StaticSoarScenario sc = load_static_soar_scenario(opt.scenario);
-  const std::string out = opt.out.empty() ? default_output_dir(sc.id) : opt.out;
+  const StaticSoarScenario sc = load_static_soar_scenario(opt.scenario, opt.settings);
+  const std::string out =
+      opt.out.empty()
+          ? default_output_dir(opt.settings.empty() ? sc.id
+                                                    : sc.id + "-" + settings_hash(opt.settings))
+          : opt.out;
   check_output_dir(out, "--out");
   StaticSoarResult r;
   try {
@@ -110,7 +117,7 @@ int static_soar(const StaticSoarOptions& opt) {
   } catch (const std::runtime_error& e) {
     throw NumericalError(e.what());
   }
-  nlohmann::ordered_json summary = summary_json(sc, r);
+  nlohmann::ordered_json summary = summary_json(sc, r, opt.settings);
   const std::string csv = trajectory_csv(r);
   OutputTransaction files(out);
   files.add("trajectory.csv", csv);
@@ -146,7 +153,8 @@ void add_static_soar_command(CLI::App& app, Runner& run) {
   cmd->add_option(
       "scenario", opt->scenario,
       "Scenario file (default: builtin static_soar, problems/scenarios/static_soar.toml)");
-  add_out_flag(*cmd, opt->out, "out/<id>");
+  add_set_flag(*cmd, opt->settings);
+  add_out_flag(*cmd, opt->out, "out/<id>[-<hash of the --set values>]");
   add_plot_flags(*cmd, opt->plot);
   add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return static_soar(*opt); }; });

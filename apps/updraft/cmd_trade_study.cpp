@@ -1,4 +1,4 @@
-// updraft trade-study bank|mass|drag [--scenario FILE] [--out DIR]: the trade studies of the
+// updraft trade-study bank|mass|drag [--scenario FILE] [--set KEY=VALUE ...] [--out DIR]: the trade studies of the
 // seed's paper 1 on the 6DOF glider, in the layout of Table 1-5 (prescribed bank, pitch and
 // tracked radius against the steady climb rate in the first thermal) and Table 1-6 (mass and wing
 // area against the final potential energy after 2 minutes), the seed's numbers beside ours, and
@@ -27,12 +27,14 @@ struct TradeOptions {
   std::string kind;
   std::string scenario;
   std::string out;
+  std::vector<std::string> settings;  // --set
 };
 
 int trade_study(const TradeOptions& opt) {
-  const StaticSoarScenario base = load_static_soar_scenario(opt.scenario);
-  const std::string out =
-      opt.out.empty() ? default_output_dir("trade-" + opt.kind + "-" + base.id) : opt.out;
+  const StaticSoarScenario base = load_static_soar_scenario(opt.scenario, opt.settings);
+  std::string name_in_out = "trade-" + opt.kind + "-" + base.id;
+  if (!opt.settings.empty()) name_in_out += "-" + settings_hash(opt.settings);
+  const std::string out = opt.out.empty() ? default_output_dir(name_in_out) : opt.out;
   check_output_dir(out, "--out");
   std::string md, name = "trade_" + opt.kind;
   std::string csv_text;
@@ -156,7 +158,8 @@ void add_trade_study_command(CLI::App& app, Runner& run) {
   cmd->add_option("--scenario", opt->scenario,
                   "Static-soaring scenario file (default: the builtin static_soar)")
       ->type_name("FILE");
-  add_out_flag(*cmd, opt->out, "out/trade-<kind>-<scenario id>");
+  add_set_flag(*cmd, opt->settings);
+  add_out_flag(*cmd, opt->out, "out/trade-<kind>-<scenario id>[-<hash of the --set values>]");
   add_verbosity_flags(*cmd);
   cmd->callback([&run, opt] { run = [opt] { return trade_study(*opt); }; });
 }

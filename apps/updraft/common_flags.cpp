@@ -33,8 +33,8 @@ CLI::Option* add_seeds_flag(CLI::App& cmd, int& seeds, const std::string& help) 
 CLI::Option* add_set_flag(CLI::App& cmd, std::vector<std::string>& settings) {
   return cmd
       .add_option("--set", settings,
-                  "Change a scenario value, e.g. glider.mass_kg=2.5 or wind.0.peak_mps=3 "
-                  "(repeatable)")
+                  "Change a scenario value, e.g. glider.mass_kg=2.5 (repeatable; the keys: "
+                  "docs/usage.md)")
       ->type_name("KEY=VALUE")
       ->take_all();
 }

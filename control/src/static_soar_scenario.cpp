@@ -3,6 +3,7 @@
 
 #include <toml++/toml.h>
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -133,6 +134,83 @@ void checked(const Reader& r, const std::string& table, F&& f) {
   }
 }
 
+
+StaticSoarScenario scenario_from_table(const toml::table& root, const std::string& source);
+
+// One --set "key=value" applied to the parsed file: key is a dotted path of tables and array
+// indexes ("glider.mass_kg", "thermals.1.strength_mps"); the value replaces the key's (or is
+// added to an existing table, for the loader to check like any key of the file). The value is
+// a TOML number, true/false or a string (quoted, or bare where the key holds a string).
+void apply_setting(toml::table& root, const std::string& setting) {
+  auto fail = [&setting](const std::string& why) -> ScenarioError {
+    return ScenarioError(one_line("--set " + setting + ": " + why));
+  };
+  const std::size_t eq = setting.find('=');
+  if (eq == std::string::npos || eq == 0) throw fail("expected key=value");
+  const std::string key = setting.substr(0, eq);
+  const std::string text = setting.substr(eq + 1);
+  std::vector<std::string> parts;
+  for (std::size_t a = 0;;) {
+    const std::size_t b = key.find('.', a);
+    parts.push_back(key.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  toml::node* node = &root;
+  std::string path;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    const std::string& part = parts[i];
+    if (part.empty()) throw fail("empty key component");
+    path += (path.empty() ? "" : ".") + part;
+    if (toml::array* a = node->as_array()) {
+      std::size_t index = 0;
+      const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), index);
+      if (ec != std::errc() || end != part.data() + part.size()) {
+        throw fail(path + ": expected an index into the array");
+      }
+      if (index >= a->size()) {
+        throw fail(path + ": no such element (the array has " + std::to_string(a->size()) + ")");
+      }
+      node = a->get(index);
+    } else if (toml::table* t = node->as_table()) {
+      node = t->get(part);
+      if (!node) throw fail(path + ": no such table in the scenario");
+    }
+    if (!node->is_table() && !node->is_array()) throw fail(path + ": not a table or an array");
+  }
+  toml::table* parent = node->as_table();
+  const std::string& leaf = parts.back();
+  if (!parent || leaf.empty()) throw fail("must name a key of a table, e.g. glider.mass_kg");
+  const toml::node* old = parent->get(leaf);
+  if (old && (old->is_table() || old->is_array())) throw fail(key + ": is a table, not a value");
+  if (text == "true" || text == "false") {
+    parent->insert_or_assign(leaf, text == "true");
+    return;
+  }
+  double number = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), number);
+  if (!text.empty() && ec == std::errc() && end == text.data() + text.size()) {
+    if (!std::isfinite(number)) throw fail("must be finite");
+    const bool integral = old && old->is_integer() && number == std::floor(number) &&
+                          std::abs(number) < 1e15;
+    if (integral) {
+      parent->insert_or_assign(leaf, static_cast<int64_t>(number));
+    } else {
+      parent->insert_or_assign(leaf, number);
+    }
+    return;
+  }
+  if (text.size() >= 2 && text.front() == '"' && text.back() == '"') {
+    parent->insert_or_assign(leaf, text.substr(1, text.size() - 2));
+    return;
+  }
+  if (old && old->is_string()) {
+    parent->insert_or_assign(leaf, text);
+    return;
+  }
+  throw fail("expected a number, true, false or a quoted string, got '" + text + "'");
+}
+
 }  // namespace
 
 const std::string& builtin_static_soar_text() {
@@ -140,18 +218,18 @@ const std::string& builtin_static_soar_text() {
   return text;
 }
 
-StaticSoarScenario load_static_soar_scenario(const std::string& id_or_path) {
+StaticSoarScenario load_static_soar_scenario(const std::string& id_or_path,
+                                             const std::vector<std::string>& settings) {
   if (id_or_path.empty() || id_or_path == "static_soar") {
-    return parse_static_soar_scenario(builtin_static_soar_text(), "builtin:static_soar");
+    return parse_static_soar_scenario(builtin_static_soar_text(), "builtin:static_soar", settings);
   }
   return parse_static_soar_scenario(read_input_file(id_or_path, "static-soaring scenario file"),
-                                    id_or_path);
+                                    id_or_path, settings);
 }
 
 StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
-                                              const std::string& source_name) {
-  StaticSoarScenario s;
-  s.source = source_name;
+                                              const std::string& source_name,
+                                              const std::vector<std::string>& settings) {
   toml::table root;
   try {
     root = toml::parse(toml_text, source_name);
@@ -160,6 +238,20 @@ StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
                                  std::to_string(e.source().begin.column) +
                                  ": TOML syntax error: " + std::string(e.description())));
   }
+  std::string source = source_name;
+  if (!settings.empty()) {
+    for (const std::string& setting : settings) apply_setting(root, setting);
+    source += " with --set";
+    for (const std::string& setting : settings) source += " " + setting;
+  }
+  return scenario_from_table(root, source);
+}
+
+namespace {
+
+StaticSoarScenario scenario_from_table(const toml::table& root, const std::string& source) {
+  StaticSoarScenario s;
+  s.source = source;
   Reader top(root, "", s.source);
   if (auto id = top.string("id")) s.id = *id;
   if (auto d = top.string("description")) s.description = *d;
@@ -325,5 +417,7 @@ StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
   top.finish();
   return s;
 }
+
+}  // namespace
 
 }  // namespace updraft::control

@@ -33,8 +33,8 @@ const std::map<std::string, std::vector<std::string>>& expected_flags() {
       {"sensitivity", {"--threads", "--out", "--quiet", "--verbose"}},
       {"plot", {}},
       {"reference", {"--out", "--quiet", "--verbose"}},
-      {"static-soar", {"--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
-      {"trade-study", {"--out", "--quiet", "--verbose"}},
+      {"static-soar", {"--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
+      {"trade-study", {"--set", "--out", "--quiet", "--verbose"}},
   };
   return table;
 }
@@ -239,6 +239,37 @@ TEST(Flags, SetTakesTheSameKeysEverywhere) {
   EXPECT_EQ(heavy["settings"], nlohmann::json::array({"glider.mass_kg=2.5"}));
   EXPECT_NE(heavy["altitude_gain_m"],
             apptest::read_output_json(dir.path(), "nominal", "summary.json")["altitude_gain_m"]);
+}
+
+// The 6DOF commands take --set on their static-soaring scenario file's keys (dotted tables and
+// array indexes), checked like the file itself.
+TEST(Flags, SetChangesTheStaticSoaringScenario) {
+  ScratchDir dir("flags");
+  expect_refused(run_updraft({"static-soar", "--set", "glider.mass_kg=-1", "--out", "o"},
+                             dir.path()),
+                 "with --set glider.mass_kg=-1: glider.mass_kg: must be > 0, got -1");
+  expect_refused(run_updraft({"static-soar", "--set", "glider.mass=2", "--out", "o"}, dir.path()),
+                 "glider.mass: unknown key");
+  expect_refused(run_updraft({"trade-study", "mass", "--set", "rotor.rpm=2", "--out", "o"},
+                             dir.path()),
+                 "--set rotor.rpm=2: rotor: no such table in the scenario");
+  expect_refused(run_updraft({"static-soar", "--set", "thermals.2.x_m=0", "--out", "o"},
+                             dir.path()),
+                 "thermals.2: no such element (the array has 2)");
+  expect_refused(run_updraft({"static-soar", "--set", "glider.mass_kg=inf", "--out", "o"},
+                             dir.path()),
+                 "--set glider.mass_kg=inf: must be finite");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+  const RunResult nominal = run_updraft({"static-soar", "--out", "nominal"}, dir.path());
+  ASSERT_EQ(nominal.code, 0) << nominal.err;
+  const RunResult strong = run_updraft(
+      {"static-soar", "--set", "thermals.0.strength_mps=3", "--out", "strong"}, dir.path());
+  ASSERT_EQ(strong.code, 0) << strong.err;
+  const auto a = apptest::read_output_json(dir.path(), "nominal", "summary.json");
+  const auto b = apptest::read_output_json(dir.path(), "strong", "summary.json");
+  EXPECT_EQ(b["settings"], nlohmann::json::array({"thermals.0.strength_mps=3"}));
+  EXPECT_GT(b["climb_rate_thermal1_mps"].get<double>(),
+            a["climb_rate_thermal1_mps"].get<double>() + 0.1);
 }
 
 TEST(Flags, QuietSilencesNotesAndVerboseShowsProgressAtOnce) {

@@ -80,9 +80,16 @@ struct StaticSoarScenario {
 // are not regular or larger than kMaxInputFileBytes (read_input_file, problems/scenario.hpp: a
 // device or FIFO is refused without reading), syntax errors, unknown keys, wrong types, non-finite
 // or out-of-range values.
-StaticSoarScenario load_static_soar_scenario(const std::string& id_or_path);
+// `settings`: "key=value" overrides applied to the file before it is read (the command line's
+// --set): a dotted path of tables and array indexes, e.g. "glider.mass_kg=2.5" or
+// "thermals.1.strength_mps=3"; the overridden scenario is checked like the file itself, and its
+// errors name the overrides ("builtin:static_soar with --set glider.mass_kg=-1: glider.mass_kg:
+// must be > 0, got -1"). A key whose table is not in the file: "--set KEY=VALUE: ...".
+StaticSoarScenario load_static_soar_scenario(const std::string& id_or_path,
+                                             const std::vector<std::string>& settings = {});
 StaticSoarScenario parse_static_soar_scenario(const std::string& toml_text,
-                                              const std::string& source_name);
+                                              const std::string& source_name,
+                                              const std::vector<std::string>& settings = {});
 const std::string& builtin_static_soar_text();
 
 // One trajectory sample.
