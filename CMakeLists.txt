@@ -50,10 +50,22 @@ find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+# MPI for the task farm's multi-machine mode (parallel/); without it the farm runs local workers.
+option(UPDRAFT_USE_MPI "Build the task farm's MPI mode when MPI is found" ON)
+set(UPDRAFT_WITH_MPI OFF)
+if(UPDRAFT_USE_MPI AND NOT UPDRAFT_BUILD_FUZZERS)
+  enable_language(C)  # FindMPI checks its C component with the C compiler
+  find_package(MPI COMPONENTS C)
+  if(MPI_C_FOUND)
+    set(UPDRAFT_WITH_MPI ON)
+  endif()
+endif()
+message(STATUS "updraft: task farm MPI mode ${UPDRAFT_WITH_MPI}")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(core)
+add_subdirectory(parallel)
 add_subdirectory(problems)
 add_subdirectory(solvers)
 add_subdirectory(cycles)

@@ -7,6 +7,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   gnuplot-nox
+  openmpi-bin libopenmpi-dev  # the task farm's MPI mode (parallel/), mpirun for its test
   clang libclang-rt-14-dev  # the libFuzzer harnesses of fuzz/ (scripts/fuzz.sh, CI's sanitizer stage)
 )
 missing=()

@@ -2,18 +2,19 @@ include(GoogleTest)
 # One test program per module (tests mirror the modules; sqp is the solvers' sub-module
 # solvers/sqp); every *_test.cpp in the module's folder belongs to it. Each links the libraries
 # its tests set their problems up with (a sanitizer build of one module's tests builds only those).
-set(UPDRAFT_TEST_LIBRARIES updraft_cycles updraft_control updraft_backends updraft_sqp
+set(UPDRAFT_TEST_LIBRARIES updraft_parallel updraft_cycles updraft_control updraft_backends updraft_sqp
     updraft_ipopt updraft_nlopt updraft_solvers updraft_problems updraft_core)
 if(TARGET updraft_studies)
   list(PREPEND UPDRAFT_TEST_LIBRARIES updraft_studies)
 endif()
 set(UPDRAFT_core_TEST_LIBRARIES updraft_core)
+set(UPDRAFT_parallel_TEST_LIBRARIES updraft_parallel)
 set(UPDRAFT_problems_TEST_LIBRARIES updraft_problems updraft_core)
 set(UPDRAFT_solvers_TEST_LIBRARIES updraft_cycles updraft_backends updraft_sqp updraft_ipopt
     updraft_nlopt updraft_solvers updraft_problems updraft_core)
 set(UPDRAFT_sqp_TEST_LIBRARIES updraft_cycles updraft_control updraft_backends updraft_sqp
     updraft_ipopt updraft_nlopt updraft_solvers updraft_problems updraft_core)
-foreach(module core problems solvers sqp cycles control studies apps)
+foreach(module core parallel problems solvers sqp cycles control studies apps)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(${module}_tests ${sources})
@@ -63,7 +64,7 @@ add_test(NAME modules.dependencies
 # Every public header compiles on its own: one generated translation unit per header, built with
 # the tests (ccache makes the rebuilds free).
 set(UPDRAFT_HEADER_CHECK_SOURCES "")
-foreach(module core problems solvers cycles control studies)
+foreach(module core parallel problems solvers cycles control studies)
   file(GLOB_RECURSE headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${module}/*.hpp)
   foreach(h ${headers})
     if(NOT h MATCHES "/include/(updraft/.*)$")
@@ -86,3 +87,23 @@ add_test(NAME modules.dependencies_catch_a_violation
                  -DCHECK=deps -P ${CMAKE_CURRENT_SOURCE_DIR}/modules/check_modules.cmake)
 set_tests_properties(modules.dependencies_catch_a_violation PROPERTIES
                      PASS_REGULAR_EXPRESSION "uses_glider.cpp: module solvers includes")
+
+# The task farm's child program and its MPI run: two ranks under mpirun (as root: allowed by the
+# environment; --oversubscribe for more ranks than cores), skipped (exit 77) without MPI.
+add_executable(farm_child parallel/farm_child.cpp)
+add_executable(farm_mpi_driver parallel/farm_mpi_driver.cpp)
+target_link_libraries(farm_mpi_driver PRIVATE updraft_parallel)
+if(TARGET parallel_tests)
+  target_compile_definitions(parallel_tests PRIVATE UPDRAFT_FARM_CHILD="$<TARGET_FILE:farm_child>")
+  add_dependencies(parallel_tests farm_child)
+endif()
+if(UPDRAFT_WITH_MPI AND MPIEXEC_EXECUTABLE)
+  add_test(NAME parallel.mpi_two_ranks
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
+                   $<TARGET_FILE:farm_mpi_driver> $<TARGET_FILE:farm_child>)
+else()
+  add_test(NAME parallel.mpi_two_ranks
+           COMMAND farm_mpi_driver $<TARGET_FILE:farm_child>)
+endif()
+set_tests_properties(parallel.mpi_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS parallel
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -6,13 +6,14 @@
 # Module -> the modules whose headers it may include (besides its own). solvers/sqp is part of
 # the solvers module (headers updraft/sqp/).
 set(allowed_core "")
+set(allowed_parallel "")
 set(allowed_problems "core")
 set(allowed_solvers "core")
 set(allowed_cycles "core;problems;solvers")
 set(allowed_control "core;problems;solvers")
-set(allowed_studies "core;problems;solvers;cycles;control")
-set(allowed_apps "core;problems;solvers;cycles;control;studies")
-set(modules core problems solvers cycles control studies apps)
+set(allowed_studies "core;parallel;problems;solvers;cycles;control")
+set(allowed_apps "core;parallel;problems;solvers;cycles;control;studies")
+set(modules core parallel problems solvers cycles control studies apps)
 
 # The module of an include path "updraft/<dir>/...".
 function(header_module include_path out)
