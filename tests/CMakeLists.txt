@@ -2,7 +2,7 @@ include(GoogleTest)
 # One test program per module (tests mirror the modules; sqp is the solvers' sub-module
 # solvers/sqp); every *_test.cpp in the module's folder belongs to it. Each links the libraries
 # its tests set their problems up with (a sanitizer build of one module's tests builds only those).
-set(UPDRAFT_TEST_LIBRARIES updraft_parallel updraft_cycles updraft_control updraft_backends updraft_sqp
+set(UPDRAFT_TEST_LIBRARIES updraft_cycles updraft_control updraft_backends updraft_sqp
     updraft_ipopt updraft_nlopt updraft_solvers updraft_problems updraft_core)
 if(TARGET updraft_studies)
   list(PREPEND UPDRAFT_TEST_LIBRARIES updraft_studies)
@@ -78,7 +78,7 @@ foreach(module core parallel problems solvers cycles control studies)
   endforeach()
 endforeach()
 add_library(updraft_header_check OBJECT ${UPDRAFT_HEADER_CHECK_SOURCES})
-target_link_libraries(updraft_header_check PRIVATE ${UPDRAFT_TEST_LIBRARIES})
+target_link_libraries(updraft_header_check PRIVATE ${UPDRAFT_TEST_LIBRARIES} updraft_parallel)
 # ... and the check fails on a tree that breaks the rule (the solver layer including a glider).
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/modules/bad_tree/solvers/src/uses_glider.cpp
      CONTENT "#include \"updraft/problems/glider.hpp\"\n")

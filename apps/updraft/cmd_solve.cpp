@@ -1,5 +1,6 @@
 // updraft solve ID|FILE [--solver NAME] [--budget NAME] [--seed N] [--guess KIND|FILE]
-//                [--starts N] [--threads N] [--set KEY=VALUE ...] [--out DIR] [--plot]
+//                [--starts N] [--workers N] [--max-time S] [--max-iterations N] [--threads N]
+//                [--set KEY=VALUE ...] [--out DIR] [--plot]
 //                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
 // Solves a closed-cycle scenario by solve_scenario_cycle (cycles/scenario_solve.hpp) and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
@@ -8,9 +9,14 @@
 // stderr, the solve stands). Without flags it runs the project's best composition, hybrid+sqp
 // under the screened budget (docs/usage.md says why). The default DIR names the scenario, solver,
 // budget, guess and seed, then a hash of any other setting given (output_folder.hpp).
+// --workers W (or a launch by mpirun) runs the starts of a multi-start as child processes of this
+// program (solve_workers.hpp), each `updraft solve ... --start-index K`, and writes the same
+// output set as the in-process multi-start.
 
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <new>
@@ -24,7 +30,9 @@
 #include "progress.hpp"
 #include "solve_common.hpp"
 #include "solve_files.hpp"
+#include "solve_workers.hpp"
 #include "updraft/cycles/composition.hpp"
+#include "updraft/parallel/task_farm.hpp"
 
 namespace updraft::cli {
 
@@ -35,9 +43,10 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 
 // The options that select a run's settings but are not spelled out in its default folder name;
 // their values are hashed into it.
-const std::vector<std::string> kHashedOptions = {"--starts",   "--max-time",     "--hops",
-                                                 "--hop-size", "--hop-batch",    "--presmooth",
-                                                 "--screen",   "--screen-steps", "--set"};
+// --workers is not among them: it changes how the starts run, not the result.
+const std::vector<std::string> kHashedOptions = {
+    "--starts",    "--max-time",  "--max-iterations", "--hops",         "--hop-size",
+    "--hop-batch", "--presmooth", "--screen",         "--screen-steps", "--set"};
 
 struct SolveFlags {
   std::string scenario;
@@ -47,6 +56,11 @@ struct SolveFlags {
   bool plot = false;
   std::vector<std::string> settings;  // --set
   SharedSolveFlags shared;
+  int workers = 1;         // --workers: 1 = the starts in this process
+  int max_iterations = 0;  // --max-iterations, if given
+  int start_index = -1;    // --start-index (internal): solve start K alone
+  const CLI::Option* max_iterations_option = nullptr;
+  const CLI::Option* start_index_option = nullptr;
   const CLI::App* command = nullptr;
 };
 
@@ -66,12 +80,111 @@ std::string default_out(const std::string& id, const SolveSettings& s, const Sol
   return default_output_dir(name);
 }
 
+// The multi-start on worker processes (solve_workers.hpp): the same files and summary.
+int solve_in_workers(const SolveFlags& f, const Scenario& scenario, const SolveSettings& s,
+                     const std::string& out) {
+  WorkerSolve w = solve_starts_in_workers(
+      s, start_arguments(*f.command, f.scenario), out, f.workers,
+      fmt::format("solve {} {} seed {}, {} starts", scenario.id, s.solver, s.seed, s.starts));
+  if (!parallel::is_coordinator()) return kExitOk;  // an MPI rank that only ran starts
+  nlohmann::ordered_json& r = w.result;
+  r["settings"] = f.settings;  // --set, applied to the scenario of "source"
+  {
+    OutputTransaction files(out);
+    if (!w.trajectory_csv.empty()) files.add("trajectory.csv", w.trajectory_csv);
+    files.add("result.json", json_text(r));
+    files.commit();
+  }
+  const auto& starts = r["start_outcomes"];
+  const int best = r.value("best_start", 1) - 1;
+  int feasible = 0;
+  for (const auto& o : starts) feasible += o.value("feasible", false) ? 1 : 0;
+  const auto num = [&r](const char* key) {
+    return r.contains(key) && r[key].is_number() ? r[key].get<double>() : std::nan("");
+  };
+  fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
+             guess_label(s), to_string(s.budget), r.value("status", std::string("?")),
+             r.value("feasible", false)
+                 ? std::string("feasible")
+                 : "INFEASIBLE (" + r.value("violation", std::string()) + ")");
+  fmt::print(
+      "  multi-start: {} starts on {}, {} feasible, {} stopped by a cap, kept start {} "
+      "(seed {}, {} guess)\n",
+      s.starts,
+      r["workers"].is_string() ? std::string("the MPI ranks") : r["workers"].dump() + " workers",
+      feasible, w.stopped_by_cap, best + 1, starts[best]["seed"].dump(),
+      starts[best].value("guess", std::string()));
+  fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s)\n", num("altitude_gain_m"),
+             num("tf_s"), num("climb_rate_mps"));
+  const auto closure = [&r](const char* key) {
+    const auto& c = r["closure"];
+    return c.contains(key) && c[key].is_number() ? c[key].get<double>() : std::nan("");
+  };
+  fmt::print(
+      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
+      "(max ratio {:.3g})\n",
+      closure("x_m"), closure("y_m"), closure("V_mps"), closure("gamma_rad"), closure("psi_rad"),
+      num("max_closure_ratio"));
+  fmt::print(
+      "  {} iterations, {} cost evals, {} gradient evals, {:.3f} s in the starts, {:.3f} s "
+      "elapsed\n",
+      r.value("iterations", 0L), r.value("cost_evals", 0L), r.value("grad_evals", 0L),
+      num("wall_time_s"), num("elapsed_s"));
+  if (w.trajectory_csv.empty()) {
+    throw NumericalError(fmt::format("the re-simulated cycle diverged: {} (wrote {}/result.json)",
+                                     r.value("diverged", std::string()), out));
+  }
+  fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
+  if (interrupt_signal() != 0 || w.interrupted) {
+    throw Interrupted(fmt::format(
+        "the multi-start stopped ({} of {} starts finished); wrote {}/trajectory.csv and "
+        "{}/result.json with the best cycle so far",
+        starts.size() - static_cast<std::size_t>(std::count_if(starts.begin(), starts.end(),
+                                                               [](const auto& o) {
+                                                                 return o.value("worker_status",
+                                                                                std::string()) ==
+                                                                        "cancelled";
+                                                               })),
+        s.starts, out, out));
+  }
+  if (f.plot) plot_flight_after_run(out, scenario);
+  if (!r.value("usable", false)) {
+    throw NumericalError(fmt::format("the solve failed ({}): {}", r.value("status", std::string()),
+                                     r.value("message", std::string())));
+  }
+  return kExitOk;
+}
+
 int solve(const SolveFlags& f) {
   check_solver_name(f.solver, "--solver");
   const std::uint64_t seed = parse_seed(f.seed, "--seed");
   SolveSettings s = f.shared.settings(parse_composed_solver(f.solver).has_value());
   s.solver = f.solver;
   s.seed = seed;
+  if (f.max_iterations_option->count() > 0) {
+    if (f.max_iterations < 1) {
+      throw UsageError(fmt::format("--max-iterations must be >= 1, got {}", f.max_iterations));
+    }
+    if (!takes_basin_hops(f.solver)) {
+      throw UsageError(
+          fmt::format("--max-iterations applies to NLP solvers (ipopt, sqp, nlopt:<algorithm>) and "
+                      "compositions, not to '{}'",
+                      f.solver));
+    }
+    s.max_iterations = f.max_iterations;
+  }
+  if (f.workers < 0) {
+    throw UsageError(fmt::format("--workers must be >= 0 (0 = all cores), got {}", f.workers));
+  }
+  if (f.start_index_option->count() > 0) {
+    if (f.start_index < 0 || f.start_index >= s.starts) {
+      throw UsageError(fmt::format("--start-index must be in [0, --starts = {}), got {}", s.starts,
+                                   f.start_index));
+    }
+    s.only_start = f.start_index;
+  }
+  const bool mpi = parallel::launched_by_mpi() && parallel::built_with_mpi();
+  if (!parallel::is_coordinator()) set_verbosity(Verbosity::kQuiet);
   Scenario scenario = load_scenario(f.scenario);
   apply_scenario_settings(scenario, f.settings);
   if (!scenario.guess_note.empty() && s.guess_file.empty() && s.guess == CycleGuessKind::kDefault) {
@@ -79,6 +192,10 @@ int solve(const SolveFlags& f) {
   }
   const std::string out = f.out.empty() ? default_out(scenario.id, s, f) : f.out;
   check_output_dir(out, "--out");
+  if (!s.only_start && (mpi || (f.workers != 1 && s.starts > 1))) {
+    checked_solve_settings(scenario, s);  // bad flags stop the run before any start
+    return solve_in_workers(f, scenario, s, out);
+  }
 
   SolveRun run;
   try {
@@ -102,11 +219,16 @@ int solve(const SolveFlags& f) {
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
   if (!run.kept_guess.empty()) fmt::print("  kept the --guess cycle: {}\n", run.kept_guess);
   if (s.starts > 1) {
-    int feasible = 0;
-    for (const StartOutcome& o : run.starts) feasible += o.feasible ? 1 : 0;
-    fmt::print("  multi-start: {} starts, {} feasible, kept start {} (seed {}, {} guess)\n",
-               s.starts, feasible, run.best_start + 1, run.starts[run.best_start].seed,
-               run.starts[run.best_start].guess);
+    int feasible = 0, capped = 0;
+    for (const StartOutcome& o : run.starts) {
+      feasible += o.feasible ? 1 : 0;
+      capped += o.stopped_by_cap ? 1 : 0;
+    }
+    fmt::print(
+        "  multi-start: {} starts, {} feasible, {} stopped by a cap, kept start {} (seed {}, {} "
+        "guess)\n",
+        s.starts, feasible, capped, run.best_start + 1, run.starts[run.best_start].seed,
+        run.starts[run.best_start].guess);
   }
   fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s)\n", c.altitude_gain_m, c.tf_s,
              c.climb_rate_mps);
@@ -163,6 +285,19 @@ void add_solve_command(CLI::App& app, Runner& run) {
   f->shared.add_to(*cmd,
                    "Starts with the seeds seed..seed+N-1, the first from --guess, the others "
                    "random; keeps the best feasible (default 1)");
+  cmd->add_option("--workers", f->workers,
+                  "Worker processes that run the starts, 0 = all cores (default 1: the starts in "
+                  "this process; under mpirun: one per rank)")
+      ->type_name("N");
+  f->max_iterations_option =
+      cmd->add_option("--max-iterations", f->max_iterations,
+                      "Iteration limit of each NLP solve of a start, restoration included "
+                      "(default: the backend's own)")
+          ->type_name("N");
+  f->start_index_option =
+      cmd->add_option("--start-index", f->start_index, "Solve start K of the multi-start alone")
+          ->type_name("K")
+          ->group("");  // internal: how --workers runs one start
   add_set_flag(*cmd, f->settings);
   add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");
   add_plot_flags(*cmd, f->plot);

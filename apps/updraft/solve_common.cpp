@@ -294,8 +294,7 @@ class ProgressLines : public CycleSolveObserver {
 
 }  // namespace
 
-SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
-                   const std::string& label) {
+CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings) {
   if (scenario.kind != ScenarioKind::kClosedCycle) {
     throw UsageError(fmt::format(
         "{}: scenario '{}' is a {} problem; solve and bench take closed-cycle scenarios (S1, S2)",
@@ -337,6 +336,12 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  return s;
+}
+
+SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
+                   const std::string& label) {
+  const CycleSolveSettings s = checked_solve_settings(scenario, settings);
   ProgressLines progress(label);
   SolveRun run;
   try {
@@ -416,6 +421,8 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["global_method"] = composition_global_method(composed->global);  // hybrid -> hybrid-lbfgs
   }
   j["starts"] = settings.starts;
+  if (std::isfinite(settings.max_time_s)) j["max_time_s"] = settings.max_time_s;
+  if (settings.max_iterations) j["max_iterations"] = *settings.max_iterations;
   if (takes_basin_hops(settings.solver)) {
     j["hops"] = basin_hops(settings);
     j["hop_size"] = settings.hop_size;
@@ -428,6 +435,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   }
   j["best_start"] = run.best_start + 1;
   nlohmann::ordered_json starts = nlohmann::ordered_json::array();
+  int stopped_by_cap = 0;
   for (const StartOutcome& o : run.starts) {
     starts.push_back({{"seed", o.seed},
                       {"guess", o.guess},
@@ -435,9 +443,12 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
                       {"feasible", o.feasible},
                       {"altitude_gain_m", number_or_null(o.altitude_gain_m)},
                       {"max_closure_ratio", number_or_null(o.max_closure_ratio)},
-                      {"wall_time_s", o.wall_time_s}});
+                      {"wall_time_s", o.wall_time_s},
+                      {"stopped_by_cap", o.stopped_by_cap}});
+    stopped_by_cap += o.stopped_by_cap ? 1 : 0;
   }
   j["start_outcomes"] = std::move(starts);
+  j["starts_stopped_by_cap"] = stopped_by_cap;
   nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (const CycleSolveStage& s : run.result.stages) {
     stages.push_back({{"name", s.name},

@@ -88,6 +88,9 @@ std::vector<std::string> split_list(const std::string& text, const std::string& 
 // solver rejected its options or the solve threw.
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                    const std::string& label);
+// run_solve's checks (UsageError naming the flag) and the guess file read, without the solve:
+// the settings solve_scenario_cycle gets.
+CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings);
 
 // result.json: scenario, solver, seed, status, feasible, altitude gain, closure, counts, ...
 nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings);

@@ -148,9 +148,13 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
                               options);
   }
   const std::string nlp_name = composed ? composed->local : s.solver;
-  std::unique_ptr<NlpSolver> solver = s.budget == SolveBudget::kSmall
-                                          ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
-                                          : backends::make_nlp_solver(nlp_name);
+  std::unique_ptr<NlpSolver> solver =
+      s.max_iterations ? backends::make_capped_nlp_solver(
+                             nlp_name, s.budget == SolveBudget::kSmall
+                                           ? std::min(*s.max_iterations, kSmallNlpIterations)
+                                           : *s.max_iterations)
+      : s.budget == SolveBudget::kSmall ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
+                                        : backends::make_nlp_solver(nlp_name);
   ClosedCycleNlpOptions options;
   options.transcription = cycle_transcription_for(nlp_name);
   options.seed = s.seed;
@@ -242,6 +246,25 @@ std::string keep_guess_if_better(const CycleSolveRun& run, const ClosedCycleOcp&
   return why;
 }
 
+// StartOutcome::stopped_by_cap.
+bool stopped_by_cap(const ClosedCycleSolveResult& result, const CycleSolveSettings& s) {
+  auto capped = [&s](SolverStatus status) {
+    return status == SolverStatus::kTimeLimitReached ||
+           (s.max_iterations && status == SolverStatus::kBudgetExhausted);
+  };
+  if (capped(result.solve.status)) return true;
+  // A cap that ended the start on an infeasible point reads INFEASIBLE: the start used its whole
+  // time, or Ipopt says which limit it hit.
+  if (std::isfinite(s.max_time_s) && result.solve.wall_time_s >= s.max_time_s) return true;
+  const std::string& m = result.solve.message;
+  if (m.find("Maximum_CpuTime_Exceeded") != std::string::npos) return true;
+  if (s.max_iterations && m.find("Maximum_Iterations_Exceeded") != std::string::npos) return true;
+  for (const CycleSolveStage& stage : result.stages) {
+    if (capped(stage.status)) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSettings& settings,
@@ -293,7 +316,9 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
     if (observer != nullptr) observer->start_ended(k);
   };
   const auto t0 = std::chrono::steady_clock::now();
-  if (workers <= 1) {
+  if (settings.only_start) {
+    solve_one(*settings.only_start);
+  } else if (workers <= 1) {
     for (int k = 0; k < settings.starts; ++k) solve_one(k);
   } else {
     std::atomic<int> next{0};
@@ -322,7 +347,9 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
   long cost_evals = 0, grad_evals = 0;
   int iterations = 0;
   double wall_time_s = 0.0;
-  for (int k = 0; k < settings.starts; ++k) {
+  const int first = settings.only_start.value_or(0);
+  const int last = settings.only_start ? first + 1 : settings.starts;
+  for (int k = first; k < last; ++k) {
     const CycleSolveSettings s = start_settings(k);
     ClosedCycleSolveResult& result = results[k];
     if (result.solve.status == SolverStatus::kInvalidOptions) {
@@ -335,14 +362,14 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
     run.starts.push_back({s.seed, s.warm_start ? s.warm_start_label : to_string(s.guess),
                           to_string(r.status), is_usable(r.status) && result.cycle.feasible,
                           result.cycle.altitude_gain_m, result.cycle.max_closure_ratio,
-                          r.wall_time_s});
+                          r.wall_time_s, stopped_by_cap(result, s)});
     cost_evals += r.cost_evals;
     grad_evals += r.grad_evals;
     iterations += r.iterations;
     wall_time_s += r.wall_time_s;
-    if (k == 0 || better_start(result, run.result)) {
+    if (k == first || better_start(result, run.result)) {
       run.result = std::move(result);
-      run.best_start = k;
+      run.best_start = k - first;
       run.kept_guess = kept;
     }
   }
@@ -368,6 +395,17 @@ void check_cycle_solve_settings(const CycleSolveSettings& s) {
   if (s.hops) internal::require(*s.hops >= 0, "hops", ">= 0", *s.hops);
   internal::require(s.hop_size > 0.0 && s.hop_size <= 1.0, "hop_size", "in (0, 1]", s.hop_size);
   internal::require(s.hop_batch >= 1, "hop_batch", ">= 1", s.hop_batch);
+  if (s.max_iterations) {
+    internal::require(*s.max_iterations >= 1, "max_iterations", ">= 1", *s.max_iterations);
+    if (!takes_basin_hops(s.solver)) {
+      throw std::invalid_argument(fmt::format(
+          "max_iterations applies to NLP solvers and compositions, not to '{}'", s.solver));
+    }
+  }
+  if (s.only_start) {
+    internal::require(*s.only_start >= 0 && *s.only_start < s.starts, "only_start",
+                      "in [0, starts)", *s.only_start);
+  }
   const double stage1_smoothing_m = ClosedCycleNlpOptions{}.smoothing_m;
   if (const std::optional<double> bad = invalid_presmoothing_width(
           s.presmoothing_m.value_or(std::vector<double>{}), stage1_smoothing_m)) {

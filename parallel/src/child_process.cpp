@@ -39,8 +39,8 @@ struct FdGuard {
 };
 
 bool is_mpi_variable(std::string_view entry) {
-  for (std::string_view prefix : {"OMPI_", "PMIX_", "PMI_", "HYDRA_", "HYDI_", "MPI_LOCALRANKID=",
-                                  "MPI_LOCALNRANKS="}) {
+  for (std::string_view prefix :
+       {"OMPI_", "PMIX_", "PMI_", "HYDRA_", "HYDI_", "MPI_LOCALRANKID=", "MPI_LOCALNRANKS="}) {
     if (entry.substr(0, prefix.size()) == prefix) return true;
   }
   return false;
@@ -106,10 +106,12 @@ std::optional<TaskResult> ChildSlots::start(std::size_t index, const Task& task)
   FdGuard out;
   if (!task.log_file.empty()) {
     std::error_code ec;
-    if (task.log_file.has_parent_path()) std::filesystem::create_directories(task.log_file.parent_path(), ec);
+    if (task.log_file.has_parent_path())
+      std::filesystem::create_directories(task.log_file.parent_path(), ec);
     out.fd = ::open(task.log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (out.fd < 0) {
-      failed.reason = "cannot write the log file " + task.log_file.string() + ": " + std::strerror(errno);
+      failed.reason =
+          "cannot write the log file " + task.log_file.string() + ": " + std::strerror(errno);
       return failed;
     }
   } else {
@@ -134,12 +136,14 @@ std::optional<TaskResult> ChildSlots::start(std::size_t index, const Task& task)
   posix_spawnattr_setpgroup(&attr, 0);
   sigset_t defaults;
   sigemptyset(&defaults);
-  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGCHLD, SIGUSR1, SIGUSR2}) sigaddset(&defaults, s);
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGCHLD, SIGUSR1, SIGUSR2})
+    sigaddset(&defaults, s);
   posix_spawnattr_setsigdefault(&attr, &defaults);
   sigset_t empty;
   sigemptyset(&empty);
   posix_spawnattr_setsigmask(&attr, &empty);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+  posix_spawnattr_setflags(&attr,
+                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
 
   std::vector<char*> argv;
   for (const auto& a : task.argv) argv.push_back(const_cast<char*>(a.c_str()));

@@ -80,7 +80,8 @@ struct Reader {
   std::size_t at = 0;
   template <class T>
   T get() {
-    if (at + sizeof(T) > buf.size()) throw std::runtime_error("task farm: truncated result message");
+    if (at + sizeof(T) > buf.size())
+      throw std::runtime_error("task farm: truncated result message");
     T v;
     std::memcpy(&v, buf.data() + at, sizeof v);
     at += sizeof v;
@@ -109,7 +110,9 @@ TaskResult unpack(const std::string& buf) {
   return r;
 }
 
-void send_int(int value, int dest, Tag tag) { MPI_Send(&value, 1, MPI_INT, dest, tag, MPI_COMM_WORLD); }
+void send_int(int value, int dest, Tag tag) {
+  MPI_Send(&value, 1, MPI_INT, dest, tag, MPI_COMM_WORLD);
+}
 int recv_int(int source, Tag tag) {
   int value = 0;
   MPI_Recv(&value, 1, MPI_INT, source, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
@@ -123,16 +126,19 @@ TaskResult recv_result(const MPI_Status& probed) {
   int count = 0;
   MPI_Get_count(&probed, MPI_BYTE, &count);
   std::string buf(static_cast<std::size_t>(count), '\0');
-  MPI_Recv(buf.data(), count, MPI_BYTE, probed.MPI_SOURCE, kResult, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  MPI_Recv(buf.data(), count, MPI_BYTE, probed.MPI_SOURCE, kResult, MPI_COMM_WORLD,
+           MPI_STATUS_IGNORE);
   return unpack(buf);
 }
 
-bool stop_polled(const FarmOptions& options) { return options.stop_requested && options.stop_requested(); }
+bool stop_polled(const FarmOptions& options) {
+  return options.stop_requested && options.stop_requested();
+}
 
 std::vector<TaskResult> coordinate(const std::vector<Task>& tasks, const FarmOptions& options,
-                                   const std::function<void(const TaskResult&)>& on_result, int size,
-                                   int per_rank) {
-  std::vector<std::optional<TaskResult>> results(tasks.size());
+                                   const std::function<void(const TaskResult&)>& on_result,
+                                   int size, int per_rank) {
+  std::vector<std::optional<TaskResult> > results(tasks.size());
   auto record = [&](TaskResult r) {
     const std::size_t i = r.index;
     if (i >= results.size() || results[i]) return;  // not ours, or already known
@@ -177,12 +183,14 @@ std::vector<TaskResult> coordinate(const std::vector<Task>& tasks, const FarmOpt
           ++workers_done;
           break;
         default:
-          throw std::runtime_error("task farm: unexpected message tag " + std::to_string(st.MPI_TAG) +
-                                   " from rank " + std::to_string(st.MPI_SOURCE));
+          throw std::runtime_error("task farm: unexpected message tag " +
+                                   std::to_string(st.MPI_TAG) + " from rank " +
+                                   std::to_string(st.MPI_SOURCE));
       }
     }
     for (auto& r : slots.poll()) record(std::move(r));
-    if (slots.running() == 0 && (stopping || next == tasks.size()) && workers_done == size - 1) break;
+    if (slots.running() == 0 && (stopping || next == tasks.size()) && workers_done == size - 1)
+      break;
     sleep_a_tick();
   }
   for (int r = 1; r < size; ++r) send_int(0, r, kStop);
@@ -204,8 +212,7 @@ void work(const std::vector<Task>& tasks, const FarmOptions& options, int rank, 
       cancelled = true;
       slots.cancel_all();
     }
-    while (!no_more && !cancelled &&
-           static_cast<int>(slots.running()) + outstanding < per_rank) {
+    while (!no_more && !cancelled && static_cast<int>(slots.running()) + outstanding < per_rank) {
       send_int(0, 0, kRequest);
       ++outstanding;
     }
@@ -237,8 +244,8 @@ void work(const std::vector<Task>& tasks, const FarmOptions& options, int rank, 
           stop = true;
           break;
         default:
-          throw std::runtime_error("task farm: unexpected message tag " + std::to_string(st.MPI_TAG) +
-                                   " on rank " + std::to_string(rank));
+          throw std::runtime_error("task farm: unexpected message tag " +
+                                   std::to_string(st.MPI_TAG) + " on rank " + std::to_string(rank));
       }
     }
     for (auto& r : slots.poll()) send_result(r);

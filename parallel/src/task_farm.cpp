@@ -14,11 +14,16 @@ namespace updraft::parallel {
 
 const char* to_string(TaskStatus status) {
   switch (status) {
-    case TaskStatus::kSucceeded: return "succeeded";
-    case TaskStatus::kFailed: return "failed";
-    case TaskStatus::kCrashed: return "crashed";
-    case TaskStatus::kTimedOut: return "timed_out";
-    case TaskStatus::kCancelled: return "cancelled";
+    case TaskStatus::kSucceeded:
+      return "succeeded";
+    case TaskStatus::kFailed:
+      return "failed";
+    case TaskStatus::kCrashed:
+      return "crashed";
+    case TaskStatus::kTimedOut:
+      return "timed_out";
+    case TaskStatus::kCancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -93,7 +98,8 @@ std::vector<TaskResult> run_tasks_local(const std::vector<Task>& tasks, const Fa
     if (on_result) on_result(*results[i]);
   };
   int workers = options.workers == 0 ? available_cores() : options.workers;
-  workers = std::max(1, std::min<int>(workers, static_cast<int>(std::max<std::size_t>(1, tasks.size()))));
+  workers =
+      std::max(1, std::min<int>(workers, static_cast<int>(std::max<std::size_t>(1, tasks.size()))));
   ChildSlots slots(workers, -1, options.task_timeout_s, options.kill_grace_s);
   std::size_t next = 0;
   bool stopping = false;

@@ -21,7 +21,9 @@
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: farm_child SLEEP_MS [exit K | signal NAME | ignore-term | grandchild FILE | env NAME]\n");
+    std::fprintf(stderr,
+                 "usage: farm_child SLEEP_MS [exit K | signal NAME | ignore-term | grandchild FILE "
+                 "| env NAME]\n");
     return 2;
   }
   std::printf("farm_child %d started\n", static_cast<int>(getpid()));

@@ -67,14 +67,18 @@ int main(int argc, char** argv) {
   const auto expected = run_tasks(tasks, local);
   for (std::size_t i = 0; i < tasks.size() && i < results.size(); ++i) {
     check(results[i].index == i && results[i].id == tasks[i].id, "task order at " + tasks[i].id);
-    check(results[i].status == expected[i].status && results[i].exit_code == expected[i].exit_code &&
+    check(results[i].status == expected[i].status &&
+              results[i].exit_code == expected[i].exit_code &&
               results[i].signal == expected[i].signal && results[i].reason == expected[i].reason,
           "the MPI result of " + tasks[i].id + " equals the local one (" +
               to_string(expected[i].status) + ", " + expected[i].reason + ")");
   }
-  check(results[12].status == TaskStatus::kFailed && results[12].exit_code == 5, "exit5 failed with 5");
-  check(results[13].status == TaskStatus::kCrashed && results[13].reason == "SIGSEGV", "segv crashed");
+  check(results[12].status == TaskStatus::kFailed && results[12].exit_code == 5,
+        "exit5 failed with 5");
+  check(results[13].status == TaskStatus::kCrashed && results[13].reason == "SIGSEGV",
+        "segv crashed");
   check(results[14].status == TaskStatus::kTimedOut, "slow timed out");
-  std::printf("%zu tasks on %zu workers, %d failed checks\n", results.size(), workers.size(), failures);
+  std::printf("%zu tasks on %zu workers, %d failed checks\n", results.size(), workers.size(),
+              failures);
   return failures == 0 ? 0 : 1;
 }

@@ -35,7 +35,8 @@ Task child_task(const std::string& id, std::vector<std::string> args, fs::path l
 }
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("updraft_farm_" + name + "_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("updraft_farm_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -72,7 +73,8 @@ TEST(TaskFarm, ResultsInTaskOrderWithExitCodesAndCrashes) {
   FarmOptions options;
   options.workers = 2;
   std::vector<std::string> completion;
-  const auto results = run_tasks(tasks, options, [&](const TaskResult& r) { completion.push_back(r.id); });
+  const auto results =
+      run_tasks(tasks, options, [&](const TaskResult& r) { completion.push_back(r.id); });
   ASSERT_EQ(results.size(), tasks.size());
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     EXPECT_EQ(results[i].index, i);
@@ -140,7 +142,8 @@ TEST(TaskFarm, StopRequestCancelsRunningAndUnstartedTasks) {
   std::atomic<int> finished{0};
   const auto t0 = std::chrono::steady_clock::now();
   options.stop_requested = [&] {
-    return finished.load() >= 1 && std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(300);
+    return finished.load() >= 1 &&
+           std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(300);
   };
   const auto results = run_tasks(tasks, options, [&](const TaskResult&) { ++finished; });
   ASSERT_EQ(results.size(), 6u);
@@ -164,7 +167,8 @@ TEST(TaskFarm, DynamicBalancingGivesTheShortTasksToTheFreeWorker) {
   FarmOptions options;
   options.workers = 2;
   std::vector<std::size_t> completion;
-  const auto results = run_tasks(tasks, options, [&](const TaskResult& r) { completion.push_back(r.index); });
+  const auto results =
+      run_tasks(tasks, options, [&](const TaskResult& r) { completion.push_back(r.index); });
   ASSERT_EQ(results.size(), tasks.size());
   for (const auto& r : results) EXPECT_EQ(r.status, TaskStatus::kSucceeded) << r.id;
   for (std::size_t i = 1; i < tasks.size(); ++i) EXPECT_NE(results[i].worker, results[0].worker);
@@ -221,7 +225,8 @@ TEST(TaskFarm, ValidateNamesTheFieldAndValue) {
   EXPECT_NE(message(o).find("task_timeout_s"), std::string::npos);
   o = FarmOptions{};
   o.kill_grace_s = -1.0;
-  EXPECT_NE(message(o).find("kill_grace_s must be finite and >= 0"), std::string::npos) << message(o);
+  EXPECT_NE(message(o).find("kill_grace_s must be finite and >= 0"), std::string::npos)
+      << message(o);
   // run_tasks checks the options and the tasks before starting anything.
   o = FarmOptions{};
   o.workers = -2;

@@ -58,6 +58,15 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iter
   return solver;
 }
 
+std::unique_ptr<NlpSolver> make_capped_nlp_solver(const std::string& name, int max_iterations) {
+  std::unique_ptr<NlpSolver> solver = make_nlp_solver(name, max_iterations);
+  if (auto* sparse_sqp = dynamic_cast<sqp::SparseSqpSolver*>(solver.get())) {
+    auto& o = sparse_sqp->mutable_options();
+    o.max_restoration_iterations = std::min(o.max_restoration_iterations, max_iterations);
+  }
+  return solver;
+}
+
 bool is_nlp_solver(const std::string& name) {
   if (name == "ipopt" || name == "sqp") return true;
   const std::string prefix = "nlopt:";

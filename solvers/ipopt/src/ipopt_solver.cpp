@@ -316,6 +316,12 @@ SolverResult IpoptSolver::do_solve_nlp(const NlpProblem& problem, const Vector& 
   set_n("constr_viol_tol", options_.constraint_tolerance);
   set_n("acceptable_constr_viol_tol", options_.constraint_tolerance);
   set_i("max_iter", options_.max_iterations);
+  // The time limit, also inside the restoration phase: the progress callback's check stops Ipopt
+  // between iterations, Ipopt's own max_cpu_time (one process, one thread: CPU ~ wall time)
+  // stops it in any phase.
+  if (std::isfinite(context.options().max_wall_time_s)) {
+    set_n("max_cpu_time", context.options().max_wall_time_s);
+  }
   set_s("hessian_approximation", exact ? "exact" : "limited-memory");
   set_s("linear_solver", options_.linear_solver);
   // No fixed_variable_treatment: NlpSolver eliminates fixed variables (see IpoptOptions).

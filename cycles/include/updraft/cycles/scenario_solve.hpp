@@ -58,6 +58,14 @@ struct CycleSolveSettings {
   int threads = 1;
   SolveBudget budget = SolveBudget::kDefault;
   double max_time_s = std::numeric_limits<double>::infinity();  // per start
+  // Per-start iteration cap of the NLP backends (the local solver of a composition): each of the
+  // start's NLP solves stops after that many iterations, its restoration phase included
+  // (backends::make_capped_nlp_solver); >= 1. NLP backends and compositions only. Unset: none.
+  std::optional<int> max_iterations;
+  // Solve start k (0 <= k < starts) of the multi-start alone, exactly as the multi-start solves
+  // it (seed + k, its guess rule): how a worker process runs one start. CycleSolveRun::starts then
+  // holds that start's outcome only (best_start 0). Unset: every start.
+  std::optional<int> only_start;
   // Multi-start: start k = 0..starts-1 uses seed + k; with guess = kDefault start 0 is the
   // scenario's guess (or the warm start) and the others random guesses; with kRandom all
   // are random, with kManoeuvre all are random manoeuvres (draw_manoeuvre_guess). The best
@@ -145,6 +153,10 @@ struct StartOutcome {
   double altitude_gain_m = 0.0;
   double max_closure_ratio = 0.0;
   double wall_time_s = 0.0;
+  // Stopped by a per-start cap: it ran max_time_s or longer, or its status or one of its stages'
+  // is TIME_LIMIT_REACHED, or BUDGET_EXHAUSTED with max_iterations set, or Ipopt reports its
+  // time or (with max_iterations) iteration limit.
+  bool stopped_by_cap = false;
 };
 
 struct CycleSolveRun {
@@ -201,7 +213,8 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
 
 // Throws std::invalid_argument naming the field (e.g. "starts must be >= 1, got 0") unless:
 // threads >= 0, starts >= 1, max_time_s > 0 (or +inf), hops >= 0, hop_size in (0, 1],
-// hop_batch >= 1, presmoothing widths finite, strictly decreasing and above the pipeline's stage
+// hop_batch >= 1, max_iterations >= 1 (NLP backends and compositions only), only_start in
+// [0, starts), presmoothing widths finite, strictly decreasing and above the pipeline's stage
 // width, screening_starts and screening_steps >= 0; the basin-hopping and screening settings only
 // with an NLP backend or a composition, the fast and screened budgets only with a composition,
 // and a screened start only with a smoothing continuation.

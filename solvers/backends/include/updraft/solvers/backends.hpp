@@ -30,6 +30,10 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name);
 // The same with a budget: Ipopt max_iter, SQP max_iterations, NLopt maxeval = max_iterations
 // (>= 1).
 std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations);
+// A hard iteration cap (a per-start cap of a multi-start): make_nlp_solver(name, max_iterations),
+// the restoration phase included: Ipopt counts its restoration iterations in max_iter, the sparse
+// SQP's max_restoration_iterations is at most max_iterations (they count in its iterations too).
+std::unique_ptr<NlpSolver> make_capped_nlp_solver(const std::string& name, int max_iterations);
 // Every accepted name.
 std::vector<std::string> solver_names();
 // Whether `name` is a constrained (NLP) backend: "ipopt", "sqp" or "nlopt:<algorithm>".
