@@ -6,5 +6,5 @@ if(UPDRAFT_STUDIES_SOURCES)
   updraft_add_library(updraft_studies EXPORT_NAME studies SOURCES ${UPDRAFT_STUDIES_SOURCES})
   target_link_libraries(updraft_studies PUBLIC updraft_cycles updraft_control updraft_backends
                         updraft_solvers updraft_problems updraft_core nlohmann_json::nlohmann_json
-                        PRIVATE fmt::fmt)
+                        PRIVATE fmt::fmt tomlplusplus::tomlplusplus)
 endif()

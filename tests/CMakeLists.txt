@@ -40,6 +40,10 @@ if(TARGET apps_tests)
   target_sources(apps_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/updraft/input_files.cpp)
   target_include_directories(apps_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/updraft)
   target_link_libraries(apps_tests PRIVATE fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11)
+  # The sweep's MPI test runs `mpirun -np 2` when the task farm has its MPI mode.
+  if(UPDRAFT_WITH_MPI)
+    target_compile_definitions(apps_tests PRIVATE UPDRAFT_TEST_WITH_MPI)
+  endif()
 endif()
 
 # The installed package: a separate project finds and links it. Under UPDRAFT_SANITIZE the

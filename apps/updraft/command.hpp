@@ -55,5 +55,6 @@ void add_plot_command(CLI::App& app, Runner& run);
 void add_static_soar_command(CLI::App& app, Runner& run);
 void add_trade_study_command(CLI::App& app, Runner& run);
 void add_reference_command(CLI::App& app, Runner& run);
+void add_sweep_command(CLI::App& app, Runner& run);
 
 }  // namespace updraft::cli

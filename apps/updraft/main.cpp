@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   add_static_soar_command(app, run);
   add_trade_study_command(app, run);
   add_reference_command(app, run);
+  add_sweep_command(app, run);
 
   // `updraft help [COMMAND]`: the same as `updraft [COMMAND] --help`.
   std::vector<std::string> help_args;

@@ -1,0 +1,376 @@
+// updraft sweep SWEEP.toml [--out DIR] [--workers N] [--case-timeout S] [--plot]
+//                         [--quiet|--verbose]
+// A parameter sweep over a closed-cycle scenario (docs/sweeps.md): the sweep file
+// (studies/sweep.hpp) names the base scenario, the swept keys, the solver and its options; every
+// case is a child `updraft solve <base> --set KEY=VALUE ... --out DIR/cases/<case> --quiet` of
+// this same binary, run by the task farm (parallel/task_farm.hpp: local worker processes with
+// dynamic balancing, or MPI ranks under mpirun, where rank 0 alone writes). Each case's row
+// (from its result.json, or the farm's status and reason when it failed, crashed, timed out or
+// was cancelled) goes to the journal at once and sweep.csv / sweep.json / sweep.md are rewritten
+// (sweep_output.hpp); rerunning the command resumes. Default DIR: out/<sweep file stem>.
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include "command.hpp"
+#include "common_flags.hpp"
+#include "interrupt.hpp"
+#include "output_folder.hpp"
+#include "plot.hpp"
+#include "plot_sweep.hpp"
+#include "progress.hpp"
+#include "solve_common.hpp"
+#include "sweep_output.hpp"
+#include "updraft/core/stop_request.hpp"
+#include "updraft/parallel/task_farm.hpp"
+#include "updraft/studies/sweep.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using studies::SweepCase;
+using studies::SweepRow;
+using studies::SweepSpec;
+
+struct SweepArgs {
+  std::string file;
+  std::string out;
+  int workers = 0;
+  double case_timeout_s = 0.0;  // 0 = the sweep file's (or none)
+  bool plot = false;
+  const CLI::Option* case_timeout_option = nullptr;
+  const CLI::Option* workers_option = nullptr;
+};
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The long names of `updraft solve`'s flags, from the command itself.
+std::vector<std::string> solve_flag_names() {
+  CLI::App app;
+  Runner ignored;
+  add_solve_command(app, ignored);
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app.get_subcommand("solve")->get_options()) {
+    for (const std::string& n : o->get_lnames()) names.push_back(n);
+  }
+  return names;
+}
+
+// The child's arguments after the program: solve <base> --solver ... --out DIR/cases/<id> --quiet.
+std::vector<std::string> case_arguments(const SweepSpec& spec, const SweepCase& c,
+                                        const fs::path& out) {
+  std::vector<std::string> a = {"solve", spec.base_resolved, "--solver", spec.solver};
+  if (!spec.budget.empty()) a.insert(a.end(), {"--budget", spec.budget});
+  a.insert(a.end(), {"--starts", std::to_string(spec.starts)});
+  if (spec.seed) a.insert(a.end(), {"--seed", std::to_string(*spec.seed)});
+  for (const std::string& s : studies::sweep_settings(spec, c)) a.insert(a.end(), {"--set", s});
+  for (const auto& [name, value] : spec.options) {
+    a.push_back("--" + name);
+    if (!value.empty()) a.push_back(value);
+  }
+  a.insert(a.end(), {"--out", (out / "cases" / c.id).string(), "--quiet"});
+  return a;
+}
+
+// The checks that need the scenario and the program's names: exit 2 before anything is written.
+void check_against_program(const SweepSpec& spec, const std::vector<SweepCase>& cases,
+                           const fs::path& out) {
+  const std::string& file = spec.file;
+  try {
+    check_solver_name(spec.solver, "solver");
+    if (!spec.budget.empty()) parse_budget(spec.budget, "budget");
+  } catch (const UsageError& e) {
+    throw UsageError(fmt::format("{}: {}", file, e.what()));
+  }
+  Scenario base;
+  try {
+    base = load_scenario(spec.base_resolved);
+  } catch (const ScenarioError& e) {
+    throw UsageError(fmt::format("{}: base: {}", file, e.what()));
+  }
+  if (base.kind != ScenarioKind::kClosedCycle) {
+    throw UsageError(fmt::format("{}: base: '{}' is not a closed-cycle scenario (sweep solves "
+                                 "closed cycles, as `updraft solve` does)",
+                                 file, spec.base));
+  }
+  // Every value of every key applied alone to the base scenario.
+  auto try_value = [&](const std::string& key, double value) {
+    Scenario s = base;
+    try {
+      apply_scenario_settings(s, {key + "=" + studies::sweep_number(value)}, "--set");
+    } catch (const UsageError& e) {
+      std::string why = e.what();
+      const std::string prefix = "--set " + key + ": ";
+      if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+      throw UsageError(fmt::format("{}: vary.{}: {} = {}: {}", file, key, key,
+                                   studies::sweep_number(value), why));
+    }
+  };
+  for (const studies::SweepAxis& a : spec.axes)
+    for (const double v : a.values) try_value(a.key, v);
+  for (const studies::SweepLhsKey& l : spec.lhs) try_value(l.key, l.from), try_value(l.key, l.to);
+  // The first case's command line as `solve` parses it: the [options] values.
+  CLI::App app;
+  Runner ignored;
+  add_solve_command(app, ignored);
+  std::vector<std::string> args = case_arguments(spec, cases.front(), out);
+  args.pop_back();  // --quiet: a parse must not change this process's verbosity
+  std::reverse(args.begin(), args.end());
+  try {
+    app.parse(args);
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(fmt::format("{}: options: {}", file, e.what()));
+  }
+}
+
+std::string self_executable() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw UsageError("sweep: cannot find this program's path (/proc/self/exe): " + ec.message());
+  return self.string();
+}
+
+// The row of a case from the farm's result: its result.json if the child wrote one.
+SweepRow case_row(const SweepCase& c, const parallel::TaskResult& t, const fs::path& out) {
+  SweepRow row;
+  const fs::path result = out / "cases" / c.id / "result.json";
+  std::error_code ec;
+  const bool ran = t.status == parallel::TaskStatus::kSucceeded ||
+                   t.status == parallel::TaskStatus::kFailed;
+  nlohmann::json j;
+  if (ran && fs::exists(result, ec)) j = nlohmann::json::parse(read_text_file(result.string()), nullptr, false);
+  if (ran && j.is_object() && j.contains("status")) {
+    row = studies::sweep_row_from_result(c, j);
+    if (t.status == parallel::TaskStatus::kFailed && row.reason.empty())
+      row.reason = t.reason;
+  } else {
+    row.id = c.id;
+    row.index = c.index;
+    row.values = c.values;
+    row.dir = "cases/" + c.id;
+    row.status = t.status == parallel::TaskStatus::kSucceeded ? "failed" : parallel::to_string(t.status);
+    row.reason = t.status == parallel::TaskStatus::kSucceeded
+                     ? "exited 0 without a readable result.json"
+                     : t.reason;
+    if (t.status == parallel::TaskStatus::kFailed) row.status = "failed";
+    // The child's own last error line says why (e.g. "updraft: error: ...").
+    if (t.status == parallel::TaskStatus::kFailed) {
+      std::istringstream log(read_text_file((out / "logs" / (c.id + ".log")).string()));
+      std::string line, last;
+      while (std::getline(log, line))
+        if (line.rfind("updraft: ", 0) == 0) last = line;
+      if (!last.empty()) row.reason += ": " + last;
+    }
+  }
+  row.wall_s = t.wall_s;
+  row.worker = t.worker;
+  row.host = t.host;
+  return row;
+}
+
+int sweep(const SweepArgs& args) {
+  SweepSpec spec;
+  try {
+    spec = studies::load_sweep(args.file, solve_flag_names());
+  } catch (const studies::SweepError& e) {
+    throw UsageError(e.what());
+  }
+  if (args.workers < 0)
+    throw UsageError(fmt::format("--workers must be >= 0 (0 = all cores), got {}", args.workers));
+  if (args.case_timeout_option != nullptr && args.case_timeout_option->count() > 0) {
+    if (!(args.case_timeout_s > 0.0) || !std::isfinite(args.case_timeout_s))
+      throw UsageError(fmt::format("--case-timeout must be a finite number of seconds > 0, got {}",
+                                   args.case_timeout_s));
+    spec.case_timeout_s = args.case_timeout_s;
+  }
+  const std::vector<SweepCase> cases = studies::sweep_cases(spec);
+  const fs::path out =
+      args.out.empty() ? fs::path(default_output_dir(fs::path(args.file).stem().string()))
+                       : fs::path(args.out).lexically_normal();
+  check_against_program(spec, cases, out);
+  const SweepFolderState state = read_sweep_folder(out, spec);
+
+  // The completed rows kept (same case, same parameters); every other case runs.
+  std::vector<std::optional<SweepRow>> rows(cases.size());
+  for (const SweepRow& r : state.rows) {
+    if (r.index < cases.size() && r.completed() && r.values == cases[r.index].values)
+      rows[r.index] = r;
+  }
+  const std::string program = self_executable();
+  std::vector<parallel::Task> tasks;
+  std::vector<std::size_t> task_case;
+  for (const SweepCase& c : cases) {
+    if (rows[c.index]) continue;
+    parallel::Task t;
+    t.id = c.id;
+    t.argv = {program};
+    for (std::string& a : case_arguments(spec, c, out)) t.argv.push_back(std::move(a));
+    t.log_file = out / "logs" / (c.id + ".log");
+    tasks.push_back(std::move(t));
+    task_case.push_back(c.index);
+  }
+  const std::size_t kept = cases.size() - tasks.size();
+
+  parallel::FarmOptions farm;
+  // Under mpirun, one case per rank unless --workers says otherwise.
+  const bool mpi = parallel::launched_by_mpi() && parallel::built_with_mpi();
+  farm.workers = mpi && args.workers_option->count() == 0 ? 1 : args.workers;
+  farm.task_timeout_s = spec.case_timeout_s;
+  farm.stop_requested = [] { return stop_requested(); };
+  try {
+    parallel::validate(farm);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("sweep: ") + e.what());
+  }
+  const bool coordinator = parallel::is_coordinator();
+  std::unique_ptr<SweepJournalWriter> journal;
+  const auto started = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  };
+  auto current_rows = [&] {
+    std::vector<SweepRow> list;
+    for (const auto& r : rows)
+      if (r) list.push_back(*r);
+    return list;
+  };
+  std::vector<std::string> figures;
+  auto write_tables = [&](const std::vector<SweepRow>& list) {
+    write_file_atomically(out / "sweep.csv", studies::sweep_csv(spec, list));
+    write_file_atomically(out / "sweep.json", json_text(studies::sweep_json(spec, list, cases.size())));
+    write_file_atomically(out / "sweep.md",
+                          sweep_markdown(spec, list, cases.size(), elapsed(), figures));
+  };
+  std::unique_ptr<ProgressLine> progress;
+  std::size_t done = 0, failed = 0;
+  if (coordinator) {
+    journal = std::make_unique<SweepJournalWriter>(out, spec, read_text_file(args.file), state.resume);
+    for (const parallel::Task& t : tasks) {
+      std::error_code ec;
+      fs::remove_all(out / "cases" / t.id, ec);  // a failed attempt's files
+    }
+    write_tables(current_rows());
+    if (state.resume)
+      print_note(fmt::format("{}: resuming: {} of {} cases completed, {} to run", out.string(),
+                             kept, cases.size(), tasks.size()));
+    progress = std::make_unique<ProgressLine>(fmt::format("sweep {}", spec.file));
+    progress->set_detail(fmt::format("{}/{} cases", kept, cases.size()));
+  }
+  auto on_result = [&](const parallel::TaskResult& t) {
+    const SweepCase& c = cases[task_case[t.index]];
+    SweepRow row = case_row(c, t, out);
+    ++done;
+    failed += row.completed() ? 0 : 1;
+    journal->append(row);
+    rows[c.index] = std::move(row);
+    write_tables(current_rows());
+    progress->set_detail(fmt::format("{}/{} cases{}", kept + done, cases.size(),
+                                     failed ? fmt::format(", {} failed", failed) : ""));
+  };
+  // on_result must not throw: a write that fails is reported after the farm stops.
+  std::string write_error;
+  auto guarded = [&](const parallel::TaskResult& t) {
+    if (!write_error.empty()) return;
+    try {
+      on_result(t);
+    } catch (const std::exception& e) {
+      write_error = e.what();
+      request_stop(SIGTERM);
+    }
+  };
+  parallel::run_tasks(tasks, farm, guarded);
+  if (!coordinator) return kExitOk;
+  progress->stop();
+  if (!write_error.empty()) throw UsageError(write_error);
+
+  const std::vector<SweepRow> list = current_rows();
+  if (args.plot && !list.empty()) {
+    const FigureSet set = sweep_figures(spec, list);
+    try {
+      for (const FigureFile& f : render_figure_set(set)) {
+        write_file_atomically(out / f.name, f.bytes);
+        if (f.name.ends_with(".png") || f.name.ends_with(".pdf") || f.name.ends_with(".svg"))
+          figures.push_back(f.name);
+      }
+    } catch (const std::exception& e) {
+      if (interrupt_signal() == 0) print_note(std::string("no figures: ") + e.what());
+    }
+  }
+  write_tables(list);
+
+  std::size_t feasible = 0, incomplete = 0;
+  const SweepRow* best = nullptr;
+  for (const SweepRow& r : list) {
+    incomplete += r.completed() ? 0 : 1;
+    if (r.feasible && std::isfinite(r.gain_m)) {
+      ++feasible;
+      if (best == nullptr || r.gain_m > best->gain_m) best = &r;
+    }
+  }
+  fmt::print("sweep {}: {} cases ({} run now, {} kept), {} feasible, {} failed, crashed, timed out "
+             "or cancelled; {:.1f} s\n",
+             spec.file, cases.size(), done, kept, feasible, incomplete, elapsed());
+  if (best != nullptr) {
+    std::string where;
+    const std::vector<std::string> keys = spec.parameters();
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      where += fmt::format("{}{}={}", i ? " " : "", keys[i], studies::sweep_number(best->values[i]));
+    fmt::print("  best: {} {:.4f} m ({})\n", best->id, best->gain_m, where);
+  }
+  fmt::print("  wrote {0}/sweep.csv, {0}/sweep.json, {0}/sweep.md{1}\n", out.string(),
+             figures.empty() ? "" : " and the figures");
+  if (interrupt_signal() != 0) {
+    throw Interrupted(fmt::format(
+        "the sweep stopped with {} of {} cases completed; {}/sweep.csv holds them, the same "
+        "command resumes",
+        list.size() - incomplete, cases.size(), out.string()));
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_sweep_command(CLI::App& app, Runner& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "sweep", "Solve a scenario over a grid or Latin hypercube of parameters, in parallel");
+  auto args = std::make_shared<SweepArgs>();
+  cmd->add_option("sweep", args->file, "The sweep file (TOML; docs/sweeps.md)")->required();
+  add_out_flag(*cmd, args->out, "out/<sweep file name without .toml>");
+  args->workers_option =
+      cmd->add_option("--workers", args->workers,
+                      "Cases run at once on this machine, 0 = all cores (default 0); under "
+                      "mpirun: per rank (default 1)")
+          ->type_name("N");
+  args->case_timeout_option =
+      cmd->add_option("--case-timeout", args->case_timeout_s,
+                      "Wall-time limit of one case in seconds (default: the sweep file's "
+                      "case_timeout_s, else none)")
+          ->type_name("S");
+  add_plot_flags(*cmd, args->plot);
+  add_verbosity_flags(*cmd);
+  cmd->footer(
+      "Writes DIR/sweep.csv, sweep.json, sweep.md (rows as cases complete), cases/<case>/ (each "
+      "case's solve) and logs/<case>.log. Rerunning the same command resumes: completed cases "
+      "are kept, failed, crashed, timed-out and cancelled ones run again. Under `mpirun -np N` "
+      "the cases run on the MPI ranks. Exit 0 when every case has a row (failed cases included), "
+      "2 on bad input. docs/sweeps.md.");
+  cmd->callback([&run, args] { run = [args] { return sweep(*args); }; });
+}
+
+}  // namespace updraft::cli
