@@ -204,7 +204,10 @@ int sweep(const SweepArgs& args) {
       args.out.empty() ? fs::path(default_output_dir(fs::path(args.file).stem().string()))
                        : fs::path(args.out).lexically_normal();
   check_against_program(spec, cases, out);
-  const SweepFolderState state = read_sweep_folder(out, spec);
+  // Under MPI every rank builds the same task list from the journal as it is before rank 0
+  // appends to it: rank 0 appends rows only inside run_tasks, after MPI_Init, which every rank
+  // enters after reading here.
+  const SweepFolderState state = read_sweep_folder(out, spec, parallel::is_coordinator());
 
   // The completed rows kept (same case, same parameters); every other case runs.
   std::vector<std::optional<SweepRow>> rows(cases.size());

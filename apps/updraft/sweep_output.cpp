@@ -68,8 +68,9 @@ void write_file_atomically(const fs::path& path, const std::string& contents) {
   }
 }
 
-SweepFolderState read_sweep_folder(const fs::path& dir, const studies::SweepSpec& spec) {
-  check_output_dir(dir.string(), "--out");
+SweepFolderState read_sweep_folder(const fs::path& dir, const studies::SweepSpec& spec,
+                                   bool check_policy) {
+  if (check_policy) check_output_dir(dir.string(), "--out");
   SweepFolderState state;
   std::error_code ec;
   const fs::path journal = dir / kJournal;
@@ -93,8 +94,10 @@ SweepJournalWriter::SweepJournalWriter(const fs::path& dir, const studies::Sweep
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw UsageError(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+  write_file_atomically(dir / kOutputMark, "updraft sweep\n");
   if (!resume) {  // an empty folder, or another command's marked output: replaced
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      if (entry.path().filename() == kOutputMark) continue;
       std::error_code ignored;
       fs::remove_all(entry.path(), ignored);
     }
@@ -103,7 +106,6 @@ SweepJournalWriter::SweepJournalWriter(const fs::path& dir, const studies::Sweep
     fs::create_directories(dir / sub, ec);
     if (ec) throw UsageError(fmt::format("cannot create {}: {}", (dir / sub).string(), ec.message()));
   }
-  write_file_atomically(dir / kOutputMark, "updraft sweep\n");
   write_file_atomically(dir / "sweep.toml", sweep_text);
   if (!resume) write_file_atomically(path_, studies::sweep_journal_header(spec));
   fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);

@@ -32,8 +32,10 @@ struct SweepFolderState {
 };
 
 // Reads (never writes) the folder `dir` for `spec`: UsageError naming --out if it is not a folder
-// the sweep may use (above).
-SweepFolderState read_sweep_folder(const std::filesystem::path& dir, const studies::SweepSpec& spec);
+// the sweep may use (above). `check_policy` false (the MPI ranks that do not write, which may look
+// while rank 0 prepares the folder) reads the journal only.
+SweepFolderState read_sweep_folder(const std::filesystem::path& dir, const studies::SweepSpec& spec,
+                                   bool check_policy = true);
 
 // The journal of a sweep's folder: rows appended as they complete.
 class SweepJournalWriter {
