@@ -113,8 +113,8 @@ std::string map_body(const studies::SweepSpec& spec, const std::vector<studies::
       "set xlabel {}\nset ylabel {}\nset xrange [{}:{}]\nset yrange [{}:{}]\n"
       "{}plot {}",
       kGainPalette, colorbox ? "" : "unset colorbox\n", gnuplot_quoted(keys[px]),
-      gnuplot_quoted(keys[py]), x0, x1, y0, y1, colorbox ? "set key below\n" : "unset key\n",
-      join_plot_items(items));
+      gnuplot_quoted(keys[py]), x0, x1, y0, y1,
+      colorbox ? "set key below\nset bmargin 6\n" : "unset key\n", join_plot_items(items));
 }
 
 std::string details(const studies::SweepSpec& spec, std::size_t rows) {
@@ -163,7 +163,7 @@ FigureSet sweep_figures(const studies::SweepSpec& spec,
     const std::string note = missing > 0 ? fmt::format("; {} case(s) without a result", missing) : "";
     set.add_figure("gain_map",
                    fmt::format("set title {}\nset xlabel {}\nset ylabel 'altitude gain (m)'\n"
-                               "set key below\nplot {}",
+                               "set key below\nset bmargin 6\nplot {}",
                                two_line_title("Altitude gain of the best cycle per case",
                                               details(spec, rows.size()) + note),
                                gnuplot_quoted(keys[0]), join_plot_items(items)));
