@@ -114,7 +114,7 @@ std::string map_body(const studies::SweepSpec& spec, const std::vector<studies::
       "{}plot {}",
       kGainPalette, colorbox ? "" : "unset colorbox\n", gnuplot_quoted(keys[px]),
       gnuplot_quoted(keys[py]), x0, x1, y0, y1,
-      colorbox ? "set key below\nset bmargin 6\n" : "unset key\n", join_plot_items(items));
+      "unset key\n", join_plot_items(items));
 }
 
 std::string details(const studies::SweepSpec& spec, std::size_t rows) {
@@ -163,7 +163,7 @@ FigureSet sweep_figures(const studies::SweepSpec& spec,
     const std::string note = missing > 0 ? fmt::format("; {} case(s) without a result", missing) : "";
     set.add_figure("gain_map",
                    fmt::format("set title {}\nset xlabel {}\nset ylabel 'altitude gain (m)'\n"
-                               "set key below\nset bmargin 6\nplot {}",
+                               "set key top left\nplot {}",
                                two_line_title("Altitude gain of the best cycle per case",
                                               details(spec, rows.size()) + note),
                                gnuplot_quoted(keys[0]), join_plot_items(items)));
@@ -180,7 +180,8 @@ FigureSet sweep_figures(const studies::SweepSpec& spec,
       "gain_map",
       fmt::format("set title {}\n{}",
                   two_line_title("Altitude gain of the best cycle over the swept parameters",
-                                 details(spec, rows.size()) + note),
+                                 details(spec, rows.size()) + note +
+                                     "; dots: feasible, crosses: infeasible or failed"),
                   map_body(spec, rows, 0, 1, grid, "gain_map", set, true)));
   if (keys.size() > 2) {
     const std::size_t n = keys.size();
