@@ -35,9 +35,9 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 
 // The options that select a run's settings but are not spelled out in its default folder name;
 // their values are hashed into it.
-const std::vector<std::string> kHashedOptions = {"--starts",   "--max-time",     "--hops",
-                                                 "--hop-size", "--hop-batch",    "--presmooth",
-                                                 "--screen",   "--screen-steps", "--set"};
+const std::vector<std::string> kHashedOptions = {
+    "--starts", "--max-time",     "--hops", "--hop-size",  "--hop-batch",
+    "--presmooth", "--screen", "--screen-steps", "--set", "--neighbours"};
 
 struct SolveFlags {
   std::string scenario;
@@ -46,6 +46,7 @@ struct SolveFlags {
   std::string out;
   bool plot = false;
   std::vector<std::string> settings;  // --set
+  int neighbours = 4;                 // --neighbours
   SharedSolveFlags shared;
   const CLI::App* command = nullptr;
 };
@@ -72,6 +73,10 @@ int solve(const SolveFlags& f) {
   SolveSettings s = f.shared.settings(parse_composed_solver(f.solver).has_value());
   s.solver = f.solver;
   s.seed = seed;
+  s.library_neighbours = f.neighbours;
+  if (f.command->count("--neighbours") > 0 && !is_library_guess(s.guess_file)) {
+    throw UsageError("--neighbours applies to --guess library:DIR");
+  }
   Scenario scenario = load_scenario(f.scenario);
   apply_scenario_settings(scenario, f.settings);
   if (!scenario.guess_note.empty() && s.guess_file.empty() && s.guess == CycleGuessKind::kDefault) {
@@ -100,6 +105,16 @@ int solve(const SolveFlags& f) {
   fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
              guess_label(s), to_string(s.budget), to_string(r.status),
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
+  if (!run.library_guess.is_null()) {
+    std::string used;
+    for (const auto& c : run.library_guess["cases"]) {
+      used += fmt::format("{}{} (d {:.3g}, w {:.3g})", used.empty() ? "" : ", ",
+                          c["case"].get<std::string>(), c["distance"].get<double>(),
+                          c["weight"].get<double>());
+    }
+    fmt::print("  library guess: {} from {}\n", run.library_guess["chosen"].get<std::string>(),
+               used);
+  }
   if (!run.kept_guess.empty()) fmt::print("  kept the --guess cycle: {}\n", run.kept_guess);
   if (s.starts > 1) {
     int feasible = 0;
@@ -163,6 +178,10 @@ void add_solve_command(CLI::App& app, Runner& run) {
   f->shared.add_to(*cmd,
                    "Starts with the seeds seed..seed+N-1, the first from --guess, the others "
                    "random; keeps the best feasible (default 1)");
+  cmd->add_option("--neighbours", f->neighbours,
+                  "With --guess library:DIR: the nearest library cases blended and tried "
+                  "(default 4)")
+      ->type_name("K");
   add_set_flag(*cmd, f->settings);
   add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");
   add_plot_flags(*cmd, f->plot);

@@ -52,6 +52,7 @@ void add_sensitivity_command(CLI::App& app, Runner& run);
 void add_solve_command(CLI::App& app, Runner& run);
 void add_bench_command(CLI::App& app, Runner& run);
 void add_plot_command(CLI::App& app, Runner& run);
+void add_library_command(CLI::App& app, Runner& run);
 void add_static_soar_command(CLI::App& app, Runner& run);
 void add_trade_study_command(CLI::App& app, Runner& run);
 void add_reference_command(CLI::App& app, Runner& run);

@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   add_solve_command(app, run);
   add_bench_command(app, run);
   add_plot_command(app, run);
+  add_library_command(app, run);
   add_static_soar_command(app, run);
   add_trade_study_command(app, run);
   add_reference_command(app, run);

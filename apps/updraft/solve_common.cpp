@@ -32,6 +32,7 @@
 #include "updraft/cycles/composition.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/solvers/backends.hpp"
+#include "updraft/studies/trajectory_library.hpp"
 
 namespace updraft::cli {
 
@@ -75,6 +76,10 @@ CycleGuessKind parse_guess(const std::string& text, const std::string& what) {
   } catch (const std::invalid_argument&) {
     throw UsageError(fmt::format("{} must be default, random or manoeuvre, got '{}'", what, text));
   }
+}
+
+bool is_library_guess(const std::string& guess) {
+  return guess.rfind(kLibraryGuessPrefix, 0) == 0;
 }
 
 std::string guess_label(const SolveSettings& settings) {
@@ -150,8 +155,9 @@ void check_settings(const SolveSettings& s) {
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--guess", guess,
                  "Starting point: default (the scenario's), random, manoeuvre (a random weave or "
-                 "circle) or the result.json of an earlier solve")
-      ->type_name("KIND|FILE");
+                 "circle), the result.json of an earlier solve, or library:DIR (the nearest "
+                 "cases of a trajectory library)")
+      ->type_name("KIND|FILE|library:DIR");
   cmd.add_option("--starts", starts, starts_help)->type_name("N");
   add_threads_flag(cmd, threads,
                    "Threads of one solve, or starts solved side by side (same result)");
@@ -292,6 +298,74 @@ class ProgressLines : public CycleSolveObserver {
   std::map<int, std::shared_ptr<ProgressLine>> lines_;
 };
 
+// The warm start of a --guess library:DIR: loads the library, picks the candidate
+// (studies::library_warm_start), sets it as `s`'s warm start and returns its record.
+nlohmann::ordered_json library_warm_start_json(const Scenario& scenario,
+                                               const SolveSettings& settings,
+                                               CycleSolveSettings& s) {
+  const std::string dir = settings.guess_file.substr(std::string(kLibraryGuessPrefix).size());
+  if (dir.empty()) {
+    throw UsageError("--guess library:DIR needs the folder of a trajectory library, got 'library:'");
+  }
+  if (settings.library_neighbours < 1) {
+    throw UsageError(
+        fmt::format("--neighbours must be >= 1, got {}", settings.library_neighbours));
+  }
+  studies::TrajectoryLibrary library;
+  studies::LibraryWarmStart ws;
+  try {
+    library = studies::load_library(dir);
+    studies::LibraryWarmStartOptions options;
+    options.neighbours = settings.library_neighbours;
+    ws = studies::library_warm_start(library, scenario, options);
+  } catch (const studies::LibraryError& e) {
+    throw UsageError(fmt::format("--guess {}: {}", settings.guess_file, e.what()));
+  }
+  const studies::LibraryCandidate& won = ws.candidates[ws.chosen];
+  s.warm_start = won.guess;
+  s.warm_start_label = fmt::format("{} ({})", settings.guess_file, won.name);
+  s.warm_start_origin = "library " + won.name;
+  nlohmann::ordered_json j;
+  j["library"] = library.dir;
+  j["base"] = library.base;
+  j["solver"] = library.solver;
+  nlohmann::ordered_json query = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < library.parameter_names.size(); ++i) {
+    query[library.parameter_names[i]] = ws.query[i];
+  }
+  j["query"] = std::move(query);
+  j["scales"] = library.scales;
+  j["weights_by"] = "inverse distance squared";
+  nlohmann::ordered_json cases = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < ws.neighbours.size(); ++i) {
+    const studies::LibraryCase& c = library.cases[ws.neighbours[i].index];
+    nlohmann::ordered_json params = nlohmann::ordered_json::object();
+    for (std::size_t k = 0; k < library.parameter_names.size(); ++k) {
+      params[library.parameter_names[k]] = c.parameters[k];
+    }
+    cases.push_back({{"case", c.id},
+                     {"parameters", std::move(params)},
+                     {"distance", ws.neighbours[i].distance},
+                     {"weight", ws.weights[i]},
+                     {"gain_m", c.gain_m},
+                     {"tf_s", c.tf_s}});
+  }
+  j["cases"] = std::move(cases);
+  j["resampled"] = ws.resampled;
+  nlohmann::ordered_json candidates = nlohmann::ordered_json::array();
+  for (const studies::LibraryCandidate& c : ws.candidates) {
+    candidates.push_back({{"name", c.name},
+                          {"feasible", c.analysis.feasible},
+                          {"altitude_gain_m", number_or_null(c.analysis.altitude_gain_m)},
+                          {"tf_s", number_or_null(c.analysis.tf_s)},
+                          {"max_closure_ratio", number_or_null(c.analysis.max_closure_ratio)},
+                          {"bounds_held", c.analysis.bounds_held}});
+  }
+  j["candidates"] = std::move(candidates);
+  j["chosen"] = won.name;
+  return j;
+}
+
 }  // namespace
 
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
@@ -327,7 +401,10 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
         what));
   }
   CycleSolveSettings s = settings;
-  if (!settings.guess_file.empty()) {
+  nlohmann::ordered_json library_guess;
+  if (is_library_guess(settings.guess_file)) {
+    library_guess = library_warm_start_json(scenario, settings, s);
+  } else if (!settings.guess_file.empty()) {
     s.warm_start = read_guess_file(settings.guess_file, build_problem(scenario));
     s.warm_start_label = settings.guess_file;
     s.warm_start_origin = "--guess";
@@ -339,8 +416,9 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
   }
   ProgressLines progress(label);
   SolveRun run;
+  run.library_guess = std::move(library_guess);
   try {
-    run = solve_scenario_cycle(scenario, s, &progress);
+    static_cast<CycleSolveRun&>(run) = solve_scenario_cycle(scenario, s, &progress);
   } catch (const ScenarioError&) {
     throw;
   } catch (const std::runtime_error& e) {  // the solver rejected its options
@@ -469,6 +547,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
                   {"first_objective", number_or_null(h.empty() ? NAN : h.front().objective)},
                   {"last_objective", number_or_null(h.empty() ? NAN : h.back().objective)},
                   {"phases", std::move(phases)}};
+  if (!run.library_guess.is_null()) j["library_guess"] = run.library_guess;
   const Vector& v = r.solution;
   j["solution"] = std::vector<double>(v.data(), v.data() + v.size());
   return j;

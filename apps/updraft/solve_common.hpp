@@ -21,11 +21,24 @@
 namespace updraft::cli {
 
 // A scenario solve as the command line states it: the library's settings, and the path of the
-// result.json whose "solution" is the warm start ("" = none).
+// result.json whose "solution" is the warm start, or "library:DIR" for a warm start from the
+// trajectory library in DIR (studies/trajectory_library.hpp) ("" = none).
 struct SolveSettings : CycleSolveSettings {
   std::string guess_file;
+  int library_neighbours = 4;  // --neighbours: the nearest library cases a library: guess uses
 };
-using SolveRun = CycleSolveRun;
+
+// The prefix of a --guess that names a trajectory library: "library:DIR".
+inline constexpr const char* kLibraryGuessPrefix = "library:";
+// Whether `guess` is "library:DIR".
+bool is_library_guess(const std::string& guess);
+
+// A solve's run, and with a library: guess the warm start's record (result.json's
+// "library_guess": the library, the query, the cases used with their distances and weights, every
+// candidate's evaluation and which one won; null otherwise).
+struct SolveRun : CycleSolveRun {
+  nlohmann::ordered_json library_guess;
+};
 
 // The flags `solve` and `bench` share, as typed: --guess (default, random, manoeuvre or the path of
 // a result.json), --budget, --threads, --starts, --max-time.

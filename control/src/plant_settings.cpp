@@ -54,6 +54,47 @@ bool set_field(WindComponent& c, const std::string& f, double v) {
   return false;
 }
 
+
+bool get_field(const WindComponent& c, const std::string& f, double& v) {
+  if (const auto* t = std::get_if<CosineThermal>(&c)) {
+    if (f == "x_center_m") v = t->x_center_m;
+    else if (f == "y_center_m") v = t->y_center_m;
+    else if (f == "radius_m") v = t->radius_m;
+    else if (f == "strength_mps") v = t->strength_mps;
+    else if (f == "surrounding_sink_mps") v = t->surrounding_sink_mps;
+    else if (f == "ellipticity") v = t->ellipticity;
+    else if (f == "decay") v = t->decay;
+    else return false;
+    return true;
+  }
+  if (const auto* t = std::get_if<AllenThermal>(&c)) {
+    if (f == "x_center_m") v = t->x_center_m;
+    else if (f == "y_center_m") v = t->y_center_m;
+    else if (f == "peak_mps") v = t->peak_mps;
+    else if (f == "outer_radius_m") v = t->outer_radius_m;
+    else if (f == "environmental_sink_mps") v = t->environmental_sink_mps;
+    else return false;
+    return true;
+  }
+  if (const auto* g = std::get_if<WindGradient>(&c)) {
+    if (f == "h_min_m") v = g->h_min_m;
+    else if (f == "h_max_m") v = g->h_max_m;
+    else if (f == "w_min_mps") v = g->w_min_mps;
+    else if (f == "w_max_mps") v = g->w_max_mps;
+    else if (f == "shape") v = g->shape;
+    else if (f == "direction_rad") v = g->direction_rad;
+    else return false;
+    return true;
+  }
+  if (const auto* u = std::get_if<UniformWind>(&c)) {
+    if (f == "speed_mps") v = u->speed_mps;
+    else if (f == "direction_rad") v = u->direction_rad;
+    else return false;
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 void apply_plant_setting(PlantModel& plant, const std::string& key, double value) {
@@ -140,6 +181,59 @@ void apply_plant_setting(PlantModel& plant, const std::string& assignment) {
   if (text.empty() || used != text.size())
     throw std::invalid_argument("--set " + key + ": value '" + text + "' is not a number");
   apply_plant_setting(plant, key, v);
+}
+
+double plant_setting_value(const PlantModel& plant, const std::string& key) {
+  const GliderParameters& g = plant.glider;
+  const auto dot = key.find('.');
+  if (dot == std::string::npos) unknown(key, "unknown key (expected glider.*, wind.<i>.*, thermal.* or gradient.*)");
+  const std::string head = key.substr(0, dot), rest = key.substr(dot + 1);
+  if (key == "thermal.drift_x_mps" || key == "thermal.drift_y_mps") {
+    return plant.thermal_drift_mps(key == "thermal.drift_x_mps" ? 0 : 1);
+  }
+  if (head == "glider") {
+    if (rest == "mass_kg") return g.mass_kg;
+    if (rest == "wing_area_m2") return g.wing_area_m2;
+    if (rest == "air_density_kgpm3") return g.air_density_kgpm3;
+    if (rest == "gravity_mps2") return g.gravity_mps2;
+    if (rest == "lift_to_drag_max") return g.lift_to_drag_max;
+    if (rest == "cd0") return g.cd0;
+    if (rest == "k") return g.induced_drag_factor();
+    unknown(key, "unknown glider parameter (mass_kg, wing_area_m2, air_density_kgpm3, "
+                 "gravity_mps2, cd0, k, lift_to_drag_max)");
+  }
+  const std::vector<WindComponent>& comps = plant.wind.components();
+  int index = -1;
+  std::string field;
+  if (head == "wind") {
+    const auto d2 = rest.find('.');
+    if (d2 == std::string::npos) unknown(key, "expected wind.<index>.<field>");
+    const std::string is = rest.substr(0, d2);
+    field = rest.substr(d2 + 1);
+    std::size_t used = 0;
+    try {
+      index = std::stoi(is, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != is.size() || index < 0 || index >= static_cast<int>(comps.size()))
+      unknown(key, "no wind component '" + is + "' (the plant has " +
+                       std::to_string(comps.size()) + ")");
+  } else if (head == "thermal" || head == "gradient") {
+    field = rest;
+    for (std::size_t i = 0; i < comps.size() && index < 0; ++i) {
+      const bool th = std::holds_alternative<CosineThermal>(comps[i]) ||
+                      std::holds_alternative<AllenThermal>(comps[i]);
+      const bool gr = std::holds_alternative<WindGradient>(comps[i]);
+      if ((head == "thermal" && th) || (head == "gradient" && gr)) index = static_cast<int>(i);
+    }
+    if (index < 0) unknown(key, "the plant's wind has no " + head);
+  } else {
+    unknown(key, "unknown key (expected glider.*, wind.<i>.*, thermal.* or gradient.*)");
+  }
+  double v = 0.0;
+  if (!get_field(comps[index], field, v)) unknown(key, "unknown field '" + field + "'");
+  return v;
 }
 
 }  // namespace updraft::control

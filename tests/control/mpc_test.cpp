@@ -467,6 +467,30 @@ TEST(PlantSettings, KeysValuesAndErrors) {
   EXPECT_EQ(std::get<CosineThermal>(p.wind.components()[0]).radius_m, 30.0);
 }
 
+TEST(PlantSettings, ValueReadsBackWhatApplySets) {
+  const Scenario s = load_scenario("M3");
+  PlantModel p = nominal_plant(s);
+  for (const std::string key : {"glider.mass_kg", "glider.cd0", "glider.k", "glider.lift_to_drag_max",
+                                "wind.0.radius_m", "thermal.strength_mps", "gradient.w_max_mps",
+                                "wind.1.h_max_m", "thermal.drift_x_mps"}) {
+    const double v = 1.25 * plant_setting_value(p, key) + (key == "thermal.drift_x_mps" ? 0.5 : 0.0);
+    apply_plant_setting(p, key, v);
+    EXPECT_NEAR(plant_setting_value(p, key), v, 1e-12 * std::abs(v)) << key;
+  }
+  auto message = [&](const std::string& key) {
+    try {
+      plant_setting_value(p, key);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message("wind.5.shape"), "--set wind.5.shape: no wind component '5' (the plant has 2)");
+  EXPECT_EQ(message("wind.0.peak_mps"), "--set wind.0.peak_mps: unknown field 'peak_mps'");
+  EXPECT_EQ(message("mass"),
+            "--set mass: unknown key (expected glider.*, wind.<i>.*, thermal.* or gradient.*)");
+}
+
 TEST(MpcOptions, ValidateNamesFieldAndValue) {
   MpcOptions o;
   o.barrier_raise_factor = 0.5;

@@ -245,5 +245,9 @@ namespace updraft::control {
 void apply_plant_setting(PlantModel& plant, const std::string& key, double value);
 // "key=value".
 void apply_plant_setting(PlantModel& plant, const std::string& assignment);
+// The value apply_plant_setting(plant, key, value) sets (same keys and units; glider.k is the
+// induced-drag factor CD0 and (L/D)max give). Throws std::invalid_argument with apply_plant_setting's
+// one-line message for a key it does not take.
+double plant_setting_value(const PlantModel& plant, const std::string& key);
 
 }  // namespace updraft::control
