@@ -15,8 +15,9 @@
 #    guess), its other flags being WARM_FLAGS (default none).
 # Writes OUT_DIR/held.tsv and OUT_DIR/summary.md: per point the cold best gain and time, the warm
 # gain and time, whether the warm gain is within 0.5 % of the cold best, the time ratio; and the
-# fraction of points meeting both (within 0.5 %, at most a third of the time). Times are the
-# elapsed seconds of each command, run one at a time on one thread. A rerun into the same OUT_DIR
+# fraction of points meeting both (within 0.5 %, at most a third of the time). Times are the CPU
+# seconds (user + system, /usr/bin/time) of each whole command, run one at a time on one thread:
+# for the warm start they include reading the library and evaluating its candidates. A rerun into the same OUT_DIR
 # keeps the sweep and the cold multi-starts (with their times) and reruns the warm starts. Needs jq. Uses
 # build/apps/updraft (or $UPDRAFT).
 set -euo pipefail
@@ -30,12 +31,23 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${UPDRAFT:-$here/build/apps/updraft}
 starts=${STARTS:-4}
 command -v jq >/dev/null || { echo "library_study.sh: jq is required" >&2; exit 2; }
-sweep=$out/sweep
+# SWEEP_FLAGS: extra flags of the sweep's solves only (e.g. "--starts 4": a library of multi-start
+# optima), into OUT_DIR/sweep-<SWEEP_TAG> when SWEEP_TAG is set; the held-back cold multi-starts
+# are shared by every library of OUT_DIR.
+read -r -a sweep_flags <<< "${SWEEP_FLAGS:-}"
+sweep=$out/sweep${SWEEP_TAG:+-$SWEEP_TAG}
 mkdir -p "$sweep/cases" "$out/held"
 
 peaks=(1.3 1.425 1.55 1.675 1.8)
 radii=(36 38.5 41 43.5 46)
-now() { date +%s.%N; }
+# CPU seconds (user + system) of a command, into the file $1; the command's own exit is ignored.
+cpu_time() {
+  local file=$1
+  shift
+  /usr/bin/time -f '%U %S' -o "$file.t" "$@" >/dev/null 2>&1 || true
+  awk 'END { printf "%.2f\n", $1 + $2 }' "$file.t" > "$file"
+  rm -f "$file.t"
+}
 
 # 1. The sweep, in `updraft sweep`'s layout.
 rows=()
@@ -45,7 +57,7 @@ for p in "${peaks[@]}"; do
     id=$(printf 'c%04d' "$k")
     dir=$sweep/cases/$id
     if [ ! -f "$dir/result.json" ]; then
-      "$bin" solve S1 "$@" --set "wind.0.peak_mps=$p" --set "wind.0.outer_radius_m=$r" \
+      "$bin" solve S1 "$@" "${sweep_flags[@]}" --set "wind.0.peak_mps=$p" --set "wind.0.outer_radius_m=$r" \
         --out "$dir" --quiet >/dev/null 2>&1 || true
     fi
     rows+=("$(jq -c --arg id "$id" --argjson p "$p" --argjson r "$r" --arg dir "cases/$id" \
@@ -56,7 +68,7 @@ for p in "${peaks[@]}"; do
     k=$((k + 1))
   done
 done
-printf '%s\n' "${rows[@]}" | jq -s --arg flags "$*" \
+printf '%s\n' "${rows[@]}" | jq -s --arg flags "$* ${SWEEP_FLAGS:-}" \
   '{sweep_hash: "", base: "S1", solver: ("solve S1 " + $flags),
     parameters: ["wind.0.peak_mps", "wind.0.outer_radius_m"], rows: .}' > "$sweep/sweep.json"
 "$bin" library "$sweep"
@@ -73,31 +85,29 @@ for pr in "${held[@]}"; do
   set_flags=(--set "wind.0.peak_mps=$p" --set "wind.0.outer_radius_m=$r")
   cold=$out/held/h$i-cold
   warm=$out/held/h$i-warm
+  warm=$warm${SWEEP_TAG:+-$SWEEP_TAG}
   rm -rf "$warm"
-  if [ ! -f "$cold/elapsed_s" ]; then  # the cold multi-start of a rerun (other warm flags) is kept
+  if [ ! -f "$cold/cpu_s" ]; then  # the cold multi-start of a rerun (other warm flags) is kept
     rm -rf "$cold"
-    t0=$(now)
-    "$bin" solve S1 "$@" --starts "$starts" "${set_flags[@]}" --out "$cold" --quiet >/dev/null 2>&1 || true
-    t1=$(now)
-    echo "$t0 $t1" | awk '{ printf "%.2f\n", $2 - $1 }' > "$cold/elapsed_s"
+    cpu_time "$out/held/h$i-cold.cpu_s" "$bin" solve S1 "$@" --starts "$starts" "${set_flags[@]}" \
+      --out "$cold" --quiet
+    mv "$out/held/h$i-cold.cpu_s" "$cold/cpu_s"
   fi
-  cold_s=$(cat "$cold/elapsed_s")
-  t1=$(now)
+  cold_s=$(cat "$cold/cpu_s")
   if [ -n "$warm_solver" ]; then
-    "$bin" solve S1 --solver "$warm_solver" "${warm_flags[@]}" --guess "library:$sweep" \
-      "${set_flags[@]}" --out "$warm" --quiet >/dev/null 2>&1 || true
+    cpu_time "$out/held/h$i-warm.cpu_s" "$bin" solve S1 --solver "$warm_solver" "${warm_flags[@]}" \
+      --guess "library:$sweep" "${set_flags[@]}" --out "$warm" --quiet
   else
-    "$bin" solve S1 "$@" --starts 1 --guess "library:$sweep" "${set_flags[@]}" --out "$warm" \
-      --quiet >/dev/null 2>&1 || true
+    cpu_time "$out/held/h$i-warm.cpu_s" "$bin" solve S1 "$@" --starts 1 --guess "library:$sweep" \
+      "${set_flags[@]}" --out "$warm" --quiet
   fi
-  t2=$(now)
+  warm_s=$(cat "$out/held/h$i-warm.cpu_s")
   cg=$(jq -r 'if .feasible then .altitude_gain_m else "infeasible" end' "$cold/result.json")
   wg=$(jq -r 'if .feasible then .altitude_gain_m else "infeasible" end' "$warm/result.json")
   ws=$(jq -r '.status' "$warm/result.json")
   won=$(jq -r '.library_guess.chosen' "$warm/result.json")
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$p" "$r" "$cg" \
-    "$cold_s" "$wg" \
-    "$(echo "$t1 $t2" | awk '{ printf "%.2f", $2 - $1 }')" "$ws" "$won" >> "$out/held.tsv"
+    "$cold_s" "$wg" "$warm_s" "$ws" "$won" >> "$out/held.tsv"
   i=$((i + 1))
 done
 
@@ -105,11 +115,11 @@ done
   echo "# Trajectory library: warm starts against cold multi-starts on S1"
   echo
   echo "Command: \`scripts/library_study.sh $out $*\`" \
-       "(STARTS=$starts${warm_solver:+, WARM_SOLVER=$warm_solver}${WARM_FLAGS:+, WARM_FLAGS=\"$WARM_FLAGS\"})"
+       "(STARTS=$starts${warm_solver:+, WARM_SOLVER=$warm_solver}${WARM_FLAGS:+, WARM_FLAGS=\"$WARM_FLAGS\"}${SWEEP_FLAGS:+, SWEEP_FLAGS=\"$SWEEP_FLAGS\", SWEEP_TAG=$SWEEP_TAG})"
   echo
   echo "Library: $(jq '.cases | length' "$sweep/library/index.json") feasible cases of 25."
   echo
-  echo "| peak (m/s) | radius (m) | cold best (m) | cold time (s) | warm (m) | warm time (s) | warm status | warm from | within 0.5 % | time ratio |"
+  echo "| peak (m/s) | radius (m) | cold best (m) | cold CPU (s) | warm (m) | warm CPU (s) | warm status | warm from | within 0.5 % | time ratio |"
   echo "|---:|---:|---:|---:|---:|---:|---|---|---|---:|"
   awk -F'\t' '{
       within = ($3 != "infeasible" && $5 != "infeasible" && $5 >= $3 * 0.995) ? "yes" : "no";
