@@ -46,7 +46,8 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 // --workers is not among them: it changes how the starts run, not the result.
 const std::vector<std::string> kHashedOptions = {
     "--starts",    "--max-time",  "--max-iterations", "--hops",         "--hop-size",
-    "--hop-batch", "--presmooth", "--screen",         "--screen-steps", "--set"};
+    "--hop-batch", "--presmooth", "--screen",         "--screen-steps", "--set",
+    "--neighbours"};
 
 struct SolveFlags {
   std::string scenario;
@@ -55,6 +56,7 @@ struct SolveFlags {
   std::string out;
   bool plot = false;
   std::vector<std::string> settings;  // --set
+  int neighbours = 4;                 // --neighbours
   SharedSolveFlags shared;
   int workers = 1;         // --workers: 1 = the starts in this process
   int max_iterations = 0;  // --max-iterations, if given
@@ -161,6 +163,10 @@ int solve(const SolveFlags& f) {
   SolveSettings s = f.shared.settings(parse_composed_solver(f.solver).has_value());
   s.solver = f.solver;
   s.seed = seed;
+  s.library_neighbours = f.neighbours;
+  if (f.command->count("--neighbours") > 0 && !is_library_guess(s.guess_file)) {
+    throw UsageError("--neighbours applies to --guess library:DIR");
+  }
   if (f.max_iterations_option->count() > 0) {
     if (f.max_iterations < 1) {
       throw UsageError(fmt::format("--max-iterations must be >= 1, got {}", f.max_iterations));
@@ -217,6 +223,16 @@ int solve(const SolveFlags& f) {
   fmt::print("{}: {} seed {} ({} guess, {} budget): {}, {}\n", scenario.id, s.solver, s.seed,
              guess_label(s), to_string(s.budget), to_string(r.status),
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
+  if (!run.library_guess.is_null()) {
+    std::string used;
+    for (const auto& c : run.library_guess["cases"]) {
+      used += fmt::format("{}{} (d {:.3g}, w {:.3g})", used.empty() ? "" : ", ",
+                          c["case"].get<std::string>(), c["distance"].get<double>(),
+                          c["weight"].get<double>());
+    }
+    fmt::print("  library guess: {} from {}\n", run.library_guess["chosen"].get<std::string>(),
+               used);
+  }
   if (!run.kept_guess.empty()) fmt::print("  kept the --guess cycle: {}\n", run.kept_guess);
   if (s.starts > 1) {
     int feasible = 0, capped = 0;
@@ -298,6 +314,10 @@ void add_solve_command(CLI::App& app, Runner& run) {
       cmd->add_option("--start-index", f->start_index, "Solve start K of the multi-start alone")
           ->type_name("K")
           ->group("");  // internal: how --workers runs one start
+  cmd->add_option("--neighbours", f->neighbours,
+                  "With --guess library:DIR: the nearest library cases blended and tried "
+                  "(default 4)")
+      ->type_name("K");
   add_set_flag(*cmd, f->settings);
   add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");
   add_plot_flags(*cmd, f->plot);
