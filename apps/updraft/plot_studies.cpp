@@ -219,12 +219,14 @@ FigureSet static_soar_figures(const StaticSoarScenario& sc, const StaticSoarResu
 FigureSet sensitivity_figures(const studies::SensitivityResult& r) {
   FigureSet set("Figure of the sensitivity study on " + r.scenario.id);
   set.set_script_name("sensitivity.gp");
-  // One block per table, in the order of the cases: seed gain, our gain.
+  // One block per table, in the order of the cases: seed gain, our gain, ours with estimation
+  // (NaN without), 1 if that flight breached the airspeed bound (ours, with estimation).
   std::vector<std::string> tables;
   for (const studies::SensitivityCase& c : r.cases)
     if (std::find(tables.begin(), tables.end(), c.table) == tables.end()) tables.push_back(c.table);
   std::string data =
-      "# seed_gain_m gain_m; one block per table (" + std::to_string(tables.size()) + ")\n";
+      "# seed_gain_m gain_m estimated_gain_m breach estimated_breach; one block per table (" +
+      std::to_string(tables.size()) + ")\n";
   double lo = 0.0, hi = 0.0;
   for (const std::string& table : tables) {
     data += "# table " + table + "\n";
@@ -233,33 +235,68 @@ FigureSet sensitivity_figures(const studies::SensitivityResult& r) {
       const double ours = r.flights[i].altitude_gain_m(), seed = r.cases[i].seed_gain_m;
       lo = std::min({lo, ours, seed});
       hi = std::max({hi, ours, seed});
-      data += fmt::format("{:.8g} {:.8g}\n", seed, ours);
+      std::string est = "NaN";
+      const bool breach = r.breached(i);
+      bool est_breach = false;
+      if (r.with_estimation && i < r.estimated_flights.size()) {
+        const double e = r.estimated_flights[i].altitude_gain_m();
+        lo = std::min(lo, e);
+        hi = std::max(hi, e);
+        est = fmt::format("{:.8g}", e);
+        est_breach = r.breached(i, true);
+      }
+      data += fmt::format("{:.8g} {:.8g} {} {:d} {:d}\n", seed, ours, est, static_cast<int>(breach),
+                          static_cast<int>(est_breach));
     }
     data += "\n\n";
   }
   set.add_data("sensitivity.dat", data);
   const char* colours[] = {palette::kBlack, palette::kBlue,   palette::kVermillion,
                            palette::kGreen, palette::kOrange, palette::kPurple};
-  std::vector<std::string> items = {
-      fmt::format("x with lines dt 2 lw 1 lc rgb '{}' title 'ours = seed'", palette::kGrey)};
-  for (std::size_t k = 0; k < tables.size(); ++k) {
-    items.push_back(fmt::format(
-        "'sensitivity.dat' index {} using 1:2 with points pt {} ps 1.1 lc rgb '{}' title {}", k,
-        5 + 2 * (k % 4), colours[k % 6],
-        gnuplot_quoted(tables[k] == "nominal" ? "nominal" : "Table " + tables[k])));
+  std::vector<std::string> panels[2];
+  for (int p = 0; p < 2; ++p) {
+    panels[p].push_back(
+        fmt::format("x with lines dt 2 lw 1 lc rgb '{}' title 'ours = seed'", palette::kGrey));
+    for (std::size_t k = 0; k < tables.size(); ++k) {
+      panels[p].push_back(fmt::format(
+          "'sensitivity.dat' index {} using 1:{} with points pt {} ps 1.1 lc rgb '{}' title {}", k,
+          p + 2, 5 + 2 * (k % 4), colours[k % 6],
+          gnuplot_quoted(tables[k] == "nominal" ? "nominal" : "Table " + tables[k])));
+    }
+    panels[p].push_back(
+        fmt::format("'sensitivity.dat' using 1:(${} > 0 ? ${} : NaN) with points pt 6 ps 2.2 lw "
+                    "1.5 lc rgb '{}' "
+                    "title 'V below {:g} m/s'",
+                    p + 4, p + 2, palette::kVermillion, r.scenario.airspeed_min_mps));
   }
   const double pad = 0.05 * (hi - lo) + 1.0;
+  const std::string range = fmt::format(
+      "set xrange [{:.6g}:{:.6g}]\nset yrange [{:.6g}:{:.6g}]\nset size ratio -1\n"
+      "set xlabel 'altitude gain, seed (m)'\n",
+      lo - pad, hi + pad, lo - pad, hi + pad);
+  const std::string subtitle =
+      fmt::format("{}, {:.0f} s per case (Tables 3-9 to 3-12)", r.scenario.id, r.duration_s);
+  if (!r.with_estimation) {
+    set.add_figure("sensitivity",
+                   fmt::format("set title {}\n{}set ylabel 'altitude gain, ours (m)'\n"
+                               "set key outside right top\nplot {}",
+                               two_line_title("Altitude gain per perturbed plant: ours against "
+                                              "the seed's",
+                                              subtitle),
+                               range, join_plot_items(panels[0])),
+                   6.5, 5.0);
+    return set;
+  }
   set.add_figure(
       "sensitivity",
-      fmt::format("set title {}\nset xlabel 'altitude gain, seed (m)'\n"
-                  "set ylabel 'altitude gain, ours (m)'\nset size ratio -1\n"
-                  "set xrange [{:.6g}:{:.6g}]\nset yrange [{:.6g}:{:.6g}]\n"
-                  "set key outside right top\nplot {}",
-                  two_line_title("Altitude gain per perturbed plant: ours against the seed's",
-                                 fmt::format("{}, {:.0f} s per case (Tables 3-9 to 3-12)",
-                                             r.scenario.id, r.duration_s)),
-                  lo - pad, hi + pad, lo - pad, hi + pad, join_plot_items(items)),
-      6.5, 5.0);
+      fmt::format(
+          "set multiplot layout 1,2 title {}\n{}set key top left font ',7'\n"
+          "set title 'told the nominal wind (the seed)'\n"
+          "set ylabel 'altitude gain, ours (m)'\nplot {}\n"
+          "set title 'thermal estimated online'\nplot {}",
+          two_line_title("Altitude gain per perturbed plant: ours against the seed's", subtitle),
+          range, join_plot_items(panels[0]), join_plot_items(panels[1])),
+      9.0, 5.0);
   return set;
 }
 
