@@ -309,7 +309,8 @@ void add_mpc_command(CLI::App& app, Runner& run) {
   add_set_flag(*cmd, opt->settings);
   cmd->add_option("--plant", opt->plant,
                   "Change a value of the simulated plant only: the keys of --set and "
-                  "thermal.drift_x_mps, thermal.drift_y_mps (repeatable)")
+                  "thermal.drift_x_mps, thermal.drift_y_mps, thermal.lean_x, thermal.lean_y "
+                  "(repeatable)")
       ->type_name("KEY=VALUE")
       ->take_all();
   cmd->add_option("--plant-substeps", opt->substeps, "RK4 sub-steps of the plant per update")

@@ -57,10 +57,10 @@ void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>&
   if (settings.empty()) return;
   control::PlantModel model{scenario.glider, scenario.wind};
   apply_plant_settings(model, settings, flag);
-  if (model.thermal_drift_mps.squaredNorm() > 0.0) {
+  if (model.moving_thermal()) {
     throw UsageError(flag +
-                     ": thermal.drift_x_mps and thermal.drift_y_mps move the simulated plant's "
-                     "thermal only (mpc --plant)");
+                     ": thermal.drift_x_mps, thermal.drift_y_mps, thermal.lean_x and "
+                     "thermal.lean_y move the simulated plant's thermal only (mpc --plant)");
   }
   scenario.glider = model.glider;
   scenario.wind = model.wind;

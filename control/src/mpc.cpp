@@ -319,10 +319,11 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   const double dt = rh.update_interval_s;
   GliderStepModel plant_step(plant.glider, plant.wind, dt, options.plant_substeps);
   const CosineThermal* plant_thermal = first_cosine_thermal(plant.wind);
-  const bool drifting = plant.thermal_drift_mps.squaredNorm() > 0.0;
+  const bool drifting = plant.moving_thermal();
   if (drifting && !plant_thermal)
-    throw std::invalid_argument("run_closed_loop: a thermal drift needs a cosine thermal in the plant");
-  WindField plant_wind = plant.wind;  // the drifting plant's wind over the current update
+    throw std::invalid_argument(
+        "run_closed_loop: a thermal drift or lean needs a cosine thermal in the plant");
+  WindField plant_wind = plant.wind;  // the moving plant thermal's wind over the current update
   GliderControl2 first = rh.guess_controls;
   first(kPhi) += options.initial_bank_offset_rad;
   RecedingHorizonController ctrl(std::move(problem), first, options);
@@ -355,7 +356,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   MpcUpdateInfo info;
   for (int k = 0; k <= updates; ++k) {
     if (drifting) {  // the plant's thermal over [t_k, t_{k+1}]
-      plant_wind = moved_thermal(plant.wind, (k + 0.5) * dt * plant.thermal_drift_mps);
+      plant_wind = moved_thermal(plant.wind, plant.thermal_offset(k * dt, dt, x(kH)));
       plant_step = GliderStepModel(plant.glider, plant_wind, dt, options.plant_substeps);
     }
     ClosedLoopSample s;

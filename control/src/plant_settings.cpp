@@ -65,6 +65,11 @@ void apply_plant_setting(PlantModel& plant, const std::string& key, double value
   const std::string head = key.substr(0, dot), rest = key.substr(dot + 1);
   if (key == "thermal.drift_x_mps" || key == "thermal.drift_y_mps") {
     p.thermal_drift_mps(key == "thermal.drift_x_mps" ? 0 : 1) = value;
+  } else if (key == "thermal.lean_x" || key == "thermal.lean_y") {
+    if (!(std::abs(value) <= PlantModel::kMaxThermalLean))
+      unknown(key, "must be within +-" + std::to_string(static_cast<int>(PlantModel::kMaxThermalLean)) +
+                       " (m of centre offset per m of altitude)");
+    p.thermal_lean(key == "thermal.lean_x" ? 0 : 1) = value;
   } else if (head == "glider") {
     if (rest == "mass_kg") g.mass_kg = value;
     else if (rest == "wing_area_m2") g.wing_area_m2 = value;

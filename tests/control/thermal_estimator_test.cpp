@@ -177,6 +177,34 @@ TEST(ClosedLoopWithEstimation, DriftingThermalMovesWithTime) {
   EXPECT_THROW(apply_plant_setting(plant, "thermal.drift_y_mps=nan"), std::invalid_argument);
 }
 
+// A leaning thermal (eq 165): the plant's centre is offset by lean * h at the glider's altitude,
+// in the estimates' truth too; out-of-range and non-finite leans are refused.
+TEST(ClosedLoopWithEstimation, LeaningThermalMovesWithAltitude) {
+  const Scenario s = load_scenario("M1");
+  PlantModel plant = nominal_plant(s);
+  apply_plant_setting(plant, "thermal.lean_x=0.5");
+  apply_plant_setting(plant, "thermal.lean_y=-0.25");
+  EXPECT_EQ(plant.thermal_lean, Eigen::Vector2d(0.5, -0.25));
+  MpcOptions o;
+  o.estimate_thermal = true;
+  const ClosedLoopResult a = run_closed_loop(s, plant, 3.0, o);
+  ASSERT_EQ(a.estimates.size(), 60u);
+  double h_range = 0.0;
+  for (std::size_t k = 0; k < a.estimates.size(); ++k) {
+    const double h = a.samples[k].x(kH);
+    h_range = std::max(h_range, std::abs(h));
+    EXPECT_DOUBLE_EQ(a.estimates[k].truth.x_center_m, 0.5 * h);
+    EXPECT_DOUBLE_EQ(a.estimates[k].truth.y_center_m, -0.25 * h);
+  }
+  EXPECT_GT(h_range, 0.1);  // the glider changed altitude: the centre moved
+  // The plant flies the leaning thermal: not the upright one's flight.
+  const ClosedLoopResult upright = run_closed_loop(s, nominal_plant(s), 3.0, o);
+  EXPECT_GT((a.samples.back().x - upright.samples.back().x).norm(), 1e-6);
+  EXPECT_THROW(apply_plant_setting(plant, "thermal.lean_x=5.5"), std::invalid_argument);
+  EXPECT_THROW(apply_plant_setting(plant, "thermal.lean_y=nan"), std::invalid_argument);
+  EXPECT_EQ(plant.thermal_lean, Eigen::Vector2d(0.5, -0.25));
+}
+
 TEST(ClosedLoopWithEstimation, BadSettingsAreRefused) {
   MpcOptions o;
   o.sensor_noise_mps = -0.1;

@@ -125,6 +125,20 @@ struct PlantModel {
   // held at its position at the interval's midpoint, (t_k + dt / 2) v from the wind's centre
   // (the moving air's dW/dt is not in the plant's Wdot).
   Eigen::Vector2d thermal_drift_mps = Eigen::Vector2d::Zero();
+  // A leaning thermal (the seed's eq 165, x_T(z) and y_T(z); MODELS.md states no form, this is
+  // the linear one): the first cosine thermal's centre is offset by h * thermal_lean (m per m of
+  // altitude, x and y; |lean| <= kMaxThermalLean) at the glider's altitude h. Over update k the
+  // centre is held at the offset for h(t_k) (as the drift, the lean's dWz/dh is not in the
+  // plant's Wdot). The offset adds to the drift's.
+  static constexpr double kMaxThermalLean = 5.0;
+  Eigen::Vector2d thermal_lean = Eigen::Vector2d::Zero();
+  // The centre's offset over update k from t_k = k dt at altitude h (m): drift plus lean.
+  Eigen::Vector2d thermal_offset(double t_k, double dt, double h) const {
+    return (t_k + 0.5 * dt) * thermal_drift_mps + h * thermal_lean;
+  }
+  bool moving_thermal() const {
+    return thermal_drift_mps.squaredNorm() > 0.0 || thermal_lean.squaredNorm() > 0.0;
+  }
 };
 
 // The estimate at one update and its error against the plant's thermal.
@@ -236,6 +250,7 @@ namespace updraft::control {
 //                              wind.0.x_center_m, wind.1.w_min_mps)
 //   thermal.<field>           (the first cosine or Allen thermal)
 //   thermal.drift_x_mps, thermal.drift_y_mps   (PlantModel::thermal_drift_mps)
+//   thermal.lean_x, thermal.lean_y             (PlantModel::thermal_lean, |value| <= 5)
 //   gradient.<field>          (the first wind gradient)
 // Fields: cosine_thermal x_center_m y_center_m radius_m strength_mps surrounding_sink_mps
 // ellipticity decay; allen_thermal x_center_m y_center_m peak_mps outer_radius_m
