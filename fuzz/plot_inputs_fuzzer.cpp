@@ -1,6 +1,7 @@
 // libFuzzer harness of the files `updraft plot DIR` reads (apps/updraft/input_files.cpp): the input
 // is taken as DIR/trajectory.csv (parse_trajectory_csv), as DIR/plans.csv (parse_plans_csv, an
-// mpc output's plans) and as DIR/result.json or summary.json (describe_run_json, the figure
+// mpc output's plans), as DIR/estimate.csv (parse_estimate_csv, an mpc --estimate output's
+// thermal estimate) and as DIR/result.json or summary.json (describe_run_json, the figure
 // titles).
 
 #include <cmath>
@@ -33,6 +34,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::check_one_line("UsageError", e);
   } catch (const std::exception& e) {
     fuzz::finding(std::string("parse_plans_csv threw a non-UsageError: ") + e.what());
+  }
+  try {
+    const auto rows = cli::parse_estimate_csv(text, "estimate.csv");
+    if (rows.empty()) fuzz::finding("parse_estimate_csv returned no rows");
+    for (const auto& row : rows)
+      for (double v : row)
+        if (!std::isfinite(v)) fuzz::finding("parse_estimate_csv returned a non-finite cell");
+  } catch (const cli::UsageError& e) {
+    fuzz::check_one_line("UsageError", e);
+  } catch (const std::exception& e) {
+    fuzz::finding(std::string("parse_estimate_csv threw a non-UsageError: ") + e.what());
   }
   try {
     const auto title = cli::describe_run_json(text);

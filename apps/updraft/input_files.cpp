@@ -75,7 +75,7 @@ TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::strin
     std::string cell;
     while (std::getline(ss, cell, ',')) header.push_back(cell);
   }
-  const std::vector<std::string> needed = {"t",   "x",  "y",  "h",  "V",  "gamma",
+  const std::vector<std::string> needed = {"t",   "x",   "y",  "h",  "V",  "gamma",
                                            "psi", "phi", "CL", "Wx", "Wy", "Wz"};
   std::map<std::string, std::size_t> index;
   for (const std::string& name : needed) {
@@ -151,23 +151,28 @@ std::optional<std::string> describe_run_json(const std::string& text) {
   return s;
 }
 
-std::vector<std::array<double, 6>> parse_plans_csv(const std::string& text,
-                                                   const std::string& path) {
-  std::vector<std::array<double, 6>> rows;
+namespace {
+
+// Rows of N finite numbers below the header `expected` (empty lines skipped).
+template <std::size_t N>
+std::vector<std::array<double, N>> parse_numeric_csv(const std::string& text,
+                                                     const std::string& path,
+                                                     const std::string& expected) {
+  std::vector<std::array<double, N>> rows;
   std::istringstream in(text);
   std::string line;
   std::getline(in, line);
-  if (line != "plan,t,x,y,h,V") {
-    throw UsageError(fmt::format("{}:1: expected the header 'plan,t,x,y,h,V', got '{}'", path,
+  if (line != expected) {
+    throw UsageError(fmt::format("{}:1: expected the header '{}', got '{}'", path, expected,
                                  line.substr(0, 80)));
   }
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
-    std::array<double, 6> row{};
+    std::array<double, N> row{};
     std::stringstream ss(line);
     std::string cell;
-    int k = 0;
-    for (; k < 6 && std::getline(ss, cell, ','); ++k) {
+    std::size_t k = 0;
+    for (; k < N && std::getline(ss, cell, ','); ++k) {
       char* end = nullptr;
       row[k] = std::strtod(cell.c_str(), &end);
       if (cell.empty() || end != cell.c_str() + cell.size() || !std::isfinite(row[k])) {
@@ -175,11 +180,28 @@ std::vector<std::array<double, 6>> parse_plans_csv(const std::string& text,
                                      number, k + 1, cell.substr(0, 40)));
       }
     }
-    if (k != 6 || std::getline(ss, cell, ',')) {
-      throw UsageError(fmt::format("{}:{}: expected 6 columns", path, number));
+    if (k != N || std::getline(ss, cell, ',')) {
+      throw UsageError(fmt::format("{}:{}: expected {} columns", path, number, N));
     }
     rows.push_back(row);
   }
+  return rows;
+}
+
+}  // namespace
+
+std::vector<std::array<double, 6>> parse_plans_csv(const std::string& text,
+                                                   const std::string& path) {
+  return parse_numeric_csv<6>(text, path, "plan,t,x,y,h,V");
+}
+
+std::vector<std::array<double, 10>> parse_estimate_csv(const std::string& text,
+                                                       const std::string& path) {
+  auto rows = parse_numeric_csv<10>(
+      text, path,
+      "t,x_center_est,y_center_est,strength_est,radius_est,x_center,y_center,strength,radius,"
+      "centre_error");
+  if (rows.empty()) throw UsageError(fmt::format("{}: needs at least 1 row, got 0", path));
   return rows;
 }
 

@@ -35,6 +35,13 @@ TrajectoryColumns parse_trajectory_csv(const std::string& text, const std::strin
 std::vector<std::array<double, 6>> parse_plans_csv(const std::string& text,
                                                    const std::string& path);
 
+// The thermal estimate of an mpc output's estimate.csv (written by `updraft mpc --estimate`), for
+// the figures: the header "t,x_center_est,y_center_est,strength_est,radius_est,x_center,y_center,
+// strength,radius,centre_error", then rows of 10 finite numbers (empty lines skipped), at least
+// one.
+std::vector<std::array<double, 10>> parse_estimate_csv(const std::string& text,
+                                                       const std::string& path);
+
 // The figure title's run details from a result.json (solve) or summary.json (simulate, mpc) text:
 // "<scenario>, <solver> seed <seed>, gain <m> in <s>, feasible" (", receding-horizon flight" for
 // an mpc summary, ", initial guess" for a simulate summary); members missing or of another

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "plot_estimate.hpp"
 #include "plot_map.hpp"
 
 namespace updraft::cli {
@@ -315,8 +316,12 @@ std::vector<fs::path> render_figures(const fs::path& dir, const Scenario* scenar
       "the trajectory.csv written by 'updraft simulate', 'updraft solve' or 'updraft mpc'");
   const TrajectoryColumns c = parse_trajectory_csv(text, csv.string());
   const std::string plans = read_input(dir / "plans.csv", false, "").value_or("");
-  const FigureSet set =
+  FigureSet set =
       flight_figures(c, describe_run(dir), scenario, plans, (dir / "plans.csv").string());
+  if (const auto estimate = read_input(dir / "estimate.csv", false, "")) {
+    add_estimate_figures(set, parse_estimate_csv(*estimate, (dir / "estimate.csv").string()), c,
+                         scenario, describe_run(dir));
+  }
   OutputTransaction files(dir, OutputTransaction::Mode::kAdd);  // beside the run's files
   for (FigureFile& f : render_figure_set(set)) files.add(f.name, std::move(f.bytes));
   files.commit();

@@ -38,7 +38,8 @@ FigureSet flight_figures(const TrajectoryColumns& c, const std::string& details,
                          const std::string& plans_path = "plans.csv");
 
 // Renders the figures of DIR/trajectory.csv (title details from DIR/result.json or
-// DIR/summary.json, plans from DIR/plans.csv when present) into DIR, all or nothing. Returns the
+// DIR/summary.json, plans from DIR/plans.csv when present, and the estimate figures of
+// plot_estimate.hpp from DIR/estimate.csv when present) into DIR, all or nothing. Returns the
 // written figure paths. UsageError for a missing or bad trajectory.csv or a missing gnuplot;
 // NumericalError if gnuplot fails.
 std::vector<std::filesystem::path> render_figures(const std::filesystem::path& dir,

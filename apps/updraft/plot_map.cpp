@@ -124,11 +124,11 @@ std::string top_view_body(const TopView& g) {
         "set cntrlabel onecolor format '%.2g' start 20 interval 400 font ',7'\n"
         "set palette defined {}\nset cbrange [{:.6g}:{:.6g}]\nset cblabel 'Wz (m/s), > 0 rising'\n",
         kDivergingPalette, -m, m);
-    items.push_back("'wind_wz_grid.dat' using 1:2:3 with image nocontour notitle");
-    items.push_back(fmt::format(
-        "'wind_wz_grid.dat' using 1:2:3 with lines nosurface lc rgb '{}' lw 0.7 notitle",
-        palette::kGrey));
-    items.push_back("'wind_wz_grid.dat' using 1:2:3 with labels nosurface boxed notitle");
+    const std::string grid = gnuplot_quoted(g.grid_file);
+    items.push_back(grid + " using 1:2:3 with image nocontour notitle");
+    items.push_back(fmt::format("{} using 1:2:3 with lines nosurface lc rgb '{}' lw 0.7 notitle",
+                                grid, palette::kGrey));
+    items.push_back(grid + " using 1:2:3 with labels nosurface boxed notitle");
   }
   const std::string nc = map ? " nocontour" : "";
   const std::string& path = g.path_file;
@@ -139,6 +139,11 @@ std::string top_view_body(const TopView& g) {
         fmt::format("'plans.dat' using {} with lines{} dt 2 lw 1.5 lc rgb '{}' title 'plans "
                     "({:.3g} s horizon)'",
                     xy(map, "3:4"), nc, palette::kSkyBlue, g.horizon_s));
+  }
+  for (const TopView::Item& item : g.extra_items) {
+    items.push_back(fmt::format("{}{} using {} with {}{} {}", gnuplot_quoted(item.file),
+                                item.every.empty() ? "" : " every " + item.every,
+                                xy(map, item.using_xy), item.kind, nc, item.rest));
   }
   items.push_back(fmt::format(
       "'arrows.dat' using 1:2:{}3:4{} with vectors{} head filled size screen 0.012,25 lw 1.5 lc "

@@ -35,6 +35,14 @@ struct TopView {
   bool plans = false;  // plans.dat (x, y in columns 3, 4): an mpc flight's plans
   double horizon_s = 0.0;
   std::vector<std::array<double, 2>> thermal_centres;  // named "thermal i" when more than one
+  std::string grid_file = "wind_wz_grid.dat";          // the Wz map's data (wind_grid's text)
+  // More series drawn after the path: `file` [`every`] using `using_xy` (x:y) with `kind`
+  // ("lines", "points") and `rest` (line style and title), e.g. {"estimate.dat", "", "2:3",
+  // "lines", "lw 2 lc rgb '#0072b2' title 'estimate'"}; made map-view ready like the path.
+  struct Item {
+    std::string file, every, using_xy, kind, rest;
+  };
+  std::vector<Item> extra_items;
 };
 
 // Every thermal's centre of `wind`, in order.

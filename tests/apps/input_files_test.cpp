@@ -105,6 +105,27 @@ TEST(PlansCsv, RowsAreReadAndBadContentIsRefusedInOneLine) {
             "p.csv:2: cell 2 must be a finite number, got 'inf'");
 }
 
+TEST(EstimateCsv, RowsAreReadAndBadContentIsRefusedInOneLine) {
+  const std::string header =
+      "t,x_center_est,y_center_est,strength_est,radius_est,x_center,y_center,strength,radius,"
+      "centre_error\n";
+  const auto rows =
+      parse_estimate_csv(header + "0,1,2,3,30,5,6,2,30,4\n\n0.05,1,2,3,31,5,6,2,30,4.5\n", "e.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1][0], 0.05);
+  EXPECT_EQ(rows[1][4], 31.0);
+  EXPECT_EQ(rows[1][9], 4.5);
+  auto message = [](const std::string& text) {
+    return refusal([&] { parse_estimate_csv(text, "e.csv"); });
+  };
+  EXPECT_EQ(message("t,x\n"), "e.csv:1: expected the header '" +
+                                  header.substr(0, header.size() - 1) + "', got 't,x'");
+  EXPECT_EQ(message(header), "e.csv: needs at least 1 row, got 0");
+  EXPECT_EQ(message(header + "0,1,2,3,30,5,6,2,30\n"), "e.csv:2: expected 10 columns");
+  EXPECT_EQ(message(header + "0,1,2,3,30,5,6,2,30,nan\n"),
+            "e.csv:2: cell 10 must be a finite number, got 'nan'");
+}
+
 TEST(RunDetails, ResultAndSummaryGiveTheTitle) {
   EXPECT_EQ(describe_run_json(R"({"scenario": "S1", "solver": "sqp", "seed": 3,
                                   "altitude_gain_m": 18.8, "tf_s": 20, "feasible": true})"),

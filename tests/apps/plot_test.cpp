@@ -139,6 +139,49 @@ TEST(PlotCommand, MpcPlotDrawsThePlanHorizon) {
   EXPECT_EQ(gp.find("initial guess"), std::string::npos);
 }
 
+// `mpc --estimate --plot` adds the estimate's figures: its centre's track over the true Wz field
+// (the plant's thermal moved 15 m) and its errors against time; `updraft plot` redraws them.
+TEST(PlotCommand, MpcEstimatePlotDrawsTheEstimateTrackAndErrors) {
+  if (!has_gnuplot()) GTEST_SKIP() << "gnuplot not installed";
+  ScratchDir dir("plot");
+  const RunResult r = run_updraft({"mpc", "M3", "--duration", "4", "--estimate", "--plant",
+                                   "thermal.x_center_m=15", "--out", "m", "--plot"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_figures(dir.path() / "m", r.out);
+  for (const char* figure : {"estimate_track", "estimate_errors"}) {
+    for (const char* ext : {".png", ".pdf", ".svg"}) {
+      const fs::path p = dir.path() / "m" / (std::string(figure) + ext);
+      EXPECT_EQ(apptest::figure_problem(p, std::string(figure) == "estimate_track"
+                                               ? apptest::kMaxTopViewSvgBytes
+                                               : apptest::kMaxSvgBytes),
+                "")
+          << p;
+      EXPECT_NE(r.out.find(p.filename().string()), std::string::npos) << r.out;
+    }
+  }
+  const std::string gp = read_text(dir.path() / "m" / "plot.gp");
+  EXPECT_NE(gp.find("'estimate_wz_grid.dat' using 1:2:3 with image"), std::string::npos);
+  EXPECT_NE(gp.find("title 'true centre'"), std::string::npos);
+  EXPECT_NE(gp.find("title 'estimate'"), std::string::npos);
+  // The true field's thermal is the plant's: 15 m off the scenario's centre.
+  const std::string grid = read_text(dir.path() / "m" / "estimate_wz_grid.dat");
+  EXPECT_NE(grid.find("# x y Wz (m/s) of scenario M3"), std::string::npos);
+  const std::string data = read_text(dir.path() / "m" / "estimate.dat");
+  EXPECT_NE(data.find("\n0 "), std::string::npos);
+  EXPECT_NE(data.find(" 15 0 "), std::string::npos) << data.substr(0, 300);
+  // Without --estimate there are no estimate figures.
+  const RunResult plain =
+      run_updraft({"mpc", "M1", "--duration", "1", "--out", "p", "--plot"}, dir.path());
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "p" / "estimate_track.png"));
+  // A broken estimate.csv is refused by `updraft plot` with one line, exit 2.
+  std::ofstream(dir.path() / "m" / "estimate.csv") << "t,x\n";
+  const RunResult bad = run_updraft({"plot", "m"}, dir.path());
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("estimate.csv:1: expected the header"), std::string::npos) << bad.err;
+}
+
 TEST(PlotCommand, BadInputExitsTwo) {
   ScratchDir dir("plot");
   auto expect_two = [&](const RunResult& r, const std::string& fragment) {
