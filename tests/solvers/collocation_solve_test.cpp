@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "updraft/core/mesh_error.hpp"
 #include "updraft/problems/reference/catalogue.hpp"
@@ -115,7 +116,9 @@ class CatalogueRefinement : public ::testing::TestWithParam<Case> {};
 TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
   const std::vector<reference::ReferenceProblem> problems = {
       reference::brachistochrone(20), reference::bryson_denham(20),
-      reference::particle_steering(20), reference::goddard(20), reference::moon_lander(20)};
+      reference::particle_steering(20), reference::goddard(20), reference::moon_lander(20),
+      reference::min_time_double_integrator(20), reference::path_constrained_lq(20),
+      reference::periodic_tracking(20)};
   const CollocationMethod method = GetParam().method;
   const auto solver = backends::make_nlp_solver(GetParam().solver, 500);
   for (const reference::ReferenceProblem& p : problems) {
@@ -134,6 +137,49 @@ TEST_P(CatalogueRefinement, ReachesThePublishedOptima) {
     // 1e-6 of an analytic optimum; the digits a published table gives (COPS: 6).
     const bool analytic = p.reference_kind.rfind("continuous optimum", 0) == 0;
     EXPECT_LE(relerr, analytic ? 1e-6 : p.relative_tolerance) << p.name << ": " << r.brief_report();
+  }
+}
+
+// The derived optima are more than a value: the periodic problem's parameter and orbit, and the
+// path-constrained problem's arc, are those of the analysis in their headers.
+TEST(CollocationSolve, TheDerivedOptimaHaveTheirParameterOrbitAndArc) {
+  const auto solver = backends::make_nlp_solver("ipopt");
+  const CollocationMethod method = CollocationMethod::kHermiteSimpson;
+  {
+    const reference::ReferenceProblem p = reference::periodic_tracking(20);
+    MultipleShooting ms(p.ocp, p.controls, p.steps);
+    const Collocation mesh0(p.ocp, method, CollocationMesh::uniform(20, method));
+    const MeshRefinementResult r = solve_with_mesh_refinement(
+        mesh0, mesh0.guess_from_trajectory(ms.trajectory(reference::multiple_shooting_guess(ms, p))),
+        *solver);
+    ASSERT_TRUE(r.mesh_converged) << r.brief_report();
+    const Trajectory traj = r.collocation->trajectory(r.result.solution);
+    const double w = 2.0 * std::numbers::pi;
+    EXPECT_NEAR(traj.p(0), 0.5, 1e-6);
+    for (int k = 0; k < traj.t.size(); ++k) {
+      EXPECT_NEAR(traj.x(k, 0), std::sin(w * traj.t(k)) / (1.0 + w * w), 1e-5) << traj.t(k);
+      EXPECT_NEAR(traj.u(k, 0), w * std::cos(w * traj.t(k)) / (1.0 + w * w) - 0.5, 1e-3)
+          << traj.t(k);
+    }
+  }
+  {
+    const reference::ReferenceProblem p = reference::path_constrained_lq(20);
+    MultipleShooting ms(p.ocp, p.controls, p.steps);
+    const Collocation mesh0(p.ocp, method, CollocationMesh::uniform(20, method));
+    const MeshRefinementResult r = solve_with_mesh_refinement(
+        mesh0, mesh0.guess_from_trajectory(ms.trajectory(reference::multiple_shooting_guess(ms, p))),
+        *solver);
+    ASSERT_TRUE(r.mesh_converged) << r.brief_report();
+    const Trajectory traj = r.collocation->trajectory(r.result.solution);
+    const double a = 0.7, t1 = std::acosh(1.0 / a);
+    for (int k = 0; k < traj.t.size(); ++k) {
+      const double t = traj.t(k);
+      const double expected = t < t1 ? a * std::cosh(t - t1)
+                              : t > 2.0 - t1 ? a * std::cosh(t - 2.0 + t1)
+                                             : a;
+      EXPECT_NEAR(traj.x(k, 0), expected, 1e-4) << t;
+      EXPECT_GE(traj.x(k, 0), a - 1e-7) << t;
+    }
   }
 }
 
