@@ -51,7 +51,8 @@ struct BenchFlags {
 // Options not spelled out in bench's default folder name; their values are hashed into it.
 const std::vector<std::string> kHashedOptions = {
     "--guess",     "--starts",    "--max-time", "--hops",         "--hop-size",
-    "--hop-batch", "--presmooth", "--screen",   "--screen-steps", "--set"};
+    "--hop-batch", "--presmooth", "--screen",   "--screen-steps", "--set",
+    "--option"};
 
 // out/bench-<scenarios>-<solvers>-<budget>-seeds<first>-<last>[-<hash of the other settings>].
 std::string default_out(const BenchFlags& f, const SolveSettings& s, std::uint64_t first) {

@@ -1,8 +1,10 @@
 // updraft reference [list | NAME... | all] [--transcription LIST] [--solver LIST] [--out DIR]
-//                    [--quiet|--verbose]: the reference catalogue solved by the chosen
+//                    [--option BACKEND.NAME=VALUE ...] [--quiet|--verbose]: the reference
+// catalogue solved by the chosen
 // transcriptions and NLP backends, each checked against its published optimum. Writes
 // DIR/reference.json (default DIR names the problems, transcriptions and solvers, then a hash of
-// the --mesh-tolerance, --steps and --intervals values given: output_folder.hpp).
+// the --mesh-tolerance, --steps, --intervals and --option values given: output_folder.hpp), each
+// run with its iteration history ("iterations").
 
 #include <fmt/core.h>
 
@@ -31,6 +33,7 @@ struct ReferenceArgs {
   double mesh_tolerance = 1e-6;
   int steps = 100;
   int intervals = 20;
+  std::vector<std::string> backend_options;
   std::string out;
   const CLI::App* command = nullptr;
 };
@@ -46,7 +49,7 @@ std::string default_out(const ReferenceArgs& args) {
   std::string name = fmt::format("reference-{}-{}-{}", joined(args.names),
                                  joined(args.transcriptions), joined(args.solvers));
   const std::vector<std::string> hashed =
-      given_option_values(*args.command, {"--mesh-tolerance", "--steps", "--intervals"});
+      given_option_values(*args.command, {"--mesh-tolerance", "--steps", "--intervals", "--option"});
   if (!hashed.empty()) name += "-" + settings_hash(hashed);
   return default_output_dir(name);
 }
@@ -92,6 +95,11 @@ int run_reference_command(const ReferenceArgs& args) {
       throw UsageError("reference: --solver: '" + s +
                        "' is not an NLP backend (expected ipopt, sqp or nlopt:<algorithm>)");
   studies::ReferenceRunOptions options;
+  options.backend_options = parse_backend_option_flags(args.backend_options);
+  options.callback = [](const IterationRecord& r) {
+    print_iteration(r);
+    return true;
+  };
   options.mesh_tolerance = args.mesh_tolerance;
   options.initial_intervals = args.intervals;
   try {
@@ -147,6 +155,7 @@ int run_reference_command(const ReferenceArgs& args) {
         row["iterations"] = r.iterations;
         row["seconds"] = r.seconds;
         row["verdict"] = verdict;
+        row["iteration_log"] = iterations_json(r.history);
         rows.push_back(row);
       }
   nlohmann::ordered_json doc;
@@ -190,6 +199,7 @@ void add_reference_command(CLI::App& app, Runner& run) {
                   "Collocation: intervals of the first, uniform mesh (default 20)")
       ->type_name("N");
   add_out_flag(*cmd, args->out, "out/reference-<problems>-<transcriptions>-<solvers>...");
+  add_backend_option_flag(*cmd, args->backend_options);
   add_verbosity_flags(*cmd);
   cmd->footer(
       "Exit 0 when every run reaches its problem's published optimum within the source's digits "

@@ -37,7 +37,8 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 // their values are hashed into it.
 const std::vector<std::string> kHashedOptions = {"--starts",   "--max-time",     "--hops",
                                                  "--hop-size", "--hop-batch",    "--presmooth",
-                                                 "--screen",   "--screen-steps", "--set"};
+                                                 "--screen",   "--screen-steps", "--set",
+                                                 "--option"};
 
 struct SolveFlags {
   std::string scenario;

@@ -2,10 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <thread>
 
 #include "command.hpp"
+#include "progress.hpp"
 #include "updraft/control/mpc.hpp"
 
 namespace updraft::cli {
@@ -69,6 +72,57 @@ void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>&
                           " changes the glider or wind; the initial guess is the scenario's, not "
                           "re-trimmed";
   }
+}
+
+CLI::Option* add_backend_option_flag(CLI::App& cmd, std::vector<std::string>& options) {
+  return cmd
+      .add_option("--option", options,
+                  "A native option of an NLP backend, e.g. ipopt.tol=1e-9, ipopt.max_iter=200, "
+                  "nlopt.xtol_rel=1e-8, sqp.max_iterations=50 (repeatable; docs/usage.md)")
+      ->type_name("BACKEND.NAME=VALUE")
+      ->take_all();
+}
+
+std::vector<backends::BackendOption> parse_backend_option_flags(
+    const std::vector<std::string>& options) {
+  for (const std::string& text : options) {
+    try {
+      backends::parse_backend_option(text);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError("--option " + text + ": " + e.what());
+    }
+  }
+  try {
+    return backends::parse_backend_options(options);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--option: ") + e.what());
+  }
+}
+
+void print_iteration(const IterationRecord& record) {
+  if (verbosity() != Verbosity::kVerbose) return;
+  std::fprintf(stderr, "%s\n", format_iteration(record).c_str());
+  std::fflush(stderr);
+}
+
+nlohmann::ordered_json iterations_json(const std::vector<IterationRecord>& history) {
+  auto value = [](double v) {
+    return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+  };
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  for (const IterationRecord& r : thin_history(history)) {
+    rows.push_back({{"phase", r.phase},
+                    {"iteration", r.iteration},
+                    {"objective", value(r.objective)},
+                    {"inf_pr", value(r.constraint_violation)},
+                    {"inf_du", value(r.dual_infeasibility)},
+                    {"step", value(r.step_size)},
+                    {"regularization", value(r.regularization)},
+                    {"cost_evals", r.cost_evals},
+                    {"grad_evals", r.grad_evals},
+                    {"elapsed_s", r.elapsed_s}});
+  }
+  return rows;
 }
 
 CLI::Option* add_plot_flags(CLI::App& cmd, bool& plot) {

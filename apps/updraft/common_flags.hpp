@@ -7,14 +7,20 @@
 //                     thermal.strength_mps, gradient.w_max_mps, ...)
 //   --plot/--no-plot  render the figures into the output folder (default: no)
 //   --out DIR         the output folder (default: a name unique to the run's settings)
-//   --quiet/--verbose (progress.hpp)
+//   --option BACKEND.NAME=VALUE   a native option of an NLP backend (repeatable): ipopt.tol=1e-9,
+//                     ipopt.max_iter=200, ipopt.linear_solver=mumps, nlopt.xtol_rel=1e-8,
+//                     sqp.max_iterations=50 (updraft/solvers/backend_options.hpp)
+//   --quiet/--verbose (progress.hpp); --verbose also prints one line per solver iteration
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "updraft/control/mpc.hpp"
 #include "updraft/problems/scenario.hpp"
+#include "updraft/solvers/backend_options.hpp"
+#include "updraft/solvers/solver.hpp"
 
 namespace updraft::cli {
 
@@ -40,6 +46,19 @@ void apply_plant_settings(control::PlantModel& plant, const std::vector<std::str
 // whose glider or wind changes keeps its initial guess, and its guess_note says so.
 void apply_scenario_settings(Scenario& scenario, const std::vector<std::string>& settings,
                              const std::string& flag = "--set");
+
+// --option BACKEND.NAME=VALUE (repeatable) into `options`.
+CLI::Option* add_backend_option_flag(CLI::App& cmd, std::vector<std::string>& options);
+// The --option values parsed and checked against their backends (backends::parse_backend_options);
+// throws UsageError "--option ipopt.foo=1: unknown ipopt option 'foo'" (exit 2).
+std::vector<backends::BackendOption> parse_backend_option_flags(
+    const std::vector<std::string>& options);
+// Under --verbose, prints format_iteration(record) on stderr (one line per solver iteration).
+void print_iteration(const IterationRecord& record);
+// The records as the "iteration_log" array of result.json and reference.json (thin_history'd to kMaxHistoryRecords): each
+// {"phase", "iteration", "objective", "inf_pr", "inf_du", "step", "regularization",
+// "cost_evals", "grad_evals", "elapsed_s"}, null where a backend does not know a value.
+nlohmann::ordered_json iterations_json(const std::vector<IterationRecord>& history);
 
 // --plot / --no-plot into `plot` (default false).
 CLI::Option* add_plot_flags(CLI::App& cmd, bool& plot);

@@ -29,7 +29,7 @@ void add_verbosity_flags(CLI::App& cmd) {
       "No progress lines or notes on stderr");
   cmd.add_flag_callback(
       "--verbose", [set] { set(Verbosity::kVerbose, "--verbose", "--quiet"); },
-      "Progress lines from the start, every 0.5 s");
+      "Progress lines from the start, every 0.5 s, and one line per solver iteration");
 }
 
 void print_note(const std::string& text) {

@@ -185,6 +185,7 @@ void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--hop-batch", hop_batch,
                  "Basin-hop candidates per round, solved side by side with --threads (default 1)")
       ->type_name("N");
+  add_backend_option_flag(cmd, backend_options);
 }
 
 SolveSettings SharedSolveFlags::settings(bool composition) const {
@@ -200,6 +201,7 @@ SolveSettings SharedSolveFlags::settings(bool composition) const {
   s.budget = budget_given  ? parse_budget(budget, "--budget")
              : composition ? SolveBudget::kScreened
                            : SolveBudget::kDefault;
+  s.backend_options = parse_backend_option_flags(backend_options);
   s.threads = threads;
   s.starts = starts;
   s.max_time_s = max_time_s;
@@ -272,6 +274,7 @@ class ProgressLines : public CycleSolveObserver {
     }
     return [line](const IterationRecord& r) {
       line->record(r);
+      print_iteration(r);
       return !stop_requested();  // SIGINT / SIGTERM: the solver stops with the best so far
     };
   }
@@ -469,6 +472,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
                   {"first_objective", number_or_null(h.empty() ? NAN : h.front().objective)},
                   {"last_objective", number_or_null(h.empty() ? NAN : h.back().objective)},
                   {"phases", std::move(phases)}};
+  j["iteration_log"] = iterations_json(h);
   const Vector& v = r.solution;
   j["solution"] = std::vector<double>(v.data(), v.data() + v.size());
   return j;

@@ -41,6 +41,7 @@ struct SharedSolveFlags {
   std::string presmooth;  // --presmooth: widths (m) or "none"; empty = not given
   int screen = 0;         // --screen
   int screen_steps = 0;   // --screen-steps
+  std::vector<std::string> backend_options;  // --option BACKEND.NAME=VALUE (repeatable)
   const CLI::Option* screen_option = nullptr;        // set by add_to: whether --screen was given
   const CLI::Option* screen_steps_option = nullptr;  // ... and --screen-steps
   const CLI::Option* hops_option = nullptr;          // set by add_to: whether --hops was given

@@ -148,9 +148,10 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
                               options);
   }
   const std::string nlp_name = composed ? composed->local : s.solver;
-  std::unique_ptr<NlpSolver> solver = s.budget == SolveBudget::kSmall
-                                          ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
-                                          : backends::make_nlp_solver(nlp_name);
+  std::unique_ptr<NlpSolver> solver =
+      s.budget == SolveBudget::kSmall
+          ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations, s.backend_options)
+          : backends::make_nlp_solver(nlp_name, s.backend_options);
   ClosedCycleNlpOptions options;
   options.transcription = cycle_transcription_for(nlp_name);
   options.seed = s.seed;

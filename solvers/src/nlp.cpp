@@ -137,7 +137,8 @@ void NlpSolveContext::log(int level, const std::string& line) const {
   internal::write_log(options_, level, line);
 }
 
-bool NlpSolveContext::report(double objective, double violation, const std::string& phase) {
+bool NlpSolveContext::report(double objective, double violation, const std::string& phase,
+                             double dual_infeasibility, double step_size, double regularization) {
   if (forward_ != nullptr) {
     const bool go_on = forward_->report(objective, std::numeric_limits<double>::quiet_NaN(), phase);
     if (!go_on) {
@@ -154,7 +155,10 @@ bool NlpSolveContext::report(double objective, double violation, const std::stri
   record.grad_evals = counting_->grad_evals_;
   record.elapsed_s = elapsed_s();
   record.phase = phase;
-  return internal::record_progress(options_, record, "f", "viol", violation, history_, stopped_,
+  record.dual_infeasibility = dual_infeasibility;
+  record.step_size = step_size;
+  record.regularization = regularization;
+  return internal::record_progress(options_, record, "f", nullptr, violation, history_, stopped_,
                                    stop_status_);
 }
 

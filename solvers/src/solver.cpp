@@ -1,6 +1,8 @@
 #include "updraft/solvers/solver.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <iostream>
 #include <limits>
@@ -147,6 +149,31 @@ std::string SolveContext::stop_message() const {
   return internal::stop_message(stopped_, stop_status_);
 }
 
+std::string format_iteration(const IterationRecord& r) {
+  auto field = [](double v, const char* format) {
+    if (std::isnan(v)) return std::string("-");
+    char buffer[32];
+    std::snprintf(buffer, sizeof(buffer), format, v);
+    return std::string(buffer);
+  };
+  char head[96];
+  std::snprintf(head, sizeof(head), "[%s] iter %5d  f = ", r.phase.c_str(), r.iteration);
+  return head + field(r.objective, "%.8e") + "  inf_pr = " + field(r.constraint_violation, "%.1e") +
+         "  inf_du = " + field(r.dual_infeasibility, "%.1e") +
+         "  step = " + field(r.step_size, "%.1e") + "  reg = " + field(r.regularization, "%.1e");
+}
+
+std::vector<IterationRecord> thin_history(const std::vector<IterationRecord>& history,
+                                          int max_records) {
+  const std::size_t cap = static_cast<std::size_t>(std::max(2, max_records));
+  if (history.size() <= cap) return history;
+  const std::size_t k = (history.size() - 1 + cap - 2) / (cap - 1);
+  std::vector<IterationRecord> kept;
+  for (std::size_t i = 0; i < history.size() - 1; i += k) kept.push_back(history[i]);
+  kept.push_back(history.back());
+  return kept;
+}
+
 namespace internal {
 
 void close_history(std::vector<IterationRecord>& history, double objective, double violation,
@@ -170,7 +197,9 @@ bool record_progress(const CommonOptions& options, const IterationRecord& record
                      std::vector<IterationRecord>& history, bool& stopped,
                      SolverStatus& stop_status) {
   history.push_back(record);
-  if (options.verbosity >= 2) {
+  if (options.verbosity >= 2 && measure_label == nullptr) {
+    write_log(options, 2, format_iteration(record));
+  } else if (options.verbosity >= 2) {
     std::ostringstream os;
     os.precision(12);
     os << "[" << record.phase << "] record " << record.iteration << " " << objective_label

@@ -1,5 +1,6 @@
 #include "updraft/studies/reference_runs.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -35,7 +36,8 @@ ReferenceRun run_reference(const reference::ReferenceProblem& problem,
   const bool ms = transcription == "ms";
   const CollocationMethod method =
       ms ? CollocationMethod::kHermiteSimpson : parse_collocation_method(transcription);
-  const auto solver = backends::make_nlp_solver(solver_name, options.max_iterations);
+  const auto solver =
+      backends::make_nlp_solver(solver_name, options.max_iterations, options.backend_options);
 
   ReferenceRun run;
   run.problem = problem.name;
@@ -45,6 +47,16 @@ ReferenceRun run_reference(const reference::ReferenceProblem& problem,
   run.tolerance = problem.relative_tolerance;
   run.applicable = ms || problem.reference_is_continuous;
 
+  // Every record, its phase prefixed by the mesh ("mesh0/ipopt"): a record 0 starts a solve.
+  std::vector<IterationRecord> history;
+  int solve_index = -1;
+  solver->mutable_common_options().callback = [&](const IterationRecord& r) {
+    if (r.iteration == 0) ++solve_index;
+    IterationRecord record = r;
+    record.phase = (ms ? "ms/" : "mesh" + std::to_string(std::max(0, solve_index)) + "/") + r.phase;
+    history.push_back(record);
+    return !options.callback || options.callback(record);
+  };
   const auto start = std::chrono::steady_clock::now();
   MultipleShooting shooting(problem.ocp, problem.controls, problem.steps);
   const Vector z_ms = reference::multiple_shooting_guess(shooting, problem);
@@ -73,6 +85,7 @@ ReferenceRun run_reference(const reference::ReferenceProblem& problem,
                std::to_string(r.collocation->intervals()) + " intervals";
   }
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.history = thin_history(history);
   run.status = to_string(result.status);
   run.usable = is_usable(result.status);
   run.objective = result.objective;

@@ -27,12 +27,14 @@ const std::map<std::string, std::vector<std::string>>& expected_flags() {
       {"show", {"--set"}},
       {"simulate", {"--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"solve",
-       {"--threads", "--seed", "--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
-      {"bench", {"--threads", "--seed", "--seeds", "--set", "--out", "--quiet", "--verbose"}},
+       {"--threads", "--seed", "--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose",
+        "--option"}},
+      {"bench",
+       {"--threads", "--seed", "--seeds", "--set", "--out", "--quiet", "--verbose", "--option"}},
       {"mpc", {"--threads", "--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"sensitivity", {"--threads", "--out", "--quiet", "--verbose"}},
       {"plot", {}},
-      {"reference", {"--out", "--quiet", "--verbose"}},
+      {"reference", {"--out", "--quiet", "--verbose", "--option"}},
       {"static-soar", {"--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"trade-study", {"--out", "--quiet", "--verbose"}},
   };
@@ -56,6 +58,7 @@ const std::map<std::string, FlagRule>& flag_rules() {
       {"--no-plot", {"", "Render the figures into the output folder"}},
       {"--quiet", {"", "No progress lines or notes on stderr"}},
       {"--verbose", {"", "Progress lines from the start"}},
+      {"--option", {"BACKEND.NAME=VALUE", "A native option of an NLP backend"}},
   };
   return rules;
 }

@@ -737,5 +737,40 @@ TEST(SolveCommand, BadFlagsExitTwoWithOneLineAndWriteNothing) {
       "not a directory");
 }
 
+// --option reaches the NLP backend of a solve: Ipopt's max_iter = 2 ends each stage of the
+// pipeline after 2 iterations, and result.json keeps every iteration in "iteration_log".
+TEST(SolveCommand, BackendOptionsReachIpoptAndResultJsonKeepsTheIterations) {
+  ScratchDir dir("solve");
+  const RunResult r = run_updraft({"solve", "S1", "--solver", "ipopt", "--budget", "small",
+                                   "--option", "ipopt.max_iter=2", "--out", "res"},
+                                  dir.path());
+  ASSERT_NE(r.code, 2) << r.err;
+  const nlohmann::json j = result_json(dir, "res");
+  const auto& log = j["iteration_log"];
+  ASSERT_TRUE(log.is_array());
+  ASSERT_FALSE(log.empty());
+  // The pipeline numbers the records over all its stages; each stage (phase) holds Ipopt's
+  // iterations 0, 1 and 2.
+  std::map<std::string, int> records;
+  int previous = -1;
+  for (const auto& rec : log) {
+    const std::string phase = rec["phase"];
+    EXPECT_NE(phase.find("ipopt"), std::string::npos) << phase;
+    EXPECT_EQ(rec["iteration"].get<int>(), previous + 1) << rec.dump();
+    previous = rec["iteration"].get<int>();
+    EXPECT_GE(rec["inf_du"].get<double>(), 0.0) << rec.dump();
+    EXPECT_GE(rec["inf_pr"].get<double>(), 0.0) << rec.dump();
+    ++records[phase];
+  }
+  for (const auto& [phase, n] : records) EXPECT_EQ(n, 3) << phase;
+  EXPECT_EQ(j["iterations"].get<int>(), 2 * static_cast<int>(records.size())) << j["iterations"];
+
+  const RunResult bad = run_updraft(
+      {"solve", "S1", "--solver", "ipopt", "--option", "ipopt.max_iters=2", "--out", "bad"},
+      dir.path());
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("unknown ipopt option 'max_iters'"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace updraft

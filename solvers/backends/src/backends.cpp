@@ -58,6 +58,20 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iter
   return solver;
 }
 
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name,
+                                           const std::vector<BackendOption>& options) {
+  std::unique_ptr<NlpSolver> solver = make_nlp_solver(name);
+  apply_backend_options(*solver, options);
+  return solver;
+}
+
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations,
+                                           const std::vector<BackendOption>& options) {
+  std::unique_ptr<NlpSolver> solver = make_nlp_solver(name, max_iterations);
+  apply_backend_options(*solver, options);
+  return solver;
+}
+
 bool is_nlp_solver(const std::string& name) {
   if (name == "ipopt" || name == "sqp") return true;
   const std::string prefix = "nlopt:";

@@ -3,7 +3,10 @@
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
+#include <cerrno>
+#include <climits>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -41,6 +44,108 @@ IpoptHessian parse_ipopt_hessian(const std::string& name) {
   if (name == "limited-memory") return IpoptHessian::kLimitedMemory;
   throw std::invalid_argument("unknown Ipopt Hessian '" + name +
                               "' (expected auto, exact, limited-memory)");
+}
+
+namespace {
+
+std::mutex& ipopt_mutex();
+
+bool parse_number(const std::string& text, double& value) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  value = std::strtod(text.c_str(), &end);
+  return end == text.c_str() + text.size() && errno == 0 && std::isfinite(value);
+}
+
+bool parse_integer(const std::string& text, int& value) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (end != text.c_str() + text.size() || errno != 0 || v < INT_MIN || v > INT_MAX) return false;
+  value = static_cast<int>(v);
+  return true;
+}
+
+std::string bound_text(const Ipopt::RegisteredOption& o) {
+  std::ostringstream os;
+  os.precision(6);
+  const bool number = o.Type() == Ipopt::OT_Number;
+  const bool lower = o.HasLower();
+  const bool upper = o.HasUpper();
+  if (number) {
+    if (lower) os << (o.LowerStrict() ? " > " : " >= ") << o.LowerNumber();
+    if (lower && upper) os << " and";
+    if (upper) os << (o.UpperStrict() ? " < " : " <= ") << o.UpperNumber();
+  } else {
+    if (lower) os << " >= " << o.LowerInteger();
+    if (lower && upper) os << " and";
+    if (upper) os << " <= " << o.UpperInteger();
+  }
+  return os.str();
+}
+
+}  // namespace
+
+void set_ipopt_option(IpoptOptions& options, const std::string& name, const std::string& value) {
+  Ipopt::SmartPtr<const Ipopt::RegisteredOption> option;
+  {
+    std::lock_guard<std::mutex> lock(ipopt_mutex());
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(false);
+    option = app->RegOptions()->GetOption(name);
+  }
+  if (!IsValid(option)) throw std::invalid_argument("unknown ipopt option '" + name + "'");
+  auto bad = [&](const std::string& expected) {
+    throw std::invalid_argument("ipopt option " + name + ": bad value '" + value + "' (expected " +
+                                expected + ")");
+  };
+  switch (option->Type()) {
+    case Ipopt::OT_Number: {
+      double v = 0.0;
+      if (!parse_number(value, v) || !option->IsValidNumberSetting(v))
+        bad("a number" + bound_text(*option));
+      if (name == "tol") {
+        options.tolerance = v;
+      } else if (name == "constr_viol_tol") {
+        options.constraint_tolerance = v;
+      } else {
+        options.numeric_options[name] = v;
+      }
+      return;
+    }
+    case Ipopt::OT_Integer: {
+      int v = 0;
+      if (!parse_integer(value, v) || !option->IsValidIntegerSetting(v))
+        bad("an integer" + bound_text(*option));
+      if (name == "max_iter") {
+        options.max_iterations = v;
+      } else if (name == "print_level") {
+        options.print_level = v;
+      } else {
+        options.integer_options[name] = v;
+      }
+      return;
+    }
+    case Ipopt::OT_String: {
+      if (!option->IsValidStringSetting(value)) {
+        std::string valid;
+        for (const auto& e : option->GetValidStrings())
+          valid += (valid.empty() ? "" : ", ") + e.value_;
+        bad("one of " + valid);
+      }
+      if (name == "linear_solver") {
+        options.linear_solver = value;
+      } else if (name == "hessian_approximation") {
+        options.hessian = value == "exact" ? IpoptHessian::kExact : IpoptHessian::kLimitedMemory;
+      } else {
+        options.string_options[name] = value;
+      }
+      return;
+    }
+    default:
+      throw std::invalid_argument("ipopt option " + name + " has no known type");
+  }
 }
 
 const char* ipopt_status_name(int code) {
@@ -202,12 +307,15 @@ class Tnlp : public Ipopt::TNLP {
   }
 
   bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number objective, Number inf_pr,
-                             Number, Number, Number, Number, Number, Number, Index,
-                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                             Number inf_du, Number /*mu*/, Number /*d_norm*/,
+                             Number regularization_size, Number /*alpha_du*/, Number alpha_pr,
+                             Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     if (!error_.empty()) return false;
     return context_.report(objective, inf_pr,
-                           mode == Ipopt::RestorationPhaseMode ? "ipopt/restoration" : "ipopt");
+                           mode == Ipopt::RestorationPhaseMode ? "ipopt/restoration" : "ipopt",
+                           inf_du, iter == 0 ? 0.0 : alpha_pr, regularization_size);
   }
 
   const std::string& error() const { return error_; }
@@ -336,8 +444,8 @@ SolverResult IpoptSolver::do_solve_nlp(const NlpProblem& problem, const Vector& 
     result.message = "Ipopt initialization failed";
     return result;
   }
-  context.report(context.problem().objective(guess), std::numeric_limits<double>::quiet_NaN(),
-                 "ipopt/start");
+  // Ipopt's intermediate callback reports its iteration 0 (the starting point) as record 0, so
+  // record k is Ipopt's iteration k.
   Ipopt::SmartPtr<Tnlp> tnlp = new Tnlp(problem, guess, exact, context);
   status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
 

@@ -161,7 +161,9 @@ SolverResult SparseSqpRun::run() {
         stopped = true;
         break;
       }
-    } else if (!context_.report(f_ / objective_scale_, viol, "sqp")) {
+    } else if (!context_.report(f_ / objective_scale_, viol, "sqp",
+                                dual_res.lpNorm<Eigen::Infinity>() / objective_scale_, last_alpha,
+                                last_dw)) {
       stopped = true;
       break;
     }

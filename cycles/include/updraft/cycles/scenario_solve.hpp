@@ -19,6 +19,7 @@
 #include "updraft/core/transcription.hpp"
 #include "updraft/cycles/closed_cycle_solve.hpp"
 #include "updraft/problems/scenario.hpp"
+#include "updraft/solvers/backend_options.hpp"
 
 namespace updraft {
 
@@ -80,6 +81,10 @@ struct CycleSolveSettings {
   // the budget's (screening_starts()).
   std::optional<int> screening_starts;
   std::optional<int> screening_steps;
+  // The NLP backend's native options (`--option ipopt.tol=1e-9`, backends::parse_backend_option),
+  // applied to the NLP solver (a composition's local one) after the budget's; options of other
+  // backends are skipped. Box solvers take none.
+  std::vector<backends::BackendOption> backend_options;
 };
 
 // Basin hops of a composition (hybrid+sqp, ...) when hops is unset, in every budget but small:

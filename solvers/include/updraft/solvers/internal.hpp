@@ -95,7 +95,8 @@ class ParallelFor {
 int resolve_threads(int num_threads, int max_useful);
 
 // The progress bookkeeping shared by SolveContext and NlpSolveContext: appends `record` to the
-// history, logs "<objective_label> = <objective> <measure_label> = <measure>" at verbosity 2,
+// history, logs "<objective_label> = <objective> <measure_label> = <measure>" at verbosity 2
+// (format_iteration(record) when measure_label is null: the constrained solvers),
 // then calls the callback and checks the wall-time budget. Returns false (and sets stopped /
 // stop_status) when the solver must stop.
 bool record_progress(const CommonOptions& options, const IterationRecord& record,

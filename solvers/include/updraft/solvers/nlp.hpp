@@ -103,9 +103,14 @@ class NlpSolveContext {
   const CommonOptions& options() const { return options_; }
   double elapsed_s() const;
 
-  // Appends a record (objective, constraint violation) and calls the callback. Returns false when
-  // the backend must stop: the callback returned false or the wall-time budget is exhausted.
-  bool report(double objective, double constraint_violation, const std::string& phase);
+  // Appends a record (objective, constraint violation and, where the backend knows them, the
+  // dual infeasibility, step and regularization of IterationRecord; NaN = not known) and calls
+  // the callback. Returns false when the backend must stop: the callback returned false or the
+  // wall-time budget is exhausted.
+  bool report(double objective, double constraint_violation, const std::string& phase,
+              double dual_infeasibility = std::numeric_limits<double>::quiet_NaN(),
+              double step_size = std::numeric_limits<double>::quiet_NaN(),
+              double regularization = std::numeric_limits<double>::quiet_NaN());
   bool stopped() const { return stopped_; }
   SolverStatus stop_status() const { return stop_status_; }  // meaningful when stopped()
   std::string stop_message() const;

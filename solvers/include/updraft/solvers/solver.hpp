@@ -61,9 +61,31 @@ struct IterationRecord {
   long grad_evals = 0;     // value_and_gradient() calls so far
   double elapsed_s = 0.0;  // wall time since solve() started (s)
   std::string phase;       // "pso", "ds", "hybrid/pso", "hybrid/ds", "hybrid/polish", ...
-  // Constrained solvers: max violation of the constraint bounds at the iterate; NaN otherwise.
+  // Constrained solvers: max violation of the constraint bounds at the iterate (the primal
+  // infeasibility); NaN otherwise (and for NLopt, which reports objective evaluations only).
   double constraint_violation = std::numeric_limits<double>::quiet_NaN();
+  // Constrained solvers that expose their iterations (Ipopt, the sparse SQP), NaN otherwise:
+  // the dual infeasibility (Ipopt's inf_du; the sparse SQP's max-norm of the gradient of the
+  // Lagrangian, unscaled), the step taken to reach this iterate (Ipopt's alpha_pr, the SQP's
+  // primal step fraction; 0 at the first record) and the Hessian regularization used for it
+  // (Ipopt's regularization_size, printed as lg(rg) in its own log, 0 when none; the SQP's dw).
+  double dual_infeasibility = std::numeric_limits<double>::quiet_NaN();
+  double step_size = std::numeric_limits<double>::quiet_NaN();
+  double regularization = std::numeric_limits<double>::quiet_NaN();
 };
+
+// One line for a record, the same for every backend (NaN fields print as "-"):
+//   "[ipopt] iter    12  f = 1.23456789e+00  inf_pr = 1.2e-09  inf_du = 3.4e-07  step = 1.0e+00
+//    reg = 0.0e+00"
+// What `--verbose` prints per iteration and CommonOptions::verbosity >= 2 logs.
+std::string format_iteration(const IterationRecord& record);
+
+// The most records a stored history (result.json's "iterations") keeps.
+inline constexpr int kMaxHistoryRecords = 2000;
+// `history` with at most max_records (>= 2) records: all of them when there are that few, else
+// the first and every k-th after it, k = ceil((size - 1) / (max_records - 1)), and always the last.
+std::vector<IterationRecord> thin_history(const std::vector<IterationRecord>& history,
+                                          int max_records = kMaxHistoryRecords);
 
 // Called after every record; return false to stop early (status kUserStopped). Runs on the
 // solving thread.

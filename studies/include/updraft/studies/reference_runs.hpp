@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "updraft/problems/reference/reference_problem.hpp"
+#include "updraft/solvers/backend_options.hpp"
+#include "updraft/solvers/solver.hpp"
 
 namespace updraft::studies {
 
@@ -21,6 +23,11 @@ struct ReferenceRunOptions {
   double mesh_tolerance = 1e-6;  // the local error tolerance (collocation: refined to it), > 0
   int initial_intervals = 20;    // collocation: the first mesh's uniform intervals, >= 1
   int max_iterations = 1000;     // the backend's iteration budget per solve, >= 1
+  // The backends' native options (backends::parse_backend_option), applied after the budget to
+  // the run's backend (options of other backends are skipped), so ipopt.max_iter overrides it.
+  std::vector<backends::BackendOption> backend_options;
+  // Called with every iteration record of every mesh's solve (optional; return false to stop).
+  ProgressCallback callback;
   // Throws std::invalid_argument "ReferenceRunOptions.<field> must be ..., got <value>".
   void validate() const;
 };
@@ -39,6 +46,10 @@ struct ReferenceRun {
   int iterations = 0;          // summed over the meshes
   double seconds = 0.0;
   bool applicable = true;  // false: the reference is of the RK4 problem, not for collocation
+  // Every iteration record of the run, mesh after mesh: each record's phase is prefixed by its
+  // mesh ("mesh0/ipopt", "mesh1/ipopt", ...; iteration restarts at 0 on each mesh), thinned to
+  // kMaxHistoryRecords by thin_history (solver.hpp).
+  std::vector<IterationRecord> history;
   // Usable and within tolerance; collocation also with its mesh converged (an RK4 grid coarser
   // than the tolerance is reported by mesh_converged, not counted against the run).
   bool passed() const {

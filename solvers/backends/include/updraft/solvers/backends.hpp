@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "updraft/solvers/backend_options.hpp"
 #include "updraft/solvers/factory.hpp"
 #include "updraft/solvers/nlp.hpp"
 
@@ -30,6 +31,13 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name);
 // The same with a budget: Ipopt max_iter, SQP max_iterations, NLopt maxeval = max_iterations
 // (>= 1).
 std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations);
+// The same with the backend's native options applied last (apply_backend_options: those of
+// other backends are skipped), so `ipopt.max_iter` overrides the budget. Throws
+// std::invalid_argument.
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name,
+                                           const std::vector<BackendOption>& options);
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations,
+                                           const std::vector<BackendOption>& options);
 // Every accepted name.
 std::vector<std::string> solver_names();
 // Whether `name` is a constrained (NLP) backend: "ipopt", "sqp" or "nlopt:<algorithm>".

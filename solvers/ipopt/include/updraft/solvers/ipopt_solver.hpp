@@ -58,6 +58,18 @@ struct IpoptOptions {
 
 IpoptHessian parse_ipopt_hessian(const std::string& name);  // "auto" | "exact" | "limited-memory"
 
+// Sets one Ipopt option by Ipopt's own name from its text (what `--option ipopt.NAME=VALUE`
+// does). The value is checked against the option Ipopt registers under that name: its type
+// (number, integer or string), its range and, for strings, its valid settings. tol, max_iter,
+// constr_viol_tol, linear_solver, print_level and hessian_approximation ("exact" or
+// "limited-memory") set the fields above; every other registered option goes to string_options,
+// numeric_options or integer_options by its registered type. Throws std::invalid_argument naming
+// the backend, the option and the value: "unknown ipopt option 'foo'", "ipopt option max_iter:
+// bad value 'x' (expected an integer >= 0)", "ipopt option linear_solver: bad value 'y'
+// (expected one of ma27, ma57, ..., mumps, ...)". (A linear solver that Ipopt registers but this
+// build lacks, e.g. ma27 on Debian, is refused at solve time: kInvalidOptions.)
+void set_ipopt_option(IpoptOptions& options, const std::string& name, const std::string& value);
+
 class IpoptSolver : public NlpSolver {
  public:
   explicit IpoptSolver(IpoptOptions options = {}) : options_(std::move(options)) {}
