@@ -61,3 +61,29 @@ if(NOT out MATCHES "## zermelo" OR NOT out MATCHES "\\| sqp \\(default\\) \\| 3 
   message(FATAL_ERROR "unexpected examples/bench output:\n${out}")
 endif()
 message(STATUS "examples/bench:\n${out}")
+
+# The collocation example (examples/collocation): a problem posed from scratch, solved by
+# collocation with mesh refinement, written with its gnuplot script.
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/collocation
+                        -B ${WORK_DIR}/collocation-build ${consumer_args}
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "configuring examples/collocation failed:\n${out}\n${err}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/collocation-build -j2
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "building examples/collocation failed:\n${out}\n${err}")
+endif()
+execute_process(COMMAND ${WORK_DIR}/collocation-build/van_der_pol
+                WORKING_DIRECTORY ${WORK_DIR}/collocation-build RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "examples/collocation exited with ${rc}:\n${out}")
+endif()
+if(NOT out MATCHES "hermite-simpson, [0-9]+ meshes .*: CONVERGED"
+   OR NOT EXISTS ${WORK_DIR}/collocation-build/van_der_pol.dat
+   OR NOT EXISTS ${WORK_DIR}/collocation-build/van_der_pol.gp)
+  message(FATAL_ERROR "unexpected examples/collocation output:\n${out}")
+endif()
+message(STATUS "examples/collocation:\n${out}")
