@@ -47,7 +47,7 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 const std::vector<std::string> kHashedOptions = {
     "--starts",    "--max-time",  "--max-iterations", "--hops",         "--hop-size",
     "--hop-batch", "--presmooth", "--screen",         "--screen-steps", "--set",
-    "--neighbours"};
+    "--neighbours", "--option"};
 
 struct SolveFlags {
   std::string scenario;

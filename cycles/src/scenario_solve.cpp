@@ -155,6 +155,7 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
                                            : *s.max_iterations)
       : s.budget == SolveBudget::kSmall ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
                                         : backends::make_nlp_solver(nlp_name);
+  backends::apply_backend_options(*solver, s.backend_options);  // after the budget and the caps
   ClosedCycleNlpOptions options;
   options.transcription = cycle_transcription_for(nlp_name);
   options.seed = s.seed;

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "updraft/solvers/backend_options.hpp"
 #include "updraft/solvers/factory.hpp"
 #include "updraft/solvers/nlp.hpp"
 
@@ -34,6 +35,13 @@ std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iter
 // the restoration phase included: Ipopt counts its restoration iterations in max_iter, the sparse
 // SQP's max_restoration_iterations is at most max_iterations (they count in its iterations too).
 std::unique_ptr<NlpSolver> make_capped_nlp_solver(const std::string& name, int max_iterations);
+// The same with the backend's native options applied last (apply_backend_options: those of
+// other backends are skipped), so `ipopt.max_iter` overrides the budget. Throws
+// std::invalid_argument.
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name,
+                                           const std::vector<BackendOption>& options);
+std::unique_ptr<NlpSolver> make_nlp_solver(const std::string& name, int max_iterations,
+                                           const std::vector<BackendOption>& options);
 // Every accepted name.
 std::vector<std::string> solver_names();
 // Whether `name` is a constrained (NLP) backend: "ipopt", "sqp" or "nlopt:<algorithm>".
