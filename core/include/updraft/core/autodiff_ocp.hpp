@@ -246,8 +246,7 @@ class AutoDiffOcp : public Ocp {
   // The values of the first-order jets `out` into `values`, their gradients into the rows of
   // `jacobian`.
   template <int N, int M>
-  static void values_and_jacobian(const Vec<Jet<N>, M>& out, VectorRef values,
-                                  MatrixRef jacobian) {
+  static void values_and_jacobian(const Vec<Jet<N>, M>& out, VectorRef values, MatrixRef jacobian) {
     for (int i = 0; i < M; ++i) {
       values(i) = out(i).value();
       jacobian.row(i) = out(i).derivatives().transpose();
