@@ -90,8 +90,8 @@ void CollocationMesh::validate(CollocationMethod method) const {
 }
 
 Collocation::Collocation(std::shared_ptr<const Ocp> ocp, CollocationMethod method,
-                         CollocationMesh mesh)
-    : ocp_(std::move(ocp)), method_(method), mesh_(std::move(mesh)) {
+                         CollocationMesh mesh, CollocationOptions options)
+    : ocp_(std::move(ocp)), method_(method), mesh_(std::move(mesh)), options_(options) {
   if (!ocp_) throw std::invalid_argument("Collocation: null OCP");
   mesh_.validate(method_);
   const OcpDimensions& d = ocp_->dimensions();
@@ -167,8 +167,11 @@ void Collocation::build() {
       const double ul = info.control_bounds.lower(c), uu = info.control_bounds.upper(c);
       if (std::isfinite(ul) || std::isfinite(uu))
         for (int i = 1; i < deg; ++i) {
-          ControlRow row{k, c, {}, 0.0, ul, uu};
-          for (int q = 0; q <= deg; ++q) row.coef.push_back(s.bernstein(i, q));
+          ControlRow row{c, {}, {}, 0.0, ul, uu};
+          for (int q = 0; q <= deg; ++q) {
+            row.points.push_back(first_point_[k] + q);
+            row.coef.push_back(s.bernstein(i, q));
+          }
           control_rows_.push_back(row);
         }
       const double rl = info.control_rate_bounds.lower(c), ru = info.control_rate_bounds.upper(c);
@@ -177,12 +180,43 @@ void Collocation::build() {
           const double r = side == 0 ? ru : rl;
           if (!std::isfinite(r)) continue;
           // d (b_{i+1} - b_i) - r h <= 0 for the upper rate, >= 0 for the lower.
-          ControlRow row{k, c, {}, -r * ds, side == 0 ? -inf : 0.0, side == 0 ? 0.0 : inf};
-          for (int q = 0; q <= deg; ++q)
+          ControlRow row{c, {}, {}, -r * ds, side == 0 ? -inf : 0.0, side == 0 ? 0.0 : inf};
+          for (int q = 0; q <= deg; ++q) {
+            row.points.push_back(first_point_[k] + q);
             row.coef.push_back(deg * (s.bernstein(i + 1, q) - s.bernstein(i, q)));
+          }
           control_rows_.push_back(row);
         }
     }
+  }
+
+  // Periodic-control rows (collocation.hpp): values, then rates (tf times the rate difference).
+  num_periodic_rows_ = 0;
+  if (options_.periodic_controls) {
+    for (int c = 0; c < nu_; ++c) {
+      control_rows_.push_back(ControlRow{c, {0, num_points_ - 1}, {-1.0, 1.0}, 0.0, 0.0, 0.0});
+    }
+    for (int c = 0; c < nu_; ++c) {
+      std::map<int, double> terms;  // by global point: the first and last interval may coincide
+      const Scheme& sl = *schemes_[K - 1];
+      const int dl = static_cast<int>(sl.tau.size()) - 1;
+      const double dsl = mesh_.breaks[K] - mesh_.breaks[K - 1];
+      for (int q = 0; q <= dl; ++q)
+        terms[first_point_[K - 1] + q] +=
+            dl * (sl.bernstein(dl, q) - sl.bernstein(dl - 1, q)) / dsl;
+      const Scheme& sf = *schemes_[0];
+      const int df = static_cast<int>(sf.tau.size()) - 1;
+      const double dsf = mesh_.breaks[1] - mesh_.breaks[0];
+      for (int q = 0; q <= df; ++q)
+        terms[first_point_[0] + q] -= df * (sf.bernstein(1, q) - sf.bernstein(0, q)) / dsf;
+      ControlRow row{c, {}, {}, 0.0, 0.0, 0.0};
+      for (const auto& [point, coef] : terms) {
+        row.points.push_back(point);
+        row.coef.push_back(coef);
+      }
+      control_rows_.push_back(row);
+    }
+    num_periodic_rows_ = 2 * nu_;
   }
 
   // Constraint bounds.
@@ -248,10 +282,9 @@ void Collocation::build() {
   control_entry_ = static_cast<int>(jac_rows_.size());
   int r = control_row();
   for (const ControlRow& row : control_rows_) {
-    const int first = first_point_[row.interval];
-    for (std::size_t q = 0; q < row.coef.size(); ++q) {
+    for (int point : row.points) {
       jac_rows_.push_back(r);
-      jac_cols_.push_back(control_index(first + static_cast<int>(q)) + row.channel);
+      jac_cols_.push_back(control_index(point) + row.channel);
     }
     if (row.tf_coef != 0.0) {
       jac_rows_.push_back(r);
@@ -416,10 +449,9 @@ void Collocation::constraints(const ConstVectorRef& z, VectorRef g, Workspace& w
     }
   row = control_row();
   for (const ControlRow& cr : control_rows_) {
-    const int first = first_point_[cr.interval];
     double v = cr.tf_coef * tf;
     for (std::size_t q = 0; q < cr.coef.size(); ++q)
-      v += cr.coef[q] * z(control_index(first + static_cast<int>(q)) + cr.channel);
+      v += cr.coef[q] * z(control_index(cr.points[q]) + cr.channel);
     g(row++) = v;
   }
 }

@@ -121,7 +121,8 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
       return out;
     }
     auto refined =
-        std::make_shared<const Collocation>(current->ocp_ptr(), current->method(), std::move(next));
+        std::make_shared<const Collocation>(current->ocp_ptr(), current->method(), std::move(next),
+                                            current->options());
     z = refined->interpolate_from(*current, z);
     current = std::move(refined);
   }

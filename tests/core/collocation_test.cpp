@@ -101,6 +101,56 @@ TEST_P(CollocationDerivatives, LagrangianHessianMatchesCentralDifferences) {
     ASSERT_GE(c.hessian_rows()[i], c.hessian_cols()[i]) << "lower triangle only";
 }
 
+// The periodic-control rows are u(tf) - u(0) and tf (du/dt(tf) - du/dt(0)) of the control
+// interpolant (its rate by central differences in time), and their Jacobian (the whole
+// transcription's, with the rows) matches central differences; also on one interval, where the
+// first and the last interval are the same.
+TEST_P(CollocationDerivatives, PeriodicControlRowsAreTheRateDifferenceWithExactJacobian) {
+  for (int intervals : {0, 1}) {
+    const CollocationMesh mesh =
+        intervals == 0 ? uneven_mesh(GetParam()) : CollocationMesh::uniform(1, GetParam(), 3);
+    const CollocationOptions options{true};
+    const Collocation c(bounded_coupled(), GetParam(), mesh, options);
+    const Collocation plain(bounded_coupled(), GetParam(), mesh);
+    ASSERT_EQ(c.num_constraints(), plain.num_constraints() + 4);
+    ASSERT_EQ(c.periodic_row(), plain.num_constraints());
+    const Vector z = test_point(c);
+    auto ws = c.make_workspace();
+    Vector g(c.num_constraints());
+    c.constraints(z, g, ws);
+    const double tf = z(c.tf_index()), ds = 1e-6;
+    auto control = [&](double s) {
+      Vector x(3), u(2);
+      c.evaluate(z, s, x, u);
+      return u;
+    };
+    const Vector rate0 = (control(ds) - control(0.0)) / (ds * tf);
+    const Vector rate1 = (control(1.0) - control(1.0 - ds)) / (ds * tf);
+    for (int ch = 0; ch < 2; ++ch) {
+      EXPECT_NEAR(g(c.periodic_row() + ch), control(1.0)(ch) - control(0.0)(ch), 1e-12);
+      EXPECT_NEAR(g(c.periodic_row() + 2 + ch), tf * (rate1(ch) - rate0(ch)), 1e-4);
+      EXPECT_EQ(c.constraint_bounds().lower(c.periodic_row() + ch), 0.0);
+      EXPECT_EQ(c.constraint_bounds().upper(c.periodic_row() + 2 + ch), 0.0);
+    }
+    Vector values(c.jacobian_rows().size());
+    c.jacobian_values(z, values, ws);
+    const Matrix jac = dense(c.num_constraints(), c.num_variables(), c.jacobian_rows(),
+                             c.jacobian_cols(), values, false);
+    auto constraints = [&](const Vector& zz) {
+      auto w2 = c.make_workspace();
+      Vector out(c.num_constraints());
+      c.constraints(zz, out, w2);
+      return out;
+    };
+    expect_matrix_near(jac, central_jacobian(constraints, z), 1e-6, 1e-8, "dg/dz periodic");
+    Matrix pattern = Matrix::Zero(jac.rows(), jac.cols());
+    for (size_t i = 0; i < c.jacobian_rows().size(); ++i) {
+      EXPECT_EQ(pattern(c.jacobian_rows()[i], c.jacobian_cols()[i]), 0.0) << "duplicate entry";
+      pattern(c.jacobian_rows()[i], c.jacobian_cols()[i]) = 1.0;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, CollocationDerivatives,
                          ::testing::Values(CollocationMethod::kTrapezoidal,
                                            CollocationMethod::kHermiteSimpson,

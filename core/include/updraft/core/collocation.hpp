@@ -36,8 +36,18 @@
 // cubic Hermite through X and f at the interval's ends (trapezoidal, Hermite-Simpson; exactly the
 // Hermite-Simpson polynomial), the Lagrange polynomial through the interval's points (Radau).
 //
+// Periodic controls (CollocationOptions::periodic_controls, for closed cycles): the control and its
+// rate are the same at t = tf as at t = 0. The values' periodicity could be a boundary constraint
+// (zb holds U_0 and U_last), the rates' cannot: the rate at an interval's end depends on its
+// interior points. Both are rows of the transcription, per channel c:
+//   U_{P-1,c} - U_{0,c} = 0
+//   d_L (b_{L,d} - b_{L,d-1}) / ds_L - d_F (b_{F,1} - b_{F,0}) / ds_F = 0
+// (b the Bernstein coefficients of the last interval L and the first F, ds their lengths in
+// normalized time: tf times the rate difference, so the rows are linear in z with no tf term).
+//
 // Constraint order: defects (interval by interval, row by row, state by state), boundary, path
-// (point by point), controls (interval by interval: value rows, then rate rows).
+// (point by point), controls (interval by interval: value rows, then rate rows), then the
+// periodic-control rows (value rows of every channel, then rate rows).
 //
 // Derivatives are exact (from the Ocp's Jacobians and Hessians): a sparse constraint Jacobian with
 // a fixed structure and no duplicates, and the Hessian of the Lagrangian sigma J + lambda' g as
@@ -67,6 +77,12 @@ int collocation_order(CollocationMethod method, int radau_points);
 
 // The most collocation points per Radau interval.
 inline constexpr int kMaxRadauPoints = 12;
+
+// Transcription options beyond the method and mesh (kept by mesh refinement).
+struct CollocationOptions {
+  // Add the periodic-control rows above (control values and rates equal at 0 and tf).
+  bool periodic_controls = false;
+};
 
 // A mesh in normalized time.
 struct CollocationMesh {
@@ -105,11 +121,13 @@ class Collocation {
   // control history being the collocation's control polynomial.
   using ErrorEstimate = MeshErrorEstimate;
 
-  Collocation(std::shared_ptr<const Ocp> ocp, CollocationMethod method, CollocationMesh mesh);
+  Collocation(std::shared_ptr<const Ocp> ocp, CollocationMethod method, CollocationMesh mesh,
+              CollocationOptions options = {});
 
   const Ocp& ocp() const { return *ocp_; }
   std::shared_ptr<const Ocp> ocp_ptr() const { return ocp_; }
   CollocationMethod method() const { return method_; }
+  const CollocationOptions& options() const { return options_; }
   const CollocationMesh& mesh() const { return mesh_; }
   int intervals() const { return mesh_.intervals(); }
   int num_points() const { return num_points_; }
@@ -132,6 +150,8 @@ class Collocation {
   int boundary_row() const { return defect_rows_; }
   int path_row(int point) const { return defect_rows_ + nb_ + point * nc_; }
   int control_row() const { return defect_rows_ + nb_ + num_points_ * nc_; }
+  // The first periodic-control row (num_constraints() when there are none).
+  int periodic_row() const { return num_constraints_ - num_periodic_rows_; }
 
   Workspace make_workspace() const;
 
@@ -175,9 +195,9 @@ class Collocation {
 
  private:
   struct ControlRow {
-    int interval;
     int channel;
-    std::vector<double> coef;  // on the interval's point values of the channel
+    std::vector<int> points;   // global points (distinct)
+    std::vector<double> coef;  // on those points' values of the channel
     double tf_coef;            // on tf (rate rows: -r (s_{k+1} - s_k); value rows: 0)
     double lower, upper;       // the row's bounds
   };
@@ -190,6 +210,8 @@ class Collocation {
   std::shared_ptr<const Ocp> ocp_;
   CollocationMethod method_;
   CollocationMesh mesh_;
+  CollocationOptions options_;
+  int num_periodic_rows_ = 0;
   int nx_ = 0, nu_ = 0, np_ = 0, nb_ = 0, nc_ = 0;
   int num_points_ = 0, defect_rows_ = 0, num_variables_ = 0, num_constraints_ = 0;
   std::vector<std::shared_ptr<const Scheme>> schemes_;  // per interval (shared between equals)
