@@ -1,6 +1,8 @@
 // updraft solve ID|FILE [--solver NAME] [--budget NAME] [--seed N] [--guess KIND|FILE]
 //                [--starts N] [--threads N] [--set KEY=VALUE ...] [--out DIR] [--plot]
 //                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
+//                [--transcription trapezoidal|hermite-simpson|radau [--intervals N]
+//                 [--mesh-tolerance T] ...: collocation with mesh refinement, solve_collocation.hpp]
 // Solves a closed-cycle scenario by solve_scenario_cycle (cycles/scenario_solve.hpp) and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
 // DIR/result.json (written for every solve that ran, whatever its outcome: solve_files.hpp);
@@ -22,6 +24,7 @@
 #include "output_folder.hpp"
 #include "plot_flight.hpp"
 #include "progress.hpp"
+#include "solve_collocation.hpp"
 #include "solve_common.hpp"
 #include "solve_files.hpp"
 #include "updraft/cycles/composition.hpp"
@@ -37,7 +40,11 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 // their values are hashed into it.
 const std::vector<std::string> kHashedOptions = {"--starts",   "--max-time",     "--hops",
                                                  "--hop-size", "--hop-batch",    "--presmooth",
-                                                 "--screen",   "--screen-steps", "--set"};
+                                                 "--screen",   "--screen-steps", "--set",
+                                                 // collocation (solve_collocation.hpp)
+                                                 "--transcription", "--intervals",
+                                                 "--mesh-tolerance", "--radau-points",
+                                                 "--max-refinements"};
 
 struct SolveFlags {
   std::string scenario;
@@ -47,6 +54,7 @@ struct SolveFlags {
   bool plot = false;
   std::vector<std::string> settings;  // --set
   SharedSolveFlags shared;
+  CollocationFlags collocation;  // --transcription and its mesh flags
   const CLI::App* command = nullptr;
 };
 
@@ -67,10 +75,13 @@ std::string default_out(const std::string& id, const SolveSettings& s, const Sol
 }
 
 int solve(const SolveFlags& f) {
-  check_solver_name(f.solver, "--solver");
+  const bool collocation = f.collocation.collocation();
+  const std::string solver =
+      collocation && f.command->count("--solver") == 0 ? std::string("ipopt") : f.solver;
+  check_solver_name(solver, "--solver");
   const std::uint64_t seed = parse_seed(f.seed, "--seed");
-  SolveSettings s = f.shared.settings(parse_composed_solver(f.solver).has_value());
-  s.solver = f.solver;
+  SolveSettings s = f.shared.settings(parse_composed_solver(solver).has_value());
+  s.solver = solver;
   s.seed = seed;
   Scenario scenario = load_scenario(f.scenario);
   apply_scenario_settings(scenario, f.settings);
@@ -79,6 +90,7 @@ int solve(const SolveFlags& f) {
   }
   const std::string out = f.out.empty() ? default_out(scenario.id, s, f) : f.out;
   check_output_dir(out, "--out");
+  if (collocation) return solve_by_collocation(scenario, s, f.collocation, out, f.settings);
 
   SolveRun run;
   try {
@@ -163,6 +175,7 @@ void add_solve_command(CLI::App& app, Runner& run) {
   f->shared.add_to(*cmd,
                    "Starts with the seeds seed..seed+N-1, the first from --guess, the others "
                    "random; keeps the best feasible (default 1)");
+  f->collocation.add_to(*cmd);
   add_set_flag(*cmd, f->settings);
   add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");
   add_plot_flags(*cmd, f->plot);

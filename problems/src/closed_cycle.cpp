@@ -77,14 +77,12 @@ bool within(double excess, double bound, const CycleTolerances& tol) {
 }
 
 // Whether bound i (0 phi, 1 phi rate, 2 CL, 3 CL rate, 4 V) of `a` is exceeded beyond tolerance.
-bool bound_exceeded(const CycleAnalysis& a, const ControlParameterization& controls,
+bool bound_exceeded(const CycleAnalysis& a, const Bounds& cb, const Bounds& rb,
                     const OcpInfo& info, const CycleTolerances& tol, int i) {
   auto magnitude = [](const Bounds& b, int c) {
     return std::max(std::abs(b.lower(c)), std::abs(b.upper(c)));
   };
   const BoundViolations& bv = a.bound_violations;
-  const Bounds& cb = controls.control_bounds();
-  const Bounds& rb = controls.rate_bounds();
   switch (i) {
     case 0:
       return !within(bv.phi_rad, magnitude(cb, kPhi), tol);
@@ -199,42 +197,70 @@ void check_bounds_along_cycle(const ClosedCycleOcp& ocp, const ControlParameteri
   a.max_cl = u_max[kCL];
   a.max_abs_cl_rate_per_s = std::max(std::abs(r_max[kCL]), std::abs(r_min[kCL]));
   a.bounds_held = true;
-  for (int i = 0; i < 5; ++i) a.bounds_held = a.bounds_held && !bound_exceeded(a, controls, info, tol, i);
+  for (int i = 0; i < 5; ++i)
+    a.bounds_held = a.bounds_held && !bound_exceeded(a, controls.control_bounds(),
+                                                     controls.rate_bounds(), info, tol, i);
 }
 
 // One phrase naming the first bound that is not held, e.g. "max |phidot| = 0.9 rad/s > 0.785".
 std::string bound_violation_text(const CycleAnalysis& a, const CycleTolerances& tol,
-                                 const ClosedCycleOcp& ocp,
-                                 const ControlParameterization& controls) {
+                                 const ClosedCycleOcp& ocp, const Bounds& cb, const Bounds& rb,
+                                 const std::string& where) {
   std::ostringstream os;
   os.precision(4);
   const OcpInfo& info = ocp.info();
   const BoundViolations& bv = a.bound_violations;
-  const Bounds& cb = controls.control_bounds();
-  const Bounds& rb = controls.rate_bounds();
-  if (bound_exceeded(a, controls, info, tol, 0)) {
+  if (bound_exceeded(a, cb, rb, info, tol, 0)) {
     os << "bank exceeds its bound by " << bv.phi_rad << " rad (max |phi| = " << a.max_abs_phi_rad
        << " rad, bound " << cb.lower(kPhi) << ".." << cb.upper(kPhi) << ")";
-  } else if (bound_exceeded(a, controls, info, tol, 1)) {
+  } else if (bound_exceeded(a, cb, rb, info, tol, 1)) {
     os << "bank rate exceeds its bound by " << bv.phi_rate_rad_s
        << " rad/s (max |phidot| = " << a.max_abs_phi_rate_rad_s << " rad/s, bound "
        << rb.upper(kPhi) << ")";
-  } else if (bound_exceeded(a, controls, info, tol, 2)) {
+  } else if (bound_exceeded(a, cb, rb, info, tol, 2)) {
     os << "CL exceeds its bound by " << bv.cl << " (CL " << a.min_cl << ".." << a.max_cl
        << ", bound " << cb.lower(kCL) << ".." << cb.upper(kCL) << ")";
-  } else if (bound_exceeded(a, controls, info, tol, 3)) {
+  } else if (bound_exceeded(a, cb, rb, info, tol, 3)) {
     os << "CL rate exceeds its bound by " << bv.cl_rate_per_s
        << " 1/s (max |CLdot| = " << a.max_abs_cl_rate_per_s << " 1/s, bound " << rb.upper(kCL)
        << ")";
   } else {
-    os << "V = " << a.min_airspeed_mps << ".." << a.max_airspeed_mps
-       << " m/s at the RK4 stage points, outside " << info.state_bounds.lower(kV) << ".."
+    os << "V = " << a.min_airspeed_mps << ".." << a.max_airspeed_mps << " m/s " << where
+       << ", outside " << info.state_bounds.lower(kV) << ".."
        << info.state_bounds.upper(kV) << " m/s";
   }
   return os.str();
 }
 
 }  // namespace
+
+void apply_cycle_verdict(const ClosedCycleOcp& ocp, const Bounds& control_bounds,
+                         const Bounds& rate_bounds, const CycleTolerances& tolerances,
+                         const std::string& airspeed_where, CycleAnalysis& a) {
+  a.bounds_held = true;
+  for (int i = 0; i < 5; ++i)
+    a.bounds_held = a.bounds_held && !bound_exceeded(a, control_bounds, rate_bounds, ocp.info(),
+                                                     tolerances, i);
+  a.max_closure_ratio = 0.0;
+  static const char* kNames[5] = {"dx", "dy", "dV", "dgamma", "dpsi"};
+  static const char* kUnits[5] = {"m", "m", "m/s", "rad", "rad"};
+  std::ostringstream why;
+  why.precision(4);
+  for (int i = 0; i < 5; ++i) {
+    const double ratio = std::abs(a.closure[i]) / tolerances.of(i);
+    a.max_closure_ratio = std::max(a.max_closure_ratio, ratio);
+    if (!(ratio <= 1.0) && why.tellp() == 0) {
+      why << "|" << kNames[i] << "| = " << std::abs(a.closure[i]) << " " << kUnits[i] << " > "
+          << tolerances.of(i) << " " << kUnits[i];
+    }
+  }
+  if (why.tellp() == 0 && !a.bounds_held) {
+    why << bound_violation_text(a, tolerances, ocp, control_bounds, rate_bounds, airspeed_where);
+  }
+  a.violation = why.str();
+  a.feasible = a.violation.empty() && std::isfinite(a.altitude_gain_m);
+  if (!a.feasible && a.violation.empty()) a.violation = "non-finite trajectory";
+}
 
 CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameterization& controls,
                             int steps, const ConstVectorRef& v, const CycleTolerances& tolerances) {
@@ -267,22 +293,8 @@ CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameteriza
   a.airspeed_upper_mps = ocp.info().state_bounds.upper(kV);
   check_bounds_along_cycle(*exact, controls, shooting, v, tr, tolerances, a);
 
-  static const char* kNames[5] = {"dx", "dy", "dV", "dgamma", "dpsi"};
-  static const char* kUnits[5] = {"m", "m", "m/s", "rad", "rad"};
-  std::ostringstream why;
-  why.precision(4);
-  for (int i = 0; i < 5; ++i) {
-    const double ratio = std::abs(a.closure[i]) / tolerances.of(i);
-    a.max_closure_ratio = std::max(a.max_closure_ratio, ratio);
-    if (!(ratio <= 1.0) && why.tellp() == 0) {
-      why << "|" << kNames[i] << "| = " << std::abs(a.closure[i]) << " " << kUnits[i] << " > "
-          << tolerances.of(i) << " " << kUnits[i];
-    }
-  }
-  if (why.tellp() == 0 && !a.bounds_held) why << bound_violation_text(a, tolerances, ocp, controls);
-  a.violation = why.str();
-  a.feasible = a.violation.empty() && std::isfinite(a.altitude_gain_m);
-  if (!a.feasible && a.violation.empty()) a.violation = "non-finite trajectory";
+  apply_cycle_verdict(ocp, controls.control_bounds(), controls.rate_bounds(), tolerances,
+                      "at the RK4 stage points", a);
   return a;
 }
 

@@ -87,6 +87,16 @@ CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameteriza
                             int steps, const ConstVectorRef& v,
                             const CycleTolerances& tolerances = {});
 
+// The verdict of a cycle whose gain, tf, closure, airspeed range and bound excesses
+// (bound_violations and the control extremes) are filled in, by any transcription: sets
+// bounds_held, max_closure_ratio, violation and feasible by the rule of analyze_cycle (closure
+// within `tolerances`, every excess within bound_relative of its bound: control_bounds and
+// rate_bounds for phi and CL, the OCP's state bound for V). `airspeed_where` says where V was
+// checked, for the violation text (analyze_cycle: "at the RK4 stage points").
+void apply_cycle_verdict(const ClosedCycleOcp& ocp, const Bounds& control_bounds,
+                         const Bounds& rate_bounds, const CycleTolerances& tolerances,
+                         const std::string& airspeed_where, CycleAnalysis& a);
+
 // The cycle v re-integrated open loop on the exact model by the adaptive Dormand-Prince 5(4)
 // integrator (updraft/core/adaptive_integration.hpp, relative and absolute tolerance 1e-10)
 // under the continuous control history: closure residuals (order as CycleAnalysis::closure),

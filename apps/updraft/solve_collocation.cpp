@@ -1,0 +1,222 @@
+#include "solve_collocation.hpp"
+
+#include <fmt/core.h>
+
+#include <stdexcept>
+
+#include "command.hpp"
+#include "output.hpp"
+#include "solve_files.hpp"
+#include "updraft/core/single_shooting.hpp"
+#include "updraft/cycles/cycle_collocation.hpp"
+#include "updraft/solvers/backends.hpp"
+
+namespace updraft::cli {
+
+namespace {
+
+nlohmann::ordered_json closure_json(const std::array<double, 5>& c) {
+  return {{"x_m", number_or_null(c[0])},
+          {"y_m", number_or_null(c[1])},
+          {"V_mps", number_or_null(c[2])},
+          {"gamma_rad", number_or_null(c[3])},
+          {"psi_rad", number_or_null(c[4])}};
+}
+
+// The flags that only the multiple-shooting pipeline takes; UsageError naming the first given.
+void refuse_shooting_settings(const SolveSettings& s) {
+  auto refuse = [](const std::string& flag) {
+    throw UsageError(flag +
+                     " applies to the multiple-shooting transcription only, not to "
+                     "--transcription trapezoidal / hermite-simpson / radau");
+  };
+  if (s.starts != 1) refuse("--starts");
+  if (s.hops) refuse("--hops");
+  if (s.presmoothing_m) refuse("--presmooth");
+  if (s.screening_starts || s.screening_steps) refuse("--screen");
+  if (s.budget != SolveBudget::kDefault) refuse("--budget");
+  if (std::isfinite(s.max_time_s)) refuse("--max-time");
+  if (s.hop_batch != 1) refuse("--hop-batch");
+}
+
+}  // namespace
+
+void CollocationFlags::add_to(CLI::App& cmd) {
+  cmd.add_option("--transcription", transcription,
+                 "multiple-shooting (default), or trapezoidal, hermite-simpson, radau: direct "
+                 "collocation with mesh refinement (--solver ipopt or sqp)")
+      ->type_name("NAME");
+  cmd.add_option("--intervals", intervals, "Collocation: intervals of the first mesh (default 50)")
+      ->type_name("N");
+  cmd.add_option("--mesh-tolerance", mesh_tolerance,
+                 "Collocation: largest relative local error per interval (default 1e-6)")
+      ->type_name("T");
+  cmd.add_option("--radau-points", radau_points,
+                 "Collocation: points per Radau interval (default 3)")
+      ->type_name("N");
+  cmd.add_option("--max-refinements", max_refinements,
+                 "Collocation: refined meshes after the first (default 8)")
+      ->type_name("N");
+}
+
+bool CollocationFlags::collocation() const {
+  if (transcription == "multiple-shooting") return false;
+  try {
+    parse_collocation_method(transcription);
+  } catch (const std::invalid_argument&) {
+    throw UsageError(fmt::format(
+        "--transcription: expected multiple-shooting, trapezoidal, hermite-simpson or radau, got "
+        "'{}'",
+        transcription));
+  }
+  return true;
+}
+
+int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings,
+                         const CollocationFlags& flags, const std::string& out,
+                         const nlohmann::ordered_json& settings_json) {
+  if (settings.solver != "ipopt" && settings.solver != "sqp") {
+    throw UsageError(fmt::format("--solver {}: --transcription {} takes ipopt or sqp",
+                                 settings.solver, flags.transcription));
+  }
+  refuse_shooting_settings(settings);
+  CycleCollocationOptions options;
+  options.method = parse_collocation_method(flags.transcription);
+  options.intervals = flags.intervals;
+  options.radau_points = flags.radau_points;
+  options.refinement.tolerance = flags.mesh_tolerance;
+  options.refinement.max_refinements = flags.max_refinements;
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    std::string what = e.what();
+    for (const auto& [field, flag] :
+         {std::pair<std::string, std::string>{"CycleCollocationOptions.intervals", "--intervals"},
+          {"CycleCollocationOptions.radau_points", "--radau-points"},
+          {"MeshRefinementOptions.tolerance", "--mesh-tolerance"},
+          {"MeshRefinementOptions.max_refinements", "--max-refinements"}})
+      if (what.rfind(field, 0) == 0) what = flag + what.substr(field.size());
+    throw UsageError(what);
+  }
+
+  const ScenarioProblem problem = build_problem(scenario);
+  const auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(problem.ocp);
+  if (!ocp) throw UsageError(scenario.id + ": --transcription needs a closed-cycle scenario");
+  // The start as a shooting vector of the scenario's problem, simulated by RK4 at its steps.
+  Vector v = problem.guess;
+  if (!settings.guess_file.empty()) {
+    v = read_guess_file(settings.guess_file, problem);
+  } else if (settings.guess == CycleGuessKind::kRandom) {
+    v = draw_cycle_guess(*ocp, problem.controls, problem.steps, settings.seed);
+  } else if (settings.guess == CycleGuessKind::kManoeuvre) {
+    v = draw_manoeuvre_guess(*ocp, problem.controls, problem.steps, settings.seed);
+  }
+  const Trajectory guess = SingleShooting(ocp, problem.controls, problem.steps).simulate(v);
+  const auto solver = backends::make_nlp_solver(settings.solver);
+  const CycleCollocationResult r = solve_cycle_collocation(ocp, guess, *solver, options);
+
+  const CycleAnalysis& c = r.cycle;
+  const SolverResult& s = r.refinement.result;
+  long iterations = 0;
+  for (const MeshIteration& m : r.refinement.history) iterations += m.iterations;
+  nlohmann::ordered_json j;
+  j["scenario"] = scenario.id;
+  j["source"] = scenario.source;
+  j["solver"] = settings.solver;
+  j["seed"] = settings.seed;
+  j["guess"] = guess_label(settings);
+  j["transcription"] = flags.transcription;
+  j["status"] = to_string(s.status);
+  j["usable"] = is_usable(s.status);
+  j["feasible"] = c.feasible;
+  j["violation"] = c.violation;
+  j["message"] = s.message;
+  j["altitude_gain_m"] = number_or_null(c.altitude_gain_m);
+  j["tf_s"] = number_or_null(c.tf_s);
+  j["climb_rate_mps"] = number_or_null(c.climb_rate_mps);
+  j["closure"] = closure_json(c.closure);
+  j["max_closure_ratio"] = number_or_null(c.max_closure_ratio);
+  j["min_airspeed_mps"] = number_or_null(c.min_airspeed_mps);
+  j["max_airspeed_mps"] = number_or_null(c.max_airspeed_mps);
+  j["bounds_held"] = c.bounds_held;
+  j["bound_violations"] = {{"phi_rad", number_or_null(c.bound_violations.phi_rad)},
+                           {"phi_rate_rad_s", number_or_null(c.bound_violations.phi_rate_rad_s)},
+                           {"CL", number_or_null(c.bound_violations.cl)},
+                           {"CL_rate_per_s", number_or_null(c.bound_violations.cl_rate_per_s)},
+                           {"V_mps", number_or_null(c.bound_violations.airspeed_mps)}};
+  j["control_extremes"] = {{"max_abs_phi_rad", number_or_null(c.max_abs_phi_rad)},
+                           {"max_abs_phi_rate_rad_s", number_or_null(c.max_abs_phi_rate_rad_s)},
+                           {"min_CL", number_or_null(c.min_cl)},
+                           {"max_CL", number_or_null(c.max_cl)},
+                           {"max_abs_CL_rate_per_s", number_or_null(c.max_abs_cl_rate_per_s)}};
+  const CycleReintegration& re = r.reintegrated;
+  j["reintegrated"] = {{"integrator", "Dormand-Prince 5(4), rtol = atol = 1e-10"},
+                       {"control", "the collocation's control polynomial"},
+                       {"ok", re.ok},
+                       {"altitude_gain_m", number_or_null(re.altitude_gain_m)},
+                       {"closure", closure_json(re.closure)},
+                       {"max_closure_ratio", number_or_null(re.max_closure_ratio)},
+                       {"closes", re.ok && re.max_closure_ratio <= 1.0},
+                       {"steps", re.steps}};
+  j["collocated_altitude_gain_m"] = number_or_null(r.collocated_gain_m);
+  j["objective"] = number_or_null(s.objective);
+  j["iterations"] = iterations;
+  j["wall_time_s"] = r.wall_time_s;
+  nlohmann::ordered_json mesh;
+  mesh["method"] = flags.transcription;
+  if (options.method == CollocationMethod::kRadau) mesh["radau_points"] = flags.radau_points;
+  mesh["tolerance"] = flags.mesh_tolerance;
+  mesh["converged"] = r.refinement.mesh_converged;
+  mesh["max_error"] = number_or_null(r.refinement.max_error);
+  mesh["message"] = r.refinement.message;
+  mesh["intervals"] = r.refinement.collocation->intervals();
+  nlohmann::ordered_json history = nlohmann::ordered_json::array();
+  for (const MeshIteration& m : r.refinement.history) {
+    history.push_back({{"intervals", m.intervals},
+                       {"variables", m.variables},
+                       {"status", to_string(m.status)},
+                       {"objective", number_or_null(m.objective)},
+                       {"max_error", number_or_null(m.max_error)},
+                       {"iterations", m.iterations},
+                       {"wall_time_s", m.wall_time_s}});
+  }
+  mesh["history"] = std::move(history);
+  j["mesh"] = std::move(mesh);
+  j["settings"] = settings_json;
+  j["solution"] = std::vector<double>(r.solution.data(), r.solution.data() + r.solution.size());
+
+  SolveRun run;
+  run.scenario = scenario;
+  run.problem = problem;
+  run.result.solve = s;
+  run.result.cycle = c;
+  run.trajectory = r.trajectory;
+  run.exact_wind = with_wind_smoothing(*ocp, 0.0)->model().wind;
+  run.transcription = flags.transcription;
+  const SolveFiles written = write_solve_files(out, run, std::move(j));
+
+  fmt::print("{}: {} + {} ({} guess): {}, {}\n", scenario.id, flags.transcription, settings.solver,
+             guess_label(settings), to_string(s.status),
+             c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
+  fmt::print("  {}\n", r.refinement.brief_report());
+  fmt::print(
+      "  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s), re-integrated; collocated "
+      "{:.4f} m\n",
+      c.altitude_gain_m, c.tf_s, c.climb_rate_mps, r.collocated_gain_m);
+  fmt::print(
+      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
+      "(max ratio {:.3g})\n",
+      c.closure[0], c.closure[1], c.closure[2], c.closure[3], c.closure[4], c.max_closure_ratio);
+  fmt::print("  {} iterations, {:.3f} s\n", iterations, r.wall_time_s);
+  if (!written.divergence.empty()) {
+    throw NumericalError(fmt::format("the re-integrated cycle diverged: {} (wrote {}/result.json)",
+                                     written.divergence, out));
+  }
+  fmt::print("  wrote {}/trajectory.csv, {}/result.json\n", out, out);
+  if (!is_usable(s.status)) {
+    throw NumericalError(fmt::format("the solve failed ({}): {}", to_string(s.status), s.message));
+  }
+  return kExitOk;
+}
+
+}  // namespace updraft::cli

@@ -1,0 +1,41 @@
+#pragma once
+// `updraft solve ... --transcription trapezoidal|hermite-simpson|radau`: the closed cycle solved
+// by direct collocation with mesh refinement (cycles/cycle_collocation.hpp) with Ipopt or the
+// sparse SQP, from the scenario's guess (or --guess random / manoeuvre / a shooting result.json,
+// simulated by RK4 and resampled on the mesh), written as DIR/trajectory.csv (the cycle
+// re-integrated on the exact model under the collocated control) and DIR/result.json: the verdict
+// fields of every solve (feasible, violation, closure, bound_violations, reintegrated, ...), the
+// collocation's transcription, mesh history and final error estimate, and "solution" = the
+// collocation vector z of the final mesh. The default transcription (multiple-shooting) is the
+// solve of cmd_solve.cpp, unchanged.
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "solve_common.hpp"
+
+namespace updraft::cli {
+
+struct CollocationFlags {
+  std::string transcription = "multiple-shooting";
+  int intervals = 50;
+  double mesh_tolerance = 1e-6;
+  int radau_points = 3;
+  int max_refinements = 8;
+
+  // Registers --transcription, --intervals, --mesh-tolerance, --radau-points, --max-refinements.
+  void add_to(CLI::App& cmd);
+  // Whether a collocation transcription was chosen (UsageError for an unknown name).
+  bool collocation() const;
+};
+
+// Solves `scenario` by collocation and writes `out`; prints the summary. Throws UsageError for a
+// solver other than ipopt / sqp, settings that apply to multiple shooting only (--starts > 1,
+// --hops, --budget, ...) or bad collocation flags; NumericalError when the solve fails (after
+// writing result.json). `settings_json` goes into result.json's "settings" (--set).
+int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings,
+                         const CollocationFlags& flags, const std::string& out,
+                         const nlohmann::ordered_json& settings_json);
+
+}  // namespace updraft::cli
