@@ -1,0 +1,66 @@
+// `updraft solve --transcription hermite-simpson|radau|trapezoidal` end to end: the result.json
+// verdict, mesh history and re-integrated trajectory.csv of a small S1 mesh; bad flags refused
+// with exit code 2 and one line.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "apps/app_run.hpp"
+
+namespace updraft {
+namespace {
+
+TEST(SolveCollocationCommand, S1HermiteSimpsonWritesTheVerdictAndTheMeshHistory) {
+  ScratchDir dir("solvecoll");
+  const RunResult r = run_updraft({"solve", "S1", "--transcription", "hermite-simpson",
+                                   "--intervals", "30", "--max-refinements", "1", "--solver",
+                                   "ipopt", "--out", "res"},
+                                  dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = apptest::read_output_json(dir.path(), "res", "result.json");
+  EXPECT_EQ(j["transcription"], "hermite-simpson");
+  EXPECT_EQ(j["solver"], "ipopt");
+  EXPECT_TRUE(j["usable"].get<bool>());
+  EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
+  EXPECT_TRUE(j["bounds_held"].get<bool>());
+  EXPECT_TRUE(j["reintegrated"]["closes"].get<bool>());
+  EXPECT_EQ(j["reintegrated"]["altitude_gain_m"], j["altitude_gain_m"]);
+  EXPECT_GT(j["altitude_gain_m"].get<double>(), 15.0);
+  const auto& mesh = j["mesh"];
+  ASSERT_GE(mesh["history"].size(), 1u);
+  EXPECT_LE(mesh["history"].size(), 2u);  // the first mesh and at most one refinement
+  EXPECT_EQ(mesh["history"][0]["intervals"], 30);
+  EXPECT_EQ(mesh["history"].back()["intervals"], mesh["intervals"]);
+  EXPECT_EQ(mesh["history"].back()["max_error"], mesh["max_error"]);
+  EXPECT_GT(mesh["max_error"].get<double>(), 0.0);
+  // trajectory.csv is the re-integrated cycle: its gain is the verdict's.
+  const apptest::CsvTable t = apptest::read_csv_table(dir.path() / "res" / "trajectory.csv");
+  ASSERT_GE(t.rows.size(), 2u);
+  EXPECT_NEAR(t.number(t.rows.size() - 1, "h") - t.number(0, "h"),
+              j["altitude_gain_m"].get<double>(), 1e-6);
+  EXPECT_NEAR(t.number(t.rows.size() - 1, "t"), j["tf_s"].get<double>(), 1e-9);
+}
+
+TEST(SolveCollocationCommand, BadFlagsExitTwoWithOneLine) {
+  ScratchDir dir("solvecoll");
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"solve", "S1", "--transcription", "simpson"},
+           {"solve", "S1", "--transcription", "radau", "--solver", "hybrid"},
+           {"solve", "S1", "--transcription", "radau", "--starts", "3"},
+           {"solve", "S1", "--transcription", "trapezoidal", "--intervals", "0"},
+           {"solve", "S1", "--transcription", "hermite-simpson", "--mesh-tolerance", "-1"}}) {
+    SCOPED_TRACE(args[3] + " " + args.back());
+    const RunResult r = run_updraft(args, dir.path());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(apptest::entries(dir.path()).empty());
+  }
+}
+
+}  // namespace
+}  // namespace updraft
