@@ -2,6 +2,8 @@
 //                [--starts N] [--workers N] [--max-time S] [--max-iterations N] [--threads N]
 //                [--set KEY=VALUE ...] [--out DIR] [--plot]
 //                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
+//                [--transcription trapezoidal|hermite-simpson|radau [--intervals N]
+//                 [--mesh-tolerance T] ...: collocation with mesh refinement, solve_collocation.hpp]
 // Solves a closed-cycle scenario by solve_scenario_cycle (cycles/scenario_solve.hpp) and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
 // DIR/result.json (written for every solve that ran, whatever its outcome: solve_files.hpp);
@@ -28,6 +30,7 @@
 #include "output_folder.hpp"
 #include "plot_flight.hpp"
 #include "progress.hpp"
+#include "solve_collocation.hpp"
 #include "solve_common.hpp"
 #include "solve_files.hpp"
 #include "solve_workers.hpp"
@@ -45,9 +48,10 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 // their values are hashed into it.
 // --workers is not among them: it changes how the starts run, not the result.
 const std::vector<std::string> kHashedOptions = {
-    "--starts",    "--max-time",  "--max-iterations", "--hops",         "--hop-size",
-    "--hop-batch", "--presmooth", "--screen",         "--screen-steps", "--set",
-    "--neighbours", "--option"};
+    "--starts", "--max-time", "--max-iterations", "--hops", "--hop-size", "--hop-batch",
+    "--presmooth", "--screen", "--screen-steps", "--set", "--neighbours", "--option",
+    // collocation (solve_collocation.hpp)
+    "--transcription", "--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements"};
 
 struct SolveFlags {
   std::string scenario;
@@ -63,6 +67,7 @@ struct SolveFlags {
   int start_index = -1;    // --start-index (internal): solve start K alone
   const CLI::Option* max_iterations_option = nullptr;
   const CLI::Option* start_index_option = nullptr;
+  CollocationFlags collocation;  // --transcription and its mesh flags
   const CLI::App* command = nullptr;
 };
 
@@ -158,10 +163,13 @@ int solve_in_workers(const SolveFlags& f, const Scenario& scenario, const SolveS
 }
 
 int solve(const SolveFlags& f) {
-  check_solver_name(f.solver, "--solver");
+  const bool collocation = f.collocation.collocation();
+  const std::string solver =
+      collocation && f.command->count("--solver") == 0 ? std::string("ipopt") : f.solver;
+  check_solver_name(solver, "--solver");
   const std::uint64_t seed = parse_seed(f.seed, "--seed");
-  SolveSettings s = f.shared.settings(parse_composed_solver(f.solver).has_value());
-  s.solver = f.solver;
+  SolveSettings s = f.shared.settings(parse_composed_solver(solver).has_value());
+  s.solver = solver;
   s.seed = seed;
   s.library_neighbours = f.neighbours;
   if (f.command->count("--neighbours") > 0 && !is_library_guess(s.guess_file)) {
@@ -198,6 +206,7 @@ int solve(const SolveFlags& f) {
   }
   const std::string out = f.out.empty() ? default_out(scenario.id, s, f) : f.out;
   check_output_dir(out, "--out");
+  if (collocation) return solve_by_collocation(scenario, s, f.collocation, out, f.settings);
   if (!s.only_start && (mpi || (f.workers != 1 && s.starts > 1))) {
     checked_solve_settings(scenario, s);  // bad flags stop the run before any start
     return solve_in_workers(f, scenario, s, out);
@@ -318,6 +327,7 @@ void add_solve_command(CLI::App& app, Runner& run) {
                   "With --guess library:DIR: the nearest library cases blended and tried "
                   "(default 4)")
       ->type_name("K");
+  f->collocation.add_to(*cmd);
   add_set_flag(*cmd, f->settings);
   add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");
   add_plot_flags(*cmd, f->plot);
