@@ -9,7 +9,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include "problems/glider_fixtures.hpp"
 #include "updraft/core/stagewise.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
@@ -105,7 +104,19 @@ BENCHMARK(BM_StageJacobians200)->Unit(benchmark::kMicrosecond);
 void BM_CoreStagewiseLinearize200(benchmark::State& st) {
   auto& f = fixture();
   const Scenario s = load_scenario("M1");
-  const auto ocp = testing::unbounded_cycle_ocp(s.glider, s.wind, 10.0);
+  ClosedCycleModel m;
+  m.glider = s.glider;
+  m.wind = s.wind;
+  OcpInfo info;
+  info.state_bounds = Bounds::unbounded(6);
+  info.initial_state_bounds = Bounds::unbounded(6);
+  info.control_bounds = Bounds::unbounded(2);
+  info.control_rate_bounds = Bounds::unbounded(2);
+  info.parameter_bounds = Bounds::unbounded(0);
+  info.boundary_bounds = Bounds{Vector::Zero(5), Vector::Zero(5)};
+  info.path_bounds = Bounds::unbounded(0);
+  info.tf_lower = info.tf_upper = 10.0;
+  auto ocp = std::make_shared<ClosedCycleOcp>(m, info);
   StagewiseDynamics sd(ocp, 200, 10.0, Vector());
   auto ws = sd.make_workspace();
   StageDerivatives der;

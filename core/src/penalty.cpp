@@ -6,44 +6,6 @@
 
 namespace updraft {
 
-namespace {
-
-// Adds the quadratic penalty sum_i w_i v_i^2 of the bound violations v_i of g to `value`, term by
-// term.
-void add_penalty(const Vector& g, const Bounds& bounds, const Vector& weights, double& value) {
-  for (int i = 0; i < g.size(); ++i) {
-    const double v = bound_violation(g(i), bounds.lower(i), bounds.upper(i));
-    value += weights(i) * v * v;
-  }
-}
-
-// The same, and the penalty's gradient sum_i 2 w_i v_i dg_i/dz added to `gradient`.
-void add_penalty_gradient(const Vector& g, const Matrix& jacobian, const Bounds& bounds,
-                          const Vector& weights, double& value, VectorRef gradient) {
-  for (int i = 0; i < g.size(); ++i) {
-    const double v = bound_violation(g(i), bounds.lower(i), bounds.upper(i));
-    value += weights(i) * v * v;
-    gradient += (2.0 * weights(i) * v) * jacobian.row(i).transpose();
-  }
-}
-
-// Adds the Gauss-Newton part of the penalty's Hessian, 2 w_i dg_i' dg_i for every violated row
-// (and every row of an equality), to `hessian`; returns the multipliers 2 w_i v_i of the second
-// derivatives of g, the rest of it.
-Vector add_penalty_hessian(const Vector& g, const Matrix& jacobian, const Bounds& bounds,
-                           const Vector& weights, MatrixRef hessian) {
-  Vector mu(g.size());
-  for (int i = 0; i < g.size(); ++i) {
-    const double v = bound_violation(g(i), bounds.lower(i), bounds.upper(i));
-    mu(i) = 2.0 * weights(i) * v;
-    if (v != 0.0 || bounds.lower(i) == bounds.upper(i))
-      hessian += (2.0 * weights(i)) * jacobian.row(i).transpose() * jacobian.row(i);
-  }
-  return mu;
-}
-
-}  // namespace
-
 void PenaltyWeights::validate(const OcpDimensions& d) const {
   auto check = [](const Vector& w, int n, const char* field) {
     if (w.size() != n) {
@@ -99,7 +61,10 @@ double PenaltyOcp::running_cost(const ConstVectorRef& z) const {
   if (bd.nc > 0) {
     Vector c(bd.nc);
     base_->path_constraints(z, c);
-    add_penalty(c, bi.path_bounds, weights_.path, value);
+    for (int i = 0; i < bd.nc; ++i) {
+      const double v = bound_violation(c(i), bi.path_bounds.lower(i), bi.path_bounds.upper(i));
+      value += weights_.path(i) * v * v;
+    }
   }
   return value;
 }
@@ -121,7 +86,11 @@ double PenaltyOcp::running_cost_gradient(const ConstVectorRef& z, VectorRef grad
     Vector c(bd.nc);
     Matrix jc(bd.nc, bd.nz());
     base_->path_constraints_jacobian(z, c, jc);
-    add_penalty_gradient(c, jc, bi.path_bounds, weights_.path, value, gradient);
+    for (int i = 0; i < bd.nc; ++i) {
+      const double v = bound_violation(c(i), bi.path_bounds.lower(i), bi.path_bounds.upper(i));
+      value += weights_.path(i) * v * v;
+      gradient += (2.0 * weights_.path(i) * v) * jc.row(i).transpose();
+    }
   }
   return value;
 }
@@ -138,10 +107,15 @@ void PenaltyOcp::running_cost_hessian(const ConstVectorRef& z, MatrixRef hessian
     if (v != 0.0) hessian(1 + i, 1 + i) += 2.0 * weights_.state(i);
   }
   if (bd.nc > 0) {
-    Vector c(bd.nc);
+    Vector c(bd.nc), mu(bd.nc);
     Matrix jc(bd.nc, bd.nz()), hc(bd.nz(), bd.nz());
     base_->path_constraints_jacobian(z, c, jc);
-    const Vector mu = add_penalty_hessian(c, jc, bi.path_bounds, weights_.path, hessian);
+    for (int i = 0; i < bd.nc; ++i) {
+      const double v = bound_violation(c(i), bi.path_bounds.lower(i), bi.path_bounds.upper(i));
+      mu(i) = 2.0 * weights_.path(i) * v;
+      if (v != 0.0 || bi.path_bounds.lower(i) == bi.path_bounds.upper(i))
+        hessian += (2.0 * weights_.path(i)) * jc.row(i).transpose() * jc.row(i);
+    }
     base_->path_constraints_hessian(z, mu, hc);
     hessian += hc;
   }
@@ -154,7 +128,11 @@ double PenaltyOcp::boundary_cost(const ConstVectorRef& zb) const {
   if (bd.nb > 0 && !keep_boundary_) {
     Vector b(bd.nb);
     base_->boundary_constraints(zb, b);
-    add_penalty(b, bi.boundary_bounds, weights_.boundary, value);
+    for (int i = 0; i < bd.nb; ++i) {
+      const double v =
+          bound_violation(b(i), bi.boundary_bounds.lower(i), bi.boundary_bounds.upper(i));
+      value += weights_.boundary(i) * v * v;
+    }
   }
   return value;
 }
@@ -167,7 +145,12 @@ double PenaltyOcp::boundary_cost_gradient(const ConstVectorRef& zb, VectorRef gr
     Vector b(bd.nb);
     Matrix jb(bd.nb, bd.nzb());
     base_->boundary_constraints_jacobian(zb, b, jb);
-    add_penalty_gradient(b, jb, bi.boundary_bounds, weights_.boundary, value, gradient);
+    for (int i = 0; i < bd.nb; ++i) {
+      const double v =
+          bound_violation(b(i), bi.boundary_bounds.lower(i), bi.boundary_bounds.upper(i));
+      value += weights_.boundary(i) * v * v;
+      gradient += (2.0 * weights_.boundary(i) * v) * jb.row(i).transpose();
+    }
   }
   return value;
 }
@@ -177,10 +160,16 @@ void PenaltyOcp::boundary_cost_hessian(const ConstVectorRef& zb, MatrixRef hessi
   const auto& bi = base_->info();
   base_->boundary_cost_hessian(zb, hessian);
   if (bd.nb > 0 && !keep_boundary_) {
-    Vector b(bd.nb);
+    Vector b(bd.nb), mu(bd.nb);
     Matrix jb(bd.nb, bd.nzb()), hb(bd.nzb(), bd.nzb());
     base_->boundary_constraints_jacobian(zb, b, jb);
-    const Vector mu = add_penalty_hessian(b, jb, bi.boundary_bounds, weights_.boundary, hessian);
+    for (int i = 0; i < bd.nb; ++i) {
+      const double v =
+          bound_violation(b(i), bi.boundary_bounds.lower(i), bi.boundary_bounds.upper(i));
+      mu(i) = 2.0 * weights_.boundary(i) * v;
+      if (v != 0.0 || bi.boundary_bounds.lower(i) == bi.boundary_bounds.upper(i))
+        hessian += (2.0 * weights_.boundary(i)) * jb.row(i).transpose() * jb.row(i);
+    }
     base_->boundary_constraints_hessian(zb, mu, hb);
     hessian += hb;
   }

@@ -327,29 +327,18 @@ void SoaringStageProblem::dynamics(int, const VectorX& z, const VectorU& u,
   z_next.tail<2>() = u;
 }
 
-namespace {
-// The augmented step z_next = [x_next; u] and its Jacobians a = dz_next/dz, b = dz_next/du from
-// the glider step's value xn and Jacobians ax, bx.
-void augmented_step(const GliderState6& xn, const Eigen::Matrix<double, 6, 6>& ax,
-                    const Eigen::Matrix<double, 6, 2>& bx, const SoaringStageProblem::VectorU& u,
-                    SoaringStageProblem::VectorX& z_next, SoaringStageProblem::MatrixXX& a,
-                    SoaringStageProblem::MatrixXU& b) {
-  z_next.head<6>() = xn;
-  z_next.tail<2>() = u;
-  a.setZero();
-  a.topLeftCorner<6, 6>() = ax;
-  b.topRows<6>() = bx;
-  b.bottomRows<2>().setIdentity();
-}
-}  // namespace
-
 void SoaringStageProblem::dynamics_jacobian(int, const VectorX& z, const VectorU& u,
                                             VectorX& z_next, MatrixXX& a, MatrixXU& b) const {
   GliderState6 xn;
   Eigen::Matrix<double, 6, 6> ax;
   Eigen::Matrix<double, 6, 2> bx;
   model_.step_jacobian(z.head<6>(), u, xn, ax, bx);
-  augmented_step(xn, ax, bx, u, z_next, a, b);
+  z_next.head<6>() = xn;
+  z_next.tail<2>() = u;
+  a.setZero();
+  a.topLeftCorner<6, 6>() = ax;
+  b.topRows<6>() = bx;
+  b.bottomRows<2>().setIdentity();
 }
 
 void SoaringStageProblem::dynamics_hessian(int, const VectorX& z, const VectorU& u,
@@ -369,7 +358,12 @@ void SoaringStageProblem::augment(const GliderState6& xn, const Eigen::Matrix<do
                                   const Eigen::Matrix<double, 8, 8>& h, const VectorU& u,
                                   VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
                                   MatrixUX& hux, MatrixUU& huu) {
-  augmented_step(xn, ax, bx, u, z_next, a, b);
+  z_next.head<6>() = xn;
+  z_next.tail<2>() = u;
+  a.setZero();
+  a.topLeftCorner<6, 6>() = ax;
+  b.topRows<6>() = bx;
+  b.bottomRows<2>().setIdentity();
   hxx.setZero();
   hxx.topLeftCorner<6, 6>() = h.topLeftCorner<6, 6>();
   hux.setZero();

@@ -190,9 +190,13 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source_
     top.fail("kind", "must match base " + s.base + "'s kind " + quote_text(base_kind),
              quote_text(kind));
   }
-  s.kind = named_choice(top, "kind", kind,
-                        {std::pair{"closed_cycle", ScenarioKind::kClosedCycle},
-                         std::pair{"receding_horizon", ScenarioKind::kRecedingHorizon}});
+  if (kind == "closed_cycle") {
+    s.kind = ScenarioKind::kClosedCycle;
+  } else if (kind == "receding_horizon") {
+    s.kind = ScenarioKind::kRecedingHorizon;
+  } else {
+    top.fail("kind", "must be \"closed_cycle\" or \"receding_horizon\"", quote_text(kind));
+  }
   s.description = top.string("description").value_or("");
   s.glider = parse_glider(top.required_table("glider"));
   parse_wind(top.required_table("wind"), s);

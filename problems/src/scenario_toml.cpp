@@ -187,7 +187,9 @@ std::optional<double> TableReader::number(const std::string& key) {
 }
 
 double TableReader::required_number(const std::string& key) {
-  return present(number(key), key, "missing required key (a number)");
+  const std::optional<double> v = number(key);
+  if (!v) fail(key, "missing required key (a number)", "");
+  return *v;
 }
 
 std::optional<int> TableReader::integer(const std::string& key) {
@@ -202,7 +204,9 @@ std::optional<int> TableReader::integer(const std::string& key) {
 }
 
 int TableReader::required_integer(const std::string& key) {
-  return present(integer(key), key, "missing required key (an integer)");
+  const std::optional<int> v = integer(key);
+  if (!v) fail(key, "missing required key (an integer)", "");
+  return *v;
 }
 
 std::optional<bool> TableReader::boolean(const std::string& key) {
@@ -213,7 +217,9 @@ std::optional<bool> TableReader::boolean(const std::string& key) {
 }
 
 bool TableReader::required_boolean(const std::string& key) {
-  return present(boolean(key), key, "missing required key (true or false)");
+  const std::optional<bool> v = boolean(key);
+  if (!v) fail(key, "missing required key (true or false)", "");
+  return *v;
 }
 
 std::optional<std::string> TableReader::string(const std::string& key) {
@@ -224,7 +230,9 @@ std::optional<std::string> TableReader::string(const std::string& key) {
 }
 
 std::string TableReader::required_string(const std::string& key) {
-  return present(string(key), key, "missing required key (a string)");
+  const std::optional<std::string> v = string(key);
+  if (!v) fail(key, "missing required key (a string)", "");
+  return *v;
 }
 
 std::optional<std::vector<double>> TableReader::numbers(const std::string& key) {
@@ -305,7 +313,9 @@ std::optional<TableReader> TableReader::table(const std::string& key) {
 }
 
 TableReader TableReader::required_table(const std::string& key) {
-  return present(table(key), key, "missing required table");
+  std::optional<TableReader> t = table(key);
+  if (!t) fail(key, "missing required table", "");
+  return *t;
 }
 
 std::optional<std::vector<TableReader>> TableReader::table_array(const std::string& key) {

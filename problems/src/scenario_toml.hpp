@@ -11,7 +11,6 @@
 #include <optional>
 #include <set>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "updraft/problems/scenario.hpp"
@@ -101,12 +100,6 @@ class TableReader {
 
  private:
   const toml::node* get(const std::string& key);
-  // The value of an accessor for a required key: *v, or a failure `problem` at `key` without it.
-  template <class T>
-  T present(std::optional<T> v, const std::string& key, const char* problem) const {
-    if (!v) fail(key, problem, "");
-    return *std::move(v);
-  }
 
   const toml::table* table_;
   std::string path_;

@@ -404,7 +404,8 @@ SolverResult NlpSolver::solve(const NlpProblem& problem, const Vector& initial_g
   }
   SolverResult r = run(problem, guess, nullptr);
   if (guess != initial_guess) {
-    internal::append_note(r.message, "initial guess projected onto the bounds");
+    const std::string note = "initial guess projected onto the bounds";
+    r.message = r.message.empty() ? note : r.message + "; " + note;
   }
   r = finish(std::move(r));
   if (common_options().verbosity >= 1) {
@@ -429,15 +430,25 @@ SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
   const Vector backend_guess = reduced ? reduced->reduce(guess) : guess;
   NlpSolveContext context(backend_problem, common_options(), forward);
   SolverResult result;
+  std::string failure;
   if (num_fixed == problem.num_variables()) {
     result.status = SolverStatus::kConverged;
     result.message = "every variable is fixed (lower == upper): no backend run";
     result.solution = guess;
   } else {
-    SolverResult failed;
-    failed.solution = backend_guess;
-    result = internal::result_or_evaluation_error(
-        [&] { return do_solve_nlp(context.problem(), backend_guess, context); }, std::move(failed));
+    try {
+      result = do_solve_nlp(context.problem(), backend_guess, context);
+    } catch (const std::exception& e) {
+      failure = e.what();
+    } catch (...) {
+      failure = "unknown exception";
+    }
+  }
+  if (!failure.empty()) {
+    result = SolverResult{};
+    result.status = SolverStatus::kEvaluationError;
+    result.message = "evaluation failed: " + failure;
+    result.solution = backend_guess;
   }
   if (result.solution.size() != backend_guess.size()) result.solution = backend_guess;
   if (reduced) result.solution = reduced->expand(result.solution);

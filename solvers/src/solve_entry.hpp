@@ -1,8 +1,7 @@
 #pragma once
-// The common parts of Solver::solve and NlpSolver::solve (private to updraft_solvers).
+// The common start of Solver::solve and NlpSolver::solve (private to updraft_solvers).
 
 #include <chrono>
-#include <exception>
 #include <functional>
 #include <optional>
 #include <string>
@@ -41,28 +40,6 @@ inline std::optional<SolverResult> refused_result(const std::string& name,
     return finished_result(std::move(r), name, start);
   }
   return std::nullopt;
-}
-
-// run(), or, if it throws, `failed` with kEvaluationError and the message "evaluation failed: "
-// followed by what it threw.
-inline SolverResult result_or_evaluation_error(const std::function<SolverResult()>& run,
-                                               SolverResult failed) {
-  std::string failure;
-  try {
-    return run();
-  } catch (const std::exception& e) {
-    failure = e.what();
-  } catch (...) {
-    failure = "unknown exception";
-  }
-  failed.status = SolverStatus::kEvaluationError;
-  failed.message = "evaluation failed: " + failure;
-  return failed;
-}
-
-// Appends `note` to `message`, separated by "; " unless `message` is empty.
-inline void append_note(std::string& message, const std::string& note) {
-  message = message.empty() ? note : message + "; " + note;
 }
 
 }  // namespace updraft::internal

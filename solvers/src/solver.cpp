@@ -343,12 +343,23 @@ SolverResult Solver::solve(const BoxProblem& problem, const Vector& initial_gues
     return finish(std::move(result));
   }
 
-  SolverResult failed;
-  failed.solution = guess;
-  failed.objective = context.initial_objective_;
-  result = internal::result_or_evaluation_error(
-      [&] { return do_solve(context.problem(), guess, context); }, std::move(failed));
-  if (!note.empty()) internal::append_note(result.message, note);
+  std::string failure;
+  try {
+    SolverResult r = do_solve(context.problem(), guess, context);
+    result = std::move(r);
+  } catch (const std::exception& e) {
+    failure = e.what();
+  } catch (...) {
+    failure = "unknown exception";
+  }
+  if (!failure.empty()) {
+    result = SolverResult{};
+    result.status = SolverStatus::kEvaluationError;
+    result.message = "evaluation failed: " + failure;
+    result.solution = guess;
+    result.objective = context.initial_objective_;
+  }
+  if (!note.empty()) result.message = result.message.empty() ? note : result.message + "; " + note;
   result.cost_evals = context.cost_evals();
   result.grad_evals = context.grad_evals();
   result.history = std::move(context.history_);

@@ -37,27 +37,6 @@ inline OcpInfo closed_cycle_info() {
   return info;
 }
 
-// The closed-cycle OCP of `glider` in `wind` with every bound open but the five periodicity
-// constraints and the horizon fixed at tf_s (s): for comparing the glider's dynamics and their
-// derivatives between implementations.
-inline std::shared_ptr<const ClosedCycleOcp> unbounded_cycle_ocp(const GliderParameters& glider,
-                                                                 const WindField& wind,
-                                                                 double tf_s) {
-  ClosedCycleModel m;
-  m.glider = glider;
-  m.wind = wind;
-  OcpInfo info;
-  info.state_bounds = Bounds::unbounded(6);
-  info.initial_state_bounds = Bounds::unbounded(6);
-  info.control_bounds = Bounds::unbounded(2);
-  info.control_rate_bounds = Bounds::unbounded(2);
-  info.parameter_bounds = Bounds::unbounded(0);
-  info.boundary_bounds = Bounds{Vector::Zero(5), Vector::Zero(5)};
-  info.path_bounds = Bounds::unbounded(0);
-  info.tf_lower = info.tf_upper = tf_s;
-  return std::make_shared<ClosedCycleOcp>(m, info);
-}
-
 // S1 (single Allen thermal, dpsi = 2 pi) or S2 (plus the Zhao gradient, dpsi = 0).
 inline std::shared_ptr<const ClosedCycleOcp> make_cycle_ocp(bool with_gradient,
                                                             double smoothing_m = 0.0) {

@@ -8,9 +8,7 @@
 #include <limits>
 #include <memory>
 #include <random>
-#include <utility>
 
-#include "problems/glider_fixtures.hpp"
 #include "updraft/core/autodiff.hpp"
 #include "updraft/core/hyper_dual.hpp"
 #include "updraft/core/stagewise.hpp"
@@ -57,7 +55,19 @@ struct StepFixture {
 StepFixture make_step_fixture(const Scenario& s) {
   StepFixture f;
   f.model = GliderStepModel(s.glider, s.wind, s.receding_horizon.update_interval_s, 1);
-  f.ocp = testing::unbounded_cycle_ocp(s.glider, s.wind, s.receding_horizon.update_interval_s);
+  ClosedCycleModel m;
+  m.glider = s.glider;
+  m.wind = s.wind;
+  OcpInfo info;
+  info.state_bounds = Bounds::unbounded(6);
+  info.initial_state_bounds = Bounds::unbounded(6);
+  info.control_bounds = Bounds::unbounded(2);
+  info.control_rate_bounds = Bounds::unbounded(2);
+  info.parameter_bounds = Bounds::unbounded(0);
+  info.boundary_bounds = Bounds{Vector::Zero(5), Vector::Zero(5)};
+  info.path_bounds = Bounds::unbounded(0);
+  info.tf_lower = info.tf_upper = s.receding_horizon.update_interval_s;
+  f.ocp = std::make_shared<ClosedCycleOcp>(m, info);
   f.sd = std::make_unique<StagewiseDynamics>(f.ocp, 1, s.receding_horizon.update_interval_s,
                                              Vector());
   return f;
@@ -143,16 +153,6 @@ TEST(SoaringStageProblem, DerivativesMatchDifferences) {
       pr->dynamics_hessian(1, z, u, lambda, zn, a, b, hxx, hux, huu);
       // Gradient of lambda' F by differences of the Jacobian-vector products.
       const double eps = 1e-6;
-      // (z, u) with entry k of the stacked [z; u] moved by `step`.
-      const auto shifted = [&](int k, double step) {
-        std::pair<P::VectorX, P::VectorU> zu{z, u};
-        if (k < 8) {
-          zu.first(k) += step;
-        } else {
-          zu.second(k - 8) += step;
-        }
-        return zu;
-      };
       Eigen::Matrix<double, 10, 10> hnum;
       auto grad = [&](const P::VectorX& zz, const P::VectorU& uu, Eigen::Matrix<double, 10, 1>& g) {
         P::VectorX zn2;
@@ -163,8 +163,15 @@ TEST(SoaringStageProblem, DerivativesMatchDifferences) {
         g.tail<2>() = b2.transpose() * lambda;
       };
       for (int k = 0; k < 10; ++k) {
-        const auto [zp, up] = shifted(k, eps);
-        const auto [zm, um] = shifted(k, -eps);
+        P::VectorX zp = z, zm = z;
+        P::VectorU up = u, um = u;
+        if (k < 8) {
+          zp(k) += eps;
+          zm(k) -= eps;
+        } else {
+          up(k - 8) += eps;
+          um(k - 8) -= eps;
+        }
         Eigen::Matrix<double, 10, 1> gp, gm;
         grad(zp, up, gp);
         grad(zm, um, gm);
@@ -195,8 +202,15 @@ TEST(SoaringStageProblem, DerivativesMatchDifferences) {
         g << gx, gu;
       };
       for (int k = 0; k < 10; ++k) {
-        const auto [zp, up] = shifted(k, eps);
-        const auto [zm, um] = shifted(k, -eps);
+        P::VectorX zp = z, zm = z;
+        P::VectorU up = u, um = u;
+        if (k < 8) {
+          zp(k) += eps;
+          zm(k) -= eps;
+        } else {
+          up(k - 8) += eps;
+          um(k - 8) -= eps;
+        }
         const double d = (pr->stage_cost(3, zp, up) - pr->stage_cost(3, zm, um)) / (2 * eps);
         const double gk = k < 8 ? lx(k) : lu(k - 8);
         EXPECT_NEAR(gk, d, 1e-6 * (1.0 + std::abs(d))) << k;

@@ -79,19 +79,34 @@ class AutoDiffOcp : public Ocp {
 
   void dynamics_jacobian(double t, const ConstVectorRef& x, const ConstVectorRef& u,
                          const ConstVectorRef& p, VectorRef xdot, MatrixRef jacobian) const override {
-    const auto s = seed_stage<Jet<kNz>>(t, x, u, p);
-    Vec<Jet<kNz>, kNx> fj;
-    model_.template dynamics<Jet<kNz>>(s.t, s.x, s.u, s.p, fj);
-    values_and_jacobian(fj, xdot, jacobian);
+    using J = Jet<kNz>;
+    J tj;
+    Vec<J, kNx> xj;
+    Vec<J, kNu> uj;
+    Vec<J, kNp> pj;
+    seed1(t, x, u, p, tj, xj, uj, pj);
+    Vec<J, kNx> fj;
+    model_.template dynamics<J>(tj, xj, uj, pj, fj);
+    for (int i = 0; i < kNx; ++i) {
+      xdot(i) = fj(i).value();
+      jacobian.row(i) = fj(i).derivatives().transpose();
+    }
   }
 
   void dynamics_hessian(double t, const ConstVectorRef& x, const ConstVectorRef& u,
                         const ConstVectorRef& p, const ConstVectorRef& mu,
                         MatrixRef hessian) const override {
-    const auto s = seed_stage<Jet2<kNz>>(t, x, u, p);
-    Vec<Jet2<kNz>, kNx> fj;
-    model_.template dynamics<Jet2<kNz>>(s.t, s.x, s.u, s.p, fj);
-    weighted_hessian(fj, mu, hessian);
+    using J2 = Jet2<kNz>;
+    J2 tj;
+    Vec<J2, kNx> xj;
+    Vec<J2, kNu> uj;
+    Vec<J2, kNp> pj;
+    seed2(t, x, u, p, tj, xj, uj, pj);
+    Vec<J2, kNx> fj;
+    model_.template dynamics<J2>(tj, xj, uj, pj, fj);
+    J2 s = make_constant2<kNz>(0.0);
+    for (int i = 0; i < kNx; ++i) s += mu(i) * fj(i);
+    hessian_of<kNz>(s, hessian);
   }
 
   bool has_running_cost() const override { return kRunning; }
@@ -108,8 +123,14 @@ class AutoDiffOcp : public Ocp {
 
   double running_cost_gradient(const ConstVectorRef& z, VectorRef gradient) const override {
     if constexpr (kRunning) {
-      const auto s = seed_stage<Jet<kNz>>(z);
-      const Jet<kNz> l = model_.template running_cost<Jet<kNz>>(s.t, s.x, s.u, s.p);
+      using J = Jet<kNz>;
+      J tj;
+      Vec<J, kNx> xj;
+      Vec<J, kNu> uj;
+      Vec<J, kNp> pj;
+      seed1(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
+            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
+      const J l = model_.template running_cost<J>(tj, xj, uj, pj);
       gradient = l.derivatives();
       return l.value();
     } else {
@@ -120,8 +141,14 @@ class AutoDiffOcp : public Ocp {
 
   void running_cost_hessian(const ConstVectorRef& z, MatrixRef hessian) const override {
     if constexpr (kRunning) {
-      const auto s = seed_stage<Jet2<kNz>>(z);
-      const Jet2<kNz> l = model_.template running_cost<Jet2<kNz>>(s.t, s.x, s.u, s.p);
+      using J2 = Jet2<kNz>;
+      J2 tj;
+      Vec<J2, kNx> xj;
+      Vec<J2, kNu> uj;
+      Vec<J2, kNp> pj;
+      seed2(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
+            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
+      const J2 l = model_.template running_cost<J2>(tj, xj, uj, pj);
       hessian_of<kNz>(l, hessian);
     } else {
       hessian.setZero();
@@ -134,14 +161,14 @@ class AutoDiffOcp : public Ocp {
 
   double boundary_cost_gradient(const ConstVectorRef& zb, VectorRef gradient) const override {
     using J = Jet<kNzb>;
-    const J c = model_.template boundary_cost<J>(unpack<J>(seed_vector<J, kNzb>(zb)));
+    const J c = model_.template boundary_cost<J>(unpack<J>(seed_vector1<kNzb>(zb)));
     gradient = c.derivatives();
     return c.value();
   }
 
   void boundary_cost_hessian(const ConstVectorRef& zb, MatrixRef hessian) const override {
     using J2 = Jet2<kNzb>;
-    const J2 c = model_.template boundary_cost<J2>(unpack<J2>(seed_vector<J2, kNzb>(zb)));
+    const J2 c = model_.template boundary_cost<J2>(unpack<J2>(seed_vector2<kNzb>(zb)));
     hessian_of<kNzb>(c, hessian);
   }
 
@@ -155,16 +182,21 @@ class AutoDiffOcp : public Ocp {
                                      MatrixRef jacobian) const override {
     using J = Jet<kNzb>;
     Vec<J, kNb> out;
-    model_.template boundary_constraints<J>(unpack<J>(seed_vector<J, kNzb>(zb)), out);
-    values_and_jacobian(out, b, jacobian);
+    model_.template boundary_constraints<J>(unpack<J>(seed_vector1<kNzb>(zb)), out);
+    for (int i = 0; i < kNb; ++i) {
+      b(i) = out(i).value();
+      jacobian.row(i) = out(i).derivatives().transpose();
+    }
   }
 
   void boundary_constraints_hessian(const ConstVectorRef& zb, const ConstVectorRef& mu,
                                     MatrixRef hessian) const override {
     using J2 = Jet2<kNzb>;
     Vec<J2, kNb> out;
-    model_.template boundary_constraints<J2>(unpack<J2>(seed_vector<J2, kNzb>(zb)), out);
-    weighted_hessian(out, mu, hessian);
+    model_.template boundary_constraints<J2>(unpack<J2>(seed_vector2<kNzb>(zb)), out);
+    J2 s = make_constant2<kNzb>(0.0);
+    for (int i = 0; i < kNb; ++i) s += mu(i) * out(i);
+    hessian_of<kNzb>(s, hessian);
   }
 
   void path_constraints(const ConstVectorRef& z, VectorRef c) const override {
@@ -180,86 +212,73 @@ class AutoDiffOcp : public Ocp {
   void path_constraints_jacobian(const ConstVectorRef& z, VectorRef c,
                                  MatrixRef jacobian) const override {
     if constexpr (kNc > 0) {
-      const auto s = seed_stage<Jet<kNz>>(z);
-      Vec<Jet<kNz>, kNc> out;
-      model_.template path_constraints<Jet<kNz>>(s.t, s.x, s.u, s.p, out);
-      values_and_jacobian(out, c, jacobian);
+      using J = Jet<kNz>;
+      J tj;
+      Vec<J, kNx> xj;
+      Vec<J, kNu> uj;
+      Vec<J, kNp> pj;
+      seed1(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
+            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
+      Vec<J, kNc> out;
+      model_.template path_constraints<J>(tj, xj, uj, pj, out);
+      for (int i = 0; i < kNc; ++i) {
+        c(i) = out(i).value();
+        jacobian.row(i) = out(i).derivatives().transpose();
+      }
     }
   }
 
   void path_constraints_hessian(const ConstVectorRef& z, const ConstVectorRef& mu,
                                 MatrixRef hessian) const override {
     if constexpr (kNc > 0) {
-      const auto s = seed_stage<Jet2<kNz>>(z);
-      Vec<Jet2<kNz>, kNc> out;
-      model_.template path_constraints<Jet2<kNz>>(s.t, s.x, s.u, s.p, out);
-      weighted_hessian(out, mu, hessian);
+      using J2 = Jet2<kNz>;
+      J2 tj;
+      Vec<J2, kNx> xj;
+      Vec<J2, kNu> uj;
+      Vec<J2, kNp> pj;
+      seed2(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
+            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
+      Vec<J2, kNc> out;
+      model_.template path_constraints<J2>(tj, xj, uj, pj, out);
+      J2 s = make_constant2<kNz>(0.0);
+      for (int i = 0; i < kNc; ++i) s += mu(i) * out(i);
+      hessian_of<kNz>(s, hessian);
     } else {
       hessian.setZero();
     }
   }
 
  private:
-  // The stage point (t, x, u, p) as jets J (Jet<kNz> or Jet2<kNz>), z = [t, x, u, p] being the
-  // kNz independent variables.
-  template <class J>
-  struct JetStage {
-    J t;
-    Vec<J, kNx> x;
-    Vec<J, kNu> u;
-    Vec<J, kNp> p;
-  };
-
-  // Seeds a jet J (Jet<N> or Jet2<N>) as the i-th of N independent variables.
-  template <class J, int N>
-  static J variable(double value, int i) {
-    if constexpr (std::is_same_v<J, Jet<N>>) {
-      return make_variable<N>(value, i);
-    } else {
-      return make_variable2<N>(value, i);
-    }
+  template <class X, class U, class P, class J>
+  static void seed1(double t, const X& x, const U& u, const P& p, J& tj, Vec<J, kNx>& xj,
+                    Vec<J, kNu>& uj, Vec<J, kNp>& pj) {
+    tj = make_variable<kNz>(t, 0);
+    for (int i = 0; i < kNx; ++i) xj(i) = make_variable<kNz>(x(i), 1 + i);
+    for (int i = 0; i < kNu; ++i) uj(i) = make_variable<kNz>(u(i), 1 + kNx + i);
+    for (int i = 0; i < kNp; ++i) pj(i) = make_variable<kNz>(p(i), 1 + kNx + kNu + i);
   }
 
-  template <class J, class X, class U, class P>
-  static JetStage<J> seed_stage(double t, const X& x, const U& u, const P& p) {
-    JetStage<J> s;
-    s.t = variable<J, kNz>(t, 0);
-    for (int i = 0; i < kNx; ++i) s.x(i) = variable<J, kNz>(x(i), 1 + i);
-    for (int i = 0; i < kNu; ++i) s.u(i) = variable<J, kNz>(u(i), 1 + kNx + i);
-    for (int i = 0; i < kNp; ++i) s.p(i) = variable<J, kNz>(p(i), 1 + kNx + kNu + i);
-    return s;
+  template <class X, class U, class P, class J2>
+  static void seed2(double t, const X& x, const U& u, const P& p, J2& tj, Vec<J2, kNx>& xj,
+                    Vec<J2, kNu>& uj, Vec<J2, kNp>& pj) {
+    tj = make_variable2<kNz>(t, 0);
+    for (int i = 0; i < kNx; ++i) xj(i) = make_variable2<kNz>(x(i), 1 + i);
+    for (int i = 0; i < kNu; ++i) uj(i) = make_variable2<kNz>(u(i), 1 + kNx + i);
+    for (int i = 0; i < kNp; ++i) pj(i) = make_variable2<kNz>(p(i), 1 + kNx + kNu + i);
   }
 
-  template <class J>
-  static JetStage<J> seed_stage(const ConstVectorRef& z) {
-    return seed_stage<J>(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
-                         z.template segment<kNp>(1 + kNx + kNu));
-  }
-
-  template <class J, int N>
-  static Vec<J, N> seed_vector(const ConstVectorRef& v) {
-    Vec<J, N> out;
-    for (int i = 0; i < N; ++i) out(i) = variable<J, N>(v(i), i);
+  template <int N>
+  static Vec<Jet<N>, N> seed_vector1(const ConstVectorRef& v) {
+    Vec<Jet<N>, N> out;
+    for (int i = 0; i < N; ++i) out(i) = make_variable<N>(v(i), i);
     return out;
   }
 
-  // The values of the first-order jets `out` into `values`, their gradients into the rows of
-  // `jacobian`.
-  template <int N, int M>
-  static void values_and_jacobian(const Vec<Jet<N>, M>& out, VectorRef values, MatrixRef jacobian) {
-    for (int i = 0; i < M; ++i) {
-      values(i) = out(i).value();
-      jacobian.row(i) = out(i).derivatives().transpose();
-    }
-  }
-
-  // The Hessian of sum_i mu(i) out(i) over the N variables of the second-order jets `out`.
-  template <int N, int M>
-  static void weighted_hessian(const Vec<Jet2<N>, M>& out, const ConstVectorRef& mu,
-                               MatrixRef hessian) {
-    Jet2<N> s = make_constant2<N>(0.0);
-    for (int i = 0; i < M; ++i) s += mu(i) * out(i);
-    hessian_of<N>(s, hessian);
+  template <int N>
+  static Vec<Jet2<N>, N> seed_vector2(const ConstVectorRef& v) {
+    Vec<Jet2<N>, N> out;
+    for (int i = 0; i < N; ++i) out(i) = make_variable2<N>(v(i), i);
+    return out;
   }
 
   template <class T, class V>
