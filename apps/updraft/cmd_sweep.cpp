@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "command.hpp"
 #include "common_flags.hpp"
@@ -33,6 +34,7 @@
 #include "updraft/core/stop_request.hpp"
 #include "updraft/parallel/task_farm.hpp"
 #include "updraft/studies/sweep.hpp"
+#include "updraft/studies/trajectory_library.hpp"
 
 namespace updraft::cli {
 
@@ -49,6 +51,7 @@ struct SweepArgs {
   int workers = 0;
   double case_timeout_s = 0.0;  // 0 = the sweep file's (or none)
   bool plot = false;
+  bool warm_start = false;  // --warm-start
   const CLI::Option* case_timeout_option = nullptr;
   const CLI::Option* workers_option = nullptr;
 };
@@ -184,6 +187,61 @@ SweepRow case_row(const SweepCase& c, const parallel::TaskResult& t, const fs::p
   return row;
 }
 
+// The scale of each swept parameter for distances between cases: its range over the cases
+// (|value|, or 1 for 0, when it takes one value), as the library's index uses.
+std::vector<double> case_scales(const std::vector<SweepCase>& cases, std::size_t parameters) {
+  std::vector<double> scales(parameters, 1.0);
+  for (std::size_t i = 0; i < parameters; ++i) {
+    double lo = cases.front().values[i], hi = lo;
+    for (const SweepCase& c : cases) lo = std::min(lo, c.values[i]), hi = std::max(hi, c.values[i]);
+    scales[i] = hi > lo ? hi - lo : (lo != 0.0 ? std::abs(lo) : 1.0);
+  }
+  return scales;
+}
+
+// The cases to run, in phases: one phase of every case (cold), or with --warm-start the
+// library's schedule (studies::warm_start_schedule: a spread of cold cases, then waves each
+// warm-started from the cases solved before it), without the cases already completed.
+std::vector<std::vector<std::size_t>> run_phases(const std::vector<SweepCase>& cases,
+                                                 const std::vector<bool>& completed,
+                                                 std::size_t parameters, bool warm_start,
+                                                 int wave_size) {
+  std::vector<std::vector<std::size_t>> phases;
+  auto add = [&](const std::vector<std::size_t>& indices) {
+    std::vector<std::size_t> phase;
+    for (const std::size_t i : indices)
+      if (!completed[i]) phase.push_back(i);
+    if (!phase.empty()) phases.push_back(std::move(phase));
+  };
+  if (!warm_start || parameters == 0) {
+    std::vector<std::size_t> all(cases.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+    add(all);
+    return phases;
+  }
+  std::vector<std::vector<double>> points;
+  for (const SweepCase& c : cases) points.push_back(c.values);
+  studies::WarmStartScheduleOptions options;
+  options.wave_size = wave_size;
+  const studies::WarmStartSchedule schedule =
+      studies::warm_start_schedule(points, case_scales(cases, parameters), options);
+  add(std::vector<std::size_t>(schedule.cold.begin(), schedule.cold.end()));
+  for (const std::vector<int>& wave : schedule.waves)
+    add(std::vector<std::size_t>(wave.begin(), wave.end()));
+  return phases;
+}
+
+// Builds DIR/library from the feasible rows so far; false (with a note) when none is feasible.
+bool refresh_library(const fs::path& out, bool quiet_if_empty) {
+  try {
+    const studies::TrajectoryLibrary library = studies::build_library(out.string());
+    return !library.cases.empty();
+  } catch (const studies::LibraryError& e) {
+    if (!quiet_if_empty) print_note(std::string("no trajectory library: ") + e.what());
+    return false;
+  }
+}
+
 int sweep(const SweepArgs& args) {
   SweepSpec spec;
   try {
@@ -216,19 +274,29 @@ int sweep(const SweepArgs& args) {
       rows[r.index] = r;
   }
   const std::string program = self_executable();
-  std::vector<parallel::Task> tasks;
+  std::vector<bool> completed(cases.size());
+  for (std::size_t i = 0; i < cases.size(); ++i) completed[i] = rows[i].has_value();
+  const std::size_t kept = static_cast<std::size_t>(std::count(completed.begin(), completed.end(), true));
+  const std::size_t to_run = cases.size() - kept;
+  // The tasks of one phase; `warm`: each case starts from the library of the cases solved so far.
   std::vector<std::size_t> task_case;
-  for (const SweepCase& c : cases) {
-    if (rows[c.index]) continue;
-    parallel::Task t;
-    t.id = c.id;
-    t.argv = {program};
-    for (std::string& a : case_arguments(spec, c, out)) t.argv.push_back(std::move(a));
-    t.log_file = out / "logs" / (c.id + ".log");
-    tasks.push_back(std::move(t));
-    task_case.push_back(c.index);
-  }
-  const std::size_t kept = cases.size() - tasks.size();
+  auto phase_tasks = [&](const std::vector<std::size_t>& phase, bool warm) {
+    std::vector<parallel::Task> tasks;
+    task_case.clear();
+    for (const std::size_t index : phase) {
+      const SweepCase& c = cases[index];
+      parallel::Task t;
+      t.id = c.id;
+      t.argv = {program};
+      for (std::string& a : case_arguments(spec, c, out)) t.argv.push_back(std::move(a));
+      if (warm) t.argv.insert(t.argv.end(), {"--guess", "library:" + out.string()});
+      t.log_file = out / "logs" / (c.id + ".log");
+      tasks.push_back(std::move(t));
+      task_case.push_back(index);
+    }
+    return tasks;
+  };
+
 
   parallel::FarmOptions farm;
   // Under mpirun, one case per rank unless --workers says otherwise.
@@ -264,14 +332,15 @@ int sweep(const SweepArgs& args) {
   std::size_t done = 0, failed = 0;
   if (coordinator) {
     journal = std::make_unique<SweepJournalWriter>(out, spec, read_text_file(args.file), state.resume);
-    for (const parallel::Task& t : tasks) {
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      if (completed[i]) continue;
       std::error_code ec;
-      fs::remove_all(out / "cases" / t.id, ec);  // a failed attempt's files
+      fs::remove_all(out / "cases" / cases[i].id, ec);  // a failed attempt's files
     }
     write_tables(current_rows());
     if (state.resume)
       print_note(fmt::format("{}: resuming: {} of {} cases completed, {} to run", out.string(),
-                             kept, cases.size(), tasks.size()));
+                             kept, cases.size(), to_run));
     progress = std::make_unique<ProgressLine>(fmt::format("sweep {}", spec.file));
     progress->set_detail(fmt::format("{}/{} cases", kept, cases.size()));
   }
@@ -297,7 +366,19 @@ int sweep(const SweepArgs& args) {
       request_stop(SIGTERM);
     }
   };
-  parallel::run_tasks(tasks, farm, guarded);
+  const std::vector<std::vector<std::size_t>> phases = run_phases(
+      cases, completed, spec.parameters().size(), args.warm_start,
+      mpi ? 0 : (farm.workers == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : farm.workers));
+  for (std::size_t p = 0; p < phases.size() && stop_requested() == false; ++p) {
+    // Every phase after the first (or after completed cases) starts from the library. Under MPI
+    // every rank must build the same task list, so the phase is warm whatever rank 0 finds (a
+    // library without a feasible case fails those cases, and a rerun resumes them); in one
+    // process, a phase with no feasible case before it runs cold.
+    bool warm = args.warm_start && (p > 0 || kept > 0);
+    if (warm && coordinator && !refresh_library(out, true) && !mpi) warm = false;
+    parallel::run_tasks(phase_tasks(phases[p], warm), farm, guarded);
+    if (!write_error.empty()) break;
+  }
   if (!coordinator) return kExitOk;
   progress->stop();
   if (!write_error.empty()) throw UsageError(write_error);
@@ -336,8 +417,10 @@ int sweep(const SweepArgs& args) {
       where += fmt::format("{}{}={}", i ? " " : "", keys[i], studies::sweep_number(best->values[i]));
     fmt::print("  best: {} {:.4f} m ({})\n", best->id, best->gain_m, where);
   }
-  fmt::print("  wrote {0}/sweep.csv, {0}/sweep.json, {0}/sweep.md{1}\n", out.string(),
-             figures.empty() ? "" : " and the figures");
+  const bool library = feasible > 0 && interrupt_signal() == 0 && refresh_library(out, false);
+  fmt::print("  wrote {0}/sweep.csv, {0}/sweep.json, {0}/sweep.md{1}{2}\n", out.string(),
+             figures.empty() ? "" : " and the figures",
+             library ? fmt::format(", and the trajectory library {}/library", out.string()) : "");
   if (interrupt_signal() != 0) {
     throw Interrupted(fmt::format(
         "the sweep stopped with {} of {} cases completed; {}/sweep.csv holds them, the same "
@@ -365,11 +448,15 @@ void add_sweep_command(CLI::App& app, Runner& run) {
                       "Wall-time limit of one case in seconds (default: the sweep file's "
                       "case_timeout_s, else none)")
           ->type_name("S");
+  cmd->add_flag("--warm-start", args->warm_start,
+                "Solve a spread of cases cold, then the others in waves, each from the library of "
+                "the cases solved before it (docs/trajectory_library.md)");
   add_plot_flags(*cmd, args->plot);
   add_verbosity_flags(*cmd);
   cmd->footer(
       "Writes DIR/sweep.csv, sweep.json, sweep.md (rows as cases complete), cases/<case>/ (each "
-      "case's solve) and logs/<case>.log. Rerunning the same command resumes: completed cases "
+      "case's solve), logs/<case>.log and library/ (the trajectory library of the feasible "
+      "cases). Rerunning the same command resumes: completed cases "
       "are kept, failed, crashed, timed-out and cancelled ones run again. Under `mpirun -np N` "
       "the cases run on the MPI ranks. Exit 0 when every case has a row (failed cases included), "
       "2 on bad input. docs/sweeps.md.");

@@ -371,7 +371,8 @@ nlohmann::ordered_json library_warm_start_json(const Scenario& scenario,
 
 }  // namespace
 
-CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings) {
+CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings,
+                                          nlohmann::ordered_json* library_guess_out) {
   if (scenario.kind != ScenarioKind::kClosedCycle) {
     throw UsageError(fmt::format(
         "{}: scenario '{}' is a {} problem; solve and bench take closed-cycle scenarios (S1, S2)",
@@ -416,15 +417,15 @@ CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveS
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  if (library_guess_out) *library_guess_out = std::move(library_guess);
   return s;
 }
 
 SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                    const std::string& label) {
-  const CycleSolveSettings s = checked_solve_settings(scenario, settings);
-  ProgressLines progress(label);
   SolveRun run;
-  run.library_guess = std::move(library_guess);
+  const CycleSolveSettings s = checked_solve_settings(scenario, settings, &run.library_guess);
+  ProgressLines progress(label);
   try {
     static_cast<CycleSolveRun&>(run) = solve_scenario_cycle(scenario, s, &progress);
   } catch (const ScenarioError&) {

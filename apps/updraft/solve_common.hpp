@@ -104,7 +104,8 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
                    const std::string& label);
 // run_solve's checks (UsageError naming the flag) and the guess file read, without the solve:
 // the settings solve_scenario_cycle gets.
-CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings);
+CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings,
+                                          nlohmann::ordered_json* library_guess_out = nullptr);
 
 // result.json: scenario, solver, seed, status, feasible, altitude gain, closure, counts, ...
 nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings);

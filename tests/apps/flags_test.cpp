@@ -37,6 +37,8 @@ const std::map<std::string, std::vector<std::string>>& expected_flags() {
       {"reference", {"--out", "--quiet", "--verbose", "--option"}},
       {"static-soar", {"--set", "--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
       {"trade-study", {"--set", "--out", "--quiet", "--verbose"}},
+      {"sweep", {"--out", "--plot", "--no-plot", "--quiet", "--verbose"}},
+      {"library", {}},
   };
   return table;
 }

@@ -131,6 +131,35 @@ TEST(SweepCommand, StrictValidationExitsTwoAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir.path() / "out"));
 }
 
+// --warm-start: a spread of cases cold, the others from the library of those solved before them;
+// the sweep ends with the library of its feasible cases.
+TEST(SweepCommand, WarmStartSolvesLaterCasesFromTheLibraryOfEarlierOnes) {
+  ScratchDir dir("sweep_warm");
+  write(dir.path() / "s1.toml", kSmallSweep);
+  const RunResult r =
+      run_updraft({"sweep", "s1.toml", "--workers", "2", "--warm-start", "--out", "w"}, dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("4 cases (4 run now, 0 kept), 4 feasible"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the trajectory library"), std::string::npos) << r.out;
+  const fs::path out = dir.path() / "w";
+  ASSERT_TRUE(fs::exists(out / "library" / "index.json"));
+  int cold = 0, warm = 0;
+  for (int i = 0; i < 4; ++i) {
+    const nlohmann::json result = nlohmann::json::parse(
+        read_text(out / "cases" / fmt::format("c{:04d}", i) / "result.json"));
+    const std::string guess = result["guess"].get<std::string>();
+    if (guess.rfind("library:", 0) == 0) {
+      ++warm;
+      EXPECT_TRUE(result.contains("library_guess")) << result.dump();
+    } else {
+      ++cold;
+    }
+  }
+  EXPECT_GE(cold, 1);
+  EXPECT_GE(warm, 1);
+  EXPECT_EQ(cold + warm, 4);
+}
+
 TEST(SweepCommand, SmallS1SweepWritesCompleteRowsAndRefusesAnotherSweepInItsFolder) {
   ScratchDir dir("sweep_small");
   write(dir.path() / "s1.toml", kSmallSweep);
