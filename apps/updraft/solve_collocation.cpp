@@ -15,14 +15,6 @@ namespace updraft::cli {
 
 namespace {
 
-nlohmann::ordered_json closure_json(const std::array<double, 5>& c) {
-  return {{"x_m", number_or_null(c[0])},
-          {"y_m", number_or_null(c[1])},
-          {"V_mps", number_or_null(c[2])},
-          {"gamma_rad", number_or_null(c[3])},
-          {"psi_rad", number_or_null(c[4])}};
-}
-
 // The flags that only the multiple-shooting pipeline takes; UsageError naming the first given.
 void refuse_shooting_settings(const SolveSettings& s) {
   auto refuse = [](const std::string& flag) {
@@ -133,24 +125,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   j["feasible"] = c.feasible;
   j["violation"] = c.violation;
   j["message"] = s.message;
-  j["altitude_gain_m"] = number_or_null(c.altitude_gain_m);
-  j["tf_s"] = number_or_null(c.tf_s);
-  j["climb_rate_mps"] = number_or_null(c.climb_rate_mps);
-  j["closure"] = closure_json(c.closure);
-  j["max_closure_ratio"] = number_or_null(c.max_closure_ratio);
-  j["min_airspeed_mps"] = number_or_null(c.min_airspeed_mps);
-  j["max_airspeed_mps"] = number_or_null(c.max_airspeed_mps);
-  j["bounds_held"] = c.bounds_held;
-  j["bound_violations"] = {{"phi_rad", number_or_null(c.bound_violations.phi_rad)},
-                           {"phi_rate_rad_s", number_or_null(c.bound_violations.phi_rate_rad_s)},
-                           {"CL", number_or_null(c.bound_violations.cl)},
-                           {"CL_rate_per_s", number_or_null(c.bound_violations.cl_rate_per_s)},
-                           {"V_mps", number_or_null(c.bound_violations.airspeed_mps)}};
-  j["control_extremes"] = {{"max_abs_phi_rad", number_or_null(c.max_abs_phi_rad)},
-                           {"max_abs_phi_rate_rad_s", number_or_null(c.max_abs_phi_rate_rad_s)},
-                           {"min_CL", number_or_null(c.min_cl)},
-                           {"max_CL", number_or_null(c.max_cl)},
-                           {"max_abs_CL_rate_per_s", number_or_null(c.max_abs_cl_rate_per_s)}};
+  add_cycle_verdict_json(c, j);
   const CycleReintegration& re = r.reintegrated;
   j["reintegrated"] = {{"integrator", "Dormand-Prince 5(4), rtol = atol = 1e-10"},
                        {"control", "the collocation's control polynomial"},

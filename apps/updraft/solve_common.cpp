@@ -437,6 +437,35 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
 }
 
 
+nlohmann::ordered_json closure_json(const std::array<double, 5>& c) {
+  return {{"x_m", number_or_null(c[0])},
+          {"y_m", number_or_null(c[1])},
+          {"V_mps", number_or_null(c[2])},
+          {"gamma_rad", number_or_null(c[3])},
+          {"psi_rad", number_or_null(c[4])}};
+}
+
+void add_cycle_verdict_json(const CycleAnalysis& c, nlohmann::ordered_json& j) {
+  j["altitude_gain_m"] = number_or_null(c.altitude_gain_m);
+  j["tf_s"] = number_or_null(c.tf_s);
+  j["climb_rate_mps"] = number_or_null(c.climb_rate_mps);
+  j["closure"] = closure_json(c.closure);
+  j["max_closure_ratio"] = number_or_null(c.max_closure_ratio);
+  j["min_airspeed_mps"] = number_or_null(c.min_airspeed_mps);
+  j["max_airspeed_mps"] = number_or_null(c.max_airspeed_mps);
+  j["bounds_held"] = c.bounds_held;
+  j["bound_violations"] = {{"phi_rad", number_or_null(c.bound_violations.phi_rad)},
+                           {"phi_rate_rad_s", number_or_null(c.bound_violations.phi_rate_rad_s)},
+                           {"CL", number_or_null(c.bound_violations.cl)},
+                           {"CL_rate_per_s", number_or_null(c.bound_violations.cl_rate_per_s)},
+                           {"V_mps", number_or_null(c.bound_violations.airspeed_mps)}};
+  j["control_extremes"] = {{"max_abs_phi_rad", number_or_null(c.max_abs_phi_rad)},
+                           {"max_abs_phi_rate_rad_s", number_or_null(c.max_abs_phi_rate_rad_s)},
+                           {"min_CL", number_or_null(c.min_cl)},
+                           {"max_CL", number_or_null(c.max_cl)},
+                           {"max_abs_CL_rate_per_s", number_or_null(c.max_abs_cl_rate_per_s)}};
+}
+
 nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings) {
   const SolverResult& r = run.result.solve;
   const CycleAnalysis& c = run.result.cycle;
@@ -453,28 +482,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
   j["feasible"] = c.feasible;
   j["violation"] = c.violation;
   j["message"] = r.message;
-  j["altitude_gain_m"] = number_or_null(c.altitude_gain_m);
-  j["tf_s"] = number_or_null(c.tf_s);
-  j["climb_rate_mps"] = number_or_null(c.climb_rate_mps);
-  j["closure"] = {{"x_m", number_or_null(c.closure[0])},
-                  {"y_m", number_or_null(c.closure[1])},
-                  {"V_mps", number_or_null(c.closure[2])},
-                  {"gamma_rad", number_or_null(c.closure[3])},
-                  {"psi_rad", number_or_null(c.closure[4])}};
-  j["max_closure_ratio"] = number_or_null(c.max_closure_ratio);
-  j["min_airspeed_mps"] = number_or_null(c.min_airspeed_mps);
-  j["max_airspeed_mps"] = number_or_null(c.max_airspeed_mps);
-  j["bounds_held"] = c.bounds_held;
-  j["bound_violations"] = {{"phi_rad", number_or_null(c.bound_violations.phi_rad)},
-                           {"phi_rate_rad_s", number_or_null(c.bound_violations.phi_rate_rad_s)},
-                           {"CL", number_or_null(c.bound_violations.cl)},
-                           {"CL_rate_per_s", number_or_null(c.bound_violations.cl_rate_per_s)},
-                           {"V_mps", number_or_null(c.bound_violations.airspeed_mps)}};
-  j["control_extremes"] = {{"max_abs_phi_rad", number_or_null(c.max_abs_phi_rad)},
-                           {"max_abs_phi_rate_rad_s", number_or_null(c.max_abs_phi_rate_rad_s)},
-                           {"min_CL", number_or_null(c.min_cl)},
-                           {"max_CL", number_or_null(c.max_cl)},
-                           {"max_abs_CL_rate_per_s", number_or_null(c.max_abs_cl_rate_per_s)}};
+  add_cycle_verdict_json(c, j);
   const auto* cycle_ocp = dynamic_cast<const ClosedCycleOcp*>(run.problem.ocp.get());
   if (cycle_ocp != nullptr && r.solution.size() > 0) {
     const CycleReintegration re =
@@ -482,12 +490,7 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["reintegrated"] = {{"integrator", "Dormand-Prince 5(4), rtol = atol = 1e-10"},
                          {"ok", re.ok},
                          {"altitude_gain_m", number_or_null(re.altitude_gain_m)},
-                         {"closure",
-                          {{"x_m", number_or_null(re.closure[0])},
-                           {"y_m", number_or_null(re.closure[1])},
-                           {"V_mps", number_or_null(re.closure[2])},
-                           {"gamma_rad", number_or_null(re.closure[3])},
-                           {"psi_rad", number_or_null(re.closure[4])}}},
+                         {"closure", closure_json(re.closure)},
                          {"max_closure_ratio", number_or_null(re.max_closure_ratio)},
                          {"closes", re.ok && re.max_closure_ratio <= 1.0},
                          {"steps", re.steps}};

@@ -4,6 +4,7 @@
 // re-simulation of its solution and the result.json document.
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -109,6 +110,11 @@ CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveS
 
 // result.json: scenario, solver, seed, status, feasible, altitude gain, closure, counts, ...
 nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings);
+// The closure residuals {x_m, y_m, V_mps, gamma_rad, psi_rad} (null where not finite).
+nlohmann::ordered_json closure_json(const std::array<double, 5>& closure);
+// The feasibility verdict's fields of result.json (gain, tf, climb rate, closure, airspeed range,
+// bounds_held, bound_violations, control_extremes) of `cycle`, set in `j`.
+void add_cycle_verdict_json(const CycleAnalysis& cycle, nlohmann::ordered_json& j);
 
 using studies::number_or_null;  // a JSON number, or null if not finite
 
