@@ -16,6 +16,7 @@
 #include "command.hpp"
 #include "common_flags.hpp"
 #include "interrupt.hpp"
+#include "multipliers_output.hpp"
 #include "output.hpp"
 #include "output_folder.hpp"
 #include "progress.hpp"
@@ -48,8 +49,8 @@ std::string joined(const std::vector<std::string>& items) {
 std::string default_out(const ReferenceArgs& args) {
   std::string name = fmt::format("reference-{}-{}-{}", joined(args.names),
                                  joined(args.transcriptions), joined(args.solvers));
-  const std::vector<std::string> hashed =
-      given_option_values(*args.command, {"--mesh-tolerance", "--steps", "--intervals", "--option"});
+  const std::vector<std::string> hashed = given_option_values(
+      *args.command, {"--mesh-tolerance", "--steps", "--intervals", "--option"});
   if (!hashed.empty()) name += "-" + settings_hash(hashed);
   return default_output_dir(name);
 }
@@ -155,6 +156,7 @@ int run_reference_command(const ReferenceArgs& args) {
         row["iterations"] = r.iterations;
         row["seconds"] = r.seconds;
         row["verdict"] = verdict;
+        if (t != "ms") row["multipliers"] = multipliers_json(r.multipliers, p->ocp->info());
         row["iteration_log"] = iterations_json(r.history);
         rows.push_back(row);
       }

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "command.hpp"
+#include "multipliers_output.hpp"
 #include "output.hpp"
 #include "solve_files.hpp"
 #include "updraft/core/single_shooting.hpp"
@@ -159,6 +160,8 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   }
   mesh["history"] = std::move(history);
   j["mesh"] = std::move(mesh);
+  j["multipliers"] =
+      multipliers_json(r.refinement.multipliers, r.refinement.collocation->ocp().info());
   j["settings"] = settings_json;
   j["solution"] = std::vector<double>(r.solution.data(), r.solution.data() + r.solution.size());
 

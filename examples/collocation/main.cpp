@@ -3,8 +3,10 @@
 //   minimize   J = integral_0^10 (x1^2 + x2^2 + u^2) dt
 //   subject to x1' = (1 - x2^2) x1 - x2 + u,  x2' = x1,  x(0) = (0, 1),
 //              -1 <= u <= 1,  x1 >= -0.25 (a state bound, active along an arc).
-// Writes van_der_pol.dat (t x1 x2 u at every collocation point) and van_der_pol.gp into the
-// current directory; `gnuplot van_der_pol.gp` draws van_der_pol.png from them.
+// Writes van_der_pol.dat (t x1 x2 u, the costates p1 p2 and the Hamiltonian H = L + p'f at every
+// collocation point: updraft/core/collocation_multipliers.hpp) and van_der_pol.gp into the
+// current directory; `gnuplot van_der_pol.gp` draws van_der_pol.png from them. The problem is
+// autonomous, so H is constant along the optimum; the example prints its spread.
 
 #include <cstdio>
 #include <fstream>
@@ -82,16 +84,22 @@ int main() {
   if (!is_usable(r.result.status) || !r.mesh_converged) return 1;
 
   const Trajectory traj = r.collocation->trajectory(r.result.solution);
+  const CollocationMultipliers& m = r.multipliers;  // Ipopt reports the NLP's multipliers
+  if (!m.available) return 1;
+  std::printf("Hamiltonian H = L + p'f: %.6f .. %.6f (spread %.1e)\n", m.hamiltonian.minCoeff(),
+              m.hamiltonian.maxCoeff(), m.hamiltonian_spread());
   std::ofstream dat("van_der_pol.dat");
-  dat << "# t x1 x2 u\n";
+  dat << "# t x1 x2 u p1 p2 H\n";
   for (int k = 0; k < traj.t.size(); ++k)
-    dat << traj.t(k) << ' ' << traj.x(k, 0) << ' ' << traj.x(k, 1) << ' ' << traj.u(k, 0) << '\n';
+    dat << traj.t(k) << ' ' << traj.x(k, 0) << ' ' << traj.x(k, 1) << ' ' << traj.u(k, 0) << ' '
+        << m.costate(k, 0) << ' ' << m.costate(k, 1) << ' ' << m.hamiltonian(k) << '\n';
   std::ofstream gp("van_der_pol.gp");
   gp << "set terminal pngcairo size 900,500\nset output 'van_der_pol.png'\n"
         "set xlabel 't'\nset key outside right\nset grid\n"
         "set title 'Van der Pol oscillator: Hermite-Simpson collocation, refined mesh'\n"
         "plot 'van_der_pol.dat' u 1:2 w l lw 2 t 'x1', '' u 1:3 w l lw 2 t 'x2', "
-        "'' u 1:4 w l lw 2 t 'u', -0.25 w l dt 2 t 'x1 >= -0.25'\n";
+        "'' u 1:4 w l lw 2 t 'u', -0.25 w l dt 2 t 'x1 >= -0.25', "
+        "'' u 1:5 w l dt 3 t 'p1', '' u 1:6 w l dt 3 t 'p2'\n";
   std::printf("wrote van_der_pol.dat (%d points) and van_der_pol.gp\n",
               static_cast<int>(traj.t.size()));
   return 0;

@@ -50,12 +50,8 @@ CollocationMesh halved(const CollocationMesh& mesh) {
   return out;
 }
 
-}  // namespace
-
-MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
-                                                const NlpSolver& solver,
-                                                const MeshRefinementOptions& options) {
-  options.validate();
+MeshRefinementResult refine(const Collocation& initial, const Vector& z0, const NlpSolver& solver,
+                            const MeshRefinementOptions& options) {
   MeshRefinementResult out;
   auto current = std::make_shared<const Collocation>(initial);
   Vector z = z0;
@@ -120,12 +116,26 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
                     ")";
       return out;
     }
-    auto refined =
-        std::make_shared<const Collocation>(current->ocp_ptr(), current->method(), std::move(next),
-                                            current->options());
+    auto refined = std::make_shared<const Collocation>(current->ocp_ptr(), current->method(),
+                                                       std::move(next), current->options());
     z = refined->interpolate_from(*current, z);
     current = std::move(refined);
   }
+}
+
+}  // namespace
+
+MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
+                                                const NlpSolver& solver,
+                                                const MeshRefinementOptions& options) {
+  options.validate();
+  MeshRefinementResult out = refine(initial, z0, solver, options);
+  const SolverResult& r = out.result;
+  // Only read out: the backends' multipliers of the last mesh's NLP (none from a backend that
+  // does not report them, nor from an unusable solve).
+  if (is_usable(r.status) && r.constraint_multipliers.size() == out.collocation->num_constraints())
+    out.multipliers = recover_multipliers(*out.collocation, r.solution, r.constraint_multipliers);
+  return out;
 }
 
 }  // namespace updraft

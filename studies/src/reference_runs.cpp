@@ -78,6 +78,7 @@ ReferenceRun run_reference(const reference::ReferenceProblem& problem,
     const MeshRefinementResult r = solve_with_mesh_refinement(
         mesh0, mesh0.guess_from_trajectory(shooting.trajectory(z_ms)), *solver, refine);
     result = r.result;
+    run.multipliers = r.multipliers;
     for (const MeshIteration& it : r.history) run.iterations += it.iterations;
     run.mesh_converged = r.mesh_converged;
     run.mesh_error = r.max_error;

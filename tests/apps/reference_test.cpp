@@ -30,6 +30,25 @@ TEST(ReferenceCommand, ReachesTheOptimumByCollocationAndWritesItsRuns) {
   for (const auto& run : doc["runs"]) {
     EXPECT_EQ(run["verdict"], "ok") << run.dump();
     EXPECT_LE(run["relative_error"].get<double>(), run["tolerance"].get<double>());
+    // Collocation rows carry the costates and the Hamiltonian: minimum time, free tf, H = -1.
+    if (run["transcription"] == "ms") {
+      EXPECT_FALSE(run.contains("multipliers"));
+      continue;
+    }
+    const auto& m = run["multipliers"];
+    ASSERT_TRUE(m["available"].get<bool>()) << run.dump();
+    EXPECT_TRUE(m["tf_free"].get<bool>());
+    EXPECT_FALSE(m["tf_at_bound"].get<bool>());
+    EXPECT_EQ(m["hamiltonian_transversality"].get<double>(), -1.0);
+    EXPECT_NEAR(m["hamiltonian_min"].get<double>(), -1.0, 1e-3);
+    EXPECT_NEAR(m["hamiltonian_max"].get<double>(), -1.0, 1e-3);
+    EXPECT_EQ(m["boundary"].size(), 2u);
+    const auto& points = m["points"];
+    ASSERT_EQ(points["costate"].size(), 3u);  // x, y, v
+    EXPECT_EQ(points["costate"]["v"].size(), points["t"].size());
+    EXPECT_EQ(points["hamiltonian"].size(), points["t"].size());
+    // p_v(tf) = 0 (v(tf) free).
+    EXPECT_NEAR(points["costate"]["v"].back().get<double>(), 0.0, 1e-3);
   }
 }
 

@@ -17,10 +17,10 @@ namespace {
 
 TEST(SolveCollocationCommand, S1HermiteSimpsonWritesTheVerdictAndTheMeshHistory) {
   ScratchDir dir("solvecoll");
-  const RunResult r = run_updraft({"solve", "S1", "--transcription", "hermite-simpson",
-                                   "--intervals", "30", "--max-refinements", "1", "--solver",
-                                   "ipopt", "--out", "res"},
-                                  dir.path());
+  const RunResult r =
+      run_updraft({"solve", "S1", "--transcription", "hermite-simpson", "--intervals", "30",
+                   "--max-refinements", "1", "--solver", "ipopt", "--out", "res"},
+                  dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = apptest::read_output_json(dir.path(), "res", "result.json");
   EXPECT_EQ(j["transcription"], "hermite-simpson");
@@ -38,6 +38,18 @@ TEST(SolveCollocationCommand, S1HermiteSimpsonWritesTheVerdictAndTheMeshHistory)
   EXPECT_EQ(mesh["history"].back()["intervals"], mesh["intervals"]);
   EXPECT_EQ(mesh["history"].back()["max_error"], mesh["max_error"]);
   EXPECT_GT(mesh["max_error"].get<double>(), 0.0);
+  // The costates of the six states at every point, the boundary (periodicity) and
+  // periodic-control multipliers, and the Hamiltonian; S1's tf ends on its upper bound, so the
+  // transversality value does not apply (tf_at_bound).
+  const auto& m = j["multipliers"];
+  ASSERT_TRUE(m["available"].get<bool>());
+  EXPECT_TRUE(m["tf_free"].get<bool>());
+  EXPECT_EQ(m["tf_at_bound"].get<bool>(), std::abs(j["tf_s"].get<double>() - 20.0) < 1e-6);
+  EXPECT_EQ(m["boundary"].size(), 5u);
+  EXPECT_EQ(m["periodic_controls"].size(), 4u);
+  EXPECT_EQ(m["points"]["costate"].size(), 6u);
+  EXPECT_EQ(m["points"]["hamiltonian"].size(), m["points"]["t"].size());
+  EXPECT_LE(m["hamiltonian_min"].get<double>(), m["hamiltonian_max"].get<double>());
   // trajectory.csv is the re-integrated cycle: its gain is the verdict's.
   const apptest::CsvTable t = apptest::read_csv_table(dir.path() / "res" / "trajectory.csv");
   ASSERT_GE(t.rows.size(), 2u);

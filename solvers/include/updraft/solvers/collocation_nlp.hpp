@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "updraft/core/collocation.hpp"
+#include "updraft/core/collocation_multipliers.hpp"
 #include "updraft/solvers/nlp.hpp"
 
 namespace updraft {
@@ -98,6 +99,10 @@ struct MeshRefinementResult {
   bool mesh_converged = false;  // max_error <= tolerance, the estimate integrated and the
                                 // objective settled (MeshRefinementOptions::objective_tolerance)
   std::string message;          // why the refinement stopped
+  // The last mesh's costates, path and boundary multipliers and Hamiltonian
+  // (updraft/core/collocation_multipliers.hpp): available when the last solve is usable and its
+  // backend reports constraint multipliers (Ipopt and the sparse SQP do).
+  CollocationMultipliers multipliers;
   // "hermite-simpson, 3 meshes (20 -> 74 intervals): CONVERGED, objective = ..., max error ...".
   std::string brief_report() const;
 };

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "updraft/core/collocation_multipliers.hpp"
 #include "updraft/problems/reference/reference_problem.hpp"
 #include "updraft/solvers/backend_options.hpp"
 #include "updraft/solvers/solver.hpp"
@@ -50,6 +51,9 @@ struct ReferenceRun {
   // mesh ("mesh0/ipopt", "mesh1/ipopt", ...; iteration restarts at 0 on each mesh), thinned to
   // kMaxHistoryRecords by thin_history (solver.hpp).
   std::vector<IterationRecord> history;
+  // Collocation: the last mesh's costates, multipliers and Hamiltonian
+  // (updraft/core/collocation_multipliers.hpp); not available for "ms".
+  CollocationMultipliers multipliers;
   // Usable and within tolerance; collocation also with its mesh converged (an RK4 grid coarser
   // than the tolerance is reported by mesh_converged, not counted against the run).
   bool passed() const {
