@@ -147,7 +147,7 @@ struct SolverResult {
   std::string backend_status_name;   // its name, e.g. "Solve_Succeeded", "NLOPT_XTOL_REACHED"
   double constraint_violation = std::numeric_limits<double>::quiet_NaN();  // at `solution`:
                                      // max over rows of the distance of g_i to [cl_i, cu_i]
-  Vector constraint_multipliers;     // lambda of the constraints if the backend reports them
+  Vector constraint_multipliers;     // lambda of g if reported (Ipopt, sparse SQP): f + lambda'g
 
   // One line: "pso: CONVERGED (swarm collapsed), objective = ..., iterations = ..., ...".
   std::string brief_report() const;
