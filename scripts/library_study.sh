@@ -10,9 +10,10 @@
 #    `updraft library OUT_DIR/sweep`.
 # 2. Ten held-back points between the grid's nodes (and one outside it): for each the cold
 #    multi-start `solve S1 [solve flags] --starts STARTS` (STARTS=4 by default) and the warm start
-#    `solve S1 [solve flags] --starts 1 --guess library:OUT_DIR/sweep`; with WARM_SOLVER=NAME the
-#    warm start runs `--solver NAME` instead (e.g. sqp: the local solver alone from the library's
-#    guess), its other flags being WARM_FLAGS (default none).
+#    `solve S1 [solve flags] --guess library:OUT_DIR/sweep [WARM_FLAGS]`; with
+#    WARM_SOLVER=NAME the warm start runs `--solver NAME [WARM_FLAGS]` instead (e.g. sqp: the local
+#    solver alone from the library's guess). WARM_FLAGS (default none), e.g. "--library-starts 3":
+#    solves from the three best-ranked library candidates, keeping the best.
 # Writes OUT_DIR/held.tsv and OUT_DIR/summary.md: per point the cold best gain and time, the warm
 # gain and time, whether the warm gain is within 0.5 % of the cold best, the time ratio; and the
 # fraction of points meeting both (within 0.5 %, at most a third of the time). Times are the CPU
@@ -22,7 +23,7 @@
 # build/apps/updraft (or $UPDRAFT).
 set -euo pipefail
 if [ $# -lt 1 ]; then
-  sed -n '2,20p' "$0" >&2
+  sed -n '2,21p' "$0" >&2
   exit 2
 fi
 out=$1
@@ -98,8 +99,8 @@ for pr in "${held[@]}"; do
     cpu_time "$out/held/h$i-warm.cpu_s" "$bin" solve S1 --solver "$warm_solver" "${warm_flags[@]}" \
       --guess "library:$sweep" "${set_flags[@]}" --out "$warm" --quiet
   else
-    cpu_time "$out/held/h$i-warm.cpu_s" "$bin" solve S1 "$@" --starts 1 --guess "library:$sweep" \
-      "${set_flags[@]}" --out "$warm" --quiet
+    cpu_time "$out/held/h$i-warm.cpu_s" "$bin" solve S1 "$@" --guess "library:$sweep" \
+      "${warm_flags[@]}" "${set_flags[@]}" --out "$warm" --quiet
   fi
   warm_s=$(cat "$out/held/h$i-warm.cpu_s")
   cg=$(jq -r 'if .feasible then .altitude_gain_m else "infeasible" end' "$cold/result.json")

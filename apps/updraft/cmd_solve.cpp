@@ -1,5 +1,6 @@
 // updraft solve ID|FILE [--solver NAME] [--budget NAME] [--seed N] [--guess KIND|FILE]
 //                [--starts N] [--workers N] [--max-time S] [--max-iterations N] [--threads N]
+//                [--guess library:DIR [--neighbours K] [--library-starts N]]
 //                [--set KEY=VALUE ...] [--out DIR] [--plot]
 //                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
 //                [--transcription trapezoidal|hermite-simpson|radau [--intervals N]
@@ -49,7 +50,8 @@ constexpr const char* kDefaultSolver = "hybrid+sqp";
 // --workers is not among them: it changes how the starts run, not the result.
 const std::vector<std::string> kHashedOptions = {
     "--starts", "--max-time", "--max-iterations", "--hops", "--hop-size", "--hop-batch",
-    "--presmooth", "--screen", "--screen-steps", "--set", "--neighbours", "--option",
+    "--presmooth", "--screen", "--screen-steps", "--set", "--neighbours", "--library-starts",
+    "--option",
     // collocation (solve_collocation.hpp)
     "--transcription", "--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements"};
 
@@ -61,6 +63,7 @@ struct SolveFlags {
   bool plot = false;
   std::vector<std::string> settings;  // --set
   int neighbours = 4;                 // --neighbours
+  int library_starts = 1;             // --library-starts
   SharedSolveFlags shared;
   int workers = 1;         // --workers: 1 = the starts in this process
   int max_iterations = 0;  // --max-iterations, if given
@@ -174,6 +177,12 @@ int solve(const SolveFlags& f) {
   s.library_neighbours = f.neighbours;
   if (f.command->count("--neighbours") > 0 && !is_library_guess(s.guess_file)) {
     throw UsageError("--neighbours applies to --guess library:DIR");
+  }
+  if (f.command->count("--library-starts") > 0) {
+    s.library_starts = f.library_starts;
+    // Without --starts: one start per library candidate.
+    if (f.command->count("--starts") == 0 && f.library_starts > 1) s.starts = f.library_starts;
+    check_library_starts(s);
   }
   if (f.max_iterations_option->count() > 0) {
     if (f.max_iterations < 1) {
@@ -327,6 +336,11 @@ void add_solve_command(CLI::App& app, Runner& run) {
                   "With --guess library:DIR: the nearest library cases blended and tried "
                   "(default 4)")
       ->type_name("K");
+  cmd->add_option("--library-starts", f->library_starts,
+                  "With --guess library:DIR: the first N starts begin from the N best-ranked "
+                  "distinct candidates (the nearest cases and their blend), at most --neighbours "
+                  "+ 1; --starts defaults to N (default 1)")
+      ->type_name("N");
   f->collocation.add_to(*cmd);
   add_set_flag(*cmd, f->settings);
   add_out_flag(*cmd, f->out, "out/<id>-<solver>-<budget>-seed<N>...");

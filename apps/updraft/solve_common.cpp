@@ -314,6 +314,7 @@ nlohmann::ordered_json library_warm_start_json(const Scenario& scenario,
     throw UsageError(
         fmt::format("--neighbours must be >= 1, got {}", settings.library_neighbours));
   }
+  check_library_starts(settings);
   studies::TrajectoryLibrary library;
   studies::LibraryWarmStart ws;
   try {
@@ -324,10 +325,25 @@ nlohmann::ordered_json library_warm_start_json(const Scenario& scenario,
   } catch (const studies::LibraryError& e) {
     throw UsageError(fmt::format("--guess {}: {}", settings.guess_file, e.what()));
   }
+  // The first starts from the best-ranked distinct candidates (fewer when fewer are distinct:
+  // the starts after them are random).
+  const std::size_t used =
+      std::min(static_cast<std::size_t>(settings.library_starts), ws.ranking.size());
+  nlohmann::ordered_json started = nlohmann::ordered_json::array();
+  for (std::size_t k = 0; k < used; ++k) {
+    const studies::LibraryCandidate& c = ws.candidates[ws.ranking[k]];
+    CycleSolveSettings::WarmStart w{c.guess, fmt::format("{} ({})", settings.guess_file, c.name),
+                                    "library " + c.name};
+    if (k == 0) {
+      s.warm_start = std::move(w.guess);
+      s.warm_start_label = std::move(w.label);
+      s.warm_start_origin = std::move(w.origin);
+    } else {
+      s.further_warm_starts.push_back(std::move(w));
+    }
+    started.push_back(c.name);
+  }
   const studies::LibraryCandidate& won = ws.candidates[ws.chosen];
-  s.warm_start = won.guess;
-  s.warm_start_label = fmt::format("{} ({})", settings.guess_file, won.name);
-  s.warm_start_origin = "library " + won.name;
   nlohmann::ordered_json j;
   j["library"] = library.dir;
   j["base"] = library.base;
@@ -365,11 +381,40 @@ nlohmann::ordered_json library_warm_start_json(const Scenario& scenario,
                           {"bounds_held", c.analysis.bounds_held}});
   }
   j["candidates"] = std::move(candidates);
-  j["chosen"] = won.name;
+  j["best_evaluated"] = won.name;
+  j["library_starts"] = settings.library_starts;
+  j["started"] = std::move(started);
+  j["chosen"] = won.name;  // the first start's; set_library_winner names the kept start's
   return j;
 }
 
+// "chosen" of the library guess record: the candidate the kept start (absolute index `start`)
+// began from, null for a random start after the library's.
+void set_library_winner(nlohmann::ordered_json& library_guess, int start) {
+  const nlohmann::ordered_json& started = library_guess["started"];
+  library_guess["chosen"] = start >= 0 && static_cast<std::size_t>(start) < started.size()
+                                ? started[start]
+                                : nlohmann::ordered_json();
+}
+
 }  // namespace
+
+void check_library_starts(const SolveSettings& settings) {
+  if (settings.library_starts == 1) return;
+  if (!is_library_guess(settings.guess_file)) {
+    throw UsageError("--library-starts applies to --guess library:DIR");
+  }
+  if (settings.library_starts < 1 || settings.library_starts > settings.library_neighbours + 1) {
+    throw UsageError(fmt::format(
+        "--library-starts must be in [1, --neighbours + 1 = {}] (the nearest cases and their "
+        "blend), got {}",
+        settings.library_neighbours + 1, settings.library_starts));
+  }
+  if (settings.starts < settings.library_starts) {
+    throw UsageError(fmt::format("--starts {} is fewer than --library-starts {}", settings.starts,
+                                 settings.library_starts));
+  }
+}
 
 CycleSolveSettings checked_solve_settings(const Scenario& scenario, const SolveSettings& settings,
                                           nlohmann::ordered_json* library_guess_out) {
@@ -432,6 +477,9 @@ SolveRun run_solve(const Scenario& scenario, const SolveSettings& settings,
     throw;
   } catch (const std::runtime_error& e) {  // the solver rejected its options
     throw NumericalError(e.what());
+  }
+  if (!run.library_guess.is_null()) {
+    set_library_winner(run.library_guess, s.only_start.value_or(0) + run.best_start);
   }
   return run;
 }

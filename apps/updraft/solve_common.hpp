@@ -27,7 +27,16 @@ namespace updraft::cli {
 struct SolveSettings : CycleSolveSettings {
   std::string guess_file;
   int library_neighbours = 4;  // --neighbours: the nearest library cases a library: guess uses
+  // --library-starts: with a library: guess, the first that many starts begin from the
+  // best-ranked distinct candidates (studies::LibraryWarmStart::ranking: the nearest cases and
+  // their blend evaluated on the problem), the later starts from random guesses; the multi-start
+  // keeps the best. In [1, library_neighbours + 1] and at most starts.
+  int library_starts = 1;
 };
+
+// Throws UsageError unless library_starts is 1, or in [1, library_neighbours + 1] with a
+// library: guess and at most starts.
+void check_library_starts(const SolveSettings& settings);
 
 // The prefix of a --guess that names a trajectory library: "library:DIR".
 inline constexpr const char* kLibraryGuessPrefix = "library:";
@@ -36,7 +45,9 @@ bool is_library_guess(const std::string& guess);
 
 // A solve's run, and with a library: guess the warm start's record (result.json's
 // "library_guess": the library, the query, the cases used with their distances and weights, every
-// candidate's evaluation and which one won; null otherwise).
+// candidate's evaluation, the best-evaluated one, the candidates the starts began from in rank
+// order ("started") and "chosen": the one the kept start began from, null when a random start
+// won; null otherwise).
 struct SolveRun : CycleSolveRun {
   nlohmann::ordered_json library_guess;
 };

@@ -140,11 +140,12 @@ constexpr int kSmallNlpIterations = 30;
 ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
                                    const std::shared_ptr<const ClosedCycleOcp>& ocp,
                                    const CycleSolveSettings& s, ProgressCallback callback) {
+  const Vector& guess = s.warm_start ? *s.warm_start : run.problem.guess;
   const auto composed = parse_composed_solver(s.solver);
   if (!composed && !backends::is_nlp_solver(s.solver)) {
     ClosedCycleSolveOptions options = make_solve_options(s);
     options.callback = std::move(callback);
-    return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
+    return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, guess,
                               options);
   }
   const std::string nlp_name = composed ? composed->local : s.solver;
@@ -175,9 +176,9 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
     ClosedCycleSolveOptions global = make_solve_options(s);
     global.callback = std::move(callback);
     return solve_closed_cycle_composed(ocp, run.problem.controls, run.problem.steps,
-                                       run.problem.guess, global, *solver, options);
+                                       guess, global, *solver, options);
   }
-  return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, run.problem.guess,
+  return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, guess,
                                 *solver, options);
 }
 
@@ -214,11 +215,12 @@ bool better_start(const ClosedCycleSolveResult& b, const ClosedCycleSolveResult&
 // the status of its last stage when that did not converge. Invalid options or problems are
 // reported as they are.
 std::string keep_guess_if_better(const CycleSolveRun& run, const ClosedCycleOcp& ocp,
-                                 const std::string& origin, ClosedCycleSolveResult& result) {
+                                 const Vector& guess, const std::string& origin,
+                                 ClosedCycleSolveResult& result) {
   const SolverStatus status = result.solve.status;
   if (status == SolverStatus::kInvalidOptions || status == SolverStatus::kInvalidProblem) return {};
-  const CycleAnalysis g = analyze_cycle(ocp, run.problem.controls, run.problem.steps,
-                                        run.problem.guess);  // on the exact model
+  const CycleAnalysis g =
+      analyze_cycle(ocp, run.problem.controls, run.problem.steps, guess);  // on the exact model
   if (!g.feasible) return {};
   const bool result_feasible = is_usable(status) && result.cycle.feasible;
   // A feasible result within kSameGainM of the guess's gain is the guess's cycle found again
@@ -239,7 +241,7 @@ std::string keep_guess_if_better(const CycleSolveRun& run, const ClosedCycleOcp&
     why += fmt::format("; its last stage, {}, ended {}", result.stages.back().name,
                        to_string(result.stages.back().status));
   }
-  result.solve.solution = run.problem.guess;
+  result.solve.solution = guess;
   result.solve.objective = cycle_objective(ocp, g);
   result.cycle = g;
   result.solve.status = SolverStatus::kStalled;
@@ -293,6 +295,15 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
           settings.warm_start->size(), ss.num_variables()));
     }
     run.problem.guess = *settings.warm_start;
+    for (std::size_t i = 0; i < settings.further_warm_starts.size(); ++i) {
+      const std::size_t n = settings.further_warm_starts[i].guess.size();
+      if (n != ss.num_variables()) {
+        throw std::invalid_argument(
+            fmt::format("further_warm_starts[{}] has {} entries, the scenario has {} decision "
+                        "variables",
+                        i, n, ss.num_variables()));
+      }
+    }
   }
 
   // Each start is deterministic for its seed, whatever runs beside it, so concurrent starts give
@@ -301,7 +312,14 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
   const auto start_settings = [&settings, workers](int k) {
     CycleSolveSettings s = settings;
     s.seed = settings.seed + static_cast<std::uint64_t>(k);
-    if (k > 0) {
+    s.further_warm_starts.clear();
+    const std::size_t further = settings.further_warm_starts.size();
+    if (k > 0 && static_cast<std::size_t>(k) <= further) {
+      const CycleSolveSettings::WarmStart& w = settings.further_warm_starts[k - 1];
+      s.warm_start = w.guess;
+      s.warm_start_label = w.label;
+      s.warm_start_origin = w.origin;
+    } else if (k > 0) {
       if (s.guess != CycleGuessKind::kManoeuvre) s.guess = CycleGuessKind::kRandom;
       s.warm_start.reset();
     }
@@ -356,9 +374,9 @@ CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSet
     if (result.solve.status == SolverStatus::kInvalidOptions) {
       throw std::runtime_error("the solver rejected its options: " + result.solve.message);
     }
-    const std::string kept = k == 0 && s.warm_start
-                                 ? keep_guess_if_better(run, *ocp, s.warm_start_origin, result)
-                                 : "";
+    const std::string kept =
+        s.warm_start ? keep_guess_if_better(run, *ocp, *s.warm_start, s.warm_start_origin, result)
+                     : "";
     const SolverResult& r = result.solve;
     run.starts.push_back({s.seed, s.warm_start ? s.warm_start_label : to_string(s.guess),
                           to_string(r.status), is_usable(r.status) && result.cycle.feasible,
@@ -406,6 +424,16 @@ void check_cycle_solve_settings(const CycleSolveSettings& s) {
   if (s.only_start) {
     internal::require(*s.only_start >= 0 && *s.only_start < s.starts, "only_start",
                       "in [0, starts)", *s.only_start);
+  }
+  if (!s.further_warm_starts.empty()) {
+    if (!s.warm_start) {
+      throw std::invalid_argument("further_warm_starts need a warm_start (the first start's)");
+    }
+    if (s.further_warm_starts.size() >= static_cast<std::size_t>(s.starts)) {
+      throw std::invalid_argument(
+          fmt::format("starts must be > further_warm_starts.size() = {}, got {}",
+                      s.further_warm_starts.size(), s.starts));
+    }
   }
   const double stage1_smoothing_m = ClosedCycleNlpOptions{}.smoothing_m;
   if (const std::optional<double> bad = invalid_presmoothing_width(

@@ -295,6 +295,21 @@ int choose_candidate(const std::vector<CycleAnalysis>& candidates) {
   return best < 0 ? 0 : best;
 }
 
+std::vector<int> rank_candidates(const std::vector<CycleAnalysis>& candidates) {
+  if (candidates.empty()) throw LibraryError("rank candidates: no candidates");
+  std::vector<int> left(candidates.size());
+  for (std::size_t i = 0; i < left.size(); ++i) left[i] = static_cast<int>(i);
+  std::vector<int> ranking;
+  while (!left.empty()) {
+    std::vector<CycleAnalysis> rest;
+    for (int i : left) rest.push_back(candidates[i]);
+    const int pick = choose_candidate(rest);
+    ranking.push_back(left[pick]);
+    left.erase(left.begin() + pick);
+  }
+  return ranking;
+}
+
 LibraryWarmStart library_warm_start(const TrajectoryLibrary& library, const Scenario& scenario,
                                     const LibraryWarmStartOptions& options) {
   options.validate();
@@ -335,6 +350,14 @@ LibraryWarmStart library_warm_start(const TrajectoryLibrary& library, const Scen
   std::vector<CycleAnalysis> analyses;
   for (const LibraryCandidate& c : ws.candidates) analyses.push_back(c.analysis);
   ws.chosen = choose_candidate(analyses);
+  for (int i : rank_candidates(analyses)) {
+    const Vector& g = ws.candidates[i].guess;
+    const bool repeated = std::any_of(ws.ranking.begin(), ws.ranking.end(), [&](int j) {
+      const Vector& h = ws.candidates[j].guess;
+      return h.size() == g.size() && (h.array() == g.array()).all();
+    });
+    if (!repeated) ws.ranking.push_back(i);
+  }
   return ws;
 }
 

@@ -141,6 +141,97 @@ TEST_F(TinyLibrary, SolveWarmStartsFromTheNearestCasesAndRecordsThem) {
   EXPECT_TRUE(ex["feasible"].get<bool>());
 }
 
+// --library-starts N: the first N starts begin from the N best-ranked candidates, each solved;
+// the best feasible start is kept and "chosen" names the candidate it began from.
+TEST_F(TinyLibrary, LibraryStartsSolveFromTheBestRankedCandidatesAndKeepTheBest) {
+  const std::vector<std::string> base = {"solve", "S1", "--solver", "sqp", "--guess",
+                                         "library:sweep", "--set", "wind.0.peak_mps=1.6"};
+  auto with = [&base](std::vector<std::string> more) {
+    std::vector<std::string> a = base;
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  };
+  const RunResult one = run_updraft(with({"--out", "one"}), dir_->path());
+  ASSERT_EQ(one.code, 0) << one.err;
+  const RunResult three = run_updraft(with({"--library-starts", "3", "--out", "three"}),
+                                      dir_->path());
+  ASSERT_EQ(three.code, 0) << three.err;
+  const Json r1 = Json::parse(read_text(dir_->path() / "one/result.json"));
+  const Json r3 = Json::parse(read_text(dir_->path() / "three/result.json"));
+  const Json& lg = r3["library_guess"];
+  ASSERT_EQ(lg["candidates"].size(), 4u);  // the blend and three cases: all distinct
+  EXPECT_EQ(lg["library_starts"], 3);
+  EXPECT_EQ(r3["starts"], 3);  // --starts defaults to --library-starts
+  ASSERT_EQ(lg["started"].size(), 3u);
+  ASSERT_EQ(r3["start_outcomes"].size(), 3u);
+  // The best-evaluated candidate starts first, as the single warm start does; the three started
+  // are distinct.
+  EXPECT_EQ(lg["started"][0], lg["best_evaluated"]);
+  EXPECT_EQ(lg["started"][0], r1["library_guess"]["chosen"]);
+  EXPECT_NE(lg["started"][0], lg["started"][1]);
+  EXPECT_NE(lg["started"][1], lg["started"][2]);
+  EXPECT_NE(lg["started"][0], lg["started"][2]);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(r3["start_outcomes"][k]["guess"],
+              "library:sweep (" + lg["started"][k].get<std::string>() + ")");
+  }
+  // Start 0 is the single warm start's solve, exactly.
+  EXPECT_EQ(r3["start_outcomes"][0]["altitude_gain_m"], r1["altitude_gain_m"]);
+  // The kept start is the best feasible of the three; chosen names its candidate.
+  double best = -1e300;
+  int best_k = -1;
+  for (int k = 0; k < 3; ++k) {
+    const Json& o = r3["start_outcomes"][k];
+    if (o["feasible"].get<bool>() && o["altitude_gain_m"].get<double>() > best) {
+      best = o["altitude_gain_m"].get<double>();
+      best_k = k;
+    }
+  }
+  ASSERT_GE(best_k, 0);
+  EXPECT_EQ(r3["best_start"], best_k + 1);
+  EXPECT_EQ(r3["altitude_gain_m"].get<double>(), best);
+  EXPECT_GE(best, r1["altitude_gain_m"].get<double>());
+  EXPECT_EQ(lg["chosen"], lg["started"][best_k]);
+
+  // More starts than library starts: the later ones are random; on worker processes the same.
+  const RunResult workers = run_updraft(
+      with({"--library-starts", "2", "--starts", "3", "--workers", "2", "--out", "workers"}),
+      dir_->path());
+  ASSERT_EQ(workers.code, 0) << workers.err;
+  const Json rw = Json::parse(read_text(dir_->path() / "workers/result.json"));
+  ASSERT_EQ(rw["start_outcomes"].size(), 3u);
+  EXPECT_EQ(rw["start_outcomes"][0]["guess"], r3["start_outcomes"][0]["guess"]);
+  EXPECT_EQ(rw["start_outcomes"][1]["guess"], r3["start_outcomes"][1]["guess"]);
+  EXPECT_EQ(rw["start_outcomes"][2]["guess"], "random");
+  EXPECT_EQ(rw["start_outcomes"][0]["altitude_gain_m"], r3["start_outcomes"][0]["altitude_gain_m"]);
+  EXPECT_EQ(rw["start_outcomes"][1]["altitude_gain_m"], r3["start_outcomes"][1]["altitude_gain_m"]);
+  const int kept = rw["best_start"].get<int>() - 1;
+  EXPECT_EQ(rw["library_guess"]["chosen"],
+            kept < 2 ? rw["library_guess"]["started"][kept] : Json());
+}
+
+TEST_F(TinyLibrary, BadLibraryStartsExitTwoWithOneLine) {
+  const fs::path d = dir_->path();
+  const std::vector<std::string> lib = {"solve", "S1", "--solver", "sqp", "--guess",
+                                        "library:sweep", "--out", "x"};
+  auto with = [&lib](std::vector<std::string> more) {
+    std::vector<std::string> a = lib;
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  };
+  expect_usage_error(run_updraft(with({"--library-starts", "0"}), d),
+                     "--library-starts must be in [1, --neighbours + 1 = 5] (the nearest cases "
+                     "and their blend), got 0");
+  expect_usage_error(run_updraft(with({"--library-starts", "4", "--neighbours", "2"}), d),
+                     "--library-starts must be in [1, --neighbours + 1 = 3]");
+  expect_usage_error(run_updraft(with({"--library-starts", "3", "--starts", "2"}), d),
+                     "--starts 2 is fewer than --library-starts 3");
+  expect_usage_error(
+      run_updraft({"solve", "S1", "--solver", "sqp", "--library-starts", "2", "--out", "x"}, d),
+      "--library-starts applies to --guess library:DIR");
+  EXPECT_FALSE(fs::exists(d / "x"));
+}
+
 TEST_F(TinyLibrary, BadLibraryGuessesExitTwoWithOneLine) {
   const fs::path d = dir_->path();
   expect_usage_error(

@@ -201,6 +201,29 @@ TEST(TrajectoryLibrary, ChoosesFeasibleByGainElseTheBestGainAmongThoseNearClosur
   EXPECT_THROW(choose_candidate({}), LibraryError);
 }
 
+TEST(TrajectoryLibrary, RanksCandidatesByChoosingTheBestOfThoseLeft) {
+  auto analysis = [](bool feasible, double gain, double ratio) {
+    CycleAnalysis a;
+    a.feasible = feasible;
+    a.altitude_gain_m = gain;
+    a.max_closure_ratio = ratio;
+    return a;
+  };
+  // Feasible ones by gain first (3, 1), then of the infeasible ones those near closure by gain: of
+  // 0 (62.5), 2 (2.78) and 4 (1.24) the smallest ratio 1.24 admits 2 and 4 (4 gains more); then
+  // of 0 and 2 the smallest is 2.78, which admits 2 only; 0 last.
+  const std::vector<CycleAnalysis> c = {analysis(false, 16.3, 62.5), analysis(true, 17.0, 0.5),
+                                        analysis(false, 16.98, 2.78), analysis(true, 18.2, 0.9),
+                                        analysis(false, 17.1, 1.24)};
+  const std::vector<int> ranking = rank_candidates(c);
+  EXPECT_EQ(ranking, (std::vector<int>{3, 1, 4, 2, 0}));
+  EXPECT_EQ(ranking.front(), choose_candidate(c));
+  // Equal evaluations: the earlier first.
+  EXPECT_EQ(rank_candidates({analysis(true, 5.0, 0.1), analysis(true, 5.0, 0.1)}),
+            (std::vector<int>{0, 1}));
+  EXPECT_THROW(rank_candidates({}), LibraryError);
+}
+
 TEST(TrajectoryLibrary, DistancesEqualUpToRoundingAreTies) {
   // 1.6 - 1.55 and 1.65 - 1.6 differ in the last bits; both cases are at 0.25.
   TrajectoryLibrary lib = tiny_library({{1.45, 0.0}, {1.55, 0.0}, {1.65, 0.0}}, {0.2, 1.0});

@@ -167,7 +167,10 @@ struct LibraryWarmStart {
   bool resampled = false;             // the library's transcription is not the problem's
   std::vector<LibraryCandidate>
       candidates;  // the blend (when two or more weights > 0), then each neighbour
-  int chosen = 0;  // into candidates
+  int chosen = 0;  // into candidates: the best-evaluated (choose_candidate)
+  // Every distinct candidate (into candidates), best-ranked first (rank_candidates; a candidate
+  // whose guess equals a better-ranked one's entry by entry is left out); ranking[0] == chosen.
+  std::vector<int> ranking;
 };
 
 // Candidates this close to the closest to closure count as closing alike.
@@ -180,9 +183,14 @@ inline constexpr double kNearClosureFactor = 10.0;
 // neighbours of the family the query is in). Throws LibraryError for none.
 int choose_candidate(const std::vector<CycleAnalysis>& candidates);
 
+// Every candidate (indices), best first: choose_candidate of all, then choose_candidate of those
+// left, and so on (so the first is choose_candidate's; each later one the best of the rest by the
+// same rule). Throws LibraryError for none.
+std::vector<int> rank_candidates(const std::vector<CycleAnalysis>& candidates);
+
 // The warm start of `scenario` (a closed cycle) from the library: its parameter values, the
 // nearest cases, their blend, every candidate evaluated on the scenario's problem and the best
-// (choose_candidate). Throws LibraryError (parameters not in the scenario,
+// (choose_candidate), and the distinct candidates ranked (rank_candidates). Throws LibraryError (parameters not in the scenario,
 // an empty library, options out of range).
 LibraryWarmStart library_warm_start(const TrajectoryLibrary& library, const Scenario& scenario,
                                     const LibraryWarmStartOptions& options = {});
