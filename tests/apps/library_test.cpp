@@ -210,6 +210,27 @@ TEST_F(TinyLibrary, LibraryStartsSolveFromTheBestRankedCandidatesAndKeepTheBest)
             kept < 2 ? rw["library_guess"]["started"][kept] : Json());
 }
 
+// A composition (hybrid+sqp under the smoke-test budget): each library start runs the global
+// phase from its own candidate, then the local solve.
+TEST_F(TinyLibrary, LibraryStartsWorkWithACompositionToo) {
+  const RunResult r = run_updraft(
+      {"solve", "S1", "--solver", "hybrid+sqp", "--budget", "small", "--guess", "library:sweep",
+       "--library-starts", "2", "--set", "wind.0.peak_mps=1.6", "--out", "composed"},
+      dir_->path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Json res = Json::parse(read_text(dir_->path() / "composed/result.json"));
+  // A warm start never ends below a feasible guess, whatever the smoke budget finds.
+  EXPECT_TRUE(res["feasible"].get<bool>());
+  const Json& lg = res["library_guess"];
+  ASSERT_EQ(lg["started"].size(), 2u);
+  ASSERT_EQ(res["start_outcomes"].size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(res["start_outcomes"][k]["guess"],
+              "library:sweep (" + lg["started"][k].get<std::string>() + ")");
+  }
+  EXPECT_EQ(lg["chosen"], lg["started"][res["best_start"].get<int>() - 1]);
+}
+
 TEST_F(TinyLibrary, BadLibraryStartsExitTwoWithOneLine) {
   const fs::path d = dir_->path();
   const std::vector<std::string> lib = {"solve", "S1", "--solver", "sqp", "--guess",
