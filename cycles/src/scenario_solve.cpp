@@ -145,8 +145,7 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
   if (!composed && !backends::is_nlp_solver(s.solver)) {
     ClosedCycleSolveOptions options = make_solve_options(s);
     options.callback = std::move(callback);
-    return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, guess,
-                              options);
+    return solve_closed_cycle(ocp, run.problem.controls, run.problem.steps, guess, options);
   }
   const std::string nlp_name = composed ? composed->local : s.solver;
   std::unique_ptr<NlpSolver> solver =
@@ -175,11 +174,11 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
   if (composed) {
     ClosedCycleSolveOptions global = make_solve_options(s);
     global.callback = std::move(callback);
-    return solve_closed_cycle_composed(ocp, run.problem.controls, run.problem.steps,
-                                       guess, global, *solver, options);
+    return solve_closed_cycle_composed(ocp, run.problem.controls, run.problem.steps, guess, global,
+                                       *solver, options);
   }
-  return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, guess,
-                                *solver, options);
+  return solve_closed_cycle_nlp(ocp, run.problem.controls, run.problem.steps, guess, *solver,
+                                options);
 }
 
 // Starts that run at the same time: with --starts > 1 and --threads N != 1 (0 = every core),

@@ -216,24 +216,26 @@ class CycleSolveObserver {
 
 // Solves a closed-cycle scenario settings.starts times (multi-start; start k uses seed + k, the
 // first from settings.guess or the warm start, the next ones from the further warm starts, the
-// others random guesses, or random manoeuvres with kManoeuvre) and keeps the best feasible start (else the one closest to closure). Starts run
-// side by side when the NLP backend can solve concurrently and settings.threads != 1 (each on one
-// thread; the result is then the one-thread result and wall_time_s the elapsed time). Counts,
-// iterations and times are summed over the starts. The kept cycle is re-simulated on the exact
-// model (CycleSolveRun::trajectory).
+// others random guesses, or random manoeuvres with kManoeuvre) and keeps the best feasible start
+// (else the one closest to closure; the earlier on a tie). Starts run side by side when the NLP
+// backend can solve concurrently and settings.threads != 1 (each on one thread; the result is then
+// the one-thread result and wall_time_s the elapsed time). Counts, iterations and times are summed
+// over the starts. The kept cycle is re-simulated on the exact model (CycleSolveRun::trajectory).
 // Throws std::invalid_argument for a scenario that is not a closed cycle, a solver name that is
-// neither a method, an NLP backend nor a composition, settings out of range (check_cycle_solve_settings)
-// or a warm start (first or further) of the wrong size; std::runtime_error if the solver rejects its options.
+// neither a method, an NLP backend nor a composition, settings out of range
+// (check_cycle_solve_settings) or a warm start (first or further) of the wrong size;
+// std::runtime_error if the solver rejects its options.
 CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSettings& settings,
                                    CycleSolveObserver* observer = nullptr);
 
 // Throws std::invalid_argument naming the field (e.g. "starts must be >= 1, got 0") unless:
 // threads >= 0, starts >= 1, max_time_s > 0 (or +inf), hops >= 0, hop_size in (0, 1],
 // hop_batch >= 1, max_iterations >= 1 (NLP backends and compositions only), only_start in
-// [0, starts), further_warm_starts only with a warm_start and fewer than starts, presmoothing widths finite, strictly decreasing and above the pipeline's stage
-// width, screening_starts and screening_steps >= 0; the basin-hopping and screening settings only
-// with an NLP backend or a composition, the fast and screened budgets only with a composition,
-// and a screened start only with a smoothing continuation.
+// [0, starts), further_warm_starts only with a warm_start and fewer than starts, presmoothing
+// widths finite, strictly decreasing and above the pipeline's stage width, screening_starts and
+// screening_steps >= 0; the basin-hopping and screening settings only with an NLP backend or a
+// composition, the fast and screened budgets only with a composition, and a screened start only
+// with a smoothing continuation.
 void check_cycle_solve_settings(const CycleSolveSettings& settings);
 
 }  // namespace updraft

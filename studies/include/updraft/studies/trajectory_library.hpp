@@ -190,8 +190,8 @@ std::vector<int> rank_candidates(const std::vector<CycleAnalysis>& candidates);
 
 // The warm start of `scenario` (a closed cycle) from the library: its parameter values, the
 // nearest cases, their blend, every candidate evaluated on the scenario's problem and the best
-// (choose_candidate), and the distinct candidates ranked (rank_candidates). Throws LibraryError (parameters not in the scenario,
-// an empty library, options out of range).
+// (choose_candidate), and the distinct candidates ranked (rank_candidates). Throws LibraryError
+// (parameters not in the scenario, an empty library, options out of range).
 LibraryWarmStart library_warm_start(const TrajectoryLibrary& library, const Scenario& scenario,
                                     const LibraryWarmStartOptions& options = {});
 
