@@ -243,20 +243,29 @@ void Collocation::build() {
     const Scheme& s = *schemes_[k];
     const int m = static_cast<int>(s.tau.size());
     defect_entry_.push_back(static_cast<int>(jac_rows_.size()));
+    // Row (rr, i) holds f at the points with b(rr, q) != 0 (all of X_q, U_q), X_q's state i
+    // alone where only a(rr, q) != 0 (e.g. Hermite-Simpson's midpoint in the interpolation row,
+    // Radau's other points), and p, tf only if some b(rr, q) != 0: no structural zeros.
     for (int rr = 0; rr < s.a.rows(); ++rr)
       for (int i = 0; i < nx_; ++i) {
         const int row = row0 + rr * nx_ + i;
         for (int q = 0; q < m; ++q) {
           const int base = state_index(first_point_[k] + q);
-          for (int c = 0; c < local; ++c) {
+          if (s.b(rr, q) != 0.0) {
+            for (int c = 0; c < local; ++c) {
+              jac_rows_.push_back(row);
+              jac_cols_.push_back(base + c);
+            }
+          } else if (s.a(rr, q) != 0.0) {
             jac_rows_.push_back(row);
-            jac_cols_.push_back(base + c);
+            jac_cols_.push_back(base + i);
           }
         }
-        for (int c = 0; c < np_ + 1; ++c) {
-          jac_rows_.push_back(row);
-          jac_cols_.push_back(p_offset() + c);
-        }
+        if (!s.b.row(rr).isZero(0.0))
+          for (int c = 0; c < np_ + 1; ++c) {
+            jac_rows_.push_back(row);
+            jac_cols_.push_back(p_offset() + c);
+          }
       }
     row0 += static_cast<int>(s.a.rows()) * nx_;
   }
@@ -478,8 +487,14 @@ void Collocation::jacobian_values(const ConstVectorRef& z, VectorRef values, Wor
       for (int i = 0; i < nx_; ++i) {
         for (int q = 0; q < m; ++q) {
           const double a = s.a(rr, q), b = h * s.b(rr, q);
-          for (int c = 0; c < local; ++c) values(e++) = (c == i ? a : 0.0) + b * jac[q](i, 1 + c);
+          if (s.b(rr, q) != 0.0) {
+            for (int c = 0; c < local; ++c)
+              values(e++) = (c == i ? a : 0.0) + b * jac[q](i, 1 + c);
+          } else if (a != 0.0) {
+            values(e++) = a;
+          }
         }
+        if (s.b.row(rr).isZero(0.0)) continue;
         for (int c = 0; c < np_; ++c) {
           double v = 0.0;
           for (int q = 0; q < m; ++q) v += h * s.b(rr, q) * jac[q](i, 1 + local + c);

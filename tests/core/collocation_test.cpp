@@ -162,6 +162,29 @@ INSTANTIATE_TEST_SUITE_P(Methods, CollocationDerivatives,
                            return s;
                          });
 
+// The defect rows hold no structural zeros of the scheme: a point whose f does not enter a row
+// (b(r, q) = 0) contributes its X_q's own state only, e.g. Hermite-Simpson's midpoint in the
+// interpolation row and the other points of a Radau row.
+TEST(Collocation, DefectRowsHoldOnlyTheSchemesEntries) {
+  const auto ocp = bounded_coupled();
+  const int nx = 3, nu = 2, np = 1;
+  auto entries_of_row = [](const Collocation& c, int row) {
+    int count = 0;
+    for (int r : c.jacobian_rows()) count += r == row;
+    return count;
+  };
+  const Collocation hs(ocp, CollocationMethod::kHermiteSimpson,
+                       uneven_mesh(CollocationMethod::kHermiteSimpson));
+  for (int i = 0; i < nx; ++i) {
+    EXPECT_EQ(entries_of_row(hs, i), 2 * (nx + nu) + 1 + np + 1) << "interpolation row " << i;
+    EXPECT_EQ(entries_of_row(hs, nx + i), 3 * (nx + nu) + np + 1) << "Simpson row " << i;
+  }
+  const Collocation radau(ocp, CollocationMethod::kRadau, uneven_mesh(CollocationMethod::kRadau));
+  // Interval 2 has 4 points (5 with its start): row r holds f at its own point only.
+  const int row = 3 * nx;  // the first row of interval 2 (intervals 0, 1 have 1 and 2 rows)
+  EXPECT_EQ(entries_of_row(radau, row), (nx + nu) + 4 + np + 1);
+}
+
 TEST(Collocation, RadauPointsAndWeightsAreTheRadauIIAOnes) {
   CollocationMesh mesh;
   mesh.breaks = {0.0, 1.0};

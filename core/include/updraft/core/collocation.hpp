@@ -50,7 +50,9 @@
 // periodic-control rows (value rows of every channel, then rate rows).
 //
 // Derivatives are exact (from the Ocp's Jacobians and Hessians): a sparse constraint Jacobian with
-// a fixed structure and no duplicates, and the Hessian of the Lagrangian sigma J + lambda' g as
+// a fixed structure, no duplicates and no structural zeros of the scheme (a defect row holds all
+// of X_q, U_q only where f_q enters it, b(r, q) != 0, else X_q's own state where a(r, q) != 0, and
+// p, tf only if some f enters), and the Hessian of the Lagrangian sigma J + lambda' g as
 // lower-triangle triplets whose duplicates are summed.
 //
 // Thread safety: immutable; evaluate concurrently with one Workspace per thread.
