@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 
+#include "collocation_guess.hpp"
 #include "command.hpp"
 #include "output.hpp"
 #include "solve_files.hpp"
@@ -96,16 +97,20 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   const ScenarioProblem problem = build_problem(scenario);
   const auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(problem.ocp);
   if (!ocp) throw UsageError(scenario.id + ": --transcription needs a closed-cycle scenario");
-  // The start as a shooting vector of the scenario's problem, simulated by RK4 at its steps.
-  Vector v = problem.guess;
+  // The start: a --guess file (collocation_guess.hpp), else a shooting vector of the scenario's
+  // problem simulated by RK4 at its steps; resampled on the first mesh.
+  Trajectory guess;
   if (!settings.guess_file.empty()) {
-    v = read_guess_file(settings.guess_file, problem);
-  } else if (settings.guess == CycleGuessKind::kRandom) {
-    v = draw_cycle_guess(*ocp, problem.controls, problem.steps, settings.seed);
-  } else if (settings.guess == CycleGuessKind::kManoeuvre) {
-    v = draw_manoeuvre_guess(*ocp, problem.controls, problem.steps, settings.seed);
+    guess = read_collocation_guess(settings.guess_file, problem);
+  } else {
+    Vector v = problem.guess;
+    if (settings.guess == CycleGuessKind::kRandom) {
+      v = draw_cycle_guess(*ocp, problem.controls, problem.steps, settings.seed);
+    } else if (settings.guess == CycleGuessKind::kManoeuvre) {
+      v = draw_manoeuvre_guess(*ocp, problem.controls, problem.steps, settings.seed);
+    }
+    guess = SingleShooting(ocp, problem.controls, problem.steps).simulate(v);
   }
-  const Trajectory guess = SingleShooting(ocp, problem.controls, problem.steps).simulate(v);
   const auto solver = backends::make_nlp_solver(settings.solver, settings.backend_options);
   const CycleCollocationResult r = solve_cycle_collocation(ocp, guess, *solver, options);
 
@@ -147,6 +152,10 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   mesh["max_error"] = number_or_null(r.refinement.max_error);
   mesh["message"] = r.refinement.message;
   mesh["intervals"] = r.refinement.collocation->intervals();
+  // The final mesh, where "solution" lives (what --guess needs to read it back).
+  mesh["breaks"] = r.refinement.collocation->mesh().breaks;
+  if (options.method == CollocationMethod::kRadau)
+    mesh["points"] = r.refinement.collocation->mesh().points;
   nlohmann::ordered_json history = nlohmann::ordered_json::array();
   for (const MeshIteration& m : r.refinement.history) {
     history.push_back({{"intervals", m.intervals},

@@ -2,11 +2,12 @@
 // `updraft solve ... --transcription trapezoidal|hermite-simpson|radau`: the closed cycle solved
 // by direct collocation with mesh refinement (cycles/cycle_collocation.hpp) with Ipopt or the
 // sparse SQP, from the scenario's guess (or --guess random / manoeuvre / a shooting result.json,
-// simulated by RK4 and resampled on the mesh), written as DIR/trajectory.csv (the cycle
+// simulated by RK4, or --guess a trajectory.csv / a collocation result.json of any mesh:
+// collocation_guess.hpp), resampled on the first mesh, written as DIR/trajectory.csv (the cycle
 // re-integrated on the exact model under the collocated control) and DIR/result.json: the verdict
 // fields of every solve (feasible, violation, closure, bound_violations, reintegrated, ...), the
-// collocation's transcription, mesh history and final error estimate, and "solution" = the
-// collocation vector z of the final mesh. The default transcription (multiple-shooting) is the
+// collocation's transcription, mesh history, final mesh ("mesh": "breaks", Radau "points") and
+// error estimate, and "solution" = the collocation vector z of the final mesh. The default transcription (multiple-shooting) is the
 // solve of cmd_solve.cpp, unchanged.
 
 #include <CLI/CLI.hpp>

@@ -86,7 +86,7 @@ std::string guess_label(const SolveSettings& settings) {
   return settings.guess_file.empty() ? to_string(settings.guess) : settings.guess_file;
 }
 
-Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) {
+std::string read_guess_text(const std::string& path) {
   auto fail = [&path](const std::string& why) {
     return UsageError(fmt::format("--guess {}: {}", path, why));
   };
@@ -106,7 +106,11 @@ Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) 
   std::ostringstream text;
   text << in.rdbuf();
   if (!in || in.bad()) throw fail("cannot be read");
-  return parse_guess_json(text.str(), path, problem);
+  return text.str();
+}
+
+Vector read_guess_file(const std::string& path, const ScenarioProblem& problem) {
+  return parse_guess_json(read_guess_text(path), path, problem);
 }
 
 SolveBudget parse_budget(const std::string& text, const std::string& what) {
@@ -155,8 +159,9 @@ void check_settings(const SolveSettings& s) {
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--guess", guess,
                  "Starting point: default (the scenario's), random, manoeuvre (a random weave or "
-                 "circle), the result.json of an earlier solve, or library:DIR (the nearest "
-                 "cases of a trajectory library)")
+                 "circle), the result.json of an earlier solve (with --transcription also "
+                 "a trajectory.csv or a collocation result.json of any mesh), or library:DIR "
+                 "(the nearest cases of a trajectory library)")
       ->type_name("KIND|FILE|library:DIR");
   cmd.add_option("--starts", starts, starts_help)->type_name("N");
   add_threads_flag(cmd, threads,

@@ -86,6 +86,9 @@ std::string guess_label(const SolveSettings& settings);
 // it). Only the size is compared, not the scenario id, so a result of a variant of the scenario
 // (same controls) is accepted. Throws UsageError naming the file and what is wrong.
 Vector read_guess_file(const std::string& path, const ScenarioProblem& problem);
+// The text of a --guess file: a regular file of at most kMaxInputFileBytes; UsageError
+// "--guess PATH: ..." otherwise.
+std::string read_guess_text(const std::string& path);
 SolveBudget parse_budget(const std::string& text, const std::string& what);
 // Checks threads >= 0, starts >= 1, max_time_s > 0 (finite or +inf, the default: no limit; a
 // --max-time given must be finite: SharedSolveFlags::settings), hops >= 0 and hop_size in

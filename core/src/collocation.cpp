@@ -488,8 +488,7 @@ void Collocation::jacobian_values(const ConstVectorRef& z, VectorRef values, Wor
         for (int q = 0; q < m; ++q) {
           const double a = s.a(rr, q), b = h * s.b(rr, q);
           if (s.b(rr, q) != 0.0) {
-            for (int c = 0; c < local; ++c)
-              values(e++) = (c == i ? a : 0.0) + b * jac[q](i, 1 + c);
+            for (int c = 0; c < local; ++c) values(e++) = (c == i ? a : 0.0) + b * jac[q](i, 1 + c);
           } else if (a != 0.0) {
             values(e++) = a;
           }

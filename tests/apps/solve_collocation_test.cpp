@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -44,6 +46,77 @@ TEST(SolveCollocationCommand, S1HermiteSimpsonWritesTheVerdictAndTheMeshHistory)
   EXPECT_NEAR(t.number(t.rows.size() - 1, "h") - t.number(0, "h"),
               j["altitude_gain_m"].get<double>(), 1e-6);
   EXPECT_NEAR(t.number(t.rows.size() - 1, "t"), j["tf_s"].get<double>(), 1e-9);
+}
+
+// --guess FILE of a collocation solve: its own result.json (the mesh's "breaks" and z) or
+// trajectory.csv, resampled onto the first mesh, starts next to the cycle it came from; another
+// method and mesh take it too; a bad file is refused with exit 2, one line and no output folder.
+TEST(SolveCollocationCommand, GuessFromAResultJsonOrTrajectoryCsvOfAnyMesh) {
+  ScratchDir dir("solvecoll");
+  const std::vector<std::string> base = {"solve",   "S1",       "--transcription",
+                                         "hermite-simpson", "--solver", "ipopt",
+                                         "--max-refinements", "0"};
+  auto run = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run_updraft(args, dir.path());
+  };
+  RunResult r = run({"--intervals", "40", "--out", "cold"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json cold = apptest::read_output_json(dir.path(), "cold", "result.json");
+  ASSERT_EQ(cold["mesh"]["breaks"].size(), 41u);
+  const double gain = cold["collocated_altitude_gain_m"].get<double>();
+  const int cold_iterations = cold["iterations"].get<int>();
+
+  for (const std::string file : {"cold/result.json", "cold/trajectory.csv"}) {
+    SCOPED_TRACE(file);
+    const std::string out = file == "cold/result.json" ? "warm_json" : "warm_csv";
+    r = run({"--intervals", "40", "--guess", (dir.path() / file).string(), "--out", out});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json warm = apptest::read_output_json(dir.path(), out, "result.json");
+    EXPECT_TRUE(warm["usable"].get<bool>());
+    EXPECT_NEAR(warm["collocated_altitude_gain_m"].get<double>(), gain, 1e-3);
+    EXPECT_LT(warm["iterations"].get<int>(), cold_iterations / 2);
+  }
+  // Another method and mesh from the Hermite-Simpson result.
+  {
+    std::vector<std::string> args = {"solve", "S1", "--transcription", "radau", "--solver",
+                                     "ipopt", "--max-refinements", "0", "--intervals", "30",
+                                     "--guess", (dir.path() / "cold/result.json").string(),
+                                     "--out", "radau"};
+    r = run_updraft(args, dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json radau = apptest::read_output_json(dir.path(), "radau", "result.json");
+    EXPECT_TRUE(radau["usable"].get<bool>());
+    EXPECT_NEAR(radau["collocated_altitude_gain_m"].get<double>(), gain, 0.2);
+  }
+
+  // Bad files.
+  nlohmann::json no_breaks = cold;
+  no_breaks["mesh"].erase("breaks");
+  nlohmann::json short_solution = cold;
+  short_solution["solution"].erase(short_solution["solution"].size() - 1);
+  nlohmann::json bad_number = cold;
+  bad_number["solution"][3] = "x";
+  const std::string csv = apptest::read_text(dir.path() / "cold" / "trajectory.csv");
+  std::string shifted = csv;  // t starting at 0.5: the first data row's t
+  shifted.replace(shifted.find('\n') + 1, 1, "0.5");
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"no_breaks.json", no_breaks.dump()},
+      {"short.json", short_solution.dump()},
+      {"bad_number.json", bad_number.dump()},
+      {"truncated.csv", csv.substr(0, 300)},
+      {"shifted.csv", shifted},
+      {"garbage.json", "{not json"}};
+  for (const auto& [name, text] : bad) {
+    SCOPED_TRACE(name);
+    std::ofstream(dir.path() / name, std::ios::binary) << text;
+    r = run({"--intervals", "40", "--guess", (dir.path() / name).string(), "--out", "bad"});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("--guess"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "bad"));
+  }
 }
 
 TEST(SolveCollocationCommand, BadFlagsExitTwoWithOneLine) {
