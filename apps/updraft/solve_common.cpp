@@ -159,9 +159,8 @@ void check_settings(const SolveSettings& s) {
 void SharedSolveFlags::add_to(CLI::App& cmd, const std::string& starts_help) {
   cmd.add_option("--guess", guess,
                  "Starting point: default (the scenario's), random, manoeuvre (a random weave or "
-                 "circle), the result.json of an earlier solve (with --transcription also "
-                 "a trajectory.csv or a collocation result.json of any mesh), or library:DIR "
-                 "(the nearest cases of a trajectory library)")
+                 "circle), an earlier solve's result.json (collocation: also a trajectory.csv), "
+                 "or library:DIR (a library's nearest cases)")
       ->type_name("KIND|FILE|library:DIR");
   cmd.add_option("--starts", starts, starts_help)->type_name("N");
   add_threads_flag(cmd, threads,
