@@ -1,6 +1,8 @@
 #pragma once
 // Helpers of the tests that run the built `updraft` binary as a subprocess (solve, bench, plot).
 
+#include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -64,10 +66,14 @@ struct RunResult {
   std::string err;
 };
 
-// Runs `env updraft args...` in `cwd`; `env` is a list of NAME=VALUE assignments.
+// Runs `env updraft args...` in `cwd`; `env` is a list of NAME=VALUE assignments. With
+// timeout_s > 0 the run is killed after that many seconds (exit code 137: a hang fails the test
+// instead of blocking it).
 inline RunResult run_updraft(const std::vector<std::string>& args, const fs::path& cwd,
-                             const std::vector<std::string>& env = {}) {
-  std::string cmd = "cd " + shell_quote(cwd.string()) + " && env";
+                             const std::vector<std::string>& env = {}, int timeout_s = 0) {
+  std::string cmd = "cd " + shell_quote(cwd.string()) + " && ";
+  if (timeout_s > 0) cmd += "timeout -s KILL " + std::to_string(timeout_s) + " ";
+  cmd += "env";
   for (const std::string& e : env) cmd += " " + shell_quote(e);
   cmd += " " + shell_quote(kBinary);
   for (const std::string& a : args) cmd += " " + shell_quote(a);
@@ -81,6 +87,48 @@ inline RunResult run_updraft(const std::vector<std::string>& args, const fs::pat
   fs::remove(out);
   fs::remove(err);
   return r;
+}
+
+// Exit code 2 and exactly one line "updraft: error: ..." on stderr containing `fragment`.
+inline void expect_usage_error(const RunResult& r, const std::string& fragment) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+}
+
+// Where a spawned `updraft` writes: its standard output and error (paths relative to its working
+// directory, created or truncated; "/dev/null" drops them), and whether it leads a process group
+// of its own (so that kill(-pid, ...) reaches the processes it starts as well).
+struct SpawnOptions {
+  std::string stdout_path = ".stdout";
+  std::string stderr_path = ".stderr";
+  bool own_process_group = false;
+};
+
+// Starts `updraft args...` in `cwd` as a child of this process and returns at once with its pid
+// (negative if fork failed); the caller waits for it (waitpid). A child that cannot change to
+// `cwd` or start the binary exits 127.
+inline pid_t spawn_updraft(const std::vector<std::string>& args, const fs::path& cwd,
+                           const SpawnOptions& options = {}) {
+  std::vector<std::string> argv = {"updraft"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (options.own_process_group) ::setpgid(0, 0);
+    if (::chdir(cwd.c_str()) != 0) ::_exit(127);
+    const int out = ::open(options.stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open(options.stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(out, 1);
+    ::dup2(err, 2);
+    std::vector<char*> c;
+    for (std::string& a : argv) c.push_back(a.data());
+    c.push_back(nullptr);
+    ::execv(kBinary.c_str(), c.data());
+    ::_exit(127);
+  }
+  return pid;
 }
 
 struct CsvTable {

@@ -1,7 +1,6 @@
 // `updraft bench` on a tiny configuration (1 scenario, 1 solver, 2 seeds, small budget): the
 // three files agree with each other and with the statistics recomputed here.
 
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -30,17 +29,10 @@ TEST(BenchCommand, KilledBenchKeepsTheRunsSoFar) {
   ScratchDir dir("bench");
   const fs::path out = dir.path() / "b";
   const fs::path partial = out / "bench.partial.json";
-  const pid_t pid = ::fork();
+  const pid_t pid = apptest::spawn_updraft(
+      {"bench", "--scenarios", "S1", "--solvers", "sqp,hybrid", "--seeds", "1", "--out", "b"},
+      dir.path(), {"/dev/null", "/dev/null"});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    if (::chdir(dir.path().c_str()) != 0) ::_exit(127);
-    const int null_fd = ::open("/dev/null", O_WRONLY);
-    ::dup2(null_fd, 1);
-    ::dup2(null_fd, 2);
-    ::execl(apptest::kBinary.c_str(), "updraft", "bench", "--scenarios", "S1", "--solvers",
-            "sqp,hybrid", "--seeds", "1", "--out", "b", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   bool seen = false;
   int status = 0;
   for (int i = 0; i < 12000 && !seen; ++i) {  // up to 120 s

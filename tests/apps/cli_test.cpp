@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "app_run.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/scenario.hpp"
 
@@ -25,20 +26,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBinary = UPDRAFT_BINARY_DIR "/apps/updraft";
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using apptest::expect_usage_error;
+using apptest::kBinary;
 
 class TempDir {
  public:
@@ -59,40 +48,9 @@ class TempDir {
   fs::path path_;
 };
 
-struct RunResult {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs updraft with the arguments (each shell-quoted) inside `cwd`; with timeout_s > 0, killed
-// after that many seconds (exit code 137: a hang fails the test instead of blocking it).
+// Runs updraft with the arguments inside `cwd`; with timeout_s > 0, killed after that many seconds.
 RunResult run(const std::vector<std::string>& args, const fs::path& cwd, int timeout_s = 0) {
-  std::string cmd("cd ");
-  cmd.append(shell_quote(cwd.string())).append(" && ");
-  if (timeout_s > 0) cmd.append("timeout -s KILL ").append(std::to_string(timeout_s)).append(" ");
-  cmd.append(shell_quote(kBinary));
-  for (const std::string& a : args) cmd.append(1, ' ').append(shell_quote(a));
-  const fs::path out = cwd / ".stdout", err = cwd / ".stderr";
-  cmd.append(" >").append(shell_quote(out.string()));
-  cmd.append(" 2>").append(shell_quote(err.string()));
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_text(out);
-  r.err = read_text(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-// Exit code 2 and exactly one line "updraft: error: ..." on stderr containing `fragment`.
-void expect_usage_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+  return run_updraft(args, cwd, {}, timeout_s);
 }
 
 bool empty_dir(const fs::path& p) { return fs::is_directory(p) && fs::is_empty(p); }

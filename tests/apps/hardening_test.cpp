@@ -22,27 +22,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using apptest::entries;
+using apptest::expect_usage_error;
 
 // `updraft args...` started in `cwd`, stdout and stderr to cwd/.stdout and cwd/.stderr.
 class Child {
  public:
-  Child(const std::vector<std::string>& args, const fs::path& cwd) : cwd_(cwd) {
-    std::vector<std::string> argv = {"updraft"};
-    argv.insert(argv.end(), args.begin(), args.end());
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      if (::chdir(cwd.c_str()) != 0) ::_exit(127);
-      const int out = ::open(".stdout", O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = ::open(".stderr", O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(out, 1);
-      ::dup2(err, 2);
-      std::vector<char*> c;
-      for (std::string& a : argv) c.push_back(a.data());
-      c.push_back(nullptr);
-      ::execv(apptest::kBinary.c_str(), c.data());
-      ::_exit(127);
-    }
-  }
+  Child(const std::vector<std::string>& args, const fs::path& cwd)
+      : cwd_(cwd), pid_(apptest::spawn_updraft(args, cwd)) {}
   ~Child() {
     if (pid_ > 0 && !reaped_) {
       ::kill(pid_, SIGKILL);
@@ -99,15 +85,6 @@ void expect_interrupt_line(const std::string& err, const std::string& signal,
   EXPECT_EQ(err.find('\n', at), err.size() - 1) << "not one final line: " << err;
   EXPECT_NE(err.find(fragment, at), std::string::npos) << err;
   EXPECT_EQ(err.find("updraft: error"), std::string::npos) << err;
-}
-
-// Exit code 2 and exactly one line "updraft: error: ..." containing `fragment`.
-void expect_usage_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
 }
 
 // SIGINT mid-bench, in a folder that holds an older complete bench: the run in hand is abandoned,

@@ -22,6 +22,7 @@ namespace updraft {
 namespace {
 
 namespace fs = std::filesystem;
+using apptest::expect_usage_error;
 
 nlohmann::json result_json(const ScratchDir& dir, const std::string& out) {
   return apptest::read_output_json(dir.path(), out, "result.json");
@@ -37,14 +38,6 @@ std::vector<std::string> stage_names(const nlohmann::json& result) {
 bool has_stage(const nlohmann::json& result, const std::string& name) {
   const std::vector<std::string> names = stage_names(result);
   return std::find(names.begin(), names.end(), name) != names.end();
-}
-
-void expect_usage_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
 }
 
 TEST(SolveCommand, S1HybridSmallBudgetResultMatchesTrajectory) {

@@ -13,19 +13,12 @@
 namespace updraft {
 namespace {
 
+using apptest::expect_usage_error;
 using apptest::read_output_json;
 using apptest::read_text;
 using apptest::run_updraft;
 using apptest::RunResult;
 using apptest::ScratchDir;
-
-void expect_usage_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-}
 
 // The same multi-start in one process and on two worker processes: the same kept start, cycle,
 // solution, per-start outcomes, summed counts and trajectory.csv. Ipopt (not thread-safe, so

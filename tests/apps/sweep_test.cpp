@@ -26,6 +26,7 @@ namespace updraft {
 namespace {
 
 namespace fs = std::filesystem;
+using apptest::expect_usage_error;
 
 // Four cases of S1 by the sparse SQP from the scenario's guess (about 0.5 s each).
 constexpr const char* kSmallSweep = R"(# S1 over thermal strength x radius
@@ -38,14 +39,6 @@ solver = "sqp"
 
 void write(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;
-}
-
-void expect_usage_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("updraft: error: ", 0), 0u) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
 }
 
 nlohmann::json sweep_json(const fs::path& out) {
@@ -232,23 +225,10 @@ TEST(SweepCommand, SmallS1SweepWritesCompleteRowsAndRefusesAnotherSweepInItsFold
   EXPECT_EQ(read_text(out / "sweep.toml"), kSmallSweep);
 }
 
-// Starts `updraft args...` in its own process group in `cwd` (stdout, stderr into files).
+// Starts `updraft args...` in its own process group in `cwd` (stdout, stderr into .spawn.out and
+// .spawn.err there).
 pid_t spawn_updraft(const std::vector<std::string>& args, const fs::path& cwd) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    ::setpgid(0, 0);
-    if (::chdir(cwd.c_str()) != 0) ::_exit(127);
-    std::freopen(".spawn.out", "w", stdout);
-    std::freopen(".spawn.err", "w", stderr);
-    std::vector<std::string> a = {apptest::kBinary};
-    a.insert(a.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& s : a) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
+  return apptest::spawn_updraft(args, cwd, {".spawn.out", ".spawn.err", true});
 }
 
 // Waits until the journal holds at least `rows` rows (or the process ended); true if it does.
