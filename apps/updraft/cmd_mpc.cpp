@@ -203,8 +203,7 @@ int mpc(const MpcCliOptions& opt) {
     throw UsageError(fmt::format("--duration must be a finite number of seconds in (0, {}], got {}",
                                  kMaxMpcDurationS, *opt.duration));
   }
-  if (opt.threads < 0)
-    throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", opt.threads));
+  check_core_count("--threads", opt.threads);
   Scenario scenario = load_scenario(opt.scenario);
   if (scenario.kind != ScenarioKind::kRecedingHorizon) {
     throw UsageError("mpc: scenario " + scenario.id + " is a " + to_string(scenario.kind) +

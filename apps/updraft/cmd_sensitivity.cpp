@@ -29,8 +29,7 @@ struct SensitivityOptions {
 };
 
 int sensitivity(const SensitivityOptions& opt) {
-  if (opt.threads < 0)
-    throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", opt.threads));
+  check_core_count("--threads", opt.threads);
   const std::string out =
       opt.out.empty() ? default_output_dir(fmt::format("sensitivity-{:g}s{}", opt.duration,
                                                        opt.no_estimate ? "-no-estimate" : ""))

@@ -187,9 +187,7 @@ int solve(const SolveFlags& f) {
     }
     s.max_iterations = f.max_iterations;
   }
-  if (f.workers < 0) {
-    throw UsageError(fmt::format("--workers must be >= 0 (0 = all cores), got {}", f.workers));
-  }
+  check_core_count("--workers", f.workers);
   if (f.start_index_option->count() > 0) {
     if (f.start_index < 0 || f.start_index >= s.starts) {
       throw UsageError(fmt::format("--start-index must be in [0, --starts = {}), got {}", s.starts,
@@ -310,10 +308,9 @@ void add_solve_command(CLI::App& app, Runner& run) {
   f->shared.add_to(*cmd,
                    "Starts with the seeds seed..seed+N-1, the first from --guess, the others "
                    "random; keeps the best feasible (default 1)");
-  cmd->add_option("--workers", f->workers,
-                  "Worker processes that run the starts, 0 = all cores (default 1: the starts in "
-                  "this process; under mpirun: one per rank)")
-      ->type_name("N");
+  add_workers_flag(*cmd, f->workers,
+                   "Worker processes that run the starts, 0 = all cores (default 1: the starts in "
+                   "this process; under mpirun: one per rank)");
   f->max_iterations_option =
       cmd->add_option("--max-iterations", f->max_iterations,
                       "Iteration limit of each NLP solve of a start, restoration included "

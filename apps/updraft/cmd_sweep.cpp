@@ -249,8 +249,7 @@ int sweep(const SweepArgs& args) {
   } catch (const studies::SweepError& e) {
     throw UsageError(e.what());
   }
-  if (args.workers < 0)
-    throw UsageError(fmt::format("--workers must be >= 0 (0 = all cores), got {}", args.workers));
+  check_core_count("--workers", args.workers);
   if (args.case_timeout_option != nullptr && args.case_timeout_option->count() > 0) {
     if (!(args.case_timeout_s > 0.0) || !std::isfinite(args.case_timeout_s))
       throw UsageError(fmt::format("--case-timeout must be a finite number of seconds > 0, got {}",
@@ -438,11 +437,9 @@ void add_sweep_command(CLI::App& app, Runner& run) {
   auto args = std::make_shared<SweepArgs>();
   cmd->add_option("sweep", args->file, "The sweep file (TOML; docs/sweeps.md)")->required();
   add_out_flag(*cmd, args->out, "out/<sweep file name without .toml>");
-  args->workers_option =
-      cmd->add_option("--workers", args->workers,
-                      "Cases run at once on this machine, 0 = all cores (default 0); under "
-                      "mpirun: per rank (default 1)")
-          ->type_name("N");
+  args->workers_option = add_workers_flag(*cmd, args->workers,
+                                          "Cases run at once on this machine, 0 = all cores "
+                                          "(default 0); under mpirun: per rank (default 1)");
   args->case_timeout_option =
       cmd->add_option("--case-timeout", args->case_timeout_s,
                       "Wall-time limit of one case in seconds (default: the sweep file's "

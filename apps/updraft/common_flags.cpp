@@ -25,6 +25,16 @@ int resolved_threads(int threads) {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
+CLI::Option* add_workers_flag(CLI::App& cmd, int& workers, const std::string& help) {
+  return cmd.add_option("--workers", workers, help)->type_name("N");
+}
+
+void check_core_count(const std::string& flag, int count) {
+  if (count < 0) {
+    throw UsageError(fmt::format("{} must be >= 0 (0 = all cores), got {}", flag, count));
+  }
+}
+
 CLI::Option* add_seed_flag(CLI::App& cmd, std::string& seed, const std::string& help) {
   return cmd.add_option("--seed", seed, help)->type_name("N");
 }

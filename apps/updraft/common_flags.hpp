@@ -25,10 +25,17 @@
 namespace updraft::cli {
 
 // --threads N (0 = all cores) into `threads`, whose value is the default; `what` says what the
-// threads do. The command checks N >= 0 ("--threads must be >= 0 (0 = all cores), got N").
+// threads do. The command checks N with check_core_count("--threads", N).
 CLI::Option* add_threads_flag(CLI::App& cmd, int& threads, const std::string& what);
 // The number of threads `threads` asks for: itself, or the number of cores for 0.
 int resolved_threads(int threads);
+// --workers N (0 = all cores) into `workers`, the number of processes that run a command's solves
+// (the starts of solve, the cases of sweep); `help` says what they run and the default. The command
+// checks N with check_core_count("--workers", N).
+CLI::Option* add_workers_flag(CLI::App& cmd, int& workers, const std::string& help);
+// Refuses a --threads / --workers count below 0 (0 = all cores) with a UsageError naming `flag`
+// and the value ("--workers must be >= 0 (0 = all cores), got -1").
+void check_core_count(const std::string& flag, int count);
 
 // --seed N into `seed` (parsed by parse_seed, solve_common.hpp), shown as N.
 CLI::Option* add_seed_flag(CLI::App& cmd, std::string& seed, const std::string& help);

@@ -121,9 +121,7 @@ SolveBudget parse_budget(const std::string& text, const std::string& what) {
 
 void check_settings(const SolveSettings& s) {
   if (s.starts < 1) throw UsageError(fmt::format("--starts must be >= 1, got {}", s.starts));
-  if (s.threads < 0) {
-    throw UsageError(fmt::format("--threads must be >= 0 (0 = all cores), got {}", s.threads));
-  }
+  check_core_count("--threads", s.threads);
   if (std::isnan(s.max_time_s) || s.max_time_s <= 0.0 ||
       (std::isinf(s.max_time_s) && s.max_time_s < 0.0)) {
     throw UsageError(
