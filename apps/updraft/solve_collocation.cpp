@@ -114,27 +114,10 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   long iterations = 0;
   for (const MeshIteration& m : r.refinement.history) iterations += m.iterations;
   nlohmann::ordered_json j;
-  j["scenario"] = scenario.id;
-  j["source"] = scenario.source;
-  j["solver"] = settings.solver;
-  j["seed"] = settings.seed;
-  j["guess"] = guess_label(settings);
+  add_run_identity_json(scenario, settings, j);
   j["transcription"] = flags.transcription;
-  j["status"] = to_string(s.status);
-  j["usable"] = is_usable(s.status);
-  j["feasible"] = c.feasible;
-  j["violation"] = c.violation;
-  j["message"] = s.message;
-  add_cycle_verdict_json(c, j);
-  const CycleReintegration& re = r.reintegrated;
-  j["reintegrated"] = {{"integrator", "Dormand-Prince 5(4), rtol = atol = 1e-10"},
-                       {"control", "the collocation's control polynomial"},
-                       {"ok", re.ok},
-                       {"altitude_gain_m", number_or_null(re.altitude_gain_m)},
-                       {"closure", closure_json(re.closure)},
-                       {"max_closure_ratio", number_or_null(re.max_closure_ratio)},
-                       {"closes", re.ok && re.max_closure_ratio <= 1.0},
-                       {"steps", re.steps}};
+  add_solve_outcome_json(s, c, j);
+  j["reintegrated"] = reintegrated_json(r.reintegrated, "the collocation's control polynomial");
   j["collocated_altitude_gain_m"] = number_or_null(r.collocated_gain_m);
   j["objective"] = number_or_null(s.objective);
   j["iterations"] = iterations;

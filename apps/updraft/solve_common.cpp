@@ -464,34 +464,51 @@ void add_cycle_verdict_json(const CycleAnalysis& c, nlohmann::ordered_json& j) {
                            {"max_abs_CL_rate_per_s", number_or_null(c.max_abs_cl_rate_per_s)}};
 }
 
+void add_run_identity_json(const Scenario& scenario, const SolveSettings& settings,
+                           nlohmann::ordered_json& j) {
+  j["scenario"] = scenario.id;
+  j["source"] = scenario.source;
+  j["solver"] = settings.solver;
+  j["seed"] = settings.seed;
+  j["guess"] = guess_label(settings);
+}
+
+void add_solve_outcome_json(const SolverResult& solve, const CycleAnalysis& cycle,
+                            nlohmann::ordered_json& j) {
+  j["status"] = to_string(solve.status);
+  j["usable"] = is_usable(solve.status);
+  j["feasible"] = cycle.feasible;
+  j["violation"] = cycle.violation;
+  j["message"] = solve.message;
+  add_cycle_verdict_json(cycle, j);
+}
+
+nlohmann::ordered_json reintegrated_json(const CycleReintegration& re, const std::string& control) {
+  nlohmann::ordered_json j;
+  j["integrator"] = "Dormand-Prince 5(4), rtol = atol = 1e-10";
+  if (!control.empty()) j["control"] = control;
+  j["ok"] = re.ok;
+  j["altitude_gain_m"] = number_or_null(re.altitude_gain_m);
+  j["closure"] = closure_json(re.closure);
+  j["max_closure_ratio"] = number_or_null(re.max_closure_ratio);
+  j["closes"] = re.ok && re.max_closure_ratio <= 1.0;
+  j["steps"] = re.steps;
+  return j;
+}
+
 nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& settings) {
   const SolverResult& r = run.result.solve;
   const CycleAnalysis& c = run.result.cycle;
   nlohmann::ordered_json j;
-  j["scenario"] = run.scenario.id;
-  j["source"] = run.scenario.source;
-  j["solver"] = settings.solver;
-  j["seed"] = settings.seed;
-  j["guess"] = guess_label(settings);
+  add_run_identity_json(run.scenario, settings, j);
   j["budget"] = to_string(settings.budget);
   j["threads"] = settings.threads;
-  j["status"] = to_string(r.status);
-  j["usable"] = is_usable(r.status);
-  j["feasible"] = c.feasible;
-  j["violation"] = c.violation;
-  j["message"] = r.message;
-  add_cycle_verdict_json(c, j);
+  add_solve_outcome_json(r, c, j);
   const auto* cycle_ocp = dynamic_cast<const ClosedCycleOcp*>(run.problem.ocp.get());
   if (cycle_ocp != nullptr && r.solution.size() > 0) {
     const CycleReintegration re =
         reintegrate_cycle(*cycle_ocp, run.problem.controls, run.problem.steps, r.solution);
-    j["reintegrated"] = {{"integrator", "Dormand-Prince 5(4), rtol = atol = 1e-10"},
-                         {"ok", re.ok},
-                         {"altitude_gain_m", number_or_null(re.altitude_gain_m)},
-                         {"closure", closure_json(re.closure)},
-                         {"max_closure_ratio", number_or_null(re.max_closure_ratio)},
-                         {"closes", re.ok && re.max_closure_ratio <= 1.0},
-                         {"steps", re.steps}};
+    j["reintegrated"] = reintegrated_json(re, "");
   }
   j["objective"] = number_or_null(r.objective);
   j["iterations"] = r.iterations;

@@ -115,6 +115,18 @@ nlohmann::ordered_json closure_json(const std::array<double, 5>& closure);
 // The feasibility verdict's fields of result.json (gain, tf, climb rate, closure, airspeed range,
 // bounds_held, bound_violations, control_extremes) of `cycle`, set in `j`.
 void add_cycle_verdict_json(const CycleAnalysis& cycle, nlohmann::ordered_json& j);
+// The fields of result.json that name the run, set in `j` in this order: scenario, source (the
+// scenario's), solver, seed and guess (settings').
+void add_run_identity_json(const Scenario& scenario, const SolveSettings& settings,
+                           nlohmann::ordered_json& j);
+// The solver's outcome and the cycle's verdict, set in `j` in this order: status, usable, feasible,
+// violation, message (of `solve`), then add_cycle_verdict_json(cycle, j).
+void add_solve_outcome_json(const SolverResult& solve, const CycleAnalysis& cycle,
+                            nlohmann::ordered_json& j);
+// result.json's "reintegrated" object: the integrator, `control` (how the control is held between
+// the nodes; left out when empty), ok, altitude_gain_m, closure, max_closure_ratio, closes (ok and
+// a closure ratio <= 1) and steps of `re`.
+nlohmann::ordered_json reintegrated_json(const CycleReintegration& re, const std::string& control);
 
 using studies::number_or_null;  // a JSON number, or null if not finite
 

@@ -42,11 +42,7 @@ SolveFiles write_solve_files(const std::string& out, const SolveRun& run,
 nlohmann::ordered_json solve_error_json(const Scenario& scenario, const SolveSettings& settings,
                                         const std::string& message) {
   nlohmann::ordered_json j;
-  j["scenario"] = scenario.id;
-  j["source"] = scenario.source;
-  j["solver"] = settings.solver;
-  j["seed"] = settings.seed;
-  j["guess"] = guess_label(settings);
+  add_run_identity_json(scenario, settings, j);
   j["budget"] = to_string(settings.budget);
   j["status"] = "ERROR";
   j["usable"] = false;
