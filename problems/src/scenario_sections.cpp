@@ -134,14 +134,9 @@ WindComponent parse_component(TableReader& t, TableReader& wind, double smoothin
     c.surrounding_sink_mps = t.required_number("surrounding_sink_mps");
     c.ellipticity = required_positive(t, "ellipticity");
     c.decay = t.required_number("decay");
-    const std::string form = t.required_string("decay_form");
-    if (form == "distance_squared") {
-      c.decay_form = CosineDecay::kDistanceSquared;
-    } else if (form == "distance") {
-      c.decay_form = CosineDecay::kDistance;
-    } else {
-      t.fail("decay_form", "must be \"distance_squared\" or \"distance\"", quote_text(form));
-    }
+    c.decay_form = t.required_choice<CosineDecay>(
+        "decay_form",
+        {{"distance_squared", CosineDecay::kDistanceSquared}, {"distance", CosineDecay::kDistance}});
     finish_component(c, smoothing, t, wind);
     return c;
   }
@@ -342,14 +337,9 @@ void parse_channel_guess(TableReader t, const ControlParameterization& cp, int c
 void parse_closed_cycle(TableReader t, Scenario& s) {
   ClosedCycleSpec& cc = s.closed_cycle;
   cc.heading_change_rad = t.required_angle("heading_change");
-  const std::string obj = t.required_string("objective");
-  if (obj == "altitude_gain") {
-    cc.objective = CycleObjective::kAltitudeGain;
-  } else if (obj == "climb_rate") {
-    cc.objective = CycleObjective::kClimbRate;
-  } else {
-    t.fail("objective", "must be \"altitude_gain\" or \"climb_rate\"", quote_text(obj));
-  }
+  cc.objective = t.required_choice<CycleObjective>(
+      "objective",
+      {{"altitude_gain", CycleObjective::kAltitudeGain}, {"climb_rate", CycleObjective::kClimbRate}});
   cc.steps = t.required_integer("steps");
   if (cc.steps < 1 || cc.steps > kMaxSteps)
     t.fail("steps", "must be in 1.." + std::to_string(kMaxSteps), std::to_string(cc.steps));

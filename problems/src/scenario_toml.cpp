@@ -187,9 +187,7 @@ std::optional<double> TableReader::number(const std::string& key) {
 }
 
 double TableReader::required_number(const std::string& key) {
-  const std::optional<double> v = number(key);
-  if (!v) fail(key, "missing required key (a number)", "");
-  return *v;
+  return present(number(key), key, "a number");
 }
 
 std::optional<int> TableReader::integer(const std::string& key) {
@@ -204,9 +202,7 @@ std::optional<int> TableReader::integer(const std::string& key) {
 }
 
 int TableReader::required_integer(const std::string& key) {
-  const std::optional<int> v = integer(key);
-  if (!v) fail(key, "missing required key (an integer)", "");
-  return *v;
+  return present(integer(key), key, "an integer");
 }
 
 std::optional<bool> TableReader::boolean(const std::string& key) {
@@ -217,9 +213,7 @@ std::optional<bool> TableReader::boolean(const std::string& key) {
 }
 
 bool TableReader::required_boolean(const std::string& key) {
-  const std::optional<bool> v = boolean(key);
-  if (!v) fail(key, "missing required key (true or false)", "");
-  return *v;
+  return present(boolean(key), key, "true or false");
 }
 
 std::optional<std::string> TableReader::string(const std::string& key) {
@@ -230,9 +224,7 @@ std::optional<std::string> TableReader::string(const std::string& key) {
 }
 
 std::string TableReader::required_string(const std::string& key) {
-  const std::optional<std::string> v = string(key);
-  if (!v) fail(key, "missing required key (a string)", "");
-  return *v;
+  return present(string(key), key, "a string");
 }
 
 std::optional<std::vector<double>> TableReader::numbers(const std::string& key) {

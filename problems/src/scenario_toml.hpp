@@ -8,9 +8,11 @@
 
 #include <toml++/toml.h>
 
+#include <initializer_list>
 #include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "updraft/problems/scenario.hpp"
@@ -77,6 +79,21 @@ class TableReader {
   bool required_boolean(const std::string& key);
   std::optional<std::string> string(const std::string& key);
   std::string required_string(const std::string& key);
+  // The required string `key` as one of `choices` (name, value); any other string fails as
+  // `must be "a" or "b"` (`"a", "b" or "c"` for three) naming the string given.
+  template <class T>
+  T required_choice(const std::string& key,
+                    std::initializer_list<std::pair<const char*, T>> choices) {
+    const std::string given = required_string(key);
+    std::string names;
+    std::size_t i = 0;
+    for (const auto& [name, value] : choices) {
+      if (given == name) return value;
+      names += std::string(i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ") + '"' + name + '"';
+      ++i;
+    }
+    fail(key, "must be " + names, "\"" + given + "\"");
+  }
   // An array of numbers.
   std::optional<std::vector<double>> numbers(const std::string& key);
 
@@ -100,6 +117,12 @@ class TableReader {
 
  private:
   const toml::node* get(const std::string& key);
+  // *v, or a "missing required key (`what`)" failure for `key` if it is absent.
+  template <class T>
+  T present(const std::optional<T>& v, const std::string& key, const char* what) const {
+    if (!v) fail(key, std::string("missing required key (") + what + ")", "");
+    return *v;
+  }
 
   const toml::table* table_;
   std::string path_;
