@@ -15,18 +15,12 @@ namespace updraft {
 namespace {
 
 namespace fs = std::filesystem;
+using apptest::expect_usage_error;
 using apptest::read_text;
 using apptest::run_updraft;
 using apptest::RunResult;
 using apptest::ScratchDir;
 using Json = nlohmann::json;
-
-void expect_refused(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-}
 
 void write_json(const fs::path& p, const Json& j) { std::ofstream(p) << j.dump(1); }
 
@@ -143,21 +137,21 @@ TEST_F(TinyLibrary, SolveWarmStartsFromTheNearestCasesAndRecordsThem) {
 
 TEST_F(TinyLibrary, BadLibraryGuessesExitTwoWithOneLine) {
   const fs::path d = dir_->path();
-  expect_refused(
+  expect_usage_error(
       run_updraft({"solve", "S1", "--solver", "sqp", "--guess", "library:nowhere", "--out", "x"},
                   d),
       "--guess library:nowhere: nowhere: no such folder");
-  expect_refused(
+  expect_usage_error(
       run_updraft({"solve", "S1", "--solver", "sqp", "--guess", "library:", "--out", "x"}, d),
       "--guess library:DIR needs the folder");
-  expect_refused(
+  expect_usage_error(
       run_updraft({"solve", "S1", "--solver", "sqp", "--neighbours", "2", "--out", "x"}, d),
       "--neighbours applies to --guess library:DIR");
-  expect_refused(run_updraft({"solve", "S1", "--solver", "sqp", "--guess", "library:sweep",
+  expect_usage_error(run_updraft({"solve", "S1", "--solver", "sqp", "--guess", "library:sweep",
                                   "--neighbours", "0", "--out", "x"},
                                  d),
                      "--neighbours must be >= 1, got 0");
-  expect_refused(run_updraft({"library", "nowhere"}, d), "nowhere/sweep.json: no such file");
+  expect_usage_error(run_updraft({"library", "nowhere"}, d), "nowhere/sweep.json: no such file");
   EXPECT_FALSE(fs::exists(d / "x"));
 
   // A library indexed on a key S1 does not have (S1's wind has no gradient).
@@ -171,13 +165,13 @@ TEST_F(TinyLibrary, BadLibraryGuessesExitTwoWithOneLine) {
   index["parameters"] = {"gradient.w_max_mps"};
   for (auto& c : index["cases"]) c["parameters"] = {{"gradient.w_max_mps", 2.0}};
   write_json(d / "other/index.json", index);
-  expect_refused(
+  expect_usage_error(
       run_updraft({"solve", "S1", "--solver", "sqp", "--guess", "library:other", "--out", "x"}, d),
       "parameters: 'gradient.w_max_mps' is not a key of scenario S1");
   // An empty library.
   index["cases"] = Json::array();
   write_json(d / "other/index.json", index);
-  expect_refused(
+  expect_usage_error(
       run_updraft({"solve", "S1", "--solver", "sqp", "--guess", "library:other", "--out", "x"}, d),
       "cases: the library is empty");
   EXPECT_FALSE(fs::exists(d / "x"));
