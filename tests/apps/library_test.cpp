@@ -15,18 +15,12 @@ namespace updraft {
 namespace {
 
 namespace fs = std::filesystem;
+using apptest::expect_usage_error;
 using apptest::read_text;
 using apptest::run_updraft;
 using apptest::RunResult;
 using apptest::ScratchDir;
 using Json = nlohmann::json;
-
-void expect_usage_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-}
 
 void write_json(const fs::path& p, const Json& j) { std::ofstream(p) << j.dump(1); }
 
