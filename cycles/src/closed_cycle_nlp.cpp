@@ -72,6 +72,8 @@ void ClosedCycleNlpOptions::validate() const {
           "ClosedCycleNlpOptions.screening_starts", "0 when presmoothing_m is empty",
           screening_starts);
   require(screening_steps >= 0, "ClosedCycleNlpOptions.screening_steps", ">= 0", screening_steps);
+  require(screening_max_iterations >= -1, "ClosedCycleNlpOptions.screening_max_iterations",
+          ">= -1", screening_max_iterations);
   require(basin_hops >= 0, "ClosedCycleNlpOptions.basin_hops", ">= 0", basin_hops);
   require(std::isfinite(hop_size) && hop_size > 0.0 && hop_size <= 1.0,
           "ClosedCycleNlpOptions.hop_size", "in (0, 1]", hop_size);
@@ -402,6 +404,7 @@ std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
         CommonOptions common =
             internal::cycle_stage_options(record, name, o.callback, t0, o.max_wall_time_s);
         common.screening = !o.screening_restoration;
+        common.max_iterations = o.screening_max_iterations;
         common.feasibility_tolerance = s.common_options().feasibility_tolerance;
         s.set_common_options(std::move(common));
         const SolverResult r = solve_stage(ocp, controls, screen_steps, width, from[k], s, o);

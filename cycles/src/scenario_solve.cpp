@@ -74,6 +74,10 @@ int screening_steps(const CycleSolveSettings& s) {
                                                             : 0);
 }
 
+int screening_max_iterations(const CycleSolveSettings& s) {
+  return screened_composition(s) ? kScreenedComposition.screening_max_iterations : -1;
+}
+
 bool screening_restoration(const CycleSolveSettings& s) {
   return screened_composition(s) ? kScreenedComposition.screening_restoration : true;
 }
@@ -155,6 +159,11 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
                                            : *s.max_iterations)
       : s.budget == SolveBudget::kSmall ? backends::make_nlp_solver(nlp_name, kSmallNlpIterations)
                                         : backends::make_nlp_solver(nlp_name);
+  if (screened_composition(s)) {  // before the user's --option, which may override it
+    backends::apply_backend_options(
+        *solver, {{"sqp", "degenerate_hessian_iterations",
+                   std::to_string(kScreenedComposition.degenerate_hessian_iterations)}});
+  }
   backends::apply_backend_options(*solver, s.backend_options);  // after the budget and the caps
   ClosedCycleNlpOptions options;
   options.transcription = cycle_transcription_for(nlp_name);
@@ -166,6 +175,7 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
   options.presmoothing_m = presmoothing(s);
   options.screening_starts = screening_starts(s);
   options.screening_steps = screening_steps(s);
+  options.screening_max_iterations = screening_max_iterations(s);
   options.screening_restoration = screening_restoration(s);
   options.warm_continuation = warm_continuation(s);
   options.max_wall_time_s = s.max_time_s;

@@ -66,6 +66,8 @@ void CommonOptions::validate() const {
   internal::require(max_wall_time_s > 0.0, "CommonOptions.max_wall_time_s", "> 0", max_wall_time_s);
   internal::require(warm_start_max_iterations >= -1, "CommonOptions.warm_start_max_iterations",
                     ">= -1", warm_start_max_iterations);
+  internal::require(max_iterations >= -1, "CommonOptions.max_iterations", ">= -1",
+                    max_iterations);
   internal::require(std::isfinite(feasibility_tolerance) && feasibility_tolerance > 0.0,
                     "CommonOptions.feasibility_tolerance", "finite and > 0", feasibility_tolerance);
 }

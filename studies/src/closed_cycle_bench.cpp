@@ -57,12 +57,14 @@ std::string screening_note(const ClosedCycleBenchConfig& c) {
   const int starts = compositions ? c.composition_screening_starts : c.screening_starts;
   const int steps = compositions ? c.composition_screening_steps : c.screening_steps;
   const bool restoration = !compositions || c.composition_screening_restoration;
+  const int cap = compositions ? c.composition_screening_max_iterations : -1;
   if (starts <= 0) return "";
   return fmt::format(
       "; screened start{}: {} random manoeuvres besides the start, each solved on the first "
-      "smoothing width on {} RK4 steps{}",
+      "smoothing width on {} RK4 steps{}{}",
       compositions ? " (compositions)" : "", starts,
       steps > 0 ? std::to_string(steps) : std::string("the scenario's"),
+      cap >= 0 ? fmt::format(" for at most {} iterations", cap) : std::string(),
       restoration ? "" : " (a manoeuvre that would need the SQP's restoration phase drops out)");
 }
 
@@ -144,6 +146,7 @@ ClosedCycleBenchConfig closed_cycle_bench_config(const std::vector<std::string>&
     config.composition_screening_steps =
         base.screening_steps.value_or(kScreenedComposition.screening_steps);
     config.composition_screening_restoration = kScreenedComposition.screening_restoration;
+    config.composition_screening_max_iterations = kScreenedComposition.screening_max_iterations;
   }
   return config;
 }
@@ -168,7 +171,8 @@ nlohmann::ordered_json closed_cycle_bench_config_json(const ClosedCycleBenchConf
       {"screening_steps", config.screening_steps},
       {"composition_screening_starts", config.composition_screening_starts},
       {"composition_screening_steps", config.composition_screening_steps},
-      {"composition_screening_restoration", config.composition_screening_restoration}};
+      {"composition_screening_restoration", config.composition_screening_restoration},
+      {"composition_screening_max_iterations", config.composition_screening_max_iterations}};
 }
 
 std::string closed_cycle_bench_preamble(const ClosedCycleBenchConfig& config) {

@@ -174,6 +174,32 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
   EXPECT_EQ(r.cycle.altitude_gain_m, screened[1].cycle.altitude_gain_m);
 }
 
+// ClosedCycleNlpOptions::screening_max_iterations caps every screening solve (and only those): a
+// cap of 5 leaves no screen converged, each stopped by its budget, and the continuation after them
+// runs uncapped from the best of them.
+TEST(SolveClosedCycleNlp, ScreeningIterationCapStopsEveryScreen) {
+  const CycleSetup setup(false);
+  const auto& [ocp, controls, ss, guess] = setup;
+  ClosedCycleNlpOptions o;
+  o.presmoothing_m = {3.0, 1.0};
+  o.screening_starts = 3;
+  o.screening_steps = 50;
+  o.screening_max_iterations = 5;
+  sqp::SparseSqpSolver solver;
+  const auto r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, solver, o);
+  ASSERT_GE(r.stages.size(), 4u);
+  for (int k = 0; k <= 3; ++k) {
+    const auto& stage = r.stages[k];
+    EXPECT_EQ(stage.name, "screen" + std::to_string(k) + ":smooth3m");
+    EXPECT_NE(stage.status, SolverStatus::kConverged) << stage.name;
+    EXPECT_LE(stage.grad_evals, 5 + 2) << stage.name;  // one per iteration, the guess, the end
+  }
+  bool uncapped_stage_converged = false;
+  for (std::size_t k = 4; k < r.stages.size(); ++k)
+    uncapped_stage_converged |= r.stages[k].status == SolverStatus::kConverged;
+  EXPECT_TRUE(uncapped_stage_converged);
+}
+
 // The warm continuation on S1 from the fixture's soaring circle (3 m, 1 m continuation, then the
 // 0.1 m and exact stages): the stages after the first start warm from the converged stage before
 // them (a warm stage that does not converge is repeated cold, "<stage>-cold"), and the pipeline
@@ -233,6 +259,8 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
          o.screening_steps = -1;
        },
        "ClosedCycleNlpOptions.screening_steps"},
+      {[&o] { o.screening_max_iterations = -2; },
+       "ClosedCycleNlpOptions.screening_max_iterations"},
   };
   for (const auto& [make_bad, field] : bad_fields) {
     o = ClosedCycleNlpOptions();

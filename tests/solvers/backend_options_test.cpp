@@ -77,6 +77,36 @@ TEST(BackendOptions, IpoptMaxIterEndsAtTheIterationLimit) {
   EXPECT_EQ(ipopt_records, 4);  // iterations 0, 1, 2, 3
 }
 
+// CommonOptions::max_iterations caps one solve below the backend's own limit: Ipopt's and the
+// sparse SQP's iterations, NLopt's evaluations; -1 leaves the backend's limit.
+TEST(BackendOptions, CommonMaxIterationsCapsEveryBackend) {
+  Brachistochrone b;
+  for (const std::string name : {"ipopt", "sqp", "nlopt:slsqp"}) {
+    SCOPED_TRACE(name);
+    const auto solver = backends::make_nlp_solver(name);
+    const SolverResult free = solver->solve(b.nlp, b.guess());
+    ASSERT_EQ(free.status, SolverStatus::kConverged) << free.message;
+    const int cap = 3;
+    ASSERT_GT(free.iterations, cap);  // NLopt's: its evaluations
+    CommonOptions common = solver->common_options();
+    common.max_iterations = cap;
+    solver->set_common_options(common);
+    const SolverResult r = solver->solve(b.nlp, b.guess());
+    EXPECT_NE(r.status, SolverStatus::kConverged) << r.message;
+    if (name == "nlopt:slsqp") {
+      EXPECT_LE(r.iterations, cap) << r.message;
+    } else {
+      EXPECT_EQ(r.iterations, cap) << r.message;
+    }
+    common.max_iterations = -1;
+    solver->set_common_options(common);
+    EXPECT_EQ(solver->solve(b.nlp, b.guess()).objective, free.objective);
+  }
+  CommonOptions bad;
+  bad.max_iterations = -2;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(BackendOptions, IpoptOptionsAreTypedByIpoptsRegistry) {
   IpoptOptions o;
   set_ipopt_option(o, "tol", "1e-9");

@@ -242,6 +242,39 @@ TEST(SparseSqp, NegativeCurvatureIsModifiedAndALocalMinimumFound) {
   EXPECT_NEAR(r.objective, -0.5, 1e-10);
 }
 
+// SparseSqpOptions::degenerate_hessian_iterations: once iterations in a row needed an inertia
+// correction, each later one starts from the last correction / 3 instead of first factorizing
+// without one. The same non-convex problem as above reaches the same minimum with fewer
+// factorizations per iteration.
+TEST(SparseSqp, DegenerateHessianModeSavesTheUncorrectedFactorizations) {
+  const int n = 2;
+  DenseNlp nlp(-2.0 * Matrix::Identity(n, n), Vector::Zero(n), Matrix::Ones(1, n),
+               Bounds::unbounded(n), Bounds{Vector::Zero(1), Vector::Zero(1)}, 1.0);
+  Vector guess(2);
+  guess << 0.1, -0.05;
+  const auto factorizations = [](const SolverResult& r) {
+    const auto at = r.message.find(" LDL' factorizations");
+    const auto from = r.message.rfind('(', at);
+    return std::stoi(r.message.substr(from + 1, at - from - 1));
+  };
+  const SolverResult plain = SparseSqpSolver().solve(nlp, guess);
+  SparseSqpOptions o;
+  o.degenerate_hessian_iterations = 1;
+  const SolverResult degenerate = SparseSqpSolver(o).solve(nlp, guess);
+  ASSERT_EQ(plain.status, SolverStatus::kConverged) << plain.brief_report();
+  ASSERT_EQ(degenerate.status, SolverStatus::kConverged) << degenerate.brief_report();
+  EXPECT_NEAR(degenerate.objective, -0.5, 1e-10);
+  EXPECT_NEAR(std::abs(degenerate.solution[0]), 1.0 / std::sqrt(2.0), 1e-7);
+  const double per_plain = factorizations(plain) / static_cast<double>(plain.iterations);
+  const double per_degenerate =
+      factorizations(degenerate) / static_cast<double>(degenerate.iterations);
+  std::printf("[sqp] factorizations per iteration: %.2f (%s), %.2f (%s)\n", per_plain,
+              plain.message.c_str(), per_degenerate, degenerate.message.c_str());
+  EXPECT_LT(per_degenerate, per_plain);
+  o.degenerate_hessian_iterations = -1;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
 TEST(SparseSqp, OptionsAreValidatedByName) {
   SparseSqpOptions o;
   o.barrier_decrease = 1.0;

@@ -87,6 +87,7 @@ const std::vector<Field<SparseSqpOptions>>& sqp_fields() {
       UPDRAFT_SQP_INTEGER(max_soft_restoration_steps),
       UPDRAFT_SQP_INTEGER(watchdog_trigger),
       UPDRAFT_SQP_INTEGER(watchdog_trial_iterations),
+      UPDRAFT_SQP_INTEGER(degenerate_hessian_iterations),
   };
 #undef UPDRAFT_SQP_NUMBER
 #undef UPDRAFT_SQP_INTEGER

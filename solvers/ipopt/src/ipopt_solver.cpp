@@ -3,6 +3,7 @@
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -423,7 +424,9 @@ SolverResult IpoptSolver::do_solve_nlp(const NlpProblem& problem, const Vector& 
   set_n("tol", options_.tolerance);
   set_n("constr_viol_tol", options_.constraint_tolerance);
   set_n("acceptable_constr_viol_tol", options_.constraint_tolerance);
-  set_i("max_iter", options_.max_iterations);
+  set_i("max_iter", context.options().max_iterations >= 0
+                        ? std::min(options_.max_iterations, context.options().max_iterations)
+                        : options_.max_iterations);
   // The time limit, also inside the restoration phase: the progress callback's check stops Ipopt
   // between iterations, Ipopt's own max_cpu_time (one process, one thread: CPU ~ wall time)
   // stops it in any phase.

@@ -274,7 +274,10 @@ SolverResult NloptSolver::do_solve_nlp(const NlpProblem& problem, const Vector& 
   opt.set_ftol_rel(options_.relative_tolerance);
   opt.set_ftol_abs(options_.absolute_tolerance);
   opt.set_xtol_rel(options_.x_relative_tolerance);
-  opt.set_maxeval(options_.max_evaluations);
+  opt.set_maxeval(context.options().max_iterations >= 0  // NLopt's 0 would mean no limit
+                      ? std::max(1, std::min(options_.max_evaluations,
+                                             context.options().max_iterations))
+                      : options_.max_evaluations);
   if (std::isfinite(context.options().max_wall_time_s))
     opt.set_maxtime(context.options().max_wall_time_s);
   if (options_.population > 0) opt.set_population(static_cast<unsigned>(options_.population));

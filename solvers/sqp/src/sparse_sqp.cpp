@@ -49,6 +49,8 @@ void SparseSqpOptions::validate() const {
   require(watchdog_trigger >= 0, "watchdog_trigger", ">= 0", watchdog_trigger);
   require(watchdog_trial_iterations >= 1, "watchdog_trial_iterations", ">= 1",
           watchdog_trial_iterations);
+  require(degenerate_hessian_iterations >= 0, "degenerate_hessian_iterations", ">= 0",
+          degenerate_hessian_iterations);
   require(bound_relax >= 0.0 && bound_relax < 1e-2, "bound_relax", "in [0, 0.01)", bound_relax);
   require(armijo > 0.0 && armijo < 0.5, "armijo", "in (0, 0.5)", armijo);
   require(max_backtracks >= 1, "max_backtracks", ">= 1", max_backtracks);

@@ -110,9 +110,12 @@ SolverResult SparseSqpRun::run() {
   const int warm_budget = context_.options().warm_start_max_iterations >= 0
                               ? context_.options().warm_start_max_iterations
                               : o_.warm_start_max_iterations;
-  const int max_iterations =
+  const int own_max_iterations =
       mode_ != nullptr ? mode_->max_iterations
                        : (warm ? std::min(o_.max_iterations, warm_budget) : o_.max_iterations);
+  const int cap = context_.options().max_iterations;
+  const int max_iterations = mode_ == nullptr && cap >= 0 ? std::min(own_max_iterations, cap)
+                                                          : own_max_iterations;
   const int dim = nw_ + m_;
   Vector rhs(dim), sol(dim), sol_soc(dim), dw(nw_), dw_soc(nw_), dzl(nw_), dzu(nw_);
   Vector dual_res(nw_), jt_lambda(nw_), grad_phi(nw_), sigma(nw_), dlambda(m_), dl(m_);
@@ -128,6 +131,7 @@ SolverResult SparseSqpRun::run() {
   WatchdogPoint wd(nw_, m_);
   int soft_steps = 0;  // iterations in the soft restoration phase
   double last_dw = 0.0, last_alpha = 0.0, last_alpha_z = 0.0;
+  int perturbed_in_a_row = 0;  // iterations in a row whose step needed dw > 0
   int acceptable_count = 0;
   double progress_error = kInf;      // the KKT error at the last real progress
   double progress_objective = kInf;  // the objective (unscaled) there
@@ -216,7 +220,7 @@ SolverResult SparseSqpRun::run() {
       if (fixed_[i]) rhs[i] = 0.0;
     rhs.tail(m_) = -c_;
 
-    if (!newton_step(sigma, rhs, sol, last_dw)) {
+    if (!newton_step(sigma, rhs, sol, last_dw, perturbed_in_a_row)) {
       code = Code::kRegularizationFailed;
       break;
     }

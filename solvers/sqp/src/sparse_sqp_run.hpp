@@ -306,9 +306,15 @@ class SparseSqpRun {
 
   // The Newton step with inertia correction: taken once the KKT matrix has exactly m negative
   // eigenvalues (W + Sigma + dw I positive definite on the null space of J). last_dw carries the
-  // last nonzero dw between iterations. False if dw exceeds kMaxRegularization.
-  bool newton_step(const Vector& sigma, const Vector& rhs, Vector& sol, double& last_dw) {
-    double dwr = 0.0, dc = kStaticDc;
+  // last nonzero dw between iterations; perturbed_in_a_row counts the iterations in a row that
+  // needed dw > 0, and from SparseSqpOptions::degenerate_hessian_iterations of them on the first
+  // trial is last_dw / 3 instead of 0. False if dw exceeds kMaxRegularization.
+  bool newton_step(const Vector& sigma, const Vector& rhs, Vector& sol, double& last_dw,
+                   int& perturbed_in_a_row) {
+    const bool degenerate = o_.degenerate_hessian_iterations > 0 && last_dw > 0.0 &&
+                            perturbed_in_a_row >= o_.degenerate_hessian_iterations;
+    double dwr = degenerate ? std::max(kMinRegularization, last_dw / 3.0) : 0.0;
+    double dc = kStaticDc;
     const bool first_increase = last_dw == 0.0;
     for (;;) {
       diagonal_ = sigma.array() + dwr;
@@ -326,6 +332,7 @@ class SparseSqpRun {
       if (dwr > kMaxRegularization) return false;
     }
     if (dwr > 0.0) last_dw = dwr;
+    perturbed_in_a_row = dwr > 0.0 ? perturbed_in_a_row + 1 : 0;
     return true;
   }
 

@@ -87,6 +87,9 @@ struct ClosedCycleNlpOptions {
   // "Measured" and "Where the screened composition's time goes").
   int screening_starts = 0;
   int screening_steps = 0;    // RK4 steps of the screening solves, >= 0 (0 = the problem's steps)
+  // The iteration cap of each screening solve (CommonOptions::max_iterations), >= -1; -1: none.
+  // A capped screen stays usable (BUDGET_EXHAUSTED) but ranks after the converged ones.
+  int screening_max_iterations = -1;
   // false: the screening solves carry CommonOptions::screening, so a start that would need the
   // SQP's restoration phase drops out instead of being restored (other backends: no effect): a
   // screened start that needs rescuing is not worth its cost. The screened budget sets it false;

@@ -122,15 +122,25 @@ std::vector<double> presmoothing(const CycleSolveSettings& s);
 // (docs/closed_cycle_solvers.md "Measured"): within 1 % of the best known on 10 of 10 seeds on S1
 // and S2, from the scenarios' guesses and from random guesses. Fewer screens keep S1's quality but
 // not S2's (docs/closed_cycle_solvers.md "Where the screened composition's time goes").
+//
+// Each screening solve stops after screening_max_iterations (a capped screen ranks after the
+// converged ones: the screens that lead to the best cycles converge in 25-60 iterations, the
+// others take up to 220), and the sparse SQP (the local solver of hybrid+sqp) takes
+// degenerate_hessian_iterations = 1 (SparseSqpOptions: one factorization per iteration instead of
+// two on these non-convex NLPs). Together they cut S1's CPU time by about 45 % (S2's by 5 %) at the
+// same quality (docs/closed_cycle_solvers.md "Where the screened composition's time goes").
 struct ScreenedComposition {
   std::vector<double> presmoothing_m;
   int screening_starts;
   int screening_steps;
-  bool screening_restoration;  // ClosedCycleNlpOptions::screening_restoration
+  bool screening_restoration;    // ClosedCycleNlpOptions::screening_restoration
+  int screening_max_iterations;  // ClosedCycleNlpOptions::screening_max_iterations
   int basin_hops;
-  bool warm_continuation;  // ClosedCycleNlpOptions::warm_continuation
+  bool warm_continuation;             // ClosedCycleNlpOptions::warm_continuation
+  int degenerate_hessian_iterations;  // SparseSqpOptions::degenerate_hessian_iterations
 };
-inline const ScreenedComposition kScreenedComposition = {{10.0, 3.0, 1.0}, 40, 50, false, 0, true};
+inline const ScreenedComposition kScreenedComposition = {
+    {10.0, 3.0, 1.0}, 40, 50, false, 40, 0, true, 1};
 
 // The screened starts a run takes: screening_starts if set, else kScreenedComposition's for a
 // composition under the screened budget, else none.
@@ -141,6 +151,9 @@ int screening_steps(const CycleSolveSettings& s);
 // Whether the screening solves may run the SQP's restoration phase: not for a composition under
 // the screened budget (kScreenedComposition), else yes.
 bool screening_restoration(const CycleSolveSettings& s);
+// The iteration cap of each screening solve: kScreenedComposition's for a composition under the
+// screened budget, else -1 (none).
+int screening_max_iterations(const CycleSolveSettings& s);
 // Whether the stages of a local solve start warm from a converged stage: for a composition under
 // the screened budget (kScreenedComposition), else no.
 bool warm_continuation(const CycleSolveSettings& s);
@@ -179,7 +192,8 @@ struct CycleSolveRun {
   std::string kept_guess;
 };
 
-// Whether the basin-hopping, smoothing and screening settings apply to `solver` (an NLP backend or a composition).
+// Whether the basin-hopping, smoothing and screening settings apply to `solver` (an NLP backend or
+// a composition).
 bool takes_basin_hops(const std::string& solver);
 
 // For a box solver (no NLP backend, no composition), the first of the settings that apply only to
@@ -211,8 +225,9 @@ class CycleSolveObserver {
 // iterations and times are summed over the starts. The kept cycle is re-simulated on the exact
 // model (CycleSolveRun::trajectory).
 // Throws std::invalid_argument for a scenario that is not a closed cycle, a solver name that is
-// neither a method, an NLP backend nor a composition, settings out of range (check_cycle_solve_settings)
-// or a warm start of the wrong size; std::runtime_error if the solver rejects its options.
+// neither a method, an NLP backend nor a composition, settings out of range
+// (check_cycle_solve_settings) or a warm start of the wrong size; std::runtime_error if the solver
+// rejects its options.
 CycleSolveRun solve_scenario_cycle(const Scenario& scenario, const CycleSolveSettings& settings,
                                    CycleSolveObserver* observer = nullptr);
 

@@ -111,6 +111,10 @@ struct CommonOptions {
   // With warm_start: the iteration budget of a backend that caps its warm starts (the sparse
   // SQP: SparseSqpOptions::warm_start_max_iterations otherwise), >= -1; -1: the backend's own.
   int warm_start_max_iterations = -1;
+  // A cap on this solve's iterations below the backend's own limit, >= -1; -1: none. The sparse
+  // SQP's and Ipopt's iterations (restoration included), NLopt's evaluations. The screened
+  // composition caps its screening solves so (ClosedCycleNlpOptions::screening_max_iterations).
+  int max_iterations = -1;
   // A hint for constrained solvers: this solve only ranks a start among others (a screened
   // start), so a start that needs rescuing is not worth its cost. The sparse SQP then ends with
   // LINE_SEARCH_FAILED where it would enter its restoration phase. Others ignore it.

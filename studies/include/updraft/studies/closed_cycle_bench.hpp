@@ -75,6 +75,7 @@ struct ClosedCycleBenchConfig {
   int composition_screening_starts = 0;
   int composition_screening_steps = 0;
   bool composition_screening_restoration = true;
+  int composition_screening_max_iterations = -1;  // the screening solves' cap, -1: none
 };
 
 // The config of a bench of `base` (the settings every run starts from) over `scenarios`,

@@ -122,6 +122,13 @@ struct SparseSqpOptions {
   // there and backtracks along that point's step.
   int watchdog_trigger = 10;
   int watchdog_trial_iterations = 3;
+  // Degenerate Hessian (Ipopt's degen_iters_max): every iteration first factorizes the KKT matrix
+  // with no inertia correction (dw = 0). After this many iterations in a row that needed dw > 0
+  // (>= 0; 0: never), the Hessian counts as degenerate for the rest of the solve, and each later
+  // iteration starts from the last dw / 3 instead, saving the factorization with dw = 0 that
+  // fails on a non-convex problem. Different iterates, so a different (not worse) path; the
+  // screened composition's solves use it (cycles/scenario_solve.hpp).
+  int degenerate_hessian_iterations = 0;
 
   // Throws std::invalid_argument, e.g. "SparseSqpOptions.barrier_decrease must be in (0, 1),
   // got 1".
