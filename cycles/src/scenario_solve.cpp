@@ -271,7 +271,12 @@ bool stopped_by_cap(const ClosedCycleSolveResult& result, const CycleSolveSettin
   const std::string& m = result.solve.message;
   if (m.find("Maximum_CpuTime_Exceeded") != std::string::npos) return true;
   if (s.max_iterations && m.find("Maximum_Iterations_Exceeded") != std::string::npos) return true;
+  const bool composed = parse_composed_solver(s.solver).has_value();
   for (const CycleSolveStage& stage : result.stages) {
+    // Not the user's caps: a composition's global phase ends on its own move budget, and a
+    // screening solve on the screened composition's cap (screening_max_iterations).
+    if (composed && stage.name.rfind("local:", 0) != 0) continue;
+    if (stage.name.find("screen") != std::string::npos) continue;
     if (capped(stage.status)) return true;
   }
   return false;

@@ -107,6 +107,22 @@ TEST(SolveWorkers, StartStoppedByItsTimeCapIsRecorded) {
   }
 }
 
+// Only the user's caps count: under the screened composition with a loose --max-iterations, the
+// global phase's own move budget and the screening solves' own cap stop no start; a tight one does.
+TEST(SolveWorkers, OnlyTheUsersCapsCountAsStoppingAStart) {
+  ScratchDir dir("solve_workers");
+  for (const char* cap : {"5000", "5"}) {
+    const std::string out = std::string("iter") + cap;
+    const RunResult r =
+        run_updraft({"solve", "S1", "--max-iterations", cap, "--out", out}, dir.path());
+    ASSERT_TRUE(r.code == 0 || r.code == 1) << r.err;
+    const auto j = read_output_json(dir.path(), out, "result.json");
+    const bool loose = std::string(cap) == "5000";
+    EXPECT_EQ(j["starts_stopped_by_cap"], loose ? 0 : 1) << j["start_outcomes"].dump();
+    if (loose) EXPECT_TRUE(j["feasible"].get<bool>());
+  }
+}
+
 // --max-iterations caps every Ipopt solve of a start: at most that many iterations per stage.
 TEST(SolveWorkers, IterationCapLimitsEachNlpSolve) {
   ScratchDir dir("solve_workers");
