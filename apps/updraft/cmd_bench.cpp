@@ -108,6 +108,12 @@ int bench(const BenchFlags& f) {
         fmt::format("--budget {} applies to compositions (e.g. hybrid+sqp), and --solvers has none",
                     to_string(base.budget)));
   }
+  if (is_library_guess(base.guess_file)) {
+    throw UsageError(fmt::format(
+        "--guess {}: bench takes no trajectory library (its runs compare solvers from one "
+        "guess); warm-start single solves with 'updraft solve --guess {}'",
+        base.guess_file, base.guess_file));
+  }
   const studies::ClosedCycleBenchConfig config = studies::closed_cycle_bench_config(
       scenario_ids, solvers, f.seeds, guess_label(base), base, first_seed);
 

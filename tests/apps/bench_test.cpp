@@ -258,6 +258,7 @@ TEST(BenchCommand, BadConfigurationExitsTwoBeforeRunning) {
       {"--scenarios", "M1"},
       {"--scenarios", "S9"},
       {"--guess", "bad"},
+      {"--solvers", "sqp", "--guess", "library:out/lib"},  // a library warm-starts solve only
       {"--solvers", "ds,ds"},
       {"--solvers", "pso,ds", "--hops", "2"},
       {"--solvers", "hybrid+foo"},
