@@ -7,16 +7,13 @@
 #include <atomic>
 #include <cmath>
 
+#include "solvers/rosenbrock_guess.hpp"
 #include "updraft/solvers/test_problems.hpp"
 
 namespace updraft {
 namespace {
 
-Vector rosenbrock_guess(int n) {
-  Vector v(n);
-  for (int i = 0; i < n; ++i) v[i] = (i % 2 == 0) ? -1.2 : 1.0;
-  return v;
-}
+using testing::rosenbrock_guess;
 
 class DsRosenbrockTest : public ::testing::TestWithParam<int> {};
 
