@@ -10,6 +10,7 @@
 #include <functional>
 #include <utility>
 
+#include "cycles/cycle_setup.hpp"
 #include "problems/glider_fixtures.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
@@ -20,6 +21,7 @@ namespace updraft {
 namespace {
 
 using testing::cycle_controls;
+using testing::CycleSetup;
 using testing::make_cycle_ocp;
 using testing::soaring_guess;
 
@@ -119,26 +121,13 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
   EXPECT_EQ(results[0].cycle.altitude_gain_m, results[1].cycle.altitude_gain_m);
 }
 
-// The fixture's cycle problem (S2's form, or S1's) on kSteps steps with its soaring guess.
-struct CycleSetup {
-  explicit CycleSetup(bool s2)
-      : ocp(make_cycle_ocp(s2)),
-        controls(cycle_controls(s2)),
-        ss(ocp, controls, kSteps),
-        guess(soaring_guess(ss, s2)) {}
-  decltype(make_cycle_ocp(false)) ocp;
-  decltype(cycle_controls(false)) controls;
-  SingleShooting ss;
-  Vector guess;
-};
-
 // The screened start on S2 (MODELS.md section 4) from the fixture's figure eight: the SQP's first
 // local solve alone (3 m, 1 m continuation, no basin hops) ends more than 1 % below the best known
 // cycle (docs/best_cycles.md); screening 30 random manoeuvres on the 3 m wind on 50 RK4 steps
 // finds a start within 1 % of it. The screening runs its candidates on two threads with the
 // one-thread result.
 TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount) {
-  const CycleSetup setup(true);
+  const CycleSetup setup(true, kSteps);
   const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
@@ -178,7 +167,7 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
 // cap of 5 leaves no screen converged, each stopped by its budget, and the continuation after them
 // runs uncapped from the best of them.
 TEST(SolveClosedCycleNlp, ScreeningIterationCapStopsEveryScreen) {
-  const CycleSetup setup(false);
+  const CycleSetup setup(false, kSteps);
   const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
@@ -207,7 +196,7 @@ TEST(SolveClosedCycleNlp, ScreeningIterationCapStopsEveryScreen) {
 // not always as high (measured: 16.03 m against 16.17 m cold). Asserted: both feasible, the warm
 // one with fewer iterations and within 2 % of the cold one's gain.
 TEST(SolveClosedCycleNlp, WarmContinuationTakesFewerIterationsForTheSameCycle) {
-  const CycleSetup setup(false);
+  const CycleSetup setup(false, kSteps);
   const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};

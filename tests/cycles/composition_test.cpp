@@ -10,7 +10,7 @@
 #include <string>
 
 #include "best_known.hpp"
-#include "problems/glider_fixtures.hpp"
+#include "cycles/cycle_setup.hpp"
 #include "updraft/cycles/composition.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/backends.hpp"
@@ -20,19 +20,9 @@
 namespace updraft {
 namespace {
 
-using testing::cycle_controls;
-using testing::make_cycle_ocp;
-using testing::soaring_guess;
+using testing::CycleSetup;
 
 constexpr int kSteps = 200;
-
-// S1's test fixture (tests/problems/glider_fixtures.hpp): the OCP, its controls and the
-// 20-degree soaring circle as the guess.
-struct S1Fixture {
-  std::shared_ptr<const ClosedCycleOcp> ocp = make_cycle_ocp(false);
-  ControlParameterization controls = cycle_controls(false);
-  Vector guess = soaring_guess(SingleShooting(ocp, controls, kSteps), false);
-};
 
 bool has_stage(const ClosedCycleSolveResult& r, const std::string& name) {
   return std::any_of(r.stages.begin(), r.stages.end(),
@@ -185,8 +175,8 @@ TEST(SolveClosedCycleComposed, UnimprovedGlobalCycleAlsoStartsTheLocalSolverFrom
 // Basin hopping never returns a worse cycle than the first local solve, repeats exactly for a seed,
 // and records its hops as stages "hopK:...".
 TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
-  const S1Fixture f;
-  const auto& [ocp, controls, guess] = f;
+  const CycleSetup f(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = f;
   auto sqp = backends::make_nlp_solver("sqp");
   ClosedCycleNlpOptions o;
   const ClosedCycleSolveResult plain =
@@ -213,8 +203,8 @@ TEST(SolveClosedCycleNlp, BasinHopsRepeatForASeedAndNeverLoseGain) {
 // the result is that of one thread, stage for stage. The progress callback sees every candidate's
 // records (under a lock), and a callback that asks to stop stops the round.
 TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
-  const S1Fixture f;
-  const auto& [ocp, controls, guess] = f;
+  const CycleSetup f(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = f;
   auto sqp = backends::make_nlp_solver("sqp");
   ASSERT_NE(sqp->concurrent_copy(), nullptr);
   ASSERT_EQ(backends::make_nlp_solver("ipopt")->concurrent_copy(), nullptr);
@@ -269,8 +259,8 @@ TEST(SolveClosedCycleNlp, BasinHopRoundsGiveTheOneThreadResultOnTwoThreads) {
 // solve from it does worse: here an SQP held to 2 iterations per stage, started from the SQP's own
 // converged S1 cycle (its barrier first pushes the point off its active bounds).
 TEST(SolveClosedCycleNlp, BasinHopsNeverEndBelowAFeasibleStart) {
-  const S1Fixture f;
-  const auto& [ocp, controls, guess] = f;
+  const CycleSetup f(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = f;
   auto sqp = backends::make_nlp_solver("sqp");
   ClosedCycleNlpOptions o;
   const ClosedCycleSolveResult converged =
