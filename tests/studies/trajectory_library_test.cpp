@@ -176,14 +176,17 @@ TEST(TrajectoryLibrary, ResamplingInNormalizedTimeRoundTrips) {
   EXPECT_EQ(ends[1], values[4]);
 }
 
+// A candidate's analysis as choose_candidate and rank_candidates read it: feasibility, altitude
+// gain (m) and largest closure ratio.
+CycleAnalysis analysis(bool feasible, double gain, double ratio) {
+  CycleAnalysis a;
+  a.feasible = feasible;
+  a.altitude_gain_m = gain;
+  a.max_closure_ratio = ratio;
+  return a;
+}
+
 TEST(TrajectoryLibrary, ChoosesFeasibleByGainElseTheBestGainAmongThoseNearClosure) {
-  auto analysis = [](bool feasible, double gain, double ratio) {
-    CycleAnalysis a;
-    a.feasible = feasible;
-    a.altitude_gain_m = gain;
-    a.max_closure_ratio = ratio;
-    return a;
-  };
   // None feasible: the closest to closure (1.24) admits ratios up to 12.4; of those the best gain.
   std::vector<CycleAnalysis> c = {analysis(false, 16.3, 62.5), analysis(false, 17.0, 2.97),
                                   analysis(false, 16.98, 2.78), analysis(false, 9.76, 1.24)};
@@ -202,13 +205,6 @@ TEST(TrajectoryLibrary, ChoosesFeasibleByGainElseTheBestGainAmongThoseNearClosur
 }
 
 TEST(TrajectoryLibrary, RanksCandidatesByChoosingTheBestOfThoseLeft) {
-  auto analysis = [](bool feasible, double gain, double ratio) {
-    CycleAnalysis a;
-    a.feasible = feasible;
-    a.altitude_gain_m = gain;
-    a.max_closure_ratio = ratio;
-    return a;
-  };
   // Feasible ones by gain first (3, 1), then of the infeasible ones those near closure by gain: of
   // 0 (62.5), 2 (2.78) and 4 (1.24) the smallest ratio 1.24 admits 2 and 4 (4 gains more); then
   // of 0 and 2 the smallest is 2.78, which admits 2 only; 0 last.
