@@ -58,9 +58,7 @@ const std::vector<std::string> kHashedOptions = {
 std::string default_out(const BenchFlags& f, const SolveSettings& s, std::uint64_t first) {
   std::string name = fmt::format("bench-{}-{}-{}-seeds{}-{}", f.scenarios, f.solvers,
                                  to_string(s.budget), first, first + f.seeds - 1);
-  const std::vector<std::string> hashed = given_option_values(*f.command, kHashedOptions);
-  if (!hashed.empty()) name += "-" + settings_hash(hashed);
-  return default_output_dir(name);
+  return default_output_dir(name, given_option_values(*f.command, kHashedOptions));
 }
 
 // The line an interrupted bench ends with.

@@ -235,11 +235,10 @@ int mpc(const MpcCliOptions& opt) {
   mo.real_time_iteration = opt.rti;
   std::string out = opt.out;
   if (out.empty()) {
-    out = default_output_dir(fmt::format("{}-mpc-{:g}s", scenario.id, duration));
-    const auto hashed =
+    out = default_output_dir(
+        fmt::format("{}-mpc-{:g}s", scenario.id, duration),
         given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps", "--rti",
-                                           "--estimate", "--sensor-noise", "--particles"});
-    if (!hashed.empty()) out += "-" + settings_hash(hashed);
+                                           "--estimate", "--sensor-noise", "--particles"}));
   }
   check_output_dir(out, "--out");
   OutputTransaction files(out);

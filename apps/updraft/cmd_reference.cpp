@@ -49,10 +49,8 @@ std::string joined(const std::vector<std::string>& items) {
 std::string default_out(const ReferenceArgs& args) {
   std::string name = fmt::format("reference-{}-{}-{}", joined(args.names),
                                  joined(args.transcriptions), joined(args.solvers));
-  const std::vector<std::string> hashed = given_option_values(
-      *args.command, {"--mesh-tolerance", "--steps", "--intervals", "--option"});
-  if (!hashed.empty()) name += "-" + settings_hash(hashed);
-  return default_output_dir(name);
+  return default_output_dir(name, given_option_values(*args.command, {"--mesh-tolerance", "--steps",
+                                                                      "--intervals", "--option"}));
 }
 
 std::string known_names(const std::vector<reference::ReferenceProblem>& all) {

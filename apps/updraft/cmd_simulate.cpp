@@ -32,11 +32,7 @@ int simulate(const SimulateOptions& opt) {
   Scenario scenario = load_scenario(opt.scenario);
   apply_scenario_settings(scenario, opt.settings);
   if (!scenario.guess_note.empty()) print_note(scenario.id + ": " + scenario.guess_note);
-  std::string out = opt.out;
-  if (out.empty()) {
-    out = default_output_dir(scenario.id);
-    if (!opt.settings.empty()) out += "-" + settings_hash(opt.settings);
-  }
+  const std::string out = opt.out.empty() ? default_output_dir(scenario.id, opt.settings) : opt.out;
   check_output_dir(out, "--out");
   const ScenarioProblem problem = build_problem(scenario);
   const SingleShooting ss(problem.ocp, problem.controls, problem.steps);

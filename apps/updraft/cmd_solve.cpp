@@ -86,8 +86,7 @@ std::string default_out(const std::string& id, const SolveSettings& s, const Sol
   }
   std::string name =
       fmt::format("{}-{}-{}{}-seed{}", id, s.solver, to_string(s.budget), guess, s.seed);
-  if (!hashed.empty()) name += "-" + settings_hash(hashed);
-  return default_output_dir(name);
+  return default_output_dir(name, hashed);
 }
 
 // The multi-start on worker processes (solve_workers.hpp): the same files and summary.

@@ -102,11 +102,7 @@ nlohmann::ordered_json summary_json(const StaticSoarScenario& sc, const StaticSo
 
 int static_soar(const StaticSoarOptions& opt) {
   const StaticSoarScenario sc = load_static_soar_scenario(opt.scenario, opt.settings);
-  const std::string out =
-      opt.out.empty()
-          ? default_output_dir(opt.settings.empty() ? sc.id
-                                                    : sc.id + "-" + settings_hash(opt.settings))
-          : opt.out;
+  const std::string out = opt.out.empty() ? default_output_dir(sc.id, opt.settings) : opt.out;
   check_output_dir(out, "--out");
   StaticSoarResult r;
   try {

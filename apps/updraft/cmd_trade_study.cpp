@@ -32,9 +32,9 @@ struct TradeOptions {
 
 int trade_study(const TradeOptions& opt) {
   const StaticSoarScenario base = load_static_soar_scenario(opt.scenario, opt.settings);
-  std::string name_in_out = "trade-" + opt.kind + "-" + base.id;
-  if (!opt.settings.empty()) name_in_out += "-" + settings_hash(opt.settings);
-  const std::string out = opt.out.empty() ? default_output_dir(name_in_out) : opt.out;
+  const std::string out =
+      opt.out.empty() ? default_output_dir("trade-" + opt.kind + "-" + base.id, opt.settings)
+                      : opt.out;
   check_output_dir(out, "--out");
   std::string md, name = "trade_" + opt.kind;
   std::string csv_text;

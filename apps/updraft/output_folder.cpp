@@ -20,6 +20,12 @@ std::string portable_name(const std::string& text) {
 
 std::string default_output_dir(const std::string& name) { return "out/" + portable_name(name); }
 
+std::string default_output_dir(const std::string& name, const std::vector<std::string>& settings) {
+  std::string dir = default_output_dir(name);
+  if (!settings.empty()) dir += "-" + settings_hash(settings);  // hexadecimal: already portable
+  return dir;
+}
+
 std::string settings_hash(const std::vector<std::string>& items) {
   std::uint32_t h = 2166136261u;
   for (const std::string& item : items) {

@@ -28,6 +28,10 @@ std::string portable_name(const std::string& text);
 // "out/" + portable_name(name): where a run writes without --out.
 std::string default_output_dir(const std::string& name);
 
+// default_output_dir(name), then "-" + settings_hash(settings) unless `settings` is empty: the
+// folder of a run whose name leaves settings out.
+std::string default_output_dir(const std::string& name, const std::vector<std::string>& settings);
+
 // 8 hexadecimal digits (FNV-1a, 32 bits) of `items` joined: a stable short name of settings.
 std::string settings_hash(const std::vector<std::string>& items);
 

@@ -51,13 +51,14 @@ TEST(OutputFolders, DefaultNamesDifferPerConfigurationAndArePortable) {
        {std::vector<std::string>{"mpc", "M1", "--duration", "0.5", "--quiet"},
         std::vector<std::string>{"mpc", "M1", "--duration", "0.5", "--set", "glider.cd0=0.02",
                                  "--quiet"},
-        std::vector<std::string>{"simulate", "M1", "--quiet"}}) {
+        std::vector<std::string>{"simulate", "M1", "--quiet"},
+        std::vector<std::string>{"simulate", "M1", "--set", "glider.cd0=0.02", "--quiet"}}) {
     const RunResult r = run_updraft(args, dir.path());
     ASSERT_EQ(r.code, 0) << r.err;
   }
   EXPECT_EQ(apptest::entries(dir.path()), std::vector<std::string>{"out"}) << "all under out/";
   const std::vector<std::string> folders = out_folders(dir.path());
-  EXPECT_EQ(folders.size(), solves.size() + benches.size() + 3)
+  EXPECT_EQ(folders.size(), solves.size() + benches.size() + 4)
       << ::testing::PrintToString(folders);
   const std::regex portable("[A-Za-z0-9._-]+");
   for (const std::string& f : folders) EXPECT_TRUE(std::regex_match(f, portable)) << f;
@@ -69,6 +70,9 @@ TEST(OutputFolders, DefaultNamesDifferPerConfigurationAndArePortable) {
   EXPECT_TRUE(names.count("bench-S1-pso-small-seeds3-3")) << ::testing::PrintToString(folders);
   EXPECT_TRUE(names.count("M1-mpc-0.5s")) << ::testing::PrintToString(folders);
   EXPECT_TRUE(names.count("M1")) << ::testing::PrintToString(folders);
+  // The settings outside the name as settings_hash of the options given, after a '-'.
+  EXPECT_TRUE(names.count("M1-mpc-0.5s-d29025fd")) << ::testing::PrintToString(folders);
+  EXPECT_TRUE(names.count("M1-413a9528")) << ::testing::PrintToString(folders);
 }
 
 // A folder updraft wrote is replaced whole: the previous run's files (figures, a stale file, a
