@@ -20,10 +20,7 @@
 namespace updraft {
 namespace {
 
-using testing::cycle_controls;
 using testing::CycleSetup;
-using testing::make_cycle_ocp;
-using testing::soaring_guess;
 
 constexpr int kSteps = 200;
 
@@ -32,14 +29,12 @@ constexpr int kSteps = 200;
 // tf = 16.2 s, closure ratio 1e-8 (a local optimum; bounds at every instant); asserted: a
 // feasible cycle above the seed's HS figure (Table 2-9, 8.6 m) and a consistent stage record.
 TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   NloptSolver slsqp;
   ClosedCycleNlpOptions o;
   o.transcription = CycleTranscription::kSingleShooting;
-  const ClosedCycleSolveResult r =
-      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
+  const ClosedCycleSolveResult r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, slsqp, o);
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
   EXPECT_GT(r.cycle.altitude_gain_m, 8.6) << r.cycle.summary();
@@ -56,15 +51,13 @@ TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
 // Ipopt on multiple shooting with a 40-iteration budget per stage: the pipeline maps the node
 // vector back to a shooting vector of the right size, analysed on the exact model.
 TEST(SolveClosedCycleNlp, IpoptOnMultipleShootingReturnsAShootingVector) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   IpoptOptions io;
   io.max_iterations = 40;
   IpoptSolver ipopt(io);
   ClosedCycleNlpOptions o;
-  const ClosedCycleSolveResult r =
-      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), ipopt, o);
+  const ClosedCycleSolveResult r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, ipopt, o);
   ASSERT_EQ(r.solve.solution.size(), ss.num_variables()) << r.solve.message;
   EXPECT_GT(r.solve.cost_evals, 0);
   const CycleAnalysis again = analyze_cycle(*ocp, controls, kSteps, r.solve.solution);
@@ -75,11 +68,10 @@ TEST(SolveClosedCycleNlp, IpoptOnMultipleShootingReturnsAShootingVector) {
 // The multiple-shooting derivatives on two threads are the one-thread values bit for bit, so
 // the SQP's S1 solve from the soaring circle (stage 1 cut at 15 iterations) is identical too.
 TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   const MultipleShooting ms(ocp, controls, kSteps);
-  const Vector z = ms.from_single_shooting(ss, soaring_guess(ss, false));
+  const Vector z = ms.from_single_shooting(ss, guess);
   const MultipleShootingNlp one(ms), two(ms, 2);
   EXPECT_EQ(one.num_threads(), 1);
   EXPECT_EQ(two.num_threads(), 2);
@@ -110,8 +102,7 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
     ClosedCycleNlpOptions o;
     o.exact_resolve = false;
     o.num_threads = threads;
-    results[threads - 1] =
-        solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), solver, o);
+    results[threads - 1] = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, solver, o);
   }
   ASSERT_EQ(results[0].solve.solution.size(), ss.num_variables()) << results[0].solve.message;
   EXPECT_GE(results[0].solve.iterations, 15) << results[0].solve.message;
@@ -264,20 +255,18 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   ClosedCycleNlpOptions continuation;
   continuation.presmoothing_m = {3.0, 1.0};
   EXPECT_NO_THROW(continuation.validate());
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   NloptSolver slsqp;
-  const auto r = solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
+  const auto r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, slsqp, o);
   EXPECT_EQ(r.solve.status, SolverStatus::kInvalidOptions);
 }
 
 // The box pipeline's callback sees every stage's records, renumbered and prefixed; returning
 // false stops the whole pipeline with a usable kUserStopped and no further stage.
 TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   ClosedCycleSolveOptions o;
   o.solver = "ds";
   o.ds.max_iterations = 30;
@@ -287,7 +276,7 @@ TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
     seen.push_back(r);
     return true;
   };
-  const auto full = solve_closed_cycle(ocp, controls, kSteps, soaring_guess(ss, false), o);
+  const auto full = solve_closed_cycle(ocp, controls, kSteps, guess, o);
   ASSERT_TRUE(is_usable(full.solve.status)) << full.solve.message;
   ASSERT_FALSE(seen.empty());
   EXPECT_EQ(seen.front().phase.rfind("s1:", 0), 0u) << seen.front().phase;
@@ -300,7 +289,7 @@ TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
 
   int calls = 0;
   o.callback = [&calls](const IterationRecord&) { return ++calls < 5; };
-  const auto stopped = solve_closed_cycle(ocp, controls, kSteps, soaring_guess(ss, false), o);
+  const auto stopped = solve_closed_cycle(ocp, controls, kSteps, guess, o);
   EXPECT_EQ(stopped.solve.status, SolverStatus::kUserStopped) << stopped.solve.message;
   EXPECT_EQ(calls, 5);
   EXPECT_EQ(stopped.stages.size(), 1u);
