@@ -10,6 +10,7 @@
 #include <functional>
 #include <utility>
 
+#include "cycles/cycle_setup.hpp"
 #include "problems/glider_fixtures.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlopt_solver.hpp"
@@ -19,9 +20,7 @@
 namespace updraft {
 namespace {
 
-using testing::cycle_controls;
-using testing::make_cycle_ocp;
-using testing::soaring_guess;
+using testing::CycleSetup;
 
 constexpr int kSteps = 200;
 
@@ -30,14 +29,12 @@ constexpr int kSteps = 200;
 // tf = 16.2 s, closure ratio 1e-8 (a local optimum; bounds at every instant); asserted: a
 // feasible cycle above the seed's HS figure (Table 2-9, 8.6 m) and a consistent stage record.
 TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   NloptSolver slsqp;
   ClosedCycleNlpOptions o;
   o.transcription = CycleTranscription::kSingleShooting;
-  const ClosedCycleSolveResult r =
-      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
+  const ClosedCycleSolveResult r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, slsqp, o);
   ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
   EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
   EXPECT_GT(r.cycle.altitude_gain_m, 8.6) << r.cycle.summary();
@@ -54,15 +51,13 @@ TEST(SolveClosedCycleNlp, SlsqpOnS1ReachesAFeasibleHighCycle) {
 // Ipopt on multiple shooting with a 40-iteration budget per stage: the pipeline maps the node
 // vector back to a shooting vector of the right size, analysed on the exact model.
 TEST(SolveClosedCycleNlp, IpoptOnMultipleShootingReturnsAShootingVector) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   IpoptOptions io;
   io.max_iterations = 40;
   IpoptSolver ipopt(io);
   ClosedCycleNlpOptions o;
-  const ClosedCycleSolveResult r =
-      solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), ipopt, o);
+  const ClosedCycleSolveResult r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, ipopt, o);
   ASSERT_EQ(r.solve.solution.size(), ss.num_variables()) << r.solve.message;
   EXPECT_GT(r.solve.cost_evals, 0);
   const CycleAnalysis again = analyze_cycle(*ocp, controls, kSteps, r.solve.solution);
@@ -73,11 +68,10 @@ TEST(SolveClosedCycleNlp, IpoptOnMultipleShootingReturnsAShootingVector) {
 // The multiple-shooting derivatives on two threads are the one-thread values bit for bit, so
 // the SQP's S1 solve from the soaring circle (stage 1 cut at 15 iterations) is identical too.
 TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   const MultipleShooting ms(ocp, controls, kSteps);
-  const Vector z = ms.from_single_shooting(ss, soaring_guess(ss, false));
+  const Vector z = ms.from_single_shooting(ss, guess);
   const MultipleShootingNlp one(ms), two(ms, 2);
   EXPECT_EQ(one.num_threads(), 1);
   EXPECT_EQ(two.num_threads(), 2);
@@ -108,8 +102,7 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
     ClosedCycleNlpOptions o;
     o.exact_resolve = false;
     o.num_threads = threads;
-    results[threads - 1] =
-        solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), solver, o);
+    results[threads - 1] = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, solver, o);
   }
   ASSERT_EQ(results[0].solve.solution.size(), ss.num_variables()) << results[0].solve.message;
   EXPECT_GE(results[0].solve.iterations, 15) << results[0].solve.message;
@@ -119,26 +112,13 @@ TEST(SolveClosedCycleNlp, TwoDerivativeThreadsGiveTheOneThreadResult) {
   EXPECT_EQ(results[0].cycle.altitude_gain_m, results[1].cycle.altitude_gain_m);
 }
 
-// The fixture's cycle problem (S2's form, or S1's) on kSteps steps with its soaring guess.
-struct CycleSetup {
-  explicit CycleSetup(bool s2)
-      : ocp(make_cycle_ocp(s2)),
-        controls(cycle_controls(s2)),
-        ss(ocp, controls, kSteps),
-        guess(soaring_guess(ss, s2)) {}
-  decltype(make_cycle_ocp(false)) ocp;
-  decltype(cycle_controls(false)) controls;
-  SingleShooting ss;
-  Vector guess;
-};
-
 // The screened start on S2 (MODELS.md section 4) from the fixture's figure eight: the SQP's first
 // local solve alone (3 m, 1 m continuation, no basin hops) ends more than 1 % below the best known
 // cycle (docs/best_cycles.md); screening 30 random manoeuvres on the 3 m wind on 50 RK4 steps
 // finds a start within 1 % of it. The screening runs its candidates on two threads with the
 // one-thread result.
 TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount) {
-  const CycleSetup setup(true);
+  const CycleSetup setup(true, kSteps);
   const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
@@ -178,7 +158,7 @@ TEST(SolveClosedCycleNlp, ScreenedStartReachesTheBestKnownS2BandOnAnyThreadCount
 // cap of 5 leaves no screen converged, each stopped by its budget, and the continuation after them
 // runs uncapped from the best of them.
 TEST(SolveClosedCycleNlp, ScreeningIterationCapStopsEveryScreen) {
-  const CycleSetup setup(false);
+  const CycleSetup setup(false, kSteps);
   const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
@@ -207,7 +187,7 @@ TEST(SolveClosedCycleNlp, ScreeningIterationCapStopsEveryScreen) {
 // not always as high (measured: 16.03 m against 16.17 m cold). Asserted: both feasible, the warm
 // one with fewer iterations and within 2 % of the cold one's gain.
 TEST(SolveClosedCycleNlp, WarmContinuationTakesFewerIterationsForTheSameCycle) {
-  const CycleSetup setup(false);
+  const CycleSetup setup(false, kSteps);
   const auto& [ocp, controls, ss, guess] = setup;
   ClosedCycleNlpOptions o;
   o.presmoothing_m = {3.0, 1.0};
@@ -275,20 +255,18 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
   ClosedCycleNlpOptions continuation;
   continuation.presmoothing_m = {3.0, 1.0};
   EXPECT_NO_THROW(continuation.validate());
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   NloptSolver slsqp;
-  const auto r = solve_closed_cycle_nlp(ocp, controls, kSteps, soaring_guess(ss, false), slsqp, o);
+  const auto r = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, slsqp, o);
   EXPECT_EQ(r.solve.status, SolverStatus::kInvalidOptions);
 }
 
 // The box pipeline's callback sees every stage's records, renumbered and prefixed; returning
 // false stops the whole pipeline with a usable kUserStopped and no further stage.
 TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
-  auto ocp = make_cycle_ocp(false);
-  const auto controls = cycle_controls(false);
-  const SingleShooting ss(ocp, controls, kSteps);
+  const CycleSetup s1(/*s2=*/false, kSteps);  // S1 from its 20-degree circle
+  const auto& [ocp, controls, ss, guess] = s1;
   ClosedCycleSolveOptions o;
   o.solver = "ds";
   o.ds.max_iterations = 30;
@@ -298,7 +276,7 @@ TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
     seen.push_back(r);
     return true;
   };
-  const auto full = solve_closed_cycle(ocp, controls, kSteps, soaring_guess(ss, false), o);
+  const auto full = solve_closed_cycle(ocp, controls, kSteps, guess, o);
   ASSERT_TRUE(is_usable(full.solve.status)) << full.solve.message;
   ASSERT_FALSE(seen.empty());
   EXPECT_EQ(seen.front().phase.rfind("s1:", 0), 0u) << seen.front().phase;
@@ -311,7 +289,7 @@ TEST(SolveClosedCycle, CallbackSeesPrefixedRecordsAndCanStop) {
 
   int calls = 0;
   o.callback = [&calls](const IterationRecord&) { return ++calls < 5; };
-  const auto stopped = solve_closed_cycle(ocp, controls, kSteps, soaring_guess(ss, false), o);
+  const auto stopped = solve_closed_cycle(ocp, controls, kSteps, guess, o);
   EXPECT_EQ(stopped.solve.status, SolverStatus::kUserStopped) << stopped.solve.message;
   EXPECT_EQ(calls, 5);
   EXPECT_EQ(stopped.stages.size(), 1u);
