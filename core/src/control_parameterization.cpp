@@ -28,21 +28,19 @@ std::string to_string(ControlKind kind) {
   return "unknown";
 }
 
-namespace {
-int hermite_nodes(const ControlChannelSpec& c) { return c.periodic ? c.segments : c.segments + 1; }
-
-int channel_size(const ControlChannelSpec& c) {
+int channel_parameter_count(const ControlChannelSpec& c) {
   switch (c.kind) {
     case ControlKind::kConstant:
       return 1;
     case ControlKind::kPiecewiseConstant:
       return c.segments;
     case ControlKind::kCubicHermite:
-      return 2 * hermite_nodes(c);
+      return 2 * (c.periodic ? c.segments : c.segments + 1);
   }
   return 0;
 }
 
+namespace {
 int interval_of(double tau, int n) {
   return std::clamp(static_cast<int>(std::floor(tau * n)), 0, n - 1);
 }
@@ -70,13 +68,13 @@ ControlParameterization::ControlParameterization(std::vector<ControlChannelSpec>
       throw std::invalid_argument("ControlParameterization: channel " + std::to_string(c) +
                                   " periodic applies to cubic_hermite only");
     offsets_[c] = num_parameters_;
-    num_parameters_ += channel_size(ch);
+    num_parameters_ += channel_parameter_count(ch);
   }
   parameter_bounds_.lower.resize(num_parameters_);
   parameter_bounds_.upper.resize(num_parameters_);
   for (int c = 0; c < nu; ++c) {
     const auto& ch = channels_[c];
-    const int n = channel_size(ch);
+    const int n = channel_parameter_count(ch);
     for (int i = 0; i < n; ++i) {
       const bool is_rate = ch.kind == ControlKind::kCubicHermite && (i % 2 == 1);
       const Bounds& b = is_rate ? rate_bounds_ : control_bounds_;
@@ -93,7 +91,7 @@ std::vector<std::string> ControlParameterization::parameter_names(
     const std::string base =
         c < static_cast<int>(control_names.size()) ? control_names[c] : "u" + std::to_string(c);
     const auto& ch = channels_[c];
-    const int n = channel_size(ch);
+    const int n = channel_parameter_count(ch);
     for (int i = 0; i < n; ++i) {
       if (ch.kind == ControlKind::kCubicHermite)
         names.push_back(base + (i % 2 == 0 ? ".value[" : ".rate[") + std::to_string(i / 2) + "]");
@@ -170,7 +168,7 @@ Vector ControlParameterization::constant(const Vector& u) const {
   Vector theta = Vector::Zero(num_parameters_);
   for (int c = 0; c < num_controls(); ++c) {
     const auto& ch = channels_[c];
-    const int n = channel_size(ch);
+    const int n = channel_parameter_count(ch);
     for (int i = 0; i < n; ++i) {
       const bool is_rate = ch.kind == ControlKind::kCubicHermite && (i % 2 == 1);
       theta(offsets_[c] + i) = is_rate ? 0.0 : u(c);

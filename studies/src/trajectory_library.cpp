@@ -126,15 +126,7 @@ class Reader {
 std::string control_kind_name(ControlKind kind) { return to_string(kind); }
 
 int channel_parameters(const LibraryControlChannel& c) {
-  switch (c.kind) {
-    case ControlKind::kConstant:
-      return 1;
-    case ControlKind::kPiecewiseConstant:
-      return c.segments;
-    case ControlKind::kCubicHermite:
-      return 2 * (c.periodic ? c.segments : c.segments + 1);
-  }
-  return 0;
+  return channel_parameter_count(ControlChannelSpec{c.kind, c.segments, c.periodic});
 }
 
 template <class V>

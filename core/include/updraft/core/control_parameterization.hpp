@@ -36,6 +36,10 @@ struct ControlChannelSpec {
   bool periodic = false;  // kCubicHermite only
 };
 
+// The parameters a channel takes: 1 (constant), segments (piecewise constant), 2 per Hermite node
+// (value and rate; segments nodes when periodic, else segments + 1).
+int channel_parameter_count(const ControlChannelSpec& c);
+
 // One term of a control's basis expansion: u += (a + b tf) theta[index].
 struct BasisTerm {
   int index = 0;
