@@ -5,8 +5,10 @@
 //    NlpProblem (objective, its gradient, the constraints, the constraint Jacobian and the
 //    Hessian of the Lagrangian), 0 = Hermite-Simpson collocation (CollocationNlp), 1 = multiple
 //    shooting (MultipleShootingNlp, one thread);
-//  * BM_S1IpoptSolve/<0 | 1>: one whole Ipopt solve of the same NLP from the same guess (one
-//    mesh, no refinement), wall time; counters: iterations, gain (m) at the solution.
+//  * BM_S1IpoptSolve/<0 | 1 | 2>: one whole Ipopt solve of the same NLP from the same guess (one
+//    mesh, no refinement), wall time; counters: iterations, gain (m) at the solution; 2 = the
+//    Hermite-Simpson NLP through its automatic scaling (solve_scaled, collocation_scaling.hpp),
+//    0 unscaled.
 // Run all in one process for ratios, e.g.
 //   build/benchmarks/collocation_bench --benchmark_repetitions=5
 //       --benchmark_report_aggregates_only=true
@@ -22,6 +24,7 @@
 #include "updraft/solvers/collocation_nlp.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/solvers/nlp_adapters.hpp"
+#include "updraft/solvers/nlp_scaling.hpp"
 
 namespace updraft {
 namespace {
@@ -81,6 +84,9 @@ void BM_S1IpoptSolve(benchmark::State& state) {
     if (state.range(0) == 0) {
       const CollocationNlp nlp(p.hs);
       r = ipopt.solve(nlp, p.hs_guess);
+    } else if (state.range(0) == 2) {
+      const CollocationNlp nlp(p.hs);
+      r = solve_scaled(ipopt, nlp, p.hs.scaling(), p.hs_guess);
     } else {
       const MultipleShootingNlp nlp(p.ms, 1);
       r = ipopt.solve(nlp, p.ms_guess);
@@ -90,7 +96,13 @@ void BM_S1IpoptSolve(benchmark::State& state) {
   state.counters["gain_m"] = -r.objective;
   state.counters["usable"] = is_usable(r.status) ? 1 : 0;
 }
-BENCHMARK(BM_S1IpoptSolve)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_S1IpoptSolve)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace updraft

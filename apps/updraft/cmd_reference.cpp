@@ -35,6 +35,7 @@ struct ReferenceArgs {
   int steps = 100;
   int intervals = 20;
   std::vector<std::string> backend_options;
+  std::string scaling = "none";
   std::string out;
   const CLI::App* command = nullptr;
 };
@@ -49,8 +50,9 @@ std::string joined(const std::vector<std::string>& items) {
 std::string default_out(const ReferenceArgs& args) {
   std::string name = fmt::format("reference-{}-{}-{}", joined(args.names),
                                  joined(args.transcriptions), joined(args.solvers));
-  return default_output_dir(name, given_option_values(*args.command, {"--mesh-tolerance", "--steps",
-                                                                      "--intervals", "--option"}));
+  return default_output_dir(
+      name, given_option_values(*args.command, {"--mesh-tolerance", "--steps", "--intervals",
+                                                "--option", "--scaling"}));
 }
 
 std::string known_names(const std::vector<reference::ReferenceProblem>& all) {
@@ -101,6 +103,11 @@ int run_reference_command(const ReferenceArgs& args) {
   };
   options.mesh_tolerance = args.mesh_tolerance;
   options.initial_intervals = args.intervals;
+  try {
+    options.scaling = parse_scaling_mode(args.scaling);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("reference: --scaling: ") + e.what());
+  }
   try {
     options.validate();
   } catch (const std::invalid_argument& e) {
@@ -198,6 +205,10 @@ void add_reference_command(CLI::App& app, Runner& run) {
   cmd->add_option("--intervals", args->intervals,
                   "Collocation: intervals of the first, uniform mesh (default 20)")
       ->type_name("N");
+  cmd->add_option(
+         "--scaling", args->scaling,
+         "Collocation: none (default) or auto (scaled from the bounds; docs/collocation.md)")
+      ->type_name("MODE");
   add_out_flag(*cmd, args->out, "out/reference-<problems>-<transcriptions>-<solvers>...");
   add_backend_option_flag(*cmd, args->backend_options);
   add_verbosity_flags(*cmd);

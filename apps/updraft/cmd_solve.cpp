@@ -53,7 +53,8 @@ const std::vector<std::string> kHashedOptions = {
     "--presmooth", "--screen", "--screen-steps", "--set", "--neighbours", "--library-starts",
     "--option",
     // collocation (solve_collocation.hpp)
-    "--transcription", "--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements"};
+    "--transcription", "--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements",
+    "--scaling", "--scale"};
 
 struct SolveFlags {
   std::string scenario;

@@ -53,6 +53,31 @@ void CollocationFlags::add_to(CLI::App& cmd) {
   cmd.add_option("--max-refinements", max_refinements,
                  "Collocation: refined meshes after the first (default 8)")
       ->type_name("N");
+  cmd.add_option("--scaling", scaling,
+                 "Collocation: none (default) or auto (every state, control, parameter, tf and "
+                 "constraint scaled from its bounds; docs/collocation.md)")
+      ->type_name("MODE");
+  cmd.add_option("--scale", scales,
+                 "Collocation: one scale factor, e.g. state.h=1e-3, control.CL=1, "
+                 "constraint.NAME=0.1, tf=0.05, objective=0.1 (repeatable)")
+      ->type_name("KIND.NAME=VALUE");
+}
+
+ScalingOptions CollocationFlags::scaling_options() const {
+  ScalingOptions out;
+  try {
+    out.mode = parse_scaling_mode(scaling);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--scaling: ") + e.what());
+  }
+  for (const std::string& text : scales) {
+    try {
+      parse_scaling_override(text, out);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--scale ") + e.what());
+    }
+  }
+  return out;
 }
 
 bool CollocationFlags::collocation() const {
@@ -82,6 +107,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   options.radau_points = flags.radau_points;
   options.refinement.tolerance = flags.mesh_tolerance;
   options.refinement.max_refinements = flags.max_refinements;
+  options.scaling = flags.scaling_options();
   try {
     options.validate();
   } catch (const std::invalid_argument& e) {
@@ -98,6 +124,11 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   const ScenarioProblem problem = build_problem(scenario);
   const auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(problem.ocp);
   if (!ocp) throw UsageError(scenario.id + ": --transcription needs a closed-cycle scenario");
+  try {
+    options.scaling.validate_names(ocp->info());
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--scale: ") + e.what());
+  }
   // The start: a --guess file (collocation_guess.hpp), else a shooting vector of the scenario's
   // problem simulated by RK4 at its steps; resampled on the first mesh.
   Trajectory guess;
@@ -132,6 +163,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   mesh["method"] = flags.transcription;
   if (options.method == CollocationMethod::kRadau) mesh["radau_points"] = flags.radau_points;
   mesh["tolerance"] = flags.mesh_tolerance;
+  mesh["scaling"] = to_string(options.scaling.mode);
   mesh["converged"] = r.refinement.mesh_converged;
   mesh["max_error"] = number_or_null(r.refinement.max_error);
   mesh["message"] = r.refinement.message;

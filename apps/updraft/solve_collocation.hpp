@@ -13,8 +13,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "solve_common.hpp"
+#include "updraft/core/collocation_scaling.hpp"
 
 namespace updraft::cli {
 
@@ -24,11 +26,16 @@ struct CollocationFlags {
   double mesh_tolerance = 1e-6;
   int radau_points = 3;
   int max_refinements = 8;
+  std::string scaling = "none";     // --scaling none|auto (ScalingOptions::mode)
+  std::vector<std::string> scales;  // --scale KIND.NAME=VALUE overrides (parse_scaling_override)
 
-  // Registers --transcription, --intervals, --mesh-tolerance, --radau-points, --max-refinements.
+  // Registers --transcription, --intervals, --mesh-tolerance, --radau-points, --max-refinements,
+  // --scaling, --scale.
   void add_to(CLI::App& cmd);
   // Whether a collocation transcription was chosen (UsageError for an unknown name).
   bool collocation() const;
+  // The --scaling mode and --scale overrides (UsageError naming the flag and the text).
+  ScalingOptions scaling_options() const;
 };
 
 // Solves `scenario` by collocation and writes `out`; prints the summary. Throws UsageError for a

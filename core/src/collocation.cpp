@@ -102,6 +102,7 @@ Collocation::Collocation(std::shared_ptr<const Ocp> ocp, CollocationMethod metho
   nb_ = d.nb;
   nc_ = d.nc;
   build();
+  build_scaling();
 }
 
 const Collocation::Scheme& Collocation::scheme(int k) const { return *schemes_[k]; }

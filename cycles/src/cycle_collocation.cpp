@@ -52,6 +52,7 @@ void CycleCollocationOptions::validate() const {
   if (!(samples_per_interval >= 1)) fail("samples_per_interval", ">= 1", samples_per_interval);
   refinement.validate();
   tolerances.validate();
+  scaling.validate();
 }
 
 CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRef& z,
@@ -209,7 +210,7 @@ CycleCollocationResult solve_cycle_collocation(std::shared_ptr<const ClosedCycle
   const Collocation initial(
       model, options.method,
       CollocationMesh::uniform(options.intervals, options.method, options.radau_points),
-      CollocationOptions{true});
+      CollocationOptions{true, options.scaling});
   Vector z0 = initial.guess_from_trajectory(guess);
   const Bounds& vb = initial.variable_bounds();
   z0 = z0.cwiseMax(vb.lower).cwiseMin(vb.upper);

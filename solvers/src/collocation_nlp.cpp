@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "updraft/solvers/nlp_scaling.hpp"
+
 namespace updraft {
 
 void MeshRefinementOptions::validate() const {
@@ -58,7 +60,7 @@ MeshRefinementResult refine(const Collocation& initial, const Vector& z0, const 
   for (int round = 0;; ++round) {
     const auto start = std::chrono::steady_clock::now();
     CollocationNlp nlp(*current);
-    SolverResult r = solver.solve(nlp, z);
+    SolverResult r = solve_scaled(solver, nlp, current->scaling(), z);
     MeshIteration it;
     it.intervals = current->intervals();
     it.variables = current->num_variables();

@@ -71,8 +71,11 @@ ReferenceRun run_reference(const reference::ReferenceProblem& problem,
       run.mesh_converged = est.ok && est.max_error <= options.mesh_tolerance;
     }
   } else {
+    CollocationOptions collocation;
+    collocation.scaling.mode = options.scaling;
     const Collocation mesh0(problem.ocp, method,
-                            CollocationMesh::uniform(options.initial_intervals, method, 3));
+                            CollocationMesh::uniform(options.initial_intervals, method, 3),
+                            collocation);
     MeshRefinementOptions refine;
     refine.tolerance = options.mesh_tolerance;
     const MeshRefinementResult r = solve_with_mesh_refinement(

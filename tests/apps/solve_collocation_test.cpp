@@ -147,5 +147,44 @@ TEST(SolveCollocationCommand, BadFlagsExitTwoWithOneLine) {
   }
 }
 
+// --scaling auto with --scale overrides reaches a usable cycle and says so in result.json; a bad
+// mode, an unknown name or a non-positive or non-finite factor is refused with exit 2, one line
+// naming it and no output folder (solve and reference).
+TEST(SolveCollocationCommand, ScalingFlags) {
+  ScratchDir dir("solvecoll");
+  const RunResult ok =
+      run_updraft({"solve", "S1", "--transcription", "hermite-simpson", "--intervals", "20",
+                   "--max-refinements", "0", "--solver", "ipopt", "--scaling", "auto", "--scale",
+                   "state.h=0.1", "--scale", "objective=0.5", "--out", "scaled"},
+                  dir.path());
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const nlohmann::json j = apptest::read_output_json(dir.path(), "scaled", "result.json");
+  EXPECT_EQ(j["mesh"]["scaling"], "auto");
+  EXPECT_TRUE(j["usable"].get<bool>());
+  std::filesystem::remove_all(dir.path() / "scaled");
+  const std::vector<std::string> base = {"solve", "S1", "--transcription", "hermite-simpson"};
+  for (const auto& [extra, fragment] :
+       std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"--scaling", "bounds"},
+            "--scaling: expected a scaling mode auto or none, got 'bounds'"},
+           {{"--scale", "state.q=1"},
+            "--scale: ScalingOptions.states: the OCP has no state named 'q'"},
+           {{"--scale", "constraint.load=1"}, "no boundary or path constraint named 'load'"},
+           {{"--scale", "state.h=-1"}, "--scale 'state.h=-1': the scale must be finite and > 0"},
+           {{"--scale", "control.CL=nan"}, "'control.CL=nan': the scale must be finite and > 0"},
+           {{"--scale", "tf"}, "--scale expected KIND.NAME=VALUE"},
+           {{"--scale", "mass.m=1"}, "expected state., control., parameter., constraint."}}) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), extra.begin(), extra.end());
+    SCOPED_TRACE(extra.back());
+    apptest::expect_usage_error(run_updraft(args, dir.path()), fragment);
+    EXPECT_TRUE(apptest::entries(dir.path()).empty());
+  }
+  apptest::expect_usage_error(
+      run_updraft({"reference", "brachistochrone", "--scaling", "some"}, dir.path()),
+      "reference: --scaling: expected a scaling mode auto or none, got 'some'");
+  EXPECT_TRUE(apptest::entries(dir.path()).empty());
+}
+
 }  // namespace
 }  // namespace updraft

@@ -62,6 +62,7 @@
 #include <vector>
 
 #include "updraft/core/adaptive_integration.hpp"
+#include "updraft/core/collocation_scaling.hpp"
 #include "updraft/core/mesh_error.hpp"
 #include "updraft/core/ocp.hpp"
 #include "updraft/core/transcription.hpp"
@@ -84,6 +85,10 @@ inline constexpr int kMaxRadauPoints = 12;
 struct CollocationOptions {
   // Add the periodic-control rows above (control values and rates equal at 0 and tf).
   bool periodic_controls = false;
+  // The scaling the solvers see (updraft/core/collocation_scaling.hpp): none by default, or
+  // automatic from the bounds, with per-state, control, parameter, constraint, tf and objective
+  // overrides.
+  ScalingOptions scaling;
 };
 
 // A mesh in normalized time.
@@ -123,6 +128,8 @@ class Collocation {
   // control history being the collocation's control polynomial.
   using ErrorEstimate = MeshErrorEstimate;
 
+  // Throws std::invalid_argument on a bad mesh or bad scaling options (ScalingOptions::validate,
+  // a name the OCP does not have).
   Collocation(std::shared_ptr<const Ocp> ocp, CollocationMethod method, CollocationMesh mesh,
               CollocationOptions options = {});
 
@@ -144,6 +151,8 @@ class Collocation {
   const Bounds& variable_bounds() const { return variable_bounds_; }
   const Bounds& constraint_bounds() const { return constraint_bounds_; }
   const std::vector<std::string>& variable_names() const { return variable_names_; }
+  // The scales of z, g and J by CollocationOptions::scaling (collocation_scaling.hpp).
+  const NlpScaling& scaling() const { return scaling_; }
 
   int state_index(int point) const { return point * (nx_ + nu_); }
   int control_index(int point) const { return point * (nx_ + nu_) + nx_; }
@@ -205,6 +214,7 @@ class Collocation {
   };
 
   void build();
+  void build_scaling();  // collocation_scaling.cpp
   void stage_point(const ConstVectorRef& z, int j, Workspace& ws) const;
   void boundary_point(const ConstVectorRef& z, Workspace& ws) const;
   int boundary_column(int zb_index) const;
@@ -222,6 +232,7 @@ class Collocation {
   std::vector<ControlRow> control_rows_;
   Bounds variable_bounds_, constraint_bounds_;
   std::vector<std::string> variable_names_;
+  NlpScaling scaling_;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
   // Jacobian entry layout: per interval, the first entry of its defect block.
   std::vector<int> defect_entry_;

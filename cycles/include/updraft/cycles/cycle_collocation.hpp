@@ -45,6 +45,9 @@ struct CycleCollocationOptions {
   // checked (besides the points), >= 1.
   int samples_per_interval = 8;
   CycleTolerances tolerances;
+  // The scaling the solver sees (updraft/core/collocation_scaling.hpp; names of ClosedCycleOcp's
+  // states, controls and constraints).
+  ScalingOptions scaling;
   // Throws std::invalid_argument "CycleCollocationOptions.<field> must be ..., got <value>".
   void validate() const;
 };

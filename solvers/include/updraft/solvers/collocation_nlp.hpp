@@ -22,7 +22,8 @@ namespace updraft {
 
 // x = z, g = [defects, boundary, path, control rows] with their bounds, the sparse Jacobian and
 // the exact Hessian of the Lagrangian, forwarded from Collocation. The collocation must outlive
-// the adapter; one thread at a time (one mutable workspace).
+// the adapter; one thread at a time (one mutable workspace). Unscaled: solve_scaled
+// (nlp_scaling.hpp) with Collocation::scaling() gives the solvers the scaled view.
 class CollocationNlp : public NlpProblem {
  public:
   explicit CollocationNlp(const Collocation& collocation)
@@ -107,13 +108,14 @@ struct MeshRefinementResult {
   std::string brief_report() const;
 };
 
-// Solves `initial` from z0 with `solver`, estimates the error, refines the mesh where the error
-// exceeds the tolerance (everywhere, in halves, when only the objective has not settled),
-// warm-starts the next mesh from the interpolated solution, and repeats until the largest
-// estimate is below the tolerance and the objective has settled, a solve is unusable, or a limit
-// is reached.
-// Never throws for solver failures (they end the refinement with their status); throws
-// std::invalid_argument for invalid options.
+// Solves `initial` from z0 with `solver` (through the scaled view of its
+// CollocationOptions::scaling, solve_scaled in nlp_scaling.hpp: the solutions, objectives and
+// multipliers are in the OCP's units, each mesh's scales from its own collocation), estimates the
+// error, refines the mesh where the error exceeds the tolerance (everywhere, in halves, when only
+// the objective has not settled), warm-starts the next mesh from the interpolated solution, and
+// repeats until the largest estimate is below the tolerance and the objective has settled, a solve
+// is unusable, or a limit is reached. Never throws for solver failures (they end the refinement
+// with their status); throws std::invalid_argument for invalid options.
 MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
                                                 const NlpSolver& solver,
                                                 const MeshRefinementOptions& options = {});

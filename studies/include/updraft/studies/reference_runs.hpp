@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "updraft/core/collocation_multipliers.hpp"
+#include "updraft/core/collocation_scaling.hpp"
 #include "updraft/problems/reference/reference_problem.hpp"
 #include "updraft/solvers/backend_options.hpp"
 #include "updraft/solvers/solver.hpp"
@@ -24,6 +25,8 @@ struct ReferenceRunOptions {
   double mesh_tolerance = 1e-6;  // the local error tolerance (collocation: refined to it), > 0
   int initial_intervals = 20;    // collocation: the first mesh's uniform intervals, >= 1
   int max_iterations = 1000;     // the backend's iteration budget per solve, >= 1
+  // Collocation: the scaling mode of the transcription (updraft/core/collocation_scaling.hpp).
+  ScalingMode scaling = ScalingMode::kNone;
   // The backends' native options (backends::parse_backend_option), applied after the budget to
   // the run's backend (options of other backends are skipped), so ipopt.max_iter overrides it.
   std::vector<backends::BackendOption> backend_options;
