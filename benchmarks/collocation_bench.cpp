@@ -8,18 +8,23 @@
 //  * BM_S1IpoptSolve/<0 | 1 | 2>: one whole Ipopt solve of the same NLP from the same guess (one
 //    mesh, no refinement), wall time; counters: iterations, gain (m) at the solution; 2 = the
 //    Hermite-Simpson NLP through its automatic scaling (solve_scaled, collocation_scaling.hpp),
-//    0 unscaled.
+//    0 unscaled; 3, 4, 5 = what the continuous control bounds cost (other problems, unscaled,
+//    compare their time per iteration only): the Hermite-Simpson NLP without the lower rate rows
+//    (the row count of one two-sided row per rate coefficient), without any rate row, without any
+//    control row (no value or rate bounds).
 // Run all in one process for ratios, e.g.
 //   build/benchmarks/collocation_bench --benchmark_repetitions=5
 //       --benchmark_report_aggregates_only=true
 
 #include <benchmark/benchmark.h>
 
+#include <limits>
 #include <memory>
 
 #include "updraft/core/collocation.hpp"
 #include "updraft/core/multiple_shooting.hpp"
 #include "updraft/core/single_shooting.hpp"
+#include "updraft/problems/glider.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/collocation_nlp.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
@@ -39,6 +44,9 @@ struct S1Problems {
   Collocation hs{ocp, CollocationMethod::kHermiteSimpson,
                  CollocationMesh::uniform(kN, CollocationMethod::kHermiteSimpson),
                  CollocationOptions{true}};
+  Collocation hs_auto{ocp, CollocationMethod::kHermiteSimpson,
+                      CollocationMesh::uniform(kN, CollocationMethod::kHermiteSimpson),
+                      CollocationOptions{true, ScalingOptions{ScalingMode::kAutomatic}}};
   Vector ms_guess = ms.from_single_shooting(ss, problem.guess);
   Vector hs_guess = hs.guess_from_trajectory(ss.simulate(problem.guess));
 };
@@ -46,6 +54,23 @@ struct S1Problems {
 const S1Problems& s1() {
   static const S1Problems instance;
   return instance;
+}
+
+// S1's Hermite-Simpson NLP with fewer control bounds: 3 without the lower rate bounds, 4 without
+// any rate bound, 5 without any control bound.
+Collocation reduced_control_bounds(const S1Problems& p, int variant) {
+  const auto src = std::dynamic_pointer_cast<const ClosedCycleOcp>(p.ocp);
+  OcpInfo info = src->info();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < static_cast<int>(info.control_names.size()); ++c) {
+    info.control_rate_bounds.lower(c) = -inf;
+    if (variant >= 4) info.control_rate_bounds.upper(c) = inf;
+    if (variant >= 5) info.control_bounds = Bounds::unbounded(info.control_bounds.size());
+  }
+  return Collocation(std::make_shared<const ClosedCycleOcp>(src->model(), info),
+                     CollocationMethod::kHermiteSimpson,
+                     CollocationMesh::uniform(kN, CollocationMethod::kHermiteSimpson),
+                     CollocationOptions{true});
 }
 
 void derivatives(benchmark::State& state, const NlpProblem& nlp, const Vector& x) {
@@ -84,9 +109,14 @@ void BM_S1IpoptSolve(benchmark::State& state) {
     if (state.range(0) == 0) {
       const CollocationNlp nlp(p.hs);
       r = ipopt.solve(nlp, p.hs_guess);
+    } else if (state.range(0) >= 3) {
+      const Collocation hs = reduced_control_bounds(p, static_cast<int>(state.range(0)));
+      const CollocationNlp nlp(hs);
+      r = ipopt.solve(nlp, p.hs_guess);
+      state.counters["constraints"] = hs.num_constraints();
     } else if (state.range(0) == 2) {
-      const CollocationNlp nlp(p.hs);
-      r = solve_scaled(ipopt, nlp, p.hs.scaling(), p.hs_guess);
+      const CollocationNlp nlp(p.hs_auto);
+      r = solve_scaled(ipopt, nlp, p.hs_auto.scaling(), p.hs_guess);
     } else {
       const MultipleShootingNlp nlp(p.ms, 1);
       r = ipopt.solve(nlp, p.ms_guess);
@@ -100,6 +130,9 @@ BENCHMARK(BM_S1IpoptSolve)
     ->Arg(0)
     ->Arg(1)
     ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(5)
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
     ->Iterations(1);
