@@ -164,6 +164,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   if (options.method == CollocationMethod::kRadau) mesh["radau_points"] = flags.radau_points;
   mesh["tolerance"] = flags.mesh_tolerance;
   mesh["scaling"] = to_string(options.scaling.mode);
+  mesh["scale"] = flags.scales;  // the --scale overrides, as given
   mesh["converged"] = r.refinement.mesh_converged;
   mesh["max_error"] = number_or_null(r.refinement.max_error);
   mesh["message"] = r.refinement.message;

@@ -160,6 +160,7 @@ TEST(SolveCollocationCommand, ScalingFlags) {
   ASSERT_EQ(ok.code, 0) << ok.err;
   const nlohmann::json j = apptest::read_output_json(dir.path(), "scaled", "result.json");
   EXPECT_EQ(j["mesh"]["scaling"], "auto");
+  EXPECT_EQ(j["mesh"]["scale"], nlohmann::json::array({"state.h=0.1", "objective=0.5"}));
   EXPECT_TRUE(j["usable"].get<bool>());
   std::filesystem::remove_all(dir.path() / "scaled");
   const std::vector<std::string> base = {"solve", "S1", "--transcription", "hermite-simpson"};
