@@ -584,6 +584,8 @@ nlohmann::ordered_json result_json(const SolveRun& run, const SolveSettings& set
     j["screening_steps"] = screening_steps(settings);
     j["screening_restoration"] = screening_restoration(settings);
     j["screening_max_iterations"] = screening_max_iterations(settings);
+    j["screening_prune_iteration"] = screening_prune_iteration(settings);
+    j["screening_prune_fraction"] = screening_prune_fraction(settings);
     j["warm_continuation"] = warm_continuation(settings);
   }
   j["best_start"] = run.best_start + 1;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -74,6 +75,12 @@ void ClosedCycleNlpOptions::validate() const {
   require(screening_steps >= 0, "ClosedCycleNlpOptions.screening_steps", ">= 0", screening_steps);
   require(screening_max_iterations >= -1, "ClosedCycleNlpOptions.screening_max_iterations",
           ">= -1", screening_max_iterations);
+  require(screening_prune_iteration == -1 || screening_prune_iteration >= 1,
+          "ClosedCycleNlpOptions.screening_prune_iteration", "-1 or >= 1",
+          screening_prune_iteration);
+  require(std::isfinite(screening_prune_fraction) && screening_prune_fraction > 0.0 &&
+              screening_prune_fraction <= 1.0,
+          "ClosedCycleNlpOptions.screening_prune_fraction", "in (0, 1]", screening_prune_fraction);
   require(basin_hops >= 0, "ClosedCycleNlpOptions.basin_hops", ">= 0", basin_hops);
   require(std::isfinite(hop_size) && hop_size > 0.0 && hop_size <= 1.0,
           "ClosedCycleNlpOptions.hop_size", "in (0, 1]", hop_size);
@@ -369,6 +376,10 @@ class HopWorkers {
 // One screened start: the backend's point after the first presmoothing stage and its objective
 // there (the NLP's own: a multiple-shooting point re-simulated by single shooting drifts by up to
 // its defects, which on this unstable flight path can exceed the closure tolerances).
+// The screened start's candidate 0 when it is computed alongside the screens (the composition's
+// global phase): its start, or nothing (it drops out).
+using ScreenZero = std::function<std::optional<Vector>()>;
+
 struct ScreenedStart {
   bool usable = false;
   bool converged = false;
@@ -376,28 +387,71 @@ struct ScreenedStart {
   Vector solution;
 };
 
+// Which screens have ended, for the pruning rule (ClosedCycleNlpOptions::screening_prune_iteration):
+// screen k, about to be judged, waits until every screen it is judged against has ended.
+class ScreenBoard {
+ public:
+  explicit ScreenBoard(int n) : ended_(n, false) {}
+
+  void mark_ended(int k) {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      ended_[k] = true;
+    }
+    ended_cv_.notify_all();
+  }
+  // Blocks until screens first..last have ended (the caller reads their results afterwards).
+  void wait_for(int first, int last) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    ended_cv_.wait(lock, [&] {
+      return std::all_of(ended_.begin() + first, ended_.begin() + last + 1,
+                         [](bool e) { return e; });
+    });
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable ended_cv_;
+  std::vector<bool> ended_;
+};
+
 // The screening of ClosedCycleNlpOptions::screening_starts on `screen_steps` RK4 steps:
 // candidate 0 is `start`, candidates 1..n random manoeuvres (drawn on the problem's `steps`).
+// With `zero`, candidate 0 is what `zero` returns instead (written to `start`; none: candidate 0
+// drops out), computed in candidate 0's task, concurrently with the other screens; the pruning
+// rule then judges against screens 1.. only, so that no screen waits for it.
 // Returns the best screened point (nothing if none is usable): converged before merely usable,
 // then the lowest objective, the lowest index on a tie.
 std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
                                     const ControlParameterization& controls, int steps,
-                                    int screen_steps, const Vector& start, NlpSolver& solver,
-                                    const ClosedCycleNlpOptions& options,
+                                    int screen_steps, Vector& start, const ScreenZero& zero,
+                                    NlpSolver& solver, const ClosedCycleNlpOptions& options,
                                     const std::function<double()>& elapsed,
                                     ClosedCycleSolveResult& out) {
   const int n = options.screening_starts + 1;
   const double width = options.presmoothing_m.front();
   std::vector<Vector> from(n);
   from[0] = start;
+  const int first_judge = zero ? 1 : 0;
   std::uint64_t seed_state = options.seed ^ 0x5c3ee7ab1e5eed5ULL;  // not the hops' stream
   for (int k = 1; k < n; ++k)
     from[k] = draw_manoeuvre_guess(ocp, controls, steps, internal::splitmix64(seed_state));
   std::vector<ScreenedStart> screened(n);
+  ScreenBoard board(n);
   HopWorkers workers(solver, n, options);
   workers.run(
       from,
       [&](int k, NlpSolver& s, const ClosedCycleNlpOptions& o, ClosedCycleSolveResult& record) {
+        struct EndGuard {
+          ScreenBoard& board;
+          int k;
+          ~EndGuard() { board.mark_ended(k); }
+        } end_guard{board, k};
+        if (k == 0 && zero) {
+          std::optional<Vector> z = zero();
+          if (!z) return;
+          from[0] = std::move(*z);
+        }
         const std::string name =
             "screen" + std::to_string(k) + ":" + presmoothing_stage_name(width);
         const double t0 = elapsed();
@@ -406,8 +460,43 @@ std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
         common.screening = !o.screening_restoration;
         common.max_iterations = o.screening_max_iterations;
         common.feasibility_tolerance = s.common_options().feasibility_tolerance;
+        // The pruning rule: judged once, at the record screening_prune_iteration (record 0 is
+        // the start), against the converged screens 0..k - kScreeningPruneLag.
+        std::string pruned;  // why the screen was pruned; empty if it was not
+        const int judged_against = k - kScreeningPruneLag;
+        if (o.screening_prune_iteration >= 1 && judged_against >= first_judge) {
+          common.callback = [&, records = 0,
+                             inner = std::move(common.callback)](const IterationRecord& r) mutable {
+            if (records++ == o.screening_prune_iteration) {
+              board.wait_for(first_judge, judged_against);
+              int best = -1;
+              for (int j = first_judge; j <= judged_against; ++j)
+                if (screened[j].converged &&
+                    (best < 0 || screened[j].objective < screened[best].objective))
+                  best = j;
+              if (best >= 0) {
+                const double f_best = screened[best].objective;
+                const double limit = f_best + (1.0 - o.screening_prune_fraction) * std::abs(f_best);
+                if (r.objective > limit) {
+                  std::ostringstream why;
+                  why << "pruned at iteration " << o.screening_prune_iteration << ": objective "
+                      << r.objective << " above " << limit << " (screen " << best << "'s "
+                      << f_best << ")";
+                  pruned = why.str();
+                  return false;
+                }
+              }
+            }
+            return inner ? inner(r) : true;
+          };
+        }
         s.set_common_options(std::move(common));
-        const SolverResult r = solve_stage(ocp, controls, screen_steps, width, from[k], s, o);
+        SolverResult r = solve_stage(ocp, controls, screen_steps, width, from[k], s, o);
+        if (!pruned.empty()) {
+          // Like a capped screen: stopped by the screening's budget, usable, not converged.
+          if (r.status == SolverStatus::kUserStopped) r.status = SolverStatus::kBudgetExhausted;
+          r.message = pruned + "; " + r.message;
+        }
         internal::append_cycle_stage(record, name, 0.0, width, r, t0);
         if (!is_usable(r.status) || r.status == SolverStatus::kUserStopped ||
             r.solution.size() != from[k].size() || !r.solution.allFinite())
@@ -426,16 +515,22 @@ std::optional<Vector> screen_starts(const ClosedCycleOcp& ocp,
         (c.converged == screened[best].converged && c.objective < screened[best].objective))
       best = k;
   }
+  start = from[0];
   if (best < 0) return std::nullopt;
   return std::move(screened[best].solution);
 }
 
 }  // namespace
 
-ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
-                                              const ControlParameterization& controls, int steps,
-                                              const Vector& default_guess, NlpSolver& solver,
-                                              const ClosedCycleNlpOptions& options) {
+namespace {
+
+// solve_closed_cycle_nlp, with the screened start's candidate 0 from `zero` if set (see
+// screen_starts; options.screening_starts > 0): `default_guess` then only stands in for it until
+// it is known, and the result reads as started from it.
+ClosedCycleSolveResult solve_closed_cycle_nlp_screening(
+    const std::shared_ptr<const ClosedCycleOcp>& ocp, const ControlParameterization& controls,
+    int steps, const Vector& default_guess, NlpSolver& solver,
+    const ClosedCycleNlpOptions& options, const ScreenZero& zero) {
   const auto start = Clock::now();
   const std::function<double()> elapsed = [start] {
     return std::chrono::duration<double>(Clock::now() - start).count();
@@ -469,8 +564,11 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
     std::size_t first_presmoothing = 0;
     if (options.screening_starts > 0) {
       const int screen_steps = options.screening_steps > 0 ? options.screening_steps : steps;
-      if (std::optional<Vector> screened = screen_starts(*ocp, controls, steps, screen_steps,
-                                                         out.guess, solver, options, elapsed, out)) {
+      std::optional<Vector> screened = screen_starts(*ocp, controls, steps, screen_steps,
+                                                     out.guess, zero, solver, options, elapsed, out);
+      agg.solution = out.guess;  // candidate 0's start, from `zero` if set
+      first_start = out.guess;
+      if (screened) {
         first_start = std::move(*screened);
         // On the problem's own grid the winner has run the first presmoothing stage already.
         if (screen_steps == steps) first_presmoothing = 1;
@@ -570,6 +668,15 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
   return out;
 }
 
+}  // namespace
+
+ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                              const ControlParameterization& controls, int steps,
+                                              const Vector& default_guess, NlpSolver& solver,
+                                              const ClosedCycleNlpOptions& options) {
+  return solve_closed_cycle_nlp_screening(ocp, controls, steps, default_guess, solver, options, {});
+}
+
 ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedCycleOcp> ocp,
                                                    const ControlParameterization& controls,
                                                    int steps, const Vector& default_guess,
@@ -577,8 +684,40 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
                                                    NlpSolver& local,
                                                    const ClosedCycleNlpOptions& local_options) {
   const auto start = Clock::now();
-  ClosedCycleSolveResult out =
-      solve_closed_cycle(ocp, controls, steps, default_guess, global_options);
+  ClosedCycleNlpOptions o = local_options;
+  o.guess = CycleGuessKind::kDefault;
+  ClosedCycleSolveResult out;
+  bool global_ran = false;
+  // With a screened start, the random manoeuvres' screens do not depend on the global phase: the
+  // first local phase starts at once, and its candidate 0 (the global phase's cycle) is computed
+  // in candidate 0's task, alongside the other screens. The progress callbacks of the two phases
+  // are then serialized by one lock.
+  std::optional<ClosedCycleSolveResult> first_local;
+  if (o.screening_starts > 0) {
+    ClosedCycleSolveOptions g = global_options;
+    const auto mutex = std::make_shared<std::mutex>();
+    const auto locked = [&mutex](ProgressCallback cb) -> ProgressCallback {
+      if (!cb) return {};
+      return [mutex, cb = std::move(cb)](const IterationRecord& r) {
+        const std::lock_guard<std::mutex> lock(*mutex);
+        return cb(r);
+      };
+    };
+    g.callback = locked(std::move(g.callback));
+    g.num_threads = 1;  // the other threads screen
+    o.callback = locked(std::move(o.callback));
+    const ScreenZero zero = [&]() -> std::optional<Vector> {
+      out = solve_closed_cycle(ocp, controls, steps, default_guess, g);
+      global_ran = true;
+      if (!is_usable(out.solve.status) || out.solve.status == SolverStatus::kUserStopped)
+        return std::nullopt;
+      return out.solve.solution;
+    };
+    first_local =
+        solve_closed_cycle_nlp_screening(ocp, controls, steps, default_guess, local, o, zero);
+    o.callback = local_options.callback;
+  }
+  if (!global_ran) out = solve_closed_cycle(ocp, controls, steps, default_guess, global_options);
   SolverResult& agg = out.solve;
   const std::string global_name = agg.solver_name.empty() ? global_options.solver : agg.solver_name;
   agg.solver_name = global_name + "+" + local.name();
@@ -586,14 +725,11 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
     agg.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
     return out;
   }
-  ClosedCycleNlpOptions o = local_options;
-  o.guess = CycleGuessKind::kDefault;
   bool improved = false;  // some local phase replaced the global cycle
-  // One local phase from `from`, its stages and records appended under `prefix`; false if the
-  // local options were rejected (the result then says so).
-  auto run_local = [&](const Vector& from, const std::string& prefix) {
-    const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
-    const ClosedCycleSolveResult l = solve_closed_cycle_nlp(ocp, controls, steps, from, local, o);
+  // Appends local phase `l` (begun at t_local s), its stages and records under `prefix`; false if
+  // the local options were rejected (the result then says so) or the callback stopped it.
+  auto merge_local = [&](const ClosedCycleSolveResult& l, const std::string& prefix,
+                         double t_local) {
     if (l.solve.status == SolverStatus::kInvalidOptions) {
       agg.status = l.solve.status;
       agg.message = prefix + " " + l.solve.message;
@@ -619,7 +755,14 @@ ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedC
     }
     return l.solve.status != SolverStatus::kUserStopped;
   };
-  bool go_on = run_local(agg.solution, "local:");
+  // One local phase from `from`.
+  auto run_local = [&](const Vector& from, const std::string& prefix) {
+    const double t_local = std::chrono::duration<double>(Clock::now() - start).count();
+    return merge_local(solve_closed_cycle_nlp(ocp, controls, steps, from, local, o), prefix,
+                       t_local);
+  };
+  bool go_on = first_local && global_ran ? merge_local(*first_local, "local:", 0.0)
+                                         : run_local(agg.solution, "local:");
   // The local solve could not improve the global cycle (or close it, when the global phase ended
   // far from a closed cycle): the local solver also starts from the global phase's own start.
   if (go_on && (!improved || !out.cycle.feasible) && out.guess.size() == agg.solution.size() &&

@@ -78,6 +78,15 @@ int screening_max_iterations(const CycleSolveSettings& s) {
   return screened_composition(s) ? kScreenedComposition.screening_max_iterations : -1;
 }
 
+int screening_prune_iteration(const CycleSolveSettings& s) {
+  return screened_composition(s) ? kScreenedComposition.screening_prune_iteration : -1;
+}
+
+double screening_prune_fraction(const CycleSolveSettings& s) {
+  return screened_composition(s) ? kScreenedComposition.screening_prune_fraction
+                                 : ClosedCycleNlpOptions{}.screening_prune_fraction;
+}
+
 bool screening_restoration(const CycleSolveSettings& s) {
   return screened_composition(s) ? kScreenedComposition.screening_restoration : true;
 }
@@ -176,6 +185,8 @@ ClosedCycleSolveResult solve_start(const CycleSolveRun& run,
   options.screening_starts = screening_starts(s);
   options.screening_steps = screening_steps(s);
   options.screening_max_iterations = screening_max_iterations(s);
+  options.screening_prune_iteration = screening_prune_iteration(s);
+  options.screening_prune_fraction = screening_prune_fraction(s);
   options.screening_restoration = screening_restoration(s);
   options.warm_continuation = warm_continuation(s);
   options.max_wall_time_s = s.max_time_s;

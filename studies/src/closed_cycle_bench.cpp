@@ -58,13 +58,17 @@ std::string screening_note(const ClosedCycleBenchConfig& c) {
   const int steps = compositions ? c.composition_screening_steps : c.screening_steps;
   const bool restoration = !compositions || c.composition_screening_restoration;
   const int cap = compositions ? c.composition_screening_max_iterations : -1;
+  const int prune = compositions ? c.composition_screening_prune_iteration : -1;
   if (starts <= 0) return "";
   return fmt::format(
       "; screened start{}: {} random manoeuvres besides the start, each solved on the first "
-      "smoothing width on {} RK4 steps{}{}",
+      "smoothing width on {} RK4 steps{}{}{}",
       compositions ? " (compositions)" : "", starts,
       steps > 0 ? std::to_string(steps) : std::string("the scenario's"),
       cap >= 0 ? fmt::format(" for at most {} iterations", cap) : std::string(),
+      prune >= 1 ? fmt::format(", pruned at iteration {} below {:g} % of the best converged gain",
+                               prune, 100.0 * c.composition_screening_prune_fraction)
+                 : std::string(),
       restoration ? "" : " (a manoeuvre that would need the SQP's restoration phase drops out)");
 }
 
@@ -147,6 +151,8 @@ ClosedCycleBenchConfig closed_cycle_bench_config(const std::vector<std::string>&
         base.screening_steps.value_or(kScreenedComposition.screening_steps);
     config.composition_screening_restoration = kScreenedComposition.screening_restoration;
     config.composition_screening_max_iterations = kScreenedComposition.screening_max_iterations;
+    config.composition_screening_prune_iteration = kScreenedComposition.screening_prune_iteration;
+    config.composition_screening_prune_fraction = kScreenedComposition.screening_prune_fraction;
   }
   return config;
 }
@@ -172,7 +178,9 @@ nlohmann::ordered_json closed_cycle_bench_config_json(const ClosedCycleBenchConf
       {"composition_screening_starts", config.composition_screening_starts},
       {"composition_screening_steps", config.composition_screening_steps},
       {"composition_screening_restoration", config.composition_screening_restoration},
-      {"composition_screening_max_iterations", config.composition_screening_max_iterations}};
+      {"composition_screening_max_iterations", config.composition_screening_max_iterations},
+      {"composition_screening_prune_iteration", config.composition_screening_prune_iteration},
+      {"composition_screening_prune_fraction", config.composition_screening_prune_fraction}};
 }
 
 std::string closed_cycle_bench_preamble(const ClosedCycleBenchConfig& config) {

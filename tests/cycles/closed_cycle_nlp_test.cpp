@@ -180,6 +180,60 @@ TEST(SolveClosedCycleNlp, ScreeningIterationCapStopsEveryScreen) {
   EXPECT_TRUE(uncapped_stage_converged);
 }
 
+// The screening's pruning rule (ClosedCycleNlpOptions::screening_prune_iteration) on S1 from the
+// fixture's circle, 12 manoeuvres on 50 RK4 steps: the pruned screens run the same records as the
+// unpruned ones up to the judged iteration and then stop; only screens from kScreeningPruneLag on
+// are pruned, none of them converged; the whole screening costs less, and the result is the same
+// on one and two threads.
+TEST(SolveClosedCycleNlp, ScreeningPruningStopsScreensFarBelowTheBestConverged) {
+  const CycleSetup setup(false, kSteps);
+  const auto& [ocp, controls, ss, guess] = setup;
+  ClosedCycleNlpOptions o;
+  o.presmoothing_m = {10.0};
+  o.screening_starts = 12;
+  o.screening_steps = 50;
+  o.screening_max_iterations = 40;
+  o.exact_resolve = false;
+  sqp::SparseSqpSolver unpruned_solver;
+  const auto unpruned = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, unpruned_solver, o);
+  o.screening_prune_iteration = 15;
+  o.screening_prune_fraction = 0.8;
+  ClosedCycleSolveResult pruned[2];
+  for (int threads : {1, 2}) {
+    sqp::SparseSqpSolver solver;
+    o.num_threads = threads;
+    pruned[threads - 1] = solve_closed_cycle_nlp(ocp, controls, kSteps, guess, solver, o);
+  }
+  const ClosedCycleSolveResult& r = pruned[0];
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  ASSERT_GE(r.stages.size(), 13u);
+  ASSERT_GE(unpruned.stages.size(), 13u);
+  int pruned_screens = 0;
+  long screening_evals = 0, unpruned_screening_evals = 0;
+  for (int k = 0; k <= 12; ++k) {
+    const CycleSolveStage& a = r.stages[k];
+    const CycleSolveStage& b = unpruned.stages[k];
+    ASSERT_EQ(a.name, "screen" + std::to_string(k) + ":smooth10m");
+    screening_evals += a.grad_evals;
+    unpruned_screening_evals += b.grad_evals;
+    if (a.grad_evals == b.grad_evals) {
+      EXPECT_EQ(a.status, b.status) << a.name;
+      EXPECT_EQ(a.objective, b.objective) << a.name;
+      continue;
+    }
+    ++pruned_screens;
+    EXPECT_GE(k, kScreeningPruneLag) << a.name;
+    EXPECT_NE(a.status, SolverStatus::kConverged) << a.name;
+    EXPECT_LE(a.grad_evals, o.screening_prune_iteration + 2) << a.name;
+    EXPECT_LT(a.grad_evals, b.grad_evals) << a.name;
+  }
+  EXPECT_GE(pruned_screens, 1);
+  EXPECT_LT(screening_evals, unpruned_screening_evals);
+  EXPECT_EQ(r.solve.cost_evals, pruned[1].solve.cost_evals);
+  EXPECT_TRUE((r.solve.solution.array() == pruned[1].solve.solution.array()).all());
+  EXPECT_EQ(r.cycle.altitude_gain_m, pruned[1].cycle.altitude_gain_m);
+}
+
 // The warm continuation on S1 from the fixture's soaring circle (3 m, 1 m continuation, then the
 // 0.1 m and exact stages): the stages after the first start warm from the converged stage before
 // them (a warm stage that does not converge is repeated cold, "<stage>-cold"), and the pipeline
@@ -241,6 +295,12 @@ TEST(ClosedCycleNlpOptions, ValidationNamesFieldAndValue) {
        "ClosedCycleNlpOptions.screening_steps"},
       {[&o] { o.screening_max_iterations = -2; },
        "ClosedCycleNlpOptions.screening_max_iterations"},
+      {[&o] { o.screening_prune_iteration = 0; },
+       "ClosedCycleNlpOptions.screening_prune_iteration"},
+      {[&o] { o.screening_prune_fraction = 1.5; },
+       "ClosedCycleNlpOptions.screening_prune_fraction"},
+      {[&o] { o.screening_prune_fraction = std::nan(""); },
+       "ClosedCycleNlpOptions.screening_prune_fraction"},
   };
   for (const auto& [make_bad, field] : bad_fields) {
     o = ClosedCycleNlpOptions();

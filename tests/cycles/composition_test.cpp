@@ -12,6 +12,7 @@
 #include "best_known.hpp"
 #include "cycles/cycle_setup.hpp"
 #include "updraft/cycles/composition.hpp"
+#include "updraft/cycles/scenario_solve.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/backends.hpp"
 #include "updraft/cycles/closed_cycle_nlp.hpp"
@@ -123,6 +124,40 @@ TEST(SolveClosedCycleComposed, HybridThenSqpReachesTheBestKnownS1Cycle) {
   EXPECT_EQ(r.guess, p.guess);
   const CycleAnalysis again = analyze_cycle(*ocp, p.controls, p.steps, r.solve.solution);
   EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
+}
+
+// With a screened start, the global phase runs in screen 0's task, alongside the screens of the
+// random manoeuvres: on two threads the result is the one-thread result to the bit, the global
+// phase's stages come first, then the screens in order, and the result reads as started from the
+// scenario's guess (S1, the screened budget with 6 manoeuvres).
+TEST(SolveClosedCycleComposed, ScreenedStartAlongsideTheGlobalPhaseGivesTheOneThreadResult) {
+  const Scenario scenario = load_scenario("S1");
+  CycleSolveSettings s;
+  s.solver = "hybrid+sqp";
+  s.budget = SolveBudget::kScreened;
+  s.screening_starts = 6;
+  CycleSolveRun runs[2];
+  for (int threads : {1, 2}) {
+    s.threads = threads;
+    runs[threads - 1] = solve_scenario_cycle(scenario, s);
+  }
+  const ClosedCycleSolveResult& r = runs[0].result;
+  ASSERT_TRUE(is_usable(r.solve.status)) << r.solve.message;
+  EXPECT_TRUE(r.cycle.feasible) << r.cycle.summary();
+  ASSERT_GE(r.stages.size(), 1u + 7u);
+  EXPECT_EQ(r.stages[0].name, "s1");
+  for (int k = 0; k <= 6; ++k)
+    EXPECT_EQ(r.stages[1 + k].name, "local:screen" + std::to_string(k) + ":smooth10m");
+  EXPECT_EQ(r.guess, runs[0].problem.guess);
+  const ClosedCycleSolveResult& r2 = runs[1].result;
+  ASSERT_EQ(r.stages.size(), r2.stages.size());
+  for (std::size_t k = 0; k < r.stages.size(); ++k) {
+    EXPECT_EQ(r.stages[k].name, r2.stages[k].name);
+    EXPECT_EQ(r.stages[k].objective, r2.stages[k].objective) << r.stages[k].name;
+  }
+  EXPECT_EQ(r.solve.cost_evals, r2.solve.cost_evals);
+  EXPECT_TRUE((r.solve.solution.array() == r2.solve.solution.array()).all());
+  EXPECT_EQ(r.cycle.altitude_gain_m, r2.cycle.altitude_gain_m);
 }
 
 // When the global phase ends far from a closed cycle and the local solve cannot close it, the local

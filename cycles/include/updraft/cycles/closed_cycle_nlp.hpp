@@ -62,6 +62,10 @@ enum class CycleTranscription { kMultipleShooting, kSingleShooting };
 CycleTranscription parse_cycle_transcription(const std::string& name);
 std::string to_string(CycleTranscription transcription);
 
+// How many screens earlier the screens are whose best converged objective a screen is pruned
+// against (ClosedCycleNlpOptions::screening_prune_iteration).
+inline constexpr int kScreeningPruneLag = 4;
+
 struct ClosedCycleNlpOptions {
   CycleTranscription transcription = CycleTranscription::kMultipleShooting;
   std::uint64_t seed = 1;  // random-guess seed (as ClosedCycleSolveOptions::seed)
@@ -90,6 +94,18 @@ struct ClosedCycleNlpOptions {
   // The iteration cap of each screening solve (CommonOptions::max_iterations), >= -1; -1: none.
   // A capped screen stays usable (BUDGET_EXHAUSTED) but ranks after the converged ones.
   int screening_max_iterations = -1;
+  // Pruning (in the manner of successive halving): screen k stops at its
+  // screening_prune_iteration-th iteration (>= 1; -1: off) if its objective there is worse than
+  // the best objective f* of the converged screens 0..k-kScreeningPruneLag by more than
+  // (1 - screening_prune_fraction) |f*| (for the cycles, whose objective is minus the altitude
+  // gain: its gain is below screening_prune_fraction of the best converged screen's). A pruned
+  // screen ranks like a capped one, after every converged one; since it is pruned only when a
+  // converged screen exists, pruning never changes which screen wins unless the pruned one would
+  // have converged to a better point later. Screen k waits (if need be) until screens
+  // 0..k-kScreeningPruneLag have ended, so the result does not depend on num_threads.
+  // screening_prune_fraction in (0, 1].
+  int screening_prune_iteration = -1;
+  double screening_prune_fraction = 0.8;
   // false: the screening solves carry CommonOptions::screening, so a start that would need the
   // SQP's restoration phase drops out instead of being restored (other backends: no effect): a
   // screened start that needs rescuing is not worth its cost. The screened budget sets it false;
@@ -171,6 +187,10 @@ ClosedCycleSolveResult solve_closed_cycle_nlp(std::shared_ptr<const ClosedCycleO
 // history, counts and wall time cover both phases; the local stages are prefixed "local:" and the
 // solver name is "<global>+<local>", e.g. "hybrid+sqp". Each phase keeps its own max_wall_time_s.
 // The global phase is skipped (kept as result) if it is not usable or was stopped by the callback.
+// With a screened start (local_options.screening_starts > 0) the first local phase begins at once:
+// the global phase runs (on one thread) in the task of screen 0, whose start it provides, alongside
+// the screens of the random manoeuvres, and the pruning rule judges against screens 1.. only; the
+// two phases' progress callbacks are serialized. The result does not depend on the thread count.
 // Never throws for bad options: they become statuses.
 ClosedCycleSolveResult solve_closed_cycle_composed(std::shared_ptr<const ClosedCycleOcp> ocp,
                                                    const ControlParameterization& controls,

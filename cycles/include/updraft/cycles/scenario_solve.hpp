@@ -140,18 +140,24 @@ std::vector<double> presmoothing(const CycleSolveSettings& s);
 // degenerate_hessian_iterations = 1 (SparseSqpOptions: one factorization per iteration instead of
 // two on these non-convex NLPs). Together they cut S1's CPU time by about 45 % (S2's by 5 %) at the
 // same quality (docs/closed_cycle_solvers.md "Where the screened composition's time goes").
+// Screens are pruned at their 15th iteration when their gain there is below 80 % of the best
+// converged screen's (ClosedCycleNlpOptions::screening_prune_iteration; S1: about a third of the
+// screening's CPU time, the same cycles on seeds 1-20), and the global phase runs alongside the
+// screens (solve_closed_cycle_composed).
 struct ScreenedComposition {
   std::vector<double> presmoothing_m;
   int screening_starts;
   int screening_steps;
   bool screening_restoration;    // ClosedCycleNlpOptions::screening_restoration
   int screening_max_iterations;  // ClosedCycleNlpOptions::screening_max_iterations
+  int screening_prune_iteration;    // ClosedCycleNlpOptions::screening_prune_iteration
+  double screening_prune_fraction;  // ClosedCycleNlpOptions::screening_prune_fraction
   int basin_hops;
   bool warm_continuation;             // ClosedCycleNlpOptions::warm_continuation
   int degenerate_hessian_iterations;  // SparseSqpOptions::degenerate_hessian_iterations
 };
 inline const ScreenedComposition kScreenedComposition = {
-    {10.0, 3.0, 1.0}, 40, 50, false, 40, 0, true, 1};
+    {10.0, 3.0, 1.0}, 40, 50, false, 40, 15, 0.8, 0, true, 1};
 
 // The screened starts a run takes: screening_starts if set, else kScreenedComposition's for a
 // composition under the screened budget, else none.
@@ -165,6 +171,11 @@ bool screening_restoration(const CycleSolveSettings& s);
 // The iteration cap of each screening solve: kScreenedComposition's for a composition under the
 // screened budget, else -1 (none).
 int screening_max_iterations(const CycleSolveSettings& s);
+// The pruning of the screening solves (ClosedCycleNlpOptions::screening_prune_iteration and
+// screening_prune_fraction): kScreenedComposition's for a composition under the screened budget,
+// else off (-1).
+int screening_prune_iteration(const CycleSolveSettings& s);
+double screening_prune_fraction(const CycleSolveSettings& s);
 // Whether the stages of a local solve start warm from a converged stage: for a composition under
 // the screened budget (kScreenedComposition), else no.
 bool warm_continuation(const CycleSolveSettings& s);

@@ -76,6 +76,10 @@ struct ClosedCycleBenchConfig {
   int composition_screening_steps = 0;
   bool composition_screening_restoration = true;
   int composition_screening_max_iterations = -1;  // the screening solves' cap, -1: none
+  // The screening's pruning (ClosedCycleNlpOptions::screening_prune_iteration, -1: none, and
+  // screening_prune_fraction).
+  int composition_screening_prune_iteration = -1;
+  double composition_screening_prune_fraction = 0.0;
 };
 
 // The config of a bench of `base` (the settings every run starts from) over `scenarios`,
