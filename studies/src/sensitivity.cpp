@@ -16,15 +16,36 @@ namespace updraft::studies {
 
 namespace {
 
+// How a column's perturbation p sets its parameter from the scenario's value v.
+enum class Perturb {
+  kAdd,     // v + p (an error or a delta)
+  kScale,   // v * p (a ratio)
+  kDivide,  // v / p (a ratio of the model's value to the plant's)
+};
+
 // One column of a seed table: its cases in the seed's row order.
 struct SeedColumn {
   const char* table;
   const char* parameter;  // ours
   const char* column;     // the seed's column heading
   const char* key;
+  double nominal;  // the scenario's value of `key`
+  Perturb perturb;
   std::vector<double> perturbation;  // as the seed lists it
   std::vector<double> gain_m;        // the seed's performance, same rows
 };
+
+double perturbed(const SeedColumn& col, double p) {
+  switch (col.perturb) {
+    case Perturb::kAdd:
+      return col.nominal + p;
+    case Perturb::kScale:
+      return col.nominal * p;
+    case Perturb::kDivide:
+      return col.nominal / p;
+  }
+  return p;
+}
 
 }  // namespace
 
@@ -44,60 +65,80 @@ std::vector<SensitivityCase> sensitivity_cases(const Scenario& s) {
        "thermal location error (m)",
        "Thermal Location",
        "thermal.x_center_m",
+       thermal->x_center_m,
+       Perturb::kAdd,
        {0.3, 1.5, 7.5, 15.0, 30.0},
        {73.8573, 72.9379, 52.7159, 18.6594, -34.9270}},
       {"3-9",
        "thermal magnitude ratio",
        "Thermal Magnitude",
        "thermal.strength_mps",
+       thermal->strength_mps,
+       Perturb::kScale,
        {0.9, 0.75, 0.5, 1.1, 1.25},
        {60.1629, 38.3686, 6.5348, 86.3094, 104.0877}},
       {"3-9",
        "thermal radius ratio",
        "Thermal Radius",
        "thermal.radius_m",
+       thermal->radius_m,
+       Perturb::kScale,
        {0.9, 0.75, 0.5, 1.1, 1.25},
        {73.0033, 70.1632, 46.2809, 74.6947, 75.3775}},
       {"3-10",
        "gradient shape a ratio",
        "Gradient Profile Parameter a",
        "gradient.shape",
+       gradient->shape,
+       Perturb::kScale,
        {0.0, 0.5, 1.5, 2.0},
        {58.6699, 65.0532, 77.0420, 73.3062}},
       {"3-10",
        "gradient w_min delta (m/s)",
        "Minimum Velocity",
        "gradient.w_min_mps",
+       gradient->w_min_mps,
+       Perturb::kAdd,
        {-10.0, -5.0, 5.0, 10.0},
        {42.0162, 69.1021, 58.6210, -8.4857}},
       {"3-10",
        "gradient w_max delta (m/s)",
        "Maximum Velocity",
        "gradient.w_max_mps",
+       gradient->w_max_mps,
+       Perturb::kAdd,
        {-10.0, -5.0, 5.0, 10.0},
        {56.2243, 57.2663, 74.4580, 61.0661}},
       {"3-11",
        "CD0 ratio",
        "Profile Drag Coefficient",
        "glider.cd0",
+       s.glider.cd0,
+       Perturb::kScale,
        {5.0, 2.0, 0.5, 0.1},
        {46.6307, 68.6396, 76.1627, 77.8955}},
       {"3-11",
        "k ratio",
        "Induced Drag Coefficient",
        "glider.k",
+       s.glider.induced_drag_factor(),
+       Perturb::kScale,
        {2.0, 1.5, 0.5, 0.25},
        {36.0991, 52.8589, 89.3808, 96.8201}},
       {"3-12",
        "normalized g ratio",
        "Normalized g",
        "glider.gravity_mps2",
+       s.glider.gravity_mps2,
+       Perturb::kScale,
        {1.25, 1.125, 0.75, 0.5},
        {58.3549, 67.2711, 81.1604, 78.4131}},
       {"3-12",
        "Dpc~ / Dpc ratio (plant / model)",
        "Normalized Dpc",
        "glider.mass_kg",
+       s.glider.mass_kg,
+       Perturb::kDivide,
        {1.5, 1.25, 0.8125, 0.75},
        {81.0874, 79.1965, 60.2248, 57.9424}},
   };
@@ -107,29 +148,8 @@ std::vector<SensitivityCase> sensitivity_cases(const Scenario& s) {
   for (const SeedColumn& col : columns) {
     for (std::size_t i = 0; i < col.perturbation.size(); ++i) {
       const double p = col.perturbation[i];
-      const std::string key = col.key;
-      double value = p;  // the gradient's shape a is set (nominal 1)
-      if (key == "thermal.x_center_m")
-        value = thermal->x_center_m + p;
-      else if (key == "thermal.strength_mps")
-        value = thermal->strength_mps * p;
-      else if (key == "thermal.radius_m")
-        value = thermal->radius_m * p;
-      else if (key == "gradient.shape")
-        value = gradient->shape * p;
-      else if (key == "gradient.w_min_mps")
-        value = gradient->w_min_mps + p;
-      else if (key == "gradient.w_max_mps")
-        value = gradient->w_max_mps + p;
-      else if (key == "glider.cd0")
-        value = s.glider.cd0 * p;
-      else if (key == "glider.k")
-        value = s.glider.induced_drag_factor() * p;
-      else if (key == "glider.gravity_mps2")
-        value = s.glider.gravity_mps2 * p;
-      else if (key == "glider.mass_kg")
-        value = s.glider.mass_kg / p;
-      c.push_back({col.table, col.parameter, p, key, value, col.gain_m[i],
+      const double value = perturbed(col, p);
+      c.push_back({col.table, col.parameter, p, col.key, value, col.gain_m[i],
                    fmt::format("Table {}: {} column; row {}", col.table, col.column, i + 1)});
     }
   }
