@@ -12,6 +12,22 @@ using namespace updraft::control;
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Runs fly(row, scenario) on each of the seed's rows in turn with a copy of `base` flown for
+// `duration_s` and sampled every 0.5 s, reporting each row done to on_row.
+template <class Row, class Fly>
+std::vector<Row> run_seed_rows(std::vector<Row> rows, const StaticSoarScenario& base,
+                               double duration_s, const TradeProgress& on_row, Fly fly) {
+  int done = 0;
+  for (Row& row : rows) {
+    StaticSoarScenario sc = base;
+    sc.duration_s = duration_s;
+    sc.output_interval_s = 0.5;
+    fly(row, sc);
+    if (on_row) on_row(++done, static_cast<int>(rows.size()));
+  }
+  return rows;
+}
 }  // namespace
 
 const std::vector<BankTradeRow>& seed_bank_trade() {
@@ -38,47 +54,37 @@ const std::vector<MassTradeRow>& seed_mass_trade() {
 
 std::vector<BankTradeRow> run_bank_trade(const StaticSoarScenario& base,
                                          const TradeProgress& on_row) {
-  std::vector<BankTradeRow> rows = seed_bank_trade();
-  int done = 0;
-  for (BankTradeRow& row : rows) {
-    StaticSoarScenario sc = base;
-    sc.duration_s = 360.0;  // "directed into the thermal for a duration of 6 minutes"
-    sc.output_interval_s = 0.5;
-    sc.guidance.bank_max_rad = row.bank_deg * kDeg;
-    sc.guidance.pitch_rad = row.pitch_deg * kDeg;
-    sc.guidance.circle_radius_m = row.radius_m;
-    const StaticSoarResult r = run_static_soar(sc, /*single_thermal=*/true);
-    row.climb_mps = fitted_climb_rate(r.samples, 240.0, 360.0);
-    if (on_row) on_row(++done, static_cast<int>(rows.size()));
-  }
-  return rows;
+  // "directed into the thermal for a duration of 6 minutes"
+  return run_seed_rows(seed_bank_trade(), base, 360.0, on_row,
+                       [](BankTradeRow& row, StaticSoarScenario& sc) {
+                         sc.guidance.bank_max_rad = row.bank_deg * kDeg;
+                         sc.guidance.pitch_rad = row.pitch_deg * kDeg;
+                         sc.guidance.circle_radius_m = row.radius_m;
+                         const StaticSoarResult r = run_static_soar(sc, /*single_thermal=*/true);
+                         row.climb_mps = fitted_climb_rate(r.samples, 240.0, 360.0);
+                       });
 }
 
 std::vector<MassTradeRow> run_mass_trade(const StaticSoarScenario& base,
                                          const TradeProgress& on_row) {
-  std::vector<MassTradeRow> rows = seed_mass_trade();
-  int done = 0;
-  for (MassTradeRow& row : rows) {
-    StaticSoarScenario sc = base;
-    sc.duration_s = 120.0;  // "a simulation of 2 minutes"
-    sc.output_interval_s = 0.5;
-    const double ms = row.mass_kg / base.glider.mass_kg;
-    sc.glider.mass_kg = row.mass_kg;
-    sc.glider.ixx_kgm2 *= ms;
-    sc.glider.iyy_kgm2 *= ms;
-    sc.glider.izz_kgm2 *= ms;
-    sc.glider.wing_area_m2 = row.wing_area_m2;
-    sc.glider.chord_m = row.wing_area_m2 / sc.glider.span_m;
-    const StaticSoarResult r = run_static_soar(sc, /*single_thermal=*/true);
-    row.final_altitude_m = r.final_altitude_m;
-    row.final_pe_j = row.mass_kg * sc.glider.gravity_mps2 * r.final_altitude_m;
-    row.pe_gain_j =
-        row.mass_kg * sc.glider.gravity_mps2 * (r.final_altitude_m - sc.initial_state(sixdof::kH));
-    const double v = r.samples.back().airspeed_mps;
-    row.final_specific_energy_m = r.final_altitude_m + v * v / (2.0 * sc.glider.gravity_mps2);
-    if (on_row) on_row(++done, static_cast<int>(rows.size()));
-  }
-  return rows;
+  // "a simulation of 2 minutes"
+  return run_seed_rows(
+      seed_mass_trade(), base, 120.0, on_row, [&base](MassTradeRow& row, StaticSoarScenario& sc) {
+        const double ms = row.mass_kg / base.glider.mass_kg;
+        sc.glider.mass_kg = row.mass_kg;
+        sc.glider.ixx_kgm2 *= ms;
+        sc.glider.iyy_kgm2 *= ms;
+        sc.glider.izz_kgm2 *= ms;
+        sc.glider.wing_area_m2 = row.wing_area_m2;
+        sc.glider.chord_m = row.wing_area_m2 / sc.glider.span_m;
+        const StaticSoarResult r = run_static_soar(sc, /*single_thermal=*/true);
+        row.final_altitude_m = r.final_altitude_m;
+        row.final_pe_j = row.mass_kg * sc.glider.gravity_mps2 * r.final_altitude_m;
+        row.pe_gain_j = row.mass_kg * sc.glider.gravity_mps2 *
+                        (r.final_altitude_m - sc.initial_state(sixdof::kH));
+        const double v = r.samples.back().airspeed_mps;
+        row.final_specific_energy_m = r.final_altitude_m + v * v / (2.0 * sc.glider.gravity_mps2);
+      });
 }
 
 std::vector<DragTradeRow> run_drag_trade(const StaticSoarScenario& base,
