@@ -254,38 +254,34 @@ namespace {
 constexpr double kDegree = std::numbers::pi / 180.0;
 }
 
-std::optional<double> TableReader::angle(const std::string& base, bool rate,
-                                         std::string* used_key) {
+std::string TableReader::angle_key(const std::string& base, bool rate, std::string* used_key,
+                                   bool* in_degrees) {
   const std::string rad = base + (rate ? "_rad_s" : "_rad");
   const std::string deg = base + (rate ? "_deg_s" : "_deg");
   if (has(rad) && has(deg)) fail(deg, "give either " + rad + " or " + deg + ", not both", "");
-  if (has(rad)) {
-    if (used_key) *used_key = rad;
-    return number(rad);
-  }
-  used_.insert(rad);
-  if (used_key) *used_key = deg;
-  const std::optional<double> d = number(deg);
-  if (!d) return std::nullopt;
-  return *d * kDegree;
+  *in_degrees = !has(rad);
+  if (*in_degrees) used_.insert(rad);
+  const std::string& key = *in_degrees ? deg : rad;
+  if (used_key) *used_key = key;
+  return key;
+}
+
+std::optional<double> TableReader::angle(const std::string& base, bool rate,
+                                         std::string* used_key) {
+  bool in_degrees = false;
+  const std::optional<double> v = number(angle_key(base, rate, used_key, &in_degrees));
+  if (!v || !in_degrees) return v;
+  return *v * kDegree;
 }
 
 std::optional<std::vector<double>> TableReader::angles(const std::string& base, bool rate,
                                                        std::string* used_key) {
-  const std::string rad = base + (rate ? "_rad_s" : "_rad");
-  const std::string deg = base + (rate ? "_deg_s" : "_deg");
-  if (has(rad) && has(deg)) fail(deg, "give either " + rad + " or " + deg + ", not both", "");
-  if (has(rad)) {
-    if (used_key) *used_key = rad;
-    return numbers(rad);
+  bool in_degrees = false;
+  std::optional<std::vector<double>> v = numbers(angle_key(base, rate, used_key, &in_degrees));
+  if (v && in_degrees) {
+    for (double& x : *v) x *= kDegree;
   }
-  used_.insert(rad);
-  if (used_key) *used_key = deg;
-  std::optional<std::vector<double>> d = numbers(deg);
-  if (d) {
-    for (double& v : *d) v *= kDegree;
-  }
-  return d;
+  return v;
 }
 
 double TableReader::required_angle(const std::string& base, bool rate, std::string* used_key) {

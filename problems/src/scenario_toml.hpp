@@ -117,6 +117,11 @@ class TableReader {
 
  private:
   const toml::node* get(const std::string& key);
+  // The key angle() and angles() read: <base>_rad (or _rad_s) if given, else <base>_deg (or
+  // _deg_s) with *in_degrees set and the radian key marked as asked for; fails when both are
+  // given. The key is stored in *used_key if given.
+  std::string angle_key(const std::string& base, bool rate, std::string* used_key,
+                        bool* in_degrees);
   // *v, or a "missing required key (`what`)" failure for `key` if it is absent.
   template <class T>
   T present(const std::optional<T>& v, const std::string& key, const char* what) const {
