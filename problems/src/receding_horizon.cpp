@@ -319,6 +319,23 @@ double SoaringStageProblem::state_cost(const VectorX& z, VectorX* grad, MatrixXX
   return energy_cost(z) + fb + fg;
 }
 
+namespace {
+// The augmented-state value and Jacobian blocks of z = [x; u_prev] from the glider step's value xn
+// (6) and Jacobians ax (6 x 6), bx (6 x 2): z_next = [xn; u], a = [ax 0; 0 0], b = [bx; I].
+template <class Xn, class Ax, class Bx>
+void augment_first_order(const Xn& xn, const Ax& ax, const Bx& bx,
+                         const SoaringStageProblem::VectorU& u,
+                         SoaringStageProblem::VectorX& z_next, SoaringStageProblem::MatrixXX& a,
+                         SoaringStageProblem::MatrixXU& b) {
+  z_next.head<6>() = xn;
+  z_next.tail<2>() = u;
+  a.setZero();
+  a.topLeftCorner<6, 6>() = ax;
+  b.topRows<6>() = bx;
+  b.bottomRows<2>().setIdentity();
+}
+}  // namespace
+
 void SoaringStageProblem::dynamics(int, const VectorX& z, const VectorU& u,
                                    VectorX& z_next) const {
   GliderState6 xn;
@@ -333,12 +350,7 @@ void SoaringStageProblem::dynamics_jacobian(int, const VectorX& z, const VectorU
   Eigen::Matrix<double, 6, 6> ax;
   Eigen::Matrix<double, 6, 2> bx;
   model_.step_jacobian(z.head<6>(), u, xn, ax, bx);
-  z_next.head<6>() = xn;
-  z_next.tail<2>() = u;
-  a.setZero();
-  a.topLeftCorner<6, 6>() = ax;
-  b.topRows<6>() = bx;
-  b.bottomRows<2>().setIdentity();
+  augment_first_order(xn, ax, bx, u, z_next, a, b);
 }
 
 void SoaringStageProblem::dynamics_hessian(int, const VectorX& z, const VectorU& u,
@@ -358,12 +370,7 @@ void SoaringStageProblem::augment(const GliderState6& xn, const Eigen::Matrix<do
                                   const Eigen::Matrix<double, 8, 8>& h, const VectorU& u,
                                   VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
                                   MatrixUX& hux, MatrixUU& huu) {
-  z_next.head<6>() = xn;
-  z_next.tail<2>() = u;
-  a.setZero();
-  a.topLeftCorner<6, 6>() = ax;
-  b.topRows<6>() = bx;
-  b.bottomRows<2>().setIdentity();
+  augment_first_order(xn, ax, bx, u, z_next, a, b);
   hxx.setZero();
   hxx.topLeftCorner<6, 6>() = h.topLeftCorner<6, 6>();
   hux.setZero();
@@ -393,12 +400,8 @@ void SoaringStageProblem::dynamics_forward(int, const VectorX& z, const VectorU&
 void SoaringStageProblem::dynamics_jacobian_from(int, const StageWorkspace& w, VectorX& z_next,
                                                  MatrixXX& a, MatrixXU& b) const {
   const auto& ws = static_cast<const SoaringStageWorkspace&>(w);
-  z_next.head<6>() = ws.forward.x_next;
-  z_next.tail<2>() = ws.u;
-  a.setZero();
-  a.topLeftCorner<6, 6>() = ws.forward.step_jacobian.leftCols<6>();
-  b.topRows<6>() = ws.forward.step_jacobian.rightCols<2>();
-  b.bottomRows<2>().setIdentity();
+  augment_first_order(ws.forward.x_next, ws.forward.step_jacobian.leftCols<6>(),
+                      ws.forward.step_jacobian.rightCols<2>(), ws.u, z_next, a, b);
 }
 
 void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w,
