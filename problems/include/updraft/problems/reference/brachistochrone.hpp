@@ -40,24 +40,13 @@ struct BrachistochroneModel {
 };
 
 inline ReferenceProblem brachistochrone(int steps) {
-  OcpInfo info;
-  info.name = "brachistochrone";
-  info.state_names = {"x", "y", "v"};
-  info.control_names = {"theta"};
-  info.state_bounds = Bounds::unbounded(3);
+  OcpInfo info = reference_info("brachistochrone", {"x", "y", "v"}, {"theta"});
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector3d::Zero());
   info.control_bounds = Bounds{Vector::Constant(1, -0.5), Vector::Constant(1, 3.5)};
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(2), Vector::Zero(2)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = 0.1;
   info.tf_upper = 5.0;
-  ReferenceProblem p;
-  p.name = "brachistochrone";
-  p.ocp = std::make_shared<AutoDiffOcp<BrachistochroneModel>>(BrachistochroneModel{}, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(BrachistochroneModel{}, info, steps);
   p.single_shooting_guess = Vector::Constant(steps + 1, 0.8);  // theta = 0.8 rad
   p.single_shooting_guess(steps) = 1.0;                        // tf
   p.node_state_guess = linear_node_states(Eigen::Vector3d::Zero(),

@@ -40,23 +40,12 @@ struct BrysonDenhamModel {
 
 inline ReferenceProblem bryson_denham(int steps, double l = 1.0 / 9.0) {
   const double inf = std::numeric_limits<double>::infinity();
-  OcpInfo info;
-  info.name = "bryson-denham";
-  info.state_names = {"x", "v"};
-  info.control_names = {"u"};
+  OcpInfo info = reference_info("bryson-denham", {"x", "v"}, {"u"});
   info.state_bounds = Bounds{Eigen::Vector2d(-inf, -inf), Eigen::Vector2d(l, inf)};
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector2d(0.0, 1.0));
-  info.control_bounds = Bounds::unbounded(1);
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(2), Vector::Zero(2)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = info.tf_upper = 1.0;
-  ReferenceProblem p;
-  p.name = "bryson-denham";
-  p.ocp = std::make_shared<AutoDiffOcp<BrysonDenhamModel>>(BrysonDenhamModel{}, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(BrysonDenhamModel{}, info, steps);
   p.single_shooting_guess = Vector::Zero(steps);  // u = 0 (x0 and tf fixed)
   p.node_state_guess =
       linear_node_states(Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(0.0, -1.0), steps);

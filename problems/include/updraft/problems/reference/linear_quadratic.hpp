@@ -100,24 +100,12 @@ inline ReferenceProblem linear_quadratic(int steps, unsigned seed, double contro
   model.qf = model.q;
   const Vector x0 = random(3, 1, 1.0);
 
-  OcpInfo info;
-  info.name = "lq-" + std::to_string(seed);
-  info.state_names = {"x1", "x2", "x3"};
-  info.control_names = {"u1", "u2"};
-  info.state_bounds = Bounds::unbounded(3);
+  OcpInfo info = reference_info("lq-" + std::to_string(seed), {"x1", "x2", "x3"}, {"u1", "u2"});
   info.initial_state_bounds = Bounds::fixed(x0);
   info.control_bounds =
       Bounds{Vector::Constant(2, -control_bound), Vector::Constant(2, control_bound)};
-  info.control_rate_bounds = Bounds::unbounded(2);
-  info.parameter_bounds = Bounds::unbounded(0);
-  info.boundary_bounds = Bounds::unbounded(0);
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = info.tf_upper = 2.0;
-  ReferenceProblem p;
-  p.name = info.name;
-  p.ocp = std::make_shared<AutoDiffOcp<LinearQuadraticModel>>(model, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(model, info, steps);
   p.single_shooting_guess = Vector::Zero(2 * steps);
   p.reference_objective = linear_quadratic_riccati(p.ocp, steps, x0, model.qf);
   p.relative_tolerance = 1e-8;

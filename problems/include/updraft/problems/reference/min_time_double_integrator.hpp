@@ -44,25 +44,13 @@ struct MinTimeDoubleIntegratorModel {
 
 inline ReferenceProblem min_time_double_integrator(int steps) {
   const double x0 = 1000.0, u_max = 1.0;
-  OcpInfo info;
-  info.name = "min-time-double-integrator";
-  info.state_names = {"x", "v"};
-  info.control_names = {"u"};
-  info.state_bounds = Bounds::unbounded(2);
+  OcpInfo info = reference_info("min-time-double-integrator", {"x", "v"}, {"u"});
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector2d(x0, 0.0));
   info.control_bounds = Bounds{Vector::Constant(1, -u_max), Vector::Constant(1, u_max)};
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(2), Vector::Zero(2)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = 1.0;
   info.tf_upper = 200.0;
-  ReferenceProblem p;
-  p.name = "min-time-double-integrator";
-  p.ocp = std::make_shared<AutoDiffOcp<MinTimeDoubleIntegratorModel>>(
-      MinTimeDoubleIntegratorModel{}, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(MinTimeDoubleIntegratorModel{}, info, steps);
   const double tf_guess = 80.0;
   p.single_shooting_guess = Vector::Zero(steps + 1);  // u = 0
   p.single_shooting_guess(steps) = tf_guess;

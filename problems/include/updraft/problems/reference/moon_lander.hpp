@@ -62,26 +62,16 @@ inline MoonLanderOptimum moon_lander_optimum(double h0, double v0, double g, dou
 inline ReferenceProblem moon_lander(int steps) {
   const double h0 = 1000.0, v0 = -50.0, g = 1.62, u_max = 5.0;
   const double inf = std::numeric_limits<double>::infinity();
-  OcpInfo info;
-  info.name = "moon-lander";
-  info.state_names = {"h", "v"};
-  info.control_names = {"u"};
+  OcpInfo info = reference_info("moon-lander", {"h", "v"}, {"u"});
   info.state_bounds = Bounds{Eigen::Vector2d(0.0, -inf), Eigen::Vector2d(inf, inf)};
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector2d(h0, v0));
   info.control_bounds = Bounds{Vector::Constant(1, 0.0), Vector::Constant(1, u_max)};
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(2), Vector::Zero(2)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = 1.0;
   info.tf_upper = 100.0;
-  ReferenceProblem p;
-  p.name = "moon-lander";
   MoonLanderModel model;
   model.g = g;
-  p.ocp = std::make_shared<AutoDiffOcp<MoonLanderModel>>(model, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(model, info, steps);
   const double tf_guess = 30.0;
   p.single_shooting_guess = Vector::Constant(steps + 1, g);  // hover thrust
   p.single_shooting_guess(steps) = tf_guess;

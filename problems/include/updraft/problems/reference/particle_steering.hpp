@@ -44,24 +44,13 @@ struct ParticleSteeringModel {
 
 inline ReferenceProblem particle_steering(int steps) {
   const double half_pi = std::numbers::pi / 2;
-  OcpInfo info;
-  info.name = "particle-steering";
-  info.state_names = {"x1", "x2", "x3", "x4"};
-  info.control_names = {"u"};
-  info.state_bounds = Bounds::unbounded(4);
+  OcpInfo info = reference_info("particle-steering", {"x1", "x2", "x3", "x4"}, {"u"});
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector4d::Zero());
   info.control_bounds = Bounds{Vector::Constant(1, -half_pi), Vector::Constant(1, half_pi)};
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(3), Vector::Zero(3)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = 0.05;
   info.tf_upper = 5.0;
-  ReferenceProblem p;
-  p.name = "particle-steering";
-  p.ocp = std::make_shared<AutoDiffOcp<ParticleSteeringModel>>(ParticleSteeringModel{}, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(ParticleSteeringModel{}, info, steps);
   p.single_shooting_guess = Vector::Zero(steps + 1);
   p.single_shooting_guess(steps) = 1.0;
   p.node_state_guess =

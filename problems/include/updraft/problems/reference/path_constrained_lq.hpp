@@ -57,23 +57,12 @@ inline double path_constrained_lq_optimum(double a) {
 inline ReferenceProblem path_constrained_lq(int steps) {
   const double a = 0.7;
   const double inf = std::numeric_limits<double>::infinity();
-  OcpInfo info;
-  info.name = "path-constrained-lq";
-  info.state_names = {"x"};
-  info.control_names = {"u"};
-  info.state_bounds = Bounds::unbounded(1);
+  OcpInfo info = reference_info("path-constrained-lq", {"x"}, {"u"});
   info.initial_state_bounds = Bounds::fixed(Vector::Constant(1, 1.0));
-  info.control_bounds = Bounds::unbounded(1);
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Constant(1, 1.0), Vector::Constant(1, 1.0)};
   info.path_bounds = Bounds{Vector::Constant(1, a), Vector::Constant(1, inf)};
   info.tf_lower = info.tf_upper = 2.0;
-  ReferenceProblem p;
-  p.name = "path-constrained-lq";
-  p.ocp = std::make_shared<AutoDiffOcp<PathConstrainedLqModel>>(PathConstrainedLqModel{}, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(PathConstrainedLqModel{}, info, steps);
   p.single_shooting_guess = Vector::Zero(steps);  // u = 0: x = 1 throughout (feasible)
   p.node_state_guess = Matrix::Constant(steps + 1, 1, 1.0);
   p.reference_objective = path_constrained_lq_optimum(a);

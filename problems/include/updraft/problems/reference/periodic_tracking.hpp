@@ -52,25 +52,15 @@ struct PeriodicTrackingModel {
 inline double periodic_tracking_optimum(double w) { return 0.25 + w * w / (4.0 * (1.0 + w * w)); }
 
 inline ReferenceProblem periodic_tracking(int steps) {
-  OcpInfo info;
-  info.name = "periodic-tracking";
-  info.state_names = {"x"};
-  info.control_names = {"u"};
+  OcpInfo info = reference_info("periodic-tracking", {"x"}, {"u"});
   info.parameter_names = {"p"};
-  info.state_bounds = Bounds::unbounded(1);
   info.initial_state_bounds = Bounds{Vector::Constant(1, -10.0), Vector::Constant(1, 10.0)};
   info.control_bounds = Bounds{Vector::Constant(1, -20.0), Vector::Constant(1, 20.0)};
-  info.control_rate_bounds = Bounds::unbounded(1);
   info.parameter_bounds = Bounds{Vector::Constant(1, -10.0), Vector::Constant(1, 10.0)};
   info.boundary_bounds = Bounds{Vector::Zero(1), Vector::Zero(1)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = info.tf_upper = 1.0;
-  ReferenceProblem p;
-  p.name = "periodic-tracking";
   PeriodicTrackingModel model;
-  p.ocp = std::make_shared<AutoDiffOcp<PeriodicTrackingModel>>(model, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(model, info, steps);
   // v = [x0, u_0..u_{steps-1}, p]: x0 = 0, u = 0, p = 0 (tf fixed).
   p.single_shooting_guess = Vector::Zero(1 + steps + 1);
   p.node_state_guess = Matrix::Zero(steps + 1, 1);

@@ -8,7 +8,10 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "updraft/core/autodiff_ocp.hpp"
 #include "updraft/core/multiple_shooting.hpp"
 #include "updraft/core/single_shooting.hpp"
 
@@ -45,6 +48,38 @@ inline ControlParameterization piecewise_constant_controls(const OcpInfo& info, 
       info.control_bounds.size(),
       ControlChannelSpec{ControlKind::kPiecewiseConstant, steps, false});
   return ControlParameterization(channels, info.control_bounds, info.control_rate_bounds);
+}
+
+// The OcpInfo of a catalogue problem with these names: the state and control bounds, the controls'
+// rate bounds, the parameter bounds (no parameters), the boundary and path bounds (no rows)
+// unbounded and sized by the names, tf 1; the problem then sets what it constrains.
+inline OcpInfo reference_info(std::string name, std::vector<std::string> state_names,
+                              std::vector<std::string> control_names) {
+  OcpInfo info;
+  info.name = std::move(name);
+  info.state_names = std::move(state_names);
+  info.control_names = std::move(control_names);
+  const int nx = static_cast<int>(info.state_names.size());
+  const int nu = static_cast<int>(info.control_names.size());
+  info.state_bounds = Bounds::unbounded(nx);
+  info.control_bounds = Bounds::unbounded(nu);
+  info.control_rate_bounds = Bounds::unbounded(nu);
+  info.parameter_bounds = Bounds::unbounded(0);
+  info.boundary_bounds = Bounds::unbounded(0);
+  info.path_bounds = Bounds::unbounded(0);
+  return info;
+}
+
+// The catalogue entry of `model` under `info` (named info.name) on `steps` RK4 steps, with
+// piecewise-constant controls; its guesses and reference are the problem's to set.
+template <class Model>
+ReferenceProblem reference_problem(Model model, const OcpInfo& info, int steps) {
+  ReferenceProblem p;
+  p.name = info.name;
+  p.ocp = std::make_shared<AutoDiffOcp<Model>>(std::move(model), info);
+  p.controls = piecewise_constant_controls(info, steps);
+  p.steps = steps;
+  return p;
 }
 
 // The multiple-shooting guess z: node states from node_state_guess (or the simulated SS guess),
