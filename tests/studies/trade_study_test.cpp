@@ -1,5 +1,5 @@
 // The trade studies' tables (the seed's Tables 1-5 and 1-6); the studies themselves run through
-// the command line in tests/control/sixdof_test.cpp (StaticSoarCli).
+// the command line in tests/control/static_soar_test.cpp (StaticSoarCli).
 
 #include "updraft/studies/trade_study.hpp"
 
