@@ -11,7 +11,7 @@
 
 namespace updraft::reference {
 
-struct BrachistochroneModel {
+struct BrachistochroneModel : NoPathConstraints {
   static constexpr int kNx = 3, kNu = 1, kNp = 0, kNb = 2, kNc = 0;
   double g = 9.8;
   double x_final = 2.0;
@@ -34,9 +34,6 @@ struct BrachistochroneModel {
     b(0) = z.xf(0) - x_final;
     b(1) = z.xf(1) - y_final;
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 3>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem brachistochrone(int steps) {

@@ -11,15 +11,9 @@
 
 namespace updraft::reference {
 
-struct BrysonDenhamModel {
+struct BrysonDenhamModel : DoubleIntegratorDynamics, NoPathConstraints {
   static constexpr int kNx = 2, kNu = 1, kNp = 0, kNb = 2, kNc = 0;
   static constexpr bool kHasRunningCost = true;
-  template <class T>
-  void dynamics(const T&, const Vec<T, 2>& x, const Vec<T, 1>& u, const Vec<T, 0>&,
-                Vec<T, 2>& xdot) const {
-    xdot(0) = x(1);
-    xdot(1) = u(0);
-  }
   template <class T>
   T running_cost(const T&, const Vec<T, 2>&, const Vec<T, 1>& u, const Vec<T, 0>&) const {
     return 0.5 * u(0) * u(0);
@@ -33,9 +27,6 @@ struct BrysonDenhamModel {
     b(0) = z.xf(0);
     b(1) = z.xf(1) + 1.0;
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 2>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem bryson_denham(int steps, double l = 1.0 / 9.0) {

@@ -16,7 +16,7 @@
 
 namespace updraft::reference {
 
-struct GoddardModel {
+struct GoddardModel : NoPathConstraints {
   static constexpr int kNx = 3, kNu = 1, kNp = 0, kNb = 1, kNc = 0;
   double h0 = 1.0, g0 = 1.0, hc = 500.0, c = 0.5, dc = 310.0, mf = 0.6;
   template <class T>
@@ -37,9 +37,6 @@ struct GoddardModel {
   void boundary_constraints(const BoundaryPoint<T, GoddardModel>& z, Vec<T, 1>& b) const {
     b(0) = z.xf(2) - mf;
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 3>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem goddard(int steps) {

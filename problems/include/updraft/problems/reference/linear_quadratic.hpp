@@ -20,7 +20,7 @@
 
 namespace updraft::reference {
 
-struct LinearQuadraticModel {
+struct LinearQuadraticModel : NoPathConstraints {
   static constexpr int kNx = 3, kNu = 2, kNp = 0, kNb = 0, kNc = 0;
   static constexpr bool kHasRunningCost = true;
   Eigen::Matrix3d a, q, qf;
@@ -51,9 +51,6 @@ struct LinearQuadraticModel {
   }
   template <class T>
   void boundary_constraints(const BoundaryPoint<T, LinearQuadraticModel>&, Vec<T, 0>&) const {}
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 3>&, const Vec<T, 2>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 // The exact optimum of the transcription (see above) for the OCP built by linear_quadratic().

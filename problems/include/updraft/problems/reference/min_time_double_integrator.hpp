@@ -18,15 +18,9 @@
 
 namespace updraft::reference {
 
-struct MinTimeDoubleIntegratorModel {
+struct MinTimeDoubleIntegratorModel : DoubleIntegratorDynamics, NoPathConstraints {
   static constexpr int kNx = 2, kNu = 1, kNp = 0, kNb = 2, kNc = 0;
   static constexpr bool kHasRunningCost = false;
-  template <class T>
-  void dynamics(const T&, const Vec<T, 2>& x, const Vec<T, 1>& u, const Vec<T, 0>&,
-                Vec<T, 2>& xdot) const {
-    xdot(0) = x(1);
-    xdot(1) = u(0);
-  }
   template <class T>
   T boundary_cost(const BoundaryPoint<T, MinTimeDoubleIntegratorModel>& z) const {
     return z.tf;
@@ -37,9 +31,6 @@ struct MinTimeDoubleIntegratorModel {
     b(0) = z.xf(0);
     b(1) = z.xf(1);
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 2>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem min_time_double_integrator(int steps) {

@@ -18,7 +18,7 @@
 
 namespace updraft::reference {
 
-struct MoonLanderModel {
+struct MoonLanderModel : NoPathConstraints {
   static constexpr int kNx = 2, kNu = 1, kNp = 0, kNb = 2, kNc = 0;
   static constexpr bool kHasRunningCost = true;
   double g = 1.62;
@@ -41,9 +41,6 @@ struct MoonLanderModel {
     b(0) = z.xf(0);
     b(1) = z.xf(1);
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 2>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 // The analytic optimum (J*, tf*) of the landing from (h0, v0) (see the header).

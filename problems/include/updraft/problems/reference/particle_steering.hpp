@@ -14,7 +14,7 @@
 
 namespace updraft::reference {
 
-struct ParticleSteeringModel {
+struct ParticleSteeringModel : NoPathConstraints {
   static constexpr int kNx = 4, kNu = 1, kNp = 0, kNb = 3, kNc = 0;
   double a = 100.0;
   template <class T>
@@ -37,9 +37,6 @@ struct ParticleSteeringModel {
     b(1) = z.xf(2) - 45.0;
     b(2) = z.xf(3);
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 4>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem particle_steering(int steps) {

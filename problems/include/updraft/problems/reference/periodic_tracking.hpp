@@ -21,7 +21,7 @@
 
 namespace updraft::reference {
 
-struct PeriodicTrackingModel {
+struct PeriodicTrackingModel : NoPathConstraints {
   static constexpr int kNx = 1, kNu = 1, kNp = 1, kNb = 1, kNc = 0;
   static constexpr bool kHasRunningCost = true;
   double w = 2.0 * std::numbers::pi;
@@ -44,9 +44,6 @@ struct PeriodicTrackingModel {
   void boundary_constraints(const BoundaryPoint<T, PeriodicTrackingModel>& z, Vec<T, 1>& b) const {
     b(0) = z.xf(0) - z.x0(0);
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 1>&, const Vec<T, 1>&, const Vec<T, 1>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline double periodic_tracking_optimum(double w) { return 0.25 + w * w / (4.0 * (1.0 + w * w)); }

@@ -42,6 +42,25 @@ struct ReferenceProblem {
   bool check(double objective) const { return relative_error(objective) <= relative_tolerance; }
 };
 
+// Model parts the catalogue shares (AutoDiffOcp's model interface, core/autodiff_ocp.hpp).
+
+// The path constraints of a model without any (kNc = 0), which the interface asks for all the
+// same.
+struct NoPathConstraints {
+  template <class T, class X, class U, class P, class C>
+  void path_constraints(const T&, const X&, const U&, const P&, C&) const {}
+};
+
+// The double integrator x' = v, v' = u: states [x, v], control [u], no parameters.
+struct DoubleIntegratorDynamics {
+  template <class T>
+  void dynamics(const T&, const Vec<T, 2>& x, const Vec<T, 1>& u, const Vec<T, 0>&,
+                Vec<T, 2>& xdot) const {
+    xdot(0) = x(1);
+    xdot(1) = u(0);
+  }
+};
+
 // Piecewise-constant channels with `steps` segments each.
 inline ControlParameterization piecewise_constant_controls(const OcpInfo& info, int steps) {
   std::vector<ControlChannelSpec> channels(
