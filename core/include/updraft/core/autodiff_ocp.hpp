@@ -80,13 +80,9 @@ class AutoDiffOcp : public Ocp {
   void dynamics_jacobian(double t, const ConstVectorRef& x, const ConstVectorRef& u,
                          const ConstVectorRef& p, VectorRef xdot, MatrixRef jacobian) const override {
     using J = Jet<kNz>;
-    J tj;
-    Vec<J, kNx> xj;
-    Vec<J, kNu> uj;
-    Vec<J, kNp> pj;
-    seed1(t, x, u, p, tj, xj, uj, pj);
+    const StagePoint<J> zj = seed<J>(t, x, u, p);
     Vec<J, kNx> fj;
-    model_.template dynamics<J>(tj, xj, uj, pj, fj);
+    model_.template dynamics<J>(zj.t, zj.x, zj.u, zj.p, fj);
     for (int i = 0; i < kNx; ++i) {
       xdot(i) = fj(i).value();
       jacobian.row(i) = fj(i).derivatives().transpose();
@@ -97,13 +93,9 @@ class AutoDiffOcp : public Ocp {
                         const ConstVectorRef& p, const ConstVectorRef& mu,
                         MatrixRef hessian) const override {
     using J2 = Jet2<kNz>;
-    J2 tj;
-    Vec<J2, kNx> xj;
-    Vec<J2, kNu> uj;
-    Vec<J2, kNp> pj;
-    seed2(t, x, u, p, tj, xj, uj, pj);
+    const StagePoint<J2> zj = seed<J2>(t, x, u, p);
     Vec<J2, kNx> fj;
-    model_.template dynamics<J2>(tj, xj, uj, pj, fj);
+    model_.template dynamics<J2>(zj.t, zj.x, zj.u, zj.p, fj);
     J2 s = make_constant2<kNz>(0.0);
     for (int i = 0; i < kNx; ++i) s += mu(i) * fj(i);
     hessian_of<kNz>(s, hessian);
@@ -124,13 +116,8 @@ class AutoDiffOcp : public Ocp {
   double running_cost_gradient(const ConstVectorRef& z, VectorRef gradient) const override {
     if constexpr (kRunning) {
       using J = Jet<kNz>;
-      J tj;
-      Vec<J, kNx> xj;
-      Vec<J, kNu> uj;
-      Vec<J, kNp> pj;
-      seed1(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
-            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
-      const J l = model_.template running_cost<J>(tj, xj, uj, pj);
+      const StagePoint<J> zj = seed<J>(z);
+      const J l = model_.template running_cost<J>(zj.t, zj.x, zj.u, zj.p);
       gradient = l.derivatives();
       return l.value();
     } else {
@@ -142,13 +129,8 @@ class AutoDiffOcp : public Ocp {
   void running_cost_hessian(const ConstVectorRef& z, MatrixRef hessian) const override {
     if constexpr (kRunning) {
       using J2 = Jet2<kNz>;
-      J2 tj;
-      Vec<J2, kNx> xj;
-      Vec<J2, kNu> uj;
-      Vec<J2, kNp> pj;
-      seed2(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
-            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
-      const J2 l = model_.template running_cost<J2>(tj, xj, uj, pj);
+      const StagePoint<J2> zj = seed<J2>(z);
+      const J2 l = model_.template running_cost<J2>(zj.t, zj.x, zj.u, zj.p);
       hessian_of<kNz>(l, hessian);
     } else {
       hessian.setZero();
@@ -213,14 +195,9 @@ class AutoDiffOcp : public Ocp {
                                  MatrixRef jacobian) const override {
     if constexpr (kNc > 0) {
       using J = Jet<kNz>;
-      J tj;
-      Vec<J, kNx> xj;
-      Vec<J, kNu> uj;
-      Vec<J, kNp> pj;
-      seed1(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
-            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
+      const StagePoint<J> zj = seed<J>(z);
       Vec<J, kNc> out;
-      model_.template path_constraints<J>(tj, xj, uj, pj, out);
+      model_.template path_constraints<J>(zj.t, zj.x, zj.u, zj.p, out);
       for (int i = 0; i < kNc; ++i) {
         c(i) = out(i).value();
         jacobian.row(i) = out(i).derivatives().transpose();
@@ -232,14 +209,9 @@ class AutoDiffOcp : public Ocp {
                                 MatrixRef hessian) const override {
     if constexpr (kNc > 0) {
       using J2 = Jet2<kNz>;
-      J2 tj;
-      Vec<J2, kNx> xj;
-      Vec<J2, kNu> uj;
-      Vec<J2, kNp> pj;
-      seed2(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
-            z.template segment<kNp>(1 + kNx + kNu), tj, xj, uj, pj);
+      const StagePoint<J2> zj = seed<J2>(z);
       Vec<J2, kNc> out;
-      model_.template path_constraints<J2>(tj, xj, uj, pj, out);
+      model_.template path_constraints<J2>(zj.t, zj.x, zj.u, zj.p, out);
       J2 s = make_constant2<kNz>(0.0);
       for (int i = 0; i < kNc; ++i) s += mu(i) * out(i);
       hessian_of<kNz>(s, hessian);
@@ -249,22 +221,38 @@ class AutoDiffOcp : public Ocp {
   }
 
  private:
-  template <class X, class U, class P, class J>
-  static void seed1(double t, const X& x, const U& u, const P& p, J& tj, Vec<J, kNx>& xj,
-                    Vec<J, kNu>& uj, Vec<J, kNp>& pj) {
-    tj = make_variable<kNz>(t, 0);
-    for (int i = 0; i < kNx; ++i) xj(i) = make_variable<kNz>(x(i), 1 + i);
-    for (int i = 0; i < kNu; ++i) uj(i) = make_variable<kNz>(u(i), 1 + kNx + i);
-    for (int i = 0; i < kNp; ++i) pj(i) = make_variable<kNz>(p(i), 1 + kNx + kNu + i);
+  // A stage point z = [t, x, u, p] as the kNz variables of J (Jet or Jet2 of kNz).
+  template <class J>
+  struct StagePoint {
+    J t;
+    Vec<J, kNx> x;
+    Vec<J, kNu> u;
+    Vec<J, kNp> p;
+  };
+
+  template <class J>
+  static J variable(double value, int i) {
+    if constexpr (std::is_same_v<J, Jet<kNz>>) {
+      return make_variable<kNz>(value, i);
+    } else {
+      return make_variable2<kNz>(value, i);
+    }
   }
 
-  template <class X, class U, class P, class J2>
-  static void seed2(double t, const X& x, const U& u, const P& p, J2& tj, Vec<J2, kNx>& xj,
-                    Vec<J2, kNu>& uj, Vec<J2, kNp>& pj) {
-    tj = make_variable2<kNz>(t, 0);
-    for (int i = 0; i < kNx; ++i) xj(i) = make_variable2<kNz>(x(i), 1 + i);
-    for (int i = 0; i < kNu; ++i) uj(i) = make_variable2<kNz>(u(i), 1 + kNx + i);
-    for (int i = 0; i < kNp; ++i) pj(i) = make_variable2<kNz>(p(i), 1 + kNx + kNu + i);
+  template <class J, class X, class U, class P>
+  static StagePoint<J> seed(double t, const X& x, const U& u, const P& p) {
+    StagePoint<J> s;
+    s.t = variable<J>(t, 0);
+    for (int i = 0; i < kNx; ++i) s.x(i) = variable<J>(x(i), 1 + i);
+    for (int i = 0; i < kNu; ++i) s.u(i) = variable<J>(u(i), 1 + kNx + i);
+    for (int i = 0; i < kNp; ++i) s.p(i) = variable<J>(p(i), 1 + kNx + kNu + i);
+    return s;
+  }
+
+  template <class J>
+  static StagePoint<J> seed(const ConstVectorRef& z) {
+    return seed<J>(z(0), z.template segment<kNx>(1), z.template segment<kNu>(1 + kNx),
+                   z.template segment<kNp>(1 + kNx + kNu));
   }
 
   template <int N>
