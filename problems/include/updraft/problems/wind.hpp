@@ -578,16 +578,23 @@ void UniformWind::accumulate_toward(const Eigen::Matrix<T, 3, 1>& /*r*/, const T
 // box solvers non-finite while the NLP backends converged on it).
 inline constexpr double kMinThermalRadiusM = 1.0;
 
+namespace wind_detail {
+// A thermal's radius `field`: positive and at least kMinThermalRadiusM.
+inline void require_thermal_radius(const char* type, const char* field, double radius_m) {
+  require_positive(type, field, radius_m);
+  if (!(radius_m >= kMinThermalRadiusM)) {
+    fail(type, field, ">= " + format_value(kMinThermalRadiusM) + " m", radius_m);
+  }
+}
+}  // namespace wind_detail
+
 inline void AllenThermal::validate() const {
   using namespace wind_detail;
   const char* n = kTypeName;
   require_finite(n, "x_center_m", x_center_m);
   require_finite(n, "y_center_m", y_center_m);
   require_positive(n, "peak_mps", peak_mps);
-  require_positive(n, "outer_radius_m", outer_radius_m);
-  if (!(outer_radius_m >= kMinThermalRadiusM)) {
-    fail(n, "outer_radius_m", ">= " + format_value(kMinThermalRadiusM) + " m", outer_radius_m);
-  }
+  require_thermal_radius(n, "outer_radius_m", outer_radius_m);
   require_positive(n, "k1", k1);
   require_finite(n, "k2", k2);
   if (!(k2 >= 1.0)) fail(n, "k2", ">= 1", k2);
@@ -618,10 +625,7 @@ inline void CosineThermal::validate() const {
   const char* n = kTypeName;
   require_finite(n, "x_center_m", x_center_m);
   require_finite(n, "y_center_m", y_center_m);
-  require_positive(n, "radius_m", radius_m);
-  if (!(radius_m >= kMinThermalRadiusM)) {
-    fail(n, "radius_m", ">= " + format_value(kMinThermalRadiusM) + " m", radius_m);
-  }
+  require_thermal_radius(n, "radius_m", radius_m);
   require_positive(n, "strength_mps", strength_mps);
   require_finite(n, "surrounding_sink_mps", surrounding_sink_mps);
   require_positive(n, "ellipticity", ellipticity);
