@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <utility>
 
 #include "updraft/core/autodiff.hpp"
 #include "updraft/core/hyper_dual.hpp"
@@ -123,6 +124,19 @@ TEST(GliderStepModel, MatchesExactAutodiffHessians) {
 
 // The augmented OP2 stage: Jacobian and Hessian of lambda' F and the stage cost derivatives
 // against central differences.
+// The stage point (z, u) with component k of [z; u] (8 + 2) moved by delta.
+std::pair<SoaringStageProblem::VectorX, SoaringStageProblem::VectorU> moved(
+    const SoaringStageProblem::VectorX& z, const SoaringStageProblem::VectorU& u, int k,
+    double delta) {
+  std::pair<SoaringStageProblem::VectorX, SoaringStageProblem::VectorU> p{z, u};
+  if (k < 8) {
+    p.first(k) += delta;
+  } else {
+    p.second(k - 8) += delta;
+  }
+  return p;
+}
+
 // Both forms of the boundary functions (eq 142); the previous control puts the rate boundary
 // function's arguments at 90 % and 60 % of the rate bounds (where it is steep), alternating sides.
 TEST(SoaringStageProblem, DerivativesMatchDifferences) {
@@ -163,15 +177,8 @@ TEST(SoaringStageProblem, DerivativesMatchDifferences) {
         g.tail<2>() = b2.transpose() * lambda;
       };
       for (int k = 0; k < 10; ++k) {
-        P::VectorX zp = z, zm = z;
-        P::VectorU up = u, um = u;
-        if (k < 8) {
-          zp(k) += eps;
-          zm(k) -= eps;
-        } else {
-          up(k - 8) += eps;
-          um(k - 8) -= eps;
-        }
+        const auto [zp, up] = moved(z, u, k, eps);
+        const auto [zm, um] = moved(z, u, k, -eps);
         Eigen::Matrix<double, 10, 1> gp, gm;
         grad(zp, up, gp);
         grad(zm, um, gm);
@@ -202,15 +209,8 @@ TEST(SoaringStageProblem, DerivativesMatchDifferences) {
         g << gx, gu;
       };
       for (int k = 0; k < 10; ++k) {
-        P::VectorX zp = z, zm = z;
-        P::VectorU up = u, um = u;
-        if (k < 8) {
-          zp(k) += eps;
-          zm(k) -= eps;
-        } else {
-          up(k - 8) += eps;
-          um(k - 8) -= eps;
-        }
+        const auto [zp, up] = moved(z, u, k, eps);
+        const auto [zm, um] = moved(z, u, k, -eps);
         const double d = (pr->stage_cost(3, zp, up) - pr->stage_cost(3, zm, um)) / (2 * eps);
         const double gk = k < 8 ? lx(k) : lu(k - 8);
         EXPECT_NEAR(gk, d, 1e-6 * (1.0 + std::abs(d))) << k;
