@@ -29,14 +29,20 @@ struct Fixture {
     z(ms.tf_index()) = 1.4;
     return z;
   }
+
+  // A point of the single-shooting transcription ss on the same grid (tf = 1.2).
+  static Vector single_shooting_point(const SingleShooting& ss) {
+    Vector v(ss.num_variables());
+    for (int i = 0; i < v.size(); ++i) v(i) = 0.3 * std::cos(1.3 * i);
+    v(ss.layout().tf_index()) = 1.2;
+    return v;
+  }
 };
 
 TEST(MultipleShooting, DefectsVanishOnASimulatedTrajectory) {
   Fixture f;
   SingleShooting ss(f.ocp, f.controls, f.steps);
-  Vector v(ss.num_variables());
-  for (int i = 0; i < v.size(); ++i) v(i) = 0.3 * std::cos(1.3 * i);
-  v(ss.layout().tf_index()) = 1.2;
+  const Vector v = Fixture::single_shooting_point(ss);
   const Vector z = f.ms.from_single_shooting(ss, v);
   auto ws = f.ms.make_workspace();
   Vector g(f.ms.num_constraints());
@@ -51,9 +57,7 @@ TEST(MultipleShooting, DefectsVanishOnASimulatedTrajectory) {
 TEST(MultipleShooting, ToSingleShootingInvertsFromSingleShooting) {
   Fixture f;
   SingleShooting ss(f.ocp, f.controls, f.steps);
-  Vector v(ss.num_variables());
-  for (int i = 0; i < v.size(); ++i) v(i) = 0.3 * std::cos(1.3 * i);
-  v(ss.layout().tf_index()) = 1.2;
+  const Vector v = Fixture::single_shooting_point(ss);
   const Vector back = f.ms.to_single_shooting(ss, f.ms.from_single_shooting(ss, v));
   ASSERT_EQ(back.size(), v.size());
   EXPECT_LT((back - v).cwiseAbs().maxCoeff(), 1e-15);
