@@ -19,43 +19,38 @@ endif()
 if(EXTRA_FLAGS)
   list(APPEND consumer_args "-DCMAKE_CXX_FLAGS=${EXTRA_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${EXTRA_FLAGS}")
 endif()
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/consumer -B ${WORK_DIR}/build
-                        ${consumer_args}
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "configuring the consumer failed:\n${out}\n${err}")
-endif()
-execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build -j2
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "building the consumer failed:\n${out}\n${err}")
-endif()
-execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc OUTPUT_VARIABLE out)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "the consumer exited with ${rc}")
-endif()
+
+# Configures examples/<example> in <build_dir> with the arguments after <out_var>, builds it, runs
+# <program> in <build_dir> and sets <out_var> to what it printed; `what` names it in the failures.
+function(build_and_run what example build_dir program out_var)
+  execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/${example} -B ${build_dir}
+                          ${ARGN}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "configuring ${what} failed:\n${out}\n${err}")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} --build ${build_dir} -j2
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "building ${what} failed:\n${out}\n${err}")
+  endif()
+  execute_process(COMMAND ${build_dir}/${program}
+                  WORKING_DIRECTORY ${build_dir} RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${what} exited with ${rc}:\n${out}")
+  endif()
+  set(${out_var} "${out}" PARENT_SCOPE)
+endfunction()
+
+build_and_run("the consumer" consumer ${WORK_DIR}/build consumer out ${consumer_args})
 if(NOT out MATCHES "variables 36 altitude_gain_m -?[0-9]+\\.[0-9]+ gradient_norm [0-9]+\\.[0-9]+")
   message(FATAL_ERROR "unexpected consumer output: ${out}")
 endif()
 message(STATUS "consumer: ${out}")
 
 # The benchmark-harness example (examples/bench): two solvers on a user's OCP.
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/bench -B ${WORK_DIR}/bench-build
-                        -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "configuring examples/bench failed:\n${out}\n${err}")
-endif()
-execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/bench-build -j2
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "building examples/bench failed:\n${out}\n${err}")
-endif()
-execute_process(COMMAND ${WORK_DIR}/bench-build/bench_user_problem
-                WORKING_DIRECTORY ${WORK_DIR}/bench-build RESULT_VARIABLE rc OUTPUT_VARIABLE out)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "examples/bench exited with ${rc}:\n${out}")
-endif()
+build_and_run(examples/bench bench ${WORK_DIR}/bench-build bench_user_problem out
+              -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix)
 if(NOT out MATCHES "## zermelo" OR NOT out MATCHES "\\| sqp \\(default\\) \\| 3 \\|"
    OR NOT EXISTS ${WORK_DIR}/bench-build/bench.json)
   message(FATAL_ERROR "unexpected examples/bench output:\n${out}")
@@ -64,23 +59,8 @@ message(STATUS "examples/bench:\n${out}")
 
 # The collocation example (examples/collocation): a problem posed from scratch, solved by
 # collocation with mesh refinement, written with its gnuplot script.
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/collocation
-                        -B ${WORK_DIR}/collocation-build ${consumer_args}
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "configuring examples/collocation failed:\n${out}\n${err}")
-endif()
-execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/collocation-build -j2
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "building examples/collocation failed:\n${out}\n${err}")
-endif()
-execute_process(COMMAND ${WORK_DIR}/collocation-build/van_der_pol
-                WORKING_DIRECTORY ${WORK_DIR}/collocation-build RESULT_VARIABLE rc
-                OUTPUT_VARIABLE out)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "examples/collocation exited with ${rc}:\n${out}")
-endif()
+build_and_run(examples/collocation collocation ${WORK_DIR}/collocation-build van_der_pol out
+              ${consumer_args})
 if(NOT out MATCHES "hermite-simpson, [0-9]+ meshes .*: CONVERGED"
    OR NOT EXISTS ${WORK_DIR}/collocation-build/van_der_pol.dat
    OR NOT EXISTS ${WORK_DIR}/collocation-build/van_der_pol.gp)
