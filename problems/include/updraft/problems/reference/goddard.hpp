@@ -16,7 +16,7 @@
 
 namespace updraft::reference {
 
-struct GoddardModel {
+struct GoddardModel : NoPathConstraints {
   static constexpr int kNx = 3, kNu = 1, kNp = 0, kNb = 1, kNc = 0;
   double h0 = 1.0, g0 = 1.0, hc = 500.0, c = 0.5, dc = 310.0, mf = 0.6;
   template <class T>
@@ -37,33 +37,20 @@ struct GoddardModel {
   void boundary_constraints(const BoundaryPoint<T, GoddardModel>& z, Vec<T, 1>& b) const {
     b(0) = z.xf(2) - mf;
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 3>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem goddard(int steps) {
   const double inf = std::numeric_limits<double>::infinity();
   GoddardModel model;
   const double tmax = 3.5;
-  OcpInfo info;
-  info.name = "goddard";
-  info.state_names = {"h", "v", "m"};
-  info.control_names = {"T"};
+  OcpInfo info = reference_info("goddard", {"h", "v", "m"}, {"T"});
   info.state_bounds = Bounds{Eigen::Vector3d(1.0, 0.0, model.mf), Eigen::Vector3d(inf, inf, 1.0)};
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector3d(1.0, 0.0, 1.0));
   info.control_bounds = Bounds{Vector::Constant(1, 0.0), Vector::Constant(1, tmax)};
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(1), Vector::Zero(1)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = 0.01;
   info.tf_upper = 1.0;
-  ReferenceProblem p;
-  p.name = "goddard";
-  p.ocp = std::make_shared<AutoDiffOcp<GoddardModel>>(model, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(model, info, steps);
   p.single_shooting_guess = Vector::Constant(steps + 1, tmax / 2);
   p.single_shooting_guess(steps) = 1.0;
   p.node_state_guess.resize(steps + 1, 3);
