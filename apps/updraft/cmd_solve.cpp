@@ -300,7 +300,7 @@ void add_solve_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand(
       "solve", "Solve a closed-cycle scenario and write its trajectory and result");
   cmd->footer(
-      "Without flags: the best composition, hybrid+sqp with the screened budget (S1: about 2 s "
+      "Without flags: the best composition, hybrid+sqp with the screened budget (S1: about 1.5 s "
       "of CPU, within 0.5 % of the best known cycle).\n"
       "Writes DIR/trajectory.csv and DIR/result.json. Exit 0 on a usable result (feasible or not: "
       "see 'feasible' in result.json), 1 if the solver failed, 2 on bad input. Solvers, budgets "
