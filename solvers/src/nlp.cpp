@@ -453,7 +453,22 @@ SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
   if (result.solution.size() != backend_guess.size()) result.solution = backend_guess;
   if (reduced) result.solution = reduced->expand(result.solution);
   result.solution = project_onto_bounds(problem.variable_bounds(), result.solution);
-  // Final objective and violation at the returned point (not counted as solver evaluations).
+  // Final objective and violation at the returned point (not counted as solver evaluations), and
+  // the one feasibility verdict (step 5 of solve()), whatever the backend.
+  internal::evaluate_and_judge(problem, feasibility_tolerance(), "the solution", "not feasible",
+                               result);
+  result.cost_evals = context.counting_->cost_evals_;
+  result.grad_evals = context.counting_->grad_evals_;
+  result.history = std::move(context.history_);
+  internal::close_history(result.history, result.objective, result.constraint_violation,
+                          result.cost_evals, result.grad_evals, context.elapsed_s());
+  return result;
+}
+
+namespace internal {
+
+void evaluate_and_judge(const NlpProblem& problem, double feasibility_tolerance, const char* point,
+                        const char* verdict, SolverResult& result) {
   double scaled_violation = std::numeric_limits<double>::quiet_NaN();
   try {
     result.objective = problem.objective(result.solution);
@@ -464,27 +479,23 @@ SolverResult NlpSolver::run(const NlpProblem& problem, const Vector& guess,
   } catch (const std::exception& e) {
     if (is_usable(result.status)) {
       result.status = SolverStatus::kEvaluationError;
-      result.message = std::string("evaluation failed at the solution: ") + e.what();
+      result.message = std::string("evaluation failed at ") + point + ": " + e.what();
     }
+    return;
   }
-  // The one feasibility verdict (step 5 of solve()), whatever the backend.
   if (is_usable(result.status) &&
-      !(std::isfinite(result.objective) && scaled_violation <= feasibility_tolerance())) {
+      !(std::isfinite(result.objective) && scaled_violation <= feasibility_tolerance)) {
     std::ostringstream os;
     os.precision(6);
-    os << "not feasible: scaled constraint violation " << scaled_violation << " > "
-       << "CommonOptions.feasibility_tolerance " << feasibility_tolerance()
+    os << verdict << ": scaled constraint violation " << scaled_violation << " > "
+       << "CommonOptions.feasibility_tolerance " << feasibility_tolerance
        << " (absolute violation " << result.constraint_violation << "; backend: " << result.message
        << ")";
     result.status = SolverStatus::kInfeasible;
     result.message = os.str();
   }
-  result.cost_evals = context.counting_->cost_evals_;
-  result.grad_evals = context.counting_->grad_evals_;
-  result.history = std::move(context.history_);
-  internal::close_history(result.history, result.objective, result.constraint_violation,
-                          result.cost_evals, result.grad_evals, context.elapsed_s());
-  return result;
 }
+
+}  // namespace internal
 
 }  // namespace updraft

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "solve_entry.hpp"
 #include "updraft/solvers/problem.hpp"
 
 namespace updraft {
@@ -119,30 +120,8 @@ SolverResult solve_scaled(const NlpSolver& solver, const NlpProblem& problem,
   if (r.constraint_multipliers.size() == problem.num_constraints())
     r.constraint_multipliers = scaled.unscale_multipliers(r.constraint_multipliers);
   // The objective, the violation and the verdict in the problem's units.
-  double scaled_violation = std::numeric_limits<double>::quiet_NaN();
-  try {
-    r.objective = problem.objective(r.solution);
-    Vector g(problem.num_constraints());
-    problem.constraints(r.solution, g);
-    r.constraint_violation = constraint_violation(problem.constraint_bounds(), g);
-    scaled_violation = scaled_constraint_violation(problem.constraint_bounds(), g);
-  } catch (const std::exception& e) {
-    if (is_usable(r.status)) {
-      r.status = SolverStatus::kEvaluationError;
-      r.message = std::string("evaluation failed at the unscaled solution: ") + e.what();
-    }
-    return r;
-  }
-  if (is_usable(r.status) &&
-      !(std::isfinite(r.objective) && scaled_violation <= solver.feasibility_tolerance())) {
-    std::ostringstream os;
-    os.precision(6);
-    os << "not feasible in the problem's units: scaled constraint violation " << scaled_violation
-       << " > CommonOptions.feasibility_tolerance " << solver.feasibility_tolerance()
-       << " (absolute violation " << r.constraint_violation << "; backend: " << r.message << ")";
-    r.status = SolverStatus::kInfeasible;
-    r.message = os.str();
-  }
+  internal::evaluate_and_judge(problem, solver.feasibility_tolerance(), "the unscaled solution",
+                               "not feasible in the problem's units", r);
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "updraft/solvers/nlp.hpp"
 #include "updraft/solvers/solver.hpp"
 
 namespace updraft::internal {
@@ -41,5 +42,13 @@ inline std::optional<SolverResult> refused_result(const std::string& name,
   }
   return std::nullopt;
 }
+
+// The objective and the constraint violation at result.solution, evaluated on `problem`, then the
+// one feasibility verdict (NlpSolver::solve, step 5): a usable status whose point has a non-finite
+// objective or a scaled violation above `feasibility_tolerance` becomes kInfeasible. An evaluation
+// error makes a usable status kEvaluationError. `point` names the point in that error ("the
+// solution"), `verdict` opens the infeasibility message ("not feasible").
+void evaluate_and_judge(const NlpProblem& problem, double feasibility_tolerance, const char* point,
+                        const char* verdict, SolverResult& result);
 
 }  // namespace updraft::internal
