@@ -57,6 +57,7 @@
 //
 // Thread safety: immutable; evaluate concurrently with one Workspace per thread.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -184,6 +185,12 @@ class Collocation {
   Trajectory trajectory(const ConstVectorRef& z) const;
 
   ErrorEstimate estimate_error(const ConstVectorRef& z,
+                               const AdaptiveIntegrationOptions& options = {}) const;
+  // The same estimate under another control history: control(k, t, u) writes u(t) on interval k
+  // (t in s, within the interval) for the integration; z's points give the states (its controls
+  // are not read). ParameterizedCollocation passes its parameterization's u(t).
+  using IntervalControl = std::function<void(int interval, double t, VectorRef u)>;
+  ErrorEstimate estimate_error(const ConstVectorRef& z, const IntervalControl& control,
                                const AdaptiveIntegrationOptions& options = {}) const;
   // The mesh with every interval whose error exceeds `tolerance` split into
   // clamp(ceil((e_k / tolerance)^(1 / (order + 1))), 2, max_split) equal parts (Radau: each part

@@ -16,19 +16,21 @@
 
 #include "updraft/core/collocation.hpp"
 #include "updraft/core/collocation_multipliers.hpp"
+#include "updraft/core/parameterized_collocation.hpp"
 #include "updraft/solvers/nlp.hpp"
 
 namespace updraft {
 
 // x = z, g = [defects, boundary, path, control rows] with their bounds, the sparse Jacobian and
-// the exact Hessian of the Lagrangian, forwarded from Collocation. The collocation must outlive
+// the exact Hessian of the Lagrangian, forwarded from a collocation: Collocation (free controls)
+// or ParameterizedCollocation (a control parameterization's theta). The collocation must outlive
 // the adapter; one thread at a time (one mutable workspace). Unscaled: solve_scaled
 // (nlp_scaling.hpp) with Collocation::scaling() gives the solvers the scaled view.
-class CollocationNlp : public NlpProblem {
+template <class Transcription>
+class BasicCollocationNlp : public NlpProblem {
  public:
-  explicit CollocationNlp(const Collocation& collocation)
+  explicit BasicCollocationNlp(const Transcription& collocation)
       : c_(collocation), ws_(collocation.make_workspace()) {}
-
   int num_variables() const override { return c_.num_variables(); }
   int num_constraints() const override { return c_.num_constraints(); }
   const Bounds& variable_bounds() const override { return c_.variable_bounds(); }
@@ -55,9 +57,12 @@ class CollocationNlp : public NlpProblem {
   std::string variable_name(int i) const override { return c_.variable_names()[i]; }
 
  private:
-  const Collocation& c_;
-  mutable Collocation::Workspace ws_;
+  const Transcription& c_;
+  mutable typename Transcription::Workspace ws_;
 };
+
+using CollocationNlp = BasicCollocationNlp<Collocation>;
+using ParameterizedCollocationNlp = BasicCollocationNlp<ParameterizedCollocation>;
 
 struct MeshRefinementOptions {
   // The largest accepted relative local error of an interval (Collocation::ErrorEstimate), > 0.
