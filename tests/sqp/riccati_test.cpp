@@ -7,7 +7,9 @@
 #include <cmath>
 #include <random>
 
+#include "updraft/control/mpc.hpp"
 #include "updraft/problems/receding_horizon.hpp"
+#include "updraft/problems/scenario.hpp"
 #include "updraft/sqp/kkt.hpp"
 #include "updraft/sqp/riccati.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
@@ -287,6 +289,30 @@ TEST(RiccatiSqp, BarrierKeepsIteratesStrictlyFeasible) {
   EXPECT_LT(vmin, 9.5);  // the bound is approached, yet never crossed
 }
 
+// Near the solution the Newton step's predicted decrease falls below the cost's rounding noise
+// (on M1's horizon problem after 2 s of closed loop: -g'du = 1.3e-12 at a projected gradient of
+// 1.8e-5, against trial costs scattered by +-2.5e-12), and a strict decrease test succeeds or
+// fails by the last bits of the arithmetic: from the same plan scaled by 1 + k 1e-15 (k < 40),
+// measured 5 (new recursion) and 8 (eigenvalue test, per-sweep stage copies) of 40 solves ended
+// no_descent at a projected gradient near 1e-5 under GCC, and 5 of 40 under clang. With the
+// rounding allowance of the line search every one converges to the gradient tolerance (measured
+// 1.3e-12 in 4 iterations).
+TEST(RiccatiSqp, ConvergesBelowTheCostsRoundingNoise) {
+  control::WarmHorizon warm = control::warm_horizon(load_scenario("M1"), 40);
+  SqpOptions o;
+  o.max_iterations = 500;
+  o.gradient_tolerance = 1e-9;
+  for (int k = 0; k < 40; ++k) {
+    RiccatiSqp<8, 2> sqp(*warm.problem, o);
+    for (int i = 0; i < sqp.horizon(); ++i) sqp.controls()[i] = warm.plan[i] * (1.0 + 1e-15 * k);
+    const SqpResult r = sqp.solve();
+    EXPECT_EQ(r.status, SqpStatus::kConverged)
+        << "k " << k << ": " << to_string(r.status) << " after " << r.iterations
+        << " iterations at a projected gradient of " << r.projected_gradient_norm;
+    EXPECT_LE(r.iterations, 8) << "k " << k;
+  }
+}
+
 TEST(SqpOptions, ValidateNamesFieldAndValue) {
   SqpOptions o;
   o.line_search_beta = 1.5;
@@ -295,6 +321,14 @@ TEST(SqpOptions, ValidateNamesFieldAndValue) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "SqpOptions.line_search_beta must be in (0, 1), got 1.5");
+  }
+  SqpOptions r;
+  r.rounding_allowance = -1.0;
+  try {
+    r.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "SqpOptions.rounding_allowance must be finite and >= 0, got -1");
   }
 }
 

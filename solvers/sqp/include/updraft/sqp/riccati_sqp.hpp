@@ -10,7 +10,9 @@
 //           modified Hessian of eq 123 and the documented PD modification (R_i + mu I);
 //   Step 3  the Newton control step du by the forward sweep (eqs 138, 132);
 //   Step 4  u <- [u + alpha du]_# (eq 121: projection onto the control bounds) with the line
-//           search of eq 141: alpha = beta^m, the first m = 0, 1, ... that reduces the cost.
+//           search of eq 141: alpha = beta^m, the first m = 0, 1, ... that reduces the cost
+//           (at the cost's rounding level, see iterate(): the full step is accepted if its cost
+//           is within that level).
 //
 // With feasible states the QP1 step is the exact Newton step of the reduced problem
 // min_u J(u) (for an LQ problem it is the solution: tested). State inequalities live in the
@@ -49,6 +51,15 @@ struct SqpOptions {
   double bound_tolerance = 1e-6;    // epsilon of eq 124 (control units)
   double min_curvature = 1e-6;      // PD floor for R + B'SB and for active diagonals
   double gradient_tolerance = 1e-9; // converged when ||projected gradient||_inf <= this
+  // The cost's rounding level, as a multiple of eps * sum_i |l_i| (eps = 2.2e-16, l_i the stage
+  // and terminal costs of the current plan). Near a solution the Newton step's predicted decrease
+  // -g'du (free components) falls below the cost's rounding noise, and a strict decrease test
+  // then passes or fails by the last bits of the arithmetic (measured on M1's horizon problem:
+  // noise of +-2.5e-12 = 13 eps sum|l| against a predicted decrease of 1.3e-12 at a projected
+  // gradient of 1.8e-5). When the predicted decrease is below this level the full step (alpha =
+  // 1) is accepted if its cost exceeds the current one by at most this level; 0: a strict
+  // decrease always.
+  double rounding_allowance = 100.0;
   // Positive-definite modification (riccati.hpp): R_i + mu I at every node, mu grown from
   // regularization_min by regularization_factor until every R + mu I + B'SB is PD; each iteration
   // starts from the previous mu / regularization_factor.
@@ -80,6 +91,8 @@ struct SqpOptions {
     if (!(min_curvature > 0.0) || !std::isfinite(min_curvature))
       bad("min_curvature", "finite and > 0", min_curvature);
     if (!(gradient_tolerance >= 0.0)) bad("gradient_tolerance", ">= 0", gradient_tolerance);
+    if (!(rounding_allowance >= 0.0) || !std::isfinite(rounding_allowance))
+      bad("rounding_allowance", "finite and >= 0", rounding_allowance);
     if (!(regularization_min > 0.0) || !std::isfinite(regularization_min))
       bad("regularization_min", "finite and > 0", regularization_min);
     if (!(regularization_factor > 1.0) || !std::isfinite(regularization_factor))
@@ -257,7 +270,7 @@ class RiccatiSqp {
     settle();
     for (int i = 0; i < n_; ++i) project(u_[i]);
     const std::uint32_t version = begin_simulation(u_, x_);
-    cost_ = simulate(u_, x_, version);
+    cost_ = simulate(u_, x_, version, cost_magnitude_);
     x_version_ = version;
     return cost_;
   }
@@ -269,10 +282,19 @@ class RiccatiSqp {
   double evaluate_cost() {
     if (!std::isfinite(cost_)) return rollout();
     const Problem& pr = *problem_;
-    double c = 0.0;
-    for (int i = 0; i < n_ && std::isfinite(c); ++i) c += pr.stage_cost(i, x_[i], u_[i]);
-    if (std::isfinite(c)) c += pr.terminal_cost(x_[n_]);
+    double c = 0.0, magnitude = 0.0;
+    for (int i = 0; i < n_ && std::isfinite(c); ++i) {
+      const double l = pr.stage_cost(i, x_[i], u_[i]);
+      c += l;
+      magnitude += std::abs(l);
+    }
+    if (std::isfinite(c)) {
+      const double l = pr.terminal_cost(x_[n_]);
+      c += l;
+      magnitude += std::abs(l);
+    }
     cost_ = std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
+    cost_magnitude_ = magnitude;
     return cost_;
   }
 
@@ -329,11 +351,20 @@ class RiccatiSqp {
     RiccatiRecursion<Nx, Nu>::forward(lq_, du_, dx_);
     gradient_norm_ = gnorm;
     step_norm_ = 0.0;
-    for (int i = 0; i < n_; ++i) step_norm_ = std::max(step_norm_, du_[i].template lpNorm<Eigen::Infinity>());
+    predicted_decrease_ = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      step_norm_ = std::max(step_norm_, du_[i].template lpNorm<Eigen::Infinity>());
+      for (int j = 0; j < Nu; ++j) {
+        if (!active_[i](j)) predicted_decrease_ -= g_[i](j) * du_[i](j);
+      }
+    }
     return std::isfinite(step_norm_) && std::isfinite(gnorm);
   }
 
-  // One iteration (Table 3-4). Requires a finite cost() (rollout() first).
+  // One iteration (Table 3-4). Requires a finite cost() (rollout() first). A trial is accepted if
+  // its cost is below cost(); the full step (alpha = 1) also if the step's predicted decrease
+  // -g'du over the free components and the trial's cost increase are both at most the rounding
+  // level rounding_allowance * eps * sum_i |l_i| (SqpOptions::rounding_allowance).
   SqpStatus iterate(SqpResult& res) {
     if (!compute_newton_step()) return SqpStatus::kNumericalFailure;
     res.projected_gradient_norm = gradient_norm_;
@@ -346,6 +377,9 @@ class RiccatiSqp {
       res.last_alpha = 0.0;
       return SqpStatus::kConverged;
     }
+    const double rounding = options_.rounding_allowance * std::numeric_limits<double>::epsilon() *
+                            cost_magnitude_;
+    const bool below_rounding = predicted_decrease_ <= rounding;
     double alpha = 1.0;
     for (int m = 0; m < options_.max_line_search_steps; ++m, alpha *= options_.line_search_beta) {
       settle();
@@ -354,13 +388,15 @@ class RiccatiSqp {
         project(u_trial_[i]);
       }
       const std::uint32_t version = begin_simulation(u_trial_, x_trial_);
-      const double c = simulate(u_trial_, x_trial_, version);
+      double magnitude = 0.0;
+      const double c = simulate(u_trial_, x_trial_, version, magnitude);
       ++res.cost_evaluations;
-      if (c < cost_) {
+      if (c < cost_ || (m == 0 && below_rounding && c <= cost_ + rounding)) {
         u_.swap(u_trial_);  // swaps the buffers: the worker's pointers stay valid
         x_.swap(x_trial_);
         x_version_ = version;
         cost_ = c;
+        cost_magnitude_ = magnitude;
         res.last_alpha = alpha;
         return SqpStatus::kMaxIterations;
       }
@@ -420,7 +456,9 @@ class RiccatiSqp {
     return next_version();
   }
   // With the worker, publishes (version << 32 | stages whose state is ready) as it goes.
-  double simulate(const std::vector<VectorU>& u, std::vector<VectorX>& x, std::uint32_t version) {
+  // magnitude receives sum_i |l_i| (stage and terminal costs; up to a non-finite one).
+  double simulate(const std::vector<VectorU>& u, std::vector<VectorX>& x, std::uint32_t version,
+                  double& magnitude) {
     const Problem& pr = *problem_;
     constexpr double kInf = std::numeric_limits<double>::infinity();
     const bool publish = parallel();
@@ -431,8 +469,11 @@ class RiccatiSqp {
       wake_worker();
     }
     double c = 0.0;
+    magnitude = 0.0;
     for (int i = 0; i < n_; ++i) {
-      c += pr.stage_cost(i, x[i], u[i]);
+      const double l = pr.stage_cost(i, x[i], u[i]);
+      c += l;
+      magnitude += std::abs(l);
       if (!std::isfinite(c)) break;
       pr.dynamics(i, x[i], u[i], x[i + 1]);
       if (publish && i + 2 <= n_) {
@@ -443,7 +484,9 @@ class RiccatiSqp {
     // (preempted) would sleep through the rest of the simulation and the Newton step.
     if (publish) wake_worker();
     if (!std::isfinite(c)) return kInf;
-    c += pr.terminal_cost(x[n_]);
+    const double l = pr.terminal_cost(x[n_]);
+    c += l;
+    magnitude += std::abs(l);
     return std::isfinite(c) ? c : kInf;
   }
 
@@ -738,6 +781,8 @@ class RiccatiSqp {
   std::vector<LqStage<Nx, Nu>> lq_, lq_orig_;
   LqTerminal<Nx, Nu> terminal_;
   double cost_ = std::numeric_limits<double>::infinity();
+  double cost_magnitude_ = 0.0;     // sum_i |l_i| of the current plan (its cost's scale)
+  double predicted_decrease_ = 0.0; // -g'du over the free components of the last Newton step
   double gradient_norm_ = 0.0, step_norm_ = 0.0;
   int active_count_ = 0, sweeps_ = 0;
   double mu_ = 0.0;
