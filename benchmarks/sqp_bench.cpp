@@ -5,9 +5,13 @@
 // BM_HorizonSolveSparseSqp solve the same horizon problem (the M1 plan after 8 s of closed loop) to
 // convergence: the Riccati SQP on the controls, Ipopt (exact Hessian, MUMPS) and the sparse-KKT
 // SQP on its multiple-shooting form (HorizonNlp); the counters report the final cost, iterations
-// and (Riccati SQP) the projected gradient.
+// and (Riccati SQP) the projected gradient. BM_Riccati<Nx, Nu>/N times the Riccati recursion alone
+// (backward and forward sweeps) on a random positive-definite LQ problem of 8 x 2 and 12 x 4 at
+// N = 50, 200, 800; the floor for 12 x 4 over 8 x 2 is their flop ratio, about 3.7.
 
 #include <benchmark/benchmark.h>
+
+#include <random>
 
 #include "updraft/core/stagewise.hpp"
 #include "updraft/problems/receding_horizon.hpp"
@@ -183,18 +187,68 @@ void BM_RiccatiOnly200(benchmark::State& st) {
   for (int i = 0; i < s.horizon(); ++i) s.controls()[i] = f.plan[i];
   s.rollout();
   s.compute_newton_step();
-  std::vector<sqp::LqStage<8, 2>> orig = s.lq_stages(), work = orig;
+  std::vector<sqp::LqStage<8, 2>> work = s.lq_stages();
   std::vector<sqp::LqStage<8, 2>::VectorU> du(200);
   std::vector<sqp::LqStage<8, 2>::VectorX> dx(201);
   sqp::RiccatiRecursion<8, 2> ric(1e-6);
   for (auto _ : st) {
-    ric.regularized_backward(orig, work, s.lq_terminal(), s.active_set(), s.reduced_gradient(), 0.0,
-                             1e-4, 10.0, 1, nullptr);
+    ric.regularized_backward(work, s.lq_terminal(), s.active_set(), s.reduced_gradient(), 0.0, 1e-4,
+                             10.0, 1, nullptr);
     sqp::RiccatiRecursion<8, 2>::forward(work, du, dx);
     benchmark::DoNotOptimize(du[0]);
   }
 }
 BENCHMARK(BM_RiccatiOnly200)->Unit(benchmark::kMicrosecond);
+
+// The Riccati recursion alone (backward sweep and forward step, as one SQP iteration runs them)
+// on a random positive-definite LQ problem: Nx states x Nu controls, N = st.range(0) stages, no
+// active bounds. A = I + 0.1 G, B = G (G standard normal, fixed seed), Q = I, R = I, M = 0. The
+// ratio of 12 x 4 to 8 x 2 at the same N is compared with the ratio of their flops (about 3.7).
+template <int Nx, int Nu>
+struct RandomLqBench {
+  std::vector<sqp::LqStage<Nx, Nu>> stages;
+  sqp::LqTerminal<Nx, Nu> terminal;
+  std::vector<Eigen::Matrix<bool, Nu, 1>> active;
+  std::vector<Eigen::Matrix<double, Nu, 1>> gradient;
+  explicit RandomLqBench(int n) : stages(n), active(n, Eigen::Matrix<bool, Nu, 1>::Constant(false)),
+                                   gradient(n, Eigen::Matrix<double, Nu, 1>::Zero()) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> nd(0.0, 1.0);
+    auto fill = [&](auto& m, double scale) {
+      for (int i = 0; i < m.rows(); ++i)
+        for (int j = 0; j < m.cols(); ++j) m(i, j) = scale * nd(rng);
+    };
+    for (auto& s : stages) {
+      fill(s.a, 0.1);
+      s.a += Eigen::Matrix<double, Nx, Nx>::Identity();
+      fill(s.b, 1.0);
+      s.q.setIdentity();
+      s.r.setIdentity();
+      fill(s.qx, 1.0);
+      fill(s.qu, 1.0);
+    }
+    terminal.q.setIdentity();
+    fill(terminal.qx, 1.0);
+  }
+};
+
+template <int Nx, int Nu>
+void BM_Riccati(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  RandomLqBench<Nx, Nu> p(n);
+  std::vector<Eigen::Matrix<double, Nu, 1>> du(n);
+  std::vector<Eigen::Matrix<double, Nx, 1>> dx(n + 1);
+  sqp::RiccatiRecursion<Nx, Nu> ric(1e-6);
+  for (auto _ : st) {
+    const double mu = ric.regularized_backward(p.stages, p.terminal, p.active, p.gradient, 0.0,
+                                               1e-4, 10.0, 1, nullptr);
+    sqp::RiccatiRecursion<Nx, Nu>::forward(p.stages, du, dx);
+    benchmark::DoNotOptimize(mu);
+    benchmark::DoNotOptimize(du[0]);
+  }
+}
+BENCHMARK(BM_Riccati<8, 2>)->Arg(50)->Arg(200)->Arg(800)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Riccati<12, 4>)->Arg(50)->Arg(200)->Arg(800)->Unit(benchmark::kMicrosecond);
 
 // The starting plan of a horizon solve: Arg 0 = warm (the fixture plan: the controller's plan
 // after 8 s), Arg 1 = cold (wings-level bank 0, CL = 0.8, reached from the previous control as

@@ -76,7 +76,7 @@ double compare_with_kkt(RandomLq<Nx, Nu>& p, int* modifications = nullptr,
   const double mu = ric.solve(p.stages, p.terminal, p.active, p.gradient, du, dx);
   EXPECT_GE(mu, 0.0);
   if (modifications) *modifications = mu > 0.0;
-  // The modified stage data describe the QP that was solved.
+  // solved_qp_stage() describes the QP that was solved.
   const KktSolution kkt = solve_lq_kkt(to_lq_problem_data(p.stages, p.terminal));
   EXPECT_TRUE(kkt.ok) << "UMFPACK status " << kkt.umfpack_status;
   if (!kkt.ok) return 1e300;
@@ -91,8 +91,9 @@ double compare_with_kkt(RandomLq<Nx, Nu>& p, int* modifications = nullptr,
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < Nu; ++j)
       if (p.active[i](j)) {
-        EXPECT_NEAR(du[i](j), -p.gradient[i](j) / p.stages[i].r(j, j), 1e-12 * scale);
-        EXPECT_EQ(p.stages[i].b.col(j).norm(), 0.0);
+        const LqStage<Nx, Nu> qp = solved_qp_stage(p.stages[i]);
+        EXPECT_NEAR(du[i](j), -p.gradient[i](j) / qp.r(j, j), 1e-12 * scale);
+        EXPECT_EQ(qp.b.col(j).norm(), 0.0);
       }
   return err / scale;
 }
@@ -123,6 +124,47 @@ TEST(Riccati, PositiveDefiniteModificationIsTheExactStepOfTheModifiedQp) {
     for (const auto& s : p.stages) EXPECT_EQ(s.regularization, p.stages[0].regularization);
   }
   EXPECT_GT(modified, 2);
+}
+
+// 12 states x 4 controls: the Nu = 4 Cholesky test and the in-place modification of active
+// components (every one of them reached: 40 % of 4 x 80 components active).
+TEST(Riccati, MatchesSparseKktAt12x4WithAndWithoutActiveBounds) {
+  for (unsigned seed = 41; seed <= 43; ++seed) {
+    auto free = random_lq<12, 4>(seed, 80, false, 0.0);
+    int mods = -1;
+    EXPECT_LT(compare_with_kkt(free, &mods), 1e-8) << seed;
+    EXPECT_EQ(mods, 0);
+    auto bounded = random_lq<12, 4>(seed + 10, 80, false, 0.4);
+    int active = 0;
+    for (const auto& a : bounded.active) active += a.count();
+    EXPECT_GT(active, 80);
+    EXPECT_LT(compare_with_kkt(bounded), 1e-8) << seed;
+    auto indefinite = random_lq<12, 4>(seed + 20, 80, true, 0.2);
+    EXPECT_LT(compare_with_kkt(indefinite, &mods, 0.5), 1e-8) << seed;
+    EXPECT_EQ(mods, 1);
+  }
+}
+
+// A repeated sweep over the same stages (a larger mu) reads the stage data as they were: the
+// recursion writes only its outputs.
+TEST(Riccati, SweepLeavesTheStageDataUnchanged) {
+  auto p = random_lq<12, 4>(51, 30, true, 0.3);
+  const auto before = p.stages;
+  RiccatiRecursion<12, 4> ric(0.5);
+  int sweeps = 0;
+  const double mu = ric.regularized_backward(p.stages, p.terminal, p.active, p.gradient, 0.0, 1e-6,
+                                             10.0, 40, &sweeps);
+  EXPECT_GT(mu, 0.0);
+  EXPECT_GT(sweeps, 1);
+  for (size_t i = 0; i < before.size(); ++i) {
+    EXPECT_EQ(p.stages[i].a, before[i].a);
+    EXPECT_EQ(p.stages[i].b, before[i].b);
+    EXPECT_EQ(p.stages[i].q, before[i].q);
+    EXPECT_EQ(p.stages[i].m, before[i].m);
+    EXPECT_EQ(p.stages[i].r, before[i].r);
+    EXPECT_EQ(p.stages[i].qx, before[i].qx);
+    EXPECT_EQ(p.stages[i].qu, before[i].qu);
+  }
 }
 
 TEST(Riccati, OtherSizes) {

@@ -41,13 +41,15 @@ struct KktSolution {
 // Throws std::invalid_argument on inconsistent sizes.
 KktSolution solve_lq_kkt(const LqProblemData& data);
 
+// The QP of a Riccati sweep's stages (after the sweep: with its eq-123 and PD modifications).
 template <int Nx, int Nu>
 LqProblemData to_lq_problem_data(const std::vector<LqStage<Nx, Nu>>& stages,
                                  const LqTerminal<Nx, Nu>& terminal) {
   LqProblemData d;
   d.nx = Nx;
   d.nu = Nu;
-  for (const auto& s : stages) {
+  for (const auto& stage : stages) {
+    const LqStage<Nx, Nu> s = solved_qp_stage(stage);  // the QP the recursion solved
     d.a.emplace_back(s.a);
     d.b.emplace_back(s.b);
     d.q.emplace_back(s.q);
@@ -55,7 +57,7 @@ LqProblemData to_lq_problem_data(const std::vector<LqStage<Nx, Nu>>& stages,
     d.r.emplace_back(s.r);
     d.qx.emplace_back(s.qx);
     d.qu.emplace_back(s.qu);
-    d.regularization.push_back(0.0);  // already folded into s.r by the recursion
+    d.regularization.push_back(0.0);  // folded into s.r by solved_qp_stage
   }
   d.q_terminal = terminal.q;
   d.qx_terminal = terminal.qx;

@@ -12,10 +12,13 @@
 // (s_i is the QP co-state of eq 139 at dx = 0; S_i the matrix of eq 140.)
 //
 // Positive-definite modification (paper 3 after eq 140: "adding a diagonal positive definite
-// matrix" to R_i, Bertsekas): when R_i + B_i' S_{i+1} B_i has an eigenvalue below min_curvature at
-// some node, the sweep is repeated with R_i + mu I at EVERY node, mu = mu_min, 10 mu_min, ...
-// (Levenberg-Marquardt), until all are positive definite; the SQP starts each iteration from the
-// previous mu / 10. A per-node shift (only where the test fails) was tried first and rejected:
+// matrix" to R_i, Bertsekas): when the Cholesky factorization of R_i + B_i' S_{i+1} B_i (which the
+// step needs anyway) meets a pivot below min_curvature at some node, the sweep is repeated with
+// R_i + mu I at EVERY node, mu = mu_min, 10 mu_min, ... (Levenberg-Marquardt), until all are
+// positive definite; the SQP starts each iteration from the previous mu / 10. (A pivot is a
+// Schur complement of the matrix, so every pivot is at least its smallest eigenvalue: the test
+// accepts every matrix whose eigenvalues are all >= min_curvature, and only positive-definite
+// ones.) A per-node shift (only where the test fails) was tried first and rejected:
 // the glider's reduced Hessian is strongly indefinite away from the optimum (the energy cost is
 // concave in V, and P' F_xx is large), and shifting one node to a small positive curvature makes
 // -Qux' Quu^-1 Qux huge, so S explodes backward through the horizon (1e50 at N = 200). With one mu
@@ -24,18 +27,20 @@
 // reproduces it (tested).
 //
 // Active control bounds (eqs 123-124): a component j of node i flagged active gets the diagonal
-// Hessian of eq 123: column j of B_i and row j of M_i are zeroed, row and column j of R_i are
-// zeroed except R_jj = max(R_jj + B_j' S_{i+1} B_j, min_curvature) (the exact diagonal curvature
+// Hessian of eq 123: column j of B_i and row j of M_i are taken as zero, row and column j of R_i
+// as zero except R_jj = max(R_jj + B_j' S_{i+1} B_j, min_curvature) (the exact diagonal curvature
 // of the reduced problem), and its linear term becomes the full reduced gradient g_ij = dJ/du_ij.
 // The step of an active component is therefore the scaled-gradient step -g_ij / R_jj, decoupled
-// from the rest, as in Bertsekas' projected Newton method. The modification is written into the
-// stage data, which then describe exactly the QP that was solved.
+// from the rest, as in Bertsekas' projected Newton method.
+//
+// In place: the recursion reads a stage's data (a, b, q, m, r, qx, qu) and writes only its
+// outputs (gains, mu, the active set and the active components' R_jj and g_ij); the modifications
+// are applied to its own temporaries, so a repeated sweep (a larger mu) needs no copy of the
+// stages. solved_qp_stage() spells out the QP that was solved (for cross-checks).
 //
 // No heap allocation: fixed-size Eigen types on the stack and workspaces sized at construction.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -55,10 +60,31 @@ struct LqStage {
   VectorU qu = VectorU::Zero();
   // Outputs of the recursion.
   Eigen::Matrix<double, Nu, Nx> gain_k = Eigen::Matrix<double, Nu, Nx>::Zero();  // K_i
-  VectorU gain_ff = VectorU::Zero();                                              // k_i
+  VectorU gain_ff = VectorU::Zero();                                             // k_i
   double regularization = 0.0;  // mu added to R's diagonal (0 if Quu was positive definite)
   Eigen::Matrix<bool, Nu, 1> active = Eigen::Matrix<bool, Nu, 1>::Constant(false);
+  VectorU active_curvature = VectorU::Zero();  // R_jj of eq 123 where active (before mu), else 0
+  VectorU active_gradient = VectorU::Zero();   // g_ij where active, else 0
 };
+
+// The data of the QP that the recursion solved at a stage (after backward()): the eq-123
+// modification of its active components and mu on R's diagonal applied to the stage's data.
+template <int Nx, int Nu>
+LqStage<Nx, Nu> solved_qp_stage(const LqStage<Nx, Nu>& st) {
+  LqStage<Nx, Nu> q = st;
+  for (int j = 0; j < Nu; ++j) {
+    if (!st.active(j)) continue;
+    q.b.col(j).setZero();
+    q.m.row(j).setZero();
+    q.r.row(j).setZero();
+    q.r.col(j).setZero();
+    q.r(j, j) = st.active_curvature(j);
+    q.qu(j) = st.active_gradient(j);
+  }
+  q.r.diagonal().array() += st.regularization;
+  q.regularization = 0.0;
+  return q;
+}
 
 template <int Nx, int Nu>
 struct LqTerminal {
@@ -86,32 +112,19 @@ class RiccatiRecursion {
     s_vec_ = t.qx;
   }
 
-  // One backward step at a stage with R_i <- R_i + mu I; (S, s) become S_i, s_i. If active has
-  // any true entry, the stage's data are modified as described above with reduced_gradient
-  // supplying g_ij. Returns false (and leaves S, s unchanged) if R + mu I + B'SB has an
-  // eigenvalue below min_curvature.
+  // One backward step at a stage with R_i <- R_i + mu I; (S, s) become S_i, s_i. Components
+  // flagged in `active` get the eq-123 modification, with reduced_gradient supplying g_ij. Reads
+  // the stage's data, writes its outputs. Returns false (and leaves S, s unchanged) if the
+  // Cholesky factorization of R + mu I + B'SB meets a pivot below min_curvature.
   bool backward(LqStage<Nx, Nu>& st, const Mask& active, const VectorU& reduced_gradient,
                 double mu = 0.0) {
     st.active = active;
-    if (active.any()) {
-      for (int j = 0; j < Nu; ++j) {
-        if (!active(j)) continue;
-        const auto bj = st.b.col(j);
-        double h = st.r(j, j) + bj.dot(s_mat_ * bj);
-        if (!(h >= min_curvature_)) h = min_curvature_ > 0.0 ? min_curvature_ : 1.0;
-        st.b.col(j).setZero();
-        st.m.row(j).setZero();
-        st.r.row(j).setZero();
-        st.r.col(j).setZero();
-        st.r(j, j) = h;
-        st.qu(j) = reduced_gradient(j);
-      }
-    }
+    st.regularization = mu;
     // lazyProduct: coefficient-based, unrolled products for the small fixed sizes (Eigen's
     // default sends 8 x 8 x 8 products to its blocked GEMM kernel, several times slower here).
-    // A' and B' are materialized so that every product runs down contiguous columns (a lazy
-    // product with a transposed left factor reduces each coefficient horizontally instead).
-    at_ = st.a.transpose();
+    // B' is materialized so that every product runs down contiguous columns (a lazy product
+    // with a transposed left factor reduces each coefficient horizontally instead); products
+    // with A' are dot products of A's columns.
     bt_ = st.b.transpose();
     sa_.noalias() = s_mat_.lazyProduct(st.a);
     sb_.noalias() = s_mat_.lazyProduct(st.b);
@@ -120,30 +133,53 @@ class RiccatiRecursion {
     quu_ = 0.5 * (quu_ + quu_.transpose()).eval();
     qux_ = st.m;
     qux_.noalias() += bt_.lazyProduct(sa_);
-    qxx_ = st.q;
-    qxx_.noalias() += at_.lazyProduct(sa_);
+    if constexpr (Nx <= kFullProductMaxNx) {
+      // Up to 8 states a column of A'SA is one vector register (AVX-512): the full product.
+      at_ = st.a.transpose();
+      qxx_ = st.q;
+      qxx_.noalias() += at_.lazyProduct(sa_);
+    } else {
+      // Q + A'SA is symmetric: its lower triangle only, each entry a dot product of two
+      // contiguous columns (half the flops of the full product; the upper triangle is not read).
+      for (int j = 0; j < Nx; ++j) {
+        for (int i = j; i < Nx; ++i) qxx_(i, j) = st.q(i, j) + st.a.col(i).dot(sa_.col(j));
+      }
+    }
     qu_ = st.qu;
     qu_.noalias() += bt_.lazyProduct(s_vec_);
-    qx_ = st.qx;
-    qx_.noalias() += at_.lazyProduct(s_vec_);
-
-    if (mu > 0.0) {
-      quu_.diagonal().array() += mu;
-      st.r.diagonal().array() += mu;
+    for (int i = 0; i < Nx; ++i) qx_(i) = st.qx(i) + st.a.col(i).dot(s_vec_);
+    st.active_curvature.setZero();
+    st.active_gradient.setZero();
+    if (active.any()) {
+      for (int j = 0; j < Nu; ++j) {
+        if (!active(j)) continue;
+        double h = quu_(j, j);
+        if (!(h >= min_curvature_)) h = min_curvature_ > 0.0 ? min_curvature_ : 1.0;
+        quu_.row(j).setZero();
+        quu_.col(j).setZero();
+        quu_(j, j) = h;
+        qux_.row(j).setZero();
+        qu_(j) = reduced_gradient(j);
+        st.active_curvature(j) = h;
+        st.active_gradient(j) = reduced_gradient(j);
+      }
     }
-    st.regularization = mu;
-    if (!(min_eigenvalue(quu_) >= min_curvature_)) return false;
-    llt_.compute(quu_);
-    st.gain_k = qux_;
-    cholesky_solve(st.gain_k);
-    st.gain_k = -st.gain_k;
+    if (mu > 0.0) quu_.diagonal().array() += mu;
+    if (!cholesky_in_place(quu_)) return false;
+    // K' = -Qux' Quu^-1: the substitutions run on the Nx-vectors of Qux' (columns), vectorized.
+    quxt_ = qux_.transpose();
+    kt_ = quxt_;
+    cholesky_solve_columns(kt_);
+    st.gain_k = -kt_.transpose();
     st.gain_ff = qu_;
     cholesky_solve(st.gain_ff);
     st.gain_ff = -st.gain_ff;
-    quxt_ = qux_.transpose();
+    // S_i = Qxx + Qux' K (symmetric: the lower triangle is kept and mirrored).
     s_mat_ = qxx_;
     s_mat_.noalias() += quxt_.lazyProduct(st.gain_k);
-    s_mat_ = 0.5 * (s_mat_ + s_mat_.transpose()).eval();
+    for (int j = 1; j < Nx; ++j) {
+      for (int i = 0; i < j; ++i) s_mat_(i, j) = s_mat_(j, i);
+    }
     s_vec_ = qx_;
     s_vec_.noalias() += quxt_.lazyProduct(st.gain_ff);
     return true;
@@ -153,23 +189,21 @@ class RiccatiRecursion {
   const VectorX& s_vector() const { return s_vec_; }
 
   // The backward sweep with the positive-definite modification: sweeps with mu = 0 (or mu0), then
-  // mu = mu_min, growing by `factor`, until R_i + mu I + B_i' S_{i+1} B_i >= min_curvature at
-  // every node (at most max_sweeps sweeps). `work` receives the data of the QP solved (original
-  // plus the active-bound modification and mu I). Returns mu, or -1 if no sweep succeeded.
-  double regularized_backward(const std::vector<LqStage<Nx, Nu>>& original,
-                              std::vector<LqStage<Nx, Nu>>& work,
+  // mu = mu_min, growing by `factor`, until every pivot of R_i + mu I + B_i' S_{i+1} B_i is >=
+  // min_curvature (at most max_sweeps sweeps). Writes the stages' outputs (solved_qp_stage()
+  // gives the QP solved). Returns mu, or -1 if no sweep succeeded.
+  double regularized_backward(std::vector<LqStage<Nx, Nu>>& stages,
                               const LqTerminal<Nx, Nu>& terminal, const std::vector<Mask>& active,
                               const std::vector<VectorU>& reduced_gradient, double mu0,
                               double mu_min, double factor, int max_sweeps, int* sweeps) {
-    const int n = static_cast<int>(original.size());
+    const int n = static_cast<int>(stages.size());
     double mu = mu0 >= mu_min ? mu0 : 0.0;
     for (int sweep = 1; sweep <= max_sweeps; ++sweep) {
       if (sweeps) *sweeps = sweep;
       begin(terminal);
       bool ok = true;
       for (int i = n - 1; i >= 0 && ok; --i) {
-        work[i] = original[i];
-        ok = backward(work[i], active[i], reduced_gradient[i], mu);
+        ok = backward(stages[i], active[i], reduced_gradient[i], mu);
       }
       if (ok) return mu;
       mu = mu <= 0.0 ? mu_min : mu * factor;
@@ -178,14 +212,13 @@ class RiccatiRecursion {
   }
 
   // A whole solve for data already assembled (tests, the KKT cross-check): the regularized sweep
-  // (mu from 0, then 1e-6 growing by 10) and the forward sweep. The stage data are replaced by
-  // those of the QP solved. du has N entries and dx N + 1. Returns mu (-1 on failure).
+  // (mu from 0, then 1e-6 growing by 10) and the forward sweep. du has N entries and dx N + 1.
+  // Returns mu (-1 on failure).
   double solve(std::vector<LqStage<Nx, Nu>>& stages, const LqTerminal<Nx, Nu>& terminal,
                const std::vector<Mask>& active, const std::vector<VectorU>& reduced_gradient,
                std::vector<VectorU>& du, std::vector<VectorX>& dx) {
-    const std::vector<LqStage<Nx, Nu>> original = stages;
-    const double mu = regularized_backward(original, stages, terminal, active, reduced_gradient,
-                                           0.0, 1e-6, 10.0, 40, nullptr);
+    const double mu = regularized_backward(stages, terminal, active, reduced_gradient, 0.0, 1e-6,
+                                           10.0, 40, nullptr);
     if (mu >= 0.0) forward(stages, du, dx);
     return mu;
   }
@@ -196,6 +229,8 @@ class RiccatiRecursion {
     return solve(stages, terminal, none, zero, du, dx);
   }
 
+  // du_i = K_i dx_i + k_i, dx_{i+1} = A_i dx_i + B_i du_i with the active columns of B_i taken
+  // as zero (eq 123).
   static void forward(const std::vector<LqStage<Nx, Nu>>& stages, std::vector<VectorU>& du,
                       std::vector<VectorX>& dx) {
     const int n = static_cast<int>(stages.size());
@@ -205,15 +240,52 @@ class RiccatiRecursion {
       du[i] = st.gain_ff;
       du[i].noalias() += st.gain_k * dx[i];
       dx[i + 1].noalias() = st.a * dx[i];
-      dx[i + 1].noalias() += st.b * du[i];
+      if (st.active.any()) {
+        dx[i + 1].noalias() += st.b * st.active.select(VectorU::Zero(), du[i]);
+      } else {
+        dx[i + 1].noalias() += st.b * du[i];
+      }
     }
   }
 
-  // x <- quu^-1 x with the Cholesky factor in llt_, by forward and back substitution spelled out
+  // The Cholesky factorization m = L L' in place (L in the lower triangle; the strict upper
+  // triangle is left as it was). Returns false at the first pivot L_jj^2 below min_curvature
+  // (or not finite).
+  bool cholesky_in_place(MatrixUU& m) const {
+    for (int j = 0; j < Nu; ++j) {
+      double d = m(j, j);
+      for (int k = 0; k < j; ++k) d -= m(j, k) * m(j, k);
+      if (!(d >= min_curvature_) || !std::isfinite(d)) return false;
+      const double l = std::sqrt(d);
+      m(j, j) = l;
+      for (int i = j + 1; i < Nu; ++i) {
+        double v = m(i, j);
+        for (int k = 0; k < j; ++k) v -= m(i, k) * m(j, k);
+        m(i, j) = v / l;
+      }
+    }
+    return true;
+  }
+
+  // x <- x quu^-1 (x: Nx x Nu) with the Cholesky factor in quu_: the substitutions of
+  // cholesky_solve on the columns of x, each step one vector operation over the Nx rows.
+  void cholesky_solve_columns(MatrixXU& x) const {
+    const MatrixUU& l = quu_;  // L in the lower triangle
+    for (int i = 0; i < Nu; ++i) {
+      for (int k = 0; k < i; ++k) x.col(i) -= l(i, k) * x.col(k);
+      x.col(i) /= l(i, i);
+    }
+    for (int i = Nu - 1; i >= 0; --i) {
+      for (int k = i + 1; k < Nu; ++k) x.col(i) -= l(k, i) * x.col(k);
+      x.col(i) /= l(i, i);
+    }
+  }
+
+  // x <- quu^-1 x with the Cholesky factor in quu_, by forward and back substitution spelled out
   // (Eigen's triangular solve takes its blocked, dynamically sized path even for Nu x Nu).
   template <int Cols>
   void cholesky_solve(Eigen::Matrix<double, Nu, Cols>& x) const {
-    const MatrixUU& l = llt_.matrixLLT();  // L in the lower triangle
+    const MatrixUU& l = quu_;  // L in the lower triangle
     for (int c = 0; c < Cols; ++c) {
       for (int i = 0; i < Nu; ++i) {
         double v = x(i, c);
@@ -228,36 +300,20 @@ class RiccatiRecursion {
     }
   }
 
-  static double min_eigenvalue(const MatrixUU& m) {
-    if constexpr (Nu == 1) {
-      return m(0, 0);
-    } else if constexpr (Nu == 2) {
-      const double tr = 0.5 * (m(0, 0) + m(1, 1));
-      const double d = 0.5 * (m(0, 0) - m(1, 1));
-      return tr - std::sqrt(d * d + m(0, 1) * m(1, 0));
-    } else {
-      Eigen::SelfAdjointEigenSolver<MatrixUU> es;
-      if constexpr (Nu == 3) {
-        es.computeDirect(m, Eigen::EigenvaluesOnly);
-      } else {
-        es.compute(m, Eigen::EigenvaluesOnly);
-      }
-      return es.eigenvalues().minCoeff();
-    }
-  }
-
  private:
   double min_curvature_;
   MatrixXX s_mat_ = MatrixXX::Zero(), qxx_ = MatrixXX::Zero(), sa_ = MatrixXX::Zero();
-  MatrixXX at_ = MatrixXX::Zero();
   MatrixUX bt_ = MatrixUX::Zero();
-  MatrixXU quxt_ = MatrixXU::Zero();
   VectorX s_vec_ = VectorX::Zero(), qx_ = VectorX::Zero();
   MatrixXU sb_ = MatrixXU::Zero();
   MatrixUU quu_ = MatrixUU::Zero();
+  MatrixXU quxt_ = MatrixXU::Zero(), kt_ = MatrixXU::Zero();
+  MatrixXX at_ = MatrixXX::Zero();
+  // Largest state dimension for which Q + A'SA is formed as one full lazy product (measured:
+  // faster up to 8 states, the lower triangle by dot products from 12; sqp_bench BM_Riccati).
+  static constexpr int kFullProductMaxNx = 8;
   MatrixUX qux_ = MatrixUX::Zero();
   VectorU qu_ = VectorU::Zero();
-  Eigen::LLT<MatrixUU> llt_{Nu};
 };
 
 }  // namespace updraft::sqp

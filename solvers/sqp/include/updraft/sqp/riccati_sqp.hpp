@@ -171,7 +171,6 @@ class RiccatiSqp {
     g_.assign(n_, VectorU::Zero());
     active_.assign(n_, Mask::Constant(false));
     lq_.assign(n_, LqStage<Nx, Nu>());
-    lq_orig_.assign(n_, LqStage<Nx, Nu>());
     if (options_.threads == 2) {
       workspaces_.reserve(n_);
       for (int i = 0; i < n_; ++i) {
@@ -338,7 +337,7 @@ class RiccatiSqp {
       const double next = first_mu_ <= 0.0 ? options_.regularization_min
                                            : first_mu_ * options_.regularization_factor;
       int more = 0;
-      mu_ = riccati_.regularized_backward(lq_orig_, lq_, terminal_, active_, g_, next,
+      mu_ = riccati_.regularized_backward(lq_, terminal_, active_, g_, next,
                                           options_.regularization_min,
                                           options_.regularization_factor,
                                           options_.max_regularization_sweeps - 1, &more);
@@ -429,7 +428,9 @@ class RiccatiSqp {
     return res;
   }
 
-  // The last Newton step and the QP data it solved (with the eq-123 and PD modifications).
+  // The last Newton step and the QP data it solved: each stage's linearization and Lagrangian
+  // Hessian blocks with the recursion's outputs (solved_qp_stage() applies the eq-123 and PD
+  // modifications; to_lq_problem_data() does so).
   const std::vector<VectorU>& du() const { return du_; }
   const std::vector<VectorX>& dx() const { return dx_; }
   const std::vector<LqStage<Nx, Nu>>& lq_stages() const { return lq_; }
@@ -500,7 +501,7 @@ class RiccatiSqp {
     VectorU lu;
     MatrixUX lux, hux;
     MatrixUU luu, huu;
-    LqStage<Nx, Nu>& st = lq_orig_[i];
+    LqStage<Nx, Nu>& st = lq_[i];
     pr.dynamics_hessian(i, x_[i], u_[i], p_[i + 1], xn, st.a, st.b, hxx, hux, huu);
     pr.stage_cost_derivatives(i, x_[i], u_[i], lx, lu, lxx, lux, luu);
     st.q = lxx + hxx;
@@ -517,7 +518,7 @@ class RiccatiSqp {
   // Returns whether the dynamics part was the worker's.
   bool forward_stage(int i) {
     const Problem& pr = *problem_;
-    LqStage<Nx, Nu>& st = lq_orig_[i];
+    LqStage<Nx, Nu>& st = lq_[i];
     const bool reused =
         forward_state_[i].load(std::memory_order_relaxed) == forward_done(newton_version_);
     if (reused) {
@@ -530,7 +531,7 @@ class RiccatiSqp {
   }
   void forward_dynamics(int i, const VectorX& x, const VectorU& u) {
     const Problem& pr = *problem_;
-    LqStage<Nx, Nu>& st = lq_orig_[i];
+    LqStage<Nx, Nu>& st = lq_[i];
     VectorX xn;
     pr.dynamics_forward(i, x, u, *workspaces_[i]);
     pr.dynamics_jacobian_from(i, *workspaces_[i], xn, st.a, st.b);
@@ -570,7 +571,7 @@ class RiccatiSqp {
   // The co-state p_i, the reduced gradient and the active set from stage i's A, B, qx, qu and
   // p_{i+1}.
   void costate_stage(int i, double& gnorm, int& active_count) {
-    const LqStage<Nx, Nu>& st = lq_orig_[i];
+    const LqStage<Nx, Nu>& st = lq_[i];
     g_[i] = st.qu;
     g_[i].noalias() += st.b.transpose() * p_[i + 1];
     p_[i] = st.qx;
@@ -597,7 +598,7 @@ class RiccatiSqp {
     MatrixXU b;
     MatrixUX hux;
     MatrixUU huu;
-    LqStage<Nx, Nu>& st = lq_orig_[i];
+    LqStage<Nx, Nu>& st = lq_[i];
     problem_->dynamics_hessian_from(i, *workspaces_[i], p_[i + 1], xn, a, b, hxx, hux, huu);
     st.q += hxx;
     st.m += hux;
@@ -606,7 +607,6 @@ class RiccatiSqp {
   // Stage i of the first Riccati sweep (regularized_backward's first, with first_mu_): false if
   // the stage is indefinite.
   bool riccati_stage(int i) {
-    lq_[i] = lq_orig_[i];
     return riccati_.backward(lq_[i], active_[i], g_[i], first_mu_);
   }
 
@@ -778,7 +778,7 @@ class RiccatiSqp {
   std::vector<VectorU> u_, u_trial_, du_, g_;
   std::vector<VectorX> x_, x_trial_, p_, dx_;
   std::vector<Mask> active_;
-  std::vector<LqStage<Nx, Nu>> lq_, lq_orig_;
+  std::vector<LqStage<Nx, Nu>> lq_;
   LqTerminal<Nx, Nu> terminal_;
   double cost_ = std::numeric_limits<double>::infinity();
   double cost_magnitude_ = 0.0;     // sum_i |l_i| of the current plan (its cost's scale)
