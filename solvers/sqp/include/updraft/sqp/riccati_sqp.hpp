@@ -49,7 +49,7 @@ struct SqpOptions {
   double line_search_beta = 0.5;    // beta of eq 141, in (0, 1)
   int max_line_search_steps = 30;   // m = 0 .. max - 1
   double bound_tolerance = 1e-6;    // epsilon of eq 124 (control units)
-  double min_curvature = 1e-6;      // PD floor for R + B'SB and for active diagonals
+  double min_curvature = 1e-6;      // floor of R + B'SB's Cholesky pivots, of active diagonals
   double gradient_tolerance = 1e-9; // converged when ||projected gradient||_inf <= this
   // The cost's rounding level, as a multiple of eps * sum_i |l_i| (eps = 2.2e-16, l_i the stage
   // and terminal costs of the current plan). Near a solution the Newton step's predicted decrease
