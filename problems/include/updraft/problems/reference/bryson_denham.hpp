@@ -11,15 +11,9 @@
 
 namespace updraft::reference {
 
-struct BrysonDenhamModel {
+struct BrysonDenhamModel : DoubleIntegratorDynamics, NoPathConstraints {
   static constexpr int kNx = 2, kNu = 1, kNp = 0, kNb = 2, kNc = 0;
   static constexpr bool kHasRunningCost = true;
-  template <class T>
-  void dynamics(const T&, const Vec<T, 2>& x, const Vec<T, 1>& u, const Vec<T, 0>&,
-                Vec<T, 2>& xdot) const {
-    xdot(0) = x(1);
-    xdot(1) = u(0);
-  }
   template <class T>
   T running_cost(const T&, const Vec<T, 2>&, const Vec<T, 1>& u, const Vec<T, 0>&) const {
     return 0.5 * u(0) * u(0);
@@ -33,30 +27,16 @@ struct BrysonDenhamModel {
     b(0) = z.xf(0);
     b(1) = z.xf(1) + 1.0;
   }
-  template <class T>
-  void path_constraints(const T&, const Vec<T, 2>&, const Vec<T, 1>&, const Vec<T, 0>&,
-                        Vec<T, 0>&) const {}
 };
 
 inline ReferenceProblem bryson_denham(int steps, double l = 1.0 / 9.0) {
   const double inf = std::numeric_limits<double>::infinity();
-  OcpInfo info;
-  info.name = "bryson-denham";
-  info.state_names = {"x", "v"};
-  info.control_names = {"u"};
+  OcpInfo info = reference_info("bryson-denham", {"x", "v"}, {"u"});
   info.state_bounds = Bounds{Eigen::Vector2d(-inf, -inf), Eigen::Vector2d(l, inf)};
   info.initial_state_bounds = Bounds::fixed(Eigen::Vector2d(0.0, 1.0));
-  info.control_bounds = Bounds::unbounded(1);
-  info.control_rate_bounds = Bounds::unbounded(1);
-  info.parameter_bounds = Bounds::unbounded(0);
   info.boundary_bounds = Bounds{Vector::Zero(2), Vector::Zero(2)};
-  info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = info.tf_upper = 1.0;
-  ReferenceProblem p;
-  p.name = "bryson-denham";
-  p.ocp = std::make_shared<AutoDiffOcp<BrysonDenhamModel>>(BrysonDenhamModel{}, info);
-  p.controls = piecewise_constant_controls(info, steps);
-  p.steps = steps;
+  ReferenceProblem p = reference_problem(BrysonDenhamModel{}, info, steps);
   p.single_shooting_guess = Vector::Zero(steps);  // u = 0 (x0 and tf fixed)
   p.node_state_guess =
       linear_node_states(Eigen::Vector2d(0.0, 1.0), Eigen::Vector2d(0.0, -1.0), steps);
