@@ -12,6 +12,7 @@
 #include "input_files.hpp"
 #include "solve_common.hpp"
 #include "updraft/core/collocation.hpp"
+#include "updraft/core/parameterized_collocation.hpp"
 #include "updraft/core/single_shooting.hpp"
 
 namespace updraft::cli {
@@ -66,6 +67,31 @@ Trajectory from_csv(const std::string& text, const std::string& path,
   return tr;
 }
 
+// The trajectory of a collocation's "solution" array (Collocation or ParameterizedCollocation).
+template <class Transcription>
+Trajectory solution_trajectory(const Transcription& other, const nlohmann::json& sol,
+                               const std::string& path) {
+  auto fail = [&path](const std::string& why) {
+    return UsageError(fmt::format("--guess {}: {}", path, why));
+  };
+  const int n = other.num_variables();
+  if (sol.size() != static_cast<std::size_t>(n))
+    throw fail(
+        fmt::format("\"solution\" has {} numbers, its mesh of this scenario has {} "
+                    "variables (is it a result of another scenario?)",
+                    sol.size(), n));
+  Vector z(n);
+  for (int i = 0; i < n; ++i) {
+    if (!sol[i].is_number() || !std::isfinite(sol[i].get<double>()))
+      throw fail(fmt::format("\"solution\"[{}] ({}) is {}, not a finite number", i,
+                             other.variable_names()[i], sol[i].dump()));
+    z(i) = sol[i].get<double>();
+  }
+  if (!(z(other.tf_index()) > 0.0))
+    throw fail(fmt::format("\"solution\" has tf = {}, not > 0", z(other.tf_index())));
+  return other.trajectory(z);
+}
+
 Trajectory from_collocation_json(const nlohmann::json& j, const std::string& path,
                                  const ScenarioProblem& problem) {
   auto fail = [&path](const std::string& why) {
@@ -103,25 +129,19 @@ Trajectory from_collocation_json(const nlohmann::json& j, const std::string& pat
   } catch (const std::invalid_argument& e) {
     throw fail(std::string("\"mesh\": ") + e.what());
   }
-  const Collocation other(problem.ocp, method, m);
   const nlohmann::json& sol = j["solution"];
   if (!sol.is_array()) throw fail("\"solution\" is not an array of numbers");
-  const int n = other.num_variables();
-  if (sol.size() != static_cast<std::size_t>(n))
-    throw fail(
-        fmt::format("\"solution\" has {} numbers, its mesh of this scenario has {} "
-                    "variables (is it a result of another scenario?)",
-                    sol.size(), n));
-  Vector z(n);
-  for (int i = 0; i < n; ++i) {
-    if (!sol[i].is_number() || !std::isfinite(sol[i].get<double>()))
-      throw fail(fmt::format("\"solution\"[{}] ({}) is {}, not a finite number", i,
-                             other.variable_names()[i], sol[i].dump()));
-    z(i) = sol[i].get<double>();
+  const bool scenario_controls = mesh.contains("controls") && mesh["controls"].is_string() &&
+                                 mesh["controls"].get<std::string>() == "scenario";
+  if (scenario_controls) {
+    try {
+      return solution_trajectory(ParameterizedCollocation(problem.ocp, problem.controls, method, m),
+                                 sol, path);
+    } catch (const std::invalid_argument& e) {
+      throw fail(std::string("\"mesh\": ") + e.what());
+    }
   }
-  if (!(z(other.tf_index()) > 0.0))
-    throw fail(fmt::format("\"solution\" has tf = {}, not > 0", z(other.tf_index())));
-  return other.trajectory(z);
+  return solution_trajectory(Collocation(problem.ocp, method, m), sol, path);
 }
 
 }  // namespace

@@ -61,6 +61,17 @@ void CollocationFlags::add_to(CLI::App& cmd) {
                  "Collocation: one scale factor, e.g. state.h=1e-3, control.CL=1, "
                  "constraint.NAME=0.1, tf=0.05, objective=0.1 (repeatable)")
       ->type_name("KIND.NAME=VALUE");
+  cmd.add_option("--controls", controls,
+                 "Collocation: free (default: a control value at every collocation point, with "
+                 "bounds at every instant) or scenario (the scenario's own control "
+                 "parameterization, the problem multiple shooting solves)")
+      ->type_name("free|scenario");
+}
+
+bool CollocationFlags::scenario_controls() const {
+  if (controls == "free") return false;
+  if (controls == "scenario") return true;
+  throw UsageError(fmt::format("--controls: expected free or scenario, got '{}'", controls));
 }
 
 ScalingOptions CollocationFlags::scaling_options() const {
@@ -108,6 +119,9 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   options.refinement.tolerance = flags.mesh_tolerance;
   options.refinement.max_refinements = flags.max_refinements;
   options.scaling = flags.scaling_options();
+  const bool scenario_controls = flags.scenario_controls();
+  if (scenario_controls && options.scaling.mode != ScalingMode::kNone)
+    throw UsageError("--scaling auto applies to --controls free only");
   try {
     options.validate();
   } catch (const std::invalid_argument& e) {
@@ -132,6 +146,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   // The start: a --guess file (collocation_guess.hpp), else a shooting vector of the scenario's
   // problem simulated by RK4 at its steps; resampled on the first mesh.
   Trajectory guess;
+  Vector theta0;  // the scenario's control parameters of a shooting guess (else fitted)
   if (!settings.guess_file.empty()) {
     guess = read_collocation_guess(settings.guess_file, problem);
   } else {
@@ -141,10 +156,15 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
     } else if (settings.guess == CycleGuessKind::kManoeuvre) {
       v = draw_manoeuvre_guess(*ocp, problem.controls, problem.steps, settings.seed);
     }
-    guess = SingleShooting(ocp, problem.controls, problem.steps).simulate(v);
+    const SingleShooting shooting(ocp, problem.controls, problem.steps);
+    guess = shooting.simulate(v);
+    theta0 = v.segment(shooting.layout().theta_offset(), shooting.layout().num_theta());
   }
   const auto solver = backends::make_nlp_solver(settings.solver, settings.backend_options);
-  const CycleCollocationResult r = solve_cycle_collocation(ocp, guess, *solver, options);
+  const CycleCollocationResult r =
+      scenario_controls
+          ? solve_cycle_collocation(ocp, problem.controls, guess, theta0, *solver, options)
+          : solve_cycle_collocation(ocp, guess, *solver, options);
 
   const CycleAnalysis& c = r.cycle;
   const SolverResult& s = r.refinement.result;
@@ -154,7 +174,9 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   add_run_identity_json(scenario, settings, j);
   j["transcription"] = flags.transcription;
   add_solve_outcome_json(s, c, j);
-  j["reintegrated"] = reintegrated_json(r.reintegrated, "the collocation's control polynomial");
+  j["reintegrated"] = reintegrated_json(
+      r.reintegrated, scenario_controls ? "the scenario's control parameterization"
+                                        : "the collocation's control polynomial");
   j["collocated_altitude_gain_m"] = number_or_null(r.collocated_gain_m);
   j["objective"] = number_or_null(s.objective);
   j["iterations"] = iterations;
@@ -165,6 +187,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   mesh["tolerance"] = flags.mesh_tolerance;
   mesh["scaling"] = to_string(options.scaling.mode);
   mesh["scale"] = flags.scales;  // the --scale overrides, as given
+  mesh["controls"] = flags.controls;
   mesh["converged"] = r.refinement.mesh_converged;
   mesh["max_error"] = number_or_null(r.refinement.max_error);
   mesh["message"] = r.refinement.message;

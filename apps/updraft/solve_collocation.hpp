@@ -7,8 +7,10 @@
 // re-integrated on the exact model under the collocated control) and DIR/result.json: the verdict
 // fields of every solve (feasible, violation, closure, bound_violations, reintegrated, ...), the
 // collocation's transcription, mesh history, final mesh ("mesh": "breaks", Radau "points") and
-// error estimate, and "solution" = the collocation vector z of the final mesh. The default transcription (multiple-shooting) is the
-// solve of cmd_solve.cpp, unchanged.
+// error estimate, "mesh"."controls" (free or scenario) and "solution" = the collocation vector
+// z of the final mesh (with --controls scenario: the states at the points, then the scenario's
+// control parameters theta, then tf; parameterized_collocation.hpp). The default transcription
+// (multiple-shooting) is the solve of cmd_solve.cpp, unchanged.
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -28,14 +30,18 @@ struct CollocationFlags {
   int max_refinements = 8;
   std::string scaling = "none";     // --scaling none|auto (ScalingOptions::mode)
   std::vector<std::string> scales;  // --scale KIND.NAME=VALUE overrides (parse_scaling_override)
+  std::string controls = "free";    // --controls free|scenario
 
   // Registers --transcription, --intervals, --mesh-tolerance, --radau-points, --max-refinements,
-  // --scaling, --scale.
+  // --scaling, --scale, --controls.
   void add_to(CLI::App& cmd);
   // Whether a collocation transcription was chosen (UsageError for an unknown name).
   bool collocation() const;
   // The --scaling mode and --scale overrides (UsageError naming the flag and the text).
   ScalingOptions scaling_options() const;
+  // Whether --controls is "scenario" (the scenario's control parameterization) rather than "free"
+  // (a control value at every collocation point); UsageError naming any other text.
+  bool scenario_controls() const;
 };
 
 // Solves `scenario` by collocation and writes `out`; prints the summary. Throws UsageError for a

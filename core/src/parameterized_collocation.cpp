@@ -28,8 +28,7 @@ const ControlParameterization& checked(const ControlParameterization& controls, 
                                 " channels, the OCP has " + std::to_string(nu) + " controls");
   for (int c = 0; c < nu; ++c)
     if (controls.channels()[c].kind == ControlKind::kPiecewiseConstant)
-      throw std::invalid_argument("ParameterizedCollocation: control channel " +
-                                  std::to_string(c) +
+      throw std::invalid_argument("ParameterizedCollocation: control channel " + std::to_string(c) +
                                   " is piecewise_constant, which jumps inside collocation "
                                   "intervals; use constant or cubic_hermite");
   return controls;
@@ -39,9 +38,8 @@ const ControlParameterization& checked(const ControlParameterization& controls, 
 class EntryTable {
  public:
   int entry(int row, int col, std::vector<int>& rows, std::vector<int>& cols) {
-    const std::uint64_t key =
-        (static_cast<std::uint64_t>(static_cast<std::uint32_t>(row)) << 32) |
-        static_cast<std::uint32_t>(col);
+    const std::uint64_t key = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(row)) << 32) |
+                              static_cast<std::uint32_t>(col);
     const auto [it, inserted] = index_.try_emplace(key, static_cast<int>(rows.size()));
     if (inserted) {
       rows.push_back(row);
@@ -100,8 +98,7 @@ ParameterizedCollocation::ParameterizedCollocation(std::shared_ptr<const Ocp> oc
   const Bounds& tb = controls_.parameter_bounds();
   variable_bounds_ = Bounds{Vector(num_variables_), Vector(num_variables_)};
   variable_names_.resize(num_variables_);
-  const std::vector<std::string> theta_names =
-      controls_.parameter_names(ocp->info().control_names);
+  const std::vector<std::string> theta_names = controls_.parameter_names(ocp->info().control_names);
   for (int j = 0; j < P; ++j)
     for (int i = 0; i < nx_; ++i) {
       variable_bounds_.lower(state_index(j) + i) = vb.lower(base_.state_index(j) + i);
@@ -124,7 +121,75 @@ ParameterizedCollocation::ParameterizedCollocation(std::shared_ptr<const Ocp> oc
   constraint_bounds_.lower << cb.lower.head(base_rows_), rb.lower;
   constraint_bounds_.upper << cb.upper.head(base_rows_), rb.upper;
 
+  scaling_.variables = Vector::Ones(num_variables_);
+  scaling_.constraints = Vector::Ones(num_constraints_);
   build_derivative_structure();
+}
+
+Vector ParameterizedCollocation::interpolate_from(const ParameterizedCollocation& other,
+                                                  const ConstVectorRef& z_other) const {
+  if (other.controls_.num_parameters() != controls_.num_parameters() || other.nx_ != nx_ ||
+      z_other.size() != other.num_variables())
+    throw std::invalid_argument(
+        "ParameterizedCollocation::interpolate_from: the other transcription's sizes differ");
+  const Vector zb = base_.interpolate_from(other.base_, other.to_base(z_other));
+  Vector z(num_variables_);
+  for (int j = 0; j < base_.num_points(); ++j)
+    z.segment(state_index(j), nx_) = zb.segment(base_.state_index(j), nx_);
+  const int tail = num_variables_ - theta_offset();  // theta, p, tf
+  z.segment(theta_offset(), tail) = z_other.segment(other.theta_offset(), tail);
+  return z;
+}
+
+Vector ParameterizedCollocation::base_multipliers(const ConstVectorRef& lambda) const {
+  Vector out = Vector::Zero(base_.num_constraints());
+  out.head(base_rows_) = lambda.head(base_rows_);
+  return out;
+}
+
+Vector fit_control_parameters(const ControlParameterization& controls, const Vector& t,
+                              const Matrix& u) {
+  const int n = static_cast<int>(t.size());
+  if (n < 2 || u.rows() != n || u.cols() != controls.num_controls())
+    throw std::invalid_argument(
+        "fit_control_parameters: needs at least two samples with one column per channel");
+  const double t0 = t(0), tf = t(n - 1) - t0;
+  if (!(tf > 0.0)) throw std::invalid_argument("fit_control_parameters: times must increase");
+  // The interpolant's value and slope of channel c at time s.
+  const auto at = [&](int c, double s, double& value, double& slope) {
+    s = std::clamp(s, t0, t(n - 1));
+    int i = static_cast<int>(std::upper_bound(t.data(), t.data() + n, s) - t.data()) - 1;
+    i = std::clamp(i, 0, n - 2);
+    const double dt = t(i + 1) - t(i), w = (s - t(i)) / dt;
+    value = (1 - w) * u(i, c) + w * u(i + 1, c);
+    slope = (u(i + 1, c) - u(i, c)) / dt;
+    if (w == 0.0 && i > 0) slope = 0.5 * (slope + (u(i, c) - u(i - 1, c)) / (t(i) - t(i - 1)));
+  };
+  Vector theta = Vector::Zero(controls.num_parameters());
+  for (int c = 0; c < controls.num_controls(); ++c) {
+    const ControlChannelSpec& ch = controls.channels()[c];
+    const int off = controls.offset(c);
+    switch (ch.kind) {
+      case ControlKind::kConstant:
+        theta(off) = u.col(c).mean();
+        break;
+      case ControlKind::kCubicHermite: {
+        const int nodes = channel_parameter_count(ch) / 2;
+        for (int j = 0; j < nodes; ++j) {
+          double value = 0.0, slope = 0.0;
+          at(c, t0 + tf * j / ch.segments, value, slope);
+          theta(off + 2 * j) = value;
+          theta(off + 2 * j + 1) = slope;
+        }
+        break;
+      }
+      case ControlKind::kPiecewiseConstant:
+        throw std::invalid_argument(
+            "fit_control_parameters: piecewise_constant channels are not supported");
+    }
+  }
+  const Bounds& b = controls.parameter_bounds();
+  return theta.cwiseMax(b.lower).cwiseMin(b.upper);
 }
 
 void ParameterizedCollocation::expand(int base_col, std::vector<Term>& out) const {
@@ -165,8 +230,8 @@ void ParameterizedCollocation::build_derivative_structure() {
     if (br[e] >= base_rows_) continue;
     expand(bc[e], ta);
     for (const Term& t : ta)
-      jac_from_base_.push_back({jac.entry(br[e], t.col, jac_rows_, jac_cols_),
-                                static_cast<int>(e), t.slot, 0, 1.0});
+      jac_from_base_.push_back(
+          {jac.entry(br[e], t.col, jac_rows_, jac_cols_), static_cast<int>(e), t.slot, 0, 1.0});
   }
   const int tf_col = tf_index();
   for (int r = 0; r < bound_rows_.size(); ++r) {
@@ -198,8 +263,8 @@ void ParameterizedCollocation::build_derivative_structure() {
       // v m_r m_r': the unordered pairs of distinct columns, and the squares.
       for (std::size_t i = 0; i < ta.size(); ++i)
         for (std::size_t k = 0; k <= i; ++k)
-          hess_from_base_.push_back({lower(ta[i].col, ta[k].col), from, ta[i].slot, ta[k].slot,
-                                     1.0});
+          hess_from_base_.push_back(
+              {lower(ta[i].col, ta[k].col), from, ta[i].slot, ta[k].slot, 1.0});
     }
   }
   const int stride = nx_ + nu_;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -55,18 +56,34 @@ void CycleCollocationOptions::validate() const {
   scaling.validate();
 }
 
-CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRef& z,
-                                       const CycleTolerances& tolerances, int samples_per_interval,
-                                       Trajectory* trajectory, CycleReintegration* reintegrated) {
+namespace {
+
+// The control history of a collocated cycle: sample(k, tau, u, rate) its value and rate at
+// local time tau of interval k, at(t, u) its value at time t.
+struct ControlHistory {
+  std::function<void(int k, double tau, double* u, double* rate)> sample;
+  std::function<void(double t, VectorRef u)> at;
+};
+
+void check_cycle_arguments(const Ocp& ocp, int z_size, int expected, int samples_per_interval,
+                           const CycleTolerances& tolerances) {
   tolerances.validate();
-  const auto* cycle_ocp = dynamic_cast<const ClosedCycleOcp*>(&c.ocp());
-  if (cycle_ocp == nullptr)
+  if (dynamic_cast<const ClosedCycleOcp*>(&ocp) == nullptr)
     throw std::invalid_argument("analyze_collocated_cycle: the OCP is not a ClosedCycleOcp");
-  if (z.size() != c.num_variables())
-    throw std::invalid_argument("analyze_collocated_cycle: z has size " + std::to_string(z.size()) +
-                                ", expected " + std::to_string(c.num_variables()));
+  if (z_size != expected)
+    throw std::invalid_argument("analyze_collocated_cycle: z has size " + std::to_string(z_size) +
+                                ", expected " + std::to_string(expected));
   if (samples_per_interval < 1)
     throw std::invalid_argument("analyze_collocated_cycle: samples_per_interval must be >= 1");
+}
+
+// The verdict of collocation.hpp's cycle z of the free-control collocation c (for a
+// parameterized cycle: its base and z_b) under the control history `control`.
+CycleAnalysis analyze_cycle_under(const Collocation& c, const ConstVectorRef& z,
+                                  const ControlHistory& control, const CycleTolerances& tolerances,
+                                  int samples_per_interval, Trajectory* trajectory,
+                                  CycleReintegration* reintegrated) {
+  const auto* cycle_ocp = dynamic_cast<const ClosedCycleOcp*>(&c.ocp());
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const std::shared_ptr<const ClosedCycleOcp> exact = with_wind_smoothing(*cycle_ocp, 0.0);
   const OcpInfo& info = exact->info();
@@ -85,33 +102,23 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRe
   }
   // Instants per interval: the points' taus and samples_per_interval equal steps.
   for (int k = 0; k < c.intervals(); ++k) {
-    const Collocation::Scheme& s = c.scheme(k);
-    const int d = static_cast<int>(s.tau.size()) - 1;
-    const double h = (c.mesh().breaks[k + 1] - c.mesh().breaks[k]) * tf;
-    std::vector<double> taus = s.tau;
+    std::vector<double> taus = c.scheme(k).tau;
     for (int q = 0; q <= samples_per_interval; ++q)
       taus.push_back(static_cast<double>(q) / samples_per_interval);
-    for (int ch = 0; ch < nu; ++ch) {
-      std::vector<double> b(d + 1, 0.0), db(std::max(d, 1), 0.0);
-      for (int i = 0; i <= d; ++i)
-        for (int q = 0; q <= d; ++q)
-          b[i] += s.bernstein(i, q) * z(c.control_index(c.first_point(k) + q) + ch);
-      for (int i = 0; i < d; ++i) db[i] = d * (b[i + 1] - b[i]) / h;
-      for (double tau : taus) {
-        const double u = bernstein_value(b, tau), r = d > 0 ? bernstein_value(db, tau) : 0.0;
-        u_max[ch] = std::max(u_max[ch], u);
-        u_min[ch] = std::min(u_min[ch], u);
-        r_max[ch] = std::max(r_max[ch], r);
-        r_min[ch] = std::min(r_min[ch], r);
+    for (double tau : taus) {
+      double u[2], r[2];
+      control.sample(k, tau, u, r);
+      for (int ch = 0; ch < nu; ++ch) {
+        u_max[ch] = std::max(u_max[ch], u[ch]);
+        u_min[ch] = std::min(u_min[ch], u[ch]);
+        r_max[ch] = std::max(r_max[ch], r[ch]);
+        r_min[ch] = std::min(r_min[ch], r[ch]);
       }
     }
   }
 
   // Open-loop re-integration on the exact model from the first point under the polynomial.
-  const PieceControl control = [&](double t, int, VectorRef u) {
-    Vector xs(6);
-    c.evaluate(z, std::clamp(t / tf, 0.0, 1.0), xs, u);
-  };
+  const PieceControl piece_control = [&](double t, int, VectorRef u) { control.at(t, u); };
   std::vector<double> times = {0.0};
   for (int k = 0; k < c.intervals(); ++k) {
     const double s0 = c.mesh().breaks[k], ds = c.mesh().breaks[k + 1] - s0;
@@ -123,11 +130,11 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRe
   Vector x = z.segment(c.state_index(0), 6);
   CycleReintegration re;
   re.ok = true;
-  Vector u(nu), dummy(6);
+  Vector u(nu);
   for (std::size_t i = 0; i < times.size(); ++i) {
     if (i > 0 && re.ok) {
       const AdaptiveIntegrationResult r =
-          integrate_adaptive_pieces(*exact, {times[i - 1], times[i]}, control, p, x);
+          integrate_adaptive_pieces(*exact, {times[i - 1], times[i]}, piece_control, p, x);
       re.steps += r.accepted_steps;
       if (!r.ok) {
         re.ok = false;
@@ -137,7 +144,7 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRe
       }
     }
     if (!re.ok) x.setConstant(std::numeric_limits<double>::quiet_NaN());
-    c.evaluate(z, std::clamp(times[i] / tf, 0.0, 1.0), dummy, u);
+    control.at(times[i], u);
     xs.row(i) = x.transpose();
     us.row(i) = u.transpose();
     v_min = std::min(v_min, x(kV));
@@ -195,42 +202,152 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRe
   return a;
 }
 
-CycleCollocationResult solve_cycle_collocation(std::shared_ptr<const ClosedCycleOcp> ocp,
-                                               const Trajectory& guess, const NlpSolver& solver,
-                                               const CycleCollocationOptions& options) {
+}  // namespace
+
+CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRef& z,
+                                       const CycleTolerances& tolerances, int samples_per_interval,
+                                       Trajectory* trajectory, CycleReintegration* reintegrated) {
+  check_cycle_arguments(c.ocp(), static_cast<int>(z.size()), c.num_variables(),
+                        samples_per_interval, tolerances);
+  const double tf = z(c.tf_index());
+  std::vector<double> b, db;
+  ControlHistory control;
+  control.sample = [&](int k, double tau, double* u, double* rate) {
+    const Collocation::Scheme& s = c.scheme(k);
+    const int d = static_cast<int>(s.tau.size()) - 1;
+    const double h = (c.mesh().breaks[k + 1] - c.mesh().breaks[k]) * tf;
+    for (int ch = 0; ch < 2; ++ch) {
+      b.assign(d + 1, 0.0);
+      db.assign(std::max(d, 1), 0.0);
+      for (int i = 0; i <= d; ++i)
+        for (int q = 0; q <= d; ++q)
+          b[i] += s.bernstein(i, q) * z(c.control_index(c.first_point(k) + q) + ch);
+      for (int i = 0; i < d; ++i) db[i] = d * (b[i + 1] - b[i]) / h;
+      u[ch] = bernstein_value(b, tau);
+      rate[ch] = d > 0 ? bernstein_value(db, tau) : 0.0;
+    }
+  };
+  Vector xs(6);
+  control.at = [&](double t, VectorRef u) { c.evaluate(z, std::clamp(t / tf, 0.0, 1.0), xs, u); };
+  return analyze_cycle_under(c, z, control, tolerances, samples_per_interval, trajectory,
+                             reintegrated);
+}
+
+CycleAnalysis analyze_collocated_cycle(const ParameterizedCollocation& c, const ConstVectorRef& z,
+                                       const CycleTolerances& tolerances, int samples_per_interval,
+                                       Trajectory* trajectory, CycleReintegration* reintegrated) {
+  check_cycle_arguments(c.ocp(), static_cast<int>(z.size()), c.num_variables(),
+                        samples_per_interval, tolerances);
+  const double tf = z(c.tf_index());
+  const Vector theta = z.segment(c.theta_offset(), c.controls().num_parameters());
+  const CollocationMesh& mesh = c.mesh();
+  Vector value(2), rate(2);
+  ControlHistory control;
+  control.sample = [&](int k, double tau, double* u, double* r) {
+    const double s =
+        std::clamp(mesh.breaks[k] + tau * (mesh.breaks[k + 1] - mesh.breaks[k]), 0.0, 1.0);
+    c.controls().evaluate(theta, tf, s, -1.0, value);
+    c.controls().evaluate_rate(theta, tf, s, rate);
+    for (int ch = 0; ch < 2; ++ch) {
+      u[ch] = value(ch);
+      r[ch] = rate(ch);
+    }
+  };
+  control.at = [&](double t, VectorRef u) {
+    c.controls().evaluate(theta, tf, std::clamp(t / tf, 0.0, 1.0), -1.0, u);
+  };
+  return analyze_cycle_under(c.base(), c.to_base(z), control, tolerances, samples_per_interval,
+                             trajectory, reintegrated);
+}
+
+namespace {
+
+// The collocated model: the wind smoothed, the airspeed box tightened by the margin.
+std::shared_ptr<const ClosedCycleOcp> collocated_model(
+    const std::shared_ptr<const ClosedCycleOcp>& ocp, const CycleCollocationOptions& options) {
   options.validate();
   if (!ocp) throw std::invalid_argument("solve_cycle_collocation: null OCP");
-  const auto start = std::chrono::steady_clock::now();
   std::shared_ptr<const ClosedCycleOcp> smoothed =
       options.smoothing_m > 0.0 ? with_wind_smoothing(*ocp, options.smoothing_m) : ocp;
   OcpInfo info = smoothed->info();
   info.state_bounds.lower(kV) += options.airspeed_margin_mps;
   info.state_bounds.upper(kV) -= options.airspeed_margin_mps;
-  const auto model = std::make_shared<const ClosedCycleOcp>(smoothed->model(), info);
-  const Collocation initial(
-      model, options.method,
-      CollocationMesh::uniform(options.intervals, options.method, options.radau_points),
-      CollocationOptions{true, options.scaling});
-  Vector z0 = initial.guess_from_trajectory(guess);
+  return std::make_shared<const ClosedCycleOcp>(smoothed->model(), info);
+}
+
+// Solves from z0 (clipped to the bounds) with refinement, then the verdict on the scenario's own
+// OCP (its airspeed box), same layout of z.
+template <class Transcription, class MakeVerdict>
+CycleCollocationResult solve_and_judge(const Transcription& initial, Vector z0,
+                                       const NlpSolver& solver,
+                                       const CycleCollocationOptions& options,
+                                       const MakeVerdict& make_verdict,
+                                       std::chrono::steady_clock::time_point start) {
   const Bounds& vb = initial.variable_bounds();
   z0 = z0.cwiseMax(vb.lower).cwiseMin(vb.upper);
   CycleCollocationResult out;
   out.refinement = solve_with_mesh_refinement(initial, z0, solver, options.refinement);
   out.solution = out.refinement.result.solution;
   const Collocation& last = *out.refinement.collocation;
-  if (out.solution.size() != last.num_variables()) {
+  const int expected = out.refinement.parameterized ? out.refinement.parameterized->num_variables()
+                                                    : last.num_variables();
+  if (out.solution.size() != expected) {
     out.cycle.violation = "the solve returned no point (" + out.refinement.message + ")";
   } else {
-    out.collocated_gain_m =
-        out.solution(last.state_index(last.num_points() - 1) + kH) - out.solution(kH);
-    // The verdict on the scenario's own OCP (its airspeed box), same layout of z.
-    const Collocation verdict(ocp, last.method(), last.mesh(), last.options());
+    const Vector zb = out.refinement.parameterized
+                          ? out.refinement.parameterized->to_base(out.solution)
+                          : out.solution;
+    out.collocated_gain_m = zb(last.state_index(last.num_points() - 1) + kH) - zb(kH);
+    const Transcription verdict = make_verdict(last.mesh());
     out.cycle =
         analyze_collocated_cycle(verdict, out.solution, options.tolerances,
                                  options.samples_per_interval, &out.trajectory, &out.reintegrated);
   }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
+}
+
+}  // namespace
+
+CycleCollocationResult solve_cycle_collocation(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                               const Trajectory& guess, const NlpSolver& solver,
+                                               const CycleCollocationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto model = collocated_model(ocp, options);
+  const CollocationOptions transcription{true, options.scaling};
+  const Collocation initial(
+      model, options.method,
+      CollocationMesh::uniform(options.intervals, options.method, options.radau_points),
+      transcription);
+  return solve_and_judge(
+      initial, initial.guess_from_trajectory(guess), solver, options,
+      [&](const CollocationMesh& mesh) {
+        return Collocation(ocp, options.method, mesh, transcription);
+      },
+      start);
+}
+
+CycleCollocationResult solve_cycle_collocation(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                               const ControlParameterization& controls,
+                                               const Trajectory& guess, const Vector& theta0,
+                                               const NlpSolver& solver,
+                                               const CycleCollocationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto model = collocated_model(ocp, options);
+  if (options.scaling.mode != ScalingMode::kNone)
+    throw std::invalid_argument(
+        "CycleCollocationOptions.scaling must be none with a control parameterization");
+  const ParameterizedCollocation initial(
+      model, controls, options.method,
+      CollocationMesh::uniform(options.intervals, options.method, options.radau_points));
+  const Vector theta =
+      theta0.size() > 0 ? theta0 : fit_control_parameters(controls, guess.t, guess.u);
+  return solve_and_judge(
+      initial, initial.guess(guess, theta), solver, options,
+      [&](const CollocationMesh& mesh) {
+        return ParameterizedCollocation(ocp, controls, options.method, mesh);
+      },
+      start);
 }
 
 }  // namespace updraft

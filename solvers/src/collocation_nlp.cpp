@@ -52,14 +52,31 @@ CollocationMesh halved(const CollocationMesh& mesh) {
   return out;
 }
 
-MeshRefinementResult refine(const Collocation& initial, const Vector& z0, const NlpSolver& solver,
+// The same transcription on the next mesh, and the free-control collocation it solves.
+std::shared_ptr<const Collocation> on_mesh(const Collocation& c, CollocationMesh mesh) {
+  return std::make_shared<const Collocation>(c.ocp_ptr(), c.method(), std::move(mesh), c.options());
+}
+std::shared_ptr<const ParameterizedCollocation> on_mesh(const ParameterizedCollocation& c,
+                                                        CollocationMesh mesh) {
+  return std::make_shared<const ParameterizedCollocation>(c.with_mesh(std::move(mesh)));
+}
+void keep(const std::shared_ptr<const Collocation>& c, MeshRefinementResult& out) {
+  out.collocation = c;
+}
+void keep(const std::shared_ptr<const ParameterizedCollocation>& c, MeshRefinementResult& out) {
+  out.parameterized = c;
+  out.collocation = std::shared_ptr<const Collocation>(c, &c->base());
+}
+
+template <class Transcription>
+MeshRefinementResult refine(const Transcription& initial, const Vector& z0, const NlpSolver& solver,
                             const MeshRefinementOptions& options) {
   MeshRefinementResult out;
-  auto current = std::make_shared<const Collocation>(initial);
+  auto current = std::make_shared<const Transcription>(initial);
   Vector z = z0;
   for (int round = 0;; ++round) {
     const auto start = std::chrono::steady_clock::now();
-    CollocationNlp nlp(*current);
+    BasicCollocationNlp<Transcription> nlp(*current);
     SolverResult r = solve_scaled(solver, nlp, current->scaling(), z);
     MeshIteration it;
     it.intervals = current->intervals();
@@ -68,7 +85,7 @@ MeshRefinementResult refine(const Collocation& initial, const Vector& z0, const 
     it.objective = r.objective;
     it.iterations = r.iterations;
     out.result = std::move(r);
-    out.collocation = current;
+    keep(current, out);
     if (!is_usable(out.result.status)) {
       it.wall_time_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -78,7 +95,7 @@ MeshRefinementResult refine(const Collocation& initial, const Vector& z0, const 
       return out;
     }
     z = out.result.solution;
-    const Collocation::ErrorEstimate est = current->estimate_error(z, options.integration);
+    const MeshErrorEstimate est = current->estimate_error(z, options.integration);
     it.max_error = est.max_error;
     it.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -118,8 +135,7 @@ MeshRefinementResult refine(const Collocation& initial, const Vector& z0, const 
                     ")";
       return out;
     }
-    auto refined = std::make_shared<const Collocation>(current->ocp_ptr(), current->method(),
-                                                       std::move(next), current->options());
+    auto refined = on_mesh(*current, std::move(next));
     z = refined->interpolate_from(*current, z);
     current = std::move(refined);
   }
@@ -137,6 +153,19 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
   // does not report them, nor from an unusable solve).
   if (is_usable(r.status) && r.constraint_multipliers.size() == out.collocation->num_constraints())
     out.multipliers = recover_multipliers(*out.collocation, r.solution, r.constraint_multipliers);
+  return out;
+}
+
+MeshRefinementResult solve_with_mesh_refinement(const ParameterizedCollocation& initial,
+                                                const Vector& z0, const NlpSolver& solver,
+                                                const MeshRefinementOptions& options) {
+  options.validate();
+  MeshRefinementResult out = refine(initial, z0, solver, options);
+  const SolverResult& r = out.result;
+  const ParameterizedCollocation& last = *out.parameterized;
+  if (is_usable(r.status) && r.constraint_multipliers.size() == last.num_constraints())
+    out.multipliers = recover_multipliers(last.base(), last.to_base(r.solution),
+                                          last.base_multipliers(r.constraint_multipliers));
   return out;
 }
 

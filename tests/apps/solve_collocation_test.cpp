@@ -65,9 +65,9 @@ TEST(SolveCollocationCommand, S1HermiteSimpsonWritesTheVerdictAndTheMeshHistory)
 // method and mesh take it too; a bad file is refused with exit 2, one line and no output folder.
 TEST(SolveCollocationCommand, GuessFromAResultJsonOrTrajectoryCsvOfAnyMesh) {
   ScratchDir dir("solvecoll");
-  const std::vector<std::string> base = {"solve",   "S1",       "--transcription",
-                                         "hermite-simpson", "--solver", "ipopt",
-                                         "--max-refinements", "0"};
+  const std::vector<std::string> base = {
+      "solve",    "S1",    "--transcription",   "hermite-simpson",
+      "--solver", "ipopt", "--max-refinements", "0"};
   auto run = [&](std::vector<std::string> extra) {
     std::vector<std::string> args = base;
     args.insert(args.end(), extra.begin(), extra.end());
@@ -92,10 +92,11 @@ TEST(SolveCollocationCommand, GuessFromAResultJsonOrTrajectoryCsvOfAnyMesh) {
   }
   // Another method and mesh from the Hermite-Simpson result.
   {
-    std::vector<std::string> args = {"solve", "S1", "--transcription", "radau", "--solver",
-                                     "ipopt", "--max-refinements", "0", "--intervals", "30",
-                                     "--guess", (dir.path() / "cold/result.json").string(),
-                                     "--out", "radau"};
+    std::vector<std::string> args = {
+        "solve",       "S1",    "--transcription",   "radau",
+        "--solver",    "ipopt", "--max-refinements", "0",
+        "--intervals", "30",    "--guess",           (dir.path() / "cold/result.json").string(),
+        "--out",       "radau"};
     r = run_updraft(args, dir.path());
     ASSERT_EQ(r.code, 0) << r.err;
     const nlohmann::json radau = apptest::read_output_json(dir.path(), "radau", "result.json");
@@ -184,6 +185,44 @@ TEST(SolveCollocationCommand, ScalingFlags) {
   apptest::expect_usage_error(
       run_updraft({"reference", "brachistochrone", "--scaling", "some"}, dir.path()),
       "reference: --scaling: expected a scaling mode auto or none, got 'some'");
+  EXPECT_TRUE(apptest::entries(dir.path()).empty());
+}
+
+// --controls scenario collocates the scenario's own control parameterization: result.json says
+// so and holds the states, S1's 31 control parameters and tf; its result.json is read back as a
+// --guess; a bad --controls text, or --scaling auto with it, is refused with exit 2 and one line.
+TEST(SolveCollocationCommand, ScenarioControls) {
+  ScratchDir dir("solvecoll");
+  const std::vector<std::string> base = {
+      "solve",       "S1",    "--transcription",   "hermite-simpson",
+      "--intervals", "20",    "--max-refinements", "0",
+      "--solver",    "ipopt", "--controls",        "scenario"};
+  std::vector<std::string> args = base;
+  args.insert(args.end(), {"--out", "param"});
+  const RunResult ok = run_updraft(args, dir.path());
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const nlohmann::json j = apptest::read_output_json(dir.path(), "param", "result.json");
+  EXPECT_EQ(j["mesh"]["controls"], "scenario");
+  EXPECT_TRUE(j["usable"].get<bool>());
+  // 41 Hermite-Simpson points x 6 states, 15 x [value, rate] of the bank and one CL, tf.
+  EXPECT_EQ(j["solution"].size(), 41u * 6u + 31u + 1u);
+  args = base;
+  args.insert(args.end(),
+              {"--guess", (dir.path() / "param" / "result.json").string(), "--out", "again"});
+  const RunResult again = run_updraft(args, dir.path());
+  ASSERT_EQ(again.code, 0) << again.err;
+  const nlohmann::json k = apptest::read_output_json(dir.path(), "again", "result.json");
+  EXPECT_NEAR(k["altitude_gain_m"].get<double>(), j["altitude_gain_m"].get<double>(),
+              1e-3 * std::abs(j["altitude_gain_m"].get<double>()));
+  std::filesystem::remove_all(dir.path() / "param");
+  std::filesystem::remove_all(dir.path() / "again");
+  apptest::expect_usage_error(
+      run_updraft({"solve", "S1", "--transcription", "radau", "--controls", "spline"}, dir.path()),
+      "--controls: expected free or scenario, got 'spline'");
+  apptest::expect_usage_error(run_updraft({"solve", "S1", "--transcription", "radau", "--controls",
+                                           "scenario", "--scaling", "auto"},
+                                          dir.path()),
+                              "--scaling auto applies to --controls free only");
   EXPECT_TRUE(apptest::entries(dir.path()).empty());
 }
 

@@ -51,6 +51,9 @@ struct Case {
   CollocationMethod method;
   bool periodic_v;
 };
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << to_string(c.method) << (c.periodic_v ? ", periodic v" : ", constant v");
+}
 
 class ParameterizedCollocationDerivatives : public ::testing::TestWithParam<Case> {
  protected:
@@ -71,8 +74,7 @@ TEST_P(ParameterizedCollocationDerivatives, ControlsAndRowsAreTheBasesAtTheMappe
     controls.evaluate(theta, z(c.tf_index()), c.base().point_fraction(j), -1.0, u);
     EXPECT_NEAR(zb(c.base().control_index(j)), u(0), 1e-14) << "point " << j;
     EXPECT_NEAR(zb(c.base().control_index(j) + 1), u(1), 1e-14) << "point " << j;
-    for (int i = 0; i < 3; ++i)
-      EXPECT_EQ(zb(c.base().state_index(j) + i), z(c.state_index(j) + i));
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(zb(c.base().state_index(j) + i), z(c.state_index(j) + i));
   }
   auto ws = c.make_workspace();
   auto wb = c.base().make_workspace();
@@ -154,18 +156,17 @@ TEST_P(ParameterizedCollocationDerivatives, LagrangianHessianMatchesCentralDiffe
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    MethodsAndChannels, ParameterizedCollocationDerivatives,
-    ::testing::Values(Case{CollocationMethod::kTrapezoidal, false},
-                      Case{CollocationMethod::kHermiteSimpson, false},
-                      Case{CollocationMethod::kHermiteSimpson, true},
-                      Case{CollocationMethod::kRadau, true}),
-    [](const ::testing::TestParamInfo<Case>& info) {
-      std::string name = to_string(info.param.method);
-      for (char& ch : name)
-        if (ch == '-') ch = '_';
-      return name + (info.param.periodic_v ? "_periodic" : "_constant");
-    });
+INSTANTIATE_TEST_SUITE_P(MethodsAndChannels, ParameterizedCollocationDerivatives,
+                         ::testing::Values(Case{CollocationMethod::kTrapezoidal, false},
+                                           Case{CollocationMethod::kHermiteSimpson, false},
+                                           Case{CollocationMethod::kHermiteSimpson, true},
+                                           Case{CollocationMethod::kRadau, true}),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           std::string name = to_string(info.param.method);
+                           for (char& ch : name)
+                             if (ch == '-') ch = '_';
+                           return name + (info.param.periodic_v ? "_periodic" : "_constant");
+                         });
 
 // States integrated exactly under the Hermite control: the estimate under the parameterization
 // is at the integrator's level, while the trapezoidal method's own linear control polynomial
@@ -223,6 +224,36 @@ TEST(ParameterizedCollocation, RefusesWhatItCannotRepresent) {
   EXPECT_THROW(ParameterizedCollocation(coupled(), parameterization(false),
                                         CollocationMethod::kHermiteSimpson, mesh, scaled),
                std::invalid_argument);
+}
+
+// Samples of a parameterization's own control history give back its parameters: node values
+// exactly (the samples include the nodes), node rates to O(dt) (u'' jumps at a Hermite node, and
+// the ends take one-sided slopes), the constant as the mean; and what falls outside the parameter
+// bounds is clipped.
+TEST(ParameterizedCollocation, FittedParametersFollowTheSampledControl) {
+  const ControlParameterization controls = parameterization(true);
+  Vector theta(controls.num_parameters());
+  for (int i = 0; i < theta.size(); ++i) theta(i) = 0.5 * std::sin(1.3 * i + 0.4);
+  const double tf = 2.0;
+  const int n = 601;
+  Vector t(n);
+  Matrix u(n, 2);
+  Vector ui(2);
+  for (int i = 0; i < n; ++i) {
+    t(i) = tf * i / (n - 1);
+    controls.evaluate(theta, tf, static_cast<double>(i) / (n - 1), -1.0, ui);
+    u.row(i) = ui.transpose();
+  }
+  const Vector fit = fit_control_parameters(controls, t, u);
+  ASSERT_EQ(fit.size(), theta.size());
+  for (int j = 0; j < 4; ++j) {  // channel u: 3 segments, 4 nodes
+    EXPECT_NEAR(fit(2 * j), theta(2 * j), 1e-12) << "value " << j;
+    EXPECT_NEAR(fit(2 * j + 1), theta(2 * j + 1), 2e-2) << "rate " << j;
+  }
+  EXPECT_NEAR(fit(controls.offset(1)), u.col(1).head(n - 1).mean(), 1e-2);
+  u.col(0).setConstant(10.0);  // above the value bound 1.5
+  EXPECT_EQ(fit_control_parameters(controls, t, u)(0), 1.5);
+  EXPECT_THROW(fit_control_parameters(controls, t.head(1), u.topRows(1)), std::invalid_argument);
 }
 
 }  // namespace

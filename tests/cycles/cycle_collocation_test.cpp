@@ -8,9 +8,12 @@
 #include <cmath>
 #include <memory>
 
+#include "updraft/core/adaptive_integration.hpp"
+#include "updraft/core/multiple_shooting.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
+#include "updraft/solvers/nlp_adapters.hpp"
 
 namespace updraft {
 namespace {
@@ -61,6 +64,63 @@ TEST(CycleCollocation, HermiteSimpsonOnS1EndsFeasibleUnderTheCommonVerdict) {
   EXPECT_EQ(again.altitude_gain_m, r.cycle.altitude_gain_m);
   EXPECT_EQ(tr.t(tr.t.size() - 1), r.cycle.tf_s);
   EXPECT_NEAR(tr.x(tr.x.rows() - 1, kH) - tr.x(0, kH), r.cycle.altitude_gain_m, 1e-12);
+}
+
+// S1 posed with its own controls (15 periodic Hermite bank segments, a constant CL): started
+// from the multiple-shooting optimum of the same problem, Hermite-Simpson collocation finds the
+// same cycle, and the re-integrated trajectory flies exactly the parameterization's controls.
+// Without the airspeed margin the two gains (both re-integrated) agree within 0.05 %; the margin
+// (0.05 m/s, which keeps V above its bound between the points) costs about 0.1 %.
+TEST(CycleCollocation, ScenarioControlsGiveTheMultipleShootingCycle) {
+  const ScenarioProblem problem = build_problem(load_scenario("S1"));
+  const auto ocp = std::dynamic_pointer_cast<const ClosedCycleOcp>(problem.ocp);
+  ASSERT_TRUE(ocp);
+  const SingleShooting ss(ocp, problem.controls, problem.steps);
+  const MultipleShooting ms(ocp, problem.controls, problem.steps);
+  IpoptSolver ipopt;
+  const MultipleShootingNlp ms_nlp(ms, 1);
+  const SolverResult shot = ipopt.solve(ms_nlp, ms.from_single_shooting(ss, problem.guess));
+  ASSERT_TRUE(is_usable(shot.status)) << shot.message;
+  const Vector theta = shot.solution.segment(ms.theta_offset(), problem.controls.num_parameters());
+  const AdaptiveIntegrationResult flown =
+      integrate_adaptive(*ocp, problem.controls, theta, Vector(0),
+                         shot.solution(ms.num_variables() - 1), shot.solution.head(6));
+  ASSERT_TRUE(flown.ok);
+  const double shot_gain = flown.x_final(kH) - shot.solution(kH);
+
+  CycleCollocationOptions o;
+  o.intervals = 60;
+  o.refinement.max_refinements = 1;
+  o.airspeed_margin_mps = 0.0;
+  const CycleCollocationResult r =
+      solve_cycle_collocation(ocp, problem.controls, ms.trajectory(shot.solution), theta, ipopt, o);
+  ASSERT_TRUE(is_usable(r.refinement.result.status)) << r.refinement.result.message;
+  ASSERT_TRUE(r.refinement.parameterized);
+  EXPECT_EQ(&r.refinement.parameterized->base(), r.refinement.collocation.get());
+  EXPECT_NEAR(r.cycle.altitude_gain_m, shot_gain, 5e-4 * shot_gain);
+  EXPECT_NEAR(r.cycle.altitude_gain_m, r.collocated_gain_m, 1e-3);
+  EXPECT_TRUE(r.reintegrated.ok);
+  EXPECT_LE(r.cycle.max_closure_ratio, 1.0);
+
+  const ParameterizedCollocation& c = *r.refinement.parameterized;
+  const Vector solved = r.solution.segment(c.theta_offset(), problem.controls.num_parameters());
+  Vector u(2);
+  for (int i = 0; i < r.trajectory.t.size(); i += 7) {
+    problem.controls.evaluate(solved, r.cycle.tf_s, r.trajectory.t(i) / r.cycle.tf_s, -1.0, u);
+    EXPECT_NEAR(r.trajectory.u(i, 0), u(0), 1e-12) << "sample " << i;
+    EXPECT_NEAR(r.trajectory.u(i, 1), u(1), 1e-12) << "sample " << i;
+  }
+
+  // With the margin and parameters fitted to the trajectory's controls (no theta0): feasible
+  // under the common verdict, a little below.
+  o.airspeed_margin_mps = CycleCollocationOptions{}.airspeed_margin_mps;
+  const CycleCollocationResult fitted = solve_cycle_collocation(
+      ocp, problem.controls, ms.trajectory(shot.solution), Vector(0), ipopt, o);
+  ASSERT_TRUE(is_usable(fitted.refinement.result.status));
+  EXPECT_TRUE(fitted.cycle.feasible) << fitted.cycle.violation;
+  EXPECT_TRUE(fitted.cycle.bounds_held);
+  EXPECT_LT(fitted.cycle.altitude_gain_m, r.cycle.altitude_gain_m);
+  EXPECT_GT(fitted.cycle.altitude_gain_m, (1.0 - 3e-3) * shot_gain);
 }
 
 }  // namespace

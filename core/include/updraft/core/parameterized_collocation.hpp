@@ -61,7 +61,14 @@ class ParameterizedCollocation {
   const Ocp& ocp() const { return base_.ocp(); }
   const ControlParameterization& controls() const { return controls_; }
   const ControlBoundConstraints& control_bounds() const { return bound_rows_; }
+  std::shared_ptr<const Ocp> ocp_ptr() const { return base_.ocp_ptr(); }
+  CollocationMethod method() const { return base_.method(); }
+  const CollocationMesh& mesh() const { return base_.mesh(); }
+  const CollocationOptions& options() const { return base_.options(); }
+  int intervals() const { return base_.intervals(); }
   int num_points() const { return base_.num_points(); }
+  // The identity: automatic scaling is refused (the solvers' interface with Collocation).
+  const NlpScaling& scaling() const { return scaling_; }
 
   int num_variables() const { return num_variables_; }
   int num_constraints() const { return num_constraints_; }
@@ -84,6 +91,23 @@ class ParameterizedCollocation {
   // z from a trajectory of any transcription (its states at the points, as
   // Collocation::guess_from_trajectory interpolates them; its p and tf) and the parameters theta.
   Vector guess(const Trajectory& trajectory, const ConstVectorRef& theta) const;
+  // z on this mesh from a solution of another ParameterizedCollocation of the same OCP and
+  // parameterization (any method and mesh): its state interpolant at this mesh's points, its
+  // theta, p and tf.
+  Vector interpolate_from(const ParameterizedCollocation& other,
+                          const ConstVectorRef& z_other) const;
+  // The same transcription on another mesh.
+  ParameterizedCollocation with_mesh(CollocationMesh mesh) const {
+    return ParameterizedCollocation(base_.ocp_ptr(), controls_, base_.method(), std::move(mesh),
+                                    base_.options());
+  }
+  CollocationMesh refined_mesh(const ErrorEstimate& estimate, double tolerance,
+                               int max_split) const {
+    return base_.refined_mesh(estimate, tolerance, max_split);
+  }
+  // The base's constraint multipliers from this transcription's: the same rows, zero on the
+  // base's control-polynomial rows (which this transcription leaves out).
+  Vector base_multipliers(const ConstVectorRef& lambda) const;
   // The points' times, states and controls (the base's trajectory at z_b).
   Trajectory trajectory(const ConstVectorRef& z) const { return base_.trajectory(to_base(z)); }
   // The base's estimate (mesh_error.hpp) with the dynamics integrated under u(t; theta, tf).
@@ -116,7 +140,7 @@ class ParameterizedCollocation {
     int theta[ControlParameterization::kMaxTermsPerChannel] = {};
     double a[ControlParameterization::kMaxTermsPerChannel] = {};
     double b[ControlParameterization::kMaxTermsPerChannel] = {};
-    int slot = 0;     // the first term's slot; term t has slot + t
+    int slot = 0;  // the first term's slot; term t has slot + t
     int tf_slot = -1;
   };
   // value[entry] += source[from] * coef[slot_a] * coef[slot_b] * factor
@@ -141,6 +165,7 @@ class ParameterizedCollocation {
   std::vector<Expansion> expansions_;  // per point and channel
   Bounds variable_bounds_, constraint_bounds_;
   std::vector<std::string> variable_names_;
+  NlpScaling scaling_;
   std::vector<Term> gradient_terms_;  // per base column: its terms (offsets below)
   std::vector<int> gradient_first_;
   std::vector<int> jac_rows_, jac_cols_, hess_rows_, hess_cols_;
@@ -150,5 +175,13 @@ class ParameterizedCollocation {
   // the entries of its local lower triangle (a >= b over [theta..., tf]) from bound_hess_first_.
   std::vector<int> bound_jac_first_, bound_hess_first_, bound_hess_entries_;
 };
+
+// Parameters of `controls` that follow a sampled control history (a trajectory's t and u rows,
+// linearly interpolated): Hermite node values at the nodes and node rates by the interpolant's
+// slope there (the mean of the two neighbouring slopes at a sample), constant channels the mean
+// of the samples; clipped to the parameter bounds. Throws std::invalid_argument on fewer than two
+// samples, sizes that differ from the channels, or a piecewise-constant channel.
+Vector fit_control_parameters(const ControlParameterization& controls, const Vector& t,
+                              const Matrix& u);
 
 }  // namespace updraft

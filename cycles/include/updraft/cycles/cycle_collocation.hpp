@@ -23,6 +23,7 @@
 #include <string>
 
 #include "updraft/core/collocation.hpp"
+#include "updraft/core/parameterized_collocation.hpp"
 #include "updraft/problems/closed_cycle.hpp"
 #include "updraft/solvers/collocation_nlp.hpp"
 
@@ -54,8 +55,8 @@ struct CycleCollocationOptions {
 
 struct CycleCollocationResult {
   MeshRefinementResult refinement;  // the mesh history, the final mesh and its error estimate
-  Vector solution;                  // z of refinement.collocation
-  CycleAnalysis cycle;              // the verdict (see above)
+  Vector solution;      // z of refinement.collocation (of refinement.parameterized if that is set)
+  CycleAnalysis cycle;  // the verdict (see above)
   CycleReintegration reintegrated;  // the same re-integration's closure and gain
   double collocated_gain_m = 0.0;   // h at the last point minus h at the first
   Trajectory trajectory;     // the re-integrated cycle at the points and samples (t, x, u, tf)
@@ -70,6 +71,14 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& collocation, const Con
                                        int samples_per_interval = 8,
                                        Trajectory* trajectory = nullptr,
                                        CycleReintegration* reintegrated = nullptr);
+// The same for a cycle z of a ParameterizedCollocation: re-integrated under u(t; theta, tf), its
+// control values and rates sampled from the parameterization at the same instants.
+CycleAnalysis analyze_collocated_cycle(const ParameterizedCollocation& collocation,
+                                       const ConstVectorRef& z,
+                                       const CycleTolerances& tolerances = {},
+                                       int samples_per_interval = 8,
+                                       Trajectory* trajectory = nullptr,
+                                       CycleReintegration* reintegrated = nullptr);
 
 // Solves the closed cycle `ocp` by collocation with mesh refinement with `solver` (Ipopt, the
 // sparse SQP: any NlpSolver taking sparse Jacobians and Hessians) from `guess` (a trajectory of
@@ -78,6 +87,19 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& collocation, const Con
 // std::invalid_argument for invalid options.
 CycleCollocationResult solve_cycle_collocation(std::shared_ptr<const ClosedCycleOcp> ocp,
                                                const Trajectory& guess, const NlpSolver& solver,
+                                               const CycleCollocationOptions& options = {});
+
+// The same with the controls of a parameterization (parameterized_collocation.hpp), e.g. the
+// scenario's own (S1: 15 periodic Hermite segments for the bank, a constant CL), so that the
+// collocation solves the problem multiple shooting solves: the states from `guess`, the
+// parameters theta0 (size 0: fitted to the guess's controls by fit_control_parameters). The
+// verdict re-integrates under u(t; theta, tf) and samples its values and rates. The result's
+// solution is a z of refinement.parameterized. options.scaling must be none (else throws
+// std::invalid_argument).
+CycleCollocationResult solve_cycle_collocation(std::shared_ptr<const ClosedCycleOcp> ocp,
+                                               const ControlParameterization& controls,
+                                               const Trajectory& guess, const Vector& theta0,
+                                               const NlpSolver& solver,
                                                const CycleCollocationOptions& options = {});
 
 }  // namespace updraft

@@ -98,13 +98,16 @@ struct MeshIteration {
 };
 
 struct MeshRefinementResult {
-  SolverResult result;  // the last mesh's solve (its solution is a z of `collocation`)
-  std::shared_ptr<const Collocation> collocation;  // the last mesh
-  std::vector<MeshIteration> history;              // one per mesh solved, in order
-  double max_error = 0.0;                          // the last mesh's error estimate
-  bool mesh_converged = false;  // max_error <= tolerance, the estimate integrated and the
+  SolverResult result;  // the last mesh's solve (its solution is a z of `collocation`, or of
+                        // `parameterized` when that is set)
+  std::shared_ptr<const Collocation> collocation;  // the last mesh (the free-control collocation)
+  // The last mesh when the controls are a parameterization (its base() is `collocation`).
+  std::shared_ptr<const ParameterizedCollocation> parameterized;
+  std::vector<MeshIteration> history;  // one per mesh solved, in order
+  double max_error = 0.0;              // the last mesh's error estimate
+  bool mesh_converged = false;         // max_error <= tolerance, the estimate integrated and the
                                 // objective settled (MeshRefinementOptions::objective_tolerance)
-  std::string message;          // why the refinement stopped
+  std::string message;  // why the refinement stopped
   // The last mesh's costates, path and boundary multipliers and Hamiltonian
   // (updraft/core/collocation_multipliers.hpp): available when the last solve is usable and its
   // backend reports constraint multipliers (Ipopt and the sparse SQP do).
@@ -123,6 +126,12 @@ struct MeshRefinementResult {
 // with their status); throws std::invalid_argument for invalid options.
 MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, const Vector& z0,
                                                 const NlpSolver& solver,
+                                                const MeshRefinementOptions& options = {});
+// The same with the controls of a parameterization: theta, p and tf carry over between meshes,
+// the states are interpolated; the error estimate integrates under u(t; theta, tf); no scaling;
+// the multipliers are the base collocation's (zero on its control-polynomial rows).
+MeshRefinementResult solve_with_mesh_refinement(const ParameterizedCollocation& initial,
+                                                const Vector& z0, const NlpSolver& solver,
                                                 const MeshRefinementOptions& options = {});
 
 }  // namespace updraft
