@@ -4,7 +4,8 @@
 //                [--set KEY=VALUE ...] [--out DIR] [--plot]
 //                [--quiet|--verbose] [the NLP pipeline's --hops, --presmooth, --screen, ...]
 //                [--transcription trapezoidal|hermite-simpson|radau [--intervals N]
-//                 [--mesh-tolerance T] ...: collocation with mesh refinement, solve_collocation.hpp]
+//                 [--mesh-tolerance T] ...: collocation with mesh refinement,
+//                 solve_collocation.hpp]
 // Solves a closed-cycle scenario by solve_scenario_cycle (cycles/scenario_solve.hpp) and writes
 // DIR/trajectory.csv (the solution re-simulated on the exact model, columns as `simulate`) and
 // DIR/result.json (written for every solve that ran, whatever its outcome: solve_files.hpp);
@@ -54,7 +55,7 @@ const std::vector<std::string> kHashedOptions = {
     "--option",
     // collocation (solve_collocation.hpp)
     "--transcription", "--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements",
-    "--scaling", "--scale"};
+    "--scaling", "--scale", "--controls"};
 
 struct SolveFlags {
   std::string scenario;
@@ -167,6 +168,12 @@ int solve_in_workers(const SolveFlags& f, const Scenario& scenario, const SolveS
 
 int solve(const SolveFlags& f) {
   const bool collocation = f.collocation.collocation();
+  if (!collocation)
+    for (const char* flag : {"--intervals", "--mesh-tolerance", "--radau-points",
+                             "--max-refinements", "--scaling", "--scale", "--controls"})
+      if (f.command->count(flag) > 0)
+        throw UsageError(std::string(flag) +
+                         " applies to --transcription trapezoidal / hermite-simpson / radau");
   const std::string solver =
       collocation && f.command->count("--solver") == 0 ? std::string("ipopt") : f.solver;
   check_solver_name(solver, "--solver");

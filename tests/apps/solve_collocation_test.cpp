@@ -139,7 +139,9 @@ TEST(SolveCollocationCommand, BadFlagsExitTwoWithOneLine) {
            {"solve", "S1", "--transcription", "radau", "--solver", "hybrid"},
            {"solve", "S1", "--transcription", "radau", "--starts", "3"},
            {"solve", "S1", "--transcription", "trapezoidal", "--intervals", "0"},
-           {"solve", "S1", "--transcription", "hermite-simpson", "--mesh-tolerance", "-1"}}) {
+           {"solve", "S1", "--transcription", "hermite-simpson", "--mesh-tolerance", "-1"},
+           {"solve", "S1", "--intervals", "30"},
+           {"solve", "S1", "--transcription", "multiple-shooting", "--controls", "scenario"}}) {
     SCOPED_TRACE(args[3] + " " + args.back());
     const RunResult r = run_updraft(args, dir.path());
     EXPECT_EQ(r.code, 2) << r.err;
