@@ -93,64 +93,16 @@ TEST_P(ParameterizedCollocationDerivatives, ControlsAndRowsAreTheBasesAtTheMappe
 
 TEST_P(ParameterizedCollocationDerivatives, JacobianAndGradientMatchCentralDifferences) {
   const ParameterizedCollocation c = make();
-  const Vector z = test_point(c);
-  auto ws = c.make_workspace();
-  Vector values(c.jacobian_rows().size());
-  c.jacobian_values(z, values, ws);
-  const Matrix jac = dense(c.num_constraints(), c.num_variables(), c.jacobian_rows(),
-                           c.jacobian_cols(), values, false);
-  auto g = [&](const Vector& zz) {
-    auto w2 = c.make_workspace();
-    Vector out(c.num_constraints());
-    c.constraints(zz, out, w2);
-    return out;
-  };
-  const Matrix fd = central_jacobian(g, z);
-  expect_matrix_near(jac, fd, 1e-6, 1e-8, "dg/dz");
-  Matrix pattern = Matrix::Zero(jac.rows(), jac.cols());
-  for (size_t i = 0; i < c.jacobian_rows().size(); ++i) {
-    EXPECT_EQ(pattern(c.jacobian_rows()[i], c.jacobian_cols()[i]), 0.0) << "duplicate entry";
-    pattern(c.jacobian_rows()[i], c.jacobian_cols()[i]) = 1.0;
-  }
-  EXPECT_EQ(((pattern.array() == 0.0) && (fd.array().abs() > 1e-9)).count(), 0);
-
-  Vector grad(z.size());
-  const double J = c.objective_gradient(z, grad, ws);
-  EXPECT_NEAR(J, c.objective(z, ws), 1e-12 * std::max(1.0, std::abs(J)));
-  auto j = [&](const Vector& zz) {
-    auto w2 = c.make_workspace();
-    return Vector::Constant(1, c.objective(zz, w2));
-  };
-  expect_matrix_near(grad.transpose(), central_jacobian(j, z), 1e-6, 1e-8, "dJ/dz");
+  expect_jacobian_and_gradient_match_differences(c, test_point(c));
 }
 
 TEST_P(ParameterizedCollocationDerivatives, LagrangianHessianMatchesCentralDifferences) {
   const ParameterizedCollocation c = make();
-  const Vector z = test_point(c);
-  const double sigma = 0.8;
   Vector lambda(c.num_constraints());
   for (int i = 0; i < lambda.size(); ++i) lambda(i) = std::cos(0.7 * i + 0.2);
-  auto ws = c.make_workspace();
-  Vector values(c.hessian_rows().size());
-  c.hessian_values(z, sigma, lambda, values, ws);
-  const Matrix hess =
-      dense(c.num_variables(), c.num_variables(), c.hessian_rows(), c.hessian_cols(), values, true);
-  auto lagrangian_gradient = [&](const Vector& zz) {
-    auto w2 = c.make_workspace();
-    Vector gr(zz.size());
-    c.objective_gradient(zz, gr, w2);
-    Vector jv(c.jacobian_rows().size());
-    c.jacobian_values(zz, jv, w2);
-    Vector out = sigma * gr;
-    for (int i = 0; i < jv.size(); ++i)
-      out(c.jacobian_cols()[i]) += lambda(c.jacobian_rows()[i]) * jv(i);
-    return out;
-  };
-  expect_matrix_near(hess, central_jacobian(lagrangian_gradient, z), 1e-6, 1e-7,
-                     "Hessian of the Lagrangian");
+  expect_lagrangian_hessian_matches_differences(c, test_point(c), 0.8, lambda);
   Matrix seen = Matrix::Zero(c.num_variables(), c.num_variables());
   for (size_t i = 0; i < c.hessian_rows().size(); ++i) {
-    ASSERT_GE(c.hessian_rows()[i], c.hessian_cols()[i]) << "lower triangle only";
     EXPECT_EQ(seen(c.hessian_rows()[i], c.hessian_cols()[i]), 0.0) << "duplicate entry";
     seen(c.hessian_rows()[i], c.hessian_cols()[i]) = 1.0;
   }
