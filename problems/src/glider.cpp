@@ -486,8 +486,11 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   jac_(5, ccl) = dl_dcl * sphi_ / vc;
 }
 
-void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
-  constexpr int cV = 4, cg = 5, cf = 7, ccl = 8;
+template <int kT>
+void GliderPointDerivatives::hessian_impl(const Vec6& mu,
+                                          Eigen::Matrix<double, 8 + kT, 8 + kT>& hm) const {
+  // kT = 1: the columns of z = [t, x, u]; kT = 0: those of [x, u] (t dropped).
+  constexpr int cV = 3 + kT, cg = 4 + kT, cf = 6 + kT, ccl = 7 + kT;
   const double V = v_, iv = 1.0 / V, iv2 = iv * iv, iv3 = iv2 * iv;
   const double sec = 1.0 / cg_, tn = sg_ * sec;
   const double m4 = mu(3), m5 = mu(4), m6 = mu(5);
@@ -532,7 +535,7 @@ void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
   hm.setZero();
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
-      hm(1 + i, 1 + j) = hw[kPack3[i][j]] - hs[kPack3[i][j]] - gw(i, j) - gw(j, i);
+      hm(kT + i, kT + j) = hw[kPack3[i][j]] - hs[kPack3[i][j]] - gw(i, j) - gw(j, i);
     }
   }
 
@@ -549,8 +552,8 @@ void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
       ry(q, c) += dm_r_(0, q) * da(0, c) + dm_r_(1, q) * da(1, c) + dm_r_(2, q) * da(2, c);
     }
   }
-  hm.block<3, 3>(1, cV) = -ry;
-  hm.block<3, 3>(cV, 1) = -ry.transpose();
+  hm.template block<3, 3>(kT, cV) = -ry;
+  hm.template block<3, 3>(cV, kT) = -ry.transpose();
 
   // yy block.
   Eigen::Matrix3d jemat;  // Dm_y = J E
@@ -581,7 +584,7 @@ void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
   yy(1, 0) = yy(0, 1);
   yy(2, 0) = yy(0, 2);
   yy(2, 1) = yy(1, 2);
-  hm.block<3, 3>(cV, cV) = yy;
+  hm.template block<3, 3>(cV, cV) = yy;
 
   // Aerodynamic and gravity terms of A (V, gamma, phi, CL), upper triangle then mirrored.
   auto add = [&hm](int i, int j, double v) {
@@ -612,6 +615,12 @@ void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& hm) const {
   add(cf, cf, -kk * V * cl * sphi_ * sec);
   add(cf, cg, kk * V * cl * cphi_ * sec * tn);
   add(cg, cg, kk * V * cl * sphi_ * sec * (tn * tn + sec * sec));
+}
+
+void GliderPointDerivatives::hessian(const Vec6& mu, Mat99& h) const { hessian_impl<1>(mu, h); }
+
+void GliderPointDerivatives::hessian_xu(const Vec6& mu, Mat88& h) const {
+  hessian_impl<0>(mu, h);
 }
 
 void glider_dynamics_hessian(const GliderParameters& g, const WindField& wind, double /*t*/,

@@ -149,7 +149,6 @@ void GliderStepModel::step_hessian_from(const Forward& f, const GliderState6& la
   constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
   constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
   GliderState6 lam = lambda, nu, xi, lam_prev;
-  GliderPointDerivatives::Mat99 hs;
   // dZ = [P Q; 0 I] (P = dX/dx, Q = dX/du) as a full 8 x 8 (dZ_0 = I), and dZ' H dZ by two
   // column-major 8 x 8 products (one vector register per column with AVX-512; the block form
   // with transposed left factors reduced every coefficient horizontally and was slower).
@@ -163,8 +162,7 @@ void GliderStepModel::step_hessian_from(const Forward& f, const GliderState6& la
       nu = (h * kB[s]) * lam;
       if (s < 3) nu += (h * kC[s + 1]) * xi;
       const GliderPointDerivatives& p = f.points[idx];
-      p.hessian(nu, hs);
-      h88 = hs.bottomRightCorner<8, 8>();
+      p.hessian_xu(nu, h88);
       if (idx == 0) {
         acc += h88;
       } else {

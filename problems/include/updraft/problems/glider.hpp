@@ -179,6 +179,7 @@ class GliderPointDerivatives {
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   using Mat69 = Eigen::Matrix<double, 6, 9>;
   using Mat99 = Eigen::Matrix<double, 9, 9>;
+  using Mat88 = Eigen::Matrix<double, 8, 8>;
 
   void evaluate(const GliderParameters& g, const WindField& wind,
                 const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matrix<double, 2, 1>& u);
@@ -190,8 +191,13 @@ class GliderPointDerivatives {
   const Mat69& jacobian() const { return jac_; }
   // Hessian of mu' f with respect to z (requires evaluate() first).
   void hessian(const Vec6& mu, Mat99& h) const;
+  // The same without the (zero) row and column of t: variables [x, u]; h equals
+  // hessian()'s bottom-right 8 x 8 block to the last bit.
+  void hessian_xu(const Vec6& mu, Mat88& h) const;
 
  private:
+  template <int kT>
+  void hessian_impl(const Vec6& mu, Eigen::Matrix<double, 8 + kT, 8 + kT>& h) const;
   // Point and intermediates (see glider.cpp).
   double v_ = 0, cg_ = 0, sg_ = 0, cp_ = 0, sp_ = 0, cphi_ = 0, sphi_ = 0, cl_ = 0;
   double c0_ = 0, k_ = 0, cd0_ = 0, gr_ = 0;
