@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cstdint>
 #include <random>
 #include <variant>
 
@@ -333,6 +335,45 @@ TEST(Glider, AnalyticHessianEqualsNestedAutomaticDifferentiation) {
           << name;
     }
   }
+}
+
+// hessian_xu (the RK4 second-order adjoint's form, variables [x, u]) is hessian()'s bottom-right
+// 8 x 8 block to the last bit, and hessian()'s row and column of t are zero, for every wind model.
+TEST(Glider, HessianWithoutTimeIsTheFullHessiansBlockBitForBit) {
+  std::vector<WindField> winds;
+  for (bool s2 : {false, true})
+    for (double smoothing : {0.0, 0.1}) winds.push_back(make_cycle_ocp(s2, smoothing)->model().wind);
+  winds.push_back(cosine_and_gradient(0.0, 1.0));
+  winds.push_back(cosine_and_gradient(2.0, 0.6));
+  const Eigen::Matrix<double, 6, 1> mu =
+      (Eigen::Matrix<double, 6, 1>() << 0.3, -0.7, 1.1, 0.5, -0.9, 0.2).finished();
+  const GliderParameters glider;
+  int compared = 0;
+  for (const WindField& wind : winds) {
+    for (const Vector& z : sample_stage_points(20, 7)) {
+      GliderPointDerivatives d;
+      d.evaluate(glider, wind, z.segment(1, 6), z.segment(7, 2));
+      GliderPointDerivatives::Mat99 full;
+      GliderPointDerivatives::Mat88 xu;
+      full.setConstant(-1.0);
+      xu.setConstant(-1.0);
+      d.hessian(mu, full);
+      d.hessian_xu(mu, xu);
+      ASSERT_TRUE(full.allFinite());
+      EXPECT_EQ(full.row(0).cwiseAbs().maxCoeff(), 0.0);
+      EXPECT_EQ(full.col(0).cwiseAbs().maxCoeff(), 0.0);
+      for (int i = 0; i < 8; ++i) {
+        for (int j = 0; j < 8; ++j) {
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(xu(i, j)),
+                    std::bit_cast<std::uint64_t>(full(i + 1, j + 1)))
+              << i << "," << j;
+        }
+      }
+      EXPECT_GT(xu.cwiseAbs().maxCoeff(), 0.0);
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 6 * 20);
 }
 
 // The smoothed cosine thermal (blend at the cut-off rg^2 = 3 rT^2) and the smoothed wind gradient
