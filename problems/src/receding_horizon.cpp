@@ -152,27 +152,32 @@ void GliderStepModel::step_hessian_from(const Forward& f, const GliderState6& la
   // dZ = [P Q; 0 I] (P = dX/dx, Q = dX/du) as a full 8 x 8 (dZ_0 = I), and dZ' H dZ by two
   // column-major 8 x 8 products (one vector register per column with AVX-512; the block form
   // with transposed left factors reduced every coefficient horizontally and was slower).
-  Mat88 dzf = Mat88::Identity(), dzt, t88, h88;
+  // Per substep, the four stage points' weights and Hessians first, then their contractions in
+  // the same order: the products then read Hessians whose (scalar) stores have long completed
+  // instead of waiting for them, and the arithmetic is unchanged.
+  Mat88 dzf = Mat88::Identity(), dzt, t88, h88[4];
   Mat88 acc = Mat88::Zero();
   for (int n = substeps_ - 1; n >= 0; --n) {
     lam_prev = lam;
     xi.setZero();  // adjoint of the next stage point X_{s+1}
     for (int s = 3; s >= 0; --s) {
-      const int idx = 4 * n + s;
       nu = (h * kB[s]) * lam;
       if (s < 3) nu += (h * kC[s + 1]) * xi;
-      const GliderPointDerivatives& p = f.points[idx];
-      p.hessian_xu(nu, h88);
+      const GliderPointDerivatives& p = f.points[4 * n + s];
+      p.hessian_xu(nu, h88[s]);
+      xi.noalias() = p.jacobian().block<6, 6>(0, 1).transpose() * nu;
+      lam_prev += xi;
+    }
+    for (int s = 3; s >= 0; --s) {
+      const int idx = 4 * n + s;
       if (idx == 0) {
-        acc += h88;
+        acc += h88[s];
       } else {
         dzf.topRows<6>() = f.point_sensitivity[idx];
         dzt = dzf.transpose();
-        t88.noalias() = h88.lazyProduct(dzf);
+        t88.noalias() = h88[s].lazyProduct(dzf);
         acc.noalias() += dzt.lazyProduct(t88);
       }
-      xi.noalias() = p.jacobian().block<6, 6>(0, 1).transpose() * nu;
-      lam_prev += xi;
     }
     lam = lam_prev;
   }
