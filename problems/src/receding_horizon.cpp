@@ -61,26 +61,29 @@ void rk4_forward(const GliderParameters& glider, const WindField& wind, double h
   dxn.setZero();
   dxn.leftCols<6>().setIdentity();
   Mat68 dx_stage, dk, dksum;
+  // Per substep, the four stage points first, then the sensitivities through them: the products
+  // with a point's Jacobian then read coefficients whose (scalar) stores have long completed
+  // instead of waiting for them, and the arithmetic is unchanged.
   for (int n = 0; n < substeps; ++n) {
     xst = xs;
-    dx_stage = dxn;
     ksum.setZero();
+    for (int s = 0; s < 4; ++s) {
+      GliderPointDerivatives& p = pts[4 * n + s];
+      p.evaluate(glider, wind, xst, u, cos_bank, sin_bank);
+      ksum += kB[s] * p.xdot();
+      if (s < 3) xst = xs + (h * kC[s + 1]) * p.xdot();
+    }
+    dx_stage = dxn;
     dksum.setZero();
     for (int s = 0; s < 4; ++s) {
       const int idx = 4 * n + s;
       if (dz) dz[idx] = dx_stage;
-      GliderPointDerivatives& p = pts[idx];
-      p.evaluate(glider, wind, xst, u, cos_bank, sin_bank);
-      const auto& j = p.jacobian();
+      const auto& j = pts[idx].jacobian();
       // lazyProduct: unrolled (Eigen's default would use its GEMM kernel for 6 x 6 x 8).
       dk.noalias() = j.block<6, 6>(0, 1).lazyProduct(dx_stage);
       dk.rightCols<2>() += j.block<6, 2>(0, 7);
-      ksum += kB[s] * p.xdot();
       dksum += kB[s] * dk;
-      if (s < 3) {
-        xst = xs + (h * kC[s + 1]) * p.xdot();
-        dx_stage = dxn + (h * kC[s + 1]) * dk;
-      }
+      if (s < 3) dx_stage = dxn + (h * kC[s + 1]) * dk;
     }
     xs += h * ksum;
     dxn += h * dksum;
