@@ -145,14 +145,19 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
   }
   if (!info.bounds_shifted) {
     const double margin = std::min(vmin - nominal_lower_, nominal_upper_ - vmax);
+    const double rollout_weight = weight_;
     if (margin < options_.approach_margin_mps) {
       weight_ = std::min(weight_ * options_.barrier_raise_factor, options_.barrier_max_weight);
       info.barrier_raised = true;
     } else {
       weight_ = std::max(nominal_weight_, weight_ * options_.barrier_decay);
     }
-    pr.set_barrier_weight(weight_);
-    cost = sqp_.evaluate_cost();  // same states, new barrier weight
+    // Same states, new barrier weight (with the weight unchanged, at its nominal value or its
+    // maximum, the rollout's cost is already that cost, to the last bit).
+    if (weight_ != rollout_weight) {
+      pr.set_barrier_weight(weight_);
+      cost = sqp_.evaluate_cost();
+    }
   }
   info.barrier_weight = weight_;
   info.airspeed_lower_mps = pr.cost_options().airspeed_min_mps;
