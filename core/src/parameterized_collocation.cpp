@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -297,6 +298,9 @@ ParameterizedCollocation::Workspace ParameterizedCollocation::make_workspace() c
   ws.g_b = Vector::Zero(base_.num_constraints());
   ws.lambda_b = Vector::Zero(base_.num_constraints());
   ws.jac_b = Vector::Zero(static_cast<int>(base_.jacobian_rows().size()));
+  ws.gradient_b_at =
+      Vector::Constant(base_.num_variables(), std::numeric_limits<double>::quiet_NaN());
+  ws.jac_b_at = ws.gradient_b_at;
   ws.hess_b = Vector::Zero(static_cast<int>(base_.hessian_rows().size()));
   return ws;
 }
@@ -371,6 +375,7 @@ double ParameterizedCollocation::objective_gradient(const ConstVectorRef& z, Vec
   to_base(z, ws.zb);
   fill_coefficients(z, ws.coef);
   const double value = base_.objective_gradient(ws.zb, ws.gradient_b, ws.base);
+  ws.gradient_b_at = ws.zb;
   gradient.setZero();
   for (int col = 0; col < base_.num_variables(); ++col)
     for (int i = gradient_first_[col]; i < gradient_first_[col + 1]; ++i)
@@ -392,6 +397,7 @@ void ParameterizedCollocation::jacobian_values(const ConstVectorRef& z, VectorRe
   to_base(z, ws.zb);
   fill_coefficients(z, ws.coef);
   base_.jacobian_values(ws.zb, ws.jac_b, ws.base);
+  ws.jac_b_at = ws.zb;
   values.setZero();
   for (const Contribution& c : jac_from_base_)
     values(c.entry) += ws.jac_b(c.from) * ws.coef(c.slot_a);
@@ -417,8 +423,14 @@ void ParameterizedCollocation::hessian_values(const ConstVectorRef& z, double si
     values(c.entry) += ws.hess_b(c.from) * ws.coef(c.slot_a) * ws.coef(c.slot_b) * c.factor;
   if (!curvature_.empty()) {
     // dL/dz_b = sigma dJ/dz_b + J_b' lambda_b.
-    base_.objective_gradient(ws.zb, ws.gradient_b, ws.base);
-    base_.jacobian_values(ws.zb, ws.jac_b, ws.base);
+    if (ws.gradient_b_at != ws.zb) {
+      base_.objective_gradient(ws.zb, ws.gradient_b, ws.base);
+      ws.gradient_b_at = ws.zb;
+    }
+    if (ws.jac_b_at != ws.zb) {
+      base_.jacobian_values(ws.zb, ws.jac_b, ws.base);
+      ws.jac_b_at = ws.zb;
+    }
     ws.dl_b = sigma * ws.gradient_b;
     const std::vector<int>& br = base_.jacobian_rows();
     const std::vector<int>& bc = base_.jacobian_cols();

@@ -46,6 +46,9 @@ class ParameterizedCollocation {
   struct Workspace {
     Collocation::Workspace base;
     Vector zb, coef, gradient_b, g_b, lambda_b, dl_b, jac_b, hess_b;
+    // The z_b at which gradient_b and jac_b were last evaluated (the Hessian's dL/du reuses them
+    // at the same point, as solvers evaluate the Jacobian and then the Hessian there).
+    Vector gradient_b_at, jac_b_at;
   };
   using ErrorEstimate = Collocation::ErrorEstimate;
 
