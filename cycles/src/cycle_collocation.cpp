@@ -210,21 +210,29 @@ CycleAnalysis analyze_collocated_cycle(const Collocation& c, const ConstVectorRe
   check_cycle_arguments(c.ocp(), static_cast<int>(z.size()), c.num_variables(),
                         samples_per_interval, tolerances);
   const double tf = z(c.tf_index());
-  std::vector<double> b, db;
+  // Interval k's Bernstein coefficients of each channel's value and rate, computed once per
+  // interval (the samples of an interval come in a row).
+  std::vector<double> b[2], db[2];
+  int coefficients_of = -1;
   ControlHistory control;
   control.sample = [&](int k, double tau, double* u, double* rate) {
     const Collocation::Scheme& s = c.scheme(k);
     const int d = static_cast<int>(s.tau.size()) - 1;
-    const double h = (c.mesh().breaks[k + 1] - c.mesh().breaks[k]) * tf;
+    if (k != coefficients_of) {
+      const double h = (c.mesh().breaks[k + 1] - c.mesh().breaks[k]) * tf;
+      for (int ch = 0; ch < 2; ++ch) {
+        b[ch].assign(d + 1, 0.0);
+        db[ch].assign(std::max(d, 1), 0.0);
+        for (int i = 0; i <= d; ++i)
+          for (int q = 0; q <= d; ++q)
+            b[ch][i] += s.bernstein(i, q) * z(c.control_index(c.first_point(k) + q) + ch);
+        for (int i = 0; i < d; ++i) db[ch][i] = d * (b[ch][i + 1] - b[ch][i]) / h;
+      }
+      coefficients_of = k;
+    }
     for (int ch = 0; ch < 2; ++ch) {
-      b.assign(d + 1, 0.0);
-      db.assign(std::max(d, 1), 0.0);
-      for (int i = 0; i <= d; ++i)
-        for (int q = 0; q <= d; ++q)
-          b[i] += s.bernstein(i, q) * z(c.control_index(c.first_point(k) + q) + ch);
-      for (int i = 0; i < d; ++i) db[i] = d * (b[i + 1] - b[i]) / h;
-      u[ch] = bernstein_value(b, tau);
-      rate[ch] = d > 0 ? bernstein_value(db, tau) : 0.0;
+      u[ch] = bernstein_value(b[ch], tau);
+      rate[ch] = d > 0 ? bernstein_value(db[ch], tau) : 0.0;
     }
   };
   Vector xs(6);
