@@ -2,13 +2,18 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 #include "collocation_guess.hpp"
+#include "common_flags.hpp"
 #include "command.hpp"
 #include "multipliers_output.hpp"
 #include "output.hpp"
+#include "progress.hpp"
 #include "solve_files.hpp"
+#include "updraft/core/stop_request.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/cycles/cycle_collocation.hpp"
 #include "updraft/solvers/backends.hpp"
@@ -161,10 +166,27 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
     theta0 = v.segment(shooting.layout().theta_offset(), shooting.layout().num_theta());
   }
   const auto solver = backends::make_nlp_solver(settings.solver, settings.backend_options);
-  const CycleCollocationResult r =
-      scenario_controls
-          ? solve_cycle_collocation(ocp, problem.controls, guess, theta0, *solver, options)
-          : solve_cycle_collocation(ocp, guess, *solver, options);
+  // Every iteration record of every mesh's solve, its phase prefixed by the mesh ("mesh0/ipopt";
+  // a record 0 starts a solve): the progress line, --verbose's lines and result.json's
+  // iteration_log. SIGINT / SIGTERM stops the solve in progress with the best so far.
+  std::vector<IterationRecord> records;
+  int mesh_index = -1;
+  CycleCollocationResult r;
+  {
+    ProgressLine line(scenario.id + " " + flags.transcription);
+    solver->mutable_common_options().callback = [&](const IterationRecord& record) {
+      if (record.iteration == 0) ++mesh_index;
+      IterationRecord labelled = record;
+      labelled.phase = "mesh" + std::to_string(std::max(0, mesh_index)) + "/" + record.phase;
+      records.push_back(labelled);
+      line.record(labelled);
+      print_iteration(labelled);
+      return !stop_requested();
+    };
+    r = scenario_controls
+            ? solve_cycle_collocation(ocp, problem.controls, guess, theta0, *solver, options)
+            : solve_cycle_collocation(ocp, guess, *solver, options);
+  }
 
   const CycleAnalysis& c = r.cycle;
   const SolverResult& s = r.refinement.result;
@@ -210,6 +232,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   j["mesh"] = std::move(mesh);
   j["multipliers"] =
       multipliers_json(r.refinement.multipliers, r.refinement.collocation->ocp().info());
+  j["iteration_log"] = iterations_json(records);
   j["settings"] = settings_json;
   j["solution"] = std::vector<double>(r.solution.data(), r.solution.data() + r.solution.size());
 

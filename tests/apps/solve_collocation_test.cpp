@@ -21,11 +21,24 @@ TEST(SolveCollocationCommand, S1HermiteSimpsonWritesTheVerdictAndTheMeshHistory)
   ScratchDir dir("solvecoll");
   const RunResult r =
       run_updraft({"solve", "S1", "--transcription", "hermite-simpson", "--intervals", "30",
-                   "--max-refinements", "1", "--solver", "ipopt", "--out", "res"},
+                   "--max-refinements", "1", "--solver", "ipopt", "--out", "res", "--verbose"},
                   dir.path());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = apptest::read_output_json(dir.path(), "res", "result.json");
   EXPECT_EQ(j["transcription"], "hermite-simpson");
+  // --verbose: one line per iteration of every mesh's solve; result.json keeps the records, their
+  // phases prefixed by the mesh, as many as the meshes' iterations plus each solve's record 0.
+  EXPECT_NE(r.err.find("[mesh0/ipopt] iter     1 "), std::string::npos) << r.err;
+  const auto& log = j["iteration_log"];
+  ASSERT_GE(log.size(), 2u);
+  EXPECT_EQ(log[0]["phase"], "mesh0/ipopt");
+  EXPECT_EQ(log[0]["iteration"], 0);
+  long iterations_on_meshes = 0;
+  for (const auto& m : j["mesh"]["history"]) iterations_on_meshes += m["iterations"].get<long>();
+  EXPECT_EQ(static_cast<long>(log.size()),
+            iterations_on_meshes + static_cast<long>(j["mesh"]["history"].size()));
+  EXPECT_EQ(log.back()["phase"],
+            "mesh" + std::to_string(j["mesh"]["history"].size() - 1) + "/ipopt");
   EXPECT_EQ(j["solver"], "ipopt");
   EXPECT_TRUE(j["usable"].get<bool>());
   EXPECT_TRUE(j["feasible"].get<bool>()) << j["violation"];
