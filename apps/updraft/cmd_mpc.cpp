@@ -1,16 +1,19 @@
 // updraft mpc ID|FILE [--duration S] [--set KEY=VALUE ...] [--plant KEY=VALUE ...] [--threads N]
-//                     [--rti] [--estimate [--sensor-noise M] [--particles N]] [--out DIR]
+//                     [--rti [--rti-shifted-iterations N]] [--estimate [--sensor-noise M]
+//                     [--particles N]] [--out DIR]
 //                     [--plot] [--quiet|--verbose]: the receding-horizon Riccati-SQP controller
 // (paper 3) flying a scenario in closed loop. --set changes the scenario (the controller's model
 // and the plant), --plant the plant only (the controller keeps the scenario's model). Writes
 // DIR/trajectory.csv, DIR/plans.csv (the controller's plan every horizon, for the figures) and
 // DIR/summary.json (default DIR = out/<id>-mpc-<duration>s, then a hash of the --set, --plant,
-// --plant-substeps, --rti, --estimate, --sensor-noise and --particles values given); --plot
+// --plant-substeps, --rti, --rti-shifted-iterations, --estimate, --sensor-noise and --particles
+// values given); --plot
 // renders the figures of `updraft plot` into DIR afterwards.
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
 // wall_time_s, controller_time_s, real_time_factor (simulated s per wall s), cpu_time_s,
 // cpu_real_time_factor (simulated s per CPU s of the process), sqp_iterations,
+// mean_sqp_iterations_per_update,
 // mean/median/max_iteration_time_s, min/max_airspeed_mps, airspeed_bound_mps, the largest flown
 // control rates (max_bank_rate_rad_s, max_bank_rate_dps, max_cl_rate_per_s: max |u_k - u_{k-1}| /
 // dt over the rows of trajectory.csv, the first from the scenario's guess) with the bounds the
@@ -84,6 +87,7 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   j["cpu_time_s"] = r.cpu_time_s;
   j["cpu_real_time_factor"] = r.cpu_real_time_factor();
   j["sqp_iterations"] = r.iterations;
+  j["mean_sqp_iterations_per_update"] = r.mean_iterations_per_update();
   j["mean_iteration_time_s"] = mean;
   j["median_iteration_time_s"] = median;
   j["max_iteration_time_s"] = mx;
@@ -135,7 +139,8 @@ struct MpcCliOptions {
   int threads = 1;
   const CLI::App* command = nullptr;
   bool plot = false;
-  bool rti = false;  // --rti: one SQP iteration per update
+  bool rti = false;                           // --rti: one SQP iteration per update
+  std::optional<int> rti_shifted_iterations;  // --rti-shifted-iterations, with --rti
   bool estimate = false;
   std::optional<double> sensor_noise;  // --sensor-noise (m/s), with --estimate
   std::optional<int> particles;        // --particles, with --estimate
@@ -233,12 +238,20 @@ int mpc(const MpcCliOptions& opt) {
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = std::min(resolved_threads(opt.threads), kMaxSqpThreads);
   mo.real_time_iteration = opt.rti;
+  if (opt.rti_shifted_iterations) {
+    if (!opt.rti) throw UsageError("mpc: --rti-shifted-iterations needs --rti");
+    if (*opt.rti_shifted_iterations < 1 || *opt.rti_shifted_iterations > 8)
+      throw UsageError(fmt::format("--rti-shifted-iterations must be in [1, 8], got {}",
+                                   *opt.rti_shifted_iterations));
+    mo.rti_shifted_iterations = *opt.rti_shifted_iterations;
+  }
   std::string out = opt.out;
   if (out.empty()) {
     out = default_output_dir(
         fmt::format("{}-mpc-{:g}s", scenario.id, duration),
         given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps", "--rti",
-                                           "--estimate", "--sensor-noise", "--particles"}));
+                                           "--rti-shifted-iterations", "--estimate",
+                                           "--sensor-noise", "--particles"}));
   }
   check_output_dir(out, "--out");
   OutputTransaction files(out);
@@ -253,6 +266,7 @@ int mpc(const MpcCliOptions& opt) {
   summary["threads"] = mo.sqp.threads;
   summary["real_time_iteration"] = opt.rti;
   summary["sqp_iterations_per_update"] = mo.iterations_per_update();
+  if (opt.rti) summary["rti_shifted_iterations"] = mo.rti_shifted_iterations;
   summary["scenario_settings"] = opt.settings;
   summary["plant_settings"] = opt.plant;
   summary["files"] = {"trajectory.csv", "plans.csv", "summary.json"};
@@ -269,11 +283,11 @@ int mpc(const MpcCliOptions& opt) {
              scenario.id, r.updates, r.dt, r.altitude_gain_m(), r.min_airspeed_mps(),
              r.max_airspeed_mps());
   fmt::print(
-      "  SQP iteration median {:.3g} ms, max {:.3g} ms; real-time factor {:.3g} (wall), {:.3g} "
-      "(CPU)\n",
+      "  SQP iteration median {:.3g} ms, max {:.3g} ms, {:.4g} per update; real-time factor "
+      "{:.3g} (wall), {:.3g} (CPU)\n",
       summary["median_iteration_time_s"].get<double>() * 1e3,
-      summary["max_iteration_time_s"].get<double>() * 1e3, r.real_time_factor(),
-      r.cpu_real_time_factor());
+      summary["max_iteration_time_s"].get<double>() * 1e3, r.mean_iterations_per_update(),
+      r.real_time_factor(), r.cpu_real_time_factor());
   const auto held = [](bool h) { return h ? "held" : "VIOLATED"; };
   fmt::print(
       "  max bank rate {:.4g} deg/s ({:.4g} rad/s; bound {:.4g} deg/s {}), max CL rate {:.4g} 1/s "
@@ -316,7 +330,12 @@ void add_mpc_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 1000));
   add_threads_flag(*cmd, opt->threads, "SQP threads, at most 2 used (same result)");
   cmd->add_flag("--rti", opt->rti,
-                "Real-time iteration: one SQP iteration per update instead of two");
+                "Real-time iteration: one SQP iteration per update instead of two (a second "
+                "where the plan left the airspeed or flight-path bounds)");
+  cmd->add_option("--rti-shifted-iterations", opt->rti_shifted_iterations,
+                  "With --rti: SQP iterations of an update whose plan left the bounds, in [1, 8] "
+                  "(default 2; 1: one iteration in every update)")
+      ->type_name("N");
   cmd->add_flag("--estimate", opt->estimate,
                 "Estimate the thermal online (particle filter on total-energy vertical-wind "
                 "measurements) and feed it to the controller's model; writes estimate.csv");

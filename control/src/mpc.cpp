@@ -68,6 +68,8 @@ void MpcOptions::validate() const {
     bad("approach_margin_mps", "finite and >= 0", approach_margin_mps);
   if (!(shift_margin_mps > 0.0) || !std::isfinite(shift_margin_mps))
     bad("shift_margin_mps", "finite and > 0", shift_margin_mps);
+  if (rti_shifted_iterations < 1 || rti_shifted_iterations > 8)
+    bad("rti_shifted_iterations", "in [1, 8]", rti_shifted_iterations);
   if (plant_substeps < 1) bad("plant_substeps", ">= 1", plant_substeps);
   if (!std::isfinite(initial_bank_offset_rad))
     bad("initial_bank_offset_rad", "finite", initial_bank_offset_rad);
@@ -171,7 +173,9 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
     return sqp_.controls()[0];
   }
   res.status = sqp::SqpStatus::kMaxIterations;
-  const int iters = options_.iterations_per_update();
+  const int iters = options_.real_time_iteration && info.bounds_shifted
+                        ? options_.rti_shifted_iterations
+                        : options_.iterations_per_update();
   for (int k = 0; k < iters; ++k) {
     const auto t0 = std::chrono::steady_clock::now();
     const sqp::SqpStatus s = sqp_.iterate(res);
@@ -342,7 +346,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
   out.updates = updates;
   out.samples.reserve(updates + 1);
   out.iteration_times_s.reserve(static_cast<std::size_t>(updates) *
-                                options.iterations_per_update());
+                                options.max_iterations_per_update());
 
   std::unique_ptr<ThermalEstimator> estimator;
   std::mt19937_64 sensor_rng(options.sensor_seed);

@@ -605,6 +605,31 @@ TEST(Cli, OutPathsAsUsersTypeThem) {
 }
 
 }  // namespace
+// `updraft mpc --rti-shifted-iterations`: needs --rti and a count in [1, 8] (one line naming the
+// flag, exit 2, nothing written); summary.json reports it with the mean iterations per update.
+TEST(Cli, MpcRtiShiftedIterations) {
+  TempDir dir;
+  for (const std::string v : {"0", "9", "-1"}) {
+    SCOPED_TRACE(v);
+    expect_usage_error(
+        run({"mpc", "M3", "--rti", "--rti-shifted-iterations", v, "--out", "o"}, dir.path(), 20),
+        "--rti-shifted-iterations must be in [1, 8], got " + v);
+  }
+  expect_usage_error(
+      run({"mpc", "M3", "--rti-shifted-iterations", "2", "--out", "o"}, dir.path(), 20),
+      "mpc: --rti-shifted-iterations needs --rti");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+  const RunResult r =
+      run({"mpc", "M1", "--rti", "--rti-shifted-iterations", "3", "--duration", "1", "--out", "r"},
+          dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(dir.path() / "r" / "summary.json"));
+  EXPECT_EQ(j["rti_shifted_iterations"], 3);
+  EXPECT_EQ(j["sqp_iterations_per_update"], 1);
+  EXPECT_EQ(j["mean_sqp_iterations_per_update"].get<double>(),
+            j["sqp_iterations"].get<double>() / j["updates"].get<double>());
+}
+
 // `updraft mpc --estimate`: bad estimation settings are refused with one line naming the flag
 // (exit 2, nothing written); a short run writes estimate.csv and the summary's estimation block.
 TEST(Cli, MpcEstimateSettings) {

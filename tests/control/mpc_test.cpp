@@ -263,6 +263,35 @@ TEST(ClosedLoop, RealTimeIterationRunsOneIterationPerUpdate) {
   EXPECT_GT(a.cpu_real_time_factor(), 0.0);
 }
 
+// Real-time iteration on M3: the plan's tail leaves the 30 m/s airspeed bound after about 13 s,
+// and the updates whose shifted plan is outside the nominal bounds run rti_shifted_iterations (2)
+// iterations, every other update one. With one iteration everywhere the plan stays outside (the
+// bounds are shifted again update after update).
+TEST(ClosedLoop, RealTimeIterationRunsMoreIterationsWhereTheBoundsShift) {
+  const Scenario s = load_scenario("M3");
+  const PlantModel plant = nominal_plant(s);
+  MpcOptions o;
+  o.real_time_iteration = true;
+  EXPECT_EQ(o.rti_shifted_iterations, 2);
+  EXPECT_EQ(o.max_iterations_per_update(), 2);
+  const ClosedLoopResult a = run_closed_loop(s, plant, 20.0, o);
+  o.rti_shifted_iterations = 1;
+  EXPECT_EQ(o.max_iterations_per_update(), 1);
+  const ClosedLoopResult plain = run_closed_loop(s, plant, 20.0, o);
+  ASSERT_EQ(a.updates, 400);
+  EXPECT_EQ(a.unusable_updates, 0);
+  EXPECT_EQ(a.no_descent_iterations, 0);
+  EXPECT_GT(a.bound_shifts, 0);
+  EXPECT_EQ(a.iterations, a.updates + a.bound_shifts);
+  EXPECT_EQ(a.iteration_times_s.size(), static_cast<std::size_t>(a.iterations));
+  EXPECT_DOUBLE_EQ(a.mean_iterations_per_update(), static_cast<double>(a.iterations) / a.updates);
+  EXPECT_EQ(plain.iterations, plain.updates);
+  EXPECT_EQ(plain.mean_iterations_per_update(), 1.0);
+  EXPECT_GT(plain.bound_shifts, 3 * a.bound_shifts);
+  for (std::size_t k = 0; k < 260; ++k) EXPECT_EQ(a.samples[k].x, plain.samples[k].x);
+  EXPECT_NE(a.samples.back().x, plain.samples.back().x);
+}
+
 // The plant and the controller's model are separate: perturbing the plant changes the flight,
 // not the controller's model.
 TEST(ClosedLoop, PlantPerturbationOnlyAffectsThePlant) {
@@ -499,6 +528,17 @@ TEST(MpcOptions, ValidateNamesFieldAndValue) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "MpcOptions.barrier_raise_factor must be finite and > 1, got 0.5");
+  }
+  for (const int n : {0, 9}) {
+    MpcOptions r;
+    r.rti_shifted_iterations = n;
+    try {
+      r.validate();
+      FAIL();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "MpcOptions.rti_shifted_iterations must be in [1, 8], got " + std::to_string(n));
+    }
   }
 }
 

@@ -8,7 +8,8 @@
 //   * the controller predicts x(t_{k+1}) = F(x(t_k), u_k) with ITS model (the initial state
 //     "projected forward in time using the current control input"), shifts its plan by one step
 //     (Figure 3-2: u_i <- u_{i+1}, the last control repeated), sets z_0 = [x(t_{k+1}); u_k] and
-//     runs `sqp.max_iterations` SQP iterations (2) during the interval;
+//     runs `sqp.max_iterations` SQP iterations (2) during the interval (real-time iteration:
+//     one, or MpcOptions::rti_shifted_iterations when the bounds were shifted, below);
 //   * at t_{k+1} the first control of the new plan is applied.
 // Rate bounds (MODELS.md sections 4-5: |phidot| <= 45 deg/s, |CLdot| <= 0.5 1/s): the stage cost's
 // rate boundary function (receding_horizon.hpp) is finite only for plans whose every step, the
@@ -29,6 +30,7 @@
 // is integrated with RK4 at dt / plant_substeps.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -48,6 +50,15 @@ struct MpcOptions {
   // sqp.max_iterations says. The plan is then refined by one Newton step (with its line search)
   // per 0.05 s, and successive updates carry the convergence on, shifted.
   bool real_time_iteration = false;
+  // With real_time_iteration: the SQP iterations of an update whose shifted plan left the
+  // barrier's nominal domain (the bounds were shifted to enclose it and the barrier weight
+  // raised; see the barrier management above), in [1, 8]; every other update runs one. One
+  // Newton step per update leaves such a plan just inside its shifted bounds, so the next update
+  // shifts them again (by shift_margin_mps beyond the plan) and the raised weight stays: on M3
+  // the plan's tail ratchets above the 30 m/s bound and 1 gives 839 updates of 1200 at the
+  // maximum weight and loses the core; 2 returns the plan to the nominal domain within a few
+  // updates (docs/receding_horizon.md). 1 is the plain one-iteration mode.
+  int rti_shifted_iterations = 2;
   double barrier_raise_factor = 2.0;  // > 1
   double barrier_max_weight = 1.0;    // cap on c (>= the nominal weight)
   double barrier_decay = 0.9;         // in (0, 1]: c <- max(c_nominal, decay c) when clear
@@ -67,8 +78,13 @@ struct MpcOptions {
   ThermalEstimatorOptions estimator;
   double sensor_noise_mps = 0.1;  // finite, >= 0
   std::uint64_t sensor_seed = 2;
-  // SQP iterations run per update: 1 with real_time_iteration, else sqp.max_iterations.
+  // SQP iterations run per update: 1 with real_time_iteration (rti_shifted_iterations in an
+  // update whose bounds were shifted), else sqp.max_iterations. Fewer if an iteration converges
+  // or finds no descent.
   int iterations_per_update() const { return real_time_iteration ? 1 : sqp.max_iterations; }
+  int max_iterations_per_update() const {
+    return real_time_iteration ? std::max(1, rti_shifted_iterations) : sqp.max_iterations;
+  }
   // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
   void validate() const;
 };
@@ -185,8 +201,14 @@ struct ClosedLoopResult {
   int no_descent_iterations = 0;
   int full_steps = 0;            // updates whose last SQP iteration accepted alpha = 1
   int line_search_rollouts = 0;  // trial simulations of the SQP line searches (eq 141)
-  int iterations = 0;
+  int iterations = 0;            // SQP iterations over every update
   double max_barrier_weight = 0.0;
+  // iterations / updates (0 without updates): with real_time_iteration, 1 plus
+  // (rti_shifted_iterations - 1) times the share of updates whose bounds were shifted (less any
+  // iteration that converged or found no descent).
+  double mean_iterations_per_update() const {
+    return updates > 0 ? static_cast<double>(iterations) / updates : 0.0;
+  }
 
   double altitude_gain_m() const;
   double min_airspeed_mps() const;
