@@ -55,9 +55,9 @@ struct MpcOptions {
   // raised; see the barrier management above), in [1, 8]; every other update runs one. One
   // Newton step per update leaves such a plan just inside its shifted bounds, so the next update
   // shifts them again (by shift_margin_mps beyond the plan) and the raised weight stays: on M3
-  // the plan's tail ratchets above the 30 m/s bound and 1 gives 839 updates of 1200 at the
-  // maximum weight and loses the core; 2 returns the plan to the nominal domain within a few
-  // updates (docs/receding_horizon.md). 1 is the plain one-iteration mode.
+  // the plan's tail ratchets above the 30 m/s bound and 1 shifts the bounds in 834 updates of
+  // 1200 (the weight held at its maximum) and loses the core; 2 returns the plan to the nominal
+  // domain within a few updates (docs/receding_horizon.md). 1 is the plain one-iteration mode.
   int rti_shifted_iterations = 2;
   double barrier_raise_factor = 2.0;  // > 1
   double barrier_max_weight = 1.0;    // cap on c (>= the nominal weight)
