@@ -1,0 +1,94 @@
+// The compressed Hermite-Simpson form (updraft/core/compressed_hermite_simpson.hpp) solved by the
+// real Ipopt on S1 with its own controls: the same NLP as the separated form after elimination, so
+// each form's optimum is the other's (started there, each stays), and the compressed optimum
+// expanded meets the separated form's rows and bounds. From the same guess the two forms' iterates
+// differ and may reach different local optima of S1 (at 20 intervals -15.37 m and -17.18 m).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/derivative_check.hpp"
+#include "updraft/core/compressed_hermite_simpson.hpp"
+#include "updraft/core/single_shooting.hpp"
+#include "updraft/problems/scenario.hpp"
+#include "updraft/solvers/collocation_nlp.hpp"
+#include "updraft/solvers/ipopt_solver.hpp"
+
+namespace updraft {
+namespace {
+
+TEST(CompressedCollocationSolve, S1OptimumIsTheSeparatedForms) {
+  const ScenarioProblem problem = build_problem(load_scenario("S1"));
+  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
+  constexpr int kIntervals = 20;
+  const ParameterizedCollocation separated(
+      problem.ocp, problem.controls, CollocationMethod::kHermiteSimpson,
+      CollocationMesh::uniform(kIntervals, CollocationMethod::kHermiteSimpson));
+  const CompressedParameterizedCollocation compressed(separated);
+  const Vector z0 =
+      separated.guess(ss.simulate(problem.guess),
+                      problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta()));
+
+  IpoptSolver ipopt;
+  const ParameterizedCollocationNlp separated_nlp(separated);
+  const SolverResult rs = ipopt.solve(separated_nlp, z0);
+  const BasicCollocationNlp<CompressedParameterizedCollocation> compressed_nlp(compressed);
+  const SolverResult rc = ipopt.solve(compressed_nlp, compressed.compress(z0));
+  ASSERT_EQ(rs.status, SolverStatus::kConverged) << rs.message;
+  ASSERT_EQ(rc.status, SolverStatus::kConverged) << rc.message;
+  // A MUMPS abort can end with a status and no solve: the values are what is checked.
+  EXPECT_LT(rc.objective, -10.0);  // an altitude gain of over 10 m
+  // Each optimum is the other form's: started there, each form stays.
+  const SolverResult rc_at_rs = ipopt.solve(compressed_nlp, compressed.compress(rs.solution));
+  const SolverResult rs_at_rc = ipopt.solve(separated_nlp, compressed.expand(rc.solution));
+  ASSERT_EQ(rc_at_rs.status, SolverStatus::kConverged) << rc_at_rs.message;
+  ASSERT_EQ(rs_at_rc.status, SolverStatus::kConverged) << rs_at_rc.message;
+  EXPECT_NEAR(rc_at_rs.objective, rs.objective, 1e-8 * std::abs(rs.objective));
+  EXPECT_NEAR(rs_at_rc.objective, rc.objective, 1e-8 * std::abs(rc.objective));
+  // The compressed optimum expanded is a feasible point of the separated form.
+  const Vector zs = compressed.expand(rc.solution);
+  auto ws = separated.make_workspace();
+  Vector g(separated.num_constraints());
+  separated.constraints(zs, g, ws);
+  const Bounds& gb = separated.constraint_bounds();
+  for (int r = 0; r < g.size(); ++r) {
+    EXPECT_GE(g(r), gb.lower(r) - 1e-7) << "row " << r;
+    EXPECT_LE(g(r), gb.upper(r) + 1e-7) << "row " << r;
+  }
+  const Bounds& vb = separated.variable_bounds();
+  for (int j = 0; j < zs.size(); ++j) {
+    EXPECT_GE(zs(j), vb.lower(j) - 1e-7) << separated.variable_names()[j];
+    EXPECT_LE(zs(j), vb.upper(j) + 1e-7) << separated.variable_names()[j];
+  }
+  EXPECT_NEAR(separated.objective(zs, ws), rc.objective, 1e-12 * std::abs(rc.objective));
+}
+
+}  // namespace
+}  // namespace updraft
+
+namespace updraft::testing {
+namespace {
+
+// S1's own model and controls (the glider, its path rows and state bounds) on a small mesh: the
+// compressed form's derivatives against central differences at the scenario's guess.
+TEST(CompressedCollocationSolve, S1DerivativesMatchCentralDifferences) {
+  const ScenarioProblem problem = build_problem(load_scenario("S1"));
+  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
+  const ParameterizedCollocation separated(
+      problem.ocp, problem.controls, CollocationMethod::kHermiteSimpson,
+      CollocationMesh::uniform(6, CollocationMethod::kHermiteSimpson));
+  const CompressedParameterizedCollocation compressed(separated);
+  Vector z0 = compressed.compress(
+      separated.guess(ss.simulate(problem.guess),
+                      problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta())));
+  // Off the guess's exact values (its start at the origin, zeros), where the model is smooth.
+  for (int i = 0; i < z0.size(); ++i) z0(i) += 0.01 * std::sin(1.3 * i + 0.4);
+  expect_jacobian_and_gradient_match_differences(compressed, z0);
+  Vector lambda(compressed.num_constraints());
+  for (int i = 0; i < lambda.size(); ++i) lambda(i) = std::cos(0.7 * i + 0.2);
+  expect_lagrangian_hessian_matches_differences(compressed, z0, 0.8, lambda);
+}
+
+}  // namespace
+}  // namespace updraft::testing
