@@ -3,14 +3,16 @@
 // (200 RK4 steps, the 15-segment periodic Hermite bank and a constant CL); Hermite-Simpson
 // collocation either the same controls (ParameterizedCollocation: the same problem) or free
 // controls at its points (Collocation: a larger control space, a higher optimum):
-//  * BM_S1IpoptIterationDerivatives/<0 | 1 | 2>: what Ipopt evaluates per iteration through the
+//  * BM_S1IpoptIterationDerivatives/<0 ... 3>: what Ipopt evaluates per iteration through the
 //    NlpProblem (objective, its gradient, the constraints, the constraint Jacobian and the
 //    Hessian of the Lagrangian), 0 = Hermite-Simpson with free controls (CollocationNlp), 1 =
 //    multiple shooting (MultipleShootingNlp, one thread), 2 = Hermite-Simpson with S1's controls
-//    (ParameterizedCollocationNlp);
-//  * BM_S1IpoptSolve/<0 ... 6>: one whole Ipopt solve of one NLP from the same guess (one mesh,
+//    (ParameterizedCollocationNlp), 3 = the same in its compressed form (midpoint states
+//    eliminated, compressed_hermite_simpson.hpp);
+//  * BM_S1IpoptSolve/<0 ... 8>: one whole Ipopt solve of one NLP from the same guess (one mesh,
 //    no refinement), wall time; counters: iterations, gain (m) at the solution. 1 = multiple
-//    shooting, 6 = Hermite-Simpson with S1's controls (the same problem), 0 = Hermite-Simpson
+//    shooting, 6 = Hermite-Simpson with S1's controls (the same problem), 8 = the same in its
+//    compressed form (the same NLP after eliminating the midpoint states), 0 = Hermite-Simpson
 //    with free controls, 2 = the same through its automatic scaling (solve_scaled,
 //    collocation_scaling.hpp); 3, 4, 5 = what free controls' continuous bounds cost (other
 //    problems, unscaled, compare their time per iteration only): the free-control NLP without
@@ -18,9 +20,10 @@
 //    rate row, without any control row (no value or rate bounds); 7 = multiple shooting with
 //    (nearly) free controls, periodic Hermite bank and CL with one segment per step
 //    (examples/scenarios/S1_free_controls.toml): the control space to compare 0 with;
-//  * BM_S1IpoptManoeuvreStarts/<0 | 1>/<seed>: the same problem (S1's own controls) from ten
+//  * BM_S1IpoptManoeuvreStarts/<0 | 1 | 2>/<seed>: the same problem (S1's own controls) from ten
 //    random manoeuvres (draw_manoeuvre_guess, seeds 1-10), 0 = Hermite-Simpson collocation, 1 =
-//    multiple shooting, Ipopt limited to 400 iterations (some starts stall); counters as above.
+//    multiple shooting, 2 = compressed Hermite-Simpson, Ipopt limited to 400 iterations (some
+//    starts stall); counters as above.
 // Run all in one process for ratios, e.g.
 //   build/benchmarks/collocation_bench --benchmark_repetitions=5
 //       --benchmark_report_aggregates_only=true
@@ -31,6 +34,7 @@
 #include <memory>
 
 #include "updraft/core/collocation.hpp"
+#include "updraft/core/compressed_hermite_simpson.hpp"
 #include "updraft/core/multiple_shooting.hpp"
 #include "updraft/core/single_shooting.hpp"
 #include "updraft/cycles/closed_cycle_solve.hpp"
@@ -60,12 +64,16 @@ struct S1Problems {
   ParameterizedCollocation hs_controls{
       ocp, problem.controls, CollocationMethod::kHermiteSimpson,
       CollocationMesh::uniform(kN, CollocationMethod::kHermiteSimpson)};
+  CompressedParameterizedCollocation hs_compressed{hs_controls};
   Vector ms_guess = ms.from_single_shooting(ss, problem.guess);
   Vector hs_guess = hs.guess_from_trajectory(ss.simulate(problem.guess));
   Vector hs_controls_guess =
       hs_controls.guess(ss.simulate(problem.guess),
                         problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta()));
+  Vector hs_compressed_guess = hs_compressed.compress(hs_controls_guess);
 };
+
+using CompressedNlp = BasicCollocationNlp<CompressedParameterizedCollocation>;
 
 const S1Problems& s1() {
   static const S1Problems instance;
@@ -151,12 +159,20 @@ void BM_S1IpoptIterationDerivatives(benchmark::State& state) {
   } else if (state.range(0) == 2) {
     const ParameterizedCollocationNlp nlp(p.hs_controls);
     derivatives(state, nlp, p.hs_controls_guess);
+  } else if (state.range(0) == 3) {
+    const CompressedNlp nlp(p.hs_compressed);
+    derivatives(state, nlp, p.hs_compressed_guess);
   } else {
     const MultipleShootingNlp nlp(p.ms, 1);
     derivatives(state, nlp, p.ms_guess);
   }
 }
-BENCHMARK(BM_S1IpoptIterationDerivatives)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_S1IpoptIterationDerivatives)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_S1IpoptSolve(benchmark::State& state) {
   const S1Problems& p = s1();
@@ -173,6 +189,9 @@ void BM_S1IpoptSolve(benchmark::State& state) {
     } else if (state.range(0) == 6) {
       const ParameterizedCollocationNlp nlp(p.hs_controls);
       r = ipopt.solve(nlp, p.hs_controls_guess);
+    } else if (state.range(0) == 8) {
+      const CompressedNlp nlp(p.hs_compressed);
+      r = ipopt.solve(nlp, p.hs_compressed_guess);
     } else if (state.range(0) >= 3) {
       const Collocation hs = reduced_control_bounds(p, static_cast<int>(state.range(0)));
       const CollocationNlp nlp(hs);
@@ -199,6 +218,7 @@ BENCHMARK(BM_S1IpoptSolve)
     ->Arg(5)
     ->Arg(6)
     ->Arg(7)
+    ->Arg(8)
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
     ->Iterations(1);
@@ -216,6 +236,11 @@ void BM_S1IpoptManoeuvreStarts(benchmark::State& state) {
           p.ss.simulate(v), v.segment(p.ss.layout().theta_offset(), p.ss.layout().num_theta()));
       const ParameterizedCollocationNlp nlp(p.hs_controls);
       r = ipopt.solve(nlp, z0);
+    } else if (state.range(0) == 2) {
+      const Vector z0 = p.hs_compressed.compress(p.hs_controls.guess(
+          p.ss.simulate(v), v.segment(p.ss.layout().theta_offset(), p.ss.layout().num_theta())));
+      const CompressedNlp nlp(p.hs_compressed);
+      r = ipopt.solve(nlp, z0);
     } else {
       const MultipleShootingNlp nlp(p.ms, 1);
       r = ipopt.solve(nlp, p.ms.from_single_shooting(p.ss, v));
@@ -226,7 +251,7 @@ void BM_S1IpoptManoeuvreStarts(benchmark::State& state) {
   state.counters["usable"] = is_usable(r.status) ? 1 : 0;
 }
 BENCHMARK(BM_S1IpoptManoeuvreStarts)
-    ->ArgsProduct({{0, 1}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}})
+    ->ArgsProduct({{0, 1, 2}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}})
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
     ->Iterations(1);
