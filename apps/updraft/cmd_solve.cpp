@@ -55,7 +55,7 @@ const std::vector<std::string> kHashedOptions = {
     "--option",
     // collocation (solve_collocation.hpp)
     "--transcription", "--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements",
-    "--scaling", "--scale", "--controls"};
+    "--scaling", "--scale", "--controls", "--hs-form"};
 
 struct SolveFlags {
   std::string scenario;
@@ -169,8 +169,9 @@ int solve_in_workers(const SolveFlags& f, const Scenario& scenario, const SolveS
 int solve(const SolveFlags& f) {
   const bool collocation = f.collocation.collocation();
   if (!collocation)
-    for (const char* flag : {"--intervals", "--mesh-tolerance", "--radau-points",
-                             "--max-refinements", "--scaling", "--scale", "--controls"})
+    for (const char* flag :
+         {"--intervals", "--mesh-tolerance", "--radau-points", "--max-refinements", "--scaling",
+          "--scale", "--controls", "--hs-form"})
       if (f.command->count(flag) > 0)
         throw UsageError(std::string(flag) +
                          " applies to --transcription trapezoidal / hermite-simpson / radau");

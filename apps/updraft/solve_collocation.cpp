@@ -66,6 +66,20 @@ void CollocationFlags::add_to(CLI::App& cmd) {
                  "bounds at every instant) or scenario (the scenario's own control "
                  "parameterization, the problem multiple shooting solves)")
       ->type_name("free|scenario");
+  cmd.add_option("--hs-form", hs_form,
+                 "Collocation, hermite-simpson: separated (default: the midpoint states are "
+                 "unknowns) or compressed (the midpoint states eliminated: the same NLP with "
+                 "multiple shooting's size)")
+      ->type_name("separated|compressed");
+}
+
+bool CollocationFlags::compressed() const {
+  if (hs_form != "separated" && hs_form != "compressed")
+    throw UsageError(fmt::format("--hs-form: expected separated or compressed, got '{}'", hs_form));
+  if (hs_form == "compressed" && transcription != "hermite-simpson")
+    throw UsageError(fmt::format(
+        "--hs-form compressed applies to --transcription hermite-simpson, not {}", transcription));
+  return hs_form == "compressed";
 }
 
 bool CollocationFlags::scenario_controls() const {
@@ -122,6 +136,9 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   const bool scenario_controls = flags.scenario_controls();
   if (scenario_controls && options.scaling.mode != ScalingMode::kNone)
     throw UsageError("--scaling auto applies to --controls free only");
+  options.refinement.compressed = flags.compressed();
+  if (options.refinement.compressed && options.scaling.mode != ScalingMode::kNone)
+    throw UsageError("--scaling auto applies to --hs-form separated only");
   try {
     options.validate();
   } catch (const std::invalid_argument& e) {
@@ -188,6 +205,7 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
   mesh["scaling"] = to_string(options.scaling.mode);
   mesh["scale"] = flags.scales;  // the --scale overrides, as given
   mesh["controls"] = flags.controls;
+  if (options.method == CollocationMethod::kHermiteSimpson) mesh["form"] = flags.hs_form;
   mesh["converged"] = r.refinement.mesh_converged;
   mesh["max_error"] = number_or_null(r.refinement.max_error);
   mesh["message"] = r.refinement.message;

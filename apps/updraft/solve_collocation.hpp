@@ -9,8 +9,10 @@
 // collocation's transcription, mesh history, final mesh ("mesh": "breaks", Radau "points") and
 // error estimate, "mesh"."controls" (free or scenario) and "solution" = the collocation vector
 // z of the final mesh (with --controls scenario: the states at the points, then the scenario's
-// control parameters theta, then tf; parameterized_collocation.hpp). The default transcription
-// (multiple-shooting) is the solve of cmd_solve.cpp, unchanged.
+// control parameters theta, then tf; parameterized_collocation.hpp); with --hs-form compressed
+// each mesh is solved with the midpoint states eliminated, and the solution is still the
+// separated z (its midpoint states reconstructed), "mesh"."form" "compressed". The default
+// transcription (multiple-shooting) is the solve of cmd_solve.cpp, unchanged.
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -28,12 +30,13 @@ struct CollocationFlags {
   double mesh_tolerance = 1e-6;
   int radau_points = 3;
   int max_refinements = 8;
-  std::string scaling = "none";     // --scaling none|auto (ScalingOptions::mode)
-  std::vector<std::string> scales;  // --scale KIND.NAME=VALUE overrides (parse_scaling_override)
-  std::string controls = "free";    // --controls free|scenario
+  std::string scaling = "none";       // --scaling none|auto (ScalingOptions::mode)
+  std::vector<std::string> scales;    // --scale KIND.NAME=VALUE overrides (parse_scaling_override)
+  std::string controls = "free";      // --controls free|scenario
+  std::string hs_form = "separated";  // --hs-form separated|compressed (hermite-simpson only)
 
   // Registers --transcription, --intervals, --mesh-tolerance, --radau-points, --max-refinements,
-  // --scaling, --scale, --controls.
+  // --scaling, --scale, --controls, --hs-form.
   void add_to(CLI::App& cmd);
   // Whether a collocation transcription was chosen (UsageError for an unknown name).
   bool collocation() const;
@@ -42,6 +45,10 @@ struct CollocationFlags {
   // Whether --controls is "scenario" (the scenario's control parameterization) rather than "free"
   // (a control value at every collocation point); UsageError naming any other text.
   bool scenario_controls() const;
+  // Whether --hs-form is "compressed" (the midpoint states eliminated:
+  // core/compressed_hermite_simpson.hpp) rather than "separated"; UsageError naming any other
+  // text, or "compressed" with another transcription than hermite-simpson.
+  bool compressed() const;
 };
 
 // Solves `scenario` by collocation and writes `out`; prints the summary. Throws UsageError for a

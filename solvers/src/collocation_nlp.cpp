@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "updraft/core/compressed_hermite_simpson.hpp"
 #include "updraft/solvers/nlp_scaling.hpp"
 
 namespace updraft {
@@ -68,6 +69,35 @@ void keep(const std::shared_ptr<const ParameterizedCollocation>& c, MeshRefineme
   out.collocation = std::shared_ptr<const Collocation>(c, &c->base());
 }
 
+// One mesh's solve in the compressed form: its solution and constraint multipliers mapped back
+// to the separated form (the midpoint states and the interpolation rows' multipliers
+// reconstructed); the other fields as the solver returned them.
+template <class Transcription>
+SolverResult solve_compressed(const NlpSolver& solver, const Transcription& separated,
+                              const Vector& z, int& variables) {
+  const CompressedHermiteSimpson<Transcription> compressed(separated);
+  variables = compressed.num_variables();
+  BasicCollocationNlp<CompressedHermiteSimpson<Transcription>> nlp(compressed);
+  SolverResult r = solve_scaled(solver, nlp, compressed.scaling(), compressed.compress(z));
+  if (r.solution.size() == compressed.num_variables()) {
+    if (r.constraint_multipliers.size() == compressed.num_constraints())
+      r.constraint_multipliers =
+          compressed.separated_multipliers(r.solution, 1.0, r.constraint_multipliers);
+    r.solution = compressed.expand(r.solution);
+  }
+  return r;
+}
+
+void check_compressed(const Collocation& c) {
+  if (c.method() != CollocationMethod::kHermiteSimpson)
+    throw std::invalid_argument(
+        "MeshRefinementOptions.compressed applies to hermite-simpson only, got " +
+        to_string(c.method()));
+  if (c.options().scaling.mode != ScalingMode::kNone)
+    throw std::invalid_argument(
+        "MeshRefinementOptions.compressed applies to an unscaled collocation (scaling none)");
+}
+
 template <class Transcription>
 MeshRefinementResult refine(const Transcription& initial, const Vector& z0, const NlpSolver& solver,
                             const MeshRefinementOptions& options) {
@@ -76,11 +106,17 @@ MeshRefinementResult refine(const Transcription& initial, const Vector& z0, cons
   Vector z = z0;
   for (int round = 0;; ++round) {
     const auto start = std::chrono::steady_clock::now();
-    BasicCollocationNlp<Transcription> nlp(*current);
-    SolverResult r = solve_scaled(solver, nlp, current->scaling(), z);
+    int variables = current->num_variables();
+    SolverResult r;
+    if (options.compressed) {
+      r = solve_compressed(solver, *current, z, variables);
+    } else {
+      BasicCollocationNlp<Transcription> nlp(*current);
+      r = solve_scaled(solver, nlp, current->scaling(), z);
+    }
     MeshIteration it;
     it.intervals = current->intervals();
-    it.variables = current->num_variables();
+    it.variables = variables;
     it.status = r.status;
     it.objective = r.objective;
     it.iterations = r.iterations;
@@ -147,6 +183,7 @@ MeshRefinementResult solve_with_mesh_refinement(const Collocation& initial, cons
                                                 const NlpSolver& solver,
                                                 const MeshRefinementOptions& options) {
   options.validate();
+  if (options.compressed) check_compressed(initial);
   MeshRefinementResult out = refine(initial, z0, solver, options);
   const SolverResult& r = out.result;
   // Only read out: the backends' multipliers of the last mesh's NLP (none from a backend that
@@ -160,6 +197,7 @@ MeshRefinementResult solve_with_mesh_refinement(const ParameterizedCollocation& 
                                                 const Vector& z0, const NlpSolver& solver,
                                                 const MeshRefinementOptions& options) {
   options.validate();
+  if (options.compressed) check_compressed(initial.base());
   MeshRefinementResult out = refine(initial, z0, solver, options);
   const SolverResult& r = out.result;
   const ParameterizedCollocation& last = *out.parameterized;

@@ -228,5 +228,41 @@ TEST(SolveCollocationCommand, ScenarioControls) {
   EXPECT_TRUE(apptest::entries(dir.path()).empty());
 }
 
+// --hs-form compressed solves each Hermite-Simpson mesh with the midpoint states eliminated:
+// result.json says so and its solution is the separated z (S1's states at all 41 points); a bad
+// --hs-form text, another transcription, --scaling auto or no collocation at all is refused with
+// exit 2 and one line.
+TEST(SolveCollocationCommand, CompressedHermiteSimpson) {
+  ScratchDir dir("solvecoll");
+  const RunResult ok =
+      run_updraft({"solve", "S1", "--transcription", "hermite-simpson", "--intervals", "20",
+                   "--max-refinements", "0", "--solver", "ipopt", "--controls", "scenario",
+                   "--hs-form", "compressed", "--out", "compressed"},
+                  dir.path());
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  const nlohmann::json j = apptest::read_output_json(dir.path(), "compressed", "result.json");
+  EXPECT_EQ(j["mesh"]["form"], "compressed");
+  EXPECT_TRUE(j["usable"].get<bool>());
+  EXPECT_GT(j["collocated_altitude_gain_m"].get<double>(), 10.0);
+  EXPECT_EQ(j["solution"].size(), 41u * 6u + 31u + 1u);
+  EXPECT_EQ(j["mesh"]["history"][0]["variables"], 21 * 6 + 31 + 1);
+  std::filesystem::remove_all(dir.path() / "compressed");
+  apptest::expect_usage_error(
+      run_updraft({"solve", "S1", "--transcription", "hermite-simpson", "--hs-form", "condensed"},
+                  dir.path()),
+      "--hs-form: expected separated or compressed, got 'condensed'");
+  apptest::expect_usage_error(
+      run_updraft({"solve", "S1", "--transcription", "radau", "--hs-form", "compressed"},
+                  dir.path()),
+      "--hs-form compressed applies to --transcription hermite-simpson, not radau");
+  apptest::expect_usage_error(run_updraft({"solve", "S1", "--transcription", "hermite-simpson",
+                                           "--hs-form", "compressed", "--scaling", "auto"},
+                                          dir.path()),
+                              "--scaling auto applies to --hs-form separated only");
+  apptest::expect_usage_error(run_updraft({"solve", "S1", "--hs-form", "compressed"}, dir.path()),
+                              "--hs-form applies to --transcription");
+  EXPECT_TRUE(apptest::entries(dir.path()).empty());
+}
+
 }  // namespace
 }  // namespace updraft

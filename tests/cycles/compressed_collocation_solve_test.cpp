@@ -64,6 +64,53 @@ TEST(CompressedCollocationSolve, S1OptimumIsTheSeparatedForms) {
   EXPECT_NEAR(separated.objective(zs, ws), rc.objective, 1e-12 * std::abs(rc.objective));
 }
 
+// Mesh refinement in the compressed form: each mesh's solution is the separated z (its
+// interpolation rows hold), the multipliers are recovered, the history counts the compressed
+// unknowns; another method is refused.
+TEST(CompressedCollocationSolve, MeshRefinementSolvesEachMeshCompressed) {
+  const ScenarioProblem problem = build_problem(load_scenario("S1"));
+  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
+  const ParameterizedCollocation first(
+      problem.ocp, problem.controls, CollocationMethod::kHermiteSimpson,
+      CollocationMesh::uniform(20, CollocationMethod::kHermiteSimpson));
+  const Vector z0 =
+      first.guess(ss.simulate(problem.guess),
+                  problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta()));
+  MeshRefinementOptions options;
+  options.compressed = true;
+  options.max_refinements = 1;
+  options.tolerance = 1e-5;
+  IpoptSolver ipopt;
+  const MeshRefinementResult r = solve_with_mesh_refinement(first, z0, ipopt, options);
+  ASSERT_TRUE(is_usable(r.result.status)) << r.result.message;
+  ASSERT_EQ(r.history.size(), 2u) << r.message;
+  const ParameterizedCollocation& last = *r.parameterized;
+  EXPECT_GT(last.intervals(), 20);
+  const int nx = last.ocp().dimensions().nx;
+  EXPECT_EQ(r.history[0].variables, first.num_variables() - 20 * nx);
+  EXPECT_EQ(r.history[1].variables, last.num_variables() - last.intervals() * nx);
+  ASSERT_EQ(r.result.solution.size(), last.num_variables());
+  auto ws = last.make_workspace();
+  Vector g(last.num_constraints());
+  last.constraints(r.result.solution, g, ws);
+  const Bounds& gb = last.constraint_bounds();
+  for (int row = 0; row < g.size(); ++row) {
+    EXPECT_GE(g(row), gb.lower(row) - 1e-7) << "row " << row;
+    EXPECT_LE(g(row), gb.upper(row) + 1e-7) << "row " << row;
+  }
+  EXPECT_NEAR(last.objective(r.result.solution, ws), r.result.objective,
+              1e-10 * std::abs(r.result.objective));
+  EXPECT_LT(r.result.objective, -10.0);
+  EXPECT_EQ(r.multipliers.costate.rows(), last.num_points());
+  EXPECT_TRUE(r.multipliers.costate.allFinite());
+
+  const Collocation radau(problem.ocp, CollocationMethod::kRadau,
+                          CollocationMesh::uniform(4, CollocationMethod::kRadau));
+  EXPECT_THROW(
+      solve_with_mesh_refinement(radau, Vector::Zero(radau.num_variables()), ipopt, options),
+      std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace updraft
 

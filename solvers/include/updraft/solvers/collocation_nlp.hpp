@@ -82,6 +82,13 @@ struct MeshRefinementOptions {
   double objective_tolerance = 1e-6;
   // The error estimate's integrator.
   AdaptiveIntegrationOptions integration;
+  // Hermite-Simpson only, unscaled: solve each mesh in the compressed form
+  // (updraft/core/compressed_hermite_simpson.hpp: the midpoint states eliminated, the same NLP
+  // with multiple shooting's size and sparsity). The solutions, multipliers and error estimates
+  // are the separated form's (its midpoint states reconstructed); MeshIteration::variables counts
+  // the compressed unknowns. solve_with_mesh_refinement throws std::invalid_argument for another
+  // method or a scaled collocation.
+  bool compressed = false;
   // Throws std::invalid_argument "MeshRefinementOptions.<field> must be ..., got <value>".
   void validate() const;
 };
