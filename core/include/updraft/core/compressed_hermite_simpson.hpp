@@ -15,7 +15,9 @@
 //               rows), then, midpoint by midpoint and state by state, X_m(z_c) within the state
 //               path box for each component with a finite bound (so every state bound still holds
 //               at every collocation point).
-// The two are the same NLP after elimination: the same optimum, objective and multipliers of R.
+// The two are the same NLP after elimination: a KKT point of one is a KKT point of the other,
+// with the same objective and multipliers of R (a solver's iterates from one start differ between
+// the two, and may reach different local optima). Units and frames: the separated form's.
 //
 // Derivatives are exact, from the separated form's (M = dX_m/dz_c = -dI/dz_c, T = [I; M]):
 //   gradient   dF/dz_c + M' dF/dX_m
