@@ -1,11 +1,12 @@
 // updraft mpc ID|FILE [--duration S] [--set KEY=VALUE ...] [--plant KEY=VALUE ...] [--threads N]
-//                     [--rti] [--estimate [--sensor-noise M] [--particles N]] [--out DIR]
+//                     [--rti] [--estimate [--sensor-noise M] [--particles N]
+//                     [--estimator KEY=VALUE ...]] [--out DIR]
 //                     [--plot] [--quiet|--verbose]: the receding-horizon Riccati-SQP controller
 // (paper 3) flying a scenario in closed loop. --set changes the scenario (the controller's model
 // and the plant), --plant the plant only (the controller keeps the scenario's model). Writes
 // DIR/trajectory.csv, DIR/plans.csv (the controller's plan every horizon, for the figures) and
 // DIR/summary.json (default DIR = out/<id>-mpc-<duration>s, then a hash of the --set, --plant,
-// --plant-substeps, --rti, --estimate, --sensor-noise and --particles values given); --plot
+// --plant-substeps, --rti, --estimate, --sensor-noise, --particles and --estimator values given); --plot
 // renders the figures of `updraft plot` into DIR afterwards.
 //
 // summary.json: scenario, duration_s, updates, update_interval_s, plant_substeps, altitude_gain_m,
@@ -139,6 +140,7 @@ struct MpcCliOptions {
   bool estimate = false;
   std::optional<double> sensor_noise;  // --sensor-noise (m/s), with --estimate
   std::optional<int> particles;        // --particles, with --estimate
+  std::vector<std::string> estimator;  // --estimator KEY=VALUE, with --estimate
 };
 
 // The SQP uses at most two threads (a worker computes the stage derivatives' forward sweeps
@@ -173,6 +175,10 @@ nlohmann::ordered_json estimation_summary(const control::ClosedLoopResult& r,
   j["sensor_noise_mps"] = mo.sensor_noise_mps;
   j["particles"] = mo.estimator.particles;
   j["likelihood_sigma_mps"] = mo.estimator.likelihood_sigma_mps;
+  j["prior_velocity_sigma_mps"] = mo.estimator.prior_velocity_sigma_mps;
+  j["velocity_walk_mps_per_sqrt_s"] = mo.estimator.velocity_walk_mps_per_sqrt_s;
+  j["lead_s"] = mo.estimate_lead_s;
+  j["measurement"] = mo.exact_measurement_model ? "exact" : "plain";
   nlohmann::ordered_json t = nlohmann::ordered_json::array(), err = t;
   double sum = 0.0;
   const int per_second = std::max(1, static_cast<int>(std::llround(1.0 / r.dt)));
@@ -192,7 +198,9 @@ nlohmann::ordered_json estimation_summary(const control::ClosedLoopResult& r,
     j["final_estimate"] = {{"x_center_m", last.estimate.x_center_m},
                            {"y_center_m", last.estimate.y_center_m},
                            {"strength_mps", last.estimate.strength_mps},
-                           {"radius_m", last.estimate.radius_m}};
+                           {"radius_m", last.estimate.radius_m},
+                           {"vx_center_mps", last.estimate.vx_center_mps},
+                           {"vy_center_mps", last.estimate.vy_center_mps}};
   }
   return j;
 }
@@ -217,6 +225,8 @@ int mpc(const MpcCliOptions& opt) {
   apply_plant_settings(plant, opt.plant, "--plant");
   if (!opt.estimate && (opt.sensor_noise || opt.particles))
     throw UsageError("mpc: --sensor-noise and --particles need --estimate");
+  if (!opt.estimate && !opt.estimator.empty())
+    throw UsageError("mpc: --estimator needs --estimate");
   control::MpcOptions mo;
   mo.estimate_thermal = opt.estimate;
   if (opt.sensor_noise) {
@@ -230,6 +240,13 @@ int mpc(const MpcCliOptions& opt) {
       throw UsageError(fmt::format("--particles must be in [10, 1000000], got {}", *opt.particles));
     mo.estimator.particles = *opt.particles;
   }
+  for (const std::string& setting : opt.estimator) {
+    try {
+      control::apply_estimator_setting(mo, setting);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = std::min(resolved_threads(opt.threads), kMaxSqpThreads);
   mo.real_time_iteration = opt.rti;
@@ -238,7 +255,8 @@ int mpc(const MpcCliOptions& opt) {
     out = default_output_dir(
         fmt::format("{}-mpc-{:g}s", scenario.id, duration),
         given_option_values(*opt.command, {"--set", "--plant", "--plant-substeps", "--rti",
-                                           "--estimate", "--sensor-noise", "--particles"}));
+                                           "--estimate", "--sensor-noise", "--particles",
+                                           "--estimator"}));
   }
   check_output_dir(out, "--out");
   OutputTransaction files(out);
@@ -327,6 +345,14 @@ void add_mpc_command(CLI::App& app, Runner& run) {
   cmd->add_option("--particles", opt->particles,
                   "With --estimate: particles of the filter, in [10, 1000000] (default 4000)")
       ->type_name("N");
+  cmd->add_option("--estimator", opt->estimator,
+                  "With --estimate: a setting of the filter (KEY=VALUE, repeatable): a "
+                  "ThermalEstimatorOptions field (e.g. likelihood_sigma_mps, "
+                  "prior_velocity_sigma_mps), lead_s (the centre handed to the controller is "
+                  "predicted this far ahead, default 2) or measurement=exact|plain (default "
+                  "exact: the known gradient's part removed)")
+      ->type_name("KEY=VALUE")
+      ->take_all();
   add_out_flag(*cmd, opt->out, "out/<id>-mpc-<duration>s...");
   add_plot_flags(*cmd, opt->plot);
   add_verbosity_flags(*cmd);

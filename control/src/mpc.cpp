@@ -73,6 +73,8 @@ void MpcOptions::validate() const {
     bad("initial_bank_offset_rad", "finite", initial_bank_offset_rad);
   if (!(sensor_noise_mps >= 0.0) || !std::isfinite(sensor_noise_mps))
     bad("sensor_noise_mps", "finite and >= 0", sensor_noise_mps);
+  if (!(estimate_lead_s >= 0.0 && estimate_lead_s <= 60.0))
+    bad("estimate_lead_s", "in [0, 60]", estimate_lead_s);
   estimator.validate();
 }
 
@@ -345,6 +347,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
                                 options.iterations_per_update());
 
   std::unique_ptr<ThermalEstimator> estimator;
+  WindField known_wind;  // the wind stated as known (exact_measurement_model)
   std::mt19937_64 sensor_rng(options.sensor_seed);
   std::normal_distribution<double> sensor_noise(0.0, 1.0);
   if (options.estimate_thermal) {
@@ -353,6 +356,7 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
       throw std::invalid_argument(
           "run_closed_loop: thermal estimation needs a cosine thermal in the model and the plant");
     estimator = std::make_unique<ThermalEstimator>(*model_thermal, options.estimator);
+    if (options.exact_measurement_model) known_wind = without_first_cosine_thermal(plant.wind);
     out.estimates.reserve(updates);
   }
 
@@ -384,13 +388,20 @@ ClosedLoopResult run_closed_loop(const Scenario& sc, const PlantModel& plant, do
       glider_dynamics<double>(plant.glider, plant_wind, 0.0, x, u, xdot);
       const double w = total_energy_vertical_wind(ctrl.problem().model().glider(), x, u, xdot) +
                        options.sensor_noise_mps * sensor_noise(sensor_rng);
-      estimator->update(x(kX), x(kY), w, k == 0 ? 0.0 : dt);
-      ctrl.set_model_thermal(estimator->thermal());
+      if (options.exact_measurement_model) {
+        estimator->update(
+            thermal_measurement(ctrl.problem().model().glider(), known_wind, x, xdot, w),
+            k == 0 ? 0.0 : dt);
+      } else {
+        estimator->update(x(kX), x(kY), w, k == 0 ? 0.0 : dt);
+      }
+      ctrl.set_model_thermal(estimator->thermal_at(options.estimate_lead_s));
       const CosineThermal& truth = *first_cosine_thermal(plant_wind);
       EstimateSample e;
       e.t = s.t;
       e.estimate = estimator->estimate();
-      e.truth = {truth.x_center_m, truth.y_center_m, truth.strength_mps, truth.radius_m};
+      e.truth = {truth.x_center_m, truth.y_center_m, truth.strength_mps, truth.radius_m,
+                 plant.thermal_drift_mps(0), plant.thermal_drift_mps(1)};
       e.centre_error_m = std::hypot(e.estimate.x_center_m - e.truth.x_center_m,
                                     e.estimate.y_center_m - e.truth.y_center_m);
       out.estimates.push_back(e);

@@ -206,3 +206,76 @@ double plant_setting_value(const PlantModel& plant, const std::string& key) {
 }
 
 }  // namespace updraft::control
+
+namespace updraft::control {
+
+void apply_estimator_setting(MpcOptions& options, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::invalid_argument("--estimator '" + assignment + "': expected key=value");
+  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  const std::string where = "--estimator " + key + ": ";
+  MpcOptions o = options;
+  if (key == "measurement") {
+    if (text != "exact" && text != "plain")
+      throw std::invalid_argument(where + "value '" + text + "' is not exact or plain");
+    o.exact_measurement_model = text == "exact";
+    options = o;
+    return;
+  }
+  double v = 0.0;
+  std::size_t used = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size() || !std::isfinite(v))
+    throw std::invalid_argument(where + "value '" + text + "' is not a finite number");
+  ThermalEstimatorOptions& e = o.estimator;
+  const auto integer = [&](double lo, double hi) {
+    if (!(v == std::floor(v) && v >= lo && v <= hi))
+      throw std::invalid_argument(where + "value '" + text + "' is not a whole number in range");
+    return v;
+  };
+  if (key == "particles") {
+    e.particles = static_cast<int>(integer(0.0, 1e7));
+  } else if (key == "seed") {
+    e.seed = static_cast<std::uint64_t>(integer(0.0, 9007199254740992.0));
+  } else if (key == "lead_s") {
+    o.estimate_lead_s = v;
+  } else {
+    struct Field {
+      const char* name;
+      double* value;
+    };
+    const Field fields[] = {{"likelihood_sigma_mps", &e.likelihood_sigma_mps},
+                            {"initial_likelihood_sigma_mps", &e.initial_likelihood_sigma_mps},
+                            {"likelihood_anneal_s", &e.likelihood_anneal_s},
+                            {"prior_centre_sigma_m", &e.prior_centre_sigma_m},
+                            {"prior_velocity_sigma_mps", &e.prior_velocity_sigma_mps},
+                            {"prior_strength_sigma", &e.prior_strength_sigma},
+                            {"prior_radius_sigma", &e.prior_radius_sigma},
+                            {"centre_walk_m_per_sqrt_s", &e.centre_walk_m_per_sqrt_s},
+                            {"velocity_walk_mps_per_sqrt_s", &e.velocity_walk_mps_per_sqrt_s},
+                            {"strength_walk_per_sqrt_s", &e.strength_walk_per_sqrt_s},
+                            {"radius_walk_per_sqrt_s", &e.radius_walk_per_sqrt_s},
+                            {"resample_fraction", &e.resample_fraction}};
+    bool found = false;
+    for (const Field& f : fields) {
+      if (key == f.name) {
+        *f.value = v;
+        found = true;
+      }
+    }
+    if (!found) throw std::invalid_argument(where + "unknown key");
+  }
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& err) {
+    throw std::invalid_argument(where + err.what());
+  }
+  options = o;
+}
+
+}  // namespace updraft::control

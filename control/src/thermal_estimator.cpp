@@ -7,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <variant>
 
 namespace updraft::control {
 
@@ -33,6 +34,16 @@ void ThermalEstimatorOptions::validate() const {
     bad("prior_strength_sigma", "finite and > 0", prior_strength_sigma);
   if (!positive(prior_radius_sigma))
     bad("prior_radius_sigma", "finite and > 0", prior_radius_sigma);
+  if (!(initial_likelihood_sigma_mps >= likelihood_sigma_mps) ||
+      !std::isfinite(initial_likelihood_sigma_mps))
+    bad("initial_likelihood_sigma_mps", "finite and >= likelihood_sigma_mps",
+        initial_likelihood_sigma_mps);
+  if (!non_negative(likelihood_anneal_s))
+    bad("likelihood_anneal_s", "finite and >= 0", likelihood_anneal_s);
+  if (!non_negative(prior_velocity_sigma_mps))
+    bad("prior_velocity_sigma_mps", "finite and >= 0", prior_velocity_sigma_mps);
+  if (!non_negative(velocity_walk_mps_per_sqrt_s))
+    bad("velocity_walk_mps_per_sqrt_s", "finite and >= 0", velocity_walk_mps_per_sqrt_s);
   if (!non_negative(centre_walk_m_per_sqrt_s))
     bad("centre_walk_m_per_sqrt_s", "finite and >= 0", centre_walk_m_per_sqrt_s);
   if (!non_negative(strength_walk_per_sqrt_s))
@@ -55,8 +66,9 @@ ThermalEstimator::ThermalEstimator(const CosineThermal& prior,
     throw std::invalid_argument(s.str());
   }
   const int n = options_.particles;
-  for (auto* v : {&xc_, &yc_, &strength_, &radius_, &log_weight_, &weight_, &tmp_xc_, &tmp_yc_,
-                  &tmp_strength_, &tmp_radius_}) {
+  prior_.smoothing_m = 0.0;  // the particles predict the exact thermal
+  for (auto* v : {&xc_, &yc_, &vx_, &vy_, &strength_, &radius_, &log_weight_, &weight_, &tmp_xc_,
+                  &tmp_yc_, &tmp_vx_, &tmp_vy_, &tmp_strength_, &tmp_radius_}) {
     v->assign(n, 0.0);
   }
   for (int i = 0; i < n; ++i) {
@@ -65,44 +77,64 @@ ThermalEstimator::ThermalEstimator(const CosineThermal& prior,
     strength_[i] = prior_.strength_mps * std::exp(options_.prior_strength_sigma * normal_(rng_));
     radius_[i] = std::max(kMinRadiusM,
                           prior_.radius_m * std::exp(options_.prior_radius_sigma * normal_(rng_)));
+    if (options_.prior_velocity_sigma_mps > 0.0) {
+      vx_[i] = options_.prior_velocity_sigma_mps * normal_(rng_);
+      vy_[i] = options_.prior_velocity_sigma_mps * normal_(rng_);
+    }
     weight_[i] = 1.0 / n;
   }
   estimate_ = {prior_.x_center_m, prior_.y_center_m, prior_.strength_mps, prior_.radius_m};
   ess_ = n;
 }
 
-// Wz of particle i's thermal at (x, y) (MODELS.md section 3, exact, with the prior's e, f, wd).
-double ThermalEstimator::predicted(int i, double x, double y) const {
-  const double e = prior_.ellipticity;
-  const double dx = e * (x - xc_[i]), dy = (y - yc_[i]) / e;
-  const double rg2 = dx * dx + dy * dy;
-  const double rt2 = radius_[i] * radius_[i];
-  double t = 0.0;
-  if (rg2 <= 3.0 * rt2) {
-    const double decay = prior_.decay_form == CosineDecay::kDistanceSquared
-                             ? std::exp(prior_.decay * rg2)
-                             : std::exp(prior_.decay * std::sqrt(rg2));
-    t = strength_[i] * std::cos(std::numbers::pi * rg2 / (2.0 * rt2)) * decay;
-  }
-  return t + prior_.surrounding_sink_mps;
+// The measurement particle i predicts (ThermalMeasurement): Wz of its thermal (MODELS.md
+// section 3, exact, with the prior's e, f, wd) less the path factor times its slope along the
+// ground velocity.
+double ThermalEstimator::predicted(int i, const ThermalMeasurement& m) const {
+  CosineThermal t = prior_;
+  t.x_center_m = xc_[i];
+  t.y_center_m = yc_[i];
+  t.strength_mps = strength_[i];
+  t.radius_m = radius_[i];
+  WindSample<double> w;
+  w.velocity.setZero();
+  w.jacobian.setZero();
+  w.time_derivative.setZero();
+  t.accumulate<double>(Eigen::Vector3d(m.x_m, m.y_m, 0.0), 0.0, w);
+  const double slope = w.jacobian(2, 0) * m.ground_vx_mps + w.jacobian(2, 1) * m.ground_vy_mps;
+  return w.velocity(2) - m.path_factor_s * slope;
 }
 
-void ThermalEstimator::update(double x_m, double y_m, double w_mps, double dt_s) {
+void ThermalEstimator::update(const ThermalMeasurement& m, double dt_s) {
   const int n = options_.particles;
-  const double sq = std::sqrt(std::max(0.0, dt_s));
+  dt_s = std::max(0.0, dt_s);
+  const double sq = std::sqrt(dt_s);
+  const double sv = options_.velocity_walk_mps_per_sqrt_s * sq;
   const double sc = options_.centre_walk_m_per_sqrt_s * sq;
   const double ss = options_.strength_walk_per_sqrt_s * sq;
   const double sr = options_.radius_walk_per_sqrt_s * sq;
-  const double inv_var = 1.0 / (options_.likelihood_sigma_mps * options_.likelihood_sigma_mps);
+  elapsed_s_ += dt_s;
+  const double s_end = options_.likelihood_sigma_mps;
+  const double sigma = options_.likelihood_anneal_s > 0.0
+                           ? s_end + (options_.initial_likelihood_sigma_mps - s_end) *
+                                         std::exp(-elapsed_s_ / options_.likelihood_anneal_s)
+                           : s_end;
+  const double inv_var = 1.0 / (sigma * sigma);
   double max_log = -std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
+    if (sv > 0.0) {
+      vx_[i] += sv * normal_(rng_);
+      vy_[i] += sv * normal_(rng_);
+    }
+    xc_[i] += vx_[i] * dt_s;
+    yc_[i] += vy_[i] * dt_s;
     if (sc > 0.0) {
       xc_[i] += sc * normal_(rng_);
       yc_[i] += sc * normal_(rng_);
     }
     if (ss > 0.0) strength_[i] *= std::exp(ss * normal_(rng_));
     if (sr > 0.0) radius_[i] = std::max(kMinRadiusM, radius_[i] * std::exp(sr * normal_(rng_)));
-    const double r = w_mps - predicted(i, x_m, y_m);
+    const double r = m.w_mps - predicted(i, m);
     log_weight_[i] = std::log(weight_[i]) - 0.5 * r * r * inv_var;
     max_log = std::max(max_log, log_weight_[i]);
   }
@@ -117,10 +149,12 @@ void ThermalEstimator::update(double x_m, double y_m, double w_mps, double dt_s)
     sum2 += weight_[i] * weight_[i];
   }
   ess_ = 1.0 / sum2;
-  ThermalEstimate e{0.0, 0.0, 0.0, 0.0};
+  ThermalEstimate e;
   for (int i = 0; i < n; ++i) {
     e.x_center_m += weight_[i] * xc_[i];
     e.y_center_m += weight_[i] * yc_[i];
+    e.vx_center_mps += weight_[i] * vx_[i];
+    e.vy_center_mps += weight_[i] * vy_[i];
     e.strength_mps += weight_[i] * strength_[i];
     e.radius_m += weight_[i] * radius_[i];
   }
@@ -128,21 +162,23 @@ void ThermalEstimator::update(double x_m, double y_m, double w_mps, double dt_s)
   if (ess_ < options_.resample_fraction * n) resample();
 }
 
-// The weighted covariance of (x_c, y_c, log W_T, log r_T), for the resampling kernel.
-Eigen::Matrix4d ThermalEstimator::covariance() const {
+// The weighted covariance of (x_c, y_c, v_x, v_y, log W_T, log r_T), for the resampling kernel.
+ThermalEstimator::Matrix6 ThermalEstimator::covariance() const {
   const int n = options_.particles;
-  Eigen::Vector4d mean = Eigen::Vector4d::Zero();
+  Vector6 mean = Vector6::Zero();
   for (int i = 0; i < n; ++i) mean += weight_[i] * point(i);
-  Eigen::Matrix4d c = Eigen::Matrix4d::Zero();
+  Matrix6 c = Matrix6::Zero();
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector4d d = point(i) - mean;
+    const Vector6 d = point(i) - mean;
     c.noalias() += weight_[i] * d * d.transpose();
   }
   return c;
 }
 
-Eigen::Vector4d ThermalEstimator::point(int i) const {
-  return {xc_[i], yc_[i], std::log(std::max(strength_[i], 1e-6)), std::log(radius_[i])};
+ThermalEstimator::Vector6 ThermalEstimator::point(int i) const {
+  Vector6 p;
+  p << xc_[i], yc_[i], vx_[i], vy_[i], std::log(std::max(strength_[i], 1e-6)), std::log(radius_[i]);
+  return p;
 }
 
 // Systematic resampling: one uniform offset, n equally spaced points through the cumulative
@@ -151,16 +187,17 @@ void ThermalEstimator::resample() {
   const int n = options_.particles;
   // Regularized particle filter: after resampling every particle moves by a draw from a
   // Gaussian kernel of the cloud's covariance times h^2, h = (4 / (n (d + 2)))^(1 / (d + 4))
-  // (d = 4), which keeps the cloud from collapsing onto a few copies.
-  Eigen::Vector4d mean = Eigen::Vector4d::Zero();
+  // (d = 6), which keeps the cloud from collapsing onto a few copies.
+  Vector6 mean = Vector6::Zero();
   for (int i = 0; i < n; ++i) mean += weight_[i] * point(i);
-  const Eigen::Matrix4d cov = covariance();
-  Eigen::LLT<Eigen::Matrix4d> llt(cov + 1e-12 * Eigen::Matrix4d::Identity());
-  const double h = std::pow(4.0 / (n * 6.0), 1.0 / 8.0);
+  const Matrix6 cov = covariance();
+  Eigen::LLT<Matrix6> llt(cov + 1e-12 * Matrix6::Identity());
+  const double h = std::pow(4.0 / (n * 8.0), 1.0 / 10.0);
   const double shrink = std::sqrt(1.0 - h * h);  // Liu and West: the cloud's covariance is kept
-  const Eigen::Matrix4d kernel = llt.info() == Eigen::Success
-                                     ? Eigen::Matrix4d(h * Eigen::Matrix4d(llt.matrixL()))
-                                     : Eigen::Matrix4d::Zero();
+  Matrix6 kernel =
+      llt.info() == Eigen::Success ? Matrix6(h * Matrix6(llt.matrixL())) : Matrix6::Zero();
+  const bool moving_centre = moving();
+  if (!moving_centre) kernel.row(2).setZero(), kernel.row(3).setZero();
   std::uniform_real_distribution<double> uniform(0.0, 1.0 / n);
   const double u0 = uniform(rng_);
   double cumulative = weight_[0];
@@ -168,25 +205,30 @@ void ThermalEstimator::resample() {
   for (int i = 0; i < n; ++i) {
     const double u = u0 + static_cast<double>(i) / n;
     while (u > cumulative && j + 1 < n) cumulative += weight_[++j];
-    const Eigen::Vector4d z(normal_(rng_), normal_(rng_), normal_(rng_), normal_(rng_));
-    const Eigen::Vector4d p = shrink * point(j) + (1.0 - shrink) * mean + kernel * z;
+    Vector6 z;
+    for (int d = 0; d < 6; ++d) z(d) = normal_(rng_);
+    const Vector6 p = shrink * point(j) + (1.0 - shrink) * mean + kernel * z;
     tmp_xc_[i] = p(0);
     tmp_yc_[i] = p(1);
-    tmp_strength_[i] = std::exp(p(2));
-    tmp_radius_[i] = std::max(kMinRadiusM, std::exp(p(3)));
+    tmp_vx_[i] = moving_centre ? p(2) : 0.0;
+    tmp_vy_[i] = moving_centre ? p(3) : 0.0;
+    tmp_strength_[i] = std::exp(p(4));
+    tmp_radius_[i] = std::max(kMinRadiusM, std::exp(p(5)));
   }
   xc_.swap(tmp_xc_);
   yc_.swap(tmp_yc_);
+  vx_.swap(tmp_vx_);
+  vy_.swap(tmp_vy_);
   strength_.swap(tmp_strength_);
   radius_.swap(tmp_radius_);
   std::fill(weight_.begin(), weight_.end(), 1.0 / n);
   ++resamplings_;
 }
 
-CosineThermal ThermalEstimator::thermal() const {
+CosineThermal ThermalEstimator::thermal_at(double lead_s) const {
   CosineThermal t = prior_;
-  t.x_center_m = estimate_.x_center_m;
-  t.y_center_m = estimate_.y_center_m;
+  t.x_center_m = estimate_.x_center_m + lead_s * estimate_.vx_center_mps;
+  t.y_center_m = estimate_.y_center_m + lead_s * estimate_.vy_center_mps;
   t.strength_mps = estimate_.strength_mps;
   t.radius_m = estimate_.radius_m;
   return t;
@@ -198,6 +240,31 @@ double total_energy_vertical_wind(const GliderParameters& glider, const GliderSt
   const double drag = 0.5 * glider.air_density_kgpm3 * v * v * glider.wing_area_m2 *
                       (glider.cd0 + glider.induced_drag_factor() * cl * cl);
   return xdot(kH) + v * xdot(kV) / g + drag * v / (glider.mass_kg * g);
+}
+
+ThermalMeasurement thermal_measurement(const GliderParameters& glider, const WindField& known_wind,
+                                       const GliderState6& x, const GliderState6& xdot,
+                                       double w_mps) {
+  const double g = glider.gravity_mps2, v = x(kV);
+  const double cg = std::cos(x(kGamma)), sg = std::sin(x(kGamma));
+  const Eigen::Vector3d e(cg * std::cos(x(kPsi)), cg * std::sin(x(kPsi)), sg);
+  const Eigen::Vector3d rdot = xdot.head<3>();
+  const WindSample<double> known = known_wind.evaluate<double>(x.head<3>(), 0.0);
+  const double known_part = known.velocity(2) - v * (known.jacobian * rdot).dot(e) / g;
+  return {x(kX), x(kY), w_mps - known_part, rdot(0), rdot(1), v * sg / g};
+}
+
+WindField without_first_cosine_thermal(const WindField& wind) {
+  std::vector<WindComponent> rest;
+  bool removed = false;
+  for (const WindComponent& c : wind.components()) {
+    if (!removed && std::holds_alternative<CosineThermal>(c)) {
+      removed = true;
+      continue;
+    }
+    rest.push_back(c);
+  }
+  return WindField(std::move(rest));
 }
 
 }  // namespace updraft::control

@@ -620,6 +620,26 @@ TEST(Cli, MpcEstimateSettings) {
       "--particles must be in [10, 1000000], got 3");
   expect_usage_error(run({"mpc", "M3", "--sensor-noise", "0.2", "--out", "o"}, dir.path(), 20),
                      "--sensor-noise and --particles need --estimate");
+  expect_usage_error(run({"mpc", "M3", "--estimator", "lead_s=1", "--out", "o"}, dir.path(), 20),
+                     "--estimator needs --estimate");
+  const std::pair<const char*, const char*> bad_estimator[] = {
+      {"lead_s=-1", "--estimator lead_s: MpcOptions.estimate_lead_s must be in [0, 60], got -1"},
+      {"lead_s=nan", "--estimator lead_s: value 'nan' is not a finite number"},
+      {"likelihood_sigma_mps=0",
+       "--estimator likelihood_sigma_mps: ThermalEstimatorOptions.likelihood_sigma_mps must be "
+       "finite and > 0, got 0"},
+      {"prior_velocity_sigma_mps=-0.5",
+       "--estimator prior_velocity_sigma_mps: ThermalEstimatorOptions.prior_velocity_sigma_mps "
+       "must be finite and >= 0, got -0.5"},
+      {"measurement=fuzzy", "--estimator measurement: value 'fuzzy' is not exact or plain"},
+      {"colour=1", "--estimator colour: unknown key"},
+      {"lead_s", "--estimator 'lead_s': expected key=value"}};
+  for (const auto& [setting, message] : bad_estimator) {
+    SCOPED_TRACE(setting);
+    expect_usage_error(
+        run({"mpc", "M3", "--estimate", "--estimator", setting, "--out", "o"}, dir.path(), 20),
+        message);
+  }
   EXPECT_FALSE(fs::exists(dir.path() / "o"));
   const RunResult r = run({"mpc", "M3", "--estimate", "--set", "thermal.x_center_m=15",
                            "--duration", "1", "--particles", "200", "--out", "e"},
@@ -628,6 +648,16 @@ TEST(Cli, MpcEstimateSettings) {
   EXPECT_TRUE(fs::exists(dir.path() / "e" / "estimate.csv"));
   const std::string summary = read_text(dir.path() / "e" / "summary.json");
   EXPECT_NE(summary.find("\"final_centre_error_m\""), std::string::npos);
+  // --estimator settings reach the filter and the summary.
+  const RunResult plain = run({"mpc", "M3", "--estimate", "--duration", "1", "--particles", "200",
+                               "--estimator", "measurement=plain", "lead_s=0", "--out", "p"},
+                              dir.path());
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const std::string ps = read_text(dir.path() / "p" / "summary.json");
+  EXPECT_NE(ps.find("\"measurement\": \"plain\""), std::string::npos);
+  EXPECT_NE(ps.find("\"lead_s\": 0.0"), std::string::npos);
+  EXPECT_NE(read_text(dir.path() / "p" / "estimate.csv"),
+            read_text(dir.path() / "e" / "estimate.csv"));
 }
 
 }  // namespace updraft

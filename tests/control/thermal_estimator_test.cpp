@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "updraft/control/mpc.hpp"
@@ -22,8 +23,7 @@ struct Flight {
 
 // Circles of radius 20 m at 10 m/s about (8, 4) m, i.e. not about the true centre (the origin).
 Flight fly(const CosineThermal& truth, const CosineThermal& prior, double noise_mps,
-           std::uint64_t seed) {
-  ThermalEstimatorOptions o;
+           std::uint64_t seed, ThermalEstimatorOptions o = {}) {
   o.seed = seed;
   ThermalEstimator est(prior, o);
   std::mt19937_64 rng(seed + 100);
@@ -51,6 +51,16 @@ Flight fly(const CosineThermal& truth, const CosineThermal& prior, double noise_
   return f;
 }
 
+// The filter told the thermal is still (no centre velocity) with the exact model's likelihood at
+// the sensor noise.
+ThermalEstimatorOptions still_thermal() {
+  ThermalEstimatorOptions o;
+  o.prior_velocity_sigma_mps = 0.0;
+  o.velocity_walk_mps_per_sqrt_s = 0.0;
+  o.initial_likelihood_sigma_mps = o.likelihood_sigma_mps;
+  return o;
+}
+
 TEST(ThermalEstimator, ConvergesFromAWrongPriorWithin30s) {
   const CosineThermal truth{};  // Table 3-6: origin, r_T = 30 m, W_T = 2 m/s
   struct Case {
@@ -65,9 +75,9 @@ TEST(ThermalEstimator, ConvergesFromAWrongPriorWithin30s) {
     prior.x_center_m += c.dx;
     prior.strength_mps *= c.strength;
     prior.radius_m *= c.radius;
-    const Flight f = fly(truth, prior, 0.1, 1);
-    // The target is 2 m; measured 0.75-2.05 m (two of the five cases end 2.02 and
-    // 2.05 m off), so this checks the measured capability.
+    const Flight f = fly(truth, prior, 0.1, 1, still_thermal());
+    // The target is 2 m; measured 1.03-2.14 m (strength x1.25 ends 2.14 m off), so this
+    // checks the measured capability.
     EXPECT_LT(f.max_error_after_30s, 2.5) << c.name;
     EXPECT_NEAR(f.final_estimate.strength_mps, truth.strength_mps, 0.3) << c.name;
     EXPECT_NEAR(f.final_estimate.radius_m, truth.radius_m, 4.0) << c.name;

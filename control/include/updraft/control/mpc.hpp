@@ -61,12 +61,18 @@ struct MpcOptions {
   // Thermal estimation in the closed loop (run_closed_loop): at every update the glider's
   // total-energy vertical wind (thermal_estimator.hpp) with N(0, sensor_noise_mps^2) noise
   // (seeded by sensor_seed) updates a ThermalEstimator whose prior is the controller's model
-  // thermal (its first cosine thermal), and the estimate replaces that thermal (and the cost's
-  // core) in the controller's model before the update.
+  // thermal (its first cosine thermal), and the estimate, its centre predicted
+  // estimate_lead_s ahead at the estimated centre velocity (the controller's model wind is
+  // steady over its horizon), replaces that thermal (and the cost's core) in the controller's
+  // model before the update. With exact_measurement_model the plant's wind other than its
+  // first cosine thermal (M1-M3: the gradient) is stated as known and its part removed from the
+  // measurement (thermal_measurement); without, the filter's model is w = Wz(x, y).
   bool estimate_thermal = false;
   ThermalEstimatorOptions estimator;
   double sensor_noise_mps = 0.1;  // finite, >= 0
   std::uint64_t sensor_seed = 2;
+  bool exact_measurement_model = true;
+  double estimate_lead_s = 2.0;  // finite, in [0, 60]
   // SQP iterations run per update: 1 with real_time_iteration, else sqp.max_iterations.
   int iterations_per_update() const { return real_time_iteration ? 1 : sqp.max_iterations; }
   // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
@@ -264,5 +270,18 @@ void apply_plant_setting(PlantModel& plant, const std::string& assignment);
 // induced-drag factor CD0 and (L/D)max give). Throws std::invalid_argument with apply_plant_setting's
 // one-line message for a key it does not take.
 double plant_setting_value(const PlantModel& plant, const std::string& key);
+
+}  // namespace updraft::control
+
+namespace updraft::control {
+
+// Sets one setting of the closed loop's thermal estimation from "key=value" (the CLI's
+// --estimator). Keys: the ThermalEstimatorOptions fields (particles, likelihood_sigma_mps,
+// prior_centre_sigma_m, prior_velocity_sigma_mps, prior_strength_sigma, prior_radius_sigma,
+// centre_walk_m_per_sqrt_s, velocity_walk_mps_per_sqrt_s, strength_walk_per_sqrt_s,
+// radius_walk_per_sqrt_s, resample_fraction, seed), lead_s (MpcOptions::estimate_lead_s) and
+// measurement=exact|plain (MpcOptions::exact_measurement_model). The value is validated with the
+// options. Throws std::invalid_argument "--estimator KEY: ..." naming the key and the value.
+void apply_estimator_setting(MpcOptions& options, const std::string& assignment);
 
 }  // namespace updraft::control
