@@ -41,11 +41,12 @@
 // and velocity_walk_mps_per_sqrt_s = 0 give a still thermal (velocity held at 0). Radii are kept
 // >= kMinRadiusM, strengths >= 0.
 //
-// Tuning (the defaults): 4000 particles; likelihood sigma 0.11 m/s against the closed loop's
-// 0.1 m/s sensor noise (the model is exact; the margin covers the random walk between updates);
-// centre velocity prior 0.7 m/s per axis and walk 0.02 m/s per sqrt(s) (a drift of 1 m/s is
-// inside 1.5 sigma of the prior; a still thermal's velocity estimate settles within a few
-// hundredths of m/s); centre walk 0.05 m/sqrt(s); strength and radius walks 0.005 /sqrt(s).
+// Tuning (the defaults; measured in docs/receding_horizon.md, Thermal estimation): 4000
+// particles; likelihood sigma annealed from 0.2 m/s to 0.11 m/s with a 10 s time constant,
+// against the closed loop's 0.1 m/s sensor noise (the model is exact; without the annealing a
+// prior with half the radius loses the thermal in M3); centre velocity prior 0.7 m/s per axis
+// (a drift of 1 m/s is inside 1.5 sigma) and walk 0.02 m/s per sqrt(s); centre walk
+// 0.05 m/sqrt(s); strength and radius walks 0.005 /sqrt(s).
 //
 // Deterministic: the particles' random numbers come from one std::mt19937_64 seeded with `seed`.
 // No allocation after construction. Not thread-safe (one estimator per loop).
