@@ -346,11 +346,9 @@ void add_mpc_command(CLI::App& app, Runner& run) {
                   "With --estimate: particles of the filter, in [10, 1000000] (default 4000)")
       ->type_name("N");
   cmd->add_option("--estimator", opt->estimator,
-                  "With --estimate: a setting of the filter (KEY=VALUE, repeatable): a "
-                  "ThermalEstimatorOptions field (e.g. likelihood_sigma_mps, "
-                  "prior_velocity_sigma_mps), lead_s (the centre handed to the controller is "
-                  "predicted this far ahead, default 2) or measurement=exact|plain (default "
-                  "exact: the known gradient's part removed)")
+                  "With --estimate: a filter setting, repeatable: a ThermalEstimatorOptions "
+                  "field, lead_s (s the centre is predicted ahead, default 2) or "
+                  "measurement=exact|plain (docs/receding_horizon.md)")
       ->type_name("KEY=VALUE")
       ->take_all();
   add_out_flag(*cmd, opt->out, "out/<id>-mpc-<duration>s...");
