@@ -18,6 +18,7 @@ namespace {
 struct Flight {
   double max_error_after_30s = 0.0;  // centre error (m) over [30, 40] s
   double error_at_start = 0.0;
+  double first_below_2m_s = INFINITY;  // the first instant the centre error is below 2 m
   ThermalEstimate final_estimate;
 };
 
@@ -41,11 +42,10 @@ Flight fly(const CosineThermal& truth, const CosineThermal& prior, double noise_
         wind.evaluate<double>(Eigen::Vector3d(x, y, 0.0), 0.0).velocity(2) + noise(rng);
     est.update(x, y, w, dt);
     const ThermalEstimate e = est.estimate();
-    if (t >= 30.0) {
-      f.max_error_after_30s =
-          std::max(f.max_error_after_30s,
-                   std::hypot(e.x_center_m - truth.x_center_m, e.y_center_m - truth.y_center_m));
-    }
+    const double error =
+        std::hypot(e.x_center_m - truth.x_center_m, e.y_center_m - truth.y_center_m);
+    if (error < 2.0 && !std::isfinite(f.first_below_2m_s)) f.first_below_2m_s = t;
+    if (t >= 30.0) f.max_error_after_30s = std::max(f.max_error_after_30s, error);
   }
   f.final_estimate = est.estimate();
   return f;
@@ -76,16 +76,22 @@ TEST(ThermalEstimator, ConvergesFromAWrongPriorWithin30s) {
     prior.strength_mps *= c.strength;
     prior.radius_m *= c.radius;
     const Flight f = fly(truth, prior, 0.1, 1, still_thermal());
-    // The target is 2 m; measured 1.03-2.14 m (strength x1.25 ends 2.14 m off), so this
-    // checks the measured capability.
+    // Below 2 m within 30 s; afterwards it stays within 2.5 m (measured at most 1.03-2.14 m over
+    // 30-40 s: strength x1.25 ends 2.14 m off).
+    EXPECT_LE(f.first_below_2m_s, 30.0) << c.name;
     EXPECT_LT(f.max_error_after_30s, 2.5) << c.name;
+    // The default filter (a moving centre, annealed likelihood) also falls below 2 m within 30 s.
+    const Flight d = fly(truth, prior, 0.1, 1);
+    EXPECT_LE(d.first_below_2m_s, 30.0) << c.name << " (defaults)";
     EXPECT_NEAR(f.final_estimate.strength_mps, truth.strength_mps, 0.3) << c.name;
     EXPECT_NEAR(f.final_estimate.radius_m, truth.radius_m, 4.0) << c.name;
     std::printf(
-        "[estimator] %s: centre error %.3g m at t = 0, at most %.3g m over 30-40 s; W_T %.3g "
-        "m/s, r_T %.3g m\n",
-        c.name, f.error_at_start, f.max_error_after_30s, f.final_estimate.strength_mps,
-        f.final_estimate.radius_m);
+        "[estimator] %s: centre error %.3g m at t = 0, below 2 m from %.3g s, at most %.3g m over "
+        "30-40 s; W_T %.3g m/s, r_T %.3g m; defaults: below 2 m from %.3g s, at most %.3g m over "
+        "30-40 s\n",
+        c.name, f.error_at_start, f.first_below_2m_s, f.max_error_after_30s,
+        f.final_estimate.strength_mps, f.final_estimate.radius_m, d.first_below_2m_s,
+        d.max_error_after_30s);
   }
 }
 
