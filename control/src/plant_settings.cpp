@@ -12,6 +12,17 @@ namespace updraft::control {
 
 namespace {
 
+// Whether `text` is a whole number literal (std::stod reads all of it), its value in `v`.
+bool read_number(const std::string& text, double& v) {
+  std::size_t used = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  return !text.empty() && used == text.size();
+}
+
 [[noreturn]] void unknown(const std::string& key, const std::string& why) {
   throw std::invalid_argument("--set " + key + ": " + why);
 }
@@ -174,13 +185,7 @@ void apply_plant_setting(PlantModel& plant, const std::string& assignment) {
     throw std::invalid_argument("--set '" + assignment + "': expected key=value");
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   double v = 0.0;
-  std::size_t used = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size())
+  if (!read_number(text, v))
     throw std::invalid_argument("--set " + key + ": value '" + text + "' is not a number");
   apply_plant_setting(plant, key, v);
 }
@@ -205,10 +210,6 @@ double plant_setting_value(const PlantModel& plant, const std::string& key) {
   return *source;
 }
 
-}  // namespace updraft::control
-
-namespace updraft::control {
-
 void apply_estimator_setting(MpcOptions& options, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
@@ -224,13 +225,7 @@ void apply_estimator_setting(MpcOptions& options, const std::string& assignment)
     return;
   }
   double v = 0.0;
-  std::size_t used = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || !std::isfinite(v))
+  if (!read_number(text, v) || !std::isfinite(v))
     throw std::invalid_argument(where + "value '" + text + "' is not a finite number");
   ThermalEstimatorOptions& e = o.estimator;
   const auto integer = [&](double lo, double hi) {
