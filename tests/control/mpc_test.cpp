@@ -63,12 +63,14 @@ TEST(RiccatiSqp, IterationsAndControllerUpdatesDoNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
-// M1's horizon problem with two solvers on it: `one` (threads = 1) and `two` (threads = 2).
+// M1's horizon problem with two solvers on it: `one` (threads = 1) and `two` (threads = 2, the
+// worker always in use: these tests examine it).
 class OneAndTwoThreads : public ::testing::Test {
  protected:
-  static SqpOptions with_threads(int threads) {
+  static SqpOptions with_threads(int threads, bool adaptive = false) {
     SqpOptions o;
     o.threads = threads;
+    o.adaptive_threads = adaptive;
     return o;
   }
   // z_0's previous control, so that the tests' plans start inside the rate bounds.
@@ -79,6 +81,34 @@ class OneAndTwoThreads : public ::testing::Test {
   RiccatiSqp<8, 2> one_{*problem_, with_threads(1)};
   RiccatiSqp<8, 2> two_{*problem_, with_threads(2)};
 };
+
+// adaptive_threads: the first probe window runs with the worker, the second without (a switch
+// whatever the timings), then the faster mode; the iterates are the single-threaded ones to the
+// last bit through every switch.
+TEST_F(OneAndTwoThreads, AdaptiveThreadsSwitchTheWorkerWithoutChangingTheIterates) {
+  RiccatiSqp<8, 2>& a = one_;
+  RiccatiSqp<8, 2> b(*problem_, with_threads(2, true));
+  set_previous_control(GliderControl2(0.0, 1.0));
+  ASSERT_TRUE(b.parallel());
+  for (int i = 0; i < a.horizon(); ++i) {
+    a.controls()[i] << 0.3 * std::sin(0.05 * i), 1.0;
+    b.controls()[i] = a.controls()[i];
+  }
+  a.rollout();
+  b.rollout();
+  SqpResult ra, rb;
+  constexpr int kWindow = RiccatiSqp<8, 2>::kProbeIterations;
+  for (int k = 0; k < 3 * kWindow; ++k) {
+    const SqpStatus sa = a.iterate(ra), sb = b.iterate(rb);
+    ASSERT_EQ(sa, sb) << "iteration " << k;
+    ASSERT_EQ(a.cost(), b.cost()) << "iteration " << k;
+    if (k == kWindow - 1) EXPECT_FALSE(b.parallel());  // the second window: without the worker
+    if (sa != SqpStatus::kMaxIterations) break;
+  }
+  EXPECT_GE(b.worker_switches(), 1);
+  EXPECT_EQ(a.worker_switches(), 0);
+  for (int i = 0; i < a.horizon(); ++i) EXPECT_EQ(a.controls()[i], b.controls()[i]) << i;
+}
 
 // threads = 2 (stage work shared with a worker, the first Riccati sweep pipelined behind the
 // co-states) gives the single-threaded iterates to the last bit and allocates nothing inside the

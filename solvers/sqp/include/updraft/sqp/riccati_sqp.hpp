@@ -27,6 +27,7 @@
 // problem's dynamics after rollout() or iterate() return (see settle()).
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -107,8 +108,15 @@ class RiccatiSqp {
   RiccatiSqp(const RiccatiSqp&) = delete;
   RiccatiSqp& operator=(const RiccatiSqp&) = delete;
 
-  // True when the two-phase Hessian runs in a worker thread (threads = 2 and the problem has it).
-  bool parallel() const { return worker_.joinable(); }
+  // True when the two-phase Hessian runs in a worker thread (threads = 2 and the problem has it)
+  // and, with SqpOptions::adaptive_threads, the worker is in use for the current iterations.
+  bool parallel() const { return worker_.joinable() && worker_enabled_; }
+  // adaptive_threads: iterations per probe window (with, then without the worker) and
+  // iterations from a probe to the next (doubled, up to 16 times, while the verdict holds).
+  static constexpr int kProbeIterations = 16;
+  static constexpr int kProbePeriod = 1024;
+  // How often adaptive_threads switched the worker on or off (0 without a worker).
+  int worker_switches() const { return worker_switches_; }
 
   const SqpOptions& options() const { return options_; }
   int horizon() const { return n_; }
@@ -266,6 +274,16 @@ class RiccatiSqp {
   // -g'du over the free components and the trial's cost increase are both at most the rounding
   // level rounding_allowance * eps * sum_i |l_i| (SqpOptions::rounding_allowance).
   SqpStatus iterate(SqpResult& res) {
+    if (!worker_.joinable() || !options_.adaptive_threads) return iterate_once(res);
+    const auto start = std::chrono::steady_clock::now();
+    const SqpStatus s = iterate_once(res);
+    account_iteration(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    return s;
+  }
+
+ private:
+  SqpStatus iterate_once(SqpResult& res) {
     if (!compute_newton_step()) return SqpStatus::kNumericalFailure;
     res.projected_gradient_norm = gradient_norm_;
     res.step_norm = step_norm_;
@@ -304,7 +322,45 @@ class RiccatiSqp {
     res.last_alpha = 0.0;
     return SqpStatus::kNoDescent;
   }
+  // adaptive_threads: the probe windows' wall times, then the chosen mode until the next probe.
+  void account_iteration(double seconds) {
+    if (probe_window_ < 2) {
+      probe_times_[probe_window_][probe_count_] = seconds;
+      if (++probe_count_ < kProbeIterations) return;
+      probe_count_ = 0;
+      if (++probe_window_ == 1) {
+        set_worker_enabled(false);
+      } else {
+        const bool with_worker = window_time(0) < window_time(1);
+        // The same verdict again doubles the time to the next probe (up to 16 kProbePeriod).
+        probe_period_ = with_worker == chose_worker_ && probes_ > 0
+                            ? std::min(2 * probe_period_, 16 * kProbePeriod)
+                            : kProbePeriod;
+        chose_worker_ = with_worker;
+        ++probes_;
+        set_worker_enabled(with_worker);
+        since_probe_ = 0;
+      }
+    } else if (++since_probe_ >= probe_period_) {
+      probe_window_ = 0;
+      set_worker_enabled(true);
+    }
+  }
+  // The window's total: the mean, not the median, since throughput is what counts and a worker
+  // preempted by another job stalls a few iterations for a whole time slice.
+  double window_time(int w) const {
+    double total = 0.0;
+    for (double t : probe_times_[w]) total += t;
+    return total;
+  }
+  void set_worker_enabled(bool on) {
+    if (on == worker_enabled_) return;
+    settle();  // the worker stops reading the plan before this thread works without it
+    worker_enabled_ = on;
+    ++worker_switches_;
+  }
 
+ public:
   // rollout() and up to max_iterations iterations.
   SqpResult solve() { return solve(options_.max_iterations); }
   SqpResult solve(int iterations) {
@@ -674,6 +730,14 @@ class RiccatiSqp {
 
   const Problem* problem_;
   SqpOptions options_;
+  // adaptive_threads (see account_iteration): whether parallel() uses the worker now, the
+  // current probe window (0 with the worker, 1 without, 2 none), its iteration times.
+  bool worker_enabled_ = true;
+  int worker_switches_ = 0;
+  int probe_window_ = 0, probe_count_ = 0, since_probe_ = 0;
+  int probe_period_ = kProbePeriod, probes_ = 0;
+  bool chose_worker_ = true;
+  std::array<std::array<double, kProbeIterations>, 2> probe_times_{};
   RiccatiRecursion<Nx, Nu> riccati_;
   int n_ = 0;
   std::vector<VectorU> u_, u_trial_, du_, g_;

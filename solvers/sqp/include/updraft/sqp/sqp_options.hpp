@@ -39,6 +39,14 @@ struct SqpOptions {
   // the dynamics part of the stages already simulated, for the Newton step that follows. The
   // result is the same to the last bit. Otherwise (or with 1) everything runs here.
   int threads = 1;
+  // With threads = 2: use the worker only while it is measured to make iterations faster. The
+  // solver times its iterations (wall clock) in probe windows of RiccatiSqp::kProbeIterations,
+  // first with the worker, then without, keeps the mode of the lower total for the next
+  // RiccatiSqp::kProbePeriod iterations (twice as many after each probe that confirms the last
+  // verdict, up to 16 times), then probes again. On a machine where the second
+  // core is busy or far (another job, a virtual CPU) the worker then costs only the probes.
+  // The result is the same to the last bit in either mode; only the time differs.
+  bool adaptive_threads = true;
 
   // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
   void validate() const {
