@@ -77,6 +77,17 @@ class OneAndTwoThreads : public ::testing::Test {
   void set_previous_control(const GliderControl2& u) {
     problem_->set_initial_state(problem_->initial_state().head<6>(), u);
   }
+  // Both solvers on the plan bank 0.3 sin(0.05 i), CL 1 from wings level, simulated; its first
+  // iterations are indefinite.
+  void start_on_the_sine_plan(RiccatiSqp<8, 2>& a, RiccatiSqp<8, 2>& b) {
+    set_previous_control(GliderControl2(0.0, 1.0));
+    for (int i = 0; i < a.horizon(); ++i) {
+      a.controls()[i] << 0.3 * std::sin(0.05 * i), 1.0;
+      b.controls()[i] = a.controls()[i];
+    }
+    a.rollout();
+    b.rollout();
+  }
   std::unique_ptr<SoaringStageProblem> problem_ = make_soaring_problem(load_scenario("M1"));
   RiccatiSqp<8, 2> one_{*problem_, with_threads(1)};
   RiccatiSqp<8, 2> two_{*problem_, with_threads(2)};
@@ -88,14 +99,8 @@ class OneAndTwoThreads : public ::testing::Test {
 TEST_F(OneAndTwoThreads, AdaptiveThreadsSwitchTheWorkerWithoutChangingTheIterates) {
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2> b(*problem_, with_threads(2, true));
-  set_previous_control(GliderControl2(0.0, 1.0));
   ASSERT_TRUE(b.parallel());
-  for (int i = 0; i < a.horizon(); ++i) {
-    a.controls()[i] << 0.3 * std::sin(0.05 * i), 1.0;
-    b.controls()[i] = a.controls()[i];
-  }
-  a.rollout();
-  b.rollout();
+  start_on_the_sine_plan(a, b);
   SqpResult ra, rb;
   constexpr int kWindow = RiccatiSqp<8, 2>::kProbeIterations;
   for (int k = 0; k < 3 * kWindow; ++k) {
@@ -118,15 +123,9 @@ TEST_F(OneAndTwoThreads, TwoThreadsGiveTheSameIteratesWithoutAllocating) {
   auto& pr = problem_;
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2>& b = two_;
-  set_previous_control(GliderControl2(0.0, 1.0));
   EXPECT_FALSE(a.parallel());
   ASSERT_TRUE(b.parallel());
-  for (int i = 0; i < a.horizon(); ++i) {
-    a.controls()[i] << 0.3 * std::sin(0.05 * i), 1.0;
-    b.controls()[i] = a.controls()[i];
-  }
-  a.rollout();
-  b.rollout();
+  start_on_the_sine_plan(a, b);
   SqpResult ra, rb;
   int max_sweeps = 0;
   g_allocations = 0;
