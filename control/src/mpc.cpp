@@ -175,9 +175,7 @@ GliderControl2 RecedingHorizonController::update(const GliderState6& x_measured,
     return sqp_.controls()[0];
   }
   res.status = sqp::SqpStatus::kMaxIterations;
-  const int iters = options_.real_time_iteration && info.bounds_shifted
-                        ? options_.rti_shifted_iterations
-                        : options_.iterations_per_update();
+  const int iters = options_.iterations_per_update(info.bounds_shifted);
   for (int k = 0; k < iters; ++k) {
     const auto t0 = std::chrono::steady_clock::now();
     const sqp::SqpStatus s = sqp_.iterate(res);

@@ -162,11 +162,10 @@ void ThermalEstimator::update(const ThermalMeasurement& m, double dt_s) {
   if (ess_ < options_.resample_fraction * n) resample();
 }
 
-// The weighted covariance of (x_c, y_c, v_x, v_y, log W_T, log r_T), for the resampling kernel.
-ThermalEstimator::Matrix6 ThermalEstimator::covariance() const {
+// The weighted covariance of (x_c, y_c, v_x, v_y, log W_T, log r_T) about their weighted mean,
+// for the resampling kernel.
+ThermalEstimator::Matrix6 ThermalEstimator::covariance(const Vector6& mean) const {
   const int n = options_.particles;
-  Vector6 mean = Vector6::Zero();
-  for (int i = 0; i < n; ++i) mean += weight_[i] * point(i);
   Matrix6 c = Matrix6::Zero();
   for (int i = 0; i < n; ++i) {
     const Vector6 d = point(i) - mean;
@@ -190,14 +189,14 @@ void ThermalEstimator::resample() {
   // (d = 6), which keeps the cloud from collapsing onto a few copies.
   Vector6 mean = Vector6::Zero();
   for (int i = 0; i < n; ++i) mean += weight_[i] * point(i);
-  const Matrix6 cov = covariance();
+  const Matrix6 cov = covariance(mean);
   Eigen::LLT<Matrix6> llt(cov + 1e-12 * Matrix6::Identity());
   const double h = std::pow(4.0 / (n * 8.0), 1.0 / 10.0);
   const double shrink = std::sqrt(1.0 - h * h);  // Liu and West: the cloud's covariance is kept
   Matrix6 kernel =
       llt.info() == Eigen::Success ? Matrix6(h * Matrix6(llt.matrixL())) : Matrix6::Zero();
   const bool moving_centre = moving();
-  if (!moving_centre) kernel.row(2).setZero(), kernel.row(3).setZero();
+  if (!moving_centre) kernel.middleRows<2>(2).setZero();  // still: no velocity spread
   std::uniform_real_distribution<double> uniform(0.0, 1.0 / n);
   const double u0 = uniform(rng_);
   double cumulative = weight_[0];

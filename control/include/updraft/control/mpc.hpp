@@ -87,9 +87,12 @@ struct MpcOptions {
   // SQP iterations run per update: 1 with real_time_iteration (rti_shifted_iterations in an
   // update whose bounds were shifted), else sqp.max_iterations. Fewer if an iteration converges
   // or finds no descent.
-  int iterations_per_update() const { return real_time_iteration ? 1 : sqp.max_iterations; }
+  int iterations_per_update(bool bounds_shifted = false) const {
+    if (!real_time_iteration) return sqp.max_iterations;
+    return bounds_shifted ? rti_shifted_iterations : 1;
+  }
   int max_iterations_per_update() const {
-    return real_time_iteration ? std::max(1, rti_shifted_iterations) : sqp.max_iterations;
+    return std::max(iterations_per_update(false), iterations_per_update(true));
   }
   // Throws std::invalid_argument "MpcOptions.<field> must be ..., got <value>".
   void validate() const;

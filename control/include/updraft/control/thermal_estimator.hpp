@@ -131,7 +131,7 @@ class ThermalEstimator {
   double predicted(int i, const ThermalMeasurement& m) const;
   void resample();
   Vector6 point(int i) const;
-  Matrix6 covariance() const;
+  Matrix6 covariance(const Vector6& mean) const;
   bool moving() const {
     return options_.prior_velocity_sigma_mps > 0.0 || options_.velocity_walk_mps_per_sqrt_s > 0.0;
   }
