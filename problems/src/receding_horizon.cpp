@@ -279,6 +279,14 @@ double SoaringStageProblem::energy_cost(const VectorX& z) const {
 
 namespace {
 // Eq 142 on (lo, hi) at v: value and first two derivatives; false outside the domain.
+// The value alone (the rollouts' costs: no derivatives); f is boundary_function's to the last bit.
+bool boundary_value(BarrierForm form, double c, double lo_bound, double hi_bound, double v,
+                    double& f) {
+  const double lo = v - lo_bound, hi = hi_bound - v;
+  if (!(lo > 0.0) || !(hi > 0.0)) return false;
+  f = form == BarrierForm::kInverse ? c / lo + c / hi : -c * (std::log(lo) + std::log(hi));
+  return true;
+}
 bool boundary_function(BarrierForm form, double c, double lo_bound, double hi_bound, double v,
                        double& f, double& d1, double& d2) {
   const double lo = v - lo_bound, hi = hi_bound - v;
@@ -295,6 +303,17 @@ bool boundary_function(BarrierForm form, double c, double lo_bound, double hi_bo
   return true;
 }
 }  // namespace
+
+double SoaringStageProblem::state_cost_value(const VectorX& z) const {
+  const double c = cost_.barrier_weight;
+  double fb, fg;
+  if (!boundary_value(cost_.barrier_form, c, cost_.airspeed_min_mps, cost_.airspeed_max_mps, z(kV),
+                      fb))
+    return kInf;
+  const double gm = cost_.flight_path_max_rad;
+  if (!boundary_value(cost_.barrier_form, c, -gm, gm, z(kGamma), fg)) return kInf;
+  return energy_cost(z) + fb + fg;
+}
 
 double SoaringStageProblem::state_cost(const VectorX& z, VectorX* grad, MatrixXX* hess) const {
   const double v = z(kV);
@@ -446,6 +465,27 @@ bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Ve
   return true;
 }
 
+bool SoaringStageProblem::add_rate_values(const VectorU& du, double& l) const {
+  const double dt = model_.dt();
+  const bool inverse = cost_.barrier_form == BarrierForm::kInverse;
+  for (int j = 0; j < 2; ++j) {
+    const double rmax = cost_.rate_max(j);
+    if (!std::isfinite(rmax)) continue;
+    const double c = inverse ? cost_.rate_barrier_weight * rmax : cost_.rate_barrier_weight;
+    double f;
+    if (!boundary_value(cost_.barrier_form, c, -rmax, rmax, du(j) / dt, f)) return false;
+    if (!inverse) f += 2.0 * c * std::log(rmax);
+    l += f;
+  }
+  return true;
+}
+
+double SoaringStageProblem::control_cost_value(const VectorX& z, const VectorU& u) const {
+  const VectorU du = u - z.tail<2>();
+  double l = 0.5 * du.dot(cost_.rate_weight.cwiseProduct(du));
+  return add_rate_values(du, l) ? l : kInf;
+}
+
 double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, VectorX* lx,
                                          VectorU* lu, MatrixXX* lxx, MatrixUX* lux,
                                          MatrixUU* luu) const {
@@ -473,8 +513,7 @@ double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, Vec
 
 double SoaringStageProblem::rate_cost(const VectorU& u, const VectorU& u_prev) const {
   double l = 0.0;
-  Eigen::Vector2d g = Eigen::Vector2d::Zero(), h = Eigen::Vector2d::Zero();
-  return add_rate_terms(u - u_prev, l, g, h) ? l : kInf;
+  return add_rate_values(u - u_prev, l) ? l : kInf;
 }
 
 SoaringStageProblem::VectorU SoaringStageProblem::rate_limited(const VectorU& u,
@@ -497,8 +536,8 @@ SoaringStageProblem::VectorU SoaringStageProblem::rate_limited(const VectorU& u,
 }
 
 double SoaringStageProblem::stage_cost(int i, const VectorX& z, const VectorU& u) const {
-  double l = control_cost(z, u, nullptr, nullptr, nullptr, nullptr, nullptr);
-  if (i >= 1 && std::isfinite(l)) l += state_cost(z, nullptr, nullptr);
+  double l = control_cost_value(z, u);
+  if (i >= 1 && std::isfinite(l)) l += state_cost_value(z);
   return l;
 }
 
@@ -517,7 +556,7 @@ double SoaringStageProblem::stage_cost_derivatives(int i, const VectorX& z, cons
 }
 
 double SoaringStageProblem::terminal_cost(const VectorX& z) const {
-  return state_cost(z, nullptr, nullptr);
+  return state_cost_value(z);
 }
 
 double SoaringStageProblem::terminal_cost_derivatives(const VectorX& z, VectorX& lx,

@@ -228,6 +228,10 @@ class SoaringStageProblem : public StageProblem<8, 2> {
 
   // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain.
   double state_cost(const VectorX& z, VectorX* g, MatrixXX* h) const;
+  // The values alone (the rollouts' costs), state_cost's and control_cost's to the last bit.
+  double state_cost_value(const VectorX& z) const;
+  double control_cost_value(const VectorX& z, const VectorU& u) const;
+  bool add_rate_values(const VectorU& du, double& l) const;
   // The control terms 0.5 du' D du + R of l_i; with derivatives, adds them to lx, lxx (the
   // previous-control block) and sets lu, lux, luu. +inf outside R's domain.
   double control_cost(const VectorX& z, const VectorU& u, VectorX* lx, VectorU* lu, MatrixXX* lxx,
