@@ -125,17 +125,15 @@ int solve_in_workers(const SolveFlags& f, const Scenario& scenario, const SolveS
       r["workers"].is_string() ? std::string("the MPI ranks") : r["workers"].dump() + " workers",
       feasible, w.stopped_by_cap, best + 1, starts[best]["seed"].dump(),
       starts[best].value("guess", std::string()));
-  fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s)\n", num("altitude_gain_m"),
-             num("tf_s"), num("climb_rate_mps"));
   const auto closure = [&r](const char* key) {
     const auto& c = r["closure"];
     return c.contains(key) && c[key].is_number() ? c[key].get<double>() : std::nan("");
   };
-  fmt::print(
-      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
-      "(max ratio {:.3g})\n",
-      closure("x_m"), closure("y_m"), closure("V_mps"), closure("gamma_rad"), closure("psi_rad"),
-      num("max_closure_ratio"));
+  print_gain_and_closure(w.trajectory_csv.empty(), num("altitude_gain_m"), num("tf_s"),
+                         num("climb_rate_mps"),
+                         {closure("x_m"), closure("y_m"), closure("V_mps"), closure("gamma_rad"),
+                          closure("psi_rad")},
+                         num("max_closure_ratio"));
   fmt::print(
       "  {} iterations, {} cost evals, {} gradient evals, {:.3f} s in the starts, {:.3f} s "
       "elapsed\n",
@@ -270,12 +268,8 @@ int solve(const SolveFlags& f) {
         s.starts, feasible, capped, run.best_start + 1, run.starts[run.best_start].seed,
         run.starts[run.best_start].guess);
   }
-  fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s)\n", c.altitude_gain_m, c.tf_s,
-             c.climb_rate_mps);
-  fmt::print(
-      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
-      "(max ratio {:.3g})\n",
-      c.closure[0], c.closure[1], c.closure[2], c.closure[3], c.closure[4], c.max_closure_ratio);
+  print_gain_and_closure(!written.divergence.empty(), c.altitude_gain_m, c.tf_s, c.climb_rate_mps,
+                         c.closure, c.max_closure_ratio);
   fmt::print("  {} iterations, {} cost evals, {} gradient evals, {:.3f} s\n", r.iterations,
              r.cost_evals, r.grad_evals, r.wall_time_s);
   if (!written.divergence.empty()) {

@@ -268,14 +268,9 @@ int solve_by_collocation(const Scenario& scenario, const SolveSettings& settings
              guess_label(settings), to_string(s.status),
              c.feasible ? "feasible" : "INFEASIBLE (" + c.violation + ")");
   fmt::print("  {}\n", r.refinement.brief_report());
-  fmt::print(
-      "  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s), re-integrated; collocated "
-      "{:.4f} m\n",
-      c.altitude_gain_m, c.tf_s, c.climb_rate_mps, r.collocated_gain_m);
-  fmt::print(
-      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
-      "(max ratio {:.3g})\n",
-      c.closure[0], c.closure[1], c.closure[2], c.closure[3], c.closure[4], c.max_closure_ratio);
+  print_gain_and_closure(!written.divergence.empty(), c.altitude_gain_m, c.tf_s, c.climb_rate_mps,
+                         c.closure, c.max_closure_ratio,
+                         fmt::format(", re-integrated; collocated {:.4f} m", r.collocated_gain_m));
   fmt::print("  {} iterations, {:.3f} s\n", iterations, r.wall_time_s);
   if (!written.divergence.empty()) {
     throw NumericalError(fmt::format("the re-integrated cycle diverged: {} (wrote {}/result.json)",

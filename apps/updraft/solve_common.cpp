@@ -535,6 +535,18 @@ void add_solve_outcome_json(const SolverResult& solve, const CycleAnalysis& cycl
   add_cycle_verdict_json(cycle, j);
 }
 
+void print_gain_and_closure(bool diverged, double gain_m, double tf_s, double climb_rate_mps,
+                            const std::array<double, 5>& closure, double max_closure_ratio,
+                            const std::string& gain_suffix) {
+  if (diverged) return;
+  fmt::print("  altitude gain {:.4f} m in tf = {:.4f} s ({:.4g} m/s){}\n", gain_m, tf_s,
+             climb_rate_mps, gain_suffix);
+  fmt::print(
+      "  closure: x {:.3g} m, y {:.3g} m, V {:.3g} m/s, gamma {:.3g} rad, psi {:.3g} rad "
+      "(max ratio {:.3g})\n",
+      closure[0], closure[1], closure[2], closure[3], closure[4], max_closure_ratio);
+}
+
 nlohmann::ordered_json reintegrated_json(const CycleReintegration& re, const std::string& control) {
   nlohmann::ordered_json j;
   j["integrator"] = "Dormand-Prince 5(4), rtol = atol = 1e-10";

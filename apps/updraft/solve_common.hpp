@@ -142,6 +142,13 @@ void add_solve_outcome_json(const SolverResult& solve, const CycleAnalysis& cycl
 // a closure ratio <= 1) and steps of `re`.
 nlohmann::ordered_json reintegrated_json(const CycleReintegration& re, const std::string& control);
 
+// The summary's gain and closure lines ("  altitude gain ... m in tf = ...", "  closure: ..."),
+// the first ending in gain_suffix; nothing for a cycle that diverged (`diverged`: the error line
+// that follows says where), so that no NaN figure is printed.
+void print_gain_and_closure(bool diverged, double gain_m, double tf_s, double climb_rate_mps,
+                            const std::array<double, 5>& closure, double max_closure_ratio,
+                            const std::string& gain_suffix = "");
+
 using studies::number_or_null;  // a JSON number, or null if not finite
 
 }  // namespace updraft::cli

@@ -156,9 +156,10 @@ CycleAnalysis analyze_cycle_under(const Collocation& c, const ConstVectorRef& z,
   re.altitude_gain_m = xf(kH) - x0(kH);
   re.closure = {xf(kX) - x0(kX), xf(kY) - x0(kY), xf(kV) - x0(kV), xf(kGamma) - x0(kGamma),
                 xf(kPsi) - x0(kPsi) - exact->model().heading_change_rad};
-  for (int i = 0; i < 5; ++i)
-    re.max_closure_ratio =
-        std::max(re.max_closure_ratio, std::abs(re.closure[i]) / tolerances.of(i));
+  for (int i = 0; i < 5; ++i) {
+    const double ratio = std::abs(re.closure[i]) / tolerances.of(i);
+    if (!(ratio <= re.max_closure_ratio)) re.max_closure_ratio = ratio;  // NaN too: no closure
+  }
   if (!std::isfinite(re.max_closure_ratio)) re.ok = false;
 
   CycleAnalysis a;

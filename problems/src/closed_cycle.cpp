@@ -241,6 +241,14 @@ void apply_cycle_verdict(const ClosedCycleOcp& ocp, const Bounds& control_bounds
   for (int i = 0; i < 5; ++i)
     a.bounds_held = a.bounds_held && !bound_exceeded(a, control_bounds, rate_bounds, ocp.info(),
                                                      tolerances, i);
+  bool finite = std::isfinite(a.altitude_gain_m);
+  for (double c : a.closure) finite = finite && std::isfinite(c);
+  if (!finite) {  // no closure to compare: the simulation left the finite numbers
+    a.max_closure_ratio = std::numeric_limits<double>::infinity();
+    a.violation = "non-finite trajectory, the simulation diverged";
+    a.feasible = false;
+    return;
+  }
   a.max_closure_ratio = 0.0;
   static const char* kNames[5] = {"dx", "dy", "dV", "dgamma", "dpsi"};
   static const char* kUnits[5] = {"m", "m", "m/s", "rad", "rad"};
@@ -258,8 +266,7 @@ void apply_cycle_verdict(const ClosedCycleOcp& ocp, const Bounds& control_bounds
     why << bound_violation_text(a, tolerances, ocp, control_bounds, rate_bounds, airspeed_where);
   }
   a.violation = why.str();
-  a.feasible = a.violation.empty() && std::isfinite(a.altitude_gain_m);
-  if (!a.feasible && a.violation.empty()) a.violation = "non-finite trajectory";
+  a.feasible = a.violation.empty();
 }
 
 CycleAnalysis analyze_cycle(const ClosedCycleOcp& ocp, const ControlParameterization& controls,

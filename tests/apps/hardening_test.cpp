@@ -207,6 +207,10 @@ TEST(SolveOutputs, ADivergingCycleStillWritesItsStatus) {
     EXPECT_FALSE(j["trajectory_finite"].get<bool>());
     EXPECT_FALSE(j["feasible"].get<bool>());
     EXPECT_NE(j["diverged"].get<std::string>().find("non-finite"), std::string::npos);
+    // The verdict names the divergence, and no NaN gain or closure is printed or written.
+    EXPECT_NE(j["violation"].get<std::string>().find("diverged"), std::string::npos);
+    EXPECT_TRUE(j["max_closure_ratio"].is_null());
+    EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
   }
 }
 
