@@ -442,8 +442,8 @@ void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w,
   augment(xn, ax, bx, h, ws.u, z_next, a, b, hxx, hux, huu);
 }
 
-bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Vector2d& g,
-                                         Eigen::Vector2d& h) const {
+bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Vector2d* g,
+                                         Eigen::Vector2d* h) const {
   const double dt = model_.dt();
   const bool inverse = cost_.barrier_form == BarrierForm::kInverse;
   for (int j = 0; j < 2; ++j) {
@@ -453,29 +453,17 @@ bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Ve
     // -c_r log(1 + s) = -c_r log(r + r_max) + c_r log(r_max). The domain test is on r itself, so
     // that a finite R means |fl(du) / dt| < r_max exactly.
     const double c = inverse ? cost_.rate_barrier_weight * rmax : cost_.rate_barrier_weight;
-    double f, d1, d2;
-    if (!boundary_function(cost_.barrier_form, c, -rmax, rmax, du(j) / dt, f, d1, d2)) {
-      return false;
+    const double r = du(j) / dt;
+    double f, d1 = 0.0, d2 = 0.0;
+    const bool inside = g ? boundary_function(cost_.barrier_form, c, -rmax, rmax, r, f, d1, d2)
+                          : boundary_value(cost_.barrier_form, c, -rmax, rmax, r, f);
+    if (!inside) return false;
+    if (!inverse) f += 2.0 * c * std::log(rmax);
+    l += f;
+    if (g) {
+      (*g)(j) += d1 / dt;
+      (*h)(j) += d2 / (dt * dt);
     }
-    if (!inverse) f += 2.0 * c * std::log(rmax);
-    l += f;
-    g(j) += d1 / dt;
-    h(j) += d2 / (dt * dt);
-  }
-  return true;
-}
-
-bool SoaringStageProblem::add_rate_values(const VectorU& du, double& l) const {
-  const double dt = model_.dt();
-  const bool inverse = cost_.barrier_form == BarrierForm::kInverse;
-  for (int j = 0; j < 2; ++j) {
-    const double rmax = cost_.rate_max(j);
-    if (!std::isfinite(rmax)) continue;
-    const double c = inverse ? cost_.rate_barrier_weight * rmax : cost_.rate_barrier_weight;
-    double f;
-    if (!boundary_value(cost_.barrier_form, c, -rmax, rmax, du(j) / dt, f)) return false;
-    if (!inverse) f += 2.0 * c * std::log(rmax);
-    l += f;
   }
   return true;
 }
@@ -483,7 +471,7 @@ bool SoaringStageProblem::add_rate_values(const VectorU& du, double& l) const {
 double SoaringStageProblem::control_cost_value(const VectorX& z, const VectorU& u) const {
   const VectorU du = u - z.tail<2>();
   double l = 0.5 * du.dot(cost_.rate_weight.cwiseProduct(du));
-  return add_rate_values(du, l) ? l : kInf;
+  return add_rate_terms(du, l, nullptr, nullptr) ? l : kInf;
 }
 
 double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, VectorX* lx,
@@ -494,7 +482,7 @@ double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, Vec
   double l = 0.5 * du.dot(d.cwiseProduct(du));
   // With respect to u: gradient g and diagonal Hessian h of 0.5 du' D du + R.
   Eigen::Vector2d g = d.cwiseProduct(du), h = d;
-  if (!add_rate_terms(du, l, g, h)) return kInf;
+  if (!add_rate_terms(du, l, &g, &h)) return kInf;
   if (lu) {
     // Functions of du = u - C z: d/du = g, d/dz = -C' g; second: diag(h), C' diag(h) C, -diag(h) C.
     *lu = g;
@@ -513,7 +501,7 @@ double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, Vec
 
 double SoaringStageProblem::rate_cost(const VectorU& u, const VectorU& u_prev) const {
   double l = 0.0;
-  return add_rate_values(u - u_prev, l) ? l : kInf;
+  return add_rate_terms(u - u_prev, l, nullptr, nullptr) ? l : kInf;
 }
 
 SoaringStageProblem::VectorU SoaringStageProblem::rate_limited(const VectorU& u,

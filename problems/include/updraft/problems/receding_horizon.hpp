@@ -231,14 +231,13 @@ class SoaringStageProblem : public StageProblem<8, 2> {
   // The values alone (the rollouts' costs), state_cost's and control_cost's to the last bit.
   double state_cost_value(const VectorX& z) const;
   double control_cost_value(const VectorX& z, const VectorU& u) const;
-  bool add_rate_values(const VectorU& du, double& l) const;
   // The control terms 0.5 du' D du + R of l_i; with derivatives, adds them to lx, lxx (the
   // previous-control block) and sets lu, lux, luu. +inf outside R's domain.
   double control_cost(const VectorX& z, const VectorU& u, VectorX* lx, VectorU* lu, MatrixXX* lxx,
                       MatrixUX* lux, MatrixUU* luu) const;
-  // Adds R(du) to l and its gradient and (diagonal) Hessian with respect to u to g, h; false
-  // outside R's domain.
-  bool add_rate_terms(const VectorU& du, double& l, Eigen::Vector2d& g, Eigen::Vector2d& h) const;
+  // Adds R(du) to l and, unless g is nullptr, its gradient and (diagonal) Hessian with respect
+  // to u to *g, *h; false outside R's domain. l is the same to the last bit either way.
+  bool add_rate_terms(const VectorU& du, double& l, Eigen::Vector2d* g, Eigen::Vector2d* h) const;
 
   GliderStepModel model_;
   SoaringCostOptions cost_;
