@@ -33,8 +33,14 @@ std::string MeshRefinementResult::brief_report() const {
      << history.size() << (history.size() == 1 ? " mesh" : " meshes");
   if (!history.empty())
     os << " (" << history.front().intervals << " -> " << history.back().intervals << " intervals)";
-  os << ": " << to_string(result.status) << ", objective = " << result.objective << ", max error "
-     << max_error << (mesh_converged ? " (mesh converged)" : " (mesh NOT converged)");
+  os << ": " << to_string(result.status);
+  if (std::isfinite(result.objective)) {
+    os << ", objective = " << result.objective;
+  } else {
+    os << ", no objective";  // the last mesh's solve returned no point
+  }
+  os << ", max error " << max_error
+     << (mesh_converged ? " (mesh converged)" : " (mesh NOT converged)");
   if (!message.empty()) os << "; " << message;
   return os.str();
 }

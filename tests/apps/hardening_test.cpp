@@ -184,7 +184,8 @@ TEST(Interrupt, ReferenceStopsBetweenRunsAndWritesNothing) {
 }
 
 // A cycle whose re-simulation diverges (an extreme shear) wrote nothing at all; now result.json
-// holds the status and where the cycle diverged, under every kind of solver; exit code 1.
+// holds the status and where the cycle diverged, under every kind of solver and under
+// collocation; exit code 1.
 TEST(SolveOutputs, ADivergingCycleStillWritesItsStatus) {
   ScratchDir dir("harden");
   std::ofstream(dir.path() / "shear.toml") << "base = \"S2\"\nid = \"S2-shear\"\n"
@@ -212,6 +213,16 @@ TEST(SolveOutputs, ADivergingCycleStillWritesItsStatus) {
     EXPECT_TRUE(j["max_closure_ratio"].is_null());
     EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
   }
+  // The same under collocation, whose re-integration diverges.
+  const RunResult r = run_updraft({"solve", "shear.toml", "--transcription", "trapezoidal",
+                                   "--intervals", "10", "--max-refinements", "0", "--out", "coll"},
+                                  dir.path());
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("the re-integrated cycle diverged"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
+  const auto j = apptest::read_output_json(dir.path(), "coll", "result.json");
+  EXPECT_NE(j["violation"].get<std::string>().find("diverged"), std::string::npos);
+  EXPECT_TRUE(j["max_closure_ratio"].is_null());
 }
 
 // A new run's set replaces the previous run's folder whole (its figures and any other file too);
