@@ -164,14 +164,20 @@ TEST(CompressedHermiteSimpson, ParameterizedRowsAreTheSeparatedFormsAtTheExpansi
   expect_rows_are_the_separated_forms(c, test_point(c, tf));
 }
 
-TEST(CompressedHermiteSimpson, ParameterizedDerivativesMatchCentralDifferences) {
-  const CompressedParameterizedCollocation c = parameterized();
+// The Jacobian, gradient and Lagrangian Hessian (objective weight sigma) against central
+// differences, the Hessian's pattern, and the recovered multipliers, at c's test point.
+template <class Compressed>
+void expect_derivatives_match_differences(const Compressed& c, double sigma) {
   const Vector z = test_point(c, c.num_variables() - 1);
+  const Vector lambda = multipliers(c.num_constraints());
   expect_jacobian_and_gradient_match_differences(c, z);
-  expect_lagrangian_hessian_matches_differences(c, z, 0.8, multipliers(c.num_constraints()));
+  expect_lagrangian_hessian_matches_differences(c, z, sigma, lambda);
   expect_lower_triangle_without_duplicates(c);
-  expect_separated_multipliers_make_the_midpoints_stationary(c, z, 0.8,
-                                                             multipliers(c.num_constraints()));
+  expect_separated_multipliers_make_the_midpoints_stationary(c, z, sigma, lambda);
+}
+
+TEST(CompressedHermiteSimpson, ParameterizedDerivativesMatchCentralDifferences) {
+  expect_derivatives_match_differences(parameterized(), 0.8);
 }
 
 TEST(CompressedHermiteSimpson, FreeControlRowsAreTheSeparatedFormsAtTheExpansion) {
@@ -180,13 +186,7 @@ TEST(CompressedHermiteSimpson, FreeControlRowsAreTheSeparatedFormsAtTheExpansion
 }
 
 TEST(CompressedHermiteSimpson, FreeControlDerivativesMatchCentralDifferences) {
-  const CompressedCollocation c = free_controls();
-  const Vector z = test_point(c, c.num_variables() - 1);
-  expect_jacobian_and_gradient_match_differences(c, z);
-  expect_lagrangian_hessian_matches_differences(c, z, 1.3, multipliers(c.num_constraints()));
-  expect_lower_triangle_without_duplicates(c);
-  expect_separated_multipliers_make_the_midpoints_stationary(c, z, 1.3,
-                                                             multipliers(c.num_constraints()));
+  expect_derivatives_match_differences(free_controls(), 1.3);
 }
 
 // Each interval's rows touch its own ends' states only (multiple shooting's pattern).

@@ -18,17 +18,21 @@
 namespace updraft {
 namespace {
 
+// S1's guess (the scenario's controls, simulated) on the separated form's mesh.
+Vector scenario_guess_on(const ParameterizedCollocation& c, const ScenarioProblem& problem) {
+  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
+  return c.guess(ss.simulate(problem.guess),
+                 problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta()));
+}
+
 TEST(CompressedCollocationSolve, S1OptimumIsTheSeparatedForms) {
   const ScenarioProblem problem = build_problem(load_scenario("S1"));
-  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
   constexpr int kIntervals = 20;
   const ParameterizedCollocation separated(
       problem.ocp, problem.controls, CollocationMethod::kHermiteSimpson,
       CollocationMesh::uniform(kIntervals, CollocationMethod::kHermiteSimpson));
   const CompressedParameterizedCollocation compressed(separated);
-  const Vector z0 =
-      separated.guess(ss.simulate(problem.guess),
-                      problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta()));
+  const Vector z0 = scenario_guess_on(separated, problem);
 
   IpoptSolver ipopt;
   const ParameterizedCollocationNlp separated_nlp(separated);
@@ -69,13 +73,10 @@ TEST(CompressedCollocationSolve, S1OptimumIsTheSeparatedForms) {
 // unknowns; another method is refused.
 TEST(CompressedCollocationSolve, MeshRefinementSolvesEachMeshCompressed) {
   const ScenarioProblem problem = build_problem(load_scenario("S1"));
-  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
   const ParameterizedCollocation first(
       problem.ocp, problem.controls, CollocationMethod::kHermiteSimpson,
       CollocationMesh::uniform(20, CollocationMethod::kHermiteSimpson));
-  const Vector z0 =
-      first.guess(ss.simulate(problem.guess),
-                  problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta()));
+  const Vector z0 = scenario_guess_on(first, problem);
   MeshRefinementOptions options;
   options.compressed = true;
   options.max_refinements = 1;
@@ -121,14 +122,11 @@ namespace {
 // compressed form's derivatives against central differences at the scenario's guess.
 TEST(CompressedCollocationSolve, S1DerivativesMatchCentralDifferences) {
   const ScenarioProblem problem = build_problem(load_scenario("S1"));
-  const SingleShooting ss(problem.ocp, problem.controls, problem.steps);
   const ParameterizedCollocation separated(
       problem.ocp, problem.controls, CollocationMethod::kHermiteSimpson,
       CollocationMesh::uniform(6, CollocationMethod::kHermiteSimpson));
   const CompressedParameterizedCollocation compressed(separated);
-  Vector z0 = compressed.compress(
-      separated.guess(ss.simulate(problem.guess),
-                      problem.guess.segment(ss.layout().theta_offset(), ss.layout().num_theta())));
+  Vector z0 = compressed.compress(scenario_guess_on(separated, problem));
   // Off the guess's exact values (its start at the origin, zeros), where the model is smooth.
   for (int i = 0; i < z0.size(); ++i) z0(i) += 0.01 * std::sin(1.3 * i + 0.4);
   expect_jacobian_and_gradient_match_differences(compressed, z0);
