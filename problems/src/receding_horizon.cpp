@@ -278,52 +278,41 @@ double SoaringStageProblem::energy_cost(const VectorX& z) const {
 }
 
 namespace {
-// Eq 142 on (lo, hi) at v: value and first two derivatives; false outside the domain.
-// The value alone (the rollouts' costs: no derivatives); f is boundary_function's to the last bit.
-bool boundary_value(BarrierForm form, double c, double lo_bound, double hi_bound, double v,
-                    double& f) {
-  const double lo = v - lo_bound, hi = hi_bound - v;
-  if (!(lo > 0.0) || !(hi > 0.0)) return false;
-  f = form == BarrierForm::kInverse ? c / lo + c / hi : -c * (std::log(lo) + std::log(hi));
-  return true;
-}
+// Eq 142 on (lo, hi) at v: its value f and, when d1 and d2 are given, its first two derivatives
+// (the rollouts' costs skip them); false outside the domain. f is the same either way.
 bool boundary_function(BarrierForm form, double c, double lo_bound, double hi_bound, double v,
-                       double& f, double& d1, double& d2) {
+                       double& f, double* d1 = nullptr, double* d2 = nullptr) {
   const double lo = v - lo_bound, hi = hi_bound - v;
   if (!(lo > 0.0) || !(hi > 0.0)) return false;
   if (form == BarrierForm::kInverse) {
     f = c / lo + c / hi;
-    d1 = -c / (lo * lo) + c / (hi * hi);
-    d2 = 2.0 * c / (lo * lo * lo) + 2.0 * c / (hi * hi * hi);
+    if (d1) {
+      *d1 = -c / (lo * lo) + c / (hi * hi);
+      *d2 = 2.0 * c / (lo * lo * lo) + 2.0 * c / (hi * hi * hi);
+    }
   } else {
     f = -c * (std::log(lo) + std::log(hi));
-    d1 = -c / lo + c / hi;
-    d2 = c / (lo * lo) + c / (hi * hi);
+    if (d1) {
+      *d1 = -c / lo + c / hi;
+      *d2 = c / (lo * lo) + c / (hi * hi);
+    }
   }
   return true;
 }
 }  // namespace
 
-double SoaringStageProblem::state_cost_value(const VectorX& z) const {
-  const double c = cost_.barrier_weight;
-  double fb, fg;
-  if (!boundary_value(cost_.barrier_form, c, cost_.airspeed_min_mps, cost_.airspeed_max_mps, z(kV),
-                      fb))
-    return kInf;
-  const double gm = cost_.flight_path_max_rad;
-  if (!boundary_value(cost_.barrier_form, c, -gm, gm, z(kGamma), fg)) return kInf;
-  return energy_cost(z) + fb + fg;
-}
-
 double SoaringStageProblem::state_cost(const VectorX& z, VectorX* grad, MatrixXX* hess) const {
   const double v = z(kV);
   const double c = cost_.barrier_weight;
-  double fb, d1, d2, fg, e1, e2;
+  const bool derivatives = grad || hess;
+  double fb, d1 = 0.0, d2 = 0.0, fg, e1 = 0.0, e2 = 0.0;
   if (!boundary_function(cost_.barrier_form, c, cost_.airspeed_min_mps, cost_.airspeed_max_mps, v,
-                         fb, d1, d2))
+                         fb, derivatives ? &d1 : nullptr, &d2))
     return kInf;
   const double gm = cost_.flight_path_max_rad;
-  if (!boundary_function(cost_.barrier_form, c, -gm, gm, z(kGamma), fg, e1, e2)) return kInf;
+  if (!boundary_function(cost_.barrier_form, c, -gm, gm, z(kGamma), fg,
+                         derivatives ? &e1 : nullptr, &e2))
+    return kInf;
   const double g = model_.glider().gravity_mps2;
   const double wc = cost_.core_distance_weight_per_m2;
   if (grad) {
@@ -455,9 +444,8 @@ bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Ve
     const double c = inverse ? cost_.rate_barrier_weight * rmax : cost_.rate_barrier_weight;
     const double r = du(j) / dt;
     double f, d1 = 0.0, d2 = 0.0;
-    const bool inside = g ? boundary_function(cost_.barrier_form, c, -rmax, rmax, r, f, d1, d2)
-                          : boundary_value(cost_.barrier_form, c, -rmax, rmax, r, f);
-    if (!inside) return false;
+    if (!boundary_function(cost_.barrier_form, c, -rmax, rmax, r, f, g ? &d1 : nullptr, &d2))
+      return false;
     if (!inverse) f += 2.0 * c * std::log(rmax);
     l += f;
     if (g) {
@@ -468,34 +456,27 @@ bool SoaringStageProblem::add_rate_terms(const VectorU& du, double& l, Eigen::Ve
   return true;
 }
 
-double SoaringStageProblem::control_cost_value(const VectorX& z, const VectorU& u) const {
-  const VectorU du = u - z.tail<2>();
-  double l = 0.5 * du.dot(cost_.rate_weight.cwiseProduct(du));
-  return add_rate_terms(du, l, nullptr, nullptr) ? l : kInf;
-}
-
 double SoaringStageProblem::control_cost(const VectorX& z, const VectorU& u, VectorX* lx,
                                          VectorU* lu, MatrixXX* lxx, MatrixUX* lux,
                                          MatrixUU* luu) const {
   const VectorU du = u - z.tail<2>();
   const Eigen::Vector2d& d = cost_.rate_weight;
   double l = 0.5 * du.dot(d.cwiseProduct(du));
+  if (!lu) return add_rate_terms(du, l, nullptr, nullptr) ? l : kInf;
   // With respect to u: gradient g and diagonal Hessian h of 0.5 du' D du + R.
   Eigen::Vector2d g = d.cwiseProduct(du), h = d;
   if (!add_rate_terms(du, l, &g, &h)) return kInf;
-  if (lu) {
-    // Functions of du = u - C z: d/du = g, d/dz = -C' g; second: diag(h), C' diag(h) C, -diag(h) C.
-    *lu = g;
-    lx->tail<2>() -= g;
-    (*lxx)(6, 6) += h(0);
-    (*lxx)(7, 7) += h(1);
-    luu->setZero();
-    (*luu)(0, 0) = h(0);
-    (*luu)(1, 1) = h(1);
-    lux->setZero();
-    (*lux)(0, 6) = -h(0);
-    (*lux)(1, 7) = -h(1);
-  }
+  // Functions of du = u - C z: d/du = g, d/dz = -C' g; second: diag(h), C' diag(h) C, -diag(h) C.
+  *lu = g;
+  lx->tail<2>() -= g;
+  (*lxx)(6, 6) += h(0);
+  (*lxx)(7, 7) += h(1);
+  luu->setZero();
+  (*luu)(0, 0) = h(0);
+  (*luu)(1, 1) = h(1);
+  lux->setZero();
+  (*lux)(0, 6) = -h(0);
+  (*lux)(1, 7) = -h(1);
   return l;
 }
 
@@ -524,8 +505,8 @@ SoaringStageProblem::VectorU SoaringStageProblem::rate_limited(const VectorU& u,
 }
 
 double SoaringStageProblem::stage_cost(int i, const VectorX& z, const VectorU& u) const {
-  double l = control_cost_value(z, u);
-  if (i >= 1 && std::isfinite(l)) l += state_cost_value(z);
+  double l = control_cost(z, u, nullptr, nullptr, nullptr, nullptr, nullptr);
+  if (i >= 1 && std::isfinite(l)) l += state_cost(z, nullptr, nullptr);
   return l;
 }
 
@@ -544,7 +525,7 @@ double SoaringStageProblem::stage_cost_derivatives(int i, const VectorX& z, cons
 }
 
 double SoaringStageProblem::terminal_cost(const VectorX& z) const {
-  return state_cost_value(z);
+  return state_cost(z, nullptr, nullptr);
 }
 
 double SoaringStageProblem::terminal_cost_derivatives(const VectorX& z, VectorX& lx,

@@ -226,13 +226,12 @@ class SoaringStageProblem : public StageProblem<8, 2> {
                       const VectorU& u, VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
                       MatrixUX& hux, MatrixUU& huu);
 
-  // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain.
+  // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain. Without g
+  // and h (the rollouts' costs) the barrier's derivatives are skipped; the value is the same.
   double state_cost(const VectorX& z, VectorX* g, MatrixXX* h) const;
-  // The values alone (the rollouts' costs), state_cost's and control_cost's to the last bit.
-  double state_cost_value(const VectorX& z) const;
-  double control_cost_value(const VectorX& z, const VectorU& u) const;
   // The control terms 0.5 du' D du + R of l_i; with derivatives, adds them to lx, lxx (the
-  // previous-control block) and sets lu, lux, luu. +inf outside R's domain.
+  // previous-control block) and sets lu, lux, luu; lu == nullptr: the value alone (the same).
+  // +inf outside R's domain.
   double control_cost(const VectorX& z, const VectorU& u, VectorX* lx, VectorU* lu, MatrixXX* lxx,
                       MatrixUX* lux, MatrixUU* luu) const;
   // Adds R(du) to l and, unless g is nullptr, its gradient and (diagonal) Hessian with respect
