@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -36,6 +37,16 @@ constexpr double kA[7][6] = {
     {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
 constexpr double kE[7] = {71.0 / 57600,      0.0,        -71.0 / 16695, 71.0 / 1920,
                           -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kMinStepUlps = 16.0;  // the smallest step, in units of eps |t|
+
+std::string format_g(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
 
 }  // namespace
 
@@ -101,12 +112,25 @@ AdaptiveIntegrationResult integrate_adaptive_pieces(const Ocp& ocp,
     f(t, x, k[0]);
     while (t < t1) {
       if (++steps > options.max_steps) {
-        out.message = "more than " + std::to_string(options.max_steps) + " steps";
+        out.message = "more than " + std::to_string(options.max_steps) + " steps (at t = " +
+                      format_g(t) + " s)";
         out.x_final = x;
         return out;
       }
       const bool last = t + h >= t1;
       const double step = last ? t1 - t : h;
+      // Below 16 eps |t| a step no longer moves t by itself (t + h rounds to t, or nearly): the
+      // error control is asking for a step the arithmetic cannot take, at a singularity or a
+      // stiff point of the trajectory. Stop there, as CVODE and MATLAB's ode45 do, instead of
+      // spending the step budget in place. (The last step of a piece may be shorter: it ends
+      // exactly at the break.)
+      const double h_min = kMinStepUlps * kEps * std::max(std::abs(t), std::abs(t1));
+      if (!last && step < h_min) {
+        out.message = "step size underflow at t = " + format_g(t) + " s (h = " + format_g(step) +
+                      " s, below 16 eps |t|): the trajectory is singular or stiff there";
+        out.x_final = x;
+        return out;
+      }
       for (int s = 1; s < 7; ++s) {
         xn = x;
         for (int j = 0; j < s; ++j) xn += (step * kA[s][j]) * k[j];
@@ -122,7 +146,7 @@ AdaptiveIntegrationResult integrate_adaptive_pieces(const Ocp& ocp,
         norm = std::max(norm, std::abs(err(i)) / sc);
       }
       if (!std::isfinite(norm) || !xn.allFinite()) {
-        if (step < 1e-14 * span) {
+        if (step < std::max(h_min, 1e-14 * span)) {
           out.message = "non-finite state at t = " + std::to_string(t);
           out.x_final = x;
           return out;

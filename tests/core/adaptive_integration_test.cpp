@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "updraft/core/autodiff_ocp.hpp"
 
@@ -33,13 +35,15 @@ struct LagModel {
                         Vec<T, 0>&) const {}
 };
 
-std::shared_ptr<const Ocp> make_lag() {
+// An OCP description without bounds: the given states, one control u, tf in [0.1, 10].
+OcpInfo unbounded_info(const std::string& name, const std::vector<std::string>& states) {
+  const int nx = static_cast<int>(states.size());
   OcpInfo info;
-  info.name = "lag";
-  info.state_names = {"a", "b"};
+  info.name = name;
+  info.state_names = states;
   info.control_names = {"u"};
-  info.state_bounds = Bounds::unbounded(2);
-  info.initial_state_bounds = Bounds::unbounded(2);
+  info.state_bounds = Bounds::unbounded(nx);
+  info.initial_state_bounds = Bounds::unbounded(nx);
   info.control_bounds = Bounds::unbounded(1);
   info.control_rate_bounds = Bounds::unbounded(1);
   info.parameter_bounds = Bounds::unbounded(0);
@@ -47,7 +51,11 @@ std::shared_ptr<const Ocp> make_lag() {
   info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = 0.1;
   info.tf_upper = 10.0;
-  return std::make_shared<AutoDiffOcp<LagModel>>(LagModel{}, info);
+  return info;
+}
+
+std::shared_ptr<const Ocp> make_lag() {
+  return std::make_shared<AutoDiffOcp<LagModel>>(LagModel{}, unbounded_info("lag", {"a", "b"}));
 }
 
 TEST(AdaptiveIntegration, PiecewiseConstantControlMatchesTheClosedForm) {
@@ -89,6 +97,41 @@ TEST(AdaptiveIntegration, HermiteControlIntegralIsExact) {
       integrate_adaptive(*ocp, c, theta, Vector(0), tf, Vector::Zero(2));
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_NEAR(r.x_final(0), integral, 1e-11);
+}
+
+// xdot = -1 / (2 x): x = sqrt(1 - t) from x(0) = 1, whose slope is infinite at t = 1 (and
+// beyond, -1 / (2 x) pushes x back to 0 from either side).
+struct SquareRootModel {
+  static constexpr int kNx = 1, kNu = 1, kNp = 0, kNb = 0, kNc = 0;
+  template <class T>
+  void dynamics(const T&, const Vec<T, 1>& x, const Vec<T, 1>&, const Vec<T, 0>&,
+                Vec<T, 1>& xdot) const {
+    xdot(0) = -0.5 / x(0);
+  }
+  template <class T>
+  T boundary_cost(const BoundaryPoint<T, SquareRootModel>&) const {
+    return T(0.0);
+  }
+  template <class T>
+  void boundary_constraints(const BoundaryPoint<T, SquareRootModel>&, Vec<T, 0>&) const {}
+  template <class T>
+  void path_constraints(const T&, const Vec<T, 1>&, const Vec<T, 1>&, const Vec<T, 0>&,
+                        Vec<T, 0>&) const {}
+};
+
+TEST(AdaptiveIntegration, StopsAtASingularityInsteadOfSpendingTheStepBudgetThere) {
+  const AutoDiffOcp<SquareRootModel> ocp(SquareRootModel{}, unbounded_info("sqrt", {"x"}));
+  const ControlParameterization c({{ControlKind::kConstant, 1, false}}, Bounds::unbounded(1),
+                                  Bounds::unbounded(1));
+  const AdaptiveIntegrationResult before =
+      integrate_adaptive(ocp, c, Vector::Zero(1), Vector(0), 0.99, Vector::Ones(1));
+  ASSERT_TRUE(before.ok) << before.message;
+  EXPECT_NEAR(before.x_final(0), 0.1, 1e-7);  // sqrt(1 - 0.99)
+  const AdaptiveIntegrationResult r =
+      integrate_adaptive(ocp, c, Vector::Zero(1), Vector(0), 2.0, Vector::Ones(1));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("step size underflow at t = 1"), std::string::npos) << r.message;
+  EXPECT_LT(r.accepted_steps + r.rejected_steps, 100000);
 }
 
 TEST(AdaptiveIntegration, RefusesBadOptions) {

@@ -28,8 +28,10 @@ struct AdaptiveIntegrationOptions {
 };
 
 struct AdaptiveIntegrationResult {
-  bool ok = false;      // reached tf with finite states within max_steps
-  std::string message;  // why not, if !ok
+  // Reached tf with finite states within max_steps. Not ok also when the error control asks for
+  // a step below 16 eps |t| (a singularity or a stiff point: t + h no longer moves t).
+  bool ok = false;
+  std::string message;  // why not, if !ok, with the time (s) where it stopped
   Vector x_final;       // x(tf)
   int accepted_steps = 0;
   int rejected_steps = 0;
