@@ -401,7 +401,9 @@ struct SoaringStageWorkspace : StageWorkspace {
 
 std::unique_ptr<StageWorkspace> SoaringStageProblem::make_stage_workspace() const {
   if (model_.substeps() > GliderStepModel::kMaxAnalyticSubsteps) return nullptr;
-  return std::make_unique<SoaringStageWorkspace>();
+  // Default-initialized, not value-initialized: the workspace is written by dynamics_forward()
+  // before it is read, and zeroing its 35 KB (room for kMaxStagePoints) would touch every page.
+  return std::make_unique_for_overwrite<SoaringStageWorkspace>();
 }
 
 void SoaringStageProblem::dynamics_forward(int, const VectorX& z, const VectorU& u,

@@ -198,9 +198,11 @@ class GliderPointDerivatives {
  private:
   template <int kT>
   void hessian_impl(const Vec6& mu, Eigen::Matrix<double, 8 + kT, 8 + kT>& h) const;
-  // Point and intermediates (see glider.cpp).
-  double v_ = 0, cg_ = 0, sg_ = 0, cp_ = 0, sp_ = 0, cphi_ = 0, sphi_ = 0, cl_ = 0;
-  double c0_ = 0, k_ = 0, cd0_ = 0, gr_ = 0;
+  // Point and intermediates (see glider.cpp), like everything below left uninitialized until
+  // evaluate(): a step's RK4 workspace holds up to kMaxStagePoints of these and touches only the
+  // substeps' own, so a default-constructed point must not write its memory.
+  double v_, cg_, sg_, cp_, sp_, cphi_, sphi_, cl_;
+  double c0_, k_, cd0_, gr_;
   Vec3 e_, e_g_, e_p_, b_, rdot_, m_, je_, jeg_, jep_;
   // The wind model's analytic Jacobian J = dW/dr (in m = Wdot = J rdot) and, from the HyperDual
   // pass, the derivatives of W itself (in rdot): wg_ = dW/dr, w2_[k] = d2 W_k / dr2 (packed
