@@ -431,16 +431,23 @@ void GliderPointDerivatives::evaluate(const GliderParameters& g, const WindField
   e_p_ = Vec3(-cg_ * sp_, cg_ * cp_, 0.0);
   b_ = Vec3(-sp_, cp_, 0.0);
   rdot_ = V * e_ + w;
-  m_.noalias() = jw_ * rdot_;
+  // The products with J spelled out (as Eigen orders them: column by column, each a fused
+  // multiply-add onto the previous): Eigen ran them as out-of-line kernels here.
+  auto times_jw = [this](const Vec3& v) {
+    Vec3 r;
+    for (int k = 0; k < 3; ++k) r(k) = jw_(k, 0) * v(0) + jw_(k, 1) * v(1) + jw_(k, 2) * v(2);
+    return r;
+  };
+  m_ = times_jw(rdot_);
   for (int k = 0; k < 3; ++k) {
     for (int l = 0; l < 3; ++l) {
       dm_r_(k, l) = j1_[k][0][l] * rdot_(0) + j1_[k][1][l] * rdot_(1) + j1_[k][2][l] * rdot_(2);
     }
   }
   dm_r_.noalias() += jw_ * wg_;
-  je_.noalias() = jw_ * e_;
-  jeg_.noalias() = jw_ * e_g_;
-  jep_.noalias() = jw_ * e_p_;
+  je_ = times_jw(e_);
+  jeg_ = times_jw(e_g_);
+  jep_ = times_jw(e_p_);
 
   const double qsm = c0_ * V * V;
   const double lift = qsm * cl_, drag = qsm * (cd0_ + k_ * cl_ * cl_);
