@@ -79,9 +79,14 @@ void rk4_forward(const GliderParameters& glider, const WindField& wind, double h
       const int idx = 4 * n + s;
       if (dz) dz[idx] = dx_stage;
       const auto& j = pts[idx].jacobian();
-      // lazyProduct: unrolled (Eigen's default would use its GEMM kernel for 6 x 6 x 8).
-      dk.noalias() = j.block<6, 6>(0, 1).lazyProduct(dx_stage);
-      dk.rightCols<2>() += j.block<6, 2>(0, 7);
+      if (idx == 0) {
+        // dx_stage = [I 0]: the product is J's own columns (exactly: times one, plus zeros).
+        dk = j.block<6, 8>(0, 1);
+      } else {
+        // lazyProduct: unrolled (Eigen's default would use its GEMM kernel for 6 x 6 x 8).
+        dk.noalias() = j.block<6, 6>(0, 1).lazyProduct(dx_stage);
+        dk.rightCols<2>() += j.block<6, 2>(0, 7);
+      }
       dksum += kB[s] * dk;
       if (s < 3) dx_stage = dxn + (h * kC[s + 1]) * dk;
     }
