@@ -1,20 +1,21 @@
 #!/usr/bin/env python3
-"""The closed-loop tables of docs/receding_horizon.md, regenerated from the flights they describe.
+"""The closed-loop tables of the docs, regenerated from the flights they describe.
 
-    scripts/receding_horizon_tables.py [--check | --write] [--jobs N] [--updraft PATH] [--out DIR]
+    scripts/closed_loop_tables.py [--check | --write] [--jobs N] [--updraft PATH] [--out DIR]
 
-Flies every `updraft mpc` run the tables cite (about 300 flights of 60 s, some 10 minutes on two
-cores; each flight's summary.json is kept under DIR/runs, default out/rh-tables, and reused by a
-rerun with the same binary), then prints each table in Markdown. Each table of the page sits
-between `<!-- generated: NAME -->` and `<!-- end generated -->`:
+Flies every `updraft mpc` run the tables of docs/receding_horizon.md and docs/sensitivity.md cite
+and `updraft sensitivity` (about 450 flights of 60 s, some 10 minutes on two cores; each flight's
+output is kept under DIR, default out/closed-loop-tables, and reused by a rerun with the same
+binary), then prints each table in Markdown. Each table of a page sits between
+`<!-- generated: NAME -->` and `<!-- end generated -->`:
 
-  --check  compares them with the page and prints the rows that differ (exit 1 if any);
-  --write  replaces them in the page.
+  --check  compares them with the pages and prints the rows that differ (exit 1 if any);
+  --write  replaces them in the pages.
 
 The real-time factors are timings: they are measured one flight at a time, three runs each,
 median of `cpu_real_time_factor`, and left out of --check. "Five starts" fly the scenario with
-the start's x moved by k x 1e-12 m, k = 0..4 (the page's "Starts moved in the last bits"); k = 0
-is the scenario itself. Uses build/apps/updraft unless --updraft is given.
+the start's x moved by k x 1e-12 m, k = 0..4 (docs/receding_horizon.md, "Starts moved in the
+last bits"); k = 0 is the scenario itself. Uses build/apps/updraft unless --updraft is given.
 """
 
 import argparse
@@ -28,7 +29,6 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DOC = os.path.join(ROOT, "docs", "receding_horizon.md")
 STARTS = range(5)
 GRAVITY_MPS2 = 9.81  # MODELS.md section 1
 
@@ -75,15 +75,18 @@ class Flights:
             h.update(f.read())
         return h.hexdigest()[:12]
 
-    def start_file(self, scenario, k, exact_wind=False):
-        """The scenario (M1, M2, M3) from start k; exact_wind: the controller's wind unblended."""
-        if k == 0 and not exact_wind:
+    def start_file(self, scenario, k, exact_wind=False, airspeed_min=None):
+        """The scenario (M1, M2, M3) from start k; exact_wind: the controller's wind unblended;
+        airspeed_min: the [bounds] airspeed bound (m/s) of the sensitivity study."""
+        if k == 0 and not exact_wind and airspeed_min is None:
             return scenario
-        name = f"{scenario.lower()}{'_exact' if exact_wind else ''}_p{k}.toml"
-        path = os.path.join(self.out, "starts", name)
+        tag = ("_exact" if exact_wind else "") + ("" if airspeed_min is None else f"_v{airspeed_min:g}")
+        path = os.path.join(self.out, "starts", f"{scenario.lower()}{tag}_p{k}.toml")
         text = f'base = "{scenario}"\nid = "{scenario}"\n'
         if exact_wind:
             text += "[receding_horizon]\nmodel_wind_smoothing_m = 0.0\n"
+        if airspeed_min is not None:
+            text += f"[bounds]\nairspeed_min_mps = {airspeed_min:.1f}\n"
         if k > 0:
             text += f"[receding_horizon.start]\nx_m = -50.00000000000{k}\n"
         with open(path, "w") as f:
@@ -371,6 +374,77 @@ def filter_table(fl):
     return rows
 
 
+# The cases of docs/sensitivity.md's five-start table: (table, label, the parameter and seed
+# setting of sensitivity.csv).
+SENSITIVITY_CASES = [
+    ("nominal", "none", "none", 0.0),
+    ("3-9", "thermal location error 7.5 m", "thermal location error (m)", 7.5),
+    ("3-9", "thermal location error 15 m", "thermal location error (m)", 15.0),
+    ("3-9", "thermal location error 30 m", "thermal location error (m)", 30.0),
+    ("3-9", "thermal radius ratio 0.75", "thermal radius ratio", 0.75),
+    ("3-9", "thermal radius ratio 0.5", "thermal radius ratio", 0.5),
+    ("3-10", "gradient shape a ratio 0", "gradient shape a ratio", 0.0),
+    ("3-10", "gradient shape a ratio 2", "gradient shape a ratio", 2.0),
+    ("3-10", "gradient w_min delta +10 m/s", "gradient w_min delta (m/s)", 10.0),
+    ("3-10", "gradient w_max delta -10 m/s", "gradient w_max delta (m/s)", -10.0),
+    ("3-11", "CD0 ratio 5", "CD0 ratio", 5.0),
+    ("3-11", "CD0 ratio 2", "CD0 ratio", 2.0),
+    ("3-11", "CD0 ratio 0.5", "CD0 ratio", 0.5),
+    ("3-11", "k ratio 2", "k ratio", 2.0),
+    ("3-11", "k ratio 1.5", "k ratio", 1.5),
+    ("3-11", "k ratio 0.5", "k ratio", 0.5),
+    ("3-11", "k ratio 0.25", "k ratio", 0.25),
+    ("3-12", "normalized g ratio 1.25", "normalized g ratio", 1.25),
+    ("3-12", "normalized g ratio 0.75", "normalized g ratio", 0.75),
+    ("3-12", "normalized g ratio 0.5", "normalized g ratio", 0.5),
+    ("3-12", "D_pc ratio 1.5", "Dpc~ / Dpc ratio (plant / model)", 1.5),
+]
+SENSITIVITY_AIRSPEED_MIN = 4.0  # the study's bound (docs/sensitivity.md)
+
+
+def sensitivity_study(fl):
+    """`updraft sensitivity` into DIR/sensitivity-<binary>: its Markdown table and CSV rows."""
+    d = os.path.join(fl.out, f"sensitivity-{fl.binary_tag}")
+    if not os.path.exists(os.path.join(d, "sensitivity.csv")):
+        subprocess.run(["rm", "-rf", d], check=True)
+        cmd = [fl.updraft, "sensitivity", "--threads", str(fl.jobs), "--out", d]
+        print(f"  {' '.join(cmd[1:])}", file=sys.stderr)
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()}")
+    with open(os.path.join(d, "sensitivity.md")) as f:
+        table = [line for line in f.read().split("\n") if line.startswith("|")]
+    with open(os.path.join(d, "sensitivity.csv")) as f:
+        cases = list(csv.DictReader(f))
+    return table, cases
+
+
+def sensitivity_starts_table(fl, cases):
+    def case(parameter, setting):
+        for c in cases:
+            if c["parameter"] == parameter and float(c["seed_perturbation"]) == setting:
+                return c
+        raise RuntimeError(f"sensitivity.csv has no case {parameter} = {setting}")
+
+    plan = {}
+    for table, label, parameter, setting in SENSITIVITY_CASES:
+        c = case(parameter, setting)
+        extra = ["--plant", f"{c['key']}={c['plant_value']}"] if c["key"] else []
+        for estimate in (False, True):
+            plan[(label, estimate)] = [
+                mpc_args(fl.start_file("M3", k, airspeed_min=SENSITIVITY_AIRSPEED_MIN),
+                         extra=extra + (["--estimate"] if estimate else []))
+                for k in STARTS]
+    fl.fly([a for runs in plan.values() for a in runs])
+    rows = ["| table | case | seed (m) | ours | with estimation |", "|---|---|---:|---:|---:|"]
+    for table, label, parameter, setting in SENSITIVITY_CASES:
+        seed = float(case(parameter, setting)["seed_gain_m"])
+        gains = [spread([fl.summary(a)["altitude_gain_m"] for a in plan[(label, e)]])
+                 for e in (False, True)]
+        rows.append(f"| {table} | {label} | {seed:.4f} | {gains[0]} | {gains[1]} |")
+    return rows
+
+
 # --- the page --------------------------------------------------------------------------------
 
 BEGIN = "<!-- generated: {} -->"
@@ -402,50 +476,63 @@ def main():
     mode.add_argument("--write", action="store_true")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     p.add_argument("--updraft", default=os.path.join(ROOT, "build", "apps", "updraft"))
-    p.add_argument("--out", default=os.path.join(ROOT, "out", "rh-tables"))
+    p.add_argument("--out", default=os.path.join(ROOT, "out", "closed-loop-tables"))
     a = p.parse_args()
     if not os.access(a.updraft, os.X_OK):
-        sys.exit(f"receding_horizon_tables.py: no updraft binary at {a.updraft} (--updraft)")
+        sys.exit(f"closed_loop_tables.py: no updraft binary at {a.updraft} (--updraft)")
     fl = Flights(a.updraft, a.out, max(1, a.jobs))
 
     gain_rows, energy_rows = estimation_tables(fl)
-    tables = {
-        "closed-loop": closed_loop_table(fl),
-        "wind-blending": wind_blending_table(fl),
-        "rti": rti_table(fl, timings=a.write),
-        "estimation": gain_rows,
-        "estimation-energy": energy_rows,
-        "filter-parts": filter_table(fl),
+    sensitivity_rows, sensitivity_cases = sensitivity_study(fl)
+    pages = {
+        os.path.join(ROOT, "docs", "receding_horizon.md"): {
+            "closed-loop": closed_loop_table(fl),
+            "wind-blending": wind_blending_table(fl),
+            "rti": rti_table(fl, timings=a.write),
+            "estimation": gain_rows,
+            "estimation-energy": energy_rows,
+            "filter-parts": filter_table(fl),
+        },
+        os.path.join(ROOT, "docs", "sensitivity.md"): {
+            "sensitivity": sensitivity_rows,
+            "sensitivity-starts": sensitivity_starts_table(fl, sensitivity_cases),
+        },
     }
     if not (a.check or a.write):
-        for name, rows in tables.items():
-            print(f"{BEGIN.format(name)}\n" + "\n".join(rows) + f"\n{END}\n")
+        for page, tables in pages.items():
+            print(f"{os.path.relpath(page, ROOT)}:\n")
+            for name, rows in tables.items():
+                print(f"{BEGIN.format(name)}\n" + "\n".join(rows) + f"\n{END}\n")
         return 0
-    with open(DOC) as f:
-        text = f.read()
-    blocks = page_tables(text)
-    missing = [n for n in tables if n not in blocks]
-    if missing:
-        sys.exit(f"receding_horizon_tables.py: {DOC} has no generated block {', '.join(missing)}")
+    differ = 0
+    for page, tables in pages.items():
+        with open(page) as f:
+            text = f.read()
+        blocks = page_tables(text)
+        missing = [n for n in tables if n not in blocks]
+        if missing:
+            sys.exit(f"closed_loop_tables.py: {page} has no generated block {', '.join(missing)}")
+        if a.check:
+            for name, rows in tables.items():
+                have = blocks[name][2]
+                for k in range(max(len(have), len(rows))):
+                    h = have[k] if k < len(have) else "(none)"
+                    r = rows[k] if k < len(rows) else "(none)"
+                    if h != r and "(timing)" not in r:
+                        differ += 1
+                        print(f"{os.path.relpath(page, ROOT)}, {name}, row {k + 1}:\n"
+                              f"  page: {h}\n  runs: {r}")
+            continue
+        lines = text.split("\n")
+        for name in sorted(tables, key=lambda n: -blocks[n][0]):
+            start, end, _ = blocks[name]
+            lines[start + 1:end] = tables[name]
+        with open(page, "w") as f:
+            f.write("\n".join(lines))
+        print(f"wrote {len(tables)} tables into {os.path.relpath(page, ROOT)}")
     if a.check:
-        differ = 0
-        for name, rows in tables.items():
-            have = blocks[name][2]
-            for k in range(max(len(have), len(rows))):
-                h = have[k] if k < len(have) else "(none)"
-                r = rows[k] if k < len(rows) else "(none)"
-                if h != r and "(timing)" not in r:
-                    differ += 1
-                    print(f"{name}, row {k + 1}:\n  page: {h}\n  runs: {r}")
         print(f"{differ} row(s) differ" if differ else "every generated table matches the runs")
         return 1 if differ else 0
-    lines = text.split("\n")
-    for name in sorted(tables, key=lambda n: -blocks[n][0]):
-        start, end, _ = blocks[name]
-        lines[start + 1:end] = tables[name]
-    with open(DOC, "w") as f:
-        f.write("\n".join(lines))
-    print(f"wrote {len(tables)} tables into {DOC}")
     return 0
 
 
