@@ -4,7 +4,7 @@
     scripts/closed_loop_tables.py [--check | --write] [--jobs N] [--updraft PATH] [--out DIR]
 
 Flies every `updraft mpc` run the tables of docs/receding_horizon.md and docs/sensitivity.md cite
-and `updraft sensitivity` (about 450 flights of 60 s, some 10 minutes on two cores; each flight's
+and `updraft sensitivity` (about 540 flights of 60 s, some 5 minutes on two cores; each flight's
 output is kept under DIR, default out/closed-loop-tables, and reused by a rerun with the same
 binary), then prints each table in Markdown. Each table of a page sits between
 `<!-- generated: NAME -->` and `<!-- end generated -->`:
