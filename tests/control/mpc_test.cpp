@@ -93,13 +93,13 @@ class OneAndTwoThreads : public ::testing::Test {
   RiccatiSqp<8, 2> two_{*problem_, with_threads(2)};
 };
 
-// adaptive_threads: the first probe window runs with the worker, the second without (a switch
-// whatever the timings), then the faster mode; the iterates are the single-threaded ones to the
-// last bit through every switch.
+// adaptive_threads: kProbeIterations iterations without the worker, then the first probe: a
+// window without it, one with it (a switch whatever the timings), then the faster mode; the
+// iterates are the single-threaded ones to the last bit through every switch.
 TEST_F(OneAndTwoThreads, AdaptiveThreadsSwitchTheWorkerWithoutChangingTheIterates) {
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2> b(*problem_, with_threads(2, true));
-  ASSERT_TRUE(b.parallel());
+  EXPECT_FALSE(b.parallel());  // until the probe's with-window
   start_on_the_sine_plan(a, b);
   SqpResult ra, rb;
   constexpr int kWindow = RiccatiSqp<8, 2>::kProbeIterations;
@@ -107,7 +107,8 @@ TEST_F(OneAndTwoThreads, AdaptiveThreadsSwitchTheWorkerWithoutChangingTheIterate
     const SqpStatus sa = a.iterate(ra), sb = b.iterate(rb);
     ASSERT_EQ(sa, sb) << "iteration " << k;
     ASSERT_EQ(a.cost(), b.cost()) << "iteration " << k;
-    if (k == kWindow - 1) EXPECT_FALSE(b.parallel());  // the second window: without the worker
+    if (k < kWindow + kWindow / 2 - 1) EXPECT_FALSE(b.parallel()) << "iteration " << k;
+    if (k == kWindow + kWindow / 2 - 1) EXPECT_TRUE(b.parallel());  // the probe's with-window
     if (sa != SqpStatus::kMaxIterations) break;
   }
   EXPECT_GE(b.worker_switches(), 1);

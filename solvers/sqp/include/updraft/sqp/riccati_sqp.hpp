@@ -90,6 +90,8 @@ class RiccatiSqp {
         forward_state_ = std::make_unique<std::atomic<std::uint64_t>[]>(n_);
         for (int i = 0; i < n_; ++i) forward_state_[i].store(0);
         claim_.store(static_cast<std::uint64_t>(num_blocks_), std::memory_order_release);  // none
+        worker_enabled_ = !options_.adaptive_threads;  // adaptive: on from the first probe
+        park_.store(options_.adaptive_threads, std::memory_order_relaxed);
         worker_ = std::thread([this] { worker_loop(); });
       } else {
         workspaces_.clear();
@@ -115,6 +117,7 @@ class RiccatiSqp {
   // iterations from a probe to the next (doubled, up to 16 times, while the verdict holds).
   static constexpr int kProbeIterations = 16;
   static constexpr int kProbePeriod = 1024;
+  static constexpr double kProbeMargin = 0.9;  // the worker stays if 10 % faster in the probe
   // How often adaptive_threads switched the worker on or off (0 without a worker).
   int worker_switches() const { return worker_switches_; }
 
@@ -322,41 +325,82 @@ class RiccatiSqp {
     res.last_alpha = 0.0;
     return SqpStatus::kNoDescent;
   }
-  // adaptive_threads: the probe windows' wall times, then the chosen mode until the next probe.
+  // adaptive_threads, before the first iteration with the worker: the forward sweeps of the
+  // current plan into the stage workspaces, marked as done for it (so that the next Newton step
+  // reuses them). The first use of the workspaces faults their pages in (several pages a stage,
+  // milliseconds in all on a virtual machine); inside a probe window that would count against
+  // the worker and keep it off for kProbePeriod iterations where it pays.
+  void warm_workspaces() {
+    settle();
+    const std::uint64_t done = forward_done(x_version_);
+    for (int i = 0; i < n_; ++i) {
+      forward_dynamics(i, x_[i], u_[i]);
+      forward_state_[i].store(done, std::memory_order_relaxed);
+    }
+    workspaces_warm_ = true;
+  }
+  // adaptive_threads: the probe's wall times, then the chosen mode until the next probe. A probe
+  // runs kProbeIterations / 2 iterations without the worker (window 0), kProbeIterations with
+  // it (window 1) and kProbeIterations / 2 without again (window 2), so that a cost drifting
+  // with the flight counts alike on both sides; the worker is kept if window 1's total is at
+  // most kProbeMargin times the other two's (a tie is not worth it: a worker on a shared core
+  // also stalls, rarely, for whole time slices, which a short window may miss). Window 1 ends
+  // early once its mean is twice window 0's. The first probe follows kProbeIterations
+  // iterations without the worker (the controller's first, costlier updates).
   void account_iteration(double seconds) {
-    if (probe_window_ < 2) {
+    if (probe_window_ < 3) {
       probe_times_[probe_window_][probe_count_] = seconds;
-      if (++probe_count_ < kProbeIterations) return;
+      ++probe_count_;
+      const int length = probe_window_ == 1 ? kProbeIterations : kProbeIterations / 2;
+      const bool lost = probe_window_ == 1 && probe_count_ >= 4 &&
+                        window_time(1, probe_count_) / probe_count_ >
+                            2.0 * window_time(0, kProbeIterations / 2) / (kProbeIterations / 2);
+      if (probe_count_ < length && !lost) return;
       probe_count_ = 0;
-      if (++probe_window_ == 1) {
-        set_worker_enabled(false);
-      } else {
-        const bool with_worker = window_time(0) < window_time(1);
-        // The same verdict again doubles the time to the next probe (up to 16 kProbePeriod).
-        probe_period_ = with_worker == chose_worker_ && probes_ > 0
-                            ? std::min(2 * probe_period_, 16 * kProbePeriod)
-                            : kProbePeriod;
-        chose_worker_ = with_worker;
-        ++probes_;
-        set_worker_enabled(with_worker);
-        since_probe_ = 0;
+      if (probe_window_ == 0) {
+        probe_window_ = 1;
+        if (!workspaces_warm_) warm_workspaces();
+        set_worker_enabled(true);
+        return;
       }
+      if (probe_window_ == 1 && !lost) {
+        probe_window_ = 2;
+        set_worker_enabled(false);
+        return;
+      }
+      const bool with_worker =
+          !lost && window_time(1, kProbeIterations) <
+                       kProbeMargin * (window_time(0, kProbeIterations / 2) +
+                                       window_time(2, kProbeIterations / 2));
+      // The same verdict again doubles the time to the next probe (up to 16 kProbePeriod).
+      probe_period_ = with_worker == chose_worker_ && probes_ > 0
+                          ? std::min(2 * probe_period_, 16 * kProbePeriod)
+                          : kProbePeriod;
+      chose_worker_ = with_worker;
+      ++probes_;
+      probe_window_ = 3;
+      set_worker_enabled(with_worker);
+      since_probe_ = 0;
     } else if (++since_probe_ >= probe_period_) {
       probe_window_ = 0;
-      set_worker_enabled(true);
+      set_worker_enabled(false);
     }
   }
-  // The window's total: the mean, not the median, since throughput is what counts and a worker
-  // preempted by another job stalls a few iterations for a whole time slice.
-  double window_time(int w) const {
+  // A window's total over its first `iterations`: the mean, not the median, since throughput is
+  // what counts and a worker preempted by another job stalls a few iterations for a whole time
+  // slice.
+  double window_time(int w, int iterations) const {
     double total = 0.0;
-    for (double t : probe_times_[w]) total += t;
+    for (int k = 0; k < iterations; ++k) total += probe_times_[w][k];
     return total;
   }
   void set_worker_enabled(bool on) {
     if (on == worker_enabled_) return;
     settle();  // the worker stops reading the plan before this thread works without it
     worker_enabled_ = on;
+    // Switched off, the worker sleeps at once instead of spinning for kWorkerSpin: its core is
+    // then free (for this thread, if the scheduler had put it beside another job).
+    park_.store(!on, std::memory_order_relaxed);
     ++worker_switches_;
   }
 
@@ -723,6 +767,7 @@ class RiccatiSqp {
         cpu_relax();
         changed = claim_.load(std::memory_order_acquire) != v || speculation_pending();
         if (k % 256 == 0 && std::chrono::steady_clock::now() > spin_end) break;
+        if (park_.load(std::memory_order_relaxed)) break;
       }
       if (!changed) wake_.wait(w, std::memory_order_acquire);
     }
@@ -731,13 +776,15 @@ class RiccatiSqp {
   const Problem* problem_;
   SqpOptions options_;
   // adaptive_threads (see account_iteration): whether parallel() uses the worker now, the
-  // current probe window (0 with the worker, 1 without, 2 none), its iteration times.
+  // current probe window (0 and 2 without the worker, 1 with it, 3 none), its iteration times.
   bool worker_enabled_ = true;
+  bool workspaces_warm_ = false;
   int worker_switches_ = 0;
-  int probe_window_ = 0, probe_count_ = 0, since_probe_ = 0;
-  int probe_period_ = kProbePeriod, probes_ = 0;
-  bool chose_worker_ = true;
-  std::array<std::array<double, kProbeIterations>, 2> probe_times_{};
+  // The first probe follows kProbeIterations iterations without the worker.
+  int probe_window_ = 3, probe_count_ = 0, since_probe_ = 0;
+  int probe_period_ = kProbeIterations, probes_ = 0;
+  bool chose_worker_ = false;
+  std::array<std::array<double, kProbeIterations>, 3> probe_times_{};
   RiccatiRecursion<Nx, Nu> riccati_;
   int n_ = 0;
   std::vector<VectorU> u_, u_trial_, du_, g_;
@@ -781,6 +828,7 @@ class RiccatiSqp {
   int reused_count_ = 0;
   double first_mu_ = 0.0;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> park_{false};  // adaptive_threads: the worker is off (set_worker_enabled)
   std::thread worker_;  // last: started after every other member exists
 };
 

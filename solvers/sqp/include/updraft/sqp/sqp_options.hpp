@@ -40,12 +40,17 @@ struct SqpOptions {
   // result is the same to the last bit. Otherwise (or with 1) everything runs here.
   int threads = 1;
   // With threads = 2: use the worker only while it is measured to make iterations faster. The
-  // solver times its iterations (wall clock) in probe windows of RiccatiSqp::kProbeIterations,
-  // first with the worker, then without, keeps the mode of the lower total for the next
+  // solver times its iterations (wall clock) in probes of 2 RiccatiSqp::kProbeIterations
+  // iterations: a quarter without the worker, half with it (ended early if its mean is twice the
+  // first quarter's), a quarter without again, so that a cost drifting with the flight counts
+  // alike on both sides. It keeps the worker if that half took at most 90 % of the time of the
+  // other two (RiccatiSqp::kProbeMargin), else runs without it, for the next
   // RiccatiSqp::kProbePeriod iterations (twice as many after each probe that confirms the last
-  // verdict, up to 16 times), then probes again. On a machine where the second
-  // core is busy or far (another job, a virtual CPU) the worker then costs only the probes.
-  // The result is the same to the last bit in either mode; only the time differs.
+  // verdict, up to 16 times), then probes again. The first probe follows kProbeIterations
+  // iterations without the worker, and the worker's stage workspaces are filled once before its
+  // first window, so that their first use (page faults) is not timed. On a machine where the
+  // second core is busy or far (another job, a virtual CPU) the worker then costs only the
+  // probes.
   bool adaptive_threads = true;
 
   // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
