@@ -43,6 +43,7 @@
 #include "updraft/core/stage_problem.hpp"
 #include "updraft/sqp/riccati.hpp"
 #include "updraft/sqp/sqp_options.hpp"
+#include "updraft/sqp/worker_probe.hpp"
 
 namespace updraft::sqp {
 
@@ -113,11 +114,10 @@ class RiccatiSqp {
   // True when the two-phase Hessian runs in a worker thread (threads = 2 and the problem has it)
   // and, with SqpOptions::adaptive_threads, the worker is in use for the current iterations.
   bool parallel() const { return worker_.joinable() && worker_enabled_; }
-  // adaptive_threads: iterations per probe window (with, then without the worker) and
-  // iterations from a probe to the next (doubled, up to 16 times, while the verdict holds).
-  static constexpr int kProbeIterations = 16;
-  static constexpr int kProbePeriod = 1024;
-  static constexpr double kProbeMargin = 0.9;  // the worker stays if 10 % faster in the probe
+  // adaptive_threads: a probe's iterations with the worker, and iterations from a verdict to
+  // the next probe (WorkerProbe).
+  static constexpr int kProbeIterations = WorkerProbe::kIterations;
+  static constexpr int kProbePeriod = WorkerProbe::kPeriod;
   // How often adaptive_threads switched the worker on or off (0 without a worker).
   int worker_switches() const { return worker_switches_; }
 
@@ -280,8 +280,10 @@ class RiccatiSqp {
     if (!worker_.joinable() || !options_.adaptive_threads) return iterate_once(res);
     const auto start = std::chrono::steady_clock::now();
     const SqpStatus s = iterate_once(res);
-    account_iteration(
+    const bool with_worker = probe_.account(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    if (with_worker && !workspaces_warm_) warm_workspaces();
+    set_worker_enabled(with_worker);
     return s;
   }
 
@@ -338,61 +340,6 @@ class RiccatiSqp {
       forward_state_[i].store(done, std::memory_order_relaxed);
     }
     workspaces_warm_ = true;
-  }
-  // adaptive_threads: the probe's wall times, then the chosen mode until the next probe. A probe
-  // runs kProbeIterations / 2 iterations without the worker (window 0), kProbeIterations with
-  // it (window 1) and kProbeIterations / 2 without again (window 2), so that a cost drifting
-  // with the flight counts alike on both sides; the worker is kept if window 1's total is at
-  // most kProbeMargin times the other two's (a tie is not worth it: a worker on a shared core
-  // also stalls, rarely, for whole time slices, which a short window may miss). Window 1 ends
-  // early once its mean is twice window 0's. The first probe follows kProbeIterations
-  // iterations without the worker (the controller's first, costlier updates).
-  void account_iteration(double seconds) {
-    if (probe_window_ < 3) {
-      probe_times_[probe_window_][probe_count_] = seconds;
-      ++probe_count_;
-      const int length = probe_window_ == 1 ? kProbeIterations : kProbeIterations / 2;
-      const bool lost = probe_window_ == 1 && probe_count_ >= 4 &&
-                        window_time(1, probe_count_) / probe_count_ >
-                            2.0 * window_time(0, kProbeIterations / 2) / (kProbeIterations / 2);
-      if (probe_count_ < length && !lost) return;
-      probe_count_ = 0;
-      if (probe_window_ == 0) {
-        probe_window_ = 1;
-        if (!workspaces_warm_) warm_workspaces();
-        set_worker_enabled(true);
-        return;
-      }
-      if (probe_window_ == 1 && !lost) {
-        probe_window_ = 2;
-        set_worker_enabled(false);
-        return;
-      }
-      const bool with_worker =
-          !lost && window_time(1, kProbeIterations) <
-                       kProbeMargin * (window_time(0, kProbeIterations / 2) +
-                                       window_time(2, kProbeIterations / 2));
-      // The same verdict again doubles the time to the next probe (up to 16 kProbePeriod).
-      probe_period_ = with_worker == chose_worker_ && probes_ > 0
-                          ? std::min(2 * probe_period_, 16 * kProbePeriod)
-                          : kProbePeriod;
-      chose_worker_ = with_worker;
-      ++probes_;
-      probe_window_ = 3;
-      set_worker_enabled(with_worker);
-      since_probe_ = 0;
-    } else if (++since_probe_ >= probe_period_) {
-      probe_window_ = 0;
-      set_worker_enabled(false);
-    }
-  }
-  // A window's total over its first `iterations`: the mean, not the median, since throughput is
-  // what counts and a worker preempted by another job stalls a few iterations for a whole time
-  // slice.
-  double window_time(int w, int iterations) const {
-    double total = 0.0;
-    for (int k = 0; k < iterations; ++k) total += probe_times_[w][k];
-    return total;
   }
   void set_worker_enabled(bool on) {
     if (on == worker_enabled_) return;
@@ -775,16 +722,11 @@ class RiccatiSqp {
 
   const Problem* problem_;
   SqpOptions options_;
-  // adaptive_threads (see account_iteration): whether parallel() uses the worker now, the
-  // current probe window (0 and 2 without the worker, 1 with it, 3 none), its iteration times.
+  // adaptive_threads: whether parallel() uses the worker now, and the probe that decides it.
   bool worker_enabled_ = true;
   bool workspaces_warm_ = false;
   int worker_switches_ = 0;
-  // The first probe follows kProbeIterations iterations without the worker.
-  int probe_window_ = 3, probe_count_ = 0, since_probe_ = 0;
-  int probe_period_ = kProbeIterations, probes_ = 0;
-  bool chose_worker_ = false;
-  std::array<std::array<double, kProbeIterations>, 3> probe_times_{};
+  WorkerProbe probe_;
   RiccatiRecursion<Nx, Nu> riccati_;
   int n_ = 0;
   std::vector<VectorU> u_, u_trial_, du_, g_;

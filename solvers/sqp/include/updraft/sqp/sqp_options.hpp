@@ -44,7 +44,7 @@ struct SqpOptions {
   // iterations: a quarter without the worker, half with it (ended early if its mean is twice the
   // first quarter's), a quarter without again, so that a cost drifting with the flight counts
   // alike on both sides. It keeps the worker if that half took at most 90 % of the time of the
-  // other two (RiccatiSqp::kProbeMargin), else runs without it, for the next
+  // other two (WorkerProbe::kMargin, worker_probe.hpp), else runs without it, for the next
   // RiccatiSqp::kProbePeriod iterations (twice as many after each probe that confirms the last
   // verdict, up to 16 times), then probes again. The first probe follows kProbeIterations
   // iterations without the worker, and the worker's stage workspaces are filled once before its
