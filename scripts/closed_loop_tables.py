@@ -235,14 +235,15 @@ def wind_blending_table(fl):
     ]
 
 
-RTI_MODES = [("two", []), ("rti", ["--rti"]),
-             ("rti1", ["--rti", "--rti-shifted-iterations", "1"])]
+# (key, flags, label in the real-time-factor rows)
+RTI_MODES = [("two", [], "two iterations"), ("rti", ["--rti"], "`--rti`"),
+             ("rti1", ["--rti", "--rti-shifted-iterations", "1"], "`--rti-shifted-iterations 1`")]
 
 
 def rti_table(fl, timings):
     scen = ("M1", "M2", "M3")
     runs = {(m, mode, k): mpc_args(fl.start_file(m, k), extra=flags)
-            for m in scen for mode, flags in RTI_MODES for k in STARTS}
+            for m in scen for mode, flags, _ in RTI_MODES for k in STARTS}
     fl.fly(runs.values())
     s = {key: fl.summary(a) for key, a in runs.items()}
     gain = lambda m, mode, k=0: s[(m, mode, k)]["altitude_gain_m"]
@@ -269,7 +270,7 @@ def rti_table(fl, timings):
         return f"{min(v):.3f}-{max(v):.3f} ({v[0]:.3f})"
 
     def three(key, fmt):
-        return lambda m: " / ".join(fmt(s[(m, mode, 0)][key]) for mode, _ in RTI_MODES)
+        return lambda m: " / ".join(fmt(s[(m, mode, 0)][key]) for mode, _, _ in RTI_MODES)
 
     rows = [
         "| | M1 | M2 | M3 |",
@@ -286,10 +287,7 @@ def rti_table(fl, timings):
         "| mean position's distance from the core, last 20 s (m), same three | "
         f"{cells(three('cycle_center_offset_last_20s_m', f2))} |",
     ]
-    for mode, flags, label in ((RTI_MODES[0][0], [], "two iterations"),
-                               ("rti", ["--rti"], "`--rti`"),
-                               ("rti1", ["--rti", "--rti-shifted-iterations", "1"],
-                                "`--rti-shifted-iterations 1`")):
+    for _, flags, label in RTI_MODES:
         if timings:
             rtf = lambda m: f"{fl.median_cpu_rtf(mpc_args(m, extra=flags)):.0f}"
             rows.append(f"| real-time factor (CPU), {label} | {cells(rtf)} |")

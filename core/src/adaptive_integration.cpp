@@ -147,7 +147,7 @@ AdaptiveIntegrationResult integrate_adaptive_pieces(const Ocp& ocp,
       }
       if (!std::isfinite(norm) || !xn.allFinite()) {
         if (step < std::max(h_min, 1e-14 * span)) {
-          out.message = "non-finite state at t = " + std::to_string(t);
+          out.message = "non-finite state at t = " + format_g(t) + " s";
           out.x_final = x;
           return out;
         }
