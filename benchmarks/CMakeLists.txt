@@ -7,5 +7,7 @@ foreach(src ${UPDRAFT_BENCH_SOURCES})
   target_link_libraries(${name} PRIVATE updraft_cycles updraft_control updraft_backends updraft_sqp
                         updraft_ipopt updraft_solvers updraft_problems updraft_core
                         benchmark::benchmark)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # tests/ for the fixtures; problems/src for the step kernel's lane type (glider_lanes.hpp).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests
+                             ${PROJECT_SOURCE_DIR}/problems/src)
 endforeach()

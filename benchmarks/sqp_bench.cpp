@@ -8,16 +8,20 @@
 // and (Riccati SQP) the projected gradient. BM_Riccati<Nx, Nu>/N times the Riccati recursion alone
 // (backward and forward sweeps) on a random positive-definite LQ problem of 8 x 2 and 12 x 4 at
 // N = 50, 200, 800; the floor for 12 x 4 over 8 x 2 is their flop ratio, about 3.7.
+// BM_StepHessian (GliderStepModel), BM_StepKernelHessian and BM_StepKernelHessianLanes time one
+// step's forward sweep and Hessian per item (items_per_second): the one-step analytic path, the
+// step kernel on double and the step kernel on eight SIMD lanes.
 
 #include <benchmark/benchmark.h>
 
 #include <random>
 
+#include "glider_lanes.hpp"
+#include "updraft/control/mpc.hpp"
 #include "updraft/core/stagewise.hpp"
 #include "updraft/problems/receding_horizon.hpp"
 #include "updraft/solvers/ipopt_solver.hpp"
 #include "updraft/sqp/horizon_nlp.hpp"
-#include "updraft/control/mpc.hpp"
 #include "updraft/sqp/riccati_sqp.hpp"
 #include "updraft/sqp/sparse_sqp.hpp"
 
@@ -79,6 +83,7 @@ void step_hessian_loop(benchmark::State& st, bool hyper_dual) {
     }
     benchmark::DoNotOptimize(h);
   }
+  st.SetItemsProcessed(st.iterations());
 }
 
 void BM_StepHessianHyperDual(benchmark::State& st) { step_hessian_loop(st, true); }
@@ -86,6 +91,62 @@ BENCHMARK(BM_StepHessianHyperDual);
 
 void BM_StepHessian(benchmark::State& st) { step_hessian_loop(st, false); }
 BENCHMARK(BM_StepHessian);
+
+// The step kernel (glider_step_kernel.hpp) over the first eight steps of the plan: forward sweep
+// and Hessian, one step at a time on double, and (AVX-512 builds) the eight at once in SIMD lanes,
+// bit for bit the same. Items are steps: compare items_per_second.
+struct KernelSteps {
+  double x[8][6], u[8][2], lambda[6];
+  KernelSteps() {
+    auto& f = fixture();
+    GliderState6 xs = f.problem->initial_state().head<6>(), xn;
+    for (int k = 0; k < 8; ++k) {
+      for (int r = 0; r < 6; ++r) x[k][r] = xs(r);
+      for (int r = 0; r < 2; ++r) u[k][r] = f.plan[k](r);
+      f.problem->model().step(xs, f.plan[k], xn);
+      xs = xn;
+    }
+    for (double& l : lambda) l = 1.0;
+  }
+};
+
+void BM_StepKernelHessian(benchmark::State& st) {
+  const auto& model = fixture().problem->model();
+  const KernelSteps k;
+  auto fw = std::make_unique<StepKernelForward<double>>();
+  double h[8][8];
+  for (auto _ : st) {
+    for (int s = 0; s < 8; ++s) {
+      step_kernel_forward(model.glider(), model.wind(), model.dt(), model.substeps(), k.x[s],
+                          k.u[s], *fw);
+      step_kernel_hessian(model.dt(), model.substeps(), *fw, k.lambda, h);
+      benchmark::DoNotOptimize(h);
+    }
+  }
+  st.SetItemsProcessed(8 * st.iterations());
+}
+BENCHMARK(BM_StepKernelHessian);
+
+#if defined(UPDRAFT_HAVE_GLIDER_LANES)
+void BM_StepKernelHessianLanes(benchmark::State& st) {
+  using lanes::D;
+  const auto& model = fixture().problem->model();
+  const KernelSteps k;
+  D x[6], u[2], lambda[6], h[8][8];
+  for (int s = 0; s < 8; ++s) {
+    for (int r = 0; r < 6; ++r) x[r][s] = k.x[s][r], lambda[r][s] = k.lambda[r];
+    for (int r = 0; r < 2; ++r) u[r][s] = k.u[s][r];
+  }
+  auto fw = std::make_unique<StepKernelForward<D>>();
+  for (auto _ : st) {
+    step_kernel_forward(model.glider(), model.wind(), model.dt(), model.substeps(), x, u, *fw);
+    step_kernel_hessian(model.dt(), model.substeps(), *fw, lambda, h);
+    benchmark::DoNotOptimize(h);
+  }
+  st.SetItemsProcessed(8 * st.iterations());
+}
+BENCHMARK(BM_StepKernelHessianLanes);
+#endif
 
 // The bare cost of the 200 stage Jacobians (A, B) along the plan.
 void BM_StageJacobians200(benchmark::State& st) {
@@ -210,8 +271,10 @@ struct RandomLqBench {
   sqp::LqTerminal<Nx, Nu> terminal;
   std::vector<Eigen::Matrix<bool, Nu, 1>> active;
   std::vector<Eigen::Matrix<double, Nu, 1>> gradient;
-  explicit RandomLqBench(int n) : stages(n), active(n, Eigen::Matrix<bool, Nu, 1>::Constant(false)),
-                                   gradient(n, Eigen::Matrix<double, Nu, 1>::Zero()) {
+  explicit RandomLqBench(int n)
+      : stages(n),
+        active(n, Eigen::Matrix<bool, Nu, 1>::Constant(false)),
+        gradient(n, Eigen::Matrix<double, Nu, 1>::Zero()) {
     std::mt19937 rng(7);
     std::normal_distribution<double> nd(0.0, 1.0);
     auto fill = [&](auto& m, double scale) {

@@ -10,3 +10,9 @@ list(TRANSFORM UPDRAFT_SCENARIO_FILES APPEND .toml)
 updraft_embed_scenarios(updraft_problems ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
                         ${UPDRAFT_SCENARIO_FILES})
 target_include_directories(updraft_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The step kernel runs the same code on double and on SIMD lanes, bit for bit alike: no implicit
+# fusion of products into sums, whose choice differs between the two, and no auto-vectorization,
+# whose packing of independent scalar operations changes it on the double path only
+# (glider_step_kernel.hpp).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/glider_step_kernel.cpp PROPERTIES
+                            COMPILE_OPTIONS "-ffp-contract=off;-fno-tree-loop-vectorize;-fno-tree-slp-vectorize")

@@ -111,3 +111,7 @@ else()
 endif()
 set_tests_properties(parallel.mpi_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS parallel
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+# The glider's lane kernels (problems/src/glider_lanes.hpp) are tested against the one-step path.
+if(TARGET problems_tests)
+  target_include_directories(problems_tests PRIVATE ${PROJECT_SOURCE_DIR}/problems/src)
+endif()

@@ -1,0 +1,30 @@
+#pragma once
+// The lane instantiation of glider_step_kernel.hpp: eight RK4 steps at once, one per AVX-512
+// lane (UPDRAFT_HAVE_GLIDER_LANES when the build targets AVX-512 with libmvec).
+
+#include "updraft/problems/glider_step_kernel.hpp"
+
+#if defined(__AVX512F__) && defined(UPDRAFT_HAVE_LIBMVEC)
+#define UPDRAFT_HAVE_GLIDER_LANES 1
+#include <immintrin.h>
+
+namespace updraft::lanes {
+
+constexpr int kLanes = 8;
+// Eight doubles (GCC's vector type: +, -, *, / and comparisons act lane by lane; the same type
+// as __m512d without its may_alias attribute, which a template argument would drop).
+typedef double D __attribute__((vector_size(64)));
+
+}  // namespace updraft::lanes
+
+namespace updraft {
+extern template class GliderPointKernel<lanes::D>;
+extern template void step_kernel_forward<lanes::D>(const GliderParameters&, const WindField&,
+                                                   double, int, const lanes::D (&)[6],
+                                                   const lanes::D (&)[2],
+                                                   StepKernelForward<lanes::D>&);
+extern template void step_kernel_hessian<lanes::D>(double, int, const StepKernelForward<lanes::D>&,
+                                                   const lanes::D (&)[6], lanes::D (&)[8][8]);
+}  // namespace updraft
+
+#endif
