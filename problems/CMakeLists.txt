@@ -14,5 +14,10 @@ target_include_directories(updraft_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 # fusion of products into sums, whose choice differs between the two, and no auto-vectorization,
 # whose packing of independent scalar operations changes it on the double path only
 # (glider_step_kernel.hpp).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off;-fno-tree-loop-vectorize;-fno-tree-slp-vectorize")
+else()
+  set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off;-fno-vectorize;-fno-slp-vectorize")
+endif()
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/glider_step_kernel.cpp PROPERTIES
-                            COMPILE_OPTIONS "-ffp-contract=off;-fno-tree-loop-vectorize;-fno-tree-slp-vectorize")
+                            COMPILE_OPTIONS "${UPDRAFT_EXACT_ROUNDING_FLAGS}")

@@ -1,10 +1,11 @@
 #pragma once
 // The lane instantiation of glider_step_kernel.hpp: eight RK4 steps at once, one per AVX-512
-// lane (UPDRAFT_HAVE_GLIDER_LANES when the build targets AVX-512 with libmvec).
+// lane (UPDRAFT_HAVE_GLIDER_LANES when GCC builds for AVX-512 with libmvec: the kernel's selects
+// are GCC's vector conditionals).
 
 #include "updraft/problems/glider_step_kernel.hpp"
 
-#if defined(__AVX512F__) && defined(UPDRAFT_HAVE_LIBMVEC)
+#if defined(__AVX512F__) && defined(UPDRAFT_HAVE_LIBMVEC) && defined(__GNUC__) && !defined(__clang__)
 #define UPDRAFT_HAVE_GLIDER_LANES 1
 #include <immintrin.h>
 
