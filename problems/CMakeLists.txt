@@ -15,7 +15,7 @@ target_include_directories(updraft_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 # whose packing of independent scalar operations changes it on the double path only
 # (glider_step_kernel.hpp).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off;-fno-tree-loop-vectorize;-fno-tree-slp-vectorize")
+  set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off")
 else()
   set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off;-fno-vectorize;-fno-slp-vectorize")
 endif()

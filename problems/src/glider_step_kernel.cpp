@@ -8,6 +8,7 @@
 
 #include "glider_lanes.hpp"
 #include "updraft/core/fast_math.hpp"
+#include "updraft/core/hyper_dual.hpp"
 
 #if defined(UPDRAFT_HAVE_GLIDER_LANES)
 extern "C" __m512d _ZGVeN8v_sin(__m512d);
@@ -218,24 +219,51 @@ void accumulate_gradient(const WindGradient& c, const std::array<double, 2>& dir
   }
 }
 
+// Lane l of a value (for double, the value itself).
+double get(double v, int) { return v; }
+void set(double& v, int, double x) { v = x; }
+constexpr int lanes_of(double) { return 1; }
+#if defined(UPDRAFT_HAVE_GLIDER_LANES)
+double get(const D& v, int l) { return v[l]; }
+void set(D& v, int l, double x) { v[l] = x; }
+constexpr int lanes_of(const D&) { return lanes::kLanes; }
+#endif
+
+// Any other component, at each lane's point by one HyperDual<3> pass of its own accumulate()
+// (GliderPointDerivatives' general path): the pass's values are added to the accumulators.
+template <class T>
+void accumulate_hyperdual(const WindComponent& component, const T (&x)[3], WindLanes<T>& d) {
+  using H3 = HyperDual<3>;
+  for (int l = 0; l < lanes_of(x[0]); ++l) {
+    const Eigen::Matrix<H3, 3, 1> r(H3::variable(get(x[0], l), 0), H3::variable(get(x[1], l), 1),
+                                    H3::variable(get(x[2], l), 2));
+    WindSample<H3> ws;
+    ws.velocity.setConstant(H3(0.0));
+    ws.jacobian.setConstant(H3(0.0));
+    ws.time_derivative.setConstant(H3(0.0));
+    std::visit([&](const auto& m) { m.template accumulate<H3>(r, H3(0.0), ws); }, component);
+    auto add = [l](T& acc, double v) { set(acc, l, get(acc, l) + v); };
+    for (int k = 0; k < 3; ++k) {
+      const H3& wk = ws.velocity(k);
+      add(d.w[k], wk.v);
+      for (int q = 0; q < 3; ++q) add(d.wg[k][q], wk.g[q]);
+      for (int q = 0; q < 6; ++q) add(d.w2[k][q], wk.h[q]);
+      for (int j = 0; j < 3; ++j) {
+        const H3& jkj = ws.jacobian(k, j);
+        add(d.jw[k][j], jkj.v);
+        for (int q = 0; q < 3; ++q) add(d.j1[k][j][q], jkj.g[q]);
+        for (int q = 0; q < 6; ++q) add(d.j2[k][j][q], jkj.h[q]);
+      }
+    }
+  }
+}
+
 template <class T, std::size_t N>
 void set_zero(T (&a)[N]) {
   for (T& v : a) v = zero<T>();
 }
 
 }  // namespace
-
-bool step_kernel_supports_wind(const WindField& wind) {
-  int cosine = 0;
-  for (const WindComponent& c : wind.components()) {
-    if (const auto* ct = std::get_if<CosineThermal>(&c)) {
-      if (ct->decay_form != CosineDecay::kDistanceSquared || ++cosine > 2) return false;
-    } else if (!std::holds_alternative<WindGradient>(c)) {
-      return false;
-    }
-  }
-  return true;
-}
 
 template <class T>
 void GliderPointKernel<T>::evaluate(const GliderParameters& g, const WindField& wind,
@@ -250,29 +278,48 @@ void GliderPointKernel<T>::evaluate(const GliderParameters& g, const WindField& 
     for (auto& row : a) set_zero(row);
   WindLanes<T> wd{w, wg_, w2_, jw_, j1_, j2_};
   const T r[3] = {x[kX], x[kY], x[kH]};
-  // CosineThermal::phase of the (at most two) thermals, then one sincos for them with gamma and
-  // psi, as GliderPointDerivatives::evaluate does.
+  // CosineThermal::phase of the first two thermals with exp(f rg^2) decay, then one sincos for
+  // them with gamma and psi, as GliderPointDerivatives::evaluate does.
+  auto phase = [&r](const CosineThermal& ct) {
+    const double kq = std::numbers::pi / (2.0 * ct.radius_m * ct.radius_m);
+    const T ex = ct.ellipticity * (r[0] - ct.x_center_m);
+    const T ey = (r[1] - ct.y_center_m) / ct.ellipticity;
+    return T(kq * (ex * ex + ey * ey));
+  };
   T angle[4] = {x[kGamma], x[kPsi], zero<T>(), zero<T>()};
+  const CosineThermal* fast[2] = {nullptr, nullptr};
   int thermals = 0;
   for (const WindComponent& c : wind.components()) {
-    if (const auto* ct = std::get_if<CosineThermal>(&c)) {
-      const double kq = std::numbers::pi / (2.0 * ct->radius_m * ct->radius_m);
-      const T ex = ct->ellipticity * (r[0] - ct->x_center_m);
-      const T ey = (r[1] - ct->y_center_m) / ct->ellipticity;
-      angle[2 + thermals++] = kq * (ex * ex + ey * ey);
+    const auto* ct = std::get_if<CosineThermal>(&c);
+    if (thermals < 2 && ct && ct->decay_form == CosineDecay::kDistanceSquared) {
+      angle[2 + thermals] = phase(*ct);
+      fast[thermals++] = ct;
     }
   }
   T sines[4], cosines[4];
   sincos_angles(angle, sines, cosines);
-  thermals = 0;
   for (std::size_t i = 0; i < wind.components().size(); ++i) {
     const WindComponent& c = wind.components()[i];
     if (const auto* ct = std::get_if<CosineThermal>(&c)) {
-      accumulate_cosine(*ct, r, cosines[2 + thermals], sines[2 + thermals], wd);
-      ++thermals;
-    } else {
-      accumulate_gradient(std::get<WindGradient>(c), wind.direction(i), r, wd);
+      if (ct == fast[0] || ct == fast[1]) {
+        const int n = ct == fast[0] ? 2 : 3;
+        accumulate_cosine(*ct, r, cosines[n], sines[n], wd);
+        continue;
+      }
+      if (ct->decay_form == CosineDecay::kDistanceSquared) {
+        const T p = phase(*ct);
+        accumulate_cosine(*ct, r, cos_each(p), sin_each(p), wd);
+        continue;
+      }
+    } else if (const auto* gw = std::get_if<WindGradient>(&c)) {
+      accumulate_gradient(*gw, wind.direction(i), r, wd);
+      continue;
+    } else if (const auto* uw = std::get_if<UniformWind>(&c)) {
+      wd.w[0] += uw->speed_mps * wind.direction(i)[0];
+      wd.w[1] += uw->speed_mps * wind.direction(i)[1];
+      continue;
     }
+    accumulate_hyperdual(c, r, wd);
   }
 
   v_ = x[kV];

@@ -9,6 +9,7 @@
 #include <unsupported/Eigen/AutoDiff>
 #include <variant>
 
+#include "glider_lanes.hpp"
 #include "updraft/core/hyper_dual.hpp"
 
 namespace updraft {
@@ -44,69 +45,28 @@ void GliderStepModel::step(const GliderState6& x, const GliderControl2& u,
 }
 
 namespace {
-
-using Mat68 = Eigen::Matrix<double, 6, 8>;
-using Mat88 = Eigen::Matrix<double, 8, 8>;
-
-// RK4 over `substeps` steps of h with constant u, forward: every stage point's derivatives are
-// kept in pts (and its total derivative with respect to w = [x, u] in dz when dz != nullptr).
-// Returns x_next and d x_next / dw.
-void rk4_forward(const GliderParameters& glider, const WindField& wind, double h, int substeps,
-                 const GliderState6& x, const GliderControl2& u, GliderPointDerivatives* pts,
-                 Mat68* dz, GliderState6& x_next, Mat68& dxn) {
-  constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
-  constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
-  const double cos_bank = std::cos(u(kPhi)), sin_bank = std::sin(u(kPhi));
-  GliderState6 xs = x, xst, ksum;
-  dxn.setZero();
-  dxn.leftCols<6>().setIdentity();
-  Mat68 dx_stage, dk, dksum;
-  // Per substep, the four stage points first, then the sensitivities through them: the products
-  // with a point's Jacobian then read coefficients whose (scalar) stores have long completed
-  // instead of waiting for them, and the arithmetic is unchanged.
-  for (int n = 0; n < substeps; ++n) {
-    xst = xs;
-    ksum.setZero();
-    for (int s = 0; s < 4; ++s) {
-      GliderPointDerivatives& p = pts[4 * n + s];
-      p.evaluate(glider, wind, xst, u, cos_bank, sin_bank);
-      ksum += kB[s] * p.xdot();
-      if (s < 3) xst = xs + (h * kC[s + 1]) * p.xdot();
-    }
-    dx_stage = dxn;
-    dksum.setZero();
-    for (int s = 0; s < 4; ++s) {
-      const int idx = 4 * n + s;
-      if (dz) dz[idx] = dx_stage;
-      const auto& j = pts[idx].jacobian();
-      if (idx == 0) {
-        // dx_stage = [I 0]: the product is J's own columns (exactly: times one, plus zeros).
-        dk = j.block<6, 8>(0, 1);
-      } else {
-        // lazyProduct: unrolled (Eigen's default would use its GEMM kernel for 6 x 6 x 8).
-        dk.noalias() = j.block<6, 6>(0, 1).lazyProduct(dx_stage);
-        dk.rightCols<2>() += j.block<6, 2>(0, 7);
-      }
-      dksum += kB[s] * dk;
-      if (s < 3) dx_stage = dxn + (h * kC[s + 1]) * dk;
-    }
-    xs += h * ksum;
-    dxn += h * dksum;
-  }
-  x_next = xs;
+// The step kernel's arguments and results in the model's types.
+void to_arrays(const GliderState6& x, const GliderControl2& u, double (&xa)[6], double (&ua)[2]) {
+  for (int r = 0; r < 6; ++r) xa[r] = x(r);
+  for (int r = 0; r < 2; ++r) ua[r] = u(r);
 }
-
+void from_forward(const GliderStepModel::Forward& f, GliderState6& x_next,
+                  Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b) {
+  for (int r = 0; r < 6; ++r) {
+    x_next(r) = f.x_next[r];
+    for (int c = 0; c < 6; ++c) a(r, c) = f.step_jacobian[r][c];
+    for (int c = 0; c < 2; ++c) b(r, c) = f.step_jacobian[r][6 + c];
+  }
+}
 }  // namespace
 
 void GliderStepModel::step_jacobian(const GliderState6& x, const GliderControl2& u,
                                     GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                                     Eigen::Matrix<double, 6, 2>& b) const {
   if (substeps_ <= kMaxAnalyticSubsteps) {
-    GliderPointDerivatives pts[GliderStepModel::kMaxStagePoints];
-    Mat68 dxn;
-    rk4_forward(glider_, wind_, dt_ / substeps_, substeps_, x, u, pts, nullptr, x_next, dxn);
-    a = dxn.leftCols<6>();
-    b = dxn.rightCols<2>();
+    Forward f;
+    step_forward(x, u, f);
+    from_forward(f, x_next, a, b);
     return;
   }
   Eigen::Matrix<Dual8, 6, 1> xs, xn;
@@ -140,56 +100,21 @@ void GliderStepModel::step_forward(const GliderState6& x, const GliderControl2& 
   if (substeps_ > kMaxAnalyticSubsteps) {
     throw std::logic_error("GliderStepModel::step_forward: substeps > kMaxAnalyticSubsteps");
   }
-  rk4_forward(glider_, wind_, dt_ / substeps_, substeps_, x, u, f.points, f.point_sensitivity,
-              f.x_next, f.step_jacobian);
+  double xa[6], ua[2];
+  to_arrays(x, u, xa, ua);
+  step_kernel_forward(glider_, wind_, dt_, substeps_, xa, ua, f);
 }
 
 void GliderStepModel::step_hessian_from(const Forward& f, const GliderState6& lambda,
                                         GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                                         Eigen::Matrix<double, 6, 2>& b,
                                         Eigen::Matrix<double, 8, 8>& hessian) const {
-  const double h = dt_ / substeps_;
-  x_next = f.x_next;
-  a = f.step_jacobian.leftCols<6>();
-  b = f.step_jacobian.rightCols<2>();
-  // Reverse (second-order adjoint): nu_s = d(lambda' x_next)/dk_s; stage s contributes
-  // dZ_s' [nu_s' d2f(Z_s)] dZ_s with dZ_s = d[X_s; u]/d[x; u].
-  constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
-  constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
-  GliderState6 lam = lambda, nu, xi, lam_prev;
-  // dZ = [P Q; 0 I] (P = dX/dx, Q = dX/du) as a full 8 x 8 (dZ_0 = I), and dZ' H dZ by two
-  // column-major 8 x 8 products (one vector register per column with AVX-512; the block form
-  // with transposed left factors reduced every coefficient horizontally and was slower).
-  // Per substep, the four stage points' weights and Hessians first, then their contractions in
-  // the same order: the products then read Hessians whose (scalar) stores have long completed
-  // instead of waiting for them, and the arithmetic is unchanged.
-  Mat88 dzf = Mat88::Identity(), dzt, t88, h88[4];
-  Mat88 acc = Mat88::Zero();
-  for (int n = substeps_ - 1; n >= 0; --n) {
-    lam_prev = lam;
-    xi.setZero();  // adjoint of the next stage point X_{s+1}
-    for (int s = 3; s >= 0; --s) {
-      nu = (h * kB[s]) * lam;
-      if (s < 3) nu += (h * kC[s + 1]) * xi;
-      const GliderPointDerivatives& p = f.points[4 * n + s];
-      p.hessian_xu(nu, h88[s]);
-      xi.noalias() = p.jacobian().block<6, 6>(0, 1).transpose() * nu;
-      lam_prev += xi;
-    }
-    for (int s = 3; s >= 0; --s) {
-      const int idx = 4 * n + s;
-      if (idx == 0) {
-        acc += h88[s];
-      } else {
-        dzf.topRows<6>() = f.point_sensitivity[idx];
-        dzt = dzf.transpose();
-        t88.noalias() = h88[s].lazyProduct(dzf);
-        acc.noalias() += dzt.lazyProduct(t88);
-      }
-    }
-    lam = lam_prev;
-  }
-  hessian = 0.5 * (acc + acc.transpose());
+  from_forward(f, x_next, a, b);
+  double lam[6], h[8][8];
+  for (int r = 0; r < 6; ++r) lam[r] = lambda(r);
+  step_kernel_hessian(dt_, substeps_, f, lam, h);
+  for (int r = 0; r < 8; ++r)
+    for (int c = 0; c < 8; ++c) hessian(r, c) = h[r][c];
 }
 
 void GliderStepModel::step_hessian_hyperdual(const GliderState6& x, const GliderControl2& u,
@@ -315,8 +240,8 @@ double SoaringStageProblem::state_cost(const VectorX& z, VectorX* grad, MatrixXX
                          fb, derivatives ? &d1 : nullptr, &d2))
     return kInf;
   const double gm = cost_.flight_path_max_rad;
-  if (!boundary_function(cost_.barrier_form, c, -gm, gm, z(kGamma), fg,
-                         derivatives ? &e1 : nullptr, &e2))
+  if (!boundary_function(cost_.barrier_form, c, -gm, gm, z(kGamma), fg, derivatives ? &e1 : nullptr,
+                         &e2))
     return kInf;
   const double g = model_.glider().gravity_mps2;
   const double wc = cost_.core_distance_weight_per_m2;
@@ -355,8 +280,7 @@ void augment_first_order(const Xn& xn, const Ax& ax, const Bx& bx,
 }
 }  // namespace
 
-void SoaringStageProblem::dynamics(int, const VectorX& z, const VectorU& u,
-                                   VectorX& z_next) const {
+void SoaringStageProblem::dynamics(int, const VectorX& z, const VectorU& u, VectorX& z_next) const {
   GliderState6 xn;
   model_.step(z.head<6>(), u, xn);
   z_next.head<6>() = xn;
@@ -390,6 +314,11 @@ void SoaringStageProblem::augment(const GliderState6& xn, const Eigen::Matrix<do
                                   VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
                                   MatrixUX& hux, MatrixUU& huu) {
   augment_first_order(xn, ax, bx, u, z_next, a, b);
+  augment_hessian(h, hxx, hux, huu);
+}
+
+void SoaringStageProblem::augment_hessian(const Eigen::Matrix<double, 8, 8>& h, MatrixXX& hxx,
+                                          MatrixUX& hux, MatrixUU& huu) {
   hxx.setZero();
   hxx.topLeftCorner<6, 6>() = h.topLeftCorner<6, 6>();
   hux.setZero();
@@ -407,7 +336,8 @@ struct SoaringStageWorkspace : StageWorkspace {
 std::unique_ptr<StageWorkspace> SoaringStageProblem::make_stage_workspace() const {
   if (model_.substeps() > GliderStepModel::kMaxAnalyticSubsteps) return nullptr;
   // Default-initialized, not value-initialized: the workspace is written by dynamics_forward()
-  // before it is read, and zeroing its 35 KB (room for kMaxStagePoints) would touch every page.
+  // before it is read, and zeroing its 35 KB (room for kMaxAnalyticSubsteps) would touch every
+  // page.
   return std::make_unique_for_overwrite<SoaringStageWorkspace>();
 }
 
@@ -421,14 +351,98 @@ void SoaringStageProblem::dynamics_forward(int, const VectorX& z, const VectorU&
 void SoaringStageProblem::dynamics_jacobian_from(int, const StageWorkspace& w, VectorX& z_next,
                                                  MatrixXX& a, MatrixXU& b) const {
   const auto& ws = static_cast<const SoaringStageWorkspace&>(w);
-  augment_first_order(ws.forward.x_next, ws.forward.step_jacobian.leftCols<6>(),
-                      ws.forward.step_jacobian.rightCols<2>(), ws.u, z_next, a, b);
+  GliderState6 xn;
+  Eigen::Matrix<double, 6, 6> ax;
+  Eigen::Matrix<double, 6, 2> bx;
+  for (int r = 0; r < 6; ++r) {
+    xn(r) = ws.forward.x_next[r];
+    for (int c = 0; c < 6; ++c) ax(r, c) = ws.forward.step_jacobian[r][c];
+    for (int c = 0; c < 2; ++c) bx(r, c) = ws.forward.step_jacobian[r][6 + c];
+  }
+  augment_first_order(xn, ax, bx, ws.u, z_next, a, b);
 }
 
-void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w,
-                                                const VectorX& lambda, VectorX& z_next,
-                                                MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
-                                                MatrixUX& hux, MatrixUU& huu) const {
+#if defined(UPDRAFT_HAVE_GLIDER_LANES)
+namespace {
+using lanes::D;
+using lanes::kLanes;
+struct SoaringBatchWorkspace : StageWorkspace {
+  StepKernelForward<D> forward;
+  GliderControl2 u[kLanes];
+  int count = 0;
+};
+}  // namespace
+
+int SoaringStageProblem::batch_width() const {
+  return model_.substeps() <= GliderStepModel::kMaxAnalyticSubsteps ? kLanes : 1;
+}
+
+std::unique_ptr<StageWorkspace> SoaringStageProblem::make_batch_workspace() const {
+  if (batch_width() == 1) return nullptr;
+  return std::make_unique_for_overwrite<SoaringBatchWorkspace>();  // as make_stage_workspace()
+}
+
+void SoaringStageProblem::dynamics_forward_batch(int, int count, const VectorX* x, const VectorU* u,
+                                                 StageWorkspace& w, MatrixXX* const* a,
+                                                 MatrixXU* const* b) const {
+  auto& ws = static_cast<SoaringBatchWorkspace&>(w);
+  // Lanes past count repeat the last stage (finite values, results unused).
+  D xl[6], ul[2];
+  for (int l = 0; l < kLanes; ++l) {
+    const int k = std::min(l, count - 1);
+    for (int r = 0; r < 6; ++r) xl[r][l] = x[k](r);
+    for (int r = 0; r < 2; ++r) ul[r][l] = u[k](r);
+  }
+  step_kernel_forward(model_.glider(), model_.wind(), model_.dt(), model_.substeps(), xl, ul,
+                      ws.forward);
+  ws.count = count;
+  for (int k = 0; k < count; ++k) {
+    ws.u[k] = u[k];
+    GliderState6 xn;
+    Eigen::Matrix<double, 6, 6> ax;
+    Eigen::Matrix<double, 6, 2> bx;
+    for (int r = 0; r < 6; ++r) {
+      xn(r) = ws.forward.x_next[r][k];
+      for (int c = 0; c < 6; ++c) ax(r, c) = ws.forward.step_jacobian[r][c][k];
+      for (int c = 0; c < 2; ++c) bx(r, c) = ws.forward.step_jacobian[r][6 + c][k];
+    }
+    VectorX zn;
+    augment_first_order(xn, ax, bx, u[k], zn, *a[k], *b[k]);
+  }
+}
+
+void SoaringStageProblem::dynamics_hessian_batch(int, int count, const StageWorkspace& w,
+                                                 const VectorX* lambda, MatrixXX* hxx,
+                                                 MatrixUX* hux, MatrixUU* huu) const {
+  const auto& ws = static_cast<const SoaringBatchWorkspace&>(w);
+  D lam[6], h[8][8];
+  for (int l = 0; l < kLanes; ++l) {
+    const int k = std::min(l, count - 1);
+    for (int r = 0; r < 6; ++r) lam[r][l] = lambda[k](r);
+  }
+  step_kernel_hessian(model_.dt(), model_.substeps(), ws.forward, lam, h);
+  for (int k = 0; k < count; ++k) {
+    Eigen::Matrix<double, 8, 8> hk;
+    for (int r = 0; r < 8; ++r)
+      for (int c = 0; c < 8; ++c) hk(r, c) = h[r][c][k];
+    augment_hessian(hk, hxx[k], hux[k], huu[k]);
+  }
+}
+#else
+int SoaringStageProblem::batch_width() const { return 1; }
+std::unique_ptr<StageWorkspace> SoaringStageProblem::make_batch_workspace() const {
+  return nullptr;
+}
+void SoaringStageProblem::dynamics_forward_batch(int, int, const VectorX*, const VectorU*,
+                                                 StageWorkspace&, MatrixXX* const*,
+                                                 MatrixXU* const*) const {}
+void SoaringStageProblem::dynamics_hessian_batch(int, int, const StageWorkspace&, const VectorX*,
+                                                 MatrixXX*, MatrixUX*, MatrixUU*) const {}
+#endif
+
+void SoaringStageProblem::dynamics_hessian_from(int, const StageWorkspace& w, const VectorX& lambda,
+                                                VectorX& z_next, MatrixXX& a, MatrixXU& b,
+                                                MatrixXX& hxx, MatrixUX& hux, MatrixUU& huu) const {
   const auto& ws = static_cast<const SoaringStageWorkspace&>(w);
   GliderState6 xn;
   Eigen::Matrix<double, 6, 6> ax;
@@ -576,9 +590,8 @@ SoaringCostOptions soaring_cost_options(const Scenario& s) {
 std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& s) {
   const SoaringCostOptions cost = soaring_cost_options(s);
   const RecedingHorizonSpec& rh = s.receding_horizon;
-  const WindField wind = rh.model_wind_smoothing_m > 0.0
-                             ? with_smoothing(s.wind, rh.model_wind_smoothing_m)
-                             : s.wind;
+  const WindField wind =
+      rh.model_wind_smoothing_m > 0.0 ? with_smoothing(s.wind, rh.model_wind_smoothing_m) : s.wind;
   GliderStepModel model(s.glider, wind, rh.update_interval_s, 1);
   const Eigen::Vector2d lo = s.control_bounds.lower.head<2>();
   const Eigen::Vector2d hi = s.control_bounds.upper.head<2>();

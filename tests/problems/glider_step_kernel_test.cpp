@@ -13,7 +13,9 @@ namespace {
 
 constexpr int kLanes = 8;
 
-// The scenarios' model winds (smoothed) and plant winds (exact), and a field with two thermals.
+// The scenarios' model winds (smoothed) and plant winds (exact); two thermals and a gradient; then
+// components off the analytic fast paths: a third thermal, a cosine thermal with exp(f rg) decay,
+// an Allen thermal, uniform wind.
 std::vector<WindField> winds() {
   std::vector<WindField> out;
   for (const char* id : {"M1", "M2", "M3"}) {
@@ -29,6 +31,24 @@ std::vector<WindField> winds() {
   second.smoothing_m = 0.5;
   two.add(second);
   out.push_back(two);
+  WindField more = two;
+  CosineThermal third;
+  third.x_center_m = -40.0;
+  third.radius_m = 30.0;
+  more.add(third);
+  CosineThermal cone;
+  cone.decay_form = CosineDecay::kDistance;
+  cone.decay = -0.02;
+  cone.y_center_m = 50.0;
+  more.add(cone);
+  AllenThermal allen;
+  allen.x_center_m = 20.0;
+  more.add(allen);
+  UniformWind uniform;
+  uniform.speed_mps = 2.0;
+  uniform.direction_rad = 0.7;
+  more.add(uniform);
+  out.push_back(more);
   return out;
 }
 
@@ -48,19 +68,9 @@ Sample random_sample(std::mt19937_64& rng) {
   return s;
 }
 
-TEST(GliderStepKernel, CoversTheFastPathWindsOnly) {
-  for (const WindField& wind : winds()) EXPECT_TRUE(step_kernel_supports_wind(wind));
-  WindField allen;
-  allen.add(AllenThermal{});
-  EXPECT_FALSE(step_kernel_supports_wind(allen));
-  WindField three = winds().back();
-  three.add(CosineThermal{});
-  EXPECT_FALSE(step_kernel_supports_wind(three));  // the third thermal of two in winds()
-}
-
-// The kernel on double against GliderStepModel's analytic path (itself tested against HyperDual
-// and nested automatic differentiation): the same derivatives, rounded differently.
-TEST(GliderStepKernel, MatchesTheStepModelsAnalyticDerivatives) {
+// The kernel on double against one HyperDual<8> pass over the whole step
+// (GliderStepModel::step_hessian_hyperdual), on every wind of winds().
+TEST(GliderStepKernel, MatchesTheHyperDualStepDerivatives) {
   std::mt19937_64 rng(11);
   std::normal_distribution<double> mu(0.0, 3.0);
   const Scenario m1 = load_scenario("M1");
@@ -76,7 +86,7 @@ TEST(GliderStepKernel, MatchesTheStepModelsAnalyticDerivatives) {
         Eigen::Matrix<double, 6, 6> a;
         Eigen::Matrix<double, 6, 2> b;
         Eigen::Matrix<double, 8, 8> h;
-        model.step_hessian(s.x[0], s.u[0], lam, xn, a, b, h);
+        model.step_hessian_hyperdual(s.x[0], s.u[0], lam, xn, a, b, h);
         double x1[6], u1[2], lam1[6], h1[8][8];
         for (int r = 0; r < 6; ++r) x1[r] = s.x[0](r), lam1[r] = lam(r);
         for (int r = 0; r < 2; ++r) u1[r] = s.u[0](r);
@@ -104,7 +114,6 @@ TEST(GliderLanes, StepForwardAndHessianEqualTheOneStepPathToTheLastBit) {
   std::normal_distribution<double> mu(0.0, 3.0);
   const Scenario m1 = load_scenario("M1");
   for (const WindField& wind : winds()) {
-    ASSERT_TRUE(step_kernel_supports_wind(wind));
     for (int substeps : {1, 2}) {
       const GliderStepModel model(m1.glider, wind, 0.05, substeps);
       auto f = std::make_unique<StepKernelForward<D>>();

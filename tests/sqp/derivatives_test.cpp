@@ -26,8 +26,8 @@ T test_function(const T& x, const T& y, const T& z) {
   using std::log;
   using std::sin;
   using std::sqrt;
-  return sin(x * y) * exp(z) / (1.0 + x * x) + sqrt(y) * log(z + 2.0) - cos(z) * y / x +
-         3.0 * x - 2.0 / y;
+  return sin(x * y) * exp(z) / (1.0 + x * x) + sqrt(y) * log(z + 2.0) - cos(z) * y / x + 3.0 * x -
+         2.0 / y;
 }
 
 TEST(HyperDual, MatchesNestedAutodiff) {
@@ -69,8 +69,8 @@ StepFixture make_step_fixture(const Scenario& s) {
   info.path_bounds = Bounds::unbounded(0);
   info.tf_lower = info.tf_upper = s.receding_horizon.update_interval_s;
   f.ocp = std::make_shared<ClosedCycleOcp>(m, info);
-  f.sd = std::make_unique<StagewiseDynamics>(f.ocp, 1, s.receding_horizon.update_interval_s,
-                                             Vector());
+  f.sd =
+      std::make_unique<StagewiseDynamics>(f.ocp, 1, s.receding_horizon.update_interval_s, Vector());
   return f;
 }
 
@@ -328,8 +328,7 @@ TEST(GliderStepModel, AnalyticStepHessianEqualsHyperDual) {
   for (const char* id : {"M1", "M2", "M3"}) {
     const Scenario s = scenario(id);
     for (int substeps : {1, 2, 4, 5}) {
-      const GliderStepModel model(s.glider, s.wind, s.receding_horizon.update_interval_s,
-                                  substeps);
+      const GliderStepModel model(s.glider, s.wind, s.receding_horizon.update_interval_s, substeps);
       for (const auto& [x, u] : sample_points(19, 15)) {
         GliderState6 lambda;
         lambda << 0.3, -0.7, 1.1, 0.4, -2.0, 0.9;
@@ -419,6 +418,54 @@ TEST(SoaringCostOptions, ValidateNamesFieldAndValue) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "SoaringCostOptions.rate_barrier_weight must be > 0, got -0.5");
+  }
+}
+
+// The problem's batches (dynamics_forward_batch / dynamics_hessian_batch: eight stages in SIMD
+// lanes in an AVX-512 build) give dynamics_jacobian's A, B and dynamics_hessian's blocks to the
+// last bit, for full and partial batches, on M1's and M3's model winds.
+TEST(SoaringStageProblem, BatchesEqualTheOneStageDerivativesToTheLastBit) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (const char* id : {"M1", "M3"}) {
+    auto pr = make_soaring_problem(scenario(id));
+    const int width = pr->batch_width();
+    if (width == 1) GTEST_SKIP() << "no batches in this build";
+    auto ws = pr->make_batch_workspace();
+    ASSERT_TRUE(ws);
+    using P = SoaringStageProblem;
+    for (int count : {width, 3, 1}) {
+      std::vector<P::VectorX> x(count), lambda(count);
+      std::vector<P::VectorU> u(count);
+      for (int k = 0; k < count; ++k) {
+        x[k] << 10.0 * noise(rng), 10.0 * noise(rng), 50.0 + 20.0 * noise(rng), 10.0 + noise(rng),
+            0.2 * noise(rng), noise(rng), 0.3 * noise(rng), 0.8;
+        u[k] << 0.5 * noise(rng), 0.9 + 0.1 * noise(rng);
+        for (int r = 0; r < 8; ++r) lambda[k](r) = noise(rng);
+      }
+      std::vector<P::MatrixXX> a(count), hxx(count);
+      std::vector<P::MatrixXU> b(count);
+      std::vector<P::MatrixUX> hux(count);
+      std::vector<P::MatrixUU> huu(count);
+      std::vector<P::MatrixXX*> pa(count);
+      std::vector<P::MatrixXU*> pb(count);
+      for (int k = 0; k < count; ++k) pa[k] = &a[k], pb[k] = &b[k];
+      pr->dynamics_forward_batch(40, count, x.data(), u.data(), *ws, pa.data(), pb.data());
+      pr->dynamics_hessian_batch(40, count, *ws, lambda.data(), hxx.data(), hux.data(), huu.data());
+      for (int k = 0; k < count; ++k) {
+        P::VectorX zn;
+        P::MatrixXX a1, hxx1;
+        P::MatrixXU b1;
+        P::MatrixUX hux1;
+        P::MatrixUU huu1;
+        pr->dynamics_hessian(40 + k, x[k], u[k], lambda[k], zn, a1, b1, hxx1, hux1, huu1);
+        EXPECT_EQ(a[k], a1) << id << " count " << count << " stage " << k;
+        EXPECT_EQ(b[k], b1) << id << " count " << count << " stage " << k;
+        EXPECT_EQ(hxx[k], hxx1) << id << " count " << count << " stage " << k;
+        EXPECT_EQ(hux[k], hux1) << id << " count " << count << " stage " << k;
+        EXPECT_EQ(huu[k], huu1) << id << " count " << count << " stage " << k;
+      }
+    }
   }
 }
 

@@ -53,9 +53,9 @@ class StageProblem {
   virtual void dynamics_jacobian(int i, const VectorX& x, const VectorU& u, VectorX& x_next,
                                  MatrixXX& a, MatrixXU& b) const = 0;
   // F_i, A, B and the second derivatives of lambda' F_i: xx, ux (= d2 / du dx), uu.
-  virtual void dynamics_hessian(int i, const VectorX& x, const VectorU& u,
-                                const VectorX& lambda, VectorX& x_next, MatrixXX& a, MatrixXU& b,
-                                MatrixXX& hxx, MatrixUX& hux, MatrixUU& huu) const = 0;
+  virtual void dynamics_hessian(int i, const VectorX& x, const VectorU& u, const VectorX& lambda,
+                                VectorX& x_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
+                                MatrixUX& hux, MatrixUU& huu) const = 0;
 
   // Optional two-phase dynamics_hessian(), for solvers that compute the lambda-free part (for an
   // RK4 step: the forward sweep over its stage points) of every stage ahead of the backward
@@ -70,13 +70,30 @@ class StageProblem {
   virtual std::unique_ptr<StageWorkspace> make_stage_workspace() const { return nullptr; }
   virtual void dynamics_forward(int /*i*/, const VectorX& /*x*/, const VectorU& /*u*/,
                                 StageWorkspace& /*w*/) const {}
-  virtual void dynamics_jacobian_from(int /*i*/, const StageWorkspace& /*w*/,
-                                      VectorX& /*x_next*/, MatrixXX& /*a*/,
-                                      MatrixXU& /*b*/) const {}
+  virtual void dynamics_jacobian_from(int /*i*/, const StageWorkspace& /*w*/, VectorX& /*x_next*/,
+                                      MatrixXX& /*a*/, MatrixXU& /*b*/) const {}
   virtual void dynamics_hessian_from(int /*i*/, const StageWorkspace& /*w*/,
                                      const VectorX& /*lambda*/, VectorX& /*x_next*/,
                                      MatrixXX& /*a*/, MatrixXU& /*b*/, MatrixXX& /*hxx*/,
                                      MatrixUX& /*hux*/, MatrixUU& /*huu*/) const {}
+
+  // Optional batches of the two-phase derivatives: up to batch_width() consecutive stages at once
+  // (for the glider, one per SIMD lane). A problem whose batch_width() is above 1 returns a
+  // workspace for one batch from make_batch_workspace() (the solver makes one per batch before
+  // solving) and implements the two calls below. For stage first + k (k < count <=
+  // batch_width()), with x[k] and u[k], dynamics_forward_batch() sets *a[k] and *b[k] to
+  // dynamics_jacobian()'s A and B, and dynamics_hessian_batch() (after it, on the same w) sets
+  // hxx[k], hux[k], huu[k] to dynamics_hessian()'s second derivatives with lambda[k], to the
+  // last bit. dynamics_forward_batch() writes only into w, so batches may run concurrently; the
+  // other call only reads it.
+  virtual int batch_width() const { return 1; }
+  virtual std::unique_ptr<StageWorkspace> make_batch_workspace() const { return nullptr; }
+  virtual void dynamics_forward_batch(int /*first*/, int /*count*/, const VectorX* /*x*/,
+                                      const VectorU* /*u*/, StageWorkspace& /*w*/,
+                                      MatrixXX* const* /*a*/, MatrixXU* const* /*b*/) const {}
+  virtual void dynamics_hessian_batch(int /*first*/, int /*count*/, const StageWorkspace& /*w*/,
+                                      const VectorX* /*lambda*/, MatrixXX* /*hxx*/,
+                                      MatrixUX* /*hux*/, MatrixUU* /*huu*/) const {}
 
   // l_i(x, u), i = 0 .. N-1; +inf outside the domain of a boundary function.
   virtual double stage_cost(int i, const VectorX& x, const VectorU& u) const = 0;
@@ -86,8 +103,7 @@ class StageProblem {
                                         MatrixUU& luu) const = 0;
   // l_N(x); +inf outside the domain.
   virtual double terminal_cost(const VectorX& x) const = 0;
-  virtual double terminal_cost_derivatives(const VectorX& x, VectorX& lx,
-                                           MatrixXX& lxx) const = 0;
+  virtual double terminal_cost_derivatives(const VectorX& x, VectorX& lx, MatrixXX& lxx) const = 0;
 };
 
 }  // namespace updraft

@@ -11,9 +11,8 @@
 //
 // The point derivatives are those of GliderPointDerivatives (glider.hpp, derivation in
 // glider.cpp): f, its Jacobian and the Hessian of mu' f, with the wind's derivatives from the
-// analytic fast paths. The wind must satisfy step_kernel_supports_wind(): up to two cosine
-// thermals with exp(f rg^2) decay and wind gradients, exact or smoothed (the receding-horizon
-// scenarios' fields); other fields take GliderStepModel's HyperDual path.
+// analytic fast paths (cosine thermals with exp(f rg^2) decay, wind gradients, uniform wind) and,
+// for any other component, from one HyperDual<3> pass per point, as there.
 //
 // Units: SI, radians. No allocation; every member is written before it is read.
 
@@ -22,14 +21,11 @@
 
 namespace updraft {
 
-bool step_kernel_supports_wind(const WindField& wind);
-
 // f, its Jacobian with respect to z = [t, x, u] (column 0 zero: steady wind) and, after
 // evaluate(), the Hessian of mu' f with respect to [x, u] for any mu.
 template <class T>
 class GliderPointKernel {
  public:
-  // Precondition: step_kernel_supports_wind(wind).
   void evaluate(const GliderParameters& g, const WindField& wind, const T (&x)[6], const T (&u)[2],
                 T cos_bank, T sin_bank);
   void hessian_xu(const T (&mu)[6], T (&h)[8][8]) const;

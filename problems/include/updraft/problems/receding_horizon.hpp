@@ -11,7 +11,8 @@
 //     l_N(z_N)      = e(z_N)
 //     e(z) = w_p (h0 - h) + w_k (V0^2 - V^2) / (2 g)                           (eq 168, metres)
 //            + w_c ((x - x_c)^2 + (y - y_c)^2)           (light pull toward the thermal core)
-//            + F_B(V)                                     (eq 142, interior-point boundary function)
+//            + F_B(V)                                     (eq 142, interior-point boundary
+//            function)
 //     F_B(V) = c / (V - V_min) + c / (V_max - V)   (kInverse, eq 142), or
 //            = -c [log(V - V_min) + log(V_max - V)]  (kLog); +inf outside (V_min, V_max);
 //            plus the same function of gamma on (-gamma_max, gamma_max) (see SoaringCostOptions).
@@ -32,11 +33,12 @@
 //
 // Derivatives are exact and analytic: the RK4 step's Jacobian by the chain rule through the four
 // stages and the Hessian of lambda' F by the RK4 second-order adjoint (a reverse sweep for the
-// stage weights nu_s, then sum_s dZ_s' H_s(nu_s) dZ_s), both on GliderPointDerivatives (the
-// analytic glider Jacobian and Hessian, glider.hpp), fixed-size and allocation-free. Tested
-// against the HyperDual<8> pass over the whole step (step_hessian_hyperdual, the previous
-// implementation) and the nested-AD Hessians of StagewiseDynamics to 1e-10. Time does not enter:
-// the wind models of section 5 are steady (the scenario's wind is evaluated at t = 0).
+// stage weights nu_s, then sum_s dZ_s' H_s(nu_s) dZ_s), both by the step kernel
+// (glider_step_kernel.hpp: the glider's analytic point derivatives, fixed-size and
+// allocation-free, on one step or on eight in SIMD lanes with the same result to the last bit).
+// Tested against the HyperDual<8> pass over the whole step (step_hessian_hyperdual) and the
+// nested-AD Hessians of StagewiseDynamics to 1e-10. Time does not enter: the wind models of
+// section 5 are steady (the scenario's wind is evaluated at t = 0).
 //
 // Units: SI, radians; costs in metres of energy height.
 
@@ -46,6 +48,7 @@
 
 #include "updraft/core/stage_problem.hpp"
 #include "updraft/problems/glider.hpp"
+#include "updraft/problems/glider_step_kernel.hpp"
 #include "updraft/problems/scenario.hpp"
 #include "updraft/problems/wind.hpp"
 
@@ -56,9 +59,9 @@ using GliderControl2 = Eigen::Matrix<double, 2, 1>;
 
 // One step of length dt with constant control, `substeps` RK4 sub-steps, for any scalar type.
 template <class T>
-void glider_rk4_step(const GliderParameters& glider, const WindField& wind, double dt,
-                     int substeps, const Eigen::Matrix<T, 6, 1>& x,
-                     const Eigen::Matrix<T, 2, 1>& u, Eigen::Matrix<T, 6, 1>& x_next) {
+void glider_rk4_step(const GliderParameters& glider, const WindField& wind, double dt, int substeps,
+                     const Eigen::Matrix<T, 6, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
+                     Eigen::Matrix<T, 6, 1>& x_next) {
   using std::cos;
   using std::sin;
   const double h = dt / substeps;
@@ -103,7 +106,7 @@ class GliderStepModel {
   // derivatives and sensitivities) and the second-order adjoint that needs lambda.
   // step_hessian(x, u, lambda, ...) == step_forward(x, u, f); step_hessian_from(f, lambda, ...)
   // to the last bit. Analytic path only: requires substeps <= kMaxAnalyticSubsteps.
-  struct Forward;
+  using Forward = StepKernelForward<double>;
   void step_forward(const GliderState6& x, const GliderControl2& u, Forward& f) const;
   void step_hessian_from(const Forward& f, const GliderState6& lambda, GliderState6& x_next,
                          Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
@@ -113,14 +116,7 @@ class GliderStepModel {
                               const GliderState6& lambda, GliderState6& x_next,
                               Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b,
                               Eigen::Matrix<double, 8, 8>& hessian) const;
-  static constexpr int kMaxAnalyticSubsteps = 4;
-  static constexpr int kMaxStagePoints = 4 * kMaxAnalyticSubsteps;  // RK4: four per substep
-  struct Forward {
-    GliderPointDerivatives points[kMaxStagePoints];
-    Eigen::Matrix<double, 6, 8> point_sensitivity[kMaxStagePoints];  // dX_s / d[x, u]
-    GliderState6 x_next;
-    Eigen::Matrix<double, 6, 8> step_jacobian;  // [A B]
-  };
+  static constexpr int kMaxAnalyticSubsteps = Forward::kMaxSubsteps;
 
  private:
   GliderParameters glider_;
@@ -138,7 +134,7 @@ struct SoaringCostOptions {
   double core_distance_weight_per_m2 = 0.0;  // w_c (m / m^2)
   double core_x_m = 0.0, core_y_m = 0.0;     // thermal core (the first thermal's centre)
   Eigen::Vector2d rate_weight = Eigen::Vector2d::Zero();  // diag(D): [m/rad^2, m]
-  double barrier_weight = 0.01;              // c of eq 142 (m * m/s for kInverse, m for kLog)
+  double barrier_weight = 0.01;  // c of eq 142 (m * m/s for kInverse, m for kLog)
   BarrierForm barrier_form = BarrierForm::kInverse;
   double airspeed_min_mps = 2.5;
   double airspeed_max_mps = 30.0;
@@ -209,13 +205,21 @@ class SoaringStageProblem : public StageProblem<8, 2> {
                         StageWorkspace& w) const override;
   void dynamics_jacobian_from(int i, const StageWorkspace& w, VectorX& x_next, MatrixXX& a,
                               MatrixXU& b) const override;
-  void dynamics_hessian_from(int i, const StageWorkspace& w, const VectorX& lambda,
-                             VectorX& x_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
-                             MatrixUX& hux, MatrixUU& huu) const override;
+  void dynamics_hessian_from(int i, const StageWorkspace& w, const VectorX& lambda, VectorX& x_next,
+                             MatrixXX& a, MatrixXU& b, MatrixXX& hxx, MatrixUX& hux,
+                             MatrixUU& huu) const override;
+  // Batches of kLanes (8) stages in SIMD lanes (glider_step_kernel.hpp) in an AVX-512 build with
+  // the step kernel's analytic path (substeps <= kMaxAnalyticSubsteps); else 1 (no batches).
+  int batch_width() const override;
+  std::unique_ptr<StageWorkspace> make_batch_workspace() const override;
+  void dynamics_forward_batch(int first, int count, const VectorX* x, const VectorU* u,
+                              StageWorkspace& w, MatrixXX* const* a,
+                              MatrixXU* const* b) const override;
+  void dynamics_hessian_batch(int first, int count, const StageWorkspace& w, const VectorX* lambda,
+                              MatrixXX* hxx, MatrixUX* hux, MatrixUU* huu) const override;
   double stage_cost(int i, const VectorX& x, const VectorU& u) const override;
-  double stage_cost_derivatives(int i, const VectorX& x, const VectorU& u, VectorX& lx,
-                                VectorU& lu, MatrixXX& lxx, MatrixUX& lux,
-                                MatrixUU& luu) const override;
+  double stage_cost_derivatives(int i, const VectorX& x, const VectorU& u, VectorX& lx, VectorU& lu,
+                                MatrixXX& lxx, MatrixUX& lux, MatrixUU& luu) const override;
   double terminal_cost(const VectorX& x) const override;
   double terminal_cost_derivatives(const VectorX& x, VectorX& lx, MatrixXX& lxx) const override;
 
@@ -225,6 +229,8 @@ class SoaringStageProblem : public StageProblem<8, 2> {
                       const Eigen::Matrix<double, 6, 2>& bx, const Eigen::Matrix<double, 8, 8>& h,
                       const VectorU& u, VectorX& z_next, MatrixXX& a, MatrixXU& b, MatrixXX& hxx,
                       MatrixUX& hux, MatrixUU& huu);
+  static void augment_hessian(const Eigen::Matrix<double, 8, 8>& h, MatrixXX& hxx, MatrixUX& hux,
+                              MatrixUU& huu);
 
   // e(z) with gradient and (diagonal-block) Hessian; +inf outside the barrier's domain. Without g
   // and h (the rollouts' costs) the barrier's derivatives are skipped; the value is the same.
@@ -246,12 +252,11 @@ class SoaringStageProblem : public StageProblem<8, 2> {
   double h0_ = 0.0, v0_ = 0.0;
 };
 
-// The controller's stage problem of a receding-horizon scenario (kind kRecedingHorizon): its glider,
-// wind (smoothed by receding_horizon.model_wind_smoothing_m when > 0), dt = update_interval_s,
-// N = steps, cost weights, control bounds, control rate bounds (rate_max from [bounds]
-// bank_rate_max and cl_rate_max_per_s, weight receding_horizon.cost.rate_barrier_weight) and
-// airspeed bounds.
-// Throws ScenarioError if the scenario is not a receding-horizon one.
+// The controller's stage problem of a receding-horizon scenario (kind kRecedingHorizon): its
+// glider, wind (smoothed by receding_horizon.model_wind_smoothing_m when > 0), dt =
+// update_interval_s, N = steps, cost weights, control bounds, control rate bounds (rate_max from
+// [bounds] bank_rate_max and cl_rate_max_per_s, weight receding_horizon.cost.rate_barrier_weight)
+// and airspeed bounds. Throws ScenarioError if the scenario is not a receding-horizon one.
 SoaringCostOptions soaring_cost_options(const Scenario& scenario);
 std::unique_ptr<SoaringStageProblem> make_soaring_problem(const Scenario& scenario);
 

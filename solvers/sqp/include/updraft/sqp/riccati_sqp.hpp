@@ -43,6 +43,7 @@
 #include "updraft/core/stage_problem.hpp"
 #include "updraft/sqp/riccati.hpp"
 #include "updraft/sqp/sqp_options.hpp"
+#include "updraft/sqp/stage_linearization.hpp"
 #include "updraft/sqp/worker_probe.hpp"
 
 namespace updraft::sqp {
@@ -60,7 +61,10 @@ class RiccatiSqp {
   using Mask = Eigen::Matrix<bool, Nu, 1>;
 
   RiccatiSqp(const Problem& problem, SqpOptions options)
-      : problem_(&problem), options_(options), riccati_(options.min_curvature) {
+      : problem_(&problem),
+        options_(options),
+        riccati_(options.min_curvature),
+        linearization_(problem, problem.horizon(), options.threads == 2) {
     options_.validate();
     n_ = problem.horizon();
     if (n_ < 1) throw std::invalid_argument("RiccatiSqp: horizon must be >= 1");
@@ -75,14 +79,10 @@ class RiccatiSqp {
     active_.assign(n_, Mask::Constant(false));
     lq_.assign(n_, LqStage<Nx, Nu>());
     if (options_.threads == 2) {
-      workspaces_.reserve(n_);
-      for (int i = 0; i < n_; ++i) {
-        std::unique_ptr<StageWorkspace> w = problem.make_stage_workspace();
-        if (!w) break;
-        workspaces_.push_back(std::move(w));
-      }
-      if (static_cast<int>(workspaces_.size()) == n_) {
-        num_blocks_ = (n_ + kBlock - 1) / kBlock;
+      if (linearization_.ready()) {
+        // A block is one batch of stages, or kBlock stages.
+        groups_per_block_ = linearization_.batched() ? 1 : kBlock;
+        num_blocks_ = (linearization_.num_groups() + groups_per_block_ - 1) / groups_per_block_;
         block_gradient_norm_.assign(num_blocks_, 0.0);
         block_active_count_.assign(num_blocks_, 0);
         block_reused_count_.assign(num_blocks_, 0);
@@ -94,8 +94,6 @@ class RiccatiSqp {
         worker_enabled_ = !options_.adaptive_threads;  // adaptive: on from the first probe
         park_.store(options_.adaptive_threads, std::memory_order_relaxed);
         worker_ = std::thread([this] { worker_loop(); });
-      } else {
-        workspaces_.clear();
       }
     }
   }
@@ -236,6 +234,14 @@ class RiccatiSqp {
         active_count_ += block_active_count_[k];
         reused_count_ += block_reused_count_[k];
       }
+    } else if (linearization_.batched()) {
+      for (int g = 0; g < linearization_.num_groups(); ++g) {
+        const int hi = linearization_.group_first(g), lo = linearization_.group_last(g);
+        reused_count_ += forward_group(g);
+        for (int i = hi; i >= lo; --i) costate_stage(i, gnorm, active_count_);
+        linearization_.add_hessians(g, p_.data(), lq_.data());
+        for (int i = hi; i >= lo && first_sweep_ok; --i) first_sweep_ok = riccati_stage(i);
+      }
     } else {
       for (int i = n_ - 1; i >= 0; --i) {
         backward_stage(i, gnorm, active_count_);
@@ -249,10 +255,9 @@ class RiccatiSqp {
       const double next = first_mu_ <= 0.0 ? options_.regularization_min
                                            : first_mu_ * options_.regularization_factor;
       int more = 0;
-      mu_ = riccati_.regularized_backward(lq_, terminal_, active_, g_, next,
-                                          options_.regularization_min,
-                                          options_.regularization_factor,
-                                          options_.max_regularization_sweeps - 1, &more);
+      mu_ = riccati_.regularized_backward(
+          lq_, terminal_, active_, g_, next, options_.regularization_min,
+          options_.regularization_factor, options_.max_regularization_sweeps - 1, &more);
       sweeps_ = 1 + more;
     }
     if (mu_ < 0.0) {
@@ -300,8 +305,8 @@ class RiccatiSqp {
       res.last_alpha = 0.0;
       return SqpStatus::kConverged;
     }
-    const double rounding = options_.rounding_allowance * std::numeric_limits<double>::epsilon() *
-                            cost_magnitude_;
+    const double rounding =
+        options_.rounding_allowance * std::numeric_limits<double>::epsilon() * cost_magnitude_;
     const bool below_rounding = predicted_decrease_ <= rounding;
     double alpha = 1.0;
     for (int m = 0; m < options_.max_line_search_steps; ++m, alpha *= options_.line_search_beta) {
@@ -335,9 +340,11 @@ class RiccatiSqp {
   void warm_workspaces() {
     settle();
     const std::uint64_t done = forward_done(x_version_);
-    for (int i = 0; i < n_; ++i) {
-      forward_dynamics(i, x_[i], u_[i]);
-      forward_state_[i].store(done, std::memory_order_relaxed);
+    for (int g = 0; g < linearization_.num_groups(); ++g) {
+      linearization_.forward(g, x_.data(), u_.data(), lq_.data());
+      for (int i = linearization_.group_last(g); i <= linearization_.group_first(g); ++i) {
+        forward_state_[i].store(done, std::memory_order_relaxed);
+      }
     }
     workspaces_warm_ = true;
   }
@@ -459,30 +466,26 @@ class RiccatiSqp {
     st.qu = lu;
     costate_stage(i, gnorm, active_count);
   }
-  // The same in three parts, for the two-thread sweep. forward_stage: the lambda-free part (the
-  // dynamics' forward sweep into the stage's workspace, A, B and the stage cost's derivatives).
-  // The dynamics part is skipped when the worker computed it during the simulation of these
-  // states (then it is marked used, so that a repeated Newton step recomputes it).
-  // Returns whether the dynamics part was the worker's.
-  bool forward_stage(int i) {
+  // The same in three parts, for the two-thread sweep and the batched one. forward_group: the
+  // lambda-free part of a group of stages (the dynamics' forward sweep into its workspace, A, B
+  // and the stage costs' derivatives). The dynamics part is skipped when the worker computed it
+  // during the simulation of these states (then it is marked used, so that a repeated Newton
+  // step recomputes it). Returns the number of stages whose dynamics part was the worker's.
+  int forward_group(int g) {
     const Problem& pr = *problem_;
-    LqStage<Nx, Nu>& st = lq_[i];
-    const bool reused =
-        forward_state_[i].load(std::memory_order_relaxed) == forward_done(newton_version_);
+    const int hi = linearization_.group_first(g), lo = linearization_.group_last(g);
+    const bool reused = forward_state_ && forward_state_[lo].load(std::memory_order_relaxed) ==
+                                              forward_done(newton_version_);
     if (reused) {
-      forward_state_[i].store(0, std::memory_order_relaxed);
+      for (int i = lo; i <= hi; ++i) forward_state_[i].store(0, std::memory_order_relaxed);
     } else {
-      forward_dynamics(i, x_[i], u_[i]);
+      linearization_.forward(g, x_.data(), u_.data(), lq_.data());
     }
-    pr.stage_cost_derivatives(i, x_[i], u_[i], st.qx, st.qu, st.q, st.m, st.r);
-    return reused;
-  }
-  void forward_dynamics(int i, const VectorX& x, const VectorU& u) {
-    const Problem& pr = *problem_;
-    LqStage<Nx, Nu>& st = lq_[i];
-    VectorX xn;
-    pr.dynamics_forward(i, x, u, *workspaces_[i]);
-    pr.dynamics_jacobian_from(i, *workspaces_[i], xn, st.a, st.b);
+    for (int i = hi; i >= lo; --i) {
+      LqStage<Nx, Nu>& st = lq_[i];
+      pr.stage_cost_derivatives(i, x_[i], u_[i], st.qx, st.qu, st.q, st.m, st.r);
+    }
+    return reused ? hi - lo + 1 : 0;
   }
   static std::uint64_t forward_done(std::uint32_t version) {
     return 2 * static_cast<std::uint64_t>(version) + 1;
@@ -493,8 +496,12 @@ class RiccatiSqp {
   bool speculation_pending() const {
     const std::uint64_t p = rollout_progress_.load(std::memory_order_relaxed);
     const std::uint32_t version = static_cast<std::uint32_t>(p >> 32);
-    return version != 0 &&
-           (version != speculation_version_ || speculation_next_ < static_cast<int>(p & kLowMask));
+    return version != 0 && (version != speculation_version_ ||
+                            next_group_ready(speculation_next_, static_cast<int>(p & kLowMask)));
+  }
+  // Whether the group starting at stage `next` (< n) has its states among the `ready` first.
+  bool next_group_ready(int next, int ready) const {
+    return next < n_ && linearization_.group_first(linearization_.group_of(next)) < ready;
   }
   bool speculate_once() {
     const std::uint64_t p = rollout_progress_.load(std::memory_order_acquire);
@@ -504,15 +511,18 @@ class RiccatiSqp {
       speculation_version_ = version;
       speculation_next_ = 0;
     }
-    if (speculation_next_ >= static_cast<int>(p & kLowMask)) return false;
+    if (!next_group_ready(speculation_next_, static_cast<int>(p & kLowMask))) return false;
+    const int g = linearization_.group_of(speculation_next_);
+    const int hi = linearization_.group_first(g), lo = linearization_.group_last(g);
     speculating_.store(true, std::memory_order_seq_cst);
     if ((rollout_progress_.load(std::memory_order_seq_cst) >> 32) == version) {
-      const int i = speculation_next_;
-      forward_state_[i].store(0, std::memory_order_relaxed);
-      forward_dynamics(i, speculation_x_[i], speculation_u_[i]);
-      forward_state_[i].store(forward_done(version), std::memory_order_relaxed);
+      for (int i = lo; i <= hi; ++i) forward_state_[i].store(0, std::memory_order_relaxed);
+      linearization_.forward(g, speculation_x_, speculation_u_, lq_.data());
+      for (int i = lo; i <= hi; ++i) {
+        forward_state_[i].store(forward_done(version), std::memory_order_relaxed);
+      }
     }
-    ++speculation_next_;
+    speculation_next_ = hi + 1;
     speculating_.store(false, std::memory_order_seq_cst);
     return true;
   }
@@ -539,24 +549,9 @@ class RiccatiSqp {
     }
     active_[i] = act;
   }
-  // Adds the dynamics' Hessian of p_{i+1}' F_i to the stage's cost Hessian.
-  void hessian_stage(int i) {
-    VectorX xn;
-    MatrixXX a, hxx;
-    MatrixXU b;
-    MatrixUX hux;
-    MatrixUU huu;
-    LqStage<Nx, Nu>& st = lq_[i];
-    problem_->dynamics_hessian_from(i, *workspaces_[i], p_[i + 1], xn, a, b, hxx, hux, huu);
-    st.q += hxx;
-    st.m += hux;
-    st.r += huu;
-  }
   // Stage i of the first Riccati sweep (regularized_backward's first, with first_mu_): false if
   // the stage is indefinite.
-  bool riccati_stage(int i) {
-    return riccati_.backward(lq_[i], active_[i], g_[i], first_mu_);
-  }
+  bool riccati_stage(int i) { return riccati_.backward(lq_[i], active_[i], g_[i], first_mu_); }
 
   // The backward sweep on two threads. The stages form blocks of kBlock from the end (block k:
   // stages n-1-k*kBlock down to ...). A thread claims the next block and runs the lambda-free
@@ -577,9 +572,14 @@ class RiccatiSqp {
     __builtin_ia32_pause();
 #endif
   }
-  // Block k holds stages block_first_stage(k) down to block_last_stage(k).
-  int block_first_stage(int k) const { return n_ - 1 - k * kBlock; }
-  int block_last_stage(int k) const { return std::max(0, block_first_stage(k) - kBlock + 1); }
+  // Block k holds groups block_first_group(k) .. block_last_group(k) (of the linearization),
+  // stages block_first_stage(k) down to block_last_stage(k).
+  int block_first_group(int k) const { return k * groups_per_block_; }
+  int block_last_group(int k) const {
+    return std::min(linearization_.num_groups(), (k + 1) * groups_per_block_) - 1;
+  }
+  int block_first_stage(int k) const { return linearization_.group_first(block_first_group(k)); }
+  int block_last_stage(int k) const { return linearization_.group_last(block_last_group(k)); }
   // Spins briefly (the other thread is finishing a block), then yields.
   static void pause_or_yield(int spins) {
     if (spins < 4096) {
@@ -649,7 +649,7 @@ class RiccatiSqp {
       const int k = static_cast<int>(v & kLowMask);
       const int hi = block_first_stage(k), lo = block_last_stage(k);
       int reused = 0;
-      for (int i = hi; i >= lo; --i) reused += forward_stage(i) ? 1 : 0;
+      for (int g = block_first_group(k); g <= block_last_group(k); ++g) reused += forward_group(g);
       block_reused_count_[k] = reused;
       const std::uint64_t ready = (gen << 32) | static_cast<std::uint64_t>(k);
       wait_until_swept(ready);
@@ -659,7 +659,9 @@ class RiccatiSqp {
       block_gradient_norm_[k] = gnorm;
       block_active_count_[k] = active;
       swept_.store(ready + 1, std::memory_order_release);
-      for (int i = hi; i >= lo; --i) hessian_stage(i);
+      for (int g = block_first_group(k); g <= block_last_group(k); ++g) {
+        linearization_.add_hessians(g, p_.data(), lq_.data());
+      }
       hessian_generation_[k].store(static_cast<std::uint32_t>(gen), std::memory_order_release);
       advance_riccati(gen);
       v = claim_.load(std::memory_order_acquire);
@@ -735,12 +737,13 @@ class RiccatiSqp {
   std::vector<LqStage<Nx, Nu>> lq_;
   LqTerminal<Nx, Nu> terminal_;
   double cost_ = std::numeric_limits<double>::infinity();
-  double cost_magnitude_ = 0.0;     // sum_i |l_i| of the current plan (its cost's scale)
-  double predicted_decrease_ = 0.0; // -g'du over the free components of the last Newton step
+  double cost_magnitude_ = 0.0;      // sum_i |l_i| of the current plan (its cost's scale)
+  double predicted_decrease_ = 0.0;  // -g'du over the free components of the last Newton step
   double gradient_norm_ = 0.0, step_norm_ = 0.0;
   int active_count_ = 0, sweeps_ = 0;
   double mu_ = 0.0;
-  std::vector<std::unique_ptr<StageWorkspace>> workspaces_;
+  StageLinearization<Nx, Nu> linearization_;
+  int groups_per_block_ = kBlock;
   int num_blocks_ = 0;
   std::vector<double> block_gradient_norm_;
   std::vector<int> block_active_count_;
@@ -771,7 +774,7 @@ class RiccatiSqp {
   double first_mu_ = 0.0;
   std::atomic<bool> stop_{false};
   std::atomic<bool> park_{false};  // adaptive_threads: the worker is off (set_worker_enabled)
-  std::thread worker_;  // last: started after every other member exists
+  std::thread worker_;             // last: started after every other member exists
 };
 
 }  // namespace updraft::sqp

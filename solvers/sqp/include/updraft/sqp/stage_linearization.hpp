@@ -1,0 +1,121 @@
+#pragma once
+// StageLinearization<Nx, Nu>: the two-phase dynamics derivatives of a StageProblem for the
+// Riccati SQP (riccati_sqp.hpp), stage by stage or in the problem's batches, with their
+// workspaces.
+//
+// If the problem batches (batch_width() > 1 and a workspace per batch can be made) the stages form
+// groups of width() from the end (group 0 holds stages n - width() .. n - 1, the last group starts
+// at stage 0) and each group's derivatives are computed at once (for the glider: eight stages in
+// SIMD lanes). Otherwise, when asked for per-stage workspaces, each stage has its own; otherwise
+// there are none (ready() is false) and the solver uses the one-phase dynamics_hessian().
+// The results are the one-phase ones to the last bit either way (the problem's contract).
+//
+// Memory: every workspace is made in the constructor. Thread safety: forward calls for different
+// groups (or stages) may run concurrently; a Hessian call reads its group's workspace only.
+
+#include <algorithm>
+#include <memory>
+#include <vector>
+
+#include "updraft/core/stage_problem.hpp"
+#include "updraft/sqp/riccati.hpp"
+
+namespace updraft::sqp {
+
+template <int Nx, int Nu>
+class StageLinearization {
+ public:
+  using Problem = StageProblem<Nx, Nu>;
+  using VectorX = Eigen::Matrix<double, Nx, 1>;
+  using VectorU = Eigen::Matrix<double, Nu, 1>;
+  using MatrixXX = Eigen::Matrix<double, Nx, Nx>;
+  using MatrixXU = Eigen::Matrix<double, Nx, Nu>;
+  using MatrixUX = Eigen::Matrix<double, Nu, Nx>;
+  using MatrixUU = Eigen::Matrix<double, Nu, Nu>;
+  using Stage = LqStage<Nx, Nu>;
+  static constexpr int kMaxWidth = 16;
+
+  StageLinearization(const Problem& problem, int n, bool per_stage_workspaces)
+      : problem_(&problem), n_(n) {
+    const int width = problem.batch_width();
+    if (width > 1 && width <= kMaxWidth) {
+      const int groups = (n + width - 1) / width;
+      for (int g = 0; g < groups; ++g) {
+        std::unique_ptr<StageWorkspace> w = problem.make_batch_workspace();
+        if (!w) break;
+        workspaces_.push_back(std::move(w));
+      }
+      if (static_cast<int>(workspaces_.size()) == groups) {
+        width_ = width;
+        return;
+      }
+      workspaces_.clear();
+    }
+    if (!per_stage_workspaces) return;
+    for (int i = 0; i < n; ++i) {
+      std::unique_ptr<StageWorkspace> w = problem.make_stage_workspace();
+      if (!w) break;
+      workspaces_.push_back(std::move(w));
+    }
+    if (static_cast<int>(workspaces_.size()) != n) workspaces_.clear();
+  }
+
+  // Whether the two-phase derivatives are available (in batches, or per stage).
+  bool ready() const { return !workspaces_.empty(); }
+  bool batched() const { return width_ > 1; }
+  // Stages per group (1 unless batched).
+  int width() const { return width_; }
+  int num_groups() const { return (n_ + width_ - 1) / width_; }
+  // Group g holds stages group_last(g) .. group_first(g).
+  int group_first(int g) const { return n_ - 1 - g * width_; }
+  int group_last(int g) const { return std::max(0, group_first(g) - width_ + 1); }
+  int group_of(int stage) const { return (n_ - 1 - stage) / width_; }
+
+  // The lambda-free part of group g into its workspace(s), each stage's A and B into lq[i]; x, u
+  // and lq are indexed by stage.
+  void forward(int g, const VectorX* x, const VectorU* u, Stage* lq) {
+    const int hi = group_first(g), lo = group_last(g);
+    if (!batched()) {
+      VectorX xn;
+      problem_->dynamics_forward(hi, x[hi], u[hi], *workspaces_[hi]);
+      problem_->dynamics_jacobian_from(hi, *workspaces_[hi], xn, lq[hi].a, lq[hi].b);
+      return;
+    }
+    MatrixXX* a[kMaxWidth];
+    MatrixXU* b[kMaxWidth];
+    for (int i = lo; i <= hi; ++i) {
+      a[i - lo] = &lq[i].a;
+      b[i - lo] = &lq[i].b;
+    }
+    problem_->dynamics_forward_batch(lo, hi - lo + 1, x + lo, u + lo, *workspaces_[g], a, b);
+  }
+  // Adds group g's dynamics Hessians of p[i + 1]' F_i to lq[i].q, m and r (after forward()).
+  void add_hessians(int g, const VectorX* p, Stage* lq) const {
+    const int hi = group_first(g), lo = group_last(g);
+    MatrixXX hxx[kMaxWidth];
+    MatrixUX hux[kMaxWidth];
+    MatrixUU huu[kMaxWidth];
+    if (batched()) {
+      problem_->dynamics_hessian_batch(lo, hi - lo + 1, *workspaces_[g], p + lo + 1, hxx, hux, huu);
+    } else {
+      VectorX xn;
+      MatrixXX a;
+      MatrixXU b;
+      problem_->dynamics_hessian_from(hi, *workspaces_[hi], p[hi + 1], xn, a, b, hxx[0], hux[0],
+                                      huu[0]);
+    }
+    for (int i = hi; i >= lo; --i) {
+      lq[i].q += hxx[i - lo];
+      lq[i].m += hux[i - lo];
+      lq[i].r += huu[i - lo];
+    }
+  }
+
+ private:
+  const Problem* problem_;
+  int n_;
+  int width_ = 1;
+  std::vector<std::unique_ptr<StageWorkspace>> workspaces_;
+};
+
+}  // namespace updraft::sqp
