@@ -237,9 +237,10 @@ class RiccatiSqp {
     } else if (linearization_.batched()) {
       for (int g = 0; g < linearization_.num_groups(); ++g) {
         const int hi = linearization_.group_first(g), lo = linearization_.group_last(g);
-        reused_count_ += forward_group(g);
+        const int reused = forward_group(g, true);
+        reused_count_ += reused;
         for (int i = hi; i >= lo; --i) costate_stage(i, gnorm, active_count_);
-        linearization_.add_hessians(g, p_.data(), lq_.data());
+        linearization_.add_hessians(g, p_.data(), lq_.data(), reused == 0);
         for (int i = hi; i >= lo && first_sweep_ok; --i) first_sweep_ok = riccati_stage(i);
       }
     } else {
@@ -470,8 +471,10 @@ class RiccatiSqp {
   // lambda-free part of a group of stages (the dynamics' forward sweep into its workspace, A, B
   // and the stage costs' derivatives). The dynamics part is skipped when the worker computed it
   // during the simulation of these states (then it is marked used, so that a repeated Newton
-  // step recomputes it). Returns the number of stages whose dynamics part was the worker's.
-  int forward_group(int g) {
+  // step recomputes it). `scratch`: a part computed here goes into the linearization's scratch
+  // workspace (the one-thread sweep). Returns the number of stages whose dynamics part was the
+  // worker's.
+  int forward_group(int g, bool scratch = false) {
     const Problem& pr = *problem_;
     const int hi = linearization_.group_first(g), lo = linearization_.group_last(g);
     const bool reused = forward_state_ && forward_state_[lo].load(std::memory_order_relaxed) ==
@@ -479,7 +482,7 @@ class RiccatiSqp {
     if (reused) {
       for (int i = lo; i <= hi; ++i) forward_state_[i].store(0, std::memory_order_relaxed);
     } else {
-      linearization_.forward(g, x_.data(), u_.data(), lq_.data());
+      linearization_.forward(g, x_.data(), u_.data(), lq_.data(), scratch);
     }
     for (int i = hi; i >= lo; --i) {
       LqStage<Nx, Nu>& st = lq_[i];

@@ -45,7 +45,9 @@ class StageLinearization {
         if (!w) break;
         workspaces_.push_back(std::move(w));
       }
-      if (static_cast<int>(workspaces_.size()) == groups) {
+      std::unique_ptr<StageWorkspace> scratch = problem.make_batch_workspace();
+      if (static_cast<int>(workspaces_.size()) == groups && scratch) {
+        workspaces_.push_back(std::move(scratch));
         width_ = width;
         return;
       }
@@ -72,8 +74,10 @@ class StageLinearization {
   int group_of(int stage) const { return (n_ - 1 - stage) / width_; }
 
   // The lambda-free part of group g into its workspace(s), each stage's A and B into lq[i]; x, u
-  // and lq are indexed by stage.
-  void forward(int g, const VectorX* x, const VectorU* u, Stage* lq) {
+  // and lq are indexed by stage. Batched, `scratch` puts it into one workspace shared by all
+  // groups instead of the group's own (a sweep that computes each group's Hessians right after
+  // its forward part keeps that workspace in the cache).
+  void forward(int g, const VectorX* x, const VectorU* u, Stage* lq, bool scratch = false) {
     const int hi = group_first(g), lo = group_last(g);
     if (!batched()) {
       VectorX xn;
@@ -87,16 +91,19 @@ class StageLinearization {
       a[i - lo] = &lq[i].a;
       b[i - lo] = &lq[i].b;
     }
-    problem_->dynamics_forward_batch(lo, hi - lo + 1, x + lo, u + lo, *workspaces_[g], a, b);
+    problem_->dynamics_forward_batch(lo, hi - lo + 1, x + lo, u + lo, batch_workspace(g, scratch),
+                                     a, b);
   }
-  // Adds group g's dynamics Hessians of p[i + 1]' F_i to lq[i].q, m and r (after forward()).
-  void add_hessians(int g, const VectorX* p, Stage* lq) const {
+  // Adds group g's dynamics Hessians of p[i + 1]' F_i to lq[i].q, m and r (after forward() with
+  // the same `scratch`).
+  void add_hessians(int g, const VectorX* p, Stage* lq, bool scratch = false) const {
     const int hi = group_first(g), lo = group_last(g);
     MatrixXX hxx[kMaxWidth];
     MatrixUX hux[kMaxWidth];
     MatrixUU huu[kMaxWidth];
     if (batched()) {
-      problem_->dynamics_hessian_batch(lo, hi - lo + 1, *workspaces_[g], p + lo + 1, hxx, hux, huu);
+      problem_->dynamics_hessian_batch(lo, hi - lo + 1, batch_workspace(g, scratch), p + lo + 1,
+                                       hxx, hux, huu);
     } else {
       VectorX xn;
       MatrixXX a;
@@ -112,6 +119,11 @@ class StageLinearization {
   }
 
  private:
+  // Batched: one workspace per group, then the scratch one.
+  StageWorkspace& batch_workspace(int g, bool scratch) const {
+    return *workspaces_[scratch ? workspaces_.size() - 1 : static_cast<std::size_t>(g)];
+  }
+
   const Problem* problem_;
   int n_;
   int width_ = 1;
