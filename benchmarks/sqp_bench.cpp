@@ -8,9 +8,9 @@
 // and (Riccati SQP) the projected gradient. BM_Riccati<Nx, Nu>/N times the Riccati recursion alone
 // (backward and forward sweeps) on a random positive-definite LQ problem of 8 x 2 and 12 x 4 at
 // N = 50, 200, 800; the floor for 12 x 4 over 8 x 2 is their flop ratio, about 3.7.
-// BM_StepHessian (GliderStepModel), BM_StepKernelHessian and BM_StepKernelHessianLanes time one
-// step's forward sweep and Hessian per item (items_per_second): the one-step analytic path, the
-// step kernel on double and the step kernel on eight SIMD lanes.
+// BM_StepHessian (GliderStepModel: the step kernel on one step) and BM_StepKernelHessianLanes
+// (eight steps in SIMD lanes) time a step's forward sweep and Hessian per item
+// (items_per_second).
 
 #include <benchmark/benchmark.h>
 
@@ -92,9 +92,9 @@ BENCHMARK(BM_StepHessianHyperDual);
 void BM_StepHessian(benchmark::State& st) { step_hessian_loop(st, false); }
 BENCHMARK(BM_StepHessian);
 
-// The step kernel (glider_step_kernel.hpp) over the first eight steps of the plan: forward sweep
-// and Hessian, one step at a time on double, and (AVX-512 builds) the eight at once in SIMD lanes,
-// bit for bit the same. Items are steps: compare items_per_second.
+// The step kernel (glider_step_kernel.hpp) on the first eight steps of the plan at once in SIMD
+// lanes (AVX-512 builds): forward sweep and Hessian, bit for bit BM_StepHessian's one-step result.
+// Items are steps: compare items_per_second.
 struct KernelSteps {
   double x[8][6], u[8][2], lambda[6];
   KernelSteps() {
@@ -109,23 +109,6 @@ struct KernelSteps {
     for (double& l : lambda) l = 1.0;
   }
 };
-
-void BM_StepKernelHessian(benchmark::State& st) {
-  const auto& model = fixture().problem->model();
-  const KernelSteps k;
-  auto fw = std::make_unique<StepKernelForward<double>>();
-  double h[8][8];
-  for (auto _ : st) {
-    for (int s = 0; s < 8; ++s) {
-      step_kernel_forward(model.glider(), model.wind(), model.dt(), model.substeps(), k.x[s],
-                          k.u[s], *fw);
-      step_kernel_hessian(model.dt(), model.substeps(), *fw, k.lambda, h);
-      benchmark::DoNotOptimize(h);
-    }
-  }
-  st.SetItemsProcessed(8 * st.iterations());
-}
-BENCHMARK(BM_StepKernelHessian);
 
 #if defined(UPDRAFT_HAVE_GLIDER_LANES)
 void BM_StepKernelHessianLanes(benchmark::State& st) {

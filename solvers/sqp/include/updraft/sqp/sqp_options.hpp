@@ -32,12 +32,13 @@ struct SqpOptions {
   double regularization_factor = 10.0;
   int max_regularization_sweeps = 20;
   // 1 or 2. With 2, and a problem offering the two-phase Hessian (StageProblem::
-  // make_stage_workspace), the Newton step's stage work is shared with one worker thread: the
-  // lambda-free part of the stage derivatives (dynamics_forward) and, once a block's co-states
-  // are swept, its Hessian contractions run on either thread, and the Riccati sweep follows a
-  // block behind; while this thread simulates (rollout(), the line search), the worker computes
-  // the dynamics part of the stages already simulated, for the Newton step that follows. The
-  // result is the same to the last bit. Otherwise (or with 1) everything runs here.
+  // make_batch_workspace or make_stage_workspace), the Newton step's stage work is shared with
+  // one worker thread: the lambda-free part of the stage derivatives (dynamics_forward_batch or
+  // dynamics_forward) and, once a block's co-states are swept, its Hessian contractions run on
+  // either thread, and the Riccati sweep follows a block behind; while this thread simulates
+  // (rollout(), the line search), the worker computes the dynamics part of the stages already
+  // simulated, for the Newton step that follows. The result is the same to the last bit.
+  // Otherwise (or with 1) everything runs here.
   int threads = 1;
   // With threads = 2: use the worker only while it is measured to make iterations faster. The
   // solver times its iterations (wall clock) in probes of 2 RiccatiSqp::kProbeIterations
