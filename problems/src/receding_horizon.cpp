@@ -368,8 +368,6 @@ using lanes::D;
 using lanes::kLanes;
 struct SoaringBatchWorkspace : StageWorkspace {
   StepKernelForward<D> forward;
-  GliderControl2 u[kLanes];
-  int count = 0;
 };
 }  // namespace
 
@@ -395,9 +393,7 @@ void SoaringStageProblem::dynamics_forward_batch(int, int count, const VectorX* 
   }
   step_kernel_forward(model_.glider(), model_.wind(), model_.dt(), model_.substeps(), xl, ul,
                       ws.forward);
-  ws.count = count;
   for (int k = 0; k < count; ++k) {
-    ws.u[k] = u[k];
     GliderState6 xn;
     Eigen::Matrix<double, 6, 6> ax;
     Eigen::Matrix<double, 6, 2> bx;

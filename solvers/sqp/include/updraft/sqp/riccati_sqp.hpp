@@ -556,8 +556,9 @@ class RiccatiSqp {
   // the stage is indefinite.
   bool riccati_stage(int i) { return riccati_.backward(lq_[i], active_[i], g_[i], first_mu_); }
 
-  // The backward sweep on two threads. The stages form blocks of kBlock from the end (block k:
-  // stages n-1-k*kBlock down to ...). A thread claims the next block and runs the lambda-free
+  // The backward sweep on two threads. The stages form blocks from the end: one batch of the
+  // linearization's (StageLinearization), or kBlock stages when the problem does not batch (block
+  // k: stages n-1-k*kBlock down to ...). A thread claims the next block and runs the lambda-free
   // part of its stages; waits until the blocks before it are swept (p at the block's end is then
   // known); sweeps the block's co-states (cheap: two matrix-vector products a stage), which lets
   // the other thread sweep the next block; then contracts the block's Hessians (the costly
