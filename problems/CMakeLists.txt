@@ -10,14 +10,21 @@ list(TRANSFORM UPDRAFT_SCENARIO_FILES APPEND .toml)
 updraft_embed_scenarios(updraft_problems ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenarios.cpp
                         ${UPDRAFT_SCENARIO_FILES})
 target_include_directories(updraft_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# The step kernel runs the same code on double and on SIMD lanes, bit for bit alike: no implicit
-# fusion of products into sums, whose choice differs between the two, and no auto-vectorization,
-# whose packing of independent scalar operations changes it on the double path only
-# (glider_step_kernel.hpp).
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off")
-else()
-  set(UPDRAFT_EXACT_ROUNDING_FLAGS "-ffp-contract=off;-fno-vectorize;-fno-slp-vectorize")
+# The step kernel's SIMD lanes (glider_lanes.hpp: GCC building for AVX-512) must agree with its
+# one-step path to the last bit, so it is then compiled without implicit fusion of products into
+# sums, whose choice differs between the two (glider_step_kernel.hpp). Without the lanes the
+# compiler fuses freely, as everywhere else.
+include(CheckCXXSourceCompiles)
+if(UPDRAFT_NATIVE_ARCH AND UPDRAFT_HAS_MARCH_NATIVE)
+  set(CMAKE_REQUIRED_FLAGS "-march=native")
 endif()
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/glider_step_kernel.cpp PROPERTIES
-                            COMPILE_OPTIONS "${UPDRAFT_EXACT_ROUNDING_FLAGS}")
+check_cxx_source_compiles("
+#if !defined(__AVX512F__) || !defined(__GNUC__) || defined(__clang__)
+#error no lanes
+#endif
+int main() { return 0; }" UPDRAFT_GLIDER_LANES_TARGET)
+unset(CMAKE_REQUIRED_FLAGS)
+if(UPDRAFT_GLIDER_LANES_TARGET)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/glider_step_kernel.cpp PROPERTIES
+                              COMPILE_OPTIONS "-ffp-contract=off")
+endif()

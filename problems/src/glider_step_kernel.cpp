@@ -19,8 +19,8 @@ namespace updraft {
 
 namespace {
 
-// Every rounding is the one written: this file is compiled with -ffp-contract=off (no product is
-// fused into a sum unless fma() says so) and without the auto-vectorizers (problems/
+// Where the lanes are built every rounding is the one written: this file is then compiled with
+// -ffp-contract=off (no product is fused into a sum unless fma() says so; problems/
 // CMakeLists.txt), so the double and the lane instantiations perform the same operations. fma()
 // stands where GliderPointDerivatives' Eigen products fuse (the small products below keep their
 // order of summation).

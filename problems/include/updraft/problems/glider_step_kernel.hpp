@@ -4,10 +4,9 @@
 // AVX-512 build the same code runs on eight steps at once, one per SIMD lane (T = __m512d, the
 // receding-horizon problem's batched linearization, SoaringStageProblem::dynamics_forward_batch).
 // Every lane equals the one-step result to the last bit (tested): the code is the same, and it is
-// compiled so that every rounding is the one written (no implicit fusion of products into sums,
-// no auto-vectorization). On double it is about 1.9x slower than GliderStepModel's present path
-// (GliderPointDerivatives, which the compiler vectorizes and fuses freely); on eight lanes about
-// 3x faster per step (`sqp_bench --benchmark_filter=StepHessian$|StepKernel`).
+// compiled, where the lanes are built, so that every rounding is the one written (no implicit
+// fusion of products into sums: problems/CMakeLists.txt). On eight lanes a step costs about a
+// fifth of one step on double (`sqp_bench --benchmark_filter='StepHessian$|StepKernel'`).
 //
 // The point derivatives are those of GliderPointDerivatives (glider.hpp, derivation in
 // glider.cpp): f, its Jacobian and the Hessian of mu' f, with the wind's derivatives from the
