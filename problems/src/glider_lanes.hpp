@@ -5,7 +5,15 @@
 
 #include "updraft/problems/glider_step_kernel.hpp"
 
-#if defined(__AVX512F__) && defined(UPDRAFT_HAVE_LIBMVEC) && defined(__GNUC__) && !defined(__clang__)
+namespace updraft::lanes {
+// Lane l of a kernel value, for code written for both instantiations (a double is one lane).
+inline double get(double v, int) { return v; }
+inline void set(double& v, int, double x) { v = x; }
+constexpr int lanes_of(double) { return 1; }
+}  // namespace updraft::lanes
+
+#if defined(__AVX512F__) && defined(UPDRAFT_HAVE_LIBMVEC) && defined(__GNUC__) && \
+    !defined(__clang__)
 #define UPDRAFT_HAVE_GLIDER_LANES 1
 #include <immintrin.h>
 
@@ -15,6 +23,9 @@ constexpr int kLanes = 8;
 // Eight doubles (GCC's vector type: +, -, *, / and comparisons act lane by lane; the same type
 // as __m512d without its may_alias attribute, which a template argument would drop).
 typedef double D __attribute__((vector_size(64)));
+inline double get(const D& v, int l) { return v[l]; }
+inline void set(D& v, int l, double x) { v[l] = x; }
+constexpr int lanes_of(const D&) { return kLanes; }
 
 }  // namespace updraft::lanes
 

@@ -219,15 +219,9 @@ void accumulate_gradient(const WindGradient& c, const std::array<double, 2>& dir
   }
 }
 
-// Lane l of a value (for double, the value itself).
-double get(double v, int) { return v; }
-void set(double& v, int, double x) { v = x; }
-constexpr int lanes_of(double) { return 1; }
-#if defined(UPDRAFT_HAVE_GLIDER_LANES)
-double get(const D& v, int l) { return v[l]; }
-void set(D& v, int l, double x) { v[l] = x; }
-constexpr int lanes_of(const D&) { return lanes::kLanes; }
-#endif
+using lanes::get;
+using lanes::lanes_of;
+using lanes::set;
 
 // Any other component, at each lane's point by one HyperDual<3> pass of its own accumulate()
 // (GliderPointDerivatives' general path): the pass's values are added to the accumulators.

@@ -50,13 +50,23 @@ void to_arrays(const GliderState6& x, const GliderControl2& u, double (&xa)[6], 
   for (int r = 0; r < 6; ++r) xa[r] = x(r);
   for (int r = 0; r < 2; ++r) ua[r] = u(r);
 }
-void from_forward(const GliderStepModel::Forward& f, GliderState6& x_next,
+// x_next, A and B of lane l of a forward sweep (a double sweep has one lane).
+template <class T>
+void from_forward(const StepKernelForward<T>& f, int l, GliderState6& x_next,
                   Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 2>& b) {
   for (int r = 0; r < 6; ++r) {
-    x_next(r) = f.x_next[r];
-    for (int c = 0; c < 6; ++c) a(r, c) = f.step_jacobian[r][c];
-    for (int c = 0; c < 2; ++c) b(r, c) = f.step_jacobian[r][6 + c];
+    x_next(r) = lanes::get(f.x_next[r], l);
+    for (int c = 0; c < 6; ++c) a(r, c) = lanes::get(f.step_jacobian[r][c], l);
+    for (int c = 0; c < 2; ++c) b(r, c) = lanes::get(f.step_jacobian[r][6 + c], l);
   }
+}
+// Lane l of a step Hessian.
+template <class T>
+Eigen::Matrix<double, 8, 8> hessian_lane(const T (&h)[8][8], int l) {
+  Eigen::Matrix<double, 8, 8> m;
+  for (int r = 0; r < 8; ++r)
+    for (int c = 0; c < 8; ++c) m(r, c) = lanes::get(h[r][c], l);
+  return m;
 }
 }  // namespace
 
@@ -66,7 +76,7 @@ void GliderStepModel::step_jacobian(const GliderState6& x, const GliderControl2&
   if (substeps_ <= kMaxAnalyticSubsteps) {
     Forward f;
     step_forward(x, u, f);
-    from_forward(f, x_next, a, b);
+    from_forward(f, 0, x_next, a, b);
     return;
   }
   Eigen::Matrix<Dual8, 6, 1> xs, xn;
@@ -109,12 +119,11 @@ void GliderStepModel::step_hessian_from(const Forward& f, const GliderState6& la
                                         GliderState6& x_next, Eigen::Matrix<double, 6, 6>& a,
                                         Eigen::Matrix<double, 6, 2>& b,
                                         Eigen::Matrix<double, 8, 8>& hessian) const {
-  from_forward(f, x_next, a, b);
+  from_forward(f, 0, x_next, a, b);
   double lam[6], h[8][8];
   for (int r = 0; r < 6; ++r) lam[r] = lambda(r);
   step_kernel_hessian(dt_, substeps_, f, lam, h);
-  for (int r = 0; r < 8; ++r)
-    for (int c = 0; c < 8; ++c) hessian(r, c) = h[r][c];
+  hessian = hessian_lane(h, 0);
 }
 
 void GliderStepModel::step_hessian_hyperdual(const GliderState6& x, const GliderControl2& u,
@@ -354,11 +363,7 @@ void SoaringStageProblem::dynamics_jacobian_from(int, const StageWorkspace& w, V
   GliderState6 xn;
   Eigen::Matrix<double, 6, 6> ax;
   Eigen::Matrix<double, 6, 2> bx;
-  for (int r = 0; r < 6; ++r) {
-    xn(r) = ws.forward.x_next[r];
-    for (int c = 0; c < 6; ++c) ax(r, c) = ws.forward.step_jacobian[r][c];
-    for (int c = 0; c < 2; ++c) bx(r, c) = ws.forward.step_jacobian[r][6 + c];
-  }
+  from_forward(ws.forward, 0, xn, ax, bx);
   augment_first_order(xn, ax, bx, ws.u, z_next, a, b);
 }
 
@@ -397,11 +402,7 @@ void SoaringStageProblem::dynamics_forward_batch(int, int count, const VectorX* 
     GliderState6 xn;
     Eigen::Matrix<double, 6, 6> ax;
     Eigen::Matrix<double, 6, 2> bx;
-    for (int r = 0; r < 6; ++r) {
-      xn(r) = ws.forward.x_next[r][k];
-      for (int c = 0; c < 6; ++c) ax(r, c) = ws.forward.step_jacobian[r][c][k];
-      for (int c = 0; c < 2; ++c) bx(r, c) = ws.forward.step_jacobian[r][6 + c][k];
-    }
+    from_forward(ws.forward, k, xn, ax, bx);
     VectorX zn;
     augment_first_order(xn, ax, bx, u[k], zn, *a[k], *b[k]);
   }
@@ -417,12 +418,7 @@ void SoaringStageProblem::dynamics_hessian_batch(int, int count, const StageWork
     for (int r = 0; r < 6; ++r) lam[r][l] = lambda[k](r);
   }
   step_kernel_hessian(model_.dt(), model_.substeps(), ws.forward, lam, h);
-  for (int k = 0; k < count; ++k) {
-    Eigen::Matrix<double, 8, 8> hk;
-    for (int r = 0; r < 8; ++r)
-      for (int c = 0; c < 8; ++c) hk(r, c) = h[r][c][k];
-    augment_hessian(hk, hxx[k], hux[k], huu[k]);
-  }
+  for (int k = 0; k < count; ++k) augment_hessian(hessian_lane(h, k), hxx[k], hux[k], huu[k]);
 }
 #else
 int SoaringStageProblem::batch_width() const { return 1; }

@@ -11,8 +11,7 @@
 //     l_N(z_N)      = e(z_N)
 //     e(z) = w_p (h0 - h) + w_k (V0^2 - V^2) / (2 g)                           (eq 168, metres)
 //            + w_c ((x - x_c)^2 + (y - y_c)^2)           (light pull toward the thermal core)
-//            + F_B(V)                                     (eq 142, interior-point boundary
-//            function)
+//            + F_B(V)                       (eq 142, the interior-point boundary function)
 //     F_B(V) = c / (V - V_min) + c / (V_max - V)   (kInverse, eq 142), or
 //            = -c [log(V - V_min) + log(V_max - V)]  (kLog); +inf outside (V_min, V_max);
 //            plus the same function of gamma on (-gamma_max, gamma_max) (see SoaringCostOptions).
