@@ -191,6 +191,29 @@ void BM_Rollout200(benchmark::State& st) {
 }
 BENCHMARK(BM_Rollout200)->Unit(benchmark::kMicrosecond);
 
+// Making the solver for M1's horizon (N = 200), destroying it untimed; Args = SqpOptions::threads
+// and adaptive_threads. With two threads the worker thread is started; always on (adaptive 0)
+// the constructor waits for it to make its workspaces, adaptive it does not.
+void BM_RiccatiSqpConstruction(benchmark::State& st) {
+  auto& f = fixture();
+  sqp::SqpOptions o;
+  o.threads = static_cast<int>(st.range(0));
+  o.adaptive_threads = st.range(1) != 0;
+  for (auto _ : st) {
+    auto s = std::make_unique<sqp::RiccatiSqp<8, 2>>(*f.problem, o);
+    benchmark::DoNotOptimize(s.get());
+    st.PauseTiming();
+    s.reset();
+    st.ResumeTiming();
+  }
+}
+BENCHMARK(BM_RiccatiSqpConstruction)
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({2, 0})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
 // One SQP iteration at N = 200 (Newton step + line search), always from the same plan; Arg =
 // SqpOptions::threads (2: the stage work of the Newton step shared with a worker thread).
 void BM_SqpIteration(benchmark::State& st) {

@@ -1,6 +1,7 @@
-// updraft mpc ID|FILE [--duration S] [--set KEY=VALUE ...] [--plant KEY=VALUE ...] [--threads N]
-//                     [--rti [--rti-shifted-iterations N]] [--estimate [--sensor-noise M]
-//                     [--particles N] [--estimator KEY=VALUE ...]] [--out DIR]
+// updraft mpc ID|FILE [--duration S] [--set KEY=VALUE ...] [--plant KEY=VALUE ...]
+//                     [--threads N [--worker adaptive|always]] [--rti [--rti-shifted-iterations N]]
+//                     [--estimate [--sensor-noise M] [--particles N] [--estimator KEY=VALUE ...]]
+//                     [--out DIR]
 //                     [--plot] [--quiet|--verbose]: the receding-horizon Riccati-SQP controller
 // (paper 3) flying a scenario in closed loop. --set changes the scenario (the controller's model
 // and the plant), --plant the plant only (the controller keeps the scenario's model). Writes
@@ -118,8 +119,8 @@ nlohmann::ordered_json closed_loop_summary(const Scenario& s, const control::Clo
   j["model_wind_smoothing_m"] = s.receding_horizon.model_wind_smoothing_m;
   if (!r.samples.empty()) {
     const auto& x = r.samples.back().x;
-    j["final_state"] = {{"x_m", x(kX)}, {"y_m", x(kY)}, {"h_m", x(kH)}, {"V_mps", x(kV)},
-                        {"gamma_rad", x(kGamma)}, {"psi_rad", x(kPsi)}};
+    j["final_state"] = {{"x_m", x(kX)},   {"y_m", x(kY)},           {"h_m", x(kH)},
+                        {"V_mps", x(kV)}, {"gamma_rad", x(kGamma)}, {"psi_rad", x(kPsi)}};
   }
   return j;
 }
@@ -131,12 +132,13 @@ constexpr double kMaxMpcDurationS = 86400.0;
 
 struct MpcCliOptions {
   std::string scenario;
-  std::optional<double> duration;  // --duration; unset: the scenario's
+  std::optional<double> duration;     // --duration; unset: the scenario's
   std::vector<std::string> settings;  // --set
   std::vector<std::string> plant;     // --plant
   std::string out;
   int substeps = 4;
   int threads = 1;
+  std::optional<std::string> worker;  // --worker adaptive|always, with two threads
   const CLI::App* command = nullptr;
   bool plot = false;
   bool rti = false;                           // --rti: one SQP iteration per update
@@ -253,6 +255,14 @@ int mpc(const MpcCliOptions& opt) {
   }
   mo.plant_substeps = opt.substeps;
   mo.sqp.threads = std::min(resolved_threads(opt.threads), kMaxSqpThreads);
+  if (opt.worker) {
+    if (*opt.worker != "adaptive" && *opt.worker != "always")
+      throw UsageError(fmt::format("--worker must be adaptive or always, got {}", *opt.worker));
+    if (mo.sqp.threads < 2)
+      throw UsageError(fmt::format("mpc: --worker needs two SQP threads (--threads {} gives {})",
+                                   opt.threads, mo.sqp.threads));
+    mo.sqp.adaptive_threads = *opt.worker == "adaptive";
+  }
   mo.real_time_iteration = opt.rti;
   if (opt.rti_shifted_iterations) {
     if (!opt.rti) throw UsageError("mpc: --rti-shifted-iterations needs --rti");
@@ -280,6 +290,7 @@ int mpc(const MpcCliOptions& opt) {
     if (!s.x.allFinite()) throw NumericalError("mpc: the closed loop produced a non-finite state");
   nlohmann::ordered_json summary = closed_loop_summary(scenario, r);
   summary["threads"] = mo.sqp.threads;
+  if (mo.sqp.threads == 2) summary["worker"] = mo.sqp.adaptive_threads ? "adaptive" : "always";
   summary["real_time_iteration"] = opt.rti;
   summary["sqp_iterations_per_update"] = mo.iterations_per_update();
   if (opt.rti) summary["rti_shifted_iterations"] = mo.rti_shifted_iterations;
@@ -345,6 +356,10 @@ void add_mpc_command(CLI::App& app, Runner& run) {
       ->type_name("N")
       ->check(CLI::Range(1, 1000));
   add_threads_flag(*cmd, opt->threads, "SQP threads, at most 2 used (same result)");
+  cmd->add_option("--worker", opt->worker,
+                  "With two threads: adaptive (default: the second thread works only while it "
+                  "is measured to make the iterations faster) or always")
+      ->type_name("adaptive|always");
   cmd->add_flag("--rti", opt->rti,
                 "Real-time iteration: one SQP iteration per update instead of two (a second "
                 "where the plan left the airspeed or flight-path bounds)");

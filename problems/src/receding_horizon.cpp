@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <unsupported/Eigen/AutoDiff>
 #include <variant>
 
@@ -382,7 +384,19 @@ int SoaringStageProblem::batch_width() const {
 
 std::unique_ptr<StageWorkspace> SoaringStageProblem::make_batch_workspace() const {
   if (batch_width() == 1) return nullptr;
-  return std::make_unique_for_overwrite<SoaringBatchWorkspace>();  // as make_stage_workspace()
+  // The part a step of substeps() sub-steps uses (a quarter of the 280 KB for one) is zeroed, the
+  // room for kMaxSubsteps left untouched: the pages in use are faulted in here, on the thread that
+  // makes the workspace (the Riccati SQP's worker makes its groups' at its start, off the solver's
+  // thread), not at the first forward sweep inside a timed iteration.
+  auto w = std::make_unique_for_overwrite<SoaringBatchWorkspace>();
+  StepKernelForward<D>& f = w->forward;
+  static_assert(std::is_trivially_copyable_v<StepKernelForward<D>>);
+  const std::size_t points = 4 * static_cast<std::size_t>(model_.substeps());
+  std::memset(static_cast<void*>(f.points), 0, points * sizeof(f.points[0]));
+  std::memset(static_cast<void*>(f.point_sensitivity), 0, points * sizeof(f.point_sensitivity[0]));
+  std::memset(static_cast<void*>(f.x_next), 0, sizeof(f.x_next));
+  std::memset(static_cast<void*>(f.step_jacobian), 0, sizeof(f.step_jacobian));
+  return w;
 }
 
 void SoaringStageProblem::dynamics_forward_batch(int, int count, const VectorX* x, const VectorU* u,

@@ -11,7 +11,8 @@ endforeach()
 
 updraft_add_library(updraft_sqp EXPORT_NAME sqp
                     SOURCES src/kkt.cpp src/restoration_nlp.cpp src/sparse_kkt.cpp src/sparse_sqp.cpp
-                            src/sparse_sqp_restoration.cpp src/sparse_sqp_run.cpp)
+                            src/sparse_sqp_restoration.cpp src/sparse_sqp_run.cpp
+                            src/thread_support.cpp)
 target_include_directories(updraft_sqp PRIVATE ${UPDRAFT_SUITESPARSE_INCLUDE_DIR})
 target_link_libraries(updraft_sqp PUBLIC updraft_solvers updraft_core
                       PRIVATE ${UPDRAFT_SUITESPARSE_LIBRARIES})

@@ -630,6 +630,33 @@ TEST(Cli, MpcRtiShiftedIterations) {
             j["sqp_iterations"].get<double>() / j["updates"].get<double>());
 }
 
+// `updraft mpc --worker`: adaptive or always, with two threads (one line naming the flag, exit 2,
+// nothing written otherwise); summary.json says which, and the flight is the same either way.
+TEST(Cli, MpcWorker) {
+  TempDir dir;
+  expect_usage_error(
+      run({"mpc", "M1", "--threads", "2", "--worker", "sometimes", "--out", "o"}, dir.path(), 20),
+      "--worker must be adaptive or always, got sometimes");
+  expect_usage_error(
+      run({"mpc", "M1", "--threads", "1", "--worker", "always", "--out", "o"}, dir.path(), 20),
+      "mpc: --worker needs two SQP threads (--threads 1 gives 1)");
+  EXPECT_FALSE(fs::exists(dir.path() / "o"));
+  std::string trajectory[2];
+  const char* modes[2] = {"adaptive", "always"};
+  for (int k = 0; k < 2; ++k) {
+    const std::string out = std::string("w-") + modes[k];
+    const RunResult r =
+        run({"mpc", "M1", "--threads", "2", "--worker", modes[k], "--duration", "2", "--out", out},
+            dir.path());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read_text(dir.path() / out / "summary.json"));
+    EXPECT_EQ(j["threads"], 2);
+    EXPECT_EQ(j["worker"], modes[k]);
+    trajectory[k] = read_text(dir.path() / out / "trajectory.csv");
+  }
+  EXPECT_EQ(trajectory[0], trajectory[1]);
+}
+
 // `updraft mpc --estimate`: bad estimation settings are refused with one line naming the flag
 // (exit 2, nothing written); a short run writes estimate.csv and the summary's estimation block.
 TEST(Cli, MpcEstimateSettings) {

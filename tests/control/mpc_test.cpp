@@ -1,6 +1,8 @@
 // The receding-horizon controller in closed loop (short runs: the whole program stays fast), the
 // plant settings of `updraft mpc --set`, and "no heap allocation inside the iteration loop".
 
+#include "updraft/control/mpc.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,9 +17,8 @@
 #include <thread>
 #include <variant>
 
-#include "updraft/problems/receding_horizon.hpp"
 #include "control/allocation_count.hpp"
-#include "updraft/control/mpc.hpp"
+#include "updraft/problems/receding_horizon.hpp"
 
 namespace updraft::control {
 using namespace updraft::sqp;
@@ -93,16 +94,22 @@ class OneAndTwoThreads : public ::testing::Test {
   RiccatiSqp<8, 2> two_{*problem_, with_threads(2)};
 };
 
-// adaptive_threads: kProbeIterations iterations without the worker, then the first probe: a
-// window without it, one with it (a switch whatever the timings), then the faster mode; the
-// iterates are the single-threaded ones to the last bit through every switch.
+// adaptive_threads: once the worker's workspaces are made, WorkerProbe::kIterations iterations
+// without it, then the first probe: a window without it, one with it (a switch whatever the
+// timings), then the faster mode; the iterates are the single-threaded ones to the last bit through
+// every switch.
 TEST_F(OneAndTwoThreads, AdaptiveThreadsSwitchTheWorkerWithoutChangingTheIterates) {
   RiccatiSqp<8, 2>& a = one_;
   RiccatiSqp<8, 2> b(*problem_, with_threads(2, true));
   EXPECT_FALSE(b.parallel());  // until the probe's with-window
+  // The workspaces are made at idle priority: sleeping leaves them a core.
+  for (int k = 0; k < 10000 && !b.worker_ready(); ++k) {
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  ASSERT_TRUE(b.worker_ready());
   start_on_the_sine_plan(a, b);
   SqpResult ra, rb;
-  constexpr int kWindow = RiccatiSqp<8, 2>::kProbeIterations;
+  constexpr int kWindow = sqp::WorkerProbe::kIterations;
   for (int k = 0; k < 3 * kWindow; ++k) {
     const SqpStatus sa = a.iterate(ra), sb = b.iterate(rb);
     ASSERT_EQ(sa, sb) << "iteration " << k;
@@ -261,8 +268,7 @@ TEST(ClosedLoop, M1ShortRunIsDeterministicFeasibleAndReintegrates) {
     GliderState6 xn;
     step.step(a.samples[k].x, a.samples[k].u, xn);
     err = std::max(err, (xn - a.samples[k + 1].x).cwiseAbs().maxCoeff());
-    const Eigen::Vector3d w =
-        plant.wind.evaluate<double>(a.samples[k].x.head<3>(), 0.0).velocity;
+    const Eigen::Vector3d w = plant.wind.evaluate<double>(a.samples[k].x.head<3>(), 0.0).velocity;
     EXPECT_LT((w - a.samples[k].wind).norm(), 1e-14);
   }
   EXPECT_LT(err, 1e-12);
@@ -519,7 +525,8 @@ TEST(PlantSettings, KeysValuesAndErrors) {
             "--set glider.span: unknown glider parameter (mass_kg, wing_area_m2, "
             "air_density_kgpm3, gravity_mps2, cd0, k, lift_to_drag_max)");
   EXPECT_EQ(message("thermal.radius_m=abc"), "--set thermal.radius_m: value 'abc' is not a number");
-  EXPECT_EQ(message("wind.5.shape=1"), "--set wind.5.shape: no wind component '5' (the plant has 2)");
+  EXPECT_EQ(message("wind.5.shape=1"),
+            "--set wind.5.shape: no wind component '5' (the plant has 2)");
   EXPECT_NE(message("thermal.radius_m=-3").find("radius_m must be > 0"), std::string::npos);
   EXPECT_EQ(message("noequals"), "--set 'noequals': expected key=value");
   // A failed setting leaves the plant unchanged.
@@ -529,10 +536,11 @@ TEST(PlantSettings, KeysValuesAndErrors) {
 TEST(PlantSettings, ValueReadsBackWhatApplySets) {
   const Scenario s = load_scenario("M3");
   PlantModel p = nominal_plant(s);
-  for (const std::string key : {"glider.mass_kg", "glider.cd0", "glider.k", "glider.lift_to_drag_max",
-                                "wind.0.radius_m", "thermal.strength_mps", "gradient.w_max_mps",
-                                "wind.1.h_max_m", "thermal.drift_x_mps"}) {
-    const double v = 1.25 * plant_setting_value(p, key) + (key == "thermal.drift_x_mps" ? 0.5 : 0.0);
+  for (const std::string key :
+       {"glider.mass_kg", "glider.cd0", "glider.k", "glider.lift_to_drag_max", "wind.0.radius_m",
+        "thermal.strength_mps", "gradient.w_max_mps", "wind.1.h_max_m", "thermal.drift_x_mps"}) {
+    const double v =
+        1.25 * plant_setting_value(p, key) + (key == "thermal.drift_x_mps" ? 0.5 : 0.0);
     apply_plant_setting(p, key, v);
     EXPECT_NEAR(plant_setting_value(p, key), v, 1e-12 * std::abs(v)) << key;
   }

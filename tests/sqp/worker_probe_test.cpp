@@ -58,27 +58,65 @@ TEST(WorkerProbe, ACostDriftingWithTheFlightWeighsAlikeOnBothSides) {
   EXPECT_TRUE(q.worker_wanted());
 }
 
-TEST(WorkerProbe, AStallingWorkerEndsItsWindowEarly) {
+TEST(WorkerProbe, AWorkerThatCannotWinEndsTheProbeEarly) {
+  // A worker five times slower: from the kForetellAfter-th iteration its mean foretells a loss.
   WorkerProbe p;
-  // The with-window's mean exceeds twice the first window's after its 4th iteration.
-  const int with = run(p, 3 * kWindow, [](int, bool w) { return w ? 5.0e-4 : 1.0e-4; });
-  EXPECT_EQ(with, 4);
+  EXPECT_EQ(run(p, 3 * kWindow, [](int, bool w) { return w ? 5.0e-4 : 1.0e-4; }),
+            WorkerProbe::kForetellAfter);
   EXPECT_EQ(p.probes(), 1);
   EXPECT_FALSE(p.worker_wanted());
+  // One 30 % slower (a second core shared with another guest) likewise.
+  WorkerProbe q;
+  EXPECT_EQ(run(q, 3 * kWindow, [](int, bool w) { return w ? 1.3e-4 : 1.0e-4; }),
+            WorkerProbe::kForetellAfter);
+  EXPECT_FALSE(q.worker_wanted());
+  // A worker that stalls for a 4 ms time slice in its first iteration ends the window there.
+  WorkerProbe r;
+  auto stall = [first = true](int, bool w) mutable {
+    if (!w) return 1.0e-4;
+    const double t = first ? 4.0e-3 : 0.5e-4;
+    first = false;
+    return t;
+  };
+  EXPECT_EQ(run(r, 3 * kWindow, stall), 1);
+  EXPECT_EQ(r.probes(), 1);
+  EXPECT_FALSE(r.worker_wanted());
+}
+
+TEST(WorkerProbe, AWorkerThatWakesSlowlyAndThenPaysIsKept) {
+  // The first iteration with the worker pays its wake-up (twice an iteration), the others are
+  // 30 % faster than without it.
+  WorkerProbe p;
+  auto wakes = [first = true](int, bool w) mutable {
+    if (!w) return 1.0e-4;
+    const double t = first ? 2.0e-4 : 0.7e-4;
+    first = false;
+    return t;
+  };
+  EXPECT_EQ(run(p, 3 * kWindow, wakes), kWindow);
+  EXPECT_EQ(p.probes(), 1);
+  EXPECT_TRUE(p.worker_wanted());
 }
 
 TEST(WorkerProbe, AConfirmedVerdictDoublesTheTimeToTheNextProbe) {
   WorkerProbe p;
   auto slower = [](int, bool w) { return w ? 1.5e-4 : 1.0e-4; };
-  run(p, 3 * kWindow, slower);  // the first probe: without
+  // Iterations until the next with-window starts.
+  auto to_next_window = [&] {
+    int k = 0;
+    for (; !p.worker_wanted(); ++k) p.account(slower(k, false));
+    return k;
+  };
+  auto finish_probe = [&] {
+    for (int k = 0; p.worker_wanted(); ++k) p.account(slower(k, true));
+  };
+  EXPECT_EQ(to_next_window(), kWindow + kWindow / 2);  // the first probe: without
+  finish_probe();
   ASSERT_EQ(p.probes(), 1);
-  run(p, WorkerProbe::kPeriod + 2 * kWindow, slower);  // the second, confirming it
+  EXPECT_EQ(to_next_window(), WorkerProbe::kPeriod + kWindow / 2);  // the second, confirming it
+  finish_probe();
   ASSERT_EQ(p.probes(), 2);
-  // The third starts 2 kPeriod iterations later.
-  run(p, 2 * WorkerProbe::kPeriod - 1, slower);
-  EXPECT_FALSE(p.worker_wanted());
-  run(p, kWindow / 2 + 1, slower);
-  EXPECT_TRUE(p.worker_wanted());  // inside the third probe's with-window
+  EXPECT_EQ(to_next_window(), 2 * WorkerProbe::kPeriod + kWindow / 2);  // the third
 }
 
 }  // namespace

@@ -20,23 +20,20 @@
 // the line search keeps every accepted iterate strictly feasible.
 //
 // Memory: every per-node workspace (and the worker thread of SqpOptions::threads = 2) is made in
-// the constructor; set_initial_state(), iterate() and solve() do not allocate (tested by counting
-// malloc calls).
+// the constructor, but the worker's batch workspaces, which its own threads make (see
+// adaptive_threads); set_initial_state(), iterate() and solve() do not allocate (tested).
 // Thread safety: one RiccatiSqp per thread; the problem may be shared if nobody mutates it. Not
 // copyable or movable (its worker refers to it). With threads = 2 the worker may still read the
 // problem's dynamics after rollout() or iterate() return (see settle()).
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
-#include <string>
 #include <thread>
 #include <vector>
 
@@ -44,6 +41,7 @@
 #include "updraft/sqp/riccati.hpp"
 #include "updraft/sqp/sqp_options.hpp"
 #include "updraft/sqp/stage_linearization.hpp"
+#include "updraft/sqp/thread_support.hpp"
 #include "updraft/sqp/worker_probe.hpp"
 
 namespace updraft::sqp {
@@ -93,11 +91,12 @@ class RiccatiSqp {
         claim_.store(static_cast<std::uint64_t>(num_blocks_), std::memory_order_release);  // none
         worker_enabled_ = !options_.adaptive_threads;  // adaptive: on from the first probe
         park_.store(options_.adaptive_threads, std::memory_order_relaxed);
-        worker_ = std::thread([this] { worker_loop(); });
+        start_threads();
       }
     }
   }
   ~RiccatiSqp() {
+    stop_maker();
     if (worker_.joinable()) {
       settle();
       stop_.store(true, std::memory_order_release);
@@ -112,10 +111,9 @@ class RiccatiSqp {
   // True when the two-phase Hessian runs in a worker thread (threads = 2 and the problem has it)
   // and, with SqpOptions::adaptive_threads, the worker is in use for the current iterations.
   bool parallel() const { return worker_.joinable() && worker_enabled_; }
-  // adaptive_threads: a probe's iterations with the worker, and iterations from a verdict to
-  // the next probe (WorkerProbe).
-  static constexpr int kProbeIterations = WorkerProbe::kIterations;
-  static constexpr int kProbePeriod = WorkerProbe::kPeriod;
+  // Whether the worker's workspaces are made (false without a worker): the constructor waits for
+  // it unless adaptive_threads; with it, the probes start from the first iteration after it.
+  bool worker_ready() const { return worker_state_.load(std::memory_order_acquire) == kReady; }
   // How often adaptive_threads switched the worker on or off (0 without a worker).
   int worker_switches() const { return worker_switches_; }
 
@@ -283,13 +281,14 @@ class RiccatiSqp {
   // -g'du over the free components and the trial's cost increase are both at most the rounding
   // level rounding_allowance * eps * sum_i |l_i| (SqpOptions::rounding_allowance).
   SqpStatus iterate(SqpResult& res) {
-    if (!worker_.joinable() || !options_.adaptive_threads) return iterate_once(res);
+    // adaptive_threads: the probes start once the worker has made its workspaces.
+    if (!worker_.joinable() || !options_.adaptive_threads || !worker_ready()) {
+      return iterate_once(res);
+    }
     const auto start = std::chrono::steady_clock::now();
     const SqpStatus s = iterate_once(res);
-    const bool with_worker = probe_.account(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    if (with_worker && !workspaces_warm_) warm_workspaces();
-    set_worker_enabled(with_worker);
+    set_worker_enabled(probe_.account(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
     return s;
   }
 
@@ -332,22 +331,6 @@ class RiccatiSqp {
     }
     res.last_alpha = 0.0;
     return SqpStatus::kNoDescent;
-  }
-  // adaptive_threads, before the first iteration with the worker: the forward sweeps of the
-  // current plan into the stage workspaces, marked as done for it (so that the next Newton step
-  // reuses them). The first use of the workspaces faults their pages in (several pages a stage,
-  // milliseconds in all on a virtual machine); inside a probe window that would count against
-  // the worker and keep it off for kProbePeriod iterations where it pays.
-  void warm_workspaces() {
-    settle();
-    const std::uint64_t done = forward_done(x_version_);
-    for (int g = 0; g < linearization_.num_groups(); ++g) {
-      linearization_.forward(g, x_.data(), u_.data(), lq_.data());
-      for (int i = linearization_.group_last(g); i <= linearization_.group_first(g); ++i) {
-        forward_state_[i].store(done, std::memory_order_relaxed);
-      }
-    }
-    workspaces_warm_ = true;
   }
   void set_worker_enabled(bool on) {
     if (on == worker_enabled_) return;
@@ -571,11 +554,6 @@ class RiccatiSqp {
   // meanwhile, and every stage is computed exactly as in the single-threaded sweep.
   static constexpr int kBlock = 10;
   static constexpr std::uint64_t kLowMask = 0xffffffffu;
-  static void cpu_relax() {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-  }
   // Block k holds groups block_first_group(k) .. block_last_group(k) (of the linearization),
   // stages block_first_stage(k) down to block_last_stage(k).
   int block_first_group(int k) const { return k * groups_per_block_; }
@@ -584,14 +562,6 @@ class RiccatiSqp {
   }
   int block_first_stage(int k) const { return linearization_.group_first(block_first_group(k)); }
   int block_last_stage(int k) const { return linearization_.group_last(block_last_group(k)); }
-  // Spins briefly (the other thread is finishing a block), then yields.
-  static void pause_or_yield(int spins) {
-    if (spins < 4096) {
-      cpu_relax();
-    } else {
-      std::this_thread::yield();
-    }
-  }
   // Until swept_ == value, advancing the Riccati sweep meanwhile.
   void wait_until_swept(std::uint64_t value) {
     for (int spins = 0; swept_.load(std::memory_order_acquire) != value; ++spins) {
@@ -704,7 +674,49 @@ class RiccatiSqp {
     wake_.fetch_add(1, std::memory_order_release);
     wake_.notify_one();
   }
+  // The worker and (adaptive_threads) the maker of its workspaces, off this thread's core at idle
+  // priority: their page faults (milliseconds on a virtual machine) take only time no other
+  // thread wants; where another job holds the other core they wait, as do the probes. Always
+  // on, waits for them.
+  void start_threads() {
+    try {
+      if (options_.adaptive_threads) {
+        maker_ = std::thread([this, cpu = current_cpu()] {
+          make_this_thread_background(cpu);
+          make_workspaces();
+        });
+      }
+      worker_ = std::thread([this] { worker_loop(); });
+    } catch (...) {
+      stop_maker();
+      throw;
+    }
+    if (options_.adaptive_threads) return;
+    for (int spins = 0; worker_state_.load(std::memory_order_acquire) == kStarting; ++spins) {
+      pause_or_yield(spins);
+    }
+    if (worker_ready()) return;
+    worker_.join();
+    throw std::runtime_error("RiccatiSqp: the worker thread could not make its workspaces");
+  }
+  void stop_maker() {
+    if (!maker_.joinable()) return;
+    cancel_making_.store(true, std::memory_order_relaxed);
+    maker_.join();  // soon: this thread leaves its core idle meanwhile
+  }
+  // The groups' workspaces, then worker_state_; if that fails (or the solver is destroyed first)
+  // the worker is never used (adaptive_threads) or the constructor throws.
+  void make_workspaces() {
+    bool made = false;
+    try {
+      made = linearization_.make_group_workspaces(&cancel_making_);
+    } catch (...) {  // made stays false
+    }
+    worker_state_.store(made ? kReady : kFailed, std::memory_order_release);
+  }
   void worker_loop() {
+    if (!options_.adaptive_threads) make_workspaces();  // always on: here (start_threads waits)
+    if (worker_state_.load(std::memory_order_acquire) == kFailed) return;
     while (!stop_.load(std::memory_order_acquire)) {
       const std::uint32_t w = wake_.load(std::memory_order_acquire);
       const std::uint64_t v = claim_.load(std::memory_order_acquire);
@@ -730,7 +742,6 @@ class RiccatiSqp {
   SqpOptions options_;
   // adaptive_threads: whether parallel() uses the worker now, and the probe that decides it.
   bool worker_enabled_ = true;
-  bool workspaces_warm_ = false;
   int worker_switches_ = 0;
   WorkerProbe probe_;
   RiccatiRecursion<Nx, Nu> riccati_;
@@ -777,7 +788,11 @@ class RiccatiSqp {
   int reused_count_ = 0;
   double first_mu_ = 0.0;
   std::atomic<bool> stop_{false};
+  static constexpr int kStarting = 0, kReady = 1, kFailed = 2;
+  std::atomic<int> worker_state_{kStarting};  // whether the groups' workspaces are made
+  std::atomic<bool> cancel_making_{false};    // the destructor stops make_workspaces()
   std::atomic<bool> park_{false};  // adaptive_threads: the worker is off (set_worker_enabled)
+  std::thread maker_;              // adaptive_threads: makes the worker's workspaces, then ends
   std::thread worker_;             // last: started after every other member exists
 };
 

@@ -10,12 +10,12 @@
 namespace updraft::sqp {
 
 struct SqpOptions {
-  int max_iterations = 2;           // iterations per solve() (the seed: 2 per control update)
-  double line_search_beta = 0.5;    // beta of eq 141, in (0, 1)
-  int max_line_search_steps = 30;   // m = 0 .. max - 1
-  double bound_tolerance = 1e-6;    // epsilon of eq 124 (control units)
-  double min_curvature = 1e-6;      // floor of R + B'SB's Cholesky pivots, of active diagonals
-  double gradient_tolerance = 1e-9; // converged when ||projected gradient||_inf <= this
+  int max_iterations = 2;            // iterations per solve() (the seed: 2 per control update)
+  double line_search_beta = 0.5;     // beta of eq 141, in (0, 1)
+  int max_line_search_steps = 30;    // m = 0 .. max - 1
+  double bound_tolerance = 1e-6;     // epsilon of eq 124 (control units)
+  double min_curvature = 1e-6;       // floor of R + B'SB's Cholesky pivots, of active diagonals
+  double gradient_tolerance = 1e-9;  // converged when ||projected gradient||_inf <= this
   // The cost's rounding level, as a multiple of eps * sum_i |l_i| (eps = 2.2e-16, l_i the stage
   // and terminal costs of the current plan). Near a solution the Newton step's predicted decrease
   // -g'du (free components) falls below the cost's rounding noise, and a strict decrease test
@@ -41,17 +41,18 @@ struct SqpOptions {
   // Otherwise (or with 1) everything runs here.
   int threads = 1;
   // With threads = 2: use the worker only while it is measured to make iterations faster. The
-  // solver times its iterations (wall clock) in probes of 2 RiccatiSqp::kProbeIterations
-  // iterations: a quarter without the worker, half with it (ended early if its mean is twice the
-  // first quarter's), a quarter without again, so that a cost drifting with the flight counts
-  // alike on both sides. It keeps the worker if that half took at most 90 % of the time of the
-  // other two (WorkerProbe::kMargin, worker_probe.hpp), else runs without it, for the next
-  // RiccatiSqp::kProbePeriod iterations (twice as many after each probe that confirms the last
-  // verdict, up to 16 times), then probes again. The first probe follows kProbeIterations
-  // iterations without the worker, and the worker's stage workspaces are filled once before its
-  // first window, so that their first use (page faults) is not timed. On a machine where the
-  // second core is busy or far (another job, a virtual CPU) the worker then costs only the
-  // probes.
+  // solver times its iterations (wall clock) in probes of 2 WorkerProbe::kIterations
+  // iterations: a quarter without the worker, half with it, a quarter without again, so that a
+  // cost drifting with the flight counts alike on both sides. It keeps the worker if that half
+  // took at most 90 % of the time of the other two (WorkerProbe::kMargin, worker_probe.hpp), else
+  // runs without it, for the next WorkerProbe::kPeriod iterations (twice as many after each
+  // probe that confirms the last verdict, up to 16 times), then probes again. The with-half ends
+  // early, and the probe with it, once the worker can no longer win (a stall of a time slice, a
+  // slower core). The worker's workspaces are made by a helper thread off this core at idle
+  // priority (their page faults take only time no other thread wants) and the first probe follows
+  // kIterations iterations after that. On a machine where the second core is busy or far (another
+  // job, a virtual CPU) the worker then costs only the probes. Without it (false) the worker is
+  // always on and the constructor waits for it.
   bool adaptive_threads = true;
 
   // Throws std::invalid_argument "SqpOptions.<field> must be <requirement>, got <value>".
@@ -83,20 +84,25 @@ struct SqpOptions {
 };
 
 enum class SqpStatus {
-  kConverged,          // projected gradient below tolerance: a stationary point
-  kMaxIterations,      // the iteration budget is spent; the plan is feasible and improved
-  kNoDescent,          // the line search found no cost reduction; the plan is feasible, unchanged
-  kInfeasibleStart,    // the initial controls give +inf cost (outside the barrier's domain)
-  kNumericalFailure,   // non-finite derivatives or step
+  kConverged,         // projected gradient below tolerance: a stationary point
+  kMaxIterations,     // the iteration budget is spent; the plan is feasible and improved
+  kNoDescent,         // the line search found no cost reduction; the plan is feasible, unchanged
+  kInfeasibleStart,   // the initial controls give +inf cost (outside the barrier's domain)
+  kNumericalFailure,  // non-finite derivatives or step
 };
 
 inline const char* to_string(SqpStatus s) {
   switch (s) {
-    case SqpStatus::kConverged: return "converged";
-    case SqpStatus::kMaxIterations: return "max_iterations";
-    case SqpStatus::kNoDescent: return "no_descent";
-    case SqpStatus::kInfeasibleStart: return "infeasible_start";
-    case SqpStatus::kNumericalFailure: return "numerical_failure";
+    case SqpStatus::kConverged:
+      return "converged";
+    case SqpStatus::kMaxIterations:
+      return "max_iterations";
+    case SqpStatus::kNoDescent:
+      return "no_descent";
+    case SqpStatus::kInfeasibleStart:
+      return "infeasible_start";
+    case SqpStatus::kNumericalFailure:
+      return "numerical_failure";
   }
   return "unknown";
 }

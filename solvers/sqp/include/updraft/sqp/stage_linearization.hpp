@@ -10,11 +10,14 @@
 // there are none (ready() is false) and the solver uses the one-phase dynamics_hessian().
 // The results are the one-phase ones to the last bit either way (the problem's contract).
 //
-// Memory: every workspace is made in the constructor. Thread safety: forward calls for different
-// groups (or stages) may run concurrently; a Hessian call reads its group's workspace only.
+// Memory: the constructor makes every workspace but the groups' (make_group_workspaces()).
+// Thread safety: forward calls for different groups (or stages) may run concurrently; a Hessian
+// call reads its group's workspace only.
 
 #include <algorithm>
+#include <atomic>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "updraft/core/stage_problem.hpp"
@@ -39,19 +42,11 @@ class StageLinearization {
       : problem_(&problem), n_(n) {
     const int width = problem.batch_width();
     if (width > 1 && width <= kMaxWidth) {
-      const int groups = (n + width - 1) / width;
-      for (int g = 0; g < groups; ++g) {
-        std::unique_ptr<StageWorkspace> w = problem.make_batch_workspace();
-        if (!w) break;
-        workspaces_.push_back(std::move(w));
-      }
-      std::unique_ptr<StageWorkspace> scratch = problem.make_batch_workspace();
-      if (static_cast<int>(workspaces_.size()) == groups && scratch) {
-        workspaces_.push_back(std::move(scratch));
+      scratch_ = problem.make_batch_workspace();
+      if (scratch_) {
         width_ = width;
         return;
       }
-      workspaces_.clear();
     }
     if (!per_stage_workspaces) return;
     for (int i = 0; i < n; ++i) {
@@ -62,8 +57,27 @@ class StageLinearization {
     if (static_cast<int>(workspaces_.size()) != n) workspaces_.clear();
   }
 
+  // Batched: makes the workspace of every group, which forward() and add_hessians() use without
+  // `scratch` (the constructor makes only the scratch one). Call it on the thread that is to fault
+  // their pages in, before any call without `scratch`: a workspace's pages are faulted in where
+  // the problem's factory first writes it (SoaringStageProblem zeroes the part in use), which on
+  // a virtual machine takes milliseconds for a horizon's worth. Stops early, returning false, once
+  // *cancel is true (checked between groups); throws std::runtime_error if the problem makes no
+  // workspace. Not thread-safe. Otherwise (not batched) it does nothing and returns true.
+  bool make_group_workspaces(const std::atomic<bool>* cancel = nullptr) {
+    if (!batched()) return true;
+    workspaces_.reserve(num_groups());
+    while (static_cast<int>(workspaces_.size()) < num_groups()) {
+      if (cancel && cancel->load(std::memory_order_relaxed)) return false;
+      std::unique_ptr<StageWorkspace> w = problem_->make_batch_workspace();
+      if (!w) throw std::runtime_error("StageLinearization: make_batch_workspace() failed");
+      workspaces_.push_back(std::move(w));
+    }
+    return true;
+  }
+
   // Whether the two-phase derivatives are available (in batches, or per stage).
-  bool ready() const { return !workspaces_.empty(); }
+  bool ready() const { return batched() || !workspaces_.empty(); }
   bool batched() const { return width_ > 1; }
   // Stages per group (1 unless batched).
   int width() const { return width_; }
@@ -119,15 +133,15 @@ class StageLinearization {
   }
 
  private:
-  // Batched: one workspace per group, then the scratch one.
   StageWorkspace& batch_workspace(int g, bool scratch) const {
-    return *workspaces_[scratch ? workspaces_.size() - 1 : static_cast<std::size_t>(g)];
+    return scratch ? *scratch_ : *workspaces_[static_cast<std::size_t>(g)];
   }
 
   const Problem* problem_;
   int n_;
   int width_ = 1;
-  std::vector<std::unique_ptr<StageWorkspace>> workspaces_;
+  std::unique_ptr<StageWorkspace> scratch_;                  // batched: the shared workspace
+  std::vector<std::unique_ptr<StageWorkspace>> workspaces_;  // per group, or per stage
 };
 
 }  // namespace updraft::sqp

@@ -6,10 +6,14 @@
 // (window 1) and kIterations / 2 without again (window 2), so that a cost drifting with the
 // flight weighs alike on both sides. The worker is kept if window 1's total is at most kMargin
 // times the other two's (a tie is not worth it: a worker on a shared core also stalls, rarely,
-// for whole time slices, which a short window may miss); window 1 ends early once its mean is
-// twice window 0's. The verdict holds for kPeriod iterations, twice as many each time a probe
-// confirms it (up to 16 kPeriod), then the next probe starts. The first probe follows
-// kIterations iterations without the worker (a controller's first, costlier updates).
+// for whole time slices, which a short window may miss). Window 1 ends, and the probe with it, as
+// soon as the worker could be kept only if window 2 came out a quarter dearer than window 0
+// (kForetold): once its running total exceeds kForetold kMargin times twice window 0's, or, from
+// its kForetellAfter-th iteration, once its mean foretells that total. So a worker that stalls for
+// a time slice, or runs slower than this thread alone, costs the probe a few iterations, not a
+// window. The verdict holds for kPeriod iterations, twice as many each time a probe confirms it (up
+// to 16 kPeriod), then the next probe starts. The first probe follows kIterations iterations
+// without the worker (a controller's first, costlier updates).
 //
 // Plain data, no clock: the caller times its iterations. Not thread-safe (the solver's thread).
 
@@ -23,6 +27,8 @@ class WorkerProbe {
   static constexpr int kIterations = 16;     // a probe's iterations with the worker
   static constexpr int kPeriod = 1024;       // iterations from a verdict to the next probe
   static constexpr double kMargin = 0.9;     // the worker stays if 10 % faster in the probe
+  static constexpr double kForetold = 1.25;  // the drift allowed for before a probe ends early
+  static constexpr int kForetellAfter = 4;   // iterations of window 1 before a projection counts
 
   // Whether the worker runs the next iteration.
   bool worker_wanted() const { return wanted_; }
@@ -37,8 +43,15 @@ class WorkerProbe {
       return wanted_;
     }
     times_[window_][count_++] = seconds;
-    const bool lost = window_ == 1 && count_ >= 4 &&
-                      total(1, count_) / count_ > 2.0 * total(0, kHalf) / kHalf;
+    bool lost = false;
+    if (window_ == 1) {
+      // What window 1 may take for the worker to stay, were window 2 as dear as window 0, with
+      // kForetold's allowance for a cost that drifts upwards with the flight.
+      const double allowed = kForetold * kMargin * 2.0 * total(0, kHalf);
+      const double so_far = total(1, count_);
+      lost =
+          so_far > allowed || (count_ >= kForetellAfter && so_far / count_ * kIterations > allowed);
+    }
     if (count_ < (window_ == 1 ? kIterations : kHalf) && !lost) return wanted_;
     if (window_ == 0) {
       start_window(1, true);
@@ -49,7 +62,7 @@ class WorkerProbe {
           !lost && total(1, kIterations) < kMargin * (total(0, kHalf) + total(2, kHalf));
       // The same verdict again doubles the time to the next probe.
       period_ = with_worker == chose_worker_ && probes_ > 0 ? std::min(2 * period_, 16 * kPeriod)
-                                                             : kPeriod;
+                                                            : kPeriod;
       chose_worker_ = with_worker;
       ++probes_;
       window_ = kNone;
