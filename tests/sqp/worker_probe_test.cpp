@@ -59,16 +59,16 @@ TEST(WorkerProbe, ACostDriftingWithTheFlightWeighsAlikeOnBothSides) {
 }
 
 TEST(WorkerProbe, AWorkerThatCannotWinEndsTheProbeEarly) {
-  // A worker five times slower: from the kForetellAfter-th iteration its mean foretells a loss.
+  // A worker five times slower: at its 4th iteration the window's running total exceeds what it
+  // may take.
   WorkerProbe p;
-  EXPECT_EQ(run(p, 3 * kWindow, [](int, bool w) { return w ? 5.0e-4 : 1.0e-4; }),
-            WorkerProbe::kForetellAfter);
+  EXPECT_EQ(run(p, 3 * kWindow, [](int, bool w) { return w ? 5.0e-4 : 1.0e-4; }), 4);
   EXPECT_EQ(p.probes(), 1);
   EXPECT_FALSE(p.worker_wanted());
   // One 30 % slower (a second core shared with another guest) likewise.
   WorkerProbe q;
   EXPECT_EQ(run(q, 3 * kWindow, [](int, bool w) { return w ? 1.3e-4 : 1.0e-4; }),
-            WorkerProbe::kForetellAfter);
+            WorkerProbe::kForetellAfter + 1);
   EXPECT_FALSE(q.worker_wanted());
   // A worker that stalls for a 4 ms time slice in its first iteration ends the window there.
   WorkerProbe r;
@@ -84,12 +84,12 @@ TEST(WorkerProbe, AWorkerThatCannotWinEndsTheProbeEarly) {
 }
 
 TEST(WorkerProbe, AWorkerThatWakesSlowlyAndThenPaysIsKept) {
-  // The first iteration with the worker pays its wake-up (twice an iteration), the others are
-  // 30 % faster than without it.
+  // The first iteration with the worker pays its wake-up (four times an iteration), the others
+  // are 40 % faster than without it.
   WorkerProbe p;
   auto wakes = [first = true](int, bool w) mutable {
     if (!w) return 1.0e-4;
-    const double t = first ? 2.0e-4 : 0.7e-4;
+    const double t = first ? 4.0e-4 : 0.6e-4;
     first = false;
     return t;
   };

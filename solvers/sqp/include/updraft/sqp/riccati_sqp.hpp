@@ -111,8 +111,7 @@ class RiccatiSqp {
   // True when the two-phase Hessian runs in a worker thread (threads = 2 and the problem has it)
   // and, with SqpOptions::adaptive_threads, the worker is in use for the current iterations.
   bool parallel() const { return worker_.joinable() && worker_enabled_; }
-  // Whether the worker's workspaces are made (false without a worker): the constructor waits for
-  // it unless adaptive_threads; with it, the probes start from the first iteration after it.
+  // Whether the worker's workspaces are made (false without a worker; see start_threads()).
   bool worker_ready() const { return worker_state_.load(std::memory_order_acquire) == kReady; }
   // How often adaptive_threads switched the worker on or off (0 without a worker).
   int worker_switches() const { return worker_switches_; }
@@ -336,9 +335,10 @@ class RiccatiSqp {
     if (on == worker_enabled_) return;
     settle();  // the worker stops reading the plan before this thread works without it
     worker_enabled_ = on;
-    // Switched off, the worker sleeps at once instead of spinning for kWorkerSpin: its core is
-    // then free (for this thread, if the scheduler had put it beside another job).
+    // Off, the worker sleeps at once (its core is then free: for this thread, if the scheduler
+    // had put it beside another job); on, it is woken now, to be spinning when work comes.
     park_.store(!on, std::memory_order_relaxed);
+    if (on) wake_worker();
     ++worker_switches_;
   }
 
@@ -674,9 +674,9 @@ class RiccatiSqp {
     wake_.fetch_add(1, std::memory_order_release);
     wake_.notify_one();
   }
-  // The worker and (adaptive_threads) the maker of its workspaces, off this thread's core at idle
-  // priority: their page faults (milliseconds on a virtual machine) take only time no other
-  // thread wants; where another job holds the other core they wait, as do the probes. Always
+  // The worker and (adaptive_threads) the maker of its workspaces, off this thread's core in the
+  // idle class: their page faults (milliseconds on a virtual machine) take only time no other
+  // thread wants; where another job holds the other core they wait, and so do the probes. Always
   // on, waits for them.
   void start_threads() {
     try {
@@ -702,7 +702,8 @@ class RiccatiSqp {
   void stop_maker() {
     if (!maker_.joinable()) return;
     cancel_making_.store(true, std::memory_order_relaxed);
-    maker_.join();  // soon: this thread leaves its core idle meanwhile
+    let_run_anywhere(maker_);  // it may take this thread's core while this one waits
+    maker_.join();
   }
   // The groups' workspaces, then worker_state_; if that fails (or the solver is destroyed first)
   // the worker is never used (adaptive_threads) or the constructor throws.

@@ -48,8 +48,9 @@ struct SqpOptions {
   // runs without it, for the next WorkerProbe::kPeriod iterations (twice as many after each
   // probe that confirms the last verdict, up to 16 times), then probes again. The with-half ends
   // early, and the probe with it, once the worker can no longer win (a stall of a time slice, a
-  // slower core). The worker's workspaces are made by a helper thread off this core at idle
-  // priority (their page faults take only time no other thread wants) and the first probe follows
+  // slower core). The worker's workspaces are made by a helper thread off this core in the
+  // idle scheduling class (their page faults take only time no other thread wants; while another
+  // job holds the other core they wait, and so do the probes) and the first probe follows
   // kIterations iterations after that. On a machine where the second core is busy or far (another
   // job, a virtual CPU) the worker then costs only the probes. Without it (false) the worker is
   // always on and the constructor waits for it.

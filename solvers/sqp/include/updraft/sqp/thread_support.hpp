@@ -1,6 +1,6 @@
 #pragma once
 // Small pieces of the Riccati SQP's two-thread machinery (riccati_sqp.hpp): waiting on the other
-// thread, and background work that should take only CPU time nothing else wants.
+// thread, and background work that should take only CPU time no other thread wants.
 
 #include <thread>
 
@@ -27,9 +27,13 @@ inline void pause_or_yield(int spins) {
 int current_cpu();
 
 // Makes the calling thread a background one: it leaves CPU avoid_cpu (if it may run elsewhere;
-// -1: none) and enters the idle scheduling class (Linux SCHED_IDLE: it runs only where no other
-// thread wants the core). Irreversible for an unprivileged thread, so meant for a short-lived
-// helper. Returns whether both took effect (false off Linux, or if refused).
+// -1: none) and enters the idle scheduling class (Linux SCHED_IDLE: it runs where no other thread
+// wants the core; failing that, nice 19). Irreversible for an unprivileged thread, so meant for a
+// short-lived helper. Returns whether both took effect (false off Linux, or if refused).
 bool make_this_thread_background(int avoid_cpu);
+
+// Lets thread t run on every CPU the calling thread may use (undoes the move of
+// make_this_thread_background(), so that t can finish on the core its joiner leaves idle).
+void let_run_anywhere(std::thread& t);
 
 }  // namespace updraft::sqp

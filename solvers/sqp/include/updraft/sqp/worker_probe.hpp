@@ -8,8 +8,9 @@
 // times the other two's (a tie is not worth it: a worker on a shared core also stalls, rarely,
 // for whole time slices, which a short window may miss). Window 1 ends, and the probe with it, as
 // soon as the worker could be kept only if window 2 came out a quarter dearer than window 0
-// (kForetold): once its running total exceeds kForetold kMargin times twice window 0's, or, from
-// its kForetellAfter-th iteration, once its mean foretells that total. So a worker that stalls for
+// (kForetold): once its running total exceeds kForetold kMargin times twice window 0's, or, after
+// kForetellAfter more iterations than its first (which may pay the worker's wake-up), once their
+// mean foretells that total. So a worker that stalls for
 // a time slice, or runs slower than this thread alone, costs the probe a few iterations, not a
 // window. The verdict holds for kPeriod iterations, twice as many each time a probe confirms it (up
 // to 16 kPeriod), then the next probe starts. The first probe follows kIterations iterations
@@ -28,7 +29,8 @@ class WorkerProbe {
   static constexpr int kPeriod = 1024;       // iterations from a verdict to the next probe
   static constexpr double kMargin = 0.9;     // the worker stays if 10 % faster in the probe
   static constexpr double kForetold = 1.25;  // the drift allowed for before a probe ends early
-  static constexpr int kForetellAfter = 4;   // iterations of window 1 before a projection counts
+  static constexpr int kForetellAfter = 4;   // window 1's iterations past its first before
+                                             // its projection counts
 
   // Whether the worker runs the next iteration.
   bool worker_wanted() const { return wanted_; }
@@ -46,11 +48,13 @@ class WorkerProbe {
     bool lost = false;
     if (window_ == 1) {
       // What window 1 may take for the worker to stay, were window 2 as dear as window 0, with
-      // kForetold's allowance for a cost that drifts upwards with the flight.
+      // kForetold's allowance for a cost that drifts upwards with the flight. The first
+      // iteration with the worker may pay its wake-up: it counts, but is not projected.
       const double allowed = kForetold * kMargin * 2.0 * total(0, kHalf);
-      const double so_far = total(1, count_);
-      lost =
-          so_far > allowed || (count_ >= kForetellAfter && so_far / count_ * kIterations > allowed);
+      const double so_far = total(1, count_), first = times_[1][0];
+      lost = so_far > allowed ||
+             (count_ > kForetellAfter &&
+              first + (so_far - first) / (count_ - 1) * (kIterations - 1) > allowed);
     }
     if (count_ < (window_ == 1 ? kIterations : kHalf) && !lost) return wanted_;
     if (window_ == 0) {
