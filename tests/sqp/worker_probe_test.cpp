@@ -23,6 +23,17 @@ int run(WorkerProbe& p, int iterations, const std::function<double(int, bool)>& 
   return with;
 }
 
+// Iteration times of 1e-4 s without the worker; with it, `first` for its first iteration and
+// `rest` for every later one.
+std::function<double(int, bool)> with_worker_first_then(double first, double rest) {
+  return [first, rest, seen = false](int, bool w) mutable {
+    if (!w) return 1.0e-4;
+    const double t = seen ? rest : first;
+    seen = true;
+    return t;
+  };
+}
+
 TEST(WorkerProbe, KeepsAWorkerThatHalvesTheIterationAfterTheFirstProbe) {
   WorkerProbe p;
   EXPECT_FALSE(p.worker_wanted());
@@ -72,13 +83,7 @@ TEST(WorkerProbe, AWorkerThatCannotWinEndsTheProbeEarly) {
   EXPECT_FALSE(q.worker_wanted());
   // A worker that stalls for a 4 ms time slice in its first iteration ends the window there.
   WorkerProbe r;
-  auto stall = [first = true](int, bool w) mutable {
-    if (!w) return 1.0e-4;
-    const double t = first ? 4.0e-3 : 0.5e-4;
-    first = false;
-    return t;
-  };
-  EXPECT_EQ(run(r, 3 * kWindow, stall), 1);
+  EXPECT_EQ(run(r, 3 * kWindow, with_worker_first_then(4.0e-3, 0.5e-4)), 1);
   EXPECT_EQ(r.probes(), 1);
   EXPECT_FALSE(r.worker_wanted());
 }
@@ -87,13 +92,7 @@ TEST(WorkerProbe, AWorkerThatWakesSlowlyAndThenPaysIsKept) {
   // The first iteration with the worker pays its wake-up (four times an iteration), the others
   // are 40 % faster than without it.
   WorkerProbe p;
-  auto wakes = [first = true](int, bool w) mutable {
-    if (!w) return 1.0e-4;
-    const double t = first ? 4.0e-4 : 0.6e-4;
-    first = false;
-    return t;
-  };
-  EXPECT_EQ(run(p, 3 * kWindow, wakes), kWindow);
+  EXPECT_EQ(run(p, 3 * kWindow, with_worker_first_then(4.0e-4, 0.6e-4)), kWindow);
   EXPECT_EQ(p.probes(), 1);
   EXPECT_TRUE(p.worker_wanted());
 }
