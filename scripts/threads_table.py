@@ -17,6 +17,7 @@ holding the second core) and measures two iterations per update only.
 import argparse
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -33,7 +34,7 @@ def flight(updraft, scenario, flags, duration, workdir):
                    + flags, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, check=True)
     with open(os.path.join(out, "summary.json")) as f:
         rtf = json.load(f)["real_time_factor"]
-    subprocess.run(["rm", "-rf", out], check=True)
+    shutil.rmtree(out)
     return rtf
 
 

@@ -50,12 +50,12 @@ template <int Nx, int Nu>
 class RiccatiSqp {
  public:
   using Problem = StageProblem<Nx, Nu>;
-  using VectorX = Eigen::Matrix<double, Nx, 1>;
-  using VectorU = Eigen::Matrix<double, Nu, 1>;
-  using MatrixXX = Eigen::Matrix<double, Nx, Nx>;
-  using MatrixXU = Eigen::Matrix<double, Nx, Nu>;
-  using MatrixUX = Eigen::Matrix<double, Nu, Nx>;
-  using MatrixUU = Eigen::Matrix<double, Nu, Nu>;
+  using VectorX = typename Problem::VectorX;
+  using VectorU = typename Problem::VectorU;
+  using MatrixXX = typename Problem::MatrixXX;
+  using MatrixXU = typename Problem::MatrixXU;
+  using MatrixUX = typename Problem::MatrixUX;
+  using MatrixUU = typename Problem::MatrixUU;
   using Mask = Eigen::Matrix<bool, Nu, 1>;
 
   RiccatiSqp(const Problem& problem, SqpOptions options)
